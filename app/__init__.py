@@ -1,0 +1,1 @@
+"""Structural dynamics of machines modelled as rigid bodies on spring-dampers."""

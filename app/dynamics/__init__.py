@@ -1,0 +1,36 @@
+"""Pure numerical core: rigid bodies on spring-dampers (numpy/scipy only).
+
+Library use::
+
+    from app.dynamics import load_preset, modal_analysis, free_response
+    fd3 = load_preset("fd3")
+    result = modal_analysis(fd3)            # ModalResult; result.to_dict() is the JSON
+    resp = free_response(fd3, {"frame.x": 1e-3}, {}, t_end=2.0, samples=2001)
+
+CLI: ``python -m app.dynamics modal --preset fd3`` (see ``--help``).
+"""
+
+from .assembly import DENSE_MAX_DOF, SystemMatrices, assemble
+from .modal import ModalResult, modal_analysis
+from .model import DOF_NAMES, Body, Element, Issue, Machine, ModelError
+from .presets import load_preset, preset_dict, preset_names
+from .response import ResponseResult, free_response
+
+__all__ = [
+    "DENSE_MAX_DOF",
+    "DOF_NAMES",
+    "Body",
+    "Element",
+    "Issue",
+    "Machine",
+    "ModalResult",
+    "ModelError",
+    "ResponseResult",
+    "SystemMatrices",
+    "assemble",
+    "free_response",
+    "load_preset",
+    "modal_analysis",
+    "preset_dict",
+    "preset_names",
+]

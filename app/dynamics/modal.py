@@ -1,0 +1,401 @@
+"""Modal analysis: undamped modes, exact damped (complex) modes and the paper's approximation.
+
+Frequencies are in Hz and rad/s, decay rates in 1/s, times in s. Undamped mode shapes are
+mass-normalised (VᵀMV = I). A damped mode shape u is scaled so that its projection on its
+dominant undamped mode is 1 (real), which makes it directly comparable to the paper's
+V + iW (eqs. 15–17).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, Literal
+
+import numpy as np
+import scipy.linalg as sla
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from .assembly import SystemMatrices, assemble
+from .model import FloatArray, Machine, ModelError
+
+Method = Literal["exact", "paper"]
+Solver = Literal["auto", "dense", "sparse"]
+
+#: An undamped eigenvalue ω² below this fraction of the largest is a rigid-body mode
+#: (frequency below ~3e-7 of the highest; rounding leaves true zeros near 1e-16 of it).
+RIGID_TOL = 1e-13
+#: A rigid-body mode whose modal damping is below this fraction of the largest modal
+#: damping is free (undamped, decoupled) and is removed exactly before the damped analysis.
+FREE_RIGID_TOL = 1e-9
+#: Two squared frequencies closer than this fraction of the largest count as equal in D (eq. 16).
+EQUAL_FREQ_TOL = 1e-9
+#: ``solver="auto"`` goes sparse from this many DOF when at most a third of the modes are
+#: wanted (measured crossover on a chain: ~100 DOF for the lowest 20).
+SPARSE_MIN_DOF = 120
+SETTLING_LN = math.log(100.0)  # settling to 1 % amplitude: t = ln(100) / α
+
+ComplexArray = np.ndarray[Any, np.dtype[np.complex128]]
+
+
+@dataclass(frozen=True, eq=False)
+class ModalResult:
+    """Undamped and damped modes of a machine, as arrays (see :meth:`to_dict` for JSON).
+
+    omega: (K,) undamped circular frequencies, rad/s, ascending, exactly 0 for rigid modes.
+    shapes: (n, K) mass-normalised shapes. energy: (n, K) kinetic-energy share per DOF.
+    eigenvalues: (m,) damped roots p (1/s), one per conjugate pair (Im p ≥ 0), ascending by
+    natural_omega (rad/s). damped_shapes: (n, m) complex shapes; damped_energy: (n, m) share
+    of Re(ūᵢ (M u)ᵢ) per DOF.
+    """
+
+    method: Method
+    dof_labels: list[str]
+    body_names: list[str]
+    omega: FloatArray
+    rigid: np.ndarray[Any, np.dtype[np.bool_]]
+    shapes: FloatArray
+    energy: FloatArray
+    eigenvalues: ComplexArray
+    natural_omega: FloatArray
+    damped_shapes: ComplexArray
+    damped_energy: FloatArray
+    solver: str
+
+    @property
+    def frequencies_hz(self) -> FloatArray:
+        return self.omega / (2.0 * math.pi)
+
+    @property
+    def rigid_body_modes(self) -> int:
+        return int(np.count_nonzero(self.rigid))
+
+    @property
+    def decay_rates(self) -> FloatArray:
+        """α = −Re p, 1/s."""
+        return np.asarray(-self.eigenvalues.real)
+
+    @property
+    def damping_ratios(self) -> FloatArray:
+        """ζ = α / ω_n (the paper's σ_r)."""
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.where(self.natural_omega > 0, self.decay_rates / self.natural_omega, 1.0)
+
+    @property
+    def settling_times(self) -> FloatArray:
+        """Time to decay to 1 % amplitude, ln(100)/α, s (inf when undamped)."""
+        with np.errstate(divide="ignore"):
+            return np.where(self.decay_rates > 0, SETTLING_LN / self.decay_rates, np.inf)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The modal JSON document (all numbers finite; an infinite settling time is null)."""
+        labels = self.dof_labels
+        nb = len(self.body_names)
+        by_body = self.energy.reshape(nb, 6, -1).sum(axis=1)
+        modes = []
+        freq = self.frequencies_hz
+        for j in range(self.omega.size):
+            e = self.energy[:, j]
+            modes.append(
+                {
+                    "index": j + 1,
+                    "frequency_hz": float(freq[j]),
+                    "omega_rad_s": float(self.omega[j]),
+                    "rigid_body": bool(self.rigid[j]),
+                    "shape": self.shapes[:, j].tolist(),
+                    "dominant_dof": labels[int(np.argmax(e))],
+                    "energy_by_body": dict(
+                        zip(self.body_names, by_body[:, j].tolist(), strict=True)
+                    ),
+                    "energy_by_dof": dict(zip(labels, e.tolist(), strict=True)),
+                }
+            )
+        damped = []
+        zeta, alpha, settle = self.damping_ratios, self.decay_rates, self.settling_times
+        dom = np.argmax(self.damped_energy, axis=0) if self.eigenvalues.size else []
+        for j, p in enumerate(self.eigenvalues):
+            u = self.damped_shapes[:, j]
+            damped.append(
+                {
+                    "index": j + 1,
+                    "kind": "oscillatory" if p.imag > 0 else "overdamped",
+                    "eigenvalue_real": float(p.real),
+                    "eigenvalue_imag": float(p.imag),
+                    "natural_frequency_hz": float(self.natural_omega[j] / (2 * math.pi)),
+                    "damped_frequency_hz": float(p.imag / (2 * math.pi)),
+                    "damping_ratio": float(zeta[j]),
+                    "decay_rate_per_s": float(alpha[j]),
+                    "settling_time_s": float(settle[j]) if math.isfinite(settle[j]) else None,
+                    "dominant_dof": labels[int(dom[j])],
+                    "shape_real": u.real.tolist(),
+                    "shape_imag": u.imag.tolist(),
+                }
+            )
+        return {
+            "method": self.method,
+            "solver": self.solver,
+            "dof_labels": labels,
+            "rigid_body_modes": self.rigid_body_modes,
+            "modes": modes,
+            "damped_modes": damped,
+        }
+
+
+# ---------------------------------------------------------------------------
+
+
+def _rigid_mask(lam: FloatArray, scale: float, tol: float) -> np.ndarray[Any, np.dtype[np.bool_]]:
+    if scale <= 0.0:
+        return np.ones(lam.shape, dtype=bool)
+    return np.asarray(np.abs(lam) <= tol * scale)
+
+
+def _energy(M: Any, V: FloatArray) -> FloatArray:
+    return np.asarray(V * (M @ V))
+
+
+def _damped_energy(M: Any, U: ComplexArray) -> FloatArray:
+    e = np.real(np.conj(U) * (M @ U))
+    total = e.sum(axis=0)
+    return np.asarray(e / np.where(total > 0, total, 1.0))
+
+
+def _shift(mats: SystemMatrices, rigid_tol: float) -> float:
+    """Shift s (rad²/s²) for shift-invert at −s: the rigid-mode threshold, below every ω²
+    of interest, so the wanted eigenvalues are well separated after inversion."""
+    dc = np.asarray(mats.C.diagonal())
+    dm = np.asarray(mats.M.diagonal())
+    top = float(np.max(dc / dm)) if dc.size else 0.0
+    return rigid_tol * top if top > 0 else 1.0
+
+
+def _normalise_damped(z: ComplexArray) -> ComplexArray:
+    """Scale each column so its largest (modal) component is exactly 1."""
+    j = np.argmax(np.abs(z), axis=0)
+    return np.asarray(z / z[j, np.arange(z.shape[1])])
+
+
+def _exact_dense(
+    B: FloatArray, lam: FloatArray, V: FloatArray, rigid: np.ndarray[Any, np.dtype[np.bool_]]
+) -> tuple[ComplexArray, FloatArray, ComplexArray]:
+    """Exact damped roots and shapes, dense, in the (complete) undamped modal basis.
+
+    In modal coordinates the problem is (p² I + p VᵀBV + Λ) z = 0, the same eigenproblem
+    as eq. 12 because V is a complete basis. Free rigid-body modes (no stiffness and no
+    damping act on them) decouple exactly (their roots are a defective double zero) and are
+    removed; damped rigid-body modes stay and give simple zero roots, which are dropped.
+    """
+    elastic = np.flatnonzero(~rigid)
+    basis = V[:, elastic]
+    lam_k = lam[elastic]
+    n_zero = 0
+    rig = np.flatnonzero(rigid)
+    if rig.size:
+        Vr = V[:, rig]
+        Brr = Vr.T @ B @ Vr
+        s, U = np.linalg.eigh(0.5 * (Brr + Brr.T))
+        Bt_diag = np.einsum("ij,ij->j", V, B @ V)
+        damped_rigid = s > FREE_RIGID_TOL * max(float(np.max(np.abs(Bt_diag))), 1e-300)
+        n_zero = int(np.count_nonzero(damped_rigid))
+        if n_zero:
+            basis = np.hstack([basis, Vr @ U[:, damped_rigid]])
+            lam_k = np.concatenate([lam_k, np.zeros(n_zero)])
+    m = basis.shape[1]
+    if m == 0:
+        return np.zeros(0, complex), np.zeros(0), np.zeros((V.shape[0], 0), complex)
+    Bt = basis.T @ B @ basis
+    A = np.zeros((2 * m, 2 * m))
+    A[:m, m:] = np.eye(m)
+    A[m:, :m] = -np.diag(lam_k)
+    A[m:, m:] = -0.5 * (Bt + Bt.T)
+    p, Z = sla.eig(A, overwrite_a=True, check_finite=False)
+    keep = np.ones(p.size, dtype=bool)
+    if n_zero:
+        keep[np.argsort(np.abs(p))[:n_zero]] = False
+    sel = np.flatnonzero(keep & (p.imag >= 0))
+    p = p[sel]
+    z = _normalise_damped(Z[:m, sel])
+    return p, np.abs(p), basis @ z
+
+
+def _paper_dense(
+    M: FloatArray,
+    B: FloatArray,
+    lam: FloatArray,
+    V: FloatArray,
+    rigid: np.ndarray[Any, np.dtype[np.bool_]],
+) -> tuple[ComplexArray, FloatArray, ComplexArray]:
+    """The paper's approximation (eqs. 15–17): α_r = ½ k_rr, W = V D, p_r = −α_r ± iβ_r."""
+    K = np.linalg.solve(V.T @ M @ V, V.T @ B @ V)
+    w = np.sqrt(np.where(rigid, 0.0, np.maximum(lam, 0.0)))
+    w2 = w * w
+    diff = w2[None, :] - w2[:, None]  # (i, k): ω_k² − ω_i²
+    equal = np.abs(diff) <= EQUAL_FREQ_TOL * max(float(np.max(w2)), 1e-300)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        D = np.where(equal, 0.0, K * w[None, :] / np.where(equal, 1.0, diff))
+    W = V @ D
+    el = np.flatnonzero(~rigid)
+    alpha = 0.5 * np.diag(K)[el]
+    beta = np.sqrt(np.maximum(w2[el] - alpha**2, 0.0))
+    return -alpha + 1j * beta, w[el], V[:, el] + 1j * W[:, el]
+
+
+def _sparse_undamped(
+    mats: SystemMatrices, k: int, rigid_tol: float
+) -> tuple[FloatArray, FloatArray]:
+    C = sp.csc_array(mats.C)
+    M = sp.csc_array(mats.M)
+    _, X = spla.eigsh(C, k=k, M=M, sigma=-_shift(mats, rigid_tol), which="LM")
+    # Rayleigh–Ritz on the Lanczos subspace: the tiny shift makes C + sM ill-conditioned
+    # when rigid modes exist, which costs the Ritz values ~1e-7; the Rayleigh quotient
+    # squares the vector error and restores full accuracy.
+    lam, Z = sla.eigh(X.T @ (C @ X), X.T @ (M @ X))
+    return lam, X @ Z
+
+
+def _sparse_exact(
+    mats: SystemMatrices,
+    V: FloatArray,
+    rigid: np.ndarray[Any, np.dtype[np.bool_]],
+    rigid_tol: float,
+) -> tuple[ComplexArray, FloatArray, ComplexArray]:
+    """Lowest exact damped roots by shift-invert Arnoldi on the first-order pencil.
+
+    A x = p E x with A = [[0, I], [−C, −B]], E = [[I, 0], [0, M]], x = [u, p u].
+    """
+    n = mats.M.shape[0]
+    n_el = int(np.count_nonzero(~rigid))
+    Vr = V[:, rigid]
+    Brr = Vr.T @ (mats.B @ Vr)
+    s = np.linalg.eigvalsh(0.5 * (Brr + Brr.T)) if Vr.shape[1] else np.zeros(0)
+    scale = max(float(np.max(np.abs(np.einsum("ij,ij->j", V, mats.B @ V)))), 1e-300)
+    n_free = int(np.count_nonzero(s <= FREE_RIGID_TOL * scale))
+    n_drop = 2 * n_free + (Vr.shape[1] - n_free)
+    k = min(2 * n_el + n_drop + 2, 2 * n - 2)
+    eye = sp.identity(n, format="csc")
+    A = sp.block_array([[None, eye], [-sp.csc_array(mats.C), -sp.csc_array(mats.B)]], format="csc")
+    E = sp.block_array([[eye, None], [None, sp.csc_array(mats.M)]], format="csc")
+    # shift at half the lowest elastic frequency: far enough from the (defective) zero roots
+    # of free rigid modes to keep A − σE well conditioned, close enough to find the lowest
+    lam = np.einsum("ij,ij->j", V, mats.C @ V)[~rigid]
+    sigma = -0.5 * math.sqrt(float(lam.min())) if lam.size else -1.0
+    p, X = spla.eigs(A, k=k, M=E, sigma=sigma, which="LM")
+    order = np.argsort(np.abs(p))[n_drop:]
+    p, X = p[order], X[:, order]
+    p, X = _upper_half_plane(p, X)
+    U = X[:n]
+    z = V.T @ (mats.M @ U)  # projections on the undamped modes
+    j = np.argmax(np.abs(z), axis=0)
+    U = U / z[j, np.arange(z.shape[1])]
+    return p, np.abs(p), U
+
+
+def _lowest_roots(
+    p: ComplexArray, wn: FloatArray, U: ComplexArray, n_roots: int | None
+) -> tuple[ComplexArray, FloatArray, ComplexArray]:
+    """Entries ascending by natural frequency; with ``n_roots``, only as many as hold the
+    lowest n_roots roots (an oscillatory entry holds a conjugate pair, a real one a root)."""
+    order = np.argsort(wn, kind="stable")
+    if n_roots is not None:
+        held = np.cumsum(np.where(p[order].imag > 0, 2, 1))
+        order = order[: int(np.searchsorted(held, n_roots, side="right"))]
+    return p[order], wn[order], U[:, order]
+
+
+def _upper_half_plane(p: ComplexArray, X: ComplexArray) -> tuple[ComplexArray, ComplexArray]:
+    """One root per conjugate pair (Im p > 0) and the real roots, from Arnoldi output.
+
+    Arnoldi returns pairs together, except that a pair may be cut at the end of the set: a
+    root with Im p < 0 whose partner is missing is replaced by that partner.
+    """
+    tol = 1e-9 * np.abs(p)
+    real = np.abs(p.imag) <= tol
+    upper = list(np.flatnonzero(p.imag > tol))
+    unmatched = set(upper)
+    keep = list(np.flatnonzero(real)) + upper
+    out_p = list(np.where(real, p.real + 0j, p)[keep])
+    out_x = [X[:, j] for j in keep]
+    for j in np.flatnonzero(p.imag < -tol):
+        partner = next(
+            (i for i in unmatched if abs(p[i] - np.conj(p[j])) <= 1e-6 * abs(p[j])), None
+        )
+        if partner is not None:
+            unmatched.discard(partner)
+        else:
+            out_p.append(np.conj(p[j]))
+            out_x.append(np.conj(X[:, j]))
+    return np.array(out_p, dtype=complex), np.array(out_x, dtype=complex).T
+
+
+def modal_analysis(
+    machine: Machine,
+    *,
+    method: Method = "exact",
+    modes: int | None = None,
+    solver: Solver = "auto",
+    rigid_tol: float = RIGID_TOL,
+    matrices: SystemMatrices | None = None,
+) -> ModalResult:
+    """Natural frequencies and mode shapes, undamped and damped, lowest ``modes`` (all if None).
+
+    ``method="exact"`` solves (p²M + pB + C)V = 0 exactly through the first-order form;
+    ``method="paper"`` uses the paper's approximation. ``solver="auto"`` uses dense LAPACK
+    for small machines or when most modes are asked for, and sparse
+    shift-invert Lanczos/Arnoldi from :data:`SPARSE_MIN_DOF` DOF when ``modes`` is at most a
+    third of them.
+    """
+    n = machine.n_dof
+    if method not in ("exact", "paper"):
+        raise ModelError.single("method", "must be 'exact' or 'paper'")
+    if solver not in ("auto", "dense", "sparse"):
+        raise ModelError.single("solver", "must be 'auto', 'dense' or 'sparse'")
+    if modes is not None and (isinstance(modes, bool) or not isinstance(modes, int)):
+        raise ModelError.single("modes", "must be an integer")
+    if modes is not None and not 1 <= modes <= n:
+        raise ModelError.single("modes", f"must be between 1 and {n} (the number of DOF)")
+    k = n if modes is None else modes
+    use_sparse = solver == "sparse" or (solver == "auto" and n >= SPARSE_MIN_DOF and 3 * k <= n)
+    if use_sparse and k >= n - 1:
+        use_sparse = False
+    if matrices is None:
+        matrices = assemble(machine, sparse=use_sparse)
+    if use_sparse:
+        lam, V = _sparse_undamped(matrices, k, rigid_tol)
+        scale = float(np.max(matrices.C.diagonal() / matrices.M.diagonal()))
+        rigid = _rigid_mask(lam, max(scale, float(np.max(np.abs(lam)))), rigid_tol)
+        if method == "exact":
+            p, wn, U = _sparse_exact(matrices, V, rigid, rigid_tol)
+        else:
+            # the paper's method over the computed modes only: in their own coordinates the
+            # basis is the identity, and the shapes map back through V
+            Mk, Bk = V.T @ (matrices.M @ V), V.T @ (matrices.B @ V)
+            p, wn, U = _paper_dense(Mk, Bk, lam, np.eye(k), rigid)
+            U = V @ U
+        M = matrices.M
+    else:
+        mats = matrices.dense()
+        M = mats.M
+        lam, V = sla.eigh(mats.C, M, check_finite=False)
+        rigid = _rigid_mask(lam, float(np.max(np.abs(lam))), rigid_tol)
+        if method == "exact":
+            p, wn, U = _exact_dense(mats.B, lam, V, rigid)
+        else:
+            p, wn, U = _paper_dense(M, mats.B, lam, V, rigid)
+        lam, V, rigid = lam[:k], V[:, :k], rigid[:k]
+    p, wn, U = _lowest_roots(p, wn, U, None if modes is None else 2 * (k - int(rigid.sum())))
+    omega = np.where(rigid, 0.0, np.sqrt(np.maximum(lam, 0.0)))
+    return ModalResult(
+        method=method,
+        dof_labels=machine.dof_labels,
+        body_names=[b.name for b in machine.bodies],
+        omega=omega,
+        rigid=rigid,
+        shapes=V,
+        energy=_energy(M, V),
+        eigenvalues=p,
+        natural_omega=wn,
+        damped_shapes=U,
+        damped_energy=_damped_energy(M, U),
+        solver="sparse" if use_sparse else "dense",
+    )

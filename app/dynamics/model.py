@@ -1,0 +1,384 @@
+"""Machine model: rigid bodies joined to each other and to the ground by spring-dampers.
+
+Units are SI throughout: kg, kg·m², m, N/m, N·s/m. Each body has six small-motion
+coordinates, in body order: x, y, z (translations of its centre of mass, m) and
+rx, ry, rz (small rotations about axes parallel to the reference frame, rad).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+FloatArray = NDArray[np.float64]
+
+DOF_NAMES: tuple[str, ...] = ("x", "y", "z", "rx", "ry", "rz")
+"""The six coordinates of each body, in order."""
+
+#: Relative tolerance for symmetry of an inertia tensor and for the triangle inequality.
+INERTIA_RTOL = 1e-9
+
+
+@dataclass(frozen=True)
+class Issue:
+    """One broken rule: ``path`` locates the field (``bodies[1].inertia``), ``rule`` says what."""
+
+    path: str
+    rule: str
+
+    def __str__(self) -> str:
+        return f"{self.path}: {self.rule}" if self.path else self.rule
+
+
+class ModelError(ValueError):
+    """Invalid machine definition or analysis input; carries every :class:`Issue` found."""
+
+    def __init__(self, issues: Sequence[Issue]) -> None:
+        self.issues: tuple[Issue, ...] = tuple(issues)
+        super().__init__("; ".join(str(i) for i in self.issues))
+
+    @classmethod
+    def single(cls, path: str, rule: str) -> ModelError:
+        return cls([Issue(path, rule)])
+
+
+@dataclass(frozen=True, eq=False)
+class Body:
+    """A rigid body.
+
+    mass: kg. inertia: 3×3 tensor about the centre of mass in axes parallel to the
+    reference frame, kg·m². position: centre of mass in the reference frame, m.
+    """
+
+    name: str
+    mass: float
+    inertia: FloatArray
+    position: FloatArray
+
+
+@dataclass(frozen=True, eq=False)
+class Element:
+    """A linear spring-damper between two points.
+
+    point_a is in body_a's local frame (origin at its centre of mass), m. With
+    ``body_b=None`` the element goes to the ground and point_b is the ground point in
+    reference coordinates (used for drawing only); otherwise point_b is in body_b's
+    local frame. stiffness [kx, ky, kz] N/m and damping [bx, by, bz] N·s/m act along the
+    reference axes on the relative displacement of the two points.
+    """
+
+    name: str
+    body_a: str
+    point_a: FloatArray
+    body_b: str | None
+    point_b: FloatArray
+    stiffness: FloatArray
+    damping: FloatArray
+
+
+@dataclass(frozen=True, eq=False)
+class Machine:
+    """A validated machine: bodies and elements. Construction checks every rule."""
+
+    name: str
+    bodies: tuple[Body, ...]
+    elements: tuple[Element, ...]
+    description: str = ""
+    body_index: Mapping[str, int] = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        issues = _check_machine(self)
+        if issues:
+            raise ModelError(issues)
+        object.__setattr__(self, "body_index", {b.name: i for i, b in enumerate(self.bodies)})
+
+    @property
+    def n_dof(self) -> int:
+        """Number of generalised coordinates (6 per body)."""
+        return 6 * len(self.bodies)
+
+    @property
+    def dof_labels(self) -> list[str]:
+        """Labels ``"<body>.<dof>"`` in coordinate order."""
+        return [f"{b.name}.{d}" for b in self.bodies for d in DOF_NAMES]
+
+    def dof_index(self, label: str) -> int:
+        """Index of a DOF label such as ``"spindle.rz"``; KeyError if unknown."""
+        body, _, dof = label.rpartition(".")
+        if body not in self.body_index or dof not in DOF_NAMES:
+            raise KeyError(label)
+        return 6 * self.body_index[body] + DOF_NAMES.index(dof)
+
+    @classmethod
+    def from_dict(cls, data: Any) -> Machine:
+        """Parse and validate a JSON-like definition (see :func:`machine_to_dict`)."""
+        return _parse_machine(data)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The JSON-like definition, suitable for :meth:`from_dict`."""
+        return {
+            "name": self.name,
+            "description": self.description,
+            "bodies": [
+                {
+                    "name": b.name,
+                    "mass": b.mass,
+                    "inertia": b.inertia.tolist(),
+                    "position": b.position.tolist(),
+                }
+                for b in self.bodies
+            ],
+            "elements": [
+                {
+                    "name": e.name,
+                    "body_a": e.body_a,
+                    "point_a": e.point_a.tolist(),
+                    "body_b": e.body_b,
+                    "point_b": e.point_b.tolist(),
+                    "stiffness": e.stiffness.tolist(),
+                    "damping": e.damping.tolist(),
+                }
+                for e in self.elements
+            ],
+        }
+
+
+# ---------------------------------------------------------------------------
+# Semantic checks (run on every Machine)
+
+
+def _check_name(name: object, path: str) -> list[Issue]:
+    if not isinstance(name, str):
+        return [Issue(path, "must be a string")]
+    if not name.strip():
+        return [Issue(path, "must not be empty")]
+    if name != name.strip():
+        return [Issue(path, "must not start or end with whitespace")]
+    return []
+
+
+def _check_array(value: FloatArray, shape: tuple[int, ...], path: str) -> list[Issue]:
+    if not isinstance(value, np.ndarray) or value.shape != shape:
+        what = "3×3 matrix" if shape == (3, 3) else f"vector of {shape[0]} numbers"
+        return [Issue(path, f"must be a {what}")]
+    if not np.isfinite(value).all():
+        return [Issue(path, "must contain only finite numbers")]
+    return []
+
+
+def _check_inertia(inertia: FloatArray, path: str) -> list[Issue]:
+    scale = float(np.max(np.abs(inertia)))
+    if scale == 0.0:
+        return [Issue(path, "not positive definite")]
+    if float(np.abs(inertia - inertia.T).max()) > INERTIA_RTOL * scale:
+        return [Issue(path, "not symmetric")]
+    principal = np.linalg.eigvalsh(0.5 * (inertia + inertia.T))
+    if principal[0] <= 0.0:
+        return [Issue(path, "not positive definite")]
+    i1, i2, i3 = principal  # ascending: the largest must not exceed the sum of the others
+    if i3 > (i1 + i2) * (1.0 + INERTIA_RTOL):
+        return [
+            Issue(
+                path,
+                "principal moments violate the triangle inequality "
+                f"({i3:.6g} > {i1:.6g} + {i2:.6g})",
+            )
+        ]
+    return []
+
+
+def _check_unique_name(name: str, field: str, i: int, seen: dict[str, int]) -> list[Issue]:
+    """Name rules for ``field[i].name``; records valid names in ``seen``."""
+    path = f"{field}[{i}].name"
+    issues = _check_name(name, path)
+    if issues:
+        return issues
+    if name in seen:
+        return [Issue(path, f"duplicate name '{name}' (also {field}[{seen[name]}])")]
+    seen[name] = i
+    return []
+
+
+def _check_machine(m: Machine) -> list[Issue]:
+    issues = _check_name(m.name, "name")
+    if not m.bodies:
+        issues.append(Issue("bodies", "must contain at least one body"))
+    seen: dict[str, int] = {}
+    for i, b in enumerate(m.bodies):
+        p = f"bodies[{i}]"
+        issues += _check_unique_name(b.name, "bodies", i, seen)
+        if not isinstance(b.mass, float | int) or not math.isfinite(b.mass):
+            issues.append(Issue(f"{p}.mass", "must be a finite number"))
+        elif b.mass <= 0:
+            issues.append(Issue(f"{p}.mass", "must be > 0"))
+        inertia_issues = _check_array(b.inertia, (3, 3), f"{p}.inertia")
+        issues += inertia_issues or _check_inertia(b.inertia, f"{p}.inertia")
+        issues += _check_array(b.position, (3,), f"{p}.position")
+    element_names: dict[str, int] = {}
+    for i, e in enumerate(m.elements):
+        p = f"elements[{i}]"
+        issues += _check_unique_name(e.name, "elements", i, element_names)
+        if not isinstance(e.body_a, str) or e.body_a not in seen:
+            issues.append(Issue(f"{p}.body_a", f"unknown body {e.body_a!r}"))
+        if e.body_b is not None:
+            if not isinstance(e.body_b, str) or e.body_b not in seen:
+                issues.append(Issue(f"{p}.body_b", f"unknown body {e.body_b!r}"))
+            elif e.body_b == e.body_a:
+                issues.append(Issue(f"{p}.body_b", f"joins body '{e.body_a}' to itself"))
+        issues += _check_array(e.point_a, (3,), f"{p}.point_a")
+        issues += _check_array(e.point_b, (3,), f"{p}.point_b")
+        for key, vec in (("stiffness", e.stiffness), ("damping", e.damping)):
+            vec_issues = _check_array(vec, (3,), f"{p}.{key}")
+            issues += vec_issues
+            if not vec_issues:
+                issues += [Issue(f"{p}.{key}[{j}]", "must be >= 0") for j in range(3) if vec[j] < 0]
+    return issues
+
+
+# ---------------------------------------------------------------------------
+# Parsing of JSON-like input (types and shapes; the rules above do the rest)
+
+_MACHINE_KEYS = {"name", "description", "bodies", "elements"}
+_BODY_KEYS = {"name", "mass", "inertia", "position"}
+_ELEMENT_KEYS = {"name", "body_a", "point_a", "body_b", "point_b", "stiffness", "damping"}
+
+
+class _Parser:
+    def __init__(self) -> None:
+        self.issues: list[Issue] = []
+
+    def fail(self, path: str, rule: str) -> None:
+        self.issues.append(Issue(path, rule))
+
+    def mapping(self, value: Any, path: str, allowed: set[str], required: Iterable[str]) -> bool:
+        if not isinstance(value, Mapping):
+            self.fail(path, "must be an object")
+            return False
+        ok = True
+        for key in value:
+            if key not in allowed:
+                self.fail(f"{path}.{key}" if path else str(key), "unknown field")
+                ok = False
+        for key in required:
+            if key not in value:
+                self.fail(f"{path}.{key}" if path else key, "required")
+                ok = False
+        return ok
+
+    def number(self, value: Any, path: str) -> float:
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            self.fail(path, "must be a number")
+            return math.nan
+        try:
+            result = float(value)
+        except OverflowError:
+            result = math.inf
+        if not math.isfinite(result):
+            self.fail(path, "must be a finite number")
+        return result
+
+    def array(self, value: Any, shape: tuple[int, ...], path: str) -> FloatArray:
+        if _plain_numbers(value, shape):  # fast path for well-formed input
+            return np.array(value, dtype=float)
+        out = np.full(shape, np.nan)
+        what = "3×3 matrix" if len(shape) == 2 else f"vector of {shape[0]} numbers"
+        if not isinstance(value, list | tuple) or len(value) != shape[0]:
+            self.fail(path, f"must be a {what}")
+            return out
+        if len(shape) == 1:
+            for j, v in enumerate(value):
+                out[j] = self.number(v, f"{path}[{j}]")
+            return out
+        for i, row in enumerate(value):
+            if not isinstance(row, list | tuple) or len(row) != shape[1]:
+                self.fail(f"{path}[{i}]", f"must be a vector of {shape[1]} numbers")
+                continue
+            for j, v in enumerate(row):
+                out[i, j] = self.number(v, f"{path}[{i}][{j}]")
+        return out
+
+    def string(self, value: Any, path: str) -> str:
+        if not isinstance(value, str):
+            self.fail(path, "must be a string")
+            return ""
+        return value
+
+
+def _is_number(v: Any) -> bool:
+    return (type(v) is float and math.isfinite(v)) or (type(v) is int and abs(v) < 2**1023)
+
+
+def _plain_numbers(value: Any, shape: tuple[int, ...]) -> bool:
+    if type(value) is not list or len(value) != shape[0]:
+        return False
+    if len(shape) == 1:
+        return all(_is_number(v) for v in value)
+    return all(type(r) is list and len(r) == shape[1] and all(map(_is_number, r)) for r in value)
+
+
+def _parse_machine(data: Any) -> Machine:
+    ps = _Parser()
+    if not ps.mapping(data, "", _MACHINE_KEYS, ("name", "bodies")):
+        raise ModelError(ps.issues)
+    name = ps.string(data["name"], "name")
+    description = ps.string(data.get("description", ""), "description")
+    bodies: list[Body] = []
+    raw_bodies = data["bodies"]
+    if not isinstance(raw_bodies, list):
+        ps.fail("bodies", "must be a list")
+        raw_bodies = []
+    for i, rb in enumerate(raw_bodies):
+        p = f"bodies[{i}]"
+        if not ps.mapping(rb, p, _BODY_KEYS, ("name", "mass", "inertia")):
+            continue
+        bodies.append(
+            Body(
+                name=ps.string(rb["name"], f"{p}.name"),
+                mass=ps.number(rb["mass"], f"{p}.mass"),
+                inertia=ps.array(rb["inertia"], (3, 3), f"{p}.inertia"),
+                position=ps.array(rb.get("position", [0.0, 0.0, 0.0]), (3,), f"{p}.position"),
+            )
+        )
+    positions = {b.name: b.position for b in bodies}
+    elements: list[Element] = []
+    raw_elements = data.get("elements", [])
+    if not isinstance(raw_elements, list):
+        ps.fail("elements", "must be a list")
+        raw_elements = []
+    for i, re_ in enumerate(raw_elements):
+        p = f"elements[{i}]"
+        required = ["name", "body_a", "point_a", "stiffness", "damping"]
+        if isinstance(re_, Mapping) and re_.get("body_b") is not None:
+            required.append("point_b")
+        if not ps.mapping(re_, p, _ELEMENT_KEYS, required):
+            continue
+        body_a = ps.string(re_["body_a"], f"{p}.body_a")
+        body_b = re_.get("body_b")
+        if body_b is not None:
+            body_b = ps.string(body_b, f"{p}.body_b")
+        point_a = ps.array(re_["point_a"], (3,), f"{p}.point_a")
+        if "point_b" in re_:
+            point_b = ps.array(re_["point_b"], (3,), f"{p}.point_b")
+        else:  # ground point defaults to where point_a sits at rest
+            point_b = positions.get(body_a, np.zeros(3)) + point_a
+        elements.append(
+            Element(
+                name=ps.string(re_["name"], f"{p}.name"),
+                body_a=body_a,
+                point_a=point_a,
+                body_b=body_b,
+                point_b=point_b,
+                stiffness=ps.array(re_["stiffness"], (3,), f"{p}.stiffness"),
+                damping=ps.array(re_["damping"], (3,), f"{p}.damping"),
+            )
+        )
+    if ps.issues:
+        raise ModelError(ps.issues)
+    return Machine(
+        name=name, bodies=tuple(bodies), elements=tuple(elements), description=description
+    )
