@@ -1,8 +1,11 @@
-# Quick start: `make test` sets up .venv and runs ruff, mypy and the whole test suite.
+# Quick start: `make run` serves the app, `make test` runs ruff, mypy and the whole suite;
+# both set up .venv first.
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
+HOST ?= 127.0.0.1
+PORT ?= 8000
 
 .PHONY: install test lint bench clean run
 
@@ -26,9 +29,11 @@ test: lint
 
 bench: $(STAMP)
 	$(BIN)/python bench/bench_core.py
+	$(BIN)/python bench/bench_service.py
 
 clean:
 	rm -rf $(VENV) .pytest_cache .mypy_cache .ruff_cache .hypothesis
 
+# serves on http://127.0.0.1:8000; the app migrates the database and seeds FD-3 at start
 run: $(STAMP)
-	$(BIN)/python -m app.dynamics modal --preset fd3
+	$(BIN)/uvicorn app.main:app --host $(HOST) --port $(PORT)

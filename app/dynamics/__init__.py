@@ -11,6 +11,7 @@ CLI: ``python -m app.dynamics modal --preset fd3`` (see ``--help``).
 """
 
 from .assembly import DENSE_MAX_DOF, SystemMatrices, assemble
+from .condition import apply_condition
 from .modal import ModalResult, modal_analysis
 from .model import DOF_NAMES, Body, Element, Issue, Machine, ModelError
 from .presets import load_preset, preset_dict, preset_names
@@ -27,6 +28,7 @@ __all__ = [
     "ModelError",
     "ResponseResult",
     "SystemMatrices",
+    "apply_condition",
     "assemble",
     "free_response",
     "load_preset",

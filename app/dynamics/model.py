@@ -46,6 +46,17 @@ class ModelError(ValueError):
     def single(cls, path: str, rule: str) -> ModelError:
         return cls([Issue(path, rule)])
 
+    def prefixed(self, prefix: str) -> ModelError:
+        """The same issues with ``prefix`` (e.g. ``"machine."``) before each path."""
+        if not prefix:
+            return self
+        return ModelError(
+            [
+                Issue(f"{prefix}{i.path}" if i.path else prefix.rstrip("."), i.rule)
+                for i in self.issues
+            ]
+        )
+
 
 @dataclass(frozen=True, eq=False)
 class Body:

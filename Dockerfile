@@ -1,0 +1,27 @@
+# Machine vibration service: uvicorn on port 8000, SQLite database on the /data volume.
+FROM python:3.11-slim
+
+ENV PYTHONDONTWRITEBYTECODE=1 \
+    PYTHONUNBUFFERED=1 \
+    PIP_NO_CACHE_DIR=1 \
+    PIP_DISABLE_PIP_VERSION_CHECK=1 \
+    DATABASE_URL=sqlite:////data/machines.db
+
+RUN useradd --create-home --uid 10001 app && mkdir /data && chown app:app /data
+WORKDIR /srv
+
+# dependencies first (from pyproject), so code edits do not reinstall them
+COPY pyproject.toml README.md ./
+COPY app/__init__.py app/__init__.py
+RUN pip install .  && pip uninstall -y machine-vibration
+COPY alembic.ini ./
+COPY migrations ./migrations
+COPY static ./static
+COPY app ./app
+
+USER app
+VOLUME ["/data"]
+EXPOSE 8000
+HEALTHCHECK --interval=30s --timeout=5s --start-period=20s --retries=3 \
+    CMD python -c "import urllib.request, sys; sys.exit(0 if urllib.request.urlopen('http://127.0.0.1:8000/api/health', timeout=4).status == 200 else 1)"
+CMD ["uvicorn", "app.main:app", "--host", "0.0.0.0", "--port", "8000"]

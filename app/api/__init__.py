@@ -1,0 +1,1 @@
+"""HTTP routes: one router per resource; each validates, calls a service, shapes the answer."""

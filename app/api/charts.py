@@ -1,0 +1,52 @@
+"""/api/machines/{id}/charts/{kind}: Plotly figures as JSON ({"data", "layout"})."""
+
+from __future__ import annotations
+
+from typing import Annotated, Literal
+
+from fastapi import APIRouter, Query, Response
+
+from app.services.charts import ChartKind, chart_json
+
+from .common import MachineId, errors
+from .deps import SessionDep, SettingsDep, json_text
+
+router = APIRouter(prefix="/api/machines", tags=["charts"])
+
+
+@router.get(
+    "/{machine_id}/charts/{kind}",
+    responses=errors(404, 422),
+    summary="A chart: frequencies, mode (index), response (initial…), snapshots",
+)
+def chart(
+    machine_id: MachineId,
+    kind: ChartKind,
+    session: SessionDep,
+    settings: SettingsDep,
+    method: Literal["exact", "paper"] = "exact",
+    revision: Annotated[int | None, Query(ge=1, le=2**62)] = None,
+    index: Annotated[int, Query(ge=1, le=10**6, description="mode, 1-based")] = 1,
+    scale: Annotated[
+        float | None, Query(gt=0, allow_inf_nan=False, description="mode displacement scale")
+    ] = None,
+    initial: Annotated[list[str], Query(description="q(0) as LABEL=VALUE, repeatable")] = [],  # noqa: B006
+    initial_velocity: Annotated[list[str], Query(description="q̇(0) as LABEL=VALUE")] = [],  # noqa: B006
+    t_end: Annotated[float, Query(gt=0, allow_inf_nan=False, description="s")] = 2.0,
+    samples: Annotated[int, Query(ge=2, le=10**7)] = 1001,
+    dofs: Annotated[list[str], Query(description="DOF labels to plot, repeatable")] = [],  # noqa: B006
+    quantity: Literal["q", "v"] = "q",
+) -> Response:
+    params = {
+        "method": method,
+        "revision": revision,
+        "index": index,
+        "scale": scale,
+        "initial": initial,
+        "initial_velocity": initial_velocity,
+        "t_end": t_end,
+        "samples": samples,
+        "dofs": dofs,
+        "quantity": quantity,
+    }
+    return json_text(chart_json(session, settings, machine_id, kind, params))

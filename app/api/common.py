@@ -1,0 +1,27 @@
+"""Shared route pieces: path parameters, error documentation."""
+
+from __future__ import annotations
+
+from typing import Annotated, Any
+
+from fastapi import Path
+
+from app.schemas import ErrorBody
+
+# ids fit a signed 64-bit integer in every database
+MachineId = Annotated[int, Path(ge=1, le=2**62, description="machine id")]
+SnapshotId = Annotated[int, Path(ge=1, le=2**62, description="snapshot id")]
+RevisionNumber = Annotated[int, Path(ge=1, le=2**62, description="revision number")]
+
+
+def errors(*codes: int) -> dict[int | str, dict[str, Any]]:
+    """OpenAPI entries for the error answers of a route."""
+    text = {
+        404: "unknown id",
+        409: "name taken",
+        412: "stale If-Match",
+        413: "body too large",
+        422: "invalid input (field path and rule)",
+        428: "If-Match missing",
+    }
+    return {c: {"model": ErrorBody, "description": text.get(c, "error")} for c in codes}

@@ -1,0 +1,96 @@
+"""Every error as ``{"error", "message", "detail": [{"path", "rule"}]}``; never a traceback."""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Sequence
+from typing import Any
+
+from fastapi import FastAPI, Request
+from fastapi.exceptions import RequestValidationError
+from fastapi.responses import JSONResponse
+from starlette.exceptions import HTTPException as StarletteHTTPException
+
+from app.dynamics import ModelError
+from app.services.errors import ServiceError
+
+log = logging.getLogger("app")
+
+_STATUS_CODES = {
+    400: "bad_request",
+    404: "not_found",
+    405: "method_not_allowed",
+    413: "too_large",
+    415: "unsupported_media_type",
+    422: "validation_error",
+}
+_SOURCES = {"body", "query", "path", "header", "cookie"}
+
+
+def error_response(
+    status: int, code: str, items: Sequence[tuple[str, str]], headers: dict[str, str] | None = None
+) -> JSONResponse:
+    message = "; ".join(f"{p}: {r}" if p else r for p, r in items)
+    return JSONResponse(
+        status_code=status,
+        content={
+            "error": code,
+            "message": message,
+            "detail": [{"path": p, "rule": r} for p, r in items],
+        },
+        headers=headers,
+    )
+
+
+def loc_path(loc: Sequence[Any]) -> str:
+    """('body', 'bodies', 1, 'inertia') → 'bodies[1].inertia'."""
+    parts = list(loc)
+    if parts and parts[0] in _SOURCES:
+        parts = parts[1:]
+    out = ""
+    for part in parts:
+        if isinstance(part, int):
+            out += f"[{part}]"
+        else:
+            out += f".{part}" if out else str(part)
+    return out
+
+
+def _rule(err: dict[str, Any]) -> str:
+    if err.get("type") == "json_invalid":
+        where = err["loc"][-1] if len(err["loc"]) > 1 else "?"
+        return f"invalid JSON at character {where}: {err.get('ctx', {}).get('error', '')}"
+    msg = str(err.get("msg", "invalid"))
+    at_root = len(err.get("loc", ())) <= 1
+    if at_root and err.get("type") == "missing":
+        return "request body required (a JSON object)"
+    if at_root and err.get("type") in ("model_attributes_type", "dict_type", "model_type"):
+        return f"request body must be a JSON object ({msg})"
+    return msg
+
+
+def install(app: FastAPI) -> None:
+    @app.exception_handler(RequestValidationError)
+    async def _validation(_: Request, exc: RequestValidationError) -> JSONResponse:
+        items = [(loc_path(e.get("loc", ())), _rule(e)) for e in exc.errors()]
+        return error_response(422, "validation_error", items)
+
+    @app.exception_handler(ModelError)
+    async def _model(_: Request, exc: ModelError) -> JSONResponse:
+        return error_response(422, "validation_error", [(i.path, i.rule) for i in exc.issues])
+
+    @app.exception_handler(ServiceError)
+    async def _service(_: Request, exc: ServiceError) -> JSONResponse:
+        return error_response(exc.status, exc.code, [(exc.path, exc.message)])
+
+    @app.exception_handler(StarletteHTTPException)
+    async def _http(_: Request, exc: StarletteHTTPException) -> JSONResponse:
+        code = _STATUS_CODES.get(exc.status_code, "http_error")
+        return error_response(
+            exc.status_code, code, [("", str(exc.detail))], headers=getattr(exc, "headers", None)
+        )
+
+    @app.exception_handler(Exception)
+    async def _unexpected(_: Request, exc: Exception) -> JSONResponse:
+        log.exception("unhandled error", exc_info=exc)
+        return error_response(500, "internal_error", [("", "internal error (logged)")])

@@ -1,0 +1,20 @@
+"""/api/health: liveness and database reachability."""
+
+from __future__ import annotations
+
+from fastapi import APIRouter
+from fastapi.responses import JSONResponse
+from sqlalchemy import text
+
+from .deps import SessionDep
+
+router = APIRouter(prefix="/api", tags=["health"])
+
+
+@router.get("/health", summary="Service and database status")
+def health(session: SessionDep) -> JSONResponse:
+    try:
+        session.execute(text("SELECT 1"))
+    except Exception as err:  # the database is unreachable: report, do not crash
+        return JSONResponse({"status": "error", "database": str(err)[:200]}, status_code=503)
+    return JSONResponse({"status": "ok", "database": "ok"})

@@ -1,0 +1,226 @@
+"""/api/machines: CRUD with revisions and ETags, analyses and snapshots of stored machines."""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+from fastapi import APIRouter, Body, Header, Response
+from fastapi.concurrency import run_in_threadpool
+
+from app.db.models import MachineRow, RevisionRow, SnapshotRow
+from app.schemas import (
+    MachineDefinition,
+    MachineOut,
+    MachineSummary,
+    ModalRequest,
+    ModalResultOut,
+    ResponseRequest,
+    ResponseResultOut,
+    RevisionOut,
+    RevisionSummary,
+    SnapshotCreate,
+    SnapshotOut,
+    SnapshotSummary,
+)
+from app.services import analysis, machines, snapshots
+
+from .common import MachineId, RevisionNumber, errors
+from .deps import SessionDep, SettingsDep, json_text
+
+router = APIRouter(prefix="/api/machines", tags=["machines"])
+
+
+def summary(m: MachineRow) -> MachineSummary:
+    return MachineSummary(
+        id=m.id, name=m.name, revision=m.revision, created_at=m.created_at, updated_at=m.updated_at
+    )
+
+
+def detail(m: MachineRow, rev: RevisionRow) -> MachineOut:
+    return MachineOut(**summary(m).model_dump(), definition=rev.definition)
+
+
+def revision_summary(r: RevisionRow) -> RevisionSummary:
+    return RevisionSummary(
+        revision=r.number,
+        name=r.definition["name"],
+        content_hash=r.content_hash,
+        created_at=r.created_at,
+    )
+
+
+def snapshot_summary(s: SnapshotRow) -> SnapshotSummary:
+    return SnapshotSummary(
+        id=s.id,
+        machine_id=s.machine_id,
+        revision=s.revision.number,
+        label=s.label,
+        taken_at=s.taken_at,
+        notes=s.notes,
+        created_at=s.created_at,
+    )
+
+
+def snapshot_detail(s: SnapshotRow) -> SnapshotOut:
+    return SnapshotOut(
+        **snapshot_summary(s).model_dump(),
+        condition=s.condition,
+        measured=s.measured,
+        results=s.results,
+    )
+
+
+def _headers(response: Response, m: MachineRow) -> None:
+    response.headers["ETag"] = machines.etag(m)
+
+
+@router.get("", response_model=list[MachineSummary], summary="List machines")
+def list_machines(session: SessionDep) -> list[MachineSummary]:
+    return [summary(m) for m in machines.list_machines(session)]
+
+
+@router.post(
+    "",
+    status_code=201,
+    response_model=MachineOut,
+    responses=errors(409, 413, 422),
+    summary="Store a new machine (revision 1)",
+)
+def create_machine(
+    definition: MachineDefinition, response: Response, session: SessionDep, settings: SettingsDep
+) -> MachineOut:
+    m, rev = machines.create_machine(session, definition.core_dict(), settings)
+    _headers(response, m)
+    response.headers["Location"] = f"/api/machines/{m.id}"
+    return detail(m, rev)
+
+
+@router.get(
+    "/{machine_id}",
+    response_model=MachineOut,
+    responses=errors(404),
+    summary="A machine and its current definition; ETag for If-Match",
+)
+def get_machine(machine_id: MachineId, response: Response, session: SessionDep) -> MachineOut:
+    m, rev = machines.machine_with_definition(session, machine_id)
+    _headers(response, m)
+    return detail(m, rev)
+
+
+@router.put(
+    "/{machine_id}",
+    response_model=MachineOut,
+    responses=errors(404, 409, 412, 413, 422, 428),
+    summary="Edit a machine: revision n + 1; needs If-Match",
+)
+def update_machine(
+    machine_id: MachineId,
+    definition: MachineDefinition,
+    response: Response,
+    session: SessionDep,
+    settings: SettingsDep,
+    if_match: Annotated[str | None, Header(description="the ETag of GET")] = None,
+) -> MachineOut:
+    m, rev = machines.update_machine(
+        session, machine_id, definition.core_dict(), if_match, settings
+    )
+    _headers(response, m)
+    return detail(m, rev)
+
+
+@router.delete(
+    "/{machine_id}",
+    status_code=204,
+    responses=errors(404),
+    summary="Delete a machine with its revisions and snapshots",
+)
+def delete_machine(machine_id: MachineId, session: SessionDep) -> Response:
+    machines.delete_machine(session, machine_id)
+    return Response(status_code=204)
+
+
+@router.get(
+    "/{machine_id}/revisions",
+    response_model=list[RevisionSummary],
+    responses=errors(404),
+    summary="The revision history",
+)
+def list_revisions(machine_id: MachineId, session: SessionDep) -> list[RevisionSummary]:
+    return [revision_summary(r) for r in machines.list_revisions(session, machine_id)]
+
+
+@router.get(
+    "/{machine_id}/revisions/{number}",
+    response_model=RevisionOut,
+    responses=errors(404),
+    summary="One revision's definition",
+)
+def get_revision(machine_id: MachineId, number: RevisionNumber, session: SessionDep) -> RevisionOut:
+    r = machines.read_revision(session, machine_id, number)
+    return RevisionOut(**revision_summary(r).model_dump(), definition=r.definition)
+
+
+@router.post(
+    "/{machine_id}/modal",
+    response_model=ModalResultOut,
+    responses=errors(404, 422),
+    summary="Modal analysis: undamped and damped modes (cached)",
+)
+async def modal(
+    machine_id: MachineId,
+    session: SessionDep,
+    settings: SettingsDep,
+    request: Annotated[ModalRequest | None, Body()] = None,
+) -> Response:
+    req = request or ModalRequest()
+    # a cache hit is two indexed reads, answered on the event loop; a miss computes in a thread
+    look = analysis.lookup_modal(session, machine_id, req)
+    if look.hit is not None:
+        return json_text(look.hit)
+    return json_text(await run_in_threadpool(analysis.compute_modal, session, settings, look, req))
+
+
+@router.post(
+    "/{machine_id}/response",
+    response_model=ResponseResultOut,
+    responses=errors(404, 422),
+    summary="Free damped response q(t), v(t) (cached)",
+)
+async def response(
+    machine_id: MachineId, request: ResponseRequest, session: SessionDep, settings: SettingsDep
+) -> Response:
+    look = analysis.lookup_response(session, machine_id, request)
+    if look.hit is not None:
+        return json_text(look.hit)
+    return json_text(
+        await run_in_threadpool(analysis.compute_response, session, settings, look, request)
+    )
+
+
+@router.post(
+    "/{machine_id}/snapshots",
+    status_code=201,
+    response_model=SnapshotOut,
+    responses=errors(404, 422),
+    summary="Store a condition snapshot with its computed modal results",
+)
+def create_snapshot(
+    machine_id: MachineId,
+    snapshot: SnapshotCreate,
+    response: Response,
+    session: SessionDep,
+    settings: SettingsDep,
+) -> SnapshotOut:
+    row = snapshots.create_snapshot(session, settings, machine_id, snapshot)
+    response.headers["Location"] = f"/api/snapshots/{row.id}"
+    return snapshot_detail(row)
+
+
+@router.get(
+    "/{machine_id}/snapshots",
+    response_model=list[SnapshotSummary],
+    responses=errors(404),
+    summary="A machine's snapshots, by taken_at",
+)
+def list_snapshots(machine_id: MachineId, session: SessionDep) -> list[SnapshotSummary]:
+    return [snapshot_summary(s) for s in snapshots.list_snapshots(session, machine_id)]

@@ -1,0 +1,33 @@
+"""/api/presets: the bundled machine definitions."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from fastapi import APIRouter
+
+from app.dynamics import ModelError, preset_dict, preset_names
+from app.services.errors import NotFound
+
+from .common import errors
+
+router = APIRouter(prefix="/api/presets", tags=["presets"])
+
+
+@router.get("", summary="Bundled presets")
+def list_presets() -> list[dict[str, str]]:
+    out = []
+    for name in preset_names():
+        d = preset_dict(name)
+        out.append({"name": name, "machine": d["name"], "description": d.get("description", "")})
+    return out
+
+
+@router.get("/{name}", responses=errors(404), summary="A preset's machine definition")
+def get_preset(name: str) -> dict[str, Any]:
+    try:
+        return preset_dict(name)
+    except ModelError:
+        raise NotFound(
+            f"unknown preset {name!r} (known: {', '.join(preset_names())})", "name"
+        ) from None

@@ -1,0 +1,30 @@
+"""/api/snapshots/{id}: read or delete one condition snapshot."""
+
+from __future__ import annotations
+
+from fastapi import APIRouter, Response
+
+from app.schemas import SnapshotOut
+from app.services import snapshots
+
+from .common import SnapshotId, errors
+from .deps import SessionDep
+from .machines import snapshot_detail
+
+router = APIRouter(prefix="/api/snapshots", tags=["snapshots"])
+
+
+@router.get(
+    "/{snapshot_id}",
+    response_model=SnapshotOut,
+    responses=errors(404),
+    summary="A snapshot with its results (the modal JSON)",
+)
+def get_snapshot(snapshot_id: SnapshotId, session: SessionDep) -> SnapshotOut:
+    return snapshot_detail(snapshots.get_snapshot(session, snapshot_id))
+
+
+@router.delete("/{snapshot_id}", status_code=204, responses=errors(404))
+def delete_snapshot(snapshot_id: SnapshotId, session: SessionDep) -> Response:
+    snapshots.delete_snapshot(session, snapshot_id)
+    return Response(status_code=204)

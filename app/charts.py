@@ -1,0 +1,210 @@
+"""Plotly figures (built with the plotly package) from the core's results. SI units on axes."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+import plotly.graph_objects as go
+from plotly.subplots import make_subplots
+
+from app.dynamics import DOF_NAMES, Machine
+from app.dynamics.assembly import point_operators
+
+TRANSLATIONS = DOF_NAMES[:3]
+
+
+def frequencies_figure(modal: dict[str, Any], title: str) -> go.Figure:
+    """Natural frequencies of the damped modes (bars) with their damping ratios (markers)."""
+    damped = modal["damped_modes"]
+    idx = [m["index"] for m in damped]
+    hover = [
+        f"f_n {m['natural_frequency_hz']:.3f} Hz<br>f_d {m['damped_frequency_hz']:.3f} Hz<br>"
+        f"ζ {m['damping_ratio'] * 100:.2f} %<br>"
+        + (
+            f"t(1 %) {m['settling_time_s']:.3f} s"
+            if m["settling_time_s"] is not None
+            else "undamped"
+        )
+        + f"<br>{m['dominant_dof']} ({m['kind']})"
+        for m in damped
+    ]
+    fig = make_subplots(specs=[[{"secondary_y": True}]])
+    fig.add_trace(
+        go.Bar(
+            x=idx,
+            y=[m["natural_frequency_hz"] for m in damped],
+            name="natural frequency, Hz",
+            hovertext=hover,
+            hoverinfo="text",
+            marker_color=["#4c78a8" if m["kind"] == "oscillatory" else "#e45756" for m in damped],
+        ),
+        secondary_y=False,
+    )
+    fig.add_trace(
+        go.Scatter(
+            x=idx,
+            y=[m["damping_ratio"] * 100 for m in damped],
+            name="damping ratio, %",
+            mode="markers+lines",
+            marker={"size": 9, "color": "#f58518"},
+            line={"dash": "dot"},
+        ),
+        secondary_y=True,
+    )
+    rigid = modal["rigid_body_modes"]
+    fig.update_layout(
+        title=f"{title}: natural frequencies ({modal['method']} damped modes; "
+        f"{rigid} rigid-body mode{'s' if rigid != 1 else ''} not shown)",
+        legend={"orientation": "h", "y": -0.2},
+        bargap=0.25,
+    )
+    fig.update_xaxes(title_text="damped mode index", dtick=1)
+    fig.update_yaxes(title_text="natural frequency, Hz", secondary_y=False)
+    fig.update_yaxes(title_text="damping ratio, %", secondary_y=True, rangemode="tozero")
+    return fig
+
+
+def _points(machine: Machine) -> tuple[np.ndarray[Any, Any], ...]:
+    """Reference positions of element points a and b, and their body indices (−1 ground)."""
+    idx = machine.body_index
+    pos = np.array([b.position for b in machine.bodies])
+    ia = np.array([idx[e.body_a] for e in machine.elements], dtype=int)
+    ib = np.array([-1 if e.body_b is None else idx[e.body_b] for e in machine.elements])
+    ra = np.array([e.point_a for e in machine.elements]).reshape(-1, 3)
+    rb = np.array([e.point_b for e in machine.elements]).reshape(-1, 3)
+    pa = pos[ia] + ra if len(ia) else ra
+    pb = np.where((ib >= 0)[:, None], pos[np.maximum(ib, 0)] + rb, rb) if len(ib) else rb
+    return pos, ia, ib, ra, rb, pa, pb
+
+
+def mode_figure(
+    machine: Machine, modal: dict[str, Any], index: int, scale: float | None = None
+) -> go.Figure:
+    """The machine in 3D, bodies at their centres and elements as lines between their points,
+    at rest (grey) and displaced by mode ``index`` (1-based) times ``scale`` (auto: the
+    largest displacement is 10 % of the machine's size)."""
+    mode = modal["modes"][index - 1]
+    q = np.asarray(mode["shape"]).reshape(-1, 6)
+    pos, ia, ib, ra, rb, pa, pb = _points(machine)
+    da = np.einsum("eij,ej->ei", point_operators(ra), q[ia]) if len(ia) else ra * 0
+    db = np.einsum("eij,ej->ei", point_operators(rb), q[np.maximum(ib, 0)]) if len(ib) else rb * 0
+    db[ib < 0] = 0.0
+    all_points = np.vstack([pos, pa, pb])
+    size = float(np.max(np.ptp(all_points, axis=0))) or 1.0
+    peak = float(np.max(np.abs(np.vstack([q[:, :3], da, db])), initial=0.0))
+    if scale is None:
+        scale = 0.1 * size / peak if peak > 0 else 1.0
+    fig = go.Figure()
+
+    def lines(a: np.ndarray[Any, Any], b: np.ndarray[Any, Any]) -> tuple[list[Any], ...]:
+        xs: list[Any] = []
+        ys: list[Any] = []
+        zs: list[Any] = []
+        for p, r in zip(a.tolist(), b.tolist(), strict=True):
+            xs += [p[0], r[0], None]
+            ys += [p[1], r[1], None]
+            zs += [p[2], r[2], None]
+        return xs, ys, zs
+
+    names = [b.name for b in machine.bodies]
+
+    def add(
+        points: tuple[Any, ...], mode: str, name: str, style: dict[str, Any], **kw: Any
+    ) -> None:
+        x, y, z = points
+        key = "line" if mode == "lines" else "marker"
+        fig.add_trace(go.Scatter3d(x=x, y=y, z=z, mode=mode, name=name, **{key: style}, **kw))
+
+    def columns(p: np.ndarray[Any, Any]) -> tuple[list[float], ...]:
+        return p[:, 0].tolist(), p[:, 1].tolist(), p[:, 2].tolist()
+
+    grey = "#bbbbbb"
+    add(lines(pa, pb), "lines", "elements at rest", {"color": grey, "width": 3}, hoverinfo="skip")
+    add(columns(pos), "markers", "bodies at rest", {"size": 5, "color": grey}, text=names)
+    add(
+        lines(pa + scale * da, pb + scale * db),
+        "lines",
+        "elements, displaced",
+        {"color": "#4c78a8", "width": 6},
+        text=[e.name for e in machine.elements for _ in range(3)],
+    )
+    add(
+        columns(pos + scale * q[:, :3]),
+        "markers+text",
+        "bodies, displaced",
+        {"size": 8, "color": "#e45756"},
+        text=names,
+    )
+    freq = mode["frequency_hz"]
+    kind = "rigid-body mode" if mode["rigid_body"] else f"{freq:.3f} Hz"
+    fig.update_layout(
+        title=f"{machine.name}: mode {index} ({kind}), dominant {mode['dominant_dof']}, "
+        f"displacement × {scale:.3g}",
+        scene={
+            "xaxis": {"title": {"text": "x, m"}},
+            "yaxis": {"title": {"text": "y, m"}},
+            "zaxis": {"title": {"text": "z, m"}},
+            "aspectmode": "data",
+        },
+        legend={"orientation": "h"},
+    )
+    return fig
+
+
+def default_dofs(response: dict[str, Any], count: int = 6) -> list[str]:
+    """The DOF with the largest peak amplitudes, translations and rotations alike."""
+    peaks = {k: max((abs(v) for v in vals), default=0.0) for k, vals in response["q"].items()}
+    moving = [k for k in response["dof_labels"] if peaks[k] > 0]
+    trans = sorted(
+        (k for k in moving if k.rsplit(".", 1)[1] in TRANSLATIONS), key=peaks.__getitem__
+    )
+    rots = sorted(
+        (k for k in moving if k.rsplit(".", 1)[1] not in TRANSLATIONS), key=peaks.__getitem__
+    )
+    half = count // 2
+    picked = trans[::-1][:half] + rots[::-1][: count - min(half, len(trans))]
+    return [k for k in response["dof_labels"] if k in picked]
+
+
+def response_figure(
+    response: dict[str, Any], dofs: Sequence[str] | None, title: str, quantity: str = "q"
+) -> go.Figure:
+    """Time histories: translations (m or m/s) on top, rotations (rad or rad/s) below."""
+    chosen = list(dofs) if dofs else default_dofs(response)
+    fig = make_subplots(rows=2, cols=1, shared_xaxes=True, vertical_spacing=0.08)
+    t = response["t"]
+    for label in chosen:
+        row = 1 if label.rsplit(".", 1)[1] in TRANSLATIONS else 2
+        fig.add_trace(
+            go.Scatter(x=t, y=response[quantity][label], name=label, mode="lines"), row=row, col=1
+        )
+    vel = quantity == "v"
+    fig.update_yaxes(title_text="velocity, m/s" if vel else "displacement, m", row=1, col=1)
+    fig.update_yaxes(title_text="angular velocity, rad/s" if vel else "rotation, rad", row=2, col=1)
+    fig.update_xaxes(title_text="time, s", row=2, col=1)
+    fig.update_layout(title=f"{title}: free damped response", legend={"orientation": "h"})
+    return fig
+
+
+def snapshots_figure(snapshots: Sequence[Any], title: str) -> go.Figure:
+    """Natural frequency of each damped mode across condition snapshots (by taken_at)."""
+    fig = go.Figure()
+    if snapshots:
+        count = max(len(s.results["damped_modes"]) for s in snapshots)
+        for j in range(count):
+            xs, ys, texts = [], [], []
+            for s in snapshots:
+                modes = s.results["damped_modes"]
+                if j < len(modes):
+                    xs.append(s.taken_at.isoformat())
+                    ys.append(modes[j]["natural_frequency_hz"])
+                    texts.append(f"{s.label}: ζ {modes[j]['damping_ratio'] * 100:.2f} %")
+            fig.add_trace(
+                go.Scatter(x=xs, y=ys, text=texts, mode="lines+markers", name=f"mode {j + 1}")
+            )
+    fig.update_layout(title=f"{title}: natural frequencies across condition snapshots")
+    fig.update_xaxes(title_text="taken at (UTC)")
+    fig.update_yaxes(title_text="natural frequency, Hz", type="log")
+    return fig

@@ -1,0 +1,39 @@
+"""Service settings from the environment (pydantic-settings); names are case-insensitive."""
+
+from __future__ import annotations
+
+from functools import lru_cache
+
+from pydantic import Field
+from pydantic_settings import BaseSettings, SettingsConfigDict
+
+
+class Settings(BaseSettings):
+    """Every limit is named in the error message that enforces it (by its variable name)."""
+
+    model_config = SettingsConfigDict(env_file=None, extra="ignore")
+
+    database_url: str = Field(
+        "sqlite:///./var/machines.db",
+        description="SQLAlchemy URL; SQLite by default (the folder is created)",
+    )
+    max_bodies: int = Field(500, ge=1, description="bodies per machine")
+    max_elements: int = Field(5000, ge=1, description="elements per machine")
+    max_response_values: int = Field(
+        2_000_000, ge=1, description="samples × DOF of one response (each of q and v)"
+    )
+    max_t_end: float = Field(600.0, gt=0, description="longest response time span, s")
+    max_dense_dof: int = Field(
+        1200,
+        ge=6,
+        description="DOF above which only the lowest third of modes may be asked "
+        "for (sparse solver), and no response is computed",
+    )
+    max_request_bytes: int = Field(2_000_000, ge=1024, description="request body size, bytes")
+    cache_max_entries: int = Field(2000, ge=0, description="analysis cache rows kept (0: off)")
+    seed_presets: bool = Field(True, description="seed FD-3 into an empty database at start")
+
+
+@lru_cache
+def get_settings() -> Settings:
+    return Settings()

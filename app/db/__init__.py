@@ -1,0 +1,1 @@
+"""Persistence: SQLAlchemy 2 typed ORM models, engine and sessions, Alembic migration."""

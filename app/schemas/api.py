@@ -1,0 +1,224 @@
+"""Requests and responses of the REST API (the machine definition is in `machine.py`)."""
+
+from __future__ import annotations
+
+from datetime import datetime
+from typing import Annotated, Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, Strict
+
+from .machine import FD3_EXAMPLE, FiniteFloat, MachineDefinition, Name, StrictInt, Vector3
+
+Method = Literal["exact", "paper"]
+
+
+class _Request(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+
+# ---------------------------------------------------------------------------- requests
+
+_MODAL_EXAMPLE: dict[str, Any] = {"method": "exact", "modes": 8}
+_RESPONSE_EXAMPLE: dict[str, Any] = {
+    "initial": {"frame.x": 0.001},
+    "initial_velocity": {"spindle.rz": 10.0},
+    "t_end": 2.0,
+    "samples": 2001,
+}
+
+
+class ModalRequest(_Request):
+    """Modal analysis of a stored machine."""
+
+    model_config = ConfigDict(json_schema_extra={"examples": [_MODAL_EXAMPLE]})
+
+    method: Method = Field("exact", description="'exact' damped modes or the paper's method")
+    revision: StrictInt | None = Field(
+        None, ge=1, le=2**62, description="revision number; default current"
+    )
+    modes: StrictInt | None = Field(None, ge=1, le=10**6, description="only the lowest K modes")
+
+
+class _ResponseFields(_Request):
+    initial: dict[str, FiniteFloat] = Field(
+        default_factory=dict, description="q(0) by DOF label, m or rad; omitted DOF are 0"
+    )
+    initial_velocity: dict[str, FiniteFloat] = Field(
+        default_factory=dict, description="q̇(0) by DOF label, m/s or rad/s"
+    )
+    t_end: FiniteFloat = Field(gt=0, description="end time, s")
+    samples: StrictInt = Field(
+        ge=2, le=10**9, description="number of uniform samples over [0, t_end]"
+    )
+
+
+class ResponseRequest(_ResponseFields):
+    """Free damped response of a stored machine."""
+
+    model_config = ConfigDict(json_schema_extra={"examples": [_RESPONSE_EXAMPLE]})
+
+    revision: StrictInt | None = Field(
+        None, ge=1, le=2**62, description="revision number; default current"
+    )
+
+
+class InlineModalRequest(_Request):
+    """Modal analysis of a machine given inline; nothing is stored."""
+
+    model_config = ConfigDict(
+        json_schema_extra={"examples": [{"machine": FD3_EXAMPLE, **_MODAL_EXAMPLE}]}
+    )
+
+    machine: MachineDefinition
+    method: Method = "exact"
+    modes: StrictInt | None = Field(None, ge=1, le=10**6, description="only the lowest K modes")
+
+
+class InlineResponseRequest(_ResponseFields):
+    """Free damped response of a machine given inline; nothing is stored."""
+
+    model_config = ConfigDict(
+        json_schema_extra={"examples": [{"machine": FD3_EXAMPLE, **_RESPONSE_EXAMPLE}]}
+    )
+
+    machine: MachineDefinition
+
+
+class ElementFactors(_Request):
+    """Factors relative to the revision's element; a number or [fx, fy, fz]; default 1."""
+
+    stiffness: FiniteFloat | Vector3 = Field(1.0, description="stiffness factor (≥ 0)")
+    damping: FiniteFloat | Vector3 = Field(1.0, description="damping factor (≥ 0)")
+
+
+class SnapshotCreate(_Request):
+    """A condition snapshot: its modal results are computed and stored with it."""
+
+    model_config = ConfigDict(
+        json_schema_extra={
+            "examples": [
+                {
+                    "label": "isolator 1 worn",
+                    "taken_at": "2026-12-01T08:00:00Z",
+                    "condition": {"isolator-1": {"stiffness": 0.7}},
+                    "notes": "rubber cracked on the operator side",
+                }
+            ]
+        }
+    )
+
+    label: Name = Field(description="short name of the snapshot")
+    taken_at: datetime | None = Field(None, description="when the condition held; default now")
+    revision: StrictInt | None = Field(
+        None, ge=1, le=2**62, description="revision it applies to; default current"
+    )
+    condition: dict[str, ElementFactors] = Field(
+        default_factory=dict,
+        description="per-element factors, e.g. {'isolator-1': {'stiffness': 0.7}}",
+    )
+    notes: Annotated[str, Strict()] = Field("", max_length=20_000)
+    measured: Any = Field(None, description="optional measured data, free JSON")
+
+    def condition_dict(self) -> dict[str, dict[str, Any]]:
+        return {k: v.model_dump(exclude_unset=True) for k, v in self.condition.items()}
+
+
+# --------------------------------------------------------------------------- responses
+
+
+class ErrorItem(BaseModel):
+    path: str = Field(description="field path, e.g. 'bodies[1].inertia' ('' for the request)")
+    rule: str = Field(description="the rule broken, in plain words")
+
+
+class ErrorBody(BaseModel):
+    """Every error: a code, one readable line, and the items behind it."""
+
+    error: str = Field(description="validation_error, not_found, conflict, …")
+    message: str = Field(description="'path: rule; …' in one line")
+    detail: list[ErrorItem] = Field(default_factory=list)
+
+
+class MachineSummary(BaseModel):
+    id: int
+    name: str
+    revision: int = Field(description="current revision number")
+    created_at: datetime
+    updated_at: datetime
+
+
+class MachineOut(MachineSummary):
+    definition: dict[str, Any] = Field(description="the current definition (MachineDefinition)")
+
+
+class RevisionSummary(BaseModel):
+    revision: int
+    name: str
+    content_hash: str = Field(description="SHA-256 of the canonical definition")
+    created_at: datetime
+
+
+class RevisionOut(RevisionSummary):
+    definition: dict[str, Any]
+
+
+class SnapshotSummary(BaseModel):
+    id: int
+    machine_id: int
+    revision: int
+    label: str
+    taken_at: datetime
+    notes: str
+    created_at: datetime
+
+
+class SnapshotOut(SnapshotSummary):
+    condition: dict[str, Any]
+    measured: Any = None
+    results: dict[str, Any] = Field(description="the modal JSON of the machine in this condition")
+
+
+class ModeOut(BaseModel):
+    index: int
+    frequency_hz: float = Field(description="natural frequency, Hz (exactly 0 if rigid-body)")
+    omega_rad_s: float = Field(description="natural circular frequency, rad/s")
+    rigid_body: bool
+    shape: list[float] = Field(description="mass-normalised shape, by dof_labels (m, rad)")
+    dominant_dof: str
+    energy_by_body: dict[str, float] = Field(description="kinetic-energy share by body")
+    energy_by_dof: dict[str, float] = Field(description="kinetic-energy share by DOF")
+
+
+class DampedModeOut(BaseModel):
+    index: int
+    kind: Literal["oscillatory", "overdamped"]
+    eigenvalue_real: float = Field(description="Re p, 1/s")
+    eigenvalue_imag: float = Field(description="Im p, rad/s")
+    natural_frequency_hz: float = Field(description="|p| / 2π, Hz")
+    damped_frequency_hz: float = Field(description="Im p / 2π, Hz")
+    damping_ratio: float = Field(description="−Re p / |p|")
+    decay_rate_per_s: float = Field(description="α = −Re p, 1/s")
+    settling_time_s: float | None = Field(description="ln(100)/α, s; null when undamped")
+    dominant_dof: str
+    shape_real: list[float]
+    shape_imag: list[float]
+
+
+class ModalResultOut(BaseModel):
+    """The core's modal JSON (`app.dynamics.ModalResult.to_dict`)."""
+
+    method: Method
+    solver: Literal["dense", "sparse"]
+    dof_labels: list[str]
+    rigid_body_modes: int
+    modes: list[ModeOut]
+    damped_modes: list[DampedModeOut]
+
+
+class ResponseResultOut(BaseModel):
+    """The core's response JSON (`app.dynamics.ResponseResult.to_dict`)."""
+
+    t: list[float] = Field(description="time, s")
+    dof_labels: list[str]
+    q: dict[str, list[float]] = Field(description="displacements by label, m or rad")
+    v: dict[str, list[float]] = Field(description="velocities by label, m/s or rad/s")

@@ -1,0 +1,1 @@
+"""Orchestration between the database and the numerical core: no SQL in routes, no HTTP here."""

@@ -1,0 +1,170 @@
+"""Analyses of stored and inline machines, through the cache for stored ones."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+from sqlalchemy.orm import Session
+
+from app.config import Settings
+from app.dynamics import Machine, free_response, modal_analysis
+from app.schemas import InlineModalRequest, InlineResponseRequest, ModalRequest, ResponseRequest
+
+from . import cache
+from .common import dumps, validated
+from .errors import LimitExceeded
+from .machines import definition_of, revision_lookup
+
+
+def check_modal_limits(machine: Machine, modes: int | None, settings: Settings) -> None:
+    n = machine.n_dof
+    if n > settings.max_dense_dof and (modes is None or 3 * modes > n):
+        raise LimitExceeded(
+            f"a machine of {n} DOF needs modes ≤ {n // 3}: a full analysis is limited to "
+            f"{settings.max_dense_dof} DOF (MAX_DENSE_DOF)",
+            "modes",
+        )
+
+
+def check_response_limits(machine: Machine, t_end: float, samples: int, settings: Settings) -> None:
+    n = machine.n_dof
+    if n > settings.max_dense_dof:
+        raise LimitExceeded(
+            f"a response is limited to {settings.max_dense_dof} DOF (MAX_DENSE_DOF); "
+            f"this machine has {n}",
+            "machine",
+        )
+    if t_end > settings.max_t_end:
+        raise LimitExceeded(f"must be ≤ {settings.max_t_end} s (MAX_T_END)", "t_end")
+    if samples * n > settings.max_response_values:
+        raise LimitExceeded(
+            f"samples × DOF = {samples} × {n} = {samples * n} exceeds the limit of "
+            f"{settings.max_response_values} (MAX_RESPONSE_VALUES)",
+            "samples",
+        )
+
+
+def modal_text(machine: Machine, method: str, modes: int | None, settings: Settings) -> str:
+    check_modal_limits(machine, modes, settings)
+    return dumps(modal_analysis(machine, method=method, modes=modes).to_dict())  # type: ignore[arg-type]
+
+
+def response_text(
+    machine: Machine,
+    initial: dict[str, float],
+    initial_velocity: dict[str, float],
+    t_end: float,
+    samples: int,
+    settings: Settings,
+) -> str:
+    check_response_limits(machine, t_end, samples, settings)
+    result = free_response(machine, initial, initial_velocity, t_end=t_end, samples=samples)
+    return dumps(result.to_dict())
+
+
+def cached(
+    session: Session,
+    settings: Settings,
+    kind: str,
+    definition_hash: str,
+    params: dict[str, Any],
+    compute: Callable[[], str],
+) -> str:
+    """The cached JSON text for (kind, definition, params), computing it on a miss."""
+    req_hash = cache.request_hash(kind, params)
+    with session.begin():
+        hit = cache.lookup(session, definition_hash, req_hash)
+    if hit is not None:
+        return hit
+    text = compute()
+    cache.store(session, definition_hash, req_hash, kind, text, settings.cache_max_entries)
+    return text
+
+
+@dataclass(frozen=True)
+class Lookup:
+    """A stored revision's cache look-up: its hit, or what computing the miss needs."""
+
+    revision_id: int
+    digest: str
+    kind: str
+    params: dict[str, Any]
+    request_hash: str
+    hit: str | None
+
+
+def _lookup(
+    session: Session, machine_id: int, revision: int | None, kind: str, params: dict[str, Any]
+) -> Lookup:
+    """One query for the revision's content hash and its cached result (cheap enough for
+    the event loop; NotFound for an unknown machine or revision)."""
+    req_hash = cache.request_hash(kind, params)
+    with session.begin():
+        rev_id, digest, hit = revision_lookup(session, machine_id, revision, req_hash)
+    return Lookup(rev_id, digest, kind, params, req_hash, hit)
+
+
+def _compute(
+    session: Session, settings: Settings, look: Lookup, compute: Callable[[Machine], str]
+) -> str:
+    """On a miss: load and validate the definition, compute, store in the cache."""
+    with session.begin():
+        definition = definition_of(session, look.revision_id)
+    text = compute(validated(definition, settings))
+    cache.store(
+        session, look.digest, look.request_hash, look.kind, text, settings.cache_max_entries
+    )
+    return text
+
+
+def lookup_modal(session: Session, machine_id: int, req: ModalRequest) -> Lookup:
+    return _lookup(
+        session, machine_id, req.revision, "modal", {"method": req.method, "modes": req.modes}
+    )
+
+
+def compute_modal(session: Session, settings: Settings, look: Lookup, req: ModalRequest) -> str:
+    return _compute(
+        session, settings, look, lambda m: modal_text(m, req.method, req.modes, settings)
+    )
+
+
+def lookup_response(session: Session, machine_id: int, req: ResponseRequest) -> Lookup:
+    params = req.model_dump(include={"initial", "initial_velocity", "t_end", "samples"})
+    return _lookup(session, machine_id, req.revision, "response", params)
+
+
+def compute_response(
+    session: Session, settings: Settings, look: Lookup, req: ResponseRequest
+) -> str:
+    return _compute(
+        session, settings, look, lambda m: response_text(m, settings=settings, **look.params)
+    )
+
+
+def machine_modal(session: Session, settings: Settings, machine_id: int, req: ModalRequest) -> str:
+    """The modal JSON of a stored machine, from the cache or computed and cached."""
+    look = lookup_modal(session, machine_id, req)
+    return look.hit if look.hit is not None else compute_modal(session, settings, look, req)
+
+
+def machine_response(
+    session: Session, settings: Settings, machine_id: int, req: ResponseRequest
+) -> str:
+    """The response JSON of a stored machine, from the cache or computed and cached."""
+    look = lookup_response(session, machine_id, req)
+    return look.hit if look.hit is not None else compute_response(session, settings, look, req)
+
+
+def inline_modal(settings: Settings, req: InlineModalRequest) -> str:
+    machine = validated(req.machine.core_dict(), settings, prefix="machine.")
+    return modal_text(machine, req.method, req.modes, settings)
+
+
+def inline_response(settings: Settings, req: InlineResponseRequest) -> str:
+    machine = validated(req.machine.core_dict(), settings, prefix="machine.")
+    return response_text(
+        machine, req.initial, req.initial_velocity, req.t_end, req.samples, settings
+    )

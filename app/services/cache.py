@@ -1,0 +1,73 @@
+"""Analysis cache: results keyed by a hash of the effective definition and the request."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from sqlalchemy import delete, select
+from sqlalchemy.exc import IntegrityError
+from sqlalchemy.orm import Session
+
+from app.db.models import CacheRow
+
+from .common import CORE_RESULTS_VERSION, content_hash
+
+
+def request_hash(kind: str, params: dict[str, Any]) -> str:
+    """Hash of what is asked, besides the definition: kind, parameters, core version."""
+    return content_hash({"kind": kind, "core": CORE_RESULTS_VERSION, **params})
+
+
+def lookup(session: Session, definition_hash: str, req_hash: str) -> str | None:
+    result: str | None = session.execute(
+        select(CacheRow.result).where(
+            CacheRow.definition_hash == definition_hash, CacheRow.request_hash == req_hash
+        )
+    ).scalar_one_or_none()
+    return result
+
+
+#: The oldest rows beyond the limit are dropped every this many inserts (not on each).
+PRUNE_EVERY = 32
+_inserts = 0
+
+
+def store(
+    session: Session, definition_hash: str, req_hash: str, kind: str, text: str, max_entries: int
+) -> None:
+    """Keep a result in one short transaction; a concurrent identical insert is no error.
+    Beyond ``max_entries`` rows the oldest are dropped (checked every PRUNE_EVERY inserts)."""
+    global _inserts
+    if max_entries <= 0:
+        return
+    try:
+        with session.begin():
+            session.add(
+                CacheRow(
+                    definition_hash=definition_hash, request_hash=req_hash, kind=kind, result=text
+                )
+            )
+            _inserts += 1
+            if _inserts % PRUNE_EVERY == 0:
+                session.flush()
+                prune(session, max_entries)
+    except IntegrityError:
+        return
+
+
+def prune(session: Session, max_entries: int) -> None:
+    """Drop the oldest rows beyond ``max_entries`` (within the caller's transaction)."""
+    cutoff = session.scalar(
+        select(CacheRow.created_at)
+        .order_by(CacheRow.created_at.desc())
+        .offset(max_entries)
+        .limit(1)
+    )
+    if cutoff is not None:
+        session.execute(delete(CacheRow).where(CacheRow.created_at <= cutoff))
+
+
+def clear(session: Session) -> int:
+    """Drop every cached result; returns how many."""
+    with session.begin():
+        return int(session.execute(delete(CacheRow)).rowcount or 0)  # type: ignore[attr-defined]

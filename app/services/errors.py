@@ -1,0 +1,47 @@
+"""Service errors; the API maps each to its HTTP status (see app/api/errors.py)."""
+
+from __future__ import annotations
+
+
+class ServiceError(Exception):
+    """Base: ``code`` names the kind, ``path`` the field (or ''), ``message`` the rule."""
+
+    status = 400
+    code = "bad_request"
+
+    def __init__(self, message: str, path: str = "") -> None:
+        super().__init__(message)
+        self.message = message
+        self.path = path
+
+
+class NotFound(ServiceError):
+    status = 404
+    code = "not_found"
+
+
+class Conflict(ServiceError):
+    status = 409
+    code = "conflict"
+
+
+class PreconditionFailed(ServiceError):
+    status = 412
+    code = "precondition_failed"
+
+
+class PreconditionRequired(ServiceError):
+    status = 428
+    code = "precondition_required"
+
+
+class LimitExceeded(ServiceError):
+    """A configured limit; the message names the setting (e.g. MAX_BODIES)."""
+
+    status = 422
+    code = "limit_exceeded"
+
+
+class TooLarge(ServiceError):
+    status = 413
+    code = "too_large"

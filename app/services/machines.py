@@ -1,0 +1,191 @@
+"""Machines and their revisions: create, read, edit (optimistic concurrency), delete, seed."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from sqlalchemy import func, select
+from sqlalchemy.exc import IntegrityError
+from sqlalchemy.orm import Session
+
+from app.config import Settings
+from app.db.models import CacheRow, MachineRow, RevisionRow, utcnow
+from app.dynamics import preset_dict
+
+from .common import content_hash, validated
+from .errors import Conflict, NotFound, PreconditionFailed, PreconditionRequired
+
+
+def etag(machine: MachineRow) -> str:
+    """Strong ETag of a machine's current revision."""
+    return f'"{machine.id}.{machine.revision}"'
+
+
+def _etag_matches(if_match: str, current: str) -> bool:
+    tags = [t.strip() for t in if_match.split(",")]
+    return any(t == "*" or t.removeprefix("W/") == current for t in tags)
+
+
+def list_machines(session: Session) -> list[MachineRow]:
+    with session.begin():
+        return list(session.scalars(select(MachineRow).order_by(MachineRow.id)))
+
+
+def get_machine(session: Session, machine_id: int) -> MachineRow:
+    machine = session.get(MachineRow, machine_id)
+    if machine is None:
+        raise NotFound(f"machine {machine_id} not found", "id")
+    return machine
+
+
+def get_revision(session: Session, machine_id: int, number: int | None) -> RevisionRow:
+    """Revision ``number`` of a machine (its current one if None); NotFound otherwise."""
+    machine = get_machine(session, machine_id)
+    n = machine.revision if number is None else number
+    rev = session.scalar(
+        select(RevisionRow).where(RevisionRow.machine_id == machine_id, RevisionRow.number == n)
+    )
+    if rev is None:
+        raise NotFound(
+            f"machine {machine_id} has no revision {n} (latest is {machine.revision})", "revision"
+        )
+    return rev
+
+
+def revision_lookup(
+    session: Session, machine_id: int, number: int | None, req_hash: str
+) -> tuple[int, str, str | None]:
+    """(revision row id, content hash, cached result for ``req_hash`` or None) in one query;
+    NotFound as get_revision."""
+    wanted = MachineRow.revision if number is None else number
+    row = session.execute(
+        select(RevisionRow.id, RevisionRow.content_hash, CacheRow.result)
+        .join(MachineRow, MachineRow.id == RevisionRow.machine_id)
+        .outerjoin(
+            CacheRow,
+            (CacheRow.definition_hash == RevisionRow.content_hash)
+            & (CacheRow.request_hash == req_hash),
+        )
+        .where(MachineRow.id == machine_id, RevisionRow.number == wanted)
+    ).first()
+    if row is None:
+        get_revision(session, machine_id, number)  # raises the precise NotFound
+        raise NotFound(f"machine {machine_id} not found", "id")  # pragma: no cover
+    return int(row[0]), str(row[1]), row[2]
+
+
+def definition_of(session: Session, revision_id: int) -> dict[str, Any]:
+    definition: dict[str, Any] = session.execute(
+        select(RevisionRow.definition).where(RevisionRow.id == revision_id)
+    ).scalar_one()
+    return definition
+
+
+def machine_with_definition(session: Session, machine_id: int) -> tuple[MachineRow, RevisionRow]:
+    with session.begin():
+        rev = get_revision(session, machine_id, None)
+        return rev.machine, rev
+
+
+def list_revisions(session: Session, machine_id: int) -> list[RevisionRow]:
+    with session.begin():
+        machine = get_machine(session, machine_id)
+        return list(machine.revisions)
+
+
+def read_revision(session: Session, machine_id: int, number: int) -> RevisionRow:
+    with session.begin():
+        return get_revision(session, machine_id, number)
+
+
+def _check_name_free(session: Session, name: str, machine_id: int | None = None) -> None:
+    other = session.scalar(select(MachineRow).where(MachineRow.name == name))
+    if other is not None and other.id != machine_id:
+        raise Conflict(f"a machine named {name!r} already exists (id {other.id})", "name")
+
+
+def _normalised(
+    definition: dict[str, Any], settings: Settings | None
+) -> tuple[dict[str, Any], str]:
+    canonical = validated(definition, settings).to_dict()
+    return canonical, content_hash(canonical)
+
+
+def create_machine(
+    session: Session, definition: dict[str, Any], settings: Settings | None
+) -> tuple[MachineRow, RevisionRow]:
+    """A new machine at revision 1; Conflict if its name is taken (settings None: no
+    limits, for trusted presets)."""
+    canonical, digest = _normalised(definition, settings)
+    try:
+        with session.begin():
+            _check_name_free(session, canonical["name"])
+            now = utcnow()
+            machine = MachineRow(name=canonical["name"], revision=1, created_at=now, updated_at=now)
+            rev = RevisionRow(number=1, definition=canonical, content_hash=digest, created_at=now)
+            machine.revisions.append(rev)
+            session.add(machine)
+    except IntegrityError:  # a concurrent create took the name between check and insert
+        raise Conflict(f"a machine named {canonical['name']!r} already exists", "name") from None
+    return machine, rev
+
+
+def update_machine(
+    session: Session,
+    machine_id: int,
+    definition: dict[str, Any],
+    if_match: str | None,
+    settings: Settings,
+) -> tuple[MachineRow, RevisionRow]:
+    """Revision n + 1 (none if the definition is unchanged). ``if_match`` must carry the
+    current ETag: without it PreconditionRequired, stale PreconditionFailed."""
+    try:
+        with session.begin():
+            machine = get_machine(session, machine_id)
+            current = etag(machine)
+            if if_match is None:
+                raise PreconditionRequired(
+                    f"send If-Match: {current} (the ETag of GET /api/machines/{machine_id})",
+                    "If-Match",
+                )
+            if not _etag_matches(if_match, current):
+                raise PreconditionFailed(
+                    f"stale: If-Match {if_match} but the machine is at {current} "
+                    f"(revision {machine.revision}); fetch it again and reapply the edit",
+                    "If-Match",
+                )
+            canonical, digest = _normalised(definition, settings)
+            latest = get_revision(session, machine_id, None)
+            if digest == latest.content_hash:
+                return machine, latest
+            _check_name_free(session, canonical["name"], machine_id)
+            now = utcnow()
+            rev = RevisionRow(
+                number=machine.revision + 1,
+                definition=canonical,
+                content_hash=digest,
+                created_at=now,
+            )
+            machine.revisions.append(rev)
+            machine.revision = rev.number
+            machine.name = canonical["name"]
+            machine.updated_at = now
+    except IntegrityError:  # a concurrent edit won the race for revision n + 1 or the name
+        raise PreconditionFailed(
+            "the machine changed while this edit was saved; fetch it again", "If-Match"
+        ) from None
+    return machine, rev
+
+
+def delete_machine(session: Session, machine_id: int) -> None:
+    with session.begin():
+        session.delete(get_machine(session, machine_id))
+
+
+def seed_presets(session: Session) -> None:
+    """On an empty database, store the FD-3 preset as machine 'FD-3' (whatever the limits:
+    the preset is trusted)."""
+    with session.begin():
+        count = session.scalar(select(func.count()).select_from(MachineRow))
+    if count == 0:
+        create_machine(session, preset_dict("fd3"), None)

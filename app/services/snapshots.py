@@ -1,0 +1,91 @@
+"""Condition snapshots: a machine's revision with element factors and its modal results."""
+
+from __future__ import annotations
+
+import json
+from datetime import UTC
+
+from sqlalchemy import select
+from sqlalchemy.orm import Session
+
+from app.config import Settings
+from app.db.models import SnapshotRow, utcnow
+from app.dynamics import apply_condition
+from app.schemas import SnapshotCreate
+
+from .analysis import cached, modal_text
+from .common import content_hash, validated
+from .errors import NotFound
+from .machines import get_machine, get_revision
+
+
+def create_snapshot(
+    session: Session, settings: Settings, machine_id: int, req: SnapshotCreate
+) -> SnapshotRow:
+    """Compute the modal results (exact) of the machine in the condition and store both."""
+    with session.begin():
+        rev = get_revision(session, machine_id, req.revision)
+        revision_id, definition = rev.id, rev.definition
+    condition = req.condition_dict()
+    effective = apply_condition(validated(definition, settings), condition)
+    text = cached(
+        session,
+        settings,
+        "modal",
+        content_hash(effective.to_dict()),
+        {"method": "exact", "modes": None},
+        lambda: modal_text(effective, "exact", None, settings),
+    )
+    taken_at = req.taken_at or utcnow()
+    if taken_at.tzinfo is None:
+        taken_at = taken_at.replace(tzinfo=UTC)
+    with session.begin():
+        get_machine(session, machine_id)  # still there
+        row = SnapshotRow(
+            machine_id=machine_id,
+            revision_id=revision_id,
+            label=req.label,
+            taken_at=taken_at,
+            condition=condition,
+            notes=req.notes,
+            measured=req.measured,
+            results=json.loads(text),
+        )
+        session.add(row)
+        session.flush()
+        _ = row.revision.number  # loaded for the answer
+    return row
+
+
+def list_snapshots(session: Session, machine_id: int) -> list[SnapshotRow]:
+    with session.begin():
+        get_machine(session, machine_id)
+        rows = list(
+            session.scalars(
+                select(SnapshotRow)
+                .where(SnapshotRow.machine_id == machine_id)
+                .order_by(SnapshotRow.taken_at, SnapshotRow.id)
+            )
+        )
+        for row in rows:
+            _ = row.revision.number
+        return rows
+
+
+def _snapshot(session: Session, snapshot_id: int) -> SnapshotRow:
+    row = session.get(SnapshotRow, snapshot_id)
+    if row is None:
+        raise NotFound(f"snapshot {snapshot_id} not found", "id")
+    return row
+
+
+def get_snapshot(session: Session, snapshot_id: int) -> SnapshotRow:
+    with session.begin():
+        row = _snapshot(session, snapshot_id)
+        _ = row.revision.number  # loaded for the answer
+        return row
+
+
+def delete_snapshot(session: Session, snapshot_id: int) -> None:
+    with session.begin():
+        session.delete(_snapshot(session, snapshot_id))

@@ -1,0 +1,121 @@
+"""Server-side time of POST /api/machines/{id}/modal for FD-3, cold and cached, against the
+core's in-process time, all measured in one run (`make bench`).
+
+The server is uvicorn in a subprocess on a temporary SQLite file; its time is read from the
+`Server-Timing` header the app sets (request in → response start), so the client's own
+overhead is not counted. "Cold" requests are cache misses: each is the first analysis of a
+freshly stored copy of FD-3.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import socket
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import httpx
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from app.dynamics import Machine, modal_analysis, preset_dict  # noqa: E402
+from app.services.common import dumps  # noqa: E402
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def server_ms(r: httpx.Response) -> float:
+    assert r.status_code == 200, r.text
+    return float(r.headers["server-timing"].split("dur=")[1])
+
+
+def core_ms(repeats: int) -> dict[str, float]:
+    """In-process medians, ms: the analysis itself, and the parts of a miss that are not."""
+    data = preset_dict("fd3")
+    machine = Machine.from_dict(data)
+    result = modal_analysis(machine)
+    parts = {
+        "analysis": lambda: modal_analysis(machine),
+        "parse_validate": lambda: Machine.from_dict(data),
+        "to_json": lambda: dumps(result.to_dict()),
+    }
+    out = {}
+    for name, fn in parts.items():
+        times = []
+        for i in range(repeats + 5):
+            t0 = time.perf_counter()
+            fn()
+            if i >= 5:
+                times.append((time.perf_counter() - t0) * 1e3)
+        out[name] = statistics.median(times)
+    return out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--repeats", type=int, default=200)
+    args = ap.parse_args()
+    tmp = Path(tempfile.mkdtemp())
+    db = tmp / "bench.db"
+    port = free_port()
+    env = os.environ | {"DATABASE_URL": f"sqlite:///{db}"}
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "uvicorn", "app.main:app", "--port", str(port),
+         "--log-level", "warning"], cwd=ROOT, env=env,
+    )  # fmt: skip
+    try:
+        base = f"http://127.0.0.1:{port}"
+        with httpx.Client(base_url=base, timeout=30) as client:
+            for _ in range(300):
+                try:
+                    if client.get("/api/health").status_code == 200:
+                        break
+                except httpx.TransportError:
+                    time.sleep(0.1)
+            # one stored copy of FD-3 per cold request: its first analysis misses the cache
+            ids = []
+            for i in range(args.repeats + 10):
+                d = preset_dict("fd3") | {"name": f"FD-3 copy {i}"}
+                ids.append(client.post("/api/machines", json=d).json()["id"])
+            cold, cached = [], []
+            for i, mid in enumerate(ids):
+                c = server_ms(client.post(f"/api/machines/{mid}/modal", json={}))
+                h = [
+                    server_ms(client.post(f"/api/machines/{mid}/modal", json={})) for _ in range(3)
+                ]
+                if i >= 10:
+                    cold.append(c)
+                    cached.extend(h)
+            health = [server_ms(client.get("/api/health")) for _ in range(args.repeats)]
+    finally:
+        proc.terminate()
+        proc.wait(timeout=20)
+    core = core_ms(args.repeats)
+    m_cold, m_cached = statistics.median(cold), statistics.median(cached)
+    fixed = m_cached + core["parse_validate"] + core["to_json"]
+    print("## POST /api/machines/{id}/modal, FD-3, server-side (Server-Timing), medians")
+    print(f"cached:                              {m_cached:8.3f} ms   (goal < 2 ms)")
+    print(f"uncached (first analysis):           {m_cold:8.3f} ms")
+    print(f"GET /api/health:                     {statistics.median(health):8.3f} ms")
+    print(f"core in-process: modal_analysis      {core['analysis']:8.3f} ms")
+    print(f"  parse + validate the definition    {core['parse_validate']:8.3f} ms")
+    print(f"  result to JSON text                {core['to_json']:8.3f} ms")
+    print(f"fixed overhead F = cached path + parse + JSON: {fixed:.3f} ms")
+    print(f"uncached / core:                     {m_cold / core['analysis']:8.2f} ×")
+    bound = 1.5 * core["analysis"] + fixed
+    print(f"uncached ≤ 1.5 × core + F?           {m_cold:.3f} ≤ {bound:.3f}: "
+          f"{'yes' if m_cold <= bound else 'no'} (the rest: thread hop, cache write)")  # fmt: skip
+
+
+if __name__ == "__main__":
+    main()
