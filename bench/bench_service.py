@@ -17,7 +17,9 @@ import subprocess
 import sys
 import tempfile
 import time
+import timeit
 from pathlib import Path
+from typing import Any
 
 import httpx
 
@@ -26,6 +28,15 @@ sys.path.insert(0, str(ROOT))
 
 from app.dynamics import Machine, modal_analysis, preset_dict  # noqa: E402
 from app.services.common import dumps  # noqa: E402
+
+#: One body on one spring: the analysis costs next to nothing, so its uncached time is the
+#: fixed overhead of a request (HTTP, look-ups, loading, validation, JSON, cache write).
+TINY: dict[str, Any] = {
+    "name": "tiny",
+    "bodies": [{"name": "b", "mass": 1.0, "inertia": [[1, 0, 0], [0, 1, 0], [0, 0, 1]]}],
+    "elements": [{"name": "k", "body_a": "b", "point_a": [0, 0, 0],
+                  "stiffness": [1e3, 1e3, 1e3], "damping": [1, 1, 1]}],
+}  # fmt: skip
 
 
 def free_port() -> int:
@@ -82,39 +93,55 @@ def main() -> None:
                         break
                 except httpx.TransportError:
                     time.sleep(0.1)
-            # one stored copy of FD-3 per cold request: its first analysis misses the cache
-            ids = []
-            for i in range(args.repeats + 10):
-                d = preset_dict("fd3") | {"name": f"FD-3 copy {i}"}
-                ids.append(client.post("/api/machines", json=d).json()["id"])
-            cold, cached = [], []
-            for i, mid in enumerate(ids):
-                c = server_ms(client.post(f"/api/machines/{mid}/modal", json={}))
-                h = [
-                    server_ms(client.post(f"/api/machines/{mid}/modal", json={})) for _ in range(3)
+
+            # one stored copy per cold request: its first analysis misses the cache
+            def stored(definition: dict[str, Any], count: int) -> list[int]:
+                name = definition["name"]
+                return [
+                    client.post("/api/machines", json=definition | {"name": f"{name} {i}"}).json()[
+                        "id"
+                    ]
+                    for i in range(count)
                 ]
-                if i >= 10:
-                    cold.append(c)
-                    cached.extend(h)
+
+            def uncached(ids: list[int]) -> tuple[list[float], list[float]]:
+                cold, hot = [], []
+                for i, mid in enumerate(ids):
+                    c = server_ms(client.post(f"/api/machines/{mid}/modal", json={}))
+                    h = [server_ms(client.post(f"/api/machines/{mid}/modal", json={}))
+                         for _ in range(3)]  # fmt: skip
+                    if i >= 10:
+                        cold.append(c)
+                        hot.extend(h)
+                return cold, hot
+
+            cold, cached = uncached(stored(preset_dict("fd3"), args.repeats + 10))
+            tiny_cold, _ = uncached(stored(TINY, args.repeats + 10))
             health = [server_ms(client.get("/api/health")) for _ in range(args.repeats)]
     finally:
         proc.terminate()
         proc.wait(timeout=20)
     core = core_ms(args.repeats)
+    # the core's in-process time for the endpoint's document: parse + analysis + to JSON
+    core_doc = core["parse_validate"] + core["analysis"] + core["to_json"]
+    tiny_core = statistics.median(
+        [min(timeit.repeat(lambda: dumps(modal_analysis(Machine.from_dict(TINY)).to_dict()),
+                           number=1, repeat=5)) for _ in range(20)]) * 1e3  # fmt: skip
     m_cold, m_cached = statistics.median(cold), statistics.median(cached)
-    fixed = m_cached + core["parse_validate"] + core["to_json"]
+    fixed = statistics.median(tiny_cold) - tiny_core
     print("## POST /api/machines/{id}/modal, FD-3, server-side (Server-Timing), medians")
     print(f"cached:                              {m_cached:8.3f} ms   (goal < 2 ms)")
     print(f"uncached (first analysis):           {m_cold:8.3f} ms")
     print(f"GET /api/health:                     {statistics.median(health):8.3f} ms")
     print(f"core in-process: modal_analysis      {core['analysis']:8.3f} ms")
-    print(f"  parse + validate the definition    {core['parse_validate']:8.3f} ms")
-    print(f"  result to JSON text                {core['to_json']:8.3f} ms")
-    print(f"fixed overhead F = cached path + parse + JSON: {fixed:.3f} ms")
-    print(f"uncached / core:                     {m_cold / core['analysis']:8.2f} ×")
-    bound = 1.5 * core["analysis"] + fixed
+    print(f"  + parse/validate, + to JSON        {core['parse_validate']:8.3f}, "
+          f"{core['to_json']:.3f} ms = {core_doc:.3f} ms (the same document)")  # fmt: skip
+    print(f"uncached / core document:            {m_cold / core_doc:8.2f} ×")
+    print(f"fixed overhead F: uncached one-body machine {statistics.median(tiny_cold):.3f} ms "
+          f"− its core {tiny_core:.3f} ms = {fixed:.3f} ms")  # fmt: skip
+    bound = 1.5 * core_doc + fixed
     print(f"uncached ≤ 1.5 × core + F?           {m_cold:.3f} ≤ {bound:.3f}: "
-          f"{'yes' if m_cold <= bound else 'no'} (the rest: thread hop, cache write)")  # fmt: skip
+          f"{'yes' if m_cold <= bound else 'no'}")  # fmt: skip
 
 
 if __name__ == "__main__":

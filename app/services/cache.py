@@ -4,11 +4,11 @@ from __future__ import annotations
 
 from typing import Any
 
-from sqlalchemy import delete, select
+from sqlalchemy import delete, insert, select
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 
-from app.db.models import CacheRow
+from app.db.models import CacheRow, utcnow
 
 from .common import CORE_RESULTS_VERSION, content_hash
 
@@ -27,6 +27,8 @@ def lookup(session: Session, definition_hash: str, req_hash: str) -> str | None:
     return result
 
 
+_INSERT = insert(CacheRow)
+
 #: The oldest rows beyond the limit are dropped every this many inserts (not on each).
 PRUNE_EVERY = 32
 _inserts = 0
@@ -42,10 +44,15 @@ def store(
         return
     try:
         with session.begin():
-            session.add(
-                CacheRow(
-                    definition_hash=definition_hash, request_hash=req_hash, kind=kind, result=text
-                )
+            session.execute(
+                _INSERT,
+                {
+                    "definition_hash": definition_hash,
+                    "request_hash": req_hash,
+                    "kind": kind,
+                    "result": text,
+                    "created_at": utcnow(),
+                },
             )
             _inserts += 1
             if _inserts % PRUNE_EVERY == 0:

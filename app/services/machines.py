@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from sqlalchemy import func, select
+from sqlalchemy import Select, bindparam, func, select
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 
@@ -52,31 +52,47 @@ def get_revision(session: Session, machine_id: int, number: int | None) -> Revis
     return rev
 
 
-def revision_lookup(
-    session: Session, machine_id: int, number: int | None, req_hash: str
-) -> tuple[int, str, str | None]:
-    """(revision row id, content hash, cached result for ``req_hash`` or None) in one query;
-    NotFound as get_revision."""
-    wanted = MachineRow.revision if number is None else number
-    row = session.execute(
+def _lookup_statement(current: bool) -> Select[int, str, str]:
+    number = MachineRow.revision if current else bindparam("number")
+    return (
         select(RevisionRow.id, RevisionRow.content_hash, CacheRow.result)
         .join(MachineRow, MachineRow.id == RevisionRow.machine_id)
         .outerjoin(
             CacheRow,
             (CacheRow.definition_hash == RevisionRow.content_hash)
-            & (CacheRow.request_hash == req_hash),
+            & (CacheRow.request_hash == bindparam("request_hash")),
         )
-        .where(MachineRow.id == machine_id, RevisionRow.number == wanted)
-    ).first()
+        .where(MachineRow.id == bindparam("machine_id"), RevisionRow.number == number)
+    )
+
+
+# built once: constructing the statement per call cost more than running it
+_LOOKUP_CURRENT = _lookup_statement(current=True)
+_LOOKUP_NUMBER = _lookup_statement(current=False)
+
+
+def revision_lookup(
+    session: Session, machine_id: int, number: int | None, req_hash: str
+) -> tuple[int, str, str | None]:
+    """(revision row id, content hash, cached result for ``req_hash`` or None) in one query;
+    NotFound as get_revision."""
+    params: dict[str, Any] = {"machine_id": machine_id, "request_hash": req_hash}
+    if number is None:
+        row = session.execute(_LOOKUP_CURRENT, params).first()
+    else:
+        row = session.execute(_LOOKUP_NUMBER, params | {"number": number}).first()
     if row is None:
         get_revision(session, machine_id, number)  # raises the precise NotFound
         raise NotFound(f"machine {machine_id} not found", "id")  # pragma: no cover
     return int(row[0]), str(row[1]), row[2]
 
 
+_DEFINITION = select(RevisionRow.definition).where(RevisionRow.id == bindparam("revision_id"))
+
+
 def definition_of(session: Session, revision_id: int) -> dict[str, Any]:
     definition: dict[str, Any] = session.execute(
-        select(RevisionRow.definition).where(RevisionRow.id == revision_id)
+        _DEFINITION, {"revision_id": revision_id}
     ).scalar_one()
     return definition
 
