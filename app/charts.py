@@ -80,11 +80,16 @@ def _points(machine: Machine) -> tuple[np.ndarray[Any, Any], ...]:
 
 
 def mode_figure(
-    machine: Machine, modal: dict[str, Any], index: int, scale: float | None = None
+    machine: Machine,
+    modal: dict[str, Any],
+    index: int,
+    scale: float | None = None,
+    frames: int = 24,
 ) -> go.Figure:
-    """The machine in 3D, bodies at their centres and elements as lines between their points,
-    at rest (grey) and displaced by mode ``index`` (1-based) times ``scale`` (auto: the
-    largest displacement is 10 % of the machine's size)."""
+    """The machine in 3D — bodies at their centres, elements as lines between their points,
+    the floor under the ground points — at rest (grey) and displaced by mode ``index``
+    (1-based) times ``scale`` (auto: the largest displacement is 10 % of the machine's
+    size), animated over one period in ``frames`` frames (0: a still picture)."""
     mode = modal["modes"][index - 1]
     q = np.asarray(mode["shape"]).reshape(-1, 6)
     pos, ia, ib, ra, rb, pa, pb = _points(machine)
@@ -96,7 +101,8 @@ def mode_figure(
     peak = float(np.max(np.abs(np.vstack([q[:, :3], da, db])), initial=0.0))
     if scale is None:
         scale = 0.1 * size / peak if peak > 0 else 1.0
-    fig = go.Figure()
+    names = [b.name for b in machine.bodies]
+    element_text = [e.name for e in machine.elements for _ in range(3)]
 
     def lines(a: np.ndarray[Any, Any], b: np.ndarray[Any, Any]) -> tuple[list[Any], ...]:
         xs: list[Any] = []
@@ -108,35 +114,69 @@ def mode_figure(
             zs += [p[2], r[2], None]
         return xs, ys, zs
 
-    names = [b.name for b in machine.bodies]
-
-    def add(
-        points: tuple[Any, ...], mode: str, name: str, style: dict[str, Any], **kw: Any
-    ) -> None:
-        x, y, z = points
-        key = "line" if mode == "lines" else "marker"
-        fig.add_trace(go.Scatter3d(x=x, y=y, z=z, mode=mode, name=name, **{key: style}, **kw))
-
     def columns(p: np.ndarray[Any, Any]) -> tuple[list[float], ...]:
         return p[:, 0].tolist(), p[:, 1].tolist(), p[:, 2].tolist()
 
+    def trace(
+        points: tuple[Any, ...], mode: str, name: str, style: dict[str, Any], **kw: Any
+    ) -> go.Scatter3d:
+        x, y, z = points
+        key = "line" if mode == "lines" else "marker"
+        return go.Scatter3d(x=x, y=y, z=z, mode=mode, name=name, **{key: style}, **kw)
+
+    def displaced(f: float) -> list[go.Scatter3d]:
+        return [
+            trace(
+                lines(pa + f * scale * da, pb + f * scale * db),
+                "lines",
+                "elements, displaced",
+                {"color": "#4c78a8", "width": 6},
+                text=element_text,
+            ),
+            trace(
+                columns(pos + f * scale * q[:, :3]),
+                "markers+text",
+                "bodies, displaced",
+                {"size": 8, "color": "#e45756"},
+                text=names,
+            ),
+        ]
+
     grey = "#bbbbbb"
-    add(lines(pa, pb), "lines", "elements at rest", {"color": grey, "width": 3}, hoverinfo="skip")
-    add(columns(pos), "markers", "bodies at rest", {"size": 5, "color": grey}, text=names)
-    add(
-        lines(pa + scale * da, pb + scale * db),
-        "lines",
-        "elements, displaced",
-        {"color": "#4c78a8", "width": 6},
-        text=[e.name for e in machine.elements for _ in range(3)],
+    fig = go.Figure()
+    fig.add_trace(
+        trace(
+            lines(pa, pb),
+            "lines",
+            "elements at rest",
+            {"color": grey, "width": 3},
+            hoverinfo="skip",
+        )
     )
-    add(
-        columns(pos + scale * q[:, :3]),
-        "markers+text",
-        "bodies, displaced",
-        {"size": 8, "color": "#e45756"},
-        text=names,
+    fig.add_trace(
+        trace(columns(pos), "markers", "bodies at rest", {"size": 5, "color": grey}, text=names)
     )
+    for t in displaced(1.0):
+        fig.add_trace(t)
+    ground = pb[ib < 0] if len(ib) else np.zeros((0, 3))
+    if len(ground):
+        lo, hi = all_points.min(axis=0) - 0.1 * size, all_points.max(axis=0) + 0.1 * size
+        z0 = float(ground[:, 2].min())
+        fig.add_trace(
+            go.Mesh3d(
+                x=[lo[0], hi[0], hi[0], lo[0]],
+                y=[lo[1], lo[1], hi[1], hi[1]],
+                z=[z0] * 4,
+                i=[0, 0],
+                j=[1, 2],
+                k=[2, 3],
+                name="floor",
+                color="#d8cfc0",
+                opacity=0.5,
+                hoverinfo="skip",
+                showlegend=True,
+            )
+        )
     freq = mode["frequency_hz"]
     kind = "rigid-body mode" if mode["rigid_body"] else f"{freq:.3f} Hz"
     fig.update_layout(
@@ -149,7 +189,79 @@ def mode_figure(
             "aspectmode": "data",
         },
         legend={"orientation": "h"},
+        uirevision="mode",
     )
+    if frames > 0:
+        phases = np.linspace(0.0, 2 * np.pi, frames, endpoint=False)
+        fig.frames = [
+            go.Frame(name=str(k), data=displaced(float(np.cos(ph))), traces=[2, 3])
+            for k, ph in enumerate(phases)
+        ]
+        play = {
+            "frame": {"duration": 60, "redraw": True},
+            "fromcurrent": True,
+            "mode": "immediate",
+            "transition": {"duration": 0},
+        }
+        fig.update_layout(
+            updatemenus=[
+                {
+                    "type": "buttons",
+                    "showactive": False,
+                    "x": 0.0,
+                    "y": 0.0,
+                    "xanchor": "left",
+                    "buttons": [
+                        {"label": "▶ play", "method": "animate", "args": [None, play]},
+                        {
+                            "label": "❚❚ pause",
+                            "method": "animate",
+                            "args": [[None], {"mode": "immediate", "frame": {"duration": 0}}],
+                        },
+                    ],
+                }
+            ]
+        )
+    return fig
+
+
+def energy_figure(modal: dict[str, Any], index: int, title: str) -> go.Figure:
+    """Kinetic-energy share of mode ``index`` (1-based) by body, %."""
+    mode = modal["modes"][index - 1]
+    shares = mode["energy_by_body"]
+    fig = go.Figure(
+        go.Bar(
+            x=list(shares),
+            y=[100 * v for v in shares.values()],
+            marker_color="#4c78a8",
+            name="kinetic energy share",
+        )
+    )
+    fig.update_layout(title=f"{title}: mode {index}, kinetic energy by body")
+    fig.update_xaxes(title_text="body")
+    fig.update_yaxes(title_text="kinetic energy share, %", range=[0, 100])
+    return fig
+
+
+def compare_figure(a: Any, b: Any, title: str) -> go.Figure:
+    """Natural-frequency shift per damped mode from snapshot ``a`` to ``b``, Hz and %."""
+    ma, mb = a.results["damped_modes"], b.results["damped_modes"]
+    n = min(len(ma), len(mb))
+    fa = [m["natural_frequency_hz"] for m in ma[:n]]
+    fb = [m["natural_frequency_hz"] for m in mb[:n]]
+    pct = [100 * (y - x) / x if x else 0.0 for x, y in zip(fa, fb, strict=True)]
+    fig = go.Figure(
+        go.Bar(
+            x=list(range(1, n + 1)),
+            y=pct,
+            name="frequency shift, %",
+            text=[f"{y - x:+.3f} Hz" for x, y in zip(fa, fb, strict=True)],
+            marker_color=["#e45756" if v < 0 else "#54a24b" for v in pct],
+        )
+    )
+    fig.update_layout(title=f"{title}: natural frequencies, '{b.label}' against '{a.label}'")
+    fig.update_xaxes(title_text="damped mode index", dtick=1)
+    fig.update_yaxes(title_text="frequency shift, %")
     return fig
 
 
@@ -169,22 +281,46 @@ def default_dofs(response: dict[str, Any], count: int = 6) -> list[str]:
 
 
 def response_figure(
-    response: dict[str, Any], dofs: Sequence[str] | None, title: str, quantity: str = "q"
+    response: dict[str, Any],
+    dofs: Sequence[str] | None,
+    title: str,
+    quantity: str = "q",
+    envelope: float | None = None,
 ) -> go.Figure:
-    """Time histories: translations (m or m/s) on top, rotations (rad or rad/s) below."""
+    """Time histories: translations (m or m/s) on top, rotations (rad or rad/s) below. With
+    ``envelope`` (a decay rate α, 1/s) each curve gets its ±peak·e^(−αt) envelope."""
     chosen = list(dofs) if dofs else default_dofs(response)
     fig = make_subplots(rows=2, cols=1, shared_xaxes=True, vertical_spacing=0.08)
     t = response["t"]
+    decay = np.exp(-envelope * np.asarray(t)) if envelope is not None else None
     for label in chosen:
         row = 1 if label.rsplit(".", 1)[1] in TRANSLATIONS else 2
-        fig.add_trace(
-            go.Scatter(x=t, y=response[quantity][label], name=label, mode="lines"), row=row, col=1
-        )
+        values = response[quantity][label]
+        fig.add_trace(go.Scatter(x=t, y=values, name=label, mode="lines"), row=row, col=1)
+        if decay is not None:
+            peak = max((abs(v) for v in values), default=0.0)
+            env = (peak * decay).tolist()
+            style = {"dash": "dot", "width": 1, "color": "#888888"}
+            fig.add_trace(
+                go.Scatter(
+                    x=t + t[::-1],
+                    y=env + [-v for v in env[::-1]],
+                    name=f"{label} envelope",
+                    mode="lines",
+                    line=style,
+                    legendgroup="envelope",
+                    showlegend=False,
+                    hoverinfo="skip",
+                ),
+                row=row,
+                col=1,
+            )
     vel = quantity == "v"
     fig.update_yaxes(title_text="velocity, m/s" if vel else "displacement, m", row=1, col=1)
     fig.update_yaxes(title_text="angular velocity, rad/s" if vel else "rotation, rad", row=2, col=1)
     fig.update_xaxes(title_text="time, s", row=2, col=1)
-    fig.update_layout(title=f"{title}: free damped response", legend={"orientation": "h"})
+    note = f", envelope of the dominant mode (α = {envelope:.3g} 1/s)" if envelope else ""
+    fig.update_layout(title=f"{title}: free damped response{note}", legend={"orientation": "h"})
     return fig
 
 

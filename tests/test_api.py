@@ -217,10 +217,16 @@ def test_deleting_a_machine_deletes_its_snapshots(client):
         ("response?initial=frame.x=0.001&t_end=0.5&samples=51&dofs=frame.x&quantity=v",
          ["time, s", "velocity, m/s", "angular velocity, rad/s"]),
         ("snapshots", ["taken at (UTC)", "natural frequency, Hz"]),
+        ("energy?index=9", ["body", "kinetic energy share, %"]),
+        ("compare?a=1&b=2", ["damped mode index", "frequency shift, %"]),
+        ("response?initial=frame.z=0.001&t_end=1&samples=101&envelope=true",
+         ["time, s", "displacement, m", "envelope of the dominant mode"]),
     ],
 )  # fmt: skip
 def test_charts_are_plotly_figures_with_units(client, path, axis_titles):
     client.post("/api/machines/1/snapshots", json={"label": "now"})
+    client.post("/api/machines/1/snapshots",
+                json={"label": "worn", "condition": {"isolator-1": {"stiffness": 0.5}}})  # fmt: skip
     r = client.get(f"/api/machines/1/charts/{path}")
     assert r.status_code == 200, r.text
     assert "bdata" not in r.text  # plain JSON arrays, readable by any client
@@ -235,7 +241,16 @@ def test_mode_chart_draws_bodies_and_elements(client):
     fig = client.get("/api/machines/1/charts/mode?index=3").json()
     names = [t["name"] for t in fig["data"]]
     assert names == ["elements at rest", "bodies at rest", "elements, displaced",
-                     "bodies, displaced"]  # fmt: skip
+                     "bodies, displaced", "floor"]  # fmt: skip
+    # animated over one period: the displaced traces move from frame to frame
+    assert len(fig["frames"]) == 24
+    assert fig["frames"][0]["data"][1]["x"] != fig["frames"][6]["data"][1]["x"]
+    assert [b["label"] for b in fig["layout"]["updatemenus"][0]["buttons"]] == [
+        "▶ play",
+        "❚❚ pause",
+    ]
+    still = client.get("/api/machines/1/charts/mode?index=3&frames=0").json()
+    assert "frames" not in still or not still["frames"]
     bodies = fig["data"][3]
     assert bodies["text"] == ["frame", "spindle", "rotor"] and len(bodies["x"]) == 3
     lines = fig["data"][2]

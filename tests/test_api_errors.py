@@ -51,6 +51,7 @@ def test_404s(client):
     _check(client, "DELETE", "/api/snapshots/5", 404, "snapshot 5 not found")
     _check(client, "GET", "/api/machines/42/charts/frequencies", 404, "machine 42 not found")
     _check(client, "GET", "/api/nothing", 404, "Not Found")
+    _check(client, "GET", "/api/machines/1/charts/compare?a=1&b=2", 404, "snapshot 1 not found")
 
 
 def test_409_duplicate_name(client):
@@ -145,7 +146,12 @@ def test_422_analysis_and_snapshot_requests(client, url, body, message):
         ("response?initial=frame.x", "initial[0]: 'frame.x': expected LABEL=NUMBER"),
         ("response?initial=frame.x=abc", "expected LABEL=NUMBER"),
         ("response?initial=frame.x=1&dofs=frame.q", "dofs: unknown DOF label(s): frame.q"),
-        ("spectrum", "kind: Input should be 'frequencies', 'mode', 'response' or 'snapshots'"),
+        (
+            "spectrum",
+            "kind: Input should be 'frequencies', 'mode', 'energy', 'response', 'snapshots' or 'compare'",
+        ),
+        ("compare", "a: required: a snapshot id of this machine"),
+        ("mode?frames=500", "frames: Input should be less than or equal to 120"),
     ],
 )
 def test_422_chart_queries(client, query, message):

@@ -17,7 +17,7 @@ router = APIRouter(prefix="/api/machines", tags=["charts"])
 @router.get(
     "/{machine_id}/charts/{kind}",
     responses=errors(404, 422),
-    summary="A chart: frequencies, mode (index), response (initial…), snapshots",
+    summary="A chart: frequencies, mode, energy, response, snapshots, compare",
 )
 def chart(
     machine_id: MachineId,
@@ -36,6 +36,10 @@ def chart(
     samples: Annotated[int, Query(ge=2, le=10**7)] = 1001,
     dofs: Annotated[list[str], Query(description="DOF labels to plot, repeatable")] = [],  # noqa: B006
     quantity: Literal["q", "v"] = "q",
+    envelope: bool = False,
+    frames: Annotated[int, Query(ge=0, le=120, description="animation frames")] = 24,
+    a: Annotated[int | None, Query(ge=1, le=2**62, description="snapshot id (compare)")] = None,
+    b: Annotated[int | None, Query(ge=1, le=2**62, description="snapshot id (compare)")] = None,
 ) -> Response:
     params = {
         "method": method,
@@ -48,5 +52,9 @@ def chart(
         "samples": samples,
         "dofs": dofs,
         "quantity": quantity,
+        "envelope": envelope,
+        "frames": frames,
+        "a": a,
+        "b": b,
     }
     return json_text(chart_json(session, settings, machine_id, kind, params))

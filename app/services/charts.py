@@ -6,19 +6,21 @@ import json
 import math
 from typing import Any, Literal
 
+import numpy as np
 from sqlalchemy.orm import Session
 
 from app import charts
 from app.config import Settings
-from app.dynamics import DOF_NAMES, Issue, ModelError
+from app.dynamics import DOF_NAMES, Issue, Machine, ModelError, assemble
+from app.dynamics.response import initial_vector
 from app.schemas import ModalRequest, ResponseRequest
 
 from .analysis import machine_modal, machine_response
 from .common import validated
 from .machines import machine_with_definition, read_revision
-from .snapshots import list_snapshots
+from .snapshots import get_snapshot, list_snapshots
 
-ChartKind = Literal["frequencies", "mode", "response", "snapshots"]
+ChartKind = Literal["frequencies", "mode", "energy", "response", "snapshots", "compare"]
 
 
 def parse_assignments(values: list[str], path: str) -> dict[str, float]:
@@ -59,7 +61,7 @@ def chart_json(
     # check what the definition alone decides before computing (a failed request caches nothing)
     labels = [f"{b['name']}.{d}" for b in rev.definition["bodies"] for d in DOF_NAMES]
     index = params.get("index", 1)
-    if kind == "mode" and not 1 <= index <= len(labels):
+    if kind in ("mode", "energy") and not 1 <= index <= len(labels):
         raise ModelError.single(
             "index", f"must be between 1 and {len(labels)} (the number of modes)"
         )
@@ -68,6 +70,16 @@ def chart_json(
         raise ModelError.single("dofs", f"unknown DOF label(s): {', '.join(unknown)}")
     if kind == "snapshots":
         return str(charts.snapshots_figure(list_snapshots(session, machine_id), title).to_json())
+    if kind == "compare":
+        pair = []
+        for key in ("a", "b"):
+            if params.get(key) is None:
+                raise ModelError.single(key, "required: a snapshot id of this machine")
+            snap = get_snapshot(session, params[key])
+            if snap.machine_id != machine_id:
+                raise ModelError.single(key, f"snapshot {snap.id} belongs to another machine")
+            pair.append(snap)
+        return str(charts.compare_figure(pair[0], pair[1], title).to_json())
     if kind == "response":
         req = ResponseRequest(
             initial=parse_assignments(params.get("initial", []), "initial"),
@@ -80,7 +92,15 @@ def chart_json(
         )
         doc = json.loads(machine_response(session, settings, machine_id, req))
         dofs = params.get("dofs") or None
-        return str(charts.response_figure(doc, dofs, title, params.get("quantity", "q")).to_json())
+        alpha = None
+        if params.get("envelope"):
+            modal = json.loads(
+                machine_modal(session, settings, machine_id, ModalRequest(revision=rev.number))
+            )
+            machine = validated(rev.definition, settings)
+            alpha = dominant_decay_rate(machine, modal, req.initial, req.initial_velocity)
+        figure = charts.response_figure(doc, dofs, title, params.get("quantity", "q"), alpha)
+        return str(figure.to_json())
     modal = json.loads(
         machine_modal(
             session,
@@ -91,5 +111,35 @@ def chart_json(
     )
     if kind == "frequencies":
         return str(charts.frequencies_figure(modal, title).to_json())
+    if kind == "energy":
+        return str(charts.energy_figure(modal, index, title).to_json())
     machine = validated(rev.definition, settings)
-    return str(charts.mode_figure(machine, modal, index, params.get("scale")).to_json())
+    figure = charts.mode_figure(
+        machine, modal, index, params.get("scale"), params.get("frames", 24)
+    )
+    return str(figure.to_json())
+
+
+def dominant_decay_rate(
+    machine: Machine,
+    modal: dict[str, Any],
+    initial: dict[str, float],
+    initial_velocity: dict[str, float],
+) -> float | None:
+    """Decay rate α (1/s) of the elastic mode holding most of the initial energy
+    ½(ω² a² + b²), a = vᵀM q(0), b = vᵀM q̇(0); None if nothing moves."""
+    mats = assemble(machine, sparse=False)
+    q0 = initial_vector(machine, initial, "initial")
+    v0 = initial_vector(machine, initial_velocity, "initial_velocity")
+    elastic = [m for m in modal["modes"] if not m["rigid_body"]]
+    if not elastic or not modal["damped_modes"]:
+        return None
+    V = np.array([m["shape"] for m in elastic]).T
+    w = np.array([m["omega_rad_s"] for m in elastic])
+    a, b = V.T @ (mats.M @ q0), V.T @ (mats.M @ v0)
+    energy = 0.5 * (w**2 * a**2 + b**2)
+    if not np.any(energy > 0):
+        return None
+    target = float(w[int(np.argmax(energy))]) / (2 * np.pi)
+    nearest = min(modal["damped_modes"], key=lambda d: abs(d["natural_frequency_hz"] - target))
+    return float(nearest["decay_rate_per_s"])
