@@ -103,6 +103,13 @@ def mode_figure(
         scale = 0.1 * size / peak if peak > 0 else 1.0
     names = [b.name for b in machine.bodies]
     element_text = [e.name for e in machine.elements for _ in range(3)]
+    # each body drawn as a skeleton: lines from its centre to its attachment points
+    on_body = ib >= 0
+    sk_body = np.concatenate([ia, ib[on_body]]).astype(int)
+    sk_local = np.vstack([ra, rb[on_body]])
+    sk_d = np.einsum("eij,ej->ei", point_operators(sk_local), q[sk_body])
+    sk_centre = pos[sk_body]
+    sk_point = sk_centre + sk_local
 
     def lines(a: np.ndarray[Any, Any], b: np.ndarray[Any, Any]) -> tuple[list[Any], ...]:
         xs: list[Any] = []
@@ -126,6 +133,13 @@ def mode_figure(
 
     def displaced(f: float) -> list[go.Scatter3d]:
         return [
+            trace(
+                lines(sk_centre + f * scale * q[sk_body, :3], sk_point + f * scale * sk_d),
+                "lines",
+                "bodies, displaced (centre to attachment points)",
+                {"color": "#e45756", "width": 4},
+                hoverinfo="skip",
+            ),
             trace(
                 lines(pa + f * scale * da, pb + f * scale * db),
                 "lines",
@@ -155,6 +169,15 @@ def mode_figure(
     )
     fig.add_trace(
         trace(columns(pos), "markers", "bodies at rest", {"size": 5, "color": grey}, text=names)
+    )
+    fig.add_trace(
+        trace(
+            lines(sk_centre, sk_point),
+            "lines",
+            "bodies at rest (skeleton)",
+            {"color": grey, "width": 2},
+            hoverinfo="skip",
+        )
     )
     for t in displaced(1.0):
         fig.add_trace(t)
@@ -194,7 +217,7 @@ def mode_figure(
     if frames > 0:
         phases = np.linspace(0.0, 2 * np.pi, frames, endpoint=False)
         fig.frames = [
-            go.Frame(name=str(k), data=displaced(float(np.cos(ph))), traces=[2, 3])
+            go.Frame(name=str(k), data=displaced(float(np.cos(ph))), traces=[3, 4, 5])
             for k, ph in enumerate(phases)
         ]
         play = {
@@ -209,7 +232,9 @@ def mode_figure(
                     "type": "buttons",
                     "showactive": False,
                     "x": 0.0,
-                    "y": 0.0,
+                    "yanchor": "top",
+                    "direction": "right",
+                    "y": 1.0,
                     "xanchor": "left",
                     "buttons": [
                         {"label": "▶ play", "method": "animate", "args": [None, play]},

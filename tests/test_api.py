@@ -225,8 +225,8 @@ def test_deleting_a_machine_deletes_its_snapshots(client):
 )  # fmt: skip
 def test_charts_are_plotly_figures_with_units(client, path, axis_titles):
     client.post("/api/machines/1/snapshots", json={"label": "now"})
-    client.post("/api/machines/1/snapshots",
-                json={"label": "worn", "condition": {"isolator-1": {"stiffness": 0.5}}})  # fmt: skip
+    worn = {"label": "worn", "condition": {"isolator-1": {"stiffness": 0.5}}}
+    client.post("/api/machines/1/snapshots", json=worn)
     r = client.get(f"/api/machines/1/charts/{path}")
     assert r.status_code == 200, r.text
     assert "bdata" not in r.text  # plain JSON arrays, readable by any client
@@ -240,20 +240,22 @@ def test_charts_are_plotly_figures_with_units(client, path, axis_titles):
 def test_mode_chart_draws_bodies_and_elements(client):
     fig = client.get("/api/machines/1/charts/mode?index=3").json()
     names = [t["name"] for t in fig["data"]]
-    assert names == ["elements at rest", "bodies at rest", "elements, displaced",
+    assert names == ["elements at rest", "bodies at rest", "bodies at rest (skeleton)",
+                     "bodies, displaced (centre to attachment points)", "elements, displaced",
                      "bodies, displaced", "floor"]  # fmt: skip
     # animated over one period: the displaced traces move from frame to frame
     assert len(fig["frames"]) == 24
-    assert fig["frames"][0]["data"][1]["x"] != fig["frames"][6]["data"][1]["x"]
+    assert fig["frames"][0]["data"][2]["x"] != fig["frames"][6]["data"][2]["x"]
+    assert fig["frames"][0]["traces"] == [3, 4, 5]
     assert [b["label"] for b in fig["layout"]["updatemenus"][0]["buttons"]] == [
         "▶ play",
         "❚❚ pause",
     ]
     still = client.get("/api/machines/1/charts/mode?index=3&frames=0").json()
     assert "frames" not in still or not still["frames"]
-    bodies = fig["data"][3]
+    bodies = fig["data"][5]
     assert bodies["text"] == ["frame", "spindle", "rotor"] and len(bodies["x"]) == 3
-    lines = fig["data"][2]
+    lines = fig["data"][4]
     assert len(lines["x"]) == 3 * 8  # two points and a break per element
     assert "mode 3" in fig["layout"]["title"]["text"]
 
@@ -264,7 +266,7 @@ def test_static_page_plotly_and_docs(client):
     js = client.get("/vendor/plotly.min.js")
     assert js.status_code == 200 and js.headers["content-type"].startswith("text/javascript")
     assert len(js.content) > 1_000_000  # the full bundle, served locally
-    assert client.get("/static/app.js").status_code == 200
+    assert client.get("/static/js/main.js").status_code == 200
     assert client.get("/docs").status_code == 200
 
 

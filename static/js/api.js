@@ -1,0 +1,47 @@
+// Fetch wrapper: JSON in and out, a visible "working" indicator, errors as ApiError.
+const busyEl = () => document.getElementById("busy");
+let pending = 0;
+
+function busy(delta) {
+  pending += delta;
+  busyEl().hidden = pending === 0;
+  document.body.setAttribute("aria-busy", pending > 0 ? "true" : "false");
+}
+
+export class ApiError extends Error {
+  constructor(status, body) {
+    super((body && body.message) || `HTTP ${status}`);
+    this.status = status;
+    this.body = body || {};
+    this.detail = (body && body.detail) || [];
+  }
+}
+
+export async function api(path, { method = "GET", body, headers = {} } = {}) {
+  busy(+1);
+  try {
+    const init = { method, headers: { ...headers } };
+    if (body !== undefined) {
+      init.headers["Content-Type"] = "application/json";
+      init.body = JSON.stringify(body);
+    }
+    const res = await fetch(path, init);
+    const text = await res.text();
+    const data = text ? JSON.parse(text) : null;
+    if (!res.ok) throw new ApiError(res.status, data);
+    return { data, headers: res.headers };
+  } finally {
+    busy(-1);
+  }
+}
+
+export async function getJSON(path) {
+  return (await api(path)).data;
+}
+
+export async function plot(div, path) {
+  const fig = await getJSON(path);
+  await Plotly.react(div, fig.data, fig.layout, { responsive: true, displaylogo: false });
+  if (fig.frames && fig.frames.length) await Plotly.addFrames(div, fig.frames);
+  return fig;
+}

@@ -1,0 +1,105 @@
+// Modes: table (undamped, damped, paper's method and the difference), frequency chart,
+// animated 3D mode shape with play/pause and amplitude scale, energy by body.
+import { api, plot } from "./api.js";
+import { fmt, guard, h } from "./ui.js";
+import { state } from "./state.js";
+
+let root = null;
+let renderedFor = null;
+
+export async function show(container) {
+  root = container;
+  const key = `${state.id}:${state.revision}`;
+  if (renderedFor === key) return;
+  renderedFor = key;
+  root.replaceChildren(
+    h("p", {},
+      h("label", { for: "method", text: "Damped modes by " }),
+      h("select", { id: "method", onchange: guard(() => drawFrequencies()) },
+        h("option", { value: "exact", text: "exact (state space)" }),
+        h("option", { value: "paper", text: "the paper's method (eqs. 15–17)" }))),
+    h("div", { id: "modes-summary", role: "status" }),
+    h("table", { id: "modes-table" }, h("thead", {}, h("tr", {},
+      ["mode", "f, Hz (undamped)", "f_n, Hz (damped)", "f_d, Hz", "ζ, %", "t(1 %), s", "ζ paper, %", "Δζ paper − exact, %"]
+        .map((t) => h("th", { text: t })), h("th", { class: "text", text: "dominant DOF" }))), h("tbody")),
+    h("div", { id: "frequency-chart", class: "chart" }),
+    h("h2", { text: "Mode shape" }),
+    h("p", {},
+      h("label", { for: "mode-index", text: "Mode " }), h("select", { id: "mode-index", onchange: guard(() => drawMode()) }),
+      " ", h("label", { for: "mode-scale", text: "amplitude scale (blank: auto) " }),
+      h("input", { id: "mode-scale", type: "number", min: "0", step: "any", onchange: guard(() => drawMode()) }),
+      " ", h("button", { type: "button", id: "mode-play", onclick: guard(() => play()) }, "▶ Play"),
+      " ", h("button", { type: "button", id: "mode-pause", onclick: guard(() => pause()) }, "❚❚ Pause")),
+    h("div", { class: "row" },
+      h("div", { id: "mode-chart", class: "chart tall" }),
+      h("div", { id: "energy-chart", class: "chart short" })),
+  );
+  const body = { method: "exact" };
+  const [exact, paper] = await Promise.all([
+    api(`/api/machines/${state.id}/modal`, { method: "POST", body }),
+    api(`/api/machines/${state.id}/modal`, { method: "POST", body: { method: "paper" } }),
+  ]);
+  fillTable(exact.data, paper.data);
+  await Promise.all([drawFrequencies(), drawMode()]);
+}
+
+function fillTable(exact, paper) {
+  const elastic = exact.modes.filter((m) => !m.rigid_body);
+  const rows = exact.modes.map((m) => {
+    if (m.rigid_body) {
+      return h("tr", { class: "rigid" }, h("td", { text: m.index }), h("td", { text: "0 (rigid-body)" }),
+        h("td", { colspan: 6, class: "text", text: "free motion: no stiffness resists it" }),
+        h("td", { class: "text", text: m.dominant_dof }));
+    }
+    const j = elastic.indexOf(m);
+    const d = exact.damped_modes[j];
+    const p = paper.damped_modes[j];
+    const dz = d && p ? (p.damping_ratio - d.damping_ratio) * 100 : null;
+    return h("tr", {}, h("td", { text: m.index }), h("td", { text: fmt(m.frequency_hz) }),
+      h("td", { text: d ? fmt(d.natural_frequency_hz) : "" }), h("td", { text: d ? fmt(d.damped_frequency_hz) : "" }),
+      h("td", { text: d ? fmt(d.damping_ratio * 100, 2) : "" }), h("td", { text: d ? fmt(d.settling_time_s) : "" }),
+      h("td", { text: p ? fmt(p.damping_ratio * 100, 2) : "" }), h("td", { text: dz === null ? "" : (dz >= 0 ? "+" : "") + dz.toFixed(3) }),
+      h("td", { class: "text", text: m.dominant_dof }));
+  });
+  root.querySelector("#modes-table tbody").replaceChildren(...rows);
+  const slow = exact.damped_modes.filter((d) => d.settling_time_s === null || d.settling_time_s > 1).length;
+  root.querySelector("#modes-summary").textContent =
+    `${exact.modes.length} modes: ${elastic.length} with non-zero frequency, ${exact.rigid_body_modes} rigid-body; ` +
+    `lowest ${fmt(elastic[0]?.frequency_hz, 2)} Hz; ${slow} mode(s) take longer than 1 s to settle to 1 %.`;
+  const select = root.querySelector("#mode-index");
+  select.replaceChildren(...exact.modes.map((m) => h("option", { value: m.index,
+    text: `${m.index}: ${m.rigid_body ? "rigid-body" : fmt(m.frequency_hz, 2) + " Hz"} (${m.dominant_dof})` })));
+  select.value = String((elastic[0] || exact.modes[0]).index);
+}
+
+async function drawFrequencies() {
+  const method = root.querySelector("#method").value;
+  await plot("frequency-chart", `/api/machines/${state.id}/charts/frequencies?method=${method}`);
+}
+
+async function drawMode() {
+  const index = root.querySelector("#mode-index").value;
+  const scale = root.querySelector("#mode-scale").value;
+  const q = new URLSearchParams({ index, frames: "24" });
+  if (scale) q.set("scale", scale);
+  await Promise.all([
+    plot("mode-chart", `/api/machines/${state.id}/charts/mode?${q}`),
+    plot("energy-chart", `/api/machines/${state.id}/charts/energy?index=${index}`),
+  ]);
+}
+
+// Plotly rejects the promise of an animation that a later one interrupts: that is expected.
+const interrupted = () => {};
+
+function play() {
+  Plotly.animate("mode-chart", null, {
+    frame: { duration: 60, redraw: true }, transition: { duration: 0 }, fromcurrent: true, mode: "immediate",
+  }).catch(interrupted);
+  root.querySelector("#mode-chart").dataset.playing = "true";
+}
+
+function pause() {
+  Plotly.animate("mode-chart", [null], { mode: "immediate", frame: { duration: 0 }, transition: { duration: 0 } })
+    .catch(interrupted);
+  root.querySelector("#mode-chart").dataset.playing = "false";
+}

@@ -1,0 +1,35 @@
+// The machine being worked on, shared by the views; views re-render on change.
+import { api } from "./api.js";
+
+const listeners = new Set();
+export const state = { id: null, etag: null, revision: null, definition: null, name: "" };
+
+export function onChange(fn) {
+  listeners.add(fn);
+}
+
+export async function load(id) {
+  const { data, headers } = await api(`/api/machines/${id}`);
+  set(data, headers.get("ETag"));
+}
+
+export function set(machine, etag) {
+  Object.assign(state, {
+    id: machine.id,
+    etag,
+    revision: machine.revision,
+    definition: machine.definition,
+    name: machine.name,
+  });
+  for (const fn of listeners) fn(state);
+}
+
+export function clear() {
+  Object.assign(state, { id: null, etag: null, revision: null, definition: null, name: "" });
+  for (const fn of listeners) fn(state);
+}
+
+export function dofLabels(definition = state.definition) {
+  const dofs = ["x", "y", "z", "rx", "ry", "rz"];
+  return (definition?.bodies || []).flatMap((b) => dofs.map((d) => `${b.name}.${d}`));
+}

@@ -1,0 +1,72 @@
+// Small DOM helpers shared by the views.
+export function h(tag, attrs = {}, ...children) {
+  const el = document.createElement(tag);
+  for (const [k, v] of Object.entries(attrs)) {
+    if (v === undefined || v === null || v === false) continue;
+    if (k === "class") el.className = v;
+    else if (k === "dataset") Object.assign(el.dataset, v);
+    else if (k.startsWith("on")) el.addEventListener(k.slice(2), v);
+    else if (k === "text") el.textContent = v;
+    else el.setAttribute(k, v === true ? "" : v);
+  }
+  for (const c of children.flat()) {
+    if (c === null || c === undefined || c === false) continue;
+    el.append(c instanceof Node ? c : document.createTextNode(String(c)));
+  }
+  return el;
+}
+
+export function showMessage(text, error = false) {
+  const el = document.getElementById("message");
+  el.textContent = text;
+  el.className = error ? "message error" : "message";
+  el.hidden = !text;
+}
+
+export function fmt(x, digits = 3) {
+  return x === null || x === undefined ? "∞" : Number(x).toFixed(digits);
+}
+
+export function numberInput(value, label, path, step = "any") {
+  return h("input", { type: "number", step, value: value ?? "", "aria-label": label,
+                      dataset: { path } });
+}
+
+// A modal prompt using <dialog>: fields [{name, label, value, type, options}] → values or null.
+export function ask(title, text, fields = [], okLabel = "OK") {
+  const dialog = document.getElementById("dialog");
+  document.getElementById("dialog-title").textContent = title;
+  document.getElementById("dialog-text").textContent = text;
+  const box = document.getElementById("dialog-fields");
+  box.replaceChildren(...fields.map((f) => {
+    const input = f.options
+      ? h("select", { name: f.name, id: `dlg-${f.name}` },
+          f.options.map((o) => h("option", { value: o.value, text: o.label })))
+      : h("input", { name: f.name, id: `dlg-${f.name}`, type: f.type || "text", value: f.value ?? "" });
+    return h("p", {}, h("label", { for: `dlg-${f.name}`, text: `${f.label} ` }), input);
+  }));
+  document.getElementById("dialog-ok").textContent = okLabel;
+  return new Promise((resolve) => {
+    dialog.addEventListener("close", () => {
+      if (dialog.returnValue !== "ok") return resolve(null);
+      const out = {};
+      for (const f of fields) out[f.name] = document.getElementById(`dlg-${f.name}`).value;
+      resolve(out);
+    }, { once: true });
+    dialog.showModal();
+    const first = box.querySelector("input, select") || document.getElementById("dialog-ok");
+    first.focus();
+  });
+}
+
+// An event handler that shows any error instead of losing it.
+export function guard(fn) {
+  return async (...args) => {
+    try {
+      await fn(...args);
+    } catch (err) {
+      showMessage(err && err.message ? err.message : String(err), true);
+      if (!(err && err.status)) console.error(err);
+    }
+  };
+}

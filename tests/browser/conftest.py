@@ -1,0 +1,73 @@
+"""Browser tests: the real server (uvicorn subprocess, temporary database) and the system
+Chromium driven by Playwright (its own browser download does not work here)."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
+import httpx
+import pytest
+
+from ..live_server import live_server
+
+ARTIFACTS = Path(__file__).resolve().parents[2] / "test-artifacts"
+CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
+
+
+@pytest.fixture(scope="session")
+def server(tmp_path_factory) -> Iterator[str]:
+    with live_server(tmp_path_factory.mktemp("ui") / "ui.db") as base:
+        yield base
+
+
+@pytest.fixture(scope="session")
+def browser() -> Iterator[object]:
+    if not Path(CHROMIUM).exists():
+        message = "Chromium not found (apt-get install chromium): the browser tests need it"
+        if os.environ.get("CI") == "true":
+            pytest.fail(message)
+        pytest.skip(message)
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as p:
+        b = p.chromium.launch(
+            executable_path=CHROMIUM,
+            args=["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+                  "--disable-background-networking", "--disable-component-update",
+                  "--disable-sync"],
+        )  # fmt: skip
+        yield b
+        b.close()
+
+
+@pytest.fixture
+def machine(server) -> dict:
+    """A fresh copy of FD-3 for one test (tests do not see each other's edits)."""
+    fd3 = httpx.get(f"{server}/api/presets/fd3").json()
+    name = f"FD-3 ui {time.monotonic_ns()}"
+    r = httpx.post(f"{server}/api/machines", json=fd3 | {"name": name})
+    assert r.status_code == 201, r.text
+    return r.json()
+
+
+@pytest.fixture
+def page(browser, server, machine, request):
+    """A page on the machine of the test; console errors fail the test."""
+    context = browser.new_context(viewport={"width": 1400, "height": 1000})
+    pg = context.new_page()
+    errors: list[str] = []
+    pg.on("pageerror", lambda e: errors.append(str(e)))
+    pg.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
+    pg.goto(f"{server}/?machine={machine['id']}")
+    pg.wait_for_selector("#bodies tbody tr")
+    pg.errors = errors
+    yield pg
+    ARTIFACTS.mkdir(exist_ok=True)
+    pg.screenshot(path=str(ARTIFACTS / f"{request.node.name}.png"), full_page=True)
+    context.close()
+    expected = [e for e in errors if "412" in e or "422" in e or "409" in e]
+    assert [e for e in errors if e not in expected] == []

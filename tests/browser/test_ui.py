@@ -1,0 +1,198 @@
+"""The front end in a real Chromium (Playwright), against the real server."""
+
+from __future__ import annotations
+
+import re
+
+import httpx
+import pytest
+from playwright.sync_api import expect
+
+from .conftest import ARTIFACTS
+
+
+def _modes(page) -> None:
+    page.click("nav [data-view=modes]")
+    page.wait_for_selector("#modes-table tbody tr")
+    page.wait_for_function("document.getElementById('mode-chart').data !== undefined")
+
+
+def _elastic_frequencies(page) -> list[float]:
+    cells = page.locator("#modes-table tbody tr:not(.rigid) td:nth-child(2)").all_inner_texts()
+    return [float(c) for c in cells]
+
+
+def test_fd3_is_listed_and_the_modal_analysis_shows_its_modes(page, machine):
+    options = page.locator("#machine-select option").all_inner_texts()
+    assert "FD-3" in options and machine["name"] in options
+    _modes(page)
+    freqs = _elastic_frequencies(page)
+    assert len(freqs) == 16
+    assert freqs[0] == pytest.approx(4.94, abs=0.005)
+    assert page.locator("#modes-table tbody tr.rigid").count() == 2
+    expect(page.locator("#modes-summary")).to_contain_text("2 rigid-body")
+    # the frequency chart is drawn, with the paper's method one click away
+    page.wait_for_function("document.getElementById('frequency-chart').data.length === 2")
+    page.select_option("#method", "paper")
+    page.wait_for_function(
+        "document.getElementById('frequency-chart').layout.title.text.includes('paper')"
+    )
+
+
+def test_editing_kz_saves_a_revision_and_changes_the_frequencies(page, server, machine):
+    _modes(page)
+    before = _elastic_frequencies(page)
+    page.click("nav [data-view=editor]")
+    kz = page.get_by_label("element 1 stiffness z, N/m")
+    kz.fill("400000")
+    page.click("#save")
+    expect(page.locator("#message")).to_contain_text("Saved revision 2")
+    expect(page.locator("#machine-meta")).to_have_text("revision 2")
+    _modes(page)
+    after = _elastic_frequencies(page)
+    assert after != before and min(after) <= min(before)
+    page.reload()
+    page.wait_for_selector("#bodies tbody tr")
+    expect(page.get_by_label("element 1 stiffness z, N/m")).to_have_value("400000")
+    assert httpx.get(f"{server}/api/machines/{machine['id']}").json()["revision"] == 2
+
+
+def test_a_negative_mass_is_refused_at_its_field(page, server, machine):
+    mass = page.get_by_label("body 2 mass, kg")
+    mass.fill("-3")
+    page.click("#save")
+    error = page.locator("#bodies .field-error")
+    expect(error).to_have_text("must be > 0")
+    expect(mass).to_have_attribute("aria-invalid", "true")
+    expect(page.locator("#editor-errors")).to_have_text(
+        "Not saved: 1 problem(s) — see the marked fields."
+    )
+    stored = httpx.get(f"{server}/api/machines/{machine['id']}").json()
+    assert stored["revision"] == 1 and stored["definition"]["bodies"][1]["mass"] == 11.123
+
+
+def test_a_second_editor_in_between_gives_the_conflict(page, server, machine):
+    url = f"{server}/api/machines/{machine['id']}"
+    current = httpx.get(url)
+    theirs = current.json()["definition"]
+    theirs["bodies"][0]["mass"] = 400.0
+    r = httpx.put(url, json=theirs, headers={"If-Match": current.headers["etag"]})
+    assert r.status_code == 200  # someone else saved revision 2
+    page.get_by_label("element 2 stiffness x, N/m").fill("300000")
+    page.click("#save")
+    expect(page.locator("#editor-conflict")).to_contain_text("Conflict: revision 2")
+    assert httpx.get(url).json()["revision"] == 2  # nothing of ours was saved
+    page.click("#conflict-overwrite")  # knowingly
+    expect(page.locator("#message")).to_contain_text("Saved revision 3")
+    saved = httpx.get(url).json()["definition"]
+    # overwrite: our whole form wins, their mass edit is replaced knowingly
+    assert saved["elements"][1]["stiffness"][0] == 300000 and saved["bodies"][0]["mass"] == 391.52
+
+
+def test_reload_after_a_conflict_takes_their_revision(page, server, machine):
+    url = f"{server}/api/machines/{machine['id']}"
+    current = httpx.get(url)
+    theirs = current.json()["definition"] | {"description": "theirs"}
+    httpx.put(url, json=theirs, headers={"If-Match": current.headers["etag"]})
+    page.get_by_label("body 1 mass, kg").fill("1000")
+    page.click("#save")
+    page.click("#conflict-reload")
+    expect(page.locator("#machine-description")).to_have_value("theirs")
+    expect(page.get_by_label("body 1 mass, kg")).to_have_value("391.52")
+
+
+def test_mode_viewer_animates(page):
+    _modes(page)
+    frames = page.evaluate("document.getElementById('mode-chart')._transitionData._frames.length")
+    assert frames == 24
+    page.select_option("#mode-index", "6")
+    page.wait_for_function(
+        "document.getElementById('mode-chart').layout.title.text.includes('mode 6')"
+    )
+    x0 = page.evaluate("JSON.stringify(document.getElementById('mode-chart').data[5].x)")
+    page.click("#mode-play")
+    page.wait_for_function(
+        f"JSON.stringify(document.getElementById('mode-chart').data[5].x) !== {x0!r}",
+        timeout=10_000,
+    )
+    page.click("#mode-pause")
+    expect(page.locator("#mode-chart")).to_have_attribute("data-playing", "false")
+    energy = page.evaluate("document.getElementById('energy-chart').data[0].x")
+    assert energy == ["frame", "spindle", "rotor"]
+    page.fill("#mode-scale", "5")
+    page.dispatch_event("#mode-scale", "change")
+    page.wait_for_function(
+        "document.getElementById('mode-chart').layout.title.text.includes('× 5')"
+    )
+
+
+def test_response_chart_draws_the_chosen_dofs(page):
+    page.click("nav [data-view=response]")
+    page.fill("#samples", "501")
+    page.click("#run-response")
+    page.wait_for_function("(document.getElementById('response-chart').data || []).length > 0")
+    names = page.evaluate("document.getElementById('response-chart').data.map(t => t.name)")
+    shown = [n for n in names if not n.endswith("envelope")]
+    assert shown == [f"frame.{d}" for d in ("x", "y", "z", "rx", "ry", "rz")]
+    assert sum(n.endswith("envelope") for n in names) == 6
+    title = page.evaluate("document.getElementById('response-chart').layout.title.text")
+    assert "envelope of the dominant mode" in title
+
+
+def test_snapshots_compare(page):
+    page.click("nav [data-view=snapshots]")
+    for label, pct in (("isolators 70 %", "70"), ("isolators 50 %", "50")):
+        page.fill("#snap-label", label)
+        for i in range(1, 5):
+            page.get_by_label(f"isolator-{i} stiffness, %").fill(pct)
+        page.click("#snap-create")
+        expect(page.locator("#snap-list tbody")).to_contain_text(label)
+    boxes = page.locator("#snap-list tbody input[type=checkbox]")
+    boxes.nth(0).check()
+    boxes.nth(1).check()
+    page.click("#snap-compare")
+    rows = page.locator("#shift-table tbody tr")
+    expect(rows).to_have_count(16)
+    first_shift = float(rows.nth(0).locator("td").nth(4).inner_text())
+    assert first_shift < 0  # softer isolators: the lowest mode drops
+    page.wait_for_function("(document.getElementById('compare-chart').data || []).length > 0")
+    page.locator("#snap-list tbody tr").first.get_by_role("button", name="Open").click()
+    expect(page.locator("#snap-detail")).to_contain_text("Snapshot 'isolators")
+
+
+def test_history_restore_and_machine_actions(page, server, machine):
+    page.get_by_label("body 1 mass, kg").fill("395")
+    page.click("#save")
+    expect(page.locator("#machine-meta")).to_have_text("revision 2")
+    page.click("nav [data-view=history]")
+    expect(page.locator("#revisions tbody tr")).to_have_count(2)
+    page.locator("#revisions tbody tr").nth(1).get_by_role("button", name="Restore").click()
+    expect(page.locator("#message")).to_contain_text("Restored revision 1 as revision 3")
+    stored = httpx.get(f"{server}/api/machines/{machine['id']}").json()
+    assert stored["definition"]["bodies"][0]["mass"] == 391.52
+    # copy, rename, delete through the dialogs
+    page.click("#copy-machine")
+    page.fill("#dlg-name", f"{machine['name']} copy")
+    page.click("#dialog-ok")
+    expect(page.locator("#message")).to_contain_text("Copied to")
+    page.click("#rename-machine")
+    page.fill("#dlg-name", f"{machine['name']} renamed copy")
+    page.click("#dialog-ok")
+    expect(page.locator("#message")).to_contain_text("Renamed to")
+    page.click("#delete-machine")
+    page.click("#dialog-ok")
+    expect(page.locator("#message")).to_contain_text("Deleted")
+    names = [m["name"] for m in httpx.get(f"{server}/api/machines").json()]
+    assert f"{machine['name']} renamed copy" not in names and machine["name"] in names
+
+
+def test_new_machine_from_preset_and_keyboard_tabs(page):
+    page.click("#new-machine")
+    page.fill("#dlg-name", "FD-3 from the preset")
+    page.keyboard.press("Enter")
+    expect(page.locator("#message")).to_contain_text("Created 'FD-3 from the preset'")
+    page.locator("nav [data-view=modes]").focus()
+    page.keyboard.press("Enter")
+    page.wait_for_selector("#modes-table tbody tr")
+    assert re.search(r"revision 1", page.inner_text("#machine-meta"))
+    ARTIFACTS.mkdir(exist_ok=True)
