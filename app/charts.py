@@ -268,25 +268,130 @@ def energy_figure(modal: dict[str, Any], index: int, title: str) -> go.Figure:
     return fig
 
 
-def compare_figure(a: Any, b: Any, title: str) -> go.Figure:
-    """Natural-frequency shift per damped mode from snapshot ``a`` to ``b``, Hz and %."""
-    ma, mb = a.results["damped_modes"], b.results["damped_modes"]
-    n = min(len(ma), len(mb))
-    fa = [m["natural_frequency_hz"] for m in ma[:n]]
-    fb = [m["natural_frequency_hz"] for m in mb[:n]]
-    pct = [100 * (y - x) / x if x else 0.0 for x, y in zip(fa, fb, strict=True)]
+def compare_figure(cmp: dict[str, Any], title: str) -> go.Figure:
+    """Natural-frequency shift of each MAC-paired mode from ``a`` to ``b``, %."""
+    pairs = cmp["pairs"]
+    pct = [p["shift_percent"] for p in pairs]
     fig = go.Figure(
         go.Bar(
-            x=list(range(1, n + 1)),
+            x=[f"{p['mode_a']}→{p['mode_b']}" for p in pairs],
             y=pct,
             name="frequency shift, %",
-            text=[f"{y - x:+.3f} Hz" for x, y in zip(fa, fb, strict=True)],
+            text=[f"{p['shift_hz']:+.3f} Hz, MAC {p['mac']:.3f}" for p in pairs],
             marker_color=["#e45756" if v < 0 else "#54a24b" for v in pct],
         )
     )
-    fig.update_layout(title=f"{title}: natural frequencies, '{b.label}' against '{a.label}'")
-    fig.update_xaxes(title_text="damped mode index", dtick=1)
+    fig.update_layout(
+        title=f"{title}: '{cmp['b']['label']}' against '{cmp['a']['label']}', modes paired by MAC"
+    )
+    fig.update_xaxes(title_text="mode (a → b)", type="category")
     fig.update_yaxes(title_text="frequency shift, %")
+    return fig
+
+
+def mac_figure(cmp: dict[str, Any], title: str) -> go.Figure:
+    """The MAC matrix between the elastic modes of ``a`` (rows) and ``b`` (columns)."""
+    fig = go.Figure(
+        go.Heatmap(
+            z=cmp["mac"],
+            x=[str(m) for m in cmp["modes_b"]],
+            y=[str(m) for m in cmp["modes_a"]],
+            zmin=0,
+            zmax=1,
+            colorscale="Blues",
+            colorbar={"title": {"text": "MAC"}},
+        )
+    )
+    fig.update_layout(title=f"{title}: MAC, '{cmp['a']['label']}' × '{cmp['b']['label']}'")
+    fig.update_xaxes(title_text=f"mode of '{cmp['b']['label']}'", type="category")
+    fig.update_yaxes(
+        title_text=f"mode of '{cmp['a']['label']}'", type="category", autorange="reversed"
+    )
+    return fig
+
+
+def trend_figure(trend: dict[str, Any], title: str, max_modes: int = 8) -> go.Figure:
+    """Tracked modes' natural frequency (top) and damping ratio (bottom) against taken_at;
+    the baseline as dashed lines."""
+    fig = make_subplots(rows=2, cols=1, shared_xaxes=True, vertical_spacing=0.08)
+    snaps = [s for s in trend["snapshots"] if s["modes"]]
+    dates = [s["taken_at"] for s in snaps]
+    for b in trend["baseline"]["modes"][:max_modes]:
+        freq, zeta = [], []
+        for s in snaps:
+            m = next((x for x in s["modes"] if x["baseline_mode"] == b["mode"]), None)
+            freq.append(m["frequency_hz"] if m else None)
+            zeta.append(100 * m["damping_ratio"] if m and m["damping_ratio"] is not None else None)
+        name = f"mode {b['mode']} ({b['dominant_dof']})"
+        fig.add_trace(
+            go.Scatter(x=dates, y=freq, mode="lines+markers", name=name, legendgroup=name),
+            row=1,
+            col=1,
+        )
+        fig.add_trace(
+            go.Scatter(
+                x=dates, y=zeta, mode="lines+markers", name=name, legendgroup=name, showlegend=False
+            ),
+            row=2,
+            col=1,
+        )
+        if dates:
+            fig.add_trace(
+                go.Scatter(
+                    x=[dates[0], dates[-1]],
+                    y=[b["frequency_hz"]] * 2,
+                    mode="lines",
+                    line={"dash": "dash", "width": 1},
+                    name=f"{name} baseline",
+                    legendgroup=name,
+                    showlegend=False,
+                    hoverinfo="skip",
+                ),
+                row=1,
+                col=1,
+            )
+    fig.update_layout(title=f"{title}: trend over condition snapshots (baseline dashed)")
+    fig.update_yaxes(title_text="natural frequency, Hz", type="log", row=1, col=1)
+    fig.update_yaxes(title_text="damping ratio, %", row=2, col=1)
+    fig.update_xaxes(title_text="taken at (UTC)", row=2, col=1)
+    return fig
+
+
+def identification_figure(report: dict[str, Any], title: str) -> go.Figure:
+    """Measured against identified-model and baseline frequencies, per measured mode."""
+    rows = report["residuals"]
+    x = [f"{i + 1} (model {r['model_mode']})" for i, r in enumerate(rows)]
+    fig = go.Figure()
+    fig.add_trace(
+        go.Scatter(
+            x=x,
+            y=[r["measured_hz"] for r in rows],
+            mode="markers",
+            name="measured",
+            marker={"size": 11, "symbol": "x"},
+        )
+    )
+    fig.add_trace(
+        go.Scatter(
+            x=x,
+            y=[r["model_hz"] for r in rows],
+            mode="markers",
+            name="identified model",
+            marker={"size": 9},
+        )
+    )
+    fig.add_trace(
+        go.Scatter(
+            x=x,
+            y=[r["baseline_hz"] for r in rows],
+            mode="markers",
+            name="baseline",
+            marker={"size": 7, "symbol": "circle-open"},
+        )
+    )
+    fig.update_layout(title=f"{title}: measured and identified natural frequencies")
+    fig.update_xaxes(title_text="measured mode", type="category")
+    fig.update_yaxes(title_text="natural frequency, Hz", type="log")
     return fig
 
 

@@ -218,7 +218,10 @@ def test_deleting_a_machine_deletes_its_snapshots(client):
          ["time, s", "velocity, m/s", "angular velocity, rad/s"]),
         ("snapshots", ["taken at (UTC)", "natural frequency, Hz"]),
         ("energy?index=9", ["body", "kinetic energy share, %"]),
-        ("compare?a=1&b=2", ["damped mode index", "frequency shift, %"]),
+        ("compare?a=1&b=2", ["mode (a", "frequency shift, %"]),
+        ("compare?a=2", ["mode (a", "frequency shift, %", "baseline"]),
+        ("mac?a=1&b=2", ["mode of 'now'", "mode of 'worn'"]),
+        ("trend", ["taken at (UTC)", "natural frequency, Hz", "damping ratio, %"]),
         ("response?initial=frame.z=0.001&t_end=1&samples=101&envelope=true",
          ["time, s", "displacement, m", "envelope of the dominant mode"]),
     ],
@@ -280,5 +283,6 @@ def test_openapi_has_examples_for_each_request_body(client):
     for path, ops in spec["paths"].items():
         for method, op in ops.items():
             if "requestBody" in op:
-                ref = json.dumps(op["requestBody"])
-                assert "#/components/schemas/" in ref, (method, path)
+                body = json.dumps(op["requestBody"])
+                # a documented model (with its examples) or an inline example
+                assert "#/components/schemas/" in body or '"example"' in body, (method, path)

@@ -148,7 +148,7 @@ def test_422_analysis_and_snapshot_requests(client, url, body, message):
         ("response?initial=frame.x=1&dofs=frame.q", "dofs: unknown DOF label(s): frame.q"),
         (
             "spectrum",
-            "kind: Input should be 'frequencies', 'mode', 'energy', 'response', 'snapshots' or 'compare'",
+            "kind: Input should be 'frequencies', 'mode', 'energy', 'response', 'snapshots', 'compare', 'mac', 'trend' or 'identification'",
         ),
         ("compare", "a: required: a snapshot id of this machine"),
         ("mode?frames=500", "frames: Input should be less than or equal to 120"),

@@ -17,7 +17,7 @@ router = APIRouter(prefix="/api/machines", tags=["charts"])
 @router.get(
     "/{machine_id}/charts/{kind}",
     responses=errors(404, 422),
-    summary="A chart: frequencies, mode, energy, response, snapshots, compare",
+    summary="A Plotly chart: frequencies, mode, energy, response, snapshots, compare, mac, …",
 )
 def chart(
     machine_id: MachineId,
@@ -38,8 +38,13 @@ def chart(
     quantity: Literal["q", "v"] = "q",
     envelope: bool = False,
     frames: Annotated[int, Query(ge=0, le=120, description="animation frames")] = 24,
-    a: Annotated[int | None, Query(ge=1, le=2**62, description="snapshot id (compare)")] = None,
-    b: Annotated[int | None, Query(ge=1, le=2**62, description="snapshot id (compare)")] = None,
+    a: Annotated[
+        int | None, Query(ge=1, le=2**62, description="snapshot id (compare, mac, identification)")
+    ] = None,
+    b: Annotated[
+        int | None,
+        Query(ge=1, le=2**62, description="snapshot id (compare, mac); omitted: the baseline"),
+    ] = None,
 ) -> Response:
     params = {
         "method": method,

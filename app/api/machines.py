@@ -67,6 +67,7 @@ def snapshot_detail(s: SnapshotRow) -> SnapshotOut:
         condition=s.condition,
         measured=s.measured,
         results=s.results,
+        identification=s.identification,
     )
 
 

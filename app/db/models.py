@@ -99,6 +99,7 @@ class SnapshotRow(Base):
     notes: Mapped[str] = mapped_column(Text, default="")
     measured: Mapped[Any | None] = mapped_column(JSON, nullable=True)
     results: Mapped[dict[str, Any]] = mapped_column(JSON)
+    identification: Mapped[dict[str, Any] | None] = mapped_column(JSON, nullable=True)
     created_at: Mapped[datetime] = mapped_column(UTCDateTime(), default=utcnow)
 
     revision: Mapped[RevisionRow] = relationship()

@@ -2,6 +2,7 @@
 
 from .api import (
     ErrorBody,
+    IdentifyRequest,
     InlineModalRequest,
     InlineResponseRequest,
     MachineOut,
@@ -22,6 +23,7 @@ __all__ = [
     "BodyDefinition",
     "ElementDefinition",
     "ErrorBody",
+    "IdentifyRequest",
     "InlineModalRequest",
     "InlineResponseRequest",
     "MachineDefinition",

@@ -123,6 +123,40 @@ class SnapshotCreate(_Request):
         return {k: v.model_dump(exclude_unset=True) for k, v in self.condition.items()}
 
 
+class IdentifyRequest(_Request):
+    """Identify element stiffness (and damping) factors from measured natural frequencies."""
+
+    model_config = ConfigDict(
+        json_schema_extra={
+            "examples": [
+                {
+                    "measured": {
+                        "frequencies_hz": [4.5, 4.52, 10.9, 12.7, 20.2, 20.6],
+                        "frequency_error": 0.005,
+                    },
+                    "save_as": "identified state",
+                }
+            ]
+        }
+    )
+
+    snapshot: StrictInt | None = Field(
+        None, ge=1, le=2**62, description="a stored snapshot whose measured data to use"
+    )
+    measured: dict[str, Any] | None = Field(
+        None,
+        description="frequencies_hz (Hz), damping_ratios?, shape_dofs? + mode_shapes?, "
+        "frequency_error? (relative, default 0.005), damping_error?, mac_error?",
+    )
+    revision: StrictInt | None = Field(None, ge=1, le=2**62, description="default current")
+    groups: dict[Name, list[Name]] | None = Field(
+        None, description="element groups; default by name stem (isolators, bearings, …)"
+    )
+    per_element: bool = Field(False, description="one factor per element")
+    damping: bool | None = Field(None, description="fit damping too (default: if measured)")
+    save_as: Name | None = Field(None, description="store the identified state as a snapshot")
+
+
 # --------------------------------------------------------------------------- responses
 
 
@@ -176,6 +210,9 @@ class SnapshotOut(SnapshotSummary):
     condition: dict[str, Any]
     measured: Any = None
     results: dict[str, Any] = Field(description="the modal JSON of the machine in this condition")
+    identification: dict[str, Any] | None = Field(
+        None, description="the last identification run on its measured data"
+    )
 
 
 class ModeOut(BaseModel):

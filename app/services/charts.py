@@ -15,12 +15,23 @@ from app.dynamics import DOF_NAMES, Issue, Machine, ModelError, assemble
 from app.dynamics.response import initial_vector
 from app.schemas import ModalRequest, ResponseRequest
 
+from . import condition
 from .analysis import machine_modal, machine_response
 from .common import validated
 from .machines import machine_with_definition, read_revision
 from .snapshots import get_snapshot, list_snapshots
 
-ChartKind = Literal["frequencies", "mode", "energy", "response", "snapshots", "compare"]
+ChartKind = Literal[
+    "frequencies",
+    "mode",
+    "energy",
+    "response",
+    "snapshots",
+    "compare",
+    "mac",
+    "trend",
+    "identification",
+]
 
 
 def parse_assignments(values: list[str], path: str) -> dict[str, float]:
@@ -70,16 +81,29 @@ def chart_json(
         raise ModelError.single("dofs", f"unknown DOF label(s): {', '.join(unknown)}")
     if kind == "snapshots":
         return str(charts.snapshots_figure(list_snapshots(session, machine_id), title).to_json())
-    if kind == "compare":
-        pair = []
-        for key in ("a", "b"):
-            if params.get(key) is None:
-                raise ModelError.single(key, "required: a snapshot id of this machine")
-            snap = get_snapshot(session, params[key])
-            if snap.machine_id != machine_id:
-                raise ModelError.single(key, f"snapshot {snap.id} belongs to another machine")
-            pair.append(snap)
-        return str(charts.compare_figure(pair[0], pair[1], title).to_json())
+    if kind in ("compare", "mac"):
+        if params.get("a") is None:
+            raise ModelError.single("a", "required: a snapshot id of this machine")
+        cmp = condition.compare(session, settings, machine_id, params["a"], params.get("b"))
+        figure = (
+            charts.compare_figure(cmp, title)
+            if kind == "compare"
+            else charts.mac_figure(cmp, title)
+        )
+        return str(figure.to_json())
+    if kind == "trend":
+        return str(
+            charts.trend_figure(condition.trend(session, settings, machine_id), title).to_json()
+        )
+    if kind == "identification":
+        if params.get("a") is None:
+            raise ModelError.single("a", "required: the snapshot whose identification to show")
+        snap = get_snapshot(session, params["a"])
+        if snap.machine_id != machine_id or not snap.identification:
+            raise ModelError.single(
+                "a", f"snapshot {snap.id} of this machine has no identification"
+            )
+        return str(charts.identification_figure(snap.identification, title).to_json())
     if kind == "response":
         req = ResponseRequest(
             initial=parse_assignments(params.get("initial", []), "initial"),

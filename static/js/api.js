@@ -17,11 +17,13 @@ export class ApiError extends Error {
   }
 }
 
-export async function api(path, { method = "GET", body, headers = {} } = {}) {
+export async function api(path, { method = "GET", body, headers = {}, raw } = {}) {
   busy(+1);
   try {
     const init = { method, headers: { ...headers } };
-    if (body !== undefined) {
+    if (raw !== undefined) {
+      init.body = raw; // sent as is, with the caller's Content-Type
+    } else if (body !== undefined) {
       init.headers["Content-Type"] = "application/json";
       init.body = JSON.stringify(body);
     }

@@ -196,3 +196,35 @@ def test_new_machine_from_preset_and_keyboard_tabs(page):
     page.wait_for_selector("#modes-table tbody tr")
     assert re.search(r"revision 1", page.inner_text("#machine-meta"))
     ARTIFACTS.mkdir(exist_ok=True)
+
+
+def test_condition_view_compares_and_identifies(page, server, machine):
+    mid = machine["id"]
+    worn = {f"isolator-{i}": {"stiffness": 0.7} for i in range(1, 5)}
+    for label, cond in (("as new", {}), ("worn isolators", worn)):
+        r = httpx.post(
+            f"{server}/api/machines/{mid}/snapshots", json={"label": label, "condition": cond}
+        )
+        assert r.status_code == 201
+    worn_snap = r.json()
+    freqs = [m["natural_frequency_hz"] for m in worn_snap["results"]["damped_modes"]]
+    page.click("nav [data-view=condition]")
+    page.wait_for_function("(document.getElementById('trend-chart').data || []).length > 0")
+    page.select_option("#cmp-a", "")  # the baseline
+    page.select_option("#cmp-b", str(worn_snap["id"]))
+    page.click("#cmp-run")
+    rows = page.locator("#cmp-table tbody tr")
+    expect(rows).to_have_count(16)
+    assert float(rows.nth(0).locator("td").nth(5).inner_text()) < -10
+    page.wait_for_function("(document.getElementById('mac-chart').data || []).length > 0")
+    # paste the measurement as CSV, identify, save the identified state
+    page.select_option("#id-snapshot", str(worn_snap["id"]))
+    page.fill("#id-csv", "frequency_hz\n" + "\n".join(f"{f:.4f}" for f in freqs))
+    page.fill("#id-save", "identified state")
+    page.click("#id-run")
+    expect(page.locator("#id-verdicts li").first).to_contain_text("isolator: stiffness 70%")
+    expect(page.locator("#id-residuals tbody tr")).to_have_count(16)
+    page.wait_for_function("(document.getElementById('id-chart').data || []).length === 3")
+    expect(page.locator("#message")).to_contain_text("saved as snapshot")
+    snaps = httpx.get(f"{server}/api/machines/{mid}/snapshots").json()
+    assert [s["label"] for s in snaps][-1] == "identified state"

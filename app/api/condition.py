@@ -1,0 +1,97 @@
+"""Technical state: compare snapshots, trends, measured data, identification."""
+
+from __future__ import annotations
+
+import json
+from typing import Annotated, Any
+
+from fastapi import APIRouter, Query, Request
+from fastapi.concurrency import run_in_threadpool
+
+from app.dynamics import ModelError
+from app.schemas import IdentifyRequest, SnapshotOut
+from app.services import condition
+
+from .common import MachineId, SnapshotId, errors
+from .deps import SessionDep, SettingsDep
+from .machines import snapshot_detail
+
+router = APIRouter(tags=["technical state"])
+
+SnapshotQuery = Annotated[int, Query(ge=1, le=2**62, description="snapshot id")]
+
+
+@router.get(
+    "/api/machines/{machine_id}/snapshots/compare",
+    responses=errors(404, 422),
+    summary="Compare snapshot a with b (or with its baseline): modes paired by MAC",
+)
+def compare(
+    machine_id: MachineId,
+    a: SnapshotQuery,
+    session: SessionDep,
+    settings: SettingsDep,
+    b: Annotated[int | None, Query(ge=1, le=2**62, description="omitted: the baseline")] = None,
+) -> dict[str, Any]:
+    return condition.compare(session, settings, machine_id, a, b)
+
+
+@router.get(
+    "/api/machines/{machine_id}/trend",
+    responses=errors(404),
+    summary="Each snapshot's modes, tracked by MAC against the baseline, by date",
+)
+def trend(machine_id: MachineId, session: SessionDep, settings: SettingsDep) -> dict[str, Any]:
+    return condition.trend(session, settings, machine_id)
+
+
+@router.post(
+    "/api/machines/{machine_id}/identify",
+    responses=errors(404, 422),
+    summary="Identify element stiffness/damping factors from measured frequencies",
+)
+def identify(
+    machine_id: MachineId, request: IdentifyRequest, session: SessionDep, settings: SettingsDep
+) -> dict[str, Any]:
+    return condition.run_identification(session, settings, machine_id, request.model_dump())
+
+
+@router.put(
+    "/api/snapshots/{snapshot_id}/measured",
+    response_model=SnapshotOut,
+    responses=errors(404, 413, 422),
+    summary="Store measured data with a snapshot: JSON, or CSV (text/csv)",
+    openapi_extra={
+        "requestBody": {
+            "content": {
+                "application/json": {
+                    "schema": {"type": "object"},
+                    "example": {"frequencies_hz": [4.5, 4.52, 10.9]},
+                },
+                "text/csv": {
+                    "schema": {"type": "string"},
+                    "example": "frequency_hz,damping_ratio\n4.5,0.018\n4.52,0.014\n",
+                },
+            },
+            "required": True,
+        }
+    },
+)
+async def put_measured(
+    snapshot_id: SnapshotId, request: Request, session: SessionDep, settings: SettingsDep
+) -> SnapshotOut:
+    raw = await request.body()
+    ctype = request.headers.get("content-type", "").split(";")[0].strip().lower()
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError:
+        raise ModelError.single("body", "must be UTF-8 text") from None
+    if ctype == "text/csv":
+        measured = condition.parse_measured_csv(text)
+    else:
+        try:
+            measured = json.loads(text)
+        except (json.JSONDecodeError, RecursionError, ValueError):
+            raise ModelError.single("body", "invalid JSON (or send text/csv)") from None
+    row = await run_in_threadpool(condition.set_measured, session, settings, snapshot_id, measured)
+    return snapshot_detail(row)

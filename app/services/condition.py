@@ -1,0 +1,261 @@
+"""Technical state: snapshot comparison (MAC pairing), trends, measured data, identification."""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+from typing import Any
+
+from sqlalchemy.orm import Session
+
+from app.config import Settings
+from app.db.models import SnapshotRow
+from app.dynamics import Machine, ModelError, apply_condition, assemble
+from app.dynamics.identify import Measured, compare_modal, default_groups, identify
+from app.schemas import SnapshotCreate
+
+from .analysis import cached, modal_text
+from .common import content_hash, validated
+from .errors import NotFound
+from .machines import get_revision, read_revision
+from .snapshots import create_snapshot, get_snapshot, list_snapshots
+
+
+def _modal(session: Session, settings: Settings, machine: Machine) -> dict[str, Any]:
+    text = cached(
+        session,
+        settings,
+        "modal",
+        content_hash(machine.to_dict()),
+        {"method": "exact", "modes": None},
+        lambda: modal_text(machine, "exact", None, settings),
+    )
+    result: dict[str, Any] = json.loads(text)
+    return result
+
+
+def _snapshot_of(session: Session, machine_id: int, snapshot_id: int, path: str) -> SnapshotRow:
+    try:
+        snap = get_snapshot(session, snapshot_id)
+    except NotFound:
+        raise NotFound(f"snapshot {snapshot_id} not found", path) from None
+    if snap.machine_id != machine_id:
+        raise ModelError.single(path, f"snapshot {snapshot_id} belongs to another machine")
+    return snap
+
+
+def _baseline_of(session: Session, snap: SnapshotRow, settings: Settings) -> Machine:
+    with session.begin():
+        definition = get_revision(session, snap.machine_id, snap.revision.number).definition
+    return validated(definition, settings)
+
+
+def compare(
+    session: Session, settings: Settings, machine_id: int, a: int, b: int | None
+) -> dict[str, Any]:
+    """Snapshot ``a`` against ``b`` (None: against a's baseline revision), modes by MAC."""
+    sa = _snapshot_of(session, machine_id, a, "a")
+    base = _baseline_of(session, sa, settings)
+    if b is None:
+        other: dict[str, Any] = {
+            "kind": "baseline",
+            "revision": sa.revision.number,
+            "label": f"revision {sa.revision.number} baseline",
+        }
+        results_a, results_b = _modal(session, settings, base), sa.results
+        first = other
+        second = {"kind": "snapshot", "id": sa.id, "label": sa.label}
+    else:
+        sb = _snapshot_of(session, machine_id, b, "b")
+        if [x.name for x in _baseline_of(session, sb, settings).bodies] != [
+            x.name for x in base.bodies
+        ]:
+            raise ModelError.single("b", "the two snapshots' revisions have different bodies")
+        results_a, results_b = sa.results, sb.results
+        first = {"kind": "snapshot", "id": sa.id, "label": sa.label}
+        second = {"kind": "snapshot", "id": sb.id, "label": sb.label}
+    M = assemble(base, sparse=False).M
+    return {"a": first, "b": second, **compare_modal(results_a, results_b, M)}
+
+
+def trend(session: Session, settings: Settings, machine_id: int) -> dict[str, Any]:
+    """Each snapshot's modes tracked by MAC against its baseline revision, by taken_at."""
+    snaps = list_snapshots(session, machine_id)
+    with session.begin():
+        current = get_revision(session, machine_id, None)
+    base = validated(current.definition, settings)
+    baseline = _modal(session, settings, base)
+    M = assemble(base, sparse=False).M
+    rows = []
+    for s in snaps:
+        if s.revision.number != current.number:
+            rows.append(
+                {
+                    "id": s.id,
+                    "label": s.label,
+                    "taken_at": s.taken_at.isoformat(),
+                    "revision": s.revision.number,
+                    "modes": [],
+                    "note": "another revision: compare it against its own baseline",
+                }
+            )
+            continue
+        cmp = compare_modal(baseline, s.results, M)
+        rows.append(
+            {
+                "id": s.id,
+                "label": s.label,
+                "taken_at": s.taken_at.isoformat(),
+                "revision": s.revision.number,
+                "modes": [
+                    {
+                        "baseline_mode": p["mode_a"],
+                        "frequency_hz": p["frequency_b_hz"],
+                        "damping_ratio": p["damping_ratio_b"],
+                        "mac": p["mac"],
+                        "shift_percent": p["shift_percent"],
+                    }
+                    for p in cmp["pairs"]
+                ],
+            }
+        )
+    elastic = [m for m in baseline["modes"] if not m["rigid_body"]]
+    return {
+        "baseline": {
+            "revision": current.number,
+            "modes": [
+                {
+                    "mode": m["index"],
+                    "frequency_hz": m["frequency_hz"],
+                    "damping_ratio": d["damping_ratio"],
+                    "dominant_dof": m["dominant_dof"],
+                }
+                for m, d in zip(elastic, baseline["damped_modes"], strict=False)
+            ],
+        },
+        "snapshots": rows,
+    }
+
+
+def parse_measured_csv(text: str) -> dict[str, Any]:
+    """CSV → measured JSON: a header ``frequency_hz[,damping_ratio][,<DOF label>…]`` and one
+    row a mode; '#' lines are comments. A bad row is a ModelError naming its line."""
+    rows = [
+        (n, r)
+        for n, r in enumerate(csv.reader(io.StringIO(text)), start=1)
+        if r and not r[0].lstrip().startswith("#")
+    ]
+    if not rows:
+        raise ModelError.single("csv", "empty: expected a header and one row per mode")
+    line, header = rows[0]
+    header = [h.strip() for h in header]
+    if not header or header[0] != "frequency_hz":
+        raise ModelError.single(f"csv line {line}", "the header must start with frequency_hz")
+    has_zeta = len(header) > 1 and header[1] == "damping_ratio"
+    dofs = header[2 if has_zeta else 1 :]
+    freq: list[float] = []
+    zeta: list[float] = []
+    shapes: list[list[float]] = []
+    for line, row in rows[1:]:
+        if len(row) != len(header):
+            raise ModelError.single(
+                f"csv line {line}", f"{len(row)} values, the header has {len(header)}"
+            )
+        values = []
+        for col, cell in zip(header, row, strict=True):
+            try:
+                v = float(cell)
+            except ValueError:
+                raise ModelError.single(
+                    f"csv line {line}", f"{col}: {cell!r} is not a number"
+                ) from None
+            if not math.isfinite(v):
+                raise ModelError.single(f"csv line {line}", f"{col}: must be finite")
+            values.append(v)
+        if values[0] <= 0:
+            raise ModelError.single(f"csv line {line}", "frequency_hz: must be > 0")
+        freq.append(values[0])
+        if has_zeta:
+            zeta.append(values[1])
+        if dofs:
+            shapes.append(values[2 if has_zeta else 1 :])
+    if not freq:
+        raise ModelError.single("csv", "no data rows after the header")
+    out: dict[str, Any] = {"frequencies_hz": freq}
+    if has_zeta:
+        out["damping_ratios"] = zeta
+    if dofs:
+        out["shape_dofs"] = dofs
+        out["mode_shapes"] = shapes
+    return out
+
+
+def set_measured(
+    session: Session, settings: Settings, snapshot_id: int, measured: dict[str, Any]
+) -> SnapshotRow:
+    """Validate measured data against the snapshot's machine and store it with the snapshot."""
+    snap = get_snapshot(session, snapshot_id)
+    Measured.from_dict(measured, _baseline_of(session, snap, settings))
+    with session.begin():
+        row = session.get(SnapshotRow, snapshot_id)
+        if row is None:
+            raise NotFound(f"snapshot {snapshot_id} not found", "id")
+        row.measured = measured
+        _ = row.revision.number
+    return row
+
+
+def run_identification(
+    session: Session, settings: Settings, machine_id: int, req: dict[str, Any]
+) -> dict[str, Any]:
+    """Identify element factors from ``req["measured"]`` or a stored snapshot's measured data
+    (the report is stored with that snapshot); ``save_as`` stores the identified condition
+    as a new snapshot."""
+    snap = None
+    if req.get("snapshot") is not None:
+        snap = _snapshot_of(session, machine_id, req["snapshot"], "snapshot")
+        if not snap.measured:
+            raise ModelError.single("snapshot", f"snapshot {snap.id} has no measured data")
+        revision = read_revision(session, machine_id, snap.revision.number)
+        raw = snap.measured
+    else:
+        if req.get("measured") is None:
+            raise ModelError.single("measured", "required (or a snapshot with measured data)")
+        with session.begin():
+            revision = get_revision(session, machine_id, req.get("revision"))
+        raw = req["measured"]
+    machine = validated(revision.definition, settings)
+    measured = Measured.from_dict(raw, machine)
+    groups = req.get("groups")
+    if groups is None:
+        groups = (
+            {e.name: [e.name] for e in machine.elements}
+            if req.get("per_element")
+            else default_groups(machine)
+        )
+    report = identify(machine, measured, groups, damping=req.get("damping"))
+    report["revision"] = revision.number
+    if snap is not None:
+        with session.begin():
+            row = session.get(SnapshotRow, snap.id)
+            if row is not None:
+                row.identification = report
+        report["snapshot"] = snap.id
+    if req.get("save_as"):
+        apply_condition(machine, report["condition"])  # validated before it is stored
+        new = create_snapshot(
+            session,
+            settings,
+            machine_id,
+            SnapshotCreate(
+                label=req["save_as"],
+                revision=revision.number,
+                condition=report["condition"],
+                notes="identified state",
+                measured=raw,
+            ),
+        )
+        report["saved_snapshot"] = new.id
+    return report

@@ -1,0 +1,139 @@
+"""Technical state through the API: compare, trend, measured data (JSON, CSV), identify."""
+
+import numpy as np
+import pytest
+
+from app.dynamics import apply_condition, load_preset, modal_analysis
+
+from .api_helpers import count, db_state
+
+WORN = {f"isolator-{i}": {"stiffness": 0.7} for i in range(1, 5)}
+
+
+def _snap(client, label, condition=None):
+    r = client.post(
+        "/api/machines/1/snapshots", json={"label": label, "condition": condition or {}}
+    )
+    assert r.status_code == 201, r.text
+    return r.json()
+
+
+def _measured_freqs(condition, seed=0):
+    r = modal_analysis(apply_condition(load_preset("fd3"), condition))
+    f = r.frequencies_hz[~r.rigid]
+    return (f * (1 + 0.005 * np.random.default_rng(seed).standard_normal(f.size))).tolist()
+
+
+def test_compare_with_baseline_and_between_snapshots(client):
+    worn = _snap(client, "worn", WORN)
+    loose = _snap(client, "loose bearing", {"spindle-bearing-1": {"stiffness": 0.5}})
+    cmp = client.get(f"/api/machines/1/snapshots/compare?a={worn['id']}").json()
+    assert cmp["a"]["kind"] == "baseline" and cmp["b"]["id"] == worn["id"]
+    assert len(cmp["pairs"]) == 16 and len(cmp["mac"]) == 16
+    lowest = cmp["pairs"][0]
+    assert lowest["shift_percent"] == pytest.approx(100 * (0.7**0.5 - 1), abs=1.0)
+    assert all(p["mac"] > 0.9 for p in cmp["pairs"])
+    both = client.get(f"/api/machines/1/snapshots/compare?a={worn['id']}&b={loose['id']}").json()
+    assert both["a"]["label"] == "worn" and both["b"]["label"] == "loose bearing"
+    assert both["pairs"][0]["shift_percent"] > 0  # the loose bearing's isolators are intact
+
+
+def test_trend_tracks_modes_by_mac(client):
+    _snap(client, "as new")
+    _snap(client, "worn", WORN)
+    trend = client.get("/api/machines/1/trend").json()
+    assert trend["baseline"]["revision"] == 1 and len(trend["baseline"]["modes"]) == 16
+    assert [s["label"] for s in trend["snapshots"]] == ["as new", "worn"]
+    first = trend["snapshots"][0]["modes"][0]
+    assert first["baseline_mode"] == 3 and first["shift_percent"] == pytest.approx(0, abs=1e-9)
+    assert trend["snapshots"][1]["modes"][0]["shift_percent"] < -10
+
+
+def test_measured_json_and_csv(client):
+    snap = _snap(client, "measured")
+    freqs = _measured_freqs(WORN)
+    r = client.put(f"/api/snapshots/{snap['id']}/measured", json={"frequencies_hz": freqs})
+    assert r.status_code == 200 and r.json()["measured"]["frequencies_hz"] == freqs
+    csv = "# from the test rig\nfrequency_hz,damping_ratio\n" + "".join(
+        f"{f},0.02\n" for f in freqs
+    )
+    r = client.put(f"/api/snapshots/{snap['id']}/measured", content=csv,
+                   headers={"content-type": "text/csv"})  # fmt: skip
+    assert r.status_code == 200
+    assert r.json()["measured"]["damping_ratios"] == [0.02] * 16
+
+
+@pytest.mark.parametrize(
+    ("csv", "message"),
+    [
+        ("frequency_hz\n4.9\n5.0,1\n", "csv line 3: 2 values, the header has 1"),
+        ("frequency_hz\n4.9\nfast\n", "csv line 3: frequency_hz: 'fast' is not a number"),
+        ("frequency_hz\n-4.9\n", "csv line 2: frequency_hz: must be > 0"),
+        ("freq\n4.9\n", "csv line 1: the header must start with frequency_hz"),
+        ("frequency_hz,frame.w\n4.9,1\n", "measured.shape_dofs[0]: unknown DOF label 'frame.w'"),
+        ("", "csv: empty"),
+    ],
+)
+def test_bad_csv_names_the_line_and_stores_nothing(client, csv, message):
+    snap = _snap(client, "measured")
+    before = db_state(client)
+    r = client.put(f"/api/snapshots/{snap['id']}/measured", content=csv,
+                   headers={"content-type": "text/csv"})  # fmt: skip
+    assert r.status_code == 422 and message in r.json()["message"], r.text
+    assert db_state(client) == before
+
+
+def test_identify_from_a_snapshot_stores_the_report_and_saves_the_state(client):
+    snap = _snap(client, "field measurement")
+    client.put(f"/api/snapshots/{snap['id']}/measured",
+               json={"frequencies_hz": _measured_freqs(WORN)})  # fmt: skip
+    r = client.post(
+        "/api/machines/1/identify", json={"snapshot": snap["id"], "save_as": "identified"}
+    )
+    assert r.status_code == 200, r.text
+    report = r.json()
+    iso = report["groups"][0]
+    assert iso["group"] == "isolator" and iso["stiffness_factor"] == pytest.approx(0.7, rel=0.05)
+    assert iso["verdict"].startswith("isolator: stiffness 7")
+    stored = client.get(f"/api/snapshots/{snap['id']}").json()
+    assert stored["identification"]["groups"][0]["stiffness_factor"] == iso["stiffness_factor"]
+    saved = client.get(f"/api/snapshots/{report['saved_snapshot']}").json()
+    assert saved["label"] == "identified"
+    assert saved["condition"]["isolator-1"]["stiffness"] == pytest.approx(iso["stiffness_factor"])
+    fig = client.get(f"/api/machines/1/charts/identification?a={snap['id']}").json()
+    assert [t["name"] for t in fig["data"]] == ["measured", "identified model", "baseline"]
+
+
+def test_identify_inline_per_element_unidentifiable(client):
+    before = count(client, "snapshots")
+    r = client.post(
+        "/api/machines/1/identify",
+        json={"measured": {"frequencies_hz": _measured_freqs({})[:2]}, "per_element": True},
+    )
+    assert r.status_code == 200
+    assert r.json()["identifiable"] is False and r.json()["confounded"]
+    assert count(client, "snapshots") == before
+
+
+@pytest.mark.parametrize(
+    ("body", "message", "status"),
+    [
+        ({}, "measured: required (or a snapshot with measured data)", 422),
+        ({"measured": {"frequencies_hz": [4.9]}, "groups": {"iso": ["isolator-9"]}},
+         "groups.iso: unknown element 'isolator-9'", 422),
+        ({"measured": {"frequencies_hz": []}}, "measured.frequencies_hz: must be a non-empty list", 422),
+        ({"snapshot": 99}, "snapshot 99 not found", 404),
+        ({"measured": {"frequencies_hz": [4.9]}, "save_as": ""}, "save_as: String should have at least 1 character", 422),
+    ],
+)  # fmt: skip
+def test_identify_errors_store_nothing(client, body, message, status):
+    before = db_state(client)
+    r = client.post("/api/machines/1/identify", json=body)
+    assert r.status_code == status and message in r.json()["message"], r.text
+    assert db_state(client) == before
+
+
+def test_snapshot_without_measured_data(client):
+    snap = _snap(client, "no data")
+    r = client.post("/api/machines/1/identify", json={"snapshot": snap["id"]})
+    assert r.status_code == 422 and "has no measured data" in r.json()["message"]
