@@ -474,3 +474,127 @@ def snapshots_figure(snapshots: Sequence[Any], title: str) -> go.Figure:
     fig.update_xaxes(title_text="taken at (UTC)")
     fig.update_yaxes(title_text="natural frequency, Hz", type="log")
     return fig
+
+
+def bode_figure(frf: dict[str, Any], title: str) -> go.Figure:
+    """FRF magnitude (log) and phase against frequency, natural frequencies marked."""
+    fig = make_subplots(
+        rows=2, cols=1, shared_xaxes=True, vertical_spacing=0.08, row_heights=[0.65, 0.35]
+    )
+    f = frf["frequency_hz"]
+    for out in frf["outputs"]:
+        fig.add_trace(
+            go.Scatter(
+                x=f, y=out["magnitude"], name=out["label"], mode="lines", legendgroup=out["label"]
+            ),
+            row=1,
+            col=1,
+        )
+        fig.add_trace(
+            go.Scatter(
+                x=f,
+                y=out["phase_deg"],
+                name=out["label"],
+                mode="lines",
+                legendgroup=out["label"],
+                showlegend=False,
+            ),
+            row=2,
+            col=1,
+        )
+    for fn in frf["natural_frequencies_hz"]:
+        fig.add_vline(x=fn, line={"dash": "dot", "width": 1, "color": "#999999"})
+    fig.update_xaxes(type="log", title_text="frequency, Hz", row=2, col=1)
+    fig.update_xaxes(type="log", row=1, col=1)
+    fig.update_yaxes(type="log", title_text=f"{frf['kind']}, {frf['unit']}", row=1, col=1)
+    fig.update_yaxes(title_text="phase, °", row=2, col=1, range=[-180, 180], dtick=90)
+    fig.update_layout(title=f"{title}: FRF ({frf['kind']}); natural frequencies dotted")
+    return fig
+
+
+def unbalance_figure(unb: dict[str, Any], zones: dict[str, Any], title: str) -> go.Figure:
+    """Velocity RMS (mm/s, worst direction) at each point against drive speed, severity
+    limits, resonance zones shaded and the nominal speed marked."""
+    fig = go.Figure()
+    rpm = unb["speed_rpm"]
+    for p in unb["points"]:
+        fig.add_trace(
+            go.Scatter(
+                x=rpm,
+                y=p["velocity_rms_max_mm_s"],
+                mode="lines",
+                name=f"{p['label']} ({p['nominal_zone']} at nominal)",
+            )
+        )
+    for z in zones["zones"]:
+        lo, hi = z["drive_rpm"]
+        fig.add_vrect(
+            x0=lo,
+            x1=max(hi, lo + 1e-6 * max(rpm[-1], 1.0)),
+            fillcolor="#e45756",
+            opacity=0.15,
+            line_width=0,
+        )
+    for name, v in unb["zone_limits_mm_s"].items():
+        fig.add_hline(
+            y=v,
+            line={"dash": "dash", "width": 1, "color": "#777777"},
+            annotation_text=f"zone {name} {v} mm/s",
+            annotation_position="top left",
+        )
+    fig.add_vline(
+        x=unb["nominal_rpm"],
+        line={"color": "#222222", "width": 2},
+        annotation_text=f"nominal {unb['nominal_rpm']:.0f} rpm",
+    )
+    fig.update_layout(
+        title=f"{title}: unbalance response ({unb['standard']}); resonance zones shaded"
+    )
+    fig.update_xaxes(title_text="drive speed, rpm")
+    fig.update_yaxes(title_text="velocity RMS, mm/s", type="log")
+    return fig
+
+
+def campbell_figure(c: dict[str, Any], title: str) -> go.Figure:
+    """Natural frequencies against drive speed (forward whirl solid, backward dotted),
+    order lines dashed and critical speeds marked."""
+    fig = go.Figure()
+    rpm = c["speed_rpm"]
+    for m in c["modes"]:
+        whirl = next((w for w in m["whirl"][1:] if w), "")
+        dash = "dot" if whirl == "backward" else "solid"
+        fig.add_trace(
+            go.Scatter(
+                x=rpm,
+                y=m["frequency_hz"],
+                mode="lines",
+                line={"dash": dash, "width": 1.5},
+                name=f"mode {m['mode']}" + (f" ({whirl})" if whirl else ""),
+            )
+        )
+    for line in c["order_lines"]:
+        fig.add_trace(
+            go.Scatter(
+                x=rpm,
+                y=line["frequency_hz"],
+                mode="lines",
+                line={"dash": "dash", "color": "#444444", "width": 1},
+                name=f"{line['order']:g}× {line['rotor']}",
+            )
+        )
+    cs = c["critical_speeds"]
+    if cs:
+        fig.add_trace(
+            go.Scatter(
+                x=[x["drive_rpm"] for x in cs],
+                y=[x["frequency_hz"] for x in cs],
+                mode="markers",
+                marker={"size": 8, "symbol": "x", "color": "#e45756"},
+                name="critical speeds",
+                text=[f"{x['order']:g}× {x['rotor']}, mode {x['mode']}" for x in cs],
+            )
+        )
+    fig.update_layout(title=f"{title}: Campbell diagram (gyroscopic coupling included)")
+    fig.update_xaxes(title_text="drive speed, rpm")
+    fig.update_yaxes(title_text="natural frequency, Hz")
+    return fig

@@ -29,6 +29,9 @@ class Settings(BaseSettings):
         description="DOF above which only the lowest third of modes may be asked "
         "for (sparse solver), and no response is computed",
     )
+    max_band_points: int = Field(20_000, ge=10, description="frequencies of one FRF")
+    max_output_points: int = Field(50, ge=1, description="output or measurement points")
+    max_speeds: int = Field(2000, ge=2, description="speed steps of one sweep")
     max_request_bytes: int = Field(2_000_000, ge=1024, description="request body size, bytes")
     cache_max_entries: int = Field(2000, ge=0, description="analysis cache rows kept (0: off)")
     seed_presets: bool = Field(True, description="seed FD-3 into an empty database at start")

@@ -11,7 +11,17 @@ from fastapi import FastAPI
 from fastapi.responses import FileResponse
 from fastapi.staticfiles import StaticFiles
 
-from app.api import analysis, charts, condition, errors, health, machines, presets, snapshots
+from app.api import (
+    analysis,
+    charts,
+    condition,
+    errors,
+    health,
+    machines,
+    operating,
+    presets,
+    snapshots,
+)
 from app.config import Settings, get_settings
 from app.db.migrate import upgrade
 from app.db.session import ensure_sqlite_folder, make_engine, make_session_factory
@@ -53,7 +63,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.state.session_factory = session_factory
     app.state.engine = engine
     errors.install(app)
-    for module in (health, presets, condition, machines, snapshots, analysis, charts):
+    for module in (health, presets, condition, operating, machines, snapshots, analysis, charts):
         app.include_router(module.router)
 
     @app.get("/", include_in_schema=False)

@@ -93,6 +93,29 @@ class Element:
 
 
 @dataclass(frozen=True, eq=False)
+class Rotor:
+    """A body that spins in operation (for gyroscopic coupling and unbalance).
+
+    axis: unit spin axis in the body frame (= reference axes). speed_rpm_min/max/nominal:
+    its operating speed range, rpm; or tied_to (another rotor's body) and ratio: its speed
+    is ratio × that rotor's speed (a belt drive). unbalance_kg_m: m·e, kg·m, at
+    unbalance_point (body frame, m). orders: excitation multiples of its speed (1 for
+    unbalance; a cutter with z knives adds z).
+    """
+
+    body: str
+    axis: FloatArray
+    speed_rpm_min: float = 0.0
+    speed_rpm_max: float = 0.0
+    speed_rpm_nominal: float = 0.0
+    unbalance_kg_m: float = 0.0
+    unbalance_point: FloatArray = field(default_factory=lambda: np.zeros(3))
+    orders: tuple[float, ...] = (1.0,)
+    tied_to: str | None = None
+    ratio: float = 1.0
+
+
+@dataclass(frozen=True, eq=False)
 class Machine:
     """A validated machine: bodies and elements. Construction checks every rule."""
 
@@ -100,6 +123,7 @@ class Machine:
     bodies: tuple[Body, ...]
     elements: tuple[Element, ...]
     description: str = ""
+    rotors: tuple[Rotor, ...] = ()
     body_index: Mapping[str, int] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -132,6 +156,12 @@ class Machine:
 
     def to_dict(self) -> dict[str, Any]:
         """The JSON-like definition, suitable for :meth:`from_dict`."""
+        out = self._to_dict()
+        if self.rotors:
+            out["rotors"] = [_rotor_dict(r) for r in self.rotors]
+        return out
+
+    def _to_dict(self) -> dict[str, Any]:
         return {
             "name": self.name,
             "description": self.description,
@@ -157,6 +187,22 @@ class Machine:
                 for e in self.elements
             ],
         }
+
+
+def _rotor_dict(r: Rotor) -> dict[str, Any]:
+    d: dict[str, Any] = {"body": r.body, "axis": r.axis.tolist()}
+    if r.tied_to is None:
+        d["speed_rpm"] = {
+            "min": r.speed_rpm_min,
+            "max": r.speed_rpm_max,
+            "nominal": r.speed_rpm_nominal,
+        }
+    else:
+        d["tied_to"] = {"body": r.tied_to, "ratio": r.ratio}
+    d["unbalance_kg_m"] = r.unbalance_kg_m
+    d["unbalance_point"] = r.unbalance_point.tolist()
+    d["orders"] = list(r.orders)
+    return d
 
 
 # ---------------------------------------------------------------------------
@@ -248,13 +294,68 @@ def _check_machine(m: Machine) -> list[Issue]:
             issues += vec_issues
             if not vec_issues:
                 issues += [Issue(f"{p}.{key}[{j}]", "must be >= 0") for j in range(3) if vec[j] < 0]
+    issues += _check_rotors(m, seen)
+    return issues
+
+
+def _check_rotors(m: Machine, bodies: dict[str, int]) -> list[Issue]:
+    issues: list[Issue] = []
+    spinning: dict[str, int] = {}
+    for i, r in enumerate(m.rotors):
+        p = f"rotors[{i}]"
+        if r.body not in bodies:
+            issues.append(Issue(f"{p}.body", f"unknown body {r.body!r}"))
+        elif r.body in spinning:
+            issues.append(
+                Issue(f"{p}.body", f"body '{r.body}' is already rotors[{spinning[r.body]}]")
+            )
+        else:
+            spinning[r.body] = i
+        axis_issues = _check_array(r.axis, (3,), f"{p}.axis")
+        if not axis_issues and float(np.linalg.norm(r.axis)) == 0.0:
+            axis_issues = [Issue(f"{p}.axis", "must not be zero")]
+        issues += axis_issues
+        issues += _check_array(r.unbalance_point, (3,), f"{p}.unbalance_point")
+        if not math.isfinite(r.unbalance_kg_m) or r.unbalance_kg_m < 0:
+            issues.append(Issue(f"{p}.unbalance_kg_m", "must be a finite number >= 0"))
+        if not r.orders or any(not math.isfinite(o) or o <= 0 for o in r.orders):
+            issues.append(Issue(f"{p}.orders", "must be a non-empty list of numbers > 0"))
+        if r.tied_to is None:
+            lo, hi, nom = r.speed_rpm_min, r.speed_rpm_max, r.speed_rpm_nominal
+            if not all(math.isfinite(v) for v in (lo, hi, nom)) or lo < 0:
+                issues.append(Issue(f"{p}.speed_rpm", "min, max, nominal must be finite, min >= 0"))
+            elif not lo <= nom <= hi or hi <= 0:
+                issues.append(Issue(f"{p}.speed_rpm", "needs min <= nominal <= max and max > 0"))
+        elif not math.isfinite(r.ratio) or r.ratio <= 0:
+            issues.append(Issue(f"{p}.tied_to.ratio", "must be > 0"))
+    for i, r in enumerate(m.rotors):
+        if r.tied_to is not None:
+            target = next((x for x in m.rotors if x.body == r.tied_to), None)
+            if target is None:
+                issues.append(Issue(f"rotors[{i}].tied_to.body", f"no rotor on body {r.tied_to!r}"))
+            elif target.tied_to is not None:
+                issues.append(
+                    Issue(
+                        f"rotors[{i}].tied_to.body",
+                        "must be a rotor with its own speed_rpm (no chains)",
+                    )
+                )
     return issues
 
 
 # ---------------------------------------------------------------------------
 # Parsing of JSON-like input (types and shapes; the rules above do the rest)
 
-_MACHINE_KEYS = {"name", "description", "bodies", "elements"}
+_MACHINE_KEYS = {"name", "description", "bodies", "elements", "rotors"}
+_ROTOR_KEYS = {
+    "body",
+    "axis",
+    "speed_rpm",
+    "tied_to",
+    "unbalance_kg_m",
+    "unbalance_point",
+    "orders",
+}
 _BODY_KEYS = {"name", "mass", "inertia", "position"}
 _ELEMENT_KEYS = {"name", "body_a", "point_a", "body_b", "point_b", "stiffness", "damping"}
 
@@ -388,8 +489,63 @@ def _parse_machine(data: Any) -> Machine:
                 damping=ps.array(re_["damping"], (3,), f"{p}.damping"),
             )
         )
+    rotors = [
+        r
+        for i, rr in enumerate(_as_list(ps, data.get("rotors", []), "rotors"))
+        if (r := _parse_rotor(ps, rr, f"rotors[{i}]")) is not None
+    ]
     if ps.issues:
         raise ModelError(ps.issues)
     return Machine(
-        name=name, bodies=tuple(bodies), elements=tuple(elements), description=description
+        name=name,
+        bodies=tuple(bodies),
+        elements=tuple(elements),
+        description=description,
+        rotors=tuple(rotors),
+    )
+
+
+def _as_list(ps: _Parser, value: Any, path: str) -> list[Any]:
+    if not isinstance(value, list):
+        ps.fail(path, "must be a list")
+        return []
+    return value
+
+
+def _parse_rotor(ps: _Parser, rr: Any, p: str) -> Rotor | None:
+    if not ps.mapping(rr, p, _ROTOR_KEYS, ("body",)):
+        return None
+    if ("speed_rpm" in rr) == ("tied_to" in rr):
+        ps.fail(p, "needs either speed_rpm {min, max, nominal} or tied_to {body, ratio}")
+        return None
+    lo = hi = nom = 0.0
+    tied, ratio = None, 1.0
+    if "speed_rpm" in rr:
+        sp = rr["speed_rpm"]
+        if ps.mapping(sp, f"{p}.speed_rpm", {"min", "max", "nominal"}, ("min", "max", "nominal")):
+            lo = ps.number(sp["min"], f"{p}.speed_rpm.min")
+            hi = ps.number(sp["max"], f"{p}.speed_rpm.max")
+            nom = ps.number(sp["nominal"], f"{p}.speed_rpm.nominal")
+    else:
+        td = rr["tied_to"]
+        if ps.mapping(td, f"{p}.tied_to", {"body", "ratio"}, ("body", "ratio")):
+            tied = ps.string(td["body"], f"{p}.tied_to.body")
+            ratio = ps.number(td["ratio"], f"{p}.tied_to.ratio")
+    orders = [
+        ps.number(o, f"{p}.orders[{j}]")
+        for j, o in enumerate(_as_list(ps, rr.get("orders", [1.0]), f"{p}.orders"))
+    ]
+    return Rotor(
+        body=ps.string(rr["body"], f"{p}.body"),
+        axis=ps.array(rr.get("axis", [0.0, 0.0, 1.0]), (3,), f"{p}.axis"),
+        speed_rpm_min=lo,
+        speed_rpm_max=hi,
+        speed_rpm_nominal=nom,
+        unbalance_kg_m=ps.number(rr.get("unbalance_kg_m", 0.0), f"{p}.unbalance_kg_m"),
+        unbalance_point=ps.array(
+            rr.get("unbalance_point", [0.0, 0.0, 0.0]), (3,), f"{p}.unbalance_point"
+        ),
+        orders=tuple(orders),
+        tied_to=tied,
+        ratio=ratio,
     )

@@ -1,10 +1,18 @@
 """Request and response models (pydantic v2). One module a concern; import from here."""
 
 from .api import (
+    CampbellRequest,
     ErrorBody,
+    FrfRequest,
+    HarmonicRequest,
     IdentifyRequest,
+    InlineCampbellRequest,
+    InlineFrfRequest,
+    InlineHarmonicRequest,
     InlineModalRequest,
     InlineResponseRequest,
+    InlineUnbalanceRequest,
+    InlineZonesRequest,
     MachineOut,
     MachineSummary,
     ModalRequest,
@@ -16,16 +24,26 @@ from .api import (
     SnapshotCreate,
     SnapshotOut,
     SnapshotSummary,
+    UnbalanceRequest,
+    ZonesRequest,
 )
 from .machine import BodyDefinition, ElementDefinition, MachineDefinition
 
 __all__ = [
     "BodyDefinition",
+    "CampbellRequest",
     "ElementDefinition",
     "ErrorBody",
+    "FrfRequest",
+    "HarmonicRequest",
     "IdentifyRequest",
+    "InlineCampbellRequest",
+    "InlineFrfRequest",
+    "InlineHarmonicRequest",
     "InlineModalRequest",
     "InlineResponseRequest",
+    "InlineUnbalanceRequest",
+    "InlineZonesRequest",
     "MachineDefinition",
     "MachineOut",
     "MachineSummary",
@@ -38,4 +56,6 @@ __all__ = [
     "SnapshotCreate",
     "SnapshotOut",
     "SnapshotSummary",
+    "UnbalanceRequest",
+    "ZonesRequest",
 ]

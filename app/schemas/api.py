@@ -259,3 +259,191 @@ class ResponseResultOut(BaseModel):
     dof_labels: list[str]
     q: dict[str, list[float]] = Field(description="displacements by label, m or rad")
     v: dict[str, list[float]] = Field(description="velocities by label, m/s or rad/s")
+
+
+# ------------------------------------------------------------------ operating conditions
+
+
+class PointSpec(_Request):
+    """A body point (body frame, m) and, where needed, a direction (reference axes)."""
+
+    body: Name
+    point: Vector3 = Field(default_factory=lambda: [0.0, 0.0, 0.0], description="m")
+    direction: Literal["x", "y", "z"] | Vector3 | None = Field(
+        None, description="'x', 'y', 'z' or a vector; needed for FRF input and outputs"
+    )
+    label: Annotated[str, Strict()] | None = Field(None, max_length=200)
+
+
+class Load(_Request):
+    """A harmonic force (N) at a body point and/or moment (N·m) on the body."""
+
+    body: Name
+    point: Vector3 = Field(default_factory=lambda: [0.0, 0.0, 0.0], description="m")
+    force: Vector3 = Field(default_factory=lambda: [0.0, 0.0, 0.0], description="N")
+    moment: Vector3 = Field(default_factory=lambda: [0.0, 0.0, 0.0], description="N·m")
+    phase_deg: FiniteFloat = 0.0
+
+
+_FD3_POINT: dict[str, Any] = {"body": "spindle", "point": [0.0, 0.0, 0.15], "direction": "x"}
+
+
+class HarmonicFields(_Request):
+    """Steady-state response to harmonic loads at one frequency."""
+
+    model_config = ConfigDict(
+        json_schema_extra={
+            "examples": [
+                {
+                    "frequency_hz": 50.0,
+                    "loads": [{"body": "spindle", "point": [0, 0, 0.15], "force": [100, 0, 0]}],
+                    "outputs": [{"body": "frame", "point": [0.3, 0.3, 0.3]}],
+                }
+            ]
+        }
+    )
+
+    frequency_hz: FiniteFloat = Field(gt=0, description="Hz")
+    loads: list[Load] = Field(min_length=1)
+    outputs: list[PointSpec] = Field(min_length=1)
+    speed_rpm: FiniteFloat | None = Field(None, ge=0, description="drive speed (gyroscopics)")
+
+
+class FrfFields(_Request):
+    """Frequency response function from an input point/direction to output points."""
+
+    model_config = ConfigDict(
+        json_schema_extra={
+            "examples": [
+                {
+                    "input": _FD3_POINT,
+                    "outputs": [
+                        _FD3_POINT,
+                        {"body": "frame", "point": [0.3, 0.3, 0.3], "direction": "x"},
+                    ],
+                    "f_min_hz": 1.0,
+                    "f_max_hz": 200.0,
+                    "points": 2000,
+                    "kind": "receptance",
+                }
+            ]
+        }
+    )
+
+    input: PointSpec
+    outputs: list[PointSpec] = Field(min_length=1)
+    f_min_hz: FiniteFloat = Field(1.0, gt=0)
+    f_max_hz: FiniteFloat = Field(200.0, gt=0)
+    points: StrictInt = Field(1000, ge=2, le=10**7)
+    kind: Literal["receptance", "mobility", "accelerance"] = "receptance"
+    speed_rpm: FiniteFloat | None = Field(None, ge=0, description="drive speed (gyroscopics)")
+
+
+class UnbalanceFields(_Request):
+    """Unbalance response over the drive's speed range at measurement points."""
+
+    model_config = ConfigDict(
+        json_schema_extra={
+            "examples": [
+                {
+                    "points": [
+                        {"body": "spindle", "point": [0, 0, 0.15], "label": "spindle nose"},
+                        {"body": "frame", "point": [0.0, 0.0, 0.4], "label": "frame top"},
+                    ],
+                    "speeds": 200,
+                    "standard": "iso10816-1-class-I",
+                }
+            ]
+        }
+    )
+
+    points: list[PointSpec] | None = Field(None, description="default: every body's centre")
+    speeds: StrictInt = Field(200, ge=2, le=10**6)
+    standard: Literal[
+        "iso10816-1-class-I",
+        "iso10816-3-group2-rigid",
+        "iso10816-3-group2-flexible",
+        "iso10816-3-group1-rigid",
+        "iso10816-3-group1-flexible",
+    ] = "iso10816-1-class-I"
+
+
+class ZonesFields(_Request):
+    """Resonance zones over the drive's speed range."""
+
+    model_config = ConfigDict(
+        json_schema_extra={"examples": [{"margin_percent": None, "speeds": 400}]}
+    )
+
+    margin_percent: FiniteFloat | None = Field(
+        None, gt=0, lt=100, description="default: the half-power band"
+    )
+    speeds: StrictInt = Field(400, ge=2, le=10**6)
+
+
+class CampbellFields(_Request):
+    """Damped natural frequencies against speed with gyroscopic coupling."""
+
+    model_config = ConfigDict(json_schema_extra={"examples": [{"speeds": 60}]})
+
+    speeds: StrictInt = Field(60, ge=2, le=10**6)
+    max_frequency_hz: FiniteFloat | None = Field(None, gt=0)
+
+
+def _stored(doc: str) -> str:
+    return f"{doc} Of a stored machine (its current revision, or revision)."
+
+
+class HarmonicRequest(HarmonicFields):
+    __doc__ = _stored("Steady-state response to harmonic loads at one frequency.")
+    revision: StrictInt | None = Field(None, ge=1, le=2**62)
+
+
+class FrfRequest(FrfFields):
+    __doc__ = _stored("Frequency response function.")
+    revision: StrictInt | None = Field(None, ge=1, le=2**62)
+
+
+class UnbalanceRequest(UnbalanceFields):
+    __doc__ = _stored("Unbalance response over speed.")
+    revision: StrictInt | None = Field(None, ge=1, le=2**62)
+
+
+class ZonesRequest(ZonesFields):
+    __doc__ = _stored("Resonance zones over speed.")
+    revision: StrictInt | None = Field(None, ge=1, le=2**62)
+
+
+class CampbellRequest(CampbellFields):
+    __doc__ = _stored("Campbell diagram.")
+    revision: StrictInt | None = Field(None, ge=1, le=2**62)
+
+
+class InlineHarmonicRequest(HarmonicFields):
+    """Harmonic response of an inline machine; nothing is stored."""
+
+    machine: MachineDefinition
+
+
+class InlineFrfRequest(FrfFields):
+    """FRF of an inline machine; nothing is stored."""
+
+    machine: MachineDefinition
+
+
+class InlineUnbalanceRequest(UnbalanceFields):
+    """Unbalance response of an inline machine; nothing is stored."""
+
+    machine: MachineDefinition
+
+
+class InlineZonesRequest(ZonesFields):
+    """Resonance zones of an inline machine; nothing is stored."""
+
+    machine: MachineDefinition
+
+
+class InlineCampbellRequest(CampbellFields):
+    """Campbell diagram of an inline machine; nothing is stored."""
+
+    machine: MachineDefinition

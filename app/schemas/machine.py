@@ -62,6 +62,41 @@ class ElementDefinition(_Strict):
     damping: Vector3 = Field(description="[bx, by, bz] along the reference axes, N·s/m (≥ 0)")
 
 
+class SpeedRange(_Strict):
+    """Operating speed range of a rotor, rpm."""
+
+    min: FiniteFloat = Field(description="rpm (≥ 0)")
+    max: FiniteFloat = Field(description="rpm")
+    nominal: FiniteFloat = Field(description="rpm, between min and max")
+
+
+class TiedTo(_Strict):
+    """This rotor turns at ratio × another rotor's speed (a belt drive)."""
+
+    body: Name = Field(description="the body of the driving rotor")
+    ratio: FiniteFloat = Field(description="speed ratio (> 0)")
+
+
+class RotorDefinition(_Strict):
+    """A spinning body: gyroscopic coupling, unbalance and excitation orders."""
+
+    body: Name = Field(description="the spinning body")
+    axis: Vector3 = Field(
+        default_factory=lambda: [0.0, 0.0, 1.0],
+        description="spin axis in the body frame (unit vector)",
+    )
+    speed_rpm: SpeedRange | None = Field(None, description="its own speed range, or tied_to")
+    tied_to: TiedTo | None = None
+    unbalance_kg_m: FiniteFloat = Field(0.0, description="unbalance m·e, kg·m (≥ 0)")
+    unbalance_point: Vector3 = Field(
+        default_factory=lambda: [0.0, 0.0, 0.0],
+        description="where the unbalance sits, body frame, m",
+    )
+    orders: list[FiniteFloat] = Field(
+        default_factory=lambda: [1.0], description="excitation orders (× rotor speed)"
+    )
+
+
 class MachineDefinition(_Strict):
     """A machine: rigid bodies and the spring-dampers joining them. SI units."""
 
@@ -71,6 +106,9 @@ class MachineDefinition(_Strict):
     description: Annotated[str, Strict()] = Field("", max_length=20_000, description="free text")
     bodies: list[BodyDefinition] = Field(description="at least one body")
     elements: list[ElementDefinition] = Field(default_factory=list)
+    rotors: list[RotorDefinition] = Field(
+        default_factory=list, description="spinning bodies (operating conditions)"
+    )
 
     def core_dict(self) -> dict[str, Any]:
         """The definition as the core's JSON (absent optional points left to the core)."""

@@ -1,0 +1,99 @@
+"""Operating conditions through the API."""
+
+import json
+
+import pytest
+
+from app.dynamics import load_preset
+from app.dynamics import operating as op
+from app.dynamics.examples import isolated_block
+
+from .api_helpers import count, db_state
+from .conftest import make_client
+
+NOSE = {"body": "spindle", "point": [0.0, 0.0, 0.15], "direction": "x"}
+FRF = {"input": NOSE, "outputs": [NOSE], "f_min_hz": 2.0, "f_max_hz": 150.0, "points": 400}
+
+
+@pytest.mark.parametrize(
+    ("path", "body", "keys"),
+    [
+        ("frf", FRF, {"kind", "unit", "frequency_hz", "outputs", "natural_frequencies_hz"}),
+        ("unbalance", {"speeds": 50}, {"speed_rpm", "points", "standard", "zone_limits_mm_s"}),
+        ("resonance-zones", {"speeds": 100}, {"zones", "verdict", "nominal_rpm"}),
+        ("campbell", {"speeds": 20}, {"speed_rpm", "modes", "order_lines", "critical_speeds"}),
+        ("harmonic", {"frequency_hz": 50.0, "loads": [{"body": "spindle", "point": [0, 0, 0.15],
+                                                      "force": [100.0, 0, 0]}],
+                      "outputs": [{"body": "frame", "point": [0.3, 0.3, 0.3]}]},
+         {"frequency_hz", "outputs", "q_amplitude", "q_phase_deg"}),
+    ],
+)  # fmt: skip
+def test_endpoints_cached_and_inline(client, path, body, keys):
+    r = client.post(f"/api/machines/1/{path}", json=body)
+    assert r.status_code == 200, r.text
+    assert keys <= set(r.json())
+    n = count(client, "analysis_cache")
+    again = client.post(f"/api/machines/1/{path}", json=body)
+    assert again.content == r.content and count(client, "analysis_cache") == n
+    before = db_state(client)
+    inline = client.post(
+        f"/api/analysis/{path}", json=body | {"machine": load_preset("fd3").to_dict()}
+    )
+    assert inline.status_code == 200 and inline.json() == r.json()
+    assert db_state(client) == before
+
+
+def test_frf_through_the_api_equals_the_core(client):
+    got = client.post("/api/machines/1/frf", json=FRF).json()
+    core = op.frf(load_preset("fd3"), NOSE, [NOSE], 2.0, 150.0, 400)
+    assert got == json.loads(json.dumps(core))
+
+
+@pytest.mark.parametrize(
+    ("path", "body", "message"),
+    [
+        ("frf", FRF | {"points": 10**6}, "points: must be ≤ 20000 (MAX_BAND_POINTS)"),
+        ("frf", FRF | {"f_max_hz": 1.0}, "f_max_hz: must be greater than f_min_hz"),
+        ("frf", FRF | {"input": {"body": "table", "direction": "x"}}, "input.body: unknown body 'table'"),
+        ("frf", FRF | {"input": {"body": "spindle"}}, "input.direction: required"),
+        ("frf", FRF | {"outputs": [NOSE] * 51}, "51 points exceed the limit of 50 (MAX_OUTPUT_POINTS)"),
+        ("unbalance", {"speeds": 10**5}, "speeds: must be ≤ 2000 (MAX_SPEEDS)"),
+        ("unbalance", {"standard": "iso0"}, "standard: Input should be"),
+        ("resonance-zones", {"margin_percent": 150}, "margin_percent: Input should be less than 100"),
+        ("harmonic", {"frequency_hz": -1, "loads": [], "outputs": []}, "frequency_hz: Input should be greater than 0"),
+    ],
+)  # fmt: skip
+def test_errors_name_the_field_and_store_nothing(client, path, body, message):
+    before = db_state(client)
+    r = client.post(f"/api/machines/1/{path}", json=body)
+    assert r.status_code == 422 and message in r.json()["message"], r.text
+    assert db_state(client) == before
+
+
+def test_a_machine_without_rotors(client):
+    block = isolated_block().to_dict()
+    r = client.post("/api/analysis/campbell", json={"machine": block})
+    assert r.status_code == 422
+    assert "rotors: needs at least one rotor with speed_rpm" in r.json()["message"]
+
+
+@pytest.mark.parametrize(
+    ("kind", "body", "titles"),
+    [
+        ("frf", FRF, ["frequency, Hz", "receptance, m/N", "phase, °"]),
+        ("unbalance", {"speeds": 60}, ["drive speed, rpm", "velocity RMS, mm/s", "nominal 2850 rpm"]),
+        ("campbell", {"speeds": 20}, ["drive speed, rpm", "natural frequency, Hz", "critical speeds"]),
+    ],
+)  # fmt: skip
+def test_operating_charts(client, kind, body, titles):
+    r = client.post(f"/api/machines/1/charts/{kind}", json=body)
+    assert r.status_code == 200, r.text
+    text = json.dumps(r.json(), ensure_ascii=False)
+    for t in titles:
+        assert t in text, t
+
+
+def test_limits_are_configurable(tmp_path):
+    with make_client(tmp_path, max_band_points=100) as client:
+        r = client.post("/api/machines/1/frf", json=FRF)
+        assert r.status_code == 422 and "MAX_BAND_POINTS" in r.json()["message"]
