@@ -164,6 +164,7 @@ def test_configured_limits_name_the_setting(tmp_path):
                "bodies: 3 bodies exceed the limit of 2 (MAX_BODIES)", json=_fd3(name="big"))  # fmt: skip
         small = _fd3(name="small")
         small["bodies"] = small["bodies"][:2]
+        small["rotors"] = []
         small["elements"] = small["elements"][:6]
         _check(client, "POST", "/api/analysis/modal", 422,
                "machine.elements: 6 elements exceed the limit of 5 (MAX_ELEMENTS)",
