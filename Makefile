@@ -31,6 +31,7 @@ bench: $(STAMP)
 	$(BIN)/python bench/bench_core.py
 	$(BIN)/python bench/bench_service.py
 	$(BIN)/python bench/bench_identify.py
+	$(BIN)/python bench/bench_operating.py
 
 clean:
 	rm -rf $(VENV) .pytest_cache .mypy_cache .ruff_cache .hypothesis

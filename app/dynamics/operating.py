@@ -78,7 +78,7 @@ def _unit(v: FloatArray) -> FloatArray:
 
 
 def _plane(a: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """Unit e1, e2 with e1 × e2 = a."""
+    """Unit e1, e2 with e1 × e2 = a (a: unit vector)."""
     t = np.array([1.0, 0.0, 0.0]) if abs(a[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
     e1 = _unit(t - a * (t @ a))
     return e1, np.cross(a, e1)
@@ -161,6 +161,51 @@ def check_point(
 # ------------------------------------------------------------------------ the FRF model
 
 
+class SpinModel:
+    """The speed-independent part, built once: the undamped modal basis split into free
+    rigid modes (no stiffness, damping or gyroscopic coupling at any speed) and the kept
+    basis Q, with B and the gyroscopic matrix per drive rpm projected on Q."""
+
+    def __init__(self, machine: Machine) -> None:
+        self.machine = machine
+        mats = assemble(machine, sparse=False)
+        lam, V = sla.eigh(mats.C, mats.M)
+        rigid = np.abs(lam) <= 1e-13 * max(float(np.max(np.abs(lam))), 1e-300)
+        G1 = gyroscopic_matrix(machine, rotor_speeds(machine, 1.0)) if machine.rotors else None
+        Vr = V[:, rigid]
+        free = np.zeros((V.shape[0], 0))
+        kept_r = Vr
+        if Vr.shape[1]:
+            stacked = mats.B @ Vr if G1 is None else np.vstack([mats.B @ Vr, G1 @ Vr])
+            _, sv, Vt = np.linalg.svd(stacked, full_matrices=True)
+            s_full = np.concatenate([sv, np.zeros(Vr.shape[1] - len(sv))])
+            scale = max(float(np.abs(mats.B).max()), 1e-300)
+            null = s_full <= 1e-9 * scale
+            free = Vr @ Vt[null].T
+            kept_r = Vr @ Vt[~null].T
+        self.V_free = free
+        self.Q = np.hstack([V[:, ~rigid], kept_r])
+        self.K = np.concatenate([lam[~rigid], np.zeros(kept_r.shape[1])])
+        self.Bq = self.Q.T @ mats.B @ self.Q
+        self.G1q = None if G1 is None else self.Q.T @ G1 @ self.Q
+
+    def state_matrix(self, drive_rpm: float | None) -> FloatArray:
+        m = self.Q.shape[1]
+        A = np.zeros((2 * m, 2 * m))
+        A[:m, m:] = np.eye(m)
+        A[m:, :m] = -np.diag(self.K)
+        D = self.Bq if not drive_rpm or self.G1q is None else self.Bq + drive_rpm * self.G1q
+        A[m:, m:] = -D
+        return A
+
+
+def _drive_rpm(machine: Machine, speeds_rpm: Mapping[str, float] | None) -> float | None:
+    """The drive speed behind a {body: rpm} mapping (G is linear in it)."""
+    if not speeds_rpm or not machine.rotors:
+        return None
+    return float(speeds_rpm[drive(machine).body])
+
+
 @dataclass(frozen=True, eq=False)
 class FrequencyModel:
     """M, C, D = B + G(Ω) of a machine at fixed spin speeds, in diagonal modal state form."""
@@ -174,32 +219,15 @@ class FrequencyModel:
 
     @classmethod
     def build(
-        cls, machine: Machine, speeds_rpm: Mapping[str, float] | None = None
+        cls,
+        machine: Machine,
+        speeds_rpm: Mapping[str, float] | None = None,
+        spin: SpinModel | None = None,
     ) -> FrequencyModel:
-        mats = assemble(machine, sparse=False)
-        D = mats.B + (gyroscopic_matrix(machine, speeds_rpm) if speeds_rpm else 0.0)
-        lam, V = sla.eigh(mats.C, mats.M)
-        rigid = np.abs(lam) <= 1e-13 * max(float(np.max(np.abs(lam))), 1e-300)
-        Vr = V[:, rigid]
-        free = np.zeros((V.shape[0], 0))
-        kept_r = Vr
-        if Vr.shape[1]:
-            DV = D @ Vr
-            _, s, Vt = np.linalg.svd(DV, full_matrices=True)
-            s_full = np.concatenate([s, np.zeros(Vr.shape[1] - len(s))])
-            scale = max(float(np.abs(D).max()), 1e-300)
-            null = s_full <= 1e-9 * scale
-            free = Vr @ Vt[null].T
-            kept_r = Vr @ Vt[~null].T
-        Q = np.hstack([V[:, ~rigid], kept_r])
-        m = Q.shape[1]
-        Kq = np.concatenate([lam[~rigid], np.zeros(kept_r.shape[1])])
-        A = np.zeros((2 * m, 2 * m))
-        A[:m, m:] = np.eye(m)
-        A[m:, :m] = -np.diag(Kq)
-        A[m:, m:] = -(Q.T @ D @ Q)
-        p, W = sla.eig(A)
-        return cls(V.shape[0], free, Q, p, W, np.linalg.solve(W, np.eye(2 * m)))
+        spin = spin or SpinModel(machine)
+        p, W = sla.eig(spin.state_matrix(_drive_rpm(machine, speeds_rpm)))
+        m2 = W.shape[0]
+        return cls(machine.n_dof, spin.V_free, spin.Q, p, W, np.linalg.solve(W, np.eye(m2)))
 
     def receptance(self, omega: FloatArray, force: FloatArray, outputs: FloatArray) -> ComplexArray:
         """outputs @ X(ω) for X = (C − ω²M + iωD)⁻¹ force, at each ω (rad/s > 0): (k × nω)."""
@@ -245,17 +273,20 @@ def generalized_force(
 
 
 def natural_frequencies(
-    machine: Machine, speeds_rpm: Mapping[str, float] | None = None
+    machine: Machine,
+    speeds_rpm: Mapping[str, float] | None = None,
+    spin: SpinModel | None = None,
 ) -> tuple[FloatArray, FloatArray, ComplexArray]:
     """Damped natural frequencies |p|/2π (Hz), damping ratios and shapes (n × k) of the
     oscillatory roots at the given spin speeds, ascending; free rigid roots excluded."""
-    fm = FrequencyModel.build(machine, speeds_rpm)
-    m = fm.Q.shape[1]
-    keep = fm.p.imag > 1e-9 * np.maximum(np.abs(fm.p), 1.0)
-    p, W = fm.p[keep], fm.W[:m, keep]
+    spin = spin or SpinModel(machine)
+    p, W = sla.eig(spin.state_matrix(_drive_rpm(machine, speeds_rpm)), check_finite=False)
+    m = spin.Q.shape[1]
+    keep = p.imag > 1e-9 * np.maximum(np.abs(p), 1.0)
+    p, W = p[keep], W[:m, keep]
     order = np.argsort(np.abs(p))
-    p, shapes = p[order], fm.Q @ W[:, order]
-    return np.abs(p) / (2 * np.pi), -p.real / np.abs(p), shapes
+    p = p[order]
+    return np.abs(p) / (2 * np.pi), -p.real / np.abs(p), spin.Q @ W[:, order]
 
 
 def frf_band(
@@ -297,8 +328,9 @@ def frf(
             or f"{b} ({pt[0]:g}, {pt[1]:g}, {pt[2]:g}) m along ({dd[0]:g}, {dd[1]:g}, {dd[2]:g})"
         )
     speeds = rotor_speeds(machine, speed_rpm) if speed_rpm is not None and machine.rotors else None
-    fm = FrequencyModel.build(machine, speeds)
-    fn, zeta, _ = natural_frequencies(machine, speeds)
+    spin = SpinModel(machine)
+    fm = FrequencyModel.build(machine, speeds, spin)
+    fn, zeta, _ = natural_frequencies(machine, speeds, spin)
     f = frf_band(f_min, f_max, points, list(zip(fn.tolist(), zeta.tolist(), strict=True)))
     w = 2 * np.pi * f
     force = generalized_force(machine, body, point, _unit(direction)).real
@@ -441,20 +473,28 @@ def unbalance_response(
     }
 
 
-def _whirl(machine: Machine, shape: ComplexArray) -> str:
-    """'forward', 'backward' or '' (no rotor tilts) for a complex mode shape."""
-    best, kind = 0.0, ""
+def _whirls(machine: Machine, shapes: ComplexArray) -> list[str]:
+    """'forward', 'backward' or '' (no rotor tilts) for each complex mode shape (columns):
+    judged at the rotor that tilts most; forward when the orbit turns with the spin."""
+    best = np.zeros(shapes.shape[1])
+    kind = np.full(shapes.shape[1], "", dtype=object)
     for r in machine.rotors:
         i = machine.body_index[r.body]
         e1, e2 = _plane(_unit(r.axis))
-        theta = shape[6 * i + 3 : 6 * i + 6]
+        theta = shapes[6 * i + 3 : 6 * i + 6]
         u1, u2 = e1 @ theta, e2 @ theta
-        size = float(abs(u1) ** 2 + abs(u2) ** 2)
-        if size > best:
-            best = size
-            kind = "forward" if (np.conj(u1) * u2).imag < 0 else "backward"
-    total = float(np.real(np.vdot(shape, shape)))
-    return kind if best > 1e-6 * total else ""
+        size = np.abs(u1) ** 2 + np.abs(u2) ** 2
+        better = size > best
+        best = np.where(better, size, best)
+        turn = np.where((np.conj(u1) * u2).imag < 0, "forward", "backward")
+        kind = np.where(better, turn, kind)
+    total = np.real(np.einsum("ij,ij->j", np.conj(shapes), shapes))
+    return [str(k) if b > 1e-6 * t else "" for k, b, t in zip(kind, best, total, strict=True)]
+
+
+def _whirl(machine: Machine, shape: ComplexArray) -> str:
+    """The whirl of one mode shape (see :func:`_whirls`)."""
+    return _whirls(machine, shape[:, None])[0]
 
 
 def campbell(
@@ -464,11 +504,12 @@ def campbell(
     coupling, whirl direction of each, order lines of every rotor and the critical speeds
     where they cross."""
     grid = speed_grid(machine, speeds, from_zero=True)
+    spin = SpinModel(machine)
     freqs, whirls = [], []
     for rpm in grid:
-        fn, _, shapes = natural_frequencies(machine, rotor_speeds(machine, float(rpm)))
+        fn, _, shapes = natural_frequencies(machine, rotor_speeds(machine, float(rpm)), spin)
         freqs.append(fn)
-        whirls.append([_whirl(machine, shapes[:, k]) for k in range(len(fn))])
+        whirls.append(_whirls(machine, shapes))
     F = np.array(freqs)  # speeds × modes
     lines = []
     criticals = []
@@ -516,7 +557,10 @@ def resonance_zones(
     if margin_percent is not None and not 0 < margin_percent < 100:
         raise ModelError.single("margin_percent", "must be between 0 and 100")
     grid = speed_grid(machine, speeds)
-    data = [natural_frequencies(machine, rotor_speeds(machine, float(rpm)))[:2] for rpm in grid]
+    spin = SpinModel(machine)
+    data = [
+        natural_frequencies(machine, rotor_speeds(machine, float(rpm)), spin)[:2] for rpm in grid
+    ]
     F = np.array([d[0] for d in data])
     Z = np.array([d[1] for d in data])
     zones: list[dict[str, Any]] = []

@@ -5,11 +5,12 @@ import { state, load, clear, onChange } from "./state.js";
 import * as editor from "./editor.js";
 import * as modes from "./modes.js";
 import * as response from "./response.js";
+import * as operating from "./operating.js";
 import * as snapshots from "./snapshots.js";
 import * as condition from "./condition.js";
 import * as historyView from "./history.js";
 
-const views = { editor, modes, response, snapshots, condition, history: historyView };
+const views = { editor, modes, response, operating, snapshots, condition, history: historyView };
 let current = "editor";
 
 export async function refreshList(selectId = state.id) {

@@ -228,3 +228,28 @@ def test_condition_view_compares_and_identifies(page, server, machine):
     expect(page.locator("#message")).to_contain_text("saved as snapshot")
     snaps = httpx.get(f"{server}/api/machines/{mid}/snapshots").json()
     assert [s["label"] for s in snaps][-1] == "identified state"
+
+
+def test_operating_speeds_view(page):
+    page.click("nav [data-view=operating]")
+    page.wait_for_function(
+        "(document.getElementById('op-campbell').data || []).length > 0", timeout=30_000
+    )
+    page.wait_for_function("(document.getElementById('op-frf').data || []).length > 0")
+    page.wait_for_function(
+        "(document.getElementById('op-unbalance').data || []).length > 0", timeout=30_000
+    )
+    expect(page.locator("#busy")).to_be_hidden(timeout=30_000)
+    expect(page.locator("#op-zones tbody tr").first).to_be_visible()
+    expect(page.locator("#op-verdict")).to_contain_text("rpm")
+    # move the nominal speed: the verdict follows, the marker moves
+    page.fill("#op-nominal", "1000")
+    page.dispatch_event("#op-nominal", "input")
+    expect(page.locator("#op-verdict")).to_contain_text("1000 rpm")
+    shapes = page.evaluate(
+        "document.getElementById('op-unbalance').layout.shapes"
+        ".filter(s => s.name === 'nominal').map(s => s.x0)"
+    )
+    assert shapes == [1000]
+    unb = page.evaluate("document.getElementById('op-unbalance').data.map(t => t.name)")
+    assert any(n.startswith("spindle centre") for n in unb)

@@ -1,0 +1,110 @@
+// Operating speeds: resonance zones with a verdict on a nominal speed the user can move,
+// unbalance response against speed, the Campbell diagram, and an FRF.
+import { api } from "./api.js";
+import { fmt, guard, h } from "./ui.js";
+import { state } from "./state.js";
+
+let root = null;
+let renderedFor = null;
+let zones = null;
+
+async function figure(div, kind, body) {
+  const { data } = await api(`/api/machines/${state.id}/charts/${kind}`, { method: "POST", body });
+  await Plotly.react(div, data.data, data.layout, { responsive: true, displaylogo: false });
+}
+
+export async function show(container) {
+  root = container;
+  const key = `${state.id}:${state.revision}`;
+  if (renderedFor === key) return;
+  renderedFor = key;
+  const rotors = state.definition.rotors || [];
+  const drive = rotors.find((r) => r.speed_rpm);
+  if (!drive) {
+    root.replaceChildren(h("p", { id: "op-none", text: "This machine has no rotors with a speed range: add 'rotors' to its definition (see the API docs) to analyse operating speeds." }));
+    return;
+  }
+  const sp = drive.speed_rpm;
+  const bodies = state.definition.bodies.map((b) => b.name);
+  const pointInputs = (prefix, body, point, dir) => [
+    h("label", { for: `${prefix}-body`, text: " body " }),
+    h("select", { id: `${prefix}-body` }, bodies.map((b) => h("option", { value: b, text: b, selected: b === body }))),
+    h("label", { for: `${prefix}-point`, text: " point x,y,z (m) " }),
+    h("input", { id: `${prefix}-point`, value: point.join(", "), size: 14 }),
+    h("label", { for: `${prefix}-dir`, text: " direction " }),
+    h("select", { id: `${prefix}-dir` }, ["x", "y", "z"].map((d) => h("option", { value: d, text: d, selected: d === dir }))),
+  ];
+  root.replaceChildren(
+    h("p", {},
+      h("label", { for: "op-nominal", text: `Nominal speed of the ${drive.body} (rpm) ` }),
+      h("input", { id: "op-nominal", type: "range", min: sp.min, max: sp.max, step: 10, value: sp.nominal,
+                   oninput: () => verdict() }),
+      " ", h("output", { id: "op-nominal-value", for: "op-nominal", text: `${sp.nominal}` }),
+      " ", h("label", { for: "op-margin", text: " zone criterion: margin % (blank: half-power band) " }),
+      h("input", { id: "op-margin", type: "number", min: "0", max: "99", step: "any", size: 4 }),
+      " ", h("button", { type: "button", id: "op-run", class: "primary", onclick: guard(run) }, "Analyse")),
+    h("p", { id: "op-verdict", role: "status" }),
+    h("table", { id: "op-zones" }, h("thead", {}, h("tr", {}, ["rotor", "order", "mode", "f_n, Hz", "ζ, %",
+      `${drive.body} rpm from`, "to"].map((t) => h("th", { text: t })))), h("tbody")),
+    h("div", { id: "op-unbalance", class: "chart" }),
+    h("div", { id: "op-campbell", class: "chart" }),
+    h("h2", { text: "Frequency response" }),
+    h("p", {}, "Input", ...pointInputs("frf-in", "spindle", [0, 0, 0.15], "x")),
+    h("p", {}, "Output", ...pointInputs("frf-out", "frame", [0, 0, 0], "x"),
+      " ", h("button", { type: "button", id: "frf-run", onclick: guard(runFrf) }, "FRF")),
+    h("div", { id: "op-frf", class: "chart" }),
+  );
+  await run();
+}
+
+function point(prefix) {
+  const nums = root.querySelector(`#${prefix}-point`).value.split(",").map((v) => Number(v.trim()));
+  if (nums.length !== 3 || nums.some((v) => !Number.isFinite(v))) throw new Error(`${prefix}: point needs three numbers x, y, z`);
+  return { body: root.querySelector(`#${prefix}-body`).value, point: nums, direction: root.querySelector(`#${prefix}-dir`).value };
+}
+
+async function run() {
+  const margin = root.querySelector("#op-margin").value;
+  const body = margin ? { margin_percent: Number(margin) } : {};
+  const { data } = await api(`/api/machines/${state.id}/resonance-zones`, { method: "POST", body });
+  zones = data;
+  root.querySelector("#op-zones tbody").replaceChildren(...data.zones.map((z) => h("tr", {},
+    h("td", { text: z.rotor }), h("td", { text: z.order }), h("td", { text: z.mode }),
+    h("td", { text: fmt(z.frequency_hz, 2) }), h("td", { text: fmt(z.damping_ratio * 100, 2) }),
+    h("td", { text: z.drive_rpm[0].toFixed(0) }), h("td", { text: z.drive_rpm[1].toFixed(0) }))));
+  verdict();
+  await Promise.all([figure("op-unbalance", "unbalance", { speeds: 200 }), figure("op-campbell", "campbell", { speeds: 60 }), runFrf()]);
+  verdict();
+}
+
+// Re-judge the nominal speed against the zones, and move its marker on the charts.
+function verdict() {
+  if (!zones) return;
+  const rpm = Number(root.querySelector("#op-nominal").value);
+  root.querySelector("#op-nominal-value").textContent = `${rpm}`;
+  const hit = zones.zones.find((z) => z.drive_rpm[0] <= rpm && rpm <= z.drive_rpm[1]);
+  let text;
+  if (hit) {
+    text = `${rpm} rpm is inside a resonance zone: order ${hit.order} of the ${hit.rotor} excites mode ${hit.mode} (${fmt(hit.frequency_hz, 1)} Hz).`;
+  } else if (zones.zones.length) {
+    const dist = (z) => Math.min(Math.abs(rpm - z.drive_rpm[0]), Math.abs(rpm - z.drive_rpm[1]));
+    const near = zones.zones.reduce((a, b) => (dist(a) <= dist(b) ? a : b));
+    text = `${rpm} rpm is clear; the nearest zone (order ${near.order} of the ${near.rotor}, mode ${near.mode}) is ${dist(near).toFixed(0)} rpm away.`;
+  } else {
+    text = `${rpm} rpm is clear: no resonance zone in the operating range.`;
+  }
+  const el = root.querySelector("#op-verdict");
+  el.textContent = text;
+  el.className = hit ? "errors" : "";
+  for (const id of ["op-unbalance", "op-campbell"]) {
+    const div = root.querySelector(`#${id}`);
+    if (!div.layout) continue;
+    const others = (div.layout.shapes || []).filter((s) => s.name !== "nominal");
+    Plotly.relayout(div, { shapes: [...others, { type: "line", name: "nominal", xref: "x", yref: "paper",
+      x0: rpm, x1: rpm, y0: 0, y1: 1, line: { color: "#f58518", width: 2 } }] });
+  }
+}
+
+async function runFrf() {
+  await figure("op-frf", "frf", { input: point("frf-in"), outputs: [point("frf-out")], f_min_hz: 1, f_max_hz: 200, points: 1500 });
+}
