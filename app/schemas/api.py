@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from datetime import datetime
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any, Literal, cast
 
 from pydantic import BaseModel, ConfigDict, Field, Strict
 
@@ -390,6 +390,12 @@ class CampbellFields(_Request):
     max_frequency_hz: FiniteFloat | None = Field(None, gt=0)
 
 
+def _example(model: type[BaseModel]) -> dict[str, Any]:
+    """The first example of a request model (for the inline variant's example)."""
+    extra = cast(dict[str, Any], model.model_config.get("json_schema_extra"))
+    return dict(extra["examples"][0])
+
+
 def _stored(doc: str) -> str:
     return f"{doc} Of a stored machine (its current revision, or revision)."
 
@@ -422,11 +428,33 @@ class CampbellRequest(CampbellFields):
 class InlineHarmonicRequest(HarmonicFields):
     """Harmonic response of an inline machine; nothing is stored."""
 
+    model_config = ConfigDict(
+        json_schema_extra={
+            "examples": [
+                {
+                    "machine": FD3_EXAMPLE,
+                    **_example(HarmonicFields),
+                }
+            ]
+        }
+    )
+
     machine: MachineDefinition
 
 
 class InlineFrfRequest(FrfFields):
     """FRF of an inline machine; nothing is stored."""
+
+    model_config = ConfigDict(
+        json_schema_extra={
+            "examples": [
+                {
+                    "machine": FD3_EXAMPLE,
+                    **_example(FrfFields),
+                }
+            ]
+        }
+    )
 
     machine: MachineDefinition
 
@@ -434,16 +462,49 @@ class InlineFrfRequest(FrfFields):
 class InlineUnbalanceRequest(UnbalanceFields):
     """Unbalance response of an inline machine; nothing is stored."""
 
+    model_config = ConfigDict(
+        json_schema_extra={
+            "examples": [
+                {
+                    "machine": FD3_EXAMPLE,
+                    **_example(UnbalanceFields),
+                }
+            ]
+        }
+    )
+
     machine: MachineDefinition
 
 
 class InlineZonesRequest(ZonesFields):
     """Resonance zones of an inline machine; nothing is stored."""
 
+    model_config = ConfigDict(
+        json_schema_extra={
+            "examples": [
+                {
+                    "machine": FD3_EXAMPLE,
+                    **_example(ZonesFields),
+                }
+            ]
+        }
+    )
+
     machine: MachineDefinition
 
 
 class InlineCampbellRequest(CampbellFields):
     """Campbell diagram of an inline machine; nothing is stored."""
+
+    model_config = ConfigDict(
+        json_schema_extra={
+            "examples": [
+                {
+                    "machine": FD3_EXAMPLE,
+                    **_example(CampbellFields),
+                }
+            ]
+        }
+    )
 
     machine: MachineDefinition
