@@ -13,10 +13,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import statistics
 import sys
-import time
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -29,17 +26,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from app.dynamics import Machine, assemble, free_response, load_preset, modal_analysis
 from app.dynamics.examples import chain
 from app.dynamics.response import state_matrix
-
-
-def median_time(fn: Callable[[], Any], repeats: int, warmup: int = 1) -> float:
-    for _ in range(warmup):
-        fn()
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
+from bench.timing import median_time
 
 
 def bench_modal(fd3: Machine, repeats: int) -> dict[str, float]:

@@ -5,10 +5,7 @@ Run: `.venv/bin/python bench/bench_operating.py`.
 
 from __future__ import annotations
 
-import statistics
 import sys
-import time
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -19,18 +16,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from app.dynamics import assemble, load_preset
 from app.dynamics import operating as op
+from bench.timing import median_time
 
 NOSE = {"body": "spindle", "point": [0.0, 0.0, 0.15], "direction": "x"}
-
-
-def median(fn: Callable[[], Any], repeats: int) -> float:
-    fn()
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
 
 
 def main() -> None:
@@ -52,7 +40,7 @@ def main() -> None:
 
     a, b = modal_frf()[0], np.array(naive_frf())[:, 0]
     err = float(np.max(np.abs(a - b) / np.abs(b)))
-    t_modal, t_naive = median(modal_frf, 20), median(naive_frf, 5)
+    t_modal, t_naive = median_time(modal_frf, 20), median_time(naive_frf, 5)
 
     grid = np.linspace(0, 3000, 200)
 
@@ -73,7 +61,7 @@ def main() -> None:
             out.append((np.abs(p[keep][order]) / (2 * np.pi), op._whirls(fd3, shapes)))
         return out
 
-    t_c, t_cn = median(campbell, 3), median(naive_campbell, 3)
+    t_c, t_cn = median_time(campbell, 3), median_time(naive_campbell, 3)
     print("## FD-3 FRF, 2,000 frequencies, spindle at 6,000 rpm (gyroscopic)")
     print(f"modal state space (one eig + product): {t_modal * 1e3:8.2f} ms")
     print(f"naive dense solve per frequency:       {t_naive * 1e3:8.2f} ms")

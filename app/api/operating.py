@@ -1,10 +1,12 @@
 """Operating conditions: harmonic, FRF, unbalance, resonance zones, Campbell (stored and
 inline), and their Plotly charts."""
 
-from __future__ import annotations
+# no `from __future__ import annotations`: the route factory sets real annotations
+from typing import Any
 
 from fastapi import APIRouter, Response
 from fastapi.concurrency import run_in_threadpool
+from pydantic import BaseModel
 
 from app import charts
 from app.schemas import (
@@ -28,80 +30,45 @@ router = APIRouter(tags=["operating conditions"])
 E = errors(404, 413, 422)
 
 
-@router.post(
-    "/api/machines/{machine_id}/harmonic",
-    responses=E,
-    summary="Steady-state response to harmonic loads",
+def _add(
+    kind: operating.Kind, stored_model: type[BaseModel], inline_model: type[BaseModel], summary: str
+) -> None:
+    """The stored (cached) and the inline endpoint of one analysis."""
+
+    def stored(
+        machine_id: MachineId, request: Any, session: SessionDep, settings: SettingsDep
+    ) -> Response:
+        return json_text(operating.stored(session, settings, machine_id, kind, request))
+
+    def inline(request: Any, settings: SettingsDep) -> Response:
+        return json_text(operating.inline(settings, kind, request))
+
+    # FastAPI takes the body model from the annotation
+    stored.__annotations__["request"] = stored_model
+    inline.__annotations__["request"] = inline_model
+    name = kind.replace("-", "_")
+    stored.__name__, inline.__name__ = name, f"inline_{name}"
+    router.post(f"/api/machines/{{machine_id}}/{kind}", responses=E, summary=summary)(stored)
+    router.post(f"/api/analysis/{kind}", responses=E, summary=f"{summary}, inline machine")(inline)
+
+
+_add("harmonic", HarmonicRequest, InlineHarmonicRequest, "Steady-state response to harmonic loads")
+_add("frf", FrfRequest, InlineFrfRequest, "Frequency response function")
+_add(
+    "unbalance",
+    UnbalanceRequest,
+    InlineUnbalanceRequest,
+    "Unbalance response over speed, with vibration severity",
 )
-def harmonic(
-    machine_id: MachineId, request: HarmonicRequest, session: SessionDep, settings: SettingsDep
-) -> Response:
-    return json_text(operating.stored(session, settings, machine_id, "harmonic", request))
-
-
-@router.post("/api/machines/{machine_id}/frf", responses=E, summary="Frequency response function")
-def frf(
-    machine_id: MachineId, request: FrfRequest, session: SessionDep, settings: SettingsDep
-) -> Response:
-    return json_text(operating.stored(session, settings, machine_id, "frf", request))
-
-
-@router.post(
-    "/api/machines/{machine_id}/unbalance",
-    responses=E,
-    summary="Unbalance response over speed, with vibration severity",
+_add(
+    "resonance-zones",
+    ZonesRequest,
+    InlineZonesRequest,
+    "Resonance zones over speed and a verdict on the nominal speed",
 )
-def unbalance(
-    machine_id: MachineId, request: UnbalanceRequest, session: SessionDep, settings: SettingsDep
-) -> Response:
-    return json_text(operating.stored(session, settings, machine_id, "unbalance", request))
-
-
-@router.post(
-    "/api/machines/{machine_id}/resonance-zones",
-    responses=E,
-    summary="Resonance zones over speed and a verdict on the nominal speed",
+_add(
+    "campbell", CampbellRequest, InlineCampbellRequest, "Campbell diagram with gyroscopic coupling"
 )
-def zones(
-    machine_id: MachineId, request: ZonesRequest, session: SessionDep, settings: SettingsDep
-) -> Response:
-    return json_text(operating.stored(session, settings, machine_id, "resonance-zones", request))
-
-
-@router.post(
-    "/api/machines/{machine_id}/campbell",
-    responses=E,
-    summary="Campbell diagram with gyroscopic coupling",
-)
-def campbell(
-    machine_id: MachineId, request: CampbellRequest, session: SessionDep, settings: SettingsDep
-) -> Response:
-    return json_text(operating.stored(session, settings, machine_id, "campbell", request))
-
-
-@router.post("/api/analysis/harmonic", responses=E, summary="Harmonic response, inline machine")
-def inline_harmonic(request: InlineHarmonicRequest, settings: SettingsDep) -> Response:
-    return json_text(operating.inline(settings, "harmonic", request))
-
-
-@router.post("/api/analysis/frf", responses=E, summary="FRF, inline machine")
-def inline_frf(request: InlineFrfRequest, settings: SettingsDep) -> Response:
-    return json_text(operating.inline(settings, "frf", request))
-
-
-@router.post("/api/analysis/unbalance", responses=E, summary="Unbalance response, inline machine")
-def inline_unbalance(request: InlineUnbalanceRequest, settings: SettingsDep) -> Response:
-    return json_text(operating.inline(settings, "unbalance", request))
-
-
-@router.post("/api/analysis/resonance-zones", responses=E, summary="Resonance zones, inline")
-def inline_zones(request: InlineZonesRequest, settings: SettingsDep) -> Response:
-    return json_text(operating.inline(settings, "resonance-zones", request))
-
-
-@router.post("/api/analysis/campbell", responses=E, summary="Campbell diagram, inline machine")
-def inline_campbell(request: InlineCampbellRequest, settings: SettingsDep) -> Response:
-    return json_text(operating.inline(settings, "campbell", request))
 
 
 @router.post("/api/machines/{machine_id}/charts/frf", responses=E, summary="FRF Bode chart")
