@@ -35,7 +35,29 @@ function showView(name) {
   for (const key of Object.keys(views)) {
     document.getElementById(`view-${key}`).hidden = key !== name;
   }
-  if (state.id) run(() => views[name].show(document.getElementById(`view-${name}`)));
+  if (state.id) render(name);
+}
+
+// Each render marks its panel: data-state is "loading" until the view's show() settles, then
+// "ready" (or "error"); data-for names the machine revision shown. Only the latest render of
+// a panel marks it, so an older render finishing late never claims the panel is ready.
+const renders = {};
+function render(name) {
+  const panel = document.getElementById(`view-${name}`);
+  const seq = (renders[name] = (renders[name] || 0) + 1);
+  panel.dataset.state = "loading";
+  return run(async () => {
+    try {
+      await views[name].show(panel);
+      if (seq === renders[name]) {
+        panel.dataset.for = `${state.id}:${state.revision}`;
+        panel.dataset.state = "ready";
+      }
+    } catch (err) {
+      if (seq === renders[name]) panel.dataset.state = "error";
+      throw err;
+    }
+  });
 }
 
 export async function run(fn) {
@@ -106,7 +128,7 @@ function init() {
   document.getElementById("delete-machine").addEventListener("click", () => run(deleteMachine));
   onChange((s) => {
     document.getElementById("machine-meta").textContent = s.id ? `revision ${s.revision}` : "";
-    if (s.id) run(() => views[current].show(document.getElementById(`view-${current}`)));
+    if (s.id) render(current);
   });
   // a link may name the machine: /?machine=3
   const wanted = Number(new URLSearchParams(location.search).get("machine")) || null;

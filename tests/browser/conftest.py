@@ -63,7 +63,7 @@ def page(browser, server, machine, request):
     pg.on("pageerror", lambda e: errors.append(str(e)))
     pg.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
     pg.goto(f"{server}/?machine={machine['id']}")
-    pg.wait_for_selector("#bodies tbody tr")
+    wait_ready(pg, "editor")
     pg.errors = errors
     yield pg
     ARTIFACTS.mkdir(exist_ok=True)
@@ -71,3 +71,23 @@ def page(browser, server, machine, request):
     context.close()
     expected = [e for e in errors if "412" in e or "422" in e or "409" in e]
     assert [e for e in errors if e not in expected] == []
+
+
+def wait_ready(page, view: str) -> None:
+    """Wait until the latest render of a view's panel has finished (main.js marks it)."""
+    page.wait_for_selector(f"#view-{view}[data-state=ready]")
+
+
+def open_view(page, view: str) -> None:
+    """Click a view's tab and wait for its render. The click handler marks the panel
+    'loading' synchronously, so a 'ready' seen afterwards is this render's."""
+    page.click(f"nav [data-view={view}]")
+    wait_ready(page, view)
+
+
+def wait_chart(page, chart_id: str, min_traces: int = 1) -> None:
+    """Wait until the Plotly chart ``chart_id`` exists and has at least ``min_traces`` traces
+    (the element may not exist yet while its view renders)."""
+    page.wait_for_function(
+        f"(document.getElementById({chart_id!r})?.data || []).length >= {min_traces}"
+    )

@@ -8,13 +8,11 @@ import httpx
 import pytest
 from playwright.sync_api import expect
 
-from .conftest import ARTIFACTS
+from .conftest import ARTIFACTS, open_view, wait_chart, wait_ready
 
 
 def _modes(page) -> None:
-    page.click("nav [data-view=modes]")
-    page.wait_for_selector("#modes-table tbody tr")
-    page.wait_for_function("document.getElementById('mode-chart').data !== undefined")
+    open_view(page, "modes")
 
 
 def _elastic_frequencies(page) -> list[float]:
@@ -32,7 +30,7 @@ def test_fd3_is_listed_and_the_modal_analysis_shows_its_modes(page, machine):
     assert page.locator("#modes-table tbody tr.rigid").count() == 2
     expect(page.locator("#modes-summary")).to_contain_text("2 rigid-body")
     # the frequency chart is drawn, with the paper's method one click away
-    page.wait_for_function("document.getElementById('frequency-chart').data.length === 2")
+    wait_chart(page, "frequency-chart", 2)
     page.select_option("#method", "paper")
     page.wait_for_function(
         "document.getElementById('frequency-chart').layout.title.text.includes('paper')"
@@ -42,17 +40,18 @@ def test_fd3_is_listed_and_the_modal_analysis_shows_its_modes(page, machine):
 def test_editing_kz_saves_a_revision_and_changes_the_frequencies(page, server, machine):
     _modes(page)
     before = _elastic_frequencies(page)
-    page.click("nav [data-view=editor]")
+    open_view(page, "editor")
     kz = page.get_by_label("element 1 stiffness z, N/m")
     kz.fill("400000")
     page.click("#save")
     expect(page.locator("#message")).to_contain_text("Saved revision 2")
     expect(page.locator("#machine-meta")).to_have_text("revision 2")
     _modes(page)
+    expect(page.locator("#view-modes")).to_have_attribute("data-for", f"{machine['id']}:2")
     after = _elastic_frequencies(page)
     assert after != before and min(after) <= min(before)
     page.reload()
-    page.wait_for_selector("#bodies tbody tr")
+    wait_ready(page, "editor")
     expect(page.get_by_label("element 1 stiffness z, N/m")).to_have_value("400000")
     assert httpx.get(f"{server}/api/machines/{machine['id']}").json()["revision"] == 2
 
@@ -127,10 +126,10 @@ def test_mode_viewer_animates(page):
 
 
 def test_response_chart_draws_the_chosen_dofs(page):
-    page.click("nav [data-view=response]")
+    open_view(page, "response")
     page.fill("#samples", "501")
     page.click("#run-response")
-    page.wait_for_function("(document.getElementById('response-chart').data || []).length > 0")
+    wait_chart(page, "response-chart")
     names = page.evaluate("document.getElementById('response-chart').data.map(t => t.name)")
     shown = [n for n in names if not n.endswith("envelope")]
     assert shown == [f"frame.{d}" for d in ("x", "y", "z", "rx", "ry", "rz")]
@@ -140,7 +139,7 @@ def test_response_chart_draws_the_chosen_dofs(page):
 
 
 def test_snapshots_compare(page):
-    page.click("nav [data-view=snapshots]")
+    open_view(page, "snapshots")
     for label, pct in (("isolators 70 %", "70"), ("isolators 50 %", "50")):
         page.fill("#snap-label", label)
         for i in range(1, 5):
@@ -155,7 +154,7 @@ def test_snapshots_compare(page):
     expect(rows).to_have_count(16)
     first_shift = float(rows.nth(0).locator("td").nth(4).inner_text())
     assert first_shift < 0  # softer isolators: the lowest mode drops
-    page.wait_for_function("(document.getElementById('compare-chart').data || []).length > 0")
+    wait_chart(page, "compare-chart")
     page.locator("#snap-list tbody tr").first.get_by_role("button", name="Open").click()
     expect(page.locator("#snap-detail")).to_contain_text("Snapshot 'isolators")
 
@@ -164,7 +163,7 @@ def test_history_restore_and_machine_actions(page, server, machine):
     page.get_by_label("body 1 mass, kg").fill("395")
     page.click("#save")
     expect(page.locator("#machine-meta")).to_have_text("revision 2")
-    page.click("nav [data-view=history]")
+    open_view(page, "history")
     expect(page.locator("#revisions tbody tr")).to_have_count(2)
     page.locator("#revisions tbody tr").nth(1).get_by_role("button", name="Restore").click()
     expect(page.locator("#message")).to_contain_text("Restored revision 1 as revision 3")
@@ -193,7 +192,7 @@ def test_new_machine_from_preset_and_keyboard_tabs(page):
     expect(page.locator("#message")).to_contain_text("Created 'FD-3 from the preset'")
     page.locator("nav [data-view=modes]").focus()
     page.keyboard.press("Enter")
-    page.wait_for_selector("#modes-table tbody tr")
+    wait_ready(page, "modes")
     assert re.search(r"revision 1", page.inner_text("#machine-meta"))
     ARTIFACTS.mkdir(exist_ok=True)
 
@@ -208,15 +207,15 @@ def test_condition_view_compares_and_identifies(page, server, machine):
         assert r.status_code == 201
     worn_snap = r.json()
     freqs = [m["natural_frequency_hz"] for m in worn_snap["results"]["damped_modes"]]
-    page.click("nav [data-view=condition]")
-    page.wait_for_function("(document.getElementById('trend-chart').data || []).length > 0")
+    open_view(page, "condition")
+    wait_chart(page, "trend-chart")
     page.select_option("#cmp-a", "")  # the baseline
     page.select_option("#cmp-b", str(worn_snap["id"]))
     page.click("#cmp-run")
     rows = page.locator("#cmp-table tbody tr")
     expect(rows).to_have_count(16)
     assert float(rows.nth(0).locator("td").nth(5).inner_text()) < -10
-    page.wait_for_function("(document.getElementById('mac-chart').data || []).length > 0")
+    wait_chart(page, "mac-chart")
     # paste the measurement as CSV, identify, save the identified state
     page.select_option("#id-snapshot", str(worn_snap["id"]))
     page.fill("#id-csv", "frequency_hz\n" + "\n".join(f"{f:.4f}" for f in freqs))
@@ -224,7 +223,7 @@ def test_condition_view_compares_and_identifies(page, server, machine):
     page.click("#id-run")
     expect(page.locator("#id-verdicts li").first).to_contain_text("isolator: stiffness 70%")
     expect(page.locator("#id-residuals tbody tr")).to_have_count(16)
-    page.wait_for_function("(document.getElementById('id-chart').data || []).length === 3")
+    wait_chart(page, "id-chart", 3)
     expect(page.locator("#message")).to_contain_text("saved as snapshot")
     snaps = httpx.get(f"{server}/api/machines/{mid}/snapshots").json()
     assert [s["label"] for s in snaps][-1] == "identified state"
@@ -232,14 +231,9 @@ def test_condition_view_compares_and_identifies(page, server, machine):
 
 def test_operating_speeds_view(page):
     page.click("nav [data-view=operating]")
-    page.wait_for_function(
-        "(document.getElementById('op-campbell').data || []).length > 0", timeout=30_000
-    )
-    page.wait_for_function("(document.getElementById('op-frf').data || []).length > 0")
-    page.wait_for_function(
-        "(document.getElementById('op-unbalance').data || []).length > 0", timeout=30_000
-    )
-    expect(page.locator("#busy")).to_be_hidden(timeout=30_000)
+    page.wait_for_selector("#view-operating[data-state=ready]", timeout=60_000)
+    for chart in ("op-campbell", "op-frf", "op-unbalance"):
+        wait_chart(page, chart)
     expect(page.locator("#op-zones tbody tr").first).to_be_visible()
     expect(page.locator("#op-verdict")).to_contain_text("rpm")
     # move the nominal speed: the verdict follows, the marker moves
