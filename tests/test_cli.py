@@ -29,6 +29,27 @@ def test_modal_file_paper_method_lowest_modes(tmp_path):
     assert doc["method"] == "paper" and len(doc["modes"]) == 5 and len(doc["damped_modes"]) == 3
 
 
+def test_modal_no_shapes_drops_the_per_dof_arrays_only():
+    full = json.loads(_run("modal", "--preset", "fd3").stdout)
+    out = _run("modal", "--preset", "fd3", "--no-shapes")
+    assert out.returncode == 0, out.stderr
+    lean = json.loads(out.stdout)
+    for kind in ("modes", "damped_modes"):
+        assert len(lean[kind]) == len(full[kind])
+        for a, b in zip(lean[kind], full[kind], strict=True):
+            assert not set(a) & {"shape", "energy_by_dof", "shape_real", "shape_imag"}
+            assert a == {k: v for k, v in b.items() if k in a}  # the rest unchanged
+    assert len(out.stdout) < len(_run("modal", "--preset", "fd3").stdout) / 3
+
+
+def test_non_finite_numbers_are_refused_not_written_as_null():
+    from app.dynamics.cli import _dumps
+
+    assert _dumps({"a": [1.0, None]}) == b'{"a":[1.0,null]}'
+    with pytest.raises(ValueError):
+        _dumps({"a": float("nan")})
+
+
 def test_response():
     out = _run(
         "response", "--preset", "fd3", "--initial", "frame.x=0.001",

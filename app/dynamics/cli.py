@@ -1,7 +1,8 @@
 """Command line: ``python -m app.dynamics modal|response (FILE.json | --preset NAME) ...``.
 
-Prints one JSON document on stdout. Bad input: one line on stderr naming the field and
-the rule, exit code 2.
+Prints one JSON document on stdout (serialised by orjson, as the service does; ``modal
+--no-shapes`` leaves out the per-DOF arrays). Bad input: one line on stderr naming the field
+and the rule, exit code 2.
 """
 
 from __future__ import annotations
@@ -12,6 +13,8 @@ import math
 import sys
 from collections.abc import Sequence
 from typing import Any, NoReturn
+
+import orjson
 
 from .model import Machine, ModelError
 from .presets import preset_dict, preset_names
@@ -49,6 +52,11 @@ def _parser() -> _Parser:
     source(modal)
     modal.add_argument("--method", choices=["exact", "paper"], default="exact")
     modal.add_argument("--modes", type=int, default=None, help="only the lowest K modes")
+    modal.add_argument(
+        "--no-shapes",
+        action="store_true",
+        help="leave out the per-DOF arrays (shape, energy_by_dof, shape_real, shape_imag)",
+    )
 
     resp = sub.add_parser("response", help="free damped response q(t), v(t)")
     source(resp)
@@ -103,7 +111,10 @@ def run(argv: Sequence[str] | None = None) -> dict[str, Any]:
     args = _parser().parse_args(argv)
     machine = _load(args)
     if args.command == "modal":
-        return modal_analysis(machine, method=args.method, modes=args.modes).to_dict()
+        document = modal_analysis(machine, method=args.method, modes=args.modes).to_dict()
+        if args.no_shapes:
+            _drop_shapes(document)
+        return document
     return free_response(
         machine,
         _pairs(args.initial, "--initial"),
@@ -113,12 +124,37 @@ def run(argv: Sequence[str] | None = None) -> dict[str, Any]:
     ).to_dict()
 
 
+#: Per-DOF entries of the modal document, n numbers each; --no-shapes drops them.
+SHAPE_KEYS = ("shape", "energy_by_dof", "shape_real", "shape_imag")
+
+
+def _drop_shapes(document: dict[str, Any]) -> None:
+    for mode in (*document["modes"], *document["damped_modes"]):
+        for key in SHAPE_KEYS:
+            mode.pop(key, None)
+
+
+def _dumps(document: dict[str, Any]) -> bytes:
+    """JSON bytes; a non-finite number is an error, never a silent null (orjson writes
+    NaN and ±inf as null)."""
+    out = orjson.dumps(document)
+    if b"null" in out:
+        # rare: only when a document holds a null; check it holds no non-finite float
+        json.dumps(document, allow_nan=False)
+    return out
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     try:
         document = run(argv)
     except ModelError as err:
         sys.stderr.write(f"error: {err}\n")
         return 2
-    json.dump(document, sys.stdout, allow_nan=False)
-    sys.stdout.write("\n")
+    try:
+        out = _dumps(document)
+    except ValueError as err:  # a defect of the core, not of the input
+        sys.stderr.write(f"internal error: the result is not valid JSON ({err})\n")
+        return 1
+    sys.stdout.buffer.write(out + b"\n")
+    sys.stdout.flush()
     return 0
