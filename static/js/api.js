@@ -41,9 +41,40 @@ export async function getJSON(path) {
   return (await api(path)).data;
 }
 
-export async function plot(div, path) {
-  const fig = await getJSON(path);
-  await Plotly.react(div, fig.data, fig.layout, { responsive: true, displaylogo: false });
+// Break a chart title into lines that fit the chart's width, so narrow screens do not clip
+// it; the top margin grows by the added lines.
+function fitTitle(layout, width) {
+  const title = typeof layout.title === "string" ? { text: layout.title } : layout.title;
+  if (!title || !title.text || !width) return layout;
+  const size = (title.font && title.font.size) || 17;
+  const perLine = Math.max(16, Math.floor((width - 40) / (0.56 * size)));
+  const lines = [];
+  for (const part of title.text.split("<br>")) {
+    let line = "";
+    for (const word of part.split(" ")) {
+      if (line && (line + " " + word).replace(/<[^>]+>/g, "").length > perLine) {
+        lines.push(line);
+        line = word;
+      } else {
+        line = line ? `${line} ${word}` : word;
+      }
+    }
+    lines.push(line);
+  }
+  const extra = lines.length - title.text.split("<br>").length;
+  const margin = { ...(layout.margin || {}) };
+  if (extra > 0) margin.t = (margin.t ?? 80) + Math.ceil(extra * 1.3 * size);
+  return { ...layout, margin, title: { ...title, text: lines.join("<br>") } };
+}
+
+// Draw a Plotly figure {data, layout, frames?} into the element with id ``div``.
+export async function draw(div, fig) {
+  const width = document.getElementById(div)?.clientWidth;
+  await Plotly.react(div, fig.data, fitTitle(fig.layout || {}, width), { responsive: true, displaylogo: false });
   if (fig.frames && fig.frames.length) await Plotly.addFrames(div, fig.frames);
   return fig;
+}
+
+export async function plot(div, path) {
+  return draw(div, await getJSON(path));
 }

@@ -13,7 +13,7 @@ import * as historyView from "./history.js";
 const views = { editor, modes, response, operating, snapshots, condition, history: historyView };
 let current = "editor";
 
-export async function refreshList(selectId = state.id) {
+export async function refreshList(selectId = state.id, mode = "push") {
   const machines = await getJSON("/api/machines");
   const select = document.getElementById("machine-select");
   select.replaceChildren(...machines.map((m) => h("option", { value: m.id, text: m.name })));
@@ -25,17 +25,57 @@ export async function refreshList(selectId = state.id) {
   const id = machines.some((m) => m.id === selectId) ? selectId : machines[0].id;
   select.value = String(id);
   await load(id);
+  syncUrl(mode);
 }
 
-function showView(name) {
+// The URL holds the machine and the view (/?machine=3&view=modes): reload, Back and a shared
+// link return to the same place. "push" adds a history entry, "replace" rewrites the current
+// one, "none" leaves the URL alone (while following Back/Forward).
+function syncUrl(mode) {
+  if (mode === "none") return;
+  const query = new URLSearchParams();
+  if (state.id) query.set("machine", state.id);
+  query.set("view", current);
+  const url = `?${query}`;
+  if (location.search === url) return;
+  const entry = { machine: state.id, view: current };
+  if (mode === "push") window.history.pushState(entry, "", url);
+  else window.history.replaceState(entry, "", url);
+}
+
+function showView(name, mode = "push") {
   current = name;
   for (const tab of document.querySelectorAll("nav [role=tab]")) {
-    tab.setAttribute("aria-selected", tab.dataset.view === name ? "true" : "false");
+    const selected = tab.dataset.view === name;
+    tab.setAttribute("aria-selected", selected ? "true" : "false");
+    tab.tabIndex = selected ? 0 : -1; // roving tabindex: Tab leaves the tab list
   }
   for (const key of Object.keys(views)) {
     document.getElementById(`view-${key}`).hidden = key !== name;
   }
+  syncUrl(mode);
   if (state.id) render(name);
+}
+
+// ARIA tabs pattern: arrow keys, Home and End move along the tabs and open the one reached.
+function onTabKey(event) {
+  const tabs = [...document.querySelectorAll("nav [role=tab]")];
+  const at = tabs.indexOf(event.target);
+  const next = { ArrowRight: at + 1, ArrowLeft: at - 1, Home: 0, End: tabs.length - 1 }[event.key];
+  if (at < 0 || next === undefined) return;
+  event.preventDefault();
+  const tab = tabs[(next + tabs.length) % tabs.length];
+  tab.focus();
+  showView(tab.dataset.view);
+}
+
+function viewFromUrl() {
+  const name = new URLSearchParams(location.search).get("view");
+  return Object.hasOwn(views, name ?? "") ? name : "editor";
+}
+
+function machineFromUrl() {
+  return Number(new URLSearchParams(location.search).get("machine")) || null;
 }
 
 // Each render marks its panel: data-state is "loading" until the view's show() settles, then
@@ -117,10 +157,19 @@ async function deleteMachine() {
 function init() {
   for (const tab of document.querySelectorAll("nav [role=tab]")) {
     tab.addEventListener("click", () => showView(tab.dataset.view));
+    tab.addEventListener("keydown", onTabKey);
   }
   document.getElementById("machine-select").addEventListener("change", (e) => run(async () => {
     await load(Number(e.target.value));
-    window.history.replaceState(null, "", `?machine=${state.id}`);
+    syncUrl("push");
+  }));
+  window.addEventListener("popstate", () => run(async () => {
+    const wanted = machineFromUrl();
+    showView(viewFromUrl(), "none");
+    if (wanted && wanted !== state.id) {
+      document.getElementById("machine-select").value = String(wanted);
+      await load(wanted);
+    }
   }));
   document.getElementById("new-machine").addEventListener("click", () => run(newFromPreset));
   document.getElementById("copy-machine").addEventListener("click", () => run(copyMachine));
@@ -130,9 +179,9 @@ function init() {
     document.getElementById("machine-meta").textContent = s.id ? `revision ${s.revision}` : "";
     if (s.id) render(current);
   });
-  // a link may name the machine: /?machine=3
-  const wanted = Number(new URLSearchParams(location.search).get("machine")) || null;
-  run(() => refreshList(wanted));
+  // a link may name the machine and the view: /?machine=3&view=modes
+  showView(viewFromUrl(), "none");
+  run(() => refreshList(machineFromUrl(), "replace"));
 }
 
 init();

@@ -1,6 +1,6 @@
 // Operating speeds: resonance zones with a verdict on a nominal speed the user can move,
 // unbalance response against speed, the Campbell diagram, and an FRF.
-import { api } from "./api.js";
+import { api, draw } from "./api.js";
 import { fmt, guard, h } from "./ui.js";
 import { state } from "./state.js";
 
@@ -10,7 +10,7 @@ let zones = null;
 
 async function figure(div, kind, body) {
   const { data } = await api(`/api/machines/${state.id}/charts/${kind}`, { method: "POST", body });
-  await Plotly.react(div, data.data, data.layout, { responsive: true, displaylogo: false });
+  await draw(div, data);
 }
 
 export async function show(container) {

@@ -10,6 +10,9 @@ from playwright.sync_api import expect
 
 from .conftest import ARTIFACTS, open_view, wait_chart, wait_ready
 
+# a chart's title as one line (narrow charts break it with <br>)
+TITLE = "(id => document.getElementById(id).layout.title.text.replaceAll('<br>', ' '))"
+
 
 def _modes(page) -> None:
     open_view(page, "modes")
@@ -32,9 +35,7 @@ def test_fd3_is_listed_and_the_modal_analysis_shows_its_modes(page, machine):
     # the frequency chart is drawn, with the paper's method one click away
     wait_chart(page, "frequency-chart", 2)
     page.select_option("#method", "paper")
-    page.wait_for_function(
-        "document.getElementById('frequency-chart').layout.title.text.includes('paper')"
-    )
+    page.wait_for_function(f"{TITLE}('frequency-chart').includes('paper')")
 
 
 def test_editing_kz_saves_a_revision_and_changes_the_frequencies(page, server, machine):
@@ -51,7 +52,8 @@ def test_editing_kz_saves_a_revision_and_changes_the_frequencies(page, server, m
     after = _elastic_frequencies(page)
     assert after != before and min(after) <= min(before)
     page.reload()
-    wait_ready(page, "editor")
+    wait_ready(page, "modes")  # the URL kept the view
+    open_view(page, "editor")
     expect(page.get_by_label("element 1 stiffness z, N/m")).to_have_value("400000")
     assert httpx.get(f"{server}/api/machines/{machine['id']}").json()["revision"] == 2
 
@@ -105,9 +107,7 @@ def test_mode_viewer_animates(page):
     frames = page.evaluate("document.getElementById('mode-chart')._transitionData._frames.length")
     assert frames == 24
     page.select_option("#mode-index", "6")
-    page.wait_for_function(
-        "document.getElementById('mode-chart').layout.title.text.includes('mode 6')"
-    )
+    page.wait_for_function(f"{TITLE}('mode-chart').includes('mode 6')")
     x0 = page.evaluate("JSON.stringify(document.getElementById('mode-chart').data[5].x)")
     page.click("#mode-play")
     page.wait_for_function(
@@ -120,9 +120,7 @@ def test_mode_viewer_animates(page):
     assert energy == ["frame", "spindle", "rotor"]
     page.fill("#mode-scale", "5")
     page.dispatch_event("#mode-scale", "change")
-    page.wait_for_function(
-        "document.getElementById('mode-chart').layout.title.text.includes('× 5')"
-    )
+    page.wait_for_function(f"{TITLE}('mode-chart').includes('× 5')")
 
 
 def test_response_chart_draws_the_chosen_dofs(page):
