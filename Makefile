@@ -39,6 +39,7 @@ bench: $(STAMP)
 	$(BIN)/python bench/bench_identify.py
 	$(BIN)/python bench/bench_operating.py
 	$(BIN)/python bench/bench_cli.py
+	$(BIN)/python bench/bench_page.py
 
 clean:
 	rm -rf $(VENV) .pytest_cache .mypy_cache .ruff_cache .hypothesis

@@ -4,12 +4,8 @@ from __future__ import annotations
 
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
-from importlib import resources
-from pathlib import Path
 
-from fastapi import FastAPI
-from fastapi.responses import FileResponse
-from fastapi.staticfiles import StaticFiles
+from fastapi import FastAPI, Request, Response
 
 from app.api import (
     analysis,
@@ -22,14 +18,12 @@ from app.api import (
     presets,
     snapshots,
 )
+from app.assets import Assets
 from app.config import Settings, get_settings
 from app.db.migrate import upgrade
 from app.db.session import ensure_sqlite_folder, make_engine, make_session_factory
 from app.middleware import BodyLimit, ServerTiming
 from app.services.machines import seed_presets
-
-STATIC = Path(__file__).resolve().parents[1] / "static"
-PLOTLY_JS = Path(str(resources.files("plotly") / "package_data" / "plotly.min.js"))
 
 DESCRIPTION = """Structural dynamics of machines as rigid bodies on spring-dampers.
 
@@ -66,20 +60,25 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     for module in (health, presets, condition, operating, machines, snapshots, analysis, charts):
         app.include_router(module.router)
 
+    assets = Assets()
+
     @app.get("/", include_in_schema=False)
-    def index() -> FileResponse:
-        return FileResponse(STATIC / "index.html")
+    def index(request: Request) -> Response:
+        return assets.page(request)
+
+    @app.get("/vendor/{version}/plotly.min.js", include_in_schema=False)
+    def plotly_js(request: Request, version: str) -> Response:
+        """plotly.js bundled with the installed plotly package: no internet needed."""
+        return assets.vendor_plotly(request, version)
 
     @app.get("/vendor/plotly.min.js", include_in_schema=False)
-    def plotly_js() -> FileResponse:
-        """plotly.js bundled with the installed plotly package: no internet needed."""
-        return FileResponse(
-            PLOTLY_JS,
-            media_type="text/javascript",
-            headers={"Cache-Control": "public, max-age=86400"},
-        )
+    def plotly_js_unversioned(request: Request) -> Response:
+        return assets.vendor_plotly(request)
 
-    app.mount("/static", StaticFiles(directory=STATIC), name="static")
+    @app.get("/static/{version}/{path:path}", include_in_schema=False)
+    def static(request: Request, version: str, path: str) -> Response:
+        return assets.static(request, version, path)
+
     app.add_middleware(BodyLimit, max_bytes=settings.max_request_bytes)
     app.add_middleware(ServerTiming)
     return app

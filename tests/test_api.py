@@ -265,7 +265,7 @@ def test_mode_chart_draws_bodies_and_elements(client):
 
 def test_static_page_plotly_and_docs(client):
     r = client.get("/")
-    assert r.status_code == 200 and "<html" in r.text and "/vendor/plotly.min.js" in r.text
+    assert r.status_code == 200 and "<html" in r.text and "/plotly.min.js" in r.text
     js = client.get("/vendor/plotly.min.js")
     assert js.status_code == 200 and js.headers["content-type"].startswith("text/javascript")
     assert len(js.content) > 1_000_000  # the full bundle, served locally
