@@ -23,8 +23,8 @@ from app.api import (
     snapshots,
 )
 from app.config import Settings, get_settings
-from app.db.migrate import upgrade
-from app.db.session import ensure_sqlite_folder, make_engine, make_session_factory
+from app.db.migrate import migrate
+from app.db.session import make_engine, make_session_factory
 from app.middleware import BodyLimit, ServerTiming
 from app.services.machines import seed_presets
 
@@ -49,10 +49,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
 
     @asynccontextmanager
     async def lifespan(_: FastAPI) -> AsyncIterator[None]:
-        ensure_sqlite_folder(settings.database_url)
-        upgrade(settings.database_url)
-        if settings.seed_presets:
-            seed_presets(session_factory())
+        # atomic and serialised across workers: see app.db.migrate
+        migrate(settings.database_url, seed=seed_presets if settings.seed_presets else None)
         yield
         engine.dispose()
 

@@ -9,7 +9,7 @@ from alembic import context
 
 from app.config import get_settings
 from app.db.models import Base, UTCDateTime
-from app.db.session import ensure_sqlite_folder, make_engine
+from app.db.session import check_foreign_keys, ensure_sqlite_folder, migration_engine
 
 config = context.config
 if config.config_file_name and config.attributes.get("configure_logger", True):
@@ -41,30 +41,35 @@ def run_migrations_offline() -> None:
         context.run_migrations()
 
 
+def _configure(connection: Any) -> None:
+    context.configure(
+        connection=connection,
+        target_metadata=target_metadata,
+        render_as_batch=True,
+        render_item=_render_item,
+        transaction_per_migration=False,  # all revisions in one transaction
+        on_version_apply=config.attributes.get("on_version_apply", ()),
+    )
+
+
 def run_migrations_online() -> None:
+    """On the caller's connection inside its transaction (the app: app.db.migrate), or,
+    from the alembic command line, in one transaction of a migration engine."""
     connection = config.attributes.get("connection")
     if connection is not None:
-        context.configure(
-            connection=connection,
-            target_metadata=target_metadata,
-            render_as_batch=True,
-            render_item=_render_item,
-        )
-        with context.begin_transaction():
+        _configure(connection)
+        with context.begin_transaction():  # a no-op inside the caller's transaction
             context.run_migrations()
         return
     ensure_sqlite_folder(_url())
-    engine = make_engine(_url())
-    with engine.connect() as conn:
-        context.configure(
-            connection=conn,
-            target_metadata=target_metadata,
-            render_as_batch=True,
-            render_item=_render_item,
-        )
-        with context.begin_transaction():
+    engine = migration_engine(_url())
+    try:
+        with engine.begin() as conn:
+            _configure(conn)
             context.run_migrations()
-    engine.dispose()
+            check_foreign_keys(conn)
+    finally:
+        engine.dispose()
 
 
 if context.is_offline_mode():

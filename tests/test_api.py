@@ -99,10 +99,20 @@ def test_if_match_required_stale_and_success(client):
     assert stale.status_code == 412
     assert "stale" in stale.json()["message"] and '"1.2"' in stale.json()["message"]
     assert db_state(client) == before
-    # weak form and lists are accepted
+    # only the strong comparison (RFC 9110 §13.1.1): the weak form of the current tag is
+    # a false precondition, 412, and its message says why; nothing is written
     d["bodies"][0]["mass"] = 392.0
-    r = client.put("/api/machines/1", json=d, headers={"If-Match": 'W/"1.0", W/"1.2"'})
+    before = db_state(client)
+    weak = client.put("/api/machines/1", json=d, headers={"If-Match": 'W/"1.2"'})
+    assert weak.status_code == 412 and weak.json()["detail"][0]["path"] == "If-Match"
+    assert "weak ETag never matches" in weak.json()["message"]
+    assert '"1.2"' in weak.json()["message"] and db_state(client) == before
+    # a list matches when one of its strong tags does
+    r = client.put("/api/machines/1", json=d, headers={"If-Match": 'W/"1.2", "1.0", "1.2"'})
     assert r.status_code == 200 and r.json()["revision"] == 3
+    d["bodies"][0]["mass"] = 393.0
+    r = client.put("/api/machines/1", json=d, headers={"If-Match": "*"})
+    assert r.status_code == 200 and r.json()["revision"] == 4
 
 
 def test_fd3_through_the_api_equals_the_core(client):

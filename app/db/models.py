@@ -48,6 +48,7 @@ class MachineRow(Base):
     """A machine: its name and its current revision number; definitions live in revisions."""
 
     __tablename__ = "machines"
+    __table_args__ = ({"sqlite_autoincrement": True},)  # ids never reused: ETags name them
 
     id: Mapped[int] = mapped_column(Integer, primary_key=True)
     name: Mapped[str] = mapped_column(String(200), unique=True)
@@ -67,7 +68,10 @@ class RevisionRow(Base):
     """An immutable machine definition; an edit adds revision n + 1."""
 
     __tablename__ = "machine_revisions"
-    __table_args__ = (UniqueConstraint("machine_id", "number", name="uq_revision_number"),)
+    __table_args__ = (
+        UniqueConstraint("machine_id", "number", name="uq_revision_number"),
+        {"sqlite_autoincrement": True},
+    )
 
     id: Mapped[int] = mapped_column(Integer, primary_key=True)
     machine_id: Mapped[int] = mapped_column(
@@ -85,6 +89,7 @@ class SnapshotRow(Base):
     """A condition of a machine at a revision, with its computed modal results."""
 
     __tablename__ = "snapshots"
+    __table_args__ = ({"sqlite_autoincrement": True},)
 
     id: Mapped[int] = mapped_column(Integer, primary_key=True)
     machine_id: Mapped[int] = mapped_column(

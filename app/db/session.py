@@ -1,44 +1,119 @@
-"""Engine and session factory; SQLite connections get WAL, foreign keys and a busy timeout."""
+"""Engine and session factory; SQLite connections get WAL, foreign keys and a busy timeout.
+
+Transactions on SQLite: pysqlite (Python 3.11) begins a transaction only before an INSERT,
+UPDATE or DELETE, so the SELECTs before it, and any DDL, run outside it. A unit of work
+that reads and then writes opens its transaction itself with :func:`write_transaction`
+(``BEGIN IMMEDIATE``: the write lock from the first statement, so what it reads cannot
+change before it writes). Migrations use :func:`migration_engine`, whose connections leave
+every transaction to SQLAlchemy (the "Serializable isolation / Savepoints / Transactional
+DDL" recipe of SQLAlchemy's pysqlite documentation), so DDL is transactional.
+"""
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
-from sqlalchemy import Engine, create_engine, event
+from sqlalchemy import Connection, Engine, create_engine, event
 from sqlalchemy.engine import make_url
 from sqlalchemy.orm import Session, sessionmaker
 
 SQLITE_BUSY_TIMEOUT_MS = 5000
 
 
-def _sqlite_pragmas(dbapi_connection: Any, _record: Any) -> None:
+def _sqlite_pragmas(dbapi_connection: Any, foreign_keys: bool) -> None:
     cursor = dbapi_connection.cursor()
-    cursor.execute("PRAGMA journal_mode=WAL")
-    cursor.execute("PRAGMA foreign_keys=ON")
+    # first: the switch to WAL needs a lock that another process may hold on a new file
     cursor.execute(f"PRAGMA busy_timeout={SQLITE_BUSY_TIMEOUT_MS}")
+    cursor.execute("PRAGMA journal_mode=WAL")
+    cursor.execute(f"PRAGMA foreign_keys={'ON' if foreign_keys else 'OFF'}")
     cursor.execute("PRAGMA synchronous=NORMAL")  # safe with WAL: no loss on app crash
     cursor.close()
 
 
-def ensure_sqlite_folder(url: str) -> None:
-    """Create the folder of a SQLite database file (no-op for other backends)."""
+def _app_connection(dbapi_connection: Any, _record: Any) -> None:
+    _sqlite_pragmas(dbapi_connection, foreign_keys=True)
+
+
+def _migration_connection(dbapi_connection: Any, _record: Any) -> None:
+    # foreign keys off: a batch migration recreates a table by DROP and RENAME, and a DROP
+    # with foreign keys on would first delete the rows and cascade into the child tables
+    # (the pragma is a no-op inside a transaction, so it is set here, before any)
+    _sqlite_pragmas(dbapi_connection, foreign_keys=False)
+    dbapi_connection.isolation_level = None  # pysqlite emits no BEGIN and no implicit COMMIT
+
+
+def _begin_immediate(connection: Connection) -> None:
+    connection.exec_driver_sql("BEGIN IMMEDIATE")
+
+
+def is_sqlite(url: str) -> bool:
+    return make_url(url).get_backend_name() == "sqlite"
+
+
+def sqlite_file(url: str) -> Path | None:
+    """The database file of a SQLite URL (None for other backends and in-memory ones)."""
     parsed = make_url(url)
     if parsed.get_backend_name() == "sqlite" and parsed.database not in (None, "", ":memory:"):
-        Path(str(parsed.database)).parent.mkdir(parents=True, exist_ok=True)
+        return Path(str(parsed.database))
+    return None
+
+
+def ensure_sqlite_folder(url: str) -> None:
+    """Create the folder of a SQLite database file (no-op for other backends)."""
+    path = sqlite_file(url)
+    if path is not None:
+        path.parent.mkdir(parents=True, exist_ok=True)
 
 
 def make_engine(url: str) -> Engine:
     """An engine for ``url`` (connections are opened lazily)."""
-    parsed = make_url(url)
     kwargs: dict[str, Any] = {}
-    if parsed.get_backend_name() == "sqlite":
+    if is_sqlite(url):
         kwargs["connect_args"] = {"check_same_thread": False}
     engine = create_engine(url, **kwargs)
-    if parsed.get_backend_name() == "sqlite":
-        event.listen(engine, "connect", _sqlite_pragmas)
+    if is_sqlite(url):
+        event.listen(engine, "connect", _app_connection)
     return engine
+
+
+def migration_engine(url: str) -> Engine:
+    """An engine for schema changes: on SQLite every transaction is ``BEGIN IMMEDIATE``
+    and takes the DDL in it, with foreign keys off (check them before the commit with
+    :func:`check_foreign_keys`); PostgreSQL has transactional DDL as it is."""
+    engine = create_engine(url)
+    if is_sqlite(url):
+        event.listen(engine, "connect", _migration_connection)
+        event.listen(engine, "begin", _begin_immediate)
+    return engine
+
+
+def check_foreign_keys(connection: Connection) -> None:
+    """Raise if a row references a missing one (SQLite, where the migration ran with
+    foreign keys off); no-op elsewhere."""
+    if connection.dialect.name == "sqlite":
+        broken = connection.exec_driver_sql("PRAGMA foreign_key_check").fetchall()
+        if broken:
+            raise RuntimeError(f"foreign keys broken by the migration: {broken[:5]}")
 
 
 def make_session_factory(engine: Engine) -> sessionmaker[Session]:
     return sessionmaker(engine, expire_on_commit=False)
+
+
+@contextmanager
+def write_transaction(session: Session) -> Iterator[Session]:
+    """``session.begin()`` for a unit that reads and then writes: on SQLite it starts with
+    ``BEGIN IMMEDIATE``, so its reads see the latest commit and no other writer commits
+    before it does (a deferred transaction would fail with SQLITE_BUSY on its first write
+    if another had); within an enclosing transaction (start-up seeding) it joins that one.
+    On PostgreSQL callers lock the rows they read (``with_for_update``)."""
+    with session.begin():
+        connection = session.connection()
+        if connection.dialect.name == "sqlite":
+            dbapi = connection.connection.dbapi_connection
+            if dbapi is not None and not dbapi.in_transaction:
+                connection.exec_driver_sql("BEGIN IMMEDIATE")
+        yield session

@@ -10,6 +10,7 @@ from sqlalchemy.orm import Session
 
 from app.config import Settings
 from app.db.models import CacheRow, MachineRow, RevisionRow, utcnow
+from app.db.session import write_transaction
 from app.dynamics import preset_dict
 
 from .common import content_hash, validated
@@ -17,13 +18,30 @@ from .errors import Conflict, NotFound, PreconditionFailed, PreconditionRequired
 
 
 def etag(machine: MachineRow) -> str:
-    """Strong ETag of a machine's current revision."""
+    """Strong ETag of a machine's current revision. Ids are never reused (AUTOINCREMENT)
+    and revision numbers only grow, so it names one representation for ever."""
     return f'"{machine.id}.{machine.revision}"'
 
 
-def _etag_matches(if_match: str, current: str) -> bool:
+def _check_if_match(if_match: str, machine: MachineRow) -> None:
+    """If-Match by the strong comparison (RFC 9110 §13.1.1: an origin server must use it
+    for If-Match). A weak tag never matches, so it is a false precondition, 412, like a
+    stale one — not 400, since ``W/"…"`` is well-formed — with a message that says so."""
+    current = etag(machine)
     tags = [t.strip() for t in if_match.split(",")]
-    return any(t == "*" or t.removeprefix("W/") == current for t in tags)
+    if any(t == "*" or t == current for t in tags):
+        return
+    if any(t.startswith("W/") for t in tags):
+        raise PreconditionFailed(
+            f"If-Match {if_match}: a weak ETag never matches (strong comparison, RFC 9110 "
+            f"§13.1.1); send the strong ETag {current} of GET /api/machines/{machine.id}",
+            "If-Match",
+        )
+    raise PreconditionFailed(
+        f"stale: If-Match {if_match} but the machine is at {current} "
+        f"(revision {machine.revision}); fetch it again and reapply the edit",
+        "If-Match",
+    )
 
 
 def list_machines(session: Session) -> list[MachineRow]:
@@ -31,25 +49,42 @@ def list_machines(session: Session) -> list[MachineRow]:
         return list(session.scalars(select(MachineRow).order_by(MachineRow.id)))
 
 
-def get_machine(session: Session, machine_id: int) -> MachineRow:
-    machine = session.get(MachineRow, machine_id)
+def get_machine(session: Session, machine_id: int, for_update: bool = False) -> MachineRow:
+    """The machine row (locked until the transaction ends if ``for_update``, PostgreSQL)."""
+    machine = session.get(MachineRow, machine_id, with_for_update=for_update)
     if machine is None:
         raise NotFound(f"machine {machine_id} not found", "id")
     return machine
 
 
-def get_revision(session: Session, machine_id: int, number: int | None) -> RevisionRow:
-    """Revision ``number`` of a machine (its current one if None); NotFound otherwise."""
-    machine = get_machine(session, machine_id)
-    n = machine.revision if number is None else number
-    rev = session.scalar(
-        select(RevisionRow).where(RevisionRow.machine_id == machine_id, RevisionRow.number == n)
-    )
+def machine_and_revision(
+    session: Session, machine_id: int, number: int | None
+) -> tuple[MachineRow, RevisionRow]:
+    """A machine with its revision ``number`` (current one if None), in one query, so
+    both come from one snapshot of the data; NotFound for either."""
+    wanted = MachineRow.revision if number is None else number
+    row = session.execute(
+        select(MachineRow, RevisionRow)
+        .outerjoin(
+            RevisionRow,
+            (RevisionRow.machine_id == MachineRow.id) & (RevisionRow.number == wanted),
+        )
+        .where(MachineRow.id == machine_id)
+    ).first()
+    if row is None:
+        raise NotFound(f"machine {machine_id} not found", "id")
+    machine, rev = row
     if rev is None:
         raise NotFound(
-            f"machine {machine_id} has no revision {n} (latest is {machine.revision})", "revision"
+            f"machine {machine_id} has no revision {number} (latest is {machine.revision})",
+            "revision",
         )
-    return rev
+    return machine, rev
+
+
+def get_revision(session: Session, machine_id: int, number: int | None) -> RevisionRow:
+    """Revision ``number`` of a machine (its current one if None); NotFound otherwise."""
+    return machine_and_revision(session, machine_id, number)[1]
 
 
 def _lookup_statement(current: bool) -> Select[int, str, str]:
@@ -98,15 +133,25 @@ def definition_of(session: Session, revision_id: int) -> dict[str, Any]:
 
 
 def machine_with_definition(session: Session, machine_id: int) -> tuple[MachineRow, RevisionRow]:
+    """The machine and its current revision from one snapshot: the ETag of one is the
+    version of the other."""
     with session.begin():
-        rev = get_revision(session, machine_id, None)
-        return rev.machine, rev
+        return machine_and_revision(session, machine_id, None)
 
 
 def list_revisions(session: Session, machine_id: int) -> list[RevisionRow]:
+    """Every revision, oldest first, in one query (a machine always has revision 1)."""
     with session.begin():
-        machine = get_machine(session, machine_id)
-        return list(machine.revisions)
+        revisions = list(
+            session.scalars(
+                select(RevisionRow)
+                .where(RevisionRow.machine_id == machine_id)
+                .order_by(RevisionRow.number)
+            )
+        )
+    if not revisions:
+        raise NotFound(f"machine {machine_id} not found", "id")
+    return revisions
 
 
 def read_revision(session: Session, machine_id: int, number: int) -> RevisionRow:
@@ -134,7 +179,7 @@ def create_machine(
     limits, for trusted presets)."""
     canonical, digest = _normalised(definition, settings)
     try:
-        with session.begin():
+        with write_transaction(session):
             _check_name_free(session, canonical["name"])
             now = utcnow()
             machine = MachineRow(name=canonical["name"], revision=1, created_at=now, updated_at=now)
@@ -156,20 +201,14 @@ def update_machine(
     """Revision n + 1 (none if the definition is unchanged). ``if_match`` must carry the
     current ETag: without it PreconditionRequired, stale PreconditionFailed."""
     try:
-        with session.begin():
-            machine = get_machine(session, machine_id)
-            current = etag(machine)
+        with write_transaction(session):
+            machine = get_machine(session, machine_id, for_update=True)
             if if_match is None:
                 raise PreconditionRequired(
-                    f"send If-Match: {current} (the ETag of GET /api/machines/{machine_id})",
+                    f"send If-Match: {etag(machine)} (the ETag of GET /api/machines/{machine_id})",
                     "If-Match",
                 )
-            if not _etag_matches(if_match, current):
-                raise PreconditionFailed(
-                    f"stale: If-Match {if_match} but the machine is at {current} "
-                    f"(revision {machine.revision}); fetch it again and reapply the edit",
-                    "If-Match",
-                )
+            _check_if_match(if_match, machine)
             canonical, digest = _normalised(definition, settings)
             latest = get_revision(session, machine_id, None)
             if digest == latest.content_hash:
@@ -194,13 +233,14 @@ def update_machine(
 
 
 def delete_machine(session: Session, machine_id: int) -> None:
-    with session.begin():
-        session.delete(get_machine(session, machine_id))
+    with write_transaction(session):
+        session.delete(get_machine(session, machine_id, for_update=True))
 
 
 def seed_presets(session: Session) -> None:
     """On an empty database, store the FD-3 preset as machine 'FD-3' (whatever the limits:
-    the preset is trusted)."""
+    the preset is trusted). Start-up runs it inside the migration's transaction, under
+    the start-up lock, so concurrent workers seed it once."""
     with session.begin():
         count = session.scalar(select(func.count()).select_from(MachineRow))
     if count == 0:
