@@ -3,15 +3,18 @@
 from __future__ import annotations
 
 import os
+import signal
 import socket
 import subprocess
 import sys
 import time
-from collections.abc import Iterator
-from contextlib import contextmanager
+from collections.abc import Callable, Iterator, Mapping
+from contextlib import contextmanager, suppress
 from pathlib import Path
 
 import httpx
+
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def free_port() -> int:
@@ -20,35 +23,71 @@ def free_port() -> int:
         return int(s.getsockname()[1])
 
 
-@contextmanager
-def live_server(database: Path, timeout: float = 60.0) -> Iterator[str]:
-    """Start uvicorn on ``database``, wait for /api/health, yield the base URL, stop it."""
+def start_server(
+    database: Path, workers: int = 1, env: Mapping[str, str] | None = None
+) -> tuple[subprocess.Popen[bytes], str]:
+    """Start uvicorn on ``database`` (in its own process group) without waiting; returns
+    the process and the base URL."""
     port = free_port()
-    env = os.environ | {"DATABASE_URL": f"sqlite:///{database}"}
+    environment = os.environ | {"DATABASE_URL": f"sqlite:///{database}"} | dict(env or {})
     proc = subprocess.Popen(
         [sys.executable, "-m", "uvicorn", "app.main:app", "--host", "127.0.0.1",
-         "--port", str(port), "--log-level", "warning"],
-        env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+         "--port", str(port), "--log-level", "warning", "--workers", str(workers)],
+        env=environment, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+        start_new_session=True,
     )  # fmt: skip
-    base = f"http://127.0.0.1:{port}"
+    return proc, f"http://127.0.0.1:{port}"
+
+
+def wait_until(
+    condition: Callable[[], bool],
+    proc: subprocess.Popen[bytes],
+    what: str,
+    timeout: float = 60.0,
+) -> None:
+    """Poll ``condition`` until it holds; RuntimeError if ``proc`` exits or time runs out."""
+    deadline = time.monotonic() + timeout
+    while not condition():
+        if proc.poll() is not None:
+            output = proc.stdout.read().decode() if proc.stdout else ""
+            raise RuntimeError(f"the server exited ({proc.returncode}) before {what}: {output}")
+        if time.monotonic() > deadline:
+            raise RuntimeError(f"timed out waiting for {what}")
+        time.sleep(0.05)  # polling interval, not a wait for the condition
+
+
+def healthy(base: str) -> bool:
     try:
-        deadline = time.monotonic() + timeout
-        while True:
-            try:
-                if httpx.get(f"{base}/api/health", timeout=2).status_code == 200:
-                    break
-            except httpx.TransportError:
-                pass
-            if proc.poll() is not None:
-                output = proc.stdout.read().decode() if proc.stdout else ""
-                raise RuntimeError(f"the server exited: {output}")
-            if time.monotonic() > deadline:
-                raise RuntimeError("the server did not come up")
-            time.sleep(0.2)
+        return httpx.get(f"{base}/api/health", timeout=2).status_code == 200
+    except httpx.TransportError:
+        return False
+
+
+def stop_server(proc: subprocess.Popen[bytes], kill: bool = False) -> None:
+    """SIGTERM (or SIGKILL) the server's process group, and wait for it."""
+    with suppress(ProcessLookupError):
+        os.killpg(proc.pid, signal.SIGKILL if kill else signal.SIGTERM)
+    try:
+        proc.wait(timeout=20)
+    except subprocess.TimeoutExpired:
+        with suppress(ProcessLookupError):
+            os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait(timeout=20)
+    if proc.stdout:
+        proc.stdout.close()
+
+
+@contextmanager
+def live_server(
+    database: Path,
+    timeout: float = 60.0,
+    workers: int = 1,
+    env: Mapping[str, str] | None = None,
+) -> Iterator[str]:
+    """Start uvicorn on ``database``, wait for /api/health, yield the base URL, stop it."""
+    proc, base = start_server(database, workers, env)
+    try:
+        wait_until(lambda: healthy(base), proc, "/api/health answered", timeout)
         yield base
     finally:
-        proc.terminate()
-        try:
-            proc.wait(timeout=20)
-        except subprocess.TimeoutExpired:
-            proc.kill()
+        stop_server(proc)

@@ -1,0 +1,98 @@
+"""Start-up is atomic and serialised: workers starting together on a fresh database all
+come up with one FD-3, and a kill -9 at any step of the first start leaves a database
+that the next start completes (the test hook of app.db.migrate pauses at each step)."""
+
+from __future__ import annotations
+
+import sqlite3
+from pathlib import Path
+
+import httpx
+from alembic.script import ScriptDirectory
+
+from app.db.migrate import alembic_config
+
+from .live_server import healthy, start_server, stop_server, wait_until
+
+HEAD = ScriptDirectory.from_config(alembic_config("sqlite://")).get_current_head()
+REVISIONS = [
+    s.revision
+    for s in reversed(
+        list(ScriptDirectory.from_config(alembic_config("sqlite://")).walk_revisions())
+    )
+]
+
+
+def steps(marker: Path) -> list[str]:
+    return marker.read_text().split() if marker.exists() else []
+
+
+def database_state(db: Path) -> tuple[str, set[str], list[str]]:
+    """(integrity_check, table names, machine names) of a SQLite file."""
+    with sqlite3.connect(db) as conn:
+        integrity = conn.execute("PRAGMA integrity_check").fetchone()[0]
+        tables = {r[0] for r in conn.execute("SELECT name FROM sqlite_master WHERE type='table'")}
+        machines = (
+            [r[0] for r in conn.execute("SELECT name FROM machines")]
+            if "machines" in tables
+            else []
+        )
+    conn.close()
+    return integrity, tables, machines
+
+
+def test_processes_starting_together_on_a_fresh_database(tmp_path):
+    """Three single servers and one with --workers 2, all at once: every process finishes
+    its start-up transaction, all answer, and FD-3 is stored once."""
+    db, marker = tmp_path / "fresh.db", tmp_path / "marker"
+    env = {"APP_STARTUP_MARKER": str(marker)}
+    servers = [start_server(db, env=env) for _ in range(3)] + [start_server(db, 2, env)]
+    try:
+        for proc, base in servers:
+            wait_until(lambda base=base: healthy(base), proc, "/api/health answered")
+        for proc, _ in servers:  # 5 processes, each through its locked transaction
+            wait_until(lambda: steps(marker).count("seeded") == 5, proc, "5 start-ups")
+        for _, base in servers:
+            names = [m["name"] for m in httpx.get(f"{base}/api/machines", timeout=10).json()]
+            assert names == ["FD-3"]
+        assert all(proc.poll() is None for proc, _ in servers)
+    finally:
+        for proc, _ in servers:
+            stop_server(proc)
+    # one "locked" before each "seeded": the transactions ran one after another
+    assert steps(marker) == ["locked", *REVISIONS, "seeded"] + ["locked", "seeded"] * 4
+    integrity, _, machines = database_state(db)
+    assert integrity == "ok" and machines == ["FD-3"]
+
+
+def test_kill_at_every_step_of_the_first_start(tmp_path):
+    """kill -9 after the lock, after each migration and after seeding (before the commit):
+    each time nothing at all is left in the database (one transaction) and it is intact;
+    then a start completes: schema at head, FD-3 once."""
+    db, marker = tmp_path / "killed.db", tmp_path / "marker"
+    kill_steps = ["locked", *REVISIONS, "seeded"]
+    assert len(kill_steps) >= 5  # the lock, every revision, the seeding
+    for step in kill_steps:
+        marker.unlink(missing_ok=True)
+        proc, _ = start_server(
+            db, env={"APP_STARTUP_MARKER": str(marker), "APP_STARTUP_PAUSE_AT": step}
+        )
+        try:
+            wait_until(lambda step=step: step in steps(marker), proc, f"the step {step!r}")
+        finally:
+            stop_server(proc, kill=True)
+        assert proc.returncode == -9
+        integrity, tables, _ = database_state(db)
+        assert integrity == "ok"
+        assert tables == set(), f"killed at {step!r}, the database kept {tables}"
+    proc, base = start_server(db)
+    try:
+        wait_until(lambda: healthy(base), proc, "/api/health answered")
+        assert [m["name"] for m in httpx.get(f"{base}/api/machines", timeout=10).json()] == ["FD-3"]
+    finally:
+        stop_server(proc)
+    integrity, tables, machines = database_state(db)
+    assert integrity == "ok" and machines == ["FD-3"]
+    with sqlite3.connect(db) as conn:
+        assert conn.execute("SELECT version_num FROM alembic_version").fetchall() == [(HEAD,)]
+    conn.close()
