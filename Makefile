@@ -32,6 +32,7 @@ bench: $(STAMP)
 	$(BIN)/python bench/bench_service.py
 	$(BIN)/python bench/bench_identify.py
 	$(BIN)/python bench/bench_operating.py
+	$(BIN)/python bench/bench_campaign.py
 
 clean:
 	rm -rf $(VENV) .pytest_cache .mypy_cache .ruff_cache .hypothesis

@@ -5,6 +5,7 @@ from __future__ import annotations
 import os
 import signal
 import socket
+import sqlite3
 import subprocess
 import sys
 import time
@@ -91,3 +92,23 @@ def live_server(
         yield base
     finally:
         stop_server(proc)
+
+
+def database_state(db: Path) -> tuple[str, set[str], list[str]]:
+    """(``PRAGMA integrity_check``, table names, machine names) of a SQLite file."""
+    conn = sqlite3.connect(db)
+    try:
+        integrity = str(conn.execute("PRAGMA integrity_check").fetchone()[0])
+        query = "SELECT name FROM sqlite_master WHERE type = 'table'"
+        tables = {str(r[0]) for r in conn.execute(query)}
+        machines = []
+        if "machines" in tables:
+            machines = [str(r[0]) for r in conn.execute("SELECT name FROM machines ORDER BY id")]
+    finally:
+        conn.close()
+    return integrity, tables, machines
+
+
+def startup_steps(marker: Path) -> list[str]:
+    """The steps that start-ups wrote to their APP_STARTUP_MARKER file (app.db.migrate)."""
+    return marker.read_text().split() if marker.exists() else []

@@ -5,40 +5,24 @@ that the next start completes (the test hook of app.db.migrate pauses at each st
 from __future__ import annotations
 
 import sqlite3
-from pathlib import Path
 
 import httpx
 from alembic.script import ScriptDirectory
 
 from app.db.migrate import alembic_config
 
-from .live_server import healthy, start_server, stop_server, wait_until
+from .live_server import (
+    database_state,
+    healthy,
+    start_server,
+    startup_steps,
+    stop_server,
+    wait_until,
+)
 
-HEAD = ScriptDirectory.from_config(alembic_config("sqlite://")).get_current_head()
-REVISIONS = [
-    s.revision
-    for s in reversed(
-        list(ScriptDirectory.from_config(alembic_config("sqlite://")).walk_revisions())
-    )
-]
-
-
-def steps(marker: Path) -> list[str]:
-    return marker.read_text().split() if marker.exists() else []
-
-
-def database_state(db: Path) -> tuple[str, set[str], list[str]]:
-    """(integrity_check, table names, machine names) of a SQLite file."""
-    with sqlite3.connect(db) as conn:
-        integrity = conn.execute("PRAGMA integrity_check").fetchone()[0]
-        tables = {r[0] for r in conn.execute("SELECT name FROM sqlite_master WHERE type='table'")}
-        machines = (
-            [r[0] for r in conn.execute("SELECT name FROM machines")]
-            if "machines" in tables
-            else []
-        )
-    conn.close()
-    return integrity, tables, machines
+SCRIPTS = ScriptDirectory.from_config(alembic_config("sqlite://"))
+HEAD = SCRIPTS.get_current_head()
+REVISIONS = [s.revision for s in reversed(list(SCRIPTS.walk_revisions()))]  # base first
 
 
 def test_processes_starting_together_on_a_fresh_database(tmp_path):
@@ -51,7 +35,7 @@ def test_processes_starting_together_on_a_fresh_database(tmp_path):
         for proc, base in servers:
             wait_until(lambda base=base: healthy(base), proc, "/api/health answered")
         for proc, _ in servers:  # 5 processes, each through its locked transaction
-            wait_until(lambda: steps(marker).count("seeded") == 5, proc, "5 start-ups")
+            wait_until(lambda: startup_steps(marker).count("seeded") == 5, proc, "5 start-ups")
         for _, base in servers:
             names = [m["name"] for m in httpx.get(f"{base}/api/machines", timeout=10).json()]
             assert names == ["FD-3"]
@@ -60,7 +44,7 @@ def test_processes_starting_together_on_a_fresh_database(tmp_path):
         for proc, _ in servers:
             stop_server(proc)
     # one "locked" before each "seeded": the transactions ran one after another
-    assert steps(marker) == ["locked", *REVISIONS, "seeded"] + ["locked", "seeded"] * 4
+    assert startup_steps(marker) == ["locked", *REVISIONS, "seeded"] + ["locked", "seeded"] * 4
     integrity, _, machines = database_state(db)
     assert integrity == "ok" and machines == ["FD-3"]
 
@@ -78,7 +62,7 @@ def test_kill_at_every_step_of_the_first_start(tmp_path):
             db, env={"APP_STARTUP_MARKER": str(marker), "APP_STARTUP_PAUSE_AT": step}
         )
         try:
-            wait_until(lambda step=step: step in steps(marker), proc, f"the step {step!r}")
+            wait_until(lambda step=step: step in startup_steps(marker), proc, f"the step {step!r}")
         finally:
             stop_server(proc, kill=True)
         assert proc.returncode == -9
