@@ -76,7 +76,8 @@ def machine_and_revision(
     machine, rev = row
     if rev is None:
         raise NotFound(
-            f"machine {machine_id} has no revision {number} (latest is {machine.revision})",
+            f"machine {machine_id} has no revision {number or machine.revision} "
+            f"(latest is {machine.revision})",
             "revision",
         )
     return machine, rev
