@@ -3,9 +3,13 @@
 from __future__ import annotations
 
 from functools import lru_cache
+from typing import Annotated
 
-from pydantic import Field
-from pydantic_settings import BaseSettings, SettingsConfigDict
+from pydantic import Field, field_validator
+from pydantic_settings import BaseSettings, NoDecode, SettingsConfigDict
+
+# a list setting from the environment: comma-separated (ALLOWED_HOSTS=a.example,b.example)
+CommaList = Annotated[list[str], NoDecode]
 
 
 class Settings(BaseSettings):
@@ -35,6 +39,35 @@ class Settings(BaseSettings):
     max_request_bytes: int = Field(2_000_000, ge=1024, description="request body size, bytes")
     cache_max_entries: int = Field(2000, ge=0, description="analysis cache rows kept (0: off)")
     seed_presets: bool = Field(True, description="seed FD-3 into an empty database at start")
+    allowed_hosts: CommaList = Field(
+        ["localhost", "127.0.0.1", "testserver"],
+        description="Host header values served (port ignored; '*' any, '*.example.com' its "
+        "subdomains); others get 400, which defeats DNS rebinding",
+    )
+    cors_origins: CommaList = Field(
+        [], description="origins allowed cross-origin requests (empty: CORS off)"
+    )
+    public_url: str = Field(
+        "http://127.0.0.1:8000", description="base URL printed in the first-start sign-in link"
+    )
+    session_max_age_s: int = Field(12 * 3600, ge=60, description="lifetime of a browser session, s")
+    cookie_secure: bool = Field(
+        False, description="mark the session cookies Secure (set it behind HTTPS)"
+    )
+    key_last_used_resolution_s: float = Field(
+        60.0, ge=0, description="a key's last_used_at is written at most once per this, s"
+    )
+    signin_link_at_start: bool = Field(
+        True,
+        description="while no key but the local one exists, print a one-time sign-in URL at start",
+    )
+
+    @field_validator("allowed_hosts", "cors_origins", mode="before")
+    @classmethod
+    def _split(cls, value: object) -> object:
+        if isinstance(value, str):
+            return [v.strip() for v in value.split(",") if v.strip()]
+        return value
 
 
 @lru_cache

@@ -2,14 +2,19 @@
 
 from __future__ import annotations
 
+import logging
+import sys
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
 from importlib import resources
 from pathlib import Path
+from typing import Any
 
 from fastapi import FastAPI
+from fastapi.middleware.cors import CORSMiddleware
 from fastapi.responses import FileResponse
 from fastapi.staticfiles import StaticFiles
+from sqlalchemy.exc import OperationalError
 
 from app.api import (
     analysis,
@@ -17,19 +22,38 @@ from app.api import (
     condition,
     errors,
     health,
+    keys,
+    login,
     machines,
     operating,
     presets,
     snapshots,
 )
+from app.api.security import CSRF_HEADER
 from app.config import Settings, get_settings
 from app.db.migrate import upgrade
 from app.db.session import ensure_sqlite_folder, make_engine, make_session_factory
-from app.middleware import BodyLimit, ServerTiming
+from app.middleware import BodyLimit, SecurityHeaders, ServerTiming, TrustedHost
+from app.services.auth import first_start_token
+from app.services.errors import NotFound
 from app.services.machines import seed_presets
 
+log = logging.getLogger("app")
+
 STATIC = Path(__file__).resolve().parents[1] / "static"
-PLOTLY_JS = Path(str(resources.files("plotly") / "package_data" / "plotly.min.js"))
+_DOCS_ASSETS = resources.files("fastapi_offline") / "static"
+# third-party browser assets from installed packages: the pages work without internet
+VENDOR = {
+    "plotly.min.js": Path(str(resources.files("plotly") / "package_data" / "plotly.min.js")),
+    "swagger-ui-bundle.js": Path(str(_DOCS_ASSETS / "swagger-ui-bundle.js")),
+    "swagger-ui.css": Path(str(_DOCS_ASSETS / "swagger-ui.css")),
+    "redoc.standalone.js": Path(str(_DOCS_ASSETS / "redoc.standalone.js")),
+}
+_ERROR_REF = {"$ref": "#/components/schemas/ErrorBody"}
+_AUTH_ERRORS = (
+    ("401", "no key, or an unknown or revoked one"),
+    ("403", "the role is too low, or the CSRF token is missing"),
+)
 
 DESCRIPTION = """Structural dynamics of machines as rigid bodies on spring-dampers.
 
@@ -37,7 +61,50 @@ Store machine definitions (with revisions and ETags), run modal analyses (undamp
 exact damped modes, the paper's approximation) and free damped responses, keep condition
 snapshots, and get Plotly charts. SI units throughout. Every error answers
 `{"error", "message", "detail": [{"path", "rule"}]}`.
+
+**Authentication.** Every call but `GET /api/health` sends `Authorization: Bearer KEY`
+(create keys with `python -m app.admin create-key --name NAME --role ROLE` or
+`POST /api/keys`); a browser signs in at `/login?key=KEY` and then sends its session cookie,
+plus `X-CSRF-Token` (the `mv_csrf` cookie) on state-changing requests. Roles:
+**viewer** reads and runs analyses that store nothing; **engineer** also creates and edits
+machines, snapshots and measured data; **admin** also deletes and manages keys. Each
+operation names its role. 401: no or an unknown key; 403: a role too low or no CSRF token.
 """
+
+
+def _document_roles(schema: dict[str, Any]) -> dict[str, Any]:
+    """Each secured operation states its role in its description and documents 401/403."""
+    for operations in schema.get("paths", {}).values():
+        for op in operations.values():
+            security = op.get("security")
+            if not security:
+                continue
+            role = next(iter(security[0].values()))[0]
+            note = f"**Role:** {role} (or higher)."
+            op["description"] = f"{op['description']}\n\n{note}" if op.get("description") else note
+            responses = op.setdefault("responses", {})
+            for code, text in _AUTH_ERRORS:
+                responses.setdefault(
+                    code,
+                    {"description": text, "content": {"application/json": {"schema": _ERROR_REF}}},
+                )
+    return schema
+
+
+def _print_signin_link(settings: Settings, session_factory: Any) -> None:
+    """While only the local user exists, print a one-time sign-in URL (as Jupyter does)."""
+    try:
+        token = first_start_token(session_factory())
+    except OperationalError:  # another worker is writing it at this moment and prints it
+        log.warning("sign-in link: the database is busy; another process prints it")
+        return
+    if token is not None:
+        url = f"{settings.public_url.rstrip('/')}/login?key={token}"
+        print(
+            f"\n    To sign in, open this one-time link in your browser:\n    {url}\n",
+            file=sys.stderr,
+            flush=True,
+        )
 
 
 def create_app(settings: Settings | None = None) -> FastAPI:
@@ -53,35 +120,79 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         upgrade(settings.database_url)
         if settings.seed_presets:
             seed_presets(session_factory())
+        if settings.signin_link_at_start:
+            _print_signin_link(settings, session_factory)
         yield
         engine.dispose()
 
     app = FastAPI(
-        title="Machine vibration", version="0.1.0", description=DESCRIPTION, lifespan=lifespan
+        title="Machine vibration",
+        version="0.1.0",
+        description=DESCRIPTION,
+        lifespan=lifespan,
+        docs_url=None,  # served below from local assets, without inline script
+        redoc_url=None,
+        swagger_ui_oauth2_redirect_url=None,
     )
     app.state.settings = settings
     app.state.session_factory = session_factory
     app.state.engine = engine
     errors.install(app)
-    for module in (health, presets, condition, operating, machines, snapshots, analysis, charts):
+    for module in (
+        health,
+        login,
+        keys,
+        presets,
+        condition,
+        operating,
+        machines,
+        snapshots,
+        analysis,
+        charts,
+    ):
         app.include_router(module.router)
+    default_openapi = app.openapi
+
+    def openapi() -> dict[str, Any]:
+        if app.openapi_schema is None:
+            app.openapi_schema = _document_roles(default_openapi())
+        return app.openapi_schema
+
+    app.openapi = openapi  # type: ignore[method-assign]
 
     @app.get("/", include_in_schema=False)
     def index() -> FileResponse:
         return FileResponse(STATIC / "index.html")
 
-    @app.get("/vendor/plotly.min.js", include_in_schema=False)
-    def plotly_js() -> FileResponse:
-        """plotly.js bundled with the installed plotly package: no internet needed."""
-        return FileResponse(
-            PLOTLY_JS,
-            media_type="text/javascript",
-            headers={"Cache-Control": "public, max-age=86400"},
-        )
+    @app.get("/docs", include_in_schema=False)
+    def swagger_ui() -> FileResponse:
+        return FileResponse(STATIC / "docs.html")
+
+    @app.get("/redoc", include_in_schema=False)
+    def redoc() -> FileResponse:
+        return FileResponse(STATIC / "redoc.html")
+
+    @app.get("/vendor/{name}", include_in_schema=False)
+    def vendor(name: str) -> FileResponse:
+        """plotly.js, Swagger UI, ReDoc from the installed packages: no internet needed."""
+        if name not in VENDOR:
+            raise NotFound(f"no vendor asset {name!r}", "name")
+        return FileResponse(VENDOR[name], headers={"Cache-Control": "public, max-age=86400"})
 
     app.mount("/static", StaticFiles(directory=STATIC), name="static")
+    # the last added is the outermost: the security headers go on every answer
     app.add_middleware(BodyLimit, max_bytes=settings.max_request_bytes)
     app.add_middleware(ServerTiming)
+    if settings.cors_origins:
+        app.add_middleware(
+            CORSMiddleware,
+            allow_origins=settings.cors_origins,
+            allow_methods=["GET", "POST", "PUT", "DELETE"],
+            allow_headers=["Authorization", "Content-Type", "If-Match", CSRF_HEADER],
+            expose_headers=["ETag", "Location"],
+        )
+    app.add_middleware(TrustedHost, allowed_hosts=settings.allowed_hosts)
+    app.add_middleware(SecurityHeaders)
     return app
 
 

@@ -1,11 +1,111 @@
-"""Pure ASGI middleware: request-body size limit and a Server-Timing header."""
+"""Pure ASGI middleware: trusted hosts, security headers, request-body size limit and a
+Server-Timing header."""
 
 from __future__ import annotations
 
 import json
 import time
+from collections.abc import Sequence
 
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
+
+# The page loads only its own scripts (no inline script, no eval: Plotly's bundle draws the
+# SVG traces without either; the browser tests collect any violation). Styles may be inline:
+# Plotly, Swagger UI and ReDoc set style attributes and insert <style> elements.
+CONTENT_SECURITY_POLICY = "; ".join(
+    [
+        "default-src 'self'",
+        "script-src 'self'",
+        "style-src 'self' 'unsafe-inline'",
+        "img-src 'self' data: blob:",
+        "font-src 'self' data:",
+        "connect-src 'self'",
+        "worker-src 'self' blob:",
+        "object-src 'none'",
+        "base-uri 'none'",
+        "form-action 'self'",
+        "frame-ancestors 'none'",
+    ]
+)
+SECURITY_HEADERS: list[tuple[bytes, bytes]] = [
+    (b"content-security-policy", CONTENT_SECURITY_POLICY.encode()),
+    (b"x-content-type-options", b"nosniff"),
+    (b"x-frame-options", b"DENY"),
+    (b"referrer-policy", b"no-referrer"),
+    (b"cross-origin-opener-policy", b"same-origin"),
+]
+
+
+async def send_error(
+    send: Send, status: int, code: str, rule: str, path: str = "", close: bool = False
+) -> None:
+    """An error answer in the project's ``{error, message, detail}`` form, from middleware."""
+    body = json.dumps(
+        {
+            "error": code,
+            "message": f"{path}: {rule}" if path else rule,
+            "detail": [{"path": path, "rule": rule}],
+        }
+    ).encode()
+    headers = [
+        (b"content-type", b"application/json"),
+        (b"content-length", str(len(body)).encode()),
+    ]
+    if close:
+        headers.append((b"connection", b"close"))
+    await send({"type": "http.response.start", "status": status, "headers": headers})
+    await send({"type": "http.response.body", "body": body})
+
+
+class TrustedHost:
+    """Answer 400 unless the Host header names an allowed host (the port is ignored). A
+    DNS-rebinding page reaches the server under the attacker's host name, so it is refused.
+    ``*`` allows any host, ``*.example.com`` the subdomains of example.com."""
+
+    def __init__(self, app: ASGIApp, allowed_hosts: Sequence[str]) -> None:
+        self.app = app
+        self.any = "*" in allowed_hosts
+        self.exact = {h.lower() for h in allowed_hosts if not h.startswith("*")}
+        self.suffixes = tuple(h[1:].lower() for h in allowed_hosts if h.startswith("*."))
+
+    def allowed(self, host: str) -> bool:
+        host = host.lower()
+        # drop the port: [::1]:8000 → [::1], localhost:8000 → localhost
+        host = host[: host.find("]") + 1] if host.startswith("[") else host.rsplit(":", 1)[0]
+        return host in self.exact or (bool(self.suffixes) and host.endswith(self.suffixes))
+
+    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
+        if scope["type"] not in ("http", "websocket") or self.any:
+            await self.app(scope, receive, send)
+            return
+        host = next((v.decode("latin-1") for k, v in scope["headers"] if k == b"host"), "")
+        if not self.allowed(host):
+            await send_error(
+                send, 400, "bad_host", f"host {host[:100]!r} is not served (ALLOWED_HOSTS)", "Host"
+            )
+            return
+        await self.app(scope, receive, send)
+
+
+class SecurityHeaders:
+    """CSP, nosniff, frame and referrer policy on every response, errors and files too."""
+
+    def __init__(self, app: ASGIApp) -> None:
+        self.app = app
+
+    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
+        if scope["type"] != "http":
+            await self.app(scope, receive, send)
+            return
+
+        async def with_headers(message: Message) -> None:
+            if message["type"] == "http.response.start":
+                names = {k.lower() for k, _ in message.get("headers", [])}
+                extra = [(k, v) for k, v in SECURITY_HEADERS if k not in names]
+                message = {**message, "headers": [*message.get("headers", []), *extra]}
+            await send(message)
+
+        await self.app(scope, receive, with_headers)
 
 
 class BodyLimit:
@@ -17,28 +117,14 @@ class BodyLimit:
         self.max_bytes = max_bytes
 
     async def _reject(self, send: Send, size: str) -> None:
-        body = json.dumps(
-            {
-                "error": "too_large",
-                "message": f"request body of {size} bytes exceeds the limit of {self.max_bytes} "
-                "bytes (MAX_REQUEST_BYTES)",
-                "detail": [
-                    {"path": "", "rule": f"at most {self.max_bytes} bytes (MAX_REQUEST_BYTES)"}
-                ],
-            }
-        ).encode()
-        await send(
-            {
-                "type": "http.response.start",
-                "status": 413,
-                "headers": [
-                    (b"content-type", b"application/json"),
-                    (b"content-length", str(len(body)).encode()),
-                    (b"connection", b"close"),
-                ],
-            }
+        await send_error(
+            send,
+            413,
+            "too_large",
+            f"request body of {size} bytes exceeds the limit of {self.max_bytes} bytes "
+            "(MAX_REQUEST_BYTES)",
+            close=True,
         )
-        await send({"type": "http.response.body", "body": body})
 
     async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
         if scope["type"] != "http":

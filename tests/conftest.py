@@ -1,4 +1,5 @@
 from collections.abc import Iterator
+from typing import Any
 
 import pytest
 from fastapi.testclient import TestClient
@@ -6,6 +7,7 @@ from fastapi.testclient import TestClient
 from app.config import Settings
 from app.dynamics import Machine, load_preset
 from app.main import create_app
+from app.services import auth
 
 
 @pytest.fixture(scope="session")
@@ -13,14 +15,58 @@ def fd3() -> Machine:
     return load_preset("fd3")
 
 
-def make_client(tmp_path, **settings) -> TestClient:
-    return TestClient(
+def new_key(client: TestClient, role: auth.Role, name: str | None = None) -> str:
+    """A fresh key of ``role`` in the client's database (the secret)."""
+    session = client.app.state.session_factory()  # type: ignore[attr-defined]
+    try:
+        return auth.create_key(session, name or f"test {role}", role, "tests")[1]
+    finally:
+        session.close()
+
+
+def bearer(key: str) -> dict[str, str]:
+    return {"Authorization": f"Bearer {key}"}
+
+
+class AdminClient(TestClient):
+    """A TestClient that, once started (``with``), sends an admin key with every request."""
+
+    def __enter__(self) -> "AdminClient":
+        super().__enter__()
+        self.admin_key = new_key(self, "admin")
+        self.headers.update(bearer(self.admin_key))
+        return self
+
+
+def make_client(tmp_path, **settings: Any) -> AdminClient:
+    return AdminClient(
         create_app(Settings(database_url=f"sqlite:///{tmp_path}/test.db", **settings))
     )
 
 
 @pytest.fixture
-def client(tmp_path) -> Iterator[TestClient]:
-    """The app on a fresh temporary SQLite file (migrated, FD-3 seeded as machine 1)."""
+def client(tmp_path) -> Iterator[AdminClient]:
+    """The app on a fresh temporary SQLite file (migrated, FD-3 seeded as machine 1),
+    sending an admin key."""
     with make_client(tmp_path) as c:
         yield c
+
+
+def _role_client(client: TestClient, role: auth.Role | None) -> TestClient:
+    """Another client on the same app (already started) with a key of ``role``, or none."""
+    return TestClient(client.app, headers=bearer(new_key(client, role)) if role else None)
+
+
+@pytest.fixture
+def viewer_client(client) -> TestClient:
+    return _role_client(client, "viewer")
+
+
+@pytest.fixture
+def engineer_client(client) -> TestClient:
+    return _role_client(client, "engineer")
+
+
+@pytest.fixture
+def anonymous_client(client) -> TestClient:
+    return _role_client(client, None)

@@ -9,6 +9,7 @@ from app.services import analysis
 
 from .common import errors
 from .deps import SettingsDep, json_text
+from .security import VIEWER
 
 router = APIRouter(prefix="/api/analysis", tags=["analysis"])
 
@@ -18,6 +19,7 @@ router = APIRouter(prefix="/api/analysis", tags=["analysis"])
     response_model=ModalResultOut,
     responses=errors(413, 422),
     summary="Modal analysis of an inline machine",
+    dependencies=[VIEWER],
 )
 def modal(request: InlineModalRequest, settings: SettingsDep) -> Response:
     return json_text(analysis.inline_modal(settings, request))
@@ -28,6 +30,7 @@ def modal(request: InlineModalRequest, settings: SettingsDep) -> Response:
     response_model=ResponseResultOut,
     responses=errors(413, 422),
     summary="Free damped response of an inline machine",
+    dependencies=[VIEWER],
 )
 def response(request: InlineResponseRequest, settings: SettingsDep) -> Response:
     return json_text(analysis.inline_response(settings, request))

@@ -10,6 +10,7 @@ from app.services.charts import ChartKind, chart_json
 
 from .common import MachineId, errors
 from .deps import SessionDep, SettingsDep, json_text
+from .security import VIEWER
 
 router = APIRouter(prefix="/api/machines", tags=["charts"])
 
@@ -18,6 +19,7 @@ router = APIRouter(prefix="/api/machines", tags=["charts"])
     "/{machine_id}/charts/{kind}",
     responses=errors(404, 422),
     summary="A Plotly chart: frequencies, mode, energy, response, snapshots, compare, mac, …",
+    dependencies=[VIEWER],
 )
 def chart(
     machine_id: MachineId,

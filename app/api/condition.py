@@ -15,6 +15,7 @@ from app.services import condition
 from .common import MachineId, SnapshotId, errors
 from .deps import SessionDep, SettingsDep
 from .machines import snapshot_detail
+from .security import ENGINEER, VIEWER, ActorDep
 
 router = APIRouter(tags=["technical state"])
 
@@ -25,6 +26,7 @@ SnapshotQuery = Annotated[int, Query(ge=1, le=2**62, description="snapshot id")]
     "/api/machines/{machine_id}/snapshots/compare",
     responses=errors(404, 422),
     summary="Compare snapshot a with b (or with its baseline): modes paired by MAC",
+    dependencies=[VIEWER],
 )
 def compare(
     machine_id: MachineId,
@@ -40,6 +42,7 @@ def compare(
     "/api/machines/{machine_id}/trend",
     responses=errors(404),
     summary="Each snapshot's modes, tracked by MAC against the baseline, by date",
+    dependencies=[VIEWER],
 )
 def trend(machine_id: MachineId, session: SessionDep, settings: SettingsDep) -> dict[str, Any]:
     return condition.trend(session, settings, machine_id)
@@ -49,11 +52,16 @@ def trend(machine_id: MachineId, session: SessionDep, settings: SettingsDep) -> 
     "/api/machines/{machine_id}/identify",
     responses=errors(404, 422),
     summary="Identify element stiffness/damping factors from measured frequencies",
+    dependencies=[ENGINEER],
 )
 def identify(
-    machine_id: MachineId, request: IdentifyRequest, session: SessionDep, settings: SettingsDep
+    machine_id: MachineId,
+    request: IdentifyRequest,
+    session: SessionDep,
+    settings: SettingsDep,
+    actor: ActorDep,
 ) -> dict[str, Any]:
-    return condition.run_identification(session, settings, machine_id, request.model_dump())
+    return condition.run_identification(session, settings, machine_id, request.model_dump(), actor)
 
 
 @router.put(
@@ -76,9 +84,14 @@ def identify(
             "required": True,
         }
     },
+    dependencies=[ENGINEER],
 )
 async def put_measured(
-    snapshot_id: SnapshotId, request: Request, session: SessionDep, settings: SettingsDep
+    snapshot_id: SnapshotId,
+    request: Request,
+    session: SessionDep,
+    settings: SettingsDep,
+    actor: ActorDep,
 ) -> SnapshotOut:
     raw = await request.body()
     ctype = request.headers.get("content-type", "").split(";")[0].strip().lower()
@@ -93,5 +106,7 @@ async def put_measured(
             measured = json.loads(text)
         except (json.JSONDecodeError, RecursionError, ValueError):
             raise ModelError.single("body", "invalid JSON (or send text/csv)") from None
-    row = await run_in_threadpool(condition.set_measured, session, settings, snapshot_id, measured)
+    row = await run_in_threadpool(
+        condition.set_measured, session, settings, snapshot_id, measured, actor
+    )
     return snapshot_detail(row)

@@ -26,6 +26,7 @@ from app.services import analysis, machines, snapshots
 
 from .common import MachineId, RevisionNumber, errors
 from .deps import SessionDep, SettingsDep, json_text
+from .security import ADMIN, ENGINEER, VIEWER, ActorDep
 
 router = APIRouter(prefix="/api/machines", tags=["machines"])
 
@@ -46,6 +47,7 @@ def revision_summary(r: RevisionRow) -> RevisionSummary:
         name=r.definition["name"],
         content_hash=r.content_hash,
         created_at=r.created_at,
+        created_by=r.created_by,
     )
 
 
@@ -58,6 +60,7 @@ def snapshot_summary(s: SnapshotRow) -> SnapshotSummary:
         taken_at=s.taken_at,
         notes=s.notes,
         created_at=s.created_at,
+        created_by=s.created_by,
     )
 
 
@@ -68,6 +71,8 @@ def snapshot_detail(s: SnapshotRow) -> SnapshotOut:
         measured=s.measured,
         results=s.results,
         identification=s.identification,
+        measured_by=s.measured_by,
+        identified_by=s.identified_by,
     )
 
 
@@ -75,7 +80,7 @@ def _headers(response: Response, m: MachineRow) -> None:
     response.headers["ETag"] = machines.etag(m)
 
 
-@router.get("", response_model=list[MachineSummary], summary="List machines")
+@router.get("", response_model=list[MachineSummary], summary="List machines", dependencies=[VIEWER])
 def list_machines(session: SessionDep) -> list[MachineSummary]:
     return [summary(m) for m in machines.list_machines(session)]
 
@@ -86,11 +91,16 @@ def list_machines(session: SessionDep) -> list[MachineSummary]:
     response_model=MachineOut,
     responses=errors(409, 413, 422),
     summary="Store a new machine (revision 1)",
+    dependencies=[ENGINEER],
 )
 def create_machine(
-    definition: MachineDefinition, response: Response, session: SessionDep, settings: SettingsDep
+    definition: MachineDefinition,
+    response: Response,
+    session: SessionDep,
+    settings: SettingsDep,
+    actor: ActorDep,
 ) -> MachineOut:
-    m, rev = machines.create_machine(session, definition.core_dict(), settings)
+    m, rev = machines.create_machine(session, definition.core_dict(), settings, actor)
     _headers(response, m)
     response.headers["Location"] = f"/api/machines/{m.id}"
     return detail(m, rev)
@@ -101,6 +111,7 @@ def create_machine(
     response_model=MachineOut,
     responses=errors(404),
     summary="A machine and its current definition; ETag for If-Match",
+    dependencies=[VIEWER],
 )
 def get_machine(machine_id: MachineId, response: Response, session: SessionDep) -> MachineOut:
     m, rev = machines.machine_with_definition(session, machine_id)
@@ -113,6 +124,7 @@ def get_machine(machine_id: MachineId, response: Response, session: SessionDep) 
     response_model=MachineOut,
     responses=errors(404, 409, 412, 413, 422, 428),
     summary="Edit a machine: revision n + 1; needs If-Match",
+    dependencies=[ENGINEER],
 )
 def update_machine(
     machine_id: MachineId,
@@ -120,10 +132,11 @@ def update_machine(
     response: Response,
     session: SessionDep,
     settings: SettingsDep,
+    actor: ActorDep,
     if_match: Annotated[str | None, Header(description="the ETag of GET")] = None,
 ) -> MachineOut:
     m, rev = machines.update_machine(
-        session, machine_id, definition.core_dict(), if_match, settings
+        session, machine_id, definition.core_dict(), if_match, settings, actor
     )
     _headers(response, m)
     return detail(m, rev)
@@ -134,6 +147,7 @@ def update_machine(
     status_code=204,
     responses=errors(404),
     summary="Delete a machine with its revisions and snapshots",
+    dependencies=[ADMIN],
 )
 def delete_machine(machine_id: MachineId, session: SessionDep) -> Response:
     machines.delete_machine(session, machine_id)
@@ -145,6 +159,7 @@ def delete_machine(machine_id: MachineId, session: SessionDep) -> Response:
     response_model=list[RevisionSummary],
     responses=errors(404),
     summary="The revision history",
+    dependencies=[VIEWER],
 )
 def list_revisions(machine_id: MachineId, session: SessionDep) -> list[RevisionSummary]:
     return [revision_summary(r) for r in machines.list_revisions(session, machine_id)]
@@ -155,6 +170,7 @@ def list_revisions(machine_id: MachineId, session: SessionDep) -> list[RevisionS
     response_model=RevisionOut,
     responses=errors(404),
     summary="One revision's definition",
+    dependencies=[VIEWER],
 )
 def get_revision(machine_id: MachineId, number: RevisionNumber, session: SessionDep) -> RevisionOut:
     r = machines.read_revision(session, machine_id, number)
@@ -166,6 +182,7 @@ def get_revision(machine_id: MachineId, number: RevisionNumber, session: Session
     response_model=ModalResultOut,
     responses=errors(404, 422),
     summary="Modal analysis: undamped and damped modes (cached)",
+    dependencies=[VIEWER],
 )
 async def modal(
     machine_id: MachineId,
@@ -186,6 +203,7 @@ async def modal(
     response_model=ResponseResultOut,
     responses=errors(404, 422),
     summary="Free damped response q(t), v(t) (cached)",
+    dependencies=[VIEWER],
 )
 async def response(
     machine_id: MachineId, request: ResponseRequest, session: SessionDep, settings: SettingsDep
@@ -204,6 +222,7 @@ async def response(
     response_model=SnapshotOut,
     responses=errors(404, 422),
     summary="Store a condition snapshot with its computed modal results",
+    dependencies=[ENGINEER],
 )
 def create_snapshot(
     machine_id: MachineId,
@@ -211,8 +230,9 @@ def create_snapshot(
     response: Response,
     session: SessionDep,
     settings: SettingsDep,
+    actor: ActorDep,
 ) -> SnapshotOut:
-    row = snapshots.create_snapshot(session, settings, machine_id, snapshot)
+    row = snapshots.create_snapshot(session, settings, machine_id, snapshot, actor)
     response.headers["Location"] = f"/api/snapshots/{row.id}"
     return snapshot_detail(row)
 
@@ -222,6 +242,7 @@ def create_snapshot(
     response_model=list[SnapshotSummary],
     responses=errors(404),
     summary="A machine's snapshots, by taken_at",
+    dependencies=[VIEWER],
 )
 def list_snapshots(machine_id: MachineId, session: SessionDep) -> list[SnapshotSummary]:
     return [snapshot_summary(s) for s in snapshots.list_snapshots(session, machine_id)]

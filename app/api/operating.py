@@ -25,6 +25,7 @@ from app.services import operating
 
 from .common import MachineId, errors
 from .deps import SessionDep, SettingsDep, json_text
+from .security import VIEWER
 
 router = APIRouter(tags=["operating conditions"])
 E = errors(404, 413, 422)
@@ -48,8 +49,15 @@ def _add(
     inline.__annotations__["request"] = inline_model
     name = kind.replace("-", "_")
     stored.__name__, inline.__name__ = name, f"inline_{name}"
-    router.post(f"/api/machines/{{machine_id}}/{kind}", responses=E, summary=summary)(stored)
-    router.post(f"/api/analysis/{kind}", responses=E, summary=f"{summary}, inline machine")(inline)
+    router.post(
+        f"/api/machines/{{machine_id}}/{kind}", dependencies=[VIEWER], responses=E, summary=summary
+    )(stored)
+    router.post(
+        f"/api/analysis/{kind}",
+        dependencies=[VIEWER],
+        responses=E,
+        summary=f"{summary}, inline machine",
+    )(inline)
 
 
 _add("harmonic", HarmonicRequest, InlineHarmonicRequest, "Steady-state response to harmonic loads")
@@ -71,7 +79,12 @@ _add(
 )
 
 
-@router.post("/api/machines/{machine_id}/charts/frf", responses=E, summary="FRF Bode chart")
+@router.post(
+    "/api/machines/{machine_id}/charts/frf",
+    responses=E,
+    summary="FRF Bode chart",
+    dependencies=[VIEWER],
+)
 async def chart_frf(
     machine_id: MachineId, request: FrfRequest, session: SessionDep, settings: SettingsDep
 ) -> Response:
@@ -85,6 +98,7 @@ async def chart_frf(
     "/api/machines/{machine_id}/charts/unbalance",
     responses=E,
     summary="Unbalance response against speed, resonance zones shaded",
+    dependencies=[VIEWER],
 )
 async def chart_unbalance(
     machine_id: MachineId, request: UnbalanceRequest, session: SessionDep, settings: SettingsDep
@@ -107,6 +121,7 @@ async def chart_unbalance(
     "/api/machines/{machine_id}/charts/campbell",
     responses=E,
     summary="Campbell diagram with order lines and critical speeds",
+    dependencies=[VIEWER],
 )
 async def chart_campbell(
     machine_id: MachineId, request: CampbellRequest, session: SessionDep, settings: SettingsDep

@@ -10,11 +10,12 @@ from app.dynamics import ModelError, preset_dict, preset_names
 from app.services.errors import NotFound
 
 from .common import errors
+from .security import VIEWER
 
 router = APIRouter(prefix="/api/presets", tags=["presets"])
 
 
-@router.get("", summary="Bundled presets")
+@router.get("", summary="Bundled presets", dependencies=[VIEWER])
 def list_presets() -> list[dict[str, str]]:
     out = []
     for name in preset_names():
@@ -23,7 +24,9 @@ def list_presets() -> list[dict[str, str]]:
     return out
 
 
-@router.get("/{name}", responses=errors(404), summary="A preset's machine definition")
+@router.get(
+    "/{name}", responses=errors(404), summary="A preset's machine definition", dependencies=[VIEWER]
+)
 def get_preset(name: str) -> dict[str, Any]:
     try:
         return preset_dict(name)

@@ -10,6 +10,7 @@ from app.services import snapshots
 from .common import SnapshotId, errors
 from .deps import SessionDep
 from .machines import snapshot_detail
+from .security import ADMIN, VIEWER
 
 router = APIRouter(prefix="/api/snapshots", tags=["snapshots"])
 
@@ -19,12 +20,13 @@ router = APIRouter(prefix="/api/snapshots", tags=["snapshots"])
     response_model=SnapshotOut,
     responses=errors(404),
     summary="A snapshot with its results (the modal JSON)",
+    dependencies=[VIEWER],
 )
 def get_snapshot(snapshot_id: SnapshotId, session: SessionDep) -> SnapshotOut:
     return snapshot_detail(snapshots.get_snapshot(session, snapshot_id))
 
 
-@router.delete("/{snapshot_id}", status_code=204, responses=errors(404))
+@router.delete("/{snapshot_id}", status_code=204, responses=errors(404), dependencies=[ADMIN])
 def delete_snapshot(snapshot_id: SnapshotId, session: SessionDep) -> Response:
     snapshots.delete_snapshot(session, snapshot_id)
     return Response(status_code=204)

@@ -7,6 +7,7 @@ from typing import Any
 
 from sqlalchemy import (
     JSON,
+    Boolean,
     DateTime,
     Dialect,
     ForeignKey,
@@ -77,6 +78,7 @@ class RevisionRow(Base):
     definition: Mapped[dict[str, Any]] = mapped_column(JSON)
     content_hash: Mapped[str] = mapped_column(String(64))
     created_at: Mapped[datetime] = mapped_column(UTCDateTime(), default=utcnow)
+    created_by: Mapped[str | None] = mapped_column(String(300), nullable=True)
 
     machine: Mapped[MachineRow] = relationship(back_populates="revisions")
 
@@ -101,6 +103,9 @@ class SnapshotRow(Base):
     results: Mapped[dict[str, Any]] = mapped_column(JSON)
     identification: Mapped[dict[str, Any] | None] = mapped_column(JSON, nullable=True)
     created_at: Mapped[datetime] = mapped_column(UTCDateTime(), default=utcnow)
+    created_by: Mapped[str | None] = mapped_column(String(300), nullable=True)
+    measured_by: Mapped[str | None] = mapped_column(String(300), nullable=True)
+    identified_by: Mapped[str | None] = mapped_column(String(300), nullable=True)
 
     revision: Mapped[RevisionRow] = relationship()
 
@@ -116,3 +121,43 @@ class CacheRow(Base):
     kind: Mapped[str] = mapped_column(String(32))
     result: Mapped[str] = mapped_column(Text)  # the JSON document, ready to send
     created_at: Mapped[datetime] = mapped_column(UTCDateTime(), default=utcnow, index=True)
+
+
+class ApiKeyRow(Base):
+    """An API key: only the SHA-256 of the secret is stored. Revoked keys stay (the audit
+    names them) but no longer authenticate."""
+
+    __tablename__ = "api_keys"
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True)
+    name: Mapped[str] = mapped_column(String(200))
+    role: Mapped[str] = mapped_column(String(16))
+    key_hash: Mapped[str] = mapped_column(String(64), unique=True)
+    prefix: Mapped[str] = mapped_column(String(16))  # the first characters, to tell keys apart
+    local: Mapped[bool] = mapped_column(Boolean, default=False)  # the first-start local user
+    created_at: Mapped[datetime] = mapped_column(UTCDateTime(), default=utcnow)
+    created_by: Mapped[str | None] = mapped_column(String(300), nullable=True)
+    last_used_at: Mapped[datetime | None] = mapped_column(UTCDateTime(), nullable=True)
+    revoked_at: Mapped[datetime | None] = mapped_column(UTCDateTime(), nullable=True)
+
+
+class BrowserSessionRow(Base):
+    """A signed-in browser: the SHA-256 of its session cookie, its CSRF token, its key."""
+
+    __tablename__ = "browser_sessions"
+
+    token_hash: Mapped[str] = mapped_column(String(64), primary_key=True)
+    key_id: Mapped[int] = mapped_column(ForeignKey("api_keys.id", ondelete="CASCADE"), index=True)
+    csrf_token: Mapped[str] = mapped_column(String(64))
+    created_at: Mapped[datetime] = mapped_column(UTCDateTime(), default=utcnow)
+    expires_at: Mapped[datetime] = mapped_column(UTCDateTime(), index=True)
+
+
+class SignInTokenRow(Base):
+    """A one-time sign-in token (the first-start URL): the SHA-256 of it, for a key."""
+
+    __tablename__ = "signin_tokens"
+
+    token_hash: Mapped[str] = mapped_column(String(64), primary_key=True)
+    key_id: Mapped[int] = mapped_column(ForeignKey("api_keys.id", ondelete="CASCADE"), index=True)
+    created_at: Mapped[datetime] = mapped_column(UTCDateTime(), default=utcnow)

@@ -27,6 +27,7 @@ from .api import (
     UnbalanceRequest,
     ZonesRequest,
 )
+from .auth import KeyCreate, KeyCreated, KeyOut, RoleName, WhoAmI
 from .machine import BodyDefinition, ElementDefinition, MachineDefinition
 
 __all__ = [
@@ -44,6 +45,9 @@ __all__ = [
     "InlineResponseRequest",
     "InlineUnbalanceRequest",
     "InlineZonesRequest",
+    "KeyCreate",
+    "KeyCreated",
+    "KeyOut",
     "MachineDefinition",
     "MachineOut",
     "MachineSummary",
@@ -53,9 +57,11 @@ __all__ = [
     "ResponseResultOut",
     "RevisionOut",
     "RevisionSummary",
+    "RoleName",
     "SnapshotCreate",
     "SnapshotOut",
     "SnapshotSummary",
     "UnbalanceRequest",
+    "WhoAmI",
     "ZonesRequest",
 ]

@@ -190,6 +190,7 @@ class RevisionSummary(BaseModel):
     name: str
     content_hash: str = Field(description="SHA-256 of the canonical definition")
     created_at: datetime
+    created_by: str | None = Field(None, description="who saved it: 'NAME (key N)'")
 
 
 class RevisionOut(RevisionSummary):
@@ -204,6 +205,7 @@ class SnapshotSummary(BaseModel):
     taken_at: datetime
     notes: str
     created_at: datetime
+    created_by: str | None = Field(None, description="who stored it: 'NAME (key N)'")
 
 
 class SnapshotOut(SnapshotSummary):
@@ -213,6 +215,8 @@ class SnapshotOut(SnapshotSummary):
     identification: dict[str, Any] | None = Field(
         None, description="the last identification run on its measured data"
     )
+    measured_by: str | None = Field(None, description="who stored the measured data")
+    identified_by: str | None = Field(None, description="who ran that identification")
 
 
 class ModeOut(BaseModel):

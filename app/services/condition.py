@@ -193,9 +193,14 @@ def parse_measured_csv(text: str) -> dict[str, Any]:
 
 
 def set_measured(
-    session: Session, settings: Settings, snapshot_id: int, measured: dict[str, Any]
+    session: Session,
+    settings: Settings,
+    snapshot_id: int,
+    measured: dict[str, Any],
+    measured_by: str,
 ) -> SnapshotRow:
-    """Validate measured data against the snapshot's machine and store it with the snapshot."""
+    """Validate measured data against the snapshot's machine and store it with the snapshot,
+    signed by ``measured_by`` (an audit label)."""
     snap = get_snapshot(session, snapshot_id)
     Measured.from_dict(measured, _baseline_of(session, snap, settings))
     with session.begin():
@@ -203,16 +208,17 @@ def set_measured(
         if row is None:
             raise NotFound(f"snapshot {snapshot_id} not found", "id")
         row.measured = measured
+        row.measured_by = measured_by
         _ = row.revision.number
     return row
 
 
 def run_identification(
-    session: Session, settings: Settings, machine_id: int, req: dict[str, Any]
+    session: Session, settings: Settings, machine_id: int, req: dict[str, Any], actor: str
 ) -> dict[str, Any]:
     """Identify element factors from ``req["measured"]`` or a stored snapshot's measured data
     (the report is stored with that snapshot); ``save_as`` stores the identified condition
-    as a new snapshot."""
+    as a new snapshot. ``actor`` signs the stored report and snapshot (``identified_by``)."""
     snap = None
     if req.get("snapshot") is not None:
         snap = _snapshot_of(session, machine_id, req["snapshot"], "snapshot")
@@ -237,11 +243,13 @@ def run_identification(
         )
     report = identify(machine, measured, groups, damping=req.get("damping"))
     report["revision"] = revision.number
+    report["identified_by"] = actor
     if snap is not None:
         with session.begin():
             row = session.get(SnapshotRow, snap.id)
             if row is not None:
                 row.identification = report
+                row.identified_by = actor
         report["snapshot"] = snap.id
     if req.get("save_as"):
         apply_condition(machine, report["condition"])  # validated before it is stored
@@ -256,6 +264,7 @@ def run_identification(
                 notes="identified state",
                 measured=raw,
             ),
+            actor,
         )
         report["saved_snapshot"] = new.id
     return report

@@ -15,6 +15,8 @@ from app.dynamics import preset_dict
 from .common import content_hash, validated
 from .errors import Conflict, NotFound, PreconditionFailed, PreconditionRequired
 
+SEED_ACTOR = "system (seed)"
+
 
 def etag(machine: MachineRow) -> str:
     """Strong ETag of a machine's current revision."""
@@ -128,17 +130,23 @@ def _normalised(
 
 
 def create_machine(
-    session: Session, definition: dict[str, Any], settings: Settings | None
+    session: Session, definition: dict[str, Any], settings: Settings | None, created_by: str
 ) -> tuple[MachineRow, RevisionRow]:
-    """A new machine at revision 1; Conflict if its name is taken (settings None: no
-    limits, for trusted presets)."""
+    """A new machine at revision 1, made by ``created_by`` (an audit label); Conflict if its
+    name is taken (settings None: no limits, for trusted presets)."""
     canonical, digest = _normalised(definition, settings)
     try:
         with session.begin():
             _check_name_free(session, canonical["name"])
             now = utcnow()
             machine = MachineRow(name=canonical["name"], revision=1, created_at=now, updated_at=now)
-            rev = RevisionRow(number=1, definition=canonical, content_hash=digest, created_at=now)
+            rev = RevisionRow(
+                number=1,
+                definition=canonical,
+                content_hash=digest,
+                created_at=now,
+                created_by=created_by,
+            )
             machine.revisions.append(rev)
             session.add(machine)
     except IntegrityError:  # a concurrent create took the name between check and insert
@@ -152,6 +160,7 @@ def update_machine(
     definition: dict[str, Any],
     if_match: str | None,
     settings: Settings,
+    created_by: str,
 ) -> tuple[MachineRow, RevisionRow]:
     """Revision n + 1 (none if the definition is unchanged). ``if_match`` must carry the
     current ETag: without it PreconditionRequired, stale PreconditionFailed."""
@@ -181,6 +190,7 @@ def update_machine(
                 definition=canonical,
                 content_hash=digest,
                 created_at=now,
+                created_by=created_by,
             )
             machine.revisions.append(rev)
             machine.revision = rev.number
@@ -204,4 +214,4 @@ def seed_presets(session: Session) -> None:
     with session.begin():
         count = session.scalar(select(func.count()).select_from(MachineRow))
     if count == 0:
-        create_machine(session, preset_dict("fd3"), None)
+        create_machine(session, preset_dict("fd3"), None, SEED_ACTOR)

@@ -20,9 +20,10 @@ from .machines import get_machine, get_revision
 
 
 def create_snapshot(
-    session: Session, settings: Settings, machine_id: int, req: SnapshotCreate
+    session: Session, settings: Settings, machine_id: int, req: SnapshotCreate, created_by: str
 ) -> SnapshotRow:
-    """Compute the modal results (exact) of the machine in the condition and store both."""
+    """Compute the modal results (exact) of the machine in the condition and store both;
+    ``created_by`` is the audit label (it also signs the measured data given with it)."""
     with session.begin():
         rev = get_revision(session, machine_id, req.revision)
         revision_id, definition = rev.id, rev.definition
@@ -50,6 +51,8 @@ def create_snapshot(
             notes=req.notes,
             measured=req.measured,
             results=json.loads(text),
+            created_by=created_by,
+            measured_by=created_by if req.measured is not None else None,
         )
         session.add(row)
         session.flush()

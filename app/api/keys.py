@@ -1,0 +1,66 @@
+"""/api/keys: API keys (admin), and /api/whoami: the caller."""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+from fastapi import APIRouter, Path, Response
+
+from app.db.models import ApiKeyRow
+from app.schemas import KeyCreate, KeyCreated, KeyOut, WhoAmI
+from app.services import auth
+
+from .common import errors
+from .deps import SessionDep
+from .security import ADMIN, VIEWER, ActorDep, PrincipalDep
+
+router = APIRouter(prefix="/api", tags=["keys"])
+
+KeyId = Annotated[int, Path(ge=1, le=2**62, description="key id")]
+
+
+def key_out(row: ApiKeyRow) -> KeyOut:
+    return KeyOut.model_validate(row, from_attributes=True)
+
+
+@router.get("/keys", response_model=list[KeyOut], summary="List API keys", dependencies=[ADMIN])
+def list_keys(session: SessionDep) -> list[KeyOut]:
+    return [key_out(k) for k in auth.list_keys(session)]
+
+
+@router.post(
+    "/keys",
+    status_code=201,
+    response_model=KeyCreated,
+    responses=errors(422),
+    summary="Create an API key; the answer holds the key, shown this once",
+    dependencies=[ADMIN],
+)
+def create_key(request: KeyCreate, session: SessionDep, actor: ActorDep) -> KeyCreated:
+    row, secret = auth.create_key(session, request.name, request.role, actor)
+    return KeyCreated(**key_out(row).model_dump(), key=secret)
+
+
+@router.delete(
+    "/keys/{key_id}",
+    status_code=204,
+    responses=errors(404),
+    summary="Revoke an API key (it stays listed, with revoked_at); ends its browser sessions",
+    dependencies=[ADMIN],
+)
+def revoke_key(key_id: KeyId, session: SessionDep) -> Response:
+    auth.revoke_key(session, key_id)
+    return Response(status_code=204)
+
+
+@router.get(
+    "/whoami", response_model=WhoAmI, summary="The caller: key, role", dependencies=[VIEWER]
+)
+def whoami(principal: PrincipalDep) -> WhoAmI:
+    return WhoAmI(
+        key_id=principal.key_id,
+        name=principal.name,
+        role=principal.role,
+        via=principal.via,
+        actor=principal.actor,
+    )

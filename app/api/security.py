@@ -1,0 +1,136 @@
+"""Who may call what: the role dependencies every endpoint declares.
+
+A request authenticates with ``Authorization: Bearer KEY`` or with the browser's session
+cookie. A cookie-authenticated request that changes state must also send
+``X-CSRF-Token`` equal to its session's CSRF token (readable from the non-HttpOnly
+``mv_csrf`` cookie): a cross-site page can neither read that cookie nor set the header.
+"""
+
+# no `from __future__ import annotations`: the role closures need real annotations
+
+import hmac
+from collections.abc import Awaitable, Callable
+from typing import Annotated
+
+from fastapi import Depends, Request, Security
+from fastapi.concurrency import run_in_threadpool
+from fastapi.security import APIKeyCookie, HTTPAuthorizationCredentials, HTTPBearer
+from sqlalchemy.orm import Session
+
+from app.services import auth
+from app.services.errors import ServiceError
+
+SESSION_COOKIE = "mv_session"
+CSRF_COOKIE = "mv_csrf"
+CSRF_HEADER = "X-CSRF-Token"
+SAFE_METHODS = frozenset({"GET", "HEAD", "OPTIONS"})
+
+bearer_scheme = HTTPBearer(
+    scheme_name="bearer",
+    description="an API key: `Authorization: Bearer KEY` (create one with "
+    "`python -m app.admin create-key`)",
+    auto_error=False,
+)
+cookie_scheme = APIKeyCookie(
+    name=SESSION_COOKIE,
+    scheme_name="session",
+    description="the browser's session cookie from `GET /login?key=KEY`; state-changing "
+    f"requests also send `{CSRF_HEADER}` (the `{CSRF_COOKIE}` cookie's value)",
+    auto_error=False,
+)
+
+
+class Unauthorized(ServiceError):
+    status = 401
+    code = "unauthorized"
+
+
+class Forbidden(ServiceError):
+    status = 403
+    code = "forbidden"
+
+
+def _principal_of(
+    request: Request,
+    session: Session,
+    bearer: HTTPAuthorizationCredentials | None,
+    cookie: str | None,
+) -> auth.Principal:
+    if bearer is not None:
+        principal = auth.principal_for_key(session, bearer.credentials)
+        if principal is None:
+            raise Unauthorized("unknown or revoked API key", "Authorization")
+        return principal
+    if request.headers.get("authorization"):
+        raise Unauthorized("use the Bearer scheme: Authorization: Bearer KEY", "Authorization")
+    if cookie:
+        principal = auth.principal_for_session(session, cookie)
+        if principal is None:
+            raise Unauthorized("the session has ended: sign in again at /login", "cookie")
+        if request.method not in SAFE_METHODS:
+            sent = request.headers.get(CSRF_HEADER, "")
+            if not hmac.compare_digest(sent.encode(), (principal.csrf_token or "").encode()):
+                raise Forbidden(
+                    f"a signed-in browser's {request.method} must send the header "
+                    f"{CSRF_HEADER} with the {CSRF_COOKIE} cookie's value",
+                    CSRF_HEADER,
+                )
+        return principal
+    raise Unauthorized(
+        "authentication required: send Authorization: Bearer KEY, or sign in at /login",
+        "Authorization",
+    )
+
+
+def _require(role: auth.Role) -> Callable[..., Awaitable[auth.Principal]]:
+    async def dependency(
+        request: Request,
+        bearer: Annotated[
+            HTTPAuthorizationCredentials | None, Security(bearer_scheme, scopes=[role])
+        ] = None,
+        cookie: Annotated[str | None, Security(cookie_scheme, scopes=[role])] = None,
+    ) -> auth.Principal:
+        settings = request.app.state.settings
+        # one indexed read on the event loop; the session is released right away
+        with request.app.state.session_factory() as session:
+            principal = _principal_of(request, session, bearer, cookie)
+        if not principal.allows(role):
+            raise Forbidden(f"this needs the {role} role; {principal.name} is {principal.role}", "")
+        resolution = settings.key_last_used_resolution_s
+        if auth.needs_touch(principal, resolution):
+            await run_in_threadpool(_touch, request, principal.key_id, resolution)
+        request.state.principal = principal
+        return principal
+
+    dependency.__name__ = f"require_{role}"
+    return dependency
+
+
+def _touch(request: Request, key_id: int, resolution: float) -> None:
+    with request.app.state.session_factory() as session:
+        auth.touch(session, key_id, resolution)
+
+
+require_viewer = _require("viewer")
+require_engineer = _require("engineer")
+require_admin = _require("admin")
+
+# put one of these in a route's ``dependencies``
+VIEWER = Depends(require_viewer)
+ENGINEER = Depends(require_engineer)
+ADMIN = Depends(require_admin)
+
+
+async def current_principal(request: Request) -> auth.Principal:
+    """The principal the route's role dependency authenticated."""
+    principal: auth.Principal = request.state.principal
+    return principal
+
+
+async def current_actor(request: Request) -> str:
+    """The audit label of the caller (see Principal.actor)."""
+    return (await current_principal(request)).actor
+
+
+PrincipalDep = Annotated[auth.Principal, Depends(current_principal)]
+ActorDep = Annotated[str, Depends(current_actor)]

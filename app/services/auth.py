@@ -1,0 +1,231 @@
+"""API keys, browser sessions and one-time sign-in tokens; all queries on them live here.
+
+A key is 256 random bits (``secrets.token_urlsafe(32)``). Only its SHA-256 is stored: with
+that much entropy a fast hash cannot be inverted by search, so a slow password hash
+(bcrypt, argon2) would add nothing but latency, and an unsalted digest lets one indexed
+lookup find the key. The same holds for session cookies and sign-in tokens.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import secrets
+from dataclasses import dataclass
+from datetime import datetime, timedelta
+from typing import Literal, get_args
+
+from sqlalchemy import delete, or_, select, update
+from sqlalchemy.orm import Session
+
+from app.db.models import ApiKeyRow, BrowserSessionRow, SignInTokenRow, utcnow
+
+from .errors import NotFound
+
+Role = Literal["viewer", "engineer", "admin"]
+ROLES: tuple[Role, ...] = get_args(Role)
+RANK: dict[str, int] = {r: i for i, r in enumerate(ROLES)}
+KEY_PREFIX = "mvk_"
+LOCAL_NAME = "local user"
+
+
+def digest(secret: str) -> str:
+    """SHA-256 hex of a key, session or sign-in token."""
+    return hashlib.sha256(secret.encode()).hexdigest()
+
+
+def new_secret() -> str:
+    return KEY_PREFIX + secrets.token_urlsafe(32)
+
+
+@dataclass(frozen=True)
+class Principal:
+    """Who makes a request: a key, directly (``via`` 'key') or through a browser session."""
+
+    key_id: int
+    name: str
+    role: str
+    via: Literal["key", "session"]
+    last_used_at: datetime | None = None
+    csrf_token: str | None = None  # a session's; None for a key
+
+    @property
+    def actor(self) -> str:
+        """The audit label: ``NAME (key N)``, ``NAME (key N, browser)`` for a session."""
+        return f"{self.name} (key {self.key_id}{', browser' if self.via == 'session' else ''})"
+
+    def allows(self, role: str) -> bool:
+        return RANK[self.role] >= RANK[role]
+
+
+def create_key(
+    session: Session, name: str, role: Role, created_by: str | None, local: bool = False
+) -> tuple[ApiKeyRow, str]:
+    """A new key: its row and the secret, which is shown once and never stored."""
+    secret = new_secret()
+    row = ApiKeyRow(
+        name=name,
+        role=role,
+        key_hash=digest(secret),
+        prefix=secret[: len(KEY_PREFIX) + 6],
+        local=local,
+        created_at=utcnow(),
+        created_by=created_by,
+    )
+    with session.begin():
+        session.add(row)
+    return row, secret
+
+
+def list_keys(session: Session) -> list[ApiKeyRow]:
+    with session.begin():
+        return list(session.scalars(select(ApiKeyRow).order_by(ApiKeyRow.id)))
+
+
+def revoke_key(session: Session, key_id: int) -> ApiKeyRow:
+    """Revoke a key (idempotent) and end its browser sessions and sign-in tokens."""
+    with session.begin():
+        row = session.get(ApiKeyRow, key_id)
+        if row is None:
+            raise NotFound(f"key {key_id} not found", "id")
+        if row.revoked_at is None:
+            row.revoked_at = utcnow()
+        session.execute(delete(BrowserSessionRow).where(BrowserSessionRow.key_id == key_id))
+        session.execute(delete(SignInTokenRow).where(SignInTokenRow.key_id == key_id))
+    return row
+
+
+_BY_KEY = select(ApiKeyRow.id, ApiKeyRow.name, ApiKeyRow.role, ApiKeyRow.last_used_at).where(
+    ApiKeyRow.revoked_at.is_(None)
+)
+
+
+def principal_for_key(session: Session, secret: str) -> Principal | None:
+    """The principal of an active key, or None (unknown or revoked)."""
+    with session.begin():
+        row = session.execute(_BY_KEY.where(ApiKeyRow.key_hash == digest(secret))).first()
+    if row is None:
+        return None
+    return Principal(int(row[0]), str(row[1]), str(row[2]), "key", row[3])
+
+
+_BY_SESSION = (
+    select(
+        ApiKeyRow.id,
+        ApiKeyRow.name,
+        ApiKeyRow.role,
+        ApiKeyRow.last_used_at,
+        BrowserSessionRow.csrf_token,
+    )
+    .join(ApiKeyRow, ApiKeyRow.id == BrowserSessionRow.key_id)
+    .where(ApiKeyRow.revoked_at.is_(None))
+)
+
+
+def principal_for_session(session: Session, token: str) -> Principal | None:
+    """The principal of a live browser session (its key active), or None."""
+    with session.begin():
+        row = session.execute(
+            _BY_SESSION.where(
+                BrowserSessionRow.token_hash == digest(token),
+                BrowserSessionRow.expires_at > utcnow(),
+            )
+        ).first()
+    if row is None:
+        return None
+    return Principal(int(row[0]), str(row[1]), str(row[2]), "session", row[3], str(row[4]))
+
+
+def needs_touch(principal: Principal, resolution_s: float) -> bool:
+    """Whether last_used_at is older than ``resolution_s`` (so a read costs no write)."""
+    last = principal.last_used_at
+    return last is None or (utcnow() - last).total_seconds() >= resolution_s
+
+
+def touch(session: Session, key_id: int, resolution_s: float) -> None:
+    """Record a use of the key, unless another request did within ``resolution_s``."""
+    now = utcnow()
+    with session.begin():
+        session.execute(
+            update(ApiKeyRow)
+            .where(
+                ApiKeyRow.id == key_id,
+                or_(
+                    ApiKeyRow.last_used_at.is_(None),
+                    ApiKeyRow.last_used_at <= now - timedelta(seconds=resolution_s),
+                ),
+            )
+            .values(last_used_at=now)
+        )
+
+
+def start_session(session: Session, key_id: int, max_age_s: int) -> tuple[str, str]:
+    """A new browser session for the key: (cookie token, CSRF token). Expired sessions
+    are swept on the way."""
+    token, csrf = secrets.token_urlsafe(32), secrets.token_urlsafe(32)
+    now = utcnow()
+    with session.begin():
+        session.execute(delete(BrowserSessionRow).where(BrowserSessionRow.expires_at <= now))
+        session.add(
+            BrowserSessionRow(
+                token_hash=digest(token),
+                key_id=key_id,
+                csrf_token=csrf,
+                created_at=now,
+                expires_at=now + timedelta(seconds=max_age_s),
+            )
+        )
+    return token, csrf
+
+
+def end_session(session: Session, token: str) -> None:
+    with session.begin():
+        session.execute(
+            delete(BrowserSessionRow).where(BrowserSessionRow.token_hash == digest(token))
+        )
+
+
+def sign_in(session: Session, secret: str, max_age_s: int) -> tuple[str, str] | None:
+    """Exchange an active key, or a one-time sign-in token (consumed here), for a browser
+    session; None if it is neither."""
+    principal = principal_for_key(session, secret)
+    if principal is not None:
+        return start_session(session, principal.key_id, max_age_s)
+    with session.begin():
+        # the DELETE is the claim: of two racing sign-ins only one deletes the row
+        key_id = session.execute(
+            delete(SignInTokenRow)
+            .where(SignInTokenRow.token_hash == digest(secret))
+            .returning(SignInTokenRow.key_id)
+        ).scalar_one_or_none()
+    if key_id is None:
+        return None
+    return start_session(session, key_id, max_age_s)
+
+
+def first_start_token(session: Session) -> str | None:
+    """While no key but the local one exists (none was ever created by an admin), a fresh
+    one-time sign-in token for the local user (an admin key whose secret is discarded);
+    earlier unused tokens are void. None once real keys exist."""
+    with session.begin():
+        others = session.scalar(select(ApiKeyRow.id).where(ApiKeyRow.local.is_(False)).limit(1))
+        if others is not None:
+            return None
+        local = session.scalar(
+            select(ApiKeyRow).where(ApiKeyRow.local.is_(True), ApiKeyRow.revoked_at.is_(None))
+        )
+        if local is None:
+            local = ApiKeyRow(
+                name=LOCAL_NAME,
+                role="admin",
+                key_hash=digest(new_secret()),  # nobody learns this secret
+                prefix="(local)",
+                local=True,
+                created_at=utcnow(),
+                created_by="first start",
+            )
+            session.add(local)
+            session.flush()
+        session.execute(delete(SignInTokenRow).where(SignInTokenRow.key_id == local.id))
+        token = secrets.token_urlsafe(32)
+        session.add(SignInTokenRow(token_hash=digest(token), key_id=local.id, created_at=utcnow()))
+    return token
