@@ -39,9 +39,8 @@ class AdminClient(TestClient):
 
 
 def make_client(tmp_path, **settings: Any) -> AdminClient:
-    return AdminClient(
-        create_app(Settings(database_url=f"sqlite:///{tmp_path}/test.db", **settings))
-    )
+    settings.setdefault("database_url", f"sqlite:///{tmp_path}/test.db")
+    return AdminClient(create_app(Settings(**settings)))
 
 
 @pytest.fixture

@@ -1,6 +1,9 @@
-"""/api/health: liveness and database reachability."""
+"""/api/health: liveness and database reachability. Public, so it says ok or not and
+nothing else (no version, no error text)."""
 
 from __future__ import annotations
+
+import logging
 
 from fastapi import APIRouter
 from fastapi.responses import JSONResponse
@@ -8,6 +11,7 @@ from sqlalchemy import text
 
 from .deps import SessionDep
 
+log = logging.getLogger("app")
 router = APIRouter(prefix="/api", tags=["health"])
 
 
@@ -15,6 +19,7 @@ router = APIRouter(prefix="/api", tags=["health"])
 def health(session: SessionDep) -> JSONResponse:
     try:
         session.execute(text("SELECT 1"))
-    except Exception as err:  # the database is unreachable: report, do not crash
-        return JSONResponse({"status": "error", "database": str(err)[:200]}, status_code=503)
+    except Exception:  # the database is unreachable: report, do not crash
+        log.warning("health: the database is unreachable", exc_info=True)
+        return JSONResponse({"status": "error", "database": "error"}, status_code=503)
     return JSONResponse({"status": "ok", "database": "ok"})

@@ -43,6 +43,7 @@ cookie_scheme = APIKeyCookie(
 class Unauthorized(ServiceError):
     status = 401
     code = "unauthorized"
+    headers = {"WWW-Authenticate": "Bearer"}  # noqa: RUF012 (read-only)
 
 
 class Forbidden(ServiceError):

@@ -8,6 +8,7 @@ class ServiceError(Exception):
 
     status = 400
     code = "bad_request"
+    headers: dict[str, str] | None = None  # sent with the answer
 
     def __init__(self, message: str, path: str = "") -> None:
         super().__init__(message)

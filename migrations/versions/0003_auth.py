@@ -9,7 +9,6 @@ from collections.abc import Sequence
 import sqlalchemy as sa
 from alembic import op
 
-
 revision: str = "0003_auth"
 down_revision: str | None = "0002"
 branch_labels: str | Sequence[str] | None = None

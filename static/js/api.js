@@ -17,10 +17,20 @@ export class ApiError extends Error {
   }
 }
 
+// the session's CSRF token: the non-HttpOnly cookie set at sign-in, echoed in a header on
+// every state-changing request (a cross-site page can read neither)
+export function csrfToken() {
+  const m = document.cookie.match(/(?:^|;\s*)mv_csrf=([^;]*)/);
+  return m ? decodeURIComponent(m[1]) : "";
+}
+
+const SAFE = new Set(["GET", "HEAD", "OPTIONS"]);
+
 export async function api(path, { method = "GET", body, headers = {}, raw } = {}) {
   busy(+1);
   try {
-    const init = { method, headers: { ...headers } };
+    const init = { method, headers: { ...headers }, credentials: "same-origin" };
+    if (!SAFE.has(method.toUpperCase())) init.headers["X-CSRF-Token"] = csrfToken();
     if (raw !== undefined) {
       init.body = raw; // sent as is, with the caller's Content-Type
     } else if (body !== undefined) {
@@ -30,6 +40,7 @@ export async function api(path, { method = "GET", body, headers = {}, raw } = {}
     const res = await fetch(path, init);
     const text = await res.text();
     const data = text ? JSON.parse(text) : null;
+    if (res.status === 401) window.location.assign("/login"); // not signed in, or the session ended
     if (!res.ok) throw new ApiError(res.status, data);
     return { data, headers: res.headers };
   } finally {

@@ -12,6 +12,7 @@ export async function show(container) {
     h("td", { text: r.revision + (r.revision === state.revision ? " (current)" : "") }),
     h("td", { class: "text", text: new Date(r.created_at).toLocaleString() }),
     h("td", { class: "text", text: r.name }),
+    h("td", { class: "text by", text: r.created_by || "" }),
     h("td", { class: "text", text: r.content_hash.slice(0, 12) }),
     h("td", {},
       h("button", { type: "button", onclick: guard(() => view(r.revision)) }, "View"), " ",
@@ -19,7 +20,8 @@ export async function show(container) {
         ? null
         : h("button", { type: "button", onclick: guard(() => restore(r.revision)) }, "Restore")));
   const head = h("tr", {}, h("th", { text: "revision" }), h("th", { class: "text", text: "saved" }),
-    h("th", { class: "text", text: "name" }), h("th", { class: "text", text: "content hash" }), h("th"));
+    h("th", { class: "text", text: "name" }), h("th", { class: "text", text: "saved by" }),
+    h("th", { class: "text", text: "content hash" }), h("th"));
   root.replaceChildren(
     h("table", { id: "revisions" }, h("thead", {}, head), h("tbody", {}, revisions.slice().reverse().map(row))),
     h("div", { id: "revision-detail" }),

@@ -92,6 +92,16 @@ async function deleteMachine() {
   showMessage(`Deleted '${name}'.`);
 }
 
+async function showWhoami() {
+  const me = await getJSON("/api/whoami");
+  document.getElementById("whoami").textContent = `${me.name} (${me.role})`;
+}
+
+async function signOut() {
+  await api("/logout", { method: "POST" });
+  window.location.assign("/login");
+}
+
 function init() {
   for (const tab of document.querySelectorAll("nav [role=tab]")) {
     tab.addEventListener("click", () => showView(tab.dataset.view));
@@ -104,6 +114,8 @@ function init() {
   document.getElementById("copy-machine").addEventListener("click", () => run(copyMachine));
   document.getElementById("rename-machine").addEventListener("click", () => run(renameMachine));
   document.getElementById("delete-machine").addEventListener("click", () => run(deleteMachine));
+  document.getElementById("sign-out").addEventListener("click", () => run(signOut));
+  run(showWhoami);
   onChange((s) => {
     document.getElementById("machine-meta").textContent = s.id ? `revision ${s.revision}` : "";
     if (s.id) run(() => views[current].show(document.getElementById(`view-${current}`)));

@@ -38,7 +38,8 @@ function render() {
     h("p", {}, h("button", { type: "button", id: "snap-create", class: "primary", onclick: guard(create) }, "Create snapshot")),
     h("h2", { text: "Snapshots" }),
     h("table", { id: "snap-list" }, h("thead", {}, h("tr", {}, h("th", { text: "compare" }), h("th", { class: "text", text: "taken at" }),
-      h("th", { class: "text", text: "label" }), h("th", { text: "revision" }), h("th", { class: "text", text: "notes" }), h("th"))), h("tbody")),
+      h("th", { class: "text", text: "label" }), h("th", { text: "revision" }), h("th", { class: "text", text: "notes" }),
+      h("th", { class: "text", text: "stored by" }), h("th"))), h("tbody")),
     h("p", {}, h("button", { type: "button", id: "snap-compare", onclick: guard(compare) }, "Compare the two selected")),
     h("div", { id: "snap-detail" }),
   );
@@ -50,6 +51,7 @@ async function refresh() {
     h("td", {}, h("input", { type: "checkbox", value: s.id, "aria-label": `select ${s.label} for comparison` })),
     h("td", { class: "text", text: new Date(s.taken_at).toLocaleString() }),
     h("td", { class: "text", text: s.label }), h("td", { text: s.revision }), h("td", { class: "text", text: s.notes }),
+    h("td", { class: "text by", text: s.created_by || "" }),
     h("td", {}, h("button", { type: "button", onclick: guard(() => open(s.id)) }, "Open"), " ",
       h("button", { type: "button", class: "danger", onclick: guard(() => remove(s)) }, "Delete")))));
 }
@@ -88,6 +90,9 @@ async function open(id) {
   const factors = Object.entries(s.condition).map(([k, v]) => `${k}: ${JSON.stringify(v)}`).join("; ") || "as the revision";
   root.querySelector("#snap-detail").replaceChildren(h("h2", { text: `Snapshot '${s.label}'` }),
     h("p", { text: `Revision ${s.revision}, condition ${factors}; ${s.results.rigid_body_modes} rigid-body modes.` }),
+    h("p", { class: "audit", text: [`Stored by ${s.created_by || "unknown"}`,
+      s.measured_by ? `measured data by ${s.measured_by}` : null,
+      s.identified_by ? `identified by ${s.identified_by}` : null].filter(Boolean).join("; ") + "." }),
     modesTable(s.results));
 }
 

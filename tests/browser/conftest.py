@@ -12,16 +12,32 @@ from pathlib import Path
 import httpx
 import pytest
 
-from ..live_server import live_server
+from ..live_server import create_key, live_server
 
 ARTIFACTS = Path(__file__).resolve().parents[2] / "test-artifacts"
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
 
 
 @pytest.fixture(scope="session")
-def server(tmp_path_factory) -> Iterator[str]:
-    with live_server(tmp_path_factory.mktemp("ui") / "ui.db") as base:
-        yield base
+def ui_database(tmp_path_factory) -> Path:
+    return tmp_path_factory.mktemp("ui") / "ui.db"
+
+
+@pytest.fixture(scope="session")
+def admin_key(ui_database) -> str:
+    """An admin key made by the CLI before the server starts."""
+    return create_key(ui_database, "admin", "browser tests")
+
+
+@pytest.fixture(scope="session")
+def server(ui_database, admin_key) -> Iterator[str]:
+    with live_server(ui_database) as srv:
+        yield srv.base
+
+
+@pytest.fixture(scope="session")
+def auth(admin_key) -> dict[str, str]:
+    return {"Authorization": f"Bearer {admin_key}"}
 
 
 @pytest.fixture(scope="session")
@@ -45,23 +61,36 @@ def browser() -> Iterator[object]:
 
 
 @pytest.fixture
-def machine(server) -> dict:
+def machine(server, auth) -> dict:
     """A fresh copy of FD-3 for one test (tests do not see each other's edits)."""
-    fd3 = httpx.get(f"{server}/api/presets/fd3").json()
+    fd3 = httpx.get(f"{server}/api/presets/fd3", headers=auth).json()
     name = f"FD-3 ui {time.monotonic_ns()}"
-    r = httpx.post(f"{server}/api/machines", json=fd3 | {"name": name})
+    r = httpx.post(f"{server}/api/machines", json=fd3 | {"name": name}, headers=auth)
     assert r.status_code == 201, r.text
     return r.json()
 
 
-@pytest.fixture
-def page(browser, server, machine, request):
-    """A page on the machine of the test; console errors fail the test."""
-    context = browser.new_context(viewport={"width": 1400, "height": 1000})
-    pg = context.new_page()
+def watch_errors(pg) -> list[str]:
+    """Collect page errors and console errors (CSP violations among them) of a page."""
     errors: list[str] = []
     pg.on("pageerror", lambda e: errors.append(str(e)))
     pg.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
+    return errors
+
+
+def sign_in(pg, server: str, key: str) -> None:
+    """Sign the page's browser context in through /login, as a person would."""
+    with pg.expect_navigation(url=f"{server}/"):
+        pg.goto(f"{server}/login?key={key}")
+
+
+@pytest.fixture
+def page(browser, server, admin_key, machine, request):
+    """A signed-in page on the machine of the test; console errors fail the test."""
+    context = browser.new_context(viewport={"width": 1400, "height": 1000})
+    pg = context.new_page()
+    errors = watch_errors(pg)
+    sign_in(pg, server, admin_key)
     pg.goto(f"{server}/?machine={machine['id']}")
     pg.wait_for_selector("#bodies tbody tr")
     pg.errors = errors
@@ -71,3 +100,10 @@ def page(browser, server, machine, request):
     context.close()
     expected = [e for e in errors if "412" in e or "422" in e or "409" in e]
     assert [e for e in errors if e not in expected] == []
+
+
+@pytest.fixture(scope="session")
+def api(auth) -> Iterator[httpx.Client]:
+    """An HTTP client with the admin key, for the tests' own calls to the API."""
+    with httpx.Client(headers=auth, timeout=60) as c:
+        yield c

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import re
 
-import httpx
 import pytest
 from playwright.sync_api import expect
 
@@ -39,7 +38,7 @@ def test_fd3_is_listed_and_the_modal_analysis_shows_its_modes(page, machine):
     )
 
 
-def test_editing_kz_saves_a_revision_and_changes_the_frequencies(page, server, machine):
+def test_editing_kz_saves_a_revision_and_changes_the_frequencies(page, server, machine, api):
     _modes(page)
     before = _elastic_frequencies(page)
     page.click("nav [data-view=editor]")
@@ -54,10 +53,10 @@ def test_editing_kz_saves_a_revision_and_changes_the_frequencies(page, server, m
     page.reload()
     page.wait_for_selector("#bodies tbody tr")
     expect(page.get_by_label("element 1 stiffness z, N/m")).to_have_value("400000")
-    assert httpx.get(f"{server}/api/machines/{machine['id']}").json()["revision"] == 2
+    assert api.get(f"{server}/api/machines/{machine['id']}").json()["revision"] == 2
 
 
-def test_a_negative_mass_is_refused_at_its_field(page, server, machine):
+def test_a_negative_mass_is_refused_at_its_field(page, server, machine, api):
     mass = page.get_by_label("body 2 mass, kg")
     mass.fill("-3")
     page.click("#save")
@@ -67,33 +66,33 @@ def test_a_negative_mass_is_refused_at_its_field(page, server, machine):
     expect(page.locator("#editor-errors")).to_have_text(
         "Not saved: 1 problem(s) — see the marked fields."
     )
-    stored = httpx.get(f"{server}/api/machines/{machine['id']}").json()
+    stored = api.get(f"{server}/api/machines/{machine['id']}").json()
     assert stored["revision"] == 1 and stored["definition"]["bodies"][1]["mass"] == 11.123
 
 
-def test_a_second_editor_in_between_gives_the_conflict(page, server, machine):
+def test_a_second_editor_in_between_gives_the_conflict(page, server, machine, api):
     url = f"{server}/api/machines/{machine['id']}"
-    current = httpx.get(url)
+    current = api.get(url)
     theirs = current.json()["definition"]
     theirs["bodies"][0]["mass"] = 400.0
-    r = httpx.put(url, json=theirs, headers={"If-Match": current.headers["etag"]})
+    r = api.put(url, json=theirs, headers={"If-Match": current.headers["etag"]})
     assert r.status_code == 200  # someone else saved revision 2
     page.get_by_label("element 2 stiffness x, N/m").fill("300000")
     page.click("#save")
     expect(page.locator("#editor-conflict")).to_contain_text("Conflict: revision 2")
-    assert httpx.get(url).json()["revision"] == 2  # nothing of ours was saved
+    assert api.get(url).json()["revision"] == 2  # nothing of ours was saved
     page.click("#conflict-overwrite")  # knowingly
     expect(page.locator("#message")).to_contain_text("Saved revision 3")
-    saved = httpx.get(url).json()["definition"]
+    saved = api.get(url).json()["definition"]
     # overwrite: our whole form wins, their mass edit is replaced knowingly
     assert saved["elements"][1]["stiffness"][0] == 300000 and saved["bodies"][0]["mass"] == 391.52
 
 
-def test_reload_after_a_conflict_takes_their_revision(page, server, machine):
+def test_reload_after_a_conflict_takes_their_revision(page, server, machine, api):
     url = f"{server}/api/machines/{machine['id']}"
-    current = httpx.get(url)
+    current = api.get(url)
     theirs = current.json()["definition"] | {"description": "theirs"}
-    httpx.put(url, json=theirs, headers={"If-Match": current.headers["etag"]})
+    api.put(url, json=theirs, headers={"If-Match": current.headers["etag"]})
     page.get_by_label("body 1 mass, kg").fill("1000")
     page.click("#save")
     page.click("#conflict-reload")
@@ -160,7 +159,7 @@ def test_snapshots_compare(page):
     expect(page.locator("#snap-detail")).to_contain_text("Snapshot 'isolators")
 
 
-def test_history_restore_and_machine_actions(page, server, machine):
+def test_history_restore_and_machine_actions(page, server, machine, api):
     page.get_by_label("body 1 mass, kg").fill("395")
     page.click("#save")
     expect(page.locator("#machine-meta")).to_have_text("revision 2")
@@ -168,7 +167,7 @@ def test_history_restore_and_machine_actions(page, server, machine):
     expect(page.locator("#revisions tbody tr")).to_have_count(2)
     page.locator("#revisions tbody tr").nth(1).get_by_role("button", name="Restore").click()
     expect(page.locator("#message")).to_contain_text("Restored revision 1 as revision 3")
-    stored = httpx.get(f"{server}/api/machines/{machine['id']}").json()
+    stored = api.get(f"{server}/api/machines/{machine['id']}").json()
     assert stored["definition"]["bodies"][0]["mass"] == 391.52
     # copy, rename, delete through the dialogs
     page.click("#copy-machine")
@@ -182,7 +181,7 @@ def test_history_restore_and_machine_actions(page, server, machine):
     page.click("#delete-machine")
     page.click("#dialog-ok")
     expect(page.locator("#message")).to_contain_text("Deleted")
-    names = [m["name"] for m in httpx.get(f"{server}/api/machines").json()]
+    names = [m["name"] for m in api.get(f"{server}/api/machines").json()]
     assert f"{machine['name']} renamed copy" not in names and machine["name"] in names
 
 
@@ -198,11 +197,11 @@ def test_new_machine_from_preset_and_keyboard_tabs(page):
     ARTIFACTS.mkdir(exist_ok=True)
 
 
-def test_condition_view_compares_and_identifies(page, server, machine):
+def test_condition_view_compares_and_identifies(page, server, machine, api):
     mid = machine["id"]
     worn = {f"isolator-{i}": {"stiffness": 0.7} for i in range(1, 5)}
     for label, cond in (("as new", {}), ("worn isolators", worn)):
-        r = httpx.post(
+        r = api.post(
             f"{server}/api/machines/{mid}/snapshots", json={"label": label, "condition": cond}
         )
         assert r.status_code == 201
@@ -226,7 +225,7 @@ def test_condition_view_compares_and_identifies(page, server, machine):
     expect(page.locator("#id-residuals tbody tr")).to_have_count(16)
     page.wait_for_function("(document.getElementById('id-chart').data || []).length === 3")
     expect(page.locator("#message")).to_contain_text("saved as snapshot")
-    snaps = httpx.get(f"{server}/api/machines/{mid}/snapshots").json()
+    snaps = api.get(f"{server}/api/machines/{mid}/snapshots").json()
     assert [s["label"] for s in snaps][-1] == "identified state"
 
 

@@ -1,0 +1,471 @@
+"""Authentication, roles, browser sessions with CSRF, audit, and the hardening middleware."""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import re
+import sqlite3
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from fastapi.testclient import TestClient
+
+from app.config import Settings
+from app.main import create_app
+from app.services import auth
+
+from .conftest import bearer, make_client, new_key
+
+RANK = {"viewer": 0, "engineer": 1, "admin": 2}
+LOWER = {"engineer": "viewer", "admin": "engineer"}
+KEY = re.compile(r"mvk_[A-Za-z0-9_-]{43}")  # 32 random bytes, URL-safe base64
+
+
+def _operations(client: TestClient) -> list[tuple[str, str, dict]]:
+    doc = client.get("/openapi.json").json()
+    return [(m.upper(), p, op) for p, ops in doc["paths"].items() for m, op in ops.items()]
+
+
+def _url(path: str) -> str:
+    # an id that does not exist: an operation that lets the caller in answers 404 or 422
+    return re.sub(r"\{[^}]+\}", "999999", path)
+
+
+def test_every_operation_declares_a_role_and_refuses_no_key_and_a_lower_role(client):
+    ops = _operations(client)
+    assert len(ops) >= 36
+    clients = {role: TestClient(client.app, headers=bearer(new_key(client, role))) for role in RANK}
+    anonymous = TestClient(client.app)
+    for method, path, op in ops:
+        if path == "/api/health":
+            assert "security" not in op
+            continue
+        security = op.get("security")
+        assert security, f"{method} {path} declares no role"
+        roles = {scope for requirement in security for scopes in requirement.values()
+                 for scope in scopes}  # fmt: skip
+        assert len(roles) == 1, (method, path, roles)
+        role = roles.pop()
+        assert f"**Role:** {role}" in op["description"], (method, path)
+        assert {"401", "403"} <= set(op["responses"]), (method, path)
+        url = _url(path)
+        r = anonymous.request(method, url)
+        assert r.status_code == 401, (method, path, r.status_code)
+        assert r.json()["error"] == "unauthorized" and r.headers["www-authenticate"] == "Bearer"
+        if role in LOWER:
+            r = clients[LOWER[role]].request(method, url)
+            assert r.status_code == 403, (method, path, r.status_code)
+            assert role in r.json()["message"]
+        # the declared role is enough (404/422 for the made-up id or the missing body)
+        r = clients[role].request(method, url)
+        assert r.status_code not in (401, 403), (method, path, r.status_code, r.text)
+
+
+@pytest.mark.parametrize(
+    ("method", "path", "role"),
+    [
+        ("GET", "/api/machines", "viewer"),
+        ("POST", "/api/analysis/modal", "viewer"),
+        ("POST", "/api/machines/{machine_id}/modal", "viewer"),
+        ("POST", "/api/machines", "engineer"),
+        ("PUT", "/api/machines/{machine_id}", "engineer"),
+        ("POST", "/api/machines/{machine_id}/snapshots", "engineer"),
+        ("PUT", "/api/snapshots/{snapshot_id}/measured", "engineer"),
+        ("DELETE", "/api/machines/{machine_id}", "admin"),
+        ("DELETE", "/api/snapshots/{snapshot_id}", "admin"),
+        ("POST", "/api/keys", "admin"),
+        ("GET", "/api/keys", "admin"),
+    ],
+)
+def test_the_roles_of_the_issue(client, method, path, role):
+    op = client.get("/openapi.json").json()["paths"][path][method.lower()]
+    assert op["security"] == [{"bearer": [role]}, {"session": [role]}]
+
+
+def test_an_anonymous_delete_of_fd3_is_refused(anonymous_client, client):
+    assert anonymous_client.delete("/api/machines/1").status_code == 401
+    assert client.get("/api/machines/1").status_code == 200
+
+
+def test_health_is_public_and_says_only_ok(anonymous_client):
+    r = anonymous_client.get("/api/health")
+    assert r.status_code == 200 and r.json() == {"status": "ok", "database": "ok"}
+
+
+def test_a_bad_scheme_or_unknown_key_is_401(anonymous_client):
+    for header in ("Basic dXNlcjpwYXNz", "Bearer mvk_not-a-key", "Bearer"):
+        r = anonymous_client.get("/api/machines", headers={"Authorization": header})
+        assert r.status_code == 401, header
+        assert r.json()["detail"][0]["path"] == "Authorization"
+
+
+def test_only_the_hash_of_a_key_is_stored(client):
+    r = client.post("/api/keys", json={"name": "CMMS", "role": "engineer"})
+    assert r.status_code == 201
+    created = r.json()
+    secret = created["key"]
+    assert KEY.fullmatch(secret) and created["role"] == "engineer"
+    assert secret.startswith(created["prefix"]) and len(created["prefix"]) < len(secret) // 4
+    path = client.app.state.settings.database_url.removeprefix("sqlite:///")
+    with sqlite3.connect(path) as db:
+        row = db.execute("SELECT key_hash FROM api_keys WHERE id = ?", (created["id"],)).fetchone()
+        assert row[0] == hashlib.sha256(secret.encode()).hexdigest()
+        db.execute("PRAGMA wal_checkpoint(FULL)")
+    # not in any table, nor anywhere in the database files (WAL included)
+    for f in Path(path).parent.glob(Path(path).name + "*"):
+        assert secret.encode() not in f.read_bytes(), f
+    assert "key" not in client.get("/api/keys").json()[-1]
+    viewer = TestClient(client.app, headers=bearer(secret))
+    assert viewer.get("/api/whoami").json()["name"] == "CMMS"
+
+
+def test_a_revoked_key_is_refused_and_stays_listed(client):
+    created = client.post("/api/keys", json={"name": "old CMMS", "role": "viewer"}).json()
+    other = TestClient(client.app, headers=bearer(created["key"]))
+    assert other.get("/api/machines").status_code == 200
+    browser = TestClient(client.app)
+    assert browser.get(f"/login?key={created['key']}", follow_redirects=False).status_code == 303
+    assert browser.get("/api/machines").status_code == 200
+    assert client.delete(f"/api/keys/{created['id']}").status_code == 204
+    assert other.get("/api/machines").status_code == 401
+    assert browser.get("/api/machines").status_code == 401  # its sessions ended too
+    listed = {k["id"]: k for k in client.get("/api/keys").json()}
+    assert listed[created["id"]]["revoked_at"] is not None
+    assert client.delete("/api/keys/999999").status_code == 404
+
+
+BAD_KEY_REQUESTS = [
+    {"name": "", "role": "viewer"},
+    {"name": "a\x00b", "role": "viewer"},
+    {"name": "x", "role": "root"},
+    {"name": "x"},
+]
+
+
+@pytest.mark.parametrize("body", BAD_KEY_REQUESTS)
+def test_a_bad_key_request_is_422_and_creates_nothing(client, body):
+    before = len(client.get("/api/keys").json())
+    r = client.post("/api/keys", json=body)
+    assert r.status_code == 422 and r.json()["detail"][0]["path"] in ("name", "role")
+    assert len(client.get("/api/keys").json()) == before
+
+
+def _last_used(client: TestClient, key_id: int) -> str | None:
+    return {k["id"]: k for k in client.get("/api/keys").json()}[key_id]["last_used_at"]
+
+
+def test_last_used_is_recorded_at_most_once_per_resolution(client):
+    created = client.post("/api/keys", json={"name": "poller", "role": "viewer"}).json()
+    assert _last_used(client, created["id"]) is None
+    poller = TestClient(client.app, headers=bearer(created["key"]))
+    poller.get("/api/machines")
+    first = _last_used(client, created["id"])
+    assert first is not None
+    for _ in range(3):  # within the default 60 s: reads write nothing
+        poller.get("/api/machines")
+    assert _last_used(client, created["id"]) == first
+
+
+def test_last_used_follows_each_use_without_throttling(tmp_path):
+    with make_client(tmp_path, key_last_used_resolution_s=0) as client:
+        created = client.post("/api/keys", json={"name": "poller", "role": "viewer"}).json()
+        poller = TestClient(client.app, headers=bearer(created["key"]))
+        seen = set()
+        for _ in range(3):
+            poller.get("/api/machines")
+            seen.add(_last_used(client, created["id"]))
+        assert len(seen) == 3  # one new timestamp a use
+
+
+# ------------------------------------------------------------------------ command line
+
+
+def _admin(db: Path, *args: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-m", "app.admin", *args],
+        env=os.environ | {"DATABASE_URL": f"sqlite:///{db}"},
+        capture_output=True, text=True, timeout=60,
+    )  # fmt: skip
+
+
+def test_cli_creates_a_key_alone_on_stdout_lists_and_revokes_it(tmp_path):
+    db = tmp_path / "new" / "cli.db"  # neither the folder nor the database exist yet
+    out = _admin(db, "create-key", "--name", "CMMS", "--role", "engineer")
+    assert out.returncode == 0, out.stderr
+    assert KEY.fullmatch(out.stdout.removesuffix("\n")), repr(out.stdout)
+    key = out.stdout.strip()
+    listed = _admin(db, "list-keys")
+    assert listed.returncode == 0 and "\tengineer\tCMMS\t" in listed.stdout
+    assert key not in listed.stdout
+    with make_client(tmp_path, database_url=f"sqlite:///{db}") as client:
+        cmms = TestClient(client.app, headers=bearer(key))
+        me = cmms.get("/api/whoami").json()
+        assert (me["name"], me["role"]) == ("CMMS", "engineer")
+        assert _admin(db, "revoke-key", str(me["key_id"])).returncode == 0
+        assert cmms.get("/api/whoami").status_code == 401
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["create-key", "--name", "x", "--role", "root"], "invalid choice: 'root'"),
+        (["create-key", "--role", "viewer"], "--name"),
+        (["create-key", "--name", "", "--role", "viewer"], "printable"),
+        (["revoke-key", "abc"], "not a key id"),
+        (["make-coffee"], "invalid choice"),
+    ],
+)
+def test_cli_bad_arguments_exit_2_with_a_message(tmp_path, args, message):
+    out = _admin(tmp_path / "cli.db", *args)
+    assert out.returncode == 2 and out.stdout == "" and message in out.stderr
+
+
+def test_cli_revoking_an_unknown_key_exits_1(tmp_path):
+    out = _admin(tmp_path / "cli.db", "revoke-key", "42")
+    assert out.returncode == 1 and "key 42 not found" in out.stderr
+
+
+# --------------------------------------------------------------------- browser sessions
+
+
+def _signed_in(client: TestClient, role: auth.Role = "engineer", name: str = "Ann"):
+    browser = TestClient(client.app)
+    r = browser.get(f"/login?key={new_key(client, role, name)}", follow_redirects=False)
+    assert r.status_code == 303
+    return browser, r
+
+
+def test_login_sets_httponly_samesite_strict_cookies_and_redirects(client):
+    _, r = _signed_in(client)
+    assert r.headers["location"] == "/" and r.headers["cache-control"] == "no-store"
+    cookies = {c.split("=", 1)[0]: c.lower() for c in r.headers.get_list("set-cookie")}
+    session, csrf = cookies["mv_session"], cookies["mv_csrf"]
+    for c in (session, csrf):
+        assert "samesite=strict" in c and "path=/" in c and "max-age=43200" in c
+    assert "httponly" in session and "httponly" not in csrf  # the page reads the CSRF cookie
+    assert "secure" not in session  # COOKIE_SECURE off by default (plain http on localhost)
+
+
+def test_secure_cookies_when_configured(tmp_path):
+    with make_client(tmp_path, cookie_secure=True) as client:
+        _, r = _signed_in(client)
+        assert all("; secure" in c.lower() for c in r.headers.get_list("set-cookie"))
+
+
+def test_login_without_a_key_shows_the_form_and_a_bad_key_says_so(anonymous_client):
+    form = anonymous_client.get("/login")
+    assert form.status_code == 200 and '<form method="get" action="/login">' in form.text
+    assert 'id="login-error" hidden' in form.text
+    bad = anonymous_client.get("/login?key=mvk_wrong", follow_redirects=False)
+    assert bad.status_code == 401 and 'id="login-error"' in bad.text
+    assert 'id="login-error" hidden' not in bad.text and "set-cookie" not in bad.headers
+
+
+def test_a_cookie_write_needs_the_csrf_token(client):
+    browser, r = _signed_in(client)
+    assert browser.get("/api/machines").status_code == 200  # reads need no token
+    fd3 = browser.get("/api/presets/fd3").json()
+    count = len(client.get("/api/machines").json())
+    for headers in ({}, {"X-CSRF-Token": "forged"}, {"X-CSRF-Token": ""}):
+        refused = browser.post("/api/machines", json=fd3 | {"name": "csrf"}, headers=headers)
+        assert refused.status_code == 403 and refused.json()["detail"][0]["path"] == "X-CSRF-Token"
+    assert len(client.get("/api/machines").json()) == count  # nothing written
+    token = browser.cookies["mv_csrf"]
+    ok = browser.post("/api/machines", json=fd3 | {"name": "csrf"}, headers={"X-CSRF-Token": token})
+    assert ok.status_code == 201
+    # a cookie the attacker planted does not help: the token is checked against the session
+    browser.cookies.set("mv_csrf", "planted")
+    r = browser.put("/api/machines/1", json=fd3, headers={"X-CSRF-Token": "planted"})
+    assert r.status_code == 403
+
+
+def test_a_bearer_write_needs_no_csrf_token(engineer_client):
+    fd3 = engineer_client.get("/api/presets/fd3").json()
+    assert engineer_client.post("/api/machines", json=fd3 | {"name": "k"}).status_code == 201
+
+
+def test_logout_ends_the_session(client):
+    browser, _ = _signed_in(client)
+    assert browser.post("/logout").status_code == 403  # without the token
+    token = browser.cookies["mv_csrf"]
+    r = browser.post("/logout", headers={"X-CSRF-Token": token})
+    assert r.status_code == 204 and "mv_session" not in browser.cookies
+    assert browser.get("/api/machines").status_code == 401
+
+
+def test_an_ended_session_cookie_is_refused(client):
+    browser, _ = _signed_in(client)
+    old = browser.cookies["mv_session"]
+    browser.post("/logout", headers={"X-CSRF-Token": browser.cookies["mv_csrf"]})
+    replay = TestClient(client.app, cookies={"mv_session": old})
+    r = replay.get("/api/machines")
+    assert r.status_code == 401 and "sign in again" in r.json()["message"]
+
+
+def test_the_first_start_token_signs_in_once_and_stops_once_keys_exist(client):
+    session = client.app.state.session_factory()
+    try:
+        # the client's fixture already made an admin key: no link any more
+        assert auth.first_start_token(session) is None
+    finally:
+        session.close()
+
+
+def test_first_start_token_is_one_time_and_a_restart_voids_the_old_one(tmp_path):
+    app_client = TestClient(
+        create_app(Settings(database_url=f"sqlite:///{tmp_path}/t.db", signin_link_at_start=False))
+    )
+    with app_client:
+        session = app_client.app.state.session_factory()
+        try:
+            old = auth.first_start_token(session)
+            new = auth.first_start_token(session)  # as at the next start
+        finally:
+            session.close()
+        assert old and new and old != new
+        browser = TestClient(app_client.app)
+        assert browser.get(f"/login?key={old}", follow_redirects=False).status_code == 401
+        assert browser.get(f"/login?key={new}", follow_redirects=False).status_code == 303
+        me = browser.get("/api/whoami").json()
+        assert me["name"] == auth.LOCAL_NAME and me["role"] == "admin"
+        again = TestClient(app_client.app)
+        assert again.get(f"/login?key={new}", follow_redirects=False).status_code == 401
+
+
+# -------------------------------------------------------------------------------- audit
+
+
+def test_audit_names_who_made_each_revision_snapshot_measurement_and_identification(client):
+    cmms_key = new_key(client, "engineer", "CMMS")
+    cmms = TestClient(client.app, headers=bearer(cmms_key))
+    cmms_id = TestClient(client.app, headers=bearer(cmms_key)).get("/api/whoami").json()["key_id"]
+    ann, _ = _signed_in(client, "engineer", "Ann")
+    ann_id = ann.get("/api/whoami").json()["key_id"]
+    csrf = {"X-CSRF-Token": ann.cookies["mv_csrf"]}
+    by_cmms, by_ann = f"CMMS (key {cmms_id})", f"Ann (key {ann_id}, browser)"
+
+    assert client.get("/api/machines/1/revisions").json()[0]["created_by"] == "system (seed)"
+    fd3 = cmms.get("/api/presets/fd3").json()
+    created = cmms.post("/api/machines", json=fd3 | {"name": "audited"})
+    mid = created.json()["id"]
+    edited = dict(fd3, name="audited", description="edited by Ann")
+    etag = {"If-Match": created.headers["etag"]}
+    assert ann.put(f"/api/machines/{mid}", json=edited, headers=csrf | etag).status_code == 200
+    revisions = cmms.get(f"/api/machines/{mid}/revisions").json()
+    assert [r["created_by"] for r in revisions] == [by_cmms, by_ann]
+    assert cmms.get(f"/api/machines/{mid}/revisions/2").json()["created_by"] == by_ann
+
+    snap = cmms.post(f"/api/machines/{mid}/snapshots", json={"label": "s1"}).json()
+    assert snap["created_by"] == by_cmms and snap["measured_by"] is None
+    measured = {"frequencies_hz": [f["frequency_hz"] for f in
+                cmms.post(f"/api/machines/{mid}/modal", json={}).json()["modes"][2:5]]}  # fmt: skip
+    r = ann.put(f"/api/snapshots/{snap['id']}/measured", json=measured, headers=csrf)
+    assert r.status_code == 200 and r.json()["measured_by"] == by_ann
+    report = cmms.post(f"/api/machines/{mid}/identify",
+                       json={"snapshot": snap["id"], "save_as": "identified"}).json()  # fmt: skip
+    assert report["identified_by"] == by_cmms
+    stored = cmms.get(f"/api/snapshots/{snap['id']}").json()
+    assert (stored["created_by"], stored["measured_by"], stored["identified_by"]) == (
+        by_cmms, by_ann, by_cmms)  # fmt: skip
+    saved = cmms.get(f"/api/snapshots/{report['saved_snapshot']}").json()
+    assert saved["created_by"] == by_cmms and saved["measured_by"] == by_cmms
+    listed = cmms.get(f"/api/machines/{mid}/snapshots").json()
+    assert [s["created_by"] for s in listed] == [by_cmms, by_cmms]
+
+
+# ---------------------------------------------------------------------------- hardening
+
+
+def test_an_unknown_host_is_refused(client):
+    r = client.get("/api/machines", headers={"Host": "rebound.attacker.example"})
+    assert r.status_code == 400 and r.json()["error"] == "bad_host"
+    assert "ALLOWED_HOSTS" in r.json()["message"]
+    for host in ("localhost:8000", "127.0.0.1:8000", "LOCALHOST"):
+        assert client.get("/api/machines", headers={"Host": host}).status_code == 200, host
+
+
+def test_allowed_hosts_are_configurable(tmp_path, monkeypatch):
+    monkeypatch.setenv("ALLOWED_HOSTS", "vib.plant.example, *.lab.example")
+    settings = Settings(database_url=f"sqlite:///{tmp_path}/h.db")
+    assert settings.allowed_hosts == ["vib.plant.example", "*.lab.example"]
+    with make_client(tmp_path, allowed_hosts=settings.allowed_hosts) as client:
+        assert client.get("/api/health").status_code == 400  # 'testserver' no longer served
+        ok = {"Host": "vib.plant.example"}
+        assert client.get("/api/health", headers=ok).status_code == 200
+        assert client.get("/api/health", headers={"Host": "a.lab.example"}).status_code == 200
+        assert client.get("/api/health", headers={"Host": "lab.example.evil"}).status_code == 400
+
+
+HEADERS = {
+    "x-content-type-options": "nosniff",
+    "referrer-policy": "no-referrer",
+    "x-frame-options": "DENY",
+}
+
+
+@pytest.mark.parametrize(
+    ("method", "path", "status", "extra"),
+    [
+        ("GET", "/", 200, {}),
+        ("GET", "/static/style.css", 200, {}),
+        ("GET", "/static/nothing.css", 404, {}),
+        ("GET", "/vendor/plotly.min.js", 200, {}),
+        ("GET", "/docs", 200, {}),
+        ("GET", "/login", 200, {}),
+        ("GET", "/api/health", 200, {}),
+        ("GET", "/api/machines", 401, {"Authorization": ""}),
+        ("GET", "/api/machines/999", 404, {}),
+        ("PATCH", "/api/machines/1", 405, {}),
+        ("POST", "/api/analysis/modal", 422, {}),
+        ("POST", "/api/analysis/modal", 413, {"Content-Length": "99999999"}),
+        ("GET", "/api/health", 400, {"Host": "evil.example"}),
+    ],
+)
+def test_security_headers_on_every_response(client, method, path, status, extra):
+    r = client.request(method, path, headers=extra)
+    assert r.status_code == status
+    for name, value in HEADERS.items():
+        assert r.headers[name] == value, name
+    csp = dict(d.strip().split(" ", 1) for d in r.headers["content-security-policy"].split(";"))
+    assert csp["frame-ancestors"] == "'none'" and csp["script-src"] == "'self'"
+    assert csp["default-src"] == "'self'" and csp["object-src"] == "'none'"
+
+
+def test_cors_is_off_by_default(client):
+    origin = {"Origin": "http://elsewhere.example"}
+    r = client.get("/api/machines", headers=origin)
+    assert r.status_code == 200 and "access-control-allow-origin" not in r.headers
+    pre = client.options("/api/machines", headers=origin | {
+        "Access-Control-Request-Method": "POST"})  # fmt: skip
+    assert "access-control-allow-origin" not in pre.headers
+
+
+def test_cors_when_configured(tmp_path, monkeypatch):
+    monkeypatch.setenv("CORS_ORIGINS", "http://cmms.plant.example")
+    origins = Settings(database_url="sqlite://").cors_origins
+    with make_client(tmp_path, cors_origins=origins) as client:
+        pre = client.options("/api/machines", headers={
+            "Origin": "http://cmms.plant.example", "Access-Control-Request-Method": "POST",
+            "Access-Control-Request-Headers": "authorization, content-type"})  # fmt: skip
+        assert pre.status_code == 200
+        assert pre.headers["access-control-allow-origin"] == "http://cmms.plant.example"
+        assert "authorization" in pre.headers["access-control-allow-headers"].lower()
+        r = client.get("/api/machines", headers={"Origin": "http://cmms.plant.example"})
+        assert r.headers["access-control-allow-origin"] == "http://cmms.plant.example"
+        other = client.get("/api/machines", headers={"Origin": "http://other.example"})
+        assert "access-control-allow-origin" not in other.headers
+
+
+def test_docs_assets_are_served_locally(anonymous_client):
+    for page, asset in (("/docs", "/vendor/swagger-ui-bundle.js"),
+                        ("/redoc", "/vendor/redoc.standalone.js")):  # fmt: skip
+        html = anonymous_client.get(page).text
+        assert f'src="{asset}"' in html and "http" not in html.split("<body>")[1]
+        assert "<script>" not in html  # no inline script: the CSP forbids it
+        r = anonymous_client.get(asset)
+        assert r.status_code == 200 and len(r.content) > 100_000
+    assert anonymous_client.get("/vendor/swagger-ui.css").status_code == 200
+    assert anonymous_client.get("/vendor/../app/main.py").status_code == 404
