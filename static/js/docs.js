@@ -11,6 +11,7 @@ window.ui = SwaggerUIBundle({
   deepLinking: true,
   presets: [SwaggerUIBundle.presets.apis, SwaggerUIBundle.SwaggerUIStandalonePreset],
   layout: "BaseLayout",
+  validatorUrl: null, // the online validator badge: no internet here
   requestInterceptor: (req) => {
     if (!["GET", "HEAD", "OPTIONS"].includes((req.method || "GET").toUpperCase())) {
       req.headers["X-CSRF-Token"] = csrfToken();

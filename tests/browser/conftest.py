@@ -1,5 +1,8 @@
 """Browser tests: the real server (uvicorn subprocess, temporary database) and the system
-Chromium driven by Playwright (its own browser download does not work here)."""
+Chromium driven by Playwright (its own browser download does not work here).
+
+Give ``wait_for_function`` a function (``"() => …"``), not a bare expression: Playwright
+polls a bare expression with ``eval``, which the page's CSP (no 'unsafe-eval') refuses."""
 
 from __future__ import annotations
 
