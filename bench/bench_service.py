@@ -80,13 +80,18 @@ def main() -> None:
     db = tmp / "bench.db"
     port = free_port()
     env = os.environ | {"DATABASE_URL": f"sqlite:///{db}"}
+    key = subprocess.run(
+        [sys.executable, "-m", "app.admin", "create-key", "--name", "bench", "--role", "engineer"],
+        cwd=ROOT, env=env, capture_output=True, text=True, check=True,
+    ).stdout.strip()  # fmt: skip
     proc = subprocess.Popen(
         [sys.executable, "-m", "uvicorn", "app.main:app", "--port", str(port),
          "--log-level", "warning"], cwd=ROOT, env=env,
     )  # fmt: skip
     try:
         base = f"http://127.0.0.1:{port}"
-        with httpx.Client(base_url=base, timeout=30) as client:
+        auth = {"Authorization": f"Bearer {key}"}
+        with httpx.Client(base_url=base, timeout=30, headers=auth) as client:
             for _ in range(300):
                 try:
                     if client.get("/api/health").status_code == 200:
