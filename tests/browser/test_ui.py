@@ -13,7 +13,7 @@ from .conftest import ARTIFACTS
 def _modes(page) -> None:
     page.click("nav [data-view=modes]")
     page.wait_for_selector("#modes-table tbody tr")
-    page.wait_for_function("() => document.getElementById('mode-chart').data !== undefined")
+    page.wait_for_function("() => document.getElementById('mode-chart')?.data !== undefined")
 
 
 def _elastic_frequencies(page) -> list[float]:
@@ -31,10 +31,10 @@ def test_fd3_is_listed_and_the_modal_analysis_shows_its_modes(page, machine):
     assert page.locator("#modes-table tbody tr.rigid").count() == 2
     expect(page.locator("#modes-summary")).to_contain_text("2 rigid-body")
     # the frequency chart is drawn, with the paper's method one click away
-    page.wait_for_function("() => document.getElementById('frequency-chart').data.length === 2")
+    page.wait_for_function("() => document.getElementById('frequency-chart')?.data?.length === 2")
     page.select_option("#method", "paper")
     page.wait_for_function(
-        "() => document.getElementById('frequency-chart').layout.title.text.includes('paper')"
+        "() => document.getElementById('frequency-chart')?.layout?.title?.text?.includes('paper')"
     )
 
 
@@ -106,7 +106,7 @@ def test_mode_viewer_animates(page):
     assert frames == 24
     page.select_option("#mode-index", "6")
     page.wait_for_function(
-        "() => document.getElementById('mode-chart').layout.title.text.includes('mode 6')"
+        "() => document.getElementById('mode-chart')?.layout?.title?.text?.includes('mode 6')"
     )
     x0 = page.evaluate("JSON.stringify(document.getElementById('mode-chart').data[5].x)")
     page.click("#mode-play")
@@ -121,7 +121,7 @@ def test_mode_viewer_animates(page):
     page.fill("#mode-scale", "5")
     page.dispatch_event("#mode-scale", "change")
     page.wait_for_function(
-        "() => document.getElementById('mode-chart').layout.title.text.includes('× 5')"
+        "() => document.getElementById('mode-chart')?.layout?.title?.text?.includes('× 5')"
     )
 
 
@@ -130,7 +130,7 @@ def test_response_chart_draws_the_chosen_dofs(page):
     page.fill("#samples", "501")
     page.click("#run-response")
     page.wait_for_function(
-        "() => (document.getElementById('response-chart').data || []).length > 0"
+        "() => (document.getElementById('response-chart')?.data || []).length > 0"
     )
     names = page.evaluate("document.getElementById('response-chart').data.map(t => t.name)")
     shown = [n for n in names if not n.endswith("envelope")]
@@ -156,7 +156,9 @@ def test_snapshots_compare(page):
     expect(rows).to_have_count(16)
     first_shift = float(rows.nth(0).locator("td").nth(4).inner_text())
     assert first_shift < 0  # softer isolators: the lowest mode drops
-    page.wait_for_function("() => (document.getElementById('compare-chart').data || []).length > 0")
+    page.wait_for_function(
+        "() => (document.getElementById('compare-chart')?.data || []).length > 0"
+    )
     page.locator("#snap-list tbody tr").first.get_by_role("button", name="Open").click()
     expect(page.locator("#snap-detail")).to_contain_text("Snapshot 'isolators")
 
@@ -210,14 +212,14 @@ def test_condition_view_compares_and_identifies(page, server, machine, api):
     worn_snap = r.json()
     freqs = [m["natural_frequency_hz"] for m in worn_snap["results"]["damped_modes"]]
     page.click("nav [data-view=condition]")
-    page.wait_for_function("() => (document.getElementById('trend-chart').data || []).length > 0")
+    page.wait_for_function("() => (document.getElementById('trend-chart')?.data || []).length > 0")
     page.select_option("#cmp-a", "")  # the baseline
     page.select_option("#cmp-b", str(worn_snap["id"]))
     page.click("#cmp-run")
     rows = page.locator("#cmp-table tbody tr")
     expect(rows).to_have_count(16)
     assert float(rows.nth(0).locator("td").nth(5).inner_text()) < -10
-    page.wait_for_function("() => (document.getElementById('mac-chart').data || []).length > 0")
+    page.wait_for_function("() => (document.getElementById('mac-chart')?.data || []).length > 0")
     # paste the measurement as CSV, identify, save the identified state
     page.select_option("#id-snapshot", str(worn_snap["id"]))
     page.fill("#id-csv", "frequency_hz\n" + "\n".join(f"{f:.4f}" for f in freqs))
@@ -225,7 +227,7 @@ def test_condition_view_compares_and_identifies(page, server, machine, api):
     page.click("#id-run")
     expect(page.locator("#id-verdicts li").first).to_contain_text("isolator: stiffness 70%")
     expect(page.locator("#id-residuals tbody tr")).to_have_count(16)
-    page.wait_for_function("() => (document.getElementById('id-chart').data || []).length === 3")
+    page.wait_for_function("() => (document.getElementById('id-chart')?.data || []).length === 3")
     expect(page.locator("#message")).to_contain_text("saved as snapshot")
     snaps = api.get(f"{server}/api/machines/{mid}/snapshots").json()
     assert [s["label"] for s in snaps][-1] == "identified state"
@@ -234,11 +236,11 @@ def test_condition_view_compares_and_identifies(page, server, machine, api):
 def test_operating_speeds_view(page):
     page.click("nav [data-view=operating]")
     page.wait_for_function(
-        "() => (document.getElementById('op-campbell').data || []).length > 0", timeout=30_000
+        "() => (document.getElementById('op-campbell')?.data || []).length > 0", timeout=30_000
     )
-    page.wait_for_function("() => (document.getElementById('op-frf').data || []).length > 0")
+    page.wait_for_function("() => (document.getElementById('op-frf')?.data || []).length > 0")
     page.wait_for_function(
-        "() => (document.getElementById('op-unbalance').data || []).length > 0", timeout=30_000
+        "() => (document.getElementById('op-unbalance')?.data || []).length > 0", timeout=30_000
     )
     expect(page.locator("#busy")).to_be_hidden(timeout=30_000)
     expect(page.locator("#op-zones tbody tr").first).to_be_visible()
