@@ -69,8 +69,9 @@ def test_every_view_works_under_the_csp(browser, server, admin_key, machine):
     pg.click("#dialog-cancel")
     assert pg.evaluate("window.__csp") == []
     assert errors == []
-    # the charts were drawn as SVG by Plotly under this policy
-    assert pg.locator("#view-history").count() == 1
+    # Plotly drew its SVG under this policy (script-src 'self', no 'unsafe-eval')
+    assert pg.locator("#frequency-chart .main-svg").count() > 0
+    assert pg.locator("#op-campbell .main-svg").count() > 0
     context.close()
 
 
