@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import gzip
 import hashlib
+import re
+from collections.abc import Mapping
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -21,6 +23,16 @@ from starlette.responses import Response
 
 STATIC = Path(__file__).resolve().parents[1] / "static"
 PLOTLY_JS = Path(str(resources.files("plotly") / "package_data" / "plotly.min.js"))
+_DOCS_ASSETS = resources.files("fastapi_offline") / "static"
+#: Third-party browser files from installed packages: the pages work without internet.
+VENDOR = {
+    "plotly.min.js": PLOTLY_JS,
+    "swagger-ui-bundle.js": Path(str(_DOCS_ASSETS / "swagger-ui-bundle.js")),
+    "swagger-ui.css": Path(str(_DOCS_ASSETS / "swagger-ui.css")),
+    "redoc.standalone.js": Path(str(_DOCS_ASSETS / "redoc.standalone.js")),
+}
+#: The HTML pages served with versioned asset URLs.
+PAGES = ("index.html", "docs.html", "redoc.html")
 #: Cache lifetime of a versioned URL, s (one year: the longest RFC 9111 caches honour).
 IMMUTABLE = "public, max-age=31536000, immutable"
 #: An unversioned or outdated URL may change at the next release: revalidate each time.
@@ -54,10 +66,14 @@ def _load(path: Path) -> Asset:
     return Asset(raw, gz, TYPES.get(path.suffix, "application/octet-stream"))
 
 
-class Assets:
-    """The static folder and plotly.js, loaded once, with their content version."""
+def _digest(data: bytes) -> str:
+    return hashlib.sha256(data).hexdigest()[:12]
 
-    def __init__(self, folder: Path = STATIC, plotly_js: Path = PLOTLY_JS) -> None:
+
+class Assets:
+    """The static folder and the vendor files, loaded once, with their content versions."""
+
+    def __init__(self, folder: Path = STATIC, vendor: Mapping[str, Path] = VENDOR) -> None:
         self.files: dict[str, Asset] = {}
         digest = hashlib.sha256()
         for path in sorted(p for p in folder.rglob("*") if p.is_file()):
@@ -65,35 +81,56 @@ class Assets:
             self.files[rel] = _load(path)
             digest.update(rel.encode() + b"\0" + self.files[rel].raw)
         self.version = digest.hexdigest()[:12]
-        self.plotly = _load(plotly_js)
-        self.plotly_version = hashlib.sha256(self.plotly.raw).hexdigest()[:12]
-        page = self.files["index.html"].raw.decode()
-        page = page.replace('"/static/', f'"/static/{self.version}/')
-        page = page.replace('"/vendor/plotly.min.js"', f'"{self.plotly_url}"')
-        self.index = _load_text(page, ".html")
+        self.vendor = {name: _load(path) for name, path in vendor.items()}
+        self.vendor_versions = {name: _digest(a.raw) for name, a in self.vendor.items()}
+        self.pages = {
+            name: _load_text(self.versioned(self.files[name].raw.decode()), ".html")
+            for name in PAGES
+            if name in self.files
+        }
 
-    @property
-    def plotly_url(self) -> str:
-        return f"/vendor/{self.plotly_version}/plotly.min.js"
+    def versioned(self, html: str) -> str:
+        """``html`` with its /static/… and /vendor/NAME URLs made versioned."""
+        html = html.replace('"/static/', f'"/static/{self.version}/')
 
-    def page(self, request: Request) -> Response:
-        """index.html with versioned asset URLs; revalidated each time (it is small)."""
-        return respond(self.index, request, REVALIDATE)
+        def vendor(match: re.Match[str]) -> str:
+            name = match.group(1)
+            version = self.vendor_versions.get(name)
+            return f'"/vendor/{version}/{name}"' if version else match.group(0)
 
-    def static(self, request: Request, version: str, path: str) -> Response:
-        """A file of the static folder; 404 unless it is one (no path can leave the folder:
-        only the names loaded at start-up exist)."""
+        return re.sub(r'"/vendor/([^"/]+)"', vendor, html)
+
+    def page(self, request: Request, name: str) -> Response:
+        """A page with versioned asset URLs; revalidated each time (it is small)."""
+        return respond(self.pages[name], request, REVALIDATE)
+
+    def static(self, request: Request, path: str) -> Response:
+        """A file of the static folder at ``{version}/{name}`` (cached for a year) or at
+        ``{name}`` (revalidated); 404 unless it is one. No path can leave the folder: only
+        the names loaded at start-up exist."""
+        version, _, rest = path.partition("/")
+        if version == self.version and rest in self.files:
+            return respond(self.files[rest], request, IMMUTABLE)
         asset = self.files.get(path)
-        if asset is None and version != self.version:
-            # an unversioned URL (/static/js/main.js): the first segment is a folder
-            asset, version = self.files.get(f"{version}/{path}"), ""
+        if asset is None and rest in self.files and len(version) == len(self.version):
+            asset = self.files[rest]  # an older release's URL: the current file, revalidated
         if asset is None:
-            return Response("not found", status_code=404, media_type="text/plain")
-        return respond(asset, request, IMMUTABLE if version == self.version else REVALIDATE)
+            return _not_found()
+        return respond(asset, request, REVALIDATE)
 
-    def vendor_plotly(self, request: Request, version: str | None = None) -> Response:
-        cache = IMMUTABLE if version == self.plotly_version else REVALIDATE
-        return respond(self.plotly, request, cache)
+    def vendor_file(self, request: Request, name: str, version: str | None = None) -> Response:
+        """plotly.js, Swagger UI or ReDoc; immutable under its current version."""
+        asset = self.vendor.get(name)
+        if asset is None:
+            return _not_found()
+        current = version == self.vendor_versions[name]
+        return respond(asset, request, IMMUTABLE if current else REVALIDATE)
+
+
+def _not_found() -> Response:
+    body = b'{"error":"not_found","message":"no such file of the front end",'
+    body += b'"detail":[{"path":"path","rule":"not a file of the front end"}]}'
+    return Response(body, status_code=404, media_type="application/json")
 
 
 def _load_text(text: str, suffix: str) -> Asset:

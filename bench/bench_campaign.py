@@ -38,6 +38,7 @@ sys.path.insert(0, str(ROOT))
 from app.dynamics import preset_dict  # noqa: E402
 from tests.edit_campaign import run_edits, verify  # noqa: E402
 from tests.live_server import (  # noqa: E402
+    create_key,
     database_state,
     healthy,
     live_server,
@@ -63,6 +64,15 @@ class Load:
         return self.requests / self.seconds
 
 
+#: The benchmark's admin key for the load server (set in main(); see auth in the README).
+AUTH: dict[str, str] = {}
+
+
+def auth_for(db: Path) -> dict[str, str]:
+    """Headers with a new admin key on ``db`` (the CLI migrates the file first)."""
+    return {"Authorization": f"Bearer {create_key(db, 'admin', 'bench')}"}
+
+
 async def drive(base: str, requests: Iterable[Request], concurrency: int) -> Load:
     """Send ``requests`` with ``concurrency`` in flight; an error is anything but 2xx."""
     queue = iter(requests)
@@ -79,7 +89,7 @@ async def drive(base: str, requests: Iterable[Request], concurrency: int) -> Loa
                 errors += 1
 
     limits = httpx.Limits(max_connections=concurrency, max_keepalive_connections=concurrency)
-    async with httpx.AsyncClient(base_url=base, timeout=120, limits=limits) as http:
+    async with httpx.AsyncClient(base_url=base, timeout=120, limits=limits, headers=AUTH) as http:
         t0 = time.perf_counter()
         await asyncio.gather(*(worker(http) for _ in range(concurrency)))
         return Load(sent, time.perf_counter() - t0, errors)
@@ -99,7 +109,7 @@ def load_table(base: str, repeats: int) -> list[tuple[str, int, float, int, int]
         ("POST", "/api/machines", FD3 | {"name": f"FD-3 copy {i}"}) for i in range(copies)
     ]
     asyncio.run(drive(base, creates, 16))
-    listed = httpx.get(f"{base}/api/machines", timeout=30).json()
+    listed = httpx.get(f"{base}/api/machines", timeout=30, headers=AUTH).json()
     ids = iter([m["id"] for m in listed if m["name"].startswith("FD-3 copy ")])
     make: dict[str, Callable[[], Request]] = {
         "cached": lambda: modal,
@@ -126,7 +136,7 @@ def percentiles(samples: list[float]) -> tuple[float, float]:
 async def probe_latency(base: str, seconds: float) -> dict[str, list[float]]:
     """Sequential GET /api/health and cached modal for ``seconds``: latencies, ms."""
     out: dict[str, list[float]] = {"health": [], "cached": [], "errors": []}
-    async with httpx.AsyncClient(base_url=base, timeout=60) as http:
+    async with httpx.AsyncClient(base_url=base, timeout=60, headers=AUTH) as http:
         deadline = time.perf_counter() + seconds
         while time.perf_counter() < deadline:
             for name, (method, path, body) in {
@@ -195,7 +205,9 @@ def startup_kills(
         proc, base = start_server(db)
         try:
             wait_until(lambda base=base: healthy(base), proc, "/api/health answered")
-            names = [m["name"] for m in httpx.get(f"{base}/api/machines", timeout=10).json()]
+            auth = auth_for(db)  # after the start-up: a key made earlier would migrate first
+            listed = httpx.get(f"{base}/api/machines", timeout=10, headers=auth).json()
+            names = [m["name"] for m in listed]
         finally:
             stop_server(proc)
         after, _, _ = database_state(db)
@@ -207,6 +219,7 @@ def write_kills(tmp: Path, cycles: int, rng: random.Random) -> tuple[int, int, i
     """(cycles survived, cycles, acknowledged creates, lost ones): concurrent creates, kill
     -9 at a random moment, restart, every acknowledged machine must be stored."""
     db = tmp / "writes.db"
+    auth = auth_for(db)
     acknowledged: list[str] = []
     survived = 0
 
@@ -223,7 +236,7 @@ def write_kills(tmp: Path, cycles: int, rng: random.Random) -> tuple[int, int, i
                 if r.status_code == 201:
                     acknowledged.append(name)
 
-        async with httpx.AsyncClient(base_url=base, timeout=30) as http:
+        async with httpx.AsyncClient(base_url=base, timeout=30, headers=auth) as http:
             await asyncio.gather(*(worker(http, w) for w in range(8)))
 
     for cycle in range(cycles):
@@ -260,13 +273,18 @@ def main() -> None:
     rng = random.Random(args.seed)
     tmp = Path(tempfile.mkdtemp())
 
-    with live_server(tmp / "load.db", workers=2) as base:
+    AUTH.update(auth_for(tmp / "load.db"))
+    with live_server(tmp / "load.db", workers=2) as server:
+        base = server.base
         loads = load_table(base, args.repeats)
         idle = asyncio.run(probe_latency(base, args.seconds / 2))
         busy, heavy = asyncio.run(saturated(base, args.seconds, 64))
-        edit_id = httpx.post(f"{base}/api/machines", json=FD3 | {"name": "edited"}).json()["id"]
-        edits = run_edits(base, edit_id, clients=8, seconds=args.seconds, max_edits=10**6)
-        verdict = verify(base, edit_id, edits)
+        made = httpx.post(f"{base}/api/machines", json=FD3 | {"name": "edited"}, headers=AUTH)
+        edit_id = made.json()["id"]
+        edits = run_edits(
+            base, edit_id, clients=8, seconds=args.seconds, max_edits=10**6, headers=AUTH
+        )
+        verdict = verify(base, edit_id, edits, headers=AUTH)
     window = startup_window(tmp)
     s_ok, s_empty, s_n = startup_kills(tmp, args.kills, window, rng)
     w_ok, w_n, w_acked, w_lost = write_kills(tmp, max(2, args.kills // 2), rng)

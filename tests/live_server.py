@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import re
 import signal
 import socket
 import sqlite3
@@ -11,11 +12,15 @@ import sys
 import time
 from collections.abc import Callable, Iterator, Mapping
 from contextlib import contextmanager, suppress
+from dataclasses import dataclass
 from pathlib import Path
 
 import httpx
 
 ROOT = Path(__file__).resolve().parents[1]
+SIGNIN_URL = re.compile(r"http://\S+/login\?key=\S+")
+#: Output file of each started server process, by pid (read when a server dies early).
+_LOGS: dict[int, Path] = {}
 
 
 def free_port() -> int:
@@ -24,20 +29,42 @@ def free_port() -> int:
         return int(s.getsockname()[1])
 
 
+def create_key(database: Path, role: str = "admin", name: str = "tests") -> str:
+    """A key made by the CLI on ``database`` (which it migrates first)."""
+    out = subprocess.run(
+        [sys.executable, "-m", "app.admin", "create-key", "--name", name, "--role", role],
+        env=os.environ | {"DATABASE_URL": f"sqlite:///{database}"},
+        capture_output=True, text=True, check=True, timeout=60, cwd=ROOT,
+    )  # fmt: skip
+    return out.stdout.strip()
+
+
 def start_server(
     database: Path, workers: int = 1, env: Mapping[str, str] | None = None
 ) -> tuple[subprocess.Popen[bytes], str]:
     """Start uvicorn on ``database`` (in its own process group) without waiting; returns
-    the process and the base URL."""
+    the process and the base URL. Its output goes to a file beside the database (a pipe
+    nobody reads could fill up and block the server)."""
     port = free_port()
-    environment = os.environ | {"DATABASE_URL": f"sqlite:///{database}"} | dict(env or {})
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "uvicorn", "app.main:app", "--host", "127.0.0.1",
-         "--port", str(port), "--log-level", "warning", "--workers", str(workers)],
-        env=environment, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-        start_new_session=True,
-    )  # fmt: skip
-    return proc, f"http://127.0.0.1:{port}"
+    base = f"http://127.0.0.1:{port}"
+    environment = (
+        os.environ | {"DATABASE_URL": f"sqlite:///{database}", "PUBLIC_URL": base} | dict(env or {})
+    )
+    log = database.parent / f"{database.stem}.{port}.log"
+    with log.open("wb") as out:
+        proc = subprocess.Popen(
+            [sys.executable, "-m", "uvicorn", "app.main:app", "--host", "127.0.0.1",
+             "--port", str(port), "--log-level", "warning", "--workers", str(workers)],
+            env=environment, cwd=ROOT, stdout=out, stderr=subprocess.STDOUT,
+            start_new_session=True,
+        )  # fmt: skip
+    _LOGS[proc.pid] = log
+    return proc, base
+
+
+def server_output(proc: subprocess.Popen[bytes]) -> str:
+    log = _LOGS.get(proc.pid)
+    return log.read_text(errors="replace") if log and log.exists() else ""
 
 
 def wait_until(
@@ -50,7 +77,7 @@ def wait_until(
     deadline = time.monotonic() + timeout
     while not condition():
         if proc.poll() is not None:
-            output = proc.stdout.read().decode() if proc.stdout else ""
+            output = server_output(proc)
             raise RuntimeError(f"the server exited ({proc.returncode}) before {what}: {output}")
         if time.monotonic() > deadline:
             raise RuntimeError(f"timed out waiting for {what}")
@@ -74,8 +101,17 @@ def stop_server(proc: subprocess.Popen[bytes], kill: bool = False) -> None:
         with suppress(ProcessLookupError):
             os.killpg(proc.pid, signal.SIGKILL)
         proc.wait(timeout=20)
-    if proc.stdout:
-        proc.stdout.close()
+
+
+@dataclass
+class Server:
+    """A running test server: its base URL and its output file."""
+
+    base: str
+    log: Path
+
+    def output(self) -> str:
+        return self.log.read_text(errors="replace")
 
 
 @contextmanager
@@ -84,12 +120,12 @@ def live_server(
     timeout: float = 60.0,
     workers: int = 1,
     env: Mapping[str, str] | None = None,
-) -> Iterator[str]:
-    """Start uvicorn on ``database``, wait for /api/health, yield the base URL, stop it."""
+) -> Iterator[Server]:
+    """Start uvicorn on ``database``, wait for /api/health, yield the server, stop it."""
     proc, base = start_server(database, workers, env)
     try:
         wait_until(lambda: healthy(base), proc, "/api/health answered", timeout)
-        yield base
+        yield Server(base, _LOGS[proc.pid])
     finally:
         stop_server(proc)
 

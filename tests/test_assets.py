@@ -45,7 +45,7 @@ def test_gzip_is_the_same_bytes_and_a_client_without_gzip_gets_them_raw(client):
 
 
 def test_plotly_is_about_a_third_on_the_wire():
-    asset = Assets().plotly
+    asset = Assets().vendor["plotly.min.js"]
     assert asset.raw == PLOTLY_JS.read_bytes()
     assert asset.gz is not None and len(asset.gz) < 0.35 * len(asset.raw)
 

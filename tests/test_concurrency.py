@@ -3,14 +3,16 @@
 from __future__ import annotations
 
 from .edit_campaign import run_edits, verify
-from .live_server import live_server
+from .live_server import create_key, live_server
 
 
 def test_eight_editors_on_two_workers_lose_no_update(tmp_path):
-    with live_server(tmp_path / "edits.db", workers=2) as base:
+    db = tmp_path / "edits.db"
+    auth = {"Authorization": f"Bearer {create_key(db, 'engineer', 'editors')}"}
+    with live_server(db, workers=2) as server:
         # bounded: 10 s, or 25 accepted edits per client
-        run = run_edits(base, machine_id=1, clients=8, seconds=10.0, max_edits=25)
-        verdict = verify(base, 1, run)
+        run = run_edits(server.base, 1, clients=8, seconds=10.0, max_edits=25, headers=auth)
+        verdict = verify(server.base, 1, run, headers=auth)
     assert run.server_errors == 0 and run.transport_errors == 0, run.statuses
     assert set(run.statuses) <= {200, 412}, run.statuses
     # real contention happened: edits were accepted and others refused as stale

@@ -28,7 +28,12 @@ def test_get_reads_machine_and_definition_in_one_statement(client):
     finally:
         event.remove(engine, "before_cursor_execute", listener)
     assert r.status_code == 200 and r.headers["etag"] == f'"1.{r.json()["revision"]}"'
-    selects = [s for s in statements if s.lstrip().upper().startswith("SELECT")]
+    # the key's look-up (authentication) reads api_keys only; the answer is one statement
+    selects = [
+        s
+        for s in statements
+        if s.lstrip().upper().startswith("SELECT") and "FROM api_keys" not in s
+    ]
     assert len(selects) == 1 and "machine_revisions" in selects[0], statements
 
 

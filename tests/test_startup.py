@@ -12,6 +12,7 @@ from alembic.script import ScriptDirectory
 from app.db.migrate import alembic_config
 
 from .live_server import (
+    create_key,
     database_state,
     healthy,
     start_server,
@@ -25,6 +26,12 @@ HEAD = SCRIPTS.get_current_head()
 REVISIONS = [s.revision for s in reversed(list(SCRIPTS.walk_revisions()))]  # base first
 
 
+def _key(db) -> dict[str, str]:
+    """A viewer key made after the start-ups (the CLI migrates first: made before, it would
+    have done the first start's work itself)."""
+    return {"Authorization": f"Bearer {create_key(db, 'viewer', 'startup')}"}
+
+
 def test_processes_starting_together_on_a_fresh_database(tmp_path):
     """Three single servers and one with --workers 2, all at once: every process finishes
     its start-up transaction, all answer, and FD-3 is stored once."""
@@ -36,8 +43,10 @@ def test_processes_starting_together_on_a_fresh_database(tmp_path):
             wait_until(lambda base=base: healthy(base), proc, "/api/health answered")
         for proc, _ in servers:  # 5 processes, each through its locked transaction
             wait_until(lambda: startup_steps(marker).count("seeded") == 5, proc, "5 start-ups")
+        auth = _key(db)
         for _, base in servers:
-            names = [m["name"] for m in httpx.get(f"{base}/api/machines", timeout=10).json()]
+            listed = httpx.get(f"{base}/api/machines", timeout=10, headers=auth).json()
+            names = [m["name"] for m in listed]
             assert names == ["FD-3"]
         assert all(proc.poll() is None for proc, _ in servers)
     finally:
@@ -72,7 +81,8 @@ def test_kill_at_every_step_of_the_first_start(tmp_path):
     proc, base = start_server(db)
     try:
         wait_until(lambda: healthy(base), proc, "/api/health answered")
-        assert [m["name"] for m in httpx.get(f"{base}/api/machines", timeout=10).json()] == ["FD-3"]
+        listed = httpx.get(f"{base}/api/machines", timeout=10, headers=_key(db)).json()
+        assert [m["name"] for m in listed] == ["FD-3"]
     finally:
         stop_server(proc)
     integrity, tables, machines = database_state(db)
