@@ -556,8 +556,8 @@ def unbalance_figure(unb: dict[str, Any], zones: dict[str, Any], title: str) -> 
 
 
 def campbell_figure(c: dict[str, Any], title: str) -> go.Figure:
-    """Natural frequencies against drive speed (forward whirl solid, backward dotted),
-    order lines dashed and critical speeds marked."""
+    """Natural frequencies |p|/2π against drive speed, one line per tracked mode (forward
+    whirl solid, backward dotted), order lines dashed and critical speeds marked."""
     fig = go.Figure()
     rpm = c["speed_rpm"]
     for m in c["modes"]:
@@ -565,7 +565,7 @@ def campbell_figure(c: dict[str, Any], title: str) -> go.Figure:
         dash = "dot" if whirl == "backward" else "solid"
         fig.add_trace(
             go.Scatter(
-                x=rpm,
+                x=m["speed_rpm"],
                 y=m["frequency_hz"],
                 mode="lines",
                 line={"dash": dash, "width": 1.5},

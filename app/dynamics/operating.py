@@ -24,6 +24,7 @@ import scipy.linalg as sla
 
 from .assembly import assemble, point_operators
 from .model import DOF_NAMES, FloatArray, Issue, Machine, ModelError, Rotor
+from .tracking import Curve, Track, Tracker, oscillatory_roots
 
 ComplexArray = np.ndarray[Any, np.dtype[np.complex128]]
 FrfKind = Literal["receptance", "mobility", "accelerance"]
@@ -58,19 +59,28 @@ def drive(machine: Machine) -> Rotor:
     raise ModelError.single("rotors", "needs at least one rotor with speed_rpm")
 
 
-def rotor_speeds(machine: Machine, drive_rpm: float) -> dict[str, float]:
-    """Speed of every rotor (rpm) with the drive at ``drive_rpm``; other independent rotors
-    at their nominal speed, tied rotors at ratio × their driver."""
+def speed_coefficients(machine: Machine) -> dict[str, tuple[float, float]]:
+    """Each rotor's speed as a + b·Ω in the drive speed Ω: {body: (a, b)}, rpm. The drive
+    has (0, 1); another independent rotor runs at its nominal speed (nominal, 0); a tied
+    rotor follows its driver times its ratio."""
     d = drive(machine)
     own = {
-        r.body: (drive_rpm if r is d else r.speed_rpm_nominal)
+        r.body: ((0.0, 1.0) if r is d else (r.speed_rpm_nominal, 0.0))
         for r in machine.rotors
         if r.tied_to is None
     }
     return {
-        r.body: own[r.body] if r.tied_to is None else r.ratio * own[r.tied_to]
+        r.body: own[r.body]
+        if r.tied_to is None
+        else (r.ratio * own[r.tied_to][0], r.ratio * own[r.tied_to][1])
         for r in machine.rotors
     }
+
+
+def rotor_speeds(machine: Machine, drive_rpm: float) -> dict[str, float]:
+    """Speed of every rotor (rpm) with the drive at ``drive_rpm``; other independent rotors
+    at their nominal speed, tied rotors at ratio × their driver."""
+    return {b: a + k * drive_rpm for b, (a, k) in speed_coefficients(machine).items()}
 
 
 def _unit(v: FloatArray) -> FloatArray:
@@ -171,12 +181,21 @@ class SpinModel:
         mats = assemble(machine, sparse=False)
         lam, V = sla.eigh(mats.C, mats.M)
         rigid = np.abs(lam) <= 1e-13 * max(float(np.max(np.abs(lam))), 1e-300)
-        G1 = gyroscopic_matrix(machine, rotor_speeds(machine, 1.0)) if machine.rotors else None
+        G0: FloatArray | None = None
+        G1: FloatArray | None = None
+        if machine.rotors:
+            coef = speed_coefficients(machine)
+            G0 = gyroscopic_matrix(machine, {b: a for b, (a, _) in coef.items()})
+            G1 = gyroscopic_matrix(machine, {b: k for b, (_, k) in coef.items()})
         Vr = V[:, rigid]
         free = np.zeros((V.shape[0], 0))
         kept_r = Vr
         if Vr.shape[1]:
-            stacked = mats.B @ Vr if G1 is None else np.vstack([mats.B @ Vr, G1 @ Vr])
+            stacked = (
+                mats.B @ Vr
+                if G0 is None or G1 is None
+                else np.vstack([mats.B @ Vr, G0 @ Vr, G1 @ Vr])
+            )
             _, sv, Vt = np.linalg.svd(stacked, full_matrices=True)
             s_full = np.concatenate([sv, np.zeros(Vr.shape[1] - len(sv))])
             scale = max(float(np.abs(mats.B).max()), 1e-300)
@@ -187,14 +206,27 @@ class SpinModel:
         self.Q = np.hstack([V[:, ~rigid], kept_r])
         self.K = np.concatenate([lam[~rigid], np.zeros(kept_r.shape[1])])
         self.Bq = self.Q.T @ mats.B @ self.Q
+        # G(Ω) = G0 + Ω G1 (other independent rotors at their nominal speed, the rest ∝ Ω)
+        self.G0q = None if G0 is None else self.Q.T @ G0 @ self.Q
         self.G1q = None if G1 is None else self.Q.T @ G1 @ self.Q
+        self.m = self.Q.shape[1]
+        self._A = np.zeros((2 * self.m, 2 * self.m))
+        self._A[: self.m, self.m :] = np.eye(self.m)
+        self._A[self.m :, : self.m] = -np.diag(self.K)
+        # purely imaginary roots need a mode that no damper moves: none when Bq > 0
+        eig_b = np.linalg.eigvalsh(self.Bq) if self.m else np.zeros(0)
+        self.fully_damped = bool(
+            self.m and eig_b.min() > 1e-12 * max(float(np.abs(eig_b).max()), 1e-300)
+        )
 
     def state_matrix(self, drive_rpm: float | None) -> FloatArray:
-        m = self.Q.shape[1]
-        A = np.zeros((2 * m, 2 * m))
-        A[:m, m:] = np.eye(m)
-        A[m:, :m] = -np.diag(self.K)
-        D = self.Bq if not drive_rpm or self.G1q is None else self.Bq + drive_rpm * self.G1q
+        """The (2m × 2m) modal state matrix with the drive at ``drive_rpm`` (None: at rest,
+        every rotor still)."""
+        m = self.m
+        A = self._A.copy()
+        D = self.Bq
+        if drive_rpm is not None and self.G0q is not None and self.G1q is not None:
+            D = D + self.G0q + drive_rpm * self.G1q
         A[m:, m:] = -D
         return A
 
@@ -271,35 +303,67 @@ def generalized_force(
 
 # ----------------------------------------------------------------------------- analyses
 
+#: a root with ζ at most this is undamped: the eigen-solver's roots are exact to ~1e-15
+#: relative, so a real damping ratio this small is indistinguishable from none
+UNDAMPED = 1e-12
+#: no FRF sample and no excitation within this relative distance of an undamped root: the
+#: response is unbounded there (and dominated by round-off within it)
+POLE_GAP = 1e-9
+
 
 def natural_frequencies(
     machine: Machine,
     speeds_rpm: Mapping[str, float] | None = None,
     spin: SpinModel | None = None,
 ) -> tuple[FloatArray, FloatArray, ComplexArray]:
-    """Damped natural frequencies |p|/2π (Hz), damping ratios and shapes (n × k) of the
-    oscillatory roots at the given spin speeds, ascending; free rigid roots excluded."""
+    """Natural frequencies |p|/2π (Hz) of the damped roots p, damping ratios −Re p/|p| and
+    shapes (n × k) of the oscillatory roots at the given spin speeds, ascending; free rigid
+    roots excluded."""
     spin = spin or SpinModel(machine)
-    p, W = sla.eig(spin.state_matrix(_drive_rpm(machine, speeds_rpm)), check_finite=False)
-    m = spin.Q.shape[1]
-    keep = p.imag > 1e-9 * np.maximum(np.abs(p), 1.0)
-    p, W = p[keep], W[:m, keep]
-    order = np.argsort(np.abs(p))
-    p = p[order]
-    return np.abs(p) / (2 * np.pi), -p.real / np.abs(p), spin.Q @ W[:, order]
+    p, W = oscillatory_roots(spin.state_matrix(_drive_rpm(machine, speeds_rpm)))
+    return np.abs(p) / (2 * np.pi), -p.real / np.abs(p), spin.Q @ W[: spin.m]
+
+
+def _undamped_hz(fn: FloatArray, zeta: FloatArray) -> FloatArray:
+    """The natural frequencies (Hz) of the undamped roots among (f_n, ζ)."""
+    return np.asarray(fn[np.abs(zeta) <= UNDAMPED])
 
 
 def frf_band(
-    f_min: float, f_max: float, points: int, resonances: Sequence[tuple[float, float]]
+    f_min: float,
+    f_max: float,
+    points: int,
+    resonances: Sequence[tuple[float, float]],
 ) -> FloatArray:
     """Log-spaced frequencies (Hz), refined with 21 points across ±3 half-power bandwidths of
-    each resonance (f_n, ζ) in the band, so that no peak is missed."""
+    each damped resonance (f_n, ζ) in the band, so that no peak is missed, and with points
+    closing in on each undamped one geometrically (from 3 % to 10⁻⁸ of f_n away), never at
+    it: a sample within POLE_GAP of an undamped natural frequency is dropped."""
     base = np.geomspace(f_min, f_max, points)
-    extra = [
-        fn * (1 + zeta * np.linspace(-3, 3, 21)) for fn, zeta in resonances if f_min <= fn <= f_max
-    ]
+    extra = []
+    undamped = []
+    close = np.geomspace(3e-2, 1e-8, 14)
+    for fn, zeta in resonances:
+        if not f_min <= fn <= f_max:
+            continue
+        if abs(zeta) <= UNDAMPED:
+            undamped.append(fn)
+            extra.append(fn * np.concatenate([1 - close, 1 + close]))
+        else:
+            extra.append(fn * (1 + zeta * np.linspace(-3, 3, 21)))
     allf = np.concatenate([base, *extra]) if extra else base
-    return np.unique(allf[(allf >= f_min) & (allf <= f_max)])
+    allf = np.unique(allf[(allf >= f_min) & (allf <= f_max)])
+    for fn in undamped:
+        allf = allf[np.abs(allf - fn) > POLE_GAP * fn]
+    return allf
+
+
+def _finite(values: Any, path: str) -> None:
+    """Every number of a result is finite; a clear error naming the result field if not
+    (the analyses avoid unbounded points by construction: this guards that promise)."""
+    arr = np.asarray(values, dtype=float)
+    if not np.isfinite(arr).all():
+        raise ModelError.single(path, "the response is unbounded here (an undamped resonance)")
 
 
 def frf(
@@ -314,7 +378,8 @@ def frf(
 ) -> dict[str, Any]:
     """FRF from a unit force at ``inp`` (body, point, direction) to each output point and
     direction over [f_min, f_max] Hz; magnitude and phase (deg). Units: receptance m/N,
-    mobility m/(N·s), accelerance m/(N·s²)."""
+    mobility m/(N·s), accelerance m/(N·s²). Undamped natural frequencies in the band are
+    listed in ``unbounded_at_hz`` and never sampled (the FRF is unbounded there)."""
     body, point, direction = check_point(machine, inp, "input", True)
     assert direction is not None
     rows = []
@@ -339,6 +404,7 @@ def frf(
         H = H * (1j * w)[None, :]
     elif kind == "accelerance":
         H = H * (-(w**2))[None, :]
+    _finite(np.abs(H), "outputs.magnitude")
     unit = {"receptance": "m/N", "mobility": "m/(N·s)", "accelerance": "m/(N·s²)"}[kind]
     return {
         "kind": kind,
@@ -353,8 +419,24 @@ def frf(
             for lab, h in zip(labels, H, strict=True)
         ],
         "natural_frequencies_hz": [x for x in fn.tolist() if f_min <= x <= f_max],
+        "unbounded_at_hz": [x for x in _undamped_hz(fn, zeta).tolist() if f_min <= x <= f_max],
         "speed_rpm": speed_rpm,
     }
+
+
+def _check_bounded(
+    machine: Machine, spin: SpinModel, drive_rpm: float | None, omegas: Sequence[float]
+) -> float | None:
+    """The undamped natural frequency (Hz) that one of the excitation frequencies
+    ``omegas`` (rad/s) hits at this drive speed, or None (the response is bounded)."""
+    if spin.fully_damped or spin.m == 0:
+        return None
+    p, _ = oscillatory_roots(spin.state_matrix(drive_rpm))
+    for root in p[np.abs(p.real) <= UNDAMPED * np.abs(p)]:
+        for w in omegas:
+            if abs(w - root.imag) <= POLE_GAP * abs(root):
+                return float(abs(root) / (2 * np.pi))
+    return None
 
 
 def harmonic(
@@ -366,7 +448,8 @@ def harmonic(
 ) -> dict[str, Any]:
     """Steady-state amplitudes (m) and phases (deg) at output points for harmonic forces
     (N) and moments (N·m) at body points, all at ``frequency_hz`` (phase in the complex
-    amplitude: give "phase_deg" per load)."""
+    amplitude: give "phase_deg" per load). At an undamped natural frequency the response
+    is unbounded: a ModelError on ``frequency_hz``."""
     f = np.zeros(machine.n_dof, dtype=complex)
     for j, load in enumerate(loads):
         b, pt, _ = check_point(machine, load, f"loads[{j}]", False)
@@ -375,7 +458,16 @@ def harmonic(
         moment = np.asarray(load.get("moment", [0, 0, 0]), float) * ph
         f += generalized_force(machine, b, pt, force, moment)
     speeds = rotor_speeds(machine, speed_rpm) if speed_rpm is not None and machine.rotors else None
-    X = direct_receptance(machine, 2 * math.pi * frequency_hz, f, speeds)
+    w = 2 * math.pi * frequency_hz
+    hit = _check_bounded(machine, SpinModel(machine), _drive_rpm(machine, speeds), [w])
+    if hit is not None:
+        raise ModelError.single(
+            "frequency_hz",
+            f"is the undamped natural frequency {hit:.9g} Hz: the steady-state response is "
+            "unbounded there",
+        )
+    X = direct_receptance(machine, w, f, speeds)
+    _finite(np.abs(X), "q_amplitude")
     out = []
     for j, spec in enumerate(outputs):
         b, pt, d = check_point(machine, spec, f"outputs[{j}]", False)
@@ -398,9 +490,16 @@ def harmonic(
 
 
 def speed_grid(machine: Machine, points: int, from_zero: bool = False) -> FloatArray:
+    """``points`` equally spaced drive speeds (rpm) over the drive's range (from 0 when
+    ``from_zero``), and its nominal speed exactly as one of them (an equally spaced point
+    within 10⁻⁹ of the range of it gives way)."""
     d = drive(machine)
     lo = 0.0 if from_zero else d.speed_rpm_min
-    return np.linspace(lo, d.speed_rpm_max, points)
+    grid = np.linspace(lo, d.speed_rpm_max, points)
+    nominal = d.speed_rpm_nominal
+    near = np.abs(grid - nominal) <= 1e-9 * max(d.speed_rpm_max - lo, 1.0)
+    keep = grid[~near | (grid == lo) | (grid == d.speed_rpm_max)]
+    return np.unique(np.append(keep, nominal))
 
 
 def default_points(machine: Machine) -> list[dict[str, Any]]:
@@ -410,6 +509,29 @@ def default_points(machine: Machine) -> list[dict[str, Any]]:
     ]
 
 
+def _unbalance_at(
+    machine: Machine, B: FloatArray, K: FloatArray, M: FloatArray, rows: FloatArray, rpm: float
+) -> tuple[FloatArray, FloatArray]:
+    """Displacement peak (m, summed over the rotors' frequencies) and mean-square velocity
+    (m²/s², summed over the rotors) at the rows (x, y, z of each point) with the drive at
+    ``rpm``: each rotor's unbalance force U ω² rotating in its plane at its own speed ω."""
+    sp = rotor_speeds(machine, rpm)
+    D = B + gyroscopic_matrix(machine, sp)
+    disp = np.zeros(rows.shape[0])
+    vel2 = np.zeros(rows.shape[0])
+    for r in machine.rotors:
+        if r.unbalance_kg_m == 0 or sp[r.body] == 0:
+            continue
+        w = 2 * math.pi * sp[r.body] / 60
+        e1, e2 = _plane(_unit(r.axis))
+        fvec = r.unbalance_kg_m * w**2 * (e1 - 1j * e2)
+        f = generalized_force(machine, r.body, r.unbalance_point, fvec)
+        u = rows @ np.linalg.solve(K - w**2 * M + 1j * w * D, f)
+        disp += np.abs(u)
+        vel2 += (w * np.abs(u)) ** 2 / 2  # the RMS² of a harmonic of peak w|u|
+    return disp, vel2
+
+
 def unbalance_response(
     machine: Machine,
     points: Sequence[Mapping[str, Any]] | None = None,
@@ -417,38 +539,47 @@ def unbalance_response(
     standard: str = "iso10816-1-class-I",
 ) -> dict[str, Any]:
     """Displacement peak (m, sum over the rotors' frequencies) and velocity RMS (mm/s) in
-    x, y, z at measurement points over the drive's speed range, from every rotor's
-    unbalance (a rotating force U Ω² in its plane), with the severity zone at nominal."""
+    x, y, z at measurement points over the drive's speed range (its nominal speed one of
+    the speeds), from every rotor's unbalance (a rotating force U Ω² in its plane), with
+    the severity zone at exactly the nominal speed, judged by the largest axis.
+
+    Velocity RMS per axis: each rotor's harmonic contributes (peak velocity)/√2, summed in
+    power over the rotors (their frequencies differ). Drive speeds where an unbalance
+    excites an undamped mode at its natural frequency (the response is unbounded) are
+    left out of ``speed_rpm`` and listed in ``unbounded_speeds_rpm``."""
     if standard not in SEVERITY_LIMITS:
         raise ModelError.single("standard", f"must be one of {', '.join(SEVERITY_LIMITS)}")
     pts = list(points) if points else default_points(machine)
     checked = [check_point(machine, p, f"points[{j}]", False) for j, p in enumerate(pts)]
     rows = np.vstack([point_row(machine, b, pt) for b, pt, _ in checked])  # (3P × n)
-    grid = speed_grid(machine, speeds)
+    spin = SpinModel(machine)
     mats = assemble(machine, sparse=False)
-    disp = np.zeros((len(grid), rows.shape[0]))
-    vel2 = np.zeros((len(grid), rows.shape[0]))
-    for s, rpm in enumerate(grid):
-        sp = rotor_speeds(machine, float(rpm))
-        D = mats.B + gyroscopic_matrix(machine, sp)
-        for r in machine.rotors:
-            if r.unbalance_kg_m == 0 or sp[r.body] == 0:
-                continue
-            w = 2 * math.pi * sp[r.body] / 60
-            e1, e2 = _plane(_unit(r.axis))
-            fvec = r.unbalance_kg_m * w**2 * (e1 - 1j * e2)
-            f = generalized_force(machine, r.body, r.unbalance_point, fvec)
-            X = np.linalg.solve(mats.C - w**2 * mats.M + 1j * w * D, f)
-            u = rows @ X
-            disp[s] += np.abs(u)
-            vel2[s] += (w * np.abs(u)) ** 2 / 2
-    vrms = np.sqrt(vel2) * 1e3
     nominal = drive(machine).speed_rpm_nominal
-    k_nom = int(np.argmin(np.abs(grid - nominal)))
+    kept, unbounded, disp_rows, vel_rows = [], [], [], []
+    for rpm in speed_grid(machine, speeds).tolist():
+        sp = rotor_speeds(machine, rpm)
+        omegas = [
+            2 * math.pi * sp[r.body] / 60
+            for r in machine.rotors
+            if r.unbalance_kg_m != 0 and sp[r.body] != 0
+        ]
+        if _check_bounded(machine, spin, rpm, omegas) is not None:
+            unbounded.append(rpm)
+            continue
+        d, v2 = _unbalance_at(machine, mats.B, mats.C, mats.M, rows, rpm)
+        kept.append(rpm)
+        disp_rows.append(d)
+        vel_rows.append(v2)
+    grid = np.array(kept)
+    disp = np.array(disp_rows).reshape(len(kept), rows.shape[0])
+    vrms = np.sqrt(np.array(vel_rows).reshape(len(kept), rows.shape[0])) * 1e3
+    _finite(disp, "points.displacement_peak_m")
+    at_nominal = np.flatnonzero(grid == nominal)
     out = []
     for j, (b, pt, _) in enumerate(checked):
         sl = slice(3 * j, 3 * j + 3)
         worst = vrms[:, sl].max(axis=1)
+        v_nom = float(worst[at_nominal[0]]) if at_nominal.size else None
         out.append(
             {
                 "label": pts[j].get("label") or f"{b} {pt.tolist()}",
@@ -459,14 +590,18 @@ def unbalance_response(
                 },
                 "velocity_rms_mm_s": {d: vrms[:, 3 * j + k].tolist() for k, d in enumerate("xyz")},
                 "velocity_rms_max_mm_s": worst.tolist(),
-                "nominal_velocity_rms_mm_s": float(worst[k_nom]),
-                "nominal_zone": severity_zone(float(worst[k_nom]), standard),
+                "nominal_velocity_rms_mm_s": v_nom,
+                # unbounded at nominal: beyond every limit
+                "nominal_zone": "D" if v_nom is None else severity_zone(v_nom, standard),
             }
         )
     a, b_, c = SEVERITY_LIMITS[standard]
     return {
         "speed_rpm": grid.tolist(),
         "nominal_rpm": nominal,
+        "nominal_rotor_rpm": rotor_speeds(machine, nominal),
+        "nominal_unbounded": not at_nominal.size,
+        "unbounded_speeds_rpm": unbounded,
         "points": out,
         "standard": standard,
         "zone_limits_mm_s": {"A/B": a, "B/C": b_, "C/D": c},
@@ -497,134 +632,277 @@ def _whirl(machine: Machine, shape: ComplexArray) -> str:
     return _whirls(machine, shape[:, None])[0]
 
 
+# ----------------------------------------------------- modes tracked over speed, crossings
+
+
+def _natural(p: ComplexArray) -> FloatArray:
+    """f_n = |p|/2π, Hz."""
+    return np.asarray(np.abs(p) / (2 * np.pi))
+
+
+def _band(side: float, margin: float | None) -> Curve:
+    """The lower (side −1) or upper (+1) edge of the resonance band, Hz: f_n(1 ± ζ), the
+    half-power band (ζ clipped at 0), or f_n(1 ± margin)."""
+    if margin is not None:
+        return lambda p: np.asarray(np.abs(p) * (1 + side * margin) / (2 * np.pi))
+    return lambda p: np.asarray(
+        (np.abs(p) + side * np.maximum(-p.real, 0.0)) / (2 * np.pi)  # −Re p = ζ|p|
+    )
+
+
+@dataclass(frozen=True)
+class _Line:
+    """An excitation frequency c·Ω + d (Hz) of one order of one rotor, Ω the drive rpm;
+    the rotor turns at a + k·Ω rpm."""
+
+    rotor: str
+    order: float
+    a: float
+    k: float
+
+    @property
+    def c(self) -> float:
+        return self.order * self.k / 60.0
+
+    @property
+    def d(self) -> float:
+        return self.order * self.a / 60.0
+
+    def rotor_rpm(self, drive_rpm: float) -> float:
+        return self.a + self.k * drive_rpm
+
+
+def _lines(machine: Machine) -> list[_Line]:
+    coef = speed_coefficients(machine)
+    return [_Line(r.body, o, *coef[r.body]) for r in machine.rotors for o in r.orders]
+
+
+def _tracker(machine: Machine, grid: FloatArray) -> tuple[SpinModel, Tracker]:
+    spin = SpinModel(machine)
+    return spin, Tracker(spin.state_matrix, spin.m, grid)
+
+
 def campbell(
     machine: Machine, speeds: int = 60, max_frequency_hz: float | None = None
 ) -> dict[str, Any]:
-    """Damped natural frequencies against the drive speed (0 … max) with gyroscopic
-    coupling, whirl direction of each, order lines of every rotor and the critical speeds
-    where they cross."""
-    grid = speed_grid(machine, speeds, from_zero=True)
-    spin = SpinModel(machine)
-    freqs, whirls = [], []
-    for rpm in grid:
-        fn, _, shapes = natural_frequencies(machine, rotor_speeds(machine, float(rpm)), spin)
-        freqs.append(fn)
-        whirls.append(_whirls(machine, shapes))
-    F = np.array(freqs)  # speeds × modes
+    """Natural frequencies |p|/2π of the damped roots against the drive speed (0 … max,
+    the nominal speed included, refined where modes are hard to tell apart) with
+    gyroscopic coupling, each mode followed by its shape (MAC) rather than by sorted
+    frequency; whirl direction, order lines of every rotor and the critical speeds where
+    an order line meets a mode's curve (brentq, to 10⁻⁴ rpm)."""
+    spin, tr = _tracker(machine, speed_grid(machine, speeds, from_zero=True))
+    rpm = tr.rpm
+    top = float(rpm[-1])
     lines = []
     criticals = []
-    for r in machine.rotors:
-        ratio = rotor_speeds(machine, 1.0)[r.body]  # rotor rpm per drive rpm
-        for order in r.orders:
-            fe = order * ratio * grid / 60.0
-            lines.append({"rotor": r.body, "order": order, "frequency_hz": fe.tolist()})
-            for k in range(F.shape[1]):
-                g = F[:, k] - fe
-                for s in np.flatnonzero(np.sign(g[:-1]) * np.sign(g[1:]) < 0):
-                    t = g[s] / (g[s] - g[s + 1])
-                    rpm = float(grid[s] + t * (grid[s + 1] - grid[s]))
-                    criticals.append(
-                        {
-                            "rotor": r.body,
-                            "order": order,
-                            "mode": k + 1,
-                            "drive_rpm": rpm,
-                            "rotor_rpm": rpm * ratio,
-                            "frequency_hz": float(F[s, k] + t * (F[s + 1, k] - F[s, k])),
-                            "whirl": whirls[s][k],
-                        }
-                    )
-    keep = slice(None)
-    if max_frequency_hz is not None:
-        keep = np.flatnonzero(F.max(axis=0) <= max_frequency_hz)  # type: ignore[assignment]
+    for line in _lines(machine):
+        lines.append(
+            {
+                "rotor": line.rotor,
+                "order": line.order,
+                "frequency_hz": (line.c * rpm + line.d).tolist(),
+            }
+        )
+        for track in tr.tracks:
+            for x in tr.crossings(track, line.c, line.d, _natural, 0.0, top):
+                p, w = tr.at(track, x)
+                criticals.append(
+                    {
+                        "rotor": line.rotor,
+                        "order": line.order,
+                        "mode": track.number,
+                        "drive_rpm": x,
+                        "rotor_rpm": line.rotor_rpm(x),
+                        "frequency_hz": float(abs(p) / (2 * np.pi)),
+                        "damping_ratio": float(-p.real / abs(p)),
+                        "whirl": _whirl(machine, spin.Q @ w[: spin.m]),
+                    }
+                )
+    modes = []
+    for track in tr.tracks:
+        f = _natural(track.p)
+        if max_frequency_hz is not None and f.max() > max_frequency_hz:
+            continue
+        modes.append(
+            {
+                "mode": track.number,
+                "speed_rpm": track.rpm.tolist(),
+                "frequency_hz": f.tolist(),
+                "damping_ratio": (-track.p.real / np.abs(track.p)).tolist(),
+                "whirl": _whirls(machine, spin.Q @ track.W[: spin.m]),
+            }
+        )
     return {
-        "speed_rpm": grid.tolist(),
-        "modes": [
-            {"mode": int(k) + 1, "frequency_hz": F[:, k].tolist(), "whirl": [w[k] for w in whirls]}
-            for k in np.arange(F.shape[1])[keep]
-        ],
+        "speed_rpm": rpm.tolist(),
+        "nominal_rpm": drive(machine).speed_rpm_nominal,
+        "modes": modes,
         "order_lines": lines,
-        "critical_speeds": sorted(criticals, key=lambda c: c["drive_rpm"]),
+        "critical_speeds": sorted(criticals, key=lambda c: (c["drive_rpm"], c["mode"])),
     }
+
+
+def _intervals(
+    lower: list[float], upper: list[float], start: tuple[bool, bool], span: tuple[float, float]
+) -> list[tuple[float, float, str, str]]:
+    """Where L ∧ ¬U over span, given the states (L, U) at its start and the speeds where L
+    (lower: the excitation passes the lower band edge) and U (upper) flip; with the kind of
+    each end: 'band' (an edge crossed), 'end' (the span's end)."""
+    events = sorted([(x, 0) for x in lower] + [(x, 1) for x in upper])
+    low, up = start
+    out = []
+    begin: tuple[float, str] | None = (span[0], "end") if low and not up else None
+    for x, which in events:
+        if which == 0:
+            low = not low
+        else:
+            up = not up
+        inside = low and not up
+        if inside and begin is None:
+            begin = (x, "band")
+        elif not inside and begin is not None:
+            out.append((begin[0], x, begin[1], "band"))
+            begin = None
+    if begin is not None:
+        out.append((begin[0], span[1], begin[1], "end"))
+    return out
 
 
 def resonance_zones(
     machine: Machine, margin_percent: float | None = None, speeds: int = 400
 ) -> dict[str, Any]:
-    """Speed intervals (drive rpm) where an order of a rotor excites a damped natural
-    frequency within its half-power band (± ζ f_n) or within ± margin %; and a verdict on
-    the nominal speed."""
+    """Speed intervals (drive rpm, and each rotor's own rpm) where an order of a rotor
+    excites a mode within its half-power band f_n(1 ± ζ) or within f_n(1 ± margin), f_n the
+    natural frequency |p|/2π of the damped root; each edge found by brentq to 10⁻⁴ rpm, every
+    mode followed by its shape along speed; and a verdict at exactly the nominal speed."""
     if margin_percent is not None and not 0 < margin_percent < 100:
         raise ModelError.single("margin_percent", "must be between 0 and 100")
+    margin = None if margin_percent is None else margin_percent / 100
     grid = speed_grid(machine, speeds)
-    spin = SpinModel(machine)
-    data = [
-        natural_frequencies(machine, rotor_speeds(machine, float(rpm)), spin)[:2] for rpm in grid
-    ]
-    F = np.array([d[0] for d in data])
-    Z = np.array([d[1] for d in data])
+    lo, hi = float(grid[0]), float(grid[-1])
+    _, tr = _tracker(machine, grid)
+    low_edge, up_edge = _band(-1.0, margin), _band(1.0, margin)
+    d = drive(machine)
+    nominal = d.speed_rpm_nominal
     zones: list[dict[str, Any]] = []
-    for r in machine.rotors:
-        ratio = rotor_speeds(machine, 1.0)[r.body]
-        for order in r.orders:
-            fe = order * ratio * grid / 60.0
-            for k in range(F.shape[1]):
-                half = F[:, k] * (margin_percent / 100 if margin_percent is not None else Z[:, k])
-                inside = np.abs(fe - F[:, k]) <= half
-                for lo, hi in _runs(inside):
-                    zones.append(
-                        {
-                            "rotor": r.body,
-                            "order": order,
-                            "mode": k + 1,
-                            "frequency_hz": float(F[(lo + hi) // 2, k]),
-                            "damping_ratio": float(Z[(lo + hi) // 2, k]),
-                            "drive_rpm": [float(grid[lo]), float(grid[hi])],
-                            "rotor_rpm": [float(grid[lo] * ratio), float(grid[hi] * ratio)],
-                        }
-                    )
-    zones.sort(key=lambda z: z["drive_rpm"][0])
-    nominal = drive(machine).speed_rpm_nominal
-    hit = [z for z in zones if z["drive_rpm"][0] <= nominal <= z["drive_rpm"][1]]
-    if hit:
-        z = hit[0]
-        verdict = (
-            f"nominal {nominal:.0f} rpm is inside a resonance zone: order {z['order']:g} of "
-            f"the {z['rotor']} excites mode {z['mode']} ({z['frequency_hz']:.1f} Hz)"
+    hits: list[tuple[_Line, Track]] = []
+    for line in _lines(machine):
+        for track in tr.tracks:
+            t0, t1 = float(track.rpm[0]), float(track.rpm[-1])
+            fe = line.c * track.rpm + line.d
+            g_low, g_up = fe - low_edge(track.p), fe - up_edge(track.p)
+            at = np.flatnonzero(track.rpm == nominal)
+            if at.size and g_low[at[0]] >= 0 >= g_up[at[0]]:
+                hits.append((line, track))
+            start = (bool(g_low[0] >= 0), bool(g_up[0] > 0))
+            lower = [x for x in tr.crossings(track, line.c, line.d, low_edge, t0, t1) if x > t0]
+            upper = [x for x in tr.crossings(track, line.c, line.d, up_edge, t0, t1) if x > t0]
+            for a, b, ka, kb in _intervals(lower, upper, start, (t0, t1)):
+                zones.append(_zone(tr, track, line, (a, b), (ka, kb), (lo, hi)))
+    zones.sort(key=lambda z: (z["drive_rpm"][0], z["mode"]))
+    for i, z in enumerate(zones):
+        z["index"] = i
+    inside = [
+        min(
+            (z for z in zones if (z["rotor"], z["order"], z["mode"]) == key),
+            key=lambda z: max(z["drive_rpm"][0] - nominal, nominal - z["drive_rpm"][1], 0.0),
         )
-    elif zones:
-        near = min(
-            zones,
-            key=lambda z: min(abs(nominal - z["drive_rpm"][0]), abs(nominal - z["drive_rpm"][1])),
-        )
-        edge = min(near["drive_rpm"], key=lambda v: abs(v - nominal))
-        verdict = (
-            f"nominal {nominal:.0f} rpm is clear; the nearest zone (order {near['order']:g} "
-            f"of the {near['rotor']}, mode {near['mode']}) starts {abs(edge - nominal):.0f} rpm "
-            f"away ({100 * abs(edge - nominal) / nominal:.1f} %)"
-        )
-    else:
-        verdict = f"no resonance zone in the operating range; nominal {nominal:.0f} rpm is clear"
+        for key in {(ln.rotor, ln.order, t.number) for ln, t in hits}
+    ]
+    inside.sort(key=lambda z: z["index"])
+    speeds_nom = rotor_speeds(machine, nominal)
     return {
         "zones": zones,
         "nominal_rpm": nominal,
-        "verdict": verdict,
+        "nominal": {
+            "drive_rpm": nominal,
+            "rotor_rpm": speeds_nom,
+            "inside": bool(inside),
+            "zones": [z["index"] for z in inside],
+        },
+        "verdict": _verdict(machine, tr, zones, inside, hits, margin),
         "criterion": f"±{margin_percent} %"
         if margin_percent is not None
         else "half-power band ±ζ f_n",
-        "speed_range_rpm": [float(grid[0]), float(grid[-1])],
+        "speed_range_rpm": [lo, hi],
     }
 
 
-def _runs(mask: np.ndarray[Any, Any]) -> list[tuple[int, int]]:
-    out = []
-    start = None
-    for i, v in enumerate(mask):
-        if v and start is None:
-            start = i
-        elif not v and start is not None:
-            out.append((start, i - 1))
-            start = None
-    if start is not None:
-        out.append((start, len(mask) - 1))
-    return out
+def _zone(
+    tr: Tracker,
+    track: Track,
+    line: _Line,
+    span: tuple[float, float],
+    kinds: tuple[str, str],
+    rng: tuple[float, float],
+) -> dict[str, Any]:
+    """One zone: its edges (drive and rotor rpm) and kinds, and the mode at the speed where
+    the excitation meets f_n in it (at its middle when it does not)."""
+    a, b = span
+    centre = tr.crossings(track, line.c, line.d, _natural, a, b)
+    at = centre[0] if centre else 0.5 * (a + b)
+    p, _ = tr.at(track, at)
+
+    def kind(k: str, x: float) -> str:
+        return k if k == "band" else "range" if x in rng else "mode"
+
+    return {
+        "rotor": line.rotor,
+        "order": line.order,
+        "mode": track.number,
+        "frequency_hz": float(abs(p) / (2 * np.pi)),
+        "damping_ratio": float(-p.real / abs(p)),
+        "at_drive_rpm": at,
+        "drive_rpm": [a, b],
+        "rotor_rpm": [line.rotor_rpm(a), line.rotor_rpm(b)],
+        "edges": [kind(kinds[0], a), kind(kinds[1], b)],
+    }
+
+
+def _verdict(
+    machine: Machine,
+    tr: Tracker,
+    zones: list[dict[str, Any]],
+    inside: list[dict[str, Any]],
+    hits: list[tuple[_Line, Track]],
+    margin: float | None,
+) -> str:
+    """The verdict at the nominal speed, in the drive's rpm and each rotor's own."""
+    d = drive(machine)
+    nominal = d.speed_rpm_nominal
+    own = rotor_speeds(machine, nominal)
+    others = ", ".join(f"{b} {v:.0f} rpm" for b, v in own.items() if b != d.body)
+    head = f"nominal {nominal:.0f} rpm of the {d.body}" + (f" ({others})" if others else "")
+    if inside:
+        z = inside[0]
+        line, track = next(
+            (ln, t)
+            for ln, t in hits
+            if (ln.rotor, ln.order, t.number) == (z["rotor"], z["order"], z["mode"])
+        )
+        p, _ = tr.at(track, nominal)
+        fe = line.c * nominal + line.d
+        fn, zeta = abs(p) / (2 * np.pi), -p.real / abs(p)
+        band = f"±{100 * margin:g} %" if margin is not None else f"ζ {100 * zeta:.1f} %"
+        more = f"; {len(inside) - 1} more zone(s) hold it" if len(inside) > 1 else ""
+        return (
+            f"{head} is inside a resonance zone: order {line.order:g} of the {line.rotor} at "
+            f"{line.rotor_rpm(nominal):.0f} rpm ({fe:.2f} Hz) excites mode {track.number} "
+            f"({fn:.2f} Hz, {band}); the zone spans {z['drive_rpm'][0]:.1f}–"
+            f"{z['drive_rpm'][1]:.1f} rpm of the {d.body} ({z['rotor_rpm'][0]:.1f}–"
+            f"{z['rotor_rpm'][1]:.1f} rpm of the {line.rotor}){more}"
+        )
+    if not zones:
+        return f"no resonance zone in the operating range; {head} is clear"
+
+    def gap(z: dict[str, Any]) -> float:
+        return float(min(abs(nominal - z["drive_rpm"][0]), abs(nominal - z["drive_rpm"][1])))
+
+    near = min(zones, key=gap)
+    edge = min(near["drive_rpm"], key=lambda v: abs(v - nominal))
+    rotor_edge = near["rotor_rpm"][near["drive_rpm"].index(edge)]
+    return (
+        f"{head} is clear; the nearest zone (order {near['order']:g} of the {near['rotor']}, "
+        f"mode {near['mode']}) is {abs(edge - nominal):.1f} rpm away "
+        f"({100 * abs(edge - nominal) / max(nominal, 1e-300):.1f} %), at {edge:.1f} rpm of "
+        f"the {d.body} ({rotor_edge:.1f} rpm of the {near['rotor']})"
+    )
