@@ -149,24 +149,26 @@ def test_unbalance_response_of_a_single_dof_like_case():
     np.testing.assert_allclose(vx, 1e3 * W * expected / math.sqrt(2), rtol=1e-9)
 
 
-def test_resonance_zones_of_fd3_are_where_order_lines_cross(fd3):
-    z = op.resonance_zones(fd3, speeds=600)
-    assert z["zones"]
+def test_resonance_zones_of_fd3_hold_the_critical_speeds_of_their_mode(fd3):
+    """Each critical speed of the Campbell diagram (its own grid) inside the speed range is
+    the crossing inside a zone of the same rotor, order and tracked mode (to 1e-3 rpm: both
+    brentq to 1e-4 rpm), and the zone's frequency is the order line's there."""
+    z = op.resonance_zones(fd3, speeds=300)
     ratio = {"rotor": 1.0, "spindle": 2.105}
     for zone in z["zones"]:
-        mid = 0.5 * sum(zone["drive_rpm"])
-        f_exc = zone["order"] * ratio[zone["rotor"]] * mid / 60
-        assert (
-            abs(f_exc - zone["frequency_hz"])
-            <= 1.05 * zone["damping_ratio"] * zone["frequency_hz"] + 0.5
-        )
+        if zone["edges"] != ["band", "band"]:  # cut by the range: may not hold a crossing
+            continue
+        f_exc = zone["order"] * ratio[zone["rotor"]] * zone["at_drive_rpm"] / 60
+        assert f_exc == pytest.approx(zone["frequency_hz"], rel=1e-6)
     c = op.campbell(fd3, speeds=121)
     lo, hi = z["speed_range_rpm"]
-    for crit in c["critical_speeds"]:
-        if lo < crit["drive_rpm"] < hi:
-            assert any(zz["rotor"] == crit["rotor"] and zz["order"] == crit["order"]
-                       and zz["drive_rpm"][0] - 30 <= crit["drive_rpm"] <= zz["drive_rpm"][1] + 30
-                       for zz in z["zones"]), crit  # fmt: skip
+    inside = [x for x in c["critical_speeds"] if lo < x["drive_rpm"] < hi]
+    assert len(inside) >= 30
+    for crit in inside:
+        (zone,) = [zz for zz in z["zones"] if (zz["rotor"], zz["order"], zz["mode"])
+                   == (crit["rotor"], crit["order"], crit["mode"])
+                   and zz["drive_rpm"][0] <= crit["drive_rpm"] <= zz["drive_rpm"][1]]  # fmt: skip
+        assert zone["at_drive_rpm"] == pytest.approx(crit["drive_rpm"], abs=1e-3)
     assert "nominal 2850 rpm" in z["verdict"]
     with_margin = op.resonance_zones(fd3, margin_percent=10, speeds=300)
     assert len(with_margin["zones"]) >= 1 and "±10" in with_margin["criterion"]
@@ -209,3 +211,335 @@ def test_rotor_validation(rotors, message):
 def test_analyses_over_speed_need_a_rotor():
     with pytest.raises(ModelError, match="rotors: needs at least one rotor with speed_rpm"):
         op.campbell(isolated_block())
+
+
+# ------------------------------------------------ exact zones, tracked modes, nominal speed
+
+
+def _direct_roots(machine, drive_rpm):
+    """Oscillatory roots of the full 2n state matrix built directly from M, B + G, C (not
+    the modal basis the core uses): the independent reference."""
+    mats = assemble(machine)
+    n = machine.n_dof
+    Minv = np.linalg.inv(mats.M)
+    D = mats.B + op.gyroscopic_matrix(machine, op.rotor_speeds(machine, drive_rpm))
+    A = np.block([[np.zeros((n, n)), np.eye(n)], [-Minv @ mats.C, -Minv @ D]])
+    p = np.linalg.eigvals(A)
+    return p[p.imag > 1e-9 * np.maximum(np.abs(p), 1.0)]
+
+
+def _inside(machine, line, drive_rpm):
+    """Whether any mode's half-power band holds the excitation (identity-free)."""
+    p = _direct_roots(machine, drive_rpm)
+    fn, zeta = np.abs(p) / (2 * np.pi), np.maximum(-p.real / np.abs(p), 0)
+    fe = line(drive_rpm)
+    return bool(np.any(np.abs(fe - fn) <= zeta * fn))
+
+
+def _union(intervals):
+    out = []
+    for a, b in sorted(intervals):
+        if out and a <= out[-1][1]:
+            out[-1][1] = max(out[-1][1], b)
+        else:
+            out.append([a, b])
+    return out
+
+
+def _fd3_lines(fd3):
+    ratio = {r.body: op.rotor_speeds(fd3, 1.0)[r.body] for r in fd3.rotors}
+    return {
+        (r.body, o): (lambda rpm, k=o * ratio[r.body] / 60: k * rpm)
+        for r in fd3.rotors
+        for o in r.orders
+    }
+
+
+@pytest.fixture(scope="module")
+def fd3_zones(fd3):
+    return op.resonance_zones(fd3)
+
+
+def test_fd3_zone_edges_equal_a_bisection_of_direct_solves(fd3, fd3_zones):
+    """Every edge of the union of zones per order line (the union does not depend on which
+    mode is which) is where a bisection on direct eigen-solves puts it, to 0.01 rpm (the
+    requirement is 0.1 rpm; brentq runs to 1e-4 rpm, the bisection to 1e-3 rpm)."""
+    lo, hi = fd3_zones["speed_range_rpm"]
+    checked = 0
+    for key, line in _fd3_lines(fd3).items():
+        spans = [z["drive_rpm"] for z in fd3_zones["zones"] if (z["rotor"], z["order"]) == key]
+        for a, b in _union(spans):
+            for edge in (a, b):
+                if edge in (lo, hi):
+                    continue
+                left, right = max(edge - 1.0, lo), min(edge + 1.0, hi)
+                s_left = _inside(fd3, line, left)
+                assert s_left != _inside(fd3, line, right), (key, edge)
+                while right - left > 1e-3:
+                    mid = 0.5 * (left + right)
+                    if _inside(fd3, line, mid) == s_left:
+                        left = mid
+                    else:
+                        right = mid
+                assert abs(0.5 * (left + right) - edge) < 0.01, (key, edge)
+                checked += 1
+    assert checked >= 20  # FD-3: 27 union edges inside the range
+
+
+def test_fd3_no_zone_is_missed(fd3, fd3_zones):
+    """A direct scan every 2 rpm: each speed inside some band lies in a reported zone."""
+    lines = _fd3_lines(fd3)
+    spans = {key: [z["drive_rpm"] for z in fd3_zones["zones"] if (z["rotor"], z["order"]) == key]
+             for key in lines}  # fmt: skip
+    for rpm in np.arange(1.0, 3000.0, 2.0):
+        p = _direct_roots(fd3, rpm)
+        fn, zeta = np.abs(p) / (2 * np.pi), -p.real / np.abs(p)
+        for key, line in lines.items():
+            if np.any(np.abs(line(rpm) - fn) <= zeta * fn):
+                assert any(a - 1e-6 <= rpm <= b + 1e-6 for a, b in spans[key]), (key, rpm)
+
+
+def test_fd3_spindle_4x_zone_near_35_rpm_is_found(fd3, fd3_zones):
+    """The spindle's 4× (8.42 × drive rpm / 60 Hz) meets the 4.94 and 4.96 Hz modes near
+    35 rpm in zones about 1 rpm wide, far narrower than the 7.5 rpm grid step."""
+    near = [z for z in fd3_zones["zones"]
+            if (z["rotor"], z["order"]) == ("spindle", 4.0) and z["drive_rpm"][1] < 40]  # fmt: skip
+    assert sorted(round(z["frequency_hz"], 2) for z in near) == [4.94, 4.96]
+    for z in near:
+        a, b = z["drive_rpm"]
+        assert 33 < a < b < 37 and b - a < 7.5 and z["edges"] == ["band", "band"]
+        # at the crossing inside the zone the excitation equals f_n (brentq to 1e-4 rpm)
+        assert 4 * 2.105 * z["at_drive_rpm"] / 60 == pytest.approx(z["frequency_hz"], rel=1e-6)
+        assert z["rotor_rpm"] == pytest.approx([2.105 * a, 2.105 * b], rel=1e-12)
+
+
+def _block_rotor(nominal=1500.0, damping=(200.0, 300.0, 100.0), orders=(1.0,)):
+    """A block on isolators in its centre plane spinning about z: its x and y translations
+    are single-DOF oscillators that no speed changes (G acts on the rotations only)."""
+    block = isolated_block(mass=100.0, stiffness=(1e5, 1.5e5, 5e5), damping=damping,
+                           depth=0.0).to_dict()  # fmt: skip
+    block["rotors"] = [{"body": "block", "speed_rpm": {"min": 100, "max": 3000,
+                        "nominal": nominal}, "unbalance_kg_m": 2e-3, "orders": list(orders)}]  # fmt: skip
+    return Machine.from_dict(block)
+
+
+def _sdof(k_total, b_total, mass=100.0):
+    """f_n (Hz) and ζ of m ẍ + b ẋ + k x = 0: |p| = √(k/m), ζ = b / (2√(km))."""
+    return math.sqrt(k_total / mass) / (2 * math.pi), b_total / (2 * math.sqrt(k_total * mass))
+
+
+@pytest.mark.parametrize("margin", [None, 5.0])
+def test_single_dof_zone_edges_are_analytic(margin):
+    """Order·Ω/60 = f_n(1 ± ζ) (or f_n(1 ± margin)): Ω = 60 f_n (1 ± ζ)/order exactly.
+    Tolerance 1e-3 rpm: brentq runs to 1e-4 rpm on roots exact to ~1e-14."""
+    machine = _block_rotor(orders=(1.0, 3.0))
+    z = op.resonance_zones(machine, margin_percent=margin, speeds=50)
+    for k_total, b_total in ((4e5, 800.0), (6e5, 1200.0)):
+        fn, zeta = _sdof(k_total, b_total)
+        half = zeta if margin is None else margin / 100
+        for order in (1.0, 3.0):
+            mine = [zz for zz in z["zones"] if zz["order"] == order
+                    and zz["frequency_hz"] == pytest.approx(fn, rel=1e-9)]  # fmt: skip
+            assert len(mine) == 1, (fn, order)
+            expected = [60 * fn * (1 - half) / order, 60 * fn * (1 + half) / order]
+            assert mine[0]["drive_rpm"] == pytest.approx(expected, abs=1e-3)
+            assert mine[0]["damping_ratio"] == pytest.approx(zeta, rel=1e-9)
+            assert mine[0]["at_drive_rpm"] == pytest.approx(60 * fn / order, abs=1e-3)
+
+
+def test_zones_straddling_the_range_ends_are_clipped_and_say_so():
+    """The 1× zone of the 10.07 Hz mode (566–642 rpm) cut by a range of 600–3000 rpm."""
+    d = _block_rotor().to_dict()
+    d["rotors"][0]["speed_rpm"] = {"min": 600, "max": 3000, "nominal": 1500}
+    z = op.resonance_zones(Machine.from_dict(d), speeds=40)
+    fn, zeta = _sdof(4e5, 800.0)
+    (zone,) = [x for x in z["zones"] if x["frequency_hz"] == pytest.approx(fn, rel=1e-9)]
+    assert zone["drive_rpm"] == pytest.approx([600.0, 60 * fn * (1 + zeta)], abs=1e-3)
+    assert zone["edges"] == ["range", "band"]
+
+
+@pytest.mark.parametrize(
+    ("nominal", "inside"), [(604.0, True), (1500.0, False), (642.8, False), (566.5, True)]
+)
+def test_verdict_says_inside_exactly_when_the_nominal_speed_is(nominal, inside):
+    """The 10.07 Hz x mode's zone is 566.2–642.3 rpm (closed form); the y mode's (12.33 Hz,
+    ζ 4.9 %) is 703.6–776.5 rpm and the rotations lie above 1800 rpm, so each nominal speed
+    here is inside that one zone or clear of all, with the distance stated."""
+    machine = _block_rotor(nominal=nominal)
+    z = op.resonance_zones(machine, speeds=30)
+    fn, zeta = _sdof(4e5, 800.0)
+    lo, hi = 60 * fn * (1 - zeta), 60 * fn * (1 + zeta)
+    assert (lo <= nominal <= hi) == inside
+    assert z["nominal"]["inside"] == inside
+    assert ("is inside a resonance zone" in z["verdict"]) == inside
+    assert f"nominal {nominal:.0f} rpm of the block" in z["verdict"]
+    if inside:
+        (i,) = z["nominal"]["zones"]
+        assert z["zones"][i]["frequency_hz"] == pytest.approx(fn, rel=1e-9)
+    else:
+        gaps = [abs(nominal - e) for zz in z["zones"] for e in zz["drive_rpm"]]
+        assert f"is {min(gaps):.1f} rpm away" in z["verdict"]
+
+
+def _symmetric_rotor(damping=0.0, vmax=12000.0):
+    k, L, m, i_d, j_p = 1e6, 0.2, 10.0, 0.3, 0.2
+    return Machine.from_dict({
+        "name": "rotor", "bodies": [{"name": "r", "mass": m,
+                                     "inertia": [[i_d, 0, 0], [0, i_d, 0], [0, 0, j_p]]}],
+        "elements": [{"name": f"b{s}", "body_a": "r", "point_a": [0, 0, s * L],
+                      "stiffness": [k, k, k], "damping": [damping] * 3} for s in (-1, 1)],
+        "rotors": [{"body": "r", "speed_rpm": {"min": 0, "max": vmax, "nominal": 5000}}],
+    }), (k, L, m, i_d, j_p)  # fmt: skip
+
+
+def test_campbell_tracks_modes_through_crossings_where_sorting_swaps_them():
+    """Symmetric rigid rotor: the backward tilt whirl (I_d ω² + J_p Ω ω − k_θ = 0) falls
+    through the three translation modes √(2k/m) at Ω = (k_θ − I_d ω_t²)/(J_p ω_t) = 2135
+    rpm. Each tracked line equals one closed-form curve at every speed (rel 1e-9); the 4th
+    line in sorted order does not. Critical speeds of the 1× line against the closed forms
+    Ω = √(k_θ/(I_d ∓ J_p)) and ω_t, to 1e-3 rpm (brentq to 1e-4 rpm)."""
+    machine, (k, L, m, i_d, j_p) = _symmetric_rotor()
+    c = op.campbell(machine, speeds=41)
+    kt, wt = 2 * k * L * L, math.sqrt(2 * k / m)
+
+    def curves(rpm):
+        W = 2 * np.pi * np.asarray(rpm) / 60
+        root = np.sqrt((j_p * W) ** 2 + 4 * i_d * kt)
+        return {"forward": (j_p * W + root) / (2 * i_d), "backward": (-j_p * W + root) / (2 * i_d),
+                "translation": np.full_like(W, wt)}  # fmt: skip
+
+    rpm = np.array(c["speed_rpm"])
+    assert len(c["modes"]) == 5
+    matched = []
+    for mode in c["modes"]:
+        w = 2 * np.pi * np.array(mode["frequency_hz"])
+        ref = curves(mode["speed_rpm"])
+        name = [n for n, r in ref.items() if np.allclose(w, r, rtol=1e-9)]
+        assert len(name) == 1, mode["mode"]
+        matched.append(name[0])
+        if name[0] != "translation":  # the whirl label agrees with the curve away from rest
+            assert set(mode["whirl"][1:]) == {name[0]}
+    assert sorted(matched) == ["backward", "forward"] + ["translation"] * 3
+    # sorted order: the 4th lowest is the backward whirl at rest and a translation later
+    sorted4 = np.array([np.sort(2 * np.pi * op.natural_frequencies(machine, {"r": x})[0])[3]
+                        for x in rpm])  # fmt: skip
+    assert not any(np.allclose(sorted4, r, rtol=1e-6) for r in curves(rpm).values())
+    crit = {(x["whirl"] or "translation", round(x["drive_rpm"], 6)) for x in c["critical_speeds"]}
+    expected = {
+        "backward": 60 * math.sqrt(kt / (i_d + j_p)) / (2 * math.pi),
+        "forward": 60 * math.sqrt(kt / (i_d - j_p)) / (2 * math.pi),
+        "translation": 60 * wt / (2 * math.pi),
+    }
+    for name, value in expected.items():
+        assert any(n == name and abs(x - value) < 1e-3 for n, x in crit), name
+    assert len(c["critical_speeds"]) == 5  # forward, backward, three translations
+
+
+def test_a_mode_that_becomes_oscillatory_with_speed_starts_a_track():
+    """Overdamped at rest (ζ 1.29 in tilt, 1.12 in translation), the tilt pair turns
+    oscillatory as soon as the rotor spins: tracks begin there, zones say 'mode'."""
+    machine, _ = _symmetric_rotor(damping=5000.0, vmax=60000.0)
+    assert op.natural_frequencies(machine, {"r": 0.0})[0].size == 0
+    c = op.campbell(machine, speeds=30)
+    assert len(c["modes"]) == 2 and all(m["speed_rpm"][0] < 0.1 for m in c["modes"])
+    z = op.resonance_zones(machine, speeds=30)
+    assert z["zones"] and all(zz["edges"][0] == "mode" for zz in z["zones"])
+    _assert_finite(c)
+    _assert_finite(z)
+
+
+def test_nominal_speed_off_the_grid_is_evaluated_exactly(fd3):
+    """With the nominal speed between grid points, its severity equals a direct solve at
+    exactly that speed (rel 1e-12: the same arithmetic, only the speed matters), and the
+    zones' nominal status equals a direct eigen-solve there."""
+    d = preset_dict("fd3")
+    d["rotors"][0]["speed_rpm"]["nominal"] = 2851.37
+    machine = Machine.from_dict(d)
+    for grid in (op.speed_grid(machine, 100), op.speed_grid(machine, 7, from_zero=True)):
+        assert 2851.37 in grid.tolist()
+    res = op.unbalance_response(machine, speeds=100)
+    assert res["nominal_rotor_rpm"] == {"rotor": 2851.37, "spindle": 2.105 * 2851.37}
+    mats = assemble(machine)
+    sp = op.rotor_speeds(machine, 2851.37)
+    for point in res["points"]:
+        row = op.point_row(machine, point["body"], point["point"])
+        v2 = np.zeros(3)
+        for r in machine.rotors:
+            w = 2 * np.pi * sp[r.body] / 60
+            f = op.generalized_force(machine, r.body, r.unbalance_point,
+                                     r.unbalance_kg_m * w**2 * np.array([1, -1j, 0]))  # fmt: skip
+            v2 += (w * np.abs(row @ op.direct_receptance(machine, w, f, sp))) ** 2 / 2
+        ref = 1e3 * math.sqrt(v2.max())
+        assert point["nominal_velocity_rms_mm_s"] == pytest.approx(ref, rel=1e-12)
+        assert point["nominal_zone"] == op.severity_zone(ref)
+    z = op.resonance_zones(machine)
+    p = _direct_roots(machine, 2851.37)
+    fn, zeta = np.abs(p) / (2 * np.pi), -p.real / np.abs(p)
+    for key, line in _fd3_lines(machine).items():
+        n_in = int(np.sum(np.abs(line(2851.37) - fn) <= zeta * fn))
+        held = [i for i in z["nominal"]["zones"]
+                if (z["zones"][i]["rotor"], z["zones"][i]["order"]) == key]  # fmt: skip
+        assert len(held) == n_in, key
+    assert "spindle 6002 rpm" in z["verdict"]
+
+
+def _assert_finite(doc, path="result"):
+    """Every number in a result document is finite (documented nulls: none here)."""
+    if isinstance(doc, dict):
+        for k, v in doc.items():
+            _assert_finite(v, f"{path}.{k}")
+    elif isinstance(doc, list):
+        for i, v in enumerate(doc):
+            _assert_finite(v, f"{path}[{i}]")
+    elif isinstance(doc, float):
+        assert math.isfinite(doc), path
+    else:
+        assert doc is None or isinstance(doc, (str, int, bool)), path
+
+
+def _undamped_block(nominal=1500.0):
+    return _block_rotor(nominal=nominal, damping=(0.0, 0.0, 0.0))
+
+
+def test_undamped_frf_at_a_pole_is_marked_not_nan():
+    """Undamped x translation at f_n = √(k/m)/2π; the band starts exactly there. The FRF is
+    unbounded at f_n: listed in unbounded_at_hz, not sampled (nor within 1e-9 of it), and
+    every other point finite; it still rises towards the pole as 1/|k − mω²|."""
+    machine = _undamped_block()
+    fn, _ = _sdof(4e5, 0.0)
+    x_in = {"body": "block", "direction": "x"}
+    d = op.frf(machine, x_in, [x_in], fn, 20.0, 200)
+    _assert_finite(d)
+    assert d["unbounded_at_hz"][0] == pytest.approx(fn, rel=1e-12)
+    f = np.array(d["frequency_hz"])
+    assert np.min(np.abs(f - fn)) > 1e-9 * fn
+    mag = np.array(d["outputs"][0]["magnitude"])
+    near = np.abs(f / fn - 1) < 1e-3
+    np.testing.assert_allclose(mag[near], 1 / np.abs(4e5 - 100 * (2 * np.pi * f[near]) ** 2),
+                               rtol=1e-6)  # fmt: skip
+
+
+def test_undamped_harmonic_and_unbalance_at_a_pole_say_so():
+    fn, _ = _sdof(4e5, 0.0)
+    machine = _undamped_block(nominal=60 * fn)
+    with pytest.raises(ModelError, match=r"frequency_hz: is the undamped natural frequency"):
+        op.harmonic(machine, fn, [{"body": "block", "force": [1.0, 0, 0]}], [{"body": "block"}])
+    res = op.unbalance_response(machine, speeds=30)
+    assert res["nominal_unbounded"] and res["unbounded_speeds_rpm"] == [60 * fn]
+    assert 60 * fn not in res["speed_rpm"]
+    for p in res["points"]:
+        assert p["nominal_velocity_rms_mm_s"] is None and p["nominal_zone"] == "D"
+        p["nominal_velocity_rms_mm_s"] = 0.0  # the documented null, checked above
+    _assert_finite(res)
+
+
+def test_every_operating_result_is_finite(fd3):
+    """FD-3 as is and with no damping at all (every mode undamped)."""
+    undamped = apply_condition(fd3, {e.name: {"damping": 0.0} for e in fd3.elements})
+    for machine in (fd3, undamped):
+        fn = op.natural_frequencies(machine, op.rotor_speeds(machine, 2850.0))[0]
+        _assert_finite(op.frf(machine, CORNER, [NOSE], float(fn[0]), float(fn[-1]), 300,
+                              speed_rpm=2850.0))  # fmt: skip
+        _assert_finite(op.campbell(machine, speeds=20))
+        _assert_finite(op.resonance_zones(machine, speeds=60))
+        _assert_finite(op.unbalance_response(machine, speeds=40))

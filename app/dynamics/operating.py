@@ -888,8 +888,9 @@ def _verdict(
             f"{head} is inside a resonance zone: order {line.order:g} of the {line.rotor} at "
             f"{line.rotor_rpm(nominal):.0f} rpm ({fe:.2f} Hz) excites mode {track.number} "
             f"({fn:.2f} Hz, {band}); the zone spans {z['drive_rpm'][0]:.1f}–"
-            f"{z['drive_rpm'][1]:.1f} rpm of the {d.body} ({z['rotor_rpm'][0]:.1f}–"
-            f"{z['rotor_rpm'][1]:.1f} rpm of the {line.rotor}){more}"
+            f"{z['drive_rpm'][1]:.1f} rpm of the {d.body}"
+            + _own(line.rotor, d.body, z["rotor_rpm"][0], z["rotor_rpm"][1])
+            + more
         )
     if not zones:
         return f"no resonance zone in the operating range; {head} is clear"
@@ -904,5 +905,12 @@ def _verdict(
         f"{head} is clear; the nearest zone (order {near['order']:g} of the {near['rotor']}, "
         f"mode {near['mode']}) is {abs(edge - nominal):.1f} rpm away "
         f"({100 * abs(edge - nominal) / max(nominal, 1e-300):.1f} %), at {edge:.1f} rpm of "
-        f"the {d.body} ({rotor_edge:.1f} rpm of the {near['rotor']})"
+        f"the {d.body}" + _own(near["rotor"], d.body, rotor_edge)
     )
+
+
+def _own(rotor: str, drive_body: str, *rpm: float) -> str:
+    """' (a–b rpm of the spindle)': a rotor's own speeds, when it is not the drive."""
+    if rotor == drive_body:
+        return ""
+    return f" ({'–'.join(f'{v:.1f}' for v in rpm)} rpm of the {rotor})"

@@ -36,6 +36,8 @@ Curve = Callable[[ComplexArray], FloatArray]
 MAC_MARGIN = 0.5
 #: bisections of one grid interval at most (a 7.5 rpm step is then resolved to 0.03 rpm)
 MAX_DEPTH = 8
+#: a speed where a root stops (or starts) being oscillatory is located to this, rpm
+MODE_RPM = 0.05
 #: roots closer than this (relative) are one degenerate root: their shapes are any basis
 DEGENERATE = 1e-7
 #: speed tolerance of every crossing, rpm (the requirement is 0.1 rpm)
@@ -49,6 +51,20 @@ def oscillatory_roots(A: FloatArray) -> tuple[ComplexArray, ComplexArray]:
     keep = p.imag > 1e-9 * np.maximum(np.abs(p), 1.0)
     order = np.argsort(np.abs(p[keep]), kind="stable")
     return p[keep][order], W[:, keep][:, order]
+
+
+def _inverse(W: ComplexArray) -> ComplexArray:
+    """W⁻¹ of an eigenvector basis (unit columns); its pseudo-inverse when W is singular: a
+    rigid mode that damping or gyroscopic terms touch but no stiffness holds is a defective
+    double root 0, whose two columns are parallel (the oscillatory rows are unaffected)."""
+    with np.errstate(all="ignore"):
+        try:
+            inv = np.linalg.inv(W)
+            if np.isfinite(inv).all() and np.abs(inv).max() < 1e8:
+                return np.asarray(inv)
+        except np.linalg.LinAlgError:
+            pass
+    return np.asarray(np.linalg.pinv(W, rcond=1e-10))
 
 
 def mac(a: ComplexArray, b: ComplexArray) -> FloatArray:
@@ -74,7 +90,7 @@ class Sample:
         p, W = np.linalg.eig(A)
         keep = np.flatnonzero(p.imag > 1e-9 * np.maximum(np.abs(p), 1.0))
         idx = keep[np.argsort(np.abs(p[keep]), kind="stable")]
-        return cls(rpm, p[idx], W[:, idx], idx, np.linalg.inv(W))
+        return cls(rpm, p[idx], W[:, idx], idx, _inverse(W))
 
     def share(self, V: ComplexArray) -> FloatArray:
         """MAC of the state vectors V (columns) with this sample's oscillatory modes in the
@@ -160,7 +176,9 @@ class Tracker:
     ) -> None:
         """Append b (and bisection samples before it) and the links into it."""
         pairs, ambiguous = pair(a, b)
-        if ambiguous and depth > 0:
+        # where a root appears or vanishes, bisect on until that speed is known to MODE_RPM
+        count = len(a.p) != len(b.p) and b.rpm - a.rpm > MODE_RPM
+        if ambiguous and (depth > 0 or count):
             mid = self._sample(0.5 * (a.rpm + b.rpm))
             self._refine(a, mid, depth - 1, samples, links)
             self._refine(mid, b, depth - 1, samples, links)
