@@ -1,12 +1,20 @@
 """Operating conditions through the API."""
 
 import json
+import math
 
 import pytest
 
 from app.dynamics import load_preset
 from app.dynamics import operating as op
 from app.dynamics.examples import isolated_block
+from app.schemas import (
+    CampbellResultOut,
+    FrfResultOut,
+    HarmonicResultOut,
+    UnbalanceResultOut,
+    ZonesResultOut,
+)
 
 from .api_helpers import count, db_state
 from .conftest import make_client
@@ -97,3 +105,72 @@ def test_limits_are_configurable(tmp_path):
     with make_client(tmp_path, max_band_points=100) as client:
         r = client.post("/api/machines/1/frf", json=FRF)
         assert r.status_code == 422 and "MAX_BAND_POINTS" in r.json()["message"]
+
+
+@pytest.mark.parametrize(
+    ("path", "body", "model"),
+    [
+        ("frf", FRF, FrfResultOut),
+        ("unbalance", {"speeds": 50}, UnbalanceResultOut),
+        ("resonance-zones", {"speeds": 100}, ZonesResultOut),
+        ("campbell", {"speeds": 20}, CampbellResultOut),
+        ("harmonic", {"frequency_hz": 50.0, "loads": [{"body": "spindle", "force": [100.0, 0, 0]}],
+                      "outputs": [{"body": "frame"}]}, HarmonicResultOut),
+    ],
+)  # fmt: skip
+def test_results_are_what_the_documented_models_say(client, path, body, model):
+    """Each result validates against its response model (which forbids undocumented
+    fields), and the model is the route's documented response."""
+    r = client.post(f"/api/machines/1/{path}", json=body)
+    model.model_validate(r.json())
+    spec = client.get("/openapi.json").json()
+    for route in (f"/api/machines/{{machine_id}}/{path}", f"/api/analysis/{path}"):
+        ok = spec["paths"][route]["post"]["responses"]["200"]["content"]["application/json"]
+        assert ok["schema"]["$ref"].endswith(model.__name__)
+
+
+def test_field_descriptions_state_the_conventions(client):
+    schemas = client.get("/openapi.json").json()["components"]["schemas"]
+
+    def text(model, field):
+        return schemas[model]["properties"][field]["description"]
+
+    rms = text("UnbalancePoint", "velocity_rms_mm_s")
+    assert "per axis" in rms and "peak velocity/√2" in rms and "summed in power" in rms
+    assert "judged by the largest axis" in text("UnbalancePoint", "velocity_rms_max_mm_s")
+    for model, field in [("ZoneOut", "frequency_hz"), ("CampbellMode", "frequency_hz"),
+                         ("CriticalSpeed", "frequency_hz"), ("FrfResultOut", "natural_frequencies_hz")]:  # fmt: skip
+        assert "|p|/2π" in text(model, field) and "not the damped frequency Im p/2π" in text(
+            model, field
+        ), model
+    assert "unbounded" in text("FrfResultOut", "unbounded_at_hz")
+
+
+def _undamped_block():
+    block = isolated_block(stiffness=(1e5, 1.5e5, 5e5), depth=0.0).to_dict()
+    block["rotors"] = [{"body": "block", "speed_rpm": {"min": 0, "max": 3000, "nominal": 1500},
+                        "unbalance_kg_m": 1e-3}]  # fmt: skip
+    return block
+
+
+def test_undamped_frf_at_a_pole_through_the_api_has_the_marker_and_no_null(client):
+    """f_min exactly at the undamped x mode √(4e5/100)/2π Hz: 200, no null, the pole listed."""
+    fn = math.sqrt(4e5 / 100.0) / (2 * math.pi)
+    x = {"body": "block", "direction": "x"}
+    body = {"machine": _undamped_block(), "input": x, "outputs": [x], "f_min_hz": fn,
+            "f_max_hz": 30.0, "points": 100}  # fmt: skip
+    r = client.post("/api/analysis/frf", json=body)
+    assert r.status_code == 200, r.text
+    assert "null" not in r.text.replace('"speed_rpm":null', "")
+    assert r.json()["unbounded_at_hz"][0] == pytest.approx(fn, rel=1e-12)
+    FrfResultOut.model_validate(r.json())
+
+
+def test_harmonic_at_an_undamped_pole_is_a_422_naming_the_field(client):
+    fn = math.sqrt(4e5 / 100.0) / (2 * math.pi)
+    body = {"machine": _undamped_block(), "frequency_hz": fn,
+            "loads": [{"body": "block", "force": [1.0, 0, 0]}], "outputs": [{"body": "block"}]}  # fmt: skip
+    r = client.post("/api/analysis/harmonic", json=body)
+    assert r.status_code == 422
+    assert r.json()["detail"][0]["path"] == "frequency_hz"
+    assert "unbounded" in r.json()["detail"][0]["rule"]

@@ -459,7 +459,6 @@ def test_nominal_speed_off_the_grid_is_evaluated_exactly(fd3):
         assert 2851.37 in grid.tolist()
     res = op.unbalance_response(machine, speeds=100)
     assert res["nominal_rotor_rpm"] == {"rotor": 2851.37, "spindle": 2.105 * 2851.37}
-    mats = assemble(machine)
     sp = op.rotor_speeds(machine, 2851.37)
     for point in res["points"]:
         row = op.point_row(machine, point["body"], point["point"])

@@ -11,15 +11,20 @@ from pydantic import BaseModel
 from app import charts
 from app.schemas import (
     CampbellRequest,
+    CampbellResultOut,
     FrfRequest,
+    FrfResultOut,
     HarmonicRequest,
+    HarmonicResultOut,
     InlineCampbellRequest,
     InlineFrfRequest,
     InlineHarmonicRequest,
     InlineUnbalanceRequest,
     InlineZonesRequest,
     UnbalanceRequest,
+    UnbalanceResultOut,
     ZonesRequest,
+    ZonesResultOut,
 )
 from app.services import operating
 
@@ -31,7 +36,11 @@ E = errors(404, 413, 422)
 
 
 def _add(
-    kind: operating.Kind, stored_model: type[BaseModel], inline_model: type[BaseModel], summary: str
+    kind: operating.Kind,
+    stored_model: type[BaseModel],
+    inline_model: type[BaseModel],
+    out: type[BaseModel],
+    summary: str,
 ) -> None:
     """The stored (cached) and the inline endpoint of one analysis."""
 
@@ -48,26 +57,45 @@ def _add(
     inline.__annotations__["request"] = inline_model
     name = kind.replace("-", "_")
     stored.__name__, inline.__name__ = name, f"inline_{name}"
-    router.post(f"/api/machines/{{machine_id}}/{kind}", responses=E, summary=summary)(stored)
-    router.post(f"/api/analysis/{kind}", responses=E, summary=f"{summary}, inline machine")(inline)
+    router.post(
+        f"/api/machines/{{machine_id}}/{kind}", response_model=out, responses=E, summary=summary
+    )(stored)
+    router.post(
+        f"/api/analysis/{kind}",
+        response_model=out,
+        responses=E,
+        summary=f"{summary}, inline machine",
+    )(inline)
 
 
-_add("harmonic", HarmonicRequest, InlineHarmonicRequest, "Steady-state response to harmonic loads")
-_add("frf", FrfRequest, InlineFrfRequest, "Frequency response function")
+_add(
+    "harmonic",
+    HarmonicRequest,
+    InlineHarmonicRequest,
+    HarmonicResultOut,
+    "Steady-state response to harmonic loads",
+)
+_add("frf", FrfRequest, InlineFrfRequest, FrfResultOut, "Frequency response function")
 _add(
     "unbalance",
     UnbalanceRequest,
     InlineUnbalanceRequest,
+    UnbalanceResultOut,
     "Unbalance response over speed, with vibration severity",
 )
 _add(
     "resonance-zones",
     ZonesRequest,
     InlineZonesRequest,
+    ZonesResultOut,
     "Resonance zones over speed and a verdict on the nominal speed",
 )
 _add(
-    "campbell", CampbellRequest, InlineCampbellRequest, "Campbell diagram with gyroscopic coupling"
+    "campbell",
+    CampbellRequest,
+    InlineCampbellRequest,
+    CampbellResultOut,
+    "Campbell diagram with gyroscopic coupling",
 )
 
 

@@ -2,9 +2,12 @@
 
 from .api import (
     CampbellRequest,
+    CampbellResultOut,
     ErrorBody,
     FrfRequest,
+    FrfResultOut,
     HarmonicRequest,
+    HarmonicResultOut,
     IdentifyRequest,
     InlineCampbellRequest,
     InlineFrfRequest,
@@ -25,17 +28,22 @@ from .api import (
     SnapshotOut,
     SnapshotSummary,
     UnbalanceRequest,
+    UnbalanceResultOut,
     ZonesRequest,
+    ZonesResultOut,
 )
 from .machine import BodyDefinition, ElementDefinition, MachineDefinition
 
 __all__ = [
     "BodyDefinition",
     "CampbellRequest",
+    "CampbellResultOut",
     "ElementDefinition",
     "ErrorBody",
     "FrfRequest",
+    "FrfResultOut",
     "HarmonicRequest",
+    "HarmonicResultOut",
     "IdentifyRequest",
     "InlineCampbellRequest",
     "InlineFrfRequest",
@@ -57,5 +65,7 @@ __all__ = [
     "SnapshotOut",
     "SnapshotSummary",
     "UnbalanceRequest",
+    "UnbalanceResultOut",
     "ZonesRequest",
+    "ZonesResultOut",
 ]

@@ -508,3 +508,198 @@ class InlineCampbellRequest(CampbellFields):
     )
 
     machine: MachineDefinition
+
+
+# ------------------------------------------------------- operating-condition results
+
+#: what "natural frequency" means in every operating result
+_FN = "natural frequency f_n = |p|/2π of the damped root p (not the damped frequency Im p/2π)"
+_ZETA = "damping ratio ζ = −Re p/|p| of the damped root"
+_RMS = (
+    "velocity RMS, mm/s, per axis: each rotor's harmonic contributes its peak velocity/√2 "
+    "(ω|u|/√2), and the rotors' harmonics (different frequencies) are summed in power: "
+    "√(Σ_rotors (ω|u|)²/2)"
+)
+
+
+class _Result(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+
+class HarmonicOutput(_Result):
+    body: str
+    point: list[float] = Field(description="body frame, m")
+    amplitude_m: dict[str, float] = Field(
+        description="amplitude (peak), m, by 'x', 'y', 'z' or 'along' the given direction"
+    )
+    phase_deg: dict[str, float] = Field(description="phase of the complex amplitude, °")
+
+
+class HarmonicResultOut(_Result):
+    """Steady-state response at one frequency (422 on frequency_hz when it is an undamped
+    natural frequency: the response is unbounded there)."""
+
+    frequency_hz: float
+    outputs: list[HarmonicOutput]
+    q_amplitude: list[float] = Field(description="generalised amplitudes by DOF, m or rad")
+    q_phase_deg: list[float] = Field(description="their phases, °")
+
+
+class FrfOutput(_Result):
+    label: str
+    magnitude: list[float] = Field(description="|H| at each frequency_hz, in unit")
+    phase_deg: list[float] = Field(description="arg H, °")
+
+
+class FrfResultOut(_Result):
+    """A frequency response function between an input and output points."""
+
+    kind: Literal["receptance", "mobility", "accelerance"]
+    unit: str
+    frequency_hz: list[float] = Field(
+        description="sampled frequencies, Hz: log-spaced, refined around each resonance, "
+        "never within 1e-9 (relative) of an undamped natural frequency"
+    )
+    outputs: list[FrfOutput]
+    natural_frequencies_hz: list[float] = Field(
+        description=f"{_FN}, Hz, of every oscillatory root in the band at this speed"
+    )
+    unbounded_at_hz: list[float] = Field(
+        description="undamped natural frequencies in the band (ζ = 0): the FRF is unbounded "
+        "there, so they are not sampled"
+    )
+    speed_rpm: float | None = Field(description="drive speed, rpm; null: at rest")
+
+
+class UnbalancePoint(_Result):
+    label: str
+    body: str
+    point: list[float] = Field(description="body frame, m")
+    displacement_peak_m: dict[str, list[float]] = Field(
+        description="peak displacement per axis x, y, z, m: the rotors' amplitudes summed"
+    )
+    velocity_rms_mm_s: dict[str, list[float]] = Field(description=_RMS)
+    velocity_rms_max_mm_s: list[float] = Field(
+        description="the largest of the three axes' velocity RMS at each speed, mm/s: the "
+        "severity zone is judged by the largest axis"
+    )
+    nominal_velocity_rms_mm_s: float | None = Field(
+        description="velocity_rms_max_mm_s at exactly the nominal speed, mm/s; null only when "
+        "nominal_unbounded (an undamped resonance at the nominal speed)"
+    )
+    nominal_zone: Literal["A", "B", "C", "D"] = Field(
+        description="severity zone of the largest axis at exactly the nominal speed (D when "
+        "unbounded)"
+    )
+
+
+class UnbalanceResultOut(_Result):
+    """Unbalance response over the drive's speed range and severity at nominal speed."""
+
+    speed_rpm: list[float] = Field(
+        description="drive speeds, rpm: equally spaced over its range with the nominal speed "
+        "exactly among them; speeds in unbounded_speeds_rpm left out"
+    )
+    nominal_rpm: float = Field(description="the drive's nominal speed, rpm")
+    nominal_rotor_rpm: dict[str, float] = Field(
+        description="every rotor's own speed, rpm, with the drive at its nominal speed"
+    )
+    nominal_unbounded: bool = Field(
+        description="an unbalance excites an undamped mode at its natural frequency at the "
+        "nominal speed: the response there is unbounded"
+    )
+    unbounded_speeds_rpm: list[float] = Field(
+        description="drive speeds where the response is unbounded (undamped resonance), rpm"
+    )
+    points: list[UnbalancePoint]
+    standard: str
+    zone_limits_mm_s: dict[str, float] = Field(
+        description="zone boundaries A/B, B/C, C/D of velocity RMS, mm/s"
+    )
+
+
+class ZoneOut(_Result):
+    rotor: str = Field(description="the rotor (its body) whose order excites")
+    order: float = Field(description="excitation multiple of that rotor's speed")
+    mode: int = Field(
+        description="the mode, followed along speed by its shape (MAC), numbered by ascending "
+        "natural frequency at the lowest speed analysed"
+    )
+    frequency_hz: float = Field(description=f"{_FN}, Hz, at at_drive_rpm")
+    damping_ratio: float = Field(description=f"{_ZETA}, at at_drive_rpm")
+    at_drive_rpm: float = Field(
+        description="drive speed where the order line meets f_n inside the zone (its middle "
+        "when it does not), rpm"
+    )
+    drive_rpm: list[float] = Field(
+        description="the zone [from, to] in drive rpm: excitation within f_n(1 ± ζ) (or "
+        "f_n(1 ± margin)); each edge found by root finding to 1e-4 rpm"
+    )
+    rotor_rpm: list[float] = Field(description="the same zone in the exciting rotor's own rpm")
+    edges: list[Literal["band", "range", "mode"]] = Field(
+        description="what bounds each end: 'band' the excitation crosses a band edge there, "
+        "'range' the speed range ends (the zone goes on beyond it), 'mode' the root stops "
+        "being oscillatory (located to 0.05 rpm)"
+    )
+    index: int = Field(description="position in zones")
+
+
+class NominalOut(_Result):
+    drive_rpm: float = Field(description="the drive's nominal speed, rpm")
+    rotor_rpm: dict[str, float] = Field(description="every rotor's own speed there, rpm")
+    inside: bool = Field(description="the nominal speed is inside a resonance zone")
+    zones: list[int] = Field(description="indices of the zones that hold it")
+
+
+class ZonesResultOut(_Result):
+    """Resonance zones over the drive's speed range and the verdict at nominal speed."""
+
+    zones: list[ZoneOut]
+    nominal_rpm: float
+    nominal: NominalOut = Field(description="judged at exactly the nominal speed")
+    verdict: str = Field(description="in plain words, in the drive's rpm and each rotor's own")
+    criterion: str
+    speed_range_rpm: list[float]
+
+
+class CampbellMode(_Result):
+    mode: int = Field(
+        description="the mode, followed along speed by its shape (MAC): numbered by ascending "
+        "natural frequency at rest"
+    )
+    speed_rpm: list[float] = Field(description="drive speeds where the mode is oscillatory")
+    frequency_hz: list[float] = Field(description=f"{_FN}, Hz")
+    damping_ratio: list[float] = Field(description=_ZETA)
+    whirl: list[Literal["forward", "backward", ""]] = Field(
+        description="judged at the rotor that tilts most ('' none tilts)"
+    )
+
+
+class OrderLine(_Result):
+    rotor: str
+    order: float
+    frequency_hz: list[float] = Field(description="order × rotor speed / 60 at speed_rpm, Hz")
+
+
+class CriticalSpeed(_Result):
+    rotor: str
+    order: float
+    mode: int
+    drive_rpm: float = Field(description="where the order line meets f_n (root finding, 1e-4 rpm)")
+    rotor_rpm: float = Field(description="the same in the rotor's own rpm")
+    frequency_hz: float = Field(description=f"{_FN}, Hz")
+    damping_ratio: float = Field(description=_ZETA)
+    whirl: Literal["forward", "backward", ""]
+
+
+class CampbellResultOut(_Result):
+    """Campbell diagram: natural frequencies against drive speed with gyroscopic coupling."""
+
+    speed_rpm: list[float] = Field(
+        description="drive speeds analysed, rpm: 0 … max with the nominal speed, refined where "
+        "modes are hard to tell apart"
+    )
+    nominal_rpm: float
+    modes: list[CampbellMode]
+    order_lines: list[OrderLine]
+    critical_speeds: list[CriticalSpeed]
