@@ -1,5 +1,6 @@
 """Operating conditions, FD-3: a 2,000-point FRF and a 200-speed Campbell diagram, each
-against the naive approach measured in the same run (medians of repeats).
+against the naive approach measured in the same run, and the exact resonance zones (modes
+tracked by MAC, edges by brentq) against the former grid method (medians of repeats).
 Run: `.venv/bin/python bench/bench_operating.py`.
 """
 
@@ -62,6 +63,13 @@ def main() -> None:
         return out
 
     t_c, t_cn = median_time(campbell, 3), median_time(naive_campbell, 3)
+    t_z, t_g = (
+        median_time(lambda: op.resonance_zones(fd3), 3),
+        median_time(lambda: grid_zones(fd3, 400), 3),
+    )
+    exact = op.resonance_zones(fd3)["zones"]
+    grid = grid_zones(fd3, 400)
+    missed, worst = compare_zones(exact, grid)
     print("## FD-3 FRF, 2,000 frequencies, spindle at 6,000 rpm (gyroscopic)")
     print(f"modal state space (one eig + product): {t_modal * 1e3:8.2f} ms")
     print(f"naive dense solve per frequency:       {t_naive * 1e3:8.2f} ms")
@@ -73,6 +81,52 @@ def main() -> None:
         f"naive 36×36 state-space eig per speed: {t_cn * 1e3:8.1f} ms (with shapes for the whirl)"
     )
     print(f"ratio (naive / ours):                  {t_cn / t_c:8.2f} ×")
+    print("## FD-3 resonance zones, 400 speeds: exact (tracked modes, brentq edges) vs grid")
+    print(f"exact zones:                           {t_z * 1e3:8.1f} ms ({len(exact)} zones)")
+    print(f"grid zones (the former method):        {t_g * 1e3:8.1f} ms ({len(grid)} zones)")
+    print(f"ratio (exact / grid):                  {t_z / t_g:8.2f} ×")
+    print(f"zones the grid misses:                 {missed:8d}")
+    print(f"largest grid edge error:               {worst:8.2f} rpm (exact: brentq to 1e-4 rpm)")
+
+
+def grid_zones(machine: Any, speeds: int) -> list[dict[str, Any]]:
+    """The former method, kept here as the baseline: modes sorted by frequency at each of
+    ``speeds`` grid speeds, zones read off the grid points inside the half-power band."""
+    d = op.drive(machine)
+    grid = np.linspace(d.speed_rpm_min, d.speed_rpm_max, speeds)
+    spin = op.SpinModel(machine)
+    data = [op.natural_frequencies(machine, op.rotor_speeds(machine, float(x)), spin)[:2]
+            for x in grid]  # fmt: skip
+    F, Z = np.array([a for a, _ in data]), np.array([b for _, b in data])
+    out = []
+    for r in machine.rotors:
+        ratio = op.rotor_speeds(machine, 1.0)[r.body]
+        for order in r.orders:
+            fe = order * ratio * grid / 60.0
+            for k in range(F.shape[1]):
+                inside = np.abs(fe - F[:, k]) <= F[:, k] * Z[:, k]
+                edges = np.flatnonzero(np.diff(np.concatenate([[0], inside, [0]])))
+                for lo, hi in zip(edges[::2], edges[1::2] - 1, strict=True):
+                    out.append({"rotor": r.body, "order": order,
+                                "frequency_hz": float(F[(lo + hi) // 2, k]),
+                                "drive_rpm": [float(grid[lo]), float(grid[hi])]})  # fmt: skip
+    return out
+
+
+def compare_zones(exact: list[dict[str, Any]], grid: list[dict[str, Any]]) -> tuple[int, float]:
+    """Exact zones no grid zone of the same order line overlaps, and the largest edge error
+    of the grid zone nearest in frequency among those that overlap (rpm)."""
+    missed, worst = 0, 0.0
+    for z in exact:
+        a, b = z["drive_rpm"]
+        same = [g for g in grid if (g["rotor"], g["order"]) == (z["rotor"], z["order"])
+                and g["drive_rpm"][0] <= b and a <= g["drive_rpm"][1]]  # fmt: skip
+        if not same:
+            missed += 1
+            continue
+        g = min(same, key=lambda g: abs(g["frequency_hz"] - z["frequency_hz"]))
+        worst = max(worst, abs(g["drive_rpm"][0] - a), abs(g["drive_rpm"][1] - b))
+    return missed, worst
 
 
 if __name__ == "__main__":

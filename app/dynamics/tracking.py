@@ -265,26 +265,30 @@ class Tracker:
             p, _ = self.at(track, rpm)
             return float(c * rpm + d - curve(np.array([p]))[0])
 
-        roots: list[float] = []
-        brackets: list[tuple[float, float]] = []
-        for t in range(len(x)):
-            if g[t] == 0.0:
-                roots.append(float(x[t]))
-            elif t + 1 < len(x) and g[t] * g[t + 1] < 0:
-                brackets.append((float(x[t]), float(x[t + 1])))
-            # a sign-keeping extremum: the line may touch the curve twice in between
-            if 0 < t < len(x) - 1 and (g[t] - g[t - 1]) * (g[t + 1] - g[t]) < 0:
-                s = np.sign(g[t])
-                if s != 0 and np.sign(g[t - 1]) == s == np.sign(g[t + 1]):
-                    a, b = float(x[t - 1]), float(x[t + 1])
-                    res = minimize_scalar(
-                        lambda r, s=s: s * gx(float(r)),
-                        bounds=(a, b),
-                        method="bounded",
-                        options={"xatol": XTOL_RPM},
-                    )
-                    if res.fun < 0:
-                        brackets += [(a, float(res.x)), (float(res.x), b)]
+        sgn = np.sign(g)
+        roots = [float(r) for r in x[(g == 0.0) & (x >= lo) & (x <= hi)]]
+        change = np.flatnonzero(sgn[:-1] * sgn[1:] < 0)
+        brackets = [(float(x[t]), float(x[t + 1])) for t in change if x[t + 1] >= lo and x[t] <= hi]
+        # a sign-keeping extremum of the samples: the line may touch the curve twice there
+        dg = np.diff(g)
+        ext = 1 + np.flatnonzero(
+            (dg[:-1] * dg[1:] < 0)
+            & (sgn[:-2] == sgn[1:-1])
+            & (sgn[1:-1] == sgn[2:])
+            & (sgn[1:-1] != 0)
+        )
+        for t in ext:
+            a, b = float(x[t - 1]), float(x[t + 1])
+            if b < lo or a > hi:
+                continue
+            res = minimize_scalar(
+                lambda r, s=sgn[t]: s * gx(float(r)),
+                bounds=(a, b),
+                method="bounded",
+                options={"xatol": XTOL_RPM},
+            )
+            if res.fun < 0:
+                brackets += [(a, float(res.x)), (float(res.x), b)]
         for a, b in brackets:
             roots.append(float(brentq(gx, a, b, xtol=XTOL_RPM, rtol=4 * np.finfo(float).eps)))
         return sorted(r for r in roots if lo <= r <= hi)
