@@ -545,7 +545,9 @@ def unbalance_figure(unb: dict[str, Any], zones: dict[str, Any], title: str) -> 
     fig.add_vline(
         x=unb["nominal_rpm"],
         line={"color": "#222222", "width": 2},
-        annotation_text=f"nominal {unb['nominal_rpm']:.0f} rpm",
+        annotation_text=f"nominal {unb['nominal_rpm']:.0f} rpm ("
+        + ", ".join(f"{body} {rpm:.0f} rpm" for body, rpm in unb["nominal_rotor_rpm"].items())
+        + ")",
     )
     fig.update_layout(
         title=f"{title}: unbalance response ({unb['standard']}); resonance zones shaded"

@@ -14,7 +14,7 @@ from app.dynamics import Machine, ModelError
 from .errors import LimitExceeded
 
 #: Bump when the numerical results of the core change, so cached results are recomputed.
-CORE_RESULTS_VERSION = "1"
+CORE_RESULTS_VERSION = "2"  # 2: exact resonance zones, tracked Campbell modes
 
 
 def canonical_json(data: Any) -> str:
