@@ -542,3 +542,27 @@ def test_every_operating_result_is_finite(fd3):
         _assert_finite(op.campbell(machine, speeds=20))
         _assert_finite(op.resonance_zones(machine, speeds=60))
         _assert_finite(op.unbalance_response(machine, speeds=40))
+
+
+def test_two_crossings_between_the_same_two_samples_are_both_found():
+    """An oscillator whose natural frequency is a parabola in speed, ω(Ω) = ω₀ + α(Ω − Ω₀)²,
+    against a constant excitation just above ω₀: the two crossings Ω₀ ± √((ω_e − ω₀)/α)
+    are 2 rpm apart, between two samples 10 rpm apart (g keeps its sign on every sample;
+    its sampled extremum is searched). Tolerance 1e-3 rpm (brentq to 1e-4 rpm)."""
+    from app.dynamics.tracking import Tracker
+
+    w0, alpha, c0, zeta = 60.0, 0.5, 503.0, 0.02
+
+    def state(rpm):
+        w = w0 + alpha * (rpm - c0) ** 2
+        return np.array([[0.0, 1.0], [-(w**2), -2 * zeta * w]])
+
+    tr = Tracker(state, 1, np.arange(0.0, 1001.0, 10.0))
+    (track,) = tr.tracks
+    we = w0 + alpha * 1.0**2  # the roots at Ω₀ ± 1 rpm
+
+    def natural(p):
+        return np.abs(p) / (2 * np.pi)
+
+    roots = tr.crossings(track, 0.0, we / (2 * np.pi), natural, 0.0, 1000.0)
+    assert roots == pytest.approx([c0 - 1.0, c0 + 1.0], abs=1e-3)
