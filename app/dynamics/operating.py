@@ -785,6 +785,7 @@ def resonance_zones(
     nominal = d.speed_rpm_nominal
     zones: list[dict[str, Any]] = []
     hits: list[tuple[_Line, Track]] = []
+    depth: dict[tuple[str, float, int], float] = {}  # |f_e − f_n| / band half-width there
     for line in _lines(machine):
         for track in tr.tracks:
             t0, t1 = float(track.rpm[0]), float(track.rpm[-1])
@@ -793,6 +794,11 @@ def resonance_zones(
             at = np.flatnonzero(track.rpm == nominal)
             if at.size and g_low[at[0]] >= 0 >= g_up[at[0]]:
                 hits.append((line, track))
+                fn = _natural(track.p[at])[0]
+                half = float(up_edge(track.p[at])[0]) - fn
+                depth[(line.rotor, line.order, track.number)] = (
+                    abs(fe[at[0]] - fn) / half if half > 0 else 0.0
+                )
             start = (bool(g_low[0] >= 0), bool(g_up[0] > 0))
             lower = [x for x in tr.crossings(track, line.c, line.d, low_edge, t0, t1) if x > t0]
             upper = [x for x in tr.crossings(track, line.c, line.d, up_edge, t0, t1) if x > t0]
@@ -806,9 +812,10 @@ def resonance_zones(
             (z for z in zones if (z["rotor"], z["order"], z["mode"]) == key),
             key=lambda z: max(z["drive_rpm"][0] - nominal, nominal - z["drive_rpm"][1], 0.0),
         )
-        for key in {(ln.rotor, ln.order, t.number) for ln, t in hits}
+        for key in depth
     ]
-    inside.sort(key=lambda z: z["index"])
+    # deepest in its band first: the mode the nominal speed excites most nearly at f_n
+    inside.sort(key=lambda z: (depth[(z["rotor"], z["order"], z["mode"])], z["index"]))
     speeds_nom = rotor_speeds(machine, nominal)
     return {
         "zones": zones,
@@ -890,6 +897,7 @@ def _verdict(
             f"({fn:.2f} Hz, {band}); the zone spans {z['drive_rpm'][0]:.1f}–"
             f"{z['drive_rpm'][1]:.1f} rpm of the {d.body}"
             + _own(line.rotor, d.body, z["rotor_rpm"][0], z["rotor_rpm"][1])
+            + (", cut by the speed range" if "range" in z["edges"] else "")
             + more
         )
     if not zones:

@@ -648,7 +648,10 @@ class NominalOut(_Result):
     drive_rpm: float = Field(description="the drive's nominal speed, rpm")
     rotor_rpm: dict[str, float] = Field(description="every rotor's own speed there, rpm")
     inside: bool = Field(description="the nominal speed is inside a resonance zone")
-    zones: list[int] = Field(description="indices of the zones that hold it")
+    zones: list[int] = Field(
+        description="indices of the zones that hold it, the one whose band holds it nearest "
+        "its f_n first"
+    )
 
 
 class ZonesResultOut(_Result):
