@@ -566,3 +566,28 @@ def test_two_crossings_between_the_same_two_samples_are_both_found():
 
     roots = tr.crossings(track, 0.0, we / (2 * np.pi), natural, 0.0, 1000.0)
     assert roots == pytest.approx([c0 - 1.0, c0 + 1.0], abs=1e-3)
+
+
+def test_a_veering_between_grid_points_is_refined_and_followed_continuously():
+    """Two modes with stiffnesses k₁ + sΩ and k₂ coupled by ε veer at Ω = 100 rpm over
+    ~2ε/s = 2 rpm, less than the 10 rpm grid step. Paired straight from 90 to 110 rpm the
+    shapes say 'swap' (the frequency would jump across the gap); the tracker finds the
+    pairing ambiguous at 100 rpm, bisects, and each track equals one branch of the
+    closed-form eigenvalues √eig(K(Ω)) (rel 1e-3: damping c = 0.01 shifts |p| by ~1e-7)."""
+    from app.dynamics.tracking import Sample, Tracker, pair
+
+    k1, k2, s, eps, c = 100.0, 200.0, 1.0, 1.0, 0.01
+
+    def K(rpm):
+        return np.array([[k1 + s * rpm, eps], [eps, k2]])
+
+    def state(rpm):
+        return np.block([[np.zeros((2, 2)), np.eye(2)], [-K(rpm), -c * np.eye(2)]])
+
+    links, ambiguous = pair(Sample.of(90.0, state(90.0)), Sample.of(110.0, state(110.0)))
+    assert sorted(links) == [(0, 1), (1, 0)] and not ambiguous  # the shapes alone: a swap
+    tr = Tracker(state, 2, np.arange(0.0, 201.0, 10.0))
+    assert any(95 <= x < 100 for x in tr.rpm) and any(100 < x <= 105 for x in tr.rpm)
+    for branch, track in enumerate(tr.tracks):
+        ref = [np.sqrt(np.linalg.eigvalsh(K(x)))[branch] for x in track.rpm]
+        np.testing.assert_allclose(np.abs(track.p), ref, rtol=1e-3)
