@@ -578,16 +578,16 @@ def test_a_veering_between_grid_points_is_refined_and_followed_continuously():
 
     k1, k2, s, eps, c = 100.0, 200.0, 1.0, 1.0, 0.01
 
-    def K(rpm):
+    def stiffness(rpm):
         return np.array([[k1 + s * rpm, eps], [eps, k2]])
 
     def state(rpm):
-        return np.block([[np.zeros((2, 2)), np.eye(2)], [-K(rpm), -c * np.eye(2)]])
+        return np.block([[np.zeros((2, 2)), np.eye(2)], [-stiffness(rpm), -c * np.eye(2)]])
 
     links, ambiguous = pair(Sample.of(90.0, state(90.0)), Sample.of(110.0, state(110.0)))
     assert sorted(links) == [(0, 1), (1, 0)] and not ambiguous  # the shapes alone: a swap
     tr = Tracker(state, 2, np.arange(0.0, 201.0, 10.0))
     assert any(95 <= x < 100 for x in tr.rpm) and any(100 < x <= 105 for x in tr.rpm)
     for branch, track in enumerate(tr.tracks):
-        ref = [np.sqrt(np.linalg.eigvalsh(K(x)))[branch] for x in track.rpm]
+        ref = [np.sqrt(np.linalg.eigvalsh(stiffness(x)))[branch] for x in track.rpm]
         np.testing.assert_allclose(np.abs(track.p), ref, rtol=1e-3)
