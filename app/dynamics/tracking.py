@@ -3,10 +3,11 @@
 The state matrix of a machine with spinning rotors is affine in the drive speed Ω (rpm),
 A(Ω) = A₀ + Ω A₁, so its roots move continuously with Ω. Sorting them by frequency at each
 speed swaps two physical modes wherever their curves cross; here each mode is followed by
-its complex shape instead: the MAC between the shapes at consecutive speeds, paired one to
-one by the Hungarian assignment. Where that pairing is ambiguous (shapes that change fast:
-veering, close modes coupled by the gyroscopic terms, a root that stops being oscillatory)
-the interval is bisected until it is not.
+its complex shape instead: the MAC between the state vectors at consecutive speeds (in the
+metric that makes the earlier speed's modes orthonormal, as damped gyroscopic modes are not
+orthogonal), paired one to one by the Hungarian assignment. Where that pairing is
+ambiguous (shapes that change fast: veering, close modes coupled by the gyroscopic terms,
+a root that stops being oscillatory) the interval is bisected until it is not.
 
 A speed where a line c·Ω + d (Hz) meets a curve F(p(Ω)) of one tracked mode (F: the natural
 frequency |p|/2π, or a band edge) is bracketed by a sign change of the continuous function
@@ -44,13 +45,18 @@ DEGENERATE = 1e-7
 XTOL_RPM = 1e-4
 
 
+def _oscillatory(p: ComplexArray) -> np.ndarray[Any, Any]:
+    """Indices of the roots with Im p > 0, by ascending |p|."""
+    keep = np.flatnonzero(p.imag > 1e-9 * np.maximum(np.abs(p), 1.0))
+    return keep[np.argsort(np.abs(p[keep]), kind="stable")]
+
+
 def oscillatory_roots(A: FloatArray) -> tuple[ComplexArray, ComplexArray]:
     """Roots with Im p > 0 of a real state matrix, ascending |p|, and their right
     eigenvectors (unit 2-norm columns)."""
     p, W = np.linalg.eig(A)
-    keep = p.imag > 1e-9 * np.maximum(np.abs(p), 1.0)
-    order = np.argsort(np.abs(p[keep]), kind="stable")
-    return p[keep][order], W[:, keep][:, order]
+    idx = _oscillatory(p)
+    return p[idx], W[:, idx]
 
 
 def _inverse(W: ComplexArray) -> ComplexArray:
@@ -67,13 +73,6 @@ def _inverse(W: ComplexArray) -> ComplexArray:
     return np.asarray(np.linalg.pinv(W, rcond=1e-10))
 
 
-def mac(a: ComplexArray, b: ComplexArray) -> FloatArray:
-    """Complex MAC |aᵢᴴ bⱼ|² / (|aᵢ|² |bⱼ|²) between the columns of a and b."""
-    num = np.abs(np.conj(a).T @ b) ** 2
-    den = np.outer(np.sum(np.abs(a) ** 2, axis=0), np.sum(np.abs(b) ** 2, axis=0))
-    return np.asarray(num / np.maximum(den, 1e-300))
-
-
 @dataclass(frozen=True, eq=False)
 class Sample:
     """The oscillatory roots (1/s) and state eigenvectors at one drive speed (rpm), with
@@ -88,8 +87,7 @@ class Sample:
     @classmethod
     def of(cls, rpm: float, A: FloatArray) -> Sample:
         p, W = np.linalg.eig(A)
-        keep = np.flatnonzero(p.imag > 1e-9 * np.maximum(np.abs(p), 1.0))
-        idx = keep[np.argsort(np.abs(p[keep]), kind="stable")]
+        idx = _oscillatory(p)
         return cls(rpm, p[idx], W[:, idx], idx, _inverse(W))
 
     def share(self, V: ComplexArray) -> FloatArray:
