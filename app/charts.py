@@ -545,7 +545,9 @@ def unbalance_figure(unb: dict[str, Any], zones: dict[str, Any], title: str) -> 
     fig.add_vline(
         x=unb["nominal_rpm"],
         line={"color": "#222222", "width": 2},
-        annotation_text=f"nominal {unb['nominal_rpm']:.0f} rpm",
+        annotation_text=f"nominal {unb['nominal_rpm']:.0f} rpm ("
+        + ", ".join(f"{body} {rpm:.0f} rpm" for body, rpm in unb["nominal_rotor_rpm"].items())
+        + ")",
     )
     fig.update_layout(
         title=f"{title}: unbalance response ({unb['standard']}); resonance zones shaded"
@@ -556,8 +558,8 @@ def unbalance_figure(unb: dict[str, Any], zones: dict[str, Any], title: str) -> 
 
 
 def campbell_figure(c: dict[str, Any], title: str) -> go.Figure:
-    """Natural frequencies against drive speed (forward whirl solid, backward dotted),
-    order lines dashed and critical speeds marked."""
+    """Natural frequencies |p|/2π against drive speed, one line per tracked mode (forward
+    whirl solid, backward dotted), order lines dashed and critical speeds marked."""
     fig = go.Figure()
     rpm = c["speed_rpm"]
     for m in c["modes"]:
@@ -565,7 +567,7 @@ def campbell_figure(c: dict[str, Any], title: str) -> go.Figure:
         dash = "dot" if whirl == "backward" else "solid"
         fig.add_trace(
             go.Scatter(
-                x=rpm,
+                x=m["speed_rpm"],
                 y=m["frequency_hz"],
                 mode="lines",
                 line={"dash": dash, "width": 1.5},

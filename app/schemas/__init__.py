@@ -2,9 +2,12 @@
 
 from .api import (
     CampbellRequest,
+    CampbellResultOut,
     ErrorBody,
     FrfRequest,
+    FrfResultOut,
     HarmonicRequest,
+    HarmonicResultOut,
     IdentifyRequest,
     InlineCampbellRequest,
     InlineFrfRequest,
@@ -25,7 +28,9 @@ from .api import (
     SnapshotOut,
     SnapshotSummary,
     UnbalanceRequest,
+    UnbalanceResultOut,
     ZonesRequest,
+    ZonesResultOut,
 )
 from .auth import KeyCreate, KeyCreated, KeyOut, RoleName, WhoAmI
 from .machine import BodyDefinition, ElementDefinition, MachineDefinition
@@ -33,10 +38,13 @@ from .machine import BodyDefinition, ElementDefinition, MachineDefinition
 __all__ = [
     "BodyDefinition",
     "CampbellRequest",
+    "CampbellResultOut",
     "ElementDefinition",
     "ErrorBody",
     "FrfRequest",
+    "FrfResultOut",
     "HarmonicRequest",
+    "HarmonicResultOut",
     "IdentifyRequest",
     "InlineCampbellRequest",
     "InlineFrfRequest",
@@ -62,6 +70,8 @@ __all__ = [
     "SnapshotOut",
     "SnapshotSummary",
     "UnbalanceRequest",
+    "UnbalanceResultOut",
     "WhoAmI",
     "ZonesRequest",
+    "ZonesResultOut",
 ]
