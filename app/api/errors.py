@@ -12,6 +12,7 @@ from fastapi.responses import JSONResponse
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
 from app.dynamics import ModelError
+from app.dynamics.definition import loc_path as definition_path
 from app.services.errors import ServiceError
 
 log = logging.getLogger("app")
@@ -43,17 +44,11 @@ def error_response(
 
 
 def loc_path(loc: Sequence[Any]) -> str:
-    """('body', 'bodies', 1, 'inertia') → 'bodies[1].inertia'."""
+    """('body', 'bodies', 1, 'inertia') → 'bodies[1].inertia' (the request source dropped)."""
     parts = list(loc)
     if parts and parts[0] in _SOURCES:
         parts = parts[1:]
-    out = ""
-    for part in parts:
-        if isinstance(part, int):
-            out += f"[{part}]"
-        else:
-            out += f".{part}" if out else str(part)
-    return out
+    return definition_path(parts)
 
 
 def _rule(err: dict[str, Any]) -> str:

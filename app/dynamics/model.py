@@ -8,17 +8,33 @@ rx, ry, rz (small rotations about axes parallel to the reference frame, rad).
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
+from pydantic import BaseModel, ValidationError
+
+from .definition import (
+    BodyDefinition,
+    ElementDefinition,
+    MachineDefinition,
+    RotorDefinition,
+    structure_issues,
+)
 
 FloatArray = NDArray[np.float64]
 
 DOF_NAMES: tuple[str, ...] = ("x", "y", "z", "rx", "ry", "rz")
 """The six coordinates of each body, in order."""
+
+
+def dof_labels(body_names: Sequence[str]) -> list[str]:
+    """The DOF labels ``"<body>.x"`` … ``"<body>.rz"`` of bodies in order: the one place
+    they are built (the API sends them; the browser never rebuilds them)."""
+    return [f"{b}.{d}" for b in body_names for d in DOF_NAMES]
+
 
 #: Relative tolerance for symmetry of an inertia tensor and for the triangle inequality.
 INERTIA_RTOL = 1e-9
@@ -70,6 +86,7 @@ class Body:
     mass: float
     inertia: FloatArray
     position: FloatArray
+    unset: frozenset[str] = frozenset()  # optional fields the definition left out
 
 
 @dataclass(frozen=True, eq=False)
@@ -90,6 +107,7 @@ class Element:
     point_b: FloatArray
     stiffness: FloatArray
     damping: FloatArray
+    unset: frozenset[str] = frozenset()  # optional fields the definition left out
 
 
 @dataclass(frozen=True, eq=False)
@@ -113,17 +131,24 @@ class Rotor:
     orders: tuple[float, ...] = (1.0,)
     tied_to: str | None = None
     ratio: float = 1.0
+    unset: frozenset[str] = frozenset()  # optional fields the definition left out
 
 
 @dataclass(frozen=True, eq=False)
 class Machine:
-    """A validated machine: bodies and elements. Construction checks every rule."""
+    """A validated machine: bodies and elements. Construction checks every rule.
+
+    ``unset`` (here and on bodies, elements, rotors) names the optional fields of the
+    definition that were left out: :meth:`to_dict` leaves them out too, so a definition
+    goes through the core unchanged.
+    """
 
     name: str
     bodies: tuple[Body, ...]
     elements: tuple[Element, ...]
     description: str = ""
     rotors: tuple[Rotor, ...] = ()
+    unset: frozenset[str] = frozenset()
     body_index: Mapping[str, int] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -140,7 +165,7 @@ class Machine:
     @property
     def dof_labels(self) -> list[str]:
         """Labels ``"<body>.<dof>"`` in coordinate order."""
-        return [f"{b.name}.{d}" for b in self.bodies for d in DOF_NAMES]
+        return dof_labels([b.name for b in self.bodies])
 
     def dof_index(self, label: str) -> int:
         """Index of a DOF label such as ``"spindle.rz"``; KeyError if unknown."""
@@ -151,42 +176,29 @@ class Machine:
 
     @classmethod
     def from_dict(cls, data: Any) -> Machine:
-        """Parse and validate a JSON-like definition (see :func:`machine_to_dict`)."""
+        """Parse and validate a JSON-like definition (:class:`MachineDefinition`)."""
         return _parse_machine(data)
 
     def to_dict(self) -> dict[str, Any]:
-        """The JSON-like definition, suitable for :meth:`from_dict`."""
-        out = self._to_dict()
-        if self.rotors:
-            out["rotors"] = [_rotor_dict(r) for r in self.rotors]
-        return out
-
-    def _to_dict(self) -> dict[str, Any]:
-        return {
+        """The JSON-like definition, suitable for :meth:`from_dict`: the fields of
+        :class:`MachineDefinition`, those left out of the source left out."""
+        values: dict[str, Any] = {
             "name": self.name,
             "description": self.description,
-            "bodies": [
-                {
-                    "name": b.name,
-                    "mass": b.mass,
-                    "inertia": b.inertia.tolist(),
-                    "position": b.position.tolist(),
-                }
-                for b in self.bodies
-            ],
-            "elements": [
-                {
-                    "name": e.name,
-                    "body_a": e.body_a,
-                    "point_a": e.point_a.tolist(),
-                    "body_b": e.body_b,
-                    "point_b": e.point_b.tolist(),
-                    "stiffness": e.stiffness.tolist(),
-                    "damping": e.damping.tolist(),
-                }
-                for e in self.elements
-            ],
+            "bodies": [_fields(b, BodyDefinition) for b in self.bodies],
+            "elements": [_fields(e, ElementDefinition) for e in self.elements],
+            "rotors": [_rotor_dict(r) for r in self.rotors],
         }
+        return {k: v for k, v in values.items() if k not in self.unset}
+
+
+def _plain(value: Any) -> Any:
+    return value.tolist() if isinstance(value, np.ndarray) else value
+
+
+def _fields(obj: Body | Element, model: type[BaseModel]) -> dict[str, Any]:
+    """The definition fields of a body or element, in the model's order, given ones only."""
+    return {k: _plain(getattr(obj, k)) for k in model.model_fields if k not in obj.unset}
 
 
 def _rotor_dict(r: Rotor) -> dict[str, Any]:
@@ -202,7 +214,7 @@ def _rotor_dict(r: Rotor) -> dict[str, Any]:
     d["unbalance_kg_m"] = r.unbalance_kg_m
     d["unbalance_point"] = r.unbalance_point.tolist()
     d["orders"] = list(r.orders)
-    return d
+    return {k: v for k, v in d.items() if k not in r.unset}
 
 
 # ---------------------------------------------------------------------------
@@ -262,39 +274,63 @@ def _check_unique_name(name: str, field: str, i: int, seen: dict[str, int]) -> l
 
 
 def _check_machine(m: Machine) -> list[Issue]:
+    """Every rule of a machine, one small function per part."""
     issues = _check_name(m.name, "name")
+    bodies: dict[str, int] = {}
+    issues += _check_bodies(m, bodies)
+    issues += _check_elements(m, bodies)
+    issues += _check_rotors(m, bodies)
+    return issues
+
+
+def _check_body(b: Body, p: str) -> list[Issue]:
+    issues: list[Issue] = []
+    if not isinstance(b.mass, float | int) or not math.isfinite(b.mass):
+        issues.append(Issue(f"{p}.mass", "must be a finite number"))
+    elif b.mass <= 0:
+        issues.append(Issue(f"{p}.mass", "must be > 0"))
+    inertia_issues = _check_array(b.inertia, (3, 3), f"{p}.inertia")
+    issues += inertia_issues or _check_inertia(b.inertia, f"{p}.inertia")
+    issues += _check_array(b.position, (3,), f"{p}.position")
+    return issues
+
+
+def _check_bodies(m: Machine, seen: dict[str, int]) -> list[Issue]:
+    """Body rules; records the valid body names in ``seen``."""
+    issues: list[Issue] = []
     if not m.bodies:
         issues.append(Issue("bodies", "must contain at least one body"))
-    seen: dict[str, int] = {}
     for i, b in enumerate(m.bodies):
-        p = f"bodies[{i}]"
         issues += _check_unique_name(b.name, "bodies", i, seen)
-        if not isinstance(b.mass, float | int) or not math.isfinite(b.mass):
-            issues.append(Issue(f"{p}.mass", "must be a finite number"))
-        elif b.mass <= 0:
-            issues.append(Issue(f"{p}.mass", "must be > 0"))
-        inertia_issues = _check_array(b.inertia, (3, 3), f"{p}.inertia")
-        issues += inertia_issues or _check_inertia(b.inertia, f"{p}.inertia")
-        issues += _check_array(b.position, (3,), f"{p}.position")
-    element_names: dict[str, int] = {}
+        issues += _check_body(b, f"bodies[{i}]")
+    return issues
+
+
+def _check_element(e: Element, p: str, bodies: dict[str, int]) -> list[Issue]:
+    issues: list[Issue] = []
+    if not isinstance(e.body_a, str) or e.body_a not in bodies:
+        issues.append(Issue(f"{p}.body_a", f"unknown body {e.body_a!r}"))
+    if e.body_b is not None:
+        if not isinstance(e.body_b, str) or e.body_b not in bodies:
+            issues.append(Issue(f"{p}.body_b", f"unknown body {e.body_b!r}"))
+        elif e.body_b == e.body_a:
+            issues.append(Issue(f"{p}.body_b", f"joins body '{e.body_a}' to itself"))
+    issues += _check_array(e.point_a, (3,), f"{p}.point_a")
+    issues += _check_array(e.point_b, (3,), f"{p}.point_b")
+    for key, vec in (("stiffness", e.stiffness), ("damping", e.damping)):
+        vec_issues = _check_array(vec, (3,), f"{p}.{key}")
+        issues += vec_issues
+        if not vec_issues:
+            issues += [Issue(f"{p}.{key}[{j}]", "must be >= 0") for j in range(3) if vec[j] < 0]
+    return issues
+
+
+def _check_elements(m: Machine, bodies: dict[str, int]) -> list[Issue]:
+    issues: list[Issue] = []
+    names: dict[str, int] = {}
     for i, e in enumerate(m.elements):
-        p = f"elements[{i}]"
-        issues += _check_unique_name(e.name, "elements", i, element_names)
-        if not isinstance(e.body_a, str) or e.body_a not in seen:
-            issues.append(Issue(f"{p}.body_a", f"unknown body {e.body_a!r}"))
-        if e.body_b is not None:
-            if not isinstance(e.body_b, str) or e.body_b not in seen:
-                issues.append(Issue(f"{p}.body_b", f"unknown body {e.body_b!r}"))
-            elif e.body_b == e.body_a:
-                issues.append(Issue(f"{p}.body_b", f"joins body '{e.body_a}' to itself"))
-        issues += _check_array(e.point_a, (3,), f"{p}.point_a")
-        issues += _check_array(e.point_b, (3,), f"{p}.point_b")
-        for key, vec in (("stiffness", e.stiffness), ("damping", e.damping)):
-            vec_issues = _check_array(vec, (3,), f"{p}.{key}")
-            issues += vec_issues
-            if not vec_issues:
-                issues += [Issue(f"{p}.{key}[{j}]", "must be >= 0") for j in range(3) if vec[j] < 0]
-    issues += _check_rotors(m, seen)
+        issues += _check_unique_name(e.name, "elements", i, names)
+        issues += _check_element(e, f"elements[{i}]", bodies)
     return issues
 
 
@@ -344,208 +380,95 @@ def _check_rotors(m: Machine, bodies: dict[str, int]) -> list[Issue]:
 
 
 # ---------------------------------------------------------------------------
-# Parsing of JSON-like input (types and shapes; the rules above do the rest)
-
-_MACHINE_KEYS = {"name", "description", "bodies", "elements", "rotors"}
-_ROTOR_KEYS = {
-    "body",
-    "axis",
-    "speed_rpm",
-    "tied_to",
-    "unbalance_kg_m",
-    "unbalance_point",
-    "orders",
-}
-_BODY_KEYS = {"name", "mass", "inertia", "position"}
-_ELEMENT_KEYS = {"name", "body_a", "point_a", "body_b", "point_b", "stiffness", "damping"}
+# Parsing: the structure is the definition's (app.dynamics.definition), the rules the above
 
 
-class _Parser:
-    def __init__(self) -> None:
-        self.issues: list[Issue] = []
-
-    def fail(self, path: str, rule: str) -> None:
-        self.issues.append(Issue(path, rule))
-
-    def mapping(self, value: Any, path: str, allowed: set[str], required: Iterable[str]) -> bool:
-        if not isinstance(value, Mapping):
-            self.fail(path, "must be an object")
-            return False
-        ok = True
-        for key in value:
-            if key not in allowed:
-                self.fail(f"{path}.{key}" if path else str(key), "unknown field")
-                ok = False
-        for key in required:
-            if key not in value:
-                self.fail(f"{path}.{key}" if path else key, "required")
-                ok = False
-        return ok
-
-    def number(self, value: Any, path: str) -> float:
-        if isinstance(value, bool) or not isinstance(value, int | float):
-            self.fail(path, "must be a number")
-            return math.nan
-        try:
-            result = float(value)
-        except OverflowError:
-            result = math.inf
-        if not math.isfinite(result):
-            self.fail(path, "must be a finite number")
-        return result
-
-    def array(self, value: Any, shape: tuple[int, ...], path: str) -> FloatArray:
-        if _plain_numbers(value, shape):  # fast path for well-formed input
-            return np.array(value, dtype=float)
-        out = np.full(shape, np.nan)
-        what = "3×3 matrix" if len(shape) == 2 else f"vector of {shape[0]} numbers"
-        if not isinstance(value, list | tuple) or len(value) != shape[0]:
-            self.fail(path, f"must be a {what}")
-            return out
-        if len(shape) == 1:
-            for j, v in enumerate(value):
-                out[j] = self.number(v, f"{path}[{j}]")
-            return out
-        for i, row in enumerate(value):
-            if not isinstance(row, list | tuple) or len(row) != shape[1]:
-                self.fail(f"{path}[{i}]", f"must be a vector of {shape[1]} numbers")
-                continue
-            for j, v in enumerate(row):
-                out[i, j] = self.number(v, f"{path}[{i}][{j}]")
-        return out
-
-    def string(self, value: Any, path: str) -> str:
-        if not isinstance(value, str):
-            self.fail(path, "must be a string")
-            return ""
-        return value
+def _definition_issues(d: MachineDefinition) -> list[Issue]:
+    """Structural rules across fields that the models alone do not express."""
+    issues: list[Issue] = []
+    for i, e in enumerate(d.elements):
+        if e.body_b is not None and e.point_b is None:
+            issues.append(Issue(f"elements[{i}].point_b", "required (with body_b)"))
+    for i, r in enumerate(d.rotors):
+        if (r.speed_rpm is None) == (r.tied_to is None):
+            issues.append(
+                Issue(
+                    f"rotors[{i}]",
+                    "needs either speed_rpm {min, max, nominal} or tied_to {body, ratio}",
+                )
+            )
+    return issues
 
 
-def _is_number(v: Any) -> bool:
-    return (type(v) is float and math.isfinite(v)) or (type(v) is int and abs(v) < 2**1023)
+def _unset(model: BaseModel) -> frozenset[str]:
+    return frozenset(set(type(model).model_fields) - model.model_fields_set)
 
 
-def _plain_numbers(value: Any, shape: tuple[int, ...]) -> bool:
-    if type(value) is not list or len(value) != shape[0]:
-        return False
-    if len(shape) == 1:
-        return all(_is_number(v) for v in value)
-    return all(type(r) is list and len(r) == shape[1] and all(map(_is_number, r)) for r in value)
+def _body(b: BodyDefinition) -> Body:
+    return Body(
+        name=b.name,
+        mass=b.mass,
+        inertia=np.array(b.inertia, dtype=float),
+        position=np.array(b.position, dtype=float),
+        unset=_unset(b),
+    )
+
+
+def _element(e: ElementDefinition, positions: Mapping[str, FloatArray]) -> Element:
+    point_a = np.array(e.point_a, dtype=float)
+    if e.point_b is None:  # ground point defaults to where point_a sits at rest
+        point_b = positions.get(e.body_a, np.zeros(3)) + point_a
+    else:
+        point_b = np.array(e.point_b, dtype=float)
+    return Element(
+        name=e.name,
+        body_a=e.body_a,
+        point_a=point_a,
+        body_b=e.body_b,
+        point_b=point_b,
+        stiffness=np.array(e.stiffness, dtype=float),
+        damping=np.array(e.damping, dtype=float),
+        unset=_unset(e),
+    )
+
+
+def _rotor(r: RotorDefinition) -> Rotor:
+    sp, td = r.speed_rpm, r.tied_to
+    return Rotor(
+        body=r.body,
+        axis=np.array(r.axis, dtype=float),
+        speed_rpm_min=sp.min if sp else 0.0,
+        speed_rpm_max=sp.max if sp else 0.0,
+        speed_rpm_nominal=sp.nominal if sp else 0.0,
+        unbalance_kg_m=r.unbalance_kg_m,
+        unbalance_point=np.array(r.unbalance_point, dtype=float),
+        orders=tuple(r.orders),
+        tied_to=td.body if td else None,
+        ratio=td.ratio if td else 1.0,
+        unset=_unset(r),
+    )
+
+
+def machine_from_definition(d: MachineDefinition) -> Machine:
+    """A validated Machine from a parsed definition; ModelError lists every broken rule."""
+    issues = _definition_issues(d)
+    if issues:
+        raise ModelError(issues)
+    bodies = tuple(_body(b) for b in d.bodies)
+    positions = {b.name: b.position for b in bodies}
+    return Machine(
+        name=d.name,
+        bodies=bodies,
+        elements=tuple(_element(e, positions) for e in d.elements),
+        description=d.description,
+        rotors=tuple(_rotor(r) for r in d.rotors),
+        unset=_unset(d),
+    )
 
 
 def _parse_machine(data: Any) -> Machine:
-    ps = _Parser()
-    if not ps.mapping(data, "", _MACHINE_KEYS, ("name", "bodies")):
-        raise ModelError(ps.issues)
-    name = ps.string(data["name"], "name")
-    description = ps.string(data.get("description", ""), "description")
-    bodies: list[Body] = []
-    raw_bodies = data["bodies"]
-    if not isinstance(raw_bodies, list):
-        ps.fail("bodies", "must be a list")
-        raw_bodies = []
-    for i, rb in enumerate(raw_bodies):
-        p = f"bodies[{i}]"
-        if not ps.mapping(rb, p, _BODY_KEYS, ("name", "mass", "inertia")):
-            continue
-        bodies.append(
-            Body(
-                name=ps.string(rb["name"], f"{p}.name"),
-                mass=ps.number(rb["mass"], f"{p}.mass"),
-                inertia=ps.array(rb["inertia"], (3, 3), f"{p}.inertia"),
-                position=ps.array(rb.get("position", [0.0, 0.0, 0.0]), (3,), f"{p}.position"),
-            )
-        )
-    positions = {b.name: b.position for b in bodies}
-    elements: list[Element] = []
-    raw_elements = data.get("elements", [])
-    if not isinstance(raw_elements, list):
-        ps.fail("elements", "must be a list")
-        raw_elements = []
-    for i, re_ in enumerate(raw_elements):
-        p = f"elements[{i}]"
-        required = ["name", "body_a", "point_a", "stiffness", "damping"]
-        if isinstance(re_, Mapping) and re_.get("body_b") is not None:
-            required.append("point_b")
-        if not ps.mapping(re_, p, _ELEMENT_KEYS, required):
-            continue
-        body_a = ps.string(re_["body_a"], f"{p}.body_a")
-        body_b = re_.get("body_b")
-        if body_b is not None:
-            body_b = ps.string(body_b, f"{p}.body_b")
-        point_a = ps.array(re_["point_a"], (3,), f"{p}.point_a")
-        if "point_b" in re_:
-            point_b = ps.array(re_["point_b"], (3,), f"{p}.point_b")
-        else:  # ground point defaults to where point_a sits at rest
-            point_b = positions.get(body_a, np.zeros(3)) + point_a
-        elements.append(
-            Element(
-                name=ps.string(re_["name"], f"{p}.name"),
-                body_a=body_a,
-                point_a=point_a,
-                body_b=body_b,
-                point_b=point_b,
-                stiffness=ps.array(re_["stiffness"], (3,), f"{p}.stiffness"),
-                damping=ps.array(re_["damping"], (3,), f"{p}.damping"),
-            )
-        )
-    rotors = [
-        r
-        for i, rr in enumerate(_as_list(ps, data.get("rotors", []), "rotors"))
-        if (r := _parse_rotor(ps, rr, f"rotors[{i}]")) is not None
-    ]
-    if ps.issues:
-        raise ModelError(ps.issues)
-    return Machine(
-        name=name,
-        bodies=tuple(bodies),
-        elements=tuple(elements),
-        description=description,
-        rotors=tuple(rotors),
-    )
-
-
-def _as_list(ps: _Parser, value: Any, path: str) -> list[Any]:
-    if not isinstance(value, list):
-        ps.fail(path, "must be a list")
-        return []
-    return value
-
-
-def _parse_rotor(ps: _Parser, rr: Any, p: str) -> Rotor | None:
-    if not ps.mapping(rr, p, _ROTOR_KEYS, ("body",)):
-        return None
-    if ("speed_rpm" in rr) == ("tied_to" in rr):
-        ps.fail(p, "needs either speed_rpm {min, max, nominal} or tied_to {body, ratio}")
-        return None
-    lo = hi = nom = 0.0
-    tied, ratio = None, 1.0
-    if "speed_rpm" in rr:
-        sp = rr["speed_rpm"]
-        if ps.mapping(sp, f"{p}.speed_rpm", {"min", "max", "nominal"}, ("min", "max", "nominal")):
-            lo = ps.number(sp["min"], f"{p}.speed_rpm.min")
-            hi = ps.number(sp["max"], f"{p}.speed_rpm.max")
-            nom = ps.number(sp["nominal"], f"{p}.speed_rpm.nominal")
-    else:
-        td = rr["tied_to"]
-        if ps.mapping(td, f"{p}.tied_to", {"body", "ratio"}, ("body", "ratio")):
-            tied = ps.string(td["body"], f"{p}.tied_to.body")
-            ratio = ps.number(td["ratio"], f"{p}.tied_to.ratio")
-    orders = [
-        ps.number(o, f"{p}.orders[{j}]")
-        for j, o in enumerate(_as_list(ps, rr.get("orders", [1.0]), f"{p}.orders"))
-    ]
-    return Rotor(
-        body=ps.string(rr["body"], f"{p}.body"),
-        axis=ps.array(rr.get("axis", [0.0, 0.0, 1.0]), (3,), f"{p}.axis"),
-        speed_rpm_min=lo,
-        speed_rpm_max=hi,
-        speed_rpm_nominal=nom,
-        unbalance_kg_m=ps.number(rr.get("unbalance_kg_m", 0.0), f"{p}.unbalance_kg_m"),
-        unbalance_point=ps.array(
-            rr.get("unbalance_point", [0.0, 0.0, 0.0]), (3,), f"{p}.unbalance_point"
-        ),
-        orders=tuple(orders),
-        tied_to=tied,
-        ratio=ratio,
-    )
+    try:
+        d = MachineDefinition.model_validate(data)
+    except ValidationError as exc:
+        raise ModelError([Issue(p, r) for p, r in structure_issues(exc, data)]) from None
+    return machine_from_definition(d)

@@ -1,115 +1,43 @@
-"""The machine definition: the core's JSON model (`app.dynamics.Machine`) as a schema.
-
-Pydantic checks the structure (types, vector lengths, unknown fields); the physical rules
+"""The machine definition of the API: the core's single definition
+(`app.dynamics.definition`), re-exported. Pydantic checks the structure; the physical rules
 (mass > 0, inertia positive definite, names known and unique, …) are the core's, whose
 errors the API reports with the same field paths.
 """
 
 from __future__ import annotations
 
-from typing import Annotated, Any
-
-from pydantic import BaseModel, ConfigDict, Field, Strict
+from typing import Any
 
 from app.dynamics import preset_dict
-
-NAME_MAX = 200
-
-# strict: a number must be a JSON number (no "1.5" strings, no true/false)
-FiniteFloat = Annotated[float, Strict(), Field(allow_inf_nan=False)]
-StrictInt = Annotated[int, Strict()]
-Vector3 = Annotated[list[FiniteFloat], Field(min_length=3, max_length=3)]
-Matrix3 = Annotated[list[Vector3], Field(min_length=3, max_length=3)]
-Name = Annotated[str, Strict(), Field(min_length=1, max_length=NAME_MAX)]
+from app.dynamics.definition import (
+    NAME_MAX,
+    BodyDefinition,
+    ElementDefinition,
+    FiniteFloat,
+    MachineDefinition,
+    Matrix3,
+    Name,
+    RotorDefinition,
+    SpeedRange,
+    StrictInt,
+    TiedTo,
+    Vector3,
+)
 
 FD3_EXAMPLE: dict[str, Any] = preset_dict("fd3")
 
-
-class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid")
-
-
-class BodyDefinition(_Strict):
-    """A rigid body."""
-
-    name: Name = Field(description="unique; DOF labels are '<name>.x' … '<name>.rz'")
-    mass: FiniteFloat = Field(description="mass, kg (> 0)")
-    inertia: Matrix3 = Field(
-        description="3×3 inertia tensor about the centre of mass in axes parallel to the "
-        "reference frame, kg·m²; symmetric, positive definite, triangle inequality"
-    )
-    position: Vector3 = Field(
-        default_factory=lambda: [0.0, 0.0, 0.0],
-        description="centre of mass in the reference frame, m",
-    )
-
-
-class ElementDefinition(_Strict):
-    """A linear spring-damper between a point of body_a and a point of body_b or the ground."""
-
-    name: Name = Field(description="unique element name")
-    body_a: Name = Field(description="name of the first body")
-    point_a: Vector3 = Field(
-        description="attachment point in body_a's frame (origin at its centre of mass), m"
-    )
-    body_b: Name | None = Field(None, description="second body; null for the ground")
-    point_b: Vector3 | None = Field(
-        None,
-        description="attachment point in body_b's frame, m; for the ground the ground point "
-        "in reference coordinates (drawing only; default: where point_a sits at rest)",
-    )
-    stiffness: Vector3 = Field(description="[kx, ky, kz] along the reference axes, N/m (≥ 0)")
-    damping: Vector3 = Field(description="[bx, by, bz] along the reference axes, N·s/m (≥ 0)")
-
-
-class SpeedRange(_Strict):
-    """Operating speed range of a rotor, rpm."""
-
-    min: FiniteFloat = Field(description="rpm (≥ 0)")
-    max: FiniteFloat = Field(description="rpm")
-    nominal: FiniteFloat = Field(description="rpm, between min and max")
-
-
-class TiedTo(_Strict):
-    """This rotor turns at ratio × another rotor's speed (a belt drive)."""
-
-    body: Name = Field(description="the body of the driving rotor")
-    ratio: FiniteFloat = Field(description="speed ratio (> 0)")
-
-
-class RotorDefinition(_Strict):
-    """A spinning body: gyroscopic coupling, unbalance and excitation orders."""
-
-    body: Name = Field(description="the spinning body")
-    axis: Vector3 = Field(
-        default_factory=lambda: [0.0, 0.0, 1.0],
-        description="spin axis in the body frame (unit vector)",
-    )
-    speed_rpm: SpeedRange | None = Field(None, description="its own speed range, or tied_to")
-    tied_to: TiedTo | None = None
-    unbalance_kg_m: FiniteFloat = Field(0.0, description="unbalance m·e, kg·m (≥ 0)")
-    unbalance_point: Vector3 = Field(
-        default_factory=lambda: [0.0, 0.0, 0.0],
-        description="where the unbalance sits, body frame, m",
-    )
-    orders: list[FiniteFloat] = Field(
-        default_factory=lambda: [1.0], description="excitation orders (× rotor speed)"
-    )
-
-
-class MachineDefinition(_Strict):
-    """A machine: rigid bodies and the spring-dampers joining them. SI units."""
-
-    model_config = ConfigDict(json_schema_extra={"examples": [FD3_EXAMPLE]})
-
-    name: Name = Field(description="machine name, unique among stored machines")
-    description: Annotated[str, Strict()] = Field("", max_length=20_000, description="free text")
-    bodies: list[BodyDefinition] = Field(description="at least one body")
-    elements: list[ElementDefinition] = Field(default_factory=list)
-    rotors: list[RotorDefinition] = Field(
-        default_factory=list, description="spinning bodies (operating conditions)"
-    )
-
-    def core_dict(self) -> dict[str, Any]:
-        """The definition as the core's JSON (absent optional points left to the core)."""
-        return self.model_dump(exclude_none=True)
+__all__ = [
+    "FD3_EXAMPLE",
+    "NAME_MAX",
+    "BodyDefinition",
+    "ElementDefinition",
+    "FiniteFloat",
+    "MachineDefinition",
+    "Matrix3",
+    "Name",
+    "RotorDefinition",
+    "SpeedRange",
+    "StrictInt",
+    "TiedTo",
+    "Vector3",
+]

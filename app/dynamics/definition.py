@@ -1,0 +1,266 @@
+"""The machine format, defined once: pydantic models of the JSON definition.
+
+These models are the single source of the format. The core parses with them
+(:meth:`app.dynamics.Machine.from_dict`), the REST API uses them as its request schema,
+the browser editor builds its columns from their JSON Schema (``label`` and ``unit`` of
+each field), and ``docs/machine-format.md`` is generated from them
+(``scripts/machine_format_doc.py``). They check the structure (types, vector lengths,
+unknown fields); the physical rules (mass > 0, inertia positive definite, triangle
+inequality, names known and unique, …) live in :mod:`app.dynamics.model`. SI units.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from functools import cache
+from typing import Annotated, Any
+
+from pydantic import BaseModel, ConfigDict, Field, Strict, ValidationError
+
+NAME_MAX = 200
+DESCRIPTION_MAX = 20_000
+
+# strict: a number must be a JSON number (no "1.5" strings, no true/false)
+FiniteFloat = Annotated[float, Strict(), Field(allow_inf_nan=False)]
+StrictInt = Annotated[int, Strict()]
+Vector3 = Annotated[list[FiniteFloat], Field(min_length=3, max_length=3)]
+Matrix3 = Annotated[list[Vector3], Field(min_length=3, max_length=3)]
+Name = Annotated[str, Strict(), Field(min_length=1, max_length=NAME_MAX)]
+
+
+def _f(description: str, label: str, unit: str = "", **kwargs: Any) -> Any:
+    """A field with its description, a short label and its unit (for the editor and docs)."""
+    extra: dict[str, Any] = {"label": label}
+    if unit:
+        extra["unit"] = unit
+    return Field(description=description, json_schema_extra=extra, **kwargs)
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+    def core_dict(self) -> dict[str, Any]:
+        """The definition as sent: the fields given, none added (JSON-ready)."""
+        return self.model_dump(exclude_unset=True)
+
+
+class BodyDefinition(_Strict):
+    """A rigid body."""
+
+    name: Name = _f("unique; DOF labels are '<name>.x' … '<name>.rz'", "name")
+    mass: FiniteFloat = _f("mass (> 0)", "mass", "kg")
+    inertia: Matrix3 = _f(
+        "3×3 inertia tensor about the centre of mass in axes parallel to the reference "
+        "frame; symmetric, positive definite, principal moments obey the triangle inequality",
+        "inertia",
+        "kg·m²",
+    )
+    position: Vector3 = _f(
+        "centre of mass in the reference frame",
+        "centre",
+        "m",
+        default_factory=lambda: [0.0, 0.0, 0.0],
+    )
+
+
+class ElementDefinition(_Strict):
+    """A linear spring-damper between a point of body_a and a point of body_b or the ground."""
+
+    name: Name = _f("unique element name", "name")
+    body_a: Name = _f("name of the first body", "body a")
+    point_a: Vector3 = _f(
+        "attachment point in body_a's frame (origin at its centre of mass)", "point a", "m"
+    )
+    body_b: Name | None = _f("second body; null for the ground", "body b", default=None)
+    point_b: Vector3 | None = _f(
+        "attachment point in body_b's frame (required with body_b); for the ground the "
+        "ground point in reference coordinates (drawing only; default: where point_a sits "
+        "at rest)",
+        "point b",
+        "m",
+        default=None,
+    )
+    stiffness: Vector3 = _f("[kx, ky, kz] along the reference axes (≥ 0)", "k", "N/m")
+    damping: Vector3 = _f("[bx, by, bz] along the reference axes (≥ 0)", "b", "N·s/m")
+
+
+class SpeedRange(_Strict):
+    """Operating speed range of a rotor."""
+
+    min: FiniteFloat = _f("lowest operating speed (≥ 0)", "min", "rpm")
+    max: FiniteFloat = _f("highest operating speed (> 0)", "max", "rpm")
+    nominal: FiniteFloat = _f("nominal speed, between min and max", "nominal", "rpm")
+
+
+class TiedTo(_Strict):
+    """This rotor turns at ratio × another rotor's speed (a belt drive)."""
+
+    body: Name = _f("the body of the driving rotor (one with its own speed_rpm)", "body")
+    ratio: FiniteFloat = _f("speed ratio (> 0)", "ratio")
+
+
+class RotorDefinition(_Strict):
+    """A spinning body: gyroscopic coupling, unbalance and excitation orders. Either
+    speed_rpm or tied_to."""
+
+    body: Name = _f("the spinning body (one rotor per body)", "body")
+    axis: Vector3 = _f(
+        "spin axis in the body frame (non-zero; used as a unit vector)",
+        "axis",
+        default_factory=lambda: [0.0, 0.0, 1.0],
+    )
+    speed_rpm: SpeedRange | None = _f(
+        "its own speed range (or tied_to)", "speed range", "rpm", default=None
+    )
+    tied_to: TiedTo | None = _f(
+        "speed tied to another rotor (or speed_rpm)", "tied to", default=None
+    )
+    unbalance_kg_m: FiniteFloat = _f("unbalance m·e (≥ 0)", "unbalance", "kg·m", default=0.0)
+    unbalance_point: Vector3 = _f(
+        "where the unbalance sits, body frame",
+        "unbalance point",
+        "m",
+        default_factory=lambda: [0.0, 0.0, 0.0],
+    )
+    orders: list[FiniteFloat] = _f(
+        "excitation orders, multiples of the rotor speed (each > 0; 1 for unbalance, z for "
+        "a cutter with z knives)",
+        "orders",
+        "× speed",
+        default_factory=lambda: [1.0],
+    )
+
+
+def _fd3_example(schema: dict[str, Any]) -> None:
+    from .presets import preset_dict  # the preset module imports the model: import late
+
+    schema["examples"] = [preset_dict("fd3")]
+
+
+class MachineDefinition(_Strict):
+    """A machine: rigid bodies and the spring-dampers joining them. SI units."""
+
+    model_config = ConfigDict(json_schema_extra=_fd3_example)
+
+    name: Name = _f("machine name, unique among stored machines", "name")
+    description: Annotated[str, Strict()] = _f(
+        "free text", "description", default="", max_length=DESCRIPTION_MAX
+    )
+    bodies: list[BodyDefinition] = _f("at least one body", "bodies")
+    elements: list[ElementDefinition] = _f("spring-dampers", "elements", default_factory=list)
+    rotors: list[RotorDefinition] = _f(
+        "spinning bodies (operating conditions)", "rotors", default_factory=list
+    )
+
+
+DEFINITION_MODELS: tuple[type[BaseModel], ...] = (
+    MachineDefinition,
+    BodyDefinition,
+    ElementDefinition,
+    RotorDefinition,
+    SpeedRange,
+    TiedTo,
+)
+
+
+def machine_json_schema() -> dict[str, Any]:
+    """The JSON Schema of a machine definition (served to the editor, used by the docs)."""
+    return MachineDefinition.model_json_schema()
+
+
+# ---------------------------------------------------------------------------
+# Structural errors as field paths and rules
+
+
+def loc_path(loc: Sequence[Any]) -> str:
+    """('bodies', 1, 'inertia') → 'bodies[1].inertia'."""
+    out = ""
+    for part in loc:
+        if isinstance(part, int):
+            out += f"[{part}]"
+        else:
+            out += f".{part}" if out else str(part)
+    return out
+
+
+@cache
+def _array_fields() -> tuple[frozenset[str], frozenset[str]]:
+    """Names of the 3-vector and the 3×3-matrix fields, read from the schema."""
+    vectors: set[str] = set()
+    matrices: set[str] = set()
+    for model in DEFINITION_MODELS:
+        for name, prop in model.model_json_schema()["properties"].items():
+            for option in prop.get("anyOf", [prop]):
+                if option.get("type") == "array" and option.get("minItems") == 3:
+                    inner = option.get("items", {}).get("type")
+                    (matrices if inner == "array" else vectors).add(name)
+    return frozenset(vectors), frozenset(matrices)
+
+
+def _shape_rule(loc: Sequence[Any]) -> str:
+    """The rule for a list of the wrong type or length at ``loc``."""
+    vectors, matrices = _array_fields()
+    names = [p for p in loc if isinstance(p, str)]
+    field = names[-1] if names else ""
+    depth = len(loc) - 1 - max(i for i, p in enumerate(loc) if isinstance(p, str)) if names else 0
+    if field in matrices:
+        return "must be a 3×3 matrix" if depth == 0 else "must be a vector of 3 numbers"
+    if field in vectors:
+        return "must be a vector of 3 numbers"
+    return "must be a list"
+
+
+def _rule(err: Mapping[str, Any]) -> str:
+    kind = str(err.get("type", ""))
+    loc = err.get("loc", ())
+    if kind == "missing":
+        return "required"
+    if kind == "extra_forbidden":
+        return "unknown field"
+    if kind in ("model_type", "model_attributes_type", "dict_type"):
+        return "must be an object"
+    if kind == "string_type":
+        return "must be a string"
+    if kind == "string_too_short":
+        return "must not be empty"
+    if kind == "string_too_long":
+        return f"must be at most {err.get('ctx', {}).get('max_length')} characters"
+    if kind == "finite_number":
+        return "must be a finite number"
+    if kind == "float_type":
+        value = err.get("input")
+        # an integer too large for a float (10**400) is a number, just not a finite one
+        finite_int = isinstance(value, int) and not isinstance(value, bool)
+        return "must be a finite number" if finite_int else "must be a number"
+    if kind in ("list_type", "too_short", "too_long"):
+        return _shape_rule(loc)
+    return str(err.get("msg", "invalid"))
+
+
+def _matrix_prefix(loc: Sequence[Any], data: Any) -> tuple[Any, ...] | None:
+    """The location of a 3×3 matrix field on ``loc`` whose value is not a list of three
+    (pydantic then reports only the short rows)."""
+    _, matrices = _array_fields()
+    value = data
+    for n, part in enumerate(loc):
+        try:
+            value = value[part]
+        except (KeyError, IndexError, TypeError):
+            return None
+        if part in matrices and n < len(loc) - 1:
+            ok = isinstance(value, list) and len(value) == 3
+            return None if ok else tuple(loc[: n + 1])
+    return None
+
+
+def structure_issues(exc: ValidationError, data: Any) -> list[tuple[str, str]]:
+    """(path, rule) for each structural error of the definition ``data``, in the core's
+    wording."""
+    out: list[tuple[str, str]] = []
+    for err in exc.errors():
+        loc = tuple(err.get("loc", ()))
+        matrix = _matrix_prefix(loc, data)
+        item = (loc_path(matrix), "must be a 3×3 matrix") if matrix else (loc_path(loc), _rule(err))
+        if item not in out:
+            out.append(item)
+    return out
