@@ -20,6 +20,7 @@ from app.api import (
     machines,
     operating,
     presets,
+    schema,
     snapshots,
 )
 from app.config import Settings, get_settings
@@ -63,7 +64,17 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.state.session_factory = session_factory
     app.state.engine = engine
     errors.install(app)
-    for module in (health, presets, condition, operating, machines, snapshots, analysis, charts):
+    for module in (
+        health,
+        presets,
+        schema,
+        condition,
+        operating,
+        machines,
+        snapshots,
+        analysis,
+        charts,
+    ):
         app.include_router(module.router)
 
     @app.get("/", include_in_schema=False)

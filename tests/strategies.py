@@ -53,3 +53,44 @@ def machine_dicts(draw: st.DrawFn, max_bodies: int = 3, max_elements: int = 7) -
 
 def machines(**kwargs: Any) -> st.SearchStrategy[Machine]:
     return machine_dicts(**kwargs).map(Machine.from_dict)
+
+
+@st.composite
+def full_definitions(draw: st.DrawFn) -> dict[str, Any]:
+    """Valid definitions using the whole format: descriptions, optional fields given or left
+    out, rotors with their own speed range or tied to the first one."""
+    d = draw(machine_dicts())
+    maybe = st.booleans()
+    if draw(maybe):
+        d["description"] = draw(st.text(max_size=40))
+    for b in d["bodies"]:
+        if draw(maybe):
+            del b["position"]
+    for e in d["elements"]:
+        if e["body_b"] is None and draw(maybe):
+            del e["body_b"]  # the ground, by omission
+        if e.get("body_b") is None and draw(maybe):
+            e["point_b"] = draw(st.lists(st.floats(-1, 1), min_size=3, max_size=3))
+    bodies = [b["name"] for b in d["bodies"]]
+    n_rotors = draw(st.integers(0, len(bodies)))
+    if n_rotors or draw(maybe):
+        d["rotors"] = []
+    for i, body in enumerate(bodies[:n_rotors]):
+        rotor: dict[str, Any] = {"body": body}
+        if i == 0:
+            lo = draw(st.floats(0, 1000))
+            hi = lo + draw(st.floats(1, 5000))
+            rotor["speed_rpm"] = {"min": lo, "max": hi, "nominal": draw(st.floats(lo, hi))}
+        else:
+            rotor["tied_to"] = {"body": bodies[0], "ratio": draw(st.floats(0.1, 10))}
+        if draw(maybe):
+            axis = draw(st.lists(st.floats(-1, 1), min_size=3, max_size=3))
+            rotor["axis"] = axis if any(abs(a) > 1e-3 for a in axis) else [0.0, 0.0, 1.0]
+        if draw(maybe):
+            rotor["unbalance_kg_m"] = draw(st.floats(0, 1e-2))
+        if draw(maybe):
+            rotor["unbalance_point"] = draw(st.lists(st.floats(-1, 1), min_size=3, max_size=3))
+        if draw(maybe):
+            rotor["orders"] = draw(st.lists(st.floats(0.5, 10), min_size=1, max_size=3))
+        d["rotors"].append(rotor)
+    return d

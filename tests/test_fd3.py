@@ -4,12 +4,11 @@ import numpy as np
 import pytest
 
 from app.dynamics import Machine, modal_analysis, preset_dict, preset_names
+from app.dynamics.golden import fd3_paper
 
+PAPER = fd3_paper()
 # The paper's 16 non-zero frequencies, Hz, ascending (it lists them descending).
-PAPER_HZ = sorted(
-    [120.24, 120.22, 119.30, 119.29, 102.90, 90.91, 90.85, 90.48,
-     82.70, 82.67, 22.45, 21.98, 13.92, 11.50, 4.95, 4.94]
-)  # fmt: skip
+PAPER_HZ = PAPER["natural_frequencies_hz"]
 
 
 def test_preset_is_bundled_with_the_names_the_issue_fixes():
@@ -32,12 +31,7 @@ def test_preset_is_bundled_with_the_names_the_issue_fixes():
 def test_attachment_points_reproduce_table_2(fd3: Machine):
     """Body-local bearing points plus the body's centre give the frame points of table 2."""
     pos = {b.name: b.position for b in fd3.bodies}
-    table2 = {
-        "spindle-bearing-1": (0.009, 0.066, -0.234),
-        "spindle-bearing-2": (0.009, 0.066, 0.076),
-        "rotor-bearing-1": (0.019, -0.015, -0.210),
-        "rotor-bearing-2": (0.019, -0.015, -0.050),
-    }
+    table2 = PAPER["table2_points_m"]
     for e in fd3.elements:
         if e.name in table2:
             np.testing.assert_allclose(e.point_a, table2[e.name], atol=1e-12)
@@ -46,13 +40,15 @@ def test_attachment_points_reproduce_table_2(fd3: Machine):
 
 def test_eighteen_modes_two_rigid_and_the_papers_frequencies(fd3: Machine):
     r = modal_analysis(fd3)
-    assert r.omega.size == 18 and r.rigid_body_modes == 2
-    assert list(r.rigid) == [True, True] + [False] * 16
+    n_rigid = PAPER["rigid_body_modes"]
+    assert r.omega.size == 18 and r.rigid_body_modes == n_rigid
+    assert list(r.rigid) == [True] * n_rigid + [False] * (18 - n_rigid)
     assert np.all(r.frequencies_hz[:2] == 0.0)  # reported as exactly zero
     ours = r.frequencies_hz[2:]
     # 0.5 %: the paper prints 4 significant digits and was computed in Mathematica from
     # the same data; our largest deviation is 0.25 % (see README, Validation).
-    np.testing.assert_allclose(ours, PAPER_HZ, rtol=5e-3)
+    assert PAPER["frequency_rtol"] == 5e-3
+    np.testing.assert_allclose(ours, PAPER_HZ, rtol=PAPER["frequency_rtol"])
     assert np.all(np.diff(r.frequencies_hz) >= 0)
 
 

@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
-from typing import Annotated
+from typing import Annotated, Any
 
-from fastapi import APIRouter, Body, Header, Response
+from fastapi import APIRouter, Body, Header, Query, Response
 from fastapi.concurrency import run_in_threadpool
 
 from app.db.models import MachineRow, RevisionRow, SnapshotRow
+from app.dynamics.model import dof_labels
 from app.schemas import (
     MachineDefinition,
     MachineOut,
@@ -16,18 +17,25 @@ from app.schemas import (
     ModalResultOut,
     ResponseRequest,
     ResponseResultOut,
+    RevisionDiffOut,
     RevisionOut,
     RevisionSummary,
     SnapshotCreate,
     SnapshotOut,
     SnapshotSummary,
 )
-from app.services import analysis, machines, snapshots
+from app.services import analysis, machines, revisions, snapshots
 
 from .common import MachineId, RevisionNumber, errors
 from .deps import SessionDep, SettingsDep, json_text
 
 router = APIRouter(prefix="/api/machines", tags=["machines"])
+
+COMMENT_MAX = 500
+Comment = Annotated[
+    str,
+    Query(max_length=COMMENT_MAX, description="why this revision is made (optional)"),
+]
 
 
 def summary(m: MachineRow) -> MachineSummary:
@@ -36,8 +44,14 @@ def summary(m: MachineRow) -> MachineSummary:
     )
 
 
+def labels_of(definition: dict[str, Any]) -> list[str]:
+    return dof_labels([b["name"] for b in definition["bodies"]])
+
+
 def detail(m: MachineRow, rev: RevisionRow) -> MachineOut:
-    return MachineOut(**summary(m).model_dump(), definition=rev.definition)
+    return MachineOut(
+        **summary(m).model_dump(), definition=rev.definition, dof_labels=labels_of(rev.definition)
+    )
 
 
 def revision_summary(r: RevisionRow) -> RevisionSummary:
@@ -46,6 +60,7 @@ def revision_summary(r: RevisionRow) -> RevisionSummary:
         name=r.definition["name"],
         content_hash=r.content_hash,
         created_at=r.created_at,
+        comment=r.comment,
     )
 
 
@@ -88,9 +103,13 @@ def list_machines(session: SessionDep) -> list[MachineSummary]:
     summary="Store a new machine (revision 1)",
 )
 def create_machine(
-    definition: MachineDefinition, response: Response, session: SessionDep, settings: SettingsDep
+    definition: MachineDefinition,
+    response: Response,
+    session: SessionDep,
+    settings: SettingsDep,
+    comment: Comment = "",
 ) -> MachineOut:
-    m, rev = machines.create_machine(session, definition.core_dict(), settings)
+    m, rev = machines.create_machine(session, definition.core_dict(), settings, comment)
     _headers(response, m)
     response.headers["Location"] = f"/api/machines/{m.id}"
     return detail(m, rev)
@@ -121,9 +140,10 @@ def update_machine(
     session: SessionDep,
     settings: SettingsDep,
     if_match: Annotated[str | None, Header(description="the ETag of GET")] = None,
+    comment: Comment = "",
 ) -> MachineOut:
     m, rev = machines.update_machine(
-        session, machine_id, definition.core_dict(), if_match, settings
+        session, machine_id, definition.core_dict(), if_match, settings, comment
     )
     _headers(response, m)
     return detail(m, rev)
@@ -158,7 +178,27 @@ def list_revisions(machine_id: MachineId, session: SessionDep) -> list[RevisionS
 )
 def get_revision(machine_id: MachineId, number: RevisionNumber, session: SessionDep) -> RevisionOut:
     r = machines.read_revision(session, machine_id, number)
-    return RevisionOut(**revision_summary(r).model_dump(), definition=r.definition)
+    return RevisionOut(
+        **revision_summary(r).model_dump(),
+        definition=r.definition,
+        dof_labels=labels_of(r.definition),
+    )
+
+
+@router.get(
+    "/{machine_id}/revisions/{a}/diff/{b}",
+    response_model=RevisionDiffOut,
+    responses=errors(404, 422),
+    summary="Revision a → b: the fields changed (old → new, in words) and the modal shift",
+)
+def diff_revisions(
+    machine_id: MachineId,
+    a: RevisionNumber,
+    b: RevisionNumber,
+    session: SessionDep,
+    settings: SettingsDep,
+) -> RevisionDiffOut:
+    return RevisionDiffOut.model_validate(revisions.diff(session, settings, machine_id, a, b))
 
 
 @router.post(

@@ -77,6 +77,7 @@ class RevisionRow(Base):
     definition: Mapped[dict[str, Any]] = mapped_column(JSON)
     content_hash: Mapped[str] = mapped_column(String(64))
     created_at: Mapped[datetime] = mapped_column(UTCDateTime(), default=utcnow)
+    comment: Mapped[str] = mapped_column(Text, default="", server_default="")
 
     machine: Mapped[MachineRow] = relationship(back_populates="revisions")
 

@@ -59,7 +59,7 @@ class BodyDefinition(_Strict):
         "centre of mass in the reference frame",
         "centre",
         "m",
-        default_factory=lambda: [0.0, 0.0, 0.0],
+        default=[0.0, 0.0, 0.0],
     )
 
 
@@ -80,8 +80,8 @@ class ElementDefinition(_Strict):
         "m",
         default=None,
     )
-    stiffness: Vector3 = _f("[kx, ky, kz] along the reference axes (≥ 0)", "k", "N/m")
-    damping: Vector3 = _f("[bx, by, bz] along the reference axes (≥ 0)", "b", "N·s/m")
+    stiffness: Vector3 = _f("[kx, ky, kz] along the reference axes (≥ 0)", "stiffness", "N/m")
+    damping: Vector3 = _f("[bx, by, bz] along the reference axes (≥ 0)", "damping", "N·s/m")
 
 
 class SpeedRange(_Strict):
@@ -107,7 +107,7 @@ class RotorDefinition(_Strict):
     axis: Vector3 = _f(
         "spin axis in the body frame (non-zero; used as a unit vector)",
         "axis",
-        default_factory=lambda: [0.0, 0.0, 1.0],
+        default=[0.0, 0.0, 1.0],
     )
     speed_rpm: SpeedRange | None = _f(
         "its own speed range (or tied_to)", "speed range", "rpm", default=None
@@ -120,14 +120,14 @@ class RotorDefinition(_Strict):
         "where the unbalance sits, body frame",
         "unbalance point",
         "m",
-        default_factory=lambda: [0.0, 0.0, 0.0],
+        default=[0.0, 0.0, 0.0],
     )
     orders: list[FiniteFloat] = _f(
         "excitation orders, multiples of the rotor speed (each > 0; 1 for unbalance, z for "
         "a cutter with z knives)",
         "orders",
         "× speed",
-        default_factory=lambda: [1.0],
+        default=[1.0],
     )
 
 
@@ -147,9 +147,9 @@ class MachineDefinition(_Strict):
         "free text", "description", default="", max_length=DESCRIPTION_MAX
     )
     bodies: list[BodyDefinition] = _f("at least one body", "bodies")
-    elements: list[ElementDefinition] = _f("spring-dampers", "elements", default_factory=list)
+    elements: list[ElementDefinition] = _f("spring-dampers", "elements", default=[])
     rotors: list[RotorDefinition] = _f(
-        "spinning bodies (operating conditions)", "rotors", default_factory=list
+        "spinning bodies (operating conditions)", "rotors", default=[]
     )
 
 

@@ -2,6 +2,7 @@
 
 from .api import (
     CampbellRequest,
+    DefinitionChange,
     ErrorBody,
     FrfRequest,
     HarmonicRequest,
@@ -19,6 +20,7 @@ from .api import (
     ModalResultOut,
     ResponseRequest,
     ResponseResultOut,
+    RevisionDiffOut,
     RevisionOut,
     RevisionSummary,
     SnapshotCreate,
@@ -32,6 +34,7 @@ from .machine import BodyDefinition, ElementDefinition, MachineDefinition
 __all__ = [
     "BodyDefinition",
     "CampbellRequest",
+    "DefinitionChange",
     "ElementDefinition",
     "ErrorBody",
     "FrfRequest",
@@ -51,6 +54,7 @@ __all__ = [
     "ModalResultOut",
     "ResponseRequest",
     "ResponseResultOut",
+    "RevisionDiffOut",
     "RevisionOut",
     "RevisionSummary",
     "SnapshotCreate",

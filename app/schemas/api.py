@@ -183,6 +183,9 @@ class MachineSummary(BaseModel):
 
 class MachineOut(MachineSummary):
     definition: dict[str, Any] = Field(description="the current definition (MachineDefinition)")
+    dof_labels: list[str] = Field(
+        description="the DOF labels '<body>.x' … '<body>.rz' in coordinate order"
+    )
 
 
 class RevisionSummary(BaseModel):
@@ -190,10 +193,42 @@ class RevisionSummary(BaseModel):
     name: str
     content_hash: str = Field(description="SHA-256 of the canonical definition")
     created_at: datetime
+    comment: str = Field("", description="why this revision was made (may be empty)")
 
 
 class RevisionOut(RevisionSummary):
     definition: dict[str, Any]
+    dof_labels: list[str] = Field(description="the DOF labels of this revision")
+
+
+class DefinitionChange(BaseModel):
+    """One field changed between two revisions."""
+
+    path: str = Field(description="field path in the newer revision (the older for a removal)")
+    kind: Literal["changed", "added", "removed", "reordered"]
+    old: Any = Field(None, description="the old value (null: absent)")
+    new: Any = Field(None, description="the new value (null: absent)")
+    text: str = Field(description="the change in words, e.g. \"element 'isolator-1' "
+                      "stiffness z: 800000 → 560000 N/m\"")  # fmt: skip
+
+
+class RevisionSide(BaseModel):
+    revision: int
+    comment: str
+    created_at: datetime
+
+
+class RevisionDiffOut(BaseModel):
+    """Revision a → b: the fields changed and the modal shift."""
+
+    a: RevisionSide
+    b: RevisionSide
+    changes: list[DefinitionChange]
+    modal_shift: dict[str, Any] | None = Field(
+        description="elastic modes of a and b paired by mass-weighted MAC, as the snapshot "
+        "comparison: modes_a, modes_b, mac, pairs (frequency shift Hz and %, damping change)"
+    )
+    modal_shift_note: str = Field(description="why there is no modal shift ('' if there is)")
 
 
 class SnapshotSummary(BaseModel):

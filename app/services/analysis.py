@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -13,7 +14,7 @@ from app.dynamics import Machine, free_response, modal_analysis
 from app.schemas import InlineModalRequest, InlineResponseRequest, ModalRequest, ResponseRequest
 
 from . import cache
-from .common import dumps, validated
+from .common import content_hash, dumps, validated
 from .errors import LimitExceeded
 from .machines import definition_of, revision_lookup
 
@@ -49,6 +50,20 @@ def check_response_limits(machine: Machine, t_end: float, samples: int, settings
 def modal_text(machine: Machine, method: str, modes: int | None, settings: Settings) -> str:
     check_modal_limits(machine, modes, settings)
     return dumps(modal_analysis(machine, method=method, modes=modes).to_dict())  # type: ignore[arg-type]
+
+
+def exact_modal(session: Session, settings: Settings, machine: Machine) -> dict[str, Any]:
+    """All exact modes of ``machine`` (the modal JSON), through the cache."""
+    text = cached(
+        session,
+        settings,
+        "modal",
+        content_hash(machine.to_dict()),
+        {"method": "exact", "modes": None},
+        lambda: modal_text(machine, "exact", None, settings),
+    )
+    result: dict[str, Any] = json.loads(text)
+    return result
 
 
 def response_text(

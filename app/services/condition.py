@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import csv
 import io
-import json
 import math
 from typing import Any
 
@@ -16,24 +15,11 @@ from app.dynamics import Machine, ModelError, apply_condition, assemble
 from app.dynamics.identify import Measured, compare_modal, default_groups, identify
 from app.schemas import SnapshotCreate
 
-from .analysis import cached, modal_text
-from .common import content_hash, validated
+from .analysis import exact_modal as _modal
+from .common import validated
 from .errors import NotFound
 from .machines import get_revision, read_revision
 from .snapshots import create_snapshot, get_snapshot, list_snapshots
-
-
-def _modal(session: Session, settings: Settings, machine: Machine) -> dict[str, Any]:
-    text = cached(
-        session,
-        settings,
-        "modal",
-        content_hash(machine.to_dict()),
-        {"method": "exact", "modes": None},
-        lambda: modal_text(machine, "exact", None, settings),
-    )
-    result: dict[str, Any] = json.loads(text)
-    return result
 
 
 def _snapshot_of(session: Session, machine_id: int, snapshot_id: int, path: str) -> SnapshotRow:

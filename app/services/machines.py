@@ -128,17 +128,19 @@ def _normalised(
 
 
 def create_machine(
-    session: Session, definition: dict[str, Any], settings: Settings | None
+    session: Session, definition: dict[str, Any], settings: Settings | None, comment: str = ""
 ) -> tuple[MachineRow, RevisionRow]:
-    """A new machine at revision 1; Conflict if its name is taken (settings None: no
-    limits, for trusted presets)."""
+    """A new machine at revision 1 (with ``comment``); Conflict if its name is taken
+    (settings None: no limits, for trusted presets)."""
     canonical, digest = _normalised(definition, settings)
     try:
         with session.begin():
             _check_name_free(session, canonical["name"])
             now = utcnow()
             machine = MachineRow(name=canonical["name"], revision=1, created_at=now, updated_at=now)
-            rev = RevisionRow(number=1, definition=canonical, content_hash=digest, created_at=now)
+            rev = RevisionRow(
+                number=1, definition=canonical, content_hash=digest, created_at=now, comment=comment
+            )
             machine.revisions.append(rev)
             session.add(machine)
     except IntegrityError:  # a concurrent create took the name between check and insert
@@ -152,9 +154,10 @@ def update_machine(
     definition: dict[str, Any],
     if_match: str | None,
     settings: Settings,
+    comment: str = "",
 ) -> tuple[MachineRow, RevisionRow]:
-    """Revision n + 1 (none if the definition is unchanged). ``if_match`` must carry the
-    current ETag: without it PreconditionRequired, stale PreconditionFailed."""
+    """Revision n + 1 with ``comment`` (none if the definition is unchanged). ``if_match``
+    must carry the current ETag: without it PreconditionRequired, stale PreconditionFailed."""
     try:
         with session.begin():
             machine = get_machine(session, machine_id)
@@ -181,6 +184,7 @@ def update_machine(
                 definition=canonical,
                 content_hash=digest,
                 created_at=now,
+                comment=comment,
             )
             machine.revisions.append(rev)
             machine.revision = rev.number

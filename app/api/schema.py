@@ -1,0 +1,20 @@
+"""/api/schema: the machine format's JSON Schema (the editor builds its columns from it)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from fastapi import APIRouter
+
+from app.dynamics.definition import machine_json_schema
+
+router = APIRouter(prefix="/api/schema", tags=["presets"])
+
+
+@router.get(
+    "/machine",
+    response_model=dict[str, Any],
+    summary="JSON Schema of a machine definition (fields with label, unit, description)",
+)
+def machine_schema() -> dict[str, Any]:
+    return machine_json_schema()
