@@ -28,11 +28,17 @@ Matrix3 = Annotated[list[Vector3], Field(min_length=3, max_length=3)]
 Name = Annotated[str, Strict(), Field(min_length=1, max_length=NAME_MAX)]
 
 
-def _f(description: str, label: str, unit: str = "", **kwargs: Any) -> Any:
-    """A field with its description, a short label and its unit (for the editor and docs)."""
+def _f(
+    description: str, label: str, unit: str = "", *, refers: str = "", **kwargs: Any
+) -> Any:
+    """A field with its description, a short label and its unit (for the editor and docs);
+    ``refers``: the list whose item names it holds ("bodies", "rotors")."""
     extra: dict[str, Any] = {"label": label}
     if unit:
         extra["unit"] = unit
+    if refers:
+        extra["refers"] = refers
+    extra.update(kwargs.pop("extra", {}))
     return Field(description=description, json_schema_extra=extra, **kwargs)
 
 
@@ -54,6 +60,7 @@ class BodyDefinition(_Strict):
         "frame; symmetric, positive definite, principal moments obey the triangle inequality",
         "inertia",
         "kg·m²",
+        extra={"symmetric": True},
     )
     position: Vector3 = _f(
         "centre of mass in the reference frame",
@@ -67,11 +74,13 @@ class ElementDefinition(_Strict):
     """A linear spring-damper between a point of body_a and a point of body_b or the ground."""
 
     name: Name = _f("unique element name", "name")
-    body_a: Name = _f("name of the first body", "body a")
+    body_a: Name = _f("name of the first body", "body a", refers="bodies")
     point_a: Vector3 = _f(
         "attachment point in body_a's frame (origin at its centre of mass)", "point a", "m"
     )
-    body_b: Name | None = _f("second body; null for the ground", "body b", default=None)
+    body_b: Name | None = _f(
+        "second body; null for the ground", "body b", refers="bodies", default=None
+    )
     point_b: Vector3 | None = _f(
         "attachment point in body_b's frame (required with body_b); for the ground the "
         "ground point in reference coordinates (drawing only; default: where point_a sits "
@@ -88,14 +97,16 @@ class SpeedRange(_Strict):
     """Operating speed range of a rotor."""
 
     min: FiniteFloat = _f("lowest operating speed (≥ 0)", "min", "rpm")
-    max: FiniteFloat = _f("highest operating speed (> 0)", "max", "rpm")
     nominal: FiniteFloat = _f("nominal speed, between min and max", "nominal", "rpm")
+    max: FiniteFloat = _f("highest operating speed (> 0)", "max", "rpm")
 
 
 class TiedTo(_Strict):
     """This rotor turns at ratio × another rotor's speed (a belt drive)."""
 
-    body: Name = _f("the body of the driving rotor (one with its own speed_rpm)", "body")
+    body: Name = _f(
+        "the body of the driving rotor (one with its own speed_rpm)", "body", refers="rotors"
+    )
     ratio: FiniteFloat = _f("speed ratio (> 0)", "ratio")
 
 
@@ -103,14 +114,16 @@ class RotorDefinition(_Strict):
     """A spinning body: gyroscopic coupling, unbalance and excitation orders. Either
     speed_rpm or tied_to."""
 
-    body: Name = _f("the spinning body (one rotor per body)", "body")
+    model_config = ConfigDict(json_schema_extra={"alternatives": ["speed_rpm", "tied_to"]})
+
+    body: Name = _f("the spinning body (one rotor per body)", "body", refers="bodies")
     axis: Vector3 = _f(
         "spin axis in the body frame (non-zero; used as a unit vector)",
         "axis",
         default=[0.0, 0.0, 1.0],
     )
     speed_rpm: SpeedRange | None = _f(
-        "its own speed range (or tied_to)", "speed range", "rpm", default=None
+        "its own speed range (or tied_to)", "speed", "rpm", default=None
     )
     tied_to: TiedTo | None = _f(
         "speed tied to another rotor (or speed_rpm)", "tied to", default=None

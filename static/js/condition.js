@@ -2,6 +2,7 @@
 import { api, getJSON, plot } from "./api.js";
 import { fmt, guard, h, showMessage } from "./ui.js";
 import { state } from "./state.js";
+import { shiftTable } from "./shift.js";
 
 let root = null;
 
@@ -50,17 +51,7 @@ async function compare() {
   const q = a ? `a=${a}&b=${b}` : `a=${b}`;
   const cmp = await getJSON(`/api/machines/${state.id}/snapshots/compare?${q}`);
   root.querySelector("#cmp-result").replaceChildren(
-    h("table", { id: "cmp-table" }, h("thead", {}, h("tr", {},
-      ["mode a → b", "MAC", "f a, Hz", "f b, Hz", "shift, Hz", "shift, %", "ζ a, %", "ζ b, %"].map((t) => h("th", { text: t })),
-      h("th", { class: "text", text: "dominant DOF" }))),
-      h("tbody", {}, cmp.pairs.map((p) => h("tr", {},
-        h("td", { text: `${p.mode_a} → ${p.mode_b}` }), h("td", { text: fmt(p.mac) }),
-        h("td", { text: fmt(p.frequency_a_hz) }), h("td", { text: fmt(p.frequency_b_hz) }),
-        h("td", { text: (p.shift_hz >= 0 ? "+" : "") + p.shift_hz.toFixed(3) }),
-        h("td", { text: (p.shift_percent >= 0 ? "+" : "") + p.shift_percent.toFixed(2) }),
-        h("td", { text: p.damping_ratio_a === null ? "" : fmt(p.damping_ratio_a * 100, 2) }),
-        h("td", { text: p.damping_ratio_b === null ? "" : fmt(p.damping_ratio_b * 100, 2) }),
-        h("td", { class: "text", text: p.dominant_dof_a }))))),
+    shiftTable(cmp.pairs, "cmp-table"),
     h("div", { class: "row" }, h("div", { id: "shift-chart", class: "chart" }), h("div", { id: "mac-chart", class: "chart" })));
   await Promise.all([
     plot("shift-chart", `/api/machines/${state.id}/charts/compare?${q}`),

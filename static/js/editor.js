@@ -1,139 +1,410 @@
-// Editor: bodies and elements as tables; save makes a revision (If-Match), errors at fields.
-import { api, ApiError } from "./api.js";
-import { guard, h, numberInput, showMessage } from "./ui.js";
-import { state, set } from "./state.js";
+// Editor: the whole definition — bodies, elements, rotors — as tables whose columns come
+// from the format's one definition (its JSON Schema, GET /api/schema/machine: labels, units).
+// It edits the loaded definition in place: a deep copy is taken on load, each input changes
+// the field it shows and nothing else, and that object is sent back on save. Fields the
+// editor does not show survive untouched.
+import { api, ApiError, getJSON } from "./api.js";
+import { ask, guard, h, showMessage } from "./ui.js";
+import { state, set, onChange } from "./state.js";
 
-let renderedFor = null;
-let root = null;
-
-const INERTIA = [["Ixx", 0, 0], ["Iyy", 1, 1], ["Izz", 2, 2], ["Ixy", 0, 1], ["Ixz", 0, 2], ["Iyz", 1, 2]];
 const AXES = ["x", "y", "z"];
+const LISTS = [
+  // list key, what a row is called, its model in the schema, the field naming a row
+  { key: "bodies", noun: "body", model: "BodyDefinition", id: "name" },
+  { key: "elements", noun: "element", model: "ElementDefinition", id: "name" },
+  { key: "rotors", noun: "rotor", model: "RotorDefinition", id: "body" },
+];
+// significant digits kept when scaling (a factor of 0.7 on 350000 gives 245000, not
+// 244999.99999999997): 12 digits change a value by at most 5e-13 of itself
+const SCALE_DIGITS = 12;
 
-export function show(container) {
+let schema = null;
+let root = null;
+let renderedFor = null;
+let original = null; // the definition as loaded
+let draft = null; // the same, edited in place
+const selected = { bodies: new Set(), elements: new Set(), rotors: new Set() };
+const stash = new WeakMap(); // rotor → the speed alternative it had before a switch
+
+// A new revision (or machine) replaces the draft; unsaved edits were confirmed away before.
+onChange((s) => {
+  if (`${s.id}:${s.revision}` !== renderedFor) reset();
+});
+
+function reset() {
+  renderedFor = state.id ? `${state.id}:${state.revision}` : null;
+  original = state.definition ? structuredClone(state.definition) : null;
+  draft = state.definition ? structuredClone(state.definition) : null;
+  for (const s of Object.values(selected)) s.clear();
+  if (root && draft && schema) render();
+}
+
+export function isDirty() {
+  return draft !== null && JSON.stringify(draft) !== JSON.stringify(original);
+}
+
+// Before an action that would lose unsaved edits: true if there are none or the user agrees.
+export function confirmDiscard(action = "continue") {
+  return !isDirty() || window.confirm(`The editor has unsaved edits; they will be lost if you ${action}. Continue?`);
+}
+
+export async function show(container) {
   root = container;
+  schema ??= await getJSON("/api/schema/machine");
   const key = `${state.id}:${state.revision}`;
-  if (renderedFor === key) return;
-  renderedFor = key;
-  render(structuredClone(state.definition));
+  if (renderedFor !== key || !draft) reset();
+  else if (!root.querySelector("#bodies")) render();
 }
 
-function bodyRow(body, i) {
-  const p = `bodies[${i}]`;
-  const inertia = body.inertia || [[0, 0, 0], [0, 0, 0], [0, 0, 0]];
-  const pos = body.position || [0, 0, 0];
-  return h("tr", { dataset: { kind: "body" } },
-    h("td", { class: "text" }, h("input", { class: "wide", value: body.name, "aria-label": `body ${i + 1} name`, dataset: { path: `${p}.name`, field: "name" } })),
-    h("td", {}, numberInput(body.mass, `body ${i + 1} mass, kg`, `${p}.mass`)),
-    INERTIA.map(([n, r, c]) => h("td", {}, numberInput(inertia[r][c], `body ${i + 1} ${n}, kg·m²`, `${p}.inertia[${r}][${c}]`))),
-    AXES.map((a, j) => h("td", {}, numberInput(pos[j], `body ${i + 1} centre ${a}, m`, `${p}.position[${j}]`))),
-    h("td", {}, h("button", { type: "button", class: "danger", "aria-label": `remove body ${i + 1}`, onclick: (e) => e.target.closest("tr").remove() }, "✕")),
-  );
+// ----------------------------------------------------------------------------- schema
+
+function model(name) {
+  return schema.$defs[name];
 }
 
-function bodyOptions(definition, selected, ground) {
-  const names = definition.bodies.map((b) => b.name);
-  const opts = (ground ? [["", "ground"]] : []).concat(names.map((n) => [n, n]));
-  return opts.map(([v, t]) => h("option", { value: v, text: t, selected: v === (selected ?? "") }));
+function refOf(prop) {
+  for (const o of [prop, ...(prop.anyOf || [])]) if (o.$ref) return o.$ref.split("/").pop();
+  return null;
 }
 
-function elementRow(definition, el, i) {
-  const p = `elements[${i}]`;
-  const vec = (v, name, unit, key) => AXES.map((a, j) => h("td", {},
-    numberInput(v?.[j], `element ${i + 1} ${name} ${a}, ${unit}`, `${p}.${key}[${j}]`)));
-  return h("tr", { dataset: { kind: "element" } },
-    h("td", { class: "text" }, h("input", { class: "wide", value: el.name, "aria-label": `element ${i + 1} name`, dataset: { path: `${p}.name` } })),
-    h("td", { class: "text" }, h("select", { "aria-label": `element ${i + 1} body a`, dataset: { path: `${p}.body_a` } }, bodyOptions(definition, el.body_a, false))),
-    vec(el.point_a, "point a", "m", "point_a"),
-    h("td", { class: "text" }, h("select", { "aria-label": `element ${i + 1} body b`, dataset: { path: `${p}.body_b` } }, bodyOptions(definition, el.body_b, true))),
-    vec(el.point_b, "point b", "m", "point_b"),
-    vec(el.stiffness, "stiffness", "N/m", "stiffness"),
-    vec(el.damping, "damping", "N·s/m", "damping"),
-    h("td", {}, h("button", { type: "button", class: "danger", "aria-label": `remove element ${i + 1}`, onclick: (e) => e.target.closest("tr").remove() }, "✕")),
-  );
+function kindOf(prop) {
+  const options = (prop.anyOf || [prop]).filter((o) => o.type !== "null");
+  const o = options[0] || {};
+  if (o.$ref) return "object";
+  if (o.type === "array") {
+    if (o.minItems === 3 && o.items?.type === "array") return "matrix";
+    if (o.minItems === 3) return "vector";
+    return "list";
+  }
+  return o.type;
 }
 
-function render(definition) {
-  const bodies = h("tbody", {}, definition.bodies.map(bodyRow));
-  const elements = h("tbody", {}, definition.elements.map((e, i) => elementRow(definition, e, i)));
-  const axisHeads = (what, unit) => AXES.map((a) => h("th", { text: `${what} ${a}, ${unit}` }));
+const nullable = (prop) => (prop.anyOf || []).some((o) => o.type === "null");
+
+// The columns of a model: one per number (vectors by axis, a symmetric matrix by its six
+// entries), with its path inside a row, its label and unit.
+function columns(name, prefix = [], labelPrefix = "", group = null) {
+  const m = model(name);
+  const out = [];
+  for (const [key, prop] of Object.entries(m.properties)) {
+    const label = labelPrefix + (prop.label || key);
+    const unit = prop.unit || "";
+    const path = [...prefix, key];
+    const kind = kindOf(prop);
+    const base = { unit, prop, group };
+    if ((m.alternatives || [])[0] === key) {
+      out.push({ ...base, kind: "alternative", path: [], label: "speed", options: m.alternatives });
+    }
+    if (kind === "object") {
+      out.push(...columns(refOf(prop), path, `${label} `, key));
+    } else if (kind === "vector") {
+      AXES.forEach((a, j) => out.push({ ...base, kind: "number", path: [...path, j], label: `${label} ${a}`, vector: path }));
+    } else if (kind === "matrix") {
+      const entries = prop.symmetric ? [[0, 0], [1, 1], [2, 2], [0, 1], [0, 2], [1, 2]]
+        : [0, 1, 2].flatMap((r) => [0, 1, 2].map((c) => [r, c]));
+      for (const [r, c] of entries) {
+        out.push({ ...base, kind: "number", path: [...path, r, c], label: `I${AXES[r]}${AXES[c]}`,
+                   mirror: prop.symmetric && r !== c ? [...path, c, r] : null });
+      }
+    } else {
+      out.push({ ...base, kind, path, label });
+    }
+  }
+  return out;
+}
+
+// ----------------------------------------------------------------------------- values
+
+function getAt(obj, path) {
+  return path.reduce((o, k) => (o === undefined || o === null ? undefined : o[k]), obj);
+}
+
+// Set obj[path] = value, creating what is missing on the way (a vector from its default).
+function setAt(obj, path, value, col) {
+  let o = obj;
+  for (let i = 0; i < path.length - 1; i++) {
+    const k = path[i];
+    if (o[k] === undefined || o[k] === null) {
+      const sub = col?.vector && i === col.vector.length - 1 ? col.prop.default : null;
+      o[k] = Array.isArray(sub) ? structuredClone(sub) : typeof path[i + 1] === "number" ? [null, null, null] : {};
+    }
+    o = o[k];
+  }
+  o[path[path.length - 1]] = value;
+}
+
+function num(text) {
+  const v = String(text).trim();
+  return v === "" ? null : Number(v);
+}
+
+const pathText = (listKey, i, path) =>
+  `${listKey}[${i}]` + path.map((k) => (typeof k === "number" ? `[${k}]` : `.${k}`)).join("");
+
+function uniqueName(base, taken) {
+  let name = base;
+  for (let n = 2; taken.includes(name); n++) name = `${base} ${n}`;
+  return name;
+}
+
+// ----------------------------------------------------------------------------- rendering
+
+function render() {
   root.replaceChildren(
     h("div", { id: "editor-errors", class: "errors", role: "alert" }),
     h("div", { id: "editor-conflict" }),
     h("p", {},
       h("label", { for: "machine-name", text: "Name " }),
-      h("input", { id: "machine-name", class: "wide", value: definition.name, dataset: { path: "name" } }),
+      h("input", { id: "machine-name", class: "wide", value: draft.name ?? "", dataset: { path: "name" },
+                   oninput: (e) => { draft.name = e.target.value; } }),
       " ",
       h("label", { for: "machine-description", text: "Description " }),
-      h("input", { id: "machine-description", size: 60, value: definition.description || "", dataset: { path: "description" } })),
-    h("h2", { text: "Bodies" }),
-    h("table", { id: "bodies" },
-      h("thead", {}, h("tr", {}, h("th", { class: "text", text: "name" }), h("th", { text: "mass, kg" }),
-        INERTIA.map(([n]) => h("th", { text: `${n}, kg·m²` })), axisHeads("centre", "m"), h("th"))),
-      bodies),
-    h("button", { type: "button", id: "add-body", onclick: () => {
-      const i = bodies.rows.length;
-      bodies.append(bodyRow({ name: `body${i + 1}`, mass: 1, inertia: [[1, 0, 0], [0, 1, 0], [0, 0, 1]], position: [0, 0, 0] }, i));
-    } }, "+ body"),
-    h("h2", { text: "Elements" }),
-    h("table", { id: "elements" },
-      h("thead", {}, h("tr", {}, h("th", { class: "text", text: "name" }), h("th", { class: "text", text: "body a" }),
-        axisHeads("point a", "m"), h("th", { class: "text", text: "body b" }), axisHeads("point b", "m"),
-        axisHeads("k", "N/m"), axisHeads("b", "N·s/m"), h("th"))),
-      elements),
-    h("button", { type: "button", id: "add-element", onclick: () => {
-      const d = collect();
-      elements.append(elementRow(d, { name: `element${elements.rows.length + 1}`, body_a: d.bodies[0]?.name, body_b: null,
-        point_a: [0, 0, 0], point_b: [0, 0, 0], stiffness: [0, 0, 0], damping: [0, 0, 0] }, elements.rows.length));
-    } }, "+ element"),
-    h("p", {}, h("button", { type: "button", id: "save", class: "primary", onclick: guard(() => save()) }, "Save revision"),
-      " ", h("button", { type: "button", id: "revert", onclick: () => { renderedFor = null; show(root); } }, "Discard edits")),
+      h("input", { id: "machine-description", size: 60, value: draft.description ?? "", dataset: { path: "description" },
+                   oninput: (e) => { draft.description = e.target.value; } })),
+    ...LISTS.flatMap((list) => section(list)),
+    h("p", {},
+      h("label", { for: "revision-comment", text: "Comment on this revision " }),
+      h("input", { id: "revision-comment", size: 50, maxlength: 500, placeholder: "e.g. replaced isolators after inspection" }),
+      " ", h("button", { type: "button", id: "save", class: "primary", onclick: guard(() => save()) }, "Save revision"),
+      " ", h("button", { type: "button", id: "revert", onclick: () => { reset(); showMessage("Edits discarded."); } }, "Discard edits")),
   );
 }
 
-function num(input) {
-  const v = input.value.trim();
-  return v === "" ? null : Number(v);
+function section(list) {
+  const cols = columns(list.model);
+  const rows = draft[list.key] || [];
+  const head = h("tr", {}, h("th", { text: "" }),
+    cols.map((c) => h("th", { class: c.kind === "number" ? "" : "text", text: c.unit ? `${c.label}, ${c.unit}` : c.label })),
+    h("th"));
+  const table = h("table", { id: list.key },
+    h("thead", {}, head),
+    h("tbody", {}, rows.map((item, i) => row(list, cols, item, i))));
+  const title = { bodies: "Bodies", elements: "Elements", rotors: "Rotors" }[list.key];
+  const out = [h("h2", { text: title }), table,
+    h("p", {}, h("button", { type: "button", id: `add-${list.noun}`, onclick: () => addRow(list) }, `+ ${list.noun}`))];
+  if (list.key === "elements") out.push(bulkBar());
+  return out;
 }
 
-// The definition as the inputs hold it; rows are renumbered in table order.
-export function collect() {
-  const definition = {
-    name: root.querySelector("#machine-name").value,
-    description: root.querySelector("#machine-description").value,
-    bodies: [],
-    elements: [],
-  };
-  for (const [i, tr] of [...root.querySelectorAll("#bodies tbody tr")].entries()) {
-    const inputs = tr.querySelectorAll("input");
-    const [name, mass, ixx, iyy, izz, ixy, ixz, iyz, x, y, z] = [...inputs];
-    const v = (el) => num(el);
-    definition.bodies.push({
-      name: name.value, mass: v(mass),
-      inertia: [[v(ixx), v(ixy), v(ixz)], [v(ixy), v(iyy), v(iyz)], [v(ixz), v(iyz), v(izz)]],
-      position: [v(x), v(y), v(z)],
-    });
-    relabel(tr, "bodies", i);
-  }
-  for (const [i, tr] of [...root.querySelectorAll("#elements tbody tr")].entries()) {
-    const inputs = [...tr.querySelectorAll("input")];
-    const selects = tr.querySelectorAll("select");
-    const n = inputs.slice(1).map(num);
-    const bodyB = selects[1].value || null;
-    const element = {
-      name: inputs[0].value, body_a: selects[0].value, point_a: n.slice(0, 3), body_b: bodyB,
-      point_b: n.slice(3, 6), stiffness: n.slice(6, 9), damping: n.slice(9, 12),
-    };
-    definition.elements.push(element);
-    relabel(tr, "elements", i);
-  }
-  return definition;
+function row(list, cols, item, i) {
+  const n = i + 1;
+  const aria = (c) => `${list.noun} ${n} ${c.label}${c.unit ? `, ${c.unit}` : ""}`;
+  const cells = cols.map((c) => h("td", { class: c.kind === "number" ? "" : "text" }, cell(list, item, i, c, aria(c))));
+  const rowActions = h("td", { class: "text nowrap" },
+    h("button", { type: "button", "aria-label": `move ${list.noun} ${n} up`, disabled: i === 0, onclick: () => move(list, i, -1) }, "↑"),
+    h("button", { type: "button", "aria-label": `move ${list.noun} ${n} down`, disabled: i === draft[list.key].length - 1, onclick: () => move(list, i, +1) }, "↓"),
+    h("button", { type: "button", "aria-label": `copy ${list.noun} ${n}`, onclick: () => copyRow(list, i) }, "⧉"),
+    h("button", { type: "button", class: "danger", "aria-label": `remove ${list.noun} ${n}`, onclick: () => removeRow(list, i) }, "✕"));
+  const pick = h("td", {}, h("input", { type: "checkbox", "aria-label": `select ${list.noun} ${n}`, checked: selected[list.key].has(i),
+    onchange: (e) => { if (e.target.checked) selected[list.key].add(i); else selected[list.key].delete(i); } }));
+  return h("tr", { dataset: { kind: list.noun } }, pick, cells, rowActions);
 }
 
-function relabel(tr, field, i) {
-  for (const el of tr.querySelectorAll("[data-path]")) {
-    el.dataset.path = el.dataset.path.replace(/^\w+\[\d+\]/, `${field}[${i}]`);
+function cell(list, item, i, c, label) {
+  const path = pathText(list.key, i, c.path);
+  if (c.kind === "alternative") return alternativeSelect(list, item, i, c, label);
+  const off = c.group && (item[c.group] === undefined || item[c.group] === null);
+  if (c.kind === "number") {
+    const value = getAt(item, c.path);
+    const fallback = c.vector && getAt(item, c.vector) === undefined ? c.prop.default?.[c.path[c.path.length - 1]] : undefined;
+    const input = h("input", { type: "number", step: "any", value: value ?? "", placeholder: fallback ?? "", "aria-label": label,
+      disabled: off, dataset: { path }, oninput: (e) => {
+        const v = num(e.target.value);
+        setAt(item, c.path, v, c);
+        if (c.mirror) setAt(item, c.mirror, v, c);
+      } });
+    if (list.key === "rotors" && c.path[0] === "unbalance_kg_m") {
+      return [input, h("button", { type: "button", class: "small", "aria-label": `${list.noun} ${i + 1} unbalance from balance grade`,
+        title: "from an ISO 21940-11 balance grade G", onclick: guard(() => fromGrade(item, i)) }, "G…")];
+    }
+    return input;
   }
+  if (c.kind === "list") {
+    const value = getAt(item, c.path);
+    return h("input", { class: "wide", value: Array.isArray(value) ? value.join(", ") : "", placeholder: (c.prop.default || []).join(", "),
+      "aria-label": label, dataset: { path }, oninput: (e) => {
+        const text = e.target.value.trim();
+        setAt(item, c.path, text === "" ? [] : text.split(",").map((v) => num(v)));
+      } });
+  }
+  const refers = c.prop.refers;
+  if (refers) {
+    const names = (draft[refers] || []).map((x) => (refers === "rotors" ? x.body : x.name))
+      .filter((name) => !(refers === "rotors" && name === item.body));
+    const current = getAt(item, c.path);
+    const options = (nullable(c.prop) ? [["", "ground"]] : []).concat(names.map((x) => [x, x]));
+    if (current && !names.includes(current)) options.push([current, `${current} (unknown)`]);
+    return h("select", { "aria-label": label, dataset: { path }, disabled: off, onchange: (e) => {
+      const v = e.target.value;
+      setAt(item, c.path, v === "" && nullable(c.prop) ? null : v);
+      if (list.key === "rotors" && c.path[0] === "body") renderList("rotors");
+    } }, options.map(([v, t]) => h("option", { value: v, text: t, selected: v === (current ?? "") })));
+  }
+  const value = getAt(item, c.path);
+  return h("input", { class: "wide", value: value ?? "", "aria-label": label, dataset: { path }, disabled: off,
+    oninput: (e) => { setAt(item, c.path, e.target.value); },
+    onchange: list.key === "bodies" && c.path[0] === "name" ? (e) => renameBody(e.target.defaultValue, e.target.value) : undefined });
 }
+
+// A rotor runs at its own speed range or at a ratio of another rotor's: one select.
+function alternativeSelect(list, item, i, c, label) {
+  const labels = { speed_rpm: "own range", tied_to: "tied to" };
+  const current = c.options.find((k) => item[k] !== undefined && item[k] !== null) ?? "";
+  return h("select", { "aria-label": label, dataset: { path: pathText(list.key, i, []) }, onchange: (e) => {
+    const want = e.target.value;
+    const saved = stash.get(item) || {};
+    for (const k of c.options) {
+      if (k !== want && item[k] !== undefined && item[k] !== null) saved[k] = item[k];
+      if (k !== want) delete item[k];
+    }
+    stash.set(item, saved);
+    if (want === "speed_rpm") item.speed_rpm = saved.speed_rpm ?? { min: 0, nominal: 0, max: 0 };
+    if (want === "tied_to") {
+      const driver = (draft.rotors || []).find((r) => r !== item && r.speed_rpm);
+      item.tied_to = saved.tied_to ?? { body: driver?.body ?? "", ratio: 1 };
+    }
+    renderList("rotors");
+  } }, c.options.map((k) => h("option", { value: k, text: labels[k] || k, selected: k === current })));
+}
+
+function renderList(key) {
+  const list = LISTS.find((l) => l.key === key);
+  const cols = columns(list.model);
+  root.querySelector(`#${key} tbody`).replaceChildren(...(draft[key] || []).map((item, i) => row(list, cols, item, i)));
+}
+
+function renderTables() {
+  for (const list of LISTS) renderList(list.key);
+}
+
+// ----------------------------------------------------------------------------- row actions
+
+function move(list, i, step) {
+  const rows = draft[list.key];
+  const j = i + step;
+  [rows[i], rows[j]] = [rows[j], rows[i]];
+  const sel = selected[list.key];
+  const [a, b] = [sel.has(i), sel.has(j)];
+  sel.delete(i); sel.delete(j);
+  if (a) sel.add(j);
+  if (b) sel.add(i);
+  renderList(list.key);
+}
+
+function copyRow(list, i) {
+  const rows = draft[list.key];
+  const copy = structuredClone(rows[i]);
+  if (list.key === "rotors") {
+    const free = draft.bodies.map((b) => b.name).find((name) => !rows.some((r) => r.body === name));
+    copy.body = free ?? copy.body;
+  } else {
+    copy.name = uniqueName(`${copy.name} copy`, rows.map((r) => r.name));
+  }
+  rows.splice(i + 1, 0, copy);
+  selected[list.key].clear();
+  renderList(list.key);
+}
+
+function removeRow(list, i) {
+  draft[list.key].splice(i, 1);
+  selected[list.key].clear();
+  renderTables();
+}
+
+function addRow(list) {
+  draft[list.key] ??= [];
+  const rows = draft[list.key];
+  const bodies = draft.bodies.map((b) => b.name);
+  if (list.key === "bodies") {
+    rows.push({ name: uniqueName(`body${rows.length + 1}`, bodies), mass: 1, inertia: [[1, 0, 0], [0, 1, 0], [0, 0, 1]], position: [0, 0, 0] });
+  } else if (list.key === "elements") {
+    rows.push({ name: uniqueName(`element${rows.length + 1}`, rows.map((e) => e.name)), body_a: bodies[0], point_a: [0, 0, 0],
+                body_b: null, point_b: [0, 0, 0], stiffness: [0, 0, 0], damping: [0, 0, 0] });
+  } else {
+    const body = bodies.find((name) => !rows.some((r) => r.body === name)) ?? bodies[0];
+    const driver = rows.find((r) => r.speed_rpm);
+    const rotor = { body, axis: [0, 0, 1] };
+    if (driver) rotor.tied_to = { body: driver.body, ratio: 1 };
+    else rotor.speed_rpm = { min: 0, nominal: 0, max: 0 };
+    rows.push(Object.assign(rotor, { unbalance_kg_m: 0, unbalance_point: [0, 0, 0], orders: [1] }));
+  }
+  renderTables();
+  root.querySelector(`#${list.key} tbody tr:last-child input, #${list.key} tbody tr:last-child select`)?.focus();
+}
+
+// A body renamed: the elements and rotors that name it follow.
+function renameBody(from, to) {
+  if (!from || from === to) return;
+  for (const list of LISTS) {
+    for (const c of columns(list.model).filter((x) => x.prop.refers)) {
+      for (const item of draft[list.key] || []) {
+        if (getAt(item, c.path) === from) setAt(item, c.path, to);
+      }
+    }
+  }
+  renderTables();
+}
+
+// ----------------------------------------------------------------------------- bulk edit
+
+function bulkBar() {
+  return h("fieldset", { id: "bulk" }, h("legend", { text: "Selected elements" }),
+    h("label", {}, h("input", { type: "checkbox", id: "bulk-all", onchange: (e) => {
+      selected.elements.clear();
+      if (e.target.checked) (draft.elements || []).forEach((_, i) => selected.elements.add(i));
+      renderList("elements");
+    } }), " all"), " · scale ",
+    h("label", {}, h("input", { type: "checkbox", id: "bulk-stiffness", checked: true }), " stiffness"), " ",
+    h("label", {}, h("input", { type: "checkbox", id: "bulk-damping" }), " damping"),
+    h("label", { for: "bulk-percent", text: " to " }),
+    h("input", { type: "number", id: "bulk-percent", min: "0", step: "any", value: "100", "aria-label": "scale to, % of the current value" }), " % ",
+    h("button", { type: "button", id: "bulk-apply", onclick: guard(bulkScale) }, "Apply"));
+}
+
+function bulkScale() {
+  const pct = Number(root.querySelector("#bulk-percent").value);
+  if (!Number.isFinite(pct) || pct < 0) throw new Error("Scale: a percentage ≥ 0, please.");
+  const keys = ["stiffness", "damping"].filter((k) => root.querySelector(`#bulk-${k}`).checked);
+  const rows = [...selected.elements].sort((a, b) => a - b);
+  if (!rows.length || !keys.length) throw new Error("Scale: select rows and stiffness and/or damping first.");
+  const f = pct / 100;
+  for (const i of rows) {
+    const e = draft.elements[i];
+    for (const k of keys) if (Array.isArray(e[k])) e[k] = e[k].map((v) => (v === null ? v : Number((v * f).toPrecision(SCALE_DIGITS))));
+  }
+  renderList("elements");
+  showMessage(`Scaled ${keys.join(" and ")} of ${rows.length} element(s) to ${pct} % (not saved yet).`);
+}
+
+// ----------------------------------------------------------------------------- balance grade
+
+// ISO 21940-11: grade G is e·Ω in mm/s, so the unbalance U = m·e = G·m/Ω at the nominal
+// speed Ω (rad/s), m the rotor body's mass (kg); G is converted from mm/s to m/s.
+async function fromGrade(rotor, i) {
+  const body = draft.bodies.find((b) => b.name === rotor.body);
+  const driver = rotor.tied_to ? (draft.rotors || []).find((r) => r.body === rotor.tied_to.body) : rotor;
+  const rpm = rotor.tied_to ? (driver?.speed_rpm?.nominal ?? NaN) * rotor.tied_to.ratio : rotor.speed_rpm?.nominal;
+  const field = `rotors[${i}].unbalance_kg_m`;
+  const fail = (rule) => showFieldErrorsLocal([{ path: field, rule }]);
+  if (!body || !(body.mass > 0)) return fail("balance grade: the rotor's body needs a mass > 0");
+  if (!(rpm > 0)) return fail("balance grade: needs a nominal speed > 0");
+  const answer = await ask("Unbalance from a balance grade",
+    `ISO 21940-11: U = G·m/Ω with m = ${body.mass} kg (body '${body.name}') at ${rpm} rpm nominal.`,
+    [{ name: "grade", label: "G, mm/s", value: "6.3", type: "number" }], "Set unbalance");
+  if (!answer) return;
+  const grade = Number(answer.grade);
+  if (!(grade > 0)) return fail("balance grade: G must be > 0 mm/s");
+  const omega = (2 * Math.PI * rpm) / 60;
+  rotor.unbalance_kg_m = ((grade / 1000) * body.mass) / omega;
+  renderList("rotors");
+}
+
+function showFieldErrorsLocal(detail) {
+  clearErrors();
+  showFieldErrors(detail);
+}
+
+// ----------------------------------------------------------------------------- save
 
 function clearErrors() {
   for (const el of root.querySelectorAll(".field-error")) el.remove();
@@ -167,12 +438,12 @@ export function showFieldErrors(detail) {
 
 async function save(etag = state.etag) {
   clearErrors();
-  const definition = collect();
+  const comment = root.querySelector("#revision-comment").value.trim();
+  const query = comment ? `?comment=${encodeURIComponent(comment)}` : "";
   try {
-    const { data, headers } = await api(`/api/machines/${state.id}`, {
-      method: "PUT", body: definition, headers: { "If-Match": etag },
+    const { data, headers } = await api(`/api/machines/${state.id}${query}`, {
+      method: "PUT", body: draft, headers: { "If-Match": etag },
     });
-    renderedFor = `${data.id}:${data.revision}`;
     set(data, headers.get("ETag"));
     document.querySelector(`#machine-select option[value="${data.id}"]`).textContent = data.name;
     showMessage(`Saved revision ${data.revision}.`);
@@ -182,7 +453,7 @@ async function save(etag = state.etag) {
       showFieldErrors(err.detail);
       showMessage(err.message, true);
     } else if (err.status === 412) {
-      conflict(definition);
+      await conflict();
     } else {
       throw err;
     }
@@ -196,7 +467,7 @@ async function conflict() {
   showMessage(`Someone else saved revision ${data.revision} while you were editing.`, true);
   root.querySelector("#editor-conflict").replaceChildren(h("div", { class: "conflict", role: "alert" },
     h("p", { text: `Conflict: revision ${data.revision} was saved by someone else after you opened revision ${state.revision}. Your edits are not saved.` }),
-    h("button", { type: "button", id: "conflict-reload", onclick: () => { renderedFor = null; set(data, theirs); showMessage(`Reloaded revision ${data.revision}; your edits were discarded.`); } }, `Reload revision ${data.revision} (discard my edits)`),
+    h("button", { type: "button", id: "conflict-reload", onclick: () => { set(data, theirs); showMessage(`Reloaded revision ${data.revision}; your edits were discarded.`); } }, `Reload revision ${data.revision} (discard my edits)`),
     " ",
     h("button", { type: "button", id: "conflict-overwrite", class: "danger", onclick: guard(() => save(theirs)) }, `Overwrite revision ${data.revision} with my edits`),
   ));

@@ -48,6 +48,7 @@ export async function run(fn) {
 }
 
 async function newFromPreset() {
+  if (!editor.confirmDiscard("open another machine")) return;
   const presets = await getJSON("/api/presets");
   const answer = await ask("New machine", "Start from a bundled preset.", [
     { name: "preset", label: "Preset", options: presets.map((p) => ({ value: p.name, label: p.machine })) },
@@ -61,7 +62,7 @@ async function newFromPreset() {
 }
 
 async function copyMachine() {
-  if (!state.id) return;
+  if (!state.id || !editor.confirmDiscard("open the copy")) return;
   const answer = await ask("Copy machine", `Copy '${state.name}' with its current definition.`,
     [{ name: "name", label: "Name of the copy", value: `${state.name} (copy)` }], "Copy");
   if (!answer) return;
@@ -71,7 +72,7 @@ async function copyMachine() {
 }
 
 async function renameMachine() {
-  if (!state.id) return;
+  if (!state.id || !editor.confirmDiscard("rename the machine")) return;
   const answer = await ask("Rename machine", "", [{ name: "name", label: "New name", value: state.name }], "Rename");
   if (!answer) return;
   const { data } = await api(`/api/machines/${state.id}`, {
@@ -82,7 +83,7 @@ async function renameMachine() {
 }
 
 async function deleteMachine() {
-  if (!state.id) return;
+  if (!state.id || !editor.confirmDiscard("delete the machine")) return;
   const answer = await ask("Delete machine",
     `Delete '${state.name}' with all its revisions and snapshots? This cannot be undone.`, [], "Delete");
   if (!answer) return;
@@ -97,6 +98,10 @@ function init() {
     tab.addEventListener("click", () => showView(tab.dataset.view));
   }
   document.getElementById("machine-select").addEventListener("change", (e) => run(async () => {
+    if (!editor.confirmDiscard("switch machine")) {
+      e.target.value = String(state.id); // stay on this machine, edits kept
+      return;
+    }
     await load(Number(e.target.value));
     window.history.replaceState(null, "", `?machine=${state.id}`);
   }));
@@ -107,6 +112,13 @@ function init() {
   onChange((s) => {
     document.getElementById("machine-meta").textContent = s.id ? `revision ${s.revision}` : "";
     if (s.id) run(() => views[current].show(document.getElementById(`view-${current}`)));
+  });
+  // reloading or leaving the page would lose unsaved edits: the browser asks first
+  window.addEventListener("beforeunload", (e) => {
+    if (editor.isDirty()) {
+      e.preventDefault();
+      e.returnValue = "";
+    }
   });
   // a link may name the machine: /?machine=3
   const wanted = Number(new URLSearchParams(location.search).get("machine")) || null;

@@ -1,7 +1,7 @@
 // Response: initial displacements/velocities by DOF label, time span, DOFs to plot.
 import { plot } from "./api.js";
 import { guard, h } from "./ui.js";
-import { state, dofLabels } from "./state.js";
+import { state } from "./state.js";
 
 let root = null;
 let renderedFor = null;
@@ -11,7 +11,7 @@ export function show(container) {
   const key = `${state.id}:${state.revision}`;
   if (renderedFor === key) return;
   renderedFor = key;
-  const labels = dofLabels();
+  const labels = state.dofLabels;
   const frame = state.definition.bodies[0]?.name;
   const rows = h("tbody");
   const addRow = (label = labels[0], q = "", v = "") => {

@@ -2,7 +2,8 @@
 import { api } from "./api.js";
 
 const listeners = new Set();
-export const state = { id: null, etag: null, revision: null, definition: null, name: "" };
+// dofLabels: the API's labels of the machine's coordinates (built in one place, the core)
+export const state = { id: null, etag: null, revision: null, definition: null, name: "", dofLabels: [] };
 
 export function onChange(fn) {
   listeners.add(fn);
@@ -20,16 +21,12 @@ export function set(machine, etag) {
     revision: machine.revision,
     definition: machine.definition,
     name: machine.name,
+    dofLabels: machine.dof_labels,
   });
   for (const fn of listeners) fn(state);
 }
 
 export function clear() {
-  Object.assign(state, { id: null, etag: null, revision: null, definition: null, name: "" });
+  Object.assign(state, { id: null, etag: null, revision: null, definition: null, name: "", dofLabels: [] });
   for (const fn of listeners) fn(state);
-}
-
-export function dofLabels(definition = state.definition) {
-  const dofs = ["x", "y", "z", "rx", "ry", "rz"];
-  return (definition?.bodies || []).flatMap((b) => dofs.map((d) => `${b.name}.${d}`));
 }

@@ -209,7 +209,7 @@ def test_condition_view_compares_and_identifies(page, server, machine):
     worn_snap = r.json()
     freqs = [m["natural_frequency_hz"] for m in worn_snap["results"]["damped_modes"]]
     page.click("nav [data-view=condition]")
-    page.wait_for_function("(document.getElementById('trend-chart').data || []).length > 0")
+    page.wait_for_function("(document.getElementById('trend-chart')?.data || []).length > 0")
     page.select_option("#cmp-a", "")  # the baseline
     page.select_option("#cmp-b", str(worn_snap["id"]))
     page.click("#cmp-run")
