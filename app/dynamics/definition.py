@@ -28,9 +28,7 @@ Matrix3 = Annotated[list[Vector3], Field(min_length=3, max_length=3)]
 Name = Annotated[str, Strict(), Field(min_length=1, max_length=NAME_MAX)]
 
 
-def _f(
-    description: str, label: str, unit: str = "", *, refers: str = "", **kwargs: Any
-) -> Any:
+def _f(description: str, label: str, unit: str = "", *, refers: str = "", **kwargs: Any) -> Any:
     """A field with its description, a short label and its unit (for the editor and docs);
     ``refers``: the list whose item names it holds ("bodies", "rotors")."""
     extra: dict[str, Any] = {"label": label}
