@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 from datetime import UTC
 
 from sqlalchemy import select
@@ -13,8 +12,8 @@ from app.db.models import SnapshotRow, utcnow
 from app.dynamics import apply_condition
 from app.schemas import SnapshotCreate
 
-from .analysis import cached, modal_text
-from .common import content_hash, validated
+from .analysis import exact_modal
+from .common import validated
 from .errors import NotFound
 from .machines import get_machine, get_revision
 
@@ -28,14 +27,7 @@ def create_snapshot(
         revision_id, definition = rev.id, rev.definition
     condition = req.condition_dict()
     effective = apply_condition(validated(definition, settings), condition)
-    text = cached(
-        session,
-        settings,
-        "modal",
-        content_hash(effective.to_dict()),
-        {"method": "exact", "modes": None},
-        lambda: modal_text(effective, "exact", None, settings),
-    )
+    results = exact_modal(session, settings, effective)
     taken_at = req.taken_at or utcnow()
     if taken_at.tzinfo is None:
         taken_at = taken_at.replace(tzinfo=UTC)
@@ -49,7 +41,7 @@ def create_snapshot(
             condition=condition,
             notes=req.notes,
             measured=req.measured,
-            results=json.loads(text),
+            results=results,
         )
         session.add(row)
         session.flush()

@@ -93,7 +93,7 @@ function columns(name, prefix = [], labelPrefix = "", group = null) {
     const kind = kindOf(prop);
     const base = { unit, prop, group };
     if ((m.alternatives || [])[0] === key) {
-      out.push({ ...base, kind: "alternative", path: [], label: "speed", options: m.alternatives });
+      out.push({ ...base, unit: "", kind: "alternative", path: [], label: "speed", options: m.alternatives });
     }
     if (kind === "object") {
       out.push(...columns(refOf(prop), path, `${label} `, key));
@@ -189,11 +189,11 @@ function section(list) {
 function row(list, cols, item, i) {
   const n = i + 1;
   const aria = (c) => `${list.noun} ${n} ${c.label}${c.unit ? `, ${c.unit}` : ""}`;
-  const cells = cols.map((c) => h("td", { class: c.kind === "number" ? "" : "text" }, cell(list, item, i, c, aria(c))));
+  const cells = cols.map((c) => h("td", { class: c.kind === "number" ? "nowrap" : "text" }, cell(list, item, i, c, aria(c))));
   const rowActions = h("td", { class: "text nowrap" },
     h("button", { type: "button", "aria-label": `move ${list.noun} ${n} up`, disabled: i === 0, onclick: () => move(list, i, -1) }, "↑"),
     h("button", { type: "button", "aria-label": `move ${list.noun} ${n} down`, disabled: i === draft[list.key].length - 1, onclick: () => move(list, i, +1) }, "↓"),
-    h("button", { type: "button", "aria-label": `copy ${list.noun} ${n}`, onclick: () => copyRow(list, i) }, "⧉"),
+    h("button", { type: "button", "aria-label": `copy ${list.noun} ${n}`, onclick: () => copyRow(list, i) }, "copy"),
     h("button", { type: "button", class: "danger", "aria-label": `remove ${list.noun} ${n}`, onclick: () => removeRow(list, i) }, "✕"));
   const pick = h("td", {}, h("input", { type: "checkbox", "aria-label": `select ${list.noun} ${n}`, checked: selected[list.key].has(i),
     onchange: (e) => { if (e.target.checked) selected[list.key].add(i); else selected[list.key].delete(i); } }));

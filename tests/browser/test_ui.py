@@ -8,6 +8,8 @@ import httpx
 import pytest
 from playwright.sync_api import expect
 
+from app.dynamics.golden import fd3_paper
+
 from .conftest import ARTIFACTS
 
 
@@ -28,7 +30,8 @@ def test_fd3_is_listed_and_the_modal_analysis_shows_its_modes(page, machine):
     _modes(page)
     freqs = _elastic_frequencies(page)
     assert len(freqs) == 16
-    assert freqs[0] == pytest.approx(4.94, abs=0.005)
+    # the paper's first elastic frequency, printed to 0.01 Hz
+    assert freqs[0] == pytest.approx(fd3_paper()["natural_frequencies_hz"][0], abs=0.005)
     assert page.locator("#modes-table tbody tr.rigid").count() == 2
     expect(page.locator("#modes-summary")).to_contain_text("2 rigid-body")
     # the frequency chart is drawn, with the paper's method one click away
