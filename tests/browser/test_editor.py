@@ -200,3 +200,22 @@ def test_revision_comment_and_diff_view(page, server, machine):
     page.locator("#revisions tbody tr").nth(1).get_by_role("button", name="Restore").click()
     expect(page.locator("#message")).to_contain_text("Restored revision 1 as revision 3")
     assert _stored(server, machine["id"])["definition"]["elements"][0]["stiffness"][2] == 800000
+
+
+def test_reloading_with_unsaved_edits_asks_first(page, server, machine):
+    page.get_by_label("body 1 mass, kg").fill("999")
+    dialogs = []
+
+    def accept(d):
+        dialogs.append(d.type)
+        d.accept()
+
+    page.once("dialog", accept)
+    page.reload()
+    page.wait_for_selector("#bodies tbody tr")
+    assert dialogs == ["beforeunload"]
+    expect(page.get_by_label("body 1 mass, kg")).to_have_value("391.52")  # left: edits gone
+    # without edits, no question
+    page.reload()
+    page.wait_for_selector("#bodies tbody tr")
+    assert dialogs == ["beforeunload"]
