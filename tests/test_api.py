@@ -31,7 +31,15 @@ def test_first_start_seeds_fd3(client):
     assert [(m["id"], m["name"], m["revision"]) for m in machines] == [(1, "FD-3", 1)]
     assert set(machines[0]) == {"id", "name", "revision", "created_at", "updated_at"}
     m = client.get("/api/machines/1").json()
-    assert set(m) == {"id", "name", "revision", "definition", "created_at", "updated_at"}
+    assert set(m) == {
+        "id",
+        "name",
+        "revision",
+        "definition",
+        "dof_labels",
+        "created_at",
+        "updated_at",
+    }
     assert m["definition"] == load_preset("fd3").to_dict()
     assert m["created_at"].endswith(("Z", "+00:00"))  # timestamps carry their zone
 

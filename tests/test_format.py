@@ -30,8 +30,8 @@ def shared_client(tmp_path_factory):
 
 
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(d=full_definitions())
-def test_any_valid_definition_goes_api_database_core_api_unchanged(shared_client, d):
+@given(d=full_definitions(), edit=full_definitions())
+def test_any_valid_definition_goes_api_database_core_api_unchanged(shared_client, d, edit):
     client = shared_client
     d["name"] = f"random {len(client.get('/api/machines').json())}"
     created = client.post("/api/machines", json=d)
@@ -54,6 +54,13 @@ def test_any_valid_definition_goes_api_database_core_api_unchanged(shared_client
     )
     assert again.status_code == 200 and again.json()["revision"] == 1
     assert again.json()["definition"] == d
+    # an edit (PUT) of another valid definition is stored as sent, too
+    edit["name"] = d["name"]
+    if edit != d:
+        put = client.put(f"/api/machines/{mid}", json=edit, headers={"If-Match": f'"{mid}.1"'})
+        assert put.status_code == 200 and put.json()["revision"] == 2, put.text
+        assert client.get(f"/api/machines/{mid}").json()["definition"] == edit
+        assert Machine.from_dict(edit).to_dict() == edit
 
 
 def test_the_core_keeps_left_out_fields_left_out():
