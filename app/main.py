@@ -23,6 +23,7 @@ from app.api import (
     machines,
     operating,
     presets,
+    schema,
     snapshots,
 )
 from app.api.security import CSRF_HEADER
@@ -128,6 +129,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         login,
         keys,
         presets,
+        schema,
         condition,
         operating,
         machines,

@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
-from typing import Annotated
+from typing import Annotated, Any
 
-from fastapi import APIRouter, Body, Header, Response
+from fastapi import APIRouter, Body, Header, Query, Response
 from fastapi.concurrency import run_in_threadpool
 
 from app.db.models import MachineRow, RevisionRow, SnapshotRow
+from app.dynamics.model import dof_labels
 from app.schemas import (
     MachineDefinition,
     MachineOut,
@@ -16,19 +17,26 @@ from app.schemas import (
     ModalResultOut,
     ResponseRequest,
     ResponseResultOut,
+    RevisionDiffOut,
     RevisionOut,
     RevisionSummary,
     SnapshotCreate,
     SnapshotOut,
     SnapshotSummary,
 )
-from app.services import analysis, machines, snapshots
+from app.services import analysis, machines, revisions, snapshots
 
 from .common import MachineId, RevisionNumber, errors
 from .deps import SessionDep, SettingsDep, json_text
 from .security import ADMIN, ENGINEER, VIEWER, ActorDep
 
 router = APIRouter(prefix="/api/machines", tags=["machines"])
+
+COMMENT_MAX = 500
+Comment = Annotated[
+    str,
+    Query(max_length=COMMENT_MAX, description="why this revision is made (optional)"),
+]
 
 
 def summary(m: MachineRow) -> MachineSummary:
@@ -37,8 +45,14 @@ def summary(m: MachineRow) -> MachineSummary:
     )
 
 
+def labels_of(definition: dict[str, Any]) -> list[str]:
+    return dof_labels([b["name"] for b in definition["bodies"]])
+
+
 def detail(m: MachineRow, rev: RevisionRow) -> MachineOut:
-    return MachineOut(**summary(m).model_dump(), definition=rev.definition)
+    return MachineOut(
+        **summary(m).model_dump(), definition=rev.definition, dof_labels=labels_of(rev.definition)
+    )
 
 
 def revision_summary(r: RevisionRow) -> RevisionSummary:
@@ -48,6 +62,7 @@ def revision_summary(r: RevisionRow) -> RevisionSummary:
         content_hash=r.content_hash,
         created_at=r.created_at,
         created_by=r.created_by,
+        comment=r.comment,
     )
 
 
@@ -99,8 +114,9 @@ def create_machine(
     session: SessionDep,
     settings: SettingsDep,
     actor: ActorDep,
+    comment: Comment = "",
 ) -> MachineOut:
-    m, rev = machines.create_machine(session, definition.core_dict(), settings, actor)
+    m, rev = machines.create_machine(session, definition.core_dict(), settings, actor, comment)
     _headers(response, m)
     response.headers["Location"] = f"/api/machines/{m.id}"
     return detail(m, rev)
@@ -134,9 +150,10 @@ def update_machine(
     settings: SettingsDep,
     actor: ActorDep,
     if_match: Annotated[str | None, Header(description="the ETag of GET")] = None,
+    comment: Comment = "",
 ) -> MachineOut:
     m, rev = machines.update_machine(
-        session, machine_id, definition.core_dict(), if_match, settings, actor
+        session, machine_id, definition.core_dict(), if_match, settings, actor, comment
     )
     _headers(response, m)
     return detail(m, rev)
@@ -174,7 +191,28 @@ def list_revisions(machine_id: MachineId, session: SessionDep) -> list[RevisionS
 )
 def get_revision(machine_id: MachineId, number: RevisionNumber, session: SessionDep) -> RevisionOut:
     r = machines.read_revision(session, machine_id, number)
-    return RevisionOut(**revision_summary(r).model_dump(), definition=r.definition)
+    return RevisionOut(
+        **revision_summary(r).model_dump(),
+        definition=r.definition,
+        dof_labels=labels_of(r.definition),
+    )
+
+
+@router.get(
+    "/{machine_id}/revisions/{a}/diff/{b}",
+    response_model=RevisionDiffOut,
+    responses=errors(404, 422),
+    summary="Revision a → b: the fields changed (old → new, in words) and the modal shift",
+    dependencies=[VIEWER],
+)
+def diff_revisions(
+    machine_id: MachineId,
+    a: RevisionNumber,
+    b: RevisionNumber,
+    session: SessionDep,
+    settings: SettingsDep,
+) -> RevisionDiffOut:
+    return RevisionDiffOut.model_validate(revisions.diff(session, settings, machine_id, a, b))
 
 
 @router.post(

@@ -83,6 +83,7 @@ class RevisionRow(Base):
     content_hash: Mapped[str] = mapped_column(String(64))
     created_at: Mapped[datetime] = mapped_column(UTCDateTime(), default=utcnow)
     created_by: Mapped[str | None] = mapped_column(String(300), nullable=True)
+    comment: Mapped[str] = mapped_column(Text, default="", server_default="")
 
     machine: Mapped[MachineRow] = relationship(back_populates="revisions")
 

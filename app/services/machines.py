@@ -176,10 +176,14 @@ def _normalised(
 
 
 def create_machine(
-    session: Session, definition: dict[str, Any], settings: Settings | None, created_by: str
+    session: Session,
+    definition: dict[str, Any],
+    settings: Settings | None,
+    created_by: str,
+    comment: str = "",
 ) -> tuple[MachineRow, RevisionRow]:
-    """A new machine at revision 1, made by ``created_by`` (an audit label); Conflict if its
-    name is taken (settings None: no limits, for trusted presets)."""
+    """A new machine at revision 1, made by ``created_by`` (an audit label) with
+    ``comment``; Conflict if its name is taken (settings None: no limits, for presets)."""
     canonical, digest = _normalised(definition, settings)
     try:
         with write_transaction(session):
@@ -192,6 +196,7 @@ def create_machine(
                 content_hash=digest,
                 created_at=now,
                 created_by=created_by,
+                comment=comment,
             )
             machine.revisions.append(rev)
             session.add(machine)
@@ -207,9 +212,10 @@ def update_machine(
     if_match: str | None,
     settings: Settings,
     created_by: str,
+    comment: str = "",
 ) -> tuple[MachineRow, RevisionRow]:
-    """Revision n + 1 (none if the definition is unchanged). ``if_match`` must carry the
-    current ETag: without it PreconditionRequired, stale PreconditionFailed."""
+    """Revision n + 1 with ``comment`` (none if the definition is unchanged). ``if_match``
+    must carry the current ETag: without it PreconditionRequired, stale PreconditionFailed."""
     try:
         with write_transaction(session):
             machine = get_machine(session, machine_id, for_update=True)
@@ -231,6 +237,7 @@ def update_machine(
                 content_hash=digest,
                 created_at=now,
                 created_by=created_by,
+                comment=comment,
             )
             machine.revisions.append(rev)
             machine.revision = rev.number

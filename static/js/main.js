@@ -110,6 +110,7 @@ export async function run(fn) {
 }
 
 async function newFromPreset() {
+  if (!editor.confirmDiscard("open another machine")) return;
   const presets = await getJSON("/api/presets");
   const answer = await ask("New machine", "Start from a bundled preset.", [
     { name: "preset", label: "Preset", options: presets.map((p) => ({ value: p.name, label: p.machine })) },
@@ -123,7 +124,7 @@ async function newFromPreset() {
 }
 
 async function copyMachine() {
-  if (!state.id) return;
+  if (!state.id || !editor.confirmDiscard("open the copy")) return;
   const answer = await ask("Copy machine", `Copy '${state.name}' with its current definition.`,
     [{ name: "name", label: "Name of the copy", value: `${state.name} (copy)` }], "Copy");
   if (!answer) return;
@@ -133,7 +134,7 @@ async function copyMachine() {
 }
 
 async function renameMachine() {
-  if (!state.id) return;
+  if (!state.id || !editor.confirmDiscard("rename the machine")) return;
   const answer = await ask("Rename machine", "", [{ name: "name", label: "New name", value: state.name }], "Rename");
   if (!answer) return;
   const { data } = await api(`/api/machines/${state.id}`, {
@@ -144,7 +145,7 @@ async function renameMachine() {
 }
 
 async function deleteMachine() {
-  if (!state.id) return;
+  if (!state.id || !editor.confirmDiscard("delete the machine")) return;
   const answer = await ask("Delete machine",
     `Delete '${state.name}' with all its revisions and snapshots? This cannot be undone.`, [], "Delete");
   if (!answer) return;
@@ -170,6 +171,10 @@ function init() {
     tab.addEventListener("keydown", onTabKey);
   }
   document.getElementById("machine-select").addEventListener("change", (e) => run(async () => {
+    if (!editor.confirmDiscard("switch machine")) {
+      e.target.value = String(state.id); // stay on this machine, edits kept
+      return;
+    }
     await load(Number(e.target.value));
     syncUrl("push");
   }));
@@ -177,6 +182,10 @@ function init() {
     const wanted = machineFromUrl();
     showView(viewFromUrl(), "none");
     if (wanted && wanted !== state.id) {
+      if (!editor.confirmDiscard("go back to another machine")) {
+        syncUrl("push"); // stay, edits kept: the URL names this machine again
+        return;
+      }
       document.getElementById("machine-select").value = String(wanted);
       await load(wanted);
     }
@@ -190,6 +199,13 @@ function init() {
   onChange((s) => {
     document.getElementById("machine-meta").textContent = s.id ? `revision ${s.revision}` : "";
     if (s.id) render(current);
+  });
+  // reloading or leaving the page would lose unsaved edits: the browser asks first
+  window.addEventListener("beforeunload", (e) => {
+    if (editor.isDirty()) {
+      e.preventDefault();
+      e.returnValue = "";
+    }
   });
   // a link may name the machine and the view: /?machine=3&view=modes
   showView(viewFromUrl(), "none");
