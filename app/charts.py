@@ -598,3 +598,44 @@ def campbell_figure(c: dict[str, Any], title: str) -> go.Figure:
     fig.update_xaxes(title_text="drive speed, rpm")
     fig.update_yaxes(title_text="natural frequency, Hz")
     return fig
+
+
+def stabilisation_figure(ema: dict[str, Any], title: str) -> go.Figure:
+    """Stabilisation diagram of an experimental modal analysis (``EmaResult.to_dict()``):
+    every physical pole's natural frequency against the LSCF model order, stable poles
+    (frequency, damping and MAC stable) filled, the others open; chosen modes as lines."""
+    st = ema["stabilisation"]
+    order = np.asarray(st["order"])
+    freq = np.asarray(st["frequency_hz"])
+    zeta = np.asarray(st["damping_ratio"])
+    stable = np.asarray(st["stable"], bool)
+    fig = go.Figure()
+    for mask, name, symbol in ((stable, "stable", "circle"), (~stable, "not stable", "x-thin")):
+        fig.add_trace(
+            go.Scatter(
+                x=freq[mask],
+                y=order[mask],
+                mode="markers",
+                name=name,
+                marker={"symbol": symbol, "size": 6},
+                hovertext=[
+                    f"{f:.3f} Hz, ζ {100 * z:.2f} %, order {o}"
+                    for f, z, o in zip(freq[mask], zeta[mask], order[mask], strict=True)
+                ],
+                hoverinfo="text",
+            )
+        )
+    for m in ema["modes"]:
+        fig.add_vline(
+            x=m["frequency_hz"],
+            line={"dash": "dot", "width": 1},
+            annotation_text=f"{m['frequency_hz']:.2f} Hz",
+            annotation_textangle=-90,
+        )
+    fig.update_layout(
+        title=title,
+        xaxis_title="frequency, Hz",
+        yaxis_title="model order",
+        xaxis={"range": ema["band_hz"]},
+    )
+    return fig

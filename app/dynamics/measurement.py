@@ -1,0 +1,196 @@
+"""Measurement points and measured directions, mapped to the model's coordinates.
+
+A measurement point is a body point (body frame, m) with the node number an analyser's
+files use for it. A measured direction is ±X/±Y/±Z of the reference axes, coded as in
+universal files (UFF dataset 58, record 6: 1 = +X, 2 = +Y, 3 = +Z, negative = opposite).
+A channel (node, direction) is one row of the model: the displacement of that point along
+that direction is ``row @ q``; the same row evaluates real and complex mode shapes.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .model import FloatArray, Issue, Machine, ModelError
+from .operating import point_row
+
+#: UFF direction codes of the reference axes; a negative code is the opposite sense.
+DIRECTION_NAMES = {1: "+X", 2: "+Y", 3: "+Z", -1: "-X", -2: "-Y", -3: "-Z"}
+
+
+@dataclass(frozen=True)
+class MeasurementPoint:
+    """A point on a body where a sensor sits or a hammer strikes.
+
+    node: the analyser's node number; body: the body's name; point: (x, y, z) in the
+    body frame (origin at its centre of mass), m.
+    """
+
+    node: int
+    body: str
+    point: tuple[float, float, float]
+    label: str | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        out: dict[str, Any] = {"node": self.node, "body": self.body, "point": list(self.point)}
+        if self.label is not None:
+            out["label"] = self.label
+        return out
+
+
+@dataclass(frozen=True)
+class Channel:
+    """A measured degree of freedom: a node and a UFF direction code (±1..±3)."""
+
+    node: int
+    direction: int
+
+    def __str__(self) -> str:
+        return f"{self.node}{DIRECTION_NAMES.get(self.direction, f'?{self.direction}')}"
+
+
+def direction_vector(code: int) -> FloatArray:
+    """Unit vector (reference axes) of a UFF direction code ±1, ±2, ±3."""
+    if code not in DIRECTION_NAMES:
+        raise ModelError.single("direction", "must be a UFF direction code ±1, ±2 or ±3")
+    v = np.zeros(3)
+    v[abs(code) - 1] = math.copysign(1.0, code)
+    return v
+
+
+def _number(v: Any) -> bool:
+    return isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def parse_points(
+    data: Any, machine: Machine, path: str = "measurement_points"
+) -> tuple[MeasurementPoint, ...]:
+    """Validate ``[{"node", "body", "point": [x, y, z], "label"?}, …]`` against a machine;
+    ModelError lists every broken rule with its path."""
+    if not isinstance(data, list):
+        raise ModelError.single(path, "must be a list of {node, body, point, label?}")
+    issues: list[Issue] = []
+    out: list[MeasurementPoint] = []
+    seen: dict[int, int] = {}
+    for i, raw in enumerate(data):
+        p = f"{path}[{i}]"
+        if not isinstance(raw, Mapping):
+            issues.append(Issue(p, "must be an object {node, body, point, label?}"))
+            continue
+        issues += [
+            Issue(f"{p}.{k}", "unknown field")
+            for k in raw
+            if k not in ("node", "body", "point", "label")
+        ]
+        node = raw.get("node")
+        if isinstance(node, bool) or not isinstance(node, int) or node <= 0:
+            issues.append(Issue(f"{p}.node", "must be a positive integer"))
+            node = None
+        elif node in seen:
+            issues.append(Issue(f"{p}.node", f"duplicate node {node} (also at [{seen[node]}])"))
+        else:
+            seen[node] = i
+        body = raw.get("body")
+        if body not in machine.body_index:
+            issues.append(Issue(f"{p}.body", f"unknown body {body!r}"))
+        pt = raw.get("point")
+        ok = isinstance(pt, list | tuple) and len(pt) == 3 and all(_number(v) for v in pt)
+        if not ok:
+            issues.append(Issue(f"{p}.point", "must be 3 finite numbers (body frame, m)"))
+        label = raw.get("label")
+        if label is not None and not isinstance(label, str):
+            issues.append(Issue(f"{p}.label", "must be a string"))
+        if node is not None and body in machine.body_index and ok:
+            assert isinstance(pt, list | tuple)
+            xyz = (float(pt[0]), float(pt[1]), float(pt[2]))
+            out.append(MeasurementPoint(node, str(body), xyz, label))
+    if issues:
+        raise ModelError(issues)
+    return tuple(out)
+
+
+def channel_rows(
+    machine: Machine, points: Sequence[MeasurementPoint], channels: Sequence[Channel]
+) -> FloatArray:
+    """(k × n) rows: row j @ q is the displacement (m) of channel j's point along its
+    direction, from the generalised coordinates q. Unknown nodes raise ModelError."""
+    by_node = {p.node: p for p in points}
+    issues = [
+        Issue(f"channels[{j}].node", f"node {c.node} is not a measurement point")
+        for j, c in enumerate(channels)
+        if c.node not in by_node
+    ]
+    issues += [
+        Issue(f"channels[{j}].direction", "must be a UFF direction code ±1, ±2 or ±3")
+        for j, c in enumerate(channels)
+        if c.direction not in DIRECTION_NAMES
+    ]
+    if issues:
+        raise ModelError(issues)
+    rows = np.zeros((len(channels), machine.n_dof))
+    for j, c in enumerate(channels):
+        p = by_node[c.node]
+        rows[j] = point_row(machine, p.body, p.point, direction_vector(c.direction))[0]
+    return rows
+
+
+def shapes_at(
+    machine: Machine,
+    points: Sequence[MeasurementPoint],
+    channels: Sequence[Channel],
+    shapes: np.ndarray[Any, Any],
+) -> np.ndarray[Any, Any]:
+    """Mode shapes (n × m, real or complex, columns) evaluated at the channels: (k × m)."""
+    return np.asarray(channel_rows(machine, points, channels) @ shapes)
+
+
+def dof_shapes(
+    machine: Machine,
+    points: Sequence[MeasurementPoint],
+    channels: Sequence[Channel],
+    values: FloatArray,
+    rcond: float = 1e-8,
+) -> tuple[list[str], FloatArray]:
+    """Rigid-body fit of shapes measured at channels (k × m) to DOF labels: per body, the
+    six coordinates that best explain its channels in least squares. Only the coordinates
+    the channels determine (non-zero singular directions) are returned, as
+    (labels, (len(labels) × m))."""
+    rows = channel_rows(machine, points, channels)
+    labels: list[str] = []
+    blocks: list[FloatArray] = []
+    for i in range(len(machine.bodies)):
+        cols = slice(6 * i, 6 * i + 6)
+        mine = np.flatnonzero(np.abs(rows[:, cols]).sum(axis=1) > 0)
+        if not len(mine):
+            continue
+        T = rows[np.ix_(mine, np.arange(6 * i, 6 * i + 6))]
+        q = np.linalg.lstsq(T, values[mine], rcond=rcond)[0]
+        # a coordinate is determined when the channels see it (its column is independent)
+        _, s, Vt = np.linalg.svd(T)
+        null = Vt[np.sum(s > rcond * s[0]) :]
+        seen = np.ones(6, bool) if not len(null) else np.abs(null).max(axis=0) < 1e-9
+        for k in np.flatnonzero(seen):
+            labels.append(machine.dof_labels[6 * i + int(k)])
+            blocks.append(q[k])
+    return labels, np.array(blocks).reshape(len(labels), values.shape[1])
+
+
+#: A measurement layout for the FD-3 preset (an assumption, like its operating data):
+#: four frame points above the isolators and one on the table (nodes 1–5), the spindle's
+#: nose and lower end (11, 12), the motor shaft's two ends (21, 22).
+FD3_MEASUREMENT_POINTS: tuple[dict[str, Any], ...] = (
+    {"node": 1, "body": "frame", "point": [0.309, 0.316, -0.55], "label": "frame corner 1"},
+    {"node": 2, "body": "frame", "point": [0.309, -0.284, -0.55], "label": "frame corner 2"},
+    {"node": 3, "body": "frame", "point": [-0.291, 0.316, -0.55], "label": "frame corner 3"},
+    {"node": 4, "body": "frame", "point": [-0.291, -0.284, -0.55], "label": "frame corner 4"},
+    {"node": 5, "body": "frame", "point": [0.2, 0.3, 0.25], "label": "table edge"},
+    {"node": 11, "body": "spindle", "point": [0.0, 0.0, 0.15], "label": "spindle nose"},
+    {"node": 12, "body": "spindle", "point": [0.0, 0.0, -0.25], "label": "spindle lower end"},
+    {"node": 21, "body": "rotor", "point": [0.0, 0.0, -0.25], "label": "motor shaft end"},
+    {"node": 22, "body": "rotor", "point": [0.0, 0.0, 0.0], "label": "motor shaft fan end"},
+)

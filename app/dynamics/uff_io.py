@@ -1,0 +1,539 @@
+"""Measured data in and out: universal files (UFF dataset 58, via pyuff) and CSV.
+
+Two kinds of data:
+
+- :class:`FrfSet`: FRFs H (n_out × n_ref × n_freq, complex) on one frequency axis (Hz),
+  with the reference (input) and response channels and, when estimated from time
+  records, the coherence. UFF58 function type 4; CSV ``frequency_hz`` then per FRF
+  ``re(<resp>/<ref>)`` and ``im(…)`` (or ``mag(…)`` and ``phase_deg(…)``), ``coh(…)``.
+- :class:`TimeRecord`: one channel's sampled time history (SI: N, m/s², m/s, m), with its
+  reference channel (the hammer's point for an impact test) and average number. UFF58
+  function type 1; CSV ``time_s`` then ``acc(<resp>[/<ref>])[#average]``, ``vel``,
+  ``disp`` or ``force``.
+
+A channel is written ``<node><direction>``, e.g. ``12+X``, ``3-Z`` (UFF codes ±1..±3).
+H1 FRFs and coherence come from force/response records by Welch cross-spectra
+(scipy.signal.csd, one segment per average). A bad file raises :class:`DataError` naming
+the dataset (1-based, in file order) or the CSV line and the rule.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+import re
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+import pyuff
+import scipy.signal as sig
+
+from .measurement import DIRECTION_NAMES, Channel
+from .model import FloatArray, Issue, ModelError
+
+ComplexArray = np.ndarray[Any, np.dtype[np.complex128]]
+Quantity = Literal["force", "acceleration", "velocity", "displacement"]
+FrfKind = Literal["receptance", "mobility", "accelerance"]
+
+#: UFF58 record 8/9 "specific data type" codes.
+UFF_QUANTITY: dict[Quantity, int] = {
+    "displacement": 8,
+    "velocity": 11,
+    "acceleration": 12,
+    "force": 13,
+}
+UFF_FRF_NUMERATOR: dict[FrfKind, Quantity] = {
+    "receptance": "displacement",
+    "mobility": "velocity",
+    "accelerance": "acceleration",
+}
+_QUANTITY_OF_CODE = {v: k for k, v in UFF_QUANTITY.items()}
+_ABSCISSA_TIME, _ABSCISSA_FREQUENCY = 17, 18
+CSV_QUANTITY: dict[str, Quantity] = {
+    "acc": "acceleration",
+    "vel": "velocity",
+    "disp": "displacement",
+    "force": "force",
+}
+_CSV_NAME = {v: k for k, v in CSV_QUANTITY.items()}
+_CHANNEL = r"(\d+)([+-][XYZ])"
+
+
+class DataError(ModelError):
+    """A measured-data file that breaks a rule; ``issues`` locate it (dataset or line)."""
+
+
+@dataclass(frozen=True, eq=False)
+class FrfSet:
+    """FRFs H[i, j, :] from reference j to response i at ``frequency_hz`` (Hz, ascending).
+
+    kind: receptance m/N, mobility m/(N·s) or accelerance m/(N·s²). coherence: the same
+    shape as H (ordinary coherence of the H1 estimate) or None.
+    """
+
+    frequency_hz: FloatArray
+    H: ComplexArray
+    references: tuple[Channel, ...]
+    responses: tuple[Channel, ...]
+    kind: FrfKind = "accelerance"
+    coherence: FloatArray | None = None
+
+    def __post_init__(self) -> None:
+        shape = (len(self.responses), len(self.references), len(self.frequency_hz))
+        if self.H.shape != shape:
+            raise ValueError(f"H has shape {self.H.shape}, expected {shape}")
+        if self.coherence is not None and self.coherence.shape != shape:
+            raise ValueError(f"coherence has shape {self.coherence.shape}, expected {shape}")
+
+
+@dataclass(frozen=True, eq=False)
+class TimeRecord:
+    """One channel's samples at spacing ``dt`` (s), in SI units of ``quantity``.
+
+    reference: the reference channel (for an impact test the hammer's point and
+    direction; None for running records). average: 1-based index of the hit / record.
+    """
+
+    channel: Channel
+    quantity: Quantity
+    dt: float
+    data: FloatArray
+    reference: Channel | None = None
+    average: int = 1
+
+
+def _channel_text(c: Channel) -> str:
+    return f"{c.node}{DIRECTION_NAMES[c.direction]}"
+
+
+def _parse_channel(text: str) -> Channel | None:
+    m = re.fullmatch(_CHANNEL, text.strip())
+    if not m:
+        return None
+    sign = 1 if m.group(2)[0] == "+" else -1
+    return Channel(int(m.group(1)), sign * ("XYZ".index(m.group(2)[1]) + 1))
+
+
+# ----------------------------------------------------------------------------- UFF write
+
+
+def frf_datasets(frfs: FrfSet, binary: bool = False) -> list[dict[str, Any]]:
+    """pyuff dataset-58 dictionaries (function type 4), one per response/reference pair."""
+    f = frfs.frequency_hz
+    even = len(f) > 1 and bool(np.allclose(np.diff(f), f[1] - f[0], rtol=1e-9, atol=0))
+    out = []
+    for i, rsp in enumerate(frfs.responses):
+        for j, ref in enumerate(frfs.references):
+            out.append(
+                pyuff.prepare_58(
+                    binary=int(binary),
+                    func_type=4,
+                    id1=f"FRF {_channel_text(rsp)}/{_channel_text(ref)}",
+                    rsp_node=rsp.node,
+                    rsp_dir=rsp.direction,
+                    ref_node=ref.node,
+                    ref_dir=ref.direction,
+                    data=np.asarray(frfs.H[i, j], complex),
+                    x=np.asarray(f, float),
+                    abscissa_spacing=int(even),
+                    abscissa_spec_data_type=_ABSCISSA_FREQUENCY,
+                    abscissa_axis_units_lab="Hz",
+                    ordinate_spec_data_type=UFF_QUANTITY[UFF_FRF_NUMERATOR[frfs.kind]],
+                    orddenom_spec_data_type=UFF_QUANTITY["force"],
+                )
+            )
+    return out
+
+
+def time_datasets(records: Sequence[TimeRecord], binary: bool = False) -> list[dict[str, Any]]:
+    """pyuff dataset-58 dictionaries (function type 1), one per record; the average
+    number goes in the load case field."""
+    out = []
+    for r in records:
+        ref = r.reference or Channel(0, 0)
+        out.append(
+            pyuff.prepare_58(
+                binary=int(binary),
+                func_type=1,
+                id1=f"{r.quantity} {_channel_text(r.channel)} average {r.average}",
+                load_case_id=r.average,
+                rsp_node=r.channel.node,
+                rsp_dir=r.channel.direction,
+                ref_node=ref.node,
+                ref_dir=ref.direction,
+                data=np.asarray(r.data, float),
+                x=r.dt * np.arange(len(r.data)),
+                abscissa_spacing=1,
+                abscissa_spec_data_type=_ABSCISSA_TIME,
+                abscissa_axis_units_lab="s",
+                ordinate_spec_data_type=UFF_QUANTITY[r.quantity],
+            )
+        )
+    return out
+
+
+def write_uff(path: str | Path, datasets: Sequence[dict[str, Any]]) -> None:
+    """Write pyuff dataset dictionaries to a new universal file (overwrites)."""
+    pyuff.UFF(str(path)).write_sets(list(datasets), mode="overwrite")
+
+
+# ------------------------------------------------------------------------------ UFF read
+
+
+def _uff_channel(d: dict[str, Any], key: str, k: int, issues: list[Issue]) -> Channel | None:
+    node, direction = int(d.get(f"{key}_node", 0)), int(d.get(f"{key}_dir", 0))
+    name = {"rsp": "response", "ref": "reference"}[key]
+    if node <= 0:
+        issues.append(Issue(f"dataset {k}", f"{name} node {node} must be a positive integer"))
+        return None
+    if direction not in DIRECTION_NAMES:
+        issues.append(
+            Issue(f"dataset {k}", f"{name} direction {direction} not supported (±1, ±2, ±3)")
+        )
+        return None
+    return Channel(node, direction)
+
+
+def read_uff(path: str | Path) -> tuple[FrfSet | None, list[TimeRecord]]:
+    """Read the dataset-58 functions of a universal file: FRFs (function type 4) as one
+    :class:`FrfSet`, time records (type 1) as a list. Other dataset types (units,
+    geometry) are skipped; DataError names each bad dataset (1-based) and its rule."""
+    try:
+        uff = pyuff.UFF(str(path))
+        types = [int(t) for t in uff.get_set_types()]
+    except Exception as exc:  # pyuff raises bare Exceptions on unreadable files
+        raise DataError([Issue("file", f"not a readable universal file ({exc})")]) from exc
+    issues: list[Issue] = []
+    frfs: list[tuple[int, Channel, Channel, FloatArray, ComplexArray, FrfKind]] = []
+    records: list[TimeRecord] = []
+    if 58 not in types:
+        raise DataError([Issue("file", "no dataset 58 (function at nodal DOF) in the file")])
+    for n, t in enumerate(types):
+        k = n + 1
+        if t != 58:
+            continue
+        try:
+            d = uff.read_sets(n)
+        except Exception as exc:
+            issues.append(Issue(f"dataset {k}", f"cannot be read ({exc})"))
+            continue
+        ft = int(d.get("func_type", -1))
+        if ft not in (1, 4):
+            issues.append(Issue(f"dataset {k}", f"function type {ft} not supported (1 or 4)"))
+            continue
+        x = np.asarray(d.get("x", []), float)
+        y = np.asarray(d.get("data", []))
+        if len(x) < 2 or len(x) != len(y) or not np.isfinite(x).all():
+            issues.append(Issue(f"dataset {k}", "needs at least 2 finite abscissa values"))
+            continue
+        if not np.isfinite(y).all():
+            issues.append(Issue(f"dataset {k}", "data must be finite numbers"))
+            continue
+        rsp = _uff_channel(d, "rsp", k, issues)
+        ordinate = int(d.get("ordinate_spec_data_type", 0))
+        if ft == 4:
+            ref = _uff_channel(d, "ref", k, issues)
+            kinds = {UFF_QUANTITY[q]: kind for kind, q in UFF_FRF_NUMERATOR.items()}
+            if ordinate not in kinds:
+                issues.append(
+                    Issue(
+                        f"dataset {k}",
+                        f"ordinate type {ordinate} is not a displacement (8), velocity (11) "
+                        "or acceleration (12) FRF",
+                    )
+                )
+                continue
+            if not np.iscomplexobj(y):
+                issues.append(Issue(f"dataset {k}", "an FRF must be complex"))
+                continue
+            if rsp is not None and ref is not None:
+                frfs.append((k, rsp, ref, x, y.astype(complex), kinds[ordinate]))
+        else:
+            dt = float(x[1] - x[0])
+            if dt <= 0 or not np.allclose(np.diff(x), dt, rtol=1e-6, atol=0):
+                issues.append(Issue(f"dataset {k}", "a time record must be evenly spaced"))
+                continue
+            if ordinate not in _QUANTITY_OF_CODE:
+                issues.append(
+                    Issue(
+                        f"dataset {k}",
+                        f"ordinate type {ordinate} is not force (13), acceleration (12), "
+                        "velocity (11) or displacement (8)",
+                    )
+                )
+                continue
+            if np.iscomplexobj(y):
+                issues.append(Issue(f"dataset {k}", "a time record must be real"))
+                continue
+            ref_node = int(d.get("ref_node", 0))
+            ref = _uff_channel(d, "ref", k, issues) if ref_node else None
+            if rsp is not None:
+                avg = max(int(d.get("load_case_id", 1)), 1)
+                records.append(
+                    TimeRecord(rsp, _QUANTITY_OF_CODE[ordinate], dt, y.astype(float), ref, avg)
+                )
+    frf_set = _assemble_frfs(frfs, issues) if frfs else None
+    if issues:
+        raise DataError(issues)
+    return frf_set, records
+
+
+def _assemble_frfs(
+    items: Sequence[tuple[int, Channel, Channel, FloatArray, ComplexArray, FrfKind]],
+    issues: list[Issue],
+) -> FrfSet | None:
+    k0, _, _, f0, _, kind0 = items[0]
+    rsps = list(dict.fromkeys(it[1] for it in items))
+    refs = list(dict.fromkeys(it[2] for it in items))
+    H = np.full((len(rsps), len(refs), len(f0)), np.nan, complex)
+    for k, rsp, ref, f, y, kind in items:
+        if len(f) != len(f0) or not np.allclose(f, f0, rtol=1e-9, atol=1e-12):
+            issues.append(Issue(f"dataset {k}", f"frequency axis differs from dataset {k0}'s"))
+        elif kind != kind0:
+            issues.append(Issue(f"dataset {k}", f"{kind} FRF among {kind0} ones"))
+        elif not np.isnan(H[rsps.index(rsp), refs.index(ref), 0]):
+            issues.append(Issue(f"dataset {k}", f"second FRF {_channel_text(rsp)}/{ref}"))
+        else:
+            H[rsps.index(rsp), refs.index(ref)] = y
+    if np.isnan(H.real).any() and not issues:
+        issues.append(Issue("file", "FRFs missing for some response/reference pairs"))
+    if issues:
+        return None
+    return FrfSet(f0, H, tuple(refs), tuple(rsps), kind0)
+
+
+# ------------------------------------------------------------------------------------ CSV
+
+
+def frf_csv(frfs: FrfSet) -> str:
+    """CSV text: a comment with the kind, ``frequency_hz``, then re/im (and coh) per FRF."""
+    cols = ["frequency_hz"]
+    data = [frfs.frequency_hz]
+    for i, rsp in enumerate(frfs.responses):
+        for j, ref in enumerate(frfs.references):
+            tag = f"({_channel_text(rsp)}/{_channel_text(ref)})"
+            cols += [f"re{tag}", f"im{tag}"]
+            data += [frfs.H[i, j].real, frfs.H[i, j].imag]
+            if frfs.coherence is not None:
+                cols.append(f"coh{tag}")
+                data.append(frfs.coherence[i, j])
+    return _write_csv(f"# frf: {frfs.kind}", cols, data)
+
+
+def time_csv(records: Sequence[TimeRecord]) -> str:
+    """CSV text: ``time_s`` then one column per record (all on one time axis)."""
+    dt, n = records[0].dt, len(records[0].data)
+    if any(r.dt != dt or len(r.data) != n for r in records):
+        raise ValueError("records must share dt and length to go in one CSV")
+    cols = ["time_s"]
+    for r in records:
+        ref = f"/{_channel_text(r.reference)}" if r.reference else ""
+        cols.append(f"{_CSV_NAME[r.quantity]}({_channel_text(r.channel)}{ref})#{r.average}")
+    t = np.asarray(dt * np.arange(n), float)
+    return _write_csv("# time records", cols, [t] + [r.data for r in records])
+
+
+def _write_csv(comment: str, cols: list[str], data: list[FloatArray]) -> str:
+    buf = io.StringIO()
+    buf.write(comment + "\n")
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(cols)
+    for row in np.column_stack(data):
+        w.writerow([repr(float(v)) for v in row])
+    return buf.getvalue()
+
+
+def _csv_rows(text: str) -> tuple[int, list[str], list[tuple[int, list[float]]], str]:
+    """(header line number, header, [(line, values)], first comment) with line-numbered
+    errors for a wrong number of columns or a value that is not a finite number."""
+    issues: list[Issue] = []
+    header: list[str] | None = None
+    header_line = 0
+    comment = ""
+    rows: list[tuple[int, list[float]]] = []
+    for n, line in enumerate(text.splitlines(), start=1):
+        if not line.strip():
+            continue
+        if line.lstrip().startswith("#"):
+            comment = comment or line.lstrip("# ").strip()
+            continue
+        cells = next(csv.reader([line]))
+        if header is None:
+            header, header_line = [c.strip() for c in cells], n
+            continue
+        if len(cells) != len(header):
+            issues.append(Issue(f"line {n}", f"expected {len(header)} columns, got {len(cells)}"))
+            continue
+        vals = []
+        for c, cell in enumerate(cells, start=1):
+            try:
+                v = float(cell)
+                if not math.isfinite(v):
+                    raise ValueError
+            except ValueError:
+                issues.append(Issue(f"line {n}", f"column {c}: {cell!r} is not a finite number"))
+                break
+            vals.append(v)
+        else:
+            rows.append((n, vals))
+    if header is None:
+        issues.append(Issue("line 1", "no header line"))
+    elif not rows and not issues:
+        issues.append(Issue(f"line {header_line + 1}", "no data rows"))
+    if issues:
+        raise DataError(issues)
+    assert header is not None
+    return header_line, header, rows, comment
+
+
+def read_frf_csv(text: str) -> FrfSet:
+    """Parse :func:`frf_csv` text (re/im or mag/phase_deg columns, optional coh)."""
+    hl, header, rows, comment = _csv_rows(text)
+    issues: list[Issue] = []
+    if header[0] != "frequency_hz":
+        issues.append(Issue(f"line {hl}", "first column must be frequency_hz"))
+    parts: dict[tuple[Channel, Channel], dict[str, int]] = {}
+    pat = re.compile(rf"(re|im|mag|phase_deg|coh)\({_CHANNEL}/{_CHANNEL}\)")
+    for c, name in enumerate(header[1:], start=1):
+        m = pat.fullmatch(name)
+        if not m:
+            issues.append(
+                Issue(f"line {hl}", f"column {c + 1}: {name!r} is not re|im|mag|phase_deg|coh(…)")
+            )
+            continue
+        rsp = _parse_channel(m.group(2) + m.group(3))
+        ref = _parse_channel(m.group(4) + m.group(5))
+        assert rsp is not None and ref is not None
+        slot = parts.setdefault((rsp, ref), {})
+        if m.group(1) in slot:
+            issues.append(Issue(f"line {hl}", f"column {c + 1}: {name!r} repeated"))
+        slot[m.group(1)] = c
+    for (rsp, ref), slot in parts.items():
+        pair = {"re", "im"} <= slot.keys() or {"mag", "phase_deg"} <= slot.keys()
+        mixed = {"re", "im"} & slot.keys() and {"mag", "phase_deg"} & slot.keys()
+        if not pair or mixed:
+            issues.append(
+                Issue(
+                    f"line {hl}",
+                    f"FRF {_channel_text(rsp)}/{_channel_text(ref)} needs re and im, "
+                    "or mag and phase_deg",
+                )
+            )
+    if issues:
+        raise DataError(issues)
+    data = np.array([v for _, v in rows])
+    f = data[:, 0]
+    bad = np.flatnonzero(np.diff(f) <= 0)
+    if len(bad):
+        raise DataError([Issue(f"line {rows[bad[0] + 1][0]}", "frequency must increase")])
+    rsps = list(dict.fromkeys(k[0] for k in parts))
+    refs = list(dict.fromkeys(k[1] for k in parts))
+    H = np.full((len(rsps), len(refs), len(f)), np.nan, complex)
+    coh = np.full(H.shape, np.nan) if all("coh" in s for s in parts.values()) else None
+    for (rsp, ref), slot in parts.items():
+        i, j = rsps.index(rsp), refs.index(ref)
+        if "re" in slot:
+            H[i, j] = data[:, slot["re"]] + 1j * data[:, slot["im"]]
+        else:
+            H[i, j] = data[:, slot["mag"]] * np.exp(1j * np.radians(data[:, slot["phase_deg"]]))
+        if coh is not None:
+            coh[i, j] = data[:, slot["coh"]]
+    if np.isnan(H.real).any():
+        raise DataError([Issue(f"line {hl}", "FRFs missing for some response/reference pairs")])
+    kind: FrfKind = "accelerance"
+    m = re.search(r"frf:\s*(\w+)", comment)
+    if m and m.group(1) in UFF_FRF_NUMERATOR:
+        kind = m.group(1)  # type: ignore[assignment]
+    return FrfSet(f, H, tuple(refs), tuple(rsps), kind, coh)
+
+
+def read_time_csv(text: str) -> list[TimeRecord]:
+    """Parse :func:`time_csv` text: ``time_s`` then ``acc|vel|disp|force(<ch>[/<ref>])[#k]``."""
+    hl, header, rows, _ = _csv_rows(text)
+    issues: list[Issue] = []
+    if header[0] != "time_s":
+        issues.append(Issue(f"line {hl}", "first column must be time_s"))
+    pat = re.compile(rf"(acc|vel|disp|force)\({_CHANNEL}(?:/{_CHANNEL})?\)(?:#(\d+))?")
+    specs = []
+    for c, name in enumerate(header[1:], start=1):
+        m = pat.fullmatch(name)
+        if not m:
+            issues.append(
+                Issue(f"line {hl}", f"column {c + 1}: {name!r} is not acc|vel|disp|force(…)")
+            )
+            continue
+        ch = _parse_channel(m.group(2) + m.group(3))
+        ref = _parse_channel(m.group(4) + m.group(5)) if m.group(4) else None
+        assert ch is not None
+        specs.append((c, CSV_QUANTITY[m.group(1)], ch, ref, int(m.group(6) or 1)))
+    if issues:
+        raise DataError(issues)
+    data = np.array([v for _, v in rows])
+    t = data[:, 0]
+    dt = float(t[1] - t[0]) if len(t) > 1 else 0.0
+    if dt <= 0 or not np.allclose(np.diff(t), dt, rtol=1e-6, atol=1e-12):
+        bad = int(np.argmax(np.abs(np.diff(t) - dt) > 1e-6 * abs(dt))) + 1 if dt > 0 else 1
+        raise DataError([Issue(f"line {rows[bad][0]}", "time_s must be evenly spaced")])
+    return [TimeRecord(ch, q, dt, data[:, c].copy(), ref, avg) for c, q, ch, ref, avg in specs]
+
+
+# ------------------------------------------------------------------------------------ H1
+
+
+def h1(records: Sequence[TimeRecord]) -> FrfSet:
+    """H1 FRFs and coherence from impact-test time records: per reference, the force
+    records (channel = reference) and each response's records with the same average
+    numbers. Each average is one Welch segment (rectangular window, no overlap: a hit
+    whose response has died out within the record needs no window)."""
+    forces = [r for r in records if r.quantity == "force"]
+    responses = [r for r in records if r.quantity != "force"]
+    if not forces:
+        raise DataError([Issue("records", "no force record: H1 needs the hammer's force")])
+    qs = {r.quantity for r in responses}
+    if len(qs) != 1:
+        raise DataError([Issue("records", "responses must be all one quantity")])
+    quantity = qs.pop()
+    kind = {v: k for k, v in UFF_FRF_NUMERATOR.items()}[quantity]
+    dt, n = forces[0].dt, len(forces[0].data)
+    if any(r.dt != dt or len(r.data) != n for r in records):
+        raise DataError([Issue("records", "all records must share dt and length")])
+    refs = list(dict.fromkeys(r.channel for r in forces))
+    rsps = list(dict.fromkeys(r.channel for r in responses))
+    freq = np.asarray(np.fft.rfftfreq(n, dt), float)
+    H = np.zeros((len(rsps), len(refs), len(freq)), complex)
+    coh = np.zeros(H.shape)
+    for j, ref in enumerate(refs):
+        fr = {r.average: r.data for r in forces if r.channel == ref}
+        avgs = sorted(fr)
+        x = np.concatenate([fr[a] for a in avgs])
+        kw: dict[str, Any] = {
+            "fs": 1 / dt,
+            "window": "boxcar",
+            "nperseg": n,
+            "noverlap": 0,
+            "detrend": False,
+        }
+        _, pxx = sig.welch(x, **kw)
+        for i, rsp in enumerate(rsps):
+            yr = {r.average: r.data for r in responses if r.channel == rsp and r.reference == ref}
+            if sorted(yr) != avgs:
+                raise DataError(
+                    [
+                        Issue(
+                            "records",
+                            f"response {_channel_text(rsp)} lacks averages of reference "
+                            f"{_channel_text(ref)}",
+                        )
+                    ]
+                )
+            y = np.concatenate([yr[a] for a in avgs])
+            _, pxy = sig.csd(x, y, **kw)
+            _, pyy = sig.welch(y, **kw)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                H[i, j] = np.where(pxx > 0, pxy / pxx, 0.0)
+                coh[i, j] = np.where(pxx * pyy > 0, np.abs(pxy) ** 2 / (pxx * pyy), 0.0)
+    return FrfSet(freq, H, tuple(refs), tuple(rsps), kind, coh)
