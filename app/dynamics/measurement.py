@@ -194,3 +194,21 @@ FD3_MEASUREMENT_POINTS: tuple[dict[str, Any], ...] = (
     {"node": 21, "body": "rotor", "point": [0.0, 0.0, -0.25], "label": "motor shaft end"},
     {"node": 22, "body": "rotor", "point": [0.0, 0.0, 0.0], "label": "motor shaft fan end"},
 )
+
+#: Hammer references for an FD-3 impact test: the table edge in X, Y and Z, the spindle
+#: nose in X and Z, the motor shaft end in Y and Z (the bearing modes need hits on the
+#: spindle and the rotor; the frame modes, on the frame).
+FD3_REFERENCES: tuple[Channel, ...] = (
+    Channel(5, 1),
+    Channel(5, 2),
+    Channel(5, 3),
+    Channel(11, 1),
+    Channel(11, 3),
+    Channel(21, 2),
+    Channel(21, 3),
+)
+
+
+def triaxial(points: Sequence[MeasurementPoint]) -> tuple[Channel, ...]:
+    """Channels +X, +Y, +Z at every point (a triaxial accelerometer on each)."""
+    return tuple(Channel(p.node, d) for p in points for d in (1, 2, 3))

@@ -89,6 +89,14 @@ class FrfSet:
         if self.coherence is not None and self.coherence.shape != shape:
             raise ValueError(f"coherence has shape {self.coherence.shape}, expected {shape}")
 
+    def up_to(self, f_max: float) -> FrfSet:
+        """The same FRFs on the lines f ≤ f_max (Hz)."""
+        k = self.frequency_hz <= f_max
+        coh = None if self.coherence is None else self.coherence[:, :, k]
+        return FrfSet(
+            self.frequency_hz[k], self.H[:, :, k], self.references, self.responses, self.kind, coh
+        )
+
 
 @dataclass(frozen=True, eq=False)
 class TimeRecord:
@@ -171,6 +179,8 @@ def time_datasets(records: Sequence[TimeRecord], binary: bool = False) -> list[d
                 abscissa_spec_data_type=_ABSCISSA_TIME,
                 abscissa_axis_units_lab="s",
                 ordinate_spec_data_type=UFF_QUANTITY[r.quantity],
+                orddenom_spec_data_type=0,  # a time record has no denominator
+                z_axis_spec_data_type=0,
             )
         )
     return out
@@ -178,7 +188,10 @@ def time_datasets(records: Sequence[TimeRecord], binary: bool = False) -> list[d
 
 def write_uff(path: str | Path, datasets: Sequence[dict[str, Any]]) -> None:
     """Write pyuff dataset dictionaries to a new universal file (overwrites)."""
-    pyuff.UFF(str(path)).write_sets(list(datasets), mode="overwrite")
+    # pyuff's "overwrite" mode truncates again after a binary set's header: truncate
+    # here and append every set instead
+    Path(path).write_bytes(b"")
+    pyuff.UFF(str(path)).write_sets(list(datasets), mode="add")
 
 
 # ------------------------------------------------------------------------------ UFF read
