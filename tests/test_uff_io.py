@@ -2,8 +2,8 @@
 and bad files named by dataset or line."""
 
 import numpy as np
-import pyuff
 import pytest
+import pyuff
 
 from app.dynamics import Machine
 from app.dynamics.measurement import Channel, MeasurementPoint
