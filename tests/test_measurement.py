@@ -129,11 +129,12 @@ def test_dof_shapes_recover_observable_coordinates(fd3):
     assert np.allclose(fitted, q[idx], rtol=1e-10, atol=1e-12)
 
 
+    # the core may use pydantic (its machine format is pydantic models), never the web stack
 def test_measurement_core_imports_without_web_stack():
     code = (
         "import sys, app.dynamics.measurement, app.dynamics.uff_io, app.dynamics.simulate,"
         " app.dynamics.ema, app.dynamics.vibration;"
-        "bad = [m for m in ('fastapi', 'sqlalchemy', 'pydantic', 'starlette') if m in sys.modules];"
+        "bad = [m for m in ('fastapi', 'sqlalchemy', 'starlette') if m in sys.modules];"
         "assert not bad, bad"
     )
     assert subprocess.run([sys.executable, "-c", code], timeout=60).returncode == 0
