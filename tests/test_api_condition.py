@@ -97,8 +97,9 @@ def test_identify_from_a_snapshot_stores_the_report_and_saves_the_state(client):
     assert iso["verdict"].startswith("isolator: stiffness 7")
     stored = client.get(f"/api/snapshots/{snap['id']}").json()
     assert stored["identification"]["groups"][0]["stiffness_factor"] == iso["stiffness_factor"]
+    assert report["saved_flagged"] is False  # a confident answer: no flag
     saved = client.get(f"/api/snapshots/{report['saved_snapshot']}").json()
-    assert saved["label"] == "identified"
+    assert saved["label"] == "identified" and saved["notes"] == "identified state"
     assert saved["condition"]["isolator-1"]["stiffness"] == pytest.approx(iso["stiffness_factor"])
     fig = client.get(f"/api/machines/1/charts/identification?a={snap['id']}").json()
     assert [t["name"] for t in fig["data"]] == ["measured", "identified model", "baseline"]
@@ -137,3 +138,23 @@ def test_snapshot_without_measured_data(client):
     snap = _snap(client, "no data")
     r = client.post("/api/machines/1/identify", json={"snapshot": snap["id"]})
     assert r.status_code == 422 and "has no measured data" in r.json()["message"]
+
+
+def test_a_state_that_is_not_a_confident_answer_is_saved_only_with_the_flag(client):
+    """§6.3: isolators at 1.2 % (below the 2 % search bound): the identified state is stored
+    with the flag in its notes and with the report (identifiable false, factor at bound)."""
+    cond = {f"isolator-{i}": {"stiffness": 0.012} for i in range(1, 5)}
+    groups = {"isolator": [f"isolator-{i}" for i in range(1, 5)],
+              "spindle-bearing": ["spindle-bearing-1", "spindle-bearing-2"]}  # fmt: skip
+    r = client.post(
+        "/api/machines/1/identify",
+        json={"measured": {"frequencies_hz": _measured_freqs(cond)}, "groups": groups,
+              "save_as": "guess"},
+    )  # fmt: skip
+    assert r.status_code == 200, r.text
+    report = r.json()
+    assert report["at_bound"] == ["isolator.stiffness"] and report["saved_flagged"] is True
+    saved = client.get(f"/api/snapshots/{report['saved_snapshot']}").json()
+    assert "NOT A CONFIDENT ANSWER" in saved["notes"] and "isolator.stiffness" in saved["notes"]
+    assert saved["identification"]["identifiable"] is False
+    assert saved["identification"]["groups"][0]["stiffness_status"] == "at bound"

@@ -1,16 +1,26 @@
 """Technical state: MAC pairing and identification of element factors (model updating)."""
 
+import itertools
+import math
+
 import numpy as np
 import pytest
+import scipy.linalg as sla
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.optimize import bisect, least_squares, linear_sum_assignment
 
 from app.dynamics import Machine, apply_condition, assemble, modal_analysis
 from app.dynamics.identify import (
+    FACTOR_BOUNDS,
     Measured,
     compare_modal,
     default_groups,
     identify,
     mac_matrix,
+    pair_by_frequency,
     pair_by_mac,
+    pair_damped,
 )
 
 NOISE = 0.005  # the acceptance's 0.5 % random noise on the measured frequencies
@@ -161,3 +171,358 @@ def test_measured_data_validation(fd3, data, message):
 
     with pytest.raises(ModelError, match=message.replace("[", r"\[").replace("]", r"\]")):
         Measured.from_dict(data, fd3)
+
+
+def _with_spindle_damper(machine: Machine) -> Machine:
+    """FD-3 plus a damper-only element (no stiffness) across the spindle's free spin: its
+    rigid-body mode is damped, which adds an overdamped root below every elastic one."""
+    d = machine.to_dict()
+    d["elements"].append({"name": "spin-damper", "body_a": "spindle", "point_a": [0.05, 0, 0],
+                          "body_b": "frame", "point_b": [0.05, 0, 0],
+                          "stiffness": [0, 0, 0], "damping": [0, 30.0, 0]})  # fmt: skip
+    return Machine.from_dict(d)
+
+
+def _own_roots(machine: Machine) -> dict[int, complex]:
+    """Reference: each elastic mode's damped root by homotopy, B → sB from s = 1e-7 (roots at
+    ±iω_r, one per mode) to s = 1, tracking the roots by nearest distance in 400 log steps
+    of the companion-form eigenvalues (a direct dense solve, independent of the code)."""
+    m = assemble(machine, sparse=False)
+    n = m.M.shape[0]
+    lam, _ = sla.eigh(m.C, m.M)
+    elastic = np.flatnonzero(lam > 1e-9 * lam.max())
+    w = np.sqrt(lam[elastic])
+
+    def roots(s: float) -> np.ndarray:
+        A = np.block([[np.zeros((n, n)), np.eye(n)],
+                      [-np.linalg.solve(m.M, m.C), -s * np.linalg.solve(m.M, m.B)]])  # fmt: skip
+        return sla.eigvals(A)
+
+    scales = np.geomspace(1e-7, 1.0, 400)
+    p = roots(scales[0])
+    track = p[np.argmin(np.abs(p[None, :] - 1j * w[:, None]), axis=1)]
+    for s in scales[1:]:
+        p = roots(s)
+        _, cols = linear_sum_assignment(np.abs(track[:, None] - p[None, :]))
+        track = p[cols]
+    return {int(k) + 1: complex(t) for k, t in zip(elastic, track, strict=True)}
+
+
+ISOLATORS = [f"isolator-{i}" for i in range(1, 5)]
+
+
+@pytest.mark.parametrize("damper", [False, True], ids=["fd3", "damper-on-spindle"])
+def test_each_mode_is_compared_with_its_own_damped_root(fd3, damper):
+    """§5: the comparison's ζ of each elastic mode is that of its own root (homotopy
+    reference, to 1e-9: two dense solves of the same root). With the damper, the damped list
+    starts with the spindle's overdamped rigid root, so taking ζ by list position is wrong
+    (checked below, so this test fails on the old pairing); FD-3 alone is unchanged."""
+    machine = _with_spindle_damper(fd3) if damper else fd3
+    ref = _own_roots(machine)
+    r = modal_analysis(machine).to_dict()
+    cmp = compare_modal(r, r, assemble(machine).M)
+    assert len(cmp["pairs"]) == 16
+    by_position = []
+    for k, p in enumerate(cmp["pairs"]):
+        root = ref[p["mode_a"]]
+        zeta = -root.real / abs(root)
+        assert p["damping_ratio_a"] == pytest.approx(zeta, abs=1e-9)
+        assert p["damping_ratio_b"] == pytest.approx(zeta, abs=1e-9)
+        by_position.append(abs(r["damped_modes"][k]["damping_ratio"] - zeta) < 1e-9)
+    assert all(by_position) is not damper
+
+
+def test_damped_roots_are_paired_one_to_one_at_heavy_damping(fd3):
+    """§6.1: isolators at 80 % stiffness, 150 % damping: close modes (90.48/90.68/90.70 Hz)
+    where the nearest |p| is one root twice; the MAC assignment gives each mode its own."""
+    machine = apply_condition(fd3, {n: {"stiffness": 0.8, "damping": 1.5} for n in ISOLATORS})
+    ref = _own_roots(machine)
+    r = modal_analysis(machine)
+    el = np.flatnonzero(~r.rigid)
+    own = pair_damped(r.shapes[:, el], r.damped_shapes, assemble(machine).M, r.omega[el],
+                      r.natural_omega)  # fmt: skip
+    assert sorted(own) == list(range(16))  # one to one
+    for k, j in zip(el, own, strict=True):
+        assert r.eigenvalues[j] == pytest.approx(ref[int(k) + 1], rel=1e-9)
+
+
+def test_squared_log_cost_does_not_cross_close_modes():
+    """Two measured modes both below two close model modes (a softened group): Σ|ln f_m/f_x|
+    is the same for both assignments, so the solver may cross them; the squared cost does not
+    tie."""
+    model, meas = np.array([10.0, 10.2]), np.array([9.8, 9.9])
+    straight = abs(math.log(10.0 / 9.8)) + abs(math.log(10.2 / 9.9))
+    crossed = abs(math.log(10.2 / 9.8)) + abs(math.log(10.0 / 9.9))
+    assert straight == pytest.approx(crossed, rel=1e-12)
+    assert pair_by_frequency(model, meas) == [0, 1]
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    model=st.lists(st.floats(1.0, 200.0), min_size=1, max_size=6, unique=True),
+    meas=st.lists(st.floats(1.0, 200.0), min_size=1, max_size=6),
+)
+def test_frequency_pairing_is_the_brute_force_optimum_and_monotone(model, meas):
+    """Against every one-to-one map (brute force): the assignment attains the minimum of
+    Σ(ln f_m/f_x)², and sorted measured modes get increasing model modes (no crossing)."""
+    meas = meas[: len(model)]
+    fm, fx = np.array(model), np.array(meas)
+    got = pair_by_frequency(fm, fx)
+    assert len(set(got)) == len(got)
+
+    def cost(assign):
+        return sum(math.log(fm[j] / fx[i]) ** 2 for i, j in enumerate(assign))
+
+    best = min(cost(p) for p in itertools.permutations(range(len(fm)), len(fx)))
+    assert cost(got) == pytest.approx(best, rel=1e-9, abs=1e-15)
+    order = np.argsort(fx, kind="stable")
+    chosen = fm[np.array(got)[order]]
+    assert np.all(np.diff(chosen) >= 0) or len(set(fx.tolist())) < len(fx)
+
+
+def _poles(machine: Machine) -> tuple[np.ndarray, np.ndarray]:
+    r = modal_analysis(machine)
+    return r.natural_omega / (2 * np.pi), r.damping_ratios
+
+
+def test_stiffness_and_damping_changed_together_are_recovered(fd3):
+    """§6.2: isolators at 80 % stiffness and 150 % damping, from all 16 poles (|p| and ζ,
+    exact): back within 1 % and 3 % (the issue's bounds), the other groups at 1; the fit is
+    exact, so it is consistent with any stated error."""
+    truth = apply_condition(fd3, {n: {"stiffness": 0.8, "damping": 1.5} for n in ISOLATORS})
+    f, zeta = _poles(truth)
+    report = identify(fd3, Measured(f, damping_ratios=zeta))
+    assert report["identifiable"] and report["goodness_of_fit"]["acceptable"]
+    want = {"isolator": (0.8, 1.5), "spindle-bearing": (1.0, 1.0), "rotor-bearing": (1.0, 1.0)}
+    for g in report["groups"]:
+        k, c = want[g["group"]]
+        assert g["stiffness_factor"] == pytest.approx(k, rel=0.01)
+        assert g["damping_factor"] == pytest.approx(c, rel=0.03)
+        assert g["stiffness_status"] == g["damping_status"] == "identifiable"
+
+
+FRAME = tuple(f"frame.{c}" for c in ("x", "y", "z", "rx", "ry", "rz"))
+
+
+def _frame_shapes(truth: Machine, seed: int) -> Measured:
+    """Six isolation modes with frame shapes, 0.5 % noise (the issue's case)."""
+    rng = np.random.default_rng(seed)
+    r = modal_analysis(truth)
+    f = r.frequencies_hz[~r.rigid][:6] * (1 + NOISE * rng.standard_normal(6))
+    idx = [truth.dof_index(d) for d in FRAME]
+    v = r.shapes[:, ~r.rigid][:, :6][idx]
+    v = v + NOISE * np.abs(v).max(axis=0) * rng.standard_normal(v.shape)
+    return Measured(f, shape_dofs=FRAME, shapes=v)
+
+
+@pytest.mark.parametrize("seed", [11, 17, 27])
+def test_bearings_unseen_by_frame_shapes_are_never_a_confident_answer(fd3, seed):
+    """§6.3: frame shapes of the isolation modes cannot see the bearings. With these seeds the
+    old local rules said "identifiable" with a spindle bearing at 5–8 % ± 0.1–1.4 % (truth
+    100 %). Now: not identifiable, the bearing intervals reach the bound and contain the
+    truth, while the isolators (which the data do see) are identified."""
+    truth = apply_condition(fd3, {n: {"stiffness": 0.7} for n in ISOLATORS})
+    report = identify(fd3, _frame_shapes(truth, seed))
+    assert not report["identifiable"]
+    g = {x["group"]: x for x in report["groups"]}
+    assert g["isolator"]["stiffness_status"] == "identifiable"
+    lo, hi = g["isolator"]["stiffness_interval"]
+    assert lo < 0.7 < hi
+    for name in ("spindle-bearing", "rotor-bearing"):
+        b = g[name]
+        assert b["stiffness_status"] != "identifiable" and b["stiffness_std"] is None
+        lo, hi = b["stiffness_interval"]
+        assert lo < 1.0 <= hi == pytest.approx(FACTOR_BOUNDS[1])
+        assert "±" not in b["verdict"]
+    assert any("spindle" in a for a in report["measure_next"])
+
+
+def _freqs(machine: Machine, seed: int | None = None) -> np.ndarray:
+    r = modal_analysis(machine)
+    f = r.frequencies_hz[~r.rigid]
+    if seed is None:
+        return f
+    return f * (1 + NOISE * np.random.default_rng(seed).standard_normal(f.size))
+
+
+TWO = {"isolator": ISOLATORS, "spindle-bearing": ["spindle-bearing-1", "spindle-bearing-2"]}
+
+
+def test_profile_interval_matches_an_independent_bisection(fd3):
+    """§6.3: the reported 95 % interval of the isolator factor against a bisection of an
+    independent profile: full modal analyses of the conditioned machine, the bearing factor
+    re-fitted by least squares (finite differences) at each trial value, edges where
+    2Δcost = χ²₁(0.95) = 3.841. Tolerance 2e-3 relative: both bisect to ~1e-4 in ln θ and
+    re-fit to ftol 1e-8–1e-6."""
+    truth = apply_condition(fd3, {n: {"stiffness": 0.7} for n in ISOLATORS})
+    fx = _freqs(truth, seed=3)
+    report = identify(fd3, Measured(fx), TWO)
+
+    def res(ti: float, tb: float) -> np.ndarray:
+        c = {n: {"stiffness": ti} for n in ISOLATORS}
+        c |= {n: {"stiffness": tb} for n in TWO["spindle-bearing"]}
+        return (_freqs(apply_condition(fd3, c)) - fx) / (NOISE * fx)
+
+    def profile(ti: float) -> float:
+        sol = least_squares(lambda z: res(ti, z[0]), [1.0], bounds=FACTOR_BOUNDS, xtol=1e-10)
+        return float(sol.cost)
+
+    best = least_squares(lambda z: res(*z), [0.7, 1.0], bounds=FACTOR_BOUNDS, xtol=1e-12)
+    limit = float(best.cost) + 3.841 / 2
+    ti = float(best.x[0])
+    lo = math.exp(bisect(lambda t: profile(math.exp(t)) - limit, math.log(ti) - 0.05,
+                         math.log(ti), xtol=1e-5))  # fmt: skip
+    hi = math.exp(bisect(lambda t: profile(math.exp(t)) - limit, math.log(ti),
+                         math.log(ti) + 0.05, xtol=1e-5))  # fmt: skip
+    iso = report["groups"][0]
+    assert iso["stiffness_status"] == "identifiable"
+    assert iso["stiffness_interval"] == pytest.approx([lo, hi], rel=2e-3)
+    assert iso["stiffness_factor"] == pytest.approx(ti, rel=1e-4)
+
+
+def test_goodness_of_fit_rejects_a_model_that_cannot_fit(fd3):
+    """§6.3: the rotor bearings lost half their stiffness but only the isolators are fitted:
+    the final χ² (checked against a direct sum over a modal analysis at the reported factor,
+    with the report's pairing)
+    is far beyond χ²₁₅, so the report says the model does not fit and is not identifiable.
+    The same data with the bearings fitted too is accepted."""
+    cond = {n: {"stiffness": 0.7} for n in ISOLATORS}
+    cond |= {n: {"stiffness": 0.5} for n in ("rotor-bearing-1", "rotor-bearing-2")}
+    fx = _freqs(apply_condition(fd3, cond), seed=0)
+    bad = identify(fd3, Measured(fx), {"isolator": ISOLATORS})
+    k = bad["groups"][0]["stiffness_factor"]
+    direct = modal_analysis(apply_condition(fd3, {n: {"stiffness": k} for n in ISOLATORS}))
+    paired = direct.frequencies_hz[[row["model_mode"] - 1 for row in bad["residuals"]]]
+    chi2 = float(np.sum(((paired - fx) / (NOISE * fx)) ** 2))
+    gof = bad["goodness_of_fit"]
+    assert gof["chi2"] == pytest.approx(chi2, rel=1e-6) and gof["dof"] == 15
+    assert gof["p_value"] < 1e-3 and not gof["acceptable"] and not bad["identifiable"]
+    assert "does not fit" in gof["text"]
+    good = identify(fd3, Measured(fx))
+    assert good["goodness_of_fit"]["acceptable"] and good["identifiable"]
+
+
+@pytest.mark.parametrize(("factor", "at_bound"), [(0.012, True), (0.05, False)])
+def test_a_factor_at_the_bound_is_never_a_confident_answer(fd3, factor, at_bound):
+    """§6.3: isolators at 1.2 % (below the search bound 2 %): the estimate sits at the bound,
+    reported as such with no σ; at 5 % (inside) they are identified, interval around it."""
+    truth = apply_condition(fd3, {n: {"stiffness": factor} for n in ISOLATORS})
+    report = identify(fd3, Measured(_freqs(truth, seed=1)), TWO)
+    iso = report["groups"][0]
+    if at_bound:
+        assert iso["stiffness_status"] == "at bound" and iso["stiffness_std"] is None
+        assert iso["stiffness_factor"] == pytest.approx(FACTOR_BOUNDS[0])
+        assert "search bound" in iso["verdict"] and not report["identifiable"]
+        assert report["at_bound"] == ["isolator.stiffness"]
+    else:
+        assert iso["stiffness_status"] == "identifiable" and report["identifiable"]
+        lo, hi = iso["stiffness_interval"]
+        assert lo < factor < hi and report["at_bound"] == []
+
+
+def _z_scores(reports: list[dict], truth: dict[str, float]) -> list[float]:
+    """(estimate − truth)/stated σ of every factor; every run must be identifiable."""
+    out = []
+    for rep in reports:
+        assert rep["identifiable"], [g["verdict"] for g in rep["groups"]]
+        out += [(g["stiffness_factor"] - truth[g["group"]]) / g["stiffness_std"]
+                for g in rep["groups"]]  # fmt: skip
+    return out
+
+
+REPEATS = 50
+
+
+def _from_frequencies(fd3: Machine) -> list[float]:
+    """Isolators at 70 %, spindle bearings at 80 %, 16 frequencies with the stated 0.5 %."""
+    truth = {"isolator": 0.7, "spindle-bearing": 0.8}
+    cond = {n: {"stiffness": truth[g]} for g, ns in TWO.items() for n in ns}
+    f = _freqs(apply_condition(fd3, cond))
+    rng = np.random.default_rng(2026)
+    reports = [
+        identify(fd3, Measured(f * (1 + NOISE * rng.standard_normal(f.size))), TWO)
+        for _ in range(REPEATS)
+    ]
+    return _z_scores(reports, truth)
+
+
+def _with_shapes(fd3: Machine) -> list[float]:
+    """One isolator at 60 % told from the other three by six modes with frame shapes. Noise
+    as stated: 0.5 % on frequencies; on shapes isotropic per component with σ² =
+    mac_error/(n_s − 1) of the shape's squared norm (which leaves 1 − MAC = mac_error on a
+    perfect model)."""
+    groups = {"isolator-1": ["isolator-1"], "others": ISOLATORS[1:]}
+    truth = {"isolator-1": 0.6, "others": 1.0}
+    r = modal_analysis(apply_condition(fd3, {"isolator-1": {"stiffness": 0.6}}))
+    f = r.frequencies_hz[~r.rigid][:6]
+    idx = [fd3.dof_index(d) for d in FRAME]
+    v = r.shapes[:, ~r.rigid][:, :6][idx]
+    mac_error = 0.002
+    sigma = math.sqrt(mac_error / (len(FRAME) - 1)) * np.linalg.norm(v, axis=0)
+    rng = np.random.default_rng(7)
+    reports = []
+    for _ in range(REPEATS):
+        fm = f * (1 + NOISE * rng.standard_normal(f.size))
+        vm = v + sigma * rng.standard_normal(v.shape)
+        reports.append(identify(fd3, Measured(fm, shape_dofs=FRAME, shapes=vm,
+                                              mac_error=mac_error), groups))  # fmt: skip
+    return _z_scores(reports, truth)
+
+
+def test_stated_sigma_is_calibrated(fd3):
+    """§6.4: 50 seeded repeats of each identifiable case (frequencies only; with shapes), two
+    factors each: 200 estimates. Pooled, ±1σ covers the truth 60–76 % of the time (68.3 %
+    expected, binomial s.d. 3.3 %) and ±2σ 90–99 % (95.4 %, s.d. 1.5 %). Each case alone
+    (100 estimates, s.d. 4.7 %/2.1 %) stays within ±3.5 s.d. of the expected coverage."""
+    cases = [_from_frequencies(fd3), _with_shapes(fd3)]
+    for z in cases:
+        a = np.abs(z)
+        assert 0.52 <= np.mean(a <= 1) <= 0.85 and 0.88 <= np.mean(a <= 2) <= 1.0, np.mean(a <= 1)
+    a = np.abs(np.concatenate(cases))
+    one, two = np.mean(a <= 1), np.mean(a <= 2)
+    assert 0.60 <= one <= 0.76 and 0.90 <= two <= 0.99, (one, two)
+
+
+def test_partial_data_choose_their_model_modes(fd3):
+    """§6.5: four of the sixteen modes, given out of order: the assignment finds which model
+    modes they are (reference: the mode numbers of the truth that synthesised them)."""
+    truth = apply_condition(fd3, {n: {"stiffness": 0.7} for n in ISOLATORS})
+    r = modal_analysis(truth)
+    picked = [12, 3, 9, 6]  # mode numbers (rigid modes 1–2 included), not in order
+    report = identify(fd3, Measured(r.frequencies_hz[[m - 1 for m in picked]]),
+                      {"isolator": ISOLATORS})  # fmt: skip
+    assert [row["model_mode"] for row in report["residuals"]] == picked
+    assert report["groups"][0]["stiffness_factor"] == pytest.approx(0.7, rel=1e-6)
+
+
+def test_groups_the_data_do_not_touch_are_not_determined_and_the_advice_helps(fd3):
+    """§6.5: the two lowest modes (the frame rocking on its isolators) say nothing about the
+    bearings: both are "not determined by these data". The advice names a mode for each; adding
+    that mode's true frequency (from the truth) makes the group determined. With all sixteen
+    frequencies nothing is left undetermined (the "no" case)."""
+    truth = apply_condition(fd3, {n: {"stiffness": 0.7} for n in ISOLATORS})
+    f_all = modal_analysis(truth).frequencies_hz
+    two = f_all[2:4]
+    report = identify(fd3, Measured(two))
+    assert report["not_determined"] == ["spindle-bearing.stiffness", "rotor-bearing.stiffness"]
+    g = {x["group"]: x for x in report["groups"]}
+    assert g["isolator"]["stiffness_status"] == "identifiable"
+    for name in ("spindle-bearing", "rotor-bearing"):
+        assert g[name]["verdict"] == f"{name}: stiffness not determined by these data"
+        advice = next(a for a in report["measure_next"] if f"determine {name}" in a)
+        mode = int(advice.split("(mode ")[1].split()[0])
+        again = identify(fd3, Measured(np.append(two, f_all[mode - 1])))
+        assert f"{name}.stiffness" not in again["not_determined"]
+    assert identify(fd3, Measured(f_all[2:]))["not_determined"] == []
+
+
+def test_confounded_groups_are_named_with_what_to_measure(fd3):
+    """§6.5: per-element isolators from two frequencies: every isolator is confounded with
+    others; the advice names them and what to measure (a mode, or DOFs for the shapes)."""
+    groups = {n: [n] for n in ISOLATORS}
+    f = modal_analysis(apply_condition(fd3, {"isolator-1": {"stiffness": 0.6}})).frequencies_hz
+    report = identify(fd3, Measured(f[2:4]), groups)
+    assert not report["identifiable"] and report["confounded"]
+    assert report["measure_next"]
+    for a in report["measure_next"]:
+        assert a.startswith("To tell isolator-") and "apart: measure" in a

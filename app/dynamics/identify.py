@@ -14,16 +14,17 @@ from __future__ import annotations
 import math
 import re
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 import scipy.linalg as sla
-from scipy.optimize import OptimizeResult, least_squares, linear_sum_assignment
+from scipy.optimize import brentq, least_squares, linear_sum_assignment
+from scipy.stats import chi2
 
 from .assembly import assemble
 from .condition import apply_condition
-from .modal import RIGID_TOL, modal_analysis
+from .modal import RIGID_TOL, _exact_dense
 from .model import FloatArray, Issue, Machine, ModelError
 
 #: Factors are searched within these bounds (×baseline).
@@ -56,19 +57,66 @@ def pair_by_mac(mac: FloatArray) -> list[tuple[int, int]]:
     return sorted(zip(rows.tolist(), cols.tolist(), strict=True))
 
 
-def pair_by_frequency(
-    model_hz: Sequence[float] | FloatArray, measured_hz: Sequence[float] | FloatArray
-) -> list[int]:
-    """For each measured frequency the model mode it belongs to: an assignment minimising
-    Σ |ln(f_model / f_measured)|, robust to missing and extra modes."""
-    fm = np.maximum(np.asarray(model_hz, float), 1e-12)
-    fx = np.maximum(np.asarray(measured_hz, float), 1e-12)
-    cost = np.abs(np.log(fm[None, :] / fx[:, None]))
+def _assign(cost: FloatArray) -> list[int]:
+    """For each row the column of a minimum-cost one-to-one assignment (−1: none left)."""
     rows, cols = linear_sum_assignment(cost)
-    out = [0] * len(fx)
+    out = [-1] * cost.shape[0]
     for r, c in zip(rows, cols, strict=True):
         out[int(r)] = int(c)
     return out
+
+
+def frequency_cost(
+    model_hz: Sequence[float] | FloatArray, measured_hz: Sequence[float] | FloatArray
+) -> FloatArray:
+    """(ln f_model / f_measured)², measured modes in rows: strictly convex in the log ratio,
+    so an assignment on it never crosses two close modes (Σ|ln| ties there)."""
+    fm = np.maximum(np.asarray(model_hz, float), 1e-300)
+    fx = np.maximum(np.asarray(measured_hz, float), 1e-300)
+    return np.asarray(np.log(fm[None, :] / fx[:, None]) ** 2)
+
+
+def pair_by_frequency(
+    model_hz: Sequence[float] | FloatArray, measured_hz: Sequence[float] | FloatArray
+) -> list[int]:
+    """For each measured frequency the model mode it belongs to: a one-to-one assignment
+    minimising Σ (ln f_model/f_measured)², robust to missing and extra modes."""
+    return _assign(frequency_cost(model_hz, measured_hz))
+
+
+def pair_damped(
+    V: np.ndarray[Any, Any],
+    U: np.ndarray[Any, Any],
+    M: np.ndarray[Any, Any],
+    omega: FloatArray,
+    natural_omega: FloatArray,
+) -> list[int]:
+    """For each undamped mode (columns of V, ω in rad/s) its own damped root (columns of U,
+    |p| in rad/s), one to one: the assignment maximising the mass-weighted MAC of the damped
+    shapes with the undamped ones, the squared log-frequency ratio breaking ties between
+    near-equal shapes. A damped rigid-body root matches no elastic mode and is left out;
+    −1 where no root is left (overdamped pairs of a truncated result)."""
+    if V.shape[1] == 0 or U.shape[1] == 0:
+        return [-1] * V.shape[1]
+    mac = mac_matrix(V, U, M)
+    return _assign(-mac + 1e-3 * frequency_cost(natural_omega, omega))
+
+
+def damped_partners(modal: Mapping[str, Any], M: np.ndarray[Any, Any]) -> list[int]:
+    """For each elastic mode of a modal JSON document the index into its ``damped_modes``
+    of that mode's own damped root (−1: none), by :func:`pair_damped`."""
+    elastic = [m for m in modal["modes"] if not m["rigid_body"]]
+    damped = modal["damped_modes"]
+    if not elastic or not damped:
+        return [-1] * len(elastic)
+    V = np.array([m["shape"] for m in elastic]).T
+    U = (
+        np.array([d["shape_real"] for d in damped]).T
+        + 1j * np.array([d["shape_imag"] for d in damped]).T
+    )
+    w = np.array([m["omega_rad_s"] for m in elastic])
+    wn = 2 * np.pi * np.array([d["natural_frequency_hz"] for d in damped])
+    return pair_damped(V, U, M, w, wn)
 
 
 # ---------------------------------------------------------------------------- comparison
@@ -78,17 +126,19 @@ def compare_modal(
     a: Mapping[str, Any], b: Mapping[str, Any], M: np.ndarray[Any, Any]
 ) -> dict[str, Any]:
     """Compare two modal results (the modal JSON) of machines with the same DOFs: elastic
-    modes paired by mass-weighted MAC, with frequency and damping-ratio changes."""
+    modes paired by mass-weighted MAC, with frequency and damping-ratio changes (each
+    mode's damping ratio is that of its own damped root, :func:`damped_partners`)."""
     ea = [m for m in a["modes"] if not m["rigid_body"]]
     eb = [m for m in b["modes"] if not m["rigid_body"]]
     va = np.array([m["shape"] for m in ea]).T
     vb = np.array([m["shape"] for m in eb]).T
     mac = mac_matrix(va, vb, M) if ea and eb else np.zeros((len(ea), len(eb)))
+    da, db = damped_partners(a, M), damped_partners(b, M)
     pairs = []
     for i, j in pair_by_mac(mac):
         fa, fb = ea[i]["frequency_hz"], eb[j]["frequency_hz"]
-        za = a["damped_modes"][i]["damping_ratio"] if i < len(a["damped_modes"]) else None
-        zb = b["damped_modes"][j]["damping_ratio"] if j < len(b["damped_modes"]) else None
+        za = a["damped_modes"][da[i]]["damping_ratio"] if da[i] >= 0 else None
+        zb = b["damped_modes"][db[j]]["damping_ratio"] if db[j] >= 0 else None
         pairs.append(
             {
                 "mode_a": ea[i]["index"],
@@ -232,46 +282,330 @@ class Measured:
 
 
 @dataclass
-class _Model:
-    machine: Machine
-    groups: dict[str, list[str]]
-    M: FloatArray
-    C0: FloatArray
-    B0: FloatArray
-    Cg: list[FloatArray]
-    Bg: list[FloatArray]
-    evaluations: int = 0
-    jacobians: int = 0
-    shape_rows: list[int] = field(default_factory=list)
+class _State:
+    """The model at log-factors x: scaled residuals r, their Jacobian J (∂r/∂x), and which
+    model mode (elastic index) each measured mode is paired with."""
 
-    @classmethod
-    def build(cls, machine: Machine, groups: Mapping[str, Sequence[str]]) -> _Model:
+    r: FloatArray
+    J: FloatArray
+    idx: list[int]
+    f: FloatArray
+    lam: FloatArray
+    V: FloatArray
+
+    @property
+    def cost(self) -> float:
+        return 0.5 * float(self.r @ self.r)
+
+
+@dataclass
+class _Fit:
+    x: FloatArray
+    cost: float
+    J: FloatArray
+
+
+@dataclass
+class _Profile:
+    """A profile likelihood over one log-factor: the best cost with it fixed at each t."""
+
+    t: list[float]
+    cost: list[float]
+    x: list[FloatArray]
+    low: float
+    high: float
+    second_basin: bool
+    alone_max: float  # largest cost rise moving this factor alone over the whole range
+
+
+class _Problem:
+    """Measured data against the model linear in the factors, parameterised by x = ln θ
+    (stiffness factors, then damping factors when fitted); analytic sensitivities."""
+
+    def __init__(
+        self,
+        machine: Machine,
+        groups: Mapping[str, Sequence[str]],
+        measured: Measured,
+        fit_damping: bool,
+    ) -> None:
         mats = assemble(machine, sparse=False)
-        Cg, Bg = [], []
+        self.M, self.C0, self.B0 = mats.M, mats.C, mats.B
+        self.Cg: list[FloatArray] = []
+        self.Bg: list[FloatArray] = []
         all_names = [e.name for e in machine.elements]
         for names in groups.values():
             only = {n: {"stiffness": 0.0, "damping": 0.0} for n in all_names if n not in names}
             part = assemble(apply_condition(machine, only), sparse=False)
-            Cg.append(part.C)
-            Bg.append(part.B)
-        return cls(machine, {k: list(v) for k, v in groups.items()}, mats.M, mats.C, mats.B, Cg, Bg)
-
-    def stiffness(self, theta: FloatArray) -> FloatArray:
-        return self.C0 + sum(
-            ((t - 1.0) * c for t, c in zip(theta, self.Cg, strict=True)), np.zeros_like(self.C0)
+            self.Cg.append(part.C)
+            self.Bg.append(part.B)
+        # M = L Lᵀ once: every evaluation is a standard symmetric eigenproblem of
+        # L⁻¹ C(θ) L⁻ᵀ = A₀ + Σ (θ_g − 1) A_g
+        L = np.linalg.cholesky(self.M)
+        self.Li = sla.solve_triangular(L, np.eye(L.shape[0]), lower=True)
+        self.A0 = self.Li @ self.C0 @ self.Li.T
+        self.Ag = np.stack([self.Li @ c @ self.Li.T for c in self.Cg])
+        self.Cs = np.stack(self.Cg)  # (g, n, n)
+        self.n_g = len(self.Cg)
+        self.fit_damping = fit_damping
+        self.n_par = self.n_g * (2 if fit_damping else 1)
+        self.measured = measured
+        self.fx = measured.frequencies_hz
+        self.sigma_f = measured.frequency_error * self.fx
+        self.sigma_z = (
+            measured.damping_error * np.maximum(measured.damping_ratios, 1e-3)
+            if measured.damping_ratios is not None
+            else None
         )
+        self.shape_idx = [machine.dof_index(d) for d in measured.shape_dofs]
+        self.n_s = len(self.shape_idx)
+        if measured.shapes is not None:
+            norms = np.linalg.norm(measured.shapes, axis=0)
+            self.xs = measured.shapes / np.where(norms > 0, norms, 1.0)
+            # mac_error is the 1 − MAC that noise alone leaves on a perfect model: isotropic
+            # noise of this σ per component (relative to the shape's norm) leaves that much
+            self.sigma_s = math.sqrt(measured.mac_error / max(self.n_s - 1, 1))
+        self.bounds = (math.log(FACTOR_BOUNDS[0]), math.log(FACTOR_BOUNDS[1]))
+        self.evaluations = 0
+        self._cache: dict[bytes, _State] = {}
 
-    def damping(self, phi: FloatArray) -> FloatArray:
-        return self.B0 + sum(
-            ((p - 1.0) * b for p, b in zip(phi, self.Bg, strict=True)), np.zeros_like(self.B0)
-        )
+    @property
+    def n_obs(self) -> int:
+        """Independent data: frequencies, damping ratios, n_s − 1 per measured shape."""
+        n = len(self.fx) + (len(self.fx) if self.fit_damping else 0)
+        if self.measured.shapes is not None:
+            n += self.measured.shapes.shape[1] * max(self.n_s - 1, 0)
+        return n
 
-    def modes(self, theta: FloatArray) -> tuple[FloatArray, FloatArray]:
-        """Elastic eigenvalues ω² (ascending) and mass-normalised shapes."""
+    def factors(self, x: FloatArray) -> tuple[FloatArray, FloatArray]:
+        theta = np.exp(x[: self.n_g])
+        phi = np.exp(x[self.n_g :]) if self.fit_damping else np.ones(self.n_g)
+        return theta, phi
+
+    def undamped(self, theta: FloatArray) -> tuple[FloatArray, FloatArray, Any]:
+        """All ω² (ascending), mass-normalised shapes and the rigid-body mask."""
         self.evaluations += 1
-        lam, V = sla.eigh(self.stiffness(theta), self.M, check_finite=False)
-        keep = lam > RIGID_TOL * max(float(lam.max()), 1e-300)
-        return lam[keep], V[:, keep]
+        A = self.A0 + np.tensordot(theta - 1.0, self.Ag, axes=1)
+        lam, Y = np.linalg.eigh(A)
+        rigid = lam <= RIGID_TOL * max(float(lam.max()), 1e-300)
+        return lam, self.Li.T @ Y, rigid
+
+    def pairing(self, f_model: FloatArray, V_dofs: FloatArray | None) -> list[int]:
+        """One-to-one assignment of measured to model modes on the χ² each pair would add:
+        (ln f/f_x / frequency_error)² + (n_s − 1)(1 − MAC)/mac_error (strictly convex)."""
+        cost = frequency_cost(f_model, self.fx) / self.measured.frequency_error**2
+        if self.measured.shapes is not None and V_dofs is not None:
+            mac = mac_matrix(self.measured.shapes, V_dofs)
+            cost = cost + max(self.n_s - 1, 1) * (1.0 - mac) / self.measured.mac_error
+        return _assign(cost)
+
+    def state(self, x: FloatArray) -> _State:
+        key = np.asarray(x, float).tobytes()
+        hit = self._cache.get(key)
+        if hit is not None:
+            return hit
+        if len(self._cache) > 256:
+            self._cache.clear()
+        out = self._evaluate(np.asarray(x, float))
+        self._cache[key] = out
+        return out
+
+    def _evaluate(self, x: FloatArray) -> _State:
+        theta, phi = self.factors(x)
+        lam_all, V_all, rigid = self.undamped(theta)
+        el = np.flatnonzero(~rigid)
+        lam, V = lam_all[el], V_all[:, el]
+        w = np.sqrt(lam)
+        shapes = self.measured.shapes is not None
+        idx = self.pairing(w / (2 * np.pi), V[self.shape_idx] if shapes else None)
+        Vp, wp = V[:, idx], w[idx]
+        n_m, n_g = len(idx), self.n_g
+        # ∂(ω²)/∂ln θ_g = θ_g vᵀ C_g v
+        dlam = theta[None, :] * (Vp[None] * (self.Cs @ Vp)).sum(axis=1).T
+        rows: list[FloatArray] = []
+        jrows: list[FloatArray] = []
+        if self.fit_damping:
+            B = self.B0 + sum(
+                ((q - 1.0) * b for q, b in zip(phi, self.Bg, strict=True)), np.zeros_like(self.B0)
+            )
+            p_all, wn_all, U = _exact_dense(B, lam_all, V_all, rigid)
+            own = pair_damped(V, U, self.M, w, wn_all)
+            jj = [own[i] for i in idx]
+            if min(jj) < 0:
+                raise ModelError.single("measured", "a measured mode has no damped model root")
+            p, u = p_all[jj], U[:, jj]
+            # ∂p = −uᵀ(p ∂B + ∂C)u / uᵀ(2pM + B)u (left = right eigenvector, symmetric)
+            den = 2 * p * _quad(u, self.M) + np.einsum("ij,ik,kj->j", u, B, u)
+            dp = np.zeros((n_m, self.n_par), complex)
+            for g in range(n_g):
+                dp[:, g] = -theta[g] * _quad(u, self.Cg[g]) / den
+                dp[:, n_g + g] = -phi[g] * p * _quad(u, self.Bg[g]) / den
+            a = np.abs(p)
+            da = np.real(np.conj(p)[:, None] * dp) / a[:, None]
+            f = a / (2 * np.pi)
+            Jf = da / (2 * np.pi)
+            zeta = -p.real / a
+            dz = -dp.real / a[:, None] + (p.real / a**2)[:, None] * da
+        else:
+            f = wp / (2 * np.pi)
+            Jf = dlam / (2 * wp[:, None] * 2 * np.pi)
+        rows.append((f - self.fx) / self.sigma_f)
+        jrows.append(Jf / self.sigma_f[:, None])
+        if self.fit_damping:
+            assert self.measured.damping_ratios is not None and self.sigma_z is not None
+            rows.append((zeta - self.measured.damping_ratios) / self.sigma_z)
+            jrows.append(dz / self.sigma_z[:, None])
+        if shapes:
+            r_s, J_s = self._shape_terms(theta, lam_all, V_all, el[idx])
+            rows.append(r_s)
+            jrows.append(J_s)
+        return _State(np.concatenate(rows), np.vstack(jrows), idx, f, lam, V)
+
+    def _shape_terms(
+        self, theta: FloatArray, lam_all: FloatArray, V_all: FloatArray, modes: Any
+    ) -> tuple[FloatArray, FloatArray]:
+        """Residual of each measured shape off the model shape at the measured DOFs,
+        (x̂ − P_w x̂)/σ (so Σr² = (1 − MAC)/σ²), and its derivative from the modal expansion
+        ∂v_r = Σ_{s≠r} v_s (v_sᵀ ∂C v_r)/(λ_r − λ_s) (complete basis, M constant)."""
+        n_m = len(modes)
+        W = V_all[self.shape_idx][:, modes]  # (n_s, n_m)
+        a = np.einsum("ij,ij->j", W, self.xs)
+        b = np.einsum("ij,ij->j", W, W)
+        r = (self.xs - W * (a / b)) / self.sigma_s
+        gap = lam_all[modes][None, :] - lam_all[:, None]  # (s, r): λ_r − λ_s
+        near = np.abs(gap) <= 1e-12 * max(float(np.max(np.abs(lam_all))), 1e-300)
+        inv_gap = np.where(near, 0.0, 1.0 / np.where(near, 1.0, gap))
+        J = np.zeros((self.n_s * n_m, self.n_par))
+        Vd = V_all[self.shape_idx]
+        for g in range(self.n_g):
+            G = V_all.T @ self.Cg[g] @ V_all[:, modes]  # (s, r)
+            dW = Vd @ (theta[g] * G * inv_gap)
+            da = np.einsum("ij,ij->j", dW, self.xs)
+            db = 2 * np.einsum("ij,ij->j", W, dW)
+            dP = dW * (a / b) + W * (da / b) - W * (a * db / b**2)
+            J[:, g] = (-dP / self.sigma_s).T.ravel()
+        return r.T.ravel(), J
+
+    def fit(self, x0: FloatArray, fixed: int | None = None, jacobian: str = "analytic") -> _Fit:
+        """Bounded least squares from x0; with ``fixed``, that log-factor stays at x0."""
+        free = [k for k in range(self.n_par) if k != fixed]
+        lo, hi = self.bounds
+        x0 = np.clip(np.asarray(x0, float), lo, hi)
+
+        def full(z: FloatArray) -> FloatArray:
+            x = x0.copy()
+            x[free] = z
+            return x
+
+        if not free:
+            st = self.state(x0)
+            return _Fit(x0, st.cost, st.J)
+        sol = least_squares(
+            lambda z: self.state(full(z)).r,
+            x0[free],
+            jac=(lambda z: self.state(full(z)).J[:, free]) if jacobian == "analytic" else "2-point",
+            bounds=(lo, hi),
+            method="trf",
+            # a profile point needs its cost to ~1e-5 of the χ² threshold, not more
+            **({} if fixed is None else {"ftol": 1e-6, "xtol": 1e-6, "gtol": 1e-6}),
+        )
+        x = full(np.asarray(sol.x))
+        st = self.state(x)
+        return _Fit(x, st.cost, st.J)
+
+    def profile(self, k: int, best: _Fit, threshold: float, n_grid: int) -> _Profile:
+        """Profile likelihood of log-factor k over the whole search range: re-fit the others
+        at each grid value (continued from the neighbour and restarted from the best fit,
+        the better kept), then the edges where it crosses best + threshold by root finding."""
+        lo, hi = self.bounds
+        xk = float(best.x[k])
+        grid = sorted(set(np.linspace(lo, hi, n_grid).tolist()) | {xk})
+        at = grid.index(xk)
+        fits: dict[int, _Fit] = {at: best}
+        for direction in (1, -1):
+            prev = best
+            i = at + direction
+            while 0 <= i < len(grid):
+                fits[i] = prev = self._fixed_fit(k, grid[i], prev, best, threshold)
+                i += direction
+        t = grid
+        cost = [fits[i].cost for i in range(len(grid))]
+        xs = [fits[i].x for i in range(len(grid))]
+        limit = best.cost + threshold
+
+        # the local (quadratic) prediction of the half-width narrows the bracket first
+        J = best.J
+        width = math.sqrt(2 * threshold * max(float(np.linalg.pinv(J.T @ J)[k, k]), 0.0))
+
+        def edge(i_in: int, i_out: int) -> float:
+            def g(tv: float) -> float:
+                return self._fixed_fit(k, tv, fits[i_in], best, None).cost - limit
+
+            a, b = t[i_in], t[i_out]
+            s = 1.0 if b > a else -1.0
+            e = xk + s * width
+            if width > 0 and (e - a) * s > 0 and (b - e) * s > 0:
+                inside = g(e) <= 0
+                e2 = e + s * (0.15 if inside else -0.15) * width
+                if (e2 - a) * s > 0 and (b - e2) * s > 0 and (g(e2) <= 0) != inside:
+                    a, b = (e, e2) if inside else (e2, e)
+                elif inside:
+                    a = e
+                else:
+                    b = e
+            return float(brentq(g, a, b, xtol=max(2e-3 * width, 1e-7)))
+
+        i = at
+        while i + 1 < len(t) and cost[i + 1] <= limit:
+            i += 1
+        high = hi if i + 1 == len(t) else edge(i, i + 1)
+        i_hi = i
+        i = at
+        while i - 1 >= 0 and cost[i - 1] <= limit:
+            i -= 1
+        low = lo if i == 0 else edge(i, i - 1)
+        i_lo = i
+        second = any(c <= limit for j, c in enumerate(cost) if j < i_lo or j > i_hi)
+        alone = 0.0
+        for tv in grid:
+            x = best.x.copy()
+            x[k] = tv
+            alone = max(alone, self.state(x).cost - best.cost)
+        return _Profile(t, cost, xs, low, high, second, alone)
+
+    def _fixed_fit(
+        self, k: int, tv: float, prev: _Fit, best: _Fit, limit: float | None
+    ) -> _Fit:
+        x0 = prev.x.copy()
+        x0[k] = tv
+        out = self.fit(x0, fixed=k)
+        # on the grid, a restart from the best fit where the continued one rises out of the
+        # interval pushed against a bound: the continuation may have left its valley there
+        lo, hi = self.bounds
+        free = np.delete(out.x, k)
+        cornered = bool(np.any((free <= lo + 1e-6) | (free >= hi - 1e-6)))
+        if (
+            limit is not None
+            and cornered
+            and out.cost > best.cost + limit
+            and not np.array_equal(prev.x, best.x)
+        ):
+            x1 = best.x.copy()
+            x1[k] = tv
+            other = self.fit(x1, fixed=k)
+            if other.cost < out.cost:
+                out = other
+        return out
+
+
+#: The profile grid: points over ln(0.02)…ln(5) (a step of ×1.6).
+PROFILE_POINTS = 12
+#: Confidence of the profile intervals; their threshold is ½χ²₁(0.95) in cost units.
+INTERVAL_LEVEL = 0.95
+#: A final cost whose χ² tail probability is below this rejects the fit.
+FIT_P_MIN = 1e-3
+#: σ is stated only where ±1.96σ agrees with the profile interval to this fraction.
+LINEAR_TOL = 0.3
 
 
 def identify(
@@ -302,187 +636,167 @@ def identify(
     fit_damping = measured.damping_ratios is not None if damping is None else damping
     if fit_damping and measured.damping_ratios is None:
         raise ModelError.single("damping", "needs measured damping_ratios")
-    model = _Model.build(machine, groups)
-    n_g = len(groups)
-    n_par = n_g * (2 if fit_damping else 1)
-    lam0, _ = model.modes(np.ones(n_g))
-    f0 = np.sqrt(lam0) / (2 * np.pi)
-    shape_idx = [machine.dof_index(d) for d in measured.shape_dofs]
-
-    def pairing(lam: FloatArray, V: FloatArray) -> list[int]:
-        f = np.sqrt(lam) / (2 * np.pi)
-        if measured.shapes is not None:
-            mac = mac_matrix(measured.shapes, V[shape_idx])
-            # MAC decides, the frequency breaks ties between near-identical shapes
-            cost = -mac + 0.1 * np.abs(np.log(f[None, :] / measured.frequencies_hz[:, None]))
-            rows, cols = linear_sum_assignment(cost)
-            out = [0] * len(rows)
-            for r, c in zip(rows, cols, strict=True):
-                out[int(r)] = int(c)
-            return out
-        return pair_by_frequency(f, measured.frequencies_hz)
-
-    fx = measured.frequencies_hz
-    sigma_f = measured.frequency_error * fx
-
-    def damping_ratios(theta: FloatArray, phi: FloatArray, idx: list[int]) -> FloatArray:
-        m = Machine(machine.name, machine.bodies, _scaled(machine, groups, theta, phi))
-        r = modal_analysis(m)
-        zeta = r.damping_ratios
-        wn = r.natural_omega
-        elastic_w = np.sqrt(model.modes(theta)[0])
-        out = []
-        for j in idx:  # damped entry nearest each paired elastic mode
-            out.append(float(zeta[int(np.argmin(np.abs(wn - elastic_w[j])))]))
-        return np.array(out)
-
-    def split(x: FloatArray) -> tuple[FloatArray, FloatArray]:
-        return x[:n_g], (x[n_g:] if fit_damping else np.ones(n_g))
-
-    def residuals(x: FloatArray) -> FloatArray:
-        theta, phi = split(x)
-        lam, V = model.modes(theta)
-        idx = pairing(lam, V)
-        f = np.sqrt(lam[idx]) / (2 * np.pi)
-        res = (f - fx) / sigma_f
-        if measured.shapes is not None:
-            mac = mac_matrix(measured.shapes, V[shape_idx][:, idx])
-            res = np.concatenate([res, (1.0 - np.diag(mac)) / measured.mac_error])
-        if fit_damping:
-            assert measured.damping_ratios is not None
-            z = damping_ratios(theta, phi, idx)
-            sz = measured.damping_error * np.maximum(measured.damping_ratios, 1e-3)
-            res = np.concatenate([res, (z - measured.damping_ratios) / sz])
-        return res
-
-    def jac(x: FloatArray) -> FloatArray:
-        model.jacobians += 1
-        theta, _ = split(x)
-        lam, V = model.modes(theta)
-        idx = pairing(lam, V)
-        Vp = V[:, idx]
-        w = np.sqrt(lam[idx])
-        # ∂f/∂θ_g = vᵀ C_g v / (2ω · 2π)
-        J = (
-            np.stack(
-                [np.einsum("ij,ik,kj->j", Vp, Cg, Vp) / (2 * w * 2 * np.pi) for Cg in model.Cg],
-                axis=1,
-            )
-            / sigma_f[:, None]
-        )
-        if measured.shapes is None and not fit_damping:
-            return J
-        # MAC and damping terms: forward differences (their derivatives are not closed-form)
-        base = residuals(x)[len(fx) :]
-        Jrest = np.zeros((len(base), n_par))
-        for k in range(n_par):
-            step = 1e-6 * max(1.0, abs(x[k]))
-            xk = x.copy()
-            xk[k] += step
-            Jrest[:, k] = (residuals(xk)[len(fx) :] - base) / step
-        Jf = np.zeros((len(fx), n_par))
-        Jf[:, :n_g] = J
-        return np.vstack([Jf, Jrest])
-
-    if len(fx) > len(f0):
+    prob = _Problem(machine, groups, measured, fit_damping)
+    n_g, n_par = prob.n_g, prob.n_par
+    base = prob.state(np.zeros(n_par))
+    f0 = np.sqrt(base.lam) / (2 * np.pi)
+    if len(prob.fx) > len(f0):
         raise ModelError.single(
-            "measured.frequencies_hz", f"{len(fx)} frequencies but the model has {len(f0)} modes"
+            "measured.frequencies_hz",
+            f"{len(prob.fx)} frequencies but the model has {len(f0)} modes",
         )
     lo, hi = FACTOR_BOUNDS
-
-    def solve(x0: FloatArray) -> OptimizeResult:
-        return least_squares(
-            residuals,
-            x0,
-            jac=jac if jacobian == "analytic" else "2-point",
-            bounds=(lo, hi),
-            x_scale="jac",
-            method="trf",
-        )
-
-    # several starts (baseline, and each group alone degraded): a second minimum as good as
-    # the best means the data cannot tell those groups apart (e.g. symmetric isolators)
-    starts = [np.ones(n_par)]
+    # local starts (baseline, each group alone degraded); the profiles below search globally
+    starts = [np.zeros(n_par)]
     for k in range(n_g):
-        x0 = np.ones(n_par)
-        x0[k] = 0.6
+        x0 = np.zeros(n_par)
+        x0[k] = math.log(0.6)
         starts.append(x0)
-    solutions = [solve(x0) for x0 in starts]
-    sol = min(solutions, key=lambda r: float(r.cost))
-    J = np.asarray(sol.jac)
+    best = min((prob.fit(x0, jacobian=jacobian) for x0 in starts), key=lambda s: s.cost)
+    threshold = 0.5 * float(chi2.ppf(INTERVAL_LEVEL, 1))
+    for _ in range(4):  # a profile that finds a better minimum restarts from it
+        profiles = [prob.profile(k, best, threshold, PROFILE_POINTS) for k in range(n_par)]
+        better = min(
+            ((c, x) for pr in profiles for c, x in zip(pr.cost, pr.x, strict=True)),
+            key=lambda cx: cx[0],
+        )
+        if better[0] >= best.cost - 1e-6 * max(1.0, best.cost):
+            break
+        best = prob.fit(better[1], jacobian=jacobian)
+    x = best.x
+    J = best.J
     sv = np.linalg.svd(J, compute_uv=False) if J.size else np.zeros(0)
     cond = float(sv[0] / sv[-1]) if len(sv) and sv[-1] > 0 else math.inf
-    n_obs = J.shape[0]
-    identifiable = n_obs >= n_par and cond < CONDITION_LIMIT
+    cov = np.linalg.pinv(J.T @ J)
+    std_ln = np.sqrt(np.maximum(np.diag(cov), 0.0))
     param_names = [f"{g}.stiffness" for g in groups] + (
         [f"{g}.damping" for g in groups] if fit_damping else []
     )
+    dof = prob.n_obs - n_par
+    chi2_value = 2 * best.cost
+    p_value = float(chi2.sf(chi2_value, dof)) if dof > 0 else None
+    fit_ok = p_value is None or p_value >= FIT_P_MIN
+    lo_ln, hi_ln = prob.bounds
+    params: list[dict[str, Any]] = []
     confounded: list[list[str]] = []
-    std = np.full(n_par, math.nan)
-    if identifiable:
-        cov = np.linalg.inv(J.T @ J)
-        std = np.sqrt(np.diag(cov))
-    else:
-        _, s, Vt = np.linalg.svd(J, full_matrices=True)
-        s_full = np.concatenate([s, np.zeros(n_par - len(s))])
-        for k in range(n_par):
-            if s_full[k] <= s_full[0] / CONDITION_LIMIT or k >= n_obs:
-                vec = Vt[k]
-                involved = [param_names[i] for i in np.flatnonzero(np.abs(vec) > 0.2)]
-                if involved:
-                    confounded.append(involved)
-    # rivals: other minima that fit (cost within χ² 2 of the best) yet differ by > 3σ
-    spread = std if identifiable else np.full(n_par, 0.05)
-    for other in solutions:
-        if float(other.cost) > float(sol.cost) + 2.0:
-            continue
-        differ = np.abs(np.asarray(other.x) - np.asarray(sol.x)) > 3 * np.maximum(spread, 0.01)
-        if np.count_nonzero(differ):
-            rival = [param_names[i] for i in np.flatnonzero(differ)]
-            if rival not in confounded:
-                confounded.append(rival)
-    if confounded:
-        identifiable = False
-    theta, phi = split(np.asarray(sol.x))
-    lam, V = model.modes(theta)
-    idx = pairing(lam, V)
-    f_fit = np.sqrt(lam[idx]) / (2 * np.pi)
+    for k, pr in enumerate(profiles):
+        at_bound = min(abs(x[k] - lo_ln), abs(x[k] - hi_ln)) < 1e-3
+        touches = pr.low <= lo_ln + 1e-9 or pr.high >= hi_ln - 1e-9
+        if at_bound:
+            status = "at bound"
+        elif pr.alone_max < threshold:
+            status = "not determined"
+        elif touches or pr.second_basin:
+            status = "not identifiable"
+        else:
+            status = "identifiable"
+        partners: list[str] = []
+        if status == "not identifiable":
+            inside = [xv for tv, xv in zip(pr.t, pr.x, strict=True) if pr.low <= tv <= pr.high]
+            inside += [
+                xv for c, xv in zip(pr.cost, pr.x, strict=True) if c <= best.cost + threshold
+            ]
+            span = np.ptp(np.array(inside), axis=0) if inside else np.zeros(n_par)
+            partners = [
+                param_names[j]
+                for j in range(n_par)
+                if j != k and span[j] >= 0.25 * max(span[k], 1e-12)
+            ]
+            group = sorted([param_names[k], *partners])
+            if group not in confounded:
+                confounded.append(group)
+        width = (pr.high - x[k], x[k] - pr.low)
+        linear = status == "identifiable" and all(
+            abs(w - 1.96 * std_ln[k]) <= LINEAR_TOL * 1.96 * std_ln[k] for w in width
+        )
+        factor = math.exp(x[k])
+        params.append(
+            {
+                "status": status,
+                "factor": factor,
+                "std": factor * float(std_ln[k]) if linear else None,
+                "interval": [math.exp(pr.low), math.exp(pr.high)],
+                "partners": sorted({p.split(".")[0] for p in partners}),
+            }
+        )
+    identifiable = fit_ok and all(p["status"] == "identifiable" for p in params)
+    final = prob.state(x)
+    theta, phi = prob.factors(x)
+    idx = final.idx
+    advice = _advice(prob, final, base, params, param_names, profiles, machine.dof_labels)
+    n_rigid = machine.n_dof - final.V.shape[1]
+    # the baseline frequency of each identified mode: the baseline mode of the same shape
+    base_of = _assign(-mac_matrix(final.V[:, idx], base.V, prob.M))
     report_groups = []
     for k, (g, members) in enumerate(groups.items()):
+        st = params[k]
         entry: dict[str, Any] = {
             "group": g,
             "elements": members,
-            "stiffness_factor": float(theta[k]),
-            "stiffness_std": _finite(std[k]),
+            "stiffness_factor": st["factor"],
+            "stiffness_std": st["std"],
+            "stiffness_interval": st["interval"],
+            "stiffness_status": st["status"],
         }
         if fit_damping:
-            entry["damping_factor"] = float(phi[k])
-            entry["damping_std"] = _finite(std[n_g + k])
-        entry["verdict"] = _verdict(g, entry, identifiable, confounded, param_names)
+            sd = params[n_g + k]
+            entry |= {
+                "damping_factor": sd["factor"],
+                "damping_std": sd["std"],
+                "damping_interval": sd["interval"],
+                "damping_status": sd["status"],
+            }
+        entry["verdict"] = _verdict(g, params[k], params[n_g + k] if fit_damping else None)
         report_groups.append(entry)
     residual_rows = [
         {
-            "measured_hz": float(fx[i]),
-            "model_hz": float(f_fit[i]),
-            "baseline_hz": float(f0[idx[i]]),
-            "model_mode": int(idx[i]) + 1,
-            "residual_percent": float(100 * (f_fit[i] - fx[i]) / fx[i]),
+            "measured_hz": float(prob.fx[i]),
+            "model_hz": float(final.f[i]),
+            "baseline_hz": float(f0[base_of[i]]),
+            "model_mode": n_rigid + idx[i] + 1,
+            "residual_percent": float(100 * (final.f[i] - prob.fx[i]) / prob.fx[i]),
         }
-        for i in range(len(fx))
+        for i in range(len(prob.fx))
     ]
+    fit_text = (
+        "no redundant data: the fit cannot be checked against the stated errors"
+        if p_value is None
+        else (
+            f"χ² = {chi2_value:.1f} for {dof} degrees of freedom (p = {p_value:.2g}): "
+            + (
+                "consistent with the stated errors"
+                if fit_ok
+                else "the model does not fit the data within the stated errors — other "
+                "elements may have changed, the modes may be mis-paired, or the stated "
+                "errors are too small; no factor is a confident answer"
+            )
+        )
+    )
     return {
         "groups": report_groups,
         "identifiable": bool(identifiable),
         "condition_number": _finite(cond),
         "confounded": confounded,
+        "goodness_of_fit": {
+            "chi2": chi2_value,
+            "dof": dof,
+            "p_value": p_value,
+            "acceptable": fit_ok,
+            "text": fit_text,
+        },
+        "at_bound": [param_names[k] for k, p in enumerate(params) if p["status"] == "at bound"],
+        "not_determined": [
+            param_names[k] for k, p in enumerate(params) if p["status"] == "not determined"
+        ],
+        "measure_next": advice,
         "residuals": residual_rows,
         "rms_residual_percent": float(
             np.sqrt(np.mean([r["residual_percent"] ** 2 for r in residual_rows]))
         ),
-        "cost": float(sol.cost),
-        "evaluations": model.evaluations,
-        "jacobian_evaluations": model.jacobians if jacobian == "analytic" else int(sol.njev or 0),
-        "method": f"scipy.optimize.least_squares (trf, bounds {lo}–{hi}, {jacobian} Jacobian)",
+        "cost": best.cost,
+        "evaluations": prob.evaluations,
+        "method": f"scipy.optimize.least_squares (trf, bounds {lo}–{hi}, {jacobian} Jacobian), "
+        f"profile-likelihood intervals ({100 * INTERVAL_LEVEL:.0f} %)",
         "frequency_error": measured.frequency_error,
         "damping_fitted": bool(fit_damping),
         "condition": _condition(groups, theta, phi if fit_damping else None),
@@ -491,13 +805,6 @@ def identify(
 
 def _finite(x: float) -> float | None:
     return float(x) if math.isfinite(x) else None
-
-
-def _scaled(
-    machine: Machine, groups: Mapping[str, Sequence[str]], theta: FloatArray, phi: FloatArray
-) -> tuple[Any, ...]:
-    cond = _condition(groups, theta, phi)
-    return apply_condition(machine, cond).elements
 
 
 def _condition(
@@ -513,21 +820,126 @@ def _condition(
     return out
 
 
-def _verdict(
-    group: str,
-    entry: Mapping[str, Any],
-    identifiable: bool,
-    confounded: list[list[str]],
+def _percent(p: Mapping[str, Any]) -> str:
+    lo, hi = p["interval"]
+    text = f"{100 * p['factor']:.0f}%"
+    if p["std"] is not None:
+        return text + f" ± {100 * p['std']:.1f}%"
+    return text + f" (95% interval {100 * lo:.0f}–{100 * hi:.0f}%)"
+
+
+def _verdict(group: str, stiff: Mapping[str, Any], damp: Mapping[str, Any] | None) -> str:
+    """One line per group, in plain words, for each status of its factors."""
+    parts = []
+    for what, p in (("stiffness", stiff), ("damping", damp)):
+        if p is None:
+            continue
+        lo, hi = p["interval"]
+        if p["status"] == "identifiable":
+            parts.append(f"{what} {_percent(p)}")
+        elif p["status"] == "not determined":
+            parts.append(f"{what} not determined by these data")
+        elif p["status"] == "at bound":
+            parts.append(
+                f"{what} at the search bound ({100 * p['factor']:.0f}%): not a confident "
+                f"answer (95% interval {100 * lo:.0f}–{100 * hi:.0f}%)"
+            )
+        else:
+            with_ = f", confounded with {', '.join(p['partners'])}" if p["partners"] else ""
+            parts.append(
+                f"{what} not identifiable from these data (anything from {100 * lo:.0f}% to "
+                f"{100 * hi:.0f}% fits{with_})"
+            )
+    text = f"{group}: " + "; ".join(parts)
+    if all(p is None or p["status"] == "identifiable" for p in (stiff, damp)):
+        text += " of baseline"
+    return text
+
+
+def _advice(
+    prob: _Problem,
+    st: _State,
+    base: _State,
+    params: list[dict[str, Any]],
     names: list[str],
-) -> str:
-    mine = [c for c in confounded if any(p.startswith(f"{group}.") for p in c)]
-    if not identifiable and mine:
-        others = sorted({p.split(".")[0] for c in mine for p in c} - {group})
-        with_ = f" with {', '.join(others)}" if others else ""
-        return f"{group}: not identifiable from these data (confounded{with_})"
-    k, s = entry["stiffness_factor"], entry.get("stiffness_std")
-    text = f"{group}: stiffness {100 * k:.0f}%" + (f" ± {100 * s:.1f}%" if s is not None else "")
-    if "damping_factor" in entry:
-        d, sd = entry["damping_factor"], entry.get("damping_std")
-        text += f", damping {100 * d:.0f}%" + (f" ± {100 * sd:.1f}%" if sd is not None else "")
-    return text + " of baseline"
+    profiles: list[_Profile],
+    labels: list[str],
+) -> list[str]:
+    """What to measure next, in plain words, for each factor these data leave open: the
+    unmeasured mode whose frequency moves most along the direction the data cannot see
+    (the profile's), with the DOFs where that mode moves; or, when every sensitive mode is
+    measured, the DOFs where the measured modes' shapes change most along it."""
+    out: list[str] = []
+    n_g = prob.n_g
+    theta = np.asarray([params[k]["factor"] for k in range(n_g)])
+    base_of = _assign(-mac_matrix(st.V, base.V, prob.M))
+    lam, V = st.lam, st.V
+    # ∂ln f_r/∂ln θ_g = θ_g v_rᵀ C_g v_r / (2 ω_r²), all elastic modes
+    S = np.stack(
+        [t * _quad(V, c) / (2 * lam) for t, c in zip(theta, prob.Cg, strict=True)],
+        axis=1,
+    )
+    unmeasured = [r for r in range(len(lam)) if r not in st.idx]
+    n_rigid = len(labels) - V.shape[1]
+    energy = V * (prob.M @ V)
+    done: set[tuple[str, ...]] = set()
+    for k, p in enumerate(params):
+        if p["status"] == "identifiable":
+            continue
+        if k >= n_g:  # a damping factor: the mode that group damps most, by modal share
+            g = k - n_g
+            share = _quad(V, prob.Bg[g]) / np.maximum(_quad(V, prob.B0), 1e-300)
+            r = int(np.argmax(share))
+            where = "its damping ratio" if r not in st.idx else "its damping ratio more exactly"
+            out.append(
+                f"To determine {names[k]}: measure {where} for mode {n_rigid + r + 1} (about "
+                f"{math.sqrt(lam[r]) / (2 * np.pi):.1f} Hz), where "
+                f"{names[k].split('.')[0]} gives {100 * share[r]:.0f}% of the damping."
+            )
+            continue
+        who = tuple(sorted({names[k].split(".")[0], *p["partners"]}))
+        if who in done:
+            continue
+        done.add(who)
+        pr = profiles[k]
+        inside = [xv for tv, xv in zip(pr.t, pr.x, strict=True) if pr.low <= tv <= pr.high]
+        d = (inside[-1] - inside[0])[:n_g] if len(inside) > 1 else np.eye(n_g)[k]
+        d = d / max(float(np.linalg.norm(d)), 1e-300)
+        subject = " and ".join(who) if len(who) > 1 else who[0]
+        goal = "tell " + subject + " apart" if len(who) > 1 else "determine " + subject
+        move = np.abs(S[unmeasured] @ d) if unmeasured else np.zeros(0)
+        if move.size and float(move.max()) > 0.1 * prob.measured.frequency_error:
+            r = unmeasured[int(np.argmax(move))]
+            top = [labels[i] for i in np.argsort(energy[:, r])[::-1][:2]]
+            f_base = math.sqrt(base.lam[base_of[r]]) / (2 * np.pi)
+            out.append(
+                f"To {goal}: measure the mode moving mostly {' and '.join(top)} (mode "
+                f"{n_rigid + r + 1} of the identified model, about "
+                f"{math.sqrt(lam[r]) / (2 * np.pi):.1f} Hz; {f_base:.1f} Hz at baseline): "
+                "its frequency changes where these data do not."
+            )
+            continue
+        # shapes: ∂v_r along d at every DOF, over the measured modes
+        gap = lam[st.idx][None, :] - lam[:, None]
+        near = np.abs(gap) <= 1e-12 * float(lam.max())
+        inv = np.where(near, 0.0, 1.0 / np.where(near, 1.0, gap))
+        dV = sum(
+            (d[g] * theta[g] * V @ ((V.T @ prob.Cg[g] @ V[:, st.idx]) * inv) for g in range(n_g)),
+            np.zeros((V.shape[0], len(st.idx))),
+        )
+        change = np.abs(dV).max(axis=1)
+        change[prob.shape_idx] = 0.0
+        top = [labels[i] for i in np.argsort(change)[::-1][:3] if change[i] > 0]
+        if top:
+            out.append(
+                f"To {goal}: measure the mode shapes at {', '.join(top)} — the measured "
+                "modes' shapes change most there where these data do not."
+            )
+        else:
+            out.append(f"To {goal}: no further mode or DOF of this model is sensitive to it.")
+    return out
+
+
+def _quad(U: np.ndarray[Any, Any], A: np.ndarray[Any, Any]) -> np.ndarray[Any, Any]:
+    """uⱼᵀ A uⱼ for each column (no conjugation), vectorised."""
+    return np.asarray((U * (A @ U)).sum(axis=0))

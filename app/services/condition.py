@@ -13,7 +13,13 @@ from sqlalchemy.orm import Session
 from app.config import Settings
 from app.db.models import SnapshotRow
 from app.dynamics import Machine, ModelError, apply_condition, assemble
-from app.dynamics.identify import Measured, compare_modal, default_groups, identify
+from app.dynamics.identify import (
+    Measured,
+    compare_modal,
+    damped_partners,
+    default_groups,
+    identify,
+)
 from app.schemas import SnapshotCreate
 
 from .analysis import cached, modal_text
@@ -122,6 +128,8 @@ def trend(session: Session, settings: Settings, machine_id: int) -> dict[str, An
             }
         )
     elastic = [m for m in baseline["modes"] if not m["rigid_body"]]
+    own = damped_partners(baseline, M)  # each mode's own damped root, not list position
+    damped = baseline["damped_modes"]
     return {
         "baseline": {
             "revision": current.number,
@@ -129,10 +137,10 @@ def trend(session: Session, settings: Settings, machine_id: int) -> dict[str, An
                 {
                     "mode": m["index"],
                     "frequency_hz": m["frequency_hz"],
-                    "damping_ratio": d["damping_ratio"],
+                    "damping_ratio": damped[j]["damping_ratio"] if j >= 0 else None,
                     "dominant_dof": m["dominant_dof"],
                 }
-                for m, d in zip(elastic, baseline["damped_modes"], strict=False)
+                for m, j in zip(elastic, own, strict=True)
             ],
         },
         "snapshots": rows,
@@ -245,6 +253,7 @@ def run_identification(
         report["snapshot"] = snap.id
     if req.get("save_as"):
         apply_condition(machine, report["condition"])  # validated before it is stored
+        flags = _doubts(report)
         new = create_snapshot(
             session,
             settings,
@@ -253,9 +262,27 @@ def run_identification(
                 label=req["save_as"],
                 revision=revision.number,
                 condition=report["condition"],
-                notes="identified state",
+                notes="identified state"
+                + (f" — NOT A CONFIDENT ANSWER: {'; '.join(flags)}" if flags else ""),
                 measured=raw,
             ),
         )
+        with session.begin():  # the saved state carries the report, verdicts and flags
+            row = session.get(SnapshotRow, new.id)
+            if row is not None:
+                row.identification = report
         report["saved_snapshot"] = new.id
+        report["saved_flagged"] = bool(flags)
     return report
+
+
+def _doubts(report: dict[str, Any]) -> list[str]:
+    """Why an identified state is not a confident answer (empty: it is)."""
+    out = [f"{p} at the search bound" for p in report["at_bound"]]
+    out += [f"{p} not determined by these data" for p in report["not_determined"]]
+    out += [f"not identifiable: {' ~ '.join(c)}" for c in report["confounded"]]
+    if not report["goodness_of_fit"]["acceptable"]:
+        out.append("the model does not fit the data within the stated errors")
+    if report["identifiable"] is False and not out:
+        out.append("not identifiable from these data")
+    return out

@@ -88,8 +88,11 @@ async function identify() {
   root.querySelector("#id-result").replaceChildren(
     h("p", { id: "id-summary", text: data.identifiable
       ? `Identified from ${data.residuals.length} frequencies (RMS residual ${data.rms_residual_percent.toFixed(2)} %).`
-      : "The data cannot tell all groups apart: " + data.confounded.map((c) => c.join(" ~ ")).join("; ") }),
+      : "Not a confident answer for every group (see the verdicts)" +
+        (data.confounded.length ? "; confounded: " + data.confounded.map((c) => c.join(" ~ ")).join("; ") : "") + "." }),
     h("ul", { id: "id-verdicts" }, data.groups.map((g) => h("li", { text: g.verdict }))),
+    h("p", { id: "id-fit", text: `Goodness of fit: ${data.goodness_of_fit.text}.` }),
+    h("ul", { id: "id-next" }, data.measure_next.map((a) => h("li", { text: a }))),
     h("table", { id: "id-residuals" }, h("thead", {}, h("tr", {},
       ["measured mode", "model mode", "measured, Hz", "model, Hz", "baseline, Hz", "residual, %"].map((t) => h("th", { text: t })))),
       h("tbody", {}, data.residuals.map((r, i) => h("tr", {}, h("td", { text: i + 1 }), h("td", { text: r.model_mode }),
@@ -97,5 +100,7 @@ async function identify() {
         h("td", { text: r.residual_percent.toFixed(2) }))))),
     h("div", { id: "id-chart", class: "chart" }));
   await plot("id-chart", `/api/machines/${state.id}/charts/identification?a=${snapshot}`);
-  showMessage(data.saved_snapshot ? `Identified; saved as snapshot ${data.saved_snapshot}.` : "Identified.");
+  showMessage(data.saved_snapshot
+    ? `Identified; saved as snapshot ${data.saved_snapshot}${data.saved_flagged ? " (flagged: not a confident answer)" : ""}.`
+    : "Identified.");
 }
