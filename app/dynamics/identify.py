@@ -573,9 +573,7 @@ class _Problem:
             alone = max(alone, self.state(x).cost - best.cost)
         return _Profile(t, cost, xs, low, high, second, alone)
 
-    def _fixed_fit(
-        self, k: int, tv: float, prev: _Fit, best: _Fit, limit: float | None
-    ) -> _Fit:
+    def _fixed_fit(self, k: int, tv: float, prev: _Fit, best: _Fit, limit: float | None) -> _Fit:
         x0 = prev.x.copy()
         x0[k] = tv
         out = self.fit(x0, fixed=k)
