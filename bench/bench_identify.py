@@ -1,14 +1,16 @@
-"""Identification of the three FD-3 element groups from 16 natural frequencies (0.5 % noise):
-`identify` (analytic sensitivities of the linear-in-factors model, four starts) against a
-plain finite-difference least squares (one start, every evaluation a full modal analysis
-of the re-assembled machine), both in this run. Run: `.venv/bin/python bench/bench_identify.py`.
+"""Identification of the three FD-3 element groups from 16 natural frequencies (0.5 % noise),
+in this run: the local fit alone (multi-start bounded least squares with analytic
+sensitivities, σ from (JᵀJ)⁻¹ — what `identify` did before the global checks), the full
+`identify` (local fit + a profile-likelihood interval per factor + χ² goodness of fit), and a
+plain finite-difference least squares (one start, every evaluation a full modal analysis).
+Also the profile intervals against the local ±1.96σ. Medians of repeats.
+Run: `.venv/bin/python bench/bench_identify.py`.
 """
 
 from __future__ import annotations
 
-import statistics
+import math
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -17,7 +19,8 @@ from scipy.optimize import least_squares
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from app.dynamics import apply_condition, load_preset, modal_analysis
-from app.dynamics.identify import Measured, default_groups, identify
+from app.dynamics.identify import Measured, _Problem, default_groups, identify
+from bench.timing import median_time
 
 TRUTH = {"isolator": 0.7, "spindle-bearing": 0.8, "rotor-bearing": 1.0}
 
@@ -28,9 +31,15 @@ def main(repeats: int = 5) -> None:
     cond = {e: {"stiffness": TRUTH[g]} for g, members in groups.items() for e in members}
     f = modal_analysis(apply_condition(fd3, cond)).frequencies_hz[2:]
     fm = f * (1 + 0.005 * np.random.default_rng(0).standard_normal(f.size))
+    measured = Measured(fm)
 
-    def ours() -> dict:
-        return identify(fd3, Measured(fm), groups)
+    def local() -> tuple[np.ndarray, np.ndarray]:
+        prob = _Problem(fd3, groups, measured, False)
+        starts = [np.zeros(3)] + [np.log([0.6 if j == k else 1.0 for j in range(3)])
+                                  for k in range(3)]  # fmt: skip
+        best = min((prob.fit(x0) for x0 in starts), key=lambda s: s.cost)
+        std = np.sqrt(np.diag(np.linalg.inv(best.J.T @ best.J)))
+        return best.x, std
 
     evaluations = 0
 
@@ -41,27 +50,31 @@ def main(repeats: int = 5) -> None:
         model = modal_analysis(apply_condition(fd3, c)).frequencies_hz[2:]
         return (model - fm) / (0.005 * fm)
 
-    def naive():
+    def naive() -> object:
         return least_squares(naive_residuals, np.ones(len(groups)), jac="2-point",
                              bounds=(0.02, 5.0), x_scale="jac")  # fmt: skip
 
-    t_ours, t_naive = [], []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        rep = ours()
-        t_ours.append(time.perf_counter() - t0)
-        evaluations = 0
-        t0 = time.perf_counter()
-        sol = naive()
-        t_naive.append(time.perf_counter() - t0)
-    a, b = statistics.median(t_ours), statistics.median(t_naive)
+    t_local = median_time(local, repeats)
+    t_full = median_time(lambda: identify(fd3, measured, groups), repeats)
+    evaluations = 0
+    t_naive = median_time(naive, repeats, warmup=0)
+    n_naive = evaluations // repeats
+    rep = identify(fd3, measured, groups)
+    x, std = local()
     print("## Identification: FD-3, 3 groups, 16 frequencies, 0.5 % noise (medians)")
-    ours_f = [round(g["stiffness_factor"], 3) for g in rep["groups"]]
-    print(f"identify (analytic, 4 starts): {a * 1e3:8.1f} ms, {rep['evaluations']} eigen-solves "
-          f"(18×18 eigh), factors {ours_f}")  # fmt: skip
-    print(f"plain FD least squares:        {b * 1e3:8.1f} ms, {evaluations} full modal analyses, "
-          f"factors {[round(float(x), 3) for x in sol.x]}")  # fmt: skip
-    print(f"ratio (plain / identify):      {b / a:8.2f} ×   truth {list(TRUTH.values())}")
+    print(f"local fit (analytic, 4 starts):        {t_local * 1e3:8.1f} ms")
+    print(f"identify (local + profiles + χ² test): {t_full * 1e3:8.1f} ms, "
+          f"{rep['evaluations']} eigen-solves (18×18)")  # fmt: skip
+    print(f"plain FD least squares:                {t_naive * 1e3:8.1f} ms, "
+          f"{n_naive} full modal analyses")  # fmt: skip
+    print(f"ratio identify / local fit:            {t_full / t_local:8.2f} ×  (the global check)")
+    print(f"ratio plain FD / identify:             {t_naive / t_full:8.2f} ×")
+    print("group            truth   factor  local ±1.96σ       profile 95 % interval")
+    for k, g in enumerate(rep["groups"]):
+        lo_l, hi_l = (math.exp(x[k] - 1.96 * std[k]), math.exp(x[k] + 1.96 * std[k]))
+        lo_p, hi_p = g["stiffness_interval"]
+        print(f"{g['group']:<16} {TRUTH[g['group']]:5.3f}  {g['stiffness_factor']:7.4f}  "
+              f"[{lo_l:.4f}, {hi_l:.4f}]  [{lo_p:.4f}, {hi_p:.4f}]")  # fmt: skip
 
 
 if __name__ == "__main__":

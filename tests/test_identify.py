@@ -497,11 +497,13 @@ def test_partial_data_choose_their_model_modes(fd3):
 
 def test_groups_the_data_do_not_touch_are_not_determined_and_the_advice_helps(fd3):
     """§6.5: the two lowest modes (the frame rocking on its isolators) say nothing about the
-    bearings: both are "not determined by these data". The advice names a mode for each; adding
-    that mode's true frequency (from the truth) makes the group determined. With all sixteen
+    bearings: both are "not determined by these data". The advice names a baseline mode for
+    each; adding the true frequency of that mode (the truth's mode of that shape) makes the
+    group determined. With all sixteen
     frequencies nothing is left undetermined (the "no" case)."""
     truth = apply_condition(fd3, {n: {"stiffness": 0.7} for n in ISOLATORS})
-    f_all = modal_analysis(truth).frequencies_hz
+    truth_modes, base = modal_analysis(truth), modal_analysis(fd3)
+    f_all = truth_modes.frequencies_hz
     two = f_all[2:4]
     report = identify(fd3, Measured(two))
     assert report["not_determined"] == ["spindle-bearing.stiffness", "rotor-bearing.stiffness"]
@@ -510,8 +512,10 @@ def test_groups_the_data_do_not_touch_are_not_determined_and_the_advice_helps(fd
     for name in ("spindle-bearing", "rotor-bearing"):
         assert g[name]["verdict"] == f"{name}: stiffness not determined by these data"
         advice = next(a for a in report["measure_next"] if f"determine {name}" in a)
-        mode = int(advice.split("(mode ")[1].split()[0])
-        again = identify(fd3, Measured(np.append(two, f_all[mode - 1])))
+        mode = int(advice.split("(mode ")[1].split()[0]) - 1  # of the baseline model
+        # the truth's mode of that baseline shape (mass-weighted MAC)
+        mac = mac_matrix(base.shapes[:, [mode]], truth_modes.shapes, assemble(fd3).M)
+        again = identify(fd3, Measured(np.append(two, f_all[int(np.argmax(mac))])))
         assert f"{name}.stiffness" not in again["not_determined"]
     assert identify(fd3, Measured(f_all[2:]))["not_determined"] == []
 

@@ -905,15 +905,20 @@ def _advice(
         d = d / max(float(np.linalg.norm(d)), 1e-300)
         subject = " and ".join(who) if len(who) > 1 else who[0]
         goal = "tell " + subject + " apart" if len(who) > 1 else "determine " + subject
-        move = np.abs(S[unmeasured] @ d) if unmeasured else np.zeros(0)
+        sens = np.abs(S @ d)
+        # a frequency within 3 errors of a mode that does not move with it could be that
+        # mode's: measuring it would not tell (e.g. a spindle and a rotor mode at 120 Hz)
+        close = np.abs(np.log(lam[:, None] / lam[None, :])) / 2 < 3 * prob.measured.frequency_error
+        ambiguous = (close & (sens[None, :] < 0.5 * sens[:, None])).any(axis=1)
+        move = np.where(ambiguous, 0.0, sens)[unmeasured]
         if move.size and float(move.max()) > 0.1 * prob.measured.frequency_error:
             r = unmeasured[int(np.argmax(move))]
             top = [labels[i] for i in np.argsort(energy[:, r])[::-1][:2]]
             f_base = math.sqrt(base.lam[base_of[r]]) / (2 * np.pi)
             out.append(
                 f"To {goal}: measure the mode moving mostly {' and '.join(top)} (mode "
-                f"{n_rigid + r + 1} of the identified model, about "
-                f"{math.sqrt(lam[r]) / (2 * np.pi):.1f} Hz; {f_base:.1f} Hz at baseline): "
+                f"{n_rigid + base_of[r] + 1} of the baseline model, {f_base:.1f} Hz there; "
+                f"about {math.sqrt(lam[r]) / (2 * np.pi):.1f} Hz in the identified model): "
                 "its frequency changes where these data do not."
             )
             continue

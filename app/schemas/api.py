@@ -124,7 +124,11 @@ class SnapshotCreate(_Request):
 
 
 class IdentifyRequest(_Request):
-    """Identify element stiffness (and damping) factors from measured natural frequencies."""
+    """Identify element stiffness (and damping) factors from measured natural frequencies.
+
+    The report gives per group each factor with its status (identifiable, not identifiable,
+    not determined, at bound), σ where the fit is linear there, the 95 % profile-likelihood
+    interval, a verdict in words; the χ² goodness of fit; and what to measure next."""
 
     model_config = ConfigDict(
         json_schema_extra={
@@ -145,8 +149,10 @@ class IdentifyRequest(_Request):
     )
     measured: dict[str, Any] | None = Field(
         None,
-        description="frequencies_hz (Hz), damping_ratios?, shape_dofs? + mode_shapes?, "
-        "frequency_error? (relative, default 0.005), damping_error?, mac_error?",
+        description="frequencies_hz (Hz; the natural frequencies |p| of the measured poles "
+        "when damping_ratios are given), damping_ratios?, shape_dofs? + mode_shapes?, "
+        "frequency_error? (relative s.d., default 0.005), damping_error? (relative s.d., "
+        "0.10), mac_error? (the 1 − MAC that noise alone leaves on a perfect model, 0.005)",
     )
     revision: StrictInt | None = Field(None, ge=1, le=2**62, description="default current")
     groups: dict[Name, list[Name]] | None = Field(
