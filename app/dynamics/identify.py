@@ -2,11 +2,15 @@
 stiffness (and damping) factors from measured natural frequencies (model updating).
 
 The model is linear in the factors: C(θ) = C₀ + Σ_g (θ_g − 1) C_g with C_g the stiffness of
-element group g (B likewise), so the frequency sensitivities are analytic:
-∂(ω_r²)/∂θ_g = v_rᵀ C_g v_r for mass-normalised v_r. The factors are fitted by bounded
-nonlinear least squares (scipy.optimize.least_squares) on residuals scaled by the stated
-measurement error, so (JᵀJ)⁻¹ is their covariance; an ill-conditioned or rank-deficient
-Jacobian is reported as unidentifiable, naming the confounded groups.
+element group g (B likewise). The log-factors x = ln θ are fitted by bounded nonlinear least
+squares (scipy.optimize.least_squares) on residuals scaled by the stated measurement errors,
+with analytic sensitivities: ∂(ω_r²)/∂θ_g = v_rᵀ C_g v_r (mass-normalised v_r); for a damped
+root p with shape u, ∂p = −uᵀ(p ∂B + ∂C)u / uᵀ(2pM + B)u; for shapes, the modal expansion
+of ∂v_r. Near the optimum (JᵀJ)⁻¹ is the covariance; globally, each factor gets a
+profile-likelihood interval (the others re-fitted over the whole search range), and the final
+χ² is tested against its distribution for the stated errors. A factor whose interval reaches
+a bound, whose profile has a second basin, that the data do not move, or that sits at a
+bound is never reported as a confident answer.
 """
 
 from __future__ import annotations
@@ -661,6 +665,8 @@ def identify(
         if better[0] >= best.cost - 1e-6 * max(1.0, best.cost):
             break
         best = prob.fit(better[1], jacobian=jacobian)
+    else:  # still improving after four restarts: the profiles of the last best
+        profiles = [prob.profile(k, best, threshold, PROFILE_POINTS) for k in range(n_par)]
     x = best.x
     J = best.J
     sv = np.linalg.svd(J, compute_uv=False) if J.size else np.zeros(0)
