@@ -372,6 +372,7 @@ class _Problem:
         self.bounds = (math.log(FACTOR_BOUNDS[0]), math.log(FACTOR_BOUNDS[1]))
         self.evaluations = 0
         self._cache: dict[bytes, _State] = {}
+        self._frozen: list[int] = []
 
     @property
     def n_obs(self) -> int:
@@ -490,9 +491,9 @@ class _Problem:
             J[:, g] = (-dP / self.sigma_s).T.ravel()
         return r.T.ravel(), J
 
-    def fit(self, x0: FloatArray, fixed: int | None = None, jacobian: str = "analytic") -> _Fit:
-        """Bounded least squares from x0; with ``fixed``, that log-factor stays at x0."""
-        free = [k for k in range(self.n_par) if k != fixed]
+    def fit(self, x0: FloatArray, fixed: Sequence[int] = (), jacobian: str = "analytic") -> _Fit:
+        """Bounded least squares from x0; the ``fixed`` log-factors stay at x0."""
+        free = [k for k in range(self.n_par) if k not in fixed]
         lo, hi = self.bounds
         x0 = np.clip(np.asarray(x0, float), lo, hi)
 
@@ -511,16 +512,38 @@ class _Problem:
             bounds=(lo, hi),
             method="trf",
             # a profile point needs its cost to ~1e-5 of the χ² threshold, not more
-            **({} if fixed is None else {"ftol": 1e-6, "xtol": 1e-6, "gtol": 1e-6}),
+            **({"ftol": 1e-6, "xtol": 1e-6, "gtol": 1e-6} if fixed else {}),
         )
         x = full(np.asarray(sol.x))
         st = self.state(x)
         return _Fit(x, st.cost, st.J)
 
-    def profile(self, k: int, best: _Fit, threshold: float, n_grid: int) -> _Profile:
+    def alone(self, k: int, best: _Fit, n_grid: int) -> tuple[list[float], list[float]]:
+        """The cost with log-factor k alone moved over the whole range (the others at best)."""
+        lo, hi = self.bounds
+        grid = sorted(set(np.linspace(lo, hi, n_grid).tolist()) | {float(best.x[k])})
+        cost = []
+        for tv in grid:
+            x = best.x.copy()
+            x[k] = tv
+            cost.append(self.state(x).cost)
+        return grid, cost
+
+    def untouched(self, k: int, best: _Fit, threshold: float, n_grid: int) -> _Profile:
+        """The profile of a factor the data do not move: flat over the range, not re-fitted."""
+        t, cost = self.alone(k, best, n_grid)
+        lo, hi = self.bounds
+        rise = max(cost) - best.cost
+        return _Profile(t, cost, [best.x.copy() for _ in t], lo, hi, False, rise)
+
+    def profile(
+        self, k: int, best: _Fit, threshold: float, n_grid: int, frozen: Sequence[int] = ()
+    ) -> _Profile:
         """Profile likelihood of log-factor k over the whole search range: re-fit the others
-        at each grid value (continued from the neighbour and restarted from the best fit,
-        the better kept), then the edges where it crosses best + threshold by root finding."""
+        (except the ``frozen`` ones, which the data do not move) at each grid value
+        (continued from the neighbour and restarted from the best fit, the better kept),
+        then the edges where it crosses best + threshold by root finding."""
+        self._frozen = [j for j in frozen if j != k]
         lo, hi = self.bounds
         xk = float(best.x[k])
         grid = sorted(set(np.linspace(lo, hi, n_grid).tolist()) | {xk})
@@ -570,21 +593,18 @@ class _Problem:
         low = lo if i == 0 else edge(i, i - 1)
         i_lo = i
         second = any(c <= limit for j, c in enumerate(cost) if j < i_lo or j > i_hi)
-        alone = 0.0
-        for tv in grid:
-            x = best.x.copy()
-            x[k] = tv
-            alone = max(alone, self.state(x).cost - best.cost)
+        alone = max(self.alone(k, best, n_grid)[1]) - best.cost
         return _Profile(t, cost, xs, low, high, second, alone)
 
     def _fixed_fit(self, k: int, tv: float, prev: _Fit, best: _Fit, limit: float | None) -> _Fit:
         x0 = prev.x.copy()
         x0[k] = tv
-        out = self.fit(x0, fixed=k)
+        fixed = [k, *self._frozen]
+        out = self.fit(x0, fixed=fixed)
         # on the grid, a restart from the best fit where the continued one rises out of the
         # interval pushed against a bound: the continuation may have left its valley there
         lo, hi = self.bounds
-        free = np.delete(out.x, k)
+        free = np.delete(out.x, fixed)
         cornered = bool(np.any((free <= lo + 1e-6) | (free >= hi - 1e-6)))
         if (
             limit is not None
@@ -594,7 +614,7 @@ class _Problem:
         ):
             x1 = best.x.copy()
             x1[k] = tv
-            other = self.fit(x1, fixed=k)
+            other = self.fit(x1, fixed=fixed)
             if other.cost < out.cost:
                 out = other
         return out
@@ -656,8 +676,23 @@ def identify(
         starts.append(x0)
     best = min((prob.fit(x0, jacobian=jacobian) for x0 in starts), key=lambda s: s.cost)
     threshold = 0.5 * float(chi2.ppf(INTERVAL_LEVEL, 1))
+
+    def all_profiles(best: _Fit) -> list[_Profile]:
+        # factors the data do not move (alone, over the whole range) are not re-fitted
+        flat = [
+            k
+            for k in range(n_par)
+            if max(prob.alone(k, best, PROFILE_POINTS)[1]) - best.cost < threshold
+        ]
+        return [
+            prob.untouched(k, best, threshold, PROFILE_POINTS)
+            if k in flat
+            else prob.profile(k, best, threshold, PROFILE_POINTS, flat)
+            for k in range(n_par)
+        ]
+
     for _ in range(4):  # a profile that finds a better minimum restarts from it
-        profiles = [prob.profile(k, best, threshold, PROFILE_POINTS) for k in range(n_par)]
+        profiles = all_profiles(best)
         better = min(
             ((c, x) for pr in profiles for c, x in zip(pr.cost, pr.x, strict=True)),
             key=lambda cx: cx[0],
@@ -666,7 +701,7 @@ def identify(
             break
         best = prob.fit(better[1], jacobian=jacobian)
     else:  # still improving after four restarts: the profiles of the last best
-        profiles = [prob.profile(k, best, threshold, PROFILE_POINTS) for k in range(n_par)]
+        profiles = all_profiles(best)
     x = best.x
     J = best.J
     sv = np.linalg.svd(J, compute_uv=False) if J.size else np.zeros(0)
@@ -907,8 +942,10 @@ def _advice(
         done.add(who)
         pr = profiles[k]
         inside = [xv for tv, xv in zip(pr.t, pr.x, strict=True) if pr.low <= tv <= pr.high]
-        d = (inside[-1] - inside[0])[:n_g] if len(inside) > 1 else np.eye(n_g)[k]
-        d = d / max(float(np.linalg.norm(d)), 1e-300)
+        d = (inside[-1] - inside[0])[:n_g] if len(inside) > 1 else np.zeros(n_g)
+        if float(np.linalg.norm(d)) < 1e-9:  # not re-fitted (untouched): the factor alone
+            d = np.eye(n_g)[k]
+        d = d / float(np.linalg.norm(d))
         subject = " and ".join(who) if len(who) > 1 else who[0]
         goal = "tell " + subject + " apart" if len(who) > 1 else "determine " + subject
         sens = np.abs(S @ d)
