@@ -315,12 +315,14 @@ def _frame_shapes(truth: Machine, seed: int) -> Measured:
     return Measured(f, shape_dofs=FRAME, shapes=v)
 
 
-@pytest.mark.parametrize("seed", [11, 17, 27])
+@pytest.mark.parametrize("seed", [2, 11, 17, 27])
 def test_bearings_unseen_by_frame_shapes_are_never_a_confident_answer(fd3, seed):
-    """§6.3: frame shapes of the isolation modes cannot see the bearings. With these seeds the
-    old local rules said "identifiable" with a spindle bearing at 5–8 % ± 0.1–1.4 % (truth
-    100 %). Now: not identifiable, the bearing intervals reach the bound and contain the
-    truth, while the isolators (which the data do see) are identified."""
+    """§6.3: frame shapes of the isolation modes cannot see the bearings. With seeds 11, 17,
+    27 the old local rules said "identifiable" with a spindle bearing at 5–8 % ± 0.1–1.4 %
+    (truth 100 %); with seed 2 the best fit lies in a spurious basin with both bearings soft
+    (rotor bearing 6 %, interval 5–8 %), which only the profile's restart at the baseline
+    value exposes. Now: not identifiable, the bearing intervals reach the bound and contain
+    the truth, while the isolators (which the data do see) are identified."""
     truth = apply_condition(fd3, {n: {"stiffness": 0.7} for n in ISOLATORS})
     report = identify(fd3, _frame_shapes(truth, seed))
     assert not report["identifiable"]

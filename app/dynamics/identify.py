@@ -546,7 +546,7 @@ class _Problem:
         self._frozen = [j for j in frozen if j != k]
         lo, hi = self.bounds
         xk = float(best.x[k])
-        grid = sorted(set(np.linspace(lo, hi, n_grid).tolist()) | {xk})
+        grid = sorted(set(np.linspace(lo, hi, n_grid).tolist()) | {xk, 0.0})
         at = grid.index(xk)
         fits: dict[int, _Fit] = {at: best}
         for direction in (1, -1):
@@ -592,31 +592,42 @@ class _Problem:
             i -= 1
         low = lo if i == 0 else edge(i, i - 1)
         i_lo = i
-        second = any(c <= limit for j, c in enumerate(cost) if j < i_lo or j > i_hi)
+        others = [j for j, c in enumerate(cost) if c <= limit and (j < i_lo or j > i_hi)]
+        second = bool(others)
+        if second:  # the interval is the hull of every range that fits, to the next grid point
+            low = min(low, t[max(min(others) - 1, 0)])
+            high = max(high, t[min(max(others) + 1, len(t) - 1)])
         alone = max(self.alone(k, best, n_grid)[1]) - best.cost
         return _Profile(t, cost, xs, low, high, second, alone)
 
     def _fixed_fit(self, k: int, tv: float, prev: _Fit, best: _Fit, limit: float | None) -> _Fit:
-        x0 = prev.x.copy()
-        x0[k] = tv
+        """The fit with log-factor k at tv: continued from ``prev``; on the grid (``limit``
+        given), where that rises out of the interval, also restarted from the best fit when
+        pushed against a bound, and at the baseline value (tv = 0) from the baseline: the
+        continuation can stay in a basin that is not the profile's minimum (e.g. a spurious
+        one at a soft bearing), and the next grid points continue from the better one."""
         fixed = [k, *self._frozen]
-        out = self.fit(x0, fixed=fixed)
-        # on the grid, a restart from the best fit where the continued one rises out of the
-        # interval pushed against a bound: the continuation may have left its valley there
+
+        def from_(x_start: FloatArray) -> _Fit:
+            x0 = x_start.copy()
+            x0[self._frozen] = best.x[self._frozen]
+            x0[k] = tv
+            return self.fit(x0, fixed=fixed)
+
+        out = from_(prev.x)
+        if limit is None or out.cost <= best.cost + limit:
+            return out
         lo, hi = self.bounds
         free = np.delete(out.x, fixed)
-        cornered = bool(np.any((free <= lo + 1e-6) | (free >= hi - 1e-6)))
-        if (
-            limit is not None
-            and cornered
-            and out.cost > best.cost + limit
-            and not np.array_equal(prev.x, best.x)
-        ):
-            x1 = best.x.copy()
-            x1[k] = tv
-            other = self.fit(x1, fixed=fixed)
-            if other.cost < out.cost:
-                out = other
+        starts = []
+        if np.any((free <= lo + 1e-6) | (free >= hi - 1e-6)):  # pushed against a bound
+            starts.append(best.x)
+        if tv == 0.0:  # at the baseline value: the others from baseline too
+            starts.append(np.zeros(self.n_par))
+        for x_start in starts:
+            trial = from_(x_start)
+            if trial.cost < out.cost:
+                out = trial
         return out
 
 
@@ -859,12 +870,17 @@ def _condition(
     return out
 
 
+def _pc(v: float) -> str:
+    """A factor in percent: whole percent, or three digits below 10 %."""
+    return f"{100 * v:.0f}%" if v >= 0.1 else f"{100 * v:.3g}%"
+
+
 def _percent(p: Mapping[str, Any]) -> str:
     lo, hi = p["interval"]
-    text = f"{100 * p['factor']:.0f}%"
+    text = _pc(p["factor"])
     if p["std"] is not None:
         return text + f" ± {100 * p['std']:.1f}%"
-    return text + f" (95% interval {100 * lo:.0f}–{100 * hi:.0f}%)"
+    return text + f" (95% interval {_pc(lo)}–{_pc(hi)})"
 
 
 def _verdict(group: str, stiff: Mapping[str, Any], damp: Mapping[str, Any] | None) -> str:
@@ -880,14 +896,14 @@ def _verdict(group: str, stiff: Mapping[str, Any], damp: Mapping[str, Any] | Non
             parts.append(f"{what} not determined by these data")
         elif p["status"] == "at bound":
             parts.append(
-                f"{what} at the search bound ({100 * p['factor']:.0f}%): not a confident "
-                f"answer (95% interval {100 * lo:.0f}–{100 * hi:.0f}%)"
+                f"{what} at the search bound ({_pc(p['factor'])}): not a confident "
+                f"answer (95% interval {_pc(lo)}–{_pc(hi)})"
             )
         else:
             with_ = f", confounded with {', '.join(p['partners'])}" if p["partners"] else ""
             parts.append(
-                f"{what} not identifiable from these data (anything from {100 * lo:.0f}% to "
-                f"{100 * hi:.0f}% fits{with_})"
+                f"{what} not identifiable from these data (anything from {_pc(lo)} to "
+                f"{_pc(hi)} fits{with_})"
             )
     text = f"{group}: " + "; ".join(parts)
     if all(p is None or p["status"] == "identifiable" for p in (stiff, damp)):
