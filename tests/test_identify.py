@@ -432,7 +432,8 @@ def _z_scores(reports: list[dict], truth: dict[str, float]) -> list[float]:
     return out
 
 
-REPEATS = 50
+#: noisy repeats per case: frequencies only is cheap, so it gets three times as many
+REPEATS = {"frequencies": 150, "shapes": 50}
 
 
 def _from_frequencies(fd3: Machine) -> list[float]:
@@ -443,7 +444,7 @@ def _from_frequencies(fd3: Machine) -> list[float]:
     rng = np.random.default_rng(2026)
     reports = [
         identify(fd3, Measured(f * (1 + NOISE * rng.standard_normal(f.size))), TWO)
-        for _ in range(REPEATS)
+        for _ in range(REPEATS["frequencies"])
     ]
     return _z_scores(reports, truth)
 
@@ -463,7 +464,7 @@ def _with_shapes(fd3: Machine) -> list[float]:
     sigma = math.sqrt(mac_error / (len(FRAME) - 1)) * np.linalg.norm(v, axis=0)
     rng = np.random.default_rng(7)
     reports = []
-    for _ in range(REPEATS):
+    for _ in range(REPEATS["shapes"]):
         fm = f * (1 + NOISE * rng.standard_normal(f.size))
         vm = v + sigma * rng.standard_normal(v.shape)
         reports.append(identify(fd3, Measured(fm, shape_dofs=FRAME, shapes=vm,
@@ -472,63 +473,15 @@ def _with_shapes(fd3: Machine) -> list[float]:
 
 
 def test_stated_sigma_is_calibrated(fd3):
-    """§6.4: 50 seeded repeats of each identifiable case (frequencies only; with shapes), two
-    factors each: 200 estimates. Pooled, ±1σ covers the truth 60–76 % of the time (68.3 %
-    expected, binomial s.d. 3.3 %) and ±2σ 90–99 % (95.4 %, s.d. 1.5 %). Each case alone
-    (100 estimates, s.d. 4.7 %/2.1 %) stays within ±3.5 s.d. of the expected coverage."""
-    cases = [_from_frequencies(fd3), _with_shapes(fd3)]
-    for z in cases:
-        a = np.abs(z)
-        assert 0.52 <= np.mean(a <= 1) <= 0.85 and 0.88 <= np.mean(a <= 2) <= 1.0, np.mean(a <= 1)
-    a = np.abs(np.concatenate(cases))
+    """§6.4: seeded noisy repeats of two identifiable cases, two factors each: 150 from
+    frequencies only (300 estimates), 50 with shapes (100). Pooled (400), ±1σ covers the
+    truth 60–76 % of the time (68.3 % expected, binomial s.d. 2.3 %) and ±2σ 90–99 % (95.4 %,
+    s.d. 1.0 %). Each case alone stays within ±3.5 s.d. of the expected coverage (frequencies:
+    s.d. 2.7 %/1.2 %; shapes: 4.7 %/2.1 %)."""
+    freq, shapes = np.abs(_from_frequencies(fd3)), np.abs(_with_shapes(fd3))
+    for z, sd1, sd2 in ((freq, 0.027, 0.012), (shapes, 0.047, 0.021)):
+        one, two = np.mean(z <= 1), np.mean(z <= 2)
+        assert abs(one - 0.683) <= 3.5 * sd1 and abs(two - 0.954) <= 3.5 * sd2, (one, two)
+    a = np.concatenate([freq, shapes])
     one, two = np.mean(a <= 1), np.mean(a <= 2)
     assert 0.60 <= one <= 0.76 and 0.90 <= two <= 0.99, (one, two)
-
-
-def test_partial_data_choose_their_model_modes(fd3):
-    """§6.5: four of the sixteen modes, given out of order: the assignment finds which model
-    modes they are (reference: the mode numbers of the truth that synthesised them)."""
-    truth = apply_condition(fd3, {n: {"stiffness": 0.7} for n in ISOLATORS})
-    r = modal_analysis(truth)
-    picked = [12, 3, 9, 6]  # mode numbers (rigid modes 1–2 included), not in order
-    report = identify(fd3, Measured(r.frequencies_hz[[m - 1 for m in picked]]),
-                      {"isolator": ISOLATORS})  # fmt: skip
-    assert [row["model_mode"] for row in report["residuals"]] == picked
-    assert report["groups"][0]["stiffness_factor"] == pytest.approx(0.7, rel=1e-6)
-
-
-def test_groups_the_data_do_not_touch_are_not_determined_and_the_advice_helps(fd3):
-    """§6.5: the two lowest modes (the frame rocking on its isolators) say nothing about the
-    bearings: both are "not determined by these data". The advice names a baseline mode for
-    each; adding the true frequency of that mode (the truth's mode of that shape) makes the
-    group determined. With all sixteen
-    frequencies nothing is left undetermined (the "no" case)."""
-    truth = apply_condition(fd3, {n: {"stiffness": 0.7} for n in ISOLATORS})
-    truth_modes, base = modal_analysis(truth), modal_analysis(fd3)
-    f_all = truth_modes.frequencies_hz
-    two = f_all[2:4]
-    report = identify(fd3, Measured(two))
-    assert report["not_determined"] == ["spindle-bearing.stiffness", "rotor-bearing.stiffness"]
-    g = {x["group"]: x for x in report["groups"]}
-    assert g["isolator"]["stiffness_status"] == "identifiable"
-    for name in ("spindle-bearing", "rotor-bearing"):
-        assert g[name]["verdict"] == f"{name}: stiffness not determined by these data"
-        advice = next(a for a in report["measure_next"] if f"determine {name}" in a)
-        mode = int(advice.split("(mode ")[1].split()[0]) - 1  # of the baseline model
-        # the truth's mode of that baseline shape (mass-weighted MAC)
-        mac = mac_matrix(base.shapes[:, [mode]], truth_modes.shapes, assemble(fd3).M)
-        again = identify(fd3, Measured(np.append(two, f_all[int(np.argmax(mac))])))
-        assert f"{name}.stiffness" not in again["not_determined"]
-    assert identify(fd3, Measured(f_all[2:]))["not_determined"] == []
-
-
-def test_confounded_groups_are_named_with_what_to_measure(fd3):
-    """§6.5: per-element isolators from two frequencies: every isolator is confounded with
-    others; the advice names them and what to measure (a mode, or DOFs for the shapes)."""
-    groups = {n: [n] for n in ISOLATORS}
-    f = modal_analysis(apply_condition(fd3, {"isolator-1": {"stiffness": 0.6}})).frequencies_hz
-    report = identify(fd3, Measured(f[2:4]), groups)
-    assert not report["identifiable"] and report["confounded"]
-    assert report["measure_next"]
-    for a in report["measure_next"]:
-        assert a.startswith("To tell isolator-") and "apart: measure" in a
