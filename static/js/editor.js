@@ -214,7 +214,7 @@ function cell(list, item, i, c, label) {
         if (c.mirror) setAt(item, c.mirror, v, c);
       } });
     if (list.key === "rotors" && c.path[0] === "unbalance_kg_m") {
-      return [input, h("button", { type: "button", class: "small", "aria-label": `${list.noun} ${i + 1} unbalance from balance grade`,
+      return [input, h("button", { type: "button", class: "small", "aria-label": `${list.noun} ${i + 1} unbalance from balance grade G…`,
         title: "from an ISO 21940-11 balance grade G", onclick: guard(() => fromGrade(item, i)) }, "G…")];
     }
     return input;
