@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 import scipy.sparse as sp
+import scipy.sparse.linalg as spla
 
 from .model import FloatArray, Machine
 
@@ -22,12 +23,62 @@ DENSE_MAX_DOF = 600
 
 
 @dataclass(frozen=True, eq=False)
+class ElementOperator:
+    """The factors every matrix is built from (the one source of truth for M, C and B).
+
+    G: (3E × n) CSR element operator (δ = G q, m per m or rad). k, b: (3E,) stiffness
+    (N/m) and damping (N·s/m) of each row. mass_blocks: (N, 6, 6) body mass blocks (kg,
+    kg·m²). L_inv_T: (N, 6, 6) blocks of L⁻ᵀ with M = L Lᵀ (Cholesky per body).
+    """
+
+    G: Any
+    k: FloatArray
+    b: FloatArray
+    mass_blocks: FloatArray
+    L_inv_T: FloatArray
+
+    @property
+    def n_dof(self) -> int:
+        return int(self.G.shape[1])
+
+    def mass_factor_inverse(self) -> Any:
+        """L⁻ᵀ as a sparse block-diagonal CSR matrix (n × n), 1/√kg …"""
+        return sp.block_diag(list(self.L_inv_T), format="csr")
+
+    def active_rows(self) -> np.ndarray[Any, np.dtype[np.intp]]:
+        """Rows of G that carry stiffness (k > 0)."""
+        return np.flatnonzero(self.k > 0.0)
+
+    def stiffness_factor(self, *, sparse: bool) -> Any:
+        """W = k^½ G L⁻ᵀ over the rows with k > 0 (WᵀW = L⁻¹ C L⁻ᵀ), rad/s per unit.
+
+        Its singular values are the undamped ω (rad/s) and its right singular vectors Y give
+        mass-normalised shapes V = L⁻ᵀ Y; its rank is the rank of C, without ever forming
+        C, so the condition number is not squared.
+        """
+        rows = self.active_rows()
+        Gk = sp.diags_array(np.sqrt(self.k[rows])) @ self.G[rows]
+        W = sp.csr_array(Gk @ self.mass_factor_inverse())
+        return W if sparse else W.toarray()
+
+    def factor_error_scale(self) -> float:
+        """‖ |k^½ G| |L⁻ᵀ| ‖_F, rad/s: bounds the rounding of W entry by entry (each entry is
+        a sum of at most six products) and, being ≥ ‖W‖₂, the largest ω."""
+        rows = self.active_rows()
+        Gk = sp.diags_array(np.sqrt(self.k[rows])) @ abs(self.G[rows])
+        absL = sp.block_diag(list(np.abs(self.L_inv_T)), format="csr")
+        return float(spla.norm(sp.csr_array(Gk @ absL)))
+
+
+@dataclass(frozen=True, eq=False)
 class SystemMatrices:
-    """M, C and B of a machine, all n × n, dense ``ndarray`` or ``scipy.sparse`` CSR."""
+    """M, C and B of a machine, all n × n, dense ``ndarray`` or ``scipy.sparse`` CSR, with the
+    :class:`ElementOperator` they were built from."""
 
     M: Any
     C: Any
     B: Any
+    operator: ElementOperator
 
     @property
     def sparse(self) -> bool:
@@ -37,7 +88,7 @@ class SystemMatrices:
         """The same matrices as dense arrays."""
         if not self.sparse:
             return self
-        return SystemMatrices(self.M.toarray(), self.C.toarray(), self.B.toarray())
+        return SystemMatrices(self.M.toarray(), self.C.toarray(), self.B.toarray(), self.operator)
 
 
 def point_operators(r: FloatArray) -> FloatArray:
@@ -79,33 +130,40 @@ def _operator_entries(machine: Machine) -> tuple[Any, Any, Any]:
     return np.concatenate(rows), np.concatenate(cols), np.concatenate(vals)
 
 
+def element_operator(machine: Machine) -> ElementOperator:
+    """G, k, b and the mass blocks with their Cholesky factors, vectorised over elements."""
+    n = machine.n_dof
+    n_el = len(machine.elements)
+    k = np.array([e.stiffness for e in machine.elements], float).reshape(3 * n_el)
+    b = np.array([e.damping for e in machine.elements], float).reshape(3 * n_el)
+    rows, cols, vals = _operator_entries(machine)
+    G = sp.csr_array((vals, (rows, cols)), shape=(3 * n_el, n))
+    mass_blocks = np.zeros((len(machine.bodies), 6, 6))
+    for i, body in enumerate(machine.bodies):
+        mass_blocks[i, :3, :3] = body.mass * np.eye(3)
+        mass_blocks[i, 3:, 3:] = 0.5 * (body.inertia + body.inertia.T)
+    # validated bodies have positive mass and a positive definite inertia tensor
+    L_inv_T = np.linalg.inv(np.linalg.cholesky(mass_blocks)).transpose(0, 2, 1)
+    return ElementOperator(G, k, b, mass_blocks, L_inv_T)
+
+
 def assemble(machine: Machine, sparse: bool | None = None) -> SystemMatrices:
     """Build M, C, B. ``sparse=None`` chooses sparse above :data:`DENSE_MAX_DOF` DOF."""
     n = machine.n_dof
     if sparse is None:
         sparse = n > DENSE_MAX_DOF
-    n_el = len(machine.elements)
-    k = np.array([e.stiffness for e in machine.elements]).reshape(3 * n_el)
-    b = np.array([e.damping for e in machine.elements]).reshape(3 * n_el)
-    rows, cols, vals = _operator_entries(machine)
-
-    mass_blocks = np.zeros((len(machine.bodies), 6, 6))
-    for i, body in enumerate(machine.bodies):
-        mass_blocks[i, :3, :3] = body.mass * np.eye(3)
-        mass_blocks[i, 3:, 3:] = 0.5 * (body.inertia + body.inertia.T)
-
+    op = element_operator(machine)
+    G, k, b = op.G, op.k, op.b
     if sparse:
-        G = sp.csr_array((vals, (rows, cols)), shape=(3 * n_el, n))
-        M = sp.block_diag(list(mass_blocks), format="csr")
+        M = sp.csr_array(sp.block_diag(list(op.mass_blocks), format="csr"))
         C = (G.T @ sp.diags_array(k) @ G).tocsr()
         B = (G.T @ sp.diags_array(b) @ G).tocsr()
-        return SystemMatrices(sp.csr_array(M), C, B)
-    G_d = np.zeros((3 * n_el, n))
-    G_d[rows, cols] = vals  # no duplicates: an element never joins a body to itself
+        return SystemMatrices(M, C, B, op)
+    G_d = G.toarray()
     M_d = np.zeros((n, n))
-    for i in range(len(machine.bodies)):
-        M_d[6 * i : 6 * i + 6, 6 * i : 6 * i + 6] = mass_blocks[i]
+    for i, block in enumerate(op.mass_blocks):
+        M_d[6 * i : 6 * i + 6, 6 * i : 6 * i + 6] = block
     C_d = G_d.T @ (k[:, None] * G_d)
     B_d = G_d.T @ (b[:, None] * G_d)
     # exact symmetry (the products are symmetric only up to rounding)
-    return SystemMatrices(M_d, 0.5 * (C_d + C_d.T), 0.5 * (B_d + B_d.T))
+    return SystemMatrices(M_d, 0.5 * (C_d + C_d.T), 0.5 * (B_d + B_d.T), op)

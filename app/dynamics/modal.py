@@ -17,15 +17,20 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from .assembly import SystemMatrices, assemble
+from .assembly import ElementOperator, SystemMatrices, assemble
 from .model import FloatArray, Machine, ModelError
 
 Method = Literal["exact", "paper"]
 Solver = Literal["auto", "dense", "sparse"]
 
-#: An undamped eigenvalue ω² below this fraction of the largest is a rigid-body mode
-#: (frequency below ~3e-7 of the highest; rounding leaves true zeros near 1e-16 of it).
-RIGID_TOL = 1e-13
+#: Shift-invert shift of the sparse undamped solver, as a fraction of the largest diagonal
+#: ratio C_ii/M_ii (rad²/s²): below the ω² of interest, so the wanted eigenvalues are well
+#: separated after inversion. Rigid modes are not decided with it (see :func:`rigid_threshold`).
+SHIFT_FRACTION = 1e-13
+#: Former relative ω² threshold for rigid modes on eigenvalues of the assembled C, kept for
+#: callers that still solve on C (identify's inner loop); modal analysis decides rigid modes
+#: from the rank of the stiffness factor instead (:func:`rigid_threshold`).
+RIGID_TOL = SHIFT_FRACTION
 #: A rigid-body mode whose modal damping is below this fraction of the largest modal
 #: damping is free (undamped, decoupled) and is removed exactly before the damped analysis.
 FREE_RIGID_TOL = 1e-9
@@ -145,12 +150,6 @@ class ModalResult:
 # ---------------------------------------------------------------------------
 
 
-def _rigid_mask(lam: FloatArray, scale: float, tol: float) -> np.ndarray[Any, np.dtype[np.bool_]]:
-    if scale <= 0.0:
-        return np.ones(lam.shape, dtype=bool)
-    return np.asarray(np.abs(lam) <= tol * scale)
-
-
 def _energy(M: Any, V: FloatArray) -> FloatArray:
     return np.asarray(V * (M @ V))
 
@@ -159,15 +158,6 @@ def _damped_energy(M: Any, U: ComplexArray) -> FloatArray:
     e = np.real(np.conj(U) * (M @ U))
     total = e.sum(axis=0)
     return np.asarray(e / np.where(total > 0, total, 1.0))
-
-
-def _shift(mats: SystemMatrices, rigid_tol: float) -> float:
-    """Shift s (rad²/s²) for shift-invert at −s: the rigid-mode threshold, below every ω²
-    of interest, so the wanted eigenvalues are well separated after inversion."""
-    dc = np.asarray(mats.C.diagonal())
-    dm = np.asarray(mats.M.diagonal())
-    top = float(np.max(dc / dm)) if dc.size else 0.0
-    return rigid_tol * top if top > 0 else 1.0
 
 
 def _normalise_damped(z: ComplexArray) -> ComplexArray:
@@ -241,24 +231,108 @@ def _paper_dense(
     return -alpha + 1j * beta, w[el], V[:, el] + 1j * W[:, el]
 
 
-def _sparse_undamped(
-    mats: SystemMatrices, k: int, rigid_tol: float
-) -> tuple[FloatArray, FloatArray]:
+def rigid_threshold(op: ElementOperator) -> float:
+    """Largest singular value of W = k^½ G L⁻ᵀ (rad/s) that is a rounding-level zero.
+
+    A computed σ of an exact null vector is bounded by (i) the rounding of W's entries, each
+    a sum of at most six products: ≤ 7 eps ‖ |k^½G| |L⁻ᵀ| ‖_F (row scaling by k^½ and the
+    choice of L⁻ᵀ, a nonsingular right factor, leave the rank of G unchanged), plus (ii) the
+    backward error of a Householder SVD (or of the Ritz vectors' residual on the sparse
+    path), a modest multiple of n eps ‖W‖₂ ≤ n eps ‖ |k^½G| |L⁻ᵀ| ‖_F. So n eps times that
+    norm (n ≥ 7) separates rounding from any real frequency: a real ω this small would be
+    below 1e-12 of the highest for n up to a few thousand DOF, unresolvable in double
+    precision from any formulation, and is reported as rigid.
+    """
+    return float(max(op.n_dof, 7) * np.finfo(float).eps * op.factor_error_scale())
+
+
+def _dense_undamped(op: ElementOperator) -> tuple[FloatArray, FloatArray]:
+    """All ω (rad/s, ascending) and mass-normalised shapes, from the SVD of the factor W."""
+    n = op.n_dof
+    W = op.stiffness_factor(sparse=False)
+    if W.shape[0] < n:  # zero rows change no singular value and give a square SVD
+        W = np.vstack([W, np.zeros((n - W.shape[0], n))])
+    _, sig, Yt = sla.svd(W, full_matrices=False, check_finite=False)
+    return sig[::-1].copy(), _apply_blocks(op.L_inv_T, Yt[::-1].T)
+
+
+def _apply_blocks(blocks: FloatArray, X: FloatArray) -> FloatArray:
+    """Block-diagonal (N, 6, 6) matrix times X (6N × m)."""
+    nb = blocks.shape[0]
+    out = np.einsum("bij,bjm->bim", blocks, X.reshape(nb, 6, -1))
+    return np.asarray(out.reshape(6 * nb, -1), dtype=float)
+
+
+def _m_orthonormal(op: ElementOperator, X: FloatArray) -> FloatArray:
+    """An M-orthonormal basis of span(X), as Y = Lᵀ X made orthonormal (Y coordinates)."""
+    L_T = np.asarray(np.linalg.cholesky(op.mass_blocks).transpose(0, 2, 1), dtype=float)
+    Q, _ = np.linalg.qr(_apply_blocks(L_T, X))
+    return np.asarray(Q)
+
+
+def _sparse_undamped(mats: SystemMatrices, k: int) -> tuple[FloatArray, FloatArray]:
+    """Lowest k ω (rad/s, ascending) and mass-normalised shapes of a sparse machine.
+
+    1. Shift-invert Lanczos (ARPACK) on (C, M) at −s, s = SHIFT_FRACTION·max C_ii/M_ii, gives
+       a basis X of the lowest modes (rigid modes and soft modes alike map near 1/s).
+    2. Completion: Lanczos from one start vector may miss copies of a multiple eigenvalue
+       (a null space of several free spins). k more random vectors, M-orthogonal to X, get
+       two steps of subspace iteration with (C + sM)⁻¹M, which amplifies any missed
+       direction below s by ≥ (λ_{k+1}/s)² ≫ 1/eps; a block method misses no multiplicity.
+    3. Rayleigh–Ritz on the factor: with Y an orthonormal basis of Lᵀ[X, X₂], the SVD of
+       W Y (3E × 2k, dense and small) gives the Ritz ω directly and their vectors. ω² is
+       never taken from C, so neither the ill-conditioned shifted solve nor squaring costs
+       accuracy, and rigid modes are the singular values below :func:`rigid_threshold`,
+       as on the dense path.
+    """
+    op = mats.operator
+    n = op.n_dof
     C = sp.csc_array(mats.C)
     M = sp.csc_array(mats.M)
-    _, X = spla.eigsh(C, k=k, M=M, sigma=-_shift(mats, rigid_tol), which="LM")
-    # Rayleigh–Ritz on the Lanczos subspace: the tiny shift makes C + sM ill-conditioned
-    # when rigid modes exist, which costs the Ritz values ~1e-7; the Rayleigh quotient
-    # squares the vector error and restores full accuracy.
-    lam, Z = sla.eigh(X.T @ (C @ X), X.T @ (M @ X))
-    return lam, X @ Z
+    top = float(np.max(C.diagonal() / M.diagonal())) if n else 0.0
+    shift = SHIFT_FRACTION * top if top > 0 else 1.0
+    lu = spla.splu(sp.csc_array(C + shift * M))
+    opinv = spla.LinearOperator((n, n), matvec=lu.solve, dtype=float)
+    _, X = spla.eigsh(C, k=k, M=M, sigma=-shift, which="LM", OPinv=opinv)
+    extra = min(k, n - k)
+    if extra > 0:
+        X2 = np.random.default_rng(0).standard_normal((n, extra))
+        for _ in range(2):
+            X2 = lu.solve(np.asarray(M @ X2))
+            X2 -= X @ np.linalg.solve(X.T @ (M @ X), X.T @ (M @ X2))
+            X2 = np.linalg.qr(X2)[0]
+        X = np.hstack([X, X2])
+    Y = _m_orthonormal(op, X)
+    W = op.stiffness_factor(sparse=True)
+    P = np.asarray(W @ Y)
+    if P.shape[0] < Y.shape[1]:  # zero rows: a square SVD with the same singular values
+        P = np.vstack([P, np.zeros((Y.shape[1] - P.shape[0], Y.shape[1]))])
+    _, sig, Zt = np.linalg.svd(P, full_matrices=False)
+    order = np.argsort(sig, kind="stable")[:k]
+    return sig[order], _apply_blocks(op.L_inv_T, Y @ Zt[order].T)
+
+
+def undamped_modes(
+    mats: SystemMatrices, k: int | None = None
+) -> tuple[FloatArray, FloatArray, np.ndarray[Any, np.dtype[np.bool_]]]:
+    """Undamped ω (rad/s, ascending, exactly 0 for rigid modes), mass-normalised shapes
+    (n × K) and the rigid mask, from the stiffness factor. Dense matrices give all n modes;
+    sparse ones the lowest ``k`` (required)."""
+    if mats.sparse:
+        if k is None:
+            raise ValueError("the sparse solver needs the number of modes k")
+        sig, V = _sparse_undamped(mats, k)
+    else:
+        sig, V = _dense_undamped(mats.operator)
+    rigid = sig <= rigid_threshold(mats.operator)
+    return np.where(rigid, 0.0, sig), V, rigid
 
 
 def _sparse_exact(
     mats: SystemMatrices,
     V: FloatArray,
+    omega: FloatArray,
     rigid: np.ndarray[Any, np.dtype[np.bool_]],
-    rigid_tol: float,
 ) -> tuple[ComplexArray, FloatArray, ComplexArray]:
     """Lowest exact damped roots by shift-invert Arnoldi on the first-order pencil.
 
@@ -278,8 +352,8 @@ def _sparse_exact(
     E = sp.block_array([[eye, None], [None, sp.csc_array(mats.M)]], format="csc")
     # shift at half the lowest elastic frequency: far enough from the (defective) zero roots
     # of free rigid modes to keep A − σE well conditioned, close enough to find the lowest
-    lam = np.einsum("ij,ij->j", V, mats.C @ V)[~rigid]
-    sigma = -0.5 * math.sqrt(float(lam.min())) if lam.size else -1.0
+    elastic = omega[~rigid]
+    sigma = -0.5 * float(elastic.min()) if elastic.size else -1.0
     p, X = spla.eigs(A, k=k, M=E, sigma=sigma, which="LM")
     order = np.argsort(np.abs(p))[n_drop:]
     p, X = p[order], X[:, order]
@@ -334,7 +408,6 @@ def modal_analysis(
     method: Method = "exact",
     modes: int | None = None,
     solver: Solver = "auto",
-    rigid_tol: float = RIGID_TOL,
     matrices: SystemMatrices | None = None,
 ) -> ModalResult:
     """Natural frequencies and mode shapes, undamped and damped, lowest ``modes`` (all if None).
@@ -344,6 +417,12 @@ def modal_analysis(
     for small machines or when most modes are asked for, and sparse
     shift-invert Lanczos/Arnoldi from :data:`SPARSE_MIN_DOF` DOF when ``modes`` is at most a
     third of them.
+
+    Undamped ω come from the singular values of the stiffness factor W = k^½ G L⁻ᵀ (never
+    from eigenvalues of the assembled C, which square its condition number), and a mode is
+    rigid when its σ is a rounding-level zero (:func:`rigid_threshold`): the rigid count is
+    the numerical nullity of C among the returned modes, however many decades the
+    frequencies span.
     """
     n = machine.n_dof
     if method not in ("exact", "paper"):
@@ -361,11 +440,10 @@ def modal_analysis(
     if matrices is None:
         matrices = assemble(machine, sparse=use_sparse)
     if use_sparse:
-        lam, V = _sparse_undamped(matrices, k, rigid_tol)
-        scale = float(np.max(matrices.C.diagonal() / matrices.M.diagonal()))
-        rigid = _rigid_mask(lam, max(scale, float(np.max(np.abs(lam)))), rigid_tol)
+        omega, V, rigid = undamped_modes(matrices, k)
+        lam = omega**2
         if method == "exact":
-            p, wn, U = _sparse_exact(matrices, V, rigid, rigid_tol)
+            p, wn, U = _sparse_exact(matrices, V, omega, rigid)
         else:
             # the paper's method over the computed modes only: in their own coordinates the
             # basis is the identity, and the shapes map back through V
@@ -376,15 +454,14 @@ def modal_analysis(
     else:
         mats = matrices.dense()
         M = mats.M
-        lam, V = sla.eigh(mats.C, M, check_finite=False)
-        rigid = _rigid_mask(lam, float(np.max(np.abs(lam))), rigid_tol)
+        omega, V, rigid = undamped_modes(mats)
+        lam = omega**2
         if method == "exact":
             p, wn, U = _exact_dense(mats.B, lam, V, rigid)
         else:
             p, wn, U = _paper_dense(M, mats.B, lam, V, rigid)
-        lam, V, rigid = lam[:k], V[:, :k], rigid[:k]
+        omega, V, rigid = omega[:k], V[:, :k], rigid[:k]
     p, wn, U = _lowest_roots(p, wn, U, None if modes is None else 2 * (k - int(rigid.sum())))
-    omega = np.where(rigid, 0.0, np.sqrt(np.maximum(lam, 0.0)))
     return ModalResult(
         method=method,
         dof_labels=machine.dof_labels,
