@@ -10,9 +10,9 @@ Library use::
 CLI: ``python -m app.dynamics modal --preset fd3`` (see ``--help``).
 """
 
-from .assembly import DENSE_MAX_DOF, SystemMatrices, assemble
+from .assembly import DENSE_MAX_DOF, ElementOperator, SystemMatrices, assemble, element_operator
 from .condition import apply_condition
-from .modal import ModalResult, modal_analysis
+from .modal import ModalResult, modal_analysis, undamped_modes
 from .model import DOF_NAMES, Body, Element, Issue, Machine, ModelError
 from .presets import load_preset, preset_dict, preset_names
 from .response import ResponseResult, free_response
@@ -22,6 +22,7 @@ __all__ = [
     "DOF_NAMES",
     "Body",
     "Element",
+    "ElementOperator",
     "Issue",
     "Machine",
     "ModalResult",
@@ -30,9 +31,11 @@ __all__ = [
     "SystemMatrices",
     "apply_condition",
     "assemble",
+    "element_operator",
     "free_response",
     "load_preset",
     "modal_analysis",
     "preset_dict",
     "preset_names",
+    "undamped_modes",
 ]

@@ -23,6 +23,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from .assembly import assemble, point_operators
+from .modal import undamped_modes
 from .model import DOF_NAMES, FloatArray, Issue, Machine, ModelError, Rotor
 
 ComplexArray = np.ndarray[Any, np.dtype[np.complex128]]
@@ -169,8 +170,8 @@ class SpinModel:
     def __init__(self, machine: Machine) -> None:
         self.machine = machine
         mats = assemble(machine, sparse=False)
-        lam, V = sla.eigh(mats.C, mats.M)
-        rigid = np.abs(lam) <= 1e-13 * max(float(np.max(np.abs(lam))), 1e-300)
+        omega, V, rigid = undamped_modes(mats)  # rigid = the nullity of C, from its factor
+        lam = omega**2
         G1 = gyroscopic_matrix(machine, rotor_speeds(machine, 1.0)) if machine.rotors else None
         Vr = V[:, rigid]
         free = np.zeros((V.shape[0], 0))
