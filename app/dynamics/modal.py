@@ -293,10 +293,11 @@ def _sparse_undamped(mats: SystemMatrices, k: int) -> tuple[FloatArray, FloatArr
     shift = SHIFT_FRACTION * top if top > 0 else 1.0
     lu = spla.splu(sp.csc_array(C + shift * M))
     opinv = spla.LinearOperator((n, n), matvec=lu.solve, dtype=float)
-    _, X = spla.eigsh(C, k=k, M=M, sigma=-shift, which="LM", OPinv=opinv)
+    rng = np.random.default_rng(0)  # reproducible start vectors
+    _, X = spla.eigsh(C, k=k, M=M, sigma=-shift, which="LM", OPinv=opinv, v0=rng.random(n))
     extra = min(k, n - k)
     if extra > 0:
-        X2 = np.random.default_rng(0).standard_normal((n, extra))
+        X2 = rng.standard_normal((n, extra))
         for _ in range(2):
             X2 = lu.solve(np.asarray(M @ X2))
             X2 -= X @ np.linalg.solve(X.T @ (M @ X), X.T @ (M @ X2))
@@ -354,7 +355,8 @@ def _sparse_exact(
     # of free rigid modes to keep A − σE well conditioned, close enough to find the lowest
     elastic = omega[~rigid]
     sigma = -0.5 * float(elastic.min()) if elastic.size else -1.0
-    p, X = spla.eigs(A, k=k, M=E, sigma=sigma, which="LM")
+    v0 = np.random.default_rng(0).random(2 * n)  # reproducible start vector
+    p, X = spla.eigs(A, k=k, M=E, sigma=sigma, which="LM", v0=v0)
     order = np.argsort(np.abs(p))[n_drop:]
     p, X = p[order], X[:, order]
     p, X = _upper_half_plane(p, X)
