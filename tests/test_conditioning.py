@@ -8,6 +8,7 @@ ranks of that element operator, and structural counts (free spins, free bodies).
 
 from __future__ import annotations
 
+import functools
 import math
 from typing import Any
 
@@ -28,9 +29,10 @@ EYE = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
 # --------------------------------------------------------------------------- references
 
 
-def _mp_operator(machine: Machine) -> tuple[Any, list[Any]]:
-    """Element operator rows (δ = u_a + θ_a × r_a − u_b − θ_b × r_b) of the rows with k > 0,
-    in mpmath, with their stiffnesses; written from the definition, not from assembly."""
+def _mp_operator(machine: Machine, field: str = "stiffness") -> tuple[Any, list[Any]]:
+    """Element operator rows (δ = u_a + θ_a × r_a − u_b − θ_b × r_b) of the rows with k > 0
+    (or b > 0 for ``field="damping"``), in mpmath, with those coefficients; written from the
+    definition, not from assembly."""
     idx = {b.name: i for i, b in enumerate(machine.bodies)}
     n = machine.n_dof
     rows, ks = [], []
@@ -38,8 +40,9 @@ def _mp_operator(machine: Machine) -> tuple[Any, list[Any]]:
         ends = [(idx[e.body_a], e.point_a, 1)]
         if e.body_b is not None:
             ends.append((idx[e.body_b], e.point_b, -1))
+        coef = getattr(e, field)
         for axis in range(3):
-            if e.stiffness[axis] <= 0:
+            if coef[axis] <= 0:
                 continue
             row = [mp.mpf(0)] * n
             for body, r, sign in ends:
@@ -50,7 +53,7 @@ def _mp_operator(machine: Machine) -> tuple[Any, list[Any]]:
                 for j in range(3):
                     row[6 * body + 3 + j] += sign * cross[j]
             rows.append(row)
-            ks.append(mp.mpf(float(e.stiffness[axis])))
+            ks.append(mp.mpf(float(coef[axis])))
     return mp.matrix(rows) if rows else mp.zeros(0, n), ks
 
 
@@ -66,18 +69,43 @@ def _mp_nullity(machine: Machine) -> int:
     return machine.n_dof - sum(1 for v in s if abs(v) > mp.mpf(10) ** -30 * smax)
 
 
-def _mp_omega_squared(machine: Machine) -> list[Any]:
-    """All ω² (rad²/s²) ascending: eigenvalues of L⁻¹ C L⁻ᵀ at 50 digits, C = Gᵀ k G."""
+def _mp_matrices(machine: Machine) -> tuple[Any, Any, Any]:
+    """M, C = Gᵀ k G and B = Gᵀ b G in mpmath at 50 digits, from the definition."""
     mp.mp.dps = DPS
-    G, ks = _mp_operator(machine)
     n = machine.n_dof
-    C = G.T * mp.diag(ks) * G
+    G, ks = _mp_operator(machine)
+    C = G.T * mp.diag(ks) * G if ks else mp.zeros(n, n)
+    Gb, bs = _mp_operator(machine, "damping")
+    B = Gb.T * mp.diag(bs) * Gb if bs else mp.zeros(n, n)
     M = mp.zeros(n, n)
     for i, b in enumerate(machine.bodies):
         for a in range(3):
             M[6 * i + a, 6 * i + a] = mp.mpf(b.mass)
             for c in range(3):
                 M[6 * i + 3 + a, 6 * i + 3 + c] = mp.mpf(float(b.inertia[a, c]))
+    return M, C, B
+
+
+def _mp_damped_roots(machine: Machine) -> list[complex]:
+    """Nonzero roots with Im p ≥ 0 of det(p²M + pB + C) = 0, ascending by |p|: eigenvalues of
+    the first-order companion matrix at 50 digits."""
+    M, C, B = _mp_matrices(machine)
+    n = machine.n_dof
+    Mi = M**-1
+    MC, MB = Mi * C, Mi * B
+    A = mp.zeros(2 * n, 2 * n)
+    for i in range(n):
+        A[i, n + i] = 1
+        for j in range(n):
+            A[n + i, j], A[n + i, n + j] = -MC[i, j], -MB[i, j]
+    roots = mp.eig(A, left=False, right=False)
+    return sorted((complex(p) for p in roots if mp.im(p) >= 0 and abs(p) > 1e-30), key=abs)
+
+
+def _mp_omega_squared(machine: Machine) -> list[Any]:
+    """All ω² (rad²/s²) ascending: eigenvalues of L⁻¹ C L⁻ᵀ at 50 digits, C = Gᵀ k G."""
+    M, C, _ = _mp_matrices(machine)
+    n = machine.n_dof
     Li = mp.cholesky(M) ** -1
     A = Li * C * Li.T
     eig = mp.eigsy((A + A.T) / 2, eigvals_only=True)
@@ -161,6 +189,13 @@ def _spin_chain(n: int, spin_joints: set[int], k_iso: float, k_brg: float) -> Ma
     return Machine.from_dict(data)
 
 
+@functools.cache
+def _references(k_soft: float, k_stiff: float, free_body: bool) -> tuple[list[Any], list[complex]]:
+    """mpmath ω² and damped roots of :func:`_soft_under_stiff`, computed once per machine."""
+    machine = _soft_under_stiff(k_soft, k_stiff, free_body)
+    return _mp_omega_squared(machine), _mp_damped_roots(machine)
+
+
 # --------------------------------------------------------------------------- tests
 
 
@@ -176,31 +211,34 @@ def test_axial_pair_closed_form_with_omega_squared_span_above_1e15():
     r = modal_analysis(machine)
     assert r.rigid_body_modes == 10 == _mp_nullity(machine)
     assert np.all(r.omega[:10] == 0.0)
-    # 1e-9: the SVD of the factor has absolute error ~eps·ω_max, i.e. ~eps·√span ≈ 1e-8
-    # relative at worst on ω_min for this span; observed ~1e-16 (a graded factor)
-    assert _rel(r.omega[10], mp.sqrt(lo)) <= 1e-9
-    assert _rel(r.omega[11], mp.sqrt(hi)) <= 1e-13
+    # 1e-12 (the issue asks 1e-9): ω is the Rayleigh quotient ‖k^½ G v‖ of the factor's
+    # singular vector, whose error is quadratic in the shape's, ~eps²·span ≈ 1e-16 here
+    assert _rel(r.omega[10], mp.sqrt(lo)) <= 1e-12
+    assert _rel(r.omega[11], mp.sqrt(hi)) <= 1e-12
 
 
 @pytest.mark.parametrize("solver", ["dense", "sparse"])
 def test_soft_isolators_under_stiff_bearings_against_mpmath(solver: str):
     machine = _soft_under_stiff(k_soft=1e-1, k_stiff=1e11)
-    ref = _mp_omega_squared(machine)
+    ref, ref_roots = _references(1e-1, 1e11, False)
     assert 1e14 < ref[-1] / ref[0] < 1e15 and ref[0] > 0
     assert _mp_nullity(machine) == 0
     r = modal_analysis(machine, solver=solver, modes=None if solver == "dense" else 8)
     assert r.solver == solver and r.rigid_body_modes == 0
-    # ≤ 1e-9 relative on the six isolation modes (the issue's requirement at span 1e14):
-    # evaluating W on a soft shape has absolute error ~eps·ω_max, so the bound is
-    # eps·√span ≈ 5e-9 relative; observed ≤ 2e-10 on both paths. Eigenvalues of the
-    # assembled C lose ~1e-2 here.
-    for j in range(6):
-        assert _rel(r.omega[j], mp.sqrt(ref[j])) <= 1e-9
-    # the stiff modes are well conditioned: near full precision
-    for j in range(6, r.omega.size):
+    # every mode to 1e-12 (the issue asks 1e-9 of the lowest at span 1e14): a singular
+    # value alone carries ~eps·ω_max, i.e. up to eps·√span ≈ 5e-9 relative on the isolation
+    # modes (observed 2e-10); the Rayleigh quotient on the factor brings it to ~eps (observed
+    # ≤ 1e-15 on both paths). Eigenvalues of the assembled C lose ~1e-2 here.
+    for j in range(r.omega.size):
         assert _rel(r.omega[j], mp.sqrt(ref[j])) <= 1e-12
     # all elastic: the damped analysis keeps every mode, none dropped as rigid
     assert r.eigenvalues.size == r.omega.size
+    # exact damped roots against the 50-digit companion matrix to 1e-9 (the dense state
+    # matrix is balanced, its eig has error ~eps·ω_max in the modal state, ~1e-9·|p| on the
+    # lowest at this span; the sparse roots come from a Galerkin projection on the Arnoldi
+    # vectors, stiffness from the factor); observed ≤ 2e-10
+    ref_p = np.array(ref_roots)[: r.eigenvalues.size]
+    np.testing.assert_allclose(r.eigenvalues, ref_p, rtol=1e-9)
 
 
 @pytest.mark.parametrize("solver", ["dense", "sparse"])
@@ -208,14 +246,14 @@ def test_micro_hertz_mode_is_not_rigid_and_a_free_body_is(solver: str):
     # isolators of 4e-8 N/m under a 500 kg base: modes of 2.6-7 µHz; bearings of 1e4 N/m:
     # ω² span ~1e14, where ω² ≤ 1e-13·ω²max called the µHz modes rigid
     machine = _soft_under_stiff(k_soft=4e-8, k_stiff=1e4, free_body=True)
-    ref = _mp_omega_squared(machine)
+    ref, ref_roots = _references(4e-8, 1e4, True)
     assert _mp_nullity(machine) == 6  # the loose body, structurally: nothing touches it
     lowest = ref[6]
     assert 0 < mp.sqrt(lowest) / (2 * mp.pi) < 3e-6 and ref[-1] / lowest > 1e14
     r = modal_analysis(machine, solver=solver, modes=None if solver == "dense" else 12)
     assert r.rigid_body_modes == 6 and list(r.rigid[:7]) == [True] * 6 + [False]
     assert r.frequencies_hz[6] < 3e-6
-    assert _rel(r.omega[6], mp.sqrt(lowest)) <= 1e-9  # as above
+    assert _rel(r.omega[6], mp.sqrt(lowest)) <= 1e-12  # as above
     rigid_dofs = {r.dof_labels[int(np.argmax(r.energy[:, j]))].split(".")[0] for j in range(6)}
     assert rigid_dofs == {"loose"}
     # damped analysis: the free body's 6 modes decouple (no damping acts on them) and are
@@ -224,6 +262,9 @@ def test_micro_hertz_mode_is_not_rigid_and_a_free_body_is(solver: str):
     assert r.eigenvalues.size == n_el
     # light damping (ζ ≤ 1e-3 on the isolation modes): |p| within 1e-3 of ω
     np.testing.assert_allclose(r.natural_omega[:6], r.omega[6:12], rtol=1e-3)
+    # and those roots against the 50-digit companion matrix (1e-9 as above)
+    ref_p = np.array(ref_roots)[: r.eigenvalues.size]
+    np.testing.assert_allclose(r.eigenvalues, ref_p, rtol=1e-9)
 
 
 def test_fd3_free_spins_on_both_paths(fd3: Machine):
@@ -269,8 +310,8 @@ def test_long_axial_chain_sparse_nullity_200(solver: str):
     r = modal_analysis(machine, modes=5 * n + 3, solver=solver)
     assert r.solver == solver and r.rigid_body_modes == 5 * n
     for j in range(3):
-        # 1e-9 as above (span 1.6e14)
-        assert _rel(r.omega[5 * n + j], mp.sqrt(lam[j])) <= 1e-9
+        # 1e-12 as above (span 1.6e14)
+        assert _rel(r.omega[5 * n + j], mp.sqrt(lam[j])) <= 1e-12
 
 
 def test_sparse_spin_chain_exact_nullity_and_agrees_with_dense():
@@ -280,9 +321,8 @@ def test_sparse_spin_chain_exact_nullity_and_agrees_with_dense():
     sparse = modal_analysis(machine, modes=20, solver="sparse")
     dense = modal_analysis(machine, solver="dense")
     assert sparse.rigid_body_modes == 4 and dense.rigid_body_modes == 4
-    # span 1.5e14: each path carries up to eps·√span ≈ 3e-9 relative on the lowest modes
-    # (observed 3e-10 apart), so 1e-8
-    np.testing.assert_allclose(sparse.omega[4:], dense.omega[4:20], rtol=1e-8)
+    # span 1.5e14: both are Rayleigh quotients on the factor, each ~eps; 1e-12
+    np.testing.assert_allclose(sparse.omega[4:], dense.omega[4:20], rtol=1e-12)
     assert dense.omega[-1] ** 2 / dense.omega[4] ** 2 > 1e14
 
 
@@ -292,7 +332,7 @@ def test_sparse_chain_without_rigid_modes_but_very_low_ones():
     dense = modal_analysis(machine, solver="dense")
     assert sparse.rigid_body_modes == 0 == dense.rigid_body_modes
     assert sparse.frequencies_hz[0] < 1e-3
-    np.testing.assert_allclose(sparse.omega, dense.omega[:20], rtol=1e-8)  # as above
+    np.testing.assert_allclose(sparse.omega, dense.omega[:20], rtol=1e-12)  # as above
     # no root dropped as rigid: 40 roots (the heavily damped isolation modes are overdamped,
     # two real roots each; an oscillatory entry holds a conjugate pair)
     held = np.where(sparse.eigenvalues.imag > 0, 2, 1).sum()

@@ -264,10 +264,23 @@ def _apply_blocks(blocks: FloatArray, X: FloatArray) -> FloatArray:
 
 
 def _m_orthonormal(op: ElementOperator, X: FloatArray) -> FloatArray:
-    """An M-orthonormal basis of span(X), as Y = Lᵀ X made orthonormal (Y coordinates)."""
+    """An M-orthonormal basis of span(X) in Y = Lᵀ X coordinates (orthonormal columns), by
+    pivoted QR; columns adding less than 1e-10 of the largest are dropped."""
     L_T = np.asarray(np.linalg.cholesky(op.mass_blocks).transpose(0, 2, 1), dtype=float)
-    Q, _ = np.linalg.qr(_apply_blocks(L_T, X))
-    return np.asarray(Q)
+    Q, R, _ = sla.qr(_apply_blocks(L_T, X), mode="economic", pivoting=True)
+    d = np.abs(np.diag(R))
+    return np.asarray(Q[:, d > 1e-10 * d[0]]) if d.size else np.asarray(Q)
+
+
+def _ritz_on_factor(op: ElementOperator, Y: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Rayleigh–Ritz of the undamped problem on span(L⁻ᵀY), Y orthonormal: the Ritz ω
+    (rad/s, descending) are the singular values of W Y, and Φ = L⁻ᵀ Y Z its M-orthonormal
+    Ritz vectors (n × r)."""
+    P = np.asarray(op.stiffness_factor(sparse=True) @ Y)
+    if P.shape[0] < Y.shape[1]:  # zero rows: a square SVD with the same singular values
+        P = np.vstack([P, np.zeros((Y.shape[1] - P.shape[0], Y.shape[1]))])
+    _, sig, Zt = np.linalg.svd(P, full_matrices=False)
+    return sig, _apply_blocks(op.L_inv_T, Y @ Zt.T)
 
 
 def _sparse_undamped(mats: SystemMatrices, k: int) -> tuple[FloatArray, FloatArray]:
@@ -303,14 +316,9 @@ def _sparse_undamped(mats: SystemMatrices, k: int) -> tuple[FloatArray, FloatArr
             X2 -= X @ np.linalg.solve(X.T @ (M @ X), X.T @ (M @ X2))
             X2 = np.linalg.qr(X2)[0]
         X = np.hstack([X, X2])
-    Y = _m_orthonormal(op, X)
-    W = op.stiffness_factor(sparse=True)
-    P = np.asarray(W @ Y)
-    if P.shape[0] < Y.shape[1]:  # zero rows: a square SVD with the same singular values
-        P = np.vstack([P, np.zeros((Y.shape[1] - P.shape[0], Y.shape[1]))])
-    _, sig, Zt = np.linalg.svd(P, full_matrices=False)
+    sig, Phi = _ritz_on_factor(op, _m_orthonormal(op, X))
     order = np.argsort(sig, kind="stable")[:k]
-    return sig[order], _apply_blocks(op.L_inv_T, Y @ Zt[order].T)
+    return sig[order], Phi[:, order]
 
 
 def undamped_modes(
@@ -325,8 +333,16 @@ def undamped_modes(
         sig, V = _sparse_undamped(mats, k)
     else:
         sig, V = _dense_undamped(mats.operator)
-    rigid = sig <= rigid_threshold(mats.operator)
-    return np.where(rigid, 0.0, sig), V, rigid
+    op = mats.operator
+    rigid = sig <= rigid_threshold(op)
+    # Rayleigh quotient on the factor, ω = ‖k^½ G v‖ (v mass-normalised): a singular value
+    # carries an absolute error ~eps·ω_max, the quotient one quadratic in the shape's error
+    # (G v takes differences of the stored shape, exact to rounding of each term)
+    rows = op.active_rows()
+    quotient = np.linalg.norm(np.sqrt(op.k[rows])[:, None] * (op.G[rows] @ V), axis=0)
+    omega = np.where(rigid, 0.0, quotient)
+    order = np.argsort(omega, kind="stable")
+    return omega[order], V[:, order], rigid[order]
 
 
 def _sparse_exact(
@@ -351,20 +367,47 @@ def _sparse_exact(
     eye = sp.identity(n, format="csc")
     A = sp.block_array([[None, eye], [-sp.csc_array(mats.C), -sp.csc_array(mats.B)]], format="csc")
     E = sp.block_array([[eye, None], [None, sp.csc_array(mats.M)]], format="csc")
-    # shift at half the lowest elastic frequency: far enough from the (defective) zero roots
-    # of free rigid modes to keep A − σE well conditioned, close enough to find the lowest
+    # real shift at the geometric mean of the lowest and highest wanted elastic ω: at least
+    # that far from the (defective) zero roots of free rigid modes, which keeps A − σE well
+    # conditioned; |p − σ|² ≈ |p|² + σ² orders roots by |p| as wanted; and the wanted 1/(p − σ)
+    # span the square root of the range they span at a shift near the lowest, so ARPACK's
+    # tolerance (relative to the largest) still resolves the highest wanted roots
     elastic = omega[~rigid]
-    sigma = -0.5 * float(elastic.min()) if elastic.size else -1.0
+    sigma = -math.sqrt(float(elastic.min() * elastic.max())) if elastic.size else -1.0
     v0 = np.random.default_rng(0).random(2 * n)  # reproducible start vector
     p, X = spla.eigs(A, k=k, M=E, sigma=sigma, which="LM", v0=v0)
     order = np.argsort(np.abs(p))[n_drop:]
     p, X = p[order], X[:, order]
     p, X = _upper_half_plane(p, X)
-    U = X[:n]
+    held = int(np.where(p.imag > 0, 2, 1).sum())
+    p, _, U = _galerkin(mats, np.hstack([V, X[:n].real, X[:n].imag]))
+    p, _, U = _lowest_roots(p, np.abs(p), U, held)
     z = V.T @ (mats.M @ U)  # projections on the undamped modes
     j = np.argmax(np.abs(z), axis=0)
     U = U / z[j, np.arange(z.shape[1])]
     return p, np.abs(p), U
+
+
+def _galerkin(
+    mats: SystemMatrices, basis: FloatArray
+) -> tuple[ComplexArray, FloatArray, ComplexArray]:
+    """Exact damped roots of (p²M + pB + C)u = 0 projected on span(basis) (n × r, real).
+
+    Arnoldi's Ritz values of the shift-invert pencil carry the error of its ill-conditioned
+    solves, relative to the largest wanted 1/(p − σ), and lose digits when the roots span
+    many decades. Its vectors span the wanted invariant subspace well, so the pencil is
+    projected on them (with the undamped modes): the stiffness from the factor
+    (:func:`_ritz_on_factor`), then the dense exact solver in that small modal basis.
+    Dependent columns are dropped (the real and imaginary parts of a real root's shape are
+    parallel).
+    """
+    op = mats.operator
+    sig, Phi = _ritz_on_factor(op, _m_orthonormal(op, basis))
+    rigid = sig <= rigid_threshold(op)
+    Br = Phi.T @ (mats.B @ Phi)
+    lam = np.where(rigid, 0.0, sig) ** 2
+    p, wn, Z = _exact_dense(Br, lam, np.eye(lam.size), rigid)
+    return p, wn, Phi @ Z
 
 
 def _lowest_roots(
