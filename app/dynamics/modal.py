@@ -4,6 +4,11 @@ Frequencies are in Hz and rad/s, decay rates in 1/s, times in s. Undamped mode s
 mass-normalised (VᵀMV = I). A damped mode shape u is scaled so that its projection on its
 dominant undamped mode is 1 (real), which makes it directly comparable to the paper's
 V + iW (eqs. 15–17).
+
+Undamped modes never come from eigenvalues of the assembled C: C = Gᵀ k G is handled through
+its factor W = k^½ G L⁻ᵀ (M = L Lᵀ), whose singular values are the ω and whose numerical rank
+gives the rigid-body count, without squaring the condition number (see
+:func:`rigid_threshold`, :func:`_sparse_undamped`).
 """
 
 from __future__ import annotations
@@ -27,10 +32,10 @@ Solver = Literal["auto", "dense", "sparse"]
 #: ratio C_ii/M_ii (rad²/s²): below the ω² of interest, so the wanted eigenvalues are well
 #: separated after inversion. Rigid modes are not decided with it (see :func:`rigid_threshold`).
 SHIFT_FRACTION = 1e-13
-#: Former relative ω² threshold for rigid modes on eigenvalues of the assembled C, kept for
-#: callers that still solve on C (identify's inner loop); modal analysis decides rigid modes
-#: from the rank of the stiffness factor instead (:func:`rigid_threshold`).
-RIGID_TOL = SHIFT_FRACTION
+#: Former relative ω² threshold for rigid modes on eigenvalues of the assembled C, kept only
+#: for callers that still solve on C (identify's inner loop); modal analysis decides rigid
+#: modes from the rank of the stiffness factor instead (:func:`rigid_threshold`).
+RIGID_TOL = 1e-13
 #: A rigid-body mode whose modal damping is below this fraction of the largest modal
 #: damping is free (undamped, decoupled) and is removed exactly before the damped analysis.
 FREE_RIGID_TOL = 1e-9
