@@ -10,6 +10,7 @@ from the same entries.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -26,28 +27,50 @@ DENSE_MAX_DOF = 600
 class ElementOperator:
     """The factors every matrix is built from (the one source of truth for M, C and B).
 
-    G: (3E × n) CSR element operator (δ = G q, m per m or rad). k, b: (3E,) stiffness
-    (N/m) and damping (N·s/m) of each row. mass_blocks: (N, 6, 6) body mass blocks (kg,
-    kg·m²). L_inv_T: (N, 6, 6) blocks of L⁻ᵀ with M = L Lᵀ (Cholesky per body).
+    G (3E × n, from the COO entries rows, cols, vals): the element operator, δ = G q (m).
+    k, b: (3E,) stiffness (N/m) and damping (N·s/m) of each row. mass_blocks: (N, 6, 6) body
+    mass blocks (kg, kg·m²). L_inv_T: (N, 6, 6) blocks of L⁻ᵀ with M = L Lᵀ (Cholesky per
+    body). Small machines use dense forms, large ones sparse (:data:`DENSE_MAX_DOF`).
     """
 
-    G: Any
+    rows: np.ndarray[Any, np.dtype[np.intp]]
+    cols: np.ndarray[Any, np.dtype[np.intp]]
+    vals: FloatArray
+    n_rows: int
+    n_dof: int
     k: FloatArray
     b: FloatArray
     mass_blocks: FloatArray
     L_inv_T: FloatArray
 
-    @property
-    def n_dof(self) -> int:
-        return int(self.G.shape[1])
+    @cached_property
+    def g_csr(self) -> Any:
+        """G as CSR (entries never repeat: an element never joins a body to itself)."""
+        return sp.csr_array((self.vals, (self.rows, self.cols)), shape=(self.n_rows, self.n_dof))
 
-    def mass_factor_inverse(self) -> Any:
-        """L⁻ᵀ as a sparse block-diagonal CSR matrix (n × n), 1/√kg …"""
-        return sp.block_diag(list(self.L_inv_T), format="csr")
+    @cached_property
+    def g_dense(self) -> FloatArray:
+        G = np.zeros((self.n_rows, self.n_dof))
+        G[self.rows, self.cols] = self.vals
+        return G
 
+    @cached_property
     def active_rows(self) -> np.ndarray[Any, np.dtype[np.intp]]:
         """Rows of G that carry stiffness (k > 0)."""
         return np.flatnonzero(self.k > 0.0)
+
+    def _scaled(self, absolute: bool, sparse: bool) -> Any:
+        """k^½ G L⁻ᵀ over the active rows, or its entrywise bound |k^½ G| |L⁻ᵀ|."""
+        r = self.active_rows
+        sk = np.sqrt(self.k[r])
+        blocks = np.abs(self.L_inv_T) if absolute else self.L_inv_T
+        if sparse:
+            Gr = abs(self.g_csr[r]) if absolute else self.g_csr[r]
+            Gk = sp.diags_array(sk) @ Gr
+            return sp.csr_array(Gk @ sp.block_diag(list(blocks), format="csr"))
+        Gr = np.abs(self.g_dense[r]) if absolute else self.g_dense[r]
+        Gk = (sk[:, None] * Gr).reshape(r.size, self.n_dof // 6, 6)
+        return np.einsum("rbi,bij->rbj", Gk, blocks).reshape(r.size, self.n_dof)
 
     def stiffness_factor(self, *, sparse: bool) -> Any:
         """W = k^½ G L⁻ᵀ over the rows with k > 0 (WᵀW = L⁻¹ C L⁻ᵀ), rad/s per unit.
@@ -56,18 +79,26 @@ class ElementOperator:
         mass-normalised shapes V = L⁻ᵀ Y; its rank is the rank of C, without ever forming
         C, so the condition number is not squared.
         """
-        rows = self.active_rows()
-        Gk = sp.diags_array(np.sqrt(self.k[rows])) @ self.G[rows]
-        W = sp.csr_array(Gk @ self.mass_factor_inverse())
-        return W if sparse else W.toarray()
+        return self._w_sparse if sparse else self._scaled(False, False)
 
+    @cached_property
+    def _w_sparse(self) -> Any:
+        return self._scaled(False, True)
+
+    @cached_property
     def factor_error_scale(self) -> float:
         """‖ |k^½ G| |L⁻ᵀ| ‖_F, rad/s: bounds the rounding of W entry by entry (each entry is
         a sum of at most six products) and, being ≥ ‖W‖₂, the largest ω."""
-        rows = self.active_rows()
-        Gk = sp.diags_array(np.sqrt(self.k[rows])) @ abs(self.G[rows])
-        absL = sp.block_diag(list(np.abs(self.L_inv_T)), format="csr")
-        return float(spla.norm(sp.csr_array(Gk @ absL)))
+        big = self.n_dof > DENSE_MAX_DOF
+        bound = self._scaled(True, big)
+        return float(spla.norm(bound) if big else np.linalg.norm(bound))
+
+    def stiff_displacements(self, V: FloatArray) -> FloatArray:
+        """k^½ G V over the active rows (N^½ per unit of V): ‖·‖ of a column of
+        mass-normalised V is that mode's Rayleigh-quotient ω (rad/s)."""
+        r = self.active_rows
+        G = self.g_csr[r] if self.n_dof > DENSE_MAX_DOF else self.g_dense[r]
+        return np.asarray(np.sqrt(self.k[r])[:, None] * (G @ V))
 
 
 @dataclass(frozen=True, eq=False)
@@ -132,19 +163,17 @@ def _operator_entries(machine: Machine) -> tuple[Any, Any, Any]:
 
 def element_operator(machine: Machine) -> ElementOperator:
     """G, k, b and the mass blocks with their Cholesky factors, vectorised over elements."""
-    n = machine.n_dof
     n_el = len(machine.elements)
     k = np.array([e.stiffness for e in machine.elements], float).reshape(3 * n_el)
     b = np.array([e.damping for e in machine.elements], float).reshape(3 * n_el)
     rows, cols, vals = _operator_entries(machine)
-    G = sp.csr_array((vals, (rows, cols)), shape=(3 * n_el, n))
     mass_blocks = np.zeros((len(machine.bodies), 6, 6))
     for i, body in enumerate(machine.bodies):
         mass_blocks[i, :3, :3] = body.mass * np.eye(3)
         mass_blocks[i, 3:, 3:] = 0.5 * (body.inertia + body.inertia.T)
     # validated bodies have positive mass and a positive definite inertia tensor
     L_inv_T = np.linalg.inv(np.linalg.cholesky(mass_blocks)).transpose(0, 2, 1)
-    return ElementOperator(G, k, b, mass_blocks, L_inv_T)
+    return ElementOperator(rows, cols, vals, 3 * n_el, machine.n_dof, k, b, mass_blocks, L_inv_T)
 
 
 def assemble(machine: Machine, sparse: bool | None = None) -> SystemMatrices:
@@ -153,13 +182,14 @@ def assemble(machine: Machine, sparse: bool | None = None) -> SystemMatrices:
     if sparse is None:
         sparse = n > DENSE_MAX_DOF
     op = element_operator(machine)
-    G, k, b = op.G, op.k, op.b
+    k, b = op.k, op.b
     if sparse:
+        G = op.g_csr
         M = sp.csr_array(sp.block_diag(list(op.mass_blocks), format="csr"))
         C = (G.T @ sp.diags_array(k) @ G).tocsr()
         B = (G.T @ sp.diags_array(b) @ G).tocsr()
         return SystemMatrices(M, C, B, op)
-    G_d = G.toarray()
+    G_d = op.g_dense
     M_d = np.zeros((n, n))
     for i, block in enumerate(op.mass_blocks):
         M_d[6 * i : 6 * i + 6, 6 * i : 6 * i + 6] = block

@@ -248,7 +248,7 @@ def rigid_threshold(op: ElementOperator) -> float:
     below 1e-12 of the highest for n up to a few thousand DOF, unresolvable in double
     precision from any formulation, and is reported as rigid.
     """
-    return float(max(op.n_dof, 7) * np.finfo(float).eps * op.factor_error_scale())
+    return float(max(op.n_dof, 7) * np.finfo(float).eps * op.factor_error_scale)
 
 
 def _dense_undamped(op: ElementOperator) -> tuple[FloatArray, FloatArray]:
@@ -343,8 +343,7 @@ def undamped_modes(
     # Rayleigh quotient on the factor, ω = ‖k^½ G v‖ (v mass-normalised): a singular value
     # carries an absolute error ~eps·ω_max, the quotient one quadratic in the shape's error
     # (G v takes differences of the stored shape, exact to rounding of each term)
-    rows = op.active_rows()
-    quotient = np.linalg.norm(np.sqrt(op.k[rows])[:, None] * (op.G[rows] @ V), axis=0)
+    quotient = np.linalg.norm(op.stiff_displacements(V), axis=0)
     omega = np.where(rigid, 0.0, quotient)
     order = np.argsort(omega, kind="stable")
     return omega[order], V[:, order], rigid[order]
