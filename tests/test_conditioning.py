@@ -18,7 +18,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 
 from app.dynamics import Machine, modal_analysis
-from app.dynamics.examples import chain
+from app.dynamics.examples import chain, soft_under_stiff
 
 from .strategies import machines
 
@@ -139,34 +139,6 @@ def _axial_pair(k1: float, k2: float, m1: float, m2: float) -> Machine:
     )  # fmt: skip
 
 
-def _soft_under_stiff(k_soft: float, k_stiff: float, free_body: bool = False) -> Machine:
-    """A 500 kg base on four very soft isolators, a 3 kg head on three stiff non-collinear
-    bearings above it (no free motion), and optionally a body joined to nothing (6 rigid)."""
-    els: list[dict[str, Any]] = [
-        {"name": f"iso{i}", "body_a": "base", "point_a": [x, y, -0.3],
-         "stiffness": [k_soft, 1.3 * k_soft, 2 * k_soft], "damping": [1e-3 * k_soft] * 3}
-        for i, (x, y) in enumerate([(0.5, 0.4), (0.5, -0.4), (-0.5, 0.4), (-0.5, -0.4)])
-    ]  # fmt: skip
-    els += [
-        {"name": f"brg{i}", "body_a": "base", "point_a": [x, y, z], "body_b": "head",
-         "point_b": [x, y, z - 0.4], "stiffness": [k_stiff, 0.7 * k_stiff, 1.1 * k_stiff],
-         "damping": [10.0, 10.0, 10.0]}
-        for i, (x, y, z) in enumerate([(0.1, 0.05, 0.2), (-0.1, 0.07, 0.25), (0.02, -0.1, 0.3)])
-    ]  # fmt: skip
-    bodies = [
-        {"name": "base", "mass": 500.0, "inertia": [[20, 1, 0], [1, 30, 0], [0, 0, 40]],
-         "position": [0, 0, 0]},
-        {"name": "head", "mass": 3.0, "inertia": [[0.03, 0, 0.001], [0, 0.035, 0],
-         [0.001, 0, 0.05]], "position": [0, 0, 0.4]},
-    ]  # fmt: skip
-    if free_body:
-        bodies.append(
-            {"name": "loose", "mass": 7.0, "inertia": [[0.2, 0, 0], [0, 0.3, 0], [0, 0, 0.4]],
-             "position": [2, 0, 0]}
-        )  # fmt: skip
-    return Machine.from_dict({"name": "soft under stiff", "bodies": bodies, "elements": els})
-
-
 def _spin_chain(n: int, spin_joints: set[int], k_iso: float, k_brg: float) -> Machine:
     """The examples' chain, but the joints after bodies in ``spin_joints`` are two bearings
     on the x axis (a free relative spin about x each): nullity = len(spin_joints)."""
@@ -192,7 +164,7 @@ def _spin_chain(n: int, spin_joints: set[int], k_iso: float, k_brg: float) -> Ma
 @functools.cache
 def _references(k_soft: float, k_stiff: float, free_body: bool) -> tuple[list[Any], list[complex]]:
     """mpmath ω² and damped roots of :func:`_soft_under_stiff`, computed once per machine."""
-    machine = _soft_under_stiff(k_soft, k_stiff, free_body)
+    machine = soft_under_stiff(k_soft, k_stiff, free_body)
     return _mp_omega_squared(machine), _mp_damped_roots(machine)
 
 
@@ -219,7 +191,7 @@ def test_axial_pair_closed_form_with_omega_squared_span_above_1e15():
 
 @pytest.mark.parametrize("solver", ["dense", "sparse"])
 def test_soft_isolators_under_stiff_bearings_against_mpmath(solver: str):
-    machine = _soft_under_stiff(k_soft=1e-1, k_stiff=1e11)
+    machine = soft_under_stiff(k_soft=1e-1, k_stiff=1e11)
     ref, ref_roots = _references(1e-1, 1e11, False)
     assert 1e14 < ref[-1] / ref[0] < 1e15 and ref[0] > 0
     assert _mp_nullity(machine) == 0
@@ -245,7 +217,7 @@ def test_soft_isolators_under_stiff_bearings_against_mpmath(solver: str):
 def test_micro_hertz_mode_is_not_rigid_and_a_free_body_is(solver: str):
     # isolators of 4e-8 N/m under a 500 kg base: modes of 2.6-7 µHz; bearings of 1e4 N/m:
     # ω² span ~1e14, where ω² ≤ 1e-13·ω²max called the µHz modes rigid
-    machine = _soft_under_stiff(k_soft=4e-8, k_stiff=1e4, free_body=True)
+    machine = soft_under_stiff(k_soft=4e-8, k_stiff=1e4, free_body=True)
     ref, ref_roots = _references(4e-8, 1e4, True)
     assert _mp_nullity(machine) == 6  # the loose body, structurally: nothing touches it
     lowest = ref[6]

@@ -86,3 +86,44 @@ def chain(n: int, stiffness: float = 1e6, damping: float = 50.0) -> Machine:
                 }
             )
     return Machine.from_dict({"name": f"chain-{n}", "bodies": bodies, "elements": elements})
+
+
+def soft_under_stiff(k_soft: float, k_stiff: float, free_body: bool = False) -> Machine:
+    """A badly conditioned machine: a 500 kg base on four isolators of k_soft (N/m), a 3 kg
+    head on three non-collinear bearings of k_stiff above it (no free motion), and with
+    ``free_body`` a 7 kg body joined to nothing (6 rigid modes). ω² spans ~k_stiff/k_soft."""
+    elements: list[dict[str, Any]] = [
+        {
+            "name": f"iso{i}",
+            "body_a": "base",
+            "point_a": [x, y, -0.3],
+            "stiffness": [k_soft, 1.3 * k_soft, 2 * k_soft],
+            "damping": [1e-3 * k_soft] * 3,
+        }
+        for i, (x, y) in enumerate([(0.5, 0.4), (0.5, -0.4), (-0.5, 0.4), (-0.5, -0.4)])
+    ]
+    elements += [
+        {
+            "name": f"brg{i}",
+            "body_a": "base",
+            "point_a": [x, y, z],
+            "body_b": "head",
+            "point_b": [x, y, z - 0.4],
+            "stiffness": [k_stiff, 0.7 * k_stiff, 1.1 * k_stiff],
+            "damping": [10.0, 10.0, 10.0],
+        }
+        for i, (x, y, z) in enumerate([(0.1, 0.05, 0.2), (-0.1, 0.07, 0.25), (0.02, -0.1, 0.3)])
+    ]
+    bodies: list[dict[str, Any]] = [
+        {"name": "base", "mass": 500.0, "inertia": [[20, 1, 0], [1, 30, 0], [0, 0, 40]],
+         "position": [0, 0, 0]},
+        {"name": "head", "mass": 3.0,
+         "inertia": [[0.03, 0, 0.001], [0, 0.035, 0], [0.001, 0, 0.05]],
+         "position": [0, 0, 0.4]},
+    ]  # fmt: skip
+    if free_body:
+        bodies.append(
+            {"name": "loose", "mass": 7.0, "inertia": [[0.2, 0, 0], [0, 0.3, 0], [0, 0, 0.4]],
+             "position": [2, 0, 0]}
+        )  # fmt: skip
+    return Machine.from_dict({"name": "soft under stiff", "bodies": bodies, "elements": elements})
