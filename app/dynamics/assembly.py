@@ -69,8 +69,8 @@ class ElementOperator:
             Gk = sp.diags_array(sk) @ Gr
             return sp.csr_array(Gk @ sp.block_diag(list(blocks), format="csr"))
         Gr = np.abs(self.g_dense[r]) if absolute else self.g_dense[r]
-        Gk = (sk[:, None] * Gr).reshape(r.size, self.n_dof // 6, 6)
-        return np.einsum("rbi,bij->rbj", Gk, blocks).reshape(r.size, self.n_dof)
+        Gk = (sk[:, None] * Gr).reshape(r.size, self.n_dof // 6, 6).transpose(1, 0, 2)
+        return np.matmul(Gk, blocks).transpose(1, 0, 2).reshape(r.size, self.n_dof)
 
     def stiffness_factor(self, *, sparse: bool) -> Any:
         """W = k^½ G L⁻ᵀ over the rows with k > 0 (WᵀW = L⁻¹ C L⁻ᵀ), rad/s per unit.

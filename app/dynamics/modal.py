@@ -264,7 +264,7 @@ def _dense_undamped(op: ElementOperator) -> tuple[FloatArray, FloatArray]:
 def _apply_blocks(blocks: FloatArray, X: FloatArray) -> FloatArray:
     """Block-diagonal (N, 6, 6) matrix times X (6N × m)."""
     nb = blocks.shape[0]
-    out = np.einsum("bij,bjm->bim", blocks, X.reshape(nb, 6, -1))
+    out = np.matmul(blocks, X.reshape(nb, 6, -1))
     return np.asarray(out.reshape(6 * nb, -1), dtype=float)
 
 
