@@ -128,8 +128,9 @@ def test_dof_shapes_recover_observable_coordinates(fd3):
     idx = [fd3.dof_index(label) for label in labels]
     assert np.allclose(fitted, q[idx], rtol=1e-10, atol=1e-12)
 
-
     # the core may use pydantic (its machine format is pydantic models), never the web stack
+
+
 def test_measurement_core_imports_without_web_stack():
     code = (
         "import sys, app.dynamics.measurement, app.dynamics.uff_io, app.dynamics.simulate,"

@@ -10,10 +10,12 @@ from the same entries.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any
 
 import numpy as np
 import scipy.sparse as sp
+import scipy.sparse.linalg as spla
 
 from .model import FloatArray, Machine
 
@@ -22,12 +24,92 @@ DENSE_MAX_DOF = 600
 
 
 @dataclass(frozen=True, eq=False)
+class ElementOperator:
+    """The factors every matrix is built from (the one source of truth for M, C and B).
+
+    G (3E × n, from the COO entries rows, cols, vals): the element operator, δ = G q (m).
+    k, b: (3E,) stiffness (N/m) and damping (N·s/m) of each row. mass_blocks: (N, 6, 6) body
+    mass blocks (kg, kg·m²). L_inv_T: (N, 6, 6) blocks of L⁻ᵀ with M = L Lᵀ (Cholesky per
+    body). Small machines use dense forms, large ones sparse (:data:`DENSE_MAX_DOF`).
+    """
+
+    rows: np.ndarray[Any, np.dtype[np.intp]]
+    cols: np.ndarray[Any, np.dtype[np.intp]]
+    vals: FloatArray
+    n_rows: int
+    n_dof: int
+    k: FloatArray
+    b: FloatArray
+    mass_blocks: FloatArray
+    L_inv_T: FloatArray
+
+    @cached_property
+    def g_csr(self) -> Any:
+        """G as CSR (entries never repeat: an element never joins a body to itself)."""
+        return sp.csr_array((self.vals, (self.rows, self.cols)), shape=(self.n_rows, self.n_dof))
+
+    @cached_property
+    def g_dense(self) -> FloatArray:
+        G = np.zeros((self.n_rows, self.n_dof))
+        G[self.rows, self.cols] = self.vals
+        return G
+
+    @cached_property
+    def active_rows(self) -> np.ndarray[Any, np.dtype[np.intp]]:
+        """Rows of G that carry stiffness (k > 0)."""
+        return np.flatnonzero(self.k > 0.0)
+
+    def _scaled(self, absolute: bool, sparse: bool) -> Any:
+        """k^½ G L⁻ᵀ over the active rows, or its entrywise bound |k^½ G| |L⁻ᵀ|."""
+        r = self.active_rows
+        sk = np.sqrt(self.k[r])
+        blocks = np.abs(self.L_inv_T) if absolute else self.L_inv_T
+        if sparse:
+            Gr = abs(self.g_csr[r]) if absolute else self.g_csr[r]
+            Gk = sp.diags_array(sk) @ Gr
+            return sp.csr_array(Gk @ sp.block_diag(list(blocks), format="csr"))
+        Gr = np.abs(self.g_dense[r]) if absolute else self.g_dense[r]
+        Gk = (sk[:, None] * Gr).reshape(r.size, self.n_dof // 6, 6).transpose(1, 0, 2)
+        return np.matmul(Gk, blocks).transpose(1, 0, 2).reshape(r.size, self.n_dof)
+
+    def stiffness_factor(self, *, sparse: bool) -> Any:
+        """W = k^½ G L⁻ᵀ over the rows with k > 0 (WᵀW = L⁻¹ C L⁻ᵀ), rad/s per unit.
+
+        Its singular values are the undamped ω (rad/s) and its right singular vectors Y give
+        mass-normalised shapes V = L⁻ᵀ Y; its rank is the rank of C, without ever forming
+        C, so the condition number is not squared.
+        """
+        return self._w_sparse if sparse else self._scaled(False, False)
+
+    @cached_property
+    def _w_sparse(self) -> Any:
+        return self._scaled(False, True)
+
+    @cached_property
+    def factor_error_scale(self) -> float:
+        """‖ |k^½ G| |L⁻ᵀ| ‖_F, rad/s: bounds the rounding of W entry by entry (each entry is
+        a sum of at most six products) and, being ≥ ‖W‖₂, the largest ω."""
+        big = self.n_dof > DENSE_MAX_DOF
+        bound = self._scaled(True, big)
+        return float(spla.norm(bound) if big else np.linalg.norm(bound))
+
+    def stiff_displacements(self, V: FloatArray) -> FloatArray:
+        """k^½ G V over the active rows (N^½ per unit of V): ‖·‖ of a column of
+        mass-normalised V is that mode's Rayleigh-quotient ω (rad/s)."""
+        r = self.active_rows
+        G = self.g_csr[r] if self.n_dof > DENSE_MAX_DOF else self.g_dense[r]
+        return np.asarray(np.sqrt(self.k[r])[:, None] * (G @ V))
+
+
+@dataclass(frozen=True, eq=False)
 class SystemMatrices:
-    """M, C and B of a machine, all n × n, dense ``ndarray`` or ``scipy.sparse`` CSR."""
+    """M, C and B of a machine, all n × n, dense ``ndarray`` or ``scipy.sparse`` CSR, with the
+    :class:`ElementOperator` they were built from."""
 
     M: Any
     C: Any
     B: Any
+    operator: ElementOperator
 
     @property
     def sparse(self) -> bool:
@@ -37,7 +119,7 @@ class SystemMatrices:
         """The same matrices as dense arrays."""
         if not self.sparse:
             return self
-        return SystemMatrices(self.M.toarray(), self.C.toarray(), self.B.toarray())
+        return SystemMatrices(self.M.toarray(), self.C.toarray(), self.B.toarray(), self.operator)
 
 
 def point_operators(r: FloatArray) -> FloatArray:
@@ -79,33 +161,39 @@ def _operator_entries(machine: Machine) -> tuple[Any, Any, Any]:
     return np.concatenate(rows), np.concatenate(cols), np.concatenate(vals)
 
 
+def element_operator(machine: Machine) -> ElementOperator:
+    """G, k, b and the mass blocks with their Cholesky factors, vectorised over elements."""
+    n_el = len(machine.elements)
+    k = np.array([e.stiffness for e in machine.elements], float).reshape(3 * n_el)
+    b = np.array([e.damping for e in machine.elements], float).reshape(3 * n_el)
+    rows, cols, vals = _operator_entries(machine)
+    mass_blocks = np.zeros((len(machine.bodies), 6, 6))
+    for i, body in enumerate(machine.bodies):
+        mass_blocks[i, :3, :3] = body.mass * np.eye(3)
+        mass_blocks[i, 3:, 3:] = 0.5 * (body.inertia + body.inertia.T)
+    # validated bodies have positive mass and a positive definite inertia tensor
+    L_inv_T = np.linalg.inv(np.linalg.cholesky(mass_blocks)).transpose(0, 2, 1)
+    return ElementOperator(rows, cols, vals, 3 * n_el, machine.n_dof, k, b, mass_blocks, L_inv_T)
+
+
 def assemble(machine: Machine, sparse: bool | None = None) -> SystemMatrices:
     """Build M, C, B. ``sparse=None`` chooses sparse above :data:`DENSE_MAX_DOF` DOF."""
     n = machine.n_dof
     if sparse is None:
         sparse = n > DENSE_MAX_DOF
-    n_el = len(machine.elements)
-    k = np.array([e.stiffness for e in machine.elements]).reshape(3 * n_el)
-    b = np.array([e.damping for e in machine.elements]).reshape(3 * n_el)
-    rows, cols, vals = _operator_entries(machine)
-
-    mass_blocks = np.zeros((len(machine.bodies), 6, 6))
-    for i, body in enumerate(machine.bodies):
-        mass_blocks[i, :3, :3] = body.mass * np.eye(3)
-        mass_blocks[i, 3:, 3:] = 0.5 * (body.inertia + body.inertia.T)
-
+    op = element_operator(machine)
+    k, b = op.k, op.b
     if sparse:
-        G = sp.csr_array((vals, (rows, cols)), shape=(3 * n_el, n))
-        M = sp.block_diag(list(mass_blocks), format="csr")
+        G = op.g_csr
+        M = sp.csr_array(sp.block_diag(list(op.mass_blocks), format="csr"))
         C = (G.T @ sp.diags_array(k) @ G).tocsr()
         B = (G.T @ sp.diags_array(b) @ G).tocsr()
-        return SystemMatrices(sp.csr_array(M), C, B)
-    G_d = np.zeros((3 * n_el, n))
-    G_d[rows, cols] = vals  # no duplicates: an element never joins a body to itself
+        return SystemMatrices(M, C, B, op)
+    G_d = op.g_dense
     M_d = np.zeros((n, n))
-    for i in range(len(machine.bodies)):
-        M_d[6 * i : 6 * i + 6, 6 * i : 6 * i + 6] = mass_blocks[i]
+    for i, block in enumerate(op.mass_blocks):
+        M_d[6 * i : 6 * i + 6, 6 * i : 6 * i + 6] = block
     C_d = G_d.T @ (k[:, None] * G_d)
     B_d = G_d.T @ (b[:, None] * G_d)
     # exact symmetry (the products are symmetric only up to rounding)
-    return SystemMatrices(M_d, 0.5 * (C_d + C_d.T), 0.5 * (B_d + B_d.T))
+    return SystemMatrices(M_d, 0.5 * (C_d + C_d.T), 0.5 * (B_d + B_d.T), op)

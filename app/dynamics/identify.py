@@ -15,6 +15,7 @@ bound is never reported as a confident answer.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import re
 from collections.abc import Mapping, Sequence
@@ -22,13 +23,12 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-import scipy.linalg as sla
 from scipy.optimize import brentq, least_squares, linear_sum_assignment
 from scipy.stats import chi2
 
 from .assembly import assemble
 from .condition import apply_condition
-from .modal import RIGID_TOL, _exact_dense
+from .modal import _exact_dense, dense_undamped_modes
 from .model import FloatArray, Issue, Machine, ModelError
 
 #: Factors are searched within these bounds (×baseline).
@@ -343,12 +343,15 @@ class _Problem:
             part = assemble(apply_condition(machine, only), sparse=False)
             self.Cg.append(part.C)
             self.Bg.append(part.B)
-        # M = L Lᵀ once: every evaluation is a standard symmetric eigenproblem of
-        # L⁻¹ C(θ) L⁻ᵀ = A₀ + Σ (θ_g − 1) A_g
-        L = np.linalg.cholesky(self.M)
-        self.Li = sla.solve_triangular(L, np.eye(L.shape[0]), lower=True)
-        self.A0 = self.Li @ self.C0 @ self.Li.T
-        self.Ag = np.stack([self.Li @ c @ self.Li.T for c in self.Cg])
+        # every evaluation is an SVD of the stiffness factor with each row's k scaled by
+        # its group's factor, C(θ) = C₀ + Σ (θ_g − 1) C_g, so rigid modes are the nullity of
+        # C(θ) as in the modal analysis (app.dynamics.modal), never a fraction of ω²max
+        self.operator = mats.operator
+        index = {e.name: i for i, e in enumerate(machine.elements)}
+        self.row_groups = np.zeros((len(groups), self.operator.n_rows))
+        for g, names in enumerate(groups.values()):
+            for name in names:
+                self.row_groups[g, 3 * index[name] : 3 * index[name] + 3] = 1.0
         self.Cs = np.stack(self.Cg)  # (g, n, n)
         self.n_g = len(self.Cg)
         self.fit_damping = fit_damping
@@ -390,10 +393,10 @@ class _Problem:
     def undamped(self, theta: FloatArray) -> tuple[FloatArray, FloatArray, Any]:
         """All ω² (ascending), mass-normalised shapes and the rigid-body mask."""
         self.evaluations += 1
-        A = self.A0 + np.tensordot(theta - 1.0, self.Ag, axes=1)
-        lam, Y = np.linalg.eigh(A)
-        rigid = lam <= RIGID_TOL * max(float(lam.max()), 1e-300)
-        return lam, self.Li.T @ Y, rigid
+        scale = 1.0 + (theta - 1.0) @ self.row_groups
+        op = dataclasses.replace(self.operator, k=self.operator.k * np.maximum(scale, 0.0))
+        omega, V, rigid = dense_undamped_modes(op)
+        return omega**2, V, rigid
 
     def pairing(self, f_model: FloatArray, V_dofs: FloatArray | None) -> list[int]:
         """One-to-one assignment of measured to model modes on the χ² each pair would add:

@@ -23,6 +23,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from .assembly import assemble, point_operators
+from .modal import undamped_modes
 from .model import DOF_NAMES, FloatArray, Issue, Machine, ModelError, Rotor
 from .tracking import Curve, Track, Tracker, oscillatory_roots
 
@@ -179,8 +180,8 @@ class SpinModel:
     def __init__(self, machine: Machine) -> None:
         self.machine = machine
         mats = assemble(machine, sparse=False)
-        lam, V = sla.eigh(mats.C, mats.M)
-        rigid = np.abs(lam) <= 1e-13 * max(float(np.max(np.abs(lam))), 1e-300)
+        omega, V, rigid = undamped_modes(mats)  # rigid = the nullity of C, from its factor
+        lam = omega**2
         G0: FloatArray | None = None
         G1: FloatArray | None = None
         if machine.rotors:
