@@ -34,6 +34,45 @@ class Settings(BaseSettings):
     max_speeds: int = Field(2000, ge=2, description="speed steps of one sweep")
     max_request_bytes: int = Field(2_000_000, ge=1024, description="request body size, bytes")
     cache_max_entries: int = Field(2000, ge=0, description="analysis cache rows kept (0: off)")
+    cache_max_bytes: int = Field(
+        256_000_000, ge=0, description="analysis cache size, bytes of result text (0: off)"
+    )
+    cache_max_entry_bytes: int = Field(
+        8_000_000, ge=0, description="largest result kept in the cache, bytes (larger: not cached)"
+    )
+    max_response_bytes: int = Field(64_000_000, ge=1024, description="largest response body, bytes")
+    max_validation_errors: int = Field(
+        50, ge=1, description="validation errors listed in one answer (then a count)"
+    )
+    # cost budgets: each analysis's cost model (app/services/limits.py) against its budget;
+    # one unit ≈ one multiply-add of the dominant dense linear algebra. The defaults allow
+    # roughly 10–30 s of one core on a 2026 laptop (measured: 300 DOF dense modal ≈ 2 s).
+    max_cost_modal: float = Field(5e8, gt=0, description="DOF² × modes (dense: DOF³)")
+    max_cost_response: float = Field(5e8, gt=0, description="DOF² × (DOF + samples)")
+    max_cost_harmonic: float = Field(5e8, gt=0, description="DOF³ × loads")
+    max_cost_frf: float = Field(5e8, gt=0, description="DOF² × (DOF + points)")
+    max_cost_sweep: float = Field(
+        1e9, gt=0, description="DOF³ × speeds × orders (unbalance, zones, Campbell)"
+    )
+    max_cost_identify: float = Field(
+        5e8, gt=0, description="groups × starts × DOF³ (starts = groups + 1)"
+    )
+    max_cost_condition: float = Field(
+        5e8, gt=0, description="DOF³ × (snapshots + 1) (compare, trend)"
+    )
+    # worker processes: heavy work (cache misses) runs there, never on the event loop
+    analysis_workers: int = Field(
+        2, ge=0, description="worker processes for analyses (0: in the request's thread)"
+    )
+    analysis_queue: int = Field(
+        8, ge=0, description="analyses waiting for a worker beyond those running (then 503)"
+    )
+    analysis_queue_wait_s: float = Field(
+        10.0, gt=0, description="longest wait for a worker, s (then 503 with Retry-After)"
+    )
+    analysis_timeout_s: float = Field(
+        120.0, gt=0, description="wall-time limit of one analysis, s (its worker is killed)"
+    )
     seed_presets: bool = Field(True, description="seed FD-3 into an empty database at start")
 
 

@@ -25,7 +25,7 @@ from app.api import (
 from app.config import Settings, get_settings
 from app.db.migrate import upgrade
 from app.db.session import ensure_sqlite_folder, make_engine, make_session_factory
-from app.middleware import BodyLimit, ServerTiming
+from app.middleware import BodyLimit, CancelOnDisconnect, ResponseLimit, ServerTiming
 from app.services.machines import seed_presets
 
 STATIC = Path(__file__).resolve().parents[1] / "static"
@@ -80,6 +80,9 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         )
 
     app.mount("/static", StaticFiles(directory=STATIC), name="static")
+    # outermost last: timing ⊃ body limit ⊃ response limit ⊃ cancellation ⊃ the app
+    app.add_middleware(CancelOnDisconnect)
+    app.add_middleware(ResponseLimit, max_bytes=settings.max_response_bytes)
     app.add_middleware(BodyLimit, max_bytes=settings.max_request_bytes)
     app.add_middleware(ServerTiming)
     return app

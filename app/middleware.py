@@ -1,11 +1,32 @@
-"""Pure ASGI middleware: request-body size limit and a Server-Timing header."""
+"""Pure ASGI middleware: request-body size limit, response size limit, cancellation of the
+analysis when the client goes, and a Server-Timing header."""
 
 from __future__ import annotations
 
+import asyncio
 import json
+import threading
 import time
 
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
+
+from app.services.workers import CANCEL
+
+
+def _error(status: int, code: str, rule: str) -> tuple[Message, Message]:
+    """The start and body messages of an error answer in the project's format."""
+    body = json.dumps(
+        {"error": code, "message": rule, "detail": [{"path": "", "rule": rule}]}
+    ).encode()
+    start: Message = {
+        "type": "http.response.start",
+        "status": status,
+        "headers": [
+            (b"content-type", b"application/json"),
+            (b"content-length", str(len(body)).encode()),
+        ],
+    }
+    return start, {"type": "http.response.body", "body": body}
 
 
 class BodyLimit:
@@ -101,3 +122,86 @@ class ServerTiming:
             await send(message)
 
         await self.app(scope, receive, timed)
+
+
+class ResponseLimit:
+    """Answer 422 naming MAX_RESPONSE_BYTES instead of a response body larger than
+    ``max_bytes`` (the app's responses state their Content-Length; a streamed one is cut
+    off when it passes the limit)."""
+
+    def __init__(self, app: ASGIApp, max_bytes: int) -> None:
+        self.app = app
+        self.max_bytes = max_bytes
+
+    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
+        if scope["type"] != "http":
+            await self.app(scope, receive, send)
+            return
+        refused = False
+
+        async def limited(message: Message) -> None:
+            nonlocal refused
+            if refused:
+                return
+            if message["type"] == "http.response.start":
+                length = dict(message.get("headers", [])).get(b"content-length")
+                if length is not None and int(length) > self.max_bytes:
+                    refused = True
+                    for m in _error(
+                        422,
+                        "limit_exceeded",
+                        f"the answer of {int(length)} bytes exceeds the limit of "
+                        f"{self.max_bytes} bytes (MAX_RESPONSE_BYTES): ask for less "
+                        "(fewer samples, points, speeds or DOFs)",
+                    ):
+                        await send(m)
+                    return
+            await send(message)
+
+        await self.app(scope, receive, limited)
+
+
+class CancelOnDisconnect:
+    """Give each request a cancel event (workers.CANCEL) that is set when its client
+    disconnects, so that its analysis's worker process is stopped. The body is read first;
+    a watcher then waits for ``http.disconnect`` while the app runs."""
+
+    def __init__(self, app: ASGIApp) -> None:
+        self.app = app
+
+    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
+        if scope["type"] != "http":
+            await self.app(scope, receive, send)
+            return
+        messages: list[Message] = []
+        while True:
+            message = await receive()
+            messages.append(message)
+            if message["type"] != "http.request" or not message.get("more_body", False):
+                break
+        cancel = threading.Event()
+        gone = asyncio.Event()
+        if messages[-1]["type"] == "http.disconnect":
+            cancel.set()
+            gone.set()
+
+        async def watch() -> None:
+            while not gone.is_set():
+                if (await receive())["type"] == "http.disconnect":
+                    cancel.set()
+                    gone.set()
+
+        async def replay() -> Message:
+            if messages:
+                return messages.pop(0)
+            await gone.wait()
+            return {"type": "http.disconnect"}
+
+        watcher = asyncio.create_task(watch()) if not gone.is_set() else None
+        token = CANCEL.set(cancel)
+        try:
+            await self.app(scope, replay, send)
+        finally:
+            CANCEL.reset(token)
+            if watcher is not None:
+                watcher.cancel()

@@ -6,7 +6,7 @@ import json
 import pytest
 
 from app.dynamics import load_preset, modal_analysis, preset_dict
-from app.services import analysis as analysis_service
+from app.services import workers
 
 from .api_helpers import count, db_state
 
@@ -127,7 +127,7 @@ def test_cache_hit_on_repeated_analysis(client, monkeypatch):
     def boom(*args, **kwargs):
         raise AssertionError("computed again: cache missed")
 
-    monkeypatch.setattr(analysis_service, "modal_analysis", boom)
+    monkeypatch.setattr(workers, "execute", boom)  # every computation goes through it
     second = client.post("/api/machines/1/modal", json={"modes": 10})
     assert second.content == first.content
     assert count(client, "analysis_cache") == 1

@@ -7,9 +7,11 @@ from typing import Annotated, Any
 
 from fastapi import APIRouter, Query, Request
 from fastapi.concurrency import run_in_threadpool
+from pydantic_core import PydanticCustomError
 
 from app.dynamics import ModelError
 from app.schemas import IdentifyRequest, SnapshotOut
+from app.schemas.machine import bounded_json
 from app.services import condition
 
 from .common import MachineId, SnapshotId, errors
@@ -17,6 +19,11 @@ from .deps import SessionDep, SettingsDep
 from .machines import snapshot_detail
 
 router = APIRouter(tags=["technical state"])
+
+
+def _no_constant(name: str) -> Any:
+    raise ValueError(f"{name} is not JSON")
+
 
 SnapshotQuery = Annotated[int, Query(ge=1, le=2**62, description="snapshot id")]
 
@@ -90,8 +97,14 @@ async def put_measured(
         measured = condition.parse_measured_csv(text)
     else:
         try:
-            measured = json.loads(text)
+            measured = json.loads(text, parse_constant=_no_constant)
         except (json.JSONDecodeError, RecursionError, ValueError):
-            raise ModelError.single("body", "invalid JSON (or send text/csv)") from None
+            raise ModelError.single(
+                "body", "invalid JSON, NaN or Infinity (or send text/csv)"
+            ) from None
+    try:
+        bounded_json(measured)
+    except PydanticCustomError as err:
+        raise ModelError.single("body", str(err)) from None
     row = await run_in_threadpool(condition.set_measured, session, settings, snapshot_id, measured)
     return snapshot_detail(row)

@@ -12,7 +12,7 @@ from fastapi.responses import JSONResponse
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
 from app.dynamics import ModelError
-from app.services.errors import ServiceError
+from app.services.errors import ServiceError, Unavailable
 
 log = logging.getLogger("app")
 
@@ -69,25 +69,51 @@ def _rule(err: dict[str, Any]) -> str:
     return msg
 
 
+def capped(items: list[tuple[str, str]], limit: int) -> list[tuple[str, str]]:
+    """The first ``limit`` items, and one more saying how many were left out."""
+    if len(items) <= limit:
+        return items
+    more = len(items) - limit
+    return [*items[:limit], ("", f"… and {more} more errors (MAX_VALIDATION_ERRORS = {limit})")]
+
+
+def _limit(request: Request) -> int:
+    return int(request.app.state.settings.max_validation_errors)
+
+
 def install(app: FastAPI) -> None:
     @app.exception_handler(RequestValidationError)
-    async def _validation(_: Request, exc: RequestValidationError) -> JSONResponse:
-        items = [(loc_path(e.get("loc", ())), _rule(e)) for e in exc.errors()]
-        return error_response(422, "validation_error", items)
+    async def _validation(request: Request, exc: RequestValidationError) -> JSONResponse:
+        errs = exc.errors()
+        limit = _limit(request)
+        items = [(loc_path(e.get("loc", ())), _rule(e)) for e in errs[:limit]]
+        items += [("", "")] * (len(errs) - len(items))  # counted, not formatted
+        return error_response(422, "validation_error", capped(items, limit))
 
     @app.exception_handler(ModelError)
-    async def _model(_: Request, exc: ModelError) -> JSONResponse:
-        return error_response(422, "validation_error", [(i.path, i.rule) for i in exc.issues])
+    async def _model(request: Request, exc: ModelError) -> JSONResponse:
+        items = [(i.path, i.rule) for i in exc.issues]
+        return error_response(422, "validation_error", capped(items, _limit(request)))
 
     @app.exception_handler(ServiceError)
     async def _service(_: Request, exc: ServiceError) -> JSONResponse:
-        return error_response(exc.status, exc.code, [(exc.path, exc.message)])
+        headers = {"Retry-After": str(exc.retry_after)} if isinstance(exc, Unavailable) else None
+        return error_response(exc.status, exc.code, [(exc.path, exc.message)], headers)
 
     @app.exception_handler(StarletteHTTPException)
     async def _http(_: Request, exc: StarletteHTTPException) -> JSONResponse:
         code = _STATUS_CODES.get(exc.status_code, "http_error")
         return error_response(
             exc.status_code, code, [("", str(exc.detail))], headers=getattr(exc, "headers", None)
+        )
+
+    @app.exception_handler(ValueError)
+    async def _value(request: Request, exc: ValueError) -> JSONResponse:
+        # the numerical core's refusal of a degenerate input (numpy/scipy raise ValueError
+        # and LinAlgError): the request's fault, not the service's
+        log.info("analysis refused: %s", exc)
+        return error_response(
+            422, "validation_error", [("", f"not defined for this input: {str(exc)[:300]}")]
         )
 
     @app.exception_handler(Exception)

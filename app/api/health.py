@@ -11,8 +11,14 @@ from .deps import SessionDep
 router = APIRouter(prefix="/api", tags=["health"])
 
 
-@router.get("/health", summary="Service and database status")
-def health(session: SessionDep) -> JSONResponse:
+@router.get(
+    "/health",
+    summary="Service and database status",
+    responses={503: {"description": "the database is unreachable"}},
+)
+async def health(session: SessionDep) -> JSONResponse:
+    # on the event loop, not in the thread pool: it answers while every worker thread is
+    # busy (one indexed-free SELECT 1 on a pooled connection)
     try:
         session.execute(text("SELECT 1"))
     except Exception as err:  # the database is unreachable: report, do not crash

@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from .model import Issue, Machine, ModelError
+from .model import PLAUSIBLE, Issue, Machine, ModelError, plausible_rule
 
 FACTOR_KEYS = ("stiffness", "damping")
 
@@ -33,6 +33,8 @@ def _factor(value: Any, path: str, issues: list[Issue]) -> np.ndarray[Any, Any] 
             issues.append(Issue(p, "must be a finite number"))
         elif v < 0:
             issues.append(Issue(p, "must be >= 0"))
+        elif v > PLAUSIBLE["factor"][1]:
+            issues.append(Issue(p, plausible_rule("factor")))
         else:
             out.append(float(v))
     if len(out) != len(values):

@@ -8,6 +8,7 @@ rx, ry, rz (small rotations about axes parallel to the reference frame, rad).
 from __future__ import annotations
 
 import math
+import unicodedata
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -216,7 +217,8 @@ def _check_name(name: object, path: str) -> list[Issue]:
         return [Issue(path, "must not be empty")]
     if name != name.strip():
         return [Issue(path, "must not start or end with whitespace")]
-    return []
+    why = name_rule(name)
+    return [Issue(path, why)] if why else []
 
 
 def _check_array(value: FloatArray, shape: tuple[int, ...], path: str) -> list[Issue]:
@@ -295,7 +297,7 @@ def _check_machine(m: Machine) -> list[Issue]:
             if not vec_issues:
                 issues += [Issue(f"{p}.{key}[{j}]", "must be >= 0") for j in range(3) if vec[j] < 0]
     issues += _check_rotors(m, seen)
-    return issues
+    return issues + _check_plausible(m)
 
 
 def _check_rotors(m: Machine, bodies: dict[str, int]) -> list[Issue]:
@@ -341,6 +343,101 @@ def _check_rotors(m: Machine, bodies: dict[str, int]) -> list[Issue]:
                     )
                 )
     return issues
+
+
+# ---------------------------------------------------------------------------
+# Plausibility and text rules (named ranges; finite but extreme numbers break the solvers)
+
+#: (low, high) of each physical quantity; a value outside is refused with the rule's name.
+#: Wide enough for any machine from a watch to a turbine set, narrow enough that squares
+#: and cubes of the values (in M, C and their eigenproblems) stay far from overflow.
+PLAUSIBLE: dict[str, tuple[float, float, str]] = {
+    "mass": (1e-6, 1e9, "kg"),
+    "inertia": (1e-12, 1e12, "kg·m²"),  # principal moments; |entries| at most high
+    "coordinate": (0.0, 1e4, "m"),  # |x|, |y|, |z| of positions and points
+    "stiffness": (0.0, 1e13, "N/m"),
+    "damping": (0.0, 1e10, "N·s/m"),
+    "speed_rpm": (0.0, 1e6, "rpm"),
+    "unbalance_kg_m": (0.0, 1e3, "kg·m"),
+    "order": (1e-3, 1e3, "× speed"),
+    "ratio": (1e-3, 1e3, ""),
+    "frequency_hz": (1e-6, 1e7, "Hz"),  # analysis frequencies (harmonic, FRF band)
+    "force": (0.0, 1e12, "N or N·m"),
+    "factor": (0.0, 1e3, ""),  # condition factors (stiffness, damping)
+}
+
+
+def plausible_rule(quantity: str) -> str:
+    """The rule's text, e.g. 'mass: must be between 1e-06 and 1e+09 kg (PLAUSIBLE mass)'."""
+    lo, hi, unit = PLAUSIBLE[quantity]
+    where = f"between {lo:g} and {hi:g}" if lo > 0 else f"at most {hi:g} in magnitude"
+    return f"must be {where} {unit} (plausible {quantity})".replace("  ", " ").rstrip()
+
+
+def _out_of_range(values: Any, quantity: str) -> bool:
+    lo, hi, _ = PLAUSIBLE[quantity]
+    a = np.abs(np.asarray(values, dtype=float))
+    if not np.isfinite(a).all():
+        return False  # reported by the finiteness rules
+    return bool((a > hi).any() or (lo > 0 and (a < lo).any()))
+
+
+def _check_plausible(m: Machine) -> list[Issue]:
+    """Named plausibility ranges (PLAUSIBLE) on every number of a machine."""
+    issues: list[Issue] = []
+
+    def rule(values: Any, quantity: str, path: str) -> None:
+        if _out_of_range(values, quantity):
+            issues.append(Issue(path, plausible_rule(quantity)))
+
+    for i, b in enumerate(m.bodies):
+        p = f"bodies[{i}]"
+        if isinstance(b.mass, float | int) and b.mass > 0:  # else refused above
+            rule(b.mass, "mass", f"{p}.mass")
+        if isinstance(b.inertia, np.ndarray) and b.inertia.shape == (3, 3):
+            hi = PLAUSIBLE["inertia"][1]
+            if np.isfinite(b.inertia).all() and float(np.abs(b.inertia).max()) > hi:
+                issues.append(Issue(f"{p}.inertia", plausible_rule("inertia")))
+            elif np.isfinite(b.inertia).all():
+                principal = np.linalg.eigvalsh(0.5 * (b.inertia + b.inertia.T))
+                if principal[0] > 0:
+                    rule(principal, "inertia", f"{p}.inertia")
+        rule(b.position, "coordinate", f"{p}.position")
+    for i, e in enumerate(m.elements):
+        p = f"elements[{i}]"
+        rule(e.point_a, "coordinate", f"{p}.point_a")
+        rule(e.point_b, "coordinate", f"{p}.point_b")
+        rule(e.stiffness, "stiffness", f"{p}.stiffness")
+        rule(e.damping, "damping", f"{p}.damping")
+    for i, r in enumerate(m.rotors):
+        p = f"rotors[{i}]"
+        rule(r.unbalance_point, "coordinate", f"{p}.unbalance_point")
+        rule(r.unbalance_kg_m, "unbalance_kg_m", f"{p}.unbalance_kg_m")
+        if r.orders and all(o > 0 for o in r.orders):
+            rule(r.orders, "order", f"{p}.orders")
+        if r.tied_to is None:
+            rule(
+                [r.speed_rpm_min, r.speed_rpm_max, r.speed_rpm_nominal],
+                "speed_rpm",
+                f"{p}.speed_rpm",
+            )
+        elif r.ratio > 0:
+            rule(r.ratio, "ratio", f"{p}.tied_to.ratio")
+    return issues
+
+
+def name_rule(name: str) -> str | None:
+    """Why ``name`` is not a valid name (None if it is): NFC-normalised, and no control,
+    format (zero-width, bidi overrides), surrogate, private-use or unassigned characters."""
+    if unicodedata.normalize("NFC", name) != name:
+        return "must be NFC-normalised Unicode"
+    for ch in name:
+        if unicodedata.category(ch) in ("Cc", "Cf", "Cs", "Co", "Cn"):
+            return (
+                f"must not contain control or invisible characters (U+{ord(ch):04X} "
+                f"{unicodedata.name(ch, 'unnamed')})"
+            )
+    return None
 
 
 # ---------------------------------------------------------------------------

@@ -5,9 +5,45 @@ from __future__ import annotations
 from datetime import datetime
 from typing import Annotated, Any, Literal, cast
 
-from pydantic import BaseModel, ConfigDict, Field, Strict
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field
+from pydantic_core import PydanticCustomError
 
-from .machine import FD3_EXAMPLE, FiniteFloat, MachineDefinition, Name, StrictInt, Vector3
+from app.dynamics.model import PLAUSIBLE, plausible_rule
+
+from .machine import (
+    FD3_EXAMPLE,
+    LIST_MAX,
+    FiniteFloat,
+    FreeJson,
+    MachineDefinition,
+    Name,
+    StrictBool,
+    StrictInt,
+    Text,
+    Vector3,
+)
+
+_F_LO, _F_HI, _ = PLAUSIBLE["frequency_hz"]
+_RPM_HI = PLAUSIBLE["speed_rpm"][1]
+_X_HI = PLAUSIBLE["coordinate"][1]
+_FORCE_HI = PLAUSIBLE["force"][1]
+
+
+#: A frequency within the plausible range (PLAUSIBLE frequency_hz), Hz.
+def _plausible_frequency(value: float) -> float:
+    if not _F_LO <= value <= _F_HI:
+        raise PydanticCustomError("plausible", plausible_rule("frequency_hz"))
+    return value
+
+
+Frequency = Annotated[FiniteFloat, Field(gt=0), AfterValidator(_plausible_frequency)]
+Speed = Annotated[FiniteFloat, Field(ge=0, le=_RPM_HI)]
+Coordinate = Annotated[FiniteFloat, Field(ge=-_X_HI, le=_X_HI)]
+Point3 = Annotated[list[Coordinate], Field(min_length=3, max_length=3)]
+Force = Annotated[FiniteFloat, Field(ge=-_FORCE_HI, le=_FORCE_HI)]
+Force3 = Annotated[list[Force], Field(min_length=3, max_length=3)]
+#: Initial displacement or velocity of one DOF (m, rad; m/s, rad/s).
+InitialValue = Annotated[FiniteFloat, Field(ge=-1e6, le=1e6)]
 
 Method = Literal["exact", "paper"]
 
@@ -40,11 +76,15 @@ class ModalRequest(_Request):
 
 
 class _ResponseFields(_Request):
-    initial: dict[str, FiniteFloat] = Field(
-        default_factory=dict, description="q(0) by DOF label, m or rad; omitted DOF are 0"
+    initial: dict[str, InitialValue] = Field(
+        default_factory=dict,
+        max_length=LIST_MAX["dofs"],
+        description="q(0) by DOF label, m or rad; omitted DOF are 0",
     )
-    initial_velocity: dict[str, FiniteFloat] = Field(
-        default_factory=dict, description="q̇(0) by DOF label, m/s or rad/s"
+    initial_velocity: dict[str, InitialValue] = Field(
+        default_factory=dict,
+        max_length=LIST_MAX["dofs"],
+        description="q̇(0) by DOF label, m/s or rad/s",
     )
     t_end: FiniteFloat = Field(gt=0, description="end time, s")
     samples: StrictInt = Field(
@@ -114,13 +154,19 @@ class SnapshotCreate(_Request):
     )
     condition: dict[str, ElementFactors] = Field(
         default_factory=dict,
+        max_length=LIST_MAX["elements"],
         description="per-element factors, e.g. {'isolator-1': {'stiffness': 0.7}}",
     )
-    notes: Annotated[str, Strict()] = Field("", max_length=20_000)
-    measured: Any = Field(None, description="optional measured data, free JSON")
+    notes: Text = ""
+    measured: FreeJson = Field(
+        None, description="optional measured data, free JSON (finite numbers, ≤ 16 levels)"
+    )
 
     def condition_dict(self) -> dict[str, dict[str, Any]]:
         return {k: v.model_dump(exclude_unset=True) for k, v in self.condition.items()}
+
+    def measured_dict(self) -> Any:
+        return self.measured
 
 
 class IdentifyRequest(_Request):
@@ -143,17 +189,21 @@ class IdentifyRequest(_Request):
     snapshot: StrictInt | None = Field(
         None, ge=1, le=2**62, description="a stored snapshot whose measured data to use"
     )
-    measured: dict[str, Any] | None = Field(
+    measured: Annotated[dict[str, FreeJson], Field(max_length=16)] | None = Field(
         None,
         description="frequencies_hz (Hz), damping_ratios?, shape_dofs? + mode_shapes?, "
         "frequency_error? (relative, default 0.005), damping_error?, mac_error?",
     )
     revision: StrictInt | None = Field(None, ge=1, le=2**62, description="default current")
-    groups: dict[Name, list[Name]] | None = Field(
-        None, description="element groups; default by name stem (isolators, bearings, …)"
-    )
-    per_element: bool = Field(False, description="one factor per element")
-    damping: bool | None = Field(None, description="fit damping too (default: if measured)")
+    groups: (
+        Annotated[
+            dict[Name, Annotated[list[Name], Field(max_length=LIST_MAX["group"])]],
+            Field(max_length=LIST_MAX["groups"]),
+        ]
+        | None
+    ) = Field(None, description="element groups; default by name stem (isolators, bearings, …)")
+    per_element: StrictBool = Field(False, description="one factor per element")
+    damping: StrictBool | None = Field(None, description="fit damping too (default: if measured)")
     save_as: Name | None = Field(None, description="store the identified state as a snapshot")
 
 
@@ -268,21 +318,21 @@ class PointSpec(_Request):
     """A body point (body frame, m) and, where needed, a direction (reference axes)."""
 
     body: Name
-    point: Vector3 = Field(default_factory=lambda: [0.0, 0.0, 0.0], description="m")
+    point: Point3 = Field(default_factory=lambda: [0.0, 0.0, 0.0], description="m")
     direction: Literal["x", "y", "z"] | Vector3 | None = Field(
         None, description="'x', 'y', 'z' or a vector; needed for FRF input and outputs"
     )
-    label: Annotated[str, Strict()] | None = Field(None, max_length=200)
+    label: Name | None = None
 
 
 class Load(_Request):
     """A harmonic force (N) at a body point and/or moment (N·m) on the body."""
 
     body: Name
-    point: Vector3 = Field(default_factory=lambda: [0.0, 0.0, 0.0], description="m")
-    force: Vector3 = Field(default_factory=lambda: [0.0, 0.0, 0.0], description="N")
-    moment: Vector3 = Field(default_factory=lambda: [0.0, 0.0, 0.0], description="N·m")
-    phase_deg: FiniteFloat = 0.0
+    point: Point3 = Field(default_factory=lambda: [0.0, 0.0, 0.0], description="m")
+    force: Force3 = Field(default_factory=lambda: [0.0, 0.0, 0.0], description="N")
+    moment: Force3 = Field(default_factory=lambda: [0.0, 0.0, 0.0], description="N·m")
+    phase_deg: Annotated[FiniteFloat, Field(ge=-1e6, le=1e6)] = 0.0
 
 
 _FD3_POINT: dict[str, Any] = {"body": "spindle", "point": [0.0, 0.0, 0.15], "direction": "x"}
@@ -303,10 +353,10 @@ class HarmonicFields(_Request):
         }
     )
 
-    frequency_hz: FiniteFloat = Field(gt=0, description="Hz")
-    loads: list[Load] = Field(min_length=1)
-    outputs: list[PointSpec] = Field(min_length=1)
-    speed_rpm: FiniteFloat | None = Field(None, ge=0, description="drive speed (gyroscopics)")
+    frequency_hz: Frequency = Field(description="Hz")
+    loads: list[Load] = Field(min_length=1, max_length=LIST_MAX["loads"])
+    outputs: list[PointSpec] = Field(min_length=1, max_length=LIST_MAX["points"])
+    speed_rpm: Speed | None = Field(None, description="drive speed (gyroscopics), rpm")
 
 
 class FrfFields(_Request):
@@ -331,12 +381,12 @@ class FrfFields(_Request):
     )
 
     input: PointSpec
-    outputs: list[PointSpec] = Field(min_length=1)
-    f_min_hz: FiniteFloat = Field(1.0, gt=0)
-    f_max_hz: FiniteFloat = Field(200.0, gt=0)
+    outputs: list[PointSpec] = Field(min_length=1, max_length=LIST_MAX["points"])
+    f_min_hz: Frequency = 1.0
+    f_max_hz: Frequency = 200.0
     points: StrictInt = Field(1000, ge=2, le=10**7)
     kind: Literal["receptance", "mobility", "accelerance"] = "receptance"
-    speed_rpm: FiniteFloat | None = Field(None, ge=0, description="drive speed (gyroscopics)")
+    speed_rpm: Speed | None = Field(None, description="drive speed (gyroscopics), rpm")
 
 
 class UnbalanceFields(_Request):
@@ -357,7 +407,9 @@ class UnbalanceFields(_Request):
         }
     )
 
-    points: list[PointSpec] | None = Field(None, description="default: every body's centre")
+    points: list[PointSpec] | None = Field(
+        None, max_length=LIST_MAX["points"], description="default: every body's centre"
+    )
     speeds: StrictInt = Field(200, ge=2, le=10**6)
     standard: Literal[
         "iso10816-1-class-I",
@@ -387,7 +439,7 @@ class CampbellFields(_Request):
     model_config = ConfigDict(json_schema_extra={"examples": [{"speeds": 60}]})
 
     speeds: StrictInt = Field(60, ge=2, le=10**6)
-    max_frequency_hz: FiniteFloat | None = Field(None, gt=0)
+    max_frequency_hz: Frequency | None = None
 
 
 def _example(model: type[BaseModel]) -> dict[str, Any]:

@@ -7,20 +7,95 @@ errors the API reports with the same field paths.
 
 from __future__ import annotations
 
+import math
+import unicodedata
 from typing import Annotated, Any
 
-from pydantic import BaseModel, ConfigDict, Field, Strict
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, Strict
+from pydantic_core import PydanticCustomError
 
 from app.dynamics import preset_dict
+from app.dynamics.model import name_rule
 
 NAME_MAX = 200
+
+#: Longest lists, checked while parsing (before the items are validated): a request of
+#: 660,000 empty bodies is one error, not 660,000. The configured limits (MAX_BODIES, …)
+#: are lower and say more; these bound the work of validation itself.
+LIST_MAX = {
+    "bodies": 5000,
+    "elements": 50_000,
+    "rotors": 100,
+    "orders": 32,
+    "loads": 100,
+    "points": 200,
+    "groups": 500,
+    "group": 20_000,
+    "modes": 2000,
+    "dofs": 12_000,
+}
+
+#: Free JSON (measured data): nesting depth and number of values.
+JSON_MAX_DEPTH = 16
+JSON_MAX_VALUES = 200_000
+
+
+def _clean_name(value: str) -> str:
+    """NFC-normalise a name; refuse control and invisible characters (the core's rule)."""
+    value = unicodedata.normalize("NFC", value)
+    why = name_rule(value)
+    if why:
+        raise PydanticCustomError("name_characters", why)
+    return value
+
+
+def _clean_text(value: str) -> str:
+    """Free text: NFC; tabs and newlines allowed, no other control characters."""
+    value = unicodedata.normalize("NFC", value)
+    for ch in value:
+        if ch not in "\t\n\r" and unicodedata.category(ch) in ("Cc", "Cs"):
+            raise PydanticCustomError(
+                "text_characters", f"must not contain control character U+{ord(ch):04X}"
+            )
+    return value
+
+
+def bounded_json(value: Any) -> Any:
+    """Free JSON within JSON_MAX_DEPTH levels and JSON_MAX_VALUES values, finite numbers
+    only, and clean strings (what can be stored and sent back as JSON)."""
+    stack: list[tuple[Any, int]] = [(value, 1)]
+    seen = 0
+    while stack:
+        item, depth = stack.pop()
+        seen += 1
+        if seen > JSON_MAX_VALUES:
+            raise PydanticCustomError("json_size", f"at most {JSON_MAX_VALUES} values")
+        if depth > JSON_MAX_DEPTH:
+            raise PydanticCustomError("json_depth", f"nested deeper than {JSON_MAX_DEPTH} levels")
+        if isinstance(item, float) and not math.isfinite(item):
+            raise PydanticCustomError("finite_number", "numbers must be finite (no NaN, Infinity)")
+        if isinstance(item, str):
+            _clean_text(item)
+        elif isinstance(item, dict):
+            for k, v in item.items():
+                _clean_text(str(k))
+                stack.append((v, depth + 1))
+        elif isinstance(item, list):
+            stack.extend((v, depth + 1) for v in item)
+    return value
+
 
 # strict: a number must be a JSON number (no "1.5" strings, no true/false)
 FiniteFloat = Annotated[float, Strict(), Field(allow_inf_nan=False)]
 StrictInt = Annotated[int, Strict()]
+StrictBool = Annotated[bool, Strict()]
 Vector3 = Annotated[list[FiniteFloat], Field(min_length=3, max_length=3)]
 Matrix3 = Annotated[list[Vector3], Field(min_length=3, max_length=3)]
-Name = Annotated[str, Strict(), Field(min_length=1, max_length=NAME_MAX)]
+Name = Annotated[
+    str, Strict(), Field(min_length=1, max_length=NAME_MAX), AfterValidator(_clean_name)
+]
+Text = Annotated[str, Strict(), Field(max_length=20_000), AfterValidator(_clean_text)]
+FreeJson = Annotated[Any, AfterValidator(bounded_json)]
 
 FD3_EXAMPLE: dict[str, Any] = preset_dict("fd3")
 
@@ -93,7 +168,9 @@ class RotorDefinition(_Strict):
         description="where the unbalance sits, body frame, m",
     )
     orders: list[FiniteFloat] = Field(
-        default_factory=lambda: [1.0], description="excitation orders (× rotor speed)"
+        default_factory=lambda: [1.0],
+        max_length=LIST_MAX["orders"],
+        description="excitation orders (× rotor speed)",
     )
 
 
@@ -103,11 +180,15 @@ class MachineDefinition(_Strict):
     model_config = ConfigDict(json_schema_extra={"examples": [FD3_EXAMPLE]})
 
     name: Name = Field(description="machine name, unique among stored machines")
-    description: Annotated[str, Strict()] = Field("", max_length=20_000, description="free text")
-    bodies: list[BodyDefinition] = Field(description="at least one body")
-    elements: list[ElementDefinition] = Field(default_factory=list)
+    description: Text = Field("", description="free text")
+    bodies: list[BodyDefinition] = Field(
+        max_length=LIST_MAX["bodies"], description="at least one body"
+    )
+    elements: list[ElementDefinition] = Field(default_factory=list, max_length=LIST_MAX["elements"])
     rotors: list[RotorDefinition] = Field(
-        default_factory=list, description="spinning bodies (operating conditions)"
+        default_factory=list,
+        max_length=LIST_MAX["rotors"],
+        description="spinning bodies (operating conditions)",
     )
 
     def core_dict(self) -> dict[str, Any]:

@@ -9,59 +9,37 @@ from typing import Any
 from sqlalchemy.orm import Session
 
 from app.config import Settings
-from app.dynamics import Machine, free_response, modal_analysis
+from app.dynamics import Machine
 from app.schemas import InlineModalRequest, InlineResponseRequest, ModalRequest, ResponseRequest
 
-from . import cache
-from .common import dumps, validated
-from .errors import LimitExceeded
+from . import cache, workers
+from .common import validated
 from .machines import definition_of, revision_lookup
 
 
-def check_modal_limits(machine: Machine, modes: int | None, settings: Settings) -> None:
-    n = machine.n_dof
-    if n > settings.max_dense_dof and (modes is None or 3 * modes > n):
-        raise LimitExceeded(
-            f"a machine of {n} DOF needs modes ≤ {n // 3}: a full analysis is limited to "
-            f"{settings.max_dense_dof} DOF (MAX_DENSE_DOF)",
-            "modes",
-        )
-
-
-def check_response_limits(machine: Machine, t_end: float, samples: int, settings: Settings) -> None:
-    n = machine.n_dof
-    if n > settings.max_dense_dof:
-        raise LimitExceeded(
-            f"a response is limited to {settings.max_dense_dof} DOF (MAX_DENSE_DOF); "
-            f"this machine has {n}",
-            "machine",
-        )
-    if t_end > settings.max_t_end:
-        raise LimitExceeded(f"must be ≤ {settings.max_t_end} s (MAX_T_END)", "t_end")
-    if samples * n > settings.max_response_values:
-        raise LimitExceeded(
-            f"samples × DOF = {samples} × {n} = {samples * n} exceeds the limit of "
-            f"{settings.max_response_values} (MAX_RESPONSE_VALUES)",
-            "samples",
-        )
-
-
-def modal_text(machine: Machine, method: str, modes: int | None, settings: Settings) -> str:
-    check_modal_limits(machine, modes, settings)
-    return dumps(modal_analysis(machine, method=method, modes=modes).to_dict())  # type: ignore[arg-type]
+def modal_text(
+    definition: dict[str, Any], method: str, modes: int | None, settings: Settings
+) -> str:
+    """The modal JSON of a validated definition, computed in a worker within the limits."""
+    return workers.execute("modal", definition, {"method": method, "modes": modes}, settings)
 
 
 def response_text(
-    machine: Machine,
+    definition: dict[str, Any],
     initial: dict[str, float],
     initial_velocity: dict[str, float],
     t_end: float,
     samples: int,
     settings: Settings,
 ) -> str:
-    check_response_limits(machine, t_end, samples, settings)
-    result = free_response(machine, initial, initial_velocity, t_end=t_end, samples=samples)
-    return dumps(result.to_dict())
+    """The free-response JSON of a validated definition, computed in a worker."""
+    params = {
+        "initial": initial,
+        "initial_velocity": initial_velocity,
+        "t_end": t_end,
+        "samples": samples,
+    }
+    return workers.execute("response", definition, params, settings)
 
 
 def cached(
@@ -79,7 +57,7 @@ def cached(
     if hit is not None:
         return hit
     text = compute()
-    cache.store(session, definition_hash, req_hash, kind, text, settings.cache_max_entries)
+    cache.store(session, definition_hash, req_hash, kind, text, settings)
     return text
 
 
@@ -113,9 +91,7 @@ def _compute(
     with session.begin():
         definition = definition_of(session, look.revision_id)
     text = compute(validated(definition, settings))
-    cache.store(
-        session, look.digest, look.request_hash, look.kind, text, settings.cache_max_entries
-    )
+    cache.store(session, look.digest, look.request_hash, look.kind, text, settings)
     return text
 
 
@@ -127,7 +103,7 @@ def lookup_modal(session: Session, machine_id: int, req: ModalRequest) -> Lookup
 
 def compute_modal(session: Session, settings: Settings, look: Lookup, req: ModalRequest) -> str:
     return _compute(
-        session, settings, look, lambda m: modal_text(m, req.method, req.modes, settings)
+        session, settings, look, lambda m: modal_text(m.to_dict(), req.method, req.modes, settings)
     )
 
 
@@ -140,7 +116,10 @@ def compute_response(
     session: Session, settings: Settings, look: Lookup, req: ResponseRequest
 ) -> str:
     return _compute(
-        session, settings, look, lambda m: response_text(m, settings=settings, **look.params)
+        session,
+        settings,
+        look,
+        lambda m: response_text(m.to_dict(), settings=settings, **look.params),
     )
 
 
@@ -160,11 +139,11 @@ def machine_response(
 
 def inline_modal(settings: Settings, req: InlineModalRequest) -> str:
     machine = validated(req.machine.core_dict(), settings, prefix="machine.")
-    return modal_text(machine, req.method, req.modes, settings)
+    return modal_text(machine.to_dict(), req.method, req.modes, settings)
 
 
 def inline_response(settings: Settings, req: InlineResponseRequest) -> str:
     machine = validated(req.machine.core_dict(), settings, prefix="machine.")
     return response_text(
-        machine, req.initial, req.initial_velocity, req.t_end, req.samples, settings
+        machine.to_dict(), req.initial, req.initial_velocity, req.t_end, req.samples, settings
     )

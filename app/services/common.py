@@ -6,12 +6,13 @@ import hashlib
 import json
 from typing import Any
 
-import orjson
-
 from app.config import Settings
 from app.dynamics import Machine, ModelError
 
+from .compute import dumps
 from .errors import LimitExceeded
+
+__all__ = ["canonical_json", "check_size", "content_hash", "dumps", "validated"]
 
 #: Bump when the numerical results of the core change, so cached results are recomputed.
 CORE_RESULTS_VERSION = "1"
@@ -24,12 +25,6 @@ def canonical_json(data: Any) -> str:
 def content_hash(data: Any) -> str:
     """SHA-256 of the canonical JSON of ``data``."""
     return hashlib.sha256(canonical_json(data).encode()).hexdigest()
-
-
-def dumps(data: Any) -> str:
-    """The JSON text sent to clients (orjson: ~20× the standard library on result documents;
-    the core's documents hold finite numbers only)."""
-    return orjson.dumps(data).decode()
 
 
 def check_size(definition: dict[str, Any], settings: Settings, prefix: str = "") -> None:

@@ -13,14 +13,15 @@ from sqlalchemy.orm import Session
 from app.config import Settings
 from app.db.models import SnapshotRow
 from app.dynamics import Machine, ModelError, apply_condition, assemble
-from app.dynamics.identify import Measured, compare_modal, default_groups, identify
+from app.dynamics.identify import Measured, compare_modal, default_groups
 from app.schemas import SnapshotCreate
 
+from . import limits, workers
 from .analysis import cached, modal_text
 from .common import content_hash, validated
 from .errors import NotFound
 from .machines import get_revision, read_revision
-from .snapshots import create_snapshot, get_snapshot, list_snapshots
+from .snapshots import get_snapshot, insert_snapshot, list_snapshots
 
 
 def _modal(session: Session, settings: Settings, machine: Machine) -> dict[str, Any]:
@@ -30,7 +31,7 @@ def _modal(session: Session, settings: Settings, machine: Machine) -> dict[str, 
         "modal",
         content_hash(machine.to_dict()),
         {"method": "exact", "modes": None},
-        lambda: modal_text(machine, "exact", None, settings),
+        lambda: modal_text(machine.to_dict(), "exact", None, settings),
     )
     result: dict[str, Any] = json.loads(text)
     return result
@@ -58,6 +59,7 @@ def compare(
     """Snapshot ``a`` against ``b`` (None: against a's baseline revision), modes by MAC."""
     sa = _snapshot_of(session, machine_id, a, "a")
     base = _baseline_of(session, sa, settings)
+    limits.check_budget("compare", base.to_dict(), {"snapshots": 1}, settings)
     if b is None:
         other: dict[str, Any] = {
             "kind": "baseline",
@@ -86,6 +88,7 @@ def trend(session: Session, settings: Settings, machine_id: int) -> dict[str, An
     with session.begin():
         current = get_revision(session, machine_id, None)
     base = validated(current.definition, settings)
+    limits.check_budget("trend", current.definition, {"snapshots": len(snaps)}, settings)
     baseline = _modal(session, settings, base)
     M = assemble(base, sparse=False).M
     rows = []
@@ -212,7 +215,8 @@ def run_identification(
 ) -> dict[str, Any]:
     """Identify element factors from ``req["measured"]`` or a stored snapshot's measured data
     (the report is stored with that snapshot); ``save_as`` stores the identified condition
-    as a new snapshot."""
+    as a new snapshot. One unit of work: everything is computed first, then written in one
+    transaction, so a failure at any step stores nothing."""
     snap = None
     if req.get("snapshot") is not None:
         snap = _snapshot_of(session, machine_id, req["snapshot"], "snapshot")
@@ -226,8 +230,9 @@ def run_identification(
         with session.begin():
             revision = get_revision(session, machine_id, req.get("revision"))
         raw = req["measured"]
+    revision_id, revision_number = revision.id, revision.number
     machine = validated(revision.definition, settings)
-    measured = Measured.from_dict(raw, machine)
+    Measured.from_dict(raw, machine)  # the input's errors before any work
     groups = req.get("groups")
     if groups is None:
         groups = (
@@ -235,27 +240,36 @@ def run_identification(
             if req.get("per_element")
             else default_groups(machine)
         )
-    report = identify(machine, measured, groups, damping=req.get("damping"))
-    report["revision"] = revision.number
+    params = {"measured": raw, "groups": groups, "damping": req.get("damping")}
+    report: dict[str, Any] = json.loads(
+        workers.execute("identify", machine.to_dict(), params, settings)
+    )
+    report["revision"] = revision_number
     if snap is not None:
-        with session.begin():
-            row = session.get(SnapshotRow, snap.id)
-            if row is not None:
-                row.identification = report
         report["snapshot"] = snap.id
+    saved = None
     if req.get("save_as"):
-        apply_condition(machine, report["condition"])  # validated before it is stored
-        new = create_snapshot(
-            session,
-            settings,
-            machine_id,
-            SnapshotCreate(
-                label=req["save_as"],
-                revision=revision.number,
-                condition=report["condition"],
-                notes="identified state",
-                measured=raw,
-            ),
+        new = SnapshotCreate(
+            label=req["save_as"],
+            revision=revision_number,
+            condition=report["condition"],
+            notes="identified state",
+            measured=raw,
         )
-        report["saved_snapshot"] = new.id
+        condition = new.condition_dict()
+        effective = apply_condition(machine, condition)  # validated before it is stored
+        results = json.loads(modal_text(effective.to_dict(), "exact", None, settings))
+        saved = (new, condition, results)
+    with session.begin():
+        if saved is not None:
+            new, condition, results = saved
+            created = insert_snapshot(
+                session, machine_id, revision_id, new, condition, new.measured, results
+            )
+            report["saved_snapshot"] = created.id
+        if snap is not None:
+            row = session.get(SnapshotRow, snap.id)
+            if row is None:
+                raise NotFound(f"snapshot {snap.id} not found", "snapshot")
+            row.identification = report
     return report

@@ -45,3 +45,33 @@ class LimitExceeded(ServiceError):
 class TooLarge(ServiceError):
     status = 413
     code = "too_large"
+
+
+class Unavailable(ServiceError):
+    """The service cannot take the request now; ``retry_after`` s (Retry-After header)."""
+
+    status = 503
+    code = "unavailable"
+
+    def __init__(self, message: str, path: str = "", retry_after: int = 5) -> None:
+        super().__init__(message, path)
+        self.retry_after = retry_after
+
+
+class Busy(Unavailable):
+    """Every analysis worker is taken and the queue is full (or the wait ran out)."""
+
+    code = "busy"
+
+
+class TimedOut(Unavailable):
+    """An analysis ran past its wall-time limit; its worker was killed."""
+
+    code = "timeout"
+
+
+class Cancelled(ServiceError):
+    """The client went away: nobody reads the answer (499, as nginx logs it)."""
+
+    status = 499
+    code = "cancelled"

@@ -4,12 +4,14 @@ from __future__ import annotations
 
 import json
 from datetime import UTC
+from typing import Any
 
 from sqlalchemy import select
+from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 
 from app.config import Settings
-from app.db.models import SnapshotRow, utcnow
+from app.db.models import RevisionRow, SnapshotRow, utcnow
 from app.dynamics import apply_condition
 from app.schemas import SnapshotCreate
 
@@ -22,11 +24,13 @@ from .machines import get_machine, get_revision
 def create_snapshot(
     session: Session, settings: Settings, machine_id: int, req: SnapshotCreate
 ) -> SnapshotRow:
-    """Compute the modal results (exact) of the machine in the condition and store both."""
+    """Compute the modal results (exact) of the machine in the condition and store both;
+    nothing is stored when any step fails (NotFound if the machine went meanwhile)."""
     with session.begin():
         rev = get_revision(session, machine_id, req.revision)
         revision_id, definition = rev.id, rev.definition
     condition = req.condition_dict()
+    measured = req.measured_dict()
     effective = apply_condition(validated(definition, settings), condition)
     text = cached(
         session,
@@ -34,26 +38,48 @@ def create_snapshot(
         "modal",
         content_hash(effective.to_dict()),
         {"method": "exact", "modes": None},
-        lambda: modal_text(effective, "exact", None, settings),
+        lambda: modal_text(effective.to_dict(), "exact", None, settings),
     )
+    with session.begin():
+        row = insert_snapshot(
+            session, machine_id, revision_id, req, condition, measured, json.loads(text)
+        )
+    return row
+
+
+def insert_snapshot(
+    session: Session,
+    machine_id: int,
+    revision_id: int,
+    req: SnapshotCreate,
+    condition: dict[str, Any],
+    measured: dict[str, Any] | None,
+    results: dict[str, Any],
+) -> SnapshotRow:
+    """Add a snapshot row in the caller's transaction; NotFound when the machine or its
+    revision was deleted since it was read (a delete racing the creation)."""
+    get_machine(session, machine_id)
+    if session.get(RevisionRow, revision_id) is None:
+        raise NotFound(f"machine {machine_id} not found", "id")
     taken_at = req.taken_at or utcnow()
     if taken_at.tzinfo is None:
         taken_at = taken_at.replace(tzinfo=UTC)
-    with session.begin():
-        get_machine(session, machine_id)  # still there
-        row = SnapshotRow(
-            machine_id=machine_id,
-            revision_id=revision_id,
-            label=req.label,
-            taken_at=taken_at,
-            condition=condition,
-            notes=req.notes,
-            measured=req.measured,
-            results=json.loads(text),
-        )
-        session.add(row)
+    row = SnapshotRow(
+        machine_id=machine_id,
+        revision_id=revision_id,
+        label=req.label,
+        taken_at=taken_at,
+        condition=condition,
+        notes=req.notes,
+        measured=measured,
+        results=results,
+    )
+    session.add(row)
+    try:
         session.flush()
-        _ = row.revision.number  # loaded for the answer
+    except IntegrityError:  # the machine went between the check and the insert
+        raise NotFound(f"machine {machine_id} not found", "id") from None
+    _ = row.revision.number  # loaded for the answer
     return row
 
 

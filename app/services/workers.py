@@ -1,0 +1,170 @@
+"""Heavy work in worker processes: a bounded pool, a wall-time limit, cancellation.
+
+Every analysis that is computed (a cache miss, or an inline machine) goes through
+:func:`execute`, from a request's worker thread:
+
+1. :mod:`app.services.limits` checks its cost before anything else;
+2. it waits for one of ``ANALYSIS_WORKERS`` slots, at most ``ANALYSIS_QUEUE`` requests
+   waiting and at most ``ANALYSIS_QUEUE_WAIT_S``: otherwise 503 with Retry-After;
+3. it runs in a worker process (pebble's ProcessPool, spawned: the workers share no
+   database connection or thread with the app) on plain data, the definition dict and
+   the request, and the parent stores the result in the cache;
+4. the worker is killed when it runs past ``ANALYSIS_TIMEOUT_S`` or when the client goes
+   (the CancelOnDisconnect middleware sets the request's :data:`CANCEL` event). A thread
+   cannot be stopped; a process can.
+"""
+
+from __future__ import annotations
+
+import atexit
+import multiprocessing
+import threading
+from collections.abc import Iterator
+from concurrent.futures import CancelledError, wait
+from concurrent.futures import TimeoutError as FutureTimeout
+from contextlib import contextmanager
+from contextvars import ContextVar
+from typing import Any
+
+from pebble import ProcessExpired, ProcessPool
+
+from app.config import Settings
+from app.dynamics import Issue, ModelError
+
+from . import compute, limits
+from .errors import Busy, Cancelled, TimedOut
+
+#: Set by the middleware when the request's client disconnects (None outside a request).
+CANCEL: ContextVar[threading.Event | None] = ContextVar("analysis_cancel", default=None)
+
+#: How often a waiting request looks at its cancel event, s.
+POLL_S = 0.05
+
+
+class Gate:
+    """``slots`` analyses at a time, at most ``queue`` more waiting, each at most
+    ``wait_s``; beyond that :class:`Busy`."""
+
+    def __init__(self, slots: int, queue: int, wait_s: float) -> None:
+        self.slots, self.queue, self.wait_s = slots, queue, wait_s
+        self._free = threading.BoundedSemaphore(slots)
+        self._lock = threading.Lock()
+        self._inside = 0  # running + waiting
+
+    def _busy(self, why: str) -> Busy:
+        return Busy(
+            f"{why}: {self.slots} analyses run at a time (ANALYSIS_WORKERS) and "
+            f"{self.queue} may wait (ANALYSIS_QUEUE); retry later",
+            retry_after=max(1, round(self.wait_s)),
+        )
+
+    @contextmanager
+    def slot(self, cancel: threading.Event | None) -> Iterator[None]:
+        with self._lock:
+            if self._inside >= self.slots + self.queue:
+                raise self._busy("the analysis queue is full")
+            self._inside += 1
+        try:
+            waited = 0.0
+            while not self._free.acquire(timeout=POLL_S):
+                waited += POLL_S
+                if cancel is not None and cancel.is_set():
+                    raise Cancelled("the client went away")
+                if waited >= self.wait_s:
+                    raise self._busy(
+                        f"no analysis worker free within {self.wait_s} s (ANALYSIS_QUEUE_WAIT_S)"
+                    )
+            try:
+                yield
+            finally:
+                self._free.release()
+        finally:
+            with self._lock:
+                self._inside -= 1
+
+
+_lock = threading.Lock()
+_pools: dict[int, ProcessPool] = {}
+_gates: dict[tuple[int, int, float], Gate] = {}
+
+
+def pool(workers: int) -> ProcessPool:
+    """The process pool of ``workers`` processes (one per size, started on first use and
+    shared by every app in this process)."""
+    with _lock:
+        if workers not in _pools:
+            _pools[workers] = ProcessPool(
+                max_workers=workers,
+                initializer=compute.warm_up,
+                context=multiprocessing.get_context("spawn"),
+            )
+        return _pools[workers]
+
+
+def gate(settings: Settings) -> Gate:
+    key = (
+        max(1, settings.analysis_workers),
+        settings.analysis_queue,
+        settings.analysis_queue_wait_s,
+    )
+    with _lock:
+        if key not in _gates:
+            _gates[key] = Gate(*key)
+        return _gates[key]
+
+
+@atexit.register
+def _stop_pools() -> None:
+    for p in _pools.values():
+        p.stop()  # type: ignore[no-untyped-call]
+        p.join(timeout=5)
+
+
+def _in_worker(
+    kind: str, definition: dict[str, Any], params: dict[str, Any], settings: Settings
+) -> compute.Outcome:
+    future = pool(settings.analysis_workers).schedule(
+        compute.run, args=(kind, definition, params), timeout=settings.analysis_timeout_s
+    )
+    cancel = CANCEL.get()
+    try:
+        while True:
+            done, _ = wait([future], timeout=POLL_S)
+            if done:
+                break
+            if cancel is not None and cancel.is_set():
+                future.cancel()  # type: ignore[no-untyped-call]  # pebble kills its worker
+                raise Cancelled("the client went away")
+        outcome: compute.Outcome = future.result()
+        return outcome
+    except FutureTimeout:
+        raise TimedOut(
+            f"the {kind} analysis ran longer than {settings.analysis_timeout_s} s "
+            "(ANALYSIS_TIMEOUT_S) and was stopped",
+            retry_after=max(1, round(settings.analysis_timeout_s)),
+        ) from None
+    except ProcessExpired:  # the worker died (killed, out of memory): the request fails
+        raise TimedOut(f"the {kind} analysis's worker process ended unexpectedly") from None
+    except CancelledError:
+        raise Cancelled("the client went away") from None
+
+
+def execute(
+    kind: str, definition: dict[str, Any], params: dict[str, Any], settings: Settings
+) -> str:
+    """The JSON text of analysis ``kind`` (see :mod:`app.services.compute`), within the
+    limits, in a worker process; ModelError when the core refuses the input."""
+    limits.check(kind, definition, params, settings)
+    cancel = CANCEL.get()
+    with gate(settings).slot(cancel):
+        if settings.analysis_workers == 0:
+            outcome = compute.run(kind, definition, params)
+        else:
+            outcome = _in_worker(kind, definition, params, settings)
+    status, value = outcome
+    if status == "model_error":
+        raise ModelError([Issue(path, rule) for path, rule in value])
+    if status == "value_error":
+        raise ModelError.single("", f"the {kind} analysis is not defined for this input: {value}")
+    text: str = value
+    return text
