@@ -13,6 +13,11 @@ from .deps import SessionDep, SettingsDep, json_text
 
 router = APIRouter(prefix="/api/machines", tags=["charts"])
 
+#: Repeated query parameters: DOF labels to plot (more lines than this make no readable
+#: chart), and initial values (one per DOF of a machine of 100 bodies).
+CHART_DOFS_MAX = 60
+QUERY_LIST_MAX = 600
+
 
 @router.get(
     "/{machine_id}/charts/{kind}",
@@ -30,11 +35,18 @@ def chart(
     scale: Annotated[
         float | None, Query(gt=0, allow_inf_nan=False, description="mode displacement scale")
     ] = None,
-    initial: Annotated[list[str], Query(description="q(0) as LABEL=VALUE, repeatable")] = [],  # noqa: B006
-    initial_velocity: Annotated[list[str], Query(description="q̇(0) as LABEL=VALUE")] = [],  # noqa: B006
+    initial: Annotated[
+        list[str], Query(max_length=QUERY_LIST_MAX, description="q(0) as LABEL=VALUE, repeatable")
+    ] = [],  # noqa: B006
+    initial_velocity: Annotated[
+        list[str], Query(max_length=QUERY_LIST_MAX, description="q̇(0) as LABEL=VALUE")
+    ] = [],  # noqa: B006
     t_end: Annotated[float, Query(gt=0, allow_inf_nan=False, description="s")] = 2.0,
     samples: Annotated[int, Query(ge=2, le=10**7)] = 1001,
-    dofs: Annotated[list[str], Query(description="DOF labels to plot, repeatable")] = [],  # noqa: B006
+    dofs: Annotated[
+        list[str],
+        Query(max_length=CHART_DOFS_MAX, description="DOF labels to plot, repeatable"),
+    ] = [],  # noqa: B006
     quantity: Literal["q", "v"] = "q",
     envelope: bool = False,
     frames: Annotated[int, Query(ge=0, le=120, description="animation frames")] = 24,

@@ -1,0 +1,214 @@
+"""The limits policy: every analysis endpoint, stored and inline, refused just over its
+budget with a 422 naming the budget and the request's cost, before any work starts; the
+size caps (validation errors, list lengths, response bytes, cache bytes)."""
+
+import json
+
+import pytest
+
+from app.dynamics import preset_dict
+from app.services import cache, compute, workers
+
+from .api_helpers import count, db_state
+from .conftest import make_client
+
+NOSE = {"body": "spindle", "point": [0.0, 0.0, 0.15], "direction": "x"}
+FRF = {"input": NOSE, "outputs": [NOSE], "f_min_hz": 2.0, "f_max_hz": 150.0, "points": 400}
+HARMONIC = {
+    "frequency_hz": 50.0,
+    "loads": [{"body": "spindle", "point": [0, 0, 0.15], "force": [100.0, 0, 0]}],
+    "outputs": [{"body": "frame", "point": [0.3, 0.3, 0.3]}],
+}
+GROUPS = {"iso": ["isolator-1", "isolator-2", "isolator-3", "isolator-4"],
+          "spindle": ["spindle-bearing-1", "spindle-bearing-2"]}  # fmt: skip
+MEASURED = {"frequencies_hz": [4.5, 4.52, 10.9, 12.7, 20.2, 20.6]}
+
+# FD-3: 3 bodies → n = 18 DOF; its rotors have orders [1] and [1, 4] → 3 orders. The costs
+# below are the formulas of app/services/limits.py written out with these numbers.
+N, ORDERS = 18, 3
+FD3 = preset_dict("fd3")
+
+# (method, url, body or None, budget setting, cost, the formula as the message shows it)
+CASES = [
+    ("POST", "/api/machines/1/modal", {"modes": 10}, "max_cost_modal", N**2 * 10, "18² × 10"),
+    ("POST", "/api/analysis/modal", {"machine": FD3}, "max_cost_modal", N**3, "18² × 18"),
+    ("POST", "/api/machines/1/response", {"t_end": 1.0, "samples": 500},
+     "max_cost_response", N**2 * (N + 500), "18² × (18 + 500)"),
+    ("POST", "/api/analysis/response", {"machine": FD3, "t_end": 1.0, "samples": 500},
+     "max_cost_response", N**2 * (N + 500), "18² × (18 + 500)"),
+    ("POST", "/api/machines/1/harmonic", HARMONIC, "max_cost_harmonic", N**3, "18³ × 1"),
+    ("POST", "/api/analysis/harmonic", HARMONIC | {"machine": FD3}, "max_cost_harmonic", N**3,
+     "18³ × 1"),
+    ("POST", "/api/machines/1/frf", FRF, "max_cost_frf", N**2 * (N + 400), "18² × (18 + 400)"),
+    ("POST", "/api/analysis/frf", FRF | {"machine": FD3}, "max_cost_frf", N**2 * (N + 400),
+     "18² × (18 + 400)"),
+    ("POST", "/api/machines/1/unbalance", {"speeds": 50}, "max_cost_sweep", N**3 * 50 * ORDERS,
+     "18³ × 50 × 3"),
+    ("POST", "/api/analysis/unbalance", {"speeds": 50, "machine": FD3}, "max_cost_sweep",
+     N**3 * 50 * ORDERS, "18³ × 50 × 3"),
+    ("POST", "/api/machines/1/resonance-zones", {"speeds": 100}, "max_cost_sweep",
+     N**3 * 100 * ORDERS, "18³ × 100 × 3"),
+    ("POST", "/api/analysis/resonance-zones", {"speeds": 100, "machine": FD3}, "max_cost_sweep",
+     N**3 * 100 * ORDERS, "18³ × 100 × 3"),
+    ("POST", "/api/machines/1/campbell", {"speeds": 20}, "max_cost_sweep", N**3 * 20 * ORDERS,
+     "18³ × 20 × 3"),
+    ("POST", "/api/analysis/campbell", {"speeds": 20, "machine": FD3}, "max_cost_sweep",
+     N**3 * 20 * ORDERS, "18³ × 20 × 3"),
+    ("POST", "/api/machines/1/identify", {"measured": MEASURED, "groups": GROUPS},
+     "max_cost_identify", 2 * 3 * N**3, "2 × 3 × 18³"),
+    ("POST", "/api/machines/1/snapshots", {"label": "s"}, "max_cost_modal", N**3, "18² × 18"),
+    ("GET", "/api/machines/1/snapshots/compare?a=1", None, "max_cost_condition", N**3 * 2,
+     "18³ × (1 + 1)"),
+    ("GET", "/api/machines/1/trend", None, "max_cost_condition", N**3 * 2, "18³ × (1 + 1)"),
+    ("GET", "/api/machines/1/charts/frequencies", None, "max_cost_modal", N**3, "18² × 18"),
+    ("GET", "/api/machines/1/charts/response?t_end=1&samples=500", None, "max_cost_response",
+     N**2 * (N + 500), "18² × (18 + 500)"),
+    ("GET", "/api/machines/1/charts/compare?a=1", None, "max_cost_condition", N**3 * 2,
+     "18³ × (1 + 1)"),
+    ("GET", "/api/machines/1/charts/trend", None, "max_cost_condition", N**3 * 2,
+     "18³ × (1 + 1)"),
+    ("POST", "/api/machines/1/charts/frf", FRF, "max_cost_frf", N**2 * (N + 400),
+     "18² × (18 + 400)"),
+    ("POST", "/api/machines/1/charts/unbalance", {"speeds": 50}, "max_cost_sweep",
+     N**3 * 50 * ORDERS, "18³ × 50 × 3"),
+    ("POST", "/api/machines/1/charts/campbell", {"speeds": 20}, "max_cost_sweep",
+     N**3 * 20 * ORDERS, "18³ × 20 × 3"),
+]  # fmt: skip
+
+
+class Computed(Exception):
+    """Raised by the patched worker entry: the request got past the limits."""
+
+
+@pytest.fixture
+def limited(tmp_path, monkeypatch):
+    """FD-3 with one snapshot (id 1, a worn condition, so that the baseline's modal result
+    is not in the cache), then the worker entry patched to fail if it is ever reached."""
+    with make_client(tmp_path) as client:
+        worn = {"isolator-1": {"stiffness": 0.8}}
+        r = client.post("/api/machines/1/snapshots", json={"label": "worn", "condition": worn})
+        assert r.status_code == 201, r.text[:500]
+        calls: list[str] = []
+
+        def never(kind, *args, **kwargs):
+            calls.append(kind)
+            raise Computed(kind)
+
+        monkeypatch.setattr(workers, "_in_worker", never)
+        monkeypatch.setattr(compute, "run", never)
+        yield client, calls
+
+
+def _with(client, **limits):
+    client.app.state.settings = client.app.state.settings.model_copy(update=limits)
+
+
+@pytest.mark.parametrize(("method", "url", "body", "budget", "cost", "formula"), CASES,
+                         ids=[f"{c[0]} {c[1]}" for c in CASES])  # fmt: skip
+def test_just_over_budget_is_refused_before_any_work(
+    limited, method, url, body, budget, cost, formula
+):
+    client, calls = limited
+    _with(client, **{budget: cost - 1})  # one unit under the request's cost
+    before = db_state(client)
+    r = client.request(method, url, json=body)
+    assert r.status_code == 422, r.text[:500]
+    message = r.json()["message"]
+    assert f"({budget.upper()})" in message, message
+    assert f"costs {cost:.3g} (" in message and formula in message, message
+    assert calls == []  # nothing was computed
+    assert db_state(client) == before  # nor stored
+
+
+@pytest.mark.parametrize(("method", "url", "body", "budget", "cost", "formula"), CASES,
+                         ids=[f"{c[0]} {c[1]}" for c in CASES])  # fmt: skip
+def test_at_budget_the_work_starts(limited, method, url, body, budget, cost, formula):
+    """The counterpart: with the budget equal to the cost the request passes the limits and
+    reaches the worker (the patched entry raises, so the request fails there)."""
+    client, calls = limited
+    _with(client, **{budget: cost})
+    with pytest.raises(Computed):
+        client.request(method, url, json=body)
+    assert calls
+
+
+def test_orders_and_dofs_are_bounded(client):
+    """10⁵ orders and a dofs query repeated 3000 times: 422 naming the field, at once."""
+    fd3 = preset_dict("fd3")
+    fd3["rotors"][1]["orders"] = [1.0] * 100_000
+    r = client.post("/api/analysis/campbell", json={"machine": fd3, "speeds": 10})
+    assert r.status_code in (413, 422), r.text[:500]  # the body alone is over MAX_REQUEST_BYTES
+    fd3["rotors"][1]["orders"] = [1.0] * 33
+    r = client.post("/api/analysis/campbell", json={"machine": fd3, "speeds": 10})
+    assert r.status_code == 422 and "machine.rotors[1].orders" in r.json()["message"]
+    query = "&".join(["dofs=frame.x"] * 3000)
+    r = client.get(f"/api/machines/1/charts/response?{query}")
+    assert r.status_code == 422, r.text[:500]
+    assert r.json()["detail"][0]["path"] == "dofs"
+
+
+def test_validation_errors_are_capped(client):
+    """600 bad bodies (within the list cap): the first 50 errors and a count of the rest."""
+    bodies = [{"name": f"b{i}", "mass": "heavy", "inertia": [[1, 0, 0]] * 3} for i in range(600)]
+    r = client.post("/api/machines", json={"name": "x", "bodies": bodies})
+    assert r.status_code == 422
+    detail = r.json()["detail"]
+    assert len(detail) == 51
+    # one error per body (its mass): 600 errors, of which 550 are counted, not listed
+    assert detail[-1]["rule"] == "… and 550 more errors (MAX_VALIDATION_ERRORS = 50)"
+    assert len(r.content) < 20_000
+
+
+def test_list_length_checked_before_the_items(client):
+    """66,000 empty bodies: one error for the list, not one per item."""
+    r = client.post("/api/machines", json={"name": "x", "bodies": [{}] * 66_000})
+    assert r.status_code == 422
+    assert r.json()["detail"] == [
+        {
+            "path": "bodies",
+            "rule": "List should have at most 5000 items after validation, not 66000",
+        }
+    ]
+
+
+def test_response_bytes_are_capped(tmp_path):
+    with make_client(tmp_path, max_response_bytes=20_000) as client:
+        before = db_state(client)
+        r = client.post("/api/machines/1/response", json={"t_end": 1.0, "samples": 500})
+        assert r.status_code == 422
+        assert "exceeds the limit of 20000 bytes (MAX_RESPONSE_BYTES)" in r.json()["message"]
+        assert count(client, "machines") == len(before["machines"])
+        assert client.get("/api/health").status_code == 200  # small answers still go out
+
+
+def test_oversized_results_are_not_cached(tmp_path):
+    with make_client(tmp_path, cache_max_entry_bytes=10_000) as client:
+        r = client.post("/api/machines/1/modal", json={})
+        assert r.status_code == 200 and len(r.content) > 10_000
+        assert count(client, "analysis_cache") == 0
+        small = client.post("/api/machines/1/resonance-zones", json={"speeds": 20})
+        assert small.status_code == 200 and len(small.content) < 10_000
+        assert count(client, "analysis_cache") == 1
+
+
+def test_cache_pruned_to_its_byte_budget(client):
+    """Rows of 1000 bytes with a budget of 3500 bytes: the three newest are kept."""
+    session = client.app.state.session_factory()
+    settings = client.app.state.settings
+    for i in range(6):
+        cache.store(session, f"d{i}", "r", "modal", "x" * 1000, settings)
+    with session.begin():
+        cache.prune(session, max_entries=100, max_bytes=3500)
+    rows = db_state(client)["analysis_cache"]
+    assert sorted(r[0] for r in rows) == ["d3", "d4", "d5"]
+    session.close()
+
+
+def test_identify_cost_counts_default_groups(limited):
+    """Without groups: FD-3's default groups by name stem (3) → 3 × 4 × 18³."""
+    client, calls = limited
+    _with(client, max_cost_identify=3 * 4 * N**3 - 1)
+    r = client.post("/api/machines/1/identify", json={"measured": MEASURED})
+    assert r.status_code == 422 and "3 × 4 × 18³" in r.json()["message"], r.text
+    assert calls == []
+    json.dumps(r.json())
