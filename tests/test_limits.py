@@ -212,3 +212,156 @@ def test_identify_cost_counts_default_groups(limited):
     assert r.status_code == 422 and "3 × 4 × 18³" in r.json()["message"], r.text
     assert calls == []
     json.dumps(r.json())
+
+
+# ------------------------------------------------------------------ worker processes
+
+
+def chain(bodies: int) -> dict:
+    """A chain of FD-3 frames on springs: 6 × bodies DOF, dense and slow to analyse (600 DOF:
+    the exact damped modes take well over 4 s on one core)."""
+    frame = preset_dict("fd3")["bodies"][0]
+    out, elements = [], []
+    for i in range(bodies):
+        out.append(frame | {"name": f"b{i}", "position": [0.0, 0.0, float(i)]})
+        ground = {"name": f"g{i}", "body_a": f"b{i}", "point_a": [0.1, 0.1, 0.0]}
+        elements.append(ground | {"stiffness": [1e6, 2e6, 3e6], "damping": [100.0] * 3})
+        if i:
+            link = {"name": f"e{i}", "body_a": f"b{i}", "point_a": [0.1, -0.1, 0.0]}
+            link |= {"body_b": f"b{i - 1}", "point_b": [0.1, -0.1, 0.0]}
+            elements.append(link | {"stiffness": [1e6] * 3, "damping": [50.0] * 3})
+    return {"name": "chain", "bodies": out, "elements": elements}
+
+
+HEAVY = {"machine": chain(100)}
+
+
+def _gate_inside(client) -> int:
+    return workers.gate(client.app.state.settings)._inside
+
+
+def _wait_until(condition, timeout=60.0):
+    """Poll ``condition`` (a cheap read of the gate) until it holds: waiting on a state,
+    not on a time."""
+    import time
+
+    deadline = time.monotonic() + timeout
+    while not condition():
+        assert time.monotonic() < deadline, "condition not reached"
+        time.sleep(0.01)
+
+
+def test_saturated_pool_leaves_health_and_cached_reads_fast(tmp_path):
+    """Two analyses keep both workers busy (and are killed at ANALYSIS_TIMEOUT_S); a third
+    is refused at once with 503 and Retry-After (no queue). Meanwhile /api/health and a
+    cached read answer in under 100 ms (the issue's figure): the event loop and the
+    thread pool stay free because the work is in other processes. The bound is generous
+    for a call that takes ~2 ms when idle, and meaningful: a blocked loop would hold every
+    call for the seconds the analyses run. The median of 5 calls is taken, because one call
+    on this shared 2-core machine can be delayed by the OS scheduler alone."""
+    import statistics
+    import threading
+    import time
+
+    with make_client(tmp_path, analysis_workers=2, analysis_queue=0, analysis_timeout_s=4.0,
+                     max_cost_modal=1e9) as client:  # fmt: skip
+        cached = client.post("/api/machines/1/modal", json={})
+        assert cached.status_code == 200
+        answers: list = []
+        heavy = [
+            threading.Thread(
+                target=lambda: answers.append(client.post("/api/analysis/modal", json=HEAVY))
+            )
+            for _ in range(2)
+        ]
+        for t in heavy:
+            t.start()
+        _wait_until(lambda: _gate_inside(client) == 2)
+        busy = client.post("/api/analysis/modal", json=HEAVY)
+        assert busy.status_code == 503 and busy.headers["Retry-After"]
+        assert "ANALYSIS_QUEUE" in busy.json()["message"]
+
+        def latency(method, url, **kw):
+            times = []
+            for _ in range(5):
+                start = time.perf_counter()
+                r = client.request(method, url, **kw)
+                times.append(time.perf_counter() - start)
+                assert r.status_code == 200
+            return statistics.median(times)
+
+        health = latency("GET", "/api/health")
+        read = latency("POST", "/api/machines/1/modal", json={})
+        assert _gate_inside(client) == 2  # still saturated while measured
+        assert health < 0.1 and read < 0.1, (health, read)
+        for t in heavy:
+            t.join()
+        assert [a.status_code for a in answers] == [503, 503]
+        assert all("ANALYSIS_TIMEOUT_S" in a.json()["message"] for a in answers)
+        # the killed workers were replaced: the pool computes again
+        again = client.post("/api/machines/1/resonance-zones", json={"speeds": 20})
+        assert again.status_code == 200
+
+
+def test_client_gone_kills_the_analysis(tmp_path):
+    """The request's cancel event (set by CancelOnDisconnect) stops the wait and kills the
+    worker: execute raises Cancelled long before the analysis could have finished."""
+    import threading
+
+    from app.config import Settings
+    from app.services.errors import Cancelled
+
+    settings = Settings(database_url=f"sqlite:///{tmp_path}/x.db", max_cost_modal=1e9,
+                        analysis_queue=3)  # fmt: skip
+    from app.dynamics import Machine
+
+    definition = Machine.from_dict(HEAVY["machine"]).to_dict()
+    cancel = threading.Event()
+    outcome: list = []
+
+    def run():
+        token = workers.CANCEL.set(cancel)
+        try:
+            workers.execute("modal", definition, {"method": "exact", "modes": None}, settings)
+        except Cancelled as err:
+            outcome.append(err)
+        finally:
+            workers.CANCEL.reset(token)
+
+    t = threading.Thread(target=run)
+    t.start()
+    _wait_until(lambda: workers.gate(settings)._inside == 1)
+    cancel.set()
+    t.join(timeout=30)
+    assert not t.is_alive() and len(outcome) == 1
+
+
+def test_disconnect_sets_the_cancel_event():
+    """CancelOnDisconnect: the app reads its body, and the event is set when the client's
+    http.disconnect arrives while the app still runs."""
+    import asyncio
+
+    from app.middleware import CancelOnDisconnect
+
+    seen: dict = {}
+
+    async def app(scope, receive, send):
+        seen["body"] = (await receive())["body"]
+        event = workers.CANCEL.get()
+        for _ in range(200):
+            if event.is_set():
+                break
+            await asyncio.sleep(0.005)
+        seen["cancelled"] = event.is_set()
+
+    messages = [{"type": "http.request", "body": b"{}", "more_body": False},
+                {"type": "http.disconnect"}]  # fmt: skip
+
+    async def receive():
+        return messages.pop(0)
+
+    async def send(message):
+        pass
+
+    asyncio.run(CancelOnDisconnect(app)({"type": "http"}, receive, send))
+    assert seen == {"body": b"{}", "cancelled": True}
