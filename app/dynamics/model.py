@@ -276,6 +276,9 @@ def _check_machine(m: Machine) -> list[Issue]:
         elif b.mass <= 0:
             issues.append(Issue(f"{p}.mass", "must be > 0"))
         inertia_issues = _check_array(b.inertia, (3, 3), f"{p}.inertia")
+        if not inertia_issues and float(np.abs(b.inertia).max()) > PLAUSIBLE["inertia"][1]:
+            # before the eigenvalues: LAPACK does not converge on entries near overflow
+            inertia_issues = [Issue(f"{p}.inertia", plausible_rule("inertia"))]
         issues += inertia_issues or _check_inertia(b.inertia, f"{p}.inertia")
         issues += _check_array(b.position, (3,), f"{p}.position")
     element_names: dict[str, int] = {}
@@ -394,14 +397,16 @@ def _check_plausible(m: Machine) -> list[Issue]:
         p = f"bodies[{i}]"
         if isinstance(b.mass, float | int) and b.mass > 0:  # else refused above
             rule(b.mass, "mass", f"{p}.mass")
-        if isinstance(b.inertia, np.ndarray) and b.inertia.shape == (3, 3):
-            hi = PLAUSIBLE["inertia"][1]
-            if np.isfinite(b.inertia).all() and float(np.abs(b.inertia).max()) > hi:
-                issues.append(Issue(f"{p}.inertia", plausible_rule("inertia")))
-            elif np.isfinite(b.inertia).all():
-                principal = np.linalg.eigvalsh(0.5 * (b.inertia + b.inertia.T))
-                if principal[0] > 0:
-                    rule(principal, "inertia", f"{p}.inertia")
+        inertia = b.inertia
+        if (
+            isinstance(inertia, np.ndarray)
+            and inertia.shape == (3, 3)
+            and np.isfinite(inertia).all()
+            and float(np.abs(inertia).max()) <= PLAUSIBLE["inertia"][1]  # else refused above
+        ):
+            principal = np.linalg.eigvalsh(0.5 * (inertia + inertia.T))
+            if principal[0] > 0:
+                rule(principal, "inertia", f"{p}.inertia")
         rule(b.position, "coordinate", f"{p}.position")
     for i, e in enumerate(m.elements):
         p = f"elements[{i}]"
@@ -428,11 +433,12 @@ def _check_plausible(m: Machine) -> list[Issue]:
 
 def name_rule(name: str) -> str | None:
     """Why ``name`` is not a valid name (None if it is): NFC-normalised, and no control,
-    format (zero-width, bidi overrides), surrogate, private-use or unassigned characters."""
+    format (zero-width, bidi overrides), surrogate, private-use, unassigned characters or
+    line and paragraph separators."""
     if unicodedata.normalize("NFC", name) != name:
         return "must be NFC-normalised Unicode"
     for ch in name:
-        if unicodedata.category(ch) in ("Cc", "Cf", "Cs", "Co", "Cn"):
+        if unicodedata.category(ch) in ("Cc", "Cf", "Cs", "Co", "Cn", "Zl", "Zp"):
             return (
                 f"must not contain control or invisible characters (U+{ord(ch):04X} "
                 f"{unicodedata.name(ch, 'unnamed')})"
