@@ -18,6 +18,7 @@ from app.api import (
     errors,
     health,
     machines,
+    openapi,
     operating,
     presets,
     snapshots,
@@ -63,6 +64,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.state.session_factory = session_factory
     app.state.engine = engine
     errors.install(app)
+    openapi.install(app)
     for module in (health, presets, condition, operating, machines, snapshots, analysis, charts):
         app.include_router(module.router)
 

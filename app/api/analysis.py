@@ -16,7 +16,7 @@ router = APIRouter(prefix="/api/analysis", tags=["analysis"])
 @router.post(
     "/modal",
     response_model=ModalResultOut,
-    responses=errors(413, 422),
+    responses=errors(413, 422, 503),
     summary="Modal analysis of an inline machine",
 )
 def modal(request: InlineModalRequest, settings: SettingsDep) -> Response:
@@ -26,7 +26,7 @@ def modal(request: InlineModalRequest, settings: SettingsDep) -> Response:
 @router.post(
     "/response",
     response_model=ResponseResultOut,
-    responses=errors(413, 422),
+    responses=errors(413, 422, 503),
     summary="Free damped response of an inline machine",
 )
 def response(request: InlineResponseRequest, settings: SettingsDep) -> Response:

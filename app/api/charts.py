@@ -5,6 +5,7 @@ from __future__ import annotations
 from typing import Annotated, Literal
 
 from fastapi import APIRouter, Query, Response
+from starlette.convertors import StringConvertor, register_url_convertor
 
 from app.services.charts import ChartKind, chart_json
 
@@ -13,6 +14,16 @@ from .deps import SessionDep, SettingsDep, json_text
 
 router = APIRouter(prefix="/api/machines", tags=["charts"])
 
+
+class _GetChart(StringConvertor):
+    """A chart kind in a GET path: any segment but the POST-only charts (their GET is then
+    405 with Allow: POST, not this route's 422 for an unknown kind)."""
+
+    regex = "(?!(?:frf|unbalance|campbell)$)[^/]+"
+
+
+register_url_convertor("get_chart", _GetChart())
+
 #: Repeated query parameters: DOF labels to plot (more lines than this make no readable
 #: chart), and initial values (one per DOF of a machine of 100 bodies).
 CHART_DOFS_MAX = 60
@@ -20,8 +31,8 @@ QUERY_LIST_MAX = 600
 
 
 @router.get(
-    "/{machine_id}/charts/{kind}",
-    responses=errors(404, 422),
+    "/{machine_id}/charts/{kind:get_chart}",
+    responses=errors(404, 422, 503),
     summary="A Plotly chart: frequencies, mode, energy, response, snapshots, compare, mac, …",
 )
 def chart(

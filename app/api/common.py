@@ -23,5 +23,7 @@ def errors(*codes: int) -> dict[int | str, dict[str, Any]]:
         413: "body too large",
         422: "invalid input (field path and rule)",
         428: "If-Match missing",
+        503: "busy: every analysis worker is taken (see Retry-After), or the analysis ran "
+        "past its time limit",
     }
     return {c: {"model": ErrorBody, "description": text.get(c, "error")} for c in codes}

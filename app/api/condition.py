@@ -30,7 +30,7 @@ SnapshotQuery = Annotated[int, Query(ge=1, le=2**62, description="snapshot id")]
 
 @router.get(
     "/api/machines/{machine_id}/snapshots/compare",
-    responses=errors(404, 422),
+    responses=errors(404, 422, 503),
     summary="Compare snapshot a with b (or with its baseline): modes paired by MAC",
 )
 def compare(
@@ -45,7 +45,7 @@ def compare(
 
 @router.get(
     "/api/machines/{machine_id}/trend",
-    responses=errors(404),
+    responses=errors(404, 422, 503),
     summary="Each snapshot's modes, tracked by MAC against the baseline, by date",
 )
 def trend(machine_id: MachineId, session: SessionDep, settings: SettingsDep) -> dict[str, Any]:
@@ -54,7 +54,7 @@ def trend(machine_id: MachineId, session: SessionDep, settings: SettingsDep) -> 
 
 @router.post(
     "/api/machines/{machine_id}/identify",
-    responses=errors(404, 422),
+    responses=errors(404, 413, 422, 503),
     summary="Identify element stiffness/damping factors from measured frequencies",
 )
 def identify(

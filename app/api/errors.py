@@ -10,6 +10,7 @@ from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
 from starlette.exceptions import HTTPException as StarletteHTTPException
+from starlette.routing import Match
 
 from app.dynamics import ModelError
 from app.services.errors import ServiceError, Unavailable
@@ -81,6 +82,17 @@ def _limit(request: Request) -> int:
     return int(request.app.state.settings.max_validation_errors)
 
 
+def _allowed_methods(request: Request) -> str:
+    """Every method of every route on the request's path (Starlette names only the first
+    route's, and two routes can share a path: GET and POST /api/machines)."""
+    methods: set[str] = set()
+    for route in request.app.router.routes:
+        match, _ = route.matches(request.scope)
+        if match != Match.NONE:
+            methods |= set(getattr(route, "methods", None) or ())
+    return ", ".join(sorted(methods))
+
+
 def install(app: FastAPI) -> None:
     @app.exception_handler(RequestValidationError)
     async def _validation(request: Request, exc: RequestValidationError) -> JSONResponse:
@@ -101,11 +113,16 @@ def install(app: FastAPI) -> None:
         return error_response(exc.status, exc.code, [(exc.path, exc.message)], headers)
 
     @app.exception_handler(StarletteHTTPException)
-    async def _http(_: Request, exc: StarletteHTTPException) -> JSONResponse:
+    async def _http(request: Request, exc: StarletteHTTPException) -> JSONResponse:
+        if exc.status_code == 400:  # FastAPI: a body it could not decode (not UTF-8)
+            return error_response(
+                422, "validation_error", [("body", "invalid JSON: not UTF-8 JSON text")]
+            )
         code = _STATUS_CODES.get(exc.status_code, "http_error")
-        return error_response(
-            exc.status_code, code, [("", str(exc.detail))], headers=getattr(exc, "headers", None)
-        )
+        headers = getattr(exc, "headers", None)
+        if exc.status_code == 405:
+            headers = {"Allow": _allowed_methods(request)}
+        return error_response(exc.status_code, code, [("", str(exc.detail))], headers=headers)
 
     @app.exception_handler(ValueError)
     async def _value(request: Request, exc: ValueError) -> JSONResponse:

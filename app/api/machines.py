@@ -164,7 +164,7 @@ def get_revision(machine_id: MachineId, number: RevisionNumber, session: Session
 @router.post(
     "/{machine_id}/modal",
     response_model=ModalResultOut,
-    responses=errors(404, 422),
+    responses=errors(404, 413, 422, 503),
     summary="Modal analysis: undamped and damped modes (cached)",
 )
 async def modal(
@@ -184,7 +184,7 @@ async def modal(
 @router.post(
     "/{machine_id}/response",
     response_model=ResponseResultOut,
-    responses=errors(404, 422),
+    responses=errors(404, 413, 422, 503),
     summary="Free damped response q(t), v(t) (cached)",
 )
 async def response(
@@ -202,7 +202,7 @@ async def response(
     "/{machine_id}/snapshots",
     status_code=201,
     response_model=SnapshotOut,
-    responses=errors(404, 422),
+    responses=errors(404, 413, 422, 503),
     summary="Store a condition snapshot with its computed modal results",
 )
 def create_snapshot(

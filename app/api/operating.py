@@ -27,7 +27,7 @@ from .common import MachineId, errors
 from .deps import SessionDep, SettingsDep, json_text
 
 router = APIRouter(tags=["operating conditions"])
-E = errors(404, 413, 422)
+E = errors(404, 413, 422, 503)
 
 
 def _add(
