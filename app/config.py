@@ -46,16 +46,19 @@ class Settings(BaseSettings):
     )
     # cost budgets: each analysis's cost model (app/services/limits.py) against its budget;
     # one unit ≈ one multiply-add of the dominant dense linear algebra. The defaults allow
-    # roughly 10–30 s of one core on a 2026 laptop (measured: 300 DOF dense modal ≈ 2 s).
-    max_cost_modal: float = Field(5e8, gt=0, description="DOF² × modes (dense: DOF³)")
+    # about 10–30 s of one core of this project's 2-core machine, from measured rates:
+    # dense modal 300 DOF ≈ 2 s (7.5e-8 s per DOF³), Campbell 120 DOF ≈ 1.4e-7 s per
+    # DOF³·speed, FRF 300 DOF × 1000 points ≈ 3 s, identification ≈ 1e-6 s per unit (FD-3,
+    # 16 groups: 1.2 s). ANALYSIS_TIMEOUT_S stops whatever the model underestimates.
+    max_cost_modal: float = Field(3e8, gt=0, description="DOF² × modes (dense: DOF³)")
     max_cost_response: float = Field(5e8, gt=0, description="DOF² × (DOF + samples)")
     max_cost_harmonic: float = Field(5e8, gt=0, description="DOF³ × loads")
     max_cost_frf: float = Field(5e8, gt=0, description="DOF² × (DOF + points)")
     max_cost_sweep: float = Field(
-        1e9, gt=0, description="DOF³ × speeds × orders (unbalance, zones, Campbell)"
+        2e8, gt=0, description="DOF³ × speeds × orders (unbalance, zones, Campbell)"
     )
     max_cost_identify: float = Field(
-        5e8, gt=0, description="groups × starts × DOF³ (starts = groups + 1)"
+        2e7, gt=0, description="groups × starts × DOF³ (starts = groups + 1)"
     )
     max_cost_condition: float = Field(
         5e8, gt=0, description="DOF³ × (snapshots + 1) (compare, trend)"

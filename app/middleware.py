@@ -13,10 +13,16 @@ from starlette.types import ASGIApp, Message, Receive, Scope, Send
 from app.services.workers import CANCEL
 
 
-def _error(status: int, code: str, rule: str) -> tuple[Message, Message]:
+def _error(
+    status: int,
+    code: str,
+    message: str,
+    rule: str | None = None,
+    headers: tuple[tuple[bytes, bytes], ...] = (),
+) -> tuple[Message, Message]:
     """The start and body messages of an error answer in the project's format."""
     body = json.dumps(
-        {"error": code, "message": rule, "detail": [{"path": "", "rule": rule}]}
+        {"error": code, "message": message, "detail": [{"path": "", "rule": rule or message}]}
     ).encode()
     start: Message = {
         "type": "http.response.start",
@@ -24,6 +30,7 @@ def _error(status: int, code: str, rule: str) -> tuple[Message, Message]:
         "headers": [
             (b"content-type", b"application/json"),
             (b"content-length", str(len(body)).encode()),
+            *headers,
         ],
     }
     return start, {"type": "http.response.body", "body": body}
@@ -38,28 +45,15 @@ class BodyLimit:
         self.max_bytes = max_bytes
 
     async def _reject(self, send: Send, size: str) -> None:
-        body = json.dumps(
-            {
-                "error": "too_large",
-                "message": f"request body of {size} bytes exceeds the limit of {self.max_bytes} "
-                "bytes (MAX_REQUEST_BYTES)",
-                "detail": [
-                    {"path": "", "rule": f"at most {self.max_bytes} bytes (MAX_REQUEST_BYTES)"}
-                ],
-            }
-        ).encode()
-        await send(
-            {
-                "type": "http.response.start",
-                "status": 413,
-                "headers": [
-                    (b"content-type", b"application/json"),
-                    (b"content-length", str(len(body)).encode()),
-                    (b"connection", b"close"),
-                ],
-            }
-        )
-        await send({"type": "http.response.body", "body": body})
+        for message in _error(
+            413,
+            "too_large",
+            f"request body of {size} bytes exceeds the limit of {self.max_bytes} bytes "
+            "(MAX_REQUEST_BYTES)",
+            f"at most {self.max_bytes} bytes (MAX_REQUEST_BYTES)",
+            ((b"connection", b"close"),),
+        ):
+            await send(message)
 
     async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
         if scope["type"] != "http":

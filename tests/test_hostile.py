@@ -249,3 +249,32 @@ def test_json_bodies_are_one_json(client):
     )
     assert r.status_code in (400, 422)
     assert set(json.loads(r.content)) == {"error", "message", "detail"}
+
+
+def test_openapi_documents_what_the_service_answers(client):
+    """The 422 body is the project's ErrorBody everywhere (not FastAPI's default), 428 is
+    documented on the edit, damping is a strict boolean (0 is refused), and a wrong method
+    is a 405 listing every allowed one."""
+    doc = client.get("/openapi.json").json()
+    text = json.dumps(doc)
+    assert (
+        "HTTPValidationError" not in text and "ValidationError" not in doc["components"]["schemas"]
+    )
+    for path, item in doc["paths"].items():
+        for method, op in item.items():
+            ref = op["responses"]["422"]["content"]["application/json"]["schema"]["$ref"]
+            assert ref == "#/components/schemas/ErrorBody", (method, path)
+    put = doc["paths"]["/api/machines/{machine_id}"]["put"]["responses"]
+    assert {"412", "428"} <= set(put)
+    r = client.put("/api/machines/1", json=preset_dict("fd3"))
+    assert r.status_code == 428 and r.json()["detail"][0]["path"] == "If-Match"
+    damping = doc["components"]["schemas"]["IdentifyRequest"]["properties"]["damping"]
+    assert {"type": "boolean"} in damping["anyOf"]
+    r = client.post(
+        "/api/machines/1/identify", json={"measured": {"frequencies_hz": [4.5]}, "damping": 1}
+    )
+    assert r.status_code == 422 and r.json()["detail"][0]["path"] == "damping"
+    r = client.request("PATCH", "/api/machines")
+    assert r.status_code == 405 and r.headers["Allow"] == "GET, POST"
+    r = client.get("/api/machines/1/charts/frf")  # a POST-only chart, not the GET charts' {kind}
+    assert r.status_code == 405 and r.headers["Allow"] == "POST"

@@ -218,8 +218,8 @@ def test_identify_cost_counts_default_groups(limited):
 
 
 def chain(bodies: int) -> dict:
-    """A chain of FD-3 frames on springs: 6 × bodies DOF, dense and slow to analyse (600 DOF:
-    the exact damped modes take well over 4 s on one core)."""
+    """A chain of FD-3 frames on springs: 6 × bodies DOF, dense and slow to analyse (900 DOF:
+    the exact damped modes, an eigenproblem of order 1800, take well over 10 s on one core)."""
     frame = preset_dict("fd3")["bodies"][0]
     out, elements = [], []
     for i in range(bodies):
@@ -233,7 +233,7 @@ def chain(bodies: int) -> dict:
     return {"name": "chain", "bodies": out, "elements": elements}
 
 
-HEAVY = {"machine": chain(100)}
+HEAVY = {"machine": chain(150)}
 
 
 def _gate_inside(client) -> int:
@@ -263,8 +263,8 @@ def test_saturated_pool_leaves_health_and_cached_reads_fast(tmp_path):
     import threading
     import time
 
-    with make_client(tmp_path, analysis_workers=2, analysis_queue=0, analysis_timeout_s=4.0,
-                     max_cost_modal=1e9) as client:  # fmt: skip
+    with make_client(tmp_path, analysis_workers=2, analysis_queue=0, analysis_timeout_s=10.0,
+                     max_cost_modal=1e9, max_bodies=150) as client:  # fmt: skip
         cached = client.post("/api/machines/1/modal", json={})
         assert cached.status_code == 200
         answers: list = []
@@ -312,7 +312,7 @@ def test_client_gone_kills_the_analysis(tmp_path):
     from app.services.errors import Cancelled
 
     settings = Settings(database_url=f"sqlite:///{tmp_path}/x.db", max_cost_modal=1e9,
-                        analysis_queue=3)  # fmt: skip
+                        max_bodies=150, analysis_queue=3)  # fmt: skip
     from app.dynamics import Machine
 
     definition = Machine.from_dict(HEAVY["machine"]).to_dict()

@@ -82,15 +82,19 @@ def _limit(request: Request) -> int:
     return int(request.app.state.settings.max_validation_errors)
 
 
+_METHODS = ("GET", "HEAD", "POST", "PUT", "PATCH", "DELETE")
+
+
 def _allowed_methods(request: Request) -> str:
-    """Every method of every route on the request's path (Starlette names only the first
-    route's, and two routes can share a path: GET and POST /api/machines)."""
-    methods: set[str] = set()
-    for route in request.app.router.routes:
-        match, _ = route.matches(request.scope)
-        if match != Match.NONE:
-            methods |= set(getattr(route, "methods", None) or ())
-    return ", ".join(sorted(methods))
+    """Every method that some route serves on the request's path (Starlette names only the
+    first matching route's, and two routes can share a path: GET and POST /api/machines)."""
+    routes = request.app.router.routes
+    allowed = [
+        method
+        for method in _METHODS
+        if any(r.matches({**request.scope, "method": method})[0] == Match.FULL for r in routes)
+    ]
+    return ", ".join(allowed)
 
 
 def install(app: FastAPI) -> None:
