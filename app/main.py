@@ -27,6 +27,7 @@ from app.config import Settings, get_settings
 from app.db.migrate import upgrade
 from app.db.session import ensure_sqlite_folder, make_engine, make_session_factory
 from app.middleware import BodyLimit, CancelOnDisconnect, ResponseLimit, ServerTiming
+from app.services import workers
 from app.services.machines import seed_presets
 
 STATIC = Path(__file__).resolve().parents[1] / "static"
@@ -54,6 +55,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         upgrade(settings.database_url)
         if settings.seed_presets:
             seed_presets(session_factory())
+        workers.start(settings)
         yield
         engine.dispose()
 

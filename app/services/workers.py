@@ -101,6 +101,15 @@ def pool(workers: int) -> ProcessPool:
         return _pools[workers]
 
 
+def start(settings: Settings) -> None:
+    """Start the pool and let each worker import the core now (not on the first request:
+    spawning and importing numpy and scipy takes seconds). Returns at once."""
+    if settings.analysis_workers > 0:
+        p = pool(settings.analysis_workers)
+        for _ in range(settings.analysis_workers):
+            p.schedule(compute.warm_up)
+
+
 def gate(settings: Settings) -> Gate:
     key = (
         max(1, settings.analysis_workers),
