@@ -7,6 +7,7 @@ import json
 import pytest
 
 from app.dynamics import preset_dict
+from app.dynamics.examples import chain
 from app.services import cache, compute, workers
 
 from .api_helpers import count, db_state
@@ -217,23 +218,9 @@ def test_identify_cost_counts_default_groups(limited):
 # ------------------------------------------------------------------ worker processes
 
 
-def chain(bodies: int) -> dict:
-    """A chain of FD-3 frames on springs: 6 × bodies DOF, dense and slow to analyse (900 DOF:
-    the exact damped modes, an eigenproblem of order 1800, take well over 10 s on one core)."""
-    frame = preset_dict("fd3")["bodies"][0]
-    out, elements = [], []
-    for i in range(bodies):
-        out.append(frame | {"name": f"b{i}", "position": [0.0, 0.0, float(i)]})
-        ground = {"name": f"g{i}", "body_a": f"b{i}", "point_a": [0.1, 0.1, 0.0]}
-        elements.append(ground | {"stiffness": [1e6, 2e6, 3e6], "damping": [100.0] * 3})
-        if i:
-            link = {"name": f"e{i}", "body_a": f"b{i}", "point_a": [0.1, -0.1, 0.0]}
-            link |= {"body_b": f"b{i - 1}", "point_b": [0.1, -0.1, 0.0]}
-            elements.append(link | {"stiffness": [1e6] * 3, "damping": [50.0] * 3})
-    return {"name": "chain", "bodies": out, "elements": elements}
-
-
-HEAVY = {"machine": chain(150)}
+#: 900 DOF (examples.chain of 150 bodies): the exact damped modes, an eigenproblem of order
+#: 1800, take well over 10 s on one core.
+HEAVY = {"machine": chain(150).to_dict()}
 
 
 def _gate_inside(client) -> int:
