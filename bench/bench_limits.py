@@ -12,11 +12,8 @@ Run: `.venv/bin/python bench/bench_limits.py`.
 
 from __future__ import annotations
 
-import os
 import statistics
-import subprocess
 import sys
-import tempfile
 import threading
 import time
 from pathlib import Path
@@ -28,7 +25,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from app.dynamics.examples import chain  # noqa: E402
-from bench.bench_service import free_port  # noqa: E402
+from bench.bench_service import server  # noqa: E402
 
 HEAVY: dict[str, Any] = {"machine": chain(150).to_dict()}
 
@@ -49,10 +46,7 @@ def summary(times: list[float]) -> str:
 
 
 def main(samples: int = 40) -> None:
-    db = Path(tempfile.mkdtemp()) / "bench.db"
-    port = free_port()
-    env = os.environ | {
-        "DATABASE_URL": f"sqlite:///{db}",
+    settings = {
         "ANALYSIS_WORKERS": "2",
         "ANALYSIS_QUEUE": "8",
         "ANALYSIS_TIMEOUT_S": "20",
@@ -60,41 +54,26 @@ def main(samples: int = 40) -> None:
         "MAX_BODIES": "150",
         "MAX_COST_MODAL": "1e9",
     }
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "uvicorn", "app.main:app", "--port", str(port),
-         "--log-level", "warning"], cwd=ROOT, env=env,
-    )  # fmt: skip
-    base = f"http://127.0.0.1:{port}"
-    try:
-        with httpx.Client(base_url=base, timeout=120) as client:
-            for _ in range(300):
-                try:
-                    if client.get("/api/health").status_code == 200:
-                        break
-                except httpx.TransportError:
-                    time.sleep(0.1)
-            client.post("/api/machines/1/modal", json={})  # cached from now on
-            idle_health = latency_ms(client, "GET", "/api/health", samples)
-            idle_read = latency_ms(client, "POST", "/api/machines/1/modal", samples, json={})
-            statuses: list[int] = []
+    with server(settings) as base, httpx.Client(base_url=base, timeout=120) as client:
+        client.post("/api/machines/1/modal", json={})  # cached from now on
+        idle_health = latency_ms(client, "GET", "/api/health", samples)
+        idle_read = latency_ms(client, "POST", "/api/machines/1/modal", samples, json={})
+        statuses: list[int] = []
 
-            def heavy() -> None:
-                with httpx.Client(base_url=base, timeout=120) as c:
-                    statuses.append(c.post("/api/analysis/modal", json=HEAVY).status_code)
+        def heavy() -> None:
+            with httpx.Client(base_url=base, timeout=120) as c:
+                statuses.append(c.post("/api/analysis/modal", json=HEAVY).status_code)
 
-            threads = [threading.Thread(target=heavy) for _ in range(16)]
-            for t in threads:
-                t.start()
-            while len(statuses) < 6:  # the 6 beyond workers + queue are refused at once
-                time.sleep(0.05)
-            busy_health = latency_ms(client, "GET", "/api/health", samples)
-            busy_read = latency_ms(client, "POST", "/api/machines/1/modal", samples, json={})
-            refused_while_measuring = statuses.count(503)
-            for t in threads:
-                t.join()
-    finally:
-        proc.terminate()
-        proc.wait(timeout=30)
+        threads = [threading.Thread(target=heavy) for _ in range(16)]
+        for t in threads:
+            t.start()
+        while len(statuses) < 6:  # the 6 beyond workers + queue are refused at once
+            time.sleep(0.05)
+        busy_health = latency_ms(client, "GET", "/api/health", samples)
+        busy_read = latency_ms(client, "POST", "/api/machines/1/modal", samples, json={})
+        refused_while_measuring = statuses.count(503)
+        for t in threads:
+            t.join()
     print("health, idle      :", summary(idle_health))
     print("health, saturated :", summary(busy_health))
     print("cached read, idle :", summary(idle_read))

@@ -18,6 +18,8 @@ import sys
 import tempfile
 import time
 import timeit
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -43,6 +45,31 @@ def free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         return int(s.getsockname()[1])
+
+
+@contextmanager
+def server(settings: dict[str, str] | None = None) -> Iterator[str]:
+    """uvicorn in a subprocess on a temporary SQLite file with ``settings`` (environment
+    variables); yields its base URL once /api/health answers, then stops it."""
+    db = Path(tempfile.mkdtemp()) / "bench.db"
+    port = free_port()
+    env = os.environ | {"DATABASE_URL": f"sqlite:///{db}"} | (settings or {})
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "uvicorn", "app.main:app", "--port", str(port),
+         "--log-level", "warning"], cwd=ROOT, env=env,
+    )  # fmt: skip
+    base = f"http://127.0.0.1:{port}"
+    try:
+        for _ in range(600):
+            try:
+                if httpx.get(f"{base}/api/health").status_code == 200:
+                    break
+            except httpx.TransportError:
+                time.sleep(0.1)
+        yield base
+    finally:
+        proc.terminate()
+        proc.wait(timeout=30)
 
 
 def server_ms(r: httpx.Response) -> float:
@@ -76,51 +103,29 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--repeats", type=int, default=200)
     args = ap.parse_args()
-    tmp = Path(tempfile.mkdtemp())
-    db = tmp / "bench.db"
-    port = free_port()
-    env = os.environ | {"DATABASE_URL": f"sqlite:///{db}"}
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "uvicorn", "app.main:app", "--port", str(port),
-         "--log-level", "warning"], cwd=ROOT, env=env,
-    )  # fmt: skip
-    try:
-        base = f"http://127.0.0.1:{port}"
-        with httpx.Client(base_url=base, timeout=30) as client:
-            for _ in range(300):
-                try:
-                    if client.get("/api/health").status_code == 200:
-                        break
-                except httpx.TransportError:
-                    time.sleep(0.1)
+    with server() as base, httpx.Client(base_url=base, timeout=30) as client:
+        # one stored copy per cold request: its first analysis misses the cache
+        def stored(definition: dict[str, Any], count: int) -> list[int]:
+            name = definition["name"]
+            return [
+                client.post("/api/machines", json=definition | {"name": f"{name} {i}"}).json()["id"]
+                for i in range(count)
+            ]
 
-            # one stored copy per cold request: its first analysis misses the cache
-            def stored(definition: dict[str, Any], count: int) -> list[int]:
-                name = definition["name"]
-                return [
-                    client.post("/api/machines", json=definition | {"name": f"{name} {i}"}).json()[
-                        "id"
-                    ]
-                    for i in range(count)
-                ]
+        def uncached(ids: list[int]) -> tuple[list[float], list[float]]:
+            cold, hot = [], []
+            for i, mid in enumerate(ids):
+                c = server_ms(client.post(f"/api/machines/{mid}/modal", json={}))
+                h = [server_ms(client.post(f"/api/machines/{mid}/modal", json={}))
+                     for _ in range(3)]  # fmt: skip
+                if i >= 10:
+                    cold.append(c)
+                    hot.extend(h)
+            return cold, hot
 
-            def uncached(ids: list[int]) -> tuple[list[float], list[float]]:
-                cold, hot = [], []
-                for i, mid in enumerate(ids):
-                    c = server_ms(client.post(f"/api/machines/{mid}/modal", json={}))
-                    h = [server_ms(client.post(f"/api/machines/{mid}/modal", json={}))
-                         for _ in range(3)]  # fmt: skip
-                    if i >= 10:
-                        cold.append(c)
-                        hot.extend(h)
-                return cold, hot
-
-            cold, cached = uncached(stored(preset_dict("fd3"), args.repeats + 10))
-            tiny_cold, _ = uncached(stored(TINY, args.repeats + 10))
-            health = [server_ms(client.get("/api/health")) for _ in range(args.repeats)]
-    finally:
-        proc.terminate()
-        proc.wait(timeout=20)
+        cold, cached = uncached(stored(preset_dict("fd3"), args.repeats + 10))
+        tiny_cold, _ = uncached(stored(TINY, args.repeats + 10))
+        health = [server_ms(client.get("/api/health")) for _ in range(args.repeats)]
     core = core_ms(args.repeats)
     # the core's in-process time for the endpoint's document: parse + analysis + to JSON
     core_doc = core["parse_validate"] + core["analysis"] + core["to_json"]
