@@ -38,6 +38,48 @@ class Settings(BaseSettings):
     max_speeds: int = Field(2000, ge=2, description="speed steps of one sweep")
     max_request_bytes: int = Field(2_000_000, ge=1024, description="request body size, bytes")
     cache_max_entries: int = Field(2000, ge=0, description="analysis cache rows kept (0: off)")
+    cache_max_bytes: int = Field(
+        256_000_000, ge=0, description="analysis cache size, bytes of result text (0: off)"
+    )
+    cache_max_entry_bytes: int = Field(
+        8_000_000, ge=0, description="largest result kept in the cache, bytes (larger: not cached)"
+    )
+    max_response_bytes: int = Field(64_000_000, ge=1024, description="largest response body, bytes")
+    max_validation_errors: int = Field(
+        50, ge=1, description="validation errors listed in one answer (then a count)"
+    )
+    # cost budgets: each analysis's cost model (app/services/limits.py) against its budget;
+    # one unit ≈ one multiply-add of the dominant dense linear algebra. The defaults allow
+    # about 10–30 s of one core of this project's 2-core machine, from measured rates:
+    # dense modal 300 DOF ≈ 2 s (7.5e-8 s per DOF³), Campbell 120 DOF ≈ 1.4e-7 s per
+    # DOF³·speed, FRF 300 DOF × 1000 points ≈ 3 s, identification ≈ 1e-6 s per unit (FD-3,
+    # 16 groups: 1.2 s). ANALYSIS_TIMEOUT_S stops whatever the model underestimates.
+    max_cost_modal: float = Field(3e8, gt=0, description="DOF² × modes (dense: DOF³)")
+    max_cost_response: float = Field(5e8, gt=0, description="DOF² × (DOF + samples)")
+    max_cost_harmonic: float = Field(5e8, gt=0, description="DOF³ × loads")
+    max_cost_frf: float = Field(5e8, gt=0, description="DOF² × (DOF + points)")
+    max_cost_sweep: float = Field(
+        2e8, gt=0, description="DOF³ × speeds × orders (unbalance, zones, Campbell)"
+    )
+    max_cost_identify: float = Field(
+        2e7, gt=0, description="groups × starts × DOF³ (starts = groups + 1)"
+    )
+    max_cost_condition: float = Field(
+        5e8, gt=0, description="DOF³ × (snapshots + 1) (compare, trend)"
+    )
+    # worker processes: heavy work (cache misses) runs there, never on the event loop
+    analysis_workers: int = Field(
+        2, ge=0, description="worker processes for analyses (0: in the request's thread)"
+    )
+    analysis_queue: int = Field(
+        8, ge=0, description="analyses waiting for a worker beyond those running (then 503)"
+    )
+    analysis_queue_wait_s: float = Field(
+        10.0, gt=0, description="longest wait for a worker, s (then 503 with Retry-After)"
+    )
+    analysis_timeout_s: float = Field(
+        120.0, gt=0, description="wall-time limit of one analysis, s (its worker is killed)"
+    )
     seed_presets: bool = Field(True, description="seed FD-3 into an empty database at start")
     allowed_hosts: CommaList = Field(
         ["localhost", "127.0.0.1", "testserver"],

@@ -21,6 +21,7 @@ from app.api import (
     keys,
     login,
     machines,
+    openapi,
     operating,
     presets,
     schema,
@@ -31,17 +32,20 @@ from app.assets import Assets
 from app.config import Settings, get_settings
 from app.db.migrate import migrate
 from app.db.session import make_engine, make_session_factory
-from app.middleware import BodyLimit, SecurityHeaders, ServerTiming, TrustedHost
+from app.middleware import (
+    BodyLimit,
+    CancelOnDisconnect,
+    ResponseLimit,
+    SecurityHeaders,
+    ServerTiming,
+    TrustedHost,
+)
+from app.services import workers
 from app.services.auth import first_start_token
 from app.services.machines import seed_presets
 
 log = logging.getLogger("app")
 
-_ERROR_REF = {"$ref": "#/components/schemas/ErrorBody"}
-_AUTH_ERRORS = (
-    ("401", "no key, or an unknown or revoked one"),
-    ("403", "the role is too low, or the CSRF token is missing"),
-)
 
 DESCRIPTION = """Structural dynamics of machines as rigid bodies on spring-dampers.
 
@@ -58,25 +62,6 @@ plus `X-CSRF-Token` (the `mv_csrf` cookie) on state-changing requests. Roles:
 machines, snapshots and measured data; **admin** also deletes and manages keys. Each
 operation names its role. 401: no or an unknown key; 403: a role too low or no CSRF token.
 """
-
-
-def _document_roles(schema: dict[str, Any]) -> dict[str, Any]:
-    """Each secured operation states its role in its description and documents 401/403."""
-    for operations in schema.get("paths", {}).values():
-        for op in operations.values():
-            security = op.get("security")
-            if not security:
-                continue
-            role = next(iter(security[0].values()))[0]
-            note = f"**Role:** {role} (or higher)."
-            op["description"] = f"{op['description']}\n\n{note}" if op.get("description") else note
-            responses = op.setdefault("responses", {})
-            for code, text in _AUTH_ERRORS:
-                responses.setdefault(
-                    code,
-                    {"description": text, "content": {"application/json": {"schema": _ERROR_REF}}},
-                )
-    return schema
 
 
 def _print_signin_link(settings: Settings, session_factory: Any) -> None:
@@ -108,6 +93,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         migrate(settings.database_url, seed=seed_presets if settings.seed_presets else None)
         if settings.signin_link_at_start:
             _print_signin_link(settings, session_factory)
+        workers.start(settings)
         yield
         engine.dispose()
 
@@ -124,6 +110,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.state.session_factory = session_factory
     app.state.engine = engine
     errors.install(app)
+    openapi.install(app)
     for module in (
         health,
         login,
@@ -138,14 +125,6 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         charts,
     ):
         app.include_router(module.router)
-    default_openapi = app.openapi
-
-    def openapi() -> dict[str, Any]:
-        if app.openapi_schema is None:
-            app.openapi_schema = _document_roles(default_openapi())
-        return app.openapi_schema
-
-    app.openapi = openapi  # type: ignore[method-assign]
 
     assets = Assets()
 
@@ -174,7 +153,10 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     def static(request: Request, path: str) -> Response:
         return assets.static(request, path)
 
-    # the last added is the outermost: the security headers go on every answer
+    # the last added is the outermost: security headers ⊃ trusted host ⊃ CORS ⊃ timing ⊃
+    # body limit ⊃ response limit ⊃ cancellation ⊃ the app
+    app.add_middleware(CancelOnDisconnect)
+    app.add_middleware(ResponseLimit, max_bytes=settings.max_response_bytes)
     app.add_middleware(BodyLimit, max_bytes=settings.max_request_bytes)
     app.add_middleware(ServerTiming)
     if settings.cors_origins:

@@ -1,13 +1,42 @@
-"""Pure ASGI middleware: trusted hosts, security headers, request-body size limit and a
-Server-Timing header."""
+"""Pure ASGI middleware: trusted hosts, security headers, request-body and response size
+limits, cancellation of the analysis when the client goes, and a Server-Timing header."""
 
 from __future__ import annotations
 
+import asyncio
 import json
+import threading
 import time
 from collections.abc import Sequence
 
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
+
+from app.services.workers import CANCEL
+
+
+def _error(
+    status: int,
+    code: str,
+    message: str,
+    rule: str | None = None,
+    headers: tuple[tuple[bytes, bytes], ...] = (),
+    path: str = "",
+) -> tuple[Message, Message]:
+    """The start and body messages of an error answer in the project's format."""
+    body = json.dumps(
+        {"error": code, "message": message, "detail": [{"path": path, "rule": rule or message}]}
+    ).encode()
+    start: Message = {
+        "type": "http.response.start",
+        "status": status,
+        "headers": [
+            (b"content-type", b"application/json"),
+            (b"content-length", str(len(body)).encode()),
+            *headers,
+        ],
+    }
+    return start, {"type": "http.response.body", "body": body}
+
 
 # The page loads only its own scripts (no inline script, no eval: Plotly's bundle draws the
 # SVG traces without either; the browser tests collect any violation). Styles may be inline:
@@ -40,21 +69,10 @@ async def send_error(
     send: Send, status: int, code: str, rule: str, path: str = "", close: bool = False
 ) -> None:
     """An error answer in the project's ``{error, message, detail}`` form, from middleware."""
-    body = json.dumps(
-        {
-            "error": code,
-            "message": f"{path}: {rule}" if path else rule,
-            "detail": [{"path": path, "rule": rule}],
-        }
-    ).encode()
-    headers = [
-        (b"content-type", b"application/json"),
-        (b"content-length", str(len(body)).encode()),
-    ]
-    if close:
-        headers.append((b"connection", b"close"))
-    await send({"type": "http.response.start", "status": status, "headers": headers})
-    await send({"type": "http.response.body", "body": body})
+    message = f"{path}: {rule}" if path else rule
+    extra = ((b"connection", b"close"),) if close else ()
+    for part in _error(status, code, message, rule, extra, path):
+        await send(part)
 
 
 class TrustedHost:
@@ -117,14 +135,15 @@ class BodyLimit:
         self.max_bytes = max_bytes
 
     async def _reject(self, send: Send, size: str) -> None:
-        await send_error(
-            send,
+        for message in _error(
             413,
             "too_large",
             f"request body of {size} bytes exceeds the limit of {self.max_bytes} bytes "
             "(MAX_REQUEST_BYTES)",
-            close=True,
-        )
+            f"at most {self.max_bytes} bytes (MAX_REQUEST_BYTES)",
+            ((b"connection", b"close"),),
+        ):
+            await send(message)
 
     async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
         if scope["type"] != "http":
@@ -187,3 +206,86 @@ class ServerTiming:
             await send(message)
 
         await self.app(scope, receive, timed)
+
+
+class ResponseLimit:
+    """Answer 422 naming MAX_RESPONSE_BYTES instead of a response body larger than
+    ``max_bytes`` (the app's responses state their Content-Length; a streamed one is cut
+    off when it passes the limit)."""
+
+    def __init__(self, app: ASGIApp, max_bytes: int) -> None:
+        self.app = app
+        self.max_bytes = max_bytes
+
+    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
+        if scope["type"] != "http":
+            await self.app(scope, receive, send)
+            return
+        refused = False
+
+        async def limited(message: Message) -> None:
+            nonlocal refused
+            if refused:
+                return
+            if message["type"] == "http.response.start":
+                length = dict(message.get("headers", [])).get(b"content-length")
+                if length is not None and int(length) > self.max_bytes:
+                    refused = True
+                    for m in _error(
+                        422,
+                        "limit_exceeded",
+                        f"the answer of {int(length)} bytes exceeds the limit of "
+                        f"{self.max_bytes} bytes (MAX_RESPONSE_BYTES): ask for less "
+                        "(fewer samples, points, speeds or DOFs)",
+                    ):
+                        await send(m)
+                    return
+            await send(message)
+
+        await self.app(scope, receive, limited)
+
+
+class CancelOnDisconnect:
+    """Give each request a cancel event (workers.CANCEL) that is set when its client
+    disconnects, so that its analysis's worker process is stopped. The body is read first;
+    a watcher then waits for ``http.disconnect`` while the app runs."""
+
+    def __init__(self, app: ASGIApp) -> None:
+        self.app = app
+
+    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
+        if scope["type"] != "http":
+            await self.app(scope, receive, send)
+            return
+        messages: list[Message] = []
+        while True:
+            message = await receive()
+            messages.append(message)
+            if message["type"] != "http.request" or not message.get("more_body", False):
+                break
+        cancel = threading.Event()
+        gone = asyncio.Event()
+        if messages[-1]["type"] == "http.disconnect":
+            cancel.set()
+            gone.set()
+
+        async def watch() -> None:
+            while not gone.is_set():
+                if (await receive())["type"] == "http.disconnect":
+                    cancel.set()
+                    gone.set()
+
+        async def replay() -> Message:
+            if messages:
+                return messages.pop(0)
+            await gone.wait()
+            return {"type": "http.disconnect"}
+
+        watcher = asyncio.create_task(watch()) if not gone.is_set() else None
+        token = CANCEL.set(cancel)
+        try:
+            await self.app(scope, replay, send)
+        finally:
+            CANCEL.reset(token)
+            if watcher is not None:
+                watcher.cancel()

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import unicodedata
 from typing import Any
 
 import numpy as np
@@ -55,6 +56,14 @@ def machines(**kwargs: Any) -> st.SearchStrategy[Machine]:
     return machine_dicts(**kwargs).map(Machine.from_dict)
 
 
+#: Free text the format accepts unchanged: NFC, no control characters but tab and newline
+#: (app.dynamics.definition.clean_text; other text is normalised or refused).
+valid_text = st.text(
+    alphabet=st.characters(blacklist_categories=("Cc", "Cs")) | st.sampled_from("\t\n"),
+    max_size=40,
+).filter(lambda t: unicodedata.normalize("NFC", t) == t)
+
+
 @st.composite
 def full_definitions(draw: st.DrawFn) -> dict[str, Any]:
     """Valid definitions using the whole format: descriptions, optional fields given or left
@@ -62,7 +71,7 @@ def full_definitions(draw: st.DrawFn) -> dict[str, Any]:
     d = draw(machine_dicts())
     maybe = st.booleans()
     if draw(maybe):
-        d["description"] = draw(st.text(max_size=40))
+        d["description"] = draw(valid_text)
     for b in d["bodies"]:
         if draw(maybe):
             del b["position"]

@@ -7,9 +7,11 @@ from typing import Annotated, Any
 
 from fastapi import APIRouter, Query, Request
 from fastapi.concurrency import run_in_threadpool
+from pydantic_core import PydanticCustomError
 
 from app.dynamics import ModelError
 from app.schemas import IdentifyRequest, SnapshotOut
+from app.schemas.machine import bounded_json
 from app.services import condition
 
 from .common import MachineId, SnapshotId, errors
@@ -19,12 +21,17 @@ from .security import ENGINEER, VIEWER, ActorDep
 
 router = APIRouter(tags=["technical state"])
 
+
+def _no_constant(name: str) -> Any:
+    raise ValueError(f"{name} is not JSON")
+
+
 SnapshotQuery = Annotated[int, Query(ge=1, le=2**62, description="snapshot id")]
 
 
 @router.get(
     "/api/machines/{machine_id}/snapshots/compare",
-    responses=errors(404, 422),
+    responses=errors(404, 422, 503),
     summary="Compare snapshot a with b (or with its baseline): modes paired by MAC",
     dependencies=[VIEWER],
 )
@@ -40,7 +47,7 @@ def compare(
 
 @router.get(
     "/api/machines/{machine_id}/trend",
-    responses=errors(404),
+    responses=errors(404, 422, 503),
     summary="Each snapshot's modes, tracked by MAC against the baseline, by date",
     dependencies=[VIEWER],
 )
@@ -50,7 +57,7 @@ def trend(machine_id: MachineId, session: SessionDep, settings: SettingsDep) -> 
 
 @router.post(
     "/api/machines/{machine_id}/identify",
-    responses=errors(404, 422),
+    responses=errors(404, 413, 422, 503),
     summary="Identify element stiffness/damping factors from measured frequencies",
     dependencies=[ENGINEER],
 )
@@ -103,9 +110,15 @@ async def put_measured(
         measured = condition.parse_measured_csv(text)
     else:
         try:
-            measured = json.loads(text)
+            measured = json.loads(text, parse_constant=_no_constant)
         except (json.JSONDecodeError, RecursionError, ValueError):
-            raise ModelError.single("body", "invalid JSON (or send text/csv)") from None
+            raise ModelError.single(
+                "body", "invalid JSON, NaN or Infinity (or send text/csv)"
+            ) from None
+    try:
+        bounded_json(measured)
+    except PydanticCustomError as err:
+        raise ModelError.single("body", str(err)) from None
     row = await run_in_threadpool(
         condition.set_measured, session, settings, snapshot_id, measured, actor
     )

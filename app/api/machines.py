@@ -218,7 +218,7 @@ def diff_revisions(
 @router.post(
     "/{machine_id}/modal",
     response_model=ModalResultOut,
-    responses=errors(404, 422),
+    responses=errors(404, 413, 422, 503),
     summary="Modal analysis: undamped and damped modes (cached)",
     dependencies=[VIEWER],
 )
@@ -239,7 +239,7 @@ async def modal(
 @router.post(
     "/{machine_id}/response",
     response_model=ResponseResultOut,
-    responses=errors(404, 422),
+    responses=errors(404, 413, 422, 503),
     summary="Free damped response q(t), v(t) (cached)",
     dependencies=[VIEWER],
 )
@@ -258,7 +258,7 @@ async def response(
     "/{machine_id}/snapshots",
     status_code=201,
     response_model=SnapshotOut,
-    responses=errors(404, 422),
+    responses=errors(404, 413, 422, 503),
     summary="Store a condition snapshot with its computed modal results",
     dependencies=[ENGINEER],
 )

@@ -33,7 +33,7 @@ from .deps import SessionDep, SettingsDep, json_text
 from .security import VIEWER
 
 router = APIRouter(tags=["operating conditions"])
-E = errors(404, 413, 422)
+E = errors(404, 413, 422, 503)
 
 
 def _add(

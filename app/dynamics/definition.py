@@ -11,21 +11,78 @@ inequality, names known and unique, …) live in :mod:`app.dynamics.model`. SI u
 
 from __future__ import annotations
 
+import unicodedata
 from collections.abc import Mapping, Sequence
 from functools import cache
 from typing import Annotated, Any
 
-from pydantic import BaseModel, ConfigDict, Field, Strict, ValidationError
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, Strict, ValidationError
+from pydantic_core import PydanticCustomError
 
 NAME_MAX = 200
 DESCRIPTION_MAX = 20_000
+
+#: Longest lists, checked while parsing (before the items are validated): a request of
+#: 660,000 empty bodies is one error, not 660,000. The configured limits (MAX_BODIES, …)
+#: are lower and say more; these bound the work of validation itself.
+LIST_MAX = {
+    "bodies": 5000,
+    "elements": 50_000,
+    "rotors": 100,
+    "orders": 32,
+    "loads": 100,
+    "points": 200,
+    "groups": 500,
+    "group": 20_000,
+    "modes": 2000,
+    "dofs": 12_000,
+}
+
+
+def name_rule(name: str) -> str | None:
+    """Why ``name`` is not a valid name (None if it is): NFC-normalised, and no control,
+    format (zero-width, bidi overrides), surrogate, private-use, unassigned characters or
+    line and paragraph separators."""
+    if unicodedata.normalize("NFC", name) != name:
+        return "must be NFC-normalised Unicode"
+    for ch in name:
+        if unicodedata.category(ch) in ("Cc", "Cf", "Cs", "Co", "Cn", "Zl", "Zp"):
+            return (
+                f"must not contain control or invisible characters (U+{ord(ch):04X} "
+                f"{unicodedata.name(ch, 'unnamed')})"
+            )
+    return None
+
+
+def _clean_name(value: str) -> str:
+    """NFC-normalise a name; refuse control and invisible characters (:func:`name_rule`)."""
+    value = unicodedata.normalize("NFC", value)
+    why = name_rule(value)
+    if why:
+        raise PydanticCustomError("name_characters", why)
+    return value
+
+
+def clean_text(value: str) -> str:
+    """Free text: NFC; tabs and newlines allowed, no other control characters."""
+    value = unicodedata.normalize("NFC", value)
+    for ch in value:
+        if ch not in "\t\n\r" and unicodedata.category(ch) in ("Cc", "Cs"):
+            raise PydanticCustomError(
+                "text_characters", f"must not contain control character U+{ord(ch):04X}"
+            )
+    return value
+
 
 # strict: a number must be a JSON number (no "1.5" strings, no true/false)
 FiniteFloat = Annotated[float, Strict(), Field(allow_inf_nan=False)]
 StrictInt = Annotated[int, Strict()]
 Vector3 = Annotated[list[FiniteFloat], Field(min_length=3, max_length=3)]
 Matrix3 = Annotated[list[Vector3], Field(min_length=3, max_length=3)]
-Name = Annotated[str, Strict(), Field(min_length=1, max_length=NAME_MAX)]
+Name = Annotated[
+    str, Strict(), Field(min_length=1, max_length=NAME_MAX), AfterValidator(_clean_name)
+]
+Text = Annotated[str, Strict(), Field(max_length=DESCRIPTION_MAX), AfterValidator(clean_text)]
 
 
 def _f(description: str, label: str, unit: str = "", *, refers: str = "", **kwargs: Any) -> Any:
@@ -139,6 +196,7 @@ class RotorDefinition(_Strict):
         "orders",
         "× speed",
         default=[1.0],
+        max_length=LIST_MAX["orders"],
     )
 
 
@@ -154,13 +212,16 @@ class MachineDefinition(_Strict):
     model_config = ConfigDict(json_schema_extra=_fd3_example)
 
     name: Name = _f("machine name, unique among stored machines", "name")
-    description: Annotated[str, Strict()] = _f(
-        "free text", "description", default="", max_length=DESCRIPTION_MAX
+    description: Text = _f("free text", "description", default="")
+    bodies: list[BodyDefinition] = _f("at least one body", "bodies", max_length=LIST_MAX["bodies"])
+    elements: list[ElementDefinition] = _f(
+        "spring-dampers", "elements", default=[], max_length=LIST_MAX["elements"]
     )
-    bodies: list[BodyDefinition] = _f("at least one body", "bodies")
-    elements: list[ElementDefinition] = _f("spring-dampers", "elements", default=[])
     rotors: list[RotorDefinition] = _f(
-        "spinning bodies (operating conditions)", "rotors", default=[]
+        "spinning bodies (operating conditions)",
+        "rotors",
+        default=[],
+        max_length=LIST_MAX["rotors"],
     )
 
 

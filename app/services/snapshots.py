@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 from datetime import UTC
+from typing import Any
 
 from sqlalchemy import select
+from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 
 from app.config import Settings
-from app.db.models import SnapshotRow, utcnow
+from app.db.models import RevisionRow, SnapshotRow, utcnow
 from app.dynamics import apply_condition
 from app.schemas import SnapshotCreate
 
@@ -22,33 +24,59 @@ def create_snapshot(
     session: Session, settings: Settings, machine_id: int, req: SnapshotCreate, created_by: str
 ) -> SnapshotRow:
     """Compute the modal results (exact) of the machine in the condition and store both;
-    ``created_by`` is the audit label (it also signs the measured data given with it)."""
+    ``created_by`` is the audit label (it also signs the measured data given with it).
+    Nothing is stored when any step fails (NotFound if the machine went meanwhile)."""
     with session.begin():
         rev = get_revision(session, machine_id, req.revision)
         revision_id, definition = rev.id, rev.definition
     condition = req.condition_dict()
+    measured = req.measured_dict()
     effective = apply_condition(validated(definition, settings), condition)
     results = exact_modal(session, settings, effective)
+    with session.begin():
+        row = insert_snapshot(
+            session, machine_id, revision_id, req, condition, measured, results, created_by
+        )
+    return row
+
+
+def insert_snapshot(
+    session: Session,
+    machine_id: int,
+    revision_id: int,
+    req: SnapshotCreate,
+    condition: dict[str, Any],
+    measured: dict[str, Any] | None,
+    results: dict[str, Any],
+    created_by: str,
+) -> SnapshotRow:
+    """Add a snapshot row in the caller's transaction, made by ``created_by`` (the audit
+    label; it also signs the measured data given with it); NotFound when the machine or
+    its revision was deleted since it was read (a delete racing the creation)."""
+    get_machine(session, machine_id)
+    if session.get(RevisionRow, revision_id) is None:
+        raise NotFound(f"machine {machine_id} not found", "id")
     taken_at = req.taken_at or utcnow()
     if taken_at.tzinfo is None:
         taken_at = taken_at.replace(tzinfo=UTC)
-    with session.begin():
-        get_machine(session, machine_id)  # still there
-        row = SnapshotRow(
-            machine_id=machine_id,
-            revision_id=revision_id,
-            label=req.label,
-            taken_at=taken_at,
-            condition=condition,
-            notes=req.notes,
-            measured=req.measured,
-            results=results,
-            created_by=created_by,
-            measured_by=created_by if req.measured is not None else None,
-        )
-        session.add(row)
+    row = SnapshotRow(
+        machine_id=machine_id,
+        revision_id=revision_id,
+        label=req.label,
+        taken_at=taken_at,
+        condition=condition,
+        notes=req.notes,
+        measured=measured,
+        results=results,
+        created_by=created_by,
+        measured_by=created_by if measured is not None else None,
+    )
+    session.add(row)
+    try:
         session.flush()
-        _ = row.revision.number  # loaded for the answer
+    except IntegrityError:  # the machine went between the check and the insert
+        raise NotFound(f"machine {machine_id} not found", "id") from None
+    _ = row.revision.number  # loaded for the answer
     return row
 
 
