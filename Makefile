@@ -41,6 +41,9 @@ bench: $(STAMP)
 	$(BIN)/python bench/bench_cli.py
 	$(BIN)/python bench/bench_page.py
 	$(BIN)/python bench/bench_campaign.py
+	$(BIN)/python bench/bench_limits.py
+	$(BIN)/python bench/bench_measure.py
+	$(BIN)/python bench/conditioning_validation.py
 
 clean:
 	rm -rf $(VENV) .pytest_cache .mypy_cache .ruff_cache .hypothesis

@@ -15,10 +15,11 @@ import statistics
 import sys
 import tempfile
 from pathlib import Path
+from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from tests.live_server import live_server
+from tests.live_server import create_key, live_server
 
 TOTALS = """() => {
   const entries = [...performance.getEntriesByType('navigation'),
@@ -35,33 +36,46 @@ def main() -> None:
     from playwright.sync_api import sync_playwright
 
     cold, warm, decoded = [], [], []
-    with (
-        tempfile.TemporaryDirectory() as tmp,
-        live_server(Path(tmp) / "bench.db") as base,
-        sync_playwright() as p,
-    ):
-        browser = p.chromium.launch(
-            executable_path="/usr/bin/chromium", args=["--no-sandbox", "--disable-gpu"]
-        )
-        for _ in range(args.repeats):
-            context = browser.new_context()
-            page = context.new_page()
-            page.goto(f"{base}/")
-            page.wait_for_load_state("networkidle")
-            first = page.evaluate(TOTALS)
-            page.goto(f"{base}/")
-            page.wait_for_load_state("networkidle")
-            second = page.evaluate(TOTALS)
-            cold.append(first["transfer"])
-            decoded.append(first["decoded"])
-            warm.append(second["transfer"])
-            context.close()
-        browser.close()
+    with tempfile.TemporaryDirectory() as tmp:
+        db = Path(tmp) / "bench.db"
+        key = create_key(db, "viewer", "bench")
+        with live_server(db) as server, sync_playwright() as p:
+            measure(p, server.base, key, args.repeats, cold, warm, decoded)
     c, d, w = (statistics.median(x) / 1e6 for x in (cold, decoded, warm))
     print("Cold page load (fresh context), medians of", args.repeats)
     print(f"  transferred {c:.2f} MB (decoded size {d:.2f} MB: {d / c:.1f}x less on the wire)")
     print(f"  warm reload {w * 1e3:.0f} kB transferred (versioned assets from the cache)")
     print(f"  goal: cold <= 1.7 MB: {'met' if c <= 1.7 else 'NOT met'}")
+
+
+def measure(
+    p: Any,
+    base: str,
+    key: str,
+    repeats: int,
+    cold: list[float],
+    warm: list[float],
+    decoded: list[float],
+) -> None:
+    """Per repeat, a fresh context (empty cache) signs in at /login?key=, which redirects
+    to the page: that load is the cold one; then the page again, warm."""
+    browser = p.chromium.launch(
+        executable_path="/usr/bin/chromium", args=["--no-sandbox", "--disable-gpu"]
+    )
+    for _ in range(repeats):
+        context = browser.new_context()
+        page = context.new_page()
+        page.goto(f"{base}/login?key={key}")
+        page.wait_for_load_state("networkidle")
+        first = page.evaluate(TOTALS)
+        page.goto(f"{base}/")
+        page.wait_for_load_state("networkidle")
+        second = page.evaluate(TOTALS)
+        cold.append(first["transfer"])
+        decoded.append(first["decoded"])
+        warm.append(second["transfer"])
+        context.close()
+    browser.close()
 
 
 if __name__ == "__main__":
