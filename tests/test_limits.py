@@ -328,6 +328,7 @@ def test_disconnect_sets_the_cancel_event():
     """CancelOnDisconnect: the app reads its body, and the event is set when the client's
     http.disconnect arrives while the app still runs."""
     import asyncio
+    import concurrent.futures
 
     from app.middleware import CancelOnDisconnect
 
@@ -351,5 +352,8 @@ def test_disconnect_sets_the_cancel_event():
     async def send(message):
         pass
 
-    asyncio.run(CancelOnDisconnect(app)({"type": "http"}, receive, send))
+    # in a thread of its own: the browser tests' Playwright (sync API) keeps an event loop
+    # running in the main thread for the whole session, and asyncio.run refuses to nest
+    with concurrent.futures.ThreadPoolExecutor(1) as pool:
+        pool.submit(asyncio.run, CancelOnDisconnect(app)({"type": "http"}, receive, send)).result()
     assert seen == {"body": b"{}", "cancelled": True}
