@@ -40,12 +40,16 @@ def create_key(database: Path, role: str = "admin", name: str = "tests") -> str:
 
 
 def start_server(
-    database: Path, workers: int = 1, env: Mapping[str, str] | None = None
+    database: Path,
+    workers: int = 1,
+    env: Mapping[str, str] | None = None,
+    port: int | None = None,
 ) -> tuple[subprocess.Popen[bytes], str]:
     """Start uvicorn on ``database`` (in its own process group) without waiting; returns
     the process and the base URL. Its output goes to a file beside the database (a pipe
-    nobody reads could fill up and block the server)."""
-    port = free_port()
+    nobody reads could fill up and block the server). ``port``: a given one (to start a
+    server again where a page expects it), else a free one."""
+    port = port or free_port()
     base = f"http://127.0.0.1:{port}"
     environment = (
         os.environ | {"DATABASE_URL": f"sqlite:///{database}", "PUBLIC_URL": base} | dict(env or {})

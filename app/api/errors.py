@@ -1,4 +1,5 @@
-"""Every error as ``{"error", "message", "detail": [{"path", "rule"}]}``; never a traceback."""
+"""Every error as ``{"error", "message", "detail": [{"path", "rule", "hint"?}]}``; never a
+traceback."""
 
 from __future__ import annotations
 
@@ -29,17 +30,24 @@ _STATUS_CODES = {
 _SOURCES = {"body", "query", "path", "header", "cookie"}
 
 
+#: One error item: (path, rule) or (path, rule, hint); a hint says how to put it right.
+Item = tuple[str, str] | tuple[str, str, str]
+
+
+def _detail(item: Item) -> dict[str, str]:
+    out = {"path": item[0], "rule": item[1]}
+    if len(item) == 3 and item[2]:
+        out["hint"] = item[2]
+    return out
+
+
 def error_response(
-    status: int, code: str, items: Sequence[tuple[str, str]], headers: dict[str, str] | None = None
+    status: int, code: str, items: Sequence[Item], headers: dict[str, str] | None = None
 ) -> JSONResponse:
-    message = "; ".join(f"{p}: {r}" if p else r for p, r in items)
+    message = "; ".join(f"{i[0]}: {i[1]}" if i[0] else i[1] for i in items)
     return JSONResponse(
         status_code=status,
-        content={
-            "error": code,
-            "message": message,
-            "detail": [{"path": p, "rule": r} for p, r in items],
-        },
+        content={"error": code, "message": message, "detail": [_detail(i) for i in items]},
         headers=headers,
     )
 
@@ -65,7 +73,7 @@ def _rule(err: dict[str, Any]) -> str:
     return msg
 
 
-def capped(items: list[tuple[str, str]], limit: int) -> list[tuple[str, str]]:
+def capped(items: list[Item], limit: int) -> list[Item]:
     """The first ``limit`` items, and one more saying how many were left out."""
     if len(items) <= limit:
         return items
@@ -97,13 +105,13 @@ def install(app: FastAPI) -> None:
     async def _validation(request: Request, exc: RequestValidationError) -> JSONResponse:
         errs = exc.errors()
         limit = _limit(request)
-        items = [(loc_path(e.get("loc", ())), _rule(e)) for e in errs[:limit]]
+        items: list[Item] = [(loc_path(e.get("loc", ())), _rule(e)) for e in errs[:limit]]
         items += [("", "")] * (len(errs) - len(items))  # counted, not formatted
         return error_response(422, "validation_error", capped(items, limit))
 
     @app.exception_handler(ModelError)
     async def _model(request: Request, exc: ModelError) -> JSONResponse:
-        items = [(i.path, i.rule) for i in exc.issues]
+        items: list[Item] = [(i.path, i.rule, i.hint) for i in exc.issues]
         return error_response(422, "validation_error", capped(items, _limit(request)))
 
     @app.exception_handler(ServiceError)

@@ -30,6 +30,8 @@ from .assembly import assemble
 from .condition import apply_condition
 from .modal import _exact_dense, dense_undamped_modes
 from .model import FloatArray, Issue, Machine, ModelError
+from .verdicts import comparison as comparison_verdict
+from .verdicts import identification as identification_verdict
 
 #: Factors are searched within these bounds (×baseline).
 FACTOR_BOUNDS = (0.02, 5.0)
@@ -164,6 +166,7 @@ def compare_modal(
         "modes_b": [m["index"] for m in eb],
         "mac": mac.tolist(),
         "pairs": pairs,
+        **comparison_verdict(pairs),
     }
 
 
@@ -790,6 +793,7 @@ def identify(
             "stiffness_std": st["std"],
             "stiffness_interval": st["interval"],
             "stiffness_status": st["status"],
+            "confounded_with": st["partners"],
         }
         if fit_damping:
             sd = params[n_g + k]
@@ -825,7 +829,7 @@ def identify(
             )
         )
     )
-    return {
+    report: dict[str, Any] = {
         "groups": report_groups,
         "identifiable": bool(identifiable),
         "condition_number": _finite(cond),
@@ -854,6 +858,8 @@ def identify(
         "damping_fitted": bool(fit_damping),
         "condition": _condition(groups, theta, phi if fit_damping else None),
     }
+    # the verdict in plain words and what to do (app.dynamics.verdicts), per group and overall
+    return report | identification_verdict(report)
 
 
 def _finite(x: float) -> float | None:

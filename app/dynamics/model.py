@@ -43,10 +43,12 @@ INERTIA_RTOL = 1e-9
 
 @dataclass(frozen=True)
 class Issue:
-    """One broken rule: ``path`` locates the field (``bodies[1].inertia``), ``rule`` says what."""
+    """One broken rule: ``path`` locates the field (``bodies[1].inertia``), ``rule`` says what,
+    ``hint`` (for the physical rules) what usually causes it and how to put it right."""
 
     path: str
     rule: str
+    hint: str = ""
 
     def __str__(self) -> str:
         return f"{self.path}: {self.rule}" if self.path else self.rule
@@ -69,7 +71,7 @@ class ModelError(ValueError):
             return self
         return ModelError(
             [
-                Issue(f"{prefix}{i.path}" if i.path else prefix.rstrip("."), i.rule)
+                Issue(f"{prefix}{i.path}" if i.path else prefix.rstrip("."), i.rule, i.hint)
                 for i in self.issues
             ]
         )
@@ -242,15 +244,32 @@ def _check_array(value: FloatArray, shape: tuple[int, ...], path: str) -> list[I
     return []
 
 
+#: Hints for the physical rules: what usually causes the broken rule, in the user's terms.
+HINT_MOMENTS = "each moment of inertia Ixx, Iyy, Izz must be > 0 (kg·m²)"
+HINT_PRODUCTS = "the products of inertia are too large for these moments"
+HINT_SYMMETRIC = "enter the same product of inertia on both sides of the diagonal (Ixy = Iyx, …)"
+HINT_TRIANGLE = (
+    "no real body has one principal moment larger than the other two together: "
+    "check the largest moment and the units (kg·m²)"
+)
+HINT_MASS = "a rigid body needs a positive mass, in kg"
+HINT_NEGATIVE = "a spring or a damper cannot be negative: enter 0 for a direction without one"
+HINT_UNKNOWN_BODY = "use the name of a body in the Bodies table (names are case-sensitive)"
+HINT_SELF = "leave body B empty to attach the element to the floor"
+HINT_UNITS = "check the units: the format is SI (kg, kg·m², m, N/m, N·s/m, kg·m)"
+
+
 def _check_inertia(inertia: FloatArray, path: str) -> list[Issue]:
     scale = float(np.max(np.abs(inertia)))
+    moments_positive = bool(np.all(np.diag(inertia) > 0.0))
+    definite_hint = HINT_PRODUCTS if moments_positive else HINT_MOMENTS
     if scale == 0.0:
-        return [Issue(path, "not positive definite")]
+        return [Issue(path, "not positive definite", HINT_MOMENTS)]
     if float(np.abs(inertia - inertia.T).max()) > INERTIA_RTOL * scale:
-        return [Issue(path, "not symmetric")]
+        return [Issue(path, "not symmetric", HINT_SYMMETRIC)]
     principal = np.linalg.eigvalsh(0.5 * (inertia + inertia.T))
     if principal[0] <= 0.0:
-        return [Issue(path, "not positive definite")]
+        return [Issue(path, "not positive definite", definite_hint)]
     i1, i2, i3 = principal  # ascending: the largest must not exceed the sum of the others
     if i3 > (i1 + i2) * (1.0 + INERTIA_RTOL):
         return [
@@ -258,6 +277,7 @@ def _check_inertia(inertia: FloatArray, path: str) -> list[Issue]:
                 path,
                 "principal moments violate the triangle inequality "
                 f"({i3:.6g} > {i1:.6g} + {i2:.6g})",
+                HINT_TRIANGLE,
             )
         ]
     return []
@@ -270,7 +290,13 @@ def _check_unique_name(name: str, field: str, i: int, seen: dict[str, int]) -> l
     if issues:
         return issues
     if name in seen:
-        return [Issue(path, f"duplicate name '{name}' (also {field}[{seen[name]}])")]
+        return [
+            Issue(
+                path,
+                f"duplicate name '{name}' (also {field}[{seen[name]}])",
+                f"each row needs a name of its own (row {seen[name] + 1} has it already)",
+            )
+        ]
     seen[name] = i
     return []
 
@@ -290,7 +316,7 @@ def _check_body(b: Body, p: str) -> list[Issue]:
     if not isinstance(b.mass, float | int) or not math.isfinite(b.mass):
         issues.append(Issue(f"{p}.mass", "must be a finite number"))
     elif b.mass <= 0:
-        issues.append(Issue(f"{p}.mass", "must be > 0"))
+        issues.append(Issue(f"{p}.mass", "must be > 0", HINT_MASS))
     inertia_issues = _check_array(b.inertia, (3, 3), f"{p}.inertia")
     if not inertia_issues and float(np.abs(b.inertia).max()) > PLAUSIBLE["inertia"][1]:
         # before the eigenvalues: LAPACK does not converge on entries near overflow
@@ -314,19 +340,23 @@ def _check_bodies(m: Machine, seen: dict[str, int]) -> list[Issue]:
 def _check_element(e: Element, p: str, bodies: dict[str, int]) -> list[Issue]:
     issues: list[Issue] = []
     if not isinstance(e.body_a, str) or e.body_a not in bodies:
-        issues.append(Issue(f"{p}.body_a", f"unknown body {e.body_a!r}"))
+        issues.append(Issue(f"{p}.body_a", f"unknown body {e.body_a!r}", HINT_UNKNOWN_BODY))
     if e.body_b is not None:
         if not isinstance(e.body_b, str) or e.body_b not in bodies:
-            issues.append(Issue(f"{p}.body_b", f"unknown body {e.body_b!r}"))
+            issues.append(Issue(f"{p}.body_b", f"unknown body {e.body_b!r}", HINT_UNKNOWN_BODY))
         elif e.body_b == e.body_a:
-            issues.append(Issue(f"{p}.body_b", f"joins body '{e.body_a}' to itself"))
+            issues.append(Issue(f"{p}.body_b", f"joins body '{e.body_a}' to itself", HINT_SELF))
     issues += _check_array(e.point_a, (3,), f"{p}.point_a")
     issues += _check_array(e.point_b, (3,), f"{p}.point_b")
     for key, vec in (("stiffness", e.stiffness), ("damping", e.damping)):
         vec_issues = _check_array(vec, (3,), f"{p}.{key}")
         issues += vec_issues
         if not vec_issues:
-            issues += [Issue(f"{p}.{key}[{j}]", "must be >= 0") for j in range(3) if vec[j] < 0]
+            issues += [
+                Issue(f"{p}.{key}[{j}]", "must be >= 0", HINT_NEGATIVE)
+                for j in range(3)
+                if vec[j] < 0
+            ]
     return issues
 
 
@@ -345,7 +375,7 @@ def _check_rotors(m: Machine, bodies: dict[str, int]) -> list[Issue]:
     for i, r in enumerate(m.rotors):
         p = f"rotors[{i}]"
         if r.body not in bodies:
-            issues.append(Issue(f"{p}.body", f"unknown body {r.body!r}"))
+            issues.append(Issue(f"{p}.body", f"unknown body {r.body!r}", HINT_UNKNOWN_BODY))
         elif r.body in spinning:
             issues.append(
                 Issue(f"{p}.body", f"body '{r.body}' is already rotors[{spinning[r.body]}]")
@@ -354,7 +384,13 @@ def _check_rotors(m: Machine, bodies: dict[str, int]) -> list[Issue]:
             spinning[r.body] = i
         axis_issues = _check_array(r.axis, (3,), f"{p}.axis")
         if not axis_issues and float(np.linalg.norm(r.axis)) == 0.0:
-            axis_issues = [Issue(f"{p}.axis", "must not be zero")]
+            axis_issues = [
+                Issue(
+                    f"{p}.axis",
+                    "must not be zero",
+                    "give the spin axis in the body frame, e.g. 0, 0, 1",
+                )
+            ]
         issues += axis_issues
         issues += _check_array(r.unbalance_point, (3,), f"{p}.unbalance_point")
         if not math.isfinite(r.unbalance_kg_m) or r.unbalance_kg_m < 0:
@@ -366,7 +402,14 @@ def _check_rotors(m: Machine, bodies: dict[str, int]) -> list[Issue]:
             if not all(math.isfinite(v) for v in (lo, hi, nom)) or lo < 0:
                 issues.append(Issue(f"{p}.speed_rpm", "min, max, nominal must be finite, min >= 0"))
             elif not lo <= nom <= hi or hi <= 0:
-                issues.append(Issue(f"{p}.speed_rpm", "needs min <= nominal <= max and max > 0"))
+                issues.append(
+                    Issue(
+                        f"{p}.speed_rpm",
+                        "needs min <= nominal <= max and max > 0",
+                        f"the nominal speed ({nom:g} rpm) must lie between "
+                        f"min ({lo:g}) and max ({hi:g})",
+                    )
+                )
         elif not math.isfinite(r.ratio) or r.ratio <= 0:
             issues.append(Issue(f"{p}.tied_to.ratio", "must be > 0"))
     for i, r in enumerate(m.rotors):
@@ -427,7 +470,7 @@ def _check_plausible(m: Machine) -> list[Issue]:
 
     def rule(values: Any, quantity: str, path: str) -> None:
         if _out_of_range(values, quantity):
-            issues.append(Issue(path, plausible_rule(quantity)))
+            issues.append(Issue(path, plausible_rule(quantity), HINT_UNITS))
 
     for i, b in enumerate(m.bodies):
         p = f"bodies[{i}]"

@@ -26,6 +26,7 @@ from .assembly import assemble, point_operators
 from .modal import undamped_modes
 from .model import DOF_NAMES, FloatArray, Issue, Machine, ModelError, Rotor
 from .tracking import Curve, Track, Tracker, oscillatory_roots
+from .verdicts import distance_rpm, resonance_action, severity
 
 ComplexArray = np.ndarray[Any, np.dtype[np.complex128]]
 FrfKind = Literal["receptance", "mobility", "accelerance"]
@@ -597,7 +598,7 @@ def unbalance_response(
             }
         )
     a, b_, c = SEVERITY_LIMITS[standard]
-    return {
+    result = {
         "speed_rpm": grid.tolist(),
         "nominal_rpm": nominal,
         "nominal_rotor_rpm": rotor_speeds(machine, nominal),
@@ -607,6 +608,7 @@ def unbalance_response(
         "standard": standard,
         "zone_limits_mm_s": {"A/B": a, "B/C": b_, "C/D": c},
     }
+    return result | severity(result, drive(machine).body)
 
 
 def _whirls(machine: Machine, shapes: ComplexArray) -> list[str]:
@@ -808,6 +810,7 @@ def resonance_zones(
     zones.sort(key=lambda z: (z["drive_rpm"][0], z["mode"]))
     for i, z in enumerate(zones):
         z["index"] = i
+        z["distance_rpm"] = distance_rpm(z, nominal)
     inside = [
         min(
             (z for z in zones if (z["rotor"], z["order"], z["mode"]) == key),
@@ -828,6 +831,7 @@ def resonance_zones(
             "zones": [z["index"] for z in inside],
         },
         "verdict": _verdict(machine, tr, zones, inside, hits, margin),
+        "action": resonance_action(zones, inside, nominal, d.body),
         "criterion": f"±{margin_percent} %"
         if margin_percent is not None
         else "half-power band ±ζ f_n",

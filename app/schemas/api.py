@@ -219,6 +219,11 @@ class IdentifyRequest(_Request):
 class ErrorItem(BaseModel):
     path: str = Field(description="field path, e.g. 'bodies[1].inertia' ('' for the request)")
     rule: str = Field(description="the rule broken, in plain words")
+    hint: str | None = Field(
+        default=None,
+        description="for the physical rules: what usually causes it and how to put it right, "
+        "e.g. 'the products of inertia are too large for these moments'",
+    )
 
 
 class ErrorBody(BaseModel):
@@ -713,6 +718,8 @@ class UnbalanceResultOut(_Result):
     zone_limits_mm_s: dict[str, float] = Field(
         description="zone boundaries A/B, B/C, C/D of velocity RMS, mm/s"
     )
+    verdict: str = Field(description="the severity at the nominal speed, in plain words")
+    action: str = Field(description="what to do about it, in plain words")
 
 
 class ZoneOut(_Result):
@@ -739,6 +746,10 @@ class ZoneOut(_Result):
         "being oscillatory (located to 0.05 rpm)"
     )
     index: int = Field(description="position in zones")
+    distance_rpm: float = Field(
+        description="how far the nominal speed is from the zone, drive rpm (0: inside it); "
+        "rank the zones by it"
+    )
 
 
 class NominalOut(_Result):
@@ -758,6 +769,7 @@ class ZonesResultOut(_Result):
     nominal_rpm: float
     nominal: NominalOut = Field(description="judged at exactly the nominal speed")
     verdict: str = Field(description="in plain words, in the drive's rpm and each rotor's own")
+    action: str = Field(description="what to do about it, in plain words")
     criterion: str
     speed_range_rpm: list[float]
 

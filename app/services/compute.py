@@ -73,7 +73,7 @@ def run(kind: str, definition: dict[str, Any], params: dict[str, Any]) -> Outcom
     try:
         return ("ok", analyse(kind, definition, params))
     except ModelError as err:
-        return ("model_error", [(i.path, i.rule) for i in err.issues])
+        return ("model_error", [(i.path, i.rule, i.hint) for i in err.issues])
     except (ValueError, ArithmeticError) as err:  # numpy/scipy on a degenerate system
         return ("value_error", str(err)[:500])
 

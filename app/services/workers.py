@@ -172,7 +172,7 @@ def execute(
             outcome = _in_worker(kind, definition, params, settings)
     status, value = outcome
     if status == "model_error":
-        raise ModelError([Issue(path, rule) for path, rule in value])
+        raise ModelError([Issue(*item) for item in value])
     if status == "value_error":
         raise ModelError.single("", f"the {kind} analysis is not defined for this input: {value}")
     text: str = value

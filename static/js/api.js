@@ -1,4 +1,6 @@
 // Fetch wrapper: JSON in and out, a visible "working" indicator, errors as ApiError.
+import { serverUnreachable, whenOnline } from "./notify.js";
+
 const busyEl = () => document.getElementById("busy");
 let pending = 0;
 
@@ -25,8 +27,28 @@ export function csrfToken() {
 }
 
 const SAFE = new Set(["GET", "HEAD", "OPTIONS"]);
+// analyses store nothing, so a request the network lost may be sent again
+const ANALYSIS = /\/(modal|response|harmonic|frf|unbalance|resonance-zones|campbell)$|\/charts\/|^\/api\/analysis\//;
 
-export async function api(path, { method = "GET", body, headers = {}, raw } = {}) {
+// A request that never reached the server (fetch rejects with a TypeError) waits until the
+// server answers again and is sent once more, if it is safe to repeat; otherwise it fails
+// with that network error (the caller says that nothing was saved).
+export async function api(path, options = {}) {
+  const method = (options.method || "GET").toUpperCase();
+  const repeatable = SAFE.has(method) || ANALYSIS.test(path.split("?")[0]);
+  for (;;) {
+    try {
+      return await attempt(path, options);
+    } catch (err) {
+      if (!(err instanceof TypeError)) throw err;
+      serverUnreachable();
+      if (!repeatable) throw err;
+      await whenOnline();
+    }
+  }
+}
+
+async function attempt(path, { method = "GET", body, headers = {}, raw } = {}) {
   busy(+1);
   try {
     const init = { method, headers: { ...headers }, credentials: "same-origin" };
@@ -39,7 +61,12 @@ export async function api(path, { method = "GET", body, headers = {}, raw } = {}
     }
     const res = await fetch(path, init);
     const text = await res.text();
-    const data = text ? JSON.parse(text) : null;
+    let data = null;
+    try {
+      data = text ? JSON.parse(text) : null;
+    } catch {
+      data = { message: `HTTP ${res.status}: the server's answer was not JSON` };
+    }
     if (res.status === 401) window.location.assign("/login"); // not signed in, or the session ended
     if (!res.ok) throw new ApiError(res.status, data);
     return { data, headers: res.headers };

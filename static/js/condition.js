@@ -3,6 +3,7 @@ import { api, getJSON, plot } from "./api.js";
 import { fmt, guard, h, showMessage } from "./ui.js";
 import { state } from "./state.js";
 import { shiftTable } from "./shift.js";
+import { runFor } from "./notify.js";
 
 let root = null;
 
@@ -17,7 +18,7 @@ export async function show(container) {
     h("p", {},
       h("label", { for: "cmp-a", text: "From " }), h("select", { id: "cmp-a" }, options(true)),
       " ", h("label", { for: "cmp-b", text: " to " }), h("select", { id: "cmp-b" }, options(false)),
-      " ", h("button", { type: "button", id: "cmp-run", onclick: guard(compare) }, "Compare")),
+      " ", h("button", { type: "button", id: "cmp-run", onclick: guard((e) => runFor(e.currentTarget, ["cmp-result"], compare)) }, "Compare")),
     h("div", { id: "cmp-result" }),
     h("h2", { text: "Trend" }),
     h("div", { id: "trend-chart", class: "chart" }),
@@ -34,7 +35,7 @@ export async function show(container) {
       h("label", {}, h("input", { type: "checkbox", id: "id-per-element" }), " one factor per element (default: per group)"),
       " ", h("label", { for: "id-save", text: "save the identified state as snapshot " }),
       h("input", { id: "id-save", placeholder: "label (optional)" }),
-      " ", h("button", { type: "button", id: "id-run", class: "primary", onclick: guard(identify) }, "Identify")),
+      " ", h("button", { type: "button", id: "id-run", class: "primary", onclick: guard((e) => runFor(e.currentTarget, ["id-result"], identify)) }, "Identify")),
     h("div", { id: "id-result" }),
   ].filter(Boolean));
   if (snaps.length) {

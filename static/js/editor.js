@@ -5,6 +5,7 @@
 // editor does not show survive untouched.
 import { api, ApiError, getJSON } from "./api.js";
 import { ask, guard, h, showMessage } from "./ui.js";
+import { detailInWords, near } from "./notify.js";
 import { state, set, onChange } from "./state.js";
 
 const AXES = ["x", "y", "z"];
@@ -151,8 +152,6 @@ function uniqueName(base, taken) {
 
 function render() {
   root.replaceChildren(
-    h("div", { id: "editor-errors", class: "errors", role: "alert" }),
-    h("div", { id: "editor-conflict" }),
     h("p", {},
       h("label", { for: "machine-name", text: "Name " }),
       h("input", { id: "machine-name", class: "wide", value: draft.name ?? "", dataset: { path: "name" },
@@ -167,6 +166,9 @@ function render() {
       h("input", { id: "revision-comment", size: 50, maxlength: 500, placeholder: "e.g. replaced isolators after inspection" }),
       " ", h("button", { type: "button", id: "save", class: "primary", onclick: guard(() => save()) }, "Save revision"),
       " ", h("button", { type: "button", id: "revert", onclick: () => { reset(); showMessage("Edits discarded."); } }, "Discard edits")),
+    // the outcome of a save, where the Save button is: problems by row, or the conflict
+    h("div", { id: "editor-errors", class: "errors", role: "alert" }),
+    h("div", { id: "editor-conflict" }),
   );
 }
 
@@ -416,24 +418,35 @@ function clearErrors() {
 // Each {path, rule} next to its input (or the first input under that path).
 export function showFieldErrors(detail) {
   const unplaced = [];
-  for (const { path, rule } of detail) {
+  for (const { path, rule, hint } of detail) {
     const inputs = [...root.querySelectorAll("[data-path]")].filter((el) => {
       const p = el.dataset.path;
       return p === path || p.startsWith(`${path}[`) || p.startsWith(`${path}.`);
     });
     if (!inputs.length) {
-      unplaced.push(path ? `${path}: ${rule}` : rule);
+      unplaced.push({ path, rule, hint });
       continue;
     }
     for (const el of inputs) el.setAttribute("aria-invalid", "true");
     const id = `err-${Math.random().toString(36).slice(2)}`;
-    inputs[0].setAttribute("aria-describedby", id);
-    inputs[0].after(h("span", { class: "field-error", id, text: rule }));
+    inputs[0].setAttribute("aria-describedby", hint ? `${id} ${id}-hint` : id);
+    inputs[0].after(h("span", { class: "field-error", id, text: rule }),
+      hint ? h("span", { class: "field-hint", id: `${id}-hint`, text: hint }) : null);
   }
   const box = root.querySelector("#editor-errors");
   box.replaceChildren(h("p", { text: `Not saved: ${detail.length} problem(s) — see the marked fields.` }));
-  if (unplaced.length) box.append(h("ul", {}, unplaced.map((u) => h("li", { text: u }))));
+  // every problem by row and column, as the tables number them (path kept for API clients)
+  box.append(h("ul", { id: "editor-problems" }, detail.map((d) => h("li", { dataset: { path: d.path } },
+    h("button", { type: "button", class: "link", text: detailInWords(d),
+      onclick: () => findInput(d.path)?.focus() })))));
   root.querySelector("[aria-invalid]")?.focus();
+}
+
+function findInput(path) {
+  return [...root.querySelectorAll("[data-path]")].find((el) => {
+    const p = el.dataset.path;
+    return p === path || p.startsWith(`${path}[`) || p.startsWith(`${path}.`);
+  });
 }
 
 async function save(etag = state.etag) {
@@ -447,11 +460,16 @@ async function save(etag = state.etag) {
     set(data, headers.get("ETag"));
     document.querySelector(`#machine-select option[value="${data.id}"]`).textContent = data.name;
     showMessage(`Saved revision ${data.revision}.`);
+    near(root.querySelector("#save"), `Saved revision ${data.revision}.`);
   } catch (err) {
+    if (err instanceof TypeError) {
+      near(root.querySelector("#save"), "Not saved: the server cannot be reached. Your edits are kept; save again when it is back.", "error");
+      return;
+    }
     if (!(err instanceof ApiError)) throw err;
     if (err.status === 422 || err.status === 409) {
       showFieldErrors(err.detail);
-      showMessage(err.message, true);
+      near(root.querySelector("#save"), `Not saved: ${err.detail.length} problem(s), listed below.`, "error");
     } else if (err.status === 412) {
       await conflict();
     } else {
@@ -461,12 +479,24 @@ async function save(etag = state.etag) {
 }
 
 // Someone else saved first: reload theirs, or overwrite it knowingly with these edits.
+// The panel lists what the other save changed (the revision diff, in words, old → new).
 async function conflict() {
   const { data, headers } = await api(`/api/machines/${state.id}`);
   const theirs = headers.get("ETag");
-  showMessage(`Someone else saved revision ${data.revision} while you were editing.`, true);
+  const mine = state.revision;
+  near(root.querySelector("#save"), `Not saved: revision ${data.revision} was saved meanwhile (see below).`, "error");
+  const diff = await api(`/api/machines/${state.id}/revisions/${mine}/diff/${data.revision}`)
+    .then((r) => r.data).catch(() => null);
+  const changes = diff
+    ? (diff.changes.length
+      ? h("ul", { id: "conflict-changes" }, diff.changes.map((c) => h("li", { dataset: { path: c.path, kind: c.kind }, text: c.text })))
+      : h("p", { id: "conflict-changes", text: "Their save changed no field (only the revision number)." }))
+    : h("p", { id: "conflict-changes", text: "What they changed could not be read; see the History view." });
   root.querySelector("#editor-conflict").replaceChildren(h("div", { class: "conflict", role: "alert" },
-    h("p", { text: `Conflict: revision ${data.revision} was saved by someone else after you opened revision ${state.revision}. Your edits are not saved.` }),
+    h("p", { text: `Conflict: revision ${data.revision} was saved by someone else after you opened revision ${mine}. Your edits are not saved.` }),
+    h("p", { text: `What revision ${data.revision} changed against revision ${mine}` +
+      (diff?.b.comment ? ` (comment: “${diff.b.comment}”)` : "") + ":" }),
+    changes,
     h("button", { type: "button", id: "conflict-reload", onclick: () => { set(data, theirs); showMessage(`Reloaded revision ${data.revision}; your edits were discarded.`); } }, `Reload revision ${data.revision} (discard my edits)`),
     " ",
     h("button", { type: "button", id: "conflict-overwrite", class: "danger", onclick: guard(() => save(theirs)) }, `Overwrite revision ${data.revision} with my edits`),

@@ -1,6 +1,7 @@
 // Entry point: machine list and actions, tabs, and the views.
 import { api, ApiError, getJSON } from "./api.js";
 import { ask, h, showMessage } from "./ui.js";
+import { humanize } from "./notify.js";
 import { state, load, clear, onChange } from "./state.js";
 import * as editor from "./editor.js";
 import * as modes from "./modes.js";
@@ -104,7 +105,8 @@ export async function run(fn) {
   try {
     await fn();
   } catch (err) {
-    showMessage(err instanceof ApiError ? err.message : String(err), true);
+    if (err instanceof TypeError) return; // the server is away: notify.js says so and retries
+    showMessage(humanize(err), true);
     if (!(err instanceof ApiError)) console.error(err);
   }
 }
@@ -196,6 +198,10 @@ function init() {
   document.getElementById("delete-machine").addEventListener("click", () => run(deleteMachine));
   document.getElementById("sign-out").addEventListener("click", () => run(signOut));
   run(showWhoami);
+  // after an outage, a view whose render failed renders again by itself
+  window.addEventListener("mv:online", () => {
+    if (state.id && document.getElementById(`view-${current}`).dataset.state === "error") render(current);
+  });
   onChange((s) => {
     document.getElementById("machine-meta").textContent = s.id ? `revision ${s.revision}` : "";
     if (s.id) render(current);

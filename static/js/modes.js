@@ -34,13 +34,18 @@ export async function show(container) {
       h("div", { id: "mode-chart", class: "chart tall" }),
       h("div", { id: "energy-chart", class: "chart short" })),
   );
-  const body = { method: "exact" };
-  const [exact, paper] = await Promise.all([
-    api(`/api/machines/${state.id}/modal`, { method: "POST", body }),
-    api(`/api/machines/${state.id}/modal`, { method: "POST", body: { method: "paper" } }),
-  ]);
-  fillTable(exact.data, paper.data);
-  await Promise.all([drawFrequencies(), drawMode()]);
+  try {
+    const body = { method: "exact" };
+    const [exact, paper] = await Promise.all([
+      api(`/api/machines/${state.id}/modal`, { method: "POST", body }),
+      api(`/api/machines/${state.id}/modal`, { method: "POST", body: { method: "paper" } }),
+    ]);
+    fillTable(exact.data, paper.data);
+    await Promise.all([drawFrequencies(), drawMode()]);
+  } catch (err) {
+    renderedFor = null; // not shown: the next visit renders again
+    throw err;
+  }
 }
 
 function fillTable(exact, paper) {

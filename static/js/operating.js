@@ -3,6 +3,7 @@
 import { api, draw } from "./api.js";
 import { fmt, guard, h } from "./ui.js";
 import { state } from "./state.js";
+import { runFor } from "./notify.js";
 
 let root = null;
 let renderedFor = null;
@@ -42,7 +43,8 @@ export async function show(container) {
       " ", h("output", { id: "op-nominal-value", for: "op-nominal", text: `${sp.nominal}` }),
       " ", h("label", { for: "op-margin", text: " zone criterion: margin % (blank: half-power band) " }),
       h("input", { id: "op-margin", type: "number", min: "0", max: "99", step: "any", size: 4 }),
-      " ", h("button", { type: "button", id: "op-run", class: "primary", onclick: guard(run) }, "Analyse")),
+      " ", h("button", { type: "button", id: "op-run", class: "primary",
+        onclick: guard((e) => runFor(e.currentTarget, ["op-zones", "op-unbalance", "op-campbell"], run, "Analysed.")) }, "Analyse")),
     h("p", { id: "op-verdict", role: "status" }),
     h("table", { id: "op-zones" }, h("thead", {}, h("tr", {}, ["rotor", "order", "mode", "f_n, Hz", "ζ, %",
       `${drive.body} rpm from`, "to"].map((t) => h("th", { text: t })))), h("tbody")),
@@ -51,7 +53,7 @@ export async function show(container) {
     h("h2", { text: "Frequency response" }),
     h("p", {}, "Input", ...pointInputs("frf-in", "spindle", [0, 0, 0.15], "x")),
     h("p", {}, "Output", ...pointInputs("frf-out", "frame", [0, 0, 0], "x"),
-      " ", h("button", { type: "button", id: "frf-run", onclick: guard(runFrf) }, "FRF")),
+      " ", h("button", { type: "button", id: "frf-run", onclick: guard((e) => runFor(e.currentTarget, ["op-frf"], runFrf, "FRF updated.")) }, "FRF")),
     h("div", { id: "op-frf", class: "chart" }),
   );
   await run();

@@ -2,6 +2,7 @@
 import { plot } from "./api.js";
 import { guard, h } from "./ui.js";
 import { state } from "./state.js";
+import { runFor } from "./notify.js";
 
 let root = null;
 let renderedFor = null;
@@ -37,7 +38,7 @@ export function show(container) {
       " ", h("label", { for: "samples", text: "samples " }), h("input", { id: "samples", type: "number", step: "1", min: "2", value: "2001" }),
       " ", h("label", {}, h("input", { type: "checkbox", id: "envelope", checked: true }), " decay envelope of the dominant mode")),
     h("fieldset", {}, h("legend", { text: "DOFs to plot" }), checks),
-    h("p", {}, h("button", { type: "button", id: "run-response", class: "primary", onclick: guard(() => run()) }, "Run response")),
+    h("p", {}, h("button", { type: "button", id: "run-response", class: "primary", onclick: guard((e) => runFor(e.currentTarget, ["response-chart"], run, "Chart updated.")) }, "Run response")),
     h("div", { id: "response-chart", class: "chart tall" }),
   );
 }

@@ -1,4 +1,6 @@
 // Small DOM helpers shared by the views.
+import { humanize, near, toast } from "./notify.js";
+
 export function h(tag, attrs = {}, ...children) {
   const el = document.createElement(tag);
   for (const [k, v] of Object.entries(attrs)) {
@@ -16,11 +18,9 @@ export function h(tag, attrs = {}, ...children) {
   return el;
 }
 
+// The page's message: a toast that stays in view until dismissed (notify.js).
 export function showMessage(text, error = false) {
-  const el = document.getElementById("message");
-  el.textContent = text;
-  el.className = error ? "message error" : "message";
-  el.hidden = !text;
+  toast(text, error ? "error" : "info");
 }
 
 export function fmt(x, digits = 3) {
@@ -59,14 +59,18 @@ export function ask(title, text, fields = [], okLabel = "OK") {
   });
 }
 
-// An event handler that shows any error instead of losing it.
+// An event handler that shows any error instead of losing it: in words, next to the control
+// that was used (and as a toast, unless it was already told there).
 export function guard(fn) {
   return async (...args) => {
+    const anchor = args[0] && args[0].currentTarget instanceof Element ? args[0].currentTarget : null;
     try {
       await fn(...args);
     } catch (err) {
-      showMessage(err && err.message ? err.message : String(err), true);
-      if (!(err && err.status)) console.error(err);
+      const text = humanize(err);
+      if (!err?.shown) near(anchor, text, "error");
+      if (!(err instanceof TypeError)) showMessage(text, true); // a lost server has its own toast
+      if (!(err && err.status) && !(err instanceof TypeError)) console.error(err);
     }
   };
 }
