@@ -526,22 +526,39 @@ def unbalance_figure(unb: dict[str, Any], zones: dict[str, Any], title: str) -> 
                 name=f"{p['label']} ({p['nominal_zone']} at nominal)",
             )
         )
+    # only the zones within the operating range (the sweep's), clipped to it
+    r0, r1 = rpm[0], rpm[-1]
     for z in zones["zones"]:
-        lo, hi = z["drive_rpm"]
+        lo, hi = max(z["drive_rpm"][0], r0), min(z["drive_rpm"][1], r1)
+        if hi < lo:
+            continue
         fig.add_vrect(
             x0=lo,
-            x1=max(hi, lo + 1e-6 * max(rpm[-1], 1.0)),
+            x1=max(hi, lo + 1e-6 * max(r1, 1.0)),
             fillcolor="#e45756",
             opacity=0.15,
             line_width=0,
         )
-    for name, v in unb["zone_limits_mm_s"].items():
-        fig.add_hline(
-            y=v,
-            line={"dash": "dash", "width": 1, "color": "#777777"},
-            annotation_text=f"zone {name} {v} mm/s",
-            annotation_position="top left",
+    # severity limits: each label sits on its line (a log axis places annotations at log10 y),
+    # and the y range holds every line, so no label is clipped or left floating
+    limits = unb["zone_limits_mm_s"]
+    for name, v in limits.items():
+        fig.add_hline(y=v, line={"dash": "dash", "width": 1, "color": "#777777"})
+        fig.add_annotation(
+            x=0.005,
+            xref="paper",
+            xanchor="left",
+            y=float(np.log10(v)),
+            yref="y",
+            yanchor="bottom",
+            text=f"severity zone {name} {v} mm/s",
+            showarrow=False,
+            font={"size": 11, "color": "#555555"},
+            bgcolor="rgba(255,255,255,0.7)",
         )
+    values = [x for p in unb["points"] for x in p["velocity_rms_max_mm_s"] if x > 0]
+    low = min([*values, min(limits.values())]) / 2
+    high = max([*values, max(limits.values())]) * 2
     fig.add_vline(
         x=unb["nominal_rpm"],
         line={"color": "#222222", "width": 2},
@@ -553,7 +570,9 @@ def unbalance_figure(unb: dict[str, Any], zones: dict[str, Any], title: str) -> 
         title=f"{title}: unbalance response ({unb['standard']}); resonance zones shaded"
     )
     fig.update_xaxes(title_text="drive speed, rpm")
-    fig.update_yaxes(title_text="velocity RMS, mm/s", type="log")
+    fig.update_yaxes(
+        title_text="velocity RMS, mm/s", type="log", range=[np.log10(low), np.log10(high)]
+    )
     return fig
 
 
@@ -562,7 +581,7 @@ def campbell_figure(c: dict[str, Any], title: str) -> go.Figure:
     whirl solid, backward dotted), order lines dashed and critical speeds marked."""
     fig = go.Figure()
     rpm = c["speed_rpm"]
-    for m in c["modes"]:
+    for m in sorted(c["modes"], key=lambda m: (m.get("body", ""), m["mode"])):
         whirl = next((w for w in m["whirl"][1:] if w), "")
         dash = "dot" if whirl == "backward" else "solid"
         fig.add_trace(
@@ -572,6 +591,9 @@ def campbell_figure(c: dict[str, Any], title: str) -> go.Figure:
                 mode="lines",
                 line={"dash": dash, "width": 1.5},
                 name=f"mode {m['mode']}" + (f" ({whirl})" if whirl else ""),
+                # the legend grouped by the body that moves most in the mode
+                legendgroup=f"body {m.get('body', '')}",
+                legendgrouptitle={"text": f"{m.get('body', 'other')} modes"},
             )
         )
     for line in c["order_lines"]:
@@ -582,6 +604,8 @@ def campbell_figure(c: dict[str, Any], title: str) -> go.Figure:
                 mode="lines",
                 line={"dash": "dash", "color": "#444444", "width": 1},
                 name=f"{line['order']:g}× {line['rotor']}",
+                legendgroup="orders",
+                legendgrouptitle={"text": "excitation orders"},
             )
         )
     cs = c["critical_speeds"]
@@ -593,6 +617,8 @@ def campbell_figure(c: dict[str, Any], title: str) -> go.Figure:
                 mode="markers",
                 marker={"size": 8, "symbol": "x", "color": "#e45756"},
                 name="critical speeds",
+                legendgroup="critical",
+                legendgrouptitle={"text": "critical speeds"},
                 text=[f"{x['order']:g}× {x['rotor']}, mode {x['mode']}" for x in cs],
             )
         )

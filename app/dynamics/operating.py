@@ -181,6 +181,7 @@ class SpinModel:
     def __init__(self, machine: Machine) -> None:
         self.machine = machine
         mats = assemble(machine, sparse=False)
+        self.M = mats.M
         omega, V, rigid = undamped_modes(mats)  # rigid = the nullity of C, from its factor
         lam = omega**2
         G0: FloatArray | None = None
@@ -611,6 +612,12 @@ def unbalance_response(
     return result | severity(result, drive(machine).body)
 
 
+def _dominant_body(machine: Machine, M: FloatArray, shape: ComplexArray) -> str:
+    """The body holding most of a mode's kinetic energy (Re ūᵢ(Mu)ᵢ summed over its DOFs)."""
+    energy = np.real(np.conj(shape) * (M @ shape)).reshape(len(machine.bodies), 6).sum(axis=1)
+    return machine.bodies[int(np.argmax(energy))].name
+
+
 def _whirls(machine: Machine, shapes: ComplexArray) -> list[str]:
     """'forward', 'backward' or '' (no rotor tilts) for each complex mode shape (columns):
     judged at the rotor that tilts most; forward when the orbit turns with the spin."""
@@ -733,6 +740,7 @@ def campbell(
                 "frequency_hz": f.tolist(),
                 "damping_ratio": (-track.p.real / np.abs(track.p)).tolist(),
                 "whirl": _whirls(machine, spin.Q @ track.W[: spin.m]),
+                "body": _dominant_body(machine, spin.M, spin.Q @ track.W[: spin.m, 0]),
             }
         )
     return {

@@ -785,6 +785,7 @@ class CampbellMode(_Result):
     whirl: list[Literal["forward", "backward", ""]] = Field(
         description="judged at the rotor that tilts most ('' none tilts)"
     )
+    body: str = Field(description="the body holding most of the mode's kinetic energy at rest")
 
 
 class OrderLine(_Result):

@@ -4,6 +4,8 @@ import { fmt, guard, h, showMessage } from "./ui.js";
 import { state } from "./state.js";
 import { shiftTable } from "./shift.js";
 import { runFor } from "./notify.js";
+import { annotate } from "./glossary.js";
+import { numbersTable, verdictBlock } from "./verdict.js";
 
 let root = null;
 
@@ -51,7 +53,13 @@ async function compare() {
   // the API compares a with b, or b with its baseline when a is omitted
   const q = a ? `a=${a}&b=${b}` : `a=${b}`;
   const cmp = await getJSON(`/api/machines/${state.id}/snapshots/compare?${q}`);
+  const top = cmp.pairs.reduce((a, p) => (!a || Math.abs(p.shift_percent) > Math.abs(a.shift_percent) ? p : a), null);
   root.querySelector("#cmp-result").replaceChildren(
+    verdictBlock("cmp-verdict", cmp, numbersTable([
+      ["modes paired (by MAC)", String(cmp.pairs.length)],
+      ["largest shift", top ? `mode ${top.mode_a} → ${top.mode_b}: ${top.shift_percent.toFixed(2)} % (MAC ${fmt(top.mac, 3)})` : "—"],
+      ["pairs with MAC below 0.8", String(cmp.pairs.filter((p) => p.mac < 0.8).length)],
+    ])),
     shiftTable(cmp.pairs, "cmp-table"),
     h("div", { class: "row" }, h("div", { id: "shift-chart", class: "chart" }), h("div", { id: "mac-chart", class: "chart" })));
   await Promise.all([
@@ -78,6 +86,10 @@ async function identify() {
   if (save) body.save_as = save;
   const { data } = await api(`/api/machines/${state.id}/identify`, { method: "POST", body });
   root.querySelector("#id-result").replaceChildren(
+    verdictBlock("id-verdict", data, [
+      h("ul", { id: "id-plain" }, data.groups.map((g) => h("li", { text: `${g.plain} ${g.action}` }))),
+      numbersTable(data.groups.map((g) => [g.group, g.verdict])),
+    ], /lost|stiffer|not match/.test(data.verdict) ? "bad" : ""),
     h("p", { id: "id-summary", text: data.identifiable
       ? `Identified from ${data.residuals.length} frequencies (RMS residual ${data.rms_residual_percent.toFixed(2)} %).`
       : "Not a confident answer for every group (see the verdicts)" +
@@ -85,12 +97,14 @@ async function identify() {
     h("ul", { id: "id-verdicts" }, data.groups.map((g) => h("li", { text: g.verdict }))),
     h("p", { id: "id-fit", text: `Goodness of fit: ${data.goodness_of_fit.text}.` }),
     h("ul", { id: "id-next" }, data.measure_next.map((a) => h("li", { text: a }))),
+    // technical terms of the report explained where they appear
     h("table", { id: "id-residuals" }, h("thead", {}, h("tr", {},
       ["measured mode", "model mode", "measured, Hz", "model, Hz", "baseline, Hz", "residual, %"].map((t) => h("th", { text: t })))),
       h("tbody", {}, data.residuals.map((r, i) => h("tr", {}, h("td", { text: i + 1 }), h("td", { text: r.model_mode }),
         h("td", { text: fmt(r.measured_hz) }), h("td", { text: fmt(r.model_hz) }), h("td", { text: fmt(r.baseline_hz) }),
         h("td", { text: r.residual_percent.toFixed(2) }))))),
     h("div", { id: "id-chart", class: "chart" }));
+  annotate(root.querySelector("#id-summary"), ["confounded"]);
   await plot("id-chart", `/api/machines/${state.id}/charts/identification?a=${snapshot}`);
   showMessage(data.saved_snapshot
     ? `Identified; saved as snapshot ${data.saved_snapshot}${data.saved_flagged ? " (flagged: not a confident answer)" : ""}.`

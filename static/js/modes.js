@@ -3,6 +3,7 @@
 import { api, plot } from "./api.js";
 import { fmt, guard, h } from "./ui.js";
 import { state } from "./state.js";
+import { annotate } from "./glossary.js";
 
 let root = null;
 let renderedFor = null;
@@ -19,9 +20,9 @@ export async function show(container) {
         h("option", { value: "exact", text: "exact (state space)" }),
         h("option", { value: "paper", text: "the paper's method (eqs. 15–17)" }))),
     h("div", { id: "modes-summary", role: "status" }),
-    h("table", { id: "modes-table" }, h("thead", {}, h("tr", {},
+    h("table", { id: "modes-table" }, annotate(h("thead", {}, h("tr", {},
       ["mode", "f, Hz (undamped)", "f_n, Hz (damped)", "f_d, Hz", "ζ, %", "t(1 %), s", "ζ paper, %", "Δζ paper − exact, %"]
-        .map((t) => h("th", { text: t })), h("th", { class: "text", text: "dominant DOF" }))), h("tbody")),
+        .map((t) => h("th", { text: t })), h("th", { class: "text", text: "dominant DOF" }))), ["ζ"]), h("tbody")),
     h("div", { id: "frequency-chart", class: "chart" }),
     h("h2", { text: "Mode shape" }),
     h("p", {},
@@ -52,7 +53,7 @@ function fillTable(exact, paper) {
   const elastic = exact.modes.filter((m) => !m.rigid_body);
   const rows = exact.modes.map((m) => {
     if (m.rigid_body) {
-      return h("tr", { class: "rigid" }, h("td", { text: m.index }), h("td", { text: "0 (rigid-body)" }),
+      return h("tr", { class: "rigid" }, h("td", { text: m.index }), annotate(h("td", { text: "0 (rigid-body mode)" }), ["rigid-body mode"]),
         h("td", { colspan: 6, class: "text", text: "free motion: no stiffness resists it" }),
         h("td", { class: "text", text: m.dominant_dof }));
     }

@@ -4,6 +4,8 @@ import { api, draw } from "./api.js";
 import { fmt, guard, h } from "./ui.js";
 import { state } from "./state.js";
 import { runFor } from "./notify.js";
+import { annotate, term } from "./glossary.js";
+import { numbersTable, verdictBlock } from "./verdict.js";
 
 let root = null;
 let renderedFor = null;
@@ -46,9 +48,14 @@ export async function show(container) {
       " ", h("button", { type: "button", id: "op-run", class: "primary",
         onclick: guard((e) => runFor(e.currentTarget, ["op-zones", "op-unbalance", "op-campbell"], run, "Analysed.")) }, "Analyse")),
     h("p", { id: "op-verdict", role: "status" }),
-    h("table", { id: "op-zones" }, h("thead", {}, h("tr", {}, ["rotor", "order", "mode", "f_n, Hz", "ζ, %",
-      `${drive.body} rpm from`, "to"].map((t) => h("th", { text: t })))), h("tbody")),
+    h("div", { id: "op-server-verdict" }),
+    h("h2", {}, term("resonance zone", "Resonance zones"), ", nearest the speed first"),
+    h("table", { id: "op-zones" }, annotate(h("thead", {}, h("tr", {}, ["rotor", "order", "mode", "f_n, Hz", "ζ, %",
+      `${drive.body} rpm from`, "to", "rotor's own rpm from", "to", "distance, rpm"].map((t) => h("th", { text: t })))), ["ζ"]), h("tbody")),
+    h("h2", {}, "Vibration ", term("severity zone", "severity"), " at the nominal speed"),
+    h("div", { id: "op-severity" }),
     h("div", { id: "op-unbalance", class: "chart" }),
+    h("p", { class: "caption" }, "Campbell diagram: solid lines forward ", term("whirl"), ", dotted backward; the legend groups the modes by the body that moves most."),
     h("div", { id: "op-campbell", class: "chart" }),
     h("h2", { text: "Frequency response" }),
     h("p", {}, "Input", ...pointInputs("frf-in", "spindle", [0, 0, 0.15], "x")),
@@ -68,15 +75,51 @@ function point(prefix) {
 async function run() {
   const margin = root.querySelector("#op-margin").value;
   const body = margin ? { margin_percent: Number(margin) } : {};
-  const { data } = await api(`/api/machines/${state.id}/resonance-zones`, { method: "POST", body });
+  const [{ data }, { data: unb }] = await Promise.all([
+    api(`/api/machines/${state.id}/resonance-zones`, { method: "POST", body }),
+    api(`/api/machines/${state.id}/unbalance`, { method: "POST", body: { speeds: 200 } }),
+  ]);
   zones = data;
-  root.querySelector("#op-zones tbody").replaceChildren(...data.zones.map((z) => h("tr", {},
-    h("td", { text: z.rotor }), h("td", { text: z.order }), h("td", { text: z.mode }),
-    h("td", { text: fmt(z.frequency_hz, 2) }), h("td", { text: fmt(z.damping_ratio * 100, 2) }),
-    h("td", { text: z.drive_rpm[0].toFixed(0) }), h("td", { text: z.drive_rpm[1].toFixed(0) }))));
+  const sp = drive().speed_rpm;
+  root.querySelector("#op-server-verdict").replaceChildren(verdictBlock("op-zones-verdict", data, numbersTable([
+    [`nominal speed of the ${drive().body}`, `${fmt(data.nominal.drive_rpm, 0)} rpm`],
+    ...Object.entries(data.nominal.rotor_rpm).map(([b, v]) => [`the ${b} then turns at`, `${fmt(v, 0)} rpm`]),
+    ["operating range", `${sp.min}–${sp.max} rpm`],
+    ["zone criterion", data.criterion],
+    ["zones in the range", String(data.zones.length)],
+  ]), data.nominal.inside ? "bad" : ""));
+  root.querySelector("#op-severity").replaceChildren(verdictBlock("op-severity-verdict", unb, numbersTable([
+    ...unb.points.map((p) => [p.label, `${fmt(p.nominal_velocity_rms_mm_s, 2)} mm/s RMS, zone ${p.nominal_zone}`]),
+    ["standard", unb.standard],
+    ...Object.entries(unb.zone_limits_mm_s).map(([k, v]) => [`limit ${k}`, `${v} mm/s`]),
+  ]), unb.points.some((p) => p.nominal_zone === "C" || p.nominal_zone === "D") ? "bad" : ""));
   verdict();
   await Promise.all([figure("op-unbalance", "unbalance", { speeds: 200 }), figure("op-campbell", "campbell", { speeds: 60 }), runFrf()]);
   verdict();
+}
+
+function drive() {
+  return (state.definition.rotors || []).find((r) => r.speed_rpm);
+}
+
+// Every rotor's own speed with the drive at ``rpm`` (tied rotors turn at ratio × the drive).
+function ownSpeeds(rpm) {
+  const d = drive();
+  return (state.definition.rotors || []).filter((r) => r.tied_to && r.tied_to.body === d.body)
+    .map((r) => `${r.body} ${(rpm * r.tied_to.ratio).toFixed(0)} rpm`);
+}
+
+const distance = (z, rpm) => Math.max(z.drive_rpm[0] - rpm, rpm - z.drive_rpm[1], 0);
+
+// The zones ranked by their distance from the speed ``rpm`` (the slider's).
+function zoneRows(rpm) {
+  const ranked = [...zones.zones].sort((a, b) => distance(a, rpm) - distance(b, rpm) || a.index - b.index);
+  root.querySelector("#op-zones tbody").replaceChildren(...ranked.map((z) => h("tr", { class: distance(z, rpm) === 0 ? "hit" : "" },
+    h("td", { text: z.rotor }), h("td", { text: z.order }), h("td", { text: z.mode }),
+    h("td", { text: fmt(z.frequency_hz, 2) }), h("td", { text: fmt(z.damping_ratio * 100, 2) }),
+    h("td", { text: z.drive_rpm[0].toFixed(0) }), h("td", { text: z.drive_rpm[1].toFixed(0) }),
+    h("td", { text: z.rotor_rpm[0].toFixed(0) }), h("td", { text: z.rotor_rpm[1].toFixed(0) }),
+    h("td", { text: distance(z, rpm).toFixed(0) }))));
 }
 
 // Re-judge the nominal speed against the zones, and move its marker on the charts.
@@ -85,15 +128,19 @@ function verdict() {
   const rpm = Number(root.querySelector("#op-nominal").value);
   root.querySelector("#op-nominal-value").textContent = `${rpm}`;
   const hit = zones.zones.find((z) => z.drive_rpm[0] <= rpm && rpm <= z.drive_rpm[1]);
+  zoneRows(rpm);
+  // the verdict in the motor's (drive's) rpm and in each driven rotor's own
+  const own = ownSpeeds(rpm);
+  const at = `${rpm} rpm of the ${drive().body}${own.length ? ` (${own.join(", ")})` : ""}`;
   let text;
   if (hit) {
-    text = `${rpm} rpm is inside a resonance zone: order ${hit.order} of the ${hit.rotor} excites mode ${hit.mode} (${fmt(hit.frequency_hz, 1)} Hz).`;
+    text = `${at} is inside a resonance zone: order ${hit.order} of the ${hit.rotor} excites mode ${hit.mode} (${fmt(hit.frequency_hz, 1)} Hz).`;
   } else if (zones.zones.length) {
     const dist = (z) => Math.min(Math.abs(rpm - z.drive_rpm[0]), Math.abs(rpm - z.drive_rpm[1]));
     const near = zones.zones.reduce((a, b) => (dist(a) <= dist(b) ? a : b));
-    text = `${rpm} rpm is clear; the nearest zone (order ${near.order} of the ${near.rotor}, mode ${near.mode}) is ${dist(near).toFixed(0)} rpm away.`;
+    text = `${at} is clear; the nearest zone (order ${near.order} of the ${near.rotor}, mode ${near.mode}) is ${dist(near).toFixed(0)} rpm away.`;
   } else {
-    text = `${rpm} rpm is clear: no resonance zone in the operating range.`;
+    text = `${at} is clear: no resonance zone in the operating range.`;
   }
   const el = root.querySelector("#op-verdict");
   el.textContent = text;

@@ -1,12 +1,13 @@
 // The modal shift between two states (snapshots or revisions): the API's MAC-paired table.
 import { fmt, h } from "./ui.js";
+import { annotate } from "./glossary.js";
 
 const signed = (x, digits) => (x >= 0 ? "+" : "") + x.toFixed(digits);
 
 export function shiftTable(pairs, id) {
-  return h("table", { id }, h("thead", {}, h("tr", {},
+  return h("table", { id }, annotate(h("thead", {}, h("tr", {},
     ["mode a → b", "MAC", "f a, Hz", "f b, Hz", "shift, Hz", "shift, %", "ζ a, %", "ζ b, %"].map((t) => h("th", { text: t })),
-    h("th", { class: "text", text: "dominant DOF" }))),
+    h("th", { class: "text", text: "dominant DOF" }))), ["MAC", "ζ"]),
     h("tbody", {}, pairs.map((p) => h("tr", {},
       h("td", { text: `${p.mode_a} → ${p.mode_b}` }), h("td", { text: fmt(p.mac) }),
       h("td", { text: fmt(p.frequency_a_hz) }), h("td", { text: fmt(p.frequency_b_hz) }),
