@@ -64,8 +64,12 @@ def test_a_negative_mass_is_refused_at_its_field(page, server, machine, api):
     error = page.locator("#bodies .field-error")
     expect(error).to_have_text("must be > 0")
     expect(mass).to_have_attribute("aria-invalid", "true")
-    expect(page.locator("#editor-errors")).to_have_text(
+    expect(page.locator("#editor-errors p")).to_have_text(
         "Not saved: 1 problem(s) — see the marked fields."
+    )
+    # and listed by row, as the table numbers them, with the server's hint
+    expect(page.locator("#editor-problems li")).to_have_text(
+        "Bodies, row 2, mass: must be > 0 — a rigid body needs a positive mass, in kg"
     )
     stored = api.get(f"{server}/api/machines/{machine['id']}").json()
     assert stored["revision"] == 1 and stored["definition"]["bodies"][1]["mass"] == 11.123
