@@ -42,7 +42,7 @@ export async function api(path, options = {}) {
     } catch (err) {
       if (!(err instanceof TypeError)) throw err;
       serverUnreachable();
-      if (!repeatable) throw err;
+      if (!repeatable) throw Object.assign(err, { notRepeated: true }); // a write: not sent again
       await whenOnline();
     }
   }

@@ -134,7 +134,11 @@ export function isNetworkError(err) {
 }
 
 export function humanize(err) {
-  if (isNetworkError(err)) return "The server cannot be reached; retrying…";
+  if (isNetworkError(err)) {
+    return err.notRepeated
+      ? "The server cannot be reached: nothing was saved. Try again when it is back."
+      : "The server cannot be reached; retrying…";
+  }
   if (err && err.status && err.detail && err.detail.length) {
     if (err.status === 401) return "Your session has ended: sign in again.";
     return err.detail.map(detailInWords).join("; ");
