@@ -80,6 +80,30 @@ class Settings(BaseSettings):
     analysis_timeout_s: float = Field(
         120.0, gt=0, description="wall-time limit of one analysis, s (its worker is killed)"
     )
+    # jobs: analyses that answer 202 and run in the background (app/services/jobs.py)
+    job_sync_max_cost: float = Field(
+        2e7,
+        ge=0,
+        description="an analysis costing more than this (the limits policy's cost model) "
+        "runs as a job: 202 Accepted with Location /api/jobs/{id}",
+    )
+    job_timeout_s: float = Field(
+        3600.0, gt=0, description="wall-time limit of one job's analysis, s (then it fails)"
+    )
+    job_result_ttl_s: int = Field(
+        86400, ge=60, description="how long a finished job and its result are kept, s"
+    )
+    job_heartbeat_timeout_s: float = Field(
+        30.0,
+        gt=0,
+        description="a local-backend job whose app instance has not reported for this long "
+        "reads failed (the instance stopped)",
+    )
+    redis_url: str | None = Field(
+        None,
+        description="redis://host:port/db: jobs go to an RQ queue there, run by "
+        "`python -m app.worker` processes (unset: a process pool inside the app)",
+    )
     seed_presets: bool = Field(True, description="seed FD-3 into an empty database at start")
     allowed_hosts: CommaList = Field(
         ["localhost", "127.0.0.1", "testserver"],

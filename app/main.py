@@ -18,6 +18,7 @@ from app.api import (
     condition,
     errors,
     health,
+    jobs,
     keys,
     login,
     machines,
@@ -42,6 +43,7 @@ from app.middleware import (
 )
 from app.services import workers
 from app.services.auth import first_start_token
+from app.services.jobs import backend as job_backend
 from app.services.machines import seed_presets
 
 log = logging.getLogger("app")
@@ -95,6 +97,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             _print_signin_link(settings, session_factory)
         workers.start(settings)
         yield
+        app.state.jobs.close()
         engine.dispose()
 
     app = FastAPI(
@@ -109,6 +112,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.state.settings = settings
     app.state.session_factory = session_factory
     app.state.engine = engine
+    app.state.jobs = job_backend(session_factory, settings)
     errors.install(app)
     openapi.install(app)
     for module in (
@@ -123,6 +127,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         snapshots,
         analysis,
         charts,
+        jobs,
     ):
         app.include_router(module.router)
 

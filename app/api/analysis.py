@@ -8,7 +8,8 @@ from app.schemas import InlineModalRequest, InlineResponseRequest, ModalResultOu
 from app.services import analysis
 
 from .common import errors
-from .deps import SettingsDep, json_text
+from .deps import SettingsDep
+from .jobs import ACCEPTED, ViewerOffer, answer
 from .security import VIEWER
 
 router = APIRouter(prefix="/api/analysis", tags=["analysis"])
@@ -17,20 +18,20 @@ router = APIRouter(prefix="/api/analysis", tags=["analysis"])
 @router.post(
     "/modal",
     response_model=ModalResultOut,
-    responses=errors(413, 422, 503),
+    responses={**errors(413, 422, 503), **ACCEPTED},
     summary="Modal analysis of an inline machine",
     dependencies=[VIEWER],
 )
-def modal(request: InlineModalRequest, settings: SettingsDep) -> Response:
-    return json_text(analysis.inline_modal(settings, request))
+def modal(request: InlineModalRequest, settings: SettingsDep, offer: ViewerOffer) -> Response:
+    return answer(analysis.inline_modal(settings, request, offer))
 
 
 @router.post(
     "/response",
     response_model=ResponseResultOut,
-    responses=errors(413, 422, 503),
+    responses={**errors(413, 422, 503), **ACCEPTED},
     summary="Free damped response of an inline machine",
     dependencies=[VIEWER],
 )
-def response(request: InlineResponseRequest, settings: SettingsDep) -> Response:
-    return json_text(analysis.inline_response(settings, request))
+def response(request: InlineResponseRequest, settings: SettingsDep, offer: ViewerOffer) -> Response:
+    return answer(analysis.inline_response(settings, request, offer))

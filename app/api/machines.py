@@ -28,6 +28,7 @@ from app.services import analysis, machines, revisions, snapshots
 
 from .common import MachineId, RevisionNumber, errors
 from .deps import SessionDep, SettingsDep, json_text
+from .jobs import ACCEPTED, ViewerOffer, answer
 from .security import ADMIN, ENGINEER, VIEWER, ActorDep
 
 router = APIRouter(prefix="/api/machines", tags=["machines"])
@@ -218,7 +219,7 @@ def diff_revisions(
 @router.post(
     "/{machine_id}/modal",
     response_model=ModalResultOut,
-    responses=errors(404, 413, 422, 503),
+    responses={**errors(404, 413, 422, 503), **ACCEPTED},
     summary="Modal analysis: undamped and damped modes (cached)",
     dependencies=[VIEWER],
 )
@@ -226,6 +227,7 @@ async def modal(
     machine_id: MachineId,
     session: SessionDep,
     settings: SettingsDep,
+    offer: ViewerOffer,
     request: Annotated[ModalRequest | None, Body()] = None,
 ) -> Response:
     req = request or ModalRequest()
@@ -233,24 +235,30 @@ async def modal(
     look = analysis.lookup_modal(session, machine_id, req)
     if look.hit is not None:
         return json_text(look.hit)
-    return json_text(await run_in_threadpool(analysis.compute_modal, session, settings, look, req))
+    return answer(
+        await run_in_threadpool(analysis.compute_modal, session, settings, look, req, offer)
+    )
 
 
 @router.post(
     "/{machine_id}/response",
     response_model=ResponseResultOut,
-    responses=errors(404, 413, 422, 503),
+    responses={**errors(404, 413, 422, 503), **ACCEPTED},
     summary="Free damped response q(t), v(t) (cached)",
     dependencies=[VIEWER],
 )
 async def response(
-    machine_id: MachineId, request: ResponseRequest, session: SessionDep, settings: SettingsDep
+    machine_id: MachineId,
+    request: ResponseRequest,
+    session: SessionDep,
+    settings: SettingsDep,
+    offer: ViewerOffer,
 ) -> Response:
     look = analysis.lookup_response(session, machine_id, request)
     if look.hit is not None:
         return json_text(look.hit)
-    return json_text(
-        await run_in_threadpool(analysis.compute_response, session, settings, look, request)
+    return answer(
+        await run_in_threadpool(analysis.compute_response, session, settings, look, request, offer)
     )
 
 

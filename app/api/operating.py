@@ -30,6 +30,7 @@ from app.services import operating
 
 from .common import MachineId, errors
 from .deps import SessionDep, SettingsDep, json_text
+from .jobs import ACCEPTED, ViewerOffer, answer
 from .security import VIEWER
 
 router = APIRouter(tags=["operating conditions"])
@@ -46,12 +47,16 @@ def _add(
     """The stored (cached) and the inline endpoint of one analysis."""
 
     def stored(
-        machine_id: MachineId, request: Any, session: SessionDep, settings: SettingsDep
+        machine_id: MachineId,
+        request: Any,
+        session: SessionDep,
+        settings: SettingsDep,
+        offer: ViewerOffer,
     ) -> Response:
-        return json_text(operating.stored(session, settings, machine_id, kind, request))
+        return answer(operating.stored(session, settings, machine_id, kind, request, offer))
 
-    def inline(request: Any, settings: SettingsDep) -> Response:
-        return json_text(operating.inline(settings, kind, request))
+    def inline(request: Any, settings: SettingsDep, offer: ViewerOffer) -> Response:
+        return answer(operating.inline(settings, kind, request, offer))
 
     # FastAPI takes the body model from the annotation
     stored.__annotations__["request"] = stored_model
@@ -62,14 +67,14 @@ def _add(
         f"/api/machines/{{machine_id}}/{kind}",
         dependencies=[VIEWER],
         response_model=out,
-        responses=E,
+        responses={**E, **ACCEPTED},
         summary=summary,
     )(stored)
     router.post(
         f"/api/analysis/{kind}",
         dependencies=[VIEWER],
         response_model=out,
-        responses=E,
+        responses={**E, **ACCEPTED},
         summary=f"{summary}, inline machine",
     )(inline)
 

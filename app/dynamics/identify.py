@@ -30,6 +30,7 @@ from .assembly import assemble
 from .condition import apply_condition
 from .modal import _exact_dense, dense_undamped_modes
 from .model import FloatArray, Issue, Machine, ModelError
+from .progress import Progress, report
 
 #: Factors are searched within these bounds (×baseline).
 FACTOR_BOUNDS = (0.02, 5.0)
@@ -651,9 +652,12 @@ def identify(
     *,
     damping: bool | None = None,
     jacobian: str = "analytic",
+    progress: Progress | None = None,
 ) -> dict[str, Any]:
     """Fit stiffness (and, with measured damping ratios, damping) factors per element group
-    to measured data; the report as a JSON-ready dict (see README, Technical state)."""
+    to measured data; the report as a JSON-ready dict (see README, Technical state).
+    ``progress`` is told each start of the local fits (the first half) and each round of
+    profiles (the second)."""
     groups = dict(groups) if groups else default_groups(machine)
     names = {e.name for e in machine.elements}
     issues = [
@@ -688,7 +692,11 @@ def identify(
         x0 = np.zeros(n_par)
         x0[k] = math.log(0.6)
         starts.append(x0)
-    best = min((prob.fit(x0, jacobian=jacobian) for x0 in starts), key=lambda s: s.cost)
+    fits = []
+    for i, x0 in enumerate(starts, start=1):
+        report(progress, 0.5 * (i - 1) / len(starts), f"start {i} of {len(starts)}")
+        fits.append(prob.fit(x0, jacobian=jacobian))
+    best = min(fits, key=lambda s: s.cost)
     threshold = 0.5 * float(chi2.ppf(INTERVAL_LEVEL, 1))
 
     def all_profiles(best: _Fit) -> list[_Profile]:
@@ -705,7 +713,8 @@ def identify(
             for k in range(n_par)
         ]
 
-    for _ in range(4):  # a profile that finds a better minimum restarts from it
+    for r in range(4):  # a profile that finds a better minimum restarts from it
+        report(progress, 0.5 + 0.1 * r, f"profile likelihood, round {r + 1}")
         profiles = all_profiles(best)
         better = min(
             ((c, x) for pr in profiles for c, x in zip(pr.cost, pr.x, strict=True)),

@@ -24,6 +24,7 @@ import scipy.sparse.linalg as spla
 
 from .assembly import ElementOperator, SystemMatrices, assemble
 from .model import FloatArray, Machine, ModelError
+from .progress import Progress, report
 
 Method = Literal["exact", "paper"]
 Solver = Literal["auto", "dense", "sparse"]
@@ -468,8 +469,10 @@ def modal_analysis(
     modes: int | None = None,
     solver: Solver = "auto",
     matrices: SystemMatrices | None = None,
+    progress: Progress | None = None,
 ) -> ModalResult:
     """Natural frequencies and mode shapes, undamped and damped, lowest ``modes`` (all if None).
+    ``progress`` is told each stage (assembly, undamped, damped eigenproblem).
 
     ``method="exact"`` solves (p²M + pB + C)V = 0 exactly through the first-order form;
     ``method="paper"`` uses the paper's approximation. ``solver="auto"`` uses dense LAPACK
@@ -497,10 +500,13 @@ def modal_analysis(
     if use_sparse and k >= n - 1:
         use_sparse = False
     if matrices is None:
+        report(progress, 0.0, "assembling M, B, C")
         matrices = assemble(machine, sparse=use_sparse)
+    report(progress, 0.1, "undamped eigenproblem")
     if use_sparse:
         omega, V, rigid = undamped_modes(matrices, k)
         lam = omega**2
+        report(progress, 0.4, "damped eigenproblem")
         if method == "exact":
             p, wn, U = _sparse_exact(matrices, V, omega, rigid)
         else:
@@ -515,12 +521,14 @@ def modal_analysis(
         M = mats.M
         omega, V, rigid = undamped_modes(mats)
         lam = omega**2
+        report(progress, 0.4, "damped eigenproblem")
         if method == "exact":
             p, wn, U = _exact_dense(mats.B, lam, V, rigid)
         else:
             p, wn, U = _paper_dense(M, mats.B, lam, V, rigid)
         omega, V, rigid = omega[:k], V[:, :k], rigid[:k]
     p, wn, U = _lowest_roots(p, wn, U, None if modes is None else 2 * (k - int(rigid.sum())))
+    report(progress, 0.95, "mode shapes")
     return ModalResult(
         method=method,
         dof_labels=machine.dof_labels,

@@ -25,6 +25,7 @@ import scipy.linalg as sla
 from .assembly import assemble, point_operators
 from .modal import undamped_modes
 from .model import DOF_NAMES, FloatArray, Issue, Machine, ModelError, Rotor
+from .progress import Progress, report, scaled
 from .tracking import Curve, Track, Tracker, oscillatory_roots
 
 ComplexArray = np.ndarray[Any, np.dtype[np.complex128]]
@@ -538,6 +539,7 @@ def unbalance_response(
     points: Sequence[Mapping[str, Any]] | None = None,
     speeds: int = 200,
     standard: str = "iso10816-1-class-I",
+    progress: Progress | None = None,
 ) -> dict[str, Any]:
     """Displacement peak (m, sum over the rotors' frequencies) and velocity RMS (mm/s) in
     x, y, z at measurement points over the drive's speed range (its nominal speed one of
@@ -547,7 +549,8 @@ def unbalance_response(
     Velocity RMS per axis: each rotor's harmonic contributes (peak velocity)/√2, summed in
     power over the rotors (their frequencies differ). Drive speeds where an unbalance
     excites an undamped mode at its natural frequency (the response is unbounded) are
-    left out of ``speed_rpm`` and listed in ``unbounded_speeds_rpm``."""
+    left out of ``speed_rpm`` and listed in ``unbounded_speeds_rpm``. ``progress`` is told
+    each speed."""
     if standard not in SEVERITY_LIMITS:
         raise ModelError.single("standard", f"must be one of {', '.join(SEVERITY_LIMITS)}")
     pts = list(points) if points else default_points(machine)
@@ -557,7 +560,9 @@ def unbalance_response(
     mats = assemble(machine, sparse=False)
     nominal = drive(machine).speed_rpm_nominal
     kept, unbounded, disp_rows, vel_rows = [], [], [], []
-    for rpm in speed_grid(machine, speeds).tolist():
+    sweep = speed_grid(machine, speeds).tolist()
+    for i, rpm in enumerate(sweep, start=1):
+        report(progress, (i - 1) / len(sweep), f"speed {i} of {len(sweep)} ({rpm:.0f} rpm)")
         sp = rotor_speeds(machine, rpm)
         omegas = [
             2 * math.pi * sp[r.body] / 60
@@ -678,20 +683,26 @@ def _lines(machine: Machine) -> list[_Line]:
     return [_Line(r.body, o, *coef[r.body]) for r in machine.rotors for o in r.orders]
 
 
-def _tracker(machine: Machine, grid: FloatArray) -> tuple[SpinModel, Tracker]:
+def _tracker(
+    machine: Machine, grid: FloatArray, progress: Progress | None = None
+) -> tuple[SpinModel, Tracker]:
     spin = SpinModel(machine)
-    return spin, Tracker(spin.state_matrix, spin.m, grid)
+    return spin, Tracker(spin.state_matrix, spin.m, grid, scaled(progress, 0.0, 0.9))
 
 
 def campbell(
-    machine: Machine, speeds: int = 60, max_frequency_hz: float | None = None
+    machine: Machine,
+    speeds: int = 60,
+    max_frequency_hz: float | None = None,
+    progress: Progress | None = None,
 ) -> dict[str, Any]:
     """Natural frequencies |p|/2π of the damped roots against the drive speed (0 … max,
     the nominal speed included, refined where modes are hard to tell apart) with
     gyroscopic coupling, each mode followed by its shape (MAC) rather than by sorted
     frequency; whirl direction, order lines of every rotor and the critical speeds where
-    an order line meets a mode's curve (brentq, to 10⁻⁴ rpm)."""
-    spin, tr = _tracker(machine, speed_grid(machine, speeds, from_zero=True))
+    an order line meets a mode's curve (brentq, to 10⁻⁴ rpm). ``progress``: by speed."""
+    spin, tr = _tracker(machine, speed_grid(machine, speeds, from_zero=True), progress)
+    report(progress, 0.9, "critical speeds")
     rpm = tr.rpm
     top = float(rpm[-1])
     lines = []
@@ -769,18 +780,23 @@ def _intervals(
 
 
 def resonance_zones(
-    machine: Machine, margin_percent: float | None = None, speeds: int = 400
+    machine: Machine,
+    margin_percent: float | None = None,
+    speeds: int = 400,
+    progress: Progress | None = None,
 ) -> dict[str, Any]:
     """Speed intervals (drive rpm, and each rotor's own rpm) where an order of a rotor
     excites a mode within its half-power band f_n(1 ± ζ) or within f_n(1 ± margin), f_n the
     natural frequency |p|/2π of the damped root; each edge found by brentq to 10⁻⁴ rpm, every
-    mode followed by its shape along speed; and a verdict at exactly the nominal speed."""
+    mode followed by its shape along speed; and a verdict at exactly the nominal speed.
+    ``progress``: by speed."""
     if margin_percent is not None and not 0 < margin_percent < 100:
         raise ModelError.single("margin_percent", "must be between 0 and 100")
     margin = None if margin_percent is None else margin_percent / 100
     grid = speed_grid(machine, speeds)
     lo, hi = float(grid[0]), float(grid[-1])
-    _, tr = _tracker(machine, grid)
+    _, tr = _tracker(machine, grid, progress)
+    report(progress, 0.9, "zone edges")
     low_edge, up_edge = _band(-1.0, margin), _band(1.0, margin)
     d = drive(machine)
     nominal = d.speed_rpm_nominal

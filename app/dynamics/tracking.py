@@ -27,6 +27,8 @@ from typing import Any
 import numpy as np
 from scipy.optimize import brentq, linear_sum_assignment, minimize_scalar
 
+from .progress import Progress, report
+
 FloatArray = np.ndarray[Any, np.dtype[np.float64]]
 ComplexArray = np.ndarray[Any, np.dtype[np.complex128]]
 StateMatrix = Callable[[float], FloatArray]
@@ -147,17 +149,25 @@ def pair(a: Sample, b: Sample) -> tuple[list[tuple[int, int]], bool]:
 
 class Tracker:
     """Samples of one state matrix A(Ω) over a speed grid, refined where the MAC pairing is
-    ambiguous, and the tracked modes."""
+    ambiguous, and the tracked modes. ``progress`` is told each grid speed done."""
 
-    def __init__(self, state_matrix: StateMatrix, m: int, grid: FloatArray) -> None:
+    def __init__(
+        self,
+        state_matrix: StateMatrix,
+        m: int,
+        grid: FloatArray,
+        progress: Progress | None = None,
+    ) -> None:
         self.state_matrix = state_matrix
         self.m = m
         first = self._sample(float(grid[0]))
         samples = [first]
         links: list[list[tuple[int, int]]] = []
-        for rpm in grid[1:]:
+        n = len(grid)
+        for i, rpm in enumerate(grid[1:], start=2):
             b = self._sample(float(rpm))
             self._refine(samples[-1], b, MAX_DEPTH, samples, links)
+            report(progress, i / n, f"speed {i} of {n} ({float(rpm):.0f} rpm)")
         self.samples = samples
         self.tracks = self._tracks(links)
 

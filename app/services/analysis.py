@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from sqlalchemy.orm import Session
 
@@ -16,6 +16,9 @@ from app.schemas import InlineModalRequest, InlineResponseRequest, ModalRequest,
 from . import cache, workers
 from .common import content_hash, validated
 from .machines import definition_of, revision_lookup
+
+if TYPE_CHECKING:  # jobs imports the services that import this module
+    from .jobs import Accepted, Offer
 
 
 def modal_text(
@@ -100,12 +103,22 @@ def _lookup(
 
 
 def _compute(
-    session: Session, settings: Settings, look: Lookup, compute: Callable[[Machine], str]
-) -> str:
-    """On a miss: load and validate the definition, compute, store in the cache."""
+    session: Session,
+    settings: Settings,
+    look: Lookup,
+    compute: Callable[[Machine], str],
+    offer: Offer | None = None,
+) -> str | Accepted:
+    """On a miss: load and validate the definition, then a job when ``offer`` takes it, or
+    compute and store in the cache."""
     with session.begin():
         definition = definition_of(session, look.revision_id)
-    text = compute(validated(definition, settings))
+    machine = validated(definition, settings)
+    if offer is not None:
+        job = offer.take(look.kind, machine.to_dict(), look.params, digest=look.digest)
+        if job is not None:
+            return job
+    text = compute(machine)
     cache.store(session, look.digest, look.request_hash, look.kind, text, settings)
     return text
 
@@ -116,9 +129,19 @@ def lookup_modal(session: Session, machine_id: int, req: ModalRequest) -> Lookup
     )
 
 
-def compute_modal(session: Session, settings: Settings, look: Lookup, req: ModalRequest) -> str:
+def compute_modal(
+    session: Session,
+    settings: Settings,
+    look: Lookup,
+    req: ModalRequest,
+    offer: Offer | None = None,
+) -> str | Accepted:
     return _compute(
-        session, settings, look, lambda m: modal_text(m.to_dict(), req.method, req.modes, settings)
+        session,
+        settings,
+        look,
+        lambda m: modal_text(m.to_dict(), req.method, req.modes, settings),
+        offer,
     )
 
 
@@ -128,20 +151,29 @@ def lookup_response(session: Session, machine_id: int, req: ResponseRequest) -> 
 
 
 def compute_response(
-    session: Session, settings: Settings, look: Lookup, req: ResponseRequest
-) -> str:
+    session: Session,
+    settings: Settings,
+    look: Lookup,
+    req: ResponseRequest,
+    offer: Offer | None = None,
+) -> str | Accepted:
     return _compute(
         session,
         settings,
         look,
         lambda m: response_text(m.to_dict(), settings=settings, **look.params),
+        offer,
     )
 
 
 def machine_modal(session: Session, settings: Settings, machine_id: int, req: ModalRequest) -> str:
     """The modal JSON of a stored machine, from the cache or computed and cached."""
     look = lookup_modal(session, machine_id, req)
-    return look.hit if look.hit is not None else compute_modal(session, settings, look, req)
+    if look.hit is not None:
+        return look.hit
+    text = compute_modal(session, settings, look, req)
+    assert isinstance(text, str)  # no offer: never a job
+    return text
 
 
 def machine_response(
@@ -149,16 +181,26 @@ def machine_response(
 ) -> str:
     """The response JSON of a stored machine, from the cache or computed and cached."""
     look = lookup_response(session, machine_id, req)
-    return look.hit if look.hit is not None else compute_response(session, settings, look, req)
+    if look.hit is not None:
+        return look.hit
+    text = compute_response(session, settings, look, req)
+    assert isinstance(text, str)  # no offer: never a job
+    return text
 
 
-def inline_modal(settings: Settings, req: InlineModalRequest) -> str:
-    machine = validated(req.machine.core_dict(), settings, prefix="machine.")
-    return modal_text(machine.to_dict(), req.method, req.modes, settings)
+def inline_modal(
+    settings: Settings, req: InlineModalRequest, offer: Offer | None = None
+) -> str | Accepted:
+    machine = validated(req.machine.core_dict(), settings, prefix="machine.").to_dict()
+    params = {"method": req.method, "modes": req.modes}
+    job = None if offer is None else offer.take("modal", machine, params)
+    return job or modal_text(machine, req.method, req.modes, settings)
 
 
-def inline_response(settings: Settings, req: InlineResponseRequest) -> str:
-    machine = validated(req.machine.core_dict(), settings, prefix="machine.")
-    return response_text(
-        machine.to_dict(), req.initial, req.initial_velocity, req.t_end, req.samples, settings
-    )
+def inline_response(
+    settings: Settings, req: InlineResponseRequest, offer: Offer | None = None
+) -> str | Accepted:
+    machine = validated(req.machine.core_dict(), settings, prefix="machine.").to_dict()
+    params = req.model_dump(include={"initial", "initial_velocity", "t_end", "samples"})
+    job = None if offer is None else offer.take("response", machine, params)
+    return job or response_text(machine, settings=settings, **params)

@@ -4,6 +4,9 @@ framework, so a spawned worker starts quickly and shares nothing with the parent
 
 from __future__ import annotations
 
+import math
+import os
+import time
 from typing import Any
 
 import orjson
@@ -11,6 +14,7 @@ import orjson
 from app.dynamics import Machine, ModelError, free_response, modal_analysis
 from app.dynamics import operating as op
 from app.dynamics.identify import Measured, identify
+from app.dynamics.progress import Progress
 
 #: A worker's answer: ("ok", JSON text) | ("model_error", [(path, rule), …]) |
 #: ("value_error", message). Errors travel as data: exceptions need not pickle.
@@ -23,8 +27,11 @@ def dumps(data: Any) -> str:
     return orjson.dumps(data).decode()
 
 
-def operating(machine: Machine, kind: str, req: dict[str, Any]) -> dict[str, Any]:
-    """Run one operating-condition analysis of the core on a validated machine."""
+def operating(
+    machine: Machine, kind: str, req: dict[str, Any], progress: Progress | None = None
+) -> dict[str, Any]:
+    """Run one operating-condition analysis of the core on a validated machine (the sweeps
+    report ``progress`` by speed)."""
     if kind == "harmonic":
         return op.harmonic(
             machine, req["frequency_hz"], req["loads"], req["outputs"], req.get("speed_rpm")
@@ -41,17 +48,23 @@ def operating(machine: Machine, kind: str, req: dict[str, Any]) -> dict[str, Any
             req.get("speed_rpm"),
         )
     if kind == "unbalance":
-        return op.unbalance_response(machine, req.get("points"), req["speeds"], req["standard"])
+        return op.unbalance_response(
+            machine, req.get("points"), req["speeds"], req["standard"], progress
+        )
     if kind == "resonance-zones":
-        return op.resonance_zones(machine, req.get("margin_percent"), req["speeds"])
-    return op.campbell(machine, req["speeds"], req.get("max_frequency_hz"))
+        return op.resonance_zones(machine, req.get("margin_percent"), req["speeds"], progress)
+    return op.campbell(machine, req["speeds"], req.get("max_frequency_hz"), progress)
 
 
-def analyse(kind: str, definition: dict[str, Any], params: dict[str, Any]) -> str:
+def analyse(
+    kind: str, definition: dict[str, Any], params: dict[str, Any], progress: Progress | None = None
+) -> str:
     """The JSON text of analysis ``kind`` of the machine ``definition``."""
     machine = Machine.from_dict(definition)
     if kind == "modal":
-        result = modal_analysis(machine, method=params["method"], modes=params.get("modes"))
+        result = modal_analysis(
+            machine, method=params["method"], modes=params.get("modes"), progress=progress
+        )
         return dumps(result.to_dict())
     if kind == "response":
         response = free_response(
@@ -64,23 +77,55 @@ def analyse(kind: str, definition: dict[str, Any], params: dict[str, Any]) -> st
         return dumps(response.to_dict())
     if kind == "identify":
         measured = Measured.from_dict(params["measured"], machine)
-        return dumps(identify(machine, measured, params["groups"], damping=params.get("damping")))
-    return dumps(operating(machine, kind, params))
+        report = identify(
+            machine, measured, params["groups"], damping=params.get("damping"), progress=progress
+        )
+        return dumps(report)
+    return dumps(operating(machine, kind, params, progress))
 
 
-def run(kind: str, definition: dict[str, Any], params: dict[str, Any]) -> Outcome:
+def run(
+    kind: str, definition: dict[str, Any], params: dict[str, Any], progress: Progress | None = None
+) -> Outcome:
     """:func:`analyse`, with the core's refusals returned as data (the worker's entry)."""
     try:
-        return ("ok", analyse(kind, definition, params))
+        return ("ok", analyse(kind, definition, params, progress))
     except ModelError as err:
         return ("model_error", [(i.path, i.rule) for i in err.issues])
     except (ValueError, ArithmeticError) as err:  # numpy/scipy on a degenerate system
         return ("value_error", str(err)[:500])
 
 
-def warm_up() -> None:
-    """Worker initializer: one BLAS thread per worker (the pool is the parallelism), and the
-    core imported before the first request."""
+#: In a pool worker: the queue its progress reports go to (set by :func:`warm_up`).
+_reports: Any = None
+#: Least time between two progress reports sent from a worker, s.
+REPORT_EVERY_S = 0.1
+
+
+def warm_up(reports: Any = None) -> None:
+    """Worker initializer: one BLAS thread per worker (the pool is the parallelism), the
+    core imported before the first request, and the queue for progress reports."""
+    global _reports
     from threadpoolctl import threadpool_limits
 
     threadpool_limits(1)
+    if reports is not None:
+        _reports = reports
+
+
+def run_reporting(
+    token: int, kind: str, definition: dict[str, Any], params: dict[str, Any]
+) -> Outcome:
+    """:func:`run` in a pool worker, its progress sent as (token, pid, fraction, message) to
+    the parent's queue (at most every REPORT_EVERY_S), the first report at once."""
+    pid = os.getpid()
+    last = [-math.inf]
+
+    def progress(fraction: float, message: str) -> None:
+        now = time.monotonic()
+        if _reports is not None and now - last[0] >= REPORT_EVERY_S:
+            last[0] = now
+            _reports.put((token, pid, fraction, message))
+
+    progress(0.0, f"{kind} started")
+    return run(kind, definition, params, progress)

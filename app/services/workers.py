@@ -12,24 +12,33 @@ Every analysis that is computed (a cache miss, or an inline machine) goes throug
 4. the worker is killed when it runs past ``ANALYSIS_TIMEOUT_S`` or when the client goes
    (the CancelOnDisconnect middleware sets the request's :data:`CANCEL` event). A thread
    cannot be stopped; a process can.
+
+A job (:mod:`app.services.jobs`) runs the same :func:`execute` with a :data:`JOB` context:
+no gate (the job queue is the wait), its own time limit, a cancel event, and the worker's
+progress reports, which come back through one queue shared by the pool's workers.
 """
 
 from __future__ import annotations
 
 import atexit
+import itertools
+import logging
 import multiprocessing
+import os
 import threading
 from collections.abc import Iterator
 from concurrent.futures import CancelledError, wait
 from concurrent.futures import TimeoutError as FutureTimeout
-from contextlib import contextmanager
+from contextlib import AbstractContextManager, contextmanager, nullcontext
 from contextvars import ContextVar
+from dataclasses import dataclass, field
 from typing import Any
 
 from pebble import ProcessExpired, ProcessPool
 
 from app.config import Settings
 from app.dynamics import Issue, ModelError
+from app.dynamics.progress import Progress
 
 from . import compute, limits
 from .errors import Busy, Cancelled, TimedOut
@@ -39,6 +48,22 @@ CANCEL: ContextVar[threading.Event | None] = ContextVar("analysis_cancel", defau
 
 #: How often a waiting request looks at its cancel event, s.
 POLL_S = 0.05
+
+log = logging.getLogger("app.workers")
+
+
+@dataclass
+class JobContext:
+    """What :func:`execute` needs to run inside a job."""
+
+    progress: Progress  # called in this process with (fraction, message)
+    cancel: threading.Event = field(default_factory=threading.Event)
+    timeout_s: float = 3600.0
+    pid: int | None = None  # the process computing the job's current analysis
+
+
+#: Set while a job runs its analyses (None for a request).
+JOB: ContextVar[JobContext | None] = ContextVar("analysis_job", default=None)
 
 
 class Gate:
@@ -86,17 +111,42 @@ class Gate:
 _lock = threading.Lock()
 _pools: dict[int, ProcessPool] = {}
 _gates: dict[tuple[int, int, float], Gate] = {}
+_reports: Any = None  # the workers' progress queue (multiprocessing, spawn context)
+_listeners: dict[int, JobContext] = {}
+_tokens = itertools.count(1)
+
+
+def _drain(reports: Any) -> None:
+    """Hand each worker's progress report to the job it belongs to (a daemon thread)."""
+    while True:
+        token, pid, fraction, message = reports.get()
+        job = _listeners.get(token)
+        if job is None:
+            continue
+        job.pid = pid
+        try:
+            job.progress(fraction, message)
+        except Exception:  # a failing listener must not stop the reports of the others
+            log.exception("progress listener failed")
 
 
 def pool(workers: int) -> ProcessPool:
     """The process pool of ``workers`` processes (one per size, started on first use and
     shared by every app in this process)."""
+    global _reports
     with _lock:
         if workers not in _pools:
+            context = multiprocessing.get_context("spawn")
+            if _reports is None:
+                _reports = context.Queue()
+                threading.Thread(
+                    target=_drain, args=(_reports,), name="progress", daemon=True
+                ).start()
             _pools[workers] = ProcessPool(
                 max_workers=workers,
                 initializer=compute.warm_up,
-                context=multiprocessing.get_context("spawn"),
+                initargs=(_reports,),
+                context=context,
             )
         return _pools[workers]
 
@@ -132,10 +182,25 @@ def _stop_pools() -> None:
 def _in_worker(
     kind: str, definition: dict[str, Any], params: dict[str, Any], settings: Settings
 ) -> compute.Outcome:
-    future = pool(settings.analysis_workers).schedule(
-        compute.run, args=(kind, definition, params), timeout=settings.analysis_timeout_s
-    )
-    cancel = CANCEL.get()
+    job = JOB.get()
+    p = pool(settings.analysis_workers)
+    token = 0
+    if job is None:
+        timeout, limit, gone = (
+            settings.analysis_timeout_s,
+            "ANALYSIS_TIMEOUT_S",
+            "the client went away",
+        )
+        future = p.schedule(compute.run, args=(kind, definition, params), timeout=timeout)
+        cancel = CANCEL.get()
+    else:
+        timeout, limit, gone = job.timeout_s, "JOB_TIMEOUT_S", "the job was cancelled"
+        token = next(_tokens)
+        _listeners[token] = job
+        future = p.schedule(
+            compute.run_reporting, args=(token, kind, definition, params), timeout=timeout
+        )
+        cancel = job.cancel
     try:
         while True:
             done, _ = wait([future], timeout=POLL_S)
@@ -143,19 +208,20 @@ def _in_worker(
                 break
             if cancel is not None and cancel.is_set():
                 future.cancel()  # type: ignore[no-untyped-call]  # pebble kills its worker
-                raise Cancelled("the client went away")
+                raise Cancelled(gone)
         outcome: compute.Outcome = future.result()
         return outcome
     except FutureTimeout:
         raise TimedOut(
-            f"the {kind} analysis ran longer than {settings.analysis_timeout_s} s "
-            "(ANALYSIS_TIMEOUT_S) and was stopped",
-            retry_after=max(1, round(settings.analysis_timeout_s)),
+            f"the {kind} analysis ran longer than {timeout} s ({limit}) and was stopped",
+            retry_after=max(1, round(timeout)),
         ) from None
-    except ProcessExpired:  # the worker died (killed, out of memory): the request fails
-        raise TimedOut(f"the {kind} analysis's worker process ended unexpectedly") from None
+    except ProcessExpired as err:  # the worker died (killed, out of memory): the work fails
+        raise TimedOut(f"the {kind} analysis's worker process ended unexpectedly ({err})") from None
     except CancelledError:
-        raise Cancelled("the client went away") from None
+        raise Cancelled(gone) from None
+    finally:
+        _listeners.pop(token, None)
 
 
 def execute(
@@ -164,10 +230,15 @@ def execute(
     """The JSON text of analysis ``kind`` (see :mod:`app.services.compute`), within the
     limits, in a worker process; ModelError when the core refuses the input."""
     limits.check(kind, definition, params, settings)
-    cancel = CANCEL.get()
-    with gate(settings).slot(cancel):
+    job = JOB.get()
+    slot: AbstractContextManager[None] = (
+        gate(settings).slot(CANCEL.get()) if job is None else nullcontext()
+    )
+    with slot:
         if settings.analysis_workers == 0:
-            outcome = compute.run(kind, definition, params)
+            if job is not None:
+                job.pid = os.getpid()
+            outcome = compute.run(kind, definition, params, job.progress if job else None)
         else:
             outcome = _in_worker(kind, definition, params, settings)
     status, value = outcome

@@ -1,0 +1,174 @@
+"""/api/jobs: the state, progress and result of long analyses, and their cancellation;
+the batch jobs; and what the analysis routes need to answer 202 Accepted."""
+
+# no `from __future__ import annotations`: the dependency closures need real annotations
+
+from typing import Annotated, Literal
+
+from fastapi import APIRouter, Depends, Path, Request, Response
+from fastapi.concurrency import run_in_threadpool
+from pydantic import BaseModel, Field
+
+from app.services import auth
+from app.services.errors import Conflict
+from app.services.jobs import Accepted, Backend, JobStatus, Offer
+from app.services.machines import machine_with_definition
+
+from .common import MachineId, errors
+from .deps import SessionDep, SettingsDep, json_text
+from .security import ENGINEER, VIEWER, Forbidden, PrincipalDep
+
+router = APIRouter(tags=["jobs"])
+
+JobId = Annotated[
+    str, Path(min_length=1, max_length=64, pattern=r"^[A-Za-z0-9-]+$", description="job id")
+]
+
+
+class JobOut(BaseModel):
+    """A job: its state, progress and, when done, where its result is."""
+
+    id: str
+    kind: str = Field(description="the analysis (modal, unbalance, …) or batch it runs")
+    state: Literal["queued", "running", "done", "failed", "cancelled"]
+    progress: float = Field(ge=0, le=1, description="fraction done")
+    message: str = Field(description="what it is doing now")
+    result_url: str | None = Field(None, description="GET it for the result (state done)")
+    error: str | None = Field(None, description="why it failed (state failed)")
+
+
+def job_out(status: JobStatus) -> JobOut:
+    return JobOut(
+        id=status.id,
+        kind=status.kind,
+        state=status.state,
+        progress=min(1.0, max(0.0, status.progress)),
+        message=status.message,
+        result_url=f"/api/jobs/{status.id}/result" if status.state == "done" else None,
+        error=status.error,
+    )
+
+
+def _backend(request: Request) -> Backend:
+    backend: Backend = request.app.state.jobs
+    return backend
+
+
+BackendDep = Annotated[Backend, Depends(_backend)]
+
+
+def prefers_async(request: Request) -> bool:
+    """Whether the request sends ``Prefer: respond-async`` (RFC 7240; tokens are
+    case-insensitive, several may be listed)."""
+    for header in request.headers.getlist("prefer"):
+        for item in header.split(","):
+            if item.split(";")[0].split("=")[0].strip().lower() == "respond-async":
+                return True
+    return False
+
+
+def _offer(role: auth.Role) -> object:
+    async def dependency(
+        request: Request, backend: BackendDep, settings: SettingsDep, principal: PrincipalDep
+    ) -> Offer:
+        return Offer(backend, settings, prefers_async(request), role, principal.actor)
+
+    dependency.__name__ = f"offer_{role}"
+    return Depends(dependency)
+
+
+#: The job offer of an analysis a viewer may run / of one that needs an engineer.
+ViewerOffer = Annotated[Offer, _offer("viewer")]
+EngineerOffer = Annotated[Offer, _offer("engineer")]
+
+#: The 202 answer in the OpenAPI document of a route that may become a job.
+ACCEPTED: dict[int | str, dict[str, object]] = {
+    202: {
+        "model": JobOut,
+        "description": "taken as a job (Prefer: respond-async, or a cost over "
+        "JOB_SYNC_MAX_COST): poll Location",
+    }
+}
+
+
+def accepted(job: Accepted) -> Response:
+    """202 Accepted with Location: the job (and Preference-Applied when it was asked for)."""
+    headers = {"Location": f"/api/jobs/{job.job.id}"}
+    if job.prefer_async:
+        headers["Preference-Applied"] = "respond-async"
+    response = json_text(job_out(job.job).model_dump_json(), status_code=202)
+    response.headers.update(headers)
+    return response
+
+
+def answer(result: str | Accepted) -> Response:
+    """An analysis route's answer: its JSON, or 202 for a job."""
+    return accepted(result) if isinstance(result, Accepted) else json_text(result)
+
+
+@router.get(
+    "/api/jobs/{job_id}",
+    response_model=JobOut,
+    responses=errors(404, 422),
+    summary="A job's state and progress",
+    dependencies=[VIEWER],
+)
+def get_job(job_id: JobId, backend: BackendDep) -> JobOut:
+    return job_out(backend.status(job_id))
+
+
+@router.get(
+    "/api/jobs/{job_id}/result",
+    responses={**errors(404, 409, 422), 200: {"description": "the analysis's own answer"}},
+    summary="A finished job's result: the body the synchronous analysis answers",
+    dependencies=[VIEWER],
+)
+def get_result(job_id: JobId, backend: BackendDep) -> Response:
+    text = backend.result(job_id)
+    if text is None:
+        state = backend.status(job_id)
+        raise Conflict(f"job {job_id} is {state.state}: it has no result", "state")
+    return json_text(text)
+
+
+@router.delete(
+    "/api/jobs/{job_id}",
+    response_model=JobOut,
+    responses=errors(403, 404, 422),
+    summary="Cancel a job: its work stops (a finished job stays as it is)",
+    dependencies=[VIEWER],
+)
+def cancel_job(job_id: JobId, backend: BackendDep, principal: PrincipalDep) -> JobOut:
+    status = backend.status(job_id)
+    if not principal.allows(status.role):
+        raise Forbidden(f"cancelling this job needs the {status.role} role", "")
+    return job_out(backend.cancel(job_id))
+
+
+@router.post(
+    "/api/batch/reanalyse",
+    status_code=202,
+    response_model=JobOut,
+    responses=errors(503),
+    summary="Re-analyse every machine's current revision (e.g. after a solver upgrade): a job",
+    dependencies=[ENGINEER],
+)
+async def batch_reanalyse(offer: EngineerOffer) -> Response:
+    return accepted(await run_in_threadpool(offer.submit, {"task": "reanalyse"}, "reanalyse"))
+
+
+@router.post(
+    "/api/machines/{machine_id}/batch/reidentify",
+    status_code=202,
+    response_model=JobOut,
+    responses=errors(404, 422, 503),
+    summary="Re-identify every snapshot of a machine that has measured data: a job",
+    dependencies=[ENGINEER],
+)
+def batch_reidentify(
+    machine_id: MachineId, offer: EngineerOffer, principal: PrincipalDep, session: SessionDep
+) -> Response:
+    with session.begin():
+        machine_with_definition(session, machine_id)  # 404 now, not a failed job
+    spec = {"task": "reidentify", "machine_id": machine_id, "actor": principal.actor}
+    return accepted(offer.submit(spec, "reidentify"))

@@ -1,0 +1,473 @@
+"""Long analyses as jobs: submit, read the state and progress, fetch the result, cancel.
+
+Two backends, one interface (:class:`Backend`):
+
+- :class:`LocalBackend` (the default): job threads inside the app run the spec
+  (:mod:`app.services.jobtasks`) with their analyses in the app's worker-process pool
+  (:mod:`app.services.workers`); the jobs table holds state, progress and result, so every
+  app instance sharing the database reads the same job. A cancel (from any instance) sets
+  the row's flag; the instance running the job kills its worker process. Each instance
+  writes a heartbeat for its jobs: a job whose instance stopped reads ``failed``.
+- :class:`RedisBackend` (``REDIS_URL`` set): jobs go to an RQ queue, run by
+  ``python -m app.worker`` on any host. RQ forks a work-horse per job: a cancel stops it
+  (``send_stop_job_command`` kills the horse), and a horse that dies is seen by its worker,
+  which fails the job.
+"""
+
+from __future__ import annotations
+
+import logging
+import queue
+import threading
+import time
+import uuid
+from dataclasses import dataclass
+from datetime import UTC, datetime, timedelta
+from typing import Any, Literal, Protocol
+
+from sqlalchemy import select, update
+from sqlalchemy.orm import Session
+
+from app.config import Settings
+from app.db.models import JobRow
+from app.dynamics import ModelError
+from app.dynamics.progress import Progress
+
+from . import jobtasks, limits, workers
+from .errors import Cancelled, NotFound, ServiceError
+
+log = logging.getLogger("app.jobs")
+
+State = Literal["queued", "running", "done", "failed", "cancelled"]
+FINAL: frozenset[str] = frozenset({"done", "failed", "cancelled"})
+
+#: How often an instance writes its jobs' progress and heartbeat and reads cancel flags, s.
+MONITOR_S = 0.25
+#: RQ queue name.
+QUEUE = "analyses"
+
+
+@dataclass(frozen=True)
+class JobStatus:
+    """A job as the API shows it (``pid``: the process computing it, for operators)."""
+
+    id: str
+    kind: str
+    state: State
+    progress: float
+    message: str
+    error: str | None
+    role: str
+    pid: int | None
+
+
+def failure_text(err: BaseException) -> str:
+    """A failed job's error: the service's or the core's message."""
+    if isinstance(err, ModelError):
+        return "; ".join(f"{i.path}: {i.rule}" if i.path else i.rule for i in err.issues)
+    if isinstance(err, ServiceError):
+        return err.message
+    return f"internal error ({type(err).__name__})"
+
+
+class Backend(Protocol):
+    def submit(self, spec: dict[str, Any], kind: str, role: str, actor: str) -> str: ...
+    def status(self, job_id: str) -> JobStatus: ...
+    def result(self, job_id: str) -> str | None: ...
+    def cancel(self, job_id: str) -> JobStatus: ...
+    def close(self) -> None: ...
+
+
+def _not_found(job_id: str) -> NotFound:
+    return NotFound(f"job {job_id} not found (or expired)", "id")
+
+
+# --------------------------------------------------------------------- the local backend
+
+
+class LocalBackend:
+    """Jobs in this app's threads and worker processes, their state in the database."""
+
+    def __init__(self, session_factory: jobtasks.SessionFactory, settings: Settings) -> None:
+        self.factory, self.settings = session_factory, settings
+        self._queue: queue.Queue[tuple[str, dict[str, Any]]] = queue.Queue()
+        self._active: dict[str, workers.JobContext] = {}
+        self._latest: dict[str, tuple[float, str]] = {}
+        self._lock = threading.Lock()
+        self._stop = threading.Event()
+        self._threads = [
+            threading.Thread(target=self._work, name=f"job-{i}", daemon=True)
+            for i in range(max(1, settings.analysis_workers))
+        ]
+        self._threads.append(
+            threading.Thread(target=self._monitor, name="job-monitor", daemon=True)
+        )
+        for t in self._threads:
+            t.start()
+
+    def submit(self, spec: dict[str, Any], kind: str, role: str, actor: str) -> str:
+        job_id = uuid.uuid4().hex
+        with self.factory() as session, session.begin():
+            session.add(
+                JobRow(
+                    id=job_id,
+                    kind=kind,
+                    state="queued",
+                    progress=0.0,
+                    message="queued",
+                    role=role,
+                    created_by=actor,
+                    cancel_requested=False,
+                )
+            )
+        with self._lock:
+            self._active[job_id] = workers.JobContext(
+                self._reporter(job_id), timeout_s=self.settings.job_timeout_s
+            )
+        self._queue.put((job_id, spec))
+        return job_id
+
+    def _reporter(self, job_id: str) -> Progress:
+        def progress(fraction: float, message: str) -> None:
+            self._latest[job_id] = (fraction, message)  # the monitor writes it
+
+        return progress
+
+    def _set(self, session: Session, job_id: str, only: tuple[str, ...], **values: Any) -> bool:
+        """Update the job when its state is one of ``only``; whether it was."""
+        done = session.execute(
+            update(JobRow).where(JobRow.id == job_id, JobRow.state.in_(only)).values(**values)
+        )
+        return bool(getattr(done, "rowcount", 0))
+
+    def _work(self) -> None:
+        while not self._stop.is_set():
+            try:
+                job_id, spec = self._queue.get(timeout=0.5)
+            except queue.Empty:
+                continue
+            self._run(job_id, spec)
+
+    def _run(self, job_id: str, spec: dict[str, Any]) -> None:
+        job = self._active.get(job_id)
+        if job is None:
+            return
+        try:
+            with self.factory() as session, session.begin():
+                started = self._set(
+                    session, job_id, ("queued",), state="running", message="started"
+                )
+            if not started:  # cancelled while queued
+                return
+            token = workers.JOB.set(job)
+            try:
+                text = jobtasks.run(spec, self.factory, self.settings)
+            finally:
+                workers.JOB.reset(token)
+        except Cancelled:
+            final: dict[str, Any] = {"state": "cancelled", "message": "cancelled"}
+        except Exception as err:
+            if not isinstance(err, (ServiceError, ModelError)):
+                log.exception("job %s failed", job_id)
+            final = {"state": "failed", "message": "failed", "error": failure_text(err)}
+        else:
+            final = {"state": "done", "progress": 1.0, "message": "done", "result": text}
+        finally:
+            with self._lock:
+                self._active.pop(job_id, None)
+                self._latest.pop(job_id, None)
+        with self.factory() as session, session.begin():
+            self._set(session, job_id, ("running",), pid=job.pid, heartbeat_at=_now(), **final)
+
+    def _monitor(self) -> None:
+        """Progress and heartbeats of this instance's jobs out, cancel flags in."""
+        while not self._stop.wait(MONITOR_S):
+            with self._lock:
+                active = dict(self._active)
+            if not active:
+                continue
+            try:
+                self._tick(active)
+            except Exception:  # the database may be briefly unavailable: retry next tick
+                log.exception("job monitor")
+
+    def _tick(self, active: dict[str, workers.JobContext]) -> None:
+        now = _now()
+        with self.factory() as session, session.begin():
+            for job_id, job in active.items():
+                values: dict[str, Any] = {"heartbeat_at": now, "pid": job.pid}
+                if job_id in self._latest:
+                    fraction, message = self._latest[job_id]
+                    values |= {"progress": fraction, "message": message}
+                self._set(session, job_id, ("queued", "running"), **values)
+            flagged = session.scalars(
+                select(JobRow.id).where(JobRow.id.in_(active), JobRow.cancel_requested)
+            )
+            for job_id in flagged:
+                active[job_id].cancel.set()
+
+    def _row(self, session: Session, job_id: str) -> JobRow:
+        row = session.get(JobRow, job_id)
+        if row is None:
+            raise _not_found(job_id)
+        return row
+
+    def status(self, job_id: str) -> JobStatus:
+        with self.factory() as session, session.begin():
+            row = self._row(session, job_id)
+            stale = row.state not in FINAL and row.heartbeat_at < _now() - timedelta(
+                seconds=self.settings.job_heartbeat_timeout_s
+            )
+            if stale:  # its instance stopped: say so, once and for every reader
+                self._set(
+                    session,
+                    job_id,
+                    ("queued", "running"),
+                    state="failed",
+                    message="failed",
+                    error="the app instance running this job stopped "
+                    f"(no heartbeat for {self.settings.job_heartbeat_timeout_s} s)",
+                )
+                session.flush()
+                session.refresh(row)
+            return JobStatus(
+                row.id,
+                row.kind,
+                row.state,  # type: ignore[arg-type]
+                row.progress,
+                row.message,
+                row.error,
+                row.role,
+                row.pid,
+            )
+
+    def result(self, job_id: str) -> str | None:
+        with self.factory() as session, session.begin():
+            return self._row(session, job_id).result
+
+    def cancel(self, job_id: str) -> JobStatus:
+        with self.factory() as session, session.begin():
+            self._row(session, job_id)
+            self._set(
+                session,
+                job_id,
+                ("queued", "running"),
+                state="cancelled",
+                message="cancelled",
+                cancel_requested=True,
+            )
+        job = self._active.get(job_id)
+        if job is not None:  # here: stop at once (elsewhere: that instance's monitor)
+            job.cancel.set()
+        return self.status(job_id)
+
+    def close(self) -> None:
+        """Stop taking jobs; the running ones are cancelled (their rows: failed)."""
+        self._stop.set()
+        with self._lock:
+            active = dict(self._active)
+        for job in active.values():
+            job.cancel.set()
+        if active:
+            with self.factory() as session, session.begin():
+                for job_id in active:
+                    self._set(
+                        session,
+                        job_id,
+                        ("queued", "running"),
+                        state="failed",
+                        message="failed",
+                        error="the app instance stopped",
+                    )
+
+
+def _now() -> datetime:
+    return datetime.now(UTC)
+
+
+# --------------------------------------------------------------------- the Redis backend
+
+_RQ_STATE: dict[str, State] = {
+    "created": "queued",
+    "queued": "queued",
+    "deferred": "queued",
+    "scheduled": "queued",
+    "ready_to_enqueue": "queued",
+    "rate_limited": "queued",
+    "started": "running",
+    "finished": "done",
+    "failed": "failed",
+    "stopped": "cancelled",
+    "canceled": "cancelled",
+}
+
+
+class RedisBackend:
+    """Jobs in an RQ queue on Redis, run by ``python -m app.worker`` processes."""
+
+    def __init__(self, url: str, settings: Settings) -> None:
+        from redis import Redis
+        from rq import Queue
+
+        self.settings = settings
+        self.redis = Redis.from_url(url)
+        self.queue = Queue(QUEUE, connection=self.redis)
+
+    def submit(self, spec: dict[str, Any], kind: str, role: str, actor: str) -> str:
+        ttl = self.settings.job_result_ttl_s
+        job = self.queue.enqueue(
+            "app.worker.perform",
+            spec,
+            job_timeout=int(self.settings.job_timeout_s),
+            result_ttl=ttl,
+            failure_ttl=ttl,
+            ttl=ttl,  # at most this long in the queue
+            meta={
+                "kind": kind,
+                "role": role,
+                "created_by": actor,
+                "progress": 0.0,
+                "message": "queued",
+            },
+        )
+        return str(job.id)
+
+    def _job(self, job_id: str) -> Any:
+        from rq.exceptions import NoSuchJobError
+        from rq.job import Job
+
+        if not job_id.isalnum() and "-" not in job_id:
+            raise _not_found(job_id)
+        try:
+            return Job.fetch(job_id, connection=self.redis)
+        except NoSuchJobError:
+            raise _not_found(job_id) from None
+
+    def status(self, job_id: str) -> JobStatus:
+        job = self._job(job_id)
+        rq_state = str(job.get_status(refresh=True).value)
+        meta = job.get_meta(refresh=True)
+        state = _RQ_STATE.get(rq_state, "queued")
+        if meta.get("cancelled"):
+            state = "cancelled"
+        error = None
+        if state == "failed":
+            error = meta.get("error") or _last_line(job)
+        progress = 1.0 if state == "done" else float(meta.get("progress", 0.0))
+        message = {"done": "done", "failed": "failed", "cancelled": "cancelled"}.get(
+            state, str(meta.get("message", ""))
+        )
+        return JobStatus(
+            job_id,
+            str(meta.get("kind", "")),
+            state,
+            progress,
+            message,
+            error,
+            str(meta.get("role", "viewer")),
+            meta.get("pid"),
+        )
+
+    def result(self, job_id: str) -> str | None:
+        job = self._job(job_id)
+        if job.get_status(refresh=True).value != "finished":
+            return None
+        value = job.return_value(refresh=True)
+        return None if value is None else str(value)
+
+    def cancel(self, job_id: str) -> JobStatus:
+        from rq.command import send_stop_job_command
+        from rq.exceptions import InvalidJobOperation
+
+        job = self._job(job_id)
+        state = str(job.get_status(refresh=True).value)
+        if _RQ_STATE.get(state, "queued") not in FINAL:
+            job.meta["cancelled"] = True
+            job.save_meta()
+            if state == "started":
+                send_stop_job_command(self.redis, job_id)  # the worker kills the horse
+            else:
+                try:
+                    job.cancel()
+                except InvalidJobOperation:  # it started meanwhile
+                    send_stop_job_command(self.redis, job_id)
+        return self.status(job_id)
+
+    def close(self) -> None:
+        self.redis.close()
+
+
+def _last_line(job: Any) -> str:
+    """The failure of an RQ job in one line (e.g. 'Work-horse terminated unexpectedly …')."""
+    result = job.latest_result()
+    text = str(getattr(result, "exc_string", "") or "").strip()
+    lines = [ln for ln in text.splitlines() if ln.strip()]
+    return lines[-1][:500] if lines else "the job failed"
+
+
+# ------------------------------------------------------------------------------ submitting
+
+
+def backend(session_factory: jobtasks.SessionFactory, settings: Settings) -> Backend:
+    """The backend the settings choose (REDIS_URL: Redis; otherwise local)."""
+    if settings.redis_url:
+        return RedisBackend(settings.redis_url, settings)
+    return LocalBackend(session_factory, settings)
+
+
+@dataclass(frozen=True)
+class Accepted:
+    """An analysis taken as a job (the route answers 202)."""
+
+    job: JobStatus
+    prefer_async: bool
+
+
+@dataclass(frozen=True)
+class Offer:
+    """A request's chance to become a job: by ``Prefer: respond-async`` or by its cost."""
+
+    backend: Backend
+    settings: Settings
+    prefer_async: bool
+    role: str
+    actor: str
+
+    def submit(self, spec: dict[str, Any], kind: str) -> Accepted:
+        job_id = self.backend.submit(spec, kind, self.role, self.actor)
+        status = JobStatus(job_id, kind, "queued", 0.0, "queued", None, self.role, None)
+        return Accepted(status, self.prefer_async)
+
+    def take(
+        self,
+        kind: str,
+        definition: dict[str, Any],
+        params: dict[str, Any],
+        digest: str | None = None,
+    ) -> Accepted | None:
+        """A job for this analysis when the client asked for one or its cost is over
+        JOB_SYNC_MAX_COST (after every limit: a refusal stays a synchronous 4xx); else None."""
+        c = limits.check(kind, definition, params, self.settings)
+        if not self.prefer_async and c.value <= self.settings.job_sync_max_cost:
+            return None
+        spec = {
+            "task": "analysis",
+            "kind": kind,
+            "definition": definition,
+            "params": params,
+            "digest": digest,
+        }
+        return self.submit(spec, kind)
+
+
+def progress_writer(write: Any, every_s: float = MONITOR_S) -> Progress:
+    """A progress callback calling ``write(fraction, message)`` at most every ``every_s``."""
+    last = [0.0]
+
+    def progress(fraction: float, message: str) -> None:
+        now = time.monotonic()
+        if now - last[0] >= every_s:
+            last[0] = now
+            write(fraction, message)
+
+    return progress
