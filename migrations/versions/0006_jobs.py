@@ -15,6 +15,7 @@ down_revision: str | None = "0005_revision_comment"
 branch_labels: str | Sequence[str] | None = None
 depends_on: str | Sequence[str] | None = None
 
+
 def upgrade() -> None:
     op.create_table(
         "jobs",
@@ -33,6 +34,7 @@ def upgrade() -> None:
         sa.Column("heartbeat_at", sa.DateTime(timezone=True), nullable=False),
     )
     op.create_index("ix_jobs_state", "jobs", ["state"])
+
 
 def downgrade() -> None:
     op.drop_index("ix_jobs_state", table_name="jobs")
