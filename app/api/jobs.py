@@ -168,7 +168,6 @@ async def batch_reanalyse(offer: EngineerOffer) -> Response:
 def batch_reidentify(
     machine_id: MachineId, offer: EngineerOffer, principal: PrincipalDep, session: SessionDep
 ) -> Response:
-    with session.begin():
-        machine_with_definition(session, machine_id)  # 404 now, not a failed job
+    machine_with_definition(session, machine_id)  # 404 now, not a failed job
     spec = {"task": "reidentify", "machine_id": machine_id, "actor": principal.actor}
     return accepted(offer.submit(spec, "reidentify"))

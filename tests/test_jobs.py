@@ -1,0 +1,345 @@
+"""Long analyses as jobs, on both backends: the local process pool and RQ on a real Redis
+(redis-server started by tests/redis_server.py, ``python -m app.worker`` subprocesses)."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+import uuid
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager, suppress
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from app.dynamics import apply_condition, load_preset, modal_analysis, preset_dict
+
+from .conftest import AdminClient, _role_client, make_client
+from .redis_server import redis_url  # noqa: F401  (the session fixture)
+
+ROOT = Path(__file__).resolve().parents[1]
+BACKENDS = ["local", "redis"]
+#: The slowest request the limits allow on FD-3 (MAX_SPEEDS): tens of seconds of work, so a
+#: cancel or a kill lands while it runs.
+LONG = {"speeds": 2000}
+PREFER = {"Prefer": "respond-async"}
+#: Generous: the test machine is a shared, loaded 2-core box (a job of seconds may queue
+#: behind a worker's start-up, which imports numpy and scipy).
+TIMEOUT_S = 240.0
+
+
+def wait_for(condition: Callable[[], Any], what: str, timeout: float = TIMEOUT_S) -> Any:
+    """Poll ``condition`` until it returns a true value (returned); fail after ``timeout``."""
+    deadline = time.monotonic() + timeout
+    while True:
+        value = condition()
+        if value:
+            return value
+        assert time.monotonic() < deadline, f"timed out waiting for {what}"
+        time.sleep(0.05)  # polling interval, not a wait for the condition
+
+
+def alive(pid: int) -> bool:
+    """Whether process ``pid`` exists and is not a zombie."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    with suppress(FileNotFoundError):
+        state = Path(f"/proc/{pid}/stat").read_text().split(")")[-1].split()[0]
+        return state != "Z"
+    return False
+
+
+@contextmanager
+def rq_workers(n: int, database_url: str, url: str, folder: Path) -> Iterator[list[Any]]:
+    """``n`` ``python -m app.worker`` processes on ``url`` and the test database."""
+    env = os.environ | {"DATABASE_URL": database_url, "REDIS_URL": url}
+    procs = []
+    try:
+        for i in range(n):
+            log = (folder / f"worker-{i}.log").open("wb")
+            procs.append(
+                subprocess.Popen(
+                    [sys.executable, "-m", "app.worker", "--name", f"test-{uuid.uuid4().hex}"],
+                    env=env,
+                    cwd=ROOT,
+                    stdout=log,
+                    stderr=subprocess.STDOUT,
+                    start_new_session=True,
+                )
+            )
+        yield procs
+    finally:
+        for p in procs:  # each worker's group: the worker and its work-horse
+            with suppress(ProcessLookupError):
+                os.killpg(p.pid, signal.SIGKILL)
+            p.wait(timeout=30)
+
+
+def _client(
+    request: pytest.FixtureRequest, tmp_path: Path, **settings: Any
+) -> Iterator[AdminClient]:
+    backend = request.param if hasattr(request, "param") else "local"
+    if backend == "redis":
+        from redis import Redis
+
+        url = request.getfixturevalue("redis_url")
+        Redis.from_url(url).flushdb()
+        settings["redis_url"] = url
+    with make_client(tmp_path, **settings) as c:
+        if backend == "redis":
+            with rq_workers(1, f"sqlite:///{tmp_path}/test.db", url, tmp_path):
+                yield c
+        else:
+            yield c
+
+
+@pytest.fixture(params=BACKENDS)
+def jobs_client(request: pytest.FixtureRequest, tmp_path: Path) -> Iterator[AdminClient]:
+    """An admin client on a fresh database, its jobs on the backend of the parameter."""
+    yield from _client(request, tmp_path)
+
+
+@pytest.fixture(params=BACKENDS)
+def low_threshold_client(request: pytest.FixtureRequest, tmp_path: Path) -> Iterator[AdminClient]:
+    """As jobs_client, with JOB_SYNC_MAX_COST between FD-3's modal cost and its Campbell's."""
+    yield from _client(request, tmp_path, job_sync_max_cost=1e5)
+
+
+def submit(
+    client: Any, path: str, body: dict[str, Any], headers: dict[str, str] | None = None
+) -> str:
+    r = client.post(path, json=body, headers=headers or PREFER)
+    assert r.status_code == 202, r.text
+    assert r.headers["Location"] == f"/api/jobs/{r.json()['id']}"
+    return str(r.headers["Location"])
+
+
+def status(client: Any, location: str) -> dict[str, Any]:
+    r = client.get(location)
+    assert r.status_code == 200, r.text
+    body: dict[str, Any] = r.json()
+    return body
+
+
+def finished(client: Any, location: str) -> dict[str, Any]:
+    return wait_for(
+        lambda: (s := status(client, location))["state"] in ("done", "failed", "cancelled") and s,
+        f"{location} to finish",
+    )
+
+
+def running_pid(client: Any, location: str) -> int:
+    """The pid of the process computing the job, once it has reported progress."""
+    job_id = location.rsplit("/", 1)[-1]
+    backend = client.app.state.jobs
+
+    def pid() -> int | None:
+        s = backend.status(job_id)
+        assert s.state in ("queued", "running"), s
+        return s.pid if s.state == "running" and s.progress > 0 else None
+
+    return int(wait_for(pid, "the job to run and report progress"))
+
+
+# ---------------------------------------------------------------------------- the answers
+
+
+def test_prefer_respond_async_gives_202_and_the_synchronous_body(jobs_client):
+    fd3 = preset_dict("fd3")
+    body = {"machine": fd3, "speeds": 120}
+    r = jobs_client.post("/api/analysis/campbell", json=body, headers=PREFER)
+    assert r.status_code == 202 and r.headers["Preference-Applied"] == "respond-async"
+    location = r.headers["Location"]
+    done = finished(jobs_client, location)
+    assert done["state"] == "done" and done["progress"] == 1.0 and done["error"] is None
+    assert done["result_url"] == f"{location}/result"
+    result = jobs_client.get(done["result_url"])
+    sync = jobs_client.post("/api/analysis/campbell", json=body)  # computed again, inline
+    assert sync.status_code == 200 and result.status_code == 200
+    assert result.text == sync.text  # byte for byte: the same core, the same encoder
+
+
+def test_stored_analysis_job_fills_the_cache(jobs_client):
+    location = submit(jobs_client, "/api/machines/1/unbalance", {"speeds": 150})
+    assert finished(jobs_client, location)["state"] == "done"
+    result = jobs_client.get(f"{location}/result").text
+    again = jobs_client.post("/api/machines/1/unbalance", json={"speeds": 150})
+    assert again.status_code == 200 and again.text == result
+    # a cache hit: answered at once even when a job is preferred (nothing to wait for)
+    hit = jobs_client.post("/api/machines/1/unbalance", json={"speeds": 150}, headers=PREFER)
+    assert hit.status_code == 200 and hit.text == result
+
+
+def test_cost_over_the_threshold_gives_202(low_threshold_client):
+    c = low_threshold_client
+    # FD-3 modal: 18² × 18 = 5832 ≤ 1e5: synchronous
+    assert c.post("/api/machines/1/modal", json={}).status_code == 200
+    # FD-3 Campbell, 60 speeds: 18³ × 60 × orders > 1e5: a job, not asked for
+    r = c.post("/api/machines/1/campbell", json={"speeds": 60})
+    assert r.status_code == 202 and "Preference-Applied" not in r.headers
+    assert finished(c, r.headers["Location"])["state"] == "done"
+    # over a budget stays a synchronous refusal, never a job
+    r = c.post("/api/machines/1/campbell", json={"speeds": 5000}, headers=PREFER)
+    assert r.status_code == 422 and r.json()["detail"][0]["path"] == "speeds"
+
+
+def test_progress_is_seen_increasing(jobs_client):
+    location = submit(jobs_client, "/api/machines/1/resonance-zones", {"speeds": 900})
+    seen: list[float] = []
+
+    def done() -> bool:
+        s = status(jobs_client, location)
+        if s["state"] == "running":
+            seen.append(s["progress"])
+        return s["state"] in ("done", "failed", "cancelled")
+
+    wait_for(done, "the job to finish")
+    assert status(jobs_client, location)["state"] == "done"
+    inside = sorted(set(p for p in seen if 0 < p < 1))
+    assert len(inside) >= 2, seen  # at least two reports between start and end
+    assert seen == sorted(seen)  # never backwards
+
+
+# ---------------------------------------------------------------------- cancel and kill
+
+
+def test_cancel_stops_the_work(jobs_client):
+    location = submit(jobs_client, "/api/machines/1/campbell", LONG)
+    pid = running_pid(jobs_client, location)
+    assert alive(pid)
+    r = jobs_client.delete(location)
+    assert r.status_code == 200 and r.json()["state"] == "cancelled"
+    wait_for(lambda: not alive(pid), "the computing process to end")
+    s = status(jobs_client, location)
+    assert s["state"] == "cancelled" and s["result_url"] is None
+    r = jobs_client.get(f"{location}/result")
+    assert r.status_code == 409 and r.json()["error"] == "conflict"
+    job_id = location.rsplit("/", 1)[-1]
+    assert jobs_client.app.state.jobs.result(job_id) is None  # nothing stored
+
+
+def test_cancel_of_a_queued_job(jobs_client):
+    # the backend runs one job at a time per worker here: the third waits
+    first = [submit(jobs_client, "/api/machines/1/campbell", LONG) for _ in range(2)]
+    queued = submit(jobs_client, "/api/machines/1/resonance-zones", LONG)
+    assert status(jobs_client, queued)["state"] == "queued"
+    assert jobs_client.delete(queued).json()["state"] == "cancelled"
+    for loc in first:
+        jobs_client.delete(loc)
+    for loc in [*first, queued]:
+        assert finished(jobs_client, loc)["state"] == "cancelled"
+
+
+def test_killed_worker_fails_the_job(jobs_client):
+    location = submit(jobs_client, "/api/machines/1/campbell", LONG)
+    pid = running_pid(jobs_client, location)
+    os.kill(pid, signal.SIGKILL)  # the pool's worker process, or RQ's work-horse
+    s = finished(jobs_client, location)
+    assert s["state"] == "failed" and s["error"], s
+    assert "unexpectedly" in s["error"]  # "worker process ended …" / "Work-horse terminated …"
+    # the backend goes on: the next job completes
+    nxt = submit(jobs_client, "/api/machines/1/modal", {"method": "exact"})
+    assert finished(jobs_client, nxt)["state"] == "done"
+
+
+# ------------------------------------------------------------------- errors and roles
+
+
+@pytest.mark.parametrize("method", ["get", "delete"])
+def test_unknown_job_is_404_in_the_error_format(jobs_client, method):
+    for path in ("/api/jobs/0123456789abcdef", "/api/jobs/0123456789abcdef/result"):
+        if method == "delete" and path.endswith("result"):
+            continue
+        r = getattr(jobs_client, method)(path)
+        assert r.status_code == 404, r.text
+        body = r.json()
+        assert body["error"] == "not_found" and "0123456789abcdef" in body["message"]
+        assert body["detail"] == [{"path": "id", "rule": body["detail"][0]["rule"]}]
+    r = jobs_client.get("/api/jobs/not%20an%20id")
+    assert r.status_code == 422 and r.json()["detail"][0]["path"] == "job_id"
+
+
+def test_roles(jobs_client):
+    viewer = _role_client(jobs_client, "viewer")
+    engineer = _role_client(jobs_client, "engineer")
+    anonymous = _role_client(jobs_client, None)
+    # a viewer runs analyses, so a viewer's analysis may become a job, readable by a viewer
+    location = submit(viewer, "/api/machines/1/modal", {"method": "paper"})
+    assert anonymous.get(location).status_code == 401
+    assert finished(viewer, location)["state"] == "done"
+    assert viewer.get(f"{location}/result").status_code == 200
+    # the batch jobs write: engineer
+    assert viewer.post("/api/batch/reanalyse").status_code == 403
+    assert viewer.post("/api/machines/1/batch/reidentify").status_code == 403
+    r = engineer.post("/api/batch/reanalyse")
+    assert r.status_code == 202
+    batch = r.headers["Location"]
+    assert viewer.get(batch).status_code == 200  # readable by a viewer …
+    assert viewer.delete(batch).status_code == 403  # … not cancelled by one
+    assert finished(engineer, batch)["state"] == "done"
+
+
+# ------------------------------------------------------------------------------ batches
+
+
+def test_batch_reanalyse_every_machine(jobs_client):
+    second = preset_dict("fd3") | {"name": "FD-3 copy"}
+    second["bodies"] = [b | {"mass": b["mass"] * 1.1} for b in second["bodies"]]
+    assert jobs_client.post("/api/machines", json=second).status_code == 201
+    r = jobs_client.post("/api/batch/reanalyse")
+    assert r.status_code == 202 and r.json()["kind"] == "reanalyse"
+    s = finished(jobs_client, r.headers["Location"])
+    assert s["state"] == "done", s
+    report = jobs_client.get(s["result_url"]).json()
+    assert report["done"] == 2 and report["failed"] == 0
+    assert [i["machine"] for i in report["items"]] == [1, 2]
+    assert all(i["modes"] == 18 for i in report["items"])  # 3 bodies × 6 DOF
+    # the re-analysis is what the cache now holds: the modal answer equals a direct solve
+    for item in report["items"]:
+        modal = jobs_client.post(f"/api/machines/{item['machine']}/modal", json={}).json()
+        assert len(modal["modes"]) == 18
+    direct = modal_analysis(load_preset("fd3"))  # machine 1's frequencies, independently
+    first = jobs_client.post("/api/machines/1/modal", json={}).json()
+    got = [m["frequency_hz"] for m in first["modes"]]
+    # same solver, same input: agreement to rounding (1e-9 relative)
+    assert np.allclose(got, direct.frequencies_hz, rtol=1e-9, atol=1e-9)
+
+
+def _snapshot(client: Any, label: str, measured: list[float] | None) -> int:
+    r = client.post("/api/machines/1/snapshots", json={"label": label, "condition": {}})
+    assert r.status_code == 201, r.text
+    sid = int(r.json()["id"])
+    if measured is not None:
+        r = client.put(f"/api/snapshots/{sid}/measured", json={"frequencies_hz": measured})
+        assert r.status_code == 200, r.text
+    return sid
+
+
+def test_batch_reidentify_every_measured_snapshot(jobs_client):
+    worn = {f"isolator-{i}": {"stiffness": 0.7} for i in range(1, 5)}
+    r = modal_analysis(apply_condition(load_preset("fd3"), worn))
+    exact = r.frequencies_hz[~r.rigid].tolist()  # noise-free: the fit must find 0.7
+    a = _snapshot(jobs_client, "measured a", exact)
+    _snapshot(jobs_client, "not measured", None)
+    b = _snapshot(jobs_client, "measured b", exact)
+    assert jobs_client.post("/api/machines/99/batch/reidentify").status_code == 404
+    r = jobs_client.post("/api/machines/1/batch/reidentify")
+    assert r.status_code == 202
+    s = finished(jobs_client, r.headers["Location"])
+    assert s["state"] == "done", s
+    report = jobs_client.get(s["result_url"]).json()
+    assert [i["snapshot"] for i in report["items"]] == [a, b] and report["failed"] == 0
+    for sid in (a, b):
+        stored = jobs_client.get(f"/api/snapshots/{sid}").json()["identification"]
+        iso = stored["groups"][0]
+        # noise-free data of the model itself: the least-squares fit recovers the factor
+        # to the optimiser's tolerance (1e-3 relative is far above it, far below 0.7 vs 1)
+        assert iso["group"] == "isolator"
+        assert iso["stiffness_factor"] == pytest.approx(0.7, rel=1e-3)
