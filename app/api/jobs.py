@@ -3,7 +3,7 @@ the batch jobs; and what the analysis routes need to answer 202 Accepted."""
 
 # no `from __future__ import annotations`: the dependency closures need real annotations
 
-from typing import Annotated, Literal
+from typing import Annotated, Any, Literal
 
 from fastapi import APIRouter, Depends, Path, Request, Response
 from fastapi.concurrency import run_in_threadpool
@@ -119,6 +119,7 @@ def get_job(job_id: JobId, backend: BackendDep) -> JobOut:
 
 @router.get(
     "/api/jobs/{job_id}/result",
+    response_model=dict[str, Any],
     responses={**errors(404, 409, 422), 200: {"description": "the analysis's own answer"}},
     summary="A finished job's result: the body the synchronous analysis answers",
     dependencies=[VIEWER],

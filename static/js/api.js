@@ -1,4 +1,7 @@
-// Fetch wrapper: JSON in and out, a visible "working" indicator, errors as ApiError.
+// Fetch wrapper: JSON in and out, a visible "working" indicator, errors as ApiError; an
+// analysis taken as a job (202) is followed to its result (jobs.js).
+import { followJob } from "./jobs.js";
+
 const busyEl = () => document.getElementById("busy");
 let pending = 0;
 
@@ -42,6 +45,8 @@ export async function api(path, { method = "GET", body, headers = {}, raw } = {}
     const data = text ? JSON.parse(text) : null;
     if (res.status === 401) window.location.assign("/login"); // not signed in, or the session ended
     if (!res.ok) throw new ApiError(res.status, data);
+    const job = res.headers.get("Location");
+    if (res.status === 202 && job && job.startsWith("/api/jobs/")) return await followJob(job, data, api, ApiError);
     return { data, headers: res.headers };
   } finally {
     busy(-1);
