@@ -18,6 +18,8 @@ import numpy as np
 import pytest
 
 from app.dynamics import apply_condition, load_preset, modal_analysis, preset_dict
+from app.dynamics import operating as op
+from app.dynamics.identify import Measured, default_groups, identify
 
 from .conftest import AdminClient, _role_client, make_client
 from .redis_server import redis_url  # noqa: F401  (the session fixture)
@@ -343,3 +345,48 @@ def test_batch_reidentify_every_measured_snapshot(jobs_client):
         # to the optimiser's tolerance (1e-3 relative is far above it, far below 0.7 vs 1)
         assert iso["group"] == "isolator"
         assert iso["stiffness_factor"] == pytest.approx(0.7, rel=1e-3)
+
+
+# ------------------------------------------------------------ the core's progress reports
+
+
+class Stop(Exception):
+    pass
+
+
+@pytest.mark.parametrize(
+    "run",
+    [
+        lambda m, p: op.campbell(m, 40, progress=p),
+        lambda m, p: op.resonance_zones(m, speeds=40, progress=p),
+        lambda m, p: op.unbalance_response(m, speeds=40, progress=p),
+        lambda m, p: modal_analysis(m, progress=p),
+    ],
+    ids=["campbell", "zones", "unbalance", "modal"],
+)
+def test_core_progress_rises_and_a_raise_stops_the_routine(fd3, run):
+    seen: list[float] = []
+    run(fd3, lambda f, _m: seen.append(f))
+    assert len(seen) >= 3 and seen == sorted(seen) and seen[0] >= 0 and seen[-1] <= 1
+    calls = []
+
+    def stop(f: float, m: str) -> None:
+        calls.append(f)
+        if len(calls) == 2:
+            raise Stop(m)
+
+    with pytest.raises(Stop):
+        run(fd3, stop)
+    assert len(calls) == 2  # nothing ran on after the callback raised
+
+
+def test_identification_reports_each_start(fd3):
+    worn = {f"isolator-{i}": {"stiffness": 0.7} for i in range(1, 5)}
+    r = modal_analysis(apply_condition(fd3, worn))
+    measured = Measured.from_dict({"frequencies_hz": r.frequencies_hz[~r.rigid].tolist()}, fd3)
+    messages: list[str] = []
+    identify(fd3, measured, None, progress=lambda _f, m: messages.append(m))
+    groups = len(default_groups(fd3))
+    starts = [m for m in messages if m.startswith("start ")]
+    assert starts == [f"start {i} of {groups + 1}" for i in range(1, groups + 2)]
+    assert any(m.startswith("profile likelihood") for m in messages)

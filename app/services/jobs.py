@@ -346,6 +346,13 @@ class RedisBackend:
     def status(self, job_id: str) -> JobStatus:
         job = self._job(job_id)
         rq_state = str(job.get_status(refresh=True).value)
+        if rq_state == "started":
+            # a job whose worker host died (no heartbeat past its TTL) moves to failed
+            # (AbandonedJobError) instead of reading running forever
+            from rq.registry import StartedJobRegistry
+
+            StartedJobRegistry(queue=self.queue).cleanup()
+            rq_state = str(job.get_status(refresh=True).value)
         meta = job.get_meta(refresh=True)
         state = _RQ_STATE.get(rq_state, "queued")
         if meta.get("cancelled"):
