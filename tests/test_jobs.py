@@ -390,3 +390,17 @@ def test_identification_reports_each_start(fd3):
     starts = [m for m in messages if m.startswith("start ")]
     assert starts == [f"start {i} of {groups + 1}" for i in range(1, groups + 2)]
     assert any(m.startswith("profile likelihood") for m in messages)
+
+
+def test_local_jobs_are_shared_by_instances_on_one_database(tmp_path):
+    """Two app instances on one database: a job taken by one is read, and cancelled, on
+    the other; the instance running it stops the work (its cancel-flag poll)."""
+    with make_client(tmp_path) as a, make_client(tmp_path) as b:
+        b.headers.update(a.headers)  # a's admin key: one database
+        location = submit(a, "/api/machines/1/campbell", LONG)
+        pid = running_pid(a, location)
+        assert status(b, location)["state"] == "running"
+        assert b.delete(location).json()["state"] == "cancelled"
+        wait_for(lambda: not alive(pid), "the process on instance a to end")
+        assert status(a, location)["state"] == "cancelled"
+        assert a.get(f"{location}/result").status_code == 409
