@@ -95,17 +95,25 @@ class LocalBackend:
         self._latest: dict[str, tuple[float, str]] = {}
         self._lock = threading.Lock()
         self._stop = threading.Event()
-        self._threads = [
-            threading.Thread(target=self._work, name=f"job-{i}", daemon=True)
-            for i in range(max(1, settings.analysis_workers))
-        ]
-        self._threads.append(
-            threading.Thread(target=self._monitor, name="job-monitor", daemon=True)
-        )
-        for t in self._threads:
-            t.start()
+        self._threads: list[threading.Thread] = []
+
+    def _start(self) -> None:
+        """The job threads (ANALYSIS_WORKERS of them) and the monitor, on the first job."""
+        with self._lock:
+            if self._threads:
+                return
+            self._threads = [
+                threading.Thread(target=self._work, name=f"job-{i}", daemon=True)
+                for i in range(max(1, self.settings.analysis_workers))
+            ]
+            self._threads.append(
+                threading.Thread(target=self._monitor, name="job-monitor", daemon=True)
+            )
+            for t in self._threads:
+                t.start()
 
     def submit(self, spec: dict[str, Any], kind: str, role: str, actor: str) -> str:
+        self._start()
         job_id = uuid.uuid4().hex
         with self.factory() as session, session.begin():
             session.add(
