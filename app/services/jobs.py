@@ -344,8 +344,6 @@ class RedisBackend:
         from rq.exceptions import NoSuchJobError
         from rq.job import Job
 
-        if not job_id.isalnum() and "-" not in job_id:
-            raise _not_found(job_id)
         try:
             return Job.fetch(job_id, connection=self.redis)
         except NoSuchJobError:
