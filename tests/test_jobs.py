@@ -404,3 +404,16 @@ def test_local_jobs_are_shared_by_instances_on_one_database(tmp_path):
         wait_for(lambda: not alive(pid), "the process on instance a to end")
         assert status(a, location)["state"] == "cancelled"
         assert a.get(f"{location}/result").status_code == 409
+
+
+def test_identification_as_a_job_equals_the_synchronous_report(jobs_client):
+    worn = {f"isolator-{i}": {"stiffness": 0.7} for i in range(1, 5)}
+    r = modal_analysis(apply_condition(load_preset("fd3"), worn))
+    body = {"measured": {"frequencies_hz": r.frequencies_hz[~r.rigid].tolist()}}
+    location = submit(jobs_client, "/api/machines/1/identify", body)
+    assert finished(jobs_client, location)["state"] == "done"
+    result = jobs_client.get(f"{location}/result")
+    sync = jobs_client.post("/api/machines/1/identify", json=body)
+    assert sync.status_code == 200 and result.text == sync.text
+    viewer = _role_client(jobs_client, "viewer")
+    assert viewer.post("/api/machines/1/identify", json=body, headers=PREFER).status_code == 403

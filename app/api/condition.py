@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 from typing import Annotated, Any
 
-from fastapi import APIRouter, Query, Request
+from fastapi import APIRouter, Query, Request, Response
 from fastapi.concurrency import run_in_threadpool
 from pydantic_core import PydanticCustomError
 
@@ -13,9 +13,11 @@ from app.dynamics import ModelError
 from app.schemas import IdentifyRequest, SnapshotOut
 from app.schemas.machine import bounded_json
 from app.services import condition
+from app.services.compute import dumps
 
 from .common import MachineId, SnapshotId, errors
-from .deps import SessionDep, SettingsDep
+from .deps import SessionDep, SettingsDep, json_text
+from .jobs import ACCEPTED, EngineerOffer, accepted
 from .machines import snapshot_detail
 from .security import ENGINEER, VIEWER, ActorDep
 
@@ -57,7 +59,8 @@ def trend(machine_id: MachineId, session: SessionDep, settings: SettingsDep) -> 
 
 @router.post(
     "/api/machines/{machine_id}/identify",
-    responses=errors(404, 413, 422, 503),
+    response_model=dict[str, Any],
+    responses={**errors(404, 413, 422, 503), **ACCEPTED},
     summary="Identify element stiffness/damping factors from measured frequencies",
     dependencies=[ENGINEER],
 )
@@ -67,8 +70,13 @@ def identify(
     session: SessionDep,
     settings: SettingsDep,
     actor: ActorDep,
-) -> dict[str, Any]:
-    return condition.run_identification(session, settings, machine_id, request.model_dump(), actor)
+    offer: EngineerOffer,
+) -> Response:
+    req = request.model_dump()
+    if offer.prefer_async:  # asked for as a job: its checks and work run there
+        spec = {"task": "identify", "machine_id": machine_id, "req": req, "actor": actor}
+        return accepted(offer.submit(spec, "identify"))
+    return json_text(dumps(condition.run_identification(session, settings, machine_id, req, actor)))
 
 
 @router.put(

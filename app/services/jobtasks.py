@@ -6,6 +6,8 @@ A spec is one of
   validated definition (stored in the analysis cache under ``digest`` when given);
 - ``{"task": "reanalyse"}``: the full exact modal analysis of every machine's current
   revision, into the cache (after a solver upgrade);
+- ``{"task": "identify", "machine_id", "req", "actor"}``: one identification, as
+  ``POST /api/machines/{id}/identify`` does it (stored reports and ``save_as`` included);
 - ``{"task": "reidentify", "machine_id", "actor"}``: the identification of every snapshot
   of a machine that has measured data, each report stored with its snapshot.
 
@@ -29,7 +31,7 @@ from app.dynamics.progress import scaled
 
 from . import cache, workers
 from .analysis import cached, modal_text
-from .common import validated
+from .common import dumps, validated
 from .condition import run_identification
 from .errors import Cancelled
 from .machines import get_revision
@@ -132,6 +134,12 @@ def run(spec: dict[str, Any], factory: SessionFactory, settings: Settings) -> st
         return text
     if task == "reanalyse":
         return _reanalyse(factory, settings)
+    if task == "identify":
+        with factory() as session:
+            report = run_identification(
+                session, settings, int(spec["machine_id"]), spec["req"], str(spec["actor"])
+            )
+        return dumps(report)
     if task == "reidentify":
         return _reidentify(factory, settings, int(spec["machine_id"]), str(spec["actor"]))
     raise ValueError(f"unknown job task {task!r}")  # a programming error
