@@ -1,4 +1,6 @@
-// Fetch wrapper: JSON in and out, a visible "working" indicator, errors as ApiError.
+// Fetch wrapper: JSON in and out, a visible "working" indicator, errors as ApiError; an
+// analysis taken as a job (202) is followed to its result (jobs.js).
+import { followJob } from "./jobs.js";
 import { serverUnreachable, whenOnline } from "./notify.js";
 
 const busyEl = () => document.getElementById("busy");
@@ -69,6 +71,8 @@ async function attempt(path, { method = "GET", body, headers = {}, raw } = {}) {
     }
     if (res.status === 401) window.location.assign("/login"); // not signed in, or the session ended
     if (!res.ok) throw new ApiError(res.status, data);
+    const job = res.headers.get("Location");
+    if (res.status === 202 && job && job.startsWith("/api/jobs/")) return await followJob(job, data, api, ApiError);
     return { data, headers: res.headers };
   } finally {
     busy(-1);
