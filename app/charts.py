@@ -11,6 +11,14 @@ from plotly.subplots import make_subplots
 
 from app.dynamics import DOF_NAMES, Machine
 from app.dynamics.assembly import point_operators
+from app.dynamics.shape import (
+    BOX_EDGES,
+    BOX_TRIANGLES,
+    auto_scale,
+    box_corners,
+    equivalent_box,
+    move_rigidly,
+)
 
 TRANSLATIONS = DOF_NAMES[:3]
 
@@ -86,30 +94,41 @@ def mode_figure(
     scale: float | None = None,
     frames: int = 24,
 ) -> go.Figure:
-    """The machine in 3D — bodies at their centres, elements as lines between their points,
-    the floor under the ground points — at rest (grey) and displaced by mode ``index``
-    (1-based) times ``scale`` (auto: the largest displacement is 10 % of the machine's
-    size), animated over one period in ``frames`` frames (0: a still picture)."""
+    """The machine in 3D — each body as its equivalent uniform box (from its mass and
+    inertia), elements as lines between their points, the floor under the ground points —
+    at rest (grey, translucent) and moved by mode ``index`` (1-based) times ``scale``
+    (auto: the largest displacement of any drawn point is AUTO_FRACTION of the machine's
+    size), animated over one period in ``frames`` frames (0: a still picture). The page
+    loops the frames; the figure carries no controls of its own."""
     mode = modal["modes"][index - 1]
     q = np.asarray(mode["shape"]).reshape(-1, 6)
     pos, ia, ib, ra, rb, pa, pb = _points(machine)
+    corners = []  # per body, relative to its centre (body frame = reference axes)
+    for b in machine.bodies:
+        half, axes = equivalent_box(b.mass, b.inertia)
+        corners.append(box_corners(half, axes))
+    n = len(machine.bodies)
+    rel = np.vstack(corners) if n else np.zeros((0, 3))
+    owner = np.repeat(np.arange(n), 8)
+    rest_corners = pos[owner] + rel
+    # first-order displacements of every drawn point, for the size and the auto scale
+    d_corner = np.einsum("eij,ej->ei", point_operators(rel), q[owner]) if n else rel
     da = np.einsum("eij,ej->ei", point_operators(ra), q[ia]) if len(ia) else ra * 0
     db = np.einsum("eij,ej->ei", point_operators(rb), q[np.maximum(ib, 0)]) if len(ib) else rb * 0
     db[ib < 0] = 0.0
-    all_points = np.vstack([pos, pa, pb])
+    all_points = np.vstack([pos, pa, pb, rest_corners])
     size = float(np.max(np.ptp(all_points, axis=0))) or 1.0
-    peak = float(np.max(np.abs(np.vstack([q[:, :3], da, db])), initial=0.0))
+    peak = float(np.max(np.linalg.norm(np.vstack([q[:, :3], da, db, d_corner]), axis=1), initial=0))
     if scale is None:
-        scale = 0.1 * size / peak if peak > 0 else 1.0
+        scale = auto_scale(size, peak, float(np.abs(q[:, 3:]).max(initial=0.0)))
     names = [b.name for b in machine.bodies]
     element_text = [e.name for e in machine.elements for _ in range(3)]
-    # each body drawn as a skeleton: lines from its centre to its attachment points
-    on_body = ib >= 0
-    sk_body = np.concatenate([ia, ib[on_body]]).astype(int)
-    sk_local = np.vstack([ra, rb[on_body]])
-    sk_d = np.einsum("eij,ej->ei", point_operators(sk_local), q[sk_body])
-    sk_centre = pos[sk_body]
-    sk_point = sk_centre + sk_local
+    palette = ["#e45756", "#4c78a8", "#54a24b", "#f58518", "#b279a2", "#72b7b2", "#9d755d"]
+    tri = (BOX_TRIANGLES[None, :, :] + 8 * np.arange(n)[:, None, None]).reshape(-1, 3)
+    face_colour = [palette[k % len(palette)] for k in range(n) for _ in range(12)]
+    top = np.array([c[:, 2].max() for c in corners]) if n else np.zeros(0)
+    edge_a = (BOX_EDGES[None, :, 0] + 8 * np.arange(n)[:, None]).ravel()
+    edge_b = (BOX_EDGES[None, :, 1] + 8 * np.arange(n)[:, None]).ravel()
 
     def lines(a: np.ndarray[Any, Any], b: np.ndarray[Any, Any]) -> tuple[list[Any], ...]:
         xs: list[Any] = []
@@ -121,61 +140,74 @@ def mode_figure(
             zs += [p[2], r[2], None]
         return xs, ys, zs
 
-    def columns(p: np.ndarray[Any, Any]) -> tuple[list[float], ...]:
-        return p[:, 0].tolist(), p[:, 1].tolist(), p[:, 2].tolist()
+    def boxes(points: np.ndarray[Any, Any], **style: Any) -> go.Mesh3d:
+        return go.Mesh3d(
+            x=points[:, 0].tolist(),
+            y=points[:, 1].tolist(),
+            z=points[:, 2].tolist(),
+            i=tri[:, 0].tolist(),
+            j=tri[:, 1].tolist(),
+            k=tri[:, 2].tolist(),
+            text=[names[k] for k in owner],
+            hoverinfo="text",
+            flatshading=True,
+            showlegend=True,
+            **style,
+        )
 
-    def trace(
-        points: tuple[Any, ...], mode: str, name: str, style: dict[str, Any], **kw: Any
-    ) -> go.Scatter3d:
-        x, y, z = points
-        key = "line" if mode == "lines" else "marker"
-        return go.Scatter3d(x=x, y=y, z=z, mode=mode, name=name, **{key: style}, **kw)
-
-    def displaced(f: float) -> list[go.Scatter3d]:
+    def displaced(f: float) -> list[go.Scatter3d | go.Mesh3d]:
+        moved = [move_rigidly(c, pos[k], q[k], f * scale) for k, c in enumerate(corners)]
+        centres = pos + f * scale * q[:, :3]
+        ex, ey, ez = lines(pa + f * scale * da, pb + f * scale * db)
+        flat = np.vstack(moved) if n else np.zeros((0, 3))
+        bx, by, bz = lines(flat[edge_a], flat[edge_b])
         return [
-            trace(
-                lines(sk_centre + f * scale * q[sk_body, :3], sk_point + f * scale * sk_d),
-                "lines",
-                "bodies, displaced (centre to attachment points)",
-                {"color": "#e45756", "width": 4},
+            boxes(flat, name="bodies, displaced", facecolor=face_colour, opacity=0.45),
+            go.Scatter3d(
+                x=bx,
+                y=by,
+                z=bz,
+                mode="lines",
+                name="body edges",
+                line={"color": "#555555", "width": 2},
                 hoverinfo="skip",
+                showlegend=False,
             ),
-            trace(
-                lines(pa + f * scale * da, pb + f * scale * db),
-                "lines",
-                "elements, displaced",
-                {"color": "#4c78a8", "width": 6},
+            go.Scatter3d(
+                x=ex,
+                y=ey,
+                z=ez,
+                mode="lines",
+                name="elements, displaced",
+                line={"color": "#333333", "width": 5},
                 text=element_text,
             ),
-            trace(
-                columns(pos + f * scale * q[:, :3]),
-                "markers+text",
-                "bodies, displaced",
-                {"size": 8, "color": "#e45756"},
+            # labels above each box, so close bodies' names do not overlap their solids
+            go.Scatter3d(
+                x=centres[:, 0].tolist(),
+                y=centres[:, 1].tolist(),
+                z=(centres[:, 2] + top + 0.04 * size).tolist(),
+                mode="text",
                 text=names,
+                textposition="top center",
+                name="body names",
+                hoverinfo="skip",
+                showlegend=False,
             ),
         ]
 
     grey = "#bbbbbb"
     fig = go.Figure()
+    fig.add_trace(boxes(rest_corners, name="bodies at rest", color=grey, opacity=0.15))
+    x, y, z = lines(pa, pb)
     fig.add_trace(
-        trace(
-            lines(pa, pb),
-            "lines",
-            "elements at rest",
-            {"color": grey, "width": 3},
-            hoverinfo="skip",
-        )
-    )
-    fig.add_trace(
-        trace(columns(pos), "markers", "bodies at rest", {"size": 5, "color": grey}, text=names)
-    )
-    fig.add_trace(
-        trace(
-            lines(sk_centre, sk_point),
-            "lines",
-            "bodies at rest (skeleton)",
-            {"color": grey, "width": 2},
+        go.Scatter3d(
+            x=x,
+            y=y,
+            z=z,
+            mode="lines",
+            name="elements at rest",
+            line={"color": grey, "width": 3},
             hoverinfo="skip",
         )
     )
@@ -202,51 +234,31 @@ def mode_figure(
         )
     freq = mode["frequency_hz"]
     kind = "rigid-body mode" if mode["rigid_body"] else f"{freq:.3f} Hz"
+    # fixed axis ranges (the rest box grown by the largest displacement), so the scene does
+    # not rescale from frame to frame; the scene fills the panel below the title
+    reach = scale * peak
+    lo, hi = all_points.min(axis=0) - reach, all_points.max(axis=0) + reach
     fig.update_layout(
         title=f"{machine.name}: mode {index} ({kind}), dominant {mode['dominant_dof']}, "
         f"displacement × {scale:.3g}",
         scene={
-            "xaxis": {"title": {"text": "x, m"}},
-            "yaxis": {"title": {"text": "y, m"}},
-            "zaxis": {"title": {"text": "z, m"}},
+            "xaxis": {"title": {"text": "x, m"}, "range": [float(lo[0]), float(hi[0])]},
+            "yaxis": {"title": {"text": "y, m"}, "range": [float(lo[1]), float(hi[1])]},
+            "zaxis": {"title": {"text": "z, m"}, "range": [float(lo[2]), float(hi[2])]},
             "aspectmode": "data",
+            "domain": {"x": [0, 1], "y": [0, 1]},
         },
-        legend={"orientation": "h"},
+        margin={"l": 0, "r": 0, "b": 0, "t": 60},
+        legend={"orientation": "h", "y": 0, "yanchor": "bottom"},
         uirevision="mode",
+        meta={"scale": scale, "peak_m": peak, "size_m": size},
     )
     if frames > 0:
         phases = np.linspace(0.0, 2 * np.pi, frames, endpoint=False)
         fig.frames = [
-            go.Frame(name=str(k), data=displaced(float(np.cos(ph))), traces=[3, 4, 5])
+            go.Frame(name=str(k), data=displaced(float(np.cos(ph))), traces=[2, 3, 4, 5])
             for k, ph in enumerate(phases)
         ]
-        play = {
-            "frame": {"duration": 60, "redraw": True},
-            "fromcurrent": True,
-            "mode": "immediate",
-            "transition": {"duration": 0},
-        }
-        fig.update_layout(
-            updatemenus=[
-                {
-                    "type": "buttons",
-                    "showactive": False,
-                    "x": 0.0,
-                    "yanchor": "top",
-                    "direction": "right",
-                    "y": 1.0,
-                    "xanchor": "left",
-                    "buttons": [
-                        {"label": "▶ play", "method": "animate", "args": [None, play]},
-                        {
-                            "label": "❚❚ pause",
-                            "method": "animate",
-                            "args": [[None], {"mode": "immediate", "frame": {"duration": 0}}],
-                        },
-                    ],
-                }
-            ]
-        )
     return fig
 
 

@@ -261,21 +261,19 @@ def test_charts_are_plotly_figures_with_units(client, path, axis_titles):
 def test_mode_chart_draws_bodies_and_elements(client):
     fig = client.get("/api/machines/1/charts/mode?index=3").json()
     names = [t["name"] for t in fig["data"]]
-    assert names == ["elements at rest", "bodies at rest", "bodies at rest (skeleton)",
-                     "bodies, displaced (centre to attachment points)", "elements, displaced",
-                     "bodies, displaced", "floor"]  # fmt: skip
+    assert names == ["bodies at rest", "elements at rest", "bodies, displaced", "body edges",
+                     "elements, displaced", "body names", "floor"]  # fmt: skip
     # animated over one period: the displaced traces move from frame to frame
     assert len(fig["frames"]) == 24
-    assert fig["frames"][0]["data"][2]["x"] != fig["frames"][6]["data"][2]["x"]
-    assert fig["frames"][0]["traces"] == [3, 4, 5]
-    assert [b["label"] for b in fig["layout"]["updatemenus"][0]["buttons"]] == [
-        "▶ play",
-        "❚❚ pause",
-    ]
+    assert fig["frames"][0]["data"][0]["x"] != fig["frames"][6]["data"][0]["x"]
+    assert fig["frames"][0]["traces"] == [2, 3, 4, 5]
+    assert "updatemenus" not in fig["layout"]  # one set of controls: the page's
     still = client.get("/api/machines/1/charts/mode?index=3&frames=0").json()
     assert "frames" not in still or not still["frames"]
-    bodies = fig["data"][5]
-    assert bodies["text"] == ["frame", "spindle", "rotor"] and len(bodies["x"]) == 3
+    boxes = fig["data"][2]
+    assert len(boxes["x"]) == 3 * 8 and len(boxes["i"]) == 3 * 12  # a box per body
+    assert len(fig["data"][3]["x"]) == 3 * 12 * 3  # the boxes' edges
+    assert fig["data"][5]["text"] == ["frame", "spindle", "rotor"]
     lines = fig["data"][4]
     assert len(lines["x"]) == 3 * 8  # two points and a break per element
     assert "mode 3" in fig["layout"]["title"]["text"]

@@ -3,6 +3,7 @@
 import { api, plot } from "./api.js";
 import { fmt, guard, h } from "./ui.js";
 import { state } from "./state.js";
+import { chartBox, csvButton } from "./exports.js";
 
 let root = null;
 let renderedFor = null;
@@ -12,6 +13,7 @@ export async function show(container) {
   const key = `${state.id}:${state.revision}`;
   if (renderedFor === key) return;
   renderedFor = key;
+  playing = false; // the old chart goes with the old render
   root.replaceChildren(
     h("p", {},
       h("label", { for: "method", text: "Damped modes by " }),
@@ -19,10 +21,11 @@ export async function show(container) {
         h("option", { value: "exact", text: "exact (state space)" }),
         h("option", { value: "paper", text: "the paper's method (eqs. 15–17)" }))),
     h("div", { id: "modes-summary", role: "status" }),
+    h("p", { class: "chart-tools" }, csvButton("modes-table", "the modes table", `modes ${state.definition?.name || state.id}`)),
     h("table", { id: "modes-table" }, h("thead", {}, h("tr", {},
       ["mode", "f, Hz (undamped)", "f_n, Hz (damped)", "f_d, Hz", "ζ, %", "t(1 %), s", "ζ paper, %", "Δζ paper − exact, %"]
         .map((t) => h("th", { text: t })), h("th", { class: "text", text: "dominant DOF" }))), h("tbody")),
-    h("div", { id: "frequency-chart", class: "chart" }),
+    chartBox("frequency-chart", "natural frequencies"),
     h("h2", { text: "Mode shape" }),
     h("p", {},
       h("label", { for: "mode-index", text: "Mode " }), h("select", { id: "mode-index", onchange: guard(() => drawMode()) }),
@@ -31,8 +34,8 @@ export async function show(container) {
       " ", h("button", { type: "button", id: "mode-play", onclick: guard(() => play()) }, "▶ Play"),
       " ", h("button", { type: "button", id: "mode-pause", onclick: guard(() => pause()) }, "❚❚ Pause")),
     h("div", { class: "row" },
-      h("div", { id: "mode-chart", class: "chart tall" }),
-      h("div", { id: "energy-chart", class: "chart short" })),
+      chartBox("mode-chart", "mode shape", "chart tall"),
+      chartBox("energy-chart", "kinetic energy by body", "chart short")),
   );
   const body = { method: "exact" };
   const [exact, paper] = await Promise.all([
@@ -82,24 +85,48 @@ async function drawMode() {
   const scale = root.querySelector("#mode-scale").value;
   const q = new URLSearchParams({ index, frames: "24" });
   if (scale) q.set("scale", scale);
+  const wasPlaying = playing;
+  if (playing) pause();
   await Promise.all([
     plot("mode-chart", `/api/machines/${state.id}/charts/mode?${q}`),
     plot("energy-chart", `/api/machines/${state.id}/charts/energy?index=${index}`),
   ]);
+  if (wasPlaying) play();
 }
 
 // Plotly rejects the promise of an animation that a later one interrupts: that is expected.
 const interrupted = () => {};
+let playing = false;
+
+// One pass over the frames, then the next, until paused; each frame shown counts in
+// data-frame (the browser tests read it).
+function loop(div) {
+  if (!playing) return;
+  Plotly.animate(div, null, { frame: { duration: 60, redraw: true }, transition: { duration: 0 }, mode: "immediate" })
+    .then(() => loop(div), interrupted);
+}
+
+function counted(div) {
+  if (div.dataset.counting) return;
+  div.dataset.counting = "true";
+  div.dataset.frame = "0";
+  div.on("plotly_animatingframe", () => { div.dataset.frame = String(Number(div.dataset.frame) + 1); });
+}
 
 function play() {
-  Plotly.animate("mode-chart", null, {
-    frame: { duration: 60, redraw: true }, transition: { duration: 0 }, fromcurrent: true, mode: "immediate",
-  }).catch(interrupted);
-  root.querySelector("#mode-chart").dataset.playing = "true";
+  const div = root.querySelector("#mode-chart");
+  if (!div._transitionData || !(div._transitionData._frames || []).length) return;
+  counted(div);
+  div.dataset.playing = "true";
+  if (playing) return;
+  playing = true;
+  loop(div);
 }
 
 function pause() {
-  Plotly.animate("mode-chart", [null], { mode: "immediate", frame: { duration: 0 }, transition: { duration: 0 } })
+  playing = false;
+  const div = root.querySelector("#mode-chart");
+  Plotly.animate(div, [null], { mode: "immediate", frame: { duration: 0 }, transition: { duration: 0 } })
     .catch(interrupted);
-  root.querySelector("#mode-chart").dataset.playing = "false";
+  div.dataset.playing = "false";
 }

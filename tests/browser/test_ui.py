@@ -107,10 +107,10 @@ def test_mode_viewer_animates(page):
     assert frames == 24
     page.select_option("#mode-index", "6")
     wait_title(page, "mode-chart", "mode 6")
-    x0 = page.evaluate("JSON.stringify(document.getElementById('mode-chart').data[5].x)")
+    x0 = page.evaluate("JSON.stringify(document.getElementById('mode-chart').data[2].x)")
     page.click("#mode-play")
     page.wait_for_function(
-        f"() => JSON.stringify(document.getElementById('mode-chart').data[5].x) !== {x0!r}",
+        f"() => JSON.stringify(document.getElementById('mode-chart').data[2].x) !== {x0!r}",
         timeout=10_000,
     )
     page.click("#mode-pause")
