@@ -57,10 +57,53 @@ def test_measured_json_and_csv(client):
     csv = "# from the test rig\nfrequency_hz,damping_ratio\n" + "".join(
         f"{f},0.02\n" for f in freqs
     )
-    r = client.put(f"/api/snapshots/{snap['id']}/measured", content=csv,
+    r = client.put(f"/api/snapshots/{snap['id']}/measured?overwrite=true", content=csv,
                    headers={"content-type": "text/csv"})  # fmt: skip
     assert r.status_code == 200
     assert r.json()["measured"]["damping_ratios"] == [0.02] * 16
+
+
+def test_measured_data_are_not_overwritten_silently(client):
+    """Data already stored: a second PUT without overwrite=true is a 409 naming the flag and
+    changes nothing; with it, the data are replaced. Data on an empty snapshot need none."""
+    snap = _snap(client, "measured")
+    url = f"/api/snapshots/{snap['id']}/measured"
+    first, second = {"frequencies_hz": [4.5, 4.6]}, {"frequencies_hz": [4.4]}
+    assert client.put(url, json=first).status_code == 200
+    before = db_state(client)
+    r = client.put(url, json=second)
+    assert r.status_code == 409, r.text
+    body = r.json()
+    assert body["error"] == "conflict" and body["detail"][0]["path"] == "overwrite"
+    assert "already has measured data" in body["message"] and "overwrite=true" in body["message"]
+    assert db_state(client) == before
+    assert client.get(f"/api/snapshots/{snap['id']}").json()["measured"] == first
+    r = client.put(url + "?overwrite=true", json=second)
+    assert r.status_code == 200 and r.json()["measured"] == second
+
+
+def test_measured_at_dates_the_data_and_the_identified_state(client):
+    """The data are dated when measured (default: the snapshot's date); the state identified
+    from them is dated then too, not when it was identified."""
+    snap = client.post(
+        "/api/machines/1/snapshots",
+        json={"label": "field", "taken_at": "2026-03-01T08:00:00Z"},
+    ).json()
+    assert snap["measured_at"] is None  # no data yet
+    url = f"/api/snapshots/{snap['id']}/measured"
+    r = client.put(url, json={"frequencies_hz": _measured_freqs(WORN)})
+    assert r.json()["measured_at"].startswith("2026-03-01T08:00:00")
+    r = client.put(
+        url + "?overwrite=true&measured_at=2026-03-05T10:30:00Z",
+        json={"frequencies_hz": _measured_freqs(WORN)},
+    )
+    assert r.status_code == 200 and r.json()["measured_at"].startswith("2026-03-05T10:30:00")
+    report = client.post(
+        "/api/machines/1/identify", json={"snapshot": snap["id"], "save_as": "identified"}
+    ).json()
+    saved = client.get(f"/api/snapshots/{report['saved_snapshot']}").json()
+    assert saved["taken_at"].startswith("2026-03-05T10:30:00")
+    assert saved["measured_at"].startswith("2026-03-05T10:30:00")
 
 
 @pytest.mark.parametrize(

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from datetime import datetime
 from typing import Annotated, Any
 
 from fastapi import APIRouter, Query, Request
@@ -74,8 +75,9 @@ def identify(
 @router.put(
     "/api/snapshots/{snapshot_id}/measured",
     response_model=SnapshotOut,
-    responses=errors(404, 413, 422),
-    summary="Store measured data with a snapshot: JSON, or CSV (text/csv)",
+    responses=errors(404, 409, 413, 422),
+    summary="Store measured data with a snapshot: JSON, or CSV (text/csv); "
+    "replacing stored data needs overwrite=true",
     openapi_extra={
         "requestBody": {
             "content": {
@@ -99,6 +101,12 @@ async def put_measured(
     session: SessionDep,
     settings: SettingsDep,
     actor: ActorDep,
+    overwrite: Annotated[
+        bool, Query(description="replace measured data already stored (else 409)")
+    ] = False,
+    measured_at: Annotated[
+        datetime | None, Query(description="when the data were measured; default taken_at")
+    ] = None,
 ) -> SnapshotOut:
     raw = await request.body()
     ctype = request.headers.get("content-type", "").split(";")[0].strip().lower()
@@ -120,6 +128,13 @@ async def put_measured(
     except PydanticCustomError as err:
         raise ModelError.single("body", str(err)) from None
     row = await run_in_threadpool(
-        condition.set_measured, session, settings, snapshot_id, measured, actor
+        condition.set_measured,
+        session,
+        settings,
+        snapshot_id,
+        measured,
+        actor,
+        measured_at,
+        overwrite,
     )
     return snapshot_detail(row)

@@ -87,6 +87,7 @@ def snapshot_detail(s: SnapshotRow) -> SnapshotOut:
         results=s.results,
         identification=s.identification,
         measured_by=s.measured_by,
+        measured_at=s.measured_when,
         identified_by=s.identified_by,
     )
 

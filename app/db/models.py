@@ -112,8 +112,17 @@ class SnapshotRow(Base):
     created_by: Mapped[str | None] = mapped_column(String(300), nullable=True)
     measured_by: Mapped[str | None] = mapped_column(String(300), nullable=True)
     identified_by: Mapped[str | None] = mapped_column(String(300), nullable=True)
+    #: when the measured data were taken (None: as taken_at, or no measured data)
+    measured_at: Mapped[datetime | None] = mapped_column(UTCDateTime(), nullable=True)
 
     revision: Mapped[RevisionRow] = relationship()
+
+    @property
+    def measured_when(self) -> datetime | None:
+        """When the measured data were taken: measured_at, else taken_at; None without data."""
+        if self.measured is None:
+            return None
+        return self.measured_at or self.taken_at
 
 
 class CacheRow(Base):

@@ -161,6 +161,9 @@ class SnapshotCreate(_Request):
     measured: FreeJson = Field(
         None, description="optional measured data, free JSON (finite numbers, ≤ 16 levels)"
     )
+    measured_at: datetime | None = Field(
+        None, description="when the measured data were taken; default taken_at"
+    )
 
     def condition_dict(self) -> dict[str, dict[str, Any]]:
         return {k: v.model_dump(exclude_unset=True) for k, v in self.condition.items()}
@@ -307,6 +310,9 @@ class SnapshotOut(SnapshotSummary):
         None, description="the last identification run on its measured data"
     )
     measured_by: str | None = Field(None, description="who stored the measured data")
+    measured_at: datetime | None = Field(
+        None, description="when the measured data were taken (null: no measured data)"
+    )
     identified_by: str | None = Field(None, description="who ran that identification")
 
 

@@ -6,6 +6,7 @@ import csv
 import io
 import json
 import math
+from datetime import UTC, datetime
 from typing import Any
 
 from sqlalchemy.orm import Session
@@ -20,7 +21,7 @@ from . import limits, workers
 from .analysis import exact_modal as _modal
 from .analysis import modal_text
 from .common import validated
-from .errors import NotFound
+from .errors import Conflict, NotFound
 from .machines import get_revision, read_revision
 from .snapshots import get_snapshot, insert_snapshot, list_snapshots
 
@@ -191,17 +192,33 @@ def set_measured(
     snapshot_id: int,
     measured: dict[str, Any],
     measured_by: str,
+    measured_at: datetime | None = None,
+    overwrite: bool = False,
 ) -> SnapshotRow:
     """Validate measured data against the snapshot's machine and store it with the snapshot,
-    signed by ``measured_by`` (an audit label)."""
+    signed by ``measured_by`` (an audit label), dated ``measured_at`` (default: the
+    snapshot's taken_at). Data already stored are replaced only with ``overwrite``
+    (Conflict otherwise: nothing is lost silently)."""
     snap = get_snapshot(session, snapshot_id)
     Measured.from_dict(measured, _baseline_of(session, snap, settings))
     with session.begin():
         row = session.get(SnapshotRow, snapshot_id)
         if row is None:
             raise NotFound(f"snapshot {snapshot_id} not found", "id")
+        if row.measured is not None and not overwrite:
+            when = row.measured_when
+            raise Conflict(
+                f"snapshot {snapshot_id} already has measured data"
+                + (f" (by {row.measured_by})" if row.measured_by else "")
+                + (f", taken {when:%Y-%m-%d}" if when else "")
+                + ": send overwrite=true to replace them",
+                "overwrite",
+            )
         row.measured = measured
         row.measured_by = measured_by
+        if measured_at is not None and measured_at.tzinfo is None:
+            measured_at = measured_at.replace(tzinfo=UTC)
+        row.measured_at = measured_at or row.taken_at
         _ = row.revision.number
     return row
 
@@ -248,8 +265,12 @@ def run_identification(
     saved = None
     if req.get("save_as"):
         flags = _doubts(report)
+        # the identified state held when the data were measured, not when identified
+        measured_when = snap.measured_when if snap is not None else None
         new = SnapshotCreate(
             label=req["save_as"],
+            taken_at=measured_when,
+            measured_at=measured_when,
             revision=revision_number,
             condition=report["condition"],
             notes="identified state"

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from datetime import UTC
+from datetime import UTC, datetime
 from typing import Any
 
 from sqlalchemy import select
@@ -56,9 +56,7 @@ def insert_snapshot(
     get_machine(session, machine_id)
     if session.get(RevisionRow, revision_id) is None:
         raise NotFound(f"machine {machine_id} not found", "id")
-    taken_at = req.taken_at or utcnow()
-    if taken_at.tzinfo is None:
-        taken_at = taken_at.replace(tzinfo=UTC)
+    taken_at = _utc(req.taken_at or utcnow())
     row = SnapshotRow(
         machine_id=machine_id,
         revision_id=revision_id,
@@ -70,6 +68,7 @@ def insert_snapshot(
         results=results,
         created_by=created_by,
         measured_by=created_by if measured is not None else None,
+        measured_at=_utc(req.measured_at or taken_at) if measured is not None else None,
     )
     session.add(row)
     try:
@@ -78,6 +77,11 @@ def insert_snapshot(
         raise NotFound(f"machine {machine_id} not found", "id") from None
     _ = row.revision.number  # loaded for the answer
     return row
+
+
+def _utc(t: datetime) -> datetime:
+    """A naive time read as UTC."""
+    return t.replace(tzinfo=UTC) if t.tzinfo is None else t
 
 
 def list_snapshots(session: Session, machine_id: int) -> list[SnapshotRow]:
