@@ -284,17 +284,34 @@ def compare_figure(cmp: dict[str, Any], title: str) -> go.Figure:
     """Natural-frequency shift of each MAC-paired mode from ``a`` to ``b``, %."""
     pairs = cmp["pairs"]
     pct = [p["shift_percent"] for p in pairs]
+    weak = [bool(p.get("uncertain")) for p in pairs]
     fig = go.Figure(
         go.Bar(
             x=[f"{p['mode_a']}→{p['mode_b']}" for p in pairs],
             y=pct,
             name="frequency shift, %",
-            text=[f"{p['shift_hz']:+.3f} Hz, MAC {p['mac']:.3f}" for p in pairs],
-            marker_color=["#e45756" if v < 0 else "#54a24b" for v in pct],
+            text=[
+                f"{p['shift_hz']:+.3f} Hz, MAC {p['mac']:.3f}" + (" (uncertain)" if w else "")
+                for p, w in zip(pairs, weak, strict=True)
+            ],
+            marker={
+                "color": [
+                    "#aaaaaa" if w else "#e45756" if v < 0 else "#54a24b"
+                    for v, w in zip(pct, weak, strict=True)
+                ],
+                "pattern": {"shape": ["/" if w else "" for w in weak]},
+            },
+            customdata=["uncertain" if w else "sure" for w in weak],
         )
     )
+    note = (
+        f"; hatched grey: uncertain pairing (MAC < {cmp.get('uncertain_below', 0.8):g})"
+        if any(weak)
+        else ""
+    )
     fig.update_layout(
-        title=f"{title}: '{cmp['b']['label']}' against '{cmp['a']['label']}', modes paired by MAC"
+        title=f"{title}: '{cmp['b']['label']}' against '{cmp['a']['label']}', "
+        f"modes paired by MAC{note}"
     )
     fig.update_xaxes(title_text="mode (a → b)", type="category")
     fig.update_yaxes(title_text="frequency shift, %")
@@ -322,36 +339,58 @@ def mac_figure(cmp: dict[str, Any], title: str) -> go.Figure:
     return fig
 
 
-def trend_figure(trend: dict[str, Any], title: str, max_modes: int = 8) -> go.Figure:
-    """Tracked modes' natural frequency (top) and damping ratio (bottom) against taken_at;
-    the baseline as dashed lines."""
+#: The trend's limit lines: a natural frequency more than this far from the baseline, %,
+#: calls for a look (an isolator at 80 % of its stiffness shifts its modes by about 10 %).
+TREND_LIMIT_PERCENT = 5.0
+#: Above this many snapshots the trend draws lines without markers.
+TREND_MARKERS_MAX = 60
+
+
+def trend_figure(
+    trend: dict[str, Any],
+    title: str,
+    max_modes: int = 8,
+    limit_percent: float = TREND_LIMIT_PERCENT,
+) -> go.Figure:
+    """Tracked modes' natural-frequency shift from the baseline, % (top, with the limit
+    lines at ± ``limit_percent``) and damping ratio, % (bottom, the baseline's dashed)
+    against taken_at. At most ``max_modes`` modes, one legend entry each; the date axis
+    keeps a bounded number of ticks, so 200 snapshots stay readable."""
     fig = make_subplots(rows=2, cols=1, shared_xaxes=True, vertical_spacing=0.08)
     snaps = [s for s in trend["snapshots"] if s["modes"]]
     dates = [s["taken_at"] for s in snaps]
+    style = "lines+markers" if len(snaps) <= TREND_MARKERS_MAX else "lines"
     for b in trend["baseline"]["modes"][:max_modes]:
-        freq, zeta = [], []
+        shift, zeta, freq = [], [], []
         for s in snaps:
             m = next((x for x in s["modes"] if x["baseline_mode"] == b["mode"]), None)
+            shift.append(m["shift_percent"] if m else None)
             freq.append(m["frequency_hz"] if m else None)
             zeta.append(100 * m["damping_ratio"] if m and m["damping_ratio"] is not None else None)
-        name = f"mode {b['mode']} ({b['dominant_dof']})"
+        name = f"mode {b['mode']} ({b['dominant_dof']}, {b['frequency_hz']:.3g} Hz)"
         fig.add_trace(
-            go.Scatter(x=dates, y=freq, mode="lines+markers", name=name, legendgroup=name),
+            go.Scatter(
+                x=dates,
+                y=shift,
+                customdata=freq,
+                mode=style,
+                name=name,
+                legendgroup=name,
+                hovertemplate="%{x}<br>%{y:+.2f} % (%{customdata:.3f} Hz)",
+            ),
             row=1,
             col=1,
         )
         fig.add_trace(
-            go.Scatter(
-                x=dates, y=zeta, mode="lines+markers", name=name, legendgroup=name, showlegend=False
-            ),
+            go.Scatter(x=dates, y=zeta, mode=style, name=name, legendgroup=name, showlegend=False),
             row=2,
             col=1,
         )
-        if dates:
+        if dates and b["damping_ratio"] is not None:
             fig.add_trace(
                 go.Scatter(
                     x=[dates[0], dates[-1]],
-                    y=[b["frequency_hz"]] * 2,
+                    y=[100 * b["damping_ratio"]] * 2,
                     mode="lines",
                     line={"dash": "dash", "width": 1},
                     name=f"{name} baseline",
@@ -359,12 +398,30 @@ def trend_figure(trend: dict[str, Any], title: str, max_modes: int = 8) -> go.Fi
                     showlegend=False,
                     hoverinfo="skip",
                 ),
-                row=1,
+                row=2,
                 col=1,
             )
-    fig.update_layout(title=f"{title}: trend over condition snapshots (baseline dashed)")
-    fig.update_yaxes(title_text="natural frequency, Hz", type="log", row=1, col=1)
-    fig.update_yaxes(title_text="damping ratio, %", row=2, col=1)
+    for sign in (1, -1):
+        fig.add_hline(
+            y=sign * limit_percent,
+            line={"color": "#b00020", "dash": "dash", "width": 1.5},
+            annotation_text=f"limit {sign * limit_percent:+g} %",
+            annotation_position="top left" if sign > 0 else "bottom left",
+            row=1,
+            col=1,
+        )
+    fig.add_hline(y=0, line={"color": "#888888", "width": 1}, row=1, col=1)
+    fig.update_layout(
+        title=f"{title}: trend over condition snapshots (limits ± {limit_percent:g} %, "
+        "baseline damping dashed)",
+        legend={"orientation": "h", "y": -0.15, "yanchor": "top"},
+        margin={"b": 120},
+    )
+    fig.update_yaxes(
+        title_text="natural frequency shift from baseline, %", automargin=True, row=1, col=1
+    )
+    fig.update_yaxes(title_text="damping ratio, %", automargin=True, row=2, col=1)
+    fig.update_xaxes(nticks=8, automargin=True, tickangle=0)
     fig.update_xaxes(title_text="taken at (UTC)", row=2, col=1)
     return fig
 

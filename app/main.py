@@ -24,6 +24,7 @@ from app.api import (
     openapi,
     operating,
     presets,
+    report,
     schema,
     snapshots,
 )
@@ -123,10 +124,12 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         snapshots,
         analysis,
         charts,
+        report,
     ):
         app.include_router(module.router)
 
     assets = Assets()
+    app.state.assets = assets  # the report pages version their asset URLs with it
 
     @app.get("/", include_in_schema=False)
     def index(request: Request) -> Response:

@@ -239,7 +239,10 @@ def test_deleting_a_machine_deletes_its_snapshots(client):
         ("compare?a=1&b=2", ["mode (a", "frequency shift, %"]),
         ("compare?a=2", ["mode (a", "frequency shift, %", "baseline"]),
         ("mac?a=1&b=2", ["mode of 'now'", "mode of 'worn'"]),
-        ("trend", ["taken at (UTC)", "natural frequency, Hz", "damping ratio, %"]),
+        (
+            "trend",
+            ["taken at (UTC)", "natural frequency shift from baseline, %", "damping ratio, %"],
+        ),
         ("response?initial=frame.z=0.001&t_end=1&samples=101&envelope=true",
          ["time, s", "displacement, m", "envelope of the dominant mode"]),
     ],

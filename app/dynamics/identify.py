@@ -39,6 +39,10 @@ DEFAULT_DAMPING_ERROR = 0.10
 DEFAULT_MAC_ERROR = 0.005
 #: Above this condition number of the scaled Jacobian the groups are not told apart.
 CONDITION_LIMIT = 1e4
+#: A pair of modes whose MAC is below this is an uncertain pairing: the shapes differ too
+#: much to say that the frequency shift is one mode's (close modes that rotate, a mode that
+#: changed character).
+UNCERTAIN_MAC = 0.8
 
 
 def mac_matrix(
@@ -148,6 +152,7 @@ def compare_modal(
                 "mode_a": ea[i]["index"],
                 "mode_b": eb[j]["index"],
                 "mac": float(mac[i, j]),
+                "uncertain": bool(mac[i, j] < UNCERTAIN_MAC),
                 "frequency_a_hz": fa,
                 "frequency_b_hz": fb,
                 "shift_hz": fb - fa,
@@ -164,6 +169,7 @@ def compare_modal(
         "modes_b": [m["index"] for m in eb],
         "mac": mac.tolist(),
         "pairs": pairs,
+        "uncertain_below": UNCERTAIN_MAC,
     }
 
 

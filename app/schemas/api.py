@@ -164,6 +164,12 @@ class SnapshotCreate(_Request):
     measured_at: datetime | None = Field(
         None, description="when the measured data were taken; default taken_at"
     )
+    measured_csv: str | None = Field(
+        None,
+        max_length=1_000_000,
+        description="measured data as CSV (the format of PUT …/measured), checked against "
+        "the machine; instead of measured",
+    )
 
     def condition_dict(self) -> dict[str, dict[str, Any]]:
         return {k: v.model_dump(exclude_unset=True) for k, v in self.condition.items()}

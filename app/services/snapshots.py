@@ -11,13 +11,15 @@ from sqlalchemy.orm import Session
 
 from app.config import Settings
 from app.db.models import RevisionRow, SnapshotRow, utcnow
-from app.dynamics import apply_condition
+from app.dynamics import ModelError, apply_condition
+from app.dynamics.identify import Measured
 from app.schemas import SnapshotCreate
 
 from .analysis import exact_modal
 from .common import validated
 from .errors import NotFound
 from .machines import get_machine, get_revision
+from .measured import parse_measured_csv
 
 
 def create_snapshot(
@@ -31,7 +33,13 @@ def create_snapshot(
         revision_id, definition = rev.id, rev.definition
     condition = req.condition_dict()
     measured = req.measured_dict()
-    effective = apply_condition(validated(definition, settings), condition)
+    baseline = validated(definition, settings)
+    if req.measured_csv is not None:
+        if measured is not None:
+            raise ModelError.single("measured_csv", "give measured or measured_csv, not both")
+        measured = parse_measured_csv(req.measured_csv)
+        Measured.from_dict(measured, baseline)  # a measurement identification can use
+    effective = apply_condition(baseline, condition)
     results = exact_modal(session, settings, effective)
     with session.begin():
         row = insert_snapshot(

@@ -3,6 +3,8 @@ import { api, getJSON, plot } from "./api.js";
 import { fmt, guard, h, showMessage } from "./ui.js";
 import { state } from "./state.js";
 import { shiftTable } from "./shift.js";
+import { chartBox, csvButton } from "./exports.js";
+import { measurementFlow, NEW } from "./measurement-flow.js";
 
 let root = null;
 
@@ -20,12 +22,18 @@ export async function show(container) {
       " ", h("button", { type: "button", id: "cmp-run", onclick: guard(compare) }, "Compare")),
     h("div", { id: "cmp-result" }),
     h("h2", { text: "Trend" }),
-    h("div", { id: "trend-chart", class: "chart" }),
+    chartBox("trend-chart", "trend", "chart tall"),
     h("h2", { text: "Identify the technical state" }),
     h("p", { text: "Measured natural frequencies (Hz), one mode a line; optional damping ratios and " +
                    "mode shapes as CSV columns: frequency_hz[,damping_ratio][,<DOF label>…]." }),
     h("p", {},
-      h("label", { for: "id-snapshot", text: "Store with snapshot " }), h("select", { id: "id-snapshot" }, options(false)),
+      h("label", { for: "id-snapshot", text: "Store with snapshot " }),
+      h("select", { id: "id-snapshot", onchange: () => newFields() },
+        h("option", { value: NEW, text: "a new measurement (new snapshot)" }), options(false)),
+      " ", h("span", { id: "id-new" },
+        h("label", { for: "id-new-label", text: "label " }), h("input", { id: "id-new-label", class: "wide", placeholder: "e.g. May survey" }),
+        " ", h("label", { for: "id-measured-at", text: "measured on " }),
+        h("input", { id: "id-measured-at", type: "date", value: new Date().toISOString().slice(0, 10) })),
       " ", h("label", { for: "id-file", text: "or load a CSV file " }),
       h("input", { id: "id-file", type: "file", accept: ".csv,text/csv", onchange: guard(loadFile) })),
     h("p", {}, h("label", { for: "id-csv", text: "Measured data (CSV) " }),
@@ -37,10 +45,20 @@ export async function show(container) {
       " ", h("button", { type: "button", id: "id-run", class: "primary", onclick: guard(identify) }, "Identify")),
     h("div", { id: "id-result" }),
   ].filter(Boolean));
+  newFields();
   if (snaps.length) {
-    root.querySelector("#cmp-b").value = String(snaps[snaps.length - 1].id);
+    // the newest snapshot by default (the list is by date, oldest first)
+    const newest = String(snaps[snaps.length - 1].id);
+    root.querySelector("#cmp-b").value = newest;
+    root.querySelector("#id-snapshot").value = newest;
+    newFields();
     await plot("trend-chart", `/api/machines/${state.id}/charts/trend`);
   }
+}
+
+// The label and date fields belong to a new measurement only.
+function newFields() {
+  root.querySelector("#id-new").hidden = root.querySelector("#id-snapshot").value !== NEW;
 }
 
 async function compare() {
@@ -51,8 +69,9 @@ async function compare() {
   const q = a ? `a=${a}&b=${b}` : `a=${b}`;
   const cmp = await getJSON(`/api/machines/${state.id}/snapshots/compare?${q}`);
   root.querySelector("#cmp-result").replaceChildren(
+    h("p", { class: "chart-tools" }, csvButton("cmp-table", "the comparison table", `comparison ${cmp.a.label} ${cmp.b.label}`)),
     shiftTable(cmp.pairs, "cmp-table"),
-    h("div", { class: "row" }, h("div", { id: "shift-chart", class: "chart" }), h("div", { id: "mac-chart", class: "chart" })));
+    h("div", { class: "row" }, chartBox("shift-chart", "frequency shift"), chartBox("mac-chart", "MAC matrix")));
   await Promise.all([
     plot("shift-chart", `/api/machines/${state.id}/charts/compare?${q}`),
     plot("mac-chart", `/api/machines/${state.id}/charts/mac?${q}`),
@@ -65,13 +84,9 @@ async function loadFile(e) {
 }
 
 async function identify() {
-  const snapshot = root.querySelector("#id-snapshot").value;
   const csv = root.querySelector("#id-csv").value.trim();
-  if (!snapshot) throw new Error("Pick the snapshot the measurement belongs to.");
-  if (csv) {
-    await api(`/api/snapshots/${snapshot}/measured`, { method: "PUT", body: undefined,
-      headers: { "Content-Type": "text/csv" }, raw: csv });
-  }
+  const snapshot = await measurementFlow(root, csv);
+  if (snapshot === null) return; // the user kept the stored data and stopped
   const body = { snapshot: Number(snapshot), per_element: root.querySelector("#id-per-element").checked };
   const save = root.querySelector("#id-save").value.trim();
   if (save) body.save_as = save;
@@ -84,13 +99,15 @@ async function identify() {
     h("ul", { id: "id-verdicts" }, data.groups.map((g) => h("li", { text: g.verdict }))),
     h("p", { id: "id-fit", text: `Goodness of fit: ${data.goodness_of_fit.text}.` }),
     h("ul", { id: "id-next" }, data.measure_next.map((a) => h("li", { text: a }))),
+    h("p", { class: "chart-tools" }, csvButton("id-residuals", "the identification residuals", `identification residuals ${snapshot}`)),
     h("table", { id: "id-residuals" }, h("thead", {}, h("tr", {},
       ["measured mode", "model mode", "measured, Hz", "model, Hz", "baseline, Hz", "residual, %"].map((t) => h("th", { text: t })))),
       h("tbody", {}, data.residuals.map((r, i) => h("tr", {}, h("td", { text: i + 1 }), h("td", { text: r.model_mode }),
         h("td", { text: fmt(r.measured_hz) }), h("td", { text: fmt(r.model_hz) }), h("td", { text: fmt(r.baseline_hz) }),
         h("td", { text: r.residual_percent.toFixed(2) }))))),
-    h("div", { id: "id-chart", class: "chart" }));
+    chartBox("id-chart", "measured and identified frequencies"));
   await plot("id-chart", `/api/machines/${state.id}/charts/identification?a=${snapshot}`);
+  if (root.querySelector("#trend-chart")) await plot("trend-chart", `/api/machines/${state.id}/charts/trend`);
   showMessage(data.saved_snapshot
     ? `Identified; saved as snapshot ${data.saved_snapshot}${data.saved_flagged ? " (flagged: not a confident answer)" : ""}.`
     : "Identified.");

@@ -2,6 +2,8 @@
 import { api, getJSON, plot } from "./api.js";
 import { fmt, guard, h, showMessage } from "./ui.js";
 import { state } from "./state.js";
+import { shiftTable } from "./shift.js";
+import { chartBox, csvButton } from "./exports.js";
 
 let root = null;
 let renderedFor = null;
@@ -79,7 +81,7 @@ async function create() {
 }
 
 function modesTable(results) {
-  return h("table", { class: "snap-modes" }, h("thead", {}, h("tr", {}, ["mode", "f_n, Hz", "ζ, %", "t(1 %), s"].map((t) => h("th", { text: t })),
+  return h("table", { class: "snap-modes", id: "snap-modes" }, h("thead", {}, h("tr", {}, ["mode", "f_n, Hz", "ζ, %", "t(1 %), s"].map((t) => h("th", { text: t })),
     h("th", { class: "text", text: "dominant DOF" }))),
     h("tbody", {}, results.damped_modes.map((d) => h("tr", {}, h("td", { text: d.index }), h("td", { text: fmt(d.natural_frequency_hz) }),
       h("td", { text: fmt(d.damping_ratio * 100, 2) }), h("td", { text: fmt(d.settling_time_s) }), h("td", { class: "text", text: d.dominant_dof })))));
@@ -93,7 +95,9 @@ async function open(id) {
     h("p", { class: "audit", text: [`Stored by ${s.created_by || "unknown"}`,
       s.measured_by ? `measured data by ${s.measured_by}` : null,
       s.identified_by ? `identified by ${s.identified_by}` : null].filter(Boolean).join("; ") + "." }),
-    modesTable(s.results));
+    h("p", { class: "chart-tools" }, csvButton("snap-modes", "the damped modes table", `damped modes ${s.label}`)),
+    modesTable(s.results),
+    h("p", {}, h("a", { href: `/snapshots/${s.id}/report`, target: "_blank", rel: "noopener" }, "Printable report of this snapshot")));
 }
 
 async function remove(s) {
@@ -108,19 +112,13 @@ async function compare() {
     showMessage("Select exactly two snapshots to compare.", true);
     return;
   }
-  const [a, b] = await Promise.all(ids.map((id) => getJSON(`/api/snapshots/${id}`)));
-  const n = Math.min(a.results.damped_modes.length, b.results.damped_modes.length);
-  const rows = [];
-  for (let i = 0; i < n; i++) {
-    const fa = a.results.damped_modes[i].natural_frequency_hz;
-    const fb = b.results.damped_modes[i].natural_frequency_hz;
-    rows.push(h("tr", {}, h("td", { text: i + 1 }), h("td", { text: fmt(fa) }), h("td", { text: fmt(fb) }),
-      h("td", { text: (fb - fa >= 0 ? "+" : "") + (fb - fa).toFixed(3) }), h("td", { text: (fb >= fa ? "+" : "") + ((fb - fa) / fa * 100).toFixed(2) })));
-  }
+  // the older one first; modes paired by MAC (the API), as on the chart and in Condition
+  const q = `a=${ids[0]}&b=${ids[1]}`;
+  const cmp = await getJSON(`/api/machines/${state.id}/snapshots/compare?${q}`);
   root.querySelector("#snap-detail").replaceChildren(
-    h("h2", { text: `'${b.label}' against '${a.label}'` }),
-    h("table", { id: "shift-table" }, h("thead", {}, h("tr", {}, ["mode", `f_n '${a.label}', Hz`, `f_n '${b.label}', Hz`, "shift, Hz", "shift, %"]
-      .map((t) => h("th", { text: t })))), h("tbody", {}, rows)),
-    h("div", { id: "compare-chart", class: "chart" }));
-  await plot("compare-chart", `/api/machines/${state.id}/charts/compare?a=${a.id}&b=${b.id}`);
+    h("h2", { text: `'${cmp.b.label}' against '${cmp.a.label}'` }),
+    h("p", { class: "chart-tools" }, csvButton("shift-table", "the comparison table", `comparison ${cmp.a.label} ${cmp.b.label}`)),
+    shiftTable(cmp.pairs, "shift-table"),
+    chartBox("compare-chart", "frequency shift"));
+  await plot("compare-chart", `/api/machines/${state.id}/charts/compare?${q}`);
 }

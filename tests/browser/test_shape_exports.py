@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from playwright.sync_api import expect
 
-from .conftest import ARTIFACTS, open_view, wait_chart, wait_title
+from .conftest import ARTIFACTS, open_view, wait_title
 
 FRAMES = "() => Number(document.getElementById('mode-chart').dataset.frame || 0)"
 

@@ -149,7 +149,7 @@ def test_snapshots_compare(page):
     page.click("#snap-compare")
     rows = page.locator("#shift-table tbody tr")
     expect(rows).to_have_count(16)
-    first_shift = float(rows.nth(0).locator("td").nth(4).inner_text())
+    first_shift = float(rows.nth(0).locator("td").nth(5).inner_text())
     assert first_shift < 0  # softer isolators: the lowest mode drops
     wait_chart(page, "compare-chart")
     page.locator("#snap-list tbody tr").first.get_by_role("button", name="Open").click()
