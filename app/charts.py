@@ -6,6 +6,7 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
+import plotly.colors as plotly_colors
 import plotly.graph_objects as go
 from plotly.subplots import make_subplots
 
@@ -360,7 +361,9 @@ def trend_figure(
     snaps = [s for s in trend["snapshots"] if s["modes"]]
     dates = [s["taken_at"] for s in snaps]
     style = "lines+markers" if len(snaps) <= TREND_MARKERS_MAX else "lines"
-    for b in trend["baseline"]["modes"][:max_modes]:
+    palette = plotly_colors.qualitative.Plotly
+    for n, b in enumerate(trend["baseline"]["modes"][:max_modes]):
+        colour = {"color": palette[n % len(palette)]}
         shift, zeta, freq = [], [], []
         for s in snaps:
             m = next((x for x in s["modes"] if x["baseline_mode"] == b["mode"]), None)
@@ -376,6 +379,8 @@ def trend_figure(
                 mode=style,
                 name=name,
                 legendgroup=name,
+                line=colour,
+                marker=colour,
                 hovertemplate="%{x}<br>%{y:+.2f} % (%{customdata:.3f} Hz)",
             ),
             row=1,
@@ -392,7 +397,7 @@ def trend_figure(
                     x=[dates[0], dates[-1]],
                     y=[100 * b["damping_ratio"]] * 2,
                     mode="lines",
-                    line={"dash": "dash", "width": 1},
+                    line={"dash": "dash", "width": 1} | colour,
                     name=f"{name} baseline",
                     legendgroup=name,
                     showlegend=False,

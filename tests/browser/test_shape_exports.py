@@ -3,9 +3,13 @@ chart exports, the printable report, the maintenance flow."""
 
 from __future__ import annotations
 
+import csv
+import itertools
+from datetime import UTC, datetime, timedelta
+
 from playwright.sync_api import expect
 
-from .conftest import ARTIFACTS, open_view, wait_title
+from .conftest import ARTIFACTS, open_view, wait_chart, wait_title
 
 FRAMES = "() => Number(document.getElementById('mode-chart').dataset.frame || 0)"
 
@@ -44,3 +48,169 @@ def test_mode_shape_is_solids_that_loop_until_paused(page):
     assert page.evaluate(FRAMES) == stopped
     # one set of controls: the chart has no buttons of its own
     assert page.locator("#mode-chart .updatemenu-button").count() == 0
+
+
+WORN = {f"isolator-{i}": {"stiffness": 0.7} for i in range(1, 5)}
+WEAK = {"isolator-1": {"stiffness": 0.9}}  # FD-3's close 4.9 Hz pair turns: MAC 0.6
+
+
+def _csv(download) -> list[list[str]]:
+    with open(download.path(), encoding="utf-8", newline="") as f:
+        return list(csv.reader(f))
+
+
+def test_tables_download_as_csv_and_charts_as_png_and_svg(page):
+    open_view(page, "modes")
+    wait_chart(page, "frequency-chart", 2)
+    with page.expect_download() as d:
+        page.get_by_role("button", name="Download the modes table as CSV").click()
+    rows = _csv(d.value)
+    assert d.value.suggested_filename.endswith(".csv")
+    assert rows[0][:3] == ["mode", "f, Hz (undamped)", "f_n, Hz (damped)"]  # units in headers
+    assert len(rows) == 1 + 18 and all(len(r) == len(rows[0]) for r in rows)
+    shown = page.locator("#modes-table tbody tr:not(.rigid) td:nth-child(2)").all_inner_texts()
+    assert [r[1] for r in rows[1:] if not r[1].startswith("0 (")] == shown
+    for fmt, magic in (("PNG", b"\x89PNG"), ("SVG", b"<svg")):
+        with page.expect_download() as d:
+            page.get_by_role(
+                "button", name=f"Download the natural frequencies chart as {fmt}"
+            ).click()
+        assert d.value.suggested_filename.endswith("." + fmt.lower())
+        with open(d.value.path(), "rb") as f:
+            assert f.read(4) == magic
+
+
+def test_the_report_prints_without_navigation(page, server, machine, api):
+    snap = api.post(
+        f"{server}/api/machines/{machine['id']}/snapshots",
+        json={"label": "worn", "condition": WORN},
+    ).json()
+    for url in (f"/machines/{machine['id']}/report", f"/snapshots/{snap['id']}/report"):
+        page.goto(server + url)
+        page.wait_for_selector("body[data-state=ready]", timeout=60_000)
+        assert page.locator(".chart[data-state=failed]").count() == 0
+        assert page.locator(".chart[data-state=drawn]").count() >= 2
+        expect(page.locator("#print")).to_be_visible()
+        page.emulate_media(media="print")
+        expect(page.locator("nav")).to_be_hidden()
+        expect(page.locator("#print")).to_be_hidden()
+        expect(page.locator("#report-modes")).to_be_visible()
+        name = "report-machine" if url.startswith("/machines") else "report-snapshot"
+        page.screenshot(path=str(ARTIFACTS / f"{name}-print.png"), full_page=True)
+        page.emulate_media(media="screen")
+
+
+def _pairs_agree(page) -> list[bool]:
+    """The comparison table's and chart's pairs and their uncertain marks, which must agree."""
+    wait_chart(page, "shift-chart")
+    rows = page.locator("#cmp-table tbody tr")
+    table = [(rows.nth(i).locator("td").first.inner_text().replace(" ", ""),
+              "uncertain" in (rows.nth(i).get_attribute("class") or ""))
+             for i in range(rows.count())]  # fmt: skip
+    chart = page.evaluate(
+        "() => { const t = document.getElementById('shift-chart').data[0];"
+        " return t.x.map((x, i) => [x, t.customdata[i] === 'uncertain']); }"
+    )
+    assert [tuple(c) for c in chart] == table  # same pairs (by MAC), same marks
+    return [u for _, u in table]
+
+
+def test_comparison_table_and_chart_agree_and_mark_weak_pairs(page, server, machine, api):
+    mid = machine["id"]
+    weak = api.post(
+        f"{server}/api/machines/{mid}/snapshots", json={"label": "weak", "condition": WEAK}
+    )
+    worn = api.post(
+        f"{server}/api/machines/{mid}/snapshots", json={"label": "worn", "condition": WORN}
+    )
+    open_view(page, "condition")
+    page.select_option("#cmp-a", "")
+    page.select_option("#cmp-b", str(weak.json()["id"]))
+    page.click("#cmp-run")
+    marks = _pairs_agree(page)
+    assert sum(marks) == 2  # the turned 4.9 Hz pair, and only it
+    expect(page.locator("#cmp-table tr.uncertain td.pairing").first).to_have_text(
+        "uncertain (weak MAC)"
+    )
+    wait_title(page, "shift-chart", "uncertain pairing")
+    page.screenshot(path=str(ARTIFACTS / "comparison-weak-pairs.png"), full_page=True)
+    page.select_option("#cmp-b", str(worn.json()["id"]))
+    page.click("#cmp-run")
+    page.wait_for_function(
+        "() => !(document.getElementById('shift-chart')?.layout?.title?.text || '')"
+        ".includes('uncertain')"
+    )
+    assert sum(_pairs_agree(page)) == 0
+
+
+def test_new_measurement_in_one_flow_and_no_silent_overwrite(page, server, machine, api):
+    mid = machine["id"]
+    # the worn machine's frequencies stand for the measurement
+    ref = api.post(
+        f"{server}/api/machines/{mid}/snapshots", json={"label": "worn model", "condition": WORN}
+    )
+    freqs = [d["natural_frequency_hz"] for d in ref.json()["results"]["damped_modes"]]
+    open_view(page, "condition")
+    expect(page.locator("#id-snapshot")).to_have_value(str(ref.json()["id"]))  # the newest
+    page.select_option("#id-snapshot", "new")
+    page.fill("#id-new-label", "May survey")
+    page.fill("#id-measured-at", "2026-05-04")
+    page.fill("#id-csv", "frequency_hz\n" + "\n".join(f"{f:.5f}" for f in freqs))
+    page.click("#id-run")
+    expect(page.locator("#id-verdicts li").first).to_contain_text("isolator: stiffness 70%")
+    snaps = api.get(f"{server}/api/machines/{mid}/snapshots").json()
+    new = next(s for s in snaps if s["label"] == "May survey")
+    stored = api.get(f"{server}/api/snapshots/{new['id']}").json()
+    assert stored["taken_at"].startswith("2026-05-04") and stored["measured_at"].startswith(
+        "2026-05-04"
+    )
+    assert stored["identification"]["groups"][0]["group"] == "isolator"
+    expect(page.locator("#id-snapshot")).to_have_value(str(new["id"]))
+    # new data for the same snapshot: asked first; Cancel keeps the stored data
+    page.fill("#id-csv", "frequency_hz\n4.1\n")
+    page.click("#id-run")
+    expect(page.locator("#dialog")).to_be_visible()
+    expect(page.locator("#dialog-text")).to_contain_text("already has measured data")
+    page.screenshot(path=str(ARTIFACTS / "measurement-overwrite-asked.png"))
+    page.click("#dialog-cancel")
+    expect(page.locator("#dialog")).to_be_hidden()
+    assert (
+        len(api.get(f"{server}/api/snapshots/{new['id']}").json()["measured"]["frequencies_hz"])
+        == 16
+    )
+    page.click("#id-run")
+    page.click("#dialog-ok")
+    page.wait_for_function(
+        "() => document.getElementById('id-residuals')?.querySelectorAll('tbody tr').length === 1"
+    )
+    assert api.get(f"{server}/api/snapshots/{new['id']}").json()["measured"]["frequencies_hz"] == [
+        4.1
+    ]
+
+
+def test_trend_of_200_snapshots_has_limit_lines_and_readable_axes(page, server, machine, api):
+    mid = machine["id"]
+    for k in range(200):
+        factor = 1.0 - 0.3 * k / 199
+        body = {
+            "label": f"week {k}",
+            "taken_at": (datetime(2023, 1, 1, tzinfo=UTC) + timedelta(days=7 * k)).isoformat(),
+            "condition": {f"isolator-{i}": {"stiffness": factor} for i in range(1, 5)},
+        }
+        assert api.post(f"{server}/api/machines/{mid}/snapshots", json=body).status_code == 201
+    open_view(page, "condition")
+    wait_chart(page, "trend-chart", 8)
+    chart = "document.getElementById('trend-chart')"
+    shapes = page.evaluate(f"() => {chart}.layout.shapes.map((s) => s.y0)")
+    assert 5 in shapes and -5 in shapes  # the limit lines
+    legend = page.locator("#trend-chart .legend .traces").count()
+    assert 1 <= legend <= 8  # one entry a mode, at most 8 modes
+    for axis in ("xtick", "x2tick"):
+        boxes = [page.locator(f"#trend-chart .{axis} text").nth(i).bounding_box()
+                 for i in range(page.locator(f"#trend-chart .{axis} text").count())]  # fmt: skip
+        boxes = [b for b in boxes if b and b["width"] > 0]
+        assert len(boxes) <= 10
+        boxes.sort(key=lambda b: b["x"])
+        for a, b in itertools.pairwise(boxes):
+            assert a["x"] + a["width"] <= b["x"] + 0.5  # tick labels do not overlap
+    page.locator("#trend-chart").screenshot(path=str(ARTIFACTS / "trend-200-snapshots.png"))
