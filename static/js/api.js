@@ -81,7 +81,10 @@ function fitTitle(layout, width) {
 // Draw a Plotly figure {data, layout, frames?} into the element with id ``div``.
 export async function draw(div, fig) {
   const width = document.getElementById(div)?.clientWidth;
-  await Plotly.react(div, fig.data, fitTitle(fig.layout || {}, width), { responsive: true, displaylogo: false });
+  await Plotly.react(div, fig.data, fitTitle(fig.layout || {}, width), { responsive: true, displaylogo: false,
+    // every chart: PNG from Plotly's camera button, SVG from this one
+    modeBarButtonsToAdd: [{ name: "Download plot as SVG", icon: Plotly.Icons.disk,
+      click: (gd) => Plotly.downloadImage(gd, { format: "svg", filename: "chart" }) }] });
   if (fig.frames && fig.frames.length) await Plotly.addFrames(div, fig.frames);
   return fig;
 }

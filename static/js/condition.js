@@ -3,7 +3,7 @@ import { api, getJSON, plot } from "./api.js";
 import { fmt, guard, h, showMessage } from "./ui.js";
 import { state } from "./state.js";
 import { shiftTable } from "./shift.js";
-import { chartBox, csvButton } from "./exports.js";
+import { chartBox, csvButton, download, slug, toCSV } from "./exports.js";
 import { measurementFlow, NEW } from "./measurement-flow.js";
 
 let root = null;
@@ -22,6 +22,8 @@ export async function show(container) {
       " ", h("button", { type: "button", id: "cmp-run", onclick: guard(compare) }, "Compare")),
     h("div", { id: "cmp-result" }),
     h("h2", { text: "Trend" }),
+    h("p", { class: "chart-tools" }, h("button", { type: "button", class: "export small", id: "trend-csv",
+      "aria-label": "Download the trend as CSV", onclick: guard(trendCSV) }, "CSV")),
     chartBox("trend-chart", "trend", "chart tall"),
     h("h2", { text: "Identify the technical state" }),
     h("p", { text: "Measured natural frequencies (Hz), one mode a line; optional damping ratios and " +
@@ -54,6 +56,20 @@ export async function show(container) {
     newFields();
     await plot("trend-chart", `/api/machines/${state.id}/charts/trend`);
   }
+}
+
+// The trend's numbers: one row per snapshot and tracked mode (the API's /trend).
+async function trendCSV() {
+  const trend = await getJSON(`/api/machines/${state.id}/trend`);
+  const rows = [];
+  for (const s of trend.snapshots) {
+    for (const m of s.modes) {
+      rows.push([s.id, s.label, s.taken_at, m.baseline_mode, m.frequency_hz, m.shift_percent,
+        m.damping_ratio === null ? "" : m.damping_ratio * 100, m.mac]);
+    }
+  }
+  download(`${slug(`trend ${state.definition?.name || state.id}`)}.csv`, toCSV(
+    ["snapshot", "label", "taken at (UTC)", "baseline mode", "f_n, Hz", "shift, %", "ζ, %", "MAC"], rows));
 }
 
 // The label and date fields belong to a new measurement only.

@@ -3,6 +3,7 @@
 import { api, draw } from "./api.js";
 import { fmt, guard, h } from "./ui.js";
 import { state } from "./state.js";
+import { csvButton } from "./exports.js";
 
 let root = null;
 let renderedFor = null;
@@ -44,6 +45,7 @@ export async function show(container) {
       h("input", { id: "op-margin", type: "number", min: "0", max: "99", step: "any", size: 4 }),
       " ", h("button", { type: "button", id: "op-run", class: "primary", onclick: guard(run) }, "Analyse")),
     h("p", { id: "op-verdict", role: "status" }),
+    h("p", { class: "chart-tools" }, csvButton("op-zones", "the resonance zones", `zones ${state.definition?.name || state.id}`)),
     h("table", { id: "op-zones" }, h("thead", {}, h("tr", {}, ["rotor", "order", "mode", "f_n, Hz", "ζ, %",
       `${drive.body} rpm from`, "to"].map((t) => h("th", { text: t })))), h("tbody")),
     h("div", { id: "op-unbalance", class: "chart" }),

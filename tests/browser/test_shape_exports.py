@@ -141,6 +141,17 @@ def test_comparison_table_and_chart_agree_and_mark_weak_pairs(page, server, mach
         ".includes('uncertain')"
     )
     assert sum(_pairs_agree(page)) == 0
+    # the trend's numbers as CSV: one row per snapshot and tracked mode, as the API has them
+    with page.expect_download() as d:
+        page.get_by_role("button", name="Download the trend as CSV").click()
+    rows = _csv(d.value)
+    assert rows[0] == ["snapshot", "label", "taken at (UTC)", "baseline mode", "f_n, Hz",
+                       "shift, %", "ζ, %", "MAC"]  # fmt: skip
+    trend = api.get(f"{server}/api/machines/{mid}/trend").json()
+    expected = [(s["id"], m["baseline_mode"], m["frequency_hz"]) for s in trend["snapshots"]
+                for m in s["modes"]]  # fmt: skip
+    assert [(int(r[0]), int(r[3]), float(r[4])) for r in rows[1:]] == expected
+    assert len(expected) == 2 * 16
 
 
 def test_new_measurement_in_one_flow_and_no_silent_overwrite(page, server, machine, api):
