@@ -161,6 +161,15 @@ class SnapshotCreate(_Request):
     measured: FreeJson = Field(
         None, description="optional measured data, free JSON (finite numbers, ≤ 16 levels)"
     )
+    measured_at: datetime | None = Field(
+        None, description="when the measured data were taken; default taken_at"
+    )
+    measured_csv: str | None = Field(
+        None,
+        max_length=1_000_000,
+        description="measured data as CSV (the format of PUT …/measured), checked against "
+        "the machine; instead of measured",
+    )
 
     def condition_dict(self) -> dict[str, dict[str, Any]]:
         return {k: v.model_dump(exclude_unset=True) for k, v in self.condition.items()}
@@ -312,6 +321,9 @@ class SnapshotOut(SnapshotSummary):
         None, description="the last identification run on its measured data"
     )
     measured_by: str | None = Field(None, description="who stored the measured data")
+    measured_at: datetime | None = Field(
+        None, description="when the measured data were taken (null: no measured data)"
+    )
     identified_by: str | None = Field(None, description="who ran that identification")
 
 

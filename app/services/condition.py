@@ -2,10 +2,8 @@
 
 from __future__ import annotations
 
-import csv
-import io
 import json
-import math
+from datetime import UTC, datetime
 from typing import Any
 
 from sqlalchemy.orm import Session
@@ -20,9 +18,12 @@ from . import limits, workers
 from .analysis import exact_modal as _modal
 from .analysis import modal_text
 from .common import validated
-from .errors import NotFound
+from .errors import Conflict, NotFound
 from .machines import get_revision, read_revision
+from .measured import parse_measured_csv
 from .snapshots import get_snapshot, insert_snapshot, list_snapshots
+
+__all__ = ["compare", "parse_measured_csv", "run_identification", "set_measured", "trend"]
 
 
 def _snapshot_of(session: Session, machine_id: int, snapshot_id: int, path: str) -> SnapshotRow:
@@ -132,76 +133,39 @@ def trend(session: Session, settings: Settings, machine_id: int) -> dict[str, An
     }
 
 
-def parse_measured_csv(text: str) -> dict[str, Any]:
-    """CSV → measured JSON: a header ``frequency_hz[,damping_ratio][,<DOF label>…]`` and one
-    row a mode; '#' lines are comments. A bad row is a ModelError naming its line."""
-    rows = [
-        (n, r)
-        for n, r in enumerate(csv.reader(io.StringIO(text)), start=1)
-        if r and not r[0].lstrip().startswith("#")
-    ]
-    if not rows:
-        raise ModelError.single("csv", "empty: expected a header and one row per mode")
-    line, header = rows[0]
-    header = [h.strip() for h in header]
-    if not header or header[0] != "frequency_hz":
-        raise ModelError.single(f"csv line {line}", "the header must start with frequency_hz")
-    has_zeta = len(header) > 1 and header[1] == "damping_ratio"
-    dofs = header[2 if has_zeta else 1 :]
-    freq: list[float] = []
-    zeta: list[float] = []
-    shapes: list[list[float]] = []
-    for line, row in rows[1:]:
-        if len(row) != len(header):
-            raise ModelError.single(
-                f"csv line {line}", f"{len(row)} values, the header has {len(header)}"
-            )
-        values = []
-        for col, cell in zip(header, row, strict=True):
-            try:
-                v = float(cell)
-            except ValueError:
-                raise ModelError.single(
-                    f"csv line {line}", f"{col}: {cell!r} is not a number"
-                ) from None
-            if not math.isfinite(v):
-                raise ModelError.single(f"csv line {line}", f"{col}: must be finite")
-            values.append(v)
-        if values[0] <= 0:
-            raise ModelError.single(f"csv line {line}", "frequency_hz: must be > 0")
-        freq.append(values[0])
-        if has_zeta:
-            zeta.append(values[1])
-        if dofs:
-            shapes.append(values[2 if has_zeta else 1 :])
-    if not freq:
-        raise ModelError.single("csv", "no data rows after the header")
-    out: dict[str, Any] = {"frequencies_hz": freq}
-    if has_zeta:
-        out["damping_ratios"] = zeta
-    if dofs:
-        out["shape_dofs"] = dofs
-        out["mode_shapes"] = shapes
-    return out
-
-
 def set_measured(
     session: Session,
     settings: Settings,
     snapshot_id: int,
     measured: dict[str, Any],
     measured_by: str,
+    measured_at: datetime | None = None,
+    overwrite: bool = False,
 ) -> SnapshotRow:
     """Validate measured data against the snapshot's machine and store it with the snapshot,
-    signed by ``measured_by`` (an audit label)."""
+    signed by ``measured_by`` (an audit label), dated ``measured_at`` (default: the
+    snapshot's taken_at). Data already stored are replaced only with ``overwrite``
+    (Conflict otherwise: nothing is lost silently)."""
     snap = get_snapshot(session, snapshot_id)
     Measured.from_dict(measured, _baseline_of(session, snap, settings))
     with session.begin():
         row = session.get(SnapshotRow, snapshot_id)
         if row is None:
             raise NotFound(f"snapshot {snapshot_id} not found", "id")
+        if row.measured is not None and not overwrite:
+            when = row.measured_when
+            raise Conflict(
+                f"snapshot {snapshot_id} already has measured data"
+                + (f" (by {row.measured_by})" if row.measured_by else "")
+                + (f", taken {when:%Y-%m-%d}" if when else "")
+                + ": send overwrite=true to replace them",
+                "overwrite",
+            )
         row.measured = measured
         row.measured_by = measured_by
+        if measured_at is not None and measured_at.tzinfo is None:
+            measured_at = measured_at.replace(tzinfo=UTC)
+        row.measured_at = measured_at or row.taken_at
         _ = row.revision.number
     return row
 
@@ -248,8 +212,12 @@ def run_identification(
     saved = None
     if req.get("save_as"):
         flags = _doubts(report)
+        # the identified state held when the data were measured, not when identified
+        measured_when = snap.measured_when if snap is not None else None
         new = SnapshotCreate(
             label=req["save_as"],
+            taken_at=measured_when,
+            measured_at=measured_when,
             revision=revision_number,
             condition=report["condition"],
             notes="identified state"

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from datetime import UTC
+from datetime import UTC, datetime
 from typing import Any
 
 from sqlalchemy import select
@@ -11,13 +11,15 @@ from sqlalchemy.orm import Session
 
 from app.config import Settings
 from app.db.models import RevisionRow, SnapshotRow, utcnow
-from app.dynamics import apply_condition
+from app.dynamics import ModelError, apply_condition
+from app.dynamics.identify import Measured
 from app.schemas import SnapshotCreate
 
 from .analysis import exact_modal
 from .common import validated
 from .errors import NotFound
 from .machines import get_machine, get_revision
+from .measured import parse_measured_csv
 
 
 def create_snapshot(
@@ -31,7 +33,13 @@ def create_snapshot(
         revision_id, definition = rev.id, rev.definition
     condition = req.condition_dict()
     measured = req.measured_dict()
-    effective = apply_condition(validated(definition, settings), condition)
+    baseline = validated(definition, settings)
+    if req.measured_csv is not None:
+        if measured is not None:
+            raise ModelError.single("measured_csv", "give measured or measured_csv, not both")
+        measured = parse_measured_csv(req.measured_csv)
+        Measured.from_dict(measured, baseline)  # a measurement identification can use
+    effective = apply_condition(baseline, condition)
     results = exact_modal(session, settings, effective)
     with session.begin():
         row = insert_snapshot(
@@ -56,9 +64,7 @@ def insert_snapshot(
     get_machine(session, machine_id)
     if session.get(RevisionRow, revision_id) is None:
         raise NotFound(f"machine {machine_id} not found", "id")
-    taken_at = req.taken_at or utcnow()
-    if taken_at.tzinfo is None:
-        taken_at = taken_at.replace(tzinfo=UTC)
+    taken_at = _utc(req.taken_at or utcnow())
     row = SnapshotRow(
         machine_id=machine_id,
         revision_id=revision_id,
@@ -70,6 +76,7 @@ def insert_snapshot(
         results=results,
         created_by=created_by,
         measured_by=created_by if measured is not None else None,
+        measured_at=_utc(req.measured_at or taken_at) if measured is not None else None,
     )
     session.add(row)
     try:
@@ -78,6 +85,11 @@ def insert_snapshot(
         raise NotFound(f"machine {machine_id} not found", "id") from None
     _ = row.revision.number  # loaded for the answer
     return row
+
+
+def _utc(t: datetime) -> datetime:
+    """A naive time read as UTC."""
+    return t.replace(tzinfo=UTC) if t.tzinfo is None else t
 
 
 def list_snapshots(session: Session, machine_id: int) -> list[SnapshotRow]:

@@ -6,6 +6,8 @@ import { shiftTable } from "./shift.js";
 import { runFor } from "./notify.js";
 import { annotate } from "./glossary.js";
 import { numbersTable, verdictBlock } from "./verdict.js";
+import { chartBox, csvButton, download, slug, toCSV } from "./exports.js";
+import { measurementFlow, NEW } from "./measurement-flow.js";
 
 let root = null;
 
@@ -23,12 +25,20 @@ export async function show(container) {
       " ", h("button", { type: "button", id: "cmp-run", onclick: guard((e) => runFor(e.currentTarget, ["cmp-result"], compare)) }, "Compare")),
     h("div", { id: "cmp-result" }),
     h("h2", { text: "Trend" }),
-    h("div", { id: "trend-chart", class: "chart" }),
+    h("p", { class: "chart-tools" }, h("button", { type: "button", class: "export small", id: "trend-csv",
+      "aria-label": "Download the trend as CSV", onclick: guard(trendCSV) }, "CSV")),
+    chartBox("trend-chart", "trend", "chart tall"),
     h("h2", { text: "Identify the technical state" }),
     h("p", { text: "Measured natural frequencies (Hz), one mode a line; optional damping ratios and " +
                    "mode shapes as CSV columns: frequency_hz[,damping_ratio][,<DOF label>…]." }),
     h("p", {},
-      h("label", { for: "id-snapshot", text: "Store with snapshot " }), h("select", { id: "id-snapshot" }, options(false)),
+      h("label", { for: "id-snapshot", text: "Store with snapshot " }),
+      h("select", { id: "id-snapshot", onchange: () => newFields() },
+        h("option", { value: NEW, text: "a new measurement (new snapshot)" }), options(false)),
+      " ", h("span", { id: "id-new" },
+        h("label", { for: "id-new-label", text: "label " }), h("input", { id: "id-new-label", class: "wide", placeholder: "e.g. May survey" }),
+        " ", h("label", { for: "id-measured-at", text: "measured on " }),
+        h("input", { id: "id-measured-at", type: "date", value: new Date().toISOString().slice(0, 10) })),
       " ", h("label", { for: "id-file", text: "or load a CSV file " }),
       h("input", { id: "id-file", type: "file", accept: ".csv,text/csv", onchange: guard(loadFile) })),
     h("p", {}, h("label", { for: "id-csv", text: "Measured data (CSV) " }),
@@ -40,10 +50,34 @@ export async function show(container) {
       " ", h("button", { type: "button", id: "id-run", class: "primary", onclick: guard((e) => runFor(e.currentTarget, ["id-result"], identify)) }, "Identify")),
     h("div", { id: "id-result" }),
   ].filter(Boolean));
+  newFields();
   if (snaps.length) {
-    root.querySelector("#cmp-b").value = String(snaps[snaps.length - 1].id);
+    // the newest snapshot by default (the list is by date, oldest first)
+    const newest = String(snaps[snaps.length - 1].id);
+    root.querySelector("#cmp-b").value = newest;
+    root.querySelector("#id-snapshot").value = newest;
+    newFields();
     await plot("trend-chart", `/api/machines/${state.id}/charts/trend`);
   }
+}
+
+// The trend's numbers: one row per snapshot and tracked mode (the API's /trend).
+async function trendCSV() {
+  const trend = await getJSON(`/api/machines/${state.id}/trend`);
+  const rows = [];
+  for (const s of trend.snapshots) {
+    for (const m of s.modes) {
+      rows.push([s.id, s.label, s.taken_at, m.baseline_mode, m.frequency_hz, m.shift_percent,
+        m.damping_ratio === null ? "" : m.damping_ratio * 100, m.mac]);
+    }
+  }
+  download(`${slug(`trend ${state.definition?.name || state.id}`)}.csv`, toCSV(
+    ["snapshot", "label", "taken at (UTC)", "baseline mode", "f_n, Hz", "shift, %", "ζ, %", "MAC"], rows));
+}
+
+// The label and date fields belong to a new measurement only.
+function newFields() {
+  root.querySelector("#id-new").hidden = root.querySelector("#id-snapshot").value !== NEW;
 }
 
 async function compare() {
@@ -60,8 +94,9 @@ async function compare() {
       ["largest shift", top ? `mode ${top.mode_a} → ${top.mode_b}: ${top.shift_percent.toFixed(2)} % (MAC ${fmt(top.mac, 3)})` : "—"],
       ["pairs with MAC below 0.8", String(cmp.pairs.filter((p) => p.mac < 0.8).length)],
     ])),
+    h("p", { class: "chart-tools" }, csvButton("cmp-table", "the comparison table", `comparison ${cmp.a.label} ${cmp.b.label}`)),
     shiftTable(cmp.pairs, "cmp-table"),
-    h("div", { class: "row" }, h("div", { id: "shift-chart", class: "chart" }), h("div", { id: "mac-chart", class: "chart" })));
+    h("div", { class: "row" }, chartBox("shift-chart", "frequency shift"), chartBox("mac-chart", "MAC matrix")));
   await Promise.all([
     plot("shift-chart", `/api/machines/${state.id}/charts/compare?${q}`),
     plot("mac-chart", `/api/machines/${state.id}/charts/mac?${q}`),
@@ -74,13 +109,9 @@ async function loadFile(e) {
 }
 
 async function identify() {
-  const snapshot = root.querySelector("#id-snapshot").value;
   const csv = root.querySelector("#id-csv").value.trim();
-  if (!snapshot) throw new Error("Pick the snapshot the measurement belongs to.");
-  if (csv) {
-    await api(`/api/snapshots/${snapshot}/measured`, { method: "PUT", body: undefined,
-      headers: { "Content-Type": "text/csv" }, raw: csv });
-  }
+  const snapshot = await measurementFlow(root, csv);
+  if (snapshot === null) return; // the user kept the stored data and stopped
   const body = { snapshot: Number(snapshot), per_element: root.querySelector("#id-per-element").checked };
   const save = root.querySelector("#id-save").value.trim();
   if (save) body.save_as = save;
@@ -98,14 +129,16 @@ async function identify() {
     h("p", { id: "id-fit", text: `Goodness of fit: ${data.goodness_of_fit.text}.` }),
     h("ul", { id: "id-next" }, data.measure_next.map((a) => h("li", { text: a }))),
     // technical terms of the report explained where they appear
+    h("p", { class: "chart-tools" }, csvButton("id-residuals", "the identification residuals", `identification residuals ${snapshot}`)),
     h("table", { id: "id-residuals" }, h("thead", {}, h("tr", {},
       ["measured mode", "model mode", "measured, Hz", "model, Hz", "baseline, Hz", "residual, %"].map((t) => h("th", { text: t })))),
       h("tbody", {}, data.residuals.map((r, i) => h("tr", {}, h("td", { text: i + 1 }), h("td", { text: r.model_mode }),
         h("td", { text: fmt(r.measured_hz) }), h("td", { text: fmt(r.model_hz) }), h("td", { text: fmt(r.baseline_hz) }),
         h("td", { text: r.residual_percent.toFixed(2) }))))),
-    h("div", { id: "id-chart", class: "chart" }));
+    chartBox("id-chart", "measured and identified frequencies"));
   annotate(root.querySelector("#id-summary"), ["confounded"]);
   await plot("id-chart", `/api/machines/${state.id}/charts/identification?a=${snapshot}`);
+  if (root.querySelector("#trend-chart")) await plot("trend-chart", `/api/machines/${state.id}/charts/trend`);
   showMessage(data.saved_snapshot
     ? `Identified; saved as snapshot ${data.saved_snapshot}${data.saved_flagged ? " (flagged: not a confident answer)" : ""}.`
     : "Identified.");

@@ -6,6 +6,7 @@ import { state } from "./state.js";
 import { runFor } from "./notify.js";
 import { annotate, term } from "./glossary.js";
 import { numbersTable, verdictBlock } from "./verdict.js";
+import { csvButton } from "./exports.js";
 
 let root = null;
 let renderedFor = null;
@@ -50,6 +51,7 @@ export async function show(container) {
     h("p", { id: "op-verdict", role: "status" }),
     h("div", { id: "op-server-verdict" }),
     h("h2", {}, term("resonance zone", "Resonance zones"), ", nearest the speed first"),
+    h("p", { class: "chart-tools" }, csvButton("op-zones", "the resonance zones", `zones ${state.definition?.name || state.id}`)),
     h("table", { id: "op-zones" }, annotate(h("thead", {}, h("tr", {}, ["rotor", "order", "mode", "f_n, Hz", "ζ, %",
       `${drive.body} rpm from`, "to", "rotor's own rpm from", "to", "distance, rpm"].map((t) => h("th", { text: t })))), ["ζ"]), h("tbody")),
     h("h2", {}, "Vibration ", term("severity zone", "severity"), " at the nominal speed"),

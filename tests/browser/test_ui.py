@@ -111,10 +111,10 @@ def test_mode_viewer_animates(page):
     assert frames == 24
     page.select_option("#mode-index", "6")
     wait_title(page, "mode-chart", "mode 6")
-    x0 = page.evaluate("JSON.stringify(document.getElementById('mode-chart').data[5].x)")
+    x0 = page.evaluate("JSON.stringify(document.getElementById('mode-chart').data[2].x)")
     page.click("#mode-play")
     page.wait_for_function(
-        f"() => JSON.stringify(document.getElementById('mode-chart').data[5].x) !== {x0!r}",
+        f"() => JSON.stringify(document.getElementById('mode-chart').data[2].x) !== {x0!r}",
         timeout=10_000,
     )
     page.click("#mode-pause")
@@ -153,7 +153,7 @@ def test_snapshots_compare(page):
     page.click("#snap-compare")
     rows = page.locator("#shift-table tbody tr")
     expect(rows).to_have_count(16)
-    first_shift = float(rows.nth(0).locator("td").nth(4).inner_text())
+    first_shift = float(rows.nth(0).locator("td").nth(5).inner_text())
     assert first_shift < 0  # softer isolators: the lowest mode drops
     wait_chart(page, "compare-chart")
     page.locator("#snap-list tbody tr").first.get_by_role("button", name="Open").click()
