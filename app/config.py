@@ -37,6 +37,17 @@ class Settings(BaseSettings):
     max_output_points: int = Field(50, ge=1, description="output or measurement points")
     max_speeds: int = Field(2000, ge=2, description="speed steps of one sweep")
     max_request_bytes: int = Field(2_000_000, ge=1024, description="request body size, bytes")
+    max_upload_bytes: int = Field(
+        64_000_000, ge=1024, description="measurement upload size (all files of one request), bytes"
+    )
+    max_measured_channels: int = Field(
+        1000, ge=1, description="FRFs (response × reference pairs) or time records of one snapshot"
+    )
+    seed_demo_history: bool = Field(
+        True,
+        description="with SEED_PRESETS, give the seeded FD-3 a year of snapshots with uploaded "
+        "impact tests and running records",
+    )
     cache_max_entries: int = Field(2000, ge=0, description="analysis cache rows kept (0: off)")
     cache_max_bytes: int = Field(
         256_000_000, ge=0, description="analysis cache size, bytes of result text (0: off)"
@@ -66,6 +77,11 @@ class Settings(BaseSettings):
     )
     max_cost_condition: float = Field(
         5e8, gt=0, description="DOF³ × (snapshots + 1) (compare, trend)"
+    )
+    # EMA of the flagship impact test (189 FRFs × 2561 lines, orders to 40) costs 7.7e9 and
+    # takes ~6 s on one loaded core
+    max_cost_ema: float = Field(
+        5e10, gt=0, description="FRFs × lines × (2 × max order)² (modal estimate)"
     )
     # worker processes: heavy work (cache misses) runs there, never on the event loop
     analysis_workers: int = Field(

@@ -4,13 +4,14 @@ from __future__ import annotations
 
 import logging
 import sys
-from collections.abc import AsyncIterator
+from collections.abc import AsyncIterator, Callable
 from contextlib import asynccontextmanager
 from typing import Any
 
 from fastapi import FastAPI, Request, Response
 from fastapi.middleware.cors import CORSMiddleware
 from sqlalchemy.exc import OperationalError
+from sqlalchemy.orm import Session
 
 from app.api import (
     analysis,
@@ -21,6 +22,7 @@ from app.api import (
     keys,
     login,
     machines,
+    measurements,
     openapi,
     operating,
     presets,
@@ -42,6 +44,7 @@ from app.middleware import (
 )
 from app.services import workers
 from app.services.auth import first_start_token
+from app.services.demo import seed_demo_history
 from app.services.machines import seed_presets
 
 log = logging.getLogger("app")
@@ -80,6 +83,19 @@ def _print_signin_link(settings: Settings, session_factory: Any) -> None:
         )
 
 
+def _seed(settings: Settings) -> Callable[[Session], None] | None:
+    """What start-up seeds into an empty database: FD-3, and its demo history."""
+    if not settings.seed_presets:
+        return None
+
+    def seed(session: Session) -> None:
+        seed_presets(session)
+        if settings.seed_demo_history:
+            seed_demo_history(session, settings)
+
+    return seed
+
+
 def create_app(settings: Settings | None = None) -> FastAPI:
     """An application on ``settings`` (default: from the environment). At start-up it
     migrates the database to head and seeds FD-3 into an empty one."""
@@ -90,7 +106,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     @asynccontextmanager
     async def lifespan(_: FastAPI) -> AsyncIterator[None]:
         # atomic and serialised across workers: see app.db.migrate
-        migrate(settings.database_url, seed=seed_presets if settings.seed_presets else None)
+        migrate(settings.database_url, seed=_seed(settings))
         if settings.signin_link_at_start:
             _print_signin_link(settings, session_factory)
         workers.start(settings)
@@ -121,6 +137,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         operating,
         machines,
         snapshots,
+        measurements,
         analysis,
         charts,
     ):
@@ -157,7 +174,11 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     # body limit ⊃ response limit ⊃ cancellation ⊃ the app
     app.add_middleware(CancelOnDisconnect)
     app.add_middleware(ResponseLimit, max_bytes=settings.max_response_bytes)
-    app.add_middleware(BodyLimit, max_bytes=settings.max_request_bytes)
+    app.add_middleware(
+        BodyLimit,
+        max_bytes=settings.max_request_bytes,
+        upload_bytes=settings.max_upload_bytes,
+    )
     app.add_middleware(ServerTiming)
     if settings.cors_origins:
         app.add_middleware(

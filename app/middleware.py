@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import asyncio
 import json
+import re
 import threading
 import time
 from collections.abc import Sequence
@@ -130,17 +131,25 @@ class BodyLimit:
     """Answer 413, naming the limit, when a request body exceeds ``max_bytes``. The body is
     read here (it is small by construction) and replayed to the app."""
 
-    def __init__(self, app: ASGIApp, max_bytes: int) -> None:
+    def __init__(
+        self,
+        app: ASGIApp,
+        max_bytes: int,
+        upload_bytes: int | None = None,
+        upload_paths: str = r"/api/snapshots/\d+/measurements",
+    ) -> None:
         self.app = app
         self.max_bytes = max_bytes
+        # file uploads (measured data) have their own limit, MAX_UPLOAD_BYTES
+        self.upload_bytes = upload_bytes if upload_bytes is not None else max_bytes
+        self.upload_paths = re.compile(upload_paths)
 
-    async def _reject(self, send: Send, size: str) -> None:
+    async def _reject(self, send: Send, size: str, limit: int, name: str) -> None:
         for message in _error(
             413,
             "too_large",
-            f"request body of {size} bytes exceeds the limit of {self.max_bytes} bytes "
-            "(MAX_REQUEST_BYTES)",
-            f"at most {self.max_bytes} bytes (MAX_REQUEST_BYTES)",
+            f"request body of {size} bytes exceeds the limit of {limit} bytes ({name})",
+            f"at most {limit} bytes ({name})",
             ((b"connection", b"close"),),
         ):
             await send(message)
@@ -149,14 +158,17 @@ class BodyLimit:
         if scope["type"] != "http":
             await self.app(scope, receive, send)
             return
-        for name, value in scope["headers"]:
-            if name == b"content-length":
+        upload = scope["method"] == "POST" and self.upload_paths.fullmatch(scope["path"])
+        limit = self.upload_bytes if upload else self.max_bytes
+        name = "MAX_UPLOAD_BYTES" if upload else "MAX_REQUEST_BYTES"
+        for header, value in scope["headers"]:
+            if header == b"content-length":
                 try:
                     declared = int(value)
                 except ValueError:
                     declared = 0
-                if declared > self.max_bytes:
-                    await self._reject(send, str(declared))
+                if declared > limit:
+                    await self._reject(send, str(declared), limit, name)
                     return
         chunks: list[bytes] = []
         size = 0
@@ -166,8 +178,8 @@ class BodyLimit:
                 break
             chunk = message.get("body", b"")
             size += len(chunk)
-            if size > self.max_bytes:
-                await self._reject(send, f"more than {self.max_bytes}")
+            if size > limit:
+                await self._reject(send, f"more than {limit}", limit, name)
                 return
             chunks.append(chunk)
             if not message.get("more_body", False):

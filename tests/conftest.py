@@ -40,6 +40,7 @@ class AdminClient(TestClient):
 
 def make_client(tmp_path, **settings: Any) -> AdminClient:
     settings.setdefault("database_url", f"sqlite:///{tmp_path}/test.db")
+    settings.setdefault("seed_demo_history", False)  # tests that want it say so
     return AdminClient(create_app(Settings(**settings)))
 
 

@@ -12,6 +12,7 @@ from sqlalchemy import (
     Dialect,
     ForeignKey,
     Integer,
+    LargeBinary,
     String,
     Text,
     TypeDecorator,
@@ -112,8 +113,32 @@ class SnapshotRow(Base):
     created_by: Mapped[str | None] = mapped_column(String(300), nullable=True)
     measured_by: Mapped[str | None] = mapped_column(String(300), nullable=True)
     identified_by: Mapped[str | None] = mapped_column(String(300), nullable=True)
+    # the last modal estimate from the snapshot's FRFs (EMA); its modes are `measured`
+    modal_estimate: Mapped[dict[str, Any] | None] = mapped_column(JSON, nullable=True)
 
     revision: Mapped[RevisionRow] = relationship()
+
+
+class MeasurementRow(Base):
+    """One uploaded file of a snapshot, as parsed: FRFs (``kind`` "frf": UFF58 type 4 or
+    CSV, or H1 from force/response time records) or running records (``kind``
+    "running"). ``summary`` describes it (channels, axis, quantity); ``data`` holds the
+    arrays (numpy .npz)."""
+
+    __tablename__ = "measurements"
+    __table_args__ = ({"sqlite_autoincrement": True},)
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True)
+    snapshot_id: Mapped[int] = mapped_column(
+        ForeignKey("snapshots.id", ondelete="CASCADE"), index=True
+    )
+    kind: Mapped[str] = mapped_column(String(16))
+    filename: Mapped[str] = mapped_column(String(300))
+    file_format: Mapped[str] = mapped_column(String(16))
+    summary: Mapped[dict[str, Any]] = mapped_column(JSON)
+    data: Mapped[bytes] = mapped_column(LargeBinary)
+    created_at: Mapped[datetime] = mapped_column(UTCDateTime(), default=utcnow)
+    created_by: Mapped[str | None] = mapped_column(String(300), nullable=True)
 
 
 class CacheRow(Base):

@@ -200,6 +200,20 @@ class RotorDefinition(_Strict):
     )
 
 
+class MeasurementPointDefinition(_Strict):
+    """A point on a body where a sensor sits or a hammer strikes; measured directions are
+    ±X/±Y/±Z of the reference axes (UFF direction codes ±1, ±2, ±3)."""
+
+    node: StrictInt = _f(
+        "the node number the analyser's files use for this point (unique, > 0)", "node"
+    )
+    body: Name = _f("the body the point is on", "body", refers="bodies")
+    point: Vector3 = _f(
+        "the point in the body's frame (origin at its centre of mass)", "point", "m"
+    )
+    label: Text | None = _f("what the point is, in words", "label", default=None)
+
+
 def _fd3_example(schema: dict[str, Any]) -> None:
     from .presets import preset_dict  # the preset module imports the model: import late
 
@@ -223,6 +237,12 @@ class MachineDefinition(_Strict):
         default=[],
         max_length=LIST_MAX["rotors"],
     )
+    measurement_points: list[MeasurementPointDefinition] = _f(
+        "points with the node numbers of the analyser's files (impact tests, running records)",
+        "measurement points",
+        default=[],
+        max_length=LIST_MAX["points"],
+    )
 
 
 DEFINITION_MODELS: tuple[type[BaseModel], ...] = (
@@ -232,6 +252,7 @@ DEFINITION_MODELS: tuple[type[BaseModel], ...] = (
     RotorDefinition,
     SpeedRange,
     TiedTo,
+    MeasurementPointDefinition,
 )
 
 

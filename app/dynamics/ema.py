@@ -32,7 +32,7 @@ import numpy as np
 from scipy.optimize import linear_sum_assignment
 
 from .identify import Measured, mac_matrix
-from .measurement import Channel, MeasurementPoint, dof_shapes, shapes_at
+from .measurement import Channel, MeasurementPoint, channel_rows, shapes_at
 from .modal import modal_analysis
 from .model import FloatArray, Issue, Machine, ModelError
 from .uff_io import ComplexArray, FrfSet
@@ -397,12 +397,31 @@ def to_measured(
     frequency_error: float | None = None,
 ) -> Measured:
     """The estimate as identification input (:class:`~app.dynamics.identify.Measured`):
-    frequencies and damping ratios, and with ``shapes`` the real shapes fitted to the DOF
-    labels the channels determine (rigid-body least squares per body)."""
+    frequencies and damping ratios, and with ``shapes`` the real shapes at the measured
+    points and directions (the channels' rows of the point operator)."""
     kwargs: dict[str, Any] = {}
     if frequency_error is not None:
         kwargs["frequency_error"] = frequency_error
     if not shapes:
         return Measured(result.frequencies_hz, result.damping_ratios, **kwargs)
-    labels, values = dof_shapes(machine, points, result.responses, real_shapes(result.shapes))
-    return Measured(result.frequencies_hz, result.damping_ratios, tuple(labels), values, **kwargs)
+    return Measured(
+        result.frequencies_hz,
+        result.damping_ratios,
+        shapes=real_shapes(result.shapes),
+        shape_points=tuple(str(c) for c in result.responses),
+        observation=channel_rows(machine, points, result.responses),
+        **kwargs,
+    )
+
+
+def measured_dict(result: EmaResult, *, shapes: bool = True) -> dict[str, Any]:
+    """The estimate as stored measured data (JSON, :meth:`Measured.from_dict`):
+    frequencies, damping ratios and the real shapes at the measured channels."""
+    out: dict[str, Any] = {
+        "frequencies_hz": result.frequencies_hz.tolist(),
+        "damping_ratios": result.damping_ratios.tolist(),
+    }
+    if shapes:
+        out["shape_points"] = [str(c) for c in result.responses]
+        out["mode_shapes"] = real_shapes(result.shapes).T.tolist()
+    return out

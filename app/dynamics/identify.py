@@ -28,6 +28,7 @@ from scipy.stats import chi2
 
 from .assembly import assemble
 from .condition import apply_condition
+from .measurement import Channel, channel_rows, parse_channel
 from .modal import _exact_dense, dense_undamped_modes
 from .model import FloatArray, Issue, Machine, ModelError
 
@@ -182,19 +183,34 @@ def default_groups(machine: Machine) -> dict[str, list[str]]:
 
 @dataclass(frozen=True)
 class Measured:
-    """Measured natural frequencies (Hz), optional damping ratios and mode shapes at DOFs."""
+    """Measured natural frequencies (Hz), optional damping ratios and mode shapes, at DOF
+    labels (``shape_dofs``) or at measurement points and directions (``shape_points``,
+    channels such as ``11+X``; ``observation`` then holds their rows of the point
+    operator, one per channel, mapping the coordinates to the measured components)."""
 
     frequencies_hz: FloatArray
     damping_ratios: FloatArray | None = None
     shape_dofs: tuple[str, ...] = ()
-    shapes: FloatArray | None = None  # (len(shape_dofs), n_modes)
+    shapes: FloatArray | None = None  # (len(shape_dofs or shape_points), n_modes)
     frequency_error: float = DEFAULT_FREQUENCY_ERROR
     damping_error: float = DEFAULT_DAMPING_ERROR
     mac_error: float = DEFAULT_MAC_ERROR
+    shape_points: tuple[str, ...] = ()
+    observation: FloatArray | None = None  # (len(shape_points), n_dof)
+
+    def observation_rows(self, machine: Machine) -> FloatArray:
+        """The rows that take the coordinates q to the measured shape components."""
+        if self.observation is not None:
+            return self.observation
+        rows = np.zeros((len(self.shape_dofs), machine.n_dof))
+        for i, label in enumerate(self.shape_dofs):
+            rows[i, machine.dof_index(label)] = 1.0
+        return rows
 
     @classmethod
     def from_dict(cls, data: Any, machine: Machine, path: str = "measured") -> Measured:
-        """Validate ``{"frequencies_hz": [...], "damping_ratios"?, "shape_dofs"?,
+        """Validate ``{"frequencies_hz": [...], "damping_ratios"?, "shape_dofs"? or
+        "shape_points"? (channels ``<node><±X|Y|Z>`` at the machine's measurement points),
         "mode_shapes"? (one list per mode), "frequency_error"?, "damping_error"?}``."""
         issues: list[Issue] = []
         if not isinstance(data, Mapping):
@@ -203,6 +219,7 @@ class Measured:
             "frequencies_hz",
             "damping_ratios",
             "shape_dofs",
+            "shape_points",
             "mode_shapes",
             "frequency_error",
             "damping_error",
@@ -240,6 +257,12 @@ class Measured:
                 machine.dof_index(str(label))
             except KeyError:
                 issues.append(Issue(f"{path}.shape_dofs[{i}]", f"unknown DOF label {label!r}"))
+        points, observation = _shape_points(data.get("shape_points"), machine, path, issues)
+        if points and dofs:
+            issues.append(
+                Issue(f"{path}.shape_points", "give shape_dofs or shape_points, not both")
+            )
+        dofs = dofs or points
         shapes = None
         if data.get("mode_shapes") is not None:
             rows = data["mode_shapes"]
@@ -253,7 +276,7 @@ class Measured:
                 issues.append(
                     Issue(
                         f"{path}.mode_shapes",
-                        "one list per frequency, one value per shape_dofs entry",
+                        "one list per frequency, one value per shape_dofs (or shape_points) entry",
                     )
                 )
             else:
@@ -277,12 +300,46 @@ class Measured:
         return cls(
             freq,
             zeta,
-            dofs,
+            () if points else dofs,
             shapes,
             errors["frequency_error"],
             errors["damping_error"],
             errors["mac_error"],
+            points,
+            observation,
         )
+
+
+def _shape_points(
+    raw: Any, machine: Machine, path: str, issues: list[Issue]
+) -> tuple[tuple[str, ...], FloatArray | None]:
+    """Channels ``<node><±X|Y|Z>`` at the machine's measurement points and their rows of
+    the point operator; problems are added to ``issues``."""
+    if raw is None:
+        return (), None
+    if not isinstance(raw, list) or not raw:
+        issues.append(Issue(f"{path}.shape_points", "must be a non-empty list of channels"))
+        return (), None
+    nodes = {p.node for p in machine.measurement_points}
+    channels: list[Channel] = []
+    for i, text in enumerate(raw):
+        ch = parse_channel(text) if isinstance(text, str) else None
+        if ch is None:
+            issues.append(
+                Issue(
+                    f"{path}.shape_points[{i}]", "must be a channel such as '11+X' (node, ±X/Y/Z)"
+                )
+            )
+        elif ch.node not in nodes:
+            issues.append(
+                Issue(f"{path}.shape_points[{i}]", f"node {ch.node} is not a measurement point")
+            )
+        else:
+            channels.append(ch)
+    if len(channels) != len(raw):
+        return (), None
+    rows = channel_rows(machine, machine.measurement_points, channels)
+    return tuple(str(c) for c in channels), rows
 
 
 @dataclass
@@ -364,8 +421,8 @@ class _Problem:
             if measured.damping_ratios is not None
             else None
         )
-        self.shape_idx = [machine.dof_index(d) for d in measured.shape_dofs]
-        self.n_s = len(self.shape_idx)
+        self.P = measured.observation_rows(machine)  # (n_s, n): q → measured components
+        self.n_s = self.P.shape[0]
         if measured.shapes is not None:
             norms = np.linalg.norm(measured.shapes, axis=0)
             self.xs = measured.shapes / np.where(norms > 0, norms, 1.0)
@@ -425,7 +482,7 @@ class _Problem:
         lam, V = lam_all[el], V_all[:, el]
         w = np.sqrt(lam)
         shapes = self.measured.shapes is not None
-        idx = self.pairing(w / (2 * np.pi), V[self.shape_idx] if shapes else None)
+        idx = self.pairing(w / (2 * np.pi), self.P @ V if shapes else None)
         Vp, wp = V[:, idx], w[idx]
         n_m, n_g = len(idx), self.n_g
         # ∂(ω²)/∂ln θ_g = θ_g vᵀ C_g v
@@ -476,7 +533,7 @@ class _Problem:
         (x̂ − P_w x̂)/σ (so Σr² = (1 − MAC)/σ²), and its derivative from the modal expansion
         ∂v_r = Σ_{s≠r} v_s (v_sᵀ ∂C v_r)/(λ_r − λ_s) (complete basis, M constant)."""
         n_m = len(modes)
-        W = V_all[self.shape_idx][:, modes]  # (n_s, n_m)
+        W = self.P @ V_all[:, modes]  # (n_s, n_m)
         a = np.einsum("ij,ij->j", W, self.xs)
         b = np.einsum("ij,ij->j", W, W)
         r = (self.xs - W * (a / b)) / self.sigma_s
@@ -484,7 +541,7 @@ class _Problem:
         near = np.abs(gap) <= 1e-12 * max(float(np.max(np.abs(lam_all))), 1e-300)
         inv_gap = np.where(near, 0.0, 1.0 / np.where(near, 1.0, gap))
         J = np.zeros((self.n_s * n_m, self.n_par))
-        Vd = V_all[self.shape_idx]
+        Vd = self.P @ V_all
         for g in range(self.n_g):
             G = V_all.T @ self.Cg[g] @ V_all[:, modes]  # (s, r)
             dW = Vd @ (theta[g] * G * inv_gap)
@@ -993,7 +1050,7 @@ def _advice(
             np.zeros((V.shape[0], len(st.idx))),
         )
         change = np.abs(dV).max(axis=1)
-        change[prob.shape_idx] = 0.0
+        change[np.abs(prob.P).sum(axis=0) > 0] = 0.0  # coordinates the data see
         top = [labels[i] for i in np.argsort(change)[::-1][:3] if change[i] > 0]
         if top:
             out.append(

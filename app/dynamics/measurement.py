@@ -10,6 +10,7 @@ that direction is ``row @ q``; the same row evaluates real and complex mode shap
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -17,30 +18,12 @@ from typing import Any
 import numpy as np
 
 from .model import FloatArray, Issue, Machine, ModelError
+from .model import MeasurementPoint as MeasurementPoint
 from .operating import point_row
+from .presets import preset_dict
 
 #: UFF direction codes of the reference axes; a negative code is the opposite sense.
 DIRECTION_NAMES = {1: "+X", 2: "+Y", 3: "+Z", -1: "-X", -2: "-Y", -3: "-Z"}
-
-
-@dataclass(frozen=True)
-class MeasurementPoint:
-    """A point on a body where a sensor sits or a hammer strikes.
-
-    node: the analyser's node number; body: the body's name; point: (x, y, z) in the
-    body frame (origin at its centre of mass), m.
-    """
-
-    node: int
-    body: str
-    point: tuple[float, float, float]
-    label: str | None = None
-
-    def to_dict(self) -> dict[str, Any]:
-        out: dict[str, Any] = {"node": self.node, "body": self.body, "point": list(self.point)}
-        if self.label is not None:
-            out["label"] = self.label
-        return out
 
 
 @dataclass(frozen=True)
@@ -52,6 +35,19 @@ class Channel:
 
     def __str__(self) -> str:
         return f"{self.node}{DIRECTION_NAMES.get(self.direction, f'?{self.direction}')}"
+
+
+#: A channel in text: the node, then the direction, e.g. ``12+X``, ``3-Z``.
+CHANNEL_PATTERN = r"(\d+)([+-][XYZ])"
+
+
+def parse_channel(text: str) -> Channel | None:
+    """A channel from its text (``12+X``); None when the text is not one."""
+    m = re.fullmatch(CHANNEL_PATTERN, text.strip())
+    if not m:
+        return None
+    sign = 1 if m.group(2)[0] == "+" else -1
+    return Channel(int(m.group(1)), sign * ("XYZ".index(m.group(2)[1]) + 1))
 
 
 def direction_vector(code: int) -> FloatArray:
@@ -180,20 +176,10 @@ def dof_shapes(
     return labels, np.array(blocks).reshape(len(labels), values.shape[1])
 
 
-#: A measurement layout for the FD-3 preset (an assumption, like its operating data):
-#: four frame points above the isolators and one on the table (nodes 1–5), the spindle's
-#: nose and lower end (11, 12), the motor shaft's two ends (21, 22).
-FD3_MEASUREMENT_POINTS: tuple[dict[str, Any], ...] = (
-    {"node": 1, "body": "frame", "point": [0.309, 0.316, -0.55], "label": "frame corner 1"},
-    {"node": 2, "body": "frame", "point": [0.309, -0.284, -0.55], "label": "frame corner 2"},
-    {"node": 3, "body": "frame", "point": [-0.291, 0.316, -0.55], "label": "frame corner 3"},
-    {"node": 4, "body": "frame", "point": [-0.291, -0.284, -0.55], "label": "frame corner 4"},
-    {"node": 5, "body": "frame", "point": [0.2, 0.3, 0.25], "label": "table edge"},
-    {"node": 11, "body": "spindle", "point": [0.0, 0.0, 0.15], "label": "spindle nose"},
-    {"node": 12, "body": "spindle", "point": [0.0, 0.0, -0.25], "label": "spindle lower end"},
-    {"node": 21, "body": "rotor", "point": [0.0, 0.0, -0.25], "label": "motor shaft end"},
-    {"node": 22, "body": "rotor", "point": [0.0, 0.0, 0.0], "label": "motor shaft fan end"},
-)
+#: The FD-3 preset's measurement layout (its ``measurement_points``, an assumption like its
+#: operating data): four frame points above the isolators and one on the table (nodes
+#: 1–5), the spindle's nose and lower end (11, 12), the motor shaft's two ends (21, 22).
+FD3_MEASUREMENT_POINTS: tuple[dict[str, Any], ...] = tuple(preset_dict("fd3")["measurement_points"])
 
 #: Hammer references for an FD-3 impact test: the table edge in X, Y and Z, the spindle
 #: nose in X and Z, the motor shaft end in Y and Z (the bearing modes need hits on the

@@ -20,6 +20,7 @@ from .definition import (
     BodyDefinition,
     ElementDefinition,
     MachineDefinition,
+    MeasurementPointDefinition,
     RotorDefinition,
     name_rule,
     structure_issues,
@@ -135,6 +136,26 @@ class Rotor:
     unset: frozenset[str] = frozenset()  # optional fields the definition left out
 
 
+@dataclass(frozen=True)
+class MeasurementPoint:
+    """A point on a body where a sensor sits or a hammer strikes.
+
+    node: the analyser's node number; body: the body's name; point: (x, y, z) in the
+    body frame (origin at its centre of mass), m.
+    """
+
+    node: int
+    body: str
+    point: tuple[float, float, float]
+    label: str | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        out: dict[str, Any] = {"node": self.node, "body": self.body, "point": list(self.point)}
+        if self.label is not None:
+            out["label"] = self.label
+        return out
+
+
 @dataclass(frozen=True, eq=False)
 class Machine:
     """A validated machine: bodies and elements. Construction checks every rule.
@@ -149,6 +170,7 @@ class Machine:
     elements: tuple[Element, ...]
     description: str = ""
     rotors: tuple[Rotor, ...] = ()
+    measurement_points: tuple[MeasurementPoint, ...] = ()
     unset: frozenset[str] = frozenset()
     body_index: Mapping[str, int] = field(init=False, repr=False)
 
@@ -189,6 +211,7 @@ class Machine:
             "bodies": [_fields(b, BodyDefinition) for b in self.bodies],
             "elements": [_fields(e, ElementDefinition) for e in self.elements],
             "rotors": [_rotor_dict(r) for r in self.rotors],
+            "measurement_points": [p.to_dict() for p in self.measurement_points],
         }
         return {k: v for k, v in values.items() if k not in self.unset}
 
@@ -282,6 +305,7 @@ def _check_machine(m: Machine) -> list[Issue]:
     issues += _check_bodies(m, bodies)
     issues += _check_elements(m, bodies)
     issues += _check_rotors(m, bodies)
+    issues += _check_points(m, bodies)
     return issues + _check_plausible(m)
 
 
@@ -384,6 +408,30 @@ def _check_rotors(m: Machine, bodies: dict[str, int]) -> list[Issue]:
     return issues
 
 
+def _check_points(m: Machine, bodies: dict[str, int]) -> list[Issue]:
+    """Measurement points: a known body, a unique positive node, a finite point."""
+    issues: list[Issue] = []
+    nodes: dict[int, int] = {}
+    for i, pt in enumerate(m.measurement_points):
+        p = f"measurement_points[{i}]"
+        if isinstance(pt.node, bool) or not isinstance(pt.node, int) or pt.node <= 0:
+            issues.append(Issue(f"{p}.node", "must be a positive integer"))
+        elif pt.node in nodes:
+            issues.append(
+                Issue(
+                    f"{p}.node",
+                    f"duplicate node {pt.node} (also measurement_points[{nodes[pt.node]}])",
+                )
+            )
+        else:
+            nodes[pt.node] = i
+        if pt.body not in bodies:
+            issues.append(Issue(f"{p}.body", f"unknown body {pt.body!r}"))
+        if len(pt.point) != 3 or not all(math.isfinite(v) for v in pt.point):
+            issues.append(Issue(f"{p}.point", "must be 3 finite numbers (body frame, m)"))
+    return issues
+
+
 # ---------------------------------------------------------------------------
 # Plausibility and text rules (named ranges; finite but extreme numbers break the solvers)
 
@@ -464,6 +512,8 @@ def _check_plausible(m: Machine) -> list[Issue]:
             )
         elif r.ratio > 0:
             rule(r.ratio, "ratio", f"{p}.tied_to.ratio")
+    for i, pt in enumerate(m.measurement_points):
+        rule(pt.point, "coordinate", f"measurement_points[{i}].point")
     return issues
 
 
@@ -537,6 +587,11 @@ def _rotor(r: RotorDefinition) -> Rotor:
     )
 
 
+def _point(p: MeasurementPointDefinition) -> MeasurementPoint:
+    x, y, z = (float(v) for v in p.point)
+    return MeasurementPoint(node=p.node, body=p.body, point=(x, y, z), label=p.label)
+
+
 def machine_from_definition(d: MachineDefinition) -> Machine:
     """A validated Machine from a parsed definition; ModelError lists every broken rule."""
     issues = _definition_issues(d)
@@ -550,6 +605,7 @@ def machine_from_definition(d: MachineDefinition) -> Machine:
         elements=tuple(_element(e, positions) for e in d.elements),
         description=d.description,
         rotors=tuple(_rotor(r) for r in d.rotors),
+        measurement_points=tuple(_point(p) for p in d.measurement_points),
         unset=_unset(d),
     )
 

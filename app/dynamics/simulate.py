@@ -23,10 +23,10 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.signal as sig
 
-from .measurement import Channel, MeasurementPoint, channel_rows, direction_vector
+from .measurement import Channel, MeasurementPoint, channel_rows, direction_vector, triaxial
 from .model import FloatArray, Machine, ModelError
 from .operating import FrequencyModel, generalized_force, harmonic, rotor_speeds
-from .uff_io import ComplexArray, Quantity, TimeRecord
+from .uff_io import ComplexArray, FrfSet, Quantity, TimeRecord, h1
 
 _DERIVATIVE = {"displacement": 0, "velocity": 1, "acceleration": 2}
 _CHUNK = 1 << 15
@@ -175,6 +175,20 @@ def impact_test(
             for k, ch in enumerate(responses):
                 out.append(TimeRecord(ch, s.quantity, 1 / s.fs, noisy[k + 1], ref, a))
     return out
+
+
+def impact_test_frfs(
+    machine: Machine,
+    references: Sequence[Channel],
+    settings: ImpactSettings | None = None,
+    f_max_hz: float | None = None,
+) -> FrfSet:
+    """H1 FRFs of an impact test with a triaxial accelerometer at every one of the
+    machine's measurement points, the hammer at ``references``; lines up to ``f_max_hz``
+    (None: all, to fs/2)."""
+    points = machine.measurement_points
+    frfs = h1(impact_test(machine, points, references, triaxial(points), settings))
+    return frfs if f_max_hz is None else frfs.up_to(f_max_hz)
 
 
 # ------------------------------------------------------------------------ running records

@@ -32,7 +32,7 @@ import numpy as np
 import pyuff
 import scipy.signal as sig
 
-from .measurement import DIRECTION_NAMES, Channel
+from .measurement import CHANNEL_PATTERN, DIRECTION_NAMES, Channel, parse_channel
 from .model import FloatArray, Issue, ModelError
 
 ComplexArray = np.ndarray[Any, np.dtype[np.complex128]]
@@ -60,7 +60,7 @@ CSV_QUANTITY: dict[str, Quantity] = {
     "force": "force",
 }
 _CSV_NAME = {v: k for k, v in CSV_QUANTITY.items()}
-_CHANNEL = r"(\d+)([+-][XYZ])"
+_CHANNEL = CHANNEL_PATTERN
 
 
 class DataError(ModelError):
@@ -116,14 +116,6 @@ class TimeRecord:
 
 def _channel_text(c: Channel) -> str:
     return f"{c.node}{DIRECTION_NAMES[c.direction]}"
-
-
-def _parse_channel(text: str) -> Channel | None:
-    m = re.fullmatch(_CHANNEL, text.strip())
-    if not m:
-        return None
-    sign = 1 if m.group(2)[0] == "+" else -1
-    return Channel(int(m.group(1)), sign * ("XYZ".index(m.group(2)[1]) + 1))
 
 
 # ----------------------------------------------------------------------------- UFF write
@@ -192,6 +184,16 @@ def write_uff(path: str | Path, datasets: Sequence[dict[str, Any]]) -> None:
     # here and append every set instead
     Path(path).write_bytes(b"")
     pyuff.UFF(str(path)).write_sets(list(datasets), mode="add")
+
+
+def uff_bytes(datasets: Sequence[dict[str, Any]]) -> bytes:
+    """The universal file of pyuff dataset dictionaries, as bytes (an upload's content)."""
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "data.uff"
+        write_uff(path, datasets)
+        return path.read_bytes()
 
 
 # ------------------------------------------------------------------------------ UFF read
@@ -418,8 +420,8 @@ def read_frf_csv(text: str) -> FrfSet:
                 Issue(f"line {hl}", f"column {c + 1}: {name!r} is not re|im|mag|phase_deg|coh(…)")
             )
             continue
-        rsp = _parse_channel(m.group(2) + m.group(3))
-        ref = _parse_channel(m.group(4) + m.group(5))
+        rsp = parse_channel(m.group(2) + m.group(3))
+        ref = parse_channel(m.group(4) + m.group(5))
         assert rsp is not None and ref is not None
         slot = parts.setdefault((rsp, ref), {})
         if m.group(1) in slot:
@@ -479,8 +481,8 @@ def read_time_csv(text: str) -> list[TimeRecord]:
                 Issue(f"line {hl}", f"column {c + 1}: {name!r} is not acc|vel|disp|force(…)")
             )
             continue
-        ch = _parse_channel(m.group(2) + m.group(3))
-        ref = _parse_channel(m.group(4) + m.group(5)) if m.group(4) else None
+        ch = parse_channel(m.group(2) + m.group(3))
+        ref = parse_channel(m.group(4) + m.group(5)) if m.group(4) else None
         assert ch is not None
         specs.append((c, CSV_QUANTITY[m.group(1)], ch, ref, int(m.group(6) or 1)))
     if issues:
@@ -550,3 +552,86 @@ def h1(records: Sequence[TimeRecord]) -> FrfSet:
                 H[i, j] = np.where(pxx > 0, pxy / pxx, 0.0)
                 coh[i, j] = np.where(pxx * pyy > 0, np.abs(pxy) ** 2 / (pxx * pyy), 0.0)
     return FrfSet(freq, H, tuple(refs), tuple(rsps), kind, coh)
+
+
+# ------------------------------------------------------------------------ uploaded files
+
+FileFormat = Literal["uff", "csv"]
+
+
+def read_measurement(
+    content: bytes,
+) -> tuple[FileFormat, FrfSet | None, list[TimeRecord]]:
+    """One measured-data file as uploaded: a universal file (its first non-blank line is
+    ``-1``) or CSV (``frequency_hz`` FRFs or ``time_s`` records). Returns the format, the
+    FRFs (or None) and the time records; DataError names the dataset or line."""
+    head = content.lstrip()[:8].decode("latin-1")
+    if head.startswith("-1"):
+        import tempfile
+
+        # pyuff reads from a path only
+        with tempfile.NamedTemporaryFile(suffix=".uff") as tmp:
+            tmp.write(content)
+            tmp.flush()
+            frfs, records = read_uff(tmp.name)
+        return "uff", frfs, records
+    try:
+        text = content.decode("utf-8-sig")
+    except UnicodeDecodeError:
+        raise DataError([Issue("file", "neither a universal file nor UTF-8 CSV")]) from None
+    first = next(
+        (ln.strip() for ln in text.splitlines() if ln.strip() and not ln.lstrip().startswith("#")),
+        "",
+    )
+    if first.startswith("frequency_hz"):
+        return "csv", read_frf_csv(text), []
+    if first.startswith("time_s"):
+        return "csv", None, read_time_csv(text)
+    raise DataError(
+        [Issue("line 1", "a CSV header must start with frequency_hz (FRFs) or time_s (records)")]
+    )
+
+
+def merge_frfs(sets: Sequence[FrfSet]) -> FrfSet:
+    """FRFs of several files as one set: the same kind and frequency axis, each
+    response × reference pair once, every pair of the union present (LSCF fits a full
+    matrix). DataError names the file (``files[k]``, 0-based) and the rule."""
+    if len(sets) == 1:
+        return sets[0]
+    f0, kind = sets[0].frequency_hz, sets[0].kind
+    issues: list[Issue] = []
+    for k, s in enumerate(sets[1:], start=1):
+        if s.kind != kind:
+            issues.append(Issue(f"files[{k}]", f"{s.kind} FRFs, files[0] has {kind}"))
+        if len(s.frequency_hz) != len(f0) or not np.allclose(s.frequency_hz, f0, rtol=1e-9):
+            issues.append(Issue(f"files[{k}]", "frequency axis differs from files[0]'s"))
+    if issues:
+        raise DataError(issues)
+    rsps = list(dict.fromkeys(c for s in sets for c in s.responses))
+    refs = list(dict.fromkeys(c for s in sets for c in s.references))
+    H = np.full((len(rsps), len(refs), len(f0)), np.nan, complex)
+    with_coh = all(s.coherence is not None for s in sets)
+    coh = np.zeros(H.shape) if with_coh else None
+    for k, s in enumerate(sets):
+        for i, rsp in enumerate(s.responses):
+            for j, ref in enumerate(s.references):
+                a, b = rsps.index(rsp), refs.index(ref)
+                if not np.isnan(H[a, b, 0]):
+                    issues.append(Issue(f"files[{k}]", f"second FRF {rsp}/{ref}"))
+                H[a, b] = s.H[i, j]
+                if coh is not None and s.coherence is not None:
+                    coh[a, b] = s.coherence[i, j]
+    missing = [
+        f"{rsps[a]}/{refs[b]}" for a, b in zip(*np.nonzero(np.isnan(H[:, :, 0])), strict=True)
+    ]
+    if missing:
+        issues.append(
+            Issue(
+                "files",
+                f"FRFs missing for a full matrix: {', '.join(missing[:5])}"
+                + (f" and {len(missing) - 5} more" if len(missing) > 5 else ""),
+            )
+        )
+    if issues:
+        raise DataError(issues)
+    return FrfSet(f0, H, tuple(refs), tuple(rsps), kind, coh)

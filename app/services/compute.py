@@ -6,11 +6,15 @@ from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
 import orjson
 
 from app.dynamics import Machine, ModelError, free_response, modal_analysis
 from app.dynamics import operating as op
+from app.dynamics.ema import EmaSettings, estimate_modes, measured_dict
 from app.dynamics.identify import Measured, identify
+from app.dynamics.measurement import Channel, parse_channel
+from app.dynamics.uff_io import FrfSet
 
 #: A worker's answer: ("ok", JSON text) | ("model_error", [(path, rule), …]) |
 #: ("value_error", message). Errors travel as data: exceptions need not pickle.
@@ -65,7 +69,36 @@ def analyse(kind: str, definition: dict[str, Any], params: dict[str, Any]) -> st
     if kind == "identify":
         measured = Measured.from_dict(params["measured"], machine)
         return dumps(identify(machine, measured, params["groups"], damping=params.get("damping")))
+    if kind == "ema":
+        return dumps(modal_estimate(machine, params))
     return dumps(operating(machine, kind, params))
+
+
+def modal_estimate(machine: Machine, params: dict[str, Any]) -> dict[str, Any]:
+    """EMA of FRFs given as plain data (``frequency_hz``, complex ``H`` responses ×
+    references × lines, channel texts, ``kind``, band and highest order): the estimate's
+    JSON with the MAC matrix against the model and the measured data it gives."""
+    frfs = FrfSet(
+        np.asarray(params["frequency_hz"], float),
+        np.asarray(params["H"], complex),
+        tuple(_channels(params["references"])),
+        tuple(_channels(params["responses"])),
+        params["kind"],
+    )
+    settings = EmaSettings(
+        f_min=params["f_min_hz"], f_max=params["f_max_hz"], max_order=params["max_order"]
+    )
+    points = machine.measurement_points
+    result = estimate_modes(frfs, machine, points, settings)
+    out = result.to_dict()
+    out["mac"] = result.mac.tolist()
+    out["measured"] = measured_dict(result, shapes=params.get("shapes", True))
+    return out
+
+
+def _channels(texts: list[str]) -> list[Channel]:
+    out = [parse_channel(t) for t in texts]
+    return [c for c in out if c is not None]
 
 
 def run(kind: str, definition: dict[str, Any], params: dict[str, Any]) -> Outcome:

@@ -14,6 +14,7 @@ unbalance, zones, campbell    DOF³ × speeds × orders               MAX_COST_S
 identify                      groups × starts × DOF³ (starts =     MAX_COST_IDENTIFY
                               groups + 1)
 compare, trend                DOF³ × (snapshots + 1)               MAX_COST_CONDITION
+ema (modal estimate)          FRFs × lines × (2 × max order)²      MAX_COST_EMA
 ============================  ===================================  ==================
 
 ``orders`` counts every excitation order of every rotor (at least 1). Besides the budgets,
@@ -43,6 +44,7 @@ Kind = Literal[
     "identify",
     "compare",
     "trend",
+    "ema",
 ]
 
 #: The budget (Settings attribute) of each kind.
@@ -57,6 +59,7 @@ BUDGET: dict[str, str] = {
     "identify": "max_cost_identify",
     "compare": "max_cost_condition",
     "trend": "max_cost_condition",
+    "ema": "max_cost_ema",
 }
 
 
@@ -116,6 +119,12 @@ def cost(kind: str, size: Size, params: Mapping[str, Any]) -> Cost:
     if kind in ("compare", "trend"):
         s = int(params.get("snapshots", 1))
         return Cost(float(n) ** 3 * (s + 1), f"DOF³ × (snapshots + 1) = {n}³ × ({s} + 1)")
+    if kind == "ema":
+        frfs, lines, order = int(params["frfs"]), int(params["lines"]), 2 * int(params["max_order"])
+        return Cost(
+            float(frfs) * lines * order**2,
+            f"FRFs × lines × (2 × max order)² = {frfs} × {lines} × {order}²",
+        )
     raise ValueError(f"no cost model for {kind!r}")  # a programming error, not a request's
 
 

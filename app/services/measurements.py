@@ -1,0 +1,368 @@
+"""Raw measurements of a snapshot (uploaded files) and the modal estimate from them.
+
+An upload is one or more files; each is parsed by the core (:mod:`app.dynamics.uff_io`):
+FRFs (UFF58 type 4 or CSV), force and response time records (turned into H1 FRFs with
+their coherence) or running records (time records without a force: kind ``running``).
+Every channel must be at one of the revision's measurement points. All files are parsed
+and checked first, then stored in one transaction: a bad file stores nothing.
+
+The modal estimate (EMA, in a worker process) fits the snapshot's FRFs, and its modes
+become the snapshot's measured data, so identification runs on them directly.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from sqlalchemy import select
+from sqlalchemy.orm import Session
+
+from app.charts import stabilisation_figure
+from app.config import Settings
+from app.db.models import MeasurementRow, SnapshotRow
+from app.dynamics import Issue, Machine, ModelError
+from app.dynamics.identify import Measured
+from app.dynamics.measurement import Channel, parse_channel
+from app.dynamics.uff_io import DataError, FrfSet, TimeRecord, h1, merge_frfs, read_measurement
+
+from . import workers
+from .common import validated
+from .errors import NotFound
+from .machines import get_revision
+from .snapshots import get_snapshot
+
+Kind = str  # "frf" | "running"
+
+
+@dataclass(frozen=True, eq=False)
+class ParsedFile:
+    """One uploaded file as parsed: FRFs (``kind`` "frf") or running records."""
+
+    filename: str
+    file_format: str
+    kind: Kind
+    frfs: FrfSet | None
+    records: list[TimeRecord]
+
+
+@dataclass(frozen=True, eq=False)
+class RunningSet:
+    """A snapshot's uploaded running records (one file): the time records (SI units of
+    their quantity) and the drive speed given with the upload, rpm (None: not given)."""
+
+    measurement_id: int
+    filename: str
+    records: list[TimeRecord]
+    speed_rpm: float | None
+
+
+def _where(filename: str, issues: Sequence[Issue]) -> list[Issue]:
+    return [Issue(f"{filename}: {i.path}" if i.path else filename, i.rule) for i in issues]
+
+
+def _check_channels(
+    filename: str, channels: Sequence[Channel], machine: Machine, what: str
+) -> list[Issue]:
+    nodes = {p.node for p in machine.measurement_points}
+    bad = sorted({c.node for c in channels if c.node not in nodes})
+    if not bad:
+        return []
+    known = ", ".join(str(n) for n in sorted(nodes)) or "none defined"
+    return [
+        Issue(
+            filename,
+            f"{what} node{'s' if len(bad) > 1 else ''} {', '.join(map(str, bad))} "
+            f"not among the machine's measurement_points (nodes: {known})",
+        )
+    ]
+
+
+def parse_files(
+    files: Sequence[tuple[str, bytes]], machine: Machine, settings: Settings
+) -> list[ParsedFile]:
+    """Parse every file; ModelError (422) lists each bad file's problems, the path naming
+    the file and its dataset or line."""
+    issues: list[Issue] = []
+    out: list[ParsedFile] = []
+    if not files:
+        raise ModelError.single("files", "at least one file is required")
+    for name, content in files:
+        try:
+            fmt, frfs, records = read_measurement(content)
+            if frfs is None and any(r.quantity == "force" for r in records):
+                frfs, records = h1(records), []  # an impact test's time records
+        except ModelError as err:  # DataError and the core's other refusals
+            issues += _where(name, err.issues)
+            continue
+        if frfs is not None and records:
+            issues.append(Issue(name, "holds both FRFs and time records: upload them apart"))
+            continue
+        if frfs is None and not records:
+            issues.append(Issue(name, "no FRF and no time record in the file"))
+            continue
+        if frfs is not None:
+            n = len(frfs.responses) * len(frfs.references)
+            found = _check_channels(name, frfs.responses, machine, "response")
+            found += _check_channels(name, frfs.references, machine, "reference")
+            out.append(ParsedFile(name, fmt, "frf", frfs, []))
+        else:
+            n = len(records)
+            found = _check_channels(name, [r.channel for r in records], machine, "channel")
+            out.append(ParsedFile(name, fmt, "running", None, records))
+        if n > settings.max_measured_channels:
+            found.append(
+                Issue(
+                    name,
+                    f"{n} FRFs or records exceed the limit of {settings.max_measured_channels} "
+                    "(MAX_MEASURED_CHANNELS)",
+                )
+            )
+        issues += found
+    if issues:
+        raise DataError(issues)
+    return out
+
+
+def encode(parsed: ParsedFile, speed_rpm: float | None) -> tuple[dict[str, Any], bytes]:
+    """The stored form of a parsed file: a JSON summary and the arrays (.npz)."""
+    buf = io.BytesIO()
+    if parsed.frfs is not None:
+        f = parsed.frfs
+        # single precision, as analysers record (24-bit converters: ~6e-8 of full scale)
+        arrays: dict[str, Any] = {"frequency_hz": f.frequency_hz, "H": f.H.astype(np.complex64)}
+        if f.coherence is not None:
+            arrays["coherence"] = f.coherence.astype(np.float32)
+        summary: dict[str, Any] = {
+            "frf_kind": f.kind,
+            "responses": [str(c) for c in f.responses],
+            "references": [str(c) for c in f.references],
+            "lines": len(f.frequency_hz),
+            "f_max_hz": float(f.frequency_hz[-1]),
+            "df_hz": float(f.frequency_hz[1] - f.frequency_hz[0]),
+            "coherence": f.coherence is not None,
+        }
+        if f.coherence is not None:
+            summary["coherence_min"] = float(np.min(f.coherence[:, :, 1:]))
+    else:
+        recs = parsed.records
+        arrays = {f"r{k}": r.data.astype(np.float32) for k, r in enumerate(recs)}
+        summary = {
+            "records": [
+                {
+                    "channel": str(r.channel),
+                    "quantity": r.quantity,
+                    "dt_s": r.dt,
+                    "samples": len(r.data),
+                    "reference": None if r.reference is None else str(r.reference),
+                    "average": r.average,
+                }
+                for r in recs
+            ],
+            "speed_rpm": speed_rpm,
+        }
+    np.savez_compressed(buf, **arrays)
+    return summary, buf.getvalue()
+
+
+def _arrays(row: MeasurementRow) -> dict[str, Any]:
+    with np.load(io.BytesIO(row.data), allow_pickle=False) as z:
+        return {k: z[k] for k in z.files}
+
+
+def _channel(text: str) -> Channel:
+    ch = parse_channel(text)
+    assert ch is not None, text  # written by encode()
+    return ch
+
+
+def decode_frfs(row: MeasurementRow) -> FrfSet:
+    """The FRFs of a stored ``frf`` measurement."""
+    a, s = _arrays(row), row.summary
+    coherence = a.get("coherence")
+    return FrfSet(
+        a["frequency_hz"],
+        a["H"].astype(complex),
+        tuple(_channel(c) for c in s["references"]),
+        tuple(_channel(c) for c in s["responses"]),
+        s["frf_kind"],
+        None if coherence is None else coherence.astype(float),
+    )
+
+
+def decode_records(row: MeasurementRow) -> list[TimeRecord]:
+    """The time records of a stored ``running`` measurement."""
+    a = _arrays(row)
+    return [
+        TimeRecord(
+            _channel(r["channel"]),
+            r["quantity"],
+            float(r["dt_s"]),
+            a[f"r{k}"].astype(float),
+            None if r["reference"] is None else _channel(r["reference"]),
+            int(r["average"]),
+        )
+        for k, r in enumerate(row.summary["records"])
+    ]
+
+
+def _machine_of(session: Session, snap: SnapshotRow, settings: Settings) -> Machine:
+    with session.begin():
+        definition = get_revision(session, snap.machine_id, snap.revision.number).definition
+    return validated(definition, settings)
+
+
+def store_measurements(
+    session: Session,
+    settings: Settings,
+    snapshot_id: int,
+    files: Sequence[tuple[str, bytes]],
+    actor: str,
+    speed_rpm: float | None = None,
+) -> list[MeasurementRow]:
+    """Parse and check every file against the snapshot's revision, then store them all in
+    one transaction; ``speed_rpm`` is the drive speed given with running records."""
+    snap = get_snapshot(session, snapshot_id)
+    machine = _machine_of(session, snap, settings)
+    parsed = parse_files(files, machine, settings)
+    with session.begin():
+        if session.get(SnapshotRow, snapshot_id) is None:
+            raise NotFound(f"snapshot {snapshot_id} not found", "id")
+        return insert_measurements(session, snapshot_id, parsed, actor, speed_rpm)
+
+
+def insert_measurements(
+    session: Session,
+    snapshot_id: int,
+    parsed: Sequence[ParsedFile],
+    actor: str,
+    speed_rpm: float | None = None,
+) -> list[MeasurementRow]:
+    """Add parsed files to a snapshot in the caller's transaction."""
+    rows = []
+    for p in parsed:
+        summary, data = encode(p, speed_rpm if p.kind == "running" else None)
+        rows.append(
+            MeasurementRow(
+                snapshot_id=snapshot_id,
+                kind=p.kind,
+                filename=p.filename,
+                file_format=p.file_format,
+                summary=summary,
+                data=data,
+                created_by=actor,
+            )
+        )
+    session.add_all(rows)
+    session.flush()
+    return rows
+
+
+def list_measurements(
+    session: Session, snapshot_id: int, kind: Kind | None = None
+) -> list[MeasurementRow]:
+    """A snapshot's stored measurements in upload order (NotFound: no such snapshot)."""
+    with session.begin():
+        if session.get(SnapshotRow, snapshot_id) is None:
+            raise NotFound(f"snapshot {snapshot_id} not found", "id")
+        q = select(MeasurementRow).where(MeasurementRow.snapshot_id == snapshot_id)
+        if kind is not None:
+            q = q.where(MeasurementRow.kind == kind)
+        return list(session.scalars(q.order_by(MeasurementRow.id)))
+
+
+def running_records(session: Session, snapshot_id: int) -> list[RunningSet]:
+    """A snapshot's running records, one set per uploaded file, oldest first: what the
+    running-vibration analysis reads."""
+    return [
+        RunningSet(row.id, row.filename, decode_records(row), row.summary.get("speed_rpm"))
+        for row in list_measurements(session, snapshot_id, "running")
+    ]
+
+
+def snapshot_frfs(session: Session, snapshot_id: int) -> FrfSet:
+    """Every FRF file of a snapshot as one set (same axis, a full response × reference
+    matrix); ModelError when there is none or they do not fit together."""
+    rows = list_measurements(session, snapshot_id, "frf")
+    if not rows:
+        raise ModelError.single(
+            "snapshot", f"snapshot {snapshot_id} has no uploaded FRFs (POST …/measurements)"
+        )
+    try:
+        return merge_frfs([decode_frfs(r) for r in rows])
+    except ModelError as err:
+        names = [r.filename for r in rows]
+        raise ModelError([Issue(_file_path(i.path, names), i.rule) for i in err.issues]) from None
+
+
+def _file_path(path: str, names: Sequence[str]) -> str:
+    """``files[k]`` → the file's name."""
+    if path.startswith("files[") and path.endswith("]"):
+        k = int(path[6:-1])
+        return names[k]
+    return path
+
+
+def modal_estimate(
+    session: Session,
+    settings: Settings,
+    snapshot_id: int,
+    req: dict[str, Any],
+    actor: str,
+) -> dict[str, Any]:
+    """EMA of the snapshot's FRFs (in a worker process, within MAX_COST_EMA); the result
+    and its stabilisation chart are stored with the snapshot, and its modes become the
+    snapshot's measured data (``shapes``: with the shapes at the measured channels)."""
+    snap = get_snapshot(session, snapshot_id)
+    machine = _machine_of(session, snap, settings)
+    frfs = snapshot_frfs(session, snapshot_id)
+    f = frfs.frequency_hz
+    f_max = req.get("f_max_hz") or float(min(150.0, 0.8 * f[-1]))
+    f_min = req.get("f_min_hz") or float(max(2.0, 2 * (f[1] - f[0])))
+    if not f_min < f_max < f[-1]:
+        raise ModelError.single(
+            "f_max_hz", f"the band must satisfy f_min < f_max < {f[-1]:g} Hz (the data's last line)"
+        )
+    lines = int(np.count_nonzero(f <= f_max))
+    params = {
+        "frequency_hz": f,
+        "H": frfs.H,
+        "references": [str(c) for c in frfs.references],
+        "responses": [str(c) for c in frfs.responses],
+        "kind": frfs.kind,
+        "f_min_hz": f_min,
+        "f_max_hz": f_max,
+        "max_order": req.get("max_order") or 40,
+        "shapes": req.get("shapes", True),
+        "frfs": len(frfs.responses) * len(frfs.references),
+        "lines": lines,
+    }
+    result: dict[str, Any] = json.loads(workers.execute("ema", machine.to_dict(), params, settings))
+    measured = result.pop("measured")
+    if req.get("frequency_error") is not None:
+        measured["frequency_error"] = req["frequency_error"]
+    Measured.from_dict(measured, machine)  # the core's own check of what is stored
+    title = f"Stabilisation diagram, snapshot {snapshot_id}"
+    result["chart"] = json.loads(stabilisation_figure(result, title).to_json())
+    result["estimated_by"] = actor
+    with session.begin():
+        row = session.get(SnapshotRow, snapshot_id)
+        if row is None:
+            raise NotFound(f"snapshot {snapshot_id} not found", "id")
+        row.modal_estimate = result
+        row.measured = measured
+        row.measured_by = actor
+    result["measured"] = measured
+    return result
+
+
+def stored_estimate(session: Session, snapshot_id: int) -> dict[str, Any]:
+    """The snapshot's stored modal estimate (NotFound when there is none)."""
+    snap = get_snapshot(session, snapshot_id)
+    if snap.modal_estimate is None:
+        raise NotFound(f"snapshot {snapshot_id} has no modal estimate", "id")
+    return dict(snap.modal_estimate, measured=snap.measured)
