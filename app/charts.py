@@ -110,6 +110,13 @@ def mode_figure(
     sk_d = np.einsum("eij,ej->ei", point_operators(sk_local), q[sk_body])
     sk_centre = pos[sk_body]
     sk_point = sk_centre + sk_local
+    # measurement points (the analyser's nodes), moving with their bodies
+    mp = machine.measurement_points
+    mp_body = np.array([machine.body_index[p.body] for p in mp], int)
+    mp_local = np.array([p.point for p in mp], float).reshape(-1, 3)
+    mp_d = np.einsum("eij,ej->ei", point_operators(mp_local), q[mp_body]) if mp else mp_local
+    mp_at = pos[mp_body] + mp_local if mp else mp_local
+    mp_text = [f"{p.node}" + (f" {p.label}" if p.label else "") for p in mp]
 
     def lines(a: np.ndarray[Any, Any], b: np.ndarray[Any, Any]) -> tuple[list[Any], ...]:
         xs: list[Any] = []
@@ -132,6 +139,15 @@ def mode_figure(
         return go.Scatter3d(x=x, y=y, z=z, mode=mode, name=name, **{key: style}, **kw)
 
     def displaced(f: float) -> list[go.Scatter3d]:
+        points = [
+            trace(
+                columns(mp_at + f * scale * mp_d),
+                "markers+text",
+                "measurement points (node)",
+                {"size": 4, "color": "#54a24b", "symbol": "diamond"},
+                text=mp_text,
+            )
+        ]
         return [
             trace(
                 lines(sk_centre + f * scale * q[sk_body, :3], sk_point + f * scale * sk_d),
@@ -154,7 +170,7 @@ def mode_figure(
                 {"size": 8, "color": "#e45756"},
                 text=names,
             ),
-        ]
+        ] + (points if mp else [])
 
     grey = "#bbbbbb"
     fig = go.Figure()
@@ -217,7 +233,11 @@ def mode_figure(
     if frames > 0:
         phases = np.linspace(0.0, 2 * np.pi, frames, endpoint=False)
         fig.frames = [
-            go.Frame(name=str(k), data=displaced(float(np.cos(ph))), traces=[3, 4, 5])
+            go.Frame(
+                name=str(k),
+                data=displaced(float(np.cos(ph))),
+                traces=list(range(3, 6 + bool(mp))),
+            )
             for k, ph in enumerate(phases)
         ]
         play = {

@@ -7,7 +7,7 @@ from typing import Any
 from fastapi.testclient import TestClient
 from sqlalchemy import text
 
-TABLES = ("machines", "machine_revisions", "snapshots", "analysis_cache")
+TABLES = ("machines", "machine_revisions", "snapshots", "analysis_cache", "measurements")
 
 
 def db_state(client: TestClient) -> dict[str, list[tuple[Any, ...]]]:

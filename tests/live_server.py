@@ -48,7 +48,11 @@ def start_server(
     port = free_port()
     base = f"http://127.0.0.1:{port}"
     environment = (
-        os.environ | {"DATABASE_URL": f"sqlite:///{database}", "PUBLIC_URL": base} | dict(env or {})
+        os.environ
+        # the demo history only where a test asks for it (it slows the first start)
+        | {"DATABASE_URL": f"sqlite:///{database}", "PUBLIC_URL": base}
+        | {"SEED_DEMO_HISTORY": "false"}
+        | dict(env or {})
     )
     log = database.parent / f"{database.stem}.{port}.log"
     with log.open("wb") as out:

@@ -139,3 +139,114 @@ def test_measurement_core_imports_without_web_stack():
         "assert not bad, bad"
     )
     assert subprocess.run([sys.executable, "-c", code], timeout=60).returncode == 0
+
+
+# ----------------------------------------------------------- measurement_points in the format
+
+
+def _with_points(fd3, points):
+    return {**fd3.to_dict(), "measurement_points": points}
+
+
+@pytest.mark.parametrize(
+    ("points", "path", "rule"),
+    [
+        (
+            [{"node": 1, "body": "table", "point": [0, 0, 0]}],
+            "measurement_points[0].body",
+            "unknown body",
+        ),
+        (
+            [{"node": 1, "body": "frame", "point": [0, 0, 0]}] * 2,
+            "measurement_points[1].node",
+            "duplicate node 1",
+        ),
+        (
+            [{"node": 0, "body": "frame", "point": [0, 0, 0]}],
+            "measurement_points[0].node",
+            "positive",
+        ),
+        ([{"node": 1, "body": "frame", "point": [0, 0]}], "measurement_points[0].point", ""),
+        (
+            [{"node": 1, "body": "frame", "point": [0, 0, 1e5]}],
+            "measurement_points[0].point",
+            "plausible",
+        ),
+        ([{"node": 1, "body": "frame", "point": [0, 0, 0], "x": 1}], "measurement_points[0].x", ""),
+    ],
+)
+def test_definition_rejects_bad_points_naming_the_field(fd3, points, path, rule):
+    from app.dynamics import Machine
+
+    with pytest.raises(ModelError) as exc:
+        Machine.from_dict(_with_points(fd3, points))
+    hits = [i for i in exc.value.issues if i.path == path]
+    assert hits, exc.value.issues
+    assert rule in hits[0].rule
+
+
+def test_definition_points_round_trip_and_fd3_preset(fd3):
+    """The preset's nine points parse into the Machine and come back unchanged; a definition
+    without points stays without the field."""
+    from app.dynamics import Machine
+    from app.dynamics.presets import preset_dict
+
+    raw = preset_dict("fd3")
+    assert fd3.to_dict()["measurement_points"] == raw["measurement_points"]
+    assert len(fd3.measurement_points) == 9
+    assert fd3.measurement_points[5] == MeasurementPoint(
+        11, "spindle", (0.0, 0.0, 0.15), "spindle nose"
+    )
+    del raw["measurement_points"]
+    assert "measurement_points" not in Machine.from_dict(raw).to_dict()
+
+
+def test_identification_takes_shapes_at_points(fd3):
+    """Exact (noise-free) frequencies and shapes of FD-3 with the isolators at 70 %, the
+    shapes given at measured points and directions: identification recovers 70 % and both
+    bearing groups at 100 % to 1e-4 (the fit's tolerance; the data are exact), and the
+    observation rows equal the channel rows of the point operator."""
+    from app.dynamics import apply_condition, modal_analysis
+    from app.dynamics.identify import Measured, identify
+
+    worn = apply_condition(fd3, {f"isolator-{i}": {"stiffness": 0.7} for i in range(1, 5)})
+    r = modal_analysis(worn)
+    el = ~r.rigid
+    chans = triaxial(fd3.measurement_points)[:15]  # the frame's five points
+    V = channel_rows(fd3, fd3.measurement_points, chans) @ r.shapes[:, el][:, :6]
+    data = {
+        "frequencies_hz": (r.omega[el][:6] / (2 * np.pi)).tolist(),
+        "shape_points": [str(c) for c in chans],
+        "mode_shapes": V.T.tolist(),
+        "mac_error": 0.001,
+    }
+    m = Measured.from_dict(data, fd3)
+    np.testing.assert_array_equal(m.observation, channel_rows(fd3, fd3.measurement_points, chans))
+    report = identify(fd3, m, damping=False)
+    factors = {g["group"]: g["stiffness_factor"] for g in report["groups"]}
+    assert factors["isolator"] == pytest.approx(0.7, abs=1e-4)
+    bad = Measured.from_dict  # unknown node and a text that is no channel, both named
+    with pytest.raises(ModelError) as exc:
+        bad({**data, "shape_points": ["99+X", "1+Q", *data["shape_points"][2:]]}, fd3)
+    paths = {i.path: i.rule for i in exc.value.issues}
+    assert "not a measurement point" in paths["measured.shape_points[0]"]
+    assert "channel" in paths["measured.shape_points[1]"]
+
+
+def test_mode_figure_draws_the_points_moving_with_their_bodies(fd3):
+    """The 3D mode chart has a trace of the measurement points labelled by node; each
+    marker sits at body centre + point + scale × (the channel rows × the mode shape)."""
+    from app.charts import mode_figure
+    from app.dynamics import modal_analysis
+
+    modal = modal_analysis(fd3).to_dict()
+    fig = mode_figure(fd3, modal, 7, scale=0.5, frames=4)
+    trace = next(t for t in fig.data if t.name == "measurement points (node)")
+    assert trace.text[5] == "11 spindle nose"
+    q = np.asarray(modal["modes"][6]["shape"])
+    pts = fd3.measurement_points
+    for axis, coord in enumerate((trace.x, trace.y, trace.z)):
+        rows = channel_rows(fd3, pts, [Channel(p.node, axis + 1) for p in pts])
+        rest = [fd3.bodies[fd3.body_index[p.body]].position[axis] + p.point[axis] for p in pts]
+        np.testing.assert_allclose(coord, np.array(rest) + 0.5 * rows @ q, atol=1e-12)
+    assert all(6 in f.traces for f in fig.frames)

@@ -42,10 +42,13 @@ class ModalEstimateRequest(BaseModel):
         None,
         gt=0,
         le=1e6,
-        description="highest frequency fitted, Hz (default min(150 Hz, 0.8 × the last line))",
+        description="highest frequency fitted, Hz (default min(150 Hz, 0.95 × the last line))",
     )
     max_order: int | None = Field(
-        None, ge=4, le=100, description="highest LSCF order (orders 2, 4, …, 2 × max_order)"
+        None,
+        ge=4,
+        le=100,
+        description="highest LSCF order (orders 2, 4, …, 2 × max_order; default 40)",
     )
     shapes: bool = Field(True, description="store the mode shapes at the measured channels")
     frequency_error: FiniteFloat | None = Field(

@@ -26,6 +26,7 @@ from app.charts import stabilisation_figure
 from app.config import Settings
 from app.db.models import MeasurementRow, SnapshotRow
 from app.dynamics import Issue, Machine, ModelError
+from app.dynamics.ema import EmaSettings
 from app.dynamics.identify import Measured
 from app.dynamics.measurement import Channel, parse_channel
 from app.dynamics.uff_io import DataError, FrfSet, TimeRecord, h1, merge_frfs, read_measurement
@@ -98,6 +99,9 @@ def parse_files(
                 frfs, records = h1(records), []  # an impact test's time records
         except ModelError as err:  # DataError and the core's other refusals
             issues += _where(name, err.issues)
+            continue
+        except (ValueError, IndexError) as err:  # numpy on a malformed table
+            issues.append(Issue(name, f"not a readable measurement file ({str(err)[:200]})"))
             continue
         if frfs is not None and records:
             issues.append(Issue(name, "holds both FRFs and time records: upload them apart"))
@@ -321,8 +325,10 @@ def modal_estimate(
     machine = _machine_of(session, snap, settings)
     frfs = snapshot_frfs(session, snapshot_id)
     f = frfs.frequency_hz
-    f_max = req.get("f_max_hz") or float(min(150.0, 0.8 * f[-1]))
-    f_min = req.get("f_min_hz") or float(max(2.0, 2 * (f[1] - f[0])))
+    default = EmaSettings()
+    # the core's band, cut below the data's last line when they end earlier
+    f_max = req.get("f_max_hz") or float(min(default.f_max, 0.95 * f[-1]))
+    f_min = req.get("f_min_hz") or default.f_min
     if not f_min < f_max < f[-1]:
         raise ModelError.single(
             "f_max_hz", f"the band must satisfy f_min < f_max < {f[-1]:g} Hz (the data's last line)"
@@ -336,7 +342,7 @@ def modal_estimate(
         "kind": frfs.kind,
         "f_min_hz": f_min,
         "f_max_hz": f_max,
-        "max_order": req.get("max_order") or 40,
+        "max_order": req.get("max_order") or default.max_order,
         "shapes": req.get("shapes", True),
         "frfs": len(frfs.responses) * len(frfs.references),
         "lines": lines,

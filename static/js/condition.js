@@ -3,6 +3,7 @@ import { api, getJSON, plot } from "./api.js";
 import { fmt, guard, h, showMessage } from "./ui.js";
 import { state } from "./state.js";
 import { shiftTable } from "./shift.js";
+import * as measure from "./measure.js";
 
 let root = null;
 
@@ -36,6 +37,7 @@ export async function show(container) {
       h("input", { id: "id-save", placeholder: "label (optional)" }),
       " ", h("button", { type: "button", id: "id-run", class: "primary", onclick: guard(identify) }, "Identify")),
     h("div", { id: "id-result" }),
+    measure.section(snaps, render),
   ].filter(Boolean));
   if (snaps.length) {
     root.querySelector("#cmp-b").value = String(snaps[snaps.length - 1].id);
@@ -76,6 +78,11 @@ async function identify() {
   const save = root.querySelector("#id-save").value.trim();
   if (save) body.save_as = save;
   const { data } = await api(`/api/machines/${state.id}/identify`, { method: "POST", body });
+  await render(data, snapshot);
+}
+
+// An identification report: summary, verdicts, fit, advice, residuals and chart.
+async function render(data, snapshot) {
   root.querySelector("#id-result").replaceChildren(
     h("p", { id: "id-summary", text: data.identifiable
       ? `Identified from ${data.residuals.length} frequencies (RMS residual ${data.rms_residual_percent.toFixed(2)} %).`

@@ -13,6 +13,7 @@ const LISTS = [
   { key: "bodies", noun: "body", model: "BodyDefinition", id: "name" },
   { key: "elements", noun: "element", model: "ElementDefinition", id: "name" },
   { key: "rotors", noun: "rotor", model: "RotorDefinition", id: "body" },
+  { key: "measurement_points", noun: "measurement point", model: "MeasurementPointDefinition", id: "node" },
 ];
 // significant digits kept when scaling (a factor of 0.7 on 350000 gives 245000, not
 // 244999.99999999997): 12 digits change a value by at most 5e-13 of itself
@@ -23,7 +24,7 @@ let root = null;
 let renderedFor = null;
 let original = null; // the definition as loaded
 let draft = null; // the same, edited in place
-const selected = { bodies: new Set(), elements: new Set(), rotors: new Set() };
+const selected = Object.fromEntries(LISTS.map((l) => [l.key, new Set()]));
 const stash = new WeakMap(); // rotor → the speed alternative it had before a switch
 
 // A new revision (or machine) replaces the draft; unsaved edits were confirmed away before.
@@ -107,7 +108,7 @@ function columns(name, prefix = [], labelPrefix = "", group = null) {
                    mirror: prop.symmetric && r !== c ? [...path, c, r] : null });
       }
     } else {
-      out.push({ ...base, kind, path, label });
+      out.push({ ...base, kind: kind === "integer" ? "number" : kind, path, label });
     }
   }
   return out;
@@ -179,9 +180,10 @@ function section(list) {
   const table = h("table", { id: list.key },
     h("thead", {}, head),
     h("tbody", {}, rows.map((item, i) => row(list, cols, item, i))));
-  const title = { bodies: "Bodies", elements: "Elements", rotors: "Rotors" }[list.key];
+  const title = { bodies: "Bodies", elements: "Elements", rotors: "Rotors", measurement_points: "Measurement points" }[list.key];
+  const addId = `add-${list.noun.replaceAll(" ", "-")}`;
   const out = [h("h2", { text: title }), table,
-    h("p", {}, h("button", { type: "button", id: `add-${list.noun}`, onclick: () => addRow(list) }, `+ ${list.noun}`))];
+    h("p", {}, h("button", { type: "button", id: addId, onclick: () => addRow(list) }, `+ ${list.noun}`))];
   if (list.key === "elements") out.push(bulkBar());
   return out;
 }
@@ -297,6 +299,8 @@ function copyRow(list, i) {
   if (list.key === "rotors") {
     const free = draft.bodies.map((b) => b.name).find((name) => !rows.some((r) => r.body === name));
     copy.body = free ?? copy.body;
+  } else if (list.key === "measurement_points") {
+    copy.node = nextNode(rows);
   } else {
     copy.name = uniqueName(`${copy.name} copy`, rows.map((r) => r.name));
   }
@@ -320,6 +324,8 @@ function addRow(list) {
   } else if (list.key === "elements") {
     rows.push({ name: uniqueName(`element${rows.length + 1}`, rows.map((e) => e.name)), body_a: bodies[0], point_a: [0, 0, 0],
                 body_b: null, point_b: [0, 0, 0], stiffness: [0, 0, 0], damping: [0, 0, 0] });
+  } else if (list.key === "measurement_points") {
+    rows.push({ node: nextNode(rows), body: bodies[0], point: [0, 0, 0] });
   } else {
     const body = bodies.find((name) => !rows.some((r) => r.body === name)) ?? bodies[0];
     const driver = rows.find((r) => r.speed_rpm);
@@ -332,7 +338,10 @@ function addRow(list) {
   root.querySelector(`#${list.key} tbody tr:last-child input, #${list.key} tbody tr:last-child select`)?.focus();
 }
 
-// A body renamed: the elements and rotors that name it follow.
+// A free node number for a new measurement point: one above the highest.
+const nextNode = (rows) => Math.max(0, ...rows.map((r) => Number(r.node) || 0)) + 1;
+
+// A body renamed: the elements, rotors and measurement points that name it follow.
 function renameBody(from, to) {
   if (!from || from === to) return;
   for (const list of LISTS) {
