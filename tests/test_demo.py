@@ -1,0 +1,81 @@
+"""The demo history of a fresh database (SEED_DEMO_HISTORY), and its setting."""
+
+from datetime import UTC, datetime
+
+import numpy as np
+import pytest
+
+from app.dynamics import apply_condition, modal_analysis
+from app.services.demo import HISTORY
+from app.services.measurements import running_records
+
+from .api_helpers import count
+from .conftest import make_client
+
+
+@pytest.fixture(scope="module")
+def demo(tmp_path_factory):
+    with make_client(tmp_path_factory.mktemp("demo"), seed_demo_history=True) as c:
+        yield c
+
+
+def test_demo_history_a_year_of_snapshots_with_measurements(demo, fd3):
+    """Four snapshots of FD-3 over a year, in the stated conditions, each with an impact
+    test (FRFs at the nine points, triaxial) and running records at the nominal speed."""
+    snaps = demo.get("/api/machines/1/snapshots").json()
+    assert [s["label"] for s in snaps] == [h[1] for h in HISTORY]
+    first, last = (datetime.fromisoformat(snaps[i]["taken_at"]) for i in (0, -1))
+    assert (last - first).days == HISTORY[0][0] - HISTORY[-1][0]
+    assert (datetime.now(UTC) - first).days >= 364
+    detail = demo.get(f"/api/snapshots/{snaps[2]['id']}").json()
+    assert detail["condition"]["isolator-1"]["stiffness"] == 0.7
+    loose = demo.get(f"/api/snapshots/{snaps[3]['id']}").json()["condition"]
+    assert loose["rotor-bearing-1"]["stiffness"] < 1 and loose["isolator-4"]["stiffness"] == 0.7
+    # the stored results are the model's modes in that condition (an independent solve)
+    f_model = modal_analysis(apply_condition(fd3, detail["condition"])).frequencies_hz
+    f_stored = [m["frequency_hz"] for m in detail["results"]["modes"]]
+    np.testing.assert_allclose(f_stored, f_model, rtol=1e-9, atol=1e-9)
+    for s in snaps:
+        items = demo.get(f"/api/snapshots/{s['id']}/measurements").json()
+        assert [m["kind"] for m in items] == ["frf", "running"]
+        assert len(items[0]["summary"]["responses"]) == 27
+        assert items[1]["summary"]["speed_rpm"] == 2850.0
+
+
+def test_demo_running_records_hold_the_unbalance_response(demo, fd3):
+    """The running records' 1× line (the motor at 2850 rpm, 47.5 Hz) is the model's
+    unbalance response: the record's spectral peak there against the simulator's
+    amplitude, within the 2 % a 4 s Hann-free record of noise 0.002 m/s² allows."""
+    from app.dynamics.measurement import triaxial
+    from app.dynamics.simulate import unbalance_amplitudes
+
+    session = demo.app.state.session_factory()
+    try:
+        sets = running_records(session, 1)
+    finally:
+        session.close()
+    assert len(sets) == 1 and sets[0].speed_rpm == 2850.0
+    recs = sets[0].records
+    assert [str(r.channel) for r in recs] == [str(c) for c in triaxial(fd3.measurement_points)]
+    ex = next(
+        e
+        for e in unbalance_amplitudes(
+            fd3, fd3.measurement_points, triaxial(fd3.measurement_points), 2850.0
+        )
+        if e.body == "rotor"
+    )
+    w = 2 * np.pi * ex.frequency_hz
+    k = int(np.argmax(np.abs(ex.displacement)))
+    x = recs[k].data
+    n = len(x)
+    t = np.arange(n) * recs[k].dt
+    amp = 2 * abs(np.sum(x * np.exp(-1j * w * t))) / n  # the record holds whole periods
+    assert amp == pytest.approx(abs(ex.displacement[k]) * w**2, rel=0.02)
+
+
+def test_demo_setting_off_and_presets_off(tmp_path):
+    """SEED_DEMO_HISTORY=false: FD-3 alone; SEED_PRESETS=false: nothing at all."""
+    with make_client(tmp_path / "a", seed_demo_history=False) as c:
+        assert count(c, "snapshots") == 0 and count(c, "machines") == 1
+    with make_client(tmp_path / "b", seed_presets=False, seed_demo_history=True) as c:
+        assert count(c, "machines") == 0 and count(c, "measurements") == 0
