@@ -222,3 +222,43 @@ def test_upload_and_estimate_need_engineer(api):
     assert r.status_code == 403
     assert viewer.get(f"/api/snapshots/{sid}/measurements").status_code == 200
     assert viewer.post(f"/api/snapshots/{sid}/modal-estimate", json={}).status_code == 403
+
+
+def test_estimate_over_its_budget_is_refused_before_any_work(tmp_path, fd3, monkeypatch):
+    """MAX_COST_EMA one unit under the request's cost: 422 naming the budget and the
+    formula (27 FRFs × 122 lines to 30.4 Hz, the default band's cut at 0.95 × 32 Hz, × 80²),
+    the worker never reached, nothing stored; at the cost itself the work starts."""
+    from app.services import compute, workers
+
+    from .api_helpers import db_state
+
+    frfs = impact_test_frfs(
+        fd3, FD3_REFERENCES[:1], ImpactSettings(fs=64, duration_s=4, averages=1)
+    )
+    cost = 27 * 122 * 80**2
+    with make_client(tmp_path, analysis_workers=0) as c:
+        sid = _snapshot(c, "budget")
+        c.post(
+            f"/api/snapshots/{sid}/measurements",
+            files=[("files", ("frf.csv", frf_csv(frfs), "text/csv"))],
+        ).raise_for_status()
+        calls: list[str] = []
+
+        def never(kind, *args, **kwargs):
+            calls.append(kind)
+            raise RuntimeError(kind)
+
+        monkeypatch.setattr(workers, "_in_worker", never)
+        monkeypatch.setattr(compute, "run", never)
+        settings = c.app.state.settings
+        c.app.state.settings = settings.model_copy(update={"max_cost_ema": cost - 1})
+        before = db_state(c)
+        r = c.post(f"/api/snapshots/{sid}/modal-estimate", json={})
+        assert r.status_code == 422, r.text
+        message = r.json()["message"]
+        assert "(MAX_COST_EMA)" in message and "27 × 122 × 80²" in message, message
+        assert calls == [] and db_state(c) == before
+        c.app.state.settings = settings.model_copy(update={"max_cost_ema": cost})
+        with pytest.raises(RuntimeError):
+            c.post(f"/api/snapshots/{sid}/modal-estimate", json={})
+        assert calls == ["ema"]
