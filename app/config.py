@@ -78,8 +78,8 @@ class Settings(BaseSettings):
     max_cost_condition: float = Field(
         5e8, gt=0, description="DOF³ × (snapshots + 1) (compare, trend)"
     )
-    # EMA of the flagship impact test (189 FRFs × 2561 lines, orders to 40) costs 7.7e9 and
-    # takes ~6 s on one loaded core
+    # EMA of the flagship impact test (189 FRFs × 2401 lines to 150 Hz, orders to 80) costs
+    # 2.9e9 and takes ~6–10 s on one loaded core: the default allows ~17× that
     max_cost_ema: float = Field(
         5e10, gt=0, description="FRFs × lines × (2 × max order)² (modal estimate)"
     )

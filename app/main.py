@@ -89,8 +89,8 @@ def _seed(settings: Settings) -> Callable[[Session], None] | None:
         return None
 
     def seed(session: Session) -> None:
-        seed_presets(session)
-        if settings.seed_demo_history:
+        # the demo history only with a freshly seeded FD-3, never into a used database
+        if seed_presets(session) and settings.seed_demo_history:
             seed_demo_history(session, settings)
 
     return seed

@@ -65,8 +65,8 @@ DEMO_ACTOR = SEED_ACTOR
 
 
 def seed_demo_history(session: Session, settings: Settings) -> None:
-    """Add the demo history to the seeded FD-3 when it has no snapshot yet (start-up,
-    inside the seeding transaction)."""
+    """Add the demo history to the FD-3 just seeded (start-up, inside the seeding
+    transaction)."""
     with session.begin():
         machine = session.scalars(select(MachineRow).where(MachineRow.name == "FD-3")).first()
         if machine is None or machine.revision != 1:

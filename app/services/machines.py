@@ -255,11 +255,13 @@ def delete_machine(session: Session, machine_id: int) -> None:
         session.delete(get_machine(session, machine_id, for_update=True))
 
 
-def seed_presets(session: Session) -> None:
+def seed_presets(session: Session) -> bool:
     """On an empty database, store the FD-3 preset as machine 'FD-3' (whatever the limits:
-    the preset is trusted). Start-up runs it inside the migration's transaction, under
-    the start-up lock, so concurrent workers seed it once."""
+    the preset is trusted); True when it did. Start-up runs it inside the migration's
+    transaction, under the start-up lock, so concurrent workers seed it once."""
     with session.begin():
         count = session.scalar(select(func.count()).select_from(MachineRow))
     if count == 0:
         create_machine(session, preset_dict("fd3"), None, SEED_ACTOR)
+        return True
+    return False
