@@ -263,11 +263,11 @@ def test_mode_chart_draws_bodies_and_elements(client):
     names = [t["name"] for t in fig["data"]]
     assert names == ["elements at rest", "bodies at rest", "bodies at rest (skeleton)",
                      "bodies, displaced (centre to attachment points)", "elements, displaced",
-                     "bodies, displaced", "floor"]  # fmt: skip
+                     "bodies, displaced", "measurement points (node)", "floor"]  # fmt: skip
     # animated over one period: the displaced traces move from frame to frame
     assert len(fig["frames"]) == 24
     assert fig["frames"][0]["data"][2]["x"] != fig["frames"][6]["data"][2]["x"]
-    assert fig["frames"][0]["traces"] == [3, 4, 5]
+    assert fig["frames"][0]["traces"] == [3, 4, 5, 6]
     assert [b["label"] for b in fig["layout"]["updatemenus"][0]["buttons"]] == [
         "▶ play",
         "❚❚ pause",
