@@ -262,3 +262,19 @@ def test_estimate_over_its_budget_is_refused_before_any_work(tmp_path, fd3, monk
         with pytest.raises(RuntimeError):
             c.post(f"/api/snapshots/{sid}/modal-estimate", json={})
         assert calls == ["ema"]
+
+
+def test_uploads_have_their_own_size_limit(tmp_path):
+    """An upload larger than MAX_UPLOAD_BYTES is a 413 naming it, nothing stored; the same
+    size is allowed on the upload path while other requests keep MAX_REQUEST_BYTES."""
+    with make_client(tmp_path, max_request_bytes=2048, max_upload_bytes=8192) as c:
+        sid = _snapshot(c, "sizes")
+        big = ("files", ("x.csv", b"#" * 9000, "text/csv"))
+        r = c.post(f"/api/snapshots/{sid}/measurements", files=[big])
+        assert r.status_code == 413 and "MAX_UPLOAD_BYTES" in r.json()["message"]
+        mid = ("files", ("x.csv", b"#" * 4000 + b"\nfrequency_hz\n", "text/csv"))
+        r = c.post(f"/api/snapshots/{sid}/measurements", files=[mid])
+        assert r.status_code == 422  # past the size limit, refused by the parser
+        r = c.post("/api/machines/1/snapshots", json={"label": "x" * 4000})
+        assert r.status_code == 413 and "MAX_REQUEST_BYTES" in r.json()["message"]
+        assert count(c, "measurements") == 0
