@@ -130,6 +130,13 @@ def mode_figure(
     top = np.array([c[:, 2].max() for c in corners]) if n else np.zeros(0)
     edge_a = (BOX_EDGES[None, :, 0] + 8 * np.arange(n)[:, None]).ravel()
     edge_b = (BOX_EDGES[None, :, 1] + 8 * np.arange(n)[:, None]).ravel()
+    # measurement points (the analyser's nodes), moving with their bodies
+    mp = machine.measurement_points
+    mp_body = np.array([machine.body_index[p.body] for p in mp], int)
+    mp_local = np.array([p.point for p in mp], float).reshape(-1, 3)
+    mp_d = np.einsum("eij,ej->ei", point_operators(mp_local), q[mp_body]) if mp else mp_local
+    mp_at = pos[mp_body] + mp_local if mp else mp_local
+    mp_text = [f"{p.node}" + (f" {p.label}" if p.label else "") for p in mp]
 
     def lines(a: np.ndarray[Any, Any], b: np.ndarray[Any, Any]) -> tuple[list[Any], ...]:
         xs: list[Any] = []
@@ -155,6 +162,22 @@ def mode_figure(
             showlegend=True,
             **style,
         )
+
+    def point_trace(f: float) -> list[go.Scatter3d]:
+        if not mp:
+            return []
+        at = mp_at + f * scale * mp_d
+        return [
+            go.Scatter3d(
+                x=at[:, 0].tolist(),
+                y=at[:, 1].tolist(),
+                z=at[:, 2].tolist(),
+                mode="markers+text",
+                name="measurement points (node)",
+                marker={"size": 4, "color": "#54a24b", "symbol": "diamond"},
+                text=mp_text,
+            )
+        ]
 
     def displaced(f: float) -> list[go.Scatter3d | go.Mesh3d]:
         moved = [move_rigidly(c, pos[k], q[k], f * scale) for k, c in enumerate(corners)]
@@ -195,6 +218,7 @@ def mode_figure(
                 hoverinfo="skip",
                 showlegend=False,
             ),
+            *point_trace(f),
         ]
 
     grey = "#bbbbbb"
@@ -257,7 +281,11 @@ def mode_figure(
     if frames > 0:
         phases = np.linspace(0.0, 2 * np.pi, frames, endpoint=False)
         fig.frames = [
-            go.Frame(name=str(k), data=displaced(float(np.cos(ph))), traces=[2, 3, 4, 5])
+            go.Frame(
+                name=str(k),
+                data=displaced(float(np.cos(ph))),
+                traces=list(range(2, 6 + bool(mp))),
+            )
             for k, ph in enumerate(phases)
         ]
     return fig

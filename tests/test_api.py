@@ -265,11 +265,12 @@ def test_mode_chart_draws_bodies_and_elements(client):
     fig = client.get("/api/machines/1/charts/mode?index=3").json()
     names = [t["name"] for t in fig["data"]]
     assert names == ["bodies at rest", "elements at rest", "bodies, displaced", "body edges",
-                     "elements, displaced", "body names", "floor"]  # fmt: skip
+                     "elements, displaced", "body names", "measurement points (node)",
+                     "floor"]  # fmt: skip
     # animated over one period: the displaced traces move from frame to frame
     assert len(fig["frames"]) == 24
     assert fig["frames"][0]["data"][0]["x"] != fig["frames"][6]["data"][0]["x"]
-    assert fig["frames"][0]["traces"] == [2, 3, 4, 5]
+    assert fig["frames"][0]["traces"] == [2, 3, 4, 5, 6]
     assert "updatemenus" not in fig["layout"]  # one set of controls: the page's
     still = client.get("/api/machines/1/charts/mode?index=3&frames=0").json()
     assert "frames" not in still or not still["frames"]

@@ -8,6 +8,7 @@ import { annotate } from "./glossary.js";
 import { numbersTable, verdictBlock } from "./verdict.js";
 import { chartBox, csvButton, download, slug, toCSV } from "./exports.js";
 import { measurementFlow, NEW } from "./measurement-flow.js";
+import * as measure from "./measure.js";
 
 let root = null;
 
@@ -49,6 +50,7 @@ export async function show(container) {
       h("input", { id: "id-save", placeholder: "label (optional)" }),
       " ", h("button", { type: "button", id: "id-run", class: "primary", onclick: guard((e) => runFor(e.currentTarget, ["id-result"], identify)) }, "Identify")),
     h("div", { id: "id-result" }),
+    measure.section(snaps, render),
   ].filter(Boolean));
   newFields();
   if (snaps.length) {
@@ -116,6 +118,11 @@ async function identify() {
   const save = root.querySelector("#id-save").value.trim();
   if (save) body.save_as = save;
   const { data } = await api(`/api/machines/${state.id}/identify`, { method: "POST", body });
+  await render(data, snapshot);
+}
+
+// An identification report: summary, verdicts, fit, advice, residuals and chart.
+async function render(data, snapshot) {
   root.querySelector("#id-result").replaceChildren(
     verdictBlock("id-verdict", data, [
       h("ul", { id: "id-plain" }, data.groups.map((g) => h("li", { text: `${g.plain} ${g.action}` }))),
