@@ -9,6 +9,11 @@ from app.dynamics import Machine, load_preset
 from app.main import create_app
 from app.services import auth
 
+from .pg_server import PgServer, pg_server
+
+#: The databases that the API and database tests run on (the ``database_url`` fixture).
+DATABASES = ["sqlite", "postgresql"]
+
 
 @pytest.fixture(scope="session")
 def fd3() -> Machine:
@@ -43,11 +48,33 @@ def make_client(tmp_path, **settings: Any) -> AdminClient:
     return AdminClient(create_app(Settings(**settings)))
 
 
+@pytest.fixture(scope="session")
+def pg() -> Iterator[PgServer]:
+    """One throw-away PostgreSQL server for the session (started on first use), with a
+    template database migrated and seeded once. Missing binaries fail the tests that use
+    it: CI installs them."""
+    with pg_server() as server:
+        server.template()
+        yield server
+
+
+@pytest.fixture(params=DATABASES)
+def database_url(request: pytest.FixtureRequest, tmp_path) -> Iterator[str]:
+    """A fresh database, on each of DATABASES: a temporary SQLite file, or a PostgreSQL
+    database copied from the migrated, seeded template (dropped after the test)."""
+    if request.param == "sqlite":
+        yield f"sqlite:///{tmp_path}/test.db"
+        return
+    server: PgServer = request.getfixturevalue("pg")
+    with server.database("tmpl") as url:
+        yield url
+
+
 @pytest.fixture
-def client(tmp_path) -> Iterator[AdminClient]:
-    """The app on a fresh temporary SQLite file (migrated, FD-3 seeded as machine 1),
-    sending an admin key."""
-    with make_client(tmp_path) as c:
+def client(tmp_path, database_url: str) -> Iterator[AdminClient]:
+    """The app on a fresh database (migrated, FD-3 seeded as machine 1), on SQLite and on
+    PostgreSQL, sending an admin key."""
+    with make_client(tmp_path, database_url=database_url) as c:
         yield c
 
 

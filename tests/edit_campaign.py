@@ -11,6 +11,7 @@ from __future__ import annotations
 import threading
 import time
 from collections import Counter
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from itertools import pairwise
 
@@ -76,7 +77,7 @@ def _edit_loop(
 
 
 def run_edits(
-    base: str,
+    base: str | Sequence[str],
     machine_id: int,
     clients: int = 8,
     seconds: float = 10.0,
@@ -84,12 +85,14 @@ def run_edits(
     headers: dict[str, str] | None = None,
 ) -> EditRun:
     """``clients`` threads editing one machine until ``seconds`` pass or each has had
-    ``max_edits`` edits accepted."""
+    ``max_edits`` edits accepted; with several ``base`` URLs (instances of the app on one
+    database), client i talks to base i mod their number."""
     run, lock = EditRun(), threading.Lock()
     deadline = time.monotonic() + seconds
-    url = f"{base}/api/machines/{machine_id}"
+    bases = [base] if isinstance(base, str) else list(base)
 
     def client(index: int) -> None:
+        url = f"{bases[index % len(bases)]}/api/machines/{machine_id}"
         with httpx.Client(timeout=30, headers=headers or {}) as http:
             _edit_loop(http, url, index, deadline, max_edits, run, lock)
 

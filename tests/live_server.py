@@ -29,11 +29,14 @@ def free_port() -> int:
         return int(s.getsockname()[1])
 
 
-def create_key(database: Path, role: str = "admin", name: str = "tests") -> str:
-    """A key made by the CLI on ``database`` (which it migrates first)."""
+def create_key(
+    database: Path, role: str = "admin", name: str = "tests", url: str | None = None
+) -> str:
+    """A key made by the CLI on the SQLite file ``database`` or on the database ``url``
+    (which it migrates first)."""
     out = subprocess.run(
         [sys.executable, "-m", "app.admin", "create-key", "--name", name, "--role", role],
-        env=os.environ | {"DATABASE_URL": f"sqlite:///{database}"},
+        env=os.environ | {"DATABASE_URL": url or f"sqlite:///{database}"},
         capture_output=True, text=True, check=True, timeout=60, cwd=ROOT,
     )  # fmt: skip
     return out.stdout.strip()
@@ -42,9 +45,10 @@ def create_key(database: Path, role: str = "admin", name: str = "tests") -> str:
 def start_server(
     database: Path, workers: int = 1, env: Mapping[str, str] | None = None
 ) -> tuple[subprocess.Popen[bytes], str]:
-    """Start uvicorn on ``database`` (in its own process group) without waiting; returns
-    the process and the base URL. Its output goes to a file beside the database (a pipe
-    nobody reads could fill up and block the server)."""
+    """Start uvicorn on the SQLite file ``database`` (in its own process group) without
+    waiting; returns the process and the base URL. Its output goes to a file beside the
+    database (a pipe nobody reads could fill up and block the server). ``DATABASE_URL`` in
+    ``env`` puts it on another database (PostgreSQL), the log still beside ``database``."""
     port = free_port()
     base = f"http://127.0.0.1:{port}"
     environment = (

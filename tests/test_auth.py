@@ -12,8 +12,10 @@ from pathlib import Path
 
 import pytest
 from fastapi.testclient import TestClient
+from sqlalchemy import select
 
 from app.config import Settings
+from app.db.models import ApiKeyRow, Base
 from app.main import create_app
 from app.services import auth
 
@@ -109,14 +111,21 @@ def test_only_the_hash_of_a_key_is_stored(client):
     secret = created["key"]
     assert KEY.fullmatch(secret) and created["role"] == "engineer"
     assert secret.startswith(created["prefix"]) and len(created["prefix"]) < len(secret) // 4
-    path = client.app.state.settings.database_url.removeprefix("sqlite:///")
-    with sqlite3.connect(path) as db:
-        row = db.execute("SELECT key_hash FROM api_keys WHERE id = ?", (created["id"],)).fetchone()
-        assert row[0] == hashlib.sha256(secret.encode()).hexdigest()
-        db.execute("PRAGMA wal_checkpoint(FULL)")
-    # not in any table, nor anywhere in the database files (WAL included)
-    for f in Path(path).parent.glob(Path(path).name + "*"):
-        assert secret.encode() not in f.read_bytes(), f
+    digest = hashlib.sha256(secret.encode()).hexdigest()
+    with client.app.state.engine.connect() as db:
+        row = db.execute(select(ApiKeyRow.key_hash).where(ApiKeyRow.id == created["id"])).one()
+        assert row[0] == digest
+        # not in any column of any table (SQLite and PostgreSQL)
+        for table in Base.metadata.sorted_tables:
+            for values in db.execute(select(table)):
+                assert not any(secret in str(v) for v in values), table.name
+    url = client.app.state.settings.database_url
+    if url.startswith("sqlite:///"):  # nor anywhere in the database files (WAL included)
+        path = url.removeprefix("sqlite:///")
+        with sqlite3.connect(path) as raw:
+            raw.execute("PRAGMA wal_checkpoint(FULL)")
+        for f in Path(path).parent.glob(Path(path).name + "*"):
+            assert secret.encode() not in f.read_bytes(), f
     assert "key" not in client.get("/api/keys").json()[-1]
     viewer = TestClient(client.app, headers=bearer(secret))
     assert viewer.get("/api/whoami").json()["name"] == "CMMS"
