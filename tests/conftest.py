@@ -58,16 +58,29 @@ def pg() -> Iterator[PgServer]:
         yield server
 
 
-@pytest.fixture(params=DATABASES)
-def database_url(request: pytest.FixtureRequest, tmp_path) -> Iterator[str]:
-    """A fresh database, on each of DATABASES: a temporary SQLite file, or a PostgreSQL
-    database copied from the migrated, seeded template (dropped after the test)."""
+def _fresh_database(
+    request: pytest.FixtureRequest, tmp_path, template: str | None
+) -> Iterator[str]:
     if request.param == "sqlite":
         yield f"sqlite:///{tmp_path}/test.db"
         return
     server: PgServer = request.getfixturevalue("pg")
-    with server.database("tmpl") as url:
+    with server.database(template) as url:
         yield url
+
+
+@pytest.fixture(params=DATABASES)
+def database_url(request: pytest.FixtureRequest, tmp_path) -> Iterator[str]:
+    """A fresh database, on each of DATABASES: a temporary SQLite file (the app migrates
+    and seeds it at start), or a PostgreSQL database copied from the migrated, seeded
+    template (dropped after the test)."""
+    yield from _fresh_database(request, tmp_path, "tmpl")
+
+
+@pytest.fixture(params=DATABASES)
+def empty_database_url(request: pytest.FixtureRequest, tmp_path) -> Iterator[str]:
+    """A fresh database with nothing in it, not even a schema, on each of DATABASES."""
+    yield from _fresh_database(request, tmp_path, None)
 
 
 @pytest.fixture

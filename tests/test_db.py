@@ -1,4 +1,5 @@
-"""Alembic migrations against the models, and the SQLite connection settings."""
+"""Alembic migrations against the models (on SQLite and PostgreSQL), and the SQLite
+connection settings."""
 
 from alembic.autogenerate import compare_metadata
 from alembic.migration import MigrationContext
@@ -9,8 +10,8 @@ from app.db.models import Base
 from app.db.session import make_engine
 
 
-def test_upgrade_head_and_downgrade_base(tmp_path):
-    url = f"sqlite:///{tmp_path}/m.db"
+def test_upgrade_head_and_downgrade_base(empty_database_url):
+    url = empty_database_url
     upgrade(url)
     engine = make_engine(url)
     tables = set(inspect(engine).get_table_names())
@@ -22,8 +23,8 @@ def test_upgrade_head_and_downgrade_base(tmp_path):
     engine.dispose()
 
 
-def test_models_and_migrations_agree(tmp_path):
-    url = f"sqlite:///{tmp_path}/m.db"
+def test_models_and_migrations_agree(empty_database_url):
+    url = empty_database_url
     upgrade(url)
     engine = make_engine(url)
     with engine.connect() as conn:
@@ -42,9 +43,9 @@ def test_sqlite_pragmas_on_every_connection(tmp_path):
         engine.dispose()  # a new connection next time
 
 
-def test_app_start_migrates_and_seeds_once(tmp_path):
+def test_app_start_migrates_and_seeds_once(tmp_path, empty_database_url):
     from .conftest import make_client
 
-    for _ in range(2):  # a restart on the same file neither re-migrates nor re-seeds
-        with make_client(tmp_path) as client:
+    for _ in range(2):  # a restart on the same database neither re-migrates nor re-seeds
+        with make_client(tmp_path, database_url=empty_database_url) as client:
             assert [m["name"] for m in client.get("/api/machines").json()] == ["FD-3"]

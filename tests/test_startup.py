@@ -8,8 +8,10 @@ import sqlite3
 
 import httpx
 from alembic.script import ScriptDirectory
+from sqlalchemy import create_engine, select
 
 from app.db.migrate import alembic_config
+from app.db.models import MachineRow
 
 from .live_server import (
     create_key,
@@ -26,24 +28,25 @@ HEAD = SCRIPTS.get_current_head()
 REVISIONS = [s.revision for s in reversed(list(SCRIPTS.walk_revisions()))]  # base first
 
 
-def _key(db) -> dict[str, str]:
+def _key(db, url: str | None = None) -> dict[str, str]:
     """A viewer key made after the start-ups (the CLI migrates first: made before, it would
     have done the first start's work itself)."""
-    return {"Authorization": f"Bearer {create_key(db, 'viewer', 'startup')}"}
+    return {"Authorization": f"Bearer {create_key(db, 'viewer', 'startup', url=url)}"}
 
 
-def test_processes_starting_together_on_a_fresh_database(tmp_path):
-    """Three single servers and one with --workers 2, all at once: every process finishes
-    its start-up transaction, all answer, and FD-3 is stored once."""
-    db, marker = tmp_path / "fresh.db", tmp_path / "marker"
-    env = {"APP_STARTUP_MARKER": str(marker)}
+def test_processes_starting_together_on_a_fresh_database(tmp_path, empty_database_url):
+    """Three single servers and one with --workers 2, all at once, on a fresh SQLite file
+    or PostgreSQL database: every process finishes its start-up transaction, all answer,
+    and FD-3 is stored once."""
+    db, marker = tmp_path / "test.db", tmp_path / "marker"
+    env = {"APP_STARTUP_MARKER": str(marker), "DATABASE_URL": empty_database_url}
     servers = [start_server(db, env=env) for _ in range(3)] + [start_server(db, 2, env)]
     try:
         for proc, base in servers:
             wait_until(lambda base=base: healthy(base), proc, "/api/health answered")
         for proc, _ in servers:  # 5 processes, each through its locked transaction
             wait_until(lambda: startup_steps(marker).count("seeded") == 5, proc, "5 start-ups")
-        auth = _key(db)
+        auth = _key(db, empty_database_url)
         for _, base in servers:
             listed = httpx.get(f"{base}/api/machines", timeout=10, headers=auth).json()
             names = [m["name"] for m in listed]
@@ -54,8 +57,15 @@ def test_processes_starting_together_on_a_fresh_database(tmp_path):
             stop_server(proc)
     # one "locked" before each "seeded": the transactions ran one after another
     assert startup_steps(marker) == ["locked", *REVISIONS, "seeded"] + ["locked", "seeded"] * 4
-    integrity, _, machines = database_state(db)
-    assert integrity == "ok" and machines == ["FD-3"]
+    engine = create_engine(empty_database_url)
+    try:
+        with engine.connect() as conn:
+            assert list(conn.scalars(select(MachineRow.name))) == ["FD-3"]
+    finally:
+        engine.dispose()
+    if empty_database_url.startswith("sqlite"):
+        integrity, _, machines = database_state(db)
+        assert integrity == "ok" and machines == ["FD-3"]
 
 
 def test_kill_at_every_step_of_the_first_start(tmp_path):
