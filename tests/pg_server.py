@@ -35,8 +35,7 @@ def find_bin(name: str) -> str:
     """The newest /usr/lib/postgresql/*/bin/``name``, else ``name`` on PATH; RuntimeError
     (not a skip: CI installs Debian's ``postgresql``) when there is none."""
     versions = sorted(
-        glob.glob(f"/usr/lib/postgresql/*/bin/{name}"),
-        key=lambda p: int(Path(p).parts[-3]) if Path(p).parts[-3].isdigit() else 0,
+        glob.glob(f"/usr/lib/postgresql/[0-9]*/bin/{name}"), key=lambda p: int(p.split("/")[4])
     )
     if versions:
         return versions[-1]
@@ -75,7 +74,7 @@ class PgServer:
     def execute(self, sql: str) -> None:
         """One statement outside a transaction (CREATE/DROP DATABASE), on ``postgres``."""
         with psycopg.connect(self.dsn(), autocommit=True) as conn:
-            conn.execute(sql)  # type: ignore[arg-type]
+            conn.execute(sql)
 
     def create_database(self, template: str | None = None) -> str:
         """A new empty database (or a copy of ``template``); returns its name."""
