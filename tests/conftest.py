@@ -9,7 +9,7 @@ from app.dynamics import Machine, load_preset
 from app.main import create_app
 from app.services import auth
 
-from .pg_server import PgServer, pg_server
+from .pg_server import TEMPLATE, PgServer, pg_server
 
 #: The databases that the API and database tests run on (the ``database_url`` fixture).
 DATABASES = ["sqlite", "postgresql"]
@@ -74,7 +74,7 @@ def database_url(request: pytest.FixtureRequest, tmp_path) -> Iterator[str]:
     """A fresh database, on each of DATABASES: a temporary SQLite file (the app migrates
     and seeds it at start), or a PostgreSQL database copied from the migrated, seeded
     template (dropped after the test)."""
-    yield from _fresh_database(request, tmp_path, "tmpl")
+    yield from _fresh_database(request, tmp_path, TEMPLATE)
 
 
 @pytest.fixture(params=DATABASES)

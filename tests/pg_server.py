@@ -25,6 +25,8 @@ import psycopg
 
 from .live_server import free_port
 
+#: The migrated, seeded database that per-test databases copy (:meth:`PgServer.template`).
+TEMPLATE = "tmpl"
 #: The cluster's superuser (initdb's default is the OS user: made explicit here).
 SUPERUSER = "postgres"
 #: Options for a throw-away cluster: durability off (a crash loses nothing we keep).
@@ -86,7 +88,7 @@ class PgServer:
         """Drop ``name``, closing any connection still open to it (PostgreSQL ≥ 13)."""
         self.execute(f'DROP DATABASE IF EXISTS "{name}" WITH (FORCE)')
 
-    def template(self, name: str = "tmpl") -> str:
+    def template(self, name: str = TEMPLATE) -> str:
         """A database ``name`` migrated to head with FD-3 seeded, for copies; once."""
         from app.db.migrate import migrate
         from app.services.machines import seed_presets

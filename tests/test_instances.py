@@ -10,10 +10,11 @@ from app.db.models import CacheRow
 
 from .edit_campaign import run_edits, verify
 from .live_server import create_key, live_server
+from .pg_server import TEMPLATE
 
 
 def test_two_instances_on_postgresql_lose_no_update(pg, tmp_path):
-    with pg.database("tmpl") as url:
+    with pg.database(TEMPLATE) as url:
         auth = {"Authorization": f"Bearer {create_key(tmp_path / 'k.db', 'engineer', url=url)}"}
         env = {"DATABASE_URL": url}
         with (
@@ -42,7 +43,7 @@ def test_two_instances_on_postgresql_lose_no_update(pg, tmp_path):
 
 
 def test_an_analysis_computed_on_one_instance_is_a_hit_on_the_other(pg, tmp_path):
-    with pg.database("tmpl") as url:
+    with pg.database(TEMPLATE) as url:
         auth = {"Authorization": f"Bearer {create_key(tmp_path / 'k.db', 'viewer', url=url)}"}
         env = {"DATABASE_URL": url}
         engine = create_engine(url)
