@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from typing import Any
 
@@ -179,8 +180,7 @@ def mode_figure(
             hoverinfo="skip",
         )
     )
-    for t in displaced(1.0):
-        fig.add_trace(t)
+    fig.add_traces(displaced(1.0))
     ground = pb[ib < 0] if len(ib) else np.zeros((0, 3))
     if len(ground):
         lo, hi = all_points.min(axis=0) - 0.1 * size, all_points.max(axis=0) + 0.1 * size
@@ -316,6 +316,8 @@ def trend_figure(trend: dict[str, Any], title: str, max_modes: int = 8) -> go.Fi
     fig = make_subplots(rows=2, cols=1, shared_xaxes=True, vertical_spacing=0.08)
     snaps = [s for s in trend["snapshots"] if s["modes"]]
     dates = [s["taken_at"] for s in snaps]
+    traces: list[go.Scatter] = []
+    rows: list[int] = []
     for b in trend["baseline"]["modes"][:max_modes]:
         freq, zeta = [], []
         for s in snaps:
@@ -323,20 +325,17 @@ def trend_figure(trend: dict[str, Any], title: str, max_modes: int = 8) -> go.Fi
             freq.append(m["frequency_hz"] if m else None)
             zeta.append(100 * m["damping_ratio"] if m and m["damping_ratio"] is not None else None)
         name = f"mode {b['mode']} ({b['dominant_dof']})"
-        fig.add_trace(
-            go.Scatter(x=dates, y=freq, mode="lines+markers", name=name, legendgroup=name),
-            row=1,
-            col=1,
+        traces.append(
+            go.Scatter(x=dates, y=freq, mode="lines+markers", name=name, legendgroup=name)
         )
-        fig.add_trace(
+        traces.append(
             go.Scatter(
                 x=dates, y=zeta, mode="lines+markers", name=name, legendgroup=name, showlegend=False
-            ),
-            row=2,
-            col=1,
+            )
         )
+        rows += [1, 2]
         if dates:
-            fig.add_trace(
+            traces.append(
                 go.Scatter(
                     x=[dates[0], dates[-1]],
                     y=[b["frequency_hz"]] * 2,
@@ -346,10 +345,11 @@ def trend_figure(trend: dict[str, Any], title: str, max_modes: int = 8) -> go.Fi
                     legendgroup=name,
                     showlegend=False,
                     hoverinfo="skip",
-                ),
-                row=1,
-                col=1,
+                )
             )
+            rows.append(1)
+    # one add_traces for all (each add_trace re-validates the figure)
+    fig.add_traces(traces, rows=rows, cols=[1] * len(rows))
     fig.update_layout(title=f"{title}: trend over condition snapshots (baseline dashed)")
     fig.update_yaxes(title_text="natural frequency, Hz", type="log", row=1, col=1)
     fig.update_yaxes(title_text="damping ratio, %", row=2, col=1)
@@ -423,15 +423,19 @@ def response_figure(
     fig = make_subplots(rows=2, cols=1, shared_xaxes=True, vertical_spacing=0.08)
     t = response["t"]
     decay = np.exp(-envelope * np.asarray(t)) if envelope is not None else None
+    traces: list[go.Scatter] = []
+    rows: list[int] = []
     for label in chosen:
         row = 1 if label.rsplit(".", 1)[1] in TRANSLATIONS else 2
         values = response[quantity][label]
-        fig.add_trace(go.Scatter(x=t, y=values, name=label, mode="lines"), row=row, col=1)
+        traces.append(go.Scatter(x=t, y=values, name=label, mode="lines"))
+        rows.append(row)
         if decay is not None:
             peak = max((abs(v) for v in values), default=0.0)
             env = (peak * decay).tolist()
             style = {"dash": "dot", "width": 1, "color": "#888888"}
-            fig.add_trace(
+            rows.append(row)
+            traces.append(
                 go.Scatter(
                     x=t + t[::-1],
                     y=env + [-v for v in env[::-1]],
@@ -441,10 +445,9 @@ def response_figure(
                     legendgroup="envelope",
                     showlegend=False,
                     hoverinfo="skip",
-                ),
-                row=row,
-                col=1,
+                )
             )
+    fig.add_traces(traces, rows=rows, cols=[1] * len(rows))
     vel = quantity == "v"
     fig.update_yaxes(title_text="velocity, m/s" if vel else "displacement, m", row=1, col=1)
     fig.update_yaxes(title_text="angular velocity, rad/s" if vel else "rotation, rad", row=2, col=1)
@@ -456,7 +459,7 @@ def response_figure(
 
 def snapshots_figure(snapshots: Sequence[Any], title: str) -> go.Figure:
     """Natural frequency of each damped mode across condition snapshots (by taken_at)."""
-    fig = go.Figure()
+    traces: list[go.Scatter] = []
     if snapshots:
         count = max(len(s.results["damped_modes"]) for s in snapshots)
         for j in range(count):
@@ -467,9 +470,10 @@ def snapshots_figure(snapshots: Sequence[Any], title: str) -> go.Figure:
                     xs.append(s.taken_at.isoformat())
                     ys.append(modes[j]["natural_frequency_hz"])
                     texts.append(f"{s.label}: ζ {modes[j]['damping_ratio'] * 100:.2f} %")
-            fig.add_trace(
+            traces.append(
                 go.Scatter(x=xs, y=ys, text=texts, mode="lines+markers", name=f"mode {j + 1}")
             )
+    fig = go.Figure(data=traces)
     fig.update_layout(title=f"{title}: natural frequencies across condition snapshots")
     fig.update_xaxes(title_text="taken at (UTC)")
     fig.update_yaxes(title_text="natural frequency, Hz", type="log")
@@ -482,15 +486,14 @@ def bode_figure(frf: dict[str, Any], title: str) -> go.Figure:
         rows=2, cols=1, shared_xaxes=True, vertical_spacing=0.08, row_heights=[0.65, 0.35]
     )
     f = frf["frequency_hz"]
+    traces: list[go.Scatter] = []
     for out in frf["outputs"]:
-        fig.add_trace(
+        traces.append(
             go.Scatter(
                 x=f, y=out["magnitude"], name=out["label"], mode="lines", legendgroup=out["label"]
-            ),
-            row=1,
-            col=1,
+            )
         )
-        fig.add_trace(
+        traces.append(
             go.Scatter(
                 x=f,
                 y=out["phase_deg"],
@@ -498,12 +501,28 @@ def bode_figure(frf: dict[str, Any], title: str) -> go.Figure:
                 mode="lines",
                 legendgroup=out["label"],
                 showlegend=False,
-            ),
-            row=2,
-            col=1,
+            )
         )
-    for fn in frf["natural_frequencies_hz"]:
-        fig.add_vline(x=fn, line={"dash": "dot", "width": 1, "color": "#999999"})
+    fig.add_traces(traces, rows=[1, 2] * len(frf["outputs"]), cols=[1] * len(traces))
+    # one layout update for every marker (an add_vline each re-validates the whole layout:
+    # 16 of them were 92 % of the chart's time); a line over both subplots' heights
+    style = {"dash": "dot", "width": 1, "color": "#999999"}
+    fig.update_layout(
+        shapes=[
+            {
+                "type": "line",
+                "xref": xref,
+                "yref": f"{yref} domain",
+                "x0": fn,
+                "x1": fn,
+                "y0": 0,
+                "y1": 1,
+                "line": style,
+            }
+            for fn in frf["natural_frequencies_hz"]
+            for xref, yref in (("x", "y"), ("x2", "y2"))
+        ]
+    )
     fig.update_xaxes(type="log", title_text="frequency, Hz", row=2, col=1)
     fig.update_xaxes(type="log", row=1, col=1)
     fig.update_yaxes(type="log", title_text=f"{frf['kind']}, {frf['unit']}", row=1, col=1)
@@ -515,40 +534,90 @@ def bode_figure(frf: dict[str, Any], title: str) -> go.Figure:
 def unbalance_figure(unb: dict[str, Any], zones: dict[str, Any], title: str) -> go.Figure:
     """Velocity RMS (mm/s, worst direction) at each point against drive speed, severity
     limits, resonance zones shaded and the nominal speed marked."""
-    fig = go.Figure()
     rpm = unb["speed_rpm"]
-    for p in unb["points"]:
-        fig.add_trace(
+    fig = go.Figure(
+        data=[
             go.Scatter(
                 x=rpm,
                 y=p["velocity_rms_max_mm_s"],
                 mode="lines",
                 name=f"{p['label']} ({p['nominal_zone']} at nominal)",
             )
-        )
-    for z in zones["zones"]:
-        lo, hi = z["drive_rpm"]
-        fig.add_vrect(
-            x0=lo,
-            x1=max(hi, lo + 1e-6 * max(rpm[-1], 1.0)),
-            fillcolor="#e45756",
-            opacity=0.15,
-            line_width=0,
-        )
-    for name, v in unb["zone_limits_mm_s"].items():
-        fig.add_hline(
-            y=v,
-            line={"dash": "dash", "width": 1, "color": "#777777"},
-            annotation_text=f"zone {name} {v} mm/s",
-            annotation_position="top left",
-        )
-    fig.add_vline(
-        x=unb["nominal_rpm"],
-        line={"color": "#222222", "width": 2},
-        annotation_text=f"nominal {unb['nominal_rpm']:.0f} rpm ("
-        + ", ".join(f"{body} {rpm:.0f} rpm" for body, rpm in unb["nominal_rotor_rpm"].items())
-        + ")",
+            for p in unb["points"]
+        ]
     )
+    # every shape and label in one layout update (an add_vrect/add_hline each re-validates
+    # the whole layout: with FD-3's 36 zones that was 1.1 s of the chart's 1.2 s)
+    shapes: list[dict[str, Any]] = [
+        {
+            "type": "rect",
+            "xref": "x",
+            "yref": "y domain",
+            "x0": lo,
+            "x1": max(hi, lo + 1e-6 * max(rpm[-1], 1.0)),
+            "y0": 0,
+            "y1": 1,
+            "fillcolor": "#e45756",
+            "opacity": 0.15,
+            "line": {"width": 0},
+        }
+        for lo, hi in (z["drive_rpm"] for z in zones["zones"])
+    ]
+    annotations: list[dict[str, Any]] = []
+    for name, v in unb["zone_limits_mm_s"].items():
+        shapes.append(
+            {
+                "type": "line",
+                "xref": "x domain",
+                "yref": "y",
+                "x0": 0,
+                "x1": 1,
+                "y0": v,
+                "y1": v,
+                "line": {"dash": "dash", "width": 1, "color": "#777777"},
+            }
+        )
+        # an annotation on a log axis is placed at log10 of the value (a shape is not)
+        annotations.append(
+            {
+                "text": f"zone {name} {v} mm/s",
+                "showarrow": False,
+                "xref": "x domain",
+                "yref": "y",
+                "x": 0,
+                "y": math.log10(v),
+                "xanchor": "left",
+                "yanchor": "bottom",
+            }
+        )
+    nominal = unb["nominal_rpm"]
+    shapes.append(
+        {
+            "type": "line",
+            "xref": "x",
+            "yref": "y domain",
+            "x0": nominal,
+            "x1": nominal,
+            "y0": 0,
+            "y1": 1,
+            "line": {"color": "#222222", "width": 2},
+        }
+    )
+    annotations.append(
+        {
+            "text": f"nominal {nominal:.0f} rpm ("
+            + ", ".join(f"{body} {rpm:.0f} rpm" for body, rpm in unb["nominal_rotor_rpm"].items())
+            + ")",
+            "showarrow": False,
+            "xref": "x",
+            "yref": "y domain",
+            "x": nominal,
+            "y": 1,
+            "xanchor": "left",
+            "yanchor": "top",
+        }
+    )
+    fig.update_layout(shapes=shapes, annotations=annotations)
     fig.update_layout(
         title=f"{title}: unbalance response ({unb['standard']}); resonance zones shaded"
     )
@@ -560,12 +629,12 @@ def unbalance_figure(unb: dict[str, Any], zones: dict[str, Any], title: str) -> 
 def campbell_figure(c: dict[str, Any], title: str) -> go.Figure:
     """Natural frequencies |p|/2π against drive speed, one line per tracked mode (forward
     whirl solid, backward dotted), order lines dashed and critical speeds marked."""
-    fig = go.Figure()
+    traces: list[go.Scatter] = []
     rpm = c["speed_rpm"]
     for m in c["modes"]:
         whirl = next((w for w in m["whirl"][1:] if w), "")
         dash = "dot" if whirl == "backward" else "solid"
-        fig.add_trace(
+        traces.append(
             go.Scatter(
                 x=m["speed_rpm"],
                 y=m["frequency_hz"],
@@ -575,7 +644,7 @@ def campbell_figure(c: dict[str, Any], title: str) -> go.Figure:
             )
         )
     for line in c["order_lines"]:
-        fig.add_trace(
+        traces.append(
             go.Scatter(
                 x=rpm,
                 y=line["frequency_hz"],
@@ -586,7 +655,7 @@ def campbell_figure(c: dict[str, Any], title: str) -> go.Figure:
         )
     cs = c["critical_speeds"]
     if cs:
-        fig.add_trace(
+        traces.append(
             go.Scatter(
                 x=[x["drive_rpm"] for x in cs],
                 y=[x["frequency_hz"] for x in cs],
@@ -596,6 +665,7 @@ def campbell_figure(c: dict[str, Any], title: str) -> go.Figure:
                 text=[f"{x['order']:g}× {x['rotor']}, mode {x['mode']}" for x in cs],
             )
         )
+    fig = go.Figure(data=traces)  # one validation for all traces, not one per add_trace
     fig.update_layout(title=f"{title}: Campbell diagram (gyroscopic coupling included)")
     fig.update_xaxes(title_text="drive speed, rpm")
     fig.update_yaxes(title_text="natural frequency, Hz")
@@ -627,14 +697,35 @@ def stabilisation_figure(ema: dict[str, Any], title: str) -> go.Figure:
                 hoverinfo="text",
             )
         )
-    for m in ema["modes"]:
-        fig.add_vline(
-            x=m["frequency_hz"],
-            line={"dash": "dot", "width": 1},
-            annotation_text=f"{m['frequency_hz']:.2f} Hz",
-            annotation_textangle=-90,
-        )
+    # the chosen modes' lines and labels in the one layout update (not an add_vline each)
     fig.update_layout(
+        shapes=[
+            {
+                "type": "line",
+                "xref": "x",
+                "yref": "y domain",
+                "x0": m["frequency_hz"],
+                "x1": m["frequency_hz"],
+                "y0": 0,
+                "y1": 1,
+                "line": {"dash": "dot", "width": 1},
+            }
+            for m in ema["modes"]
+        ],
+        annotations=[
+            {
+                "text": f"{m['frequency_hz']:.2f} Hz",
+                "textangle": -90,
+                "showarrow": False,
+                "xref": "x",
+                "yref": "y domain",
+                "x": m["frequency_hz"],
+                "y": 1,
+                "xanchor": "left",
+                "yanchor": "top",
+            }
+            for m in ema["modes"]
+        ],
         title=title,
         xaxis_title="frequency, Hz",
         yaxis_title="model order",

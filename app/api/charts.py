@@ -5,9 +5,10 @@ from __future__ import annotations
 from typing import Annotated, Literal
 
 from fastapi import APIRouter, Query, Response
+from fastapi.concurrency import run_in_threadpool
 from starlette.convertors import StringConvertor, register_url_convertor
 
-from app.services.charts import ChartKind, chart_json
+from app.services.charts import ChartKind, chart_json, lookup_chart
 
 from .common import MachineId, errors
 from .deps import SessionDep, SettingsDep, json_text
@@ -37,7 +38,7 @@ QUERY_LIST_MAX = 600
     summary="A Plotly chart: frequencies, mode, energy, response, snapshots, compare, mac, …",
     dependencies=[VIEWER],
 )
-def chart(
+async def chart(
     machine_id: MachineId,
     kind: ChartKind,
     session: SessionDep,
@@ -87,4 +88,11 @@ def chart(
         "a": a,
         "b": b,
     }
-    return json_text(chart_json(session, settings, machine_id, kind, params))
+    # a cached chart is one indexed read answered on the event loop, its JSON text as
+    # stored; drawing (and any analysis it needs) runs in a worker thread
+    look = lookup_chart(session, machine_id, kind, params)
+    if look is not None and look.hit is not None:
+        return json_text(look.hit)
+    return json_text(
+        await run_in_threadpool(chart_json, session, settings, machine_id, kind, params)
+    )

@@ -8,7 +8,6 @@ from fastapi import APIRouter, Response
 from fastapi.concurrency import run_in_threadpool
 from pydantic import BaseModel
 
-from app import charts
 from app.schemas import (
     CampbellRequest,
     CampbellResultOut,
@@ -105,6 +104,22 @@ _add(
 )
 
 
+async def _chart(
+    kind: operating.ChartKind,
+    machine_id: int,
+    request: BaseModel,
+    session: SessionDep,
+    settings: SettingsDep,
+) -> Response:
+    """A cached chart is one indexed read on the event loop; a miss draws in a thread."""
+    look = operating.lookup_chart(session, settings, machine_id, kind, request)
+    if look.hit is not None:
+        return json_text(look.hit)
+    return json_text(
+        await run_in_threadpool(operating.draw_chart, session, settings, look, kind, request)
+    )
+
+
 @router.post(
     "/api/machines/{machine_id}/charts/frf",
     responses=E,
@@ -114,10 +129,7 @@ _add(
 async def chart_frf(
     machine_id: MachineId, request: FrfRequest, session: SessionDep, settings: SettingsDep
 ) -> Response:
-    data, name = await run_in_threadpool(
-        operating.stored_dict, session, settings, machine_id, "frf", request
-    )
-    return json_text(str(charts.bode_figure(data, name).to_json()))
+    return await _chart("frf", machine_id, request, session, settings)
 
 
 @router.post(
@@ -129,18 +141,7 @@ async def chart_frf(
 async def chart_unbalance(
     machine_id: MachineId, request: UnbalanceRequest, session: SessionDep, settings: SettingsDep
 ) -> Response:
-    data, name = await run_in_threadpool(
-        operating.stored_dict, session, settings, machine_id, "unbalance", request
-    )
-    zones, _ = await run_in_threadpool(
-        operating.stored_dict,
-        session,
-        settings,
-        machine_id,
-        "resonance-zones",
-        ZonesRequest(revision=request.revision),
-    )
-    return json_text(str(charts.unbalance_figure(data, zones, name).to_json()))
+    return await _chart("unbalance", machine_id, request, session, settings)
 
 
 @router.post(
@@ -152,7 +153,4 @@ async def chart_unbalance(
 async def chart_campbell(
     machine_id: MachineId, request: CampbellRequest, session: SessionDep, settings: SettingsDep
 ) -> Response:
-    data, name = await run_in_threadpool(
-        operating.stored_dict, session, settings, machine_id, "campbell", request
-    )
-    return json_text(str(charts.campbell_figure(data, name).to_json()))
+    return await _chart("campbell", machine_id, request, session, settings)

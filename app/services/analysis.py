@@ -88,7 +88,7 @@ class Lookup:
     hit: str | None
 
 
-def _lookup(
+def lookup(
     session: Session, machine_id: int, revision: int | None, kind: str, params: dict[str, Any]
 ) -> Lookup:
     """One query for the revision's content hash and its cached result (cheap enough for
@@ -99,7 +99,7 @@ def _lookup(
     return Lookup(rev_id, digest, kind, params, req_hash, hit)
 
 
-def _compute(
+def compute_stored(
     session: Session, settings: Settings, look: Lookup, compute: Callable[[Machine], str]
 ) -> str:
     """On a miss: load and validate the definition, compute, store in the cache."""
@@ -111,26 +111,26 @@ def _compute(
 
 
 def lookup_modal(session: Session, machine_id: int, req: ModalRequest) -> Lookup:
-    return _lookup(
+    return lookup(
         session, machine_id, req.revision, "modal", {"method": req.method, "modes": req.modes}
     )
 
 
 def compute_modal(session: Session, settings: Settings, look: Lookup, req: ModalRequest) -> str:
-    return _compute(
+    return compute_stored(
         session, settings, look, lambda m: modal_text(m.to_dict(), req.method, req.modes, settings)
     )
 
 
 def lookup_response(session: Session, machine_id: int, req: ResponseRequest) -> Lookup:
     params = req.model_dump(include={"initial", "initial_velocity", "t_end", "samples"})
-    return _lookup(session, machine_id, req.revision, "response", params)
+    return lookup(session, machine_id, req.revision, "response", params)
 
 
 def compute_response(
     session: Session, settings: Settings, look: Lookup, req: ResponseRequest
 ) -> str:
-    return _compute(
+    return compute_stored(
         session,
         settings,
         look,

@@ -11,12 +11,13 @@ from sqlalchemy.orm import Session
 
 from app import charts
 from app.config import Settings
+from app.db.models import RevisionRow
 from app.dynamics import DOF_NAMES, Issue, Machine, ModelError, assemble
 from app.dynamics.response import initial_vector
 from app.schemas import ModalRequest, ResponseRequest
 
-from . import condition
-from .analysis import machine_modal, machine_response
+from . import cache, condition
+from .analysis import Lookup, lookup, machine_modal, machine_response
 from .common import validated
 from .machines import machine_with_definition, read_revision
 from .snapshots import get_snapshot, list_snapshots
@@ -32,6 +33,66 @@ ChartKind = Literal[
     "trend",
     "identification",
 ]
+
+
+#: Bump when a figure's drawing changes, so cached charts are drawn again (the analyses
+#: they draw are keyed by the core's results version already, in cache.request_hash).
+CHARTS_VERSION = "1"
+
+#: Charts drawn from one revision's analyses: cached with them (same cache, keyed by the
+#: revision's content hash, so an edit gives new keys and the prune drops the old ones),
+#: with the query parameters each depends on. The snapshot charts draw stored snapshots,
+#: not an analysis of the definition, and are drawn on each request.
+CACHED_CHARTS: dict[str, tuple[str, ...]] = {
+    "frequencies": ("method",),
+    "energy": ("method", "index"),
+    "mode": ("method", "index", "scale", "frames"),
+    "response": (
+        "initial",
+        "initial_velocity",
+        "t_end",
+        "samples",
+        "dofs",
+        "quantity",
+        "envelope",
+    ),
+}
+
+
+def chart_cache_key(kind: str, params: dict[str, Any]) -> tuple[str, dict[str, Any]]:
+    """The cache kind and parameters of a chart: ``chart:KIND`` and the figure's inputs."""
+    return f"chart:{kind}", {"charts": CHARTS_VERSION, **params}
+
+
+def store_chart(
+    session: Session,
+    settings: Settings,
+    definition_hash: str,
+    kind: str,
+    params: dict[str, Any],
+    text: str,
+) -> None:
+    """Keep a chart's final JSON text with the analyses of the same definition."""
+    cache_kind, key = chart_cache_key(kind, params)
+    cache.store(
+        session, definition_hash, cache.request_hash(cache_kind, key), cache_kind, text, settings
+    )
+
+
+def _figure_params(kind: str, params: dict[str, Any]) -> dict[str, Any]:
+    return {name: params.get(name) for name in CACHED_CHARTS[kind]}
+
+
+def lookup_chart(
+    session: Session, machine_id: int, kind: ChartKind, params: dict[str, Any]
+) -> Lookup | None:
+    """The cache look-up of a chart drawn from analyses (one indexed query, cheap enough
+    for the event loop); None for the charts that are not cached. NotFound for an unknown
+    machine or revision."""
+    if kind not in CACHED_CHARTS:
+        return None
+    cache_kind, key = chart_cache_key(kind, _figure_params(kind, params))
+    return lookup(session, machine_id, params.get("revision"), cache_kind, key)
 
 
 def parse_assignments(values: list[str], path: str) -> dict[str, float]:
@@ -62,12 +123,28 @@ def chart_json(
     kind: ChartKind,
     params: dict[str, Any],
 ) -> str:
-    """The Plotly figure JSON (``{"data": [...], "layout": {...}}``) of a chart."""
+    """The Plotly figure JSON (``{"data": [...], "layout": {...}}``) of a chart, drawn now;
+    a chart drawn from analyses is then kept in the cache (see :func:`lookup_chart`)."""
     revision = params.get("revision")
     if revision is None:
         _, rev = machine_with_definition(session, machine_id)
     else:
         rev = read_revision(session, machine_id, revision)
+    text = _draw(session, settings, machine_id, rev, kind, params)
+    if kind in CACHED_CHARTS:
+        # keyed by the revision drawn (an edit since the look-up gets its own key)
+        store_chart(session, settings, rev.content_hash, kind, _figure_params(kind, params), text)
+    return text
+
+
+def _draw(
+    session: Session,
+    settings: Settings,
+    machine_id: int,
+    rev: RevisionRow,
+    kind: ChartKind,
+    params: dict[str, Any],
+) -> str:
     title = rev.definition["name"]
     # check what the definition alone decides before computing (a failed request caches nothing)
     labels = [f"{b['name']}.{d}" for b in rev.definition["bodies"] for d in DOF_NAMES]

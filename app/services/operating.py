@@ -2,17 +2,21 @@
 
 from __future__ import annotations
 
+import json
 from typing import Any, Literal
 
 from pydantic import BaseModel
 from sqlalchemy.orm import Session
 
+from app import charts
 from app.config import Settings
+from app.schemas import ZonesRequest
 
 from . import limits, workers
-from .analysis import cached
+from .analysis import Lookup, cached, lookup
+from .charts import chart_cache_key, store_chart
 from .common import validated
-from .machines import machine_with_definition, read_revision
+from .machines import definition_of, machine_with_definition, read_revision
 
 Kind = Literal["harmonic", "frf", "unbalance", "resonance-zones", "campbell"]
 
@@ -32,27 +36,71 @@ def stored(
         _, rev = machine_with_definition(session, machine_id)
     else:
         rev = read_revision(session, machine_id, revision)
-    definition = rev.definition
+    return _analysis(session, settings, kind, rev.content_hash, rev.definition, params)
+
+
+def _analysis(
+    session: Session,
+    settings: Settings,
+    kind: Kind,
+    digest: str,
+    definition: dict[str, Any],
+    params: dict[str, Any],
+) -> str:
+    """The JSON text of one analysis of a stored definition (content hash ``digest``),
+    from the cache or computed in a worker and cached."""
     return cached(
         session,
         settings,
         kind,
-        rev.content_hash,
+        digest,
         params,
         lambda: workers.execute(kind, validated(definition, settings).to_dict(), params, settings),
     )
 
 
-def stored_dict(
-    session: Session, settings: Settings, machine_id: int, kind: Kind, req: BaseModel
-) -> tuple[dict[str, Any], str]:
-    """The analysis as a dict and the machine's name (for charts)."""
-    import json
+ChartKind = Literal["frf", "unbalance", "campbell"]
 
-    text = stored(session, settings, machine_id, kind, req)
-    _, rev = machine_with_definition(session, machine_id)
-    result: dict[str, Any] = json.loads(text)
-    return result, str(rev.definition["name"])
+
+def lookup_chart(
+    session: Session, settings: Settings, machine_id: int, kind: ChartKind, req: BaseModel
+) -> Lookup:
+    """The cache look-up of the chart of analysis ``kind`` (one indexed query: cheap enough
+    for the event loop), after the request's limits are checked."""
+    params = _params(req)
+    limits.check_operating(kind, params, settings)
+    cache_kind, key = chart_cache_key(kind, params)
+    return lookup(session, machine_id, getattr(req, "revision", None), cache_kind, key)
+
+
+def draw_chart(
+    session: Session, settings: Settings, look: Lookup, kind: ChartKind, req: BaseModel
+) -> str:
+    """On a chart miss: the analyses it draws (through the cache), the Plotly figure's JSON
+    text, kept in the cache with them (a worker thread's work: figures take 10–100 ms)."""
+    params = _params(req)
+    with session.begin():
+        definition = definition_of(session, look.revision_id)
+    name = str(definition["name"])
+
+    def result(of: Kind, of_params: dict[str, Any]) -> dict[str, Any]:
+        doc: dict[str, Any] = json.loads(
+            _analysis(session, settings, of, look.digest, definition, of_params)
+        )
+        return doc
+
+    data = result(kind, params)
+    if kind == "frf":
+        figure = charts.bode_figure(data, name)
+    elif kind == "unbalance":
+        zones_params = _params(ZonesRequest())
+        limits.check_operating("resonance-zones", zones_params, settings)
+        figure = charts.unbalance_figure(data, result("resonance-zones", zones_params), name)
+    else:
+        figure = charts.campbell_figure(data, name)
+    text = str(figure.to_json())
+    store_chart(session, settings, look.digest, kind, params, text)
+    return text
 
 
 def inline(settings: Settings, kind: Kind, req: BaseModel) -> str:
