@@ -80,6 +80,14 @@ class Settings(BaseSettings):
     analysis_timeout_s: float = Field(
         120.0, gt=0, description="wall-time limit of one analysis, s (its worker is killed)"
     )
+    analysis_blas_threads: int = Field(
+        1,
+        ge=1,
+        le=256,
+        description="BLAS threads of each worker process and of the app process (1: the "
+        "processes are the parallelism; more only for a large single analysis on a machine "
+        "with idle cores)",
+    )
     seed_presets: bool = Field(True, description="seed FD-3 into an empty database at start")
     allowed_hosts: CommaList = Field(
         ["localhost", "127.0.0.1", "testserver"],

@@ -78,9 +78,10 @@ def run(kind: str, definition: dict[str, Any], params: dict[str, Any]) -> Outcom
         return ("value_error", str(err)[:500])
 
 
-def warm_up() -> None:
-    """Worker initializer: one BLAS thread per worker (the pool is the parallelism), and the
-    core imported before the first request."""
-    from threadpoolctl import threadpool_limits
+def warm_up(blas_threads: int = 1) -> None:
+    """Worker initializer: ``blas_threads`` BLAS threads per worker (ANALYSIS_BLAS_THREADS,
+    1 by default: the pool is the parallelism), and the core imported before the first
+    request (this module imports it)."""
+    from app.blas import limit
 
-    threadpool_limits(1)
+    limit(blas_threads)

@@ -28,6 +28,7 @@ from typing import Any
 
 from pebble import ProcessExpired, ProcessPool
 
+from app import blas
 from app.config import Settings
 from app.dynamics import Issue, ModelError
 
@@ -84,30 +85,39 @@ class Gate:
 
 
 _lock = threading.Lock()
-_pools: dict[int, ProcessPool] = {}
+_pools: dict[tuple[int, int], ProcessPool] = {}
 _gates: dict[tuple[int, int, float], Gate] = {}
 
 
-def pool(workers: int) -> ProcessPool:
-    """The process pool of ``workers`` processes (one per size, started on first use and
-    shared by every app in this process)."""
+def pool(workers: int, blas_threads: int = 1) -> ProcessPool:
+    """The process pool of ``workers`` processes with ``blas_threads`` BLAS threads each
+    (one pool per pair, started on first use and shared by every app in this process)."""
+    key = (workers, blas_threads)
     with _lock:
-        if workers not in _pools:
-            _pools[workers] = ProcessPool(
+        if key not in _pools:
+            _pools[key] = ProcessPool(
                 max_workers=workers,
                 initializer=compute.warm_up,
+                initargs=(blas_threads,),
                 context=multiprocessing.get_context("spawn"),
             )
-        return _pools[workers]
+        return _pools[key]
+
+
+def settings_pool(settings: Settings) -> ProcessPool:
+    """The pool of ANALYSIS_WORKERS processes with ANALYSIS_BLAS_THREADS threads each."""
+    return pool(settings.analysis_workers, settings.analysis_blas_threads)
 
 
 def start(settings: Settings) -> None:
-    """Start the pool and let each worker import the core now (not on the first request:
+    """Limit this process's BLAS threads (analyses run here when ANALYSIS_WORKERS is 0);
+    start the pool and let each worker import the core now (not on the first request:
     spawning and importing numpy and scipy takes seconds). Returns at once."""
+    blas.limit(settings.analysis_blas_threads)
     if settings.analysis_workers > 0:
-        p = pool(settings.analysis_workers)
+        p = settings_pool(settings)
         for _ in range(settings.analysis_workers):
-            p.schedule(compute.warm_up)
+            p.schedule(compute.warm_up, args=(settings.analysis_blas_threads,))
 
 
 def gate(settings: Settings) -> Gate:
@@ -132,7 +142,7 @@ def _stop_pools() -> None:
 def _in_worker(
     kind: str, definition: dict[str, Any], params: dict[str, Any], settings: Settings
 ) -> compute.Outcome:
-    future = pool(settings.analysis_workers).schedule(
+    future = settings_pool(settings).schedule(
         compute.run, args=(kind, definition, params), timeout=settings.analysis_timeout_s
     )
     cancel = CANCEL.get()
