@@ -7,6 +7,7 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
+import orjson
 import plotly.graph_objects as go
 from plotly.subplots import make_subplots
 
@@ -14,6 +15,21 @@ from app.dynamics import DOF_NAMES, Machine
 from app.dynamics.assembly import point_operators
 
 TRANSLATIONS = DOF_NAMES[:3]
+
+
+def figure_json(fig: go.Figure) -> str:
+    """The figure's JSON text, ``{"data", "layout", "frames"?}``, arrays as number lists.
+    The figures hold numpy arrays (plotly validates a list item by item, 0.2 s for an FRF of
+    2000 points, an array at once); ``fig.to_json`` would write them as base64 typed arrays,
+    so each trace, frame and the layout go to orjson as they are (several times faster
+    than plotly's encoder)."""
+    doc: dict[str, Any] = {
+        "data": [trace.to_plotly_json() for trace in fig.data],
+        "layout": fig.layout.to_plotly_json(),
+    }
+    if fig.frames:
+        doc["frames"] = [frame.to_plotly_json() for frame in fig.frames]
+    return orjson.dumps(doc, option=orjson.OPT_SERIALIZE_NUMPY).decode()
 
 
 def frequencies_figure(modal: dict[str, Any], title: str) -> go.Figure:
@@ -428,7 +444,8 @@ def response_figure(
     for label in chosen:
         row = 1 if label.rsplit(".", 1)[1] in TRANSLATIONS else 2
         values = response[quantity][label]
-        traces.append(go.Scatter(x=t, y=values, name=label, mode="lines"))
+        # arrays: plotly validates them at once, a list item by item
+        traces.append(go.Scatter(x=np.asarray(t), y=np.asarray(values), name=label, mode="lines"))
         rows.append(row)
         if decay is not None:
             peak = max((abs(v) for v in values), default=0.0)
@@ -485,18 +502,24 @@ def bode_figure(frf: dict[str, Any], title: str) -> go.Figure:
     fig = make_subplots(
         rows=2, cols=1, shared_xaxes=True, vertical_spacing=0.08, row_heights=[0.65, 0.35]
     )
-    f = frf["frequency_hz"]
+    # numpy arrays: plotly validates a list item by item (0.2 s for 2000 points), an array
+    # at once
+    f = np.asarray(frf["frequency_hz"])
     traces: list[go.Scatter] = []
     for out in frf["outputs"]:
         traces.append(
             go.Scatter(
-                x=f, y=out["magnitude"], name=out["label"], mode="lines", legendgroup=out["label"]
+                x=f,
+                y=np.asarray(out["magnitude"]),
+                name=out["label"],
+                mode="lines",
+                legendgroup=out["label"],
             )
         )
         traces.append(
             go.Scatter(
                 x=f,
-                y=out["phase_deg"],
+                y=np.asarray(out["phase_deg"]),
                 name=out["label"],
                 mode="lines",
                 legendgroup=out["label"],
@@ -538,8 +561,8 @@ def unbalance_figure(unb: dict[str, Any], zones: dict[str, Any], title: str) -> 
     fig = go.Figure(
         data=[
             go.Scatter(
-                x=rpm,
-                y=p["velocity_rms_max_mm_s"],
+                x=np.asarray(rpm),  # arrays: validated at once, not item by item
+                y=np.asarray(p["velocity_rms_max_mm_s"]),
                 mode="lines",
                 name=f"{p['label']} ({p['nominal_zone']} at nominal)",
             )

@@ -4,16 +4,22 @@ same invalidation; a hit neither draws nor serialises a figure; drawing runs off
 from __future__ import annotations
 
 import asyncio
+import base64
+import json
 from collections import Counter
 from collections.abc import Callable
 from typing import Any
 
+import numpy as np
 import plotly.graph_objects as go
 import pytest
 from sqlalchemy import text
 
 from app import charts
+from app.dynamics import modal_analysis
+from app.dynamics import operating as op
 from app.services import cache
+from app.services.compute import dumps
 
 from .test_api_operating import FRF
 
@@ -38,13 +44,13 @@ def drawn(monkeypatch) -> Counter[str]:
 
     for name in KINDS:
         monkeypatch.setattr(charts, name, counting(name, getattr(charts, name)))
-    to_json = go.Figure.to_json
+    figure_json = charts.figure_json
 
-    def counting_to_json(self: go.Figure, *args: Any, **kwargs: Any) -> str:
+    def counting_json(fig: go.Figure) -> str:
         calls["to_json"] += 1
-        return str(to_json(self, *args, **kwargs))
+        return figure_json(fig)
 
-    monkeypatch.setattr(go.Figure, "to_json", counting_to_json)
+    monkeypatch.setattr(charts, "figure_json", counting_json)
     return calls
 
 
@@ -133,3 +139,26 @@ def test_a_failed_chart_caches_nothing(client, drawn):
     n = chart_rows(client)
     r = client.get("/api/machines/1/charts/mode?index=99")
     assert r.status_code == 422 and chart_rows(client) == n
+
+
+def _decoded(value: Any) -> Any:
+    """plotly's JSON with its base64 typed arrays decoded to number lists."""
+    if isinstance(value, dict) and set(value) >= {"dtype", "bdata"}:
+        return np.frombuffer(base64.b64decode(value["bdata"]), value["dtype"]).tolist()
+    if isinstance(value, dict):
+        return {k: _decoded(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_decoded(v) for v in value]
+    return value
+
+
+def test_figure_json_is_plotlys_own_json_with_lists(fd3):
+    """figure_json writes what fig.to_json writes, but arrays as number lists: the same
+    document once plotly's base64 arrays are decoded (exact: the same float64 values)."""
+    modal = json.loads(dumps(modal_analysis(fd3).to_dict()))
+    frf = json.loads(dumps(op.frf(fd3, FRF["input"], FRF["outputs"], 2.0, 150.0, 400)))
+    for fig in (charts.mode_figure(fd3, modal, 7, frames=3), charts.bode_figure(frf, "FD-3")):
+        ours = json.loads(charts.figure_json(fig))
+        assert ours == _decoded(json.loads(fig.to_json()))
+        assert isinstance(ours["data"][0]["x"], list)
+    assert '"bdata"' in fig.to_json()  # the bode figure holds arrays: the case that differs

@@ -157,7 +157,9 @@ def _draw(
     if kind == "response" and unknown:
         raise ModelError.single("dofs", f"unknown DOF label(s): {', '.join(unknown)}")
     if kind == "snapshots":
-        return str(charts.snapshots_figure(list_snapshots(session, machine_id), title).to_json())
+        return charts.figure_json(
+            charts.snapshots_figure(list_snapshots(session, machine_id), title)
+        )
     if kind in ("compare", "mac"):
         if params.get("a") is None:
             raise ModelError.single("a", "required: a snapshot id of this machine")
@@ -167,10 +169,10 @@ def _draw(
             if kind == "compare"
             else charts.mac_figure(cmp, title)
         )
-        return str(figure.to_json())
+        return charts.figure_json(figure)
     if kind == "trend":
-        return str(
-            charts.trend_figure(condition.trend(session, settings, machine_id), title).to_json()
+        return charts.figure_json(
+            charts.trend_figure(condition.trend(session, settings, machine_id), title)
         )
     if kind == "identification":
         if params.get("a") is None:
@@ -180,7 +182,7 @@ def _draw(
             raise ModelError.single(
                 "a", f"snapshot {snap.id} of this machine has no identification"
             )
-        return str(charts.identification_figure(snap.identification, title).to_json())
+        return charts.figure_json(charts.identification_figure(snap.identification, title))
     if kind == "response":
         req = ResponseRequest(
             initial=parse_assignments(params.get("initial", []), "initial"),
@@ -201,7 +203,7 @@ def _draw(
             machine = validated(rev.definition, settings)
             alpha = dominant_decay_rate(machine, modal, req.initial, req.initial_velocity)
         figure = charts.response_figure(doc, dofs, title, params.get("quantity", "q"), alpha)
-        return str(figure.to_json())
+        return charts.figure_json(figure)
     modal = json.loads(
         machine_modal(
             session,
@@ -211,14 +213,14 @@ def _draw(
         )
     )
     if kind == "frequencies":
-        return str(charts.frequencies_figure(modal, title).to_json())
+        return charts.figure_json(charts.frequencies_figure(modal, title))
     if kind == "energy":
-        return str(charts.energy_figure(modal, index, title).to_json())
+        return charts.figure_json(charts.energy_figure(modal, index, title))
     machine = validated(rev.definition, settings)
     figure = charts.mode_figure(
         machine, modal, index, params.get("scale"), params.get("frames", 24)
     )
-    return str(figure.to_json())
+    return charts.figure_json(figure)
 
 
 def dominant_decay_rate(

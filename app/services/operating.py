@@ -98,7 +98,7 @@ def draw_chart(
         figure = charts.unbalance_figure(data, result("resonance-zones", zones_params), name)
     else:
         figure = charts.campbell_figure(data, name)
-    text = str(figure.to_json())
+    text = charts.figure_json(figure)
     store_chart(session, settings, look.digest, kind, params, text)
     return text
 
