@@ -1,4 +1,6 @@
-# Machine vibration service: uvicorn on port 8000, SQLite database on the /data volume.
+# Machine vibration service: uvicorn on port 8000, SQLite database on the /data volume
+# (or DATABASE_URL=postgresql+psycopg://…, see compose.yaml). Dependencies from the lock
+# file: every version pinned and hash-checked, so two builds install the same thing.
 FROM python:3.11-slim
 
 ENV PYTHONDONTWRITEBYTECODE=1 \
@@ -10,10 +12,11 @@ ENV PYTHONDONTWRITEBYTECODE=1 \
 RUN useradd --create-home --uid 10001 app && mkdir /data && chown app:app /data
 WORKDIR /srv
 
-# dependencies first (from pyproject), so code edits do not reinstall them
-COPY pyproject.toml README.md ./
-COPY app/__init__.py app/__init__.py
-RUN pip install .  && pip uninstall -y machine-vibration
+# dependencies first (from the lock), so code edits do not reinstall them
+COPY requirements.lock ./
+RUN pip install --require-hashes -r requirements.lock
+# the project runs from /srv (uvicorn and `python -m app.…` import it from the working
+# directory): nothing to build, no unpinned build tools
 COPY alembic.ini ./
 COPY migrations ./migrations
 COPY static ./static

@@ -8,13 +8,22 @@ AXE := node_modules/axe-core/axe.min.js
 HOST ?= 127.0.0.1
 PORT ?= 8000
 
-.PHONY: install test lint bench clean run
+.PHONY: install test lint bench clean run lock
 
-$(STAMP): pyproject.toml
+# exactly the locked versions (hash-checked), then the project itself without its deps
+$(STAMP): pyproject.toml requirements-dev.lock
 	$(PYTHON) -c 'import sys; assert sys.version_info >= (3, 11), "Python 3.11+ needed"'
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet -e '.[dev]'
+	$(BIN)/python -m pip install --quiet -r requirements-dev.lock
+	$(BIN)/python -m pip install --quiet --no-deps -e .
 	touch $(STAMP)
+
+# after editing the dependencies in pyproject.toml: re-pin both lock files (uv, dev extra)
+UV_COMPILE = $(BIN)/uv pip compile pyproject.toml --python-version 3.11 --generate-hashes \
+	--no-emit-index-url --quiet
+lock: $(STAMP)
+	$(UV_COMPILE) -o requirements.lock
+	$(UV_COMPILE) --extra dev -o requirements-dev.lock
 
 # test-only: axe-core for the browser tests' accessibility checks, from the npm registry
 $(AXE): package.json package-lock.json
@@ -40,6 +49,8 @@ bench: $(STAMP)
 	$(BIN)/python bench/bench_operating.py
 	$(BIN)/python bench/bench_cli.py
 	$(BIN)/python bench/bench_page.py
+	$(BIN)/python bench/bench_charts.py
+	$(BIN)/python bench/bench_blas.py
 	$(BIN)/python bench/bench_campaign.py
 	$(BIN)/python bench/bench_limits.py
 	$(BIN)/python bench/bench_measure.py
