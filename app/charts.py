@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import copy
+import functools
 import math
 from collections.abc import Sequence
 from typing import Any
@@ -497,61 +499,64 @@ def snapshots_figure(snapshots: Sequence[Any], title: str) -> go.Figure:
     return fig
 
 
-def bode_figure(frf: dict[str, Any], title: str) -> go.Figure:
-    """FRF magnitude (log) and phase against frequency, natural frequencies marked."""
-    fig = make_subplots(
+@functools.cache
+def _bode_axes() -> dict[str, Any]:
+    """The layout of the Bode chart's two subplots (magnitude over phase, shared x), built
+    once: make_subplots took half the chart's time, and it is the same every time."""
+    grid = make_subplots(
         rows=2, cols=1, shared_xaxes=True, vertical_spacing=0.08, row_heights=[0.65, 0.35]
     )
-    # numpy arrays: plotly validates a list item by item (0.2 s for 2000 points), an array
-    # at once
-    f = np.asarray(frf["frequency_hz"])
-    traces: list[go.Scatter] = []
+    layout: dict[str, Any] = grid.layout.to_plotly_json()
+    return layout
+
+
+def bode_figure(frf: dict[str, Any], title: str) -> go.Figure:
+    """FRF magnitude (log) and phase against frequency, natural frequencies marked.
+
+    Built from plain data without plotly's per-property validation (``_validate=False``):
+    validating it took 10× the FRF itself; test_chart_cache checks the document against
+    the validated figure's."""
+    f = frf["frequency_hz"]
+    traces: list[dict[str, Any]] = []
     for out in frf["outputs"]:
+        common = {"x": f, "name": out["label"], "mode": "lines", "legendgroup": out["label"]}
         traces.append(
-            go.Scatter(
-                x=f,
-                y=np.asarray(out["magnitude"]),
-                name=out["label"],
-                mode="lines",
-                legendgroup=out["label"],
-            )
+            {"type": "scatter", **common, "y": out["magnitude"], "xaxis": "x", "yaxis": "y"}
         )
         traces.append(
-            go.Scatter(
-                x=f,
-                y=np.asarray(out["phase_deg"]),
-                name=out["label"],
-                mode="lines",
-                legendgroup=out["label"],
-                showlegend=False,
-            )
-        )
-    fig.add_traces(traces, rows=[1, 2] * len(frf["outputs"]), cols=[1] * len(traces))
-    # one layout update for every marker (an add_vline each re-validates the whole layout:
-    # 16 of them were 92 % of the chart's time); a line over both subplots' heights
-    style = {"dash": "dot", "width": 1, "color": "#999999"}
-    fig.update_layout(
-        shapes=[
             {
-                "type": "line",
-                "xref": xref,
-                "yref": f"{yref} domain",
-                "x0": fn,
-                "x1": fn,
-                "y0": 0,
-                "y1": 1,
-                "line": style,
+                "type": "scatter",
+                **common,
+                "showlegend": False,
+                "y": out["phase_deg"],
+                "xaxis": "x2",
+                "yaxis": "y2",
             }
-            for fn in frf["natural_frequencies_hz"]
-            for xref, yref in (("x", "y"), ("x2", "y2"))
-        ]
-    )
-    fig.update_xaxes(type="log", title_text="frequency, Hz", row=2, col=1)
-    fig.update_xaxes(type="log", row=1, col=1)
-    fig.update_yaxes(type="log", title_text=f"{frf['kind']}, {frf['unit']}", row=1, col=1)
-    fig.update_yaxes(title_text="phase, °", row=2, col=1, range=[-180, 180], dtick=90)
-    fig.update_layout(title=f"{title}: FRF ({frf['kind']}); natural frequencies dotted")
-    return fig
+        )
+    layout = copy.deepcopy(_bode_axes())
+    # every marker in the one layout (an add_vline each re-validated the whole layout: 16
+    # of them were 92 % of the chart's time); a line over both subplots' heights
+    style = {"dash": "dot", "width": 1, "color": "#999999"}
+    layout["shapes"] = [
+        {
+            "type": "line",
+            "xref": xref,
+            "yref": f"{yref} domain",
+            "x0": fn,
+            "x1": fn,
+            "y0": 0,
+            "y1": 1,
+            "line": style,
+        }
+        for fn in frf["natural_frequencies_hz"]
+        for xref, yref in (("x", "y"), ("x2", "y2"))
+    ]
+    layout["xaxis"] |= {"type": "log"}
+    layout["xaxis2"] |= {"type": "log", "title": {"text": "frequency, Hz"}}
+    layout["yaxis"] |= {"type": "log", "title": {"text": f"{frf['kind']}, {frf['unit']}"}}
+    layout["yaxis2"] |= {"title": {"text": "phase, °"}, "range": [-180, 180], "dtick": 90}
+    layout["title"] = {"text": f"{title}: FRF ({frf['kind']}); natural frequencies dotted"}
+    return go.Figure(data=traces, layout=layout, _validate=False)
 
 
 def unbalance_figure(unb: dict[str, Any], zones: dict[str, Any], title: str) -> go.Figure:

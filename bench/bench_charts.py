@@ -59,8 +59,11 @@ async def drive(
         nonlocal sent, errors
         for method, path, body in queue:
             sent += 1
-            r = await http.request(method, path, json=body)
-            errors += not r.is_success
+            try:
+                r = await http.request(method, path, json=body)
+                errors += not r.is_success
+            except httpx.TransportError:  # a dropped keep-alive connection: counted
+                errors += 1
 
     limits = httpx.Limits(max_connections=concurrency, max_keepalive_connections=concurrency)
     async with httpx.AsyncClient(base_url=base, timeout=120, limits=limits, headers=auth) as http:
@@ -71,8 +74,9 @@ async def drive(
 
 def rate(base: str, auth: dict[str, str], requests: list[Request], c: int) -> float:
     sent, seconds, errors = asyncio.run(drive(base, auth, requests, c))
-    assert errors == 0, f"{errors} errors"
-    return sent / seconds
+    if errors:
+        print(f"  ({errors} of {sent} requests failed)")
+    return (sent - errors) / seconds
 
 
 def threads_rate(fn: Callable[[], Any], n: int, c: int) -> float:

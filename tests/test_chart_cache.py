@@ -156,9 +156,23 @@ def test_figure_json_is_plotlys_own_json_with_lists(fd3):
     """figure_json writes what fig.to_json writes, but arrays as number lists: the same
     document once plotly's base64 arrays are decoded (exact: the same float64 values)."""
     modal = json.loads(dumps(modal_analysis(fd3).to_dict()))
-    frf = json.loads(dumps(op.frf(fd3, FRF["input"], FRF["outputs"], 2.0, 150.0, 400)))
-    for fig in (charts.mode_figure(fd3, modal, 7, frames=3), charts.bode_figure(frf, "FD-3")):
+    unb = json.loads(dumps(op.unbalance_response(fd3, None, 30)))
+    zones = json.loads(dumps(op.resonance_zones(fd3, None, 30)))
+    for fig in (charts.mode_figure(fd3, modal, 7, frames=3),
+                charts.unbalance_figure(unb, zones, "FD-3")):  # fmt: skip
         ours = json.loads(charts.figure_json(fig))
         assert ours == _decoded(json.loads(fig.to_json()))
         assert isinstance(ours["data"][0]["x"], list)
-    assert '"bdata"' in fig.to_json()  # the bode figure holds arrays: the case that differs
+    assert '"bdata"' in fig.to_json()  # the unbalance figure holds arrays: the case that differs
+
+
+def test_the_unvalidated_bode_figure_is_what_plotly_validates(fd3):
+    """bode_figure skips plotly's validation: its document is unchanged when plotly
+    validates it (go.Figure raises on an invalid property), subplot axes included."""
+    frf = json.loads(dumps(op.frf(fd3, FRF["input"], FRF["outputs"], 2.0, 150.0, 400)))
+    ours = json.loads(charts.figure_json(charts.bode_figure(frf, "FD-3")))
+    validated = go.Figure(ours)
+    assert _decoded(json.loads(validated.to_json())) == ours
+    assert ours["layout"]["xaxis2"]["title"]["text"] == "frequency, Hz"
+    assert [t["yaxis"] for t in ours["data"]] == ["y", "y2"]
+    assert len(ours["layout"]["shapes"]) == 2 * len(frf["natural_frequencies_hz"])
