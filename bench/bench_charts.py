@@ -39,7 +39,7 @@ sys.path.insert(0, str(ROOT))
 
 from app import charts  # noqa: E402
 from app.dynamics import preset_dict  # noqa: E402
-from bench.bench_service import server  # noqa: E402
+from bench.bench_service import server, server_ms  # noqa: E402
 
 FD3 = preset_dict("fd3")
 NOSE = {"body": "spindle", "point": [0.0, 0.0, 0.15], "direction": "x"}
@@ -123,6 +123,12 @@ def drawn_each_time(db_url: str) -> Callable[[], str]:
     return draw
 
 
+def timed_call(fn: Callable[[], Any]) -> float:
+    t0 = time.perf_counter()
+    fn()
+    return (time.perf_counter() - t0) * 1e3
+
+
 def fresh_copies(client: httpx.Client, n: int, tag: str) -> list[int]:
     return [
         client.post("/api/machines", json=FD3 | {"name": f"FD-3 {tag} {i}"}).json()["id"]
@@ -156,8 +162,12 @@ def main() -> None:
         freq = ("GET", "/api/machines/1/charts/frequencies", None)
         assert client.get(freq[1]).status_code == 200  # analysis and chart now cached
         cached = statistics.median(rate(base, auth, [freq] * args.requests, 16) for _ in range(3))
+        # per-request cost on the server (Server-Timing), sequential: what bounds one
+        # worker's throughput whatever the client costs
+        served = [server_ms(client.get(freq[1])) for _ in range(60)]
         draw = drawn_each_time(db_url)
         draw()
+        drawn = [timed_call(draw) for _ in range(30)]
         rebuilt = statistics.median(threads_rate(draw, 120, 16) for _ in range(3))
         mode = "/api/machines/1/charts/mode?index=7"
         client.get(mode)
@@ -187,6 +197,8 @@ def main() -> None:
     print(f"cached GET charts/frequencies, c=16:      {cached:8.1f} req/s")
     print(f"drawn on every request (16 threads):      {rebuilt:8.1f} /s (in-process, no HTTP)")
     print(f"ratio (goal >= 20x):                      {cached / rebuilt:8.1f} x")
+    sm, dm = statistics.median(served), statistics.median(drawn)
+    print(f"per request: cached, server-side {sm:6.2f} ms; drawn {dm:6.2f} ms: {dm / sm:6.1f} x")
     print(f"cached GET charts/mode (animated), c=16:  {mode_cached:8.1f} req/s")
     print(f"  drawn each time (new scale), c=16:      {mode_rebuilt:8.1f} req/s")
     print(f"  ratio:                                  {mode_cached / mode_rebuilt:8.1f} x")
