@@ -2,10 +2,14 @@
 
 from __future__ import annotations
 
+import copy
+import functools
+import math
 from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
+import orjson
 import plotly.colors as plotly_colors
 import plotly.graph_objects as go
 from plotly.subplots import make_subplots
@@ -22,6 +26,21 @@ from app.dynamics.shape import (
 )
 
 TRANSLATIONS = DOF_NAMES[:3]
+
+
+def figure_json(fig: go.Figure) -> str:
+    """The figure's JSON text, ``{"data", "layout", "frames"?}``, arrays as number lists.
+    The figures hold numpy arrays (plotly validates a list item by item, 0.2 s for an FRF of
+    2000 points, an array at once); ``fig.to_json`` would write them as base64 typed arrays,
+    so each trace, frame and the layout go to orjson as they are (several times faster
+    than plotly's encoder)."""
+    doc: dict[str, Any] = {
+        "data": [trace.to_plotly_json() for trace in fig.data],
+        "layout": fig.layout.to_plotly_json(),
+    }
+    if fig.frames:
+        doc["frames"] = [frame.to_plotly_json() for frame in fig.frames]
+    return orjson.dumps(doc, option=orjson.OPT_SERIALIZE_NUMPY).decode()
 
 
 def frequencies_figure(modal: dict[str, Any], title: str) -> go.Figure:
@@ -236,8 +255,7 @@ def mode_figure(
             hoverinfo="skip",
         )
     )
-    for t in displaced(1.0):
-        fig.add_trace(t)
+    fig.add_traces(displaced(1.0))
     ground = pb[ib < 0] if len(ib) else np.zeros((0, 3))
     if len(ground):
         lo, hi = all_points.min(axis=0) - 0.1 * size, all_points.max(axis=0) + 0.1 * size
@@ -525,15 +543,20 @@ def response_figure(
     fig = make_subplots(rows=2, cols=1, shared_xaxes=True, vertical_spacing=0.08)
     t = response["t"]
     decay = np.exp(-envelope * np.asarray(t)) if envelope is not None else None
+    traces: list[go.Scatter] = []
+    rows: list[int] = []
     for label in chosen:
         row = 1 if label.rsplit(".", 1)[1] in TRANSLATIONS else 2
         values = response[quantity][label]
-        fig.add_trace(go.Scatter(x=t, y=values, name=label, mode="lines"), row=row, col=1)
+        # arrays: plotly validates them at once, a list item by item
+        traces.append(go.Scatter(x=np.asarray(t), y=np.asarray(values), name=label, mode="lines"))
+        rows.append(row)
         if decay is not None:
             peak = max((abs(v) for v in values), default=0.0)
             env = (peak * decay).tolist()
             style = {"dash": "dot", "width": 1, "color": "#888888"}
-            fig.add_trace(
+            rows.append(row)
+            traces.append(
                 go.Scatter(
                     x=t + t[::-1],
                     y=env + [-v for v in env[::-1]],
@@ -543,10 +566,9 @@ def response_figure(
                     legendgroup="envelope",
                     showlegend=False,
                     hoverinfo="skip",
-                ),
-                row=row,
-                col=1,
+                )
             )
+    fig.add_traces(traces, rows=rows, cols=[1] * len(rows))
     vel = quantity == "v"
     fig.update_yaxes(title_text="velocity, m/s" if vel else "displacement, m", row=1, col=1)
     fig.update_yaxes(title_text="angular velocity, rad/s" if vel else "rotation, rad", row=2, col=1)
@@ -558,7 +580,7 @@ def response_figure(
 
 def snapshots_figure(snapshots: Sequence[Any], title: str) -> go.Figure:
     """Natural frequency of each damped mode across condition snapshots (by taken_at)."""
-    fig = go.Figure()
+    traces: list[go.Scatter] = []
     if snapshots:
         count = max(len(s.results["damped_modes"]) for s in snapshots)
         for j in range(count):
@@ -569,105 +591,174 @@ def snapshots_figure(snapshots: Sequence[Any], title: str) -> go.Figure:
                     xs.append(s.taken_at.isoformat())
                     ys.append(modes[j]["natural_frequency_hz"])
                     texts.append(f"{s.label}: ζ {modes[j]['damping_ratio'] * 100:.2f} %")
-            fig.add_trace(
+            traces.append(
                 go.Scatter(x=xs, y=ys, text=texts, mode="lines+markers", name=f"mode {j + 1}")
             )
+    fig = go.Figure(data=traces)
     fig.update_layout(title=f"{title}: natural frequencies across condition snapshots")
     fig.update_xaxes(title_text="taken at (UTC)")
     fig.update_yaxes(title_text="natural frequency, Hz", type="log")
     return fig
 
 
-def bode_figure(frf: dict[str, Any], title: str) -> go.Figure:
-    """FRF magnitude (log) and phase against frequency, natural frequencies marked."""
-    fig = make_subplots(
+@functools.cache
+def _bode_axes() -> dict[str, Any]:
+    """The layout of the Bode chart's two subplots (magnitude over phase, shared x), built
+    once: make_subplots took half the chart's time, and it is the same every time."""
+    grid = make_subplots(
         rows=2, cols=1, shared_xaxes=True, vertical_spacing=0.08, row_heights=[0.65, 0.35]
     )
+    layout: dict[str, Any] = grid.layout.to_plotly_json()
+    return layout
+
+
+def bode_figure(frf: dict[str, Any], title: str) -> go.Figure:
+    """FRF magnitude (log) and phase against frequency, natural frequencies marked.
+
+    Built from plain data without plotly's per-property validation (``_validate=False``):
+    validating it took 10× the FRF itself; test_chart_cache checks the document against
+    the validated figure's."""
     f = frf["frequency_hz"]
+    traces: list[dict[str, Any]] = []
     for out in frf["outputs"]:
-        fig.add_trace(
-            go.Scatter(
-                x=f, y=out["magnitude"], name=out["label"], mode="lines", legendgroup=out["label"]
-            ),
-            row=1,
-            col=1,
+        common = {"x": f, "name": out["label"], "mode": "lines", "legendgroup": out["label"]}
+        traces.append(
+            {"type": "scatter", **common, "y": out["magnitude"], "xaxis": "x", "yaxis": "y"}
         )
-        fig.add_trace(
-            go.Scatter(
-                x=f,
-                y=out["phase_deg"],
-                name=out["label"],
-                mode="lines",
-                legendgroup=out["label"],
-                showlegend=False,
-            ),
-            row=2,
-            col=1,
+        traces.append(
+            {
+                "type": "scatter",
+                **common,
+                "showlegend": False,
+                "y": out["phase_deg"],
+                "xaxis": "x2",
+                "yaxis": "y2",
+            }
         )
-    for fn in frf["natural_frequencies_hz"]:
-        fig.add_vline(x=fn, line={"dash": "dot", "width": 1, "color": "#999999"})
-    fig.update_xaxes(type="log", title_text="frequency, Hz", row=2, col=1)
-    fig.update_xaxes(type="log", row=1, col=1)
-    fig.update_yaxes(type="log", title_text=f"{frf['kind']}, {frf['unit']}", row=1, col=1)
-    fig.update_yaxes(title_text="phase, °", row=2, col=1, range=[-180, 180], dtick=90)
-    fig.update_layout(title=f"{title}: FRF ({frf['kind']}); natural frequencies dotted")
-    return fig
+    layout = copy.deepcopy(_bode_axes())
+    # every marker in the one layout (an add_vline each re-validated the whole layout: 16
+    # of them were 92 % of the chart's time); a line over both subplots' heights
+    style = {"dash": "dot", "width": 1, "color": "#999999"}
+    layout["shapes"] = [
+        {
+            "type": "line",
+            "xref": xref,
+            "yref": f"{yref} domain",
+            "x0": fn,
+            "x1": fn,
+            "y0": 0,
+            "y1": 1,
+            "line": style,
+        }
+        for fn in frf["natural_frequencies_hz"]
+        for xref, yref in (("x", "y"), ("x2", "y2"))
+    ]
+    layout["xaxis"] |= {"type": "log"}
+    layout["xaxis2"] |= {"type": "log", "title": {"text": "frequency, Hz"}}
+    layout["yaxis"] |= {"type": "log", "title": {"text": f"{frf['kind']}, {frf['unit']}"}}
+    layout["yaxis2"] |= {"title": {"text": "phase, °"}, "range": [-180, 180], "dtick": 90}
+    layout["title"] = {"text": f"{title}: FRF ({frf['kind']}); natural frequencies dotted"}
+    return go.Figure(data=traces, layout=layout, _validate=False)
 
 
 def unbalance_figure(unb: dict[str, Any], zones: dict[str, Any], title: str) -> go.Figure:
     """Velocity RMS (mm/s, worst direction) at each point against drive speed, severity
     limits, resonance zones shaded and the nominal speed marked."""
-    fig = go.Figure()
     rpm = unb["speed_rpm"]
-    for p in unb["points"]:
-        fig.add_trace(
+    fig = go.Figure(
+        data=[
             go.Scatter(
-                x=rpm,
-                y=p["velocity_rms_max_mm_s"],
+                x=np.asarray(rpm),  # arrays: validated at once, not item by item
+                y=np.asarray(p["velocity_rms_max_mm_s"]),
                 mode="lines",
                 name=f"{p['label']} ({p['nominal_zone']} at nominal)",
             )
+            for p in unb["points"]
+        ]
+    )
+    # every shape and label in one layout update (an add_vrect/add_hline each re-validates
+    # the whole layout: with FD-3's 36 zones that was 1.1 s of the chart's 1.2 s)
+    shapes: list[dict[str, Any]] = [
+        {
+            "type": "rect",
+            "xref": "x",
+            "yref": "y domain",
+            "x0": lo,
+            "x1": max(hi, lo + 1e-6 * max(rpm[-1], 1.0)),
+            "y0": 0,
+            "y1": 1,
+            "fillcolor": "#e45756",
+            "opacity": 0.15,
+            "line": {"width": 0},
+        }
+        # only the zones within the operating range (the sweep's), clipped to it
+        for lo, hi in (
+            (max(z["drive_rpm"][0], rpm[0]), min(z["drive_rpm"][1], rpm[-1]))
+            for z in zones["zones"]
         )
-    # only the zones within the operating range (the sweep's), clipped to it
-    r0, r1 = rpm[0], rpm[-1]
-    for z in zones["zones"]:
-        lo, hi = max(z["drive_rpm"][0], r0), min(z["drive_rpm"][1], r1)
-        if hi < lo:
-            continue
-        fig.add_vrect(
-            x0=lo,
-            x1=max(hi, lo + 1e-6 * max(r1, 1.0)),
-            fillcolor="#e45756",
-            opacity=0.15,
-            line_width=0,
-        )
-    # severity limits: each label sits on its line (a log axis places annotations at log10 y),
-    # and the y range holds every line, so no label is clipped or left floating
+        if hi >= lo
+    ]
+    annotations: list[dict[str, Any]] = []
+    # severity limits: each label sits on its line, and the y range holds every line, so
+    # no label is clipped or left floating
     limits = unb["zone_limits_mm_s"]
-    for name, v in limits.items():
-        fig.add_hline(y=v, line={"dash": "dash", "width": 1, "color": "#777777"})
-        fig.add_annotation(
-            x=0.005,
-            xref="paper",
-            xanchor="left",
-            y=float(np.log10(v)),
-            yref="y",
-            yanchor="bottom",
-            text=f"severity zone {name} {v} mm/s",
-            showarrow=False,
-            font={"size": 11, "color": "#555555"},
-            bgcolor="rgba(255,255,255,0.7)",
-        )
     values = [x for p in unb["points"] for x in p["velocity_rms_max_mm_s"] if x > 0]
     low = min([*values, min(limits.values())]) / 2
     high = max([*values, max(limits.values())]) * 2
-    fig.add_vline(
-        x=unb["nominal_rpm"],
-        line={"color": "#222222", "width": 2},
-        annotation_text=f"nominal {unb['nominal_rpm']:.0f} rpm ("
-        + ", ".join(f"{body} {rpm:.0f} rpm" for body, rpm in unb["nominal_rotor_rpm"].items())
-        + ")",
+    for name, v in limits.items():
+        shapes.append(
+            {
+                "type": "line",
+                "xref": "x domain",
+                "yref": "y",
+                "x0": 0,
+                "x1": 1,
+                "y0": v,
+                "y1": v,
+                "line": {"dash": "dash", "width": 1, "color": "#777777"},
+            }
+        )
+        # an annotation on a log axis is placed at log10 of the value (a shape is not)
+        annotations.append(
+            {
+                "text": f"severity zone {name} {v} mm/s",
+                "showarrow": False,
+                "xref": "x domain",
+                "yref": "y",
+                "x": 0,
+                "y": math.log10(v),
+                "xanchor": "left",
+                "yanchor": "bottom",
+            }
+        )
+    nominal = unb["nominal_rpm"]
+    shapes.append(
+        {
+            "type": "line",
+            "xref": "x",
+            "yref": "y domain",
+            "x0": nominal,
+            "x1": nominal,
+            "y0": 0,
+            "y1": 1,
+            "line": {"color": "#222222", "width": 2},
+        }
     )
+    annotations.append(
+        {
+            "text": f"nominal {nominal:.0f} rpm ("
+            + ", ".join(f"{body} {rpm:.0f} rpm" for body, rpm in unb["nominal_rotor_rpm"].items())
+            + ")",
+            "showarrow": False,
+            "xref": "x",
+            "yref": "y domain",
+            "x": nominal,
+            "y": 1,
+            "xanchor": "left",
+            "yanchor": "top",
+        }
+    )
+    fig.update_layout(shapes=shapes, annotations=annotations)
     fig.update_layout(
         title=f"{title}: unbalance response ({unb['standard']}); resonance zones shaded"
     )
@@ -681,12 +772,12 @@ def unbalance_figure(unb: dict[str, Any], zones: dict[str, Any], title: str) -> 
 def campbell_figure(c: dict[str, Any], title: str) -> go.Figure:
     """Natural frequencies |p|/2π against drive speed, one line per tracked mode (forward
     whirl solid, backward dotted), order lines dashed and critical speeds marked."""
-    fig = go.Figure()
+    traces: list[go.Scatter] = []
     rpm = c["speed_rpm"]
     for m in sorted(c["modes"], key=lambda m: (m.get("body", ""), m["mode"])):
         whirl = next((w for w in m["whirl"][1:] if w), "")
         dash = "dot" if whirl == "backward" else "solid"
-        fig.add_trace(
+        traces.append(
             go.Scatter(
                 x=m["speed_rpm"],
                 y=m["frequency_hz"],
@@ -699,7 +790,7 @@ def campbell_figure(c: dict[str, Any], title: str) -> go.Figure:
             )
         )
     for line in c["order_lines"]:
-        fig.add_trace(
+        traces.append(
             go.Scatter(
                 x=rpm,
                 y=line["frequency_hz"],
@@ -712,7 +803,7 @@ def campbell_figure(c: dict[str, Any], title: str) -> go.Figure:
         )
     cs = c["critical_speeds"]
     if cs:
-        fig.add_trace(
+        traces.append(
             go.Scatter(
                 x=[x["drive_rpm"] for x in cs],
                 y=[x["frequency_hz"] for x in cs],
@@ -724,6 +815,7 @@ def campbell_figure(c: dict[str, Any], title: str) -> go.Figure:
                 text=[f"{x['order']:g}× {x['rotor']}, mode {x['mode']}" for x in cs],
             )
         )
+    fig = go.Figure(data=traces)  # one validation for all traces, not one per add_trace
     fig.update_layout(title=f"{title}: Campbell diagram (gyroscopic coupling included)")
     fig.update_xaxes(title_text="drive speed, rpm")
     fig.update_yaxes(title_text="natural frequency, Hz")
@@ -755,14 +847,35 @@ def stabilisation_figure(ema: dict[str, Any], title: str) -> go.Figure:
                 hoverinfo="text",
             )
         )
-    for m in ema["modes"]:
-        fig.add_vline(
-            x=m["frequency_hz"],
-            line={"dash": "dot", "width": 1},
-            annotation_text=f"{m['frequency_hz']:.2f} Hz",
-            annotation_textangle=-90,
-        )
+    # the chosen modes' lines and labels in the one layout update (not an add_vline each)
     fig.update_layout(
+        shapes=[
+            {
+                "type": "line",
+                "xref": "x",
+                "yref": "y domain",
+                "x0": m["frequency_hz"],
+                "x1": m["frequency_hz"],
+                "y0": 0,
+                "y1": 1,
+                "line": {"dash": "dot", "width": 1},
+            }
+            for m in ema["modes"]
+        ],
+        annotations=[
+            {
+                "text": f"{m['frequency_hz']:.2f} Hz",
+                "textangle": -90,
+                "showarrow": False,
+                "xref": "x",
+                "yref": "y domain",
+                "x": m["frequency_hz"],
+                "y": 1,
+                "xanchor": "left",
+                "yanchor": "top",
+            }
+            for m in ema["modes"]
+        ],
         title=title,
         xaxis_title="frequency, Hz",
         yaxis_title="model order",

@@ -91,7 +91,7 @@ class Lookup:
     hit: str | None
 
 
-def _lookup(
+def lookup(
     session: Session, machine_id: int, revision: int | None, kind: str, params: dict[str, Any]
 ) -> Lookup:
     """One query for the revision's content hash and its cached result (cheap enough for
@@ -102,7 +102,7 @@ def _lookup(
     return Lookup(rev_id, digest, kind, params, req_hash, hit)
 
 
-def _compute(
+def compute_stored(
     session: Session,
     settings: Settings,
     look: Lookup,
@@ -124,7 +124,7 @@ def _compute(
 
 
 def lookup_modal(session: Session, machine_id: int, req: ModalRequest) -> Lookup:
-    return _lookup(
+    return lookup(
         session, machine_id, req.revision, "modal", {"method": req.method, "modes": req.modes}
     )
 
@@ -136,7 +136,7 @@ def compute_modal(
     req: ModalRequest,
     offer: Offer | None = None,
 ) -> str | Accepted:
-    return _compute(
+    return compute_stored(
         session,
         settings,
         look,
@@ -147,7 +147,7 @@ def compute_modal(
 
 def lookup_response(session: Session, machine_id: int, req: ResponseRequest) -> Lookup:
     params = req.model_dump(include={"initial", "initial_velocity", "t_end", "samples"})
-    return _lookup(session, machine_id, req.revision, "response", params)
+    return lookup(session, machine_id, req.revision, "response", params)
 
 
 def compute_response(
@@ -157,7 +157,7 @@ def compute_response(
     req: ResponseRequest,
     offer: Offer | None = None,
 ) -> str | Accepted:
-    return _compute(
+    return compute_stored(
         session,
         settings,
         look,

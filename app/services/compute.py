@@ -135,13 +135,14 @@ _reports: Any = None
 REPORT_EVERY_S = 0.1
 
 
-def warm_up(reports: Any = None) -> None:
-    """Worker initializer: one BLAS thread per worker (the pool is the parallelism), the
-    core imported before the first request, and the queue for progress reports."""
+def warm_up(reports: Any = None, blas_threads: int = 1) -> None:
+    """Worker initializer: ``blas_threads`` BLAS threads per worker (ANALYSIS_BLAS_THREADS,
+    1 by default: the pool is the parallelism), the core imported before the first request
+    (this module imports it), and the queue for progress reports."""
     global _reports
-    from threadpoolctl import threadpool_limits
+    from app.blas import limit
 
-    threadpool_limits(1)
+    limit(blas_threads)
     if reports is not None:
         _reports = reports
 
