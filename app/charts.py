@@ -18,9 +18,10 @@ TRANSLATIONS = DOF_NAMES[:3]
 def frequencies_figure(modal: dict[str, Any], title: str) -> go.Figure:
     """Natural frequencies of the damped modes (bars) with their damping ratios (markers)."""
     damped = modal["damped_modes"]
-    idx = [m["index"] for m in damped]
+    idx = [m["number"] for m in damped]
     hover = [
-        f"f_n {m['natural_frequency_hz']:.3f} Hz<br>f_d {m['damped_frequency_hz']:.3f} Hz<br>"
+        f"mode {m['number']}<br>f_n {m['natural_frequency_hz']:.3f} Hz<br>"
+        f"f_d {m['damped_frequency_hz']:.3f} Hz<br>"
         f"ζ {m['damping_ratio'] * 100:.2f} %<br>"
         + (
             f"t(1 %) {m['settling_time_s']:.3f} s"
@@ -60,7 +61,7 @@ def frequencies_figure(modal: dict[str, Any], title: str) -> go.Figure:
         legend={"orientation": "h", "y": -0.2},
         bargap=0.25,
     )
-    fig.update_xaxes(title_text="damped mode index", dtick=1)
+    fig.update_xaxes(title_text="mode number (as in the modes table)", dtick=1)
     fig.update_yaxes(title_text="natural frequency, Hz", secondary_y=False)
     fig.update_yaxes(title_text="damping ratio, %", secondary_y=True, rangemode="tozero")
     return fig
@@ -360,7 +361,7 @@ def trend_figure(trend: dict[str, Any], title: str, max_modes: int = 8) -> go.Fi
 def identification_figure(report: dict[str, Any], title: str) -> go.Figure:
     """Measured against identified-model and baseline frequencies, per measured mode."""
     rows = report["residuals"]
-    x = [f"{i + 1} (model {r['model_mode']})" for i, r in enumerate(rows)]
+    x = [f"{i + 1} (mode {r['number']})" for i, r in enumerate(rows)]
     fig = go.Figure()
     fig.add_trace(
         go.Scatter(
@@ -457,19 +458,18 @@ def response_figure(
 def snapshots_figure(snapshots: Sequence[Any], title: str) -> go.Figure:
     """Natural frequency of each damped mode across condition snapshots (by taken_at)."""
     fig = go.Figure()
-    if snapshots:
-        count = max(len(s.results["damped_modes"]) for s in snapshots)
-        for j in range(count):
-            xs, ys, texts = [], [], []
-            for s in snapshots:
-                modes = s.results["damped_modes"]
-                if j < len(modes):
+    numbers = sorted({d["number"] for s in snapshots for d in s.results["damped_modes"]})
+    for number in numbers:
+        xs, ys, texts = [], [], []
+        for s in snapshots:
+            for d in s.results["damped_modes"]:
+                if d["number"] == number:
                     xs.append(s.taken_at.isoformat())
-                    ys.append(modes[j]["natural_frequency_hz"])
-                    texts.append(f"{s.label}: ζ {modes[j]['damping_ratio'] * 100:.2f} %")
-            fig.add_trace(
-                go.Scatter(x=xs, y=ys, text=texts, mode="lines+markers", name=f"mode {j + 1}")
-            )
+                    ys.append(d["natural_frequency_hz"])
+                    texts.append(f"{s.label}: mode {number}, ζ {d['damping_ratio'] * 100:.2f} %")
+        fig.add_trace(
+            go.Scatter(x=xs, y=ys, text=texts, mode="lines+markers", name=f"mode {number}")
+        )
     fig.update_layout(title=f"{title}: natural frequencies across condition snapshots")
     fig.update_xaxes(title_text="taken at (UTC)")
     fig.update_yaxes(title_text="natural frequency, Hz", type="log")
@@ -571,7 +571,7 @@ def campbell_figure(c: dict[str, Any], title: str) -> go.Figure:
                 y=m["frequency_hz"],
                 mode="lines",
                 line={"dash": dash, "width": 1.5},
-                name=f"mode {m['mode']}" + (f" ({whirl})" if whirl else ""),
+                name=f"mode {m['number']}" + (f" ({whirl})" if whirl else ""),
             )
         )
     for line in c["order_lines"]:
@@ -593,7 +593,7 @@ def campbell_figure(c: dict[str, Any], title: str) -> go.Figure:
                 mode="markers",
                 marker={"size": 8, "symbol": "x", "color": "#e45756"},
                 name="critical speeds",
-                text=[f"{x['order']:g}× {x['rotor']}, mode {x['mode']}" for x in cs],
+                text=[f"{x['order']:g}× {x['rotor']}, mode {x['number']}" for x in cs],
             )
         )
     fig.update_layout(title=f"{title}: Campbell diagram (gyroscopic coupling included)")

@@ -17,11 +17,8 @@ from app.dynamics.identify import (
     compare_modal,
     default_groups,
     identify,
-    mac_matrix,
-    pair_by_frequency,
-    pair_by_mac,
-    pair_damped,
 )
+from app.dynamics.pairing import mac_matrix, pair_by_frequency, pair_by_mac, pair_damped
 
 NOISE = 0.005  # the acceptance's 0.5 % random noise on the measured frequencies
 

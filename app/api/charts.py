@@ -7,6 +7,7 @@ from typing import Annotated, Literal
 from fastapi import APIRouter, Query, Response
 from starlette.convertors import StringConvertor, register_url_convertor
 
+from app.schemas import PlotlyFigure
 from app.services.charts import ChartKind, chart_json
 
 from .common import MachineId, errors
@@ -33,6 +34,7 @@ QUERY_LIST_MAX = 600
 
 @router.get(
     "/{machine_id}/charts/{kind:get_chart}",
+    response_model=PlotlyFigure,
     responses=errors(404, 422, 503),
     summary="A Plotly chart: frequencies, mode, energy, response, snapshots, compare, mac, …",
     dependencies=[VIEWER],

@@ -10,7 +10,7 @@ from fastapi.concurrency import run_in_threadpool
 from pydantic_core import PydanticCustomError
 
 from app.dynamics import ModelError
-from app.schemas import IdentifyRequest, SnapshotOut
+from app.schemas import CompareOut, IdentificationOut, IdentifyRequest, SnapshotOut, TrendOut
 from app.schemas.machine import bounded_json
 from app.services import condition
 
@@ -31,6 +31,7 @@ SnapshotQuery = Annotated[int, Query(ge=1, le=2**62, description="snapshot id")]
 
 @router.get(
     "/api/machines/{machine_id}/snapshots/compare",
+    response_model=CompareOut,
     responses=errors(404, 422, 503),
     summary="Compare snapshot a with b (or with its baseline): modes paired by MAC",
     dependencies=[VIEWER],
@@ -47,6 +48,7 @@ def compare(
 
 @router.get(
     "/api/machines/{machine_id}/trend",
+    response_model=TrendOut,
     responses=errors(404, 422, 503),
     summary="Each snapshot's modes, tracked by MAC against the baseline, by date",
     dependencies=[VIEWER],
@@ -57,6 +59,7 @@ def trend(machine_id: MachineId, session: SessionDep, settings: SettingsDep) -> 
 
 @router.post(
     "/api/machines/{machine_id}/identify",
+    response_model=IdentificationOut,
     responses=errors(404, 413, 422, 503),
     summary="Identify element stiffness/damping factors from measured frequencies",
     dependencies=[ENGINEER],
@@ -68,7 +71,7 @@ def identify(
     settings: SettingsDep,
     actor: ActorDep,
 ) -> dict[str, Any]:
-    return condition.run_identification(session, settings, machine_id, request.model_dump(), actor)
+    return condition.run_identification(session, settings, machine_id, request, actor)
 
 
 @router.put(

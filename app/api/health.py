@@ -9,6 +9,8 @@ from fastapi import APIRouter
 from fastapi.responses import JSONResponse
 from sqlalchemy import text
 
+from app.schemas import HealthOut
+
 from .deps import SessionDep
 
 log = logging.getLogger("app")
@@ -18,7 +20,8 @@ router = APIRouter(prefix="/api", tags=["health"])
 @router.get(
     "/health",
     summary="Service and database status",
-    responses={503: {"description": "the database is unreachable"}},
+    response_model=HealthOut,
+    responses={503: {"description": "the database is unreachable", "model": HealthOut}},
 )
 async def health(session: SessionDep) -> JSONResponse:
     # on the event loop, not in the thread pool: it answers while every worker thread is

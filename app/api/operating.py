@@ -21,6 +21,7 @@ from app.schemas import (
     InlineHarmonicRequest,
     InlineUnbalanceRequest,
     InlineZonesRequest,
+    PlotlyFigure,
     UnbalanceRequest,
     UnbalanceResultOut,
     ZonesRequest,
@@ -107,6 +108,7 @@ _add(
 
 @router.post(
     "/api/machines/{machine_id}/charts/frf",
+    response_model=PlotlyFigure,
     responses=E,
     summary="FRF Bode chart",
     dependencies=[VIEWER],
@@ -122,6 +124,7 @@ async def chart_frf(
 
 @router.post(
     "/api/machines/{machine_id}/charts/unbalance",
+    response_model=PlotlyFigure,
     responses=E,
     summary="Unbalance response against speed, resonance zones shaded",
     dependencies=[VIEWER],
@@ -145,6 +148,7 @@ async def chart_unbalance(
 
 @router.post(
     "/api/machines/{machine_id}/charts/campbell",
+    response_model=PlotlyFigure,
     responses=E,
     summary="Campbell diagram with order lines and critical speeds",
     dependencies=[VIEWER],

@@ -7,6 +7,7 @@ from typing import Any
 from fastapi import APIRouter
 
 from app.dynamics import ModelError, preset_dict, preset_names
+from app.schemas import MachineDefinition, PresetSummary
 from app.services.errors import NotFound
 
 from .common import errors
@@ -15,17 +16,26 @@ from .security import VIEWER
 router = APIRouter(prefix="/api/presets", tags=["presets"])
 
 
-@router.get("", summary="Bundled presets", dependencies=[VIEWER])
-def list_presets() -> list[dict[str, str]]:
+@router.get(
+    "", response_model=list[PresetSummary], summary="Bundled presets", dependencies=[VIEWER]
+)
+def list_presets() -> list[PresetSummary]:
     out = []
     for name in preset_names():
         d = preset_dict(name)
-        out.append({"name": name, "machine": d["name"], "description": d.get("description", "")})
+        out.append(
+            PresetSummary(name=name, machine=d["name"], description=d.get("description", ""))
+        )
     return out
 
 
 @router.get(
-    "/{name}", responses=errors(404), summary="A preset's machine definition", dependencies=[VIEWER]
+    "/{name}",
+    response_model=MachineDefinition,
+    response_model_exclude_unset=True,
+    responses=errors(404),
+    summary="A preset's machine definition",
+    dependencies=[VIEWER],
 )
 def get_preset(name: str) -> dict[str, Any]:
     try:

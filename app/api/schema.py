@@ -7,6 +7,7 @@ from typing import Any
 from fastapi import APIRouter
 
 from app.dynamics.definition import machine_json_schema
+from app.schemas import JsonSchemaDocument
 
 from .security import VIEWER
 
@@ -15,7 +16,9 @@ router = APIRouter(prefix="/api/schema", tags=["presets"])
 
 @router.get(
     "/machine",
-    response_model=dict[str, Any],
+    response_model=JsonSchemaDocument,
+    response_model_by_alias=True,
+    response_model_exclude_unset=True,
     summary="JSON Schema of a machine definition (fields with label, unit, description)",
     dependencies=[VIEWER],
 )

@@ -31,10 +31,11 @@ from typing import Any
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
-from .identify import Measured, mac_matrix
+from .identify import Measured
 from .measurement import Channel, MeasurementPoint, dof_shapes, shapes_at
 from .modal import modal_analysis
 from .model import FloatArray, Issue, Machine, ModelError
+from .pairing import mac_matrix
 from .uff_io import ComplexArray, FrfSet
 
 

@@ -23,13 +23,15 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from scipy.optimize import brentq, least_squares, linear_sum_assignment
+from scipy.optimize import brentq, least_squares
 from scipy.stats import chi2
 
 from .assembly import assemble
 from .condition import apply_condition
 from .modal import _exact_dense, dense_undamped_modes
 from .model import FloatArray, Issue, Machine, ModelError
+from .pairing import assign as _assign
+from .pairing import frequency_cost, mac_matrix, pair_by_mac, pair_damped
 
 #: Factors are searched within these bounds (×baseline).
 FACTOR_BOUNDS = (0.02, 5.0)
@@ -39,71 +41,6 @@ DEFAULT_DAMPING_ERROR = 0.10
 DEFAULT_MAC_ERROR = 0.005
 #: Above this condition number of the scaled Jacobian the groups are not told apart.
 CONDITION_LIMIT = 1e4
-
-
-def mac_matrix(
-    a: np.ndarray[Any, Any], b: np.ndarray[Any, Any], weight: np.ndarray[Any, Any] | None = None
-) -> FloatArray:
-    """MAC_ij = |a_iᴴ W b_j|² / ((a_iᴴ W a_i)(b_jᴴ W b_j)) for shapes in columns; W = I or
-    the mass matrix (mass-weighted MAC, independent of the units of the DOFs)."""
-    Wb = b if weight is None else weight @ b
-    Wa = a if weight is None else weight @ a
-    num = np.abs(np.conj(a).T @ Wb) ** 2
-    na = np.real(np.einsum("ij,ij->j", np.conj(a), Wa))
-    nb = np.real(np.einsum("ij,ij->j", np.conj(b), Wb))
-    den = np.outer(na, nb)
-    return np.asarray(np.where(den > 0, num / np.where(den > 0, den, 1.0), 0.0))
-
-
-def pair_by_mac(mac: FloatArray) -> list[tuple[int, int]]:
-    """Pairs (i, j) maximising the total MAC (Hungarian assignment), in i order."""
-    rows, cols = linear_sum_assignment(-mac)
-    return sorted(zip(rows.tolist(), cols.tolist(), strict=True))
-
-
-def _assign(cost: FloatArray) -> list[int]:
-    """For each row the column of a minimum-cost one-to-one assignment (−1: none left)."""
-    rows, cols = linear_sum_assignment(cost)
-    out = [-1] * cost.shape[0]
-    for r, c in zip(rows, cols, strict=True):
-        out[int(r)] = int(c)
-    return out
-
-
-def frequency_cost(
-    model_hz: Sequence[float] | FloatArray, measured_hz: Sequence[float] | FloatArray
-) -> FloatArray:
-    """(ln f_model / f_measured)², measured modes in rows: strictly convex in the log ratio,
-    so an assignment on it never crosses two close modes (Σ|ln| ties there)."""
-    fm = np.maximum(np.asarray(model_hz, float), 1e-300)
-    fx = np.maximum(np.asarray(measured_hz, float), 1e-300)
-    return np.asarray(np.log(fm[None, :] / fx[:, None]) ** 2)
-
-
-def pair_by_frequency(
-    model_hz: Sequence[float] | FloatArray, measured_hz: Sequence[float] | FloatArray
-) -> list[int]:
-    """For each measured frequency the model mode it belongs to: a one-to-one assignment
-    minimising Σ (ln f_model/f_measured)², robust to missing and extra modes."""
-    return _assign(frequency_cost(model_hz, measured_hz))
-
-
-def pair_damped(
-    V: np.ndarray[Any, Any],
-    U: np.ndarray[Any, Any],
-    M: np.ndarray[Any, Any],
-    omega: FloatArray,
-    natural_omega: FloatArray,
-) -> list[int]:
-    """For each undamped mode (columns of V, ω in rad/s) its own damped root (columns of U,
-    |p| in rad/s), one to one: the assignment maximising the mass-weighted MAC of the damped
-    shapes with the undamped ones, the squared log-frequency ratio breaking ties between
-    near-equal shapes. A damped rigid-body root matches no elastic mode and is left out;
-    −1 where no root is left (overdamped pairs of a truncated result)."""
-    if V.shape[1] == 0 or U.shape[1] == 0:
-        return [-1] * V.shape[1]
-    mac = mac_matrix(V, U, M)
-    return _assign(-mac + 1e-3 * frequency_cost(natural_omega, omega))
 
 
 def damped_partners(modal: Mapping[str, Any], M: np.ndarray[Any, Any]) -> list[int]:
@@ -145,6 +82,7 @@ def compare_modal(
         zb = b["damped_modes"][db[j]]["damping_ratio"] if db[j] >= 0 else None
         pairs.append(
             {
+                "number": ea[i]["index"],
                 "mode_a": ea[i]["index"],
                 "mode_b": eb[j]["index"],
                 "mac": float(mac[i, j]),
@@ -806,6 +744,7 @@ def identify(
             "measured_hz": float(prob.fx[i]),
             "model_hz": float(final.f[i]),
             "baseline_hz": float(f0[base_of[i]]),
+            "number": n_rigid + base_of[i] + 1,
             "model_mode": n_rigid + idx[i] + 1,
             "residual_percent": float(100 * (final.f[i] - prob.fx[i]) / prob.fx[i]),
         }

@@ -24,6 +24,7 @@ import scipy.sparse.linalg as spla
 
 from .assembly import ElementOperator, SystemMatrices, assemble
 from .model import FloatArray, Machine, ModelError
+from .pairing import mode_numbers
 
 Method = Literal["exact", "paper"]
 Solver = Literal["auto", "dense", "sparse"]
@@ -54,6 +55,11 @@ class ModalResult:
     eigenvalues: (m,) damped roots p (1/s), one per conjugate pair (Im p ≥ 0), ascending by
     natural_omega (rad/s). damped_shapes: (n, m) complex shapes; damped_energy: (n, m) share
     of Re(ūᵢ (M u)ᵢ) per DOF.
+
+    Mode numbers: undamped mode j (0-based) is mode j + 1 (ascending ω, rigid modes first,
+    marked by ``rigid``); damped_numbers: (m,) the number of the undamped mode each damped
+    root belongs to (:func:`app.dynamics.pairing.mode_numbers`). Every table and chart
+    shows these numbers.
     """
 
     method: Method
@@ -67,7 +73,13 @@ class ModalResult:
     natural_omega: FloatArray
     damped_shapes: ComplexArray
     damped_energy: FloatArray
+    damped_numbers: list[int]
     solver: str
+
+    @property
+    def numbers(self) -> list[int]:
+        """The mode number of each undamped mode: 1 … K."""
+        return list(range(1, self.omega.size + 1))
 
     @property
     def frequencies_hz(self) -> FloatArray:
@@ -105,6 +117,7 @@ class ModalResult:
             e = self.energy[:, j]
             modes.append(
                 {
+                    "number": j + 1,
                     "index": j + 1,
                     "frequency_hz": float(freq[j]),
                     "omega_rad_s": float(self.omega[j]),
@@ -122,8 +135,11 @@ class ModalResult:
         dom = np.argmax(self.damped_energy, axis=0) if self.eigenvalues.size else []
         for j, p in enumerate(self.eigenvalues):
             u = self.damped_shapes[:, j]
+            number = self.damped_numbers[j]
             damped.append(
                 {
+                    "number": number,
+                    "rigid_body": bool(number <= self.rigid.size and self.rigid[number - 1]),
                     "index": j + 1,
                     "kind": "oscillatory" if p.imag > 0 else "overdamped",
                     "eigenvalue_real": float(p.real),
@@ -533,5 +549,6 @@ def modal_analysis(
         natural_omega=wn,
         damped_shapes=U,
         damped_energy=_damped_energy(M, U),
+        damped_numbers=mode_numbers(V, rigid, omega, M, U, wn),
         solver="sparse" if use_sparse else "dense",
     )

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any, Literal
 
 import numpy as np
@@ -25,6 +25,7 @@ import scipy.linalg as sla
 from .assembly import assemble, point_operators
 from .modal import undamped_modes
 from .model import DOF_NAMES, FloatArray, Issue, Machine, ModelError, Rotor
+from .pairing import mode_numbers
 from .tracking import Curve, Track, Tracker, oscillatory_roots
 
 ComplexArray = np.ndarray[Any, np.dtype[np.complex128]]
@@ -181,6 +182,7 @@ class SpinModel:
         self.machine = machine
         mats = assemble(machine, sparse=False)
         omega, V, rigid = undamped_modes(mats)  # rigid = the nullity of C, from its factor
+        self.modes = (omega, V, rigid, mats.M)  # the standstill modes that number all others
         lam = omega**2
         G0: FloatArray | None = None
         G1: FloatArray | None = None
@@ -679,8 +681,21 @@ def _lines(machine: Machine) -> list[_Line]:
 
 
 def _tracker(machine: Machine, grid: FloatArray) -> tuple[SpinModel, Tracker]:
+    """The modes followed over ``grid`` (drive rpm), each numbered as the modal analysis
+    numbers the mode it starts as (:func:`mode_numbers`: the undamped mode of the same
+    shape), in number order."""
     spin = SpinModel(machine)
-    return spin, Tracker(spin.state_matrix, spin.m, grid)
+    tr = Tracker(spin.state_matrix, spin.m, grid)
+    if tr.tracks:
+        U = spin.Q @ np.column_stack([t.W[: spin.m, 0] for t in tr.tracks])
+        wn = np.array([abs(t.p[0]) for t in tr.tracks])
+        omega, V, rigid, M = spin.modes
+        numbers = mode_numbers(V, rigid, omega, M, U, wn)
+        tr.tracks = sorted(
+            (replace(t, number=n) for t, n in zip(tr.tracks, numbers, strict=True)),
+            key=lambda t: t.number,
+        )
+    return spin, tr
 
 
 def campbell(
@@ -711,6 +726,7 @@ def campbell(
                     {
                         "rotor": line.rotor,
                         "order": line.order,
+                        "number": track.number,
                         "mode": track.number,
                         "drive_rpm": x,
                         "rotor_rpm": line.rotor_rpm(x),
@@ -726,6 +742,7 @@ def campbell(
             continue
         modes.append(
             {
+                "number": track.number,
                 "mode": track.number,
                 "speed_rpm": track.rpm.tolist(),
                 "frequency_hz": f.tolist(),
@@ -856,6 +873,7 @@ def _zone(
     return {
         "rotor": line.rotor,
         "order": line.order,
+        "number": track.number,
         "mode": track.number,
         "frequency_hz": float(abs(p) / (2 * np.pi)),
         "damping_ratio": float(-p.real / abs(p)),

@@ -36,11 +36,22 @@ from .api import (
 )
 from .auth import KeyCreate, KeyCreated, KeyOut, RoleName, WhoAmI
 from .machine import BodyDefinition, ElementDefinition, MachineDefinition
+from .results import (
+    CompareOut,
+    HealthOut,
+    IdentificationOut,
+    JsonSchemaDocument,
+    ModalShiftOut,
+    PlotlyFigure,
+    PresetSummary,
+    TrendOut,
+)
 
 __all__ = [
     "BodyDefinition",
     "CampbellRequest",
     "CampbellResultOut",
+    "CompareOut",
     "DefinitionChange",
     "ElementDefinition",
     "ErrorBody",
@@ -48,6 +59,8 @@ __all__ = [
     "FrfResultOut",
     "HarmonicRequest",
     "HarmonicResultOut",
+    "HealthOut",
+    "IdentificationOut",
     "IdentifyRequest",
     "InlineCampbellRequest",
     "InlineFrfRequest",
@@ -56,6 +69,7 @@ __all__ = [
     "InlineResponseRequest",
     "InlineUnbalanceRequest",
     "InlineZonesRequest",
+    "JsonSchemaDocument",
     "KeyCreate",
     "KeyCreated",
     "KeyOut",
@@ -64,6 +78,9 @@ __all__ = [
     "MachineSummary",
     "ModalRequest",
     "ModalResultOut",
+    "ModalShiftOut",
+    "PlotlyFigure",
+    "PresetSummary",
     "ResponseRequest",
     "ResponseResultOut",
     "RevisionDiffOut",
@@ -73,6 +90,7 @@ __all__ = [
     "SnapshotCreate",
     "SnapshotOut",
     "SnapshotSummary",
+    "TrendOut",
     "UnbalanceRequest",
     "UnbalanceResultOut",
     "WhoAmI",

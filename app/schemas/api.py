@@ -22,6 +22,7 @@ from .machine import (
     Text,
     Vector3,
 )
+from .results import NUMBER, ModalShiftOut
 
 _F_LO, _F_HI, _ = PLAUSIBLE["frequency_hz"]
 _RPM_HI = PLAUSIBLE["speed_rpm"][1]
@@ -281,7 +282,7 @@ class RevisionDiffOut(BaseModel):
     a: RevisionSide
     b: RevisionSide
     changes: list[DefinitionChange]
-    modal_shift: dict[str, Any] | None = Field(
+    modal_shift: ModalShiftOut | None = Field(
         description="elastic modes of a and b paired by mass-weighted MAC, as the snapshot "
         "comparison: modes_a, modes_b, mac, pairs (frequency shift Hz and %, damping change)"
     )
@@ -311,7 +312,8 @@ class SnapshotOut(SnapshotSummary):
 
 
 class ModeOut(BaseModel):
-    index: int
+    number: int = Field(description=NUMBER)
+    index: int = Field(description="the same as number (kept for older clients)")
     frequency_hz: float = Field(description="natural frequency, Hz (exactly 0 if rigid-body)")
     omega_rad_s: float = Field(description="natural circular frequency, rad/s")
     rigid_body: bool
@@ -322,7 +324,9 @@ class ModeOut(BaseModel):
 
 
 class DampedModeOut(BaseModel):
-    index: int
+    number: int = Field(description=f"{NUMBER}; here the mode this damped root belongs to")
+    rigid_body: bool = Field(description="the root belongs to a (damped) rigid-body mode")
+    index: int = Field(description="position in damped_modes, 1-based (ascending |p|)")
     kind: Literal["oscillatory", "overdamped"]
     eigenvalue_real: float = Field(description="Re p, 1/s")
     eigenvalue_imag: float = Field(description="Im p, rad/s")
@@ -718,10 +722,11 @@ class UnbalanceResultOut(_Result):
 class ZoneOut(_Result):
     rotor: str = Field(description="the rotor (its body) whose order excites")
     order: float = Field(description="excitation multiple of that rotor's speed")
-    mode: int = Field(
-        description="the mode, followed along speed by its shape (MAC), numbered by ascending "
-        "natural frequency at the lowest speed analysed"
+    number: int = Field(
+        description=f"{NUMBER}; the mode is followed along speed by its shape (MAC) and "
+        "numbered by its shape at the lowest speed analysed"
     )
+    mode: int = Field(description="the same as number")
     frequency_hz: float = Field(description=f"{_FN}, Hz, at at_drive_rpm")
     damping_ratio: float = Field(description=f"{_ZETA}, at at_drive_rpm")
     at_drive_rpm: float = Field(
@@ -763,10 +768,11 @@ class ZonesResultOut(_Result):
 
 
 class CampbellMode(_Result):
-    mode: int = Field(
-        description="the mode, followed along speed by its shape (MAC): numbered by ascending "
-        "natural frequency at rest"
+    number: int = Field(
+        description=f"{NUMBER}; the mode is followed along speed by its shape (MAC) and "
+        "numbered by its shape at rest"
     )
+    mode: int = Field(description="the same as number")
     speed_rpm: list[float] = Field(description="drive speeds where the mode is oscillatory")
     frequency_hz: list[float] = Field(description=f"{_FN}, Hz")
     damping_ratio: list[float] = Field(description=_ZETA)
@@ -784,7 +790,8 @@ class OrderLine(_Result):
 class CriticalSpeed(_Result):
     rotor: str
     order: float
-    mode: int
+    number: int = Field(description=NUMBER)
+    mode: int = Field(description="the same as number")
     drive_rpm: float = Field(description="where the order line meets f_n (root finding, 1e-4 rpm)")
     rotor_rpm: float = Field(description="the same in the rotor's own rpm")
     frequency_hz: float = Field(description=f"{_FN}, Hz")

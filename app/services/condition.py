@@ -14,7 +14,7 @@ from app.config import Settings
 from app.db.models import SnapshotRow
 from app.dynamics import Machine, ModelError, apply_condition, assemble
 from app.dynamics.identify import Measured, compare_modal, damped_partners, default_groups
-from app.schemas import SnapshotCreate
+from app.schemas import IdentifyRequest, SnapshotCreate
 
 from . import limits, workers
 from .analysis import exact_modal as _modal
@@ -207,37 +207,37 @@ def set_measured(
 
 
 def run_identification(
-    session: Session, settings: Settings, machine_id: int, req: dict[str, Any], actor: str
+    session: Session, settings: Settings, machine_id: int, req: IdentifyRequest, actor: str
 ) -> dict[str, Any]:
-    """Identify element factors from ``req["measured"]`` or a stored snapshot's measured data
+    """Identify element factors from ``req.measured`` or a stored snapshot's measured data
     (the report is stored with that snapshot); ``save_as`` stores the identified condition
     as a new snapshot (flagged when it is not a confident answer). ``actor`` signs the
     stored report and snapshot (``identified_by``). One unit of work: everything is computed
     first, then written in one transaction, so a failure at any step stores nothing."""
     snap = None
-    if req.get("snapshot") is not None:
-        snap = _snapshot_of(session, machine_id, req["snapshot"], "snapshot")
+    if req.snapshot is not None:
+        snap = _snapshot_of(session, machine_id, req.snapshot, "snapshot")
         if not snap.measured:
             raise ModelError.single("snapshot", f"snapshot {snap.id} has no measured data")
         revision = read_revision(session, machine_id, snap.revision.number)
         raw = snap.measured
     else:
-        if req.get("measured") is None:
+        if req.measured is None:
             raise ModelError.single("measured", "required (or a snapshot with measured data)")
         with session.begin():
-            revision = get_revision(session, machine_id, req.get("revision"))
-        raw = req["measured"]
+            revision = get_revision(session, machine_id, req.revision)
+        raw = req.measured
     revision_id, revision_number = revision.id, revision.number
     machine = validated(revision.definition, settings)
     Measured.from_dict(raw, machine)  # the input's errors before any work
-    groups = req.get("groups")
+    groups = req.groups
     if groups is None:
         groups = (
             {e.name: [e.name] for e in machine.elements}
-            if req.get("per_element")
+            if req.per_element
             else default_groups(machine)
         )
-    params = {"measured": raw, "groups": groups, "damping": req.get("damping")}
+    params = {"measured": raw, "groups": groups, "damping": req.damping}
     report: dict[str, Any] = json.loads(
         workers.execute("identify", machine.to_dict(), params, settings)
     )
@@ -246,10 +246,10 @@ def run_identification(
     if snap is not None:
         report["snapshot"] = snap.id
     saved = None
-    if req.get("save_as"):
+    if req.save_as:
         flags = _doubts(report)
         new = SnapshotCreate(
-            label=req["save_as"],
+            label=req.save_as,
             revision=revision_number,
             condition=report["condition"],
             notes="identified state"

@@ -85,8 +85,8 @@ async function identify() {
     h("p", { id: "id-fit", text: `Goodness of fit: ${data.goodness_of_fit.text}.` }),
     h("ul", { id: "id-next" }, data.measure_next.map((a) => h("li", { text: a }))),
     h("table", { id: "id-residuals" }, h("thead", {}, h("tr", {},
-      ["measured mode", "model mode", "measured, Hz", "model, Hz", "baseline, Hz", "residual, %"].map((t) => h("th", { text: t })))),
-      h("tbody", {}, data.residuals.map((r, i) => h("tr", {}, h("td", { text: i + 1 }), h("td", { text: r.model_mode }),
+      ["measured mode", "mode", "measured, Hz", "model, Hz", "baseline, Hz", "residual, %"].map((t) => h("th", { text: t })))),
+      h("tbody", {}, data.residuals.map((r, i) => h("tr", {}, h("td", { text: i + 1 }), h("td", { text: r.number }),
         h("td", { text: fmt(r.measured_hz) }), h("td", { text: fmt(r.model_hz) }), h("td", { text: fmt(r.baseline_hz) }),
         h("td", { text: r.residual_percent.toFixed(2) }))))),
     h("div", { id: "id-chart", class: "chart" }));

@@ -45,17 +45,20 @@ export async function show(container) {
 
 function fillTable(exact, paper) {
   const elastic = exact.modes.filter((m) => !m.rigid_body);
+  // one mode number: each damped root carries the number of the undamped mode it belongs to
+  const byNumber = (list) => new Map(list.map((d) => [d.number, d]));
+  const exactDamped = byNumber(exact.damped_modes);
+  const paperDamped = byNumber(paper.damped_modes);
   const rows = exact.modes.map((m) => {
     if (m.rigid_body) {
-      return h("tr", { class: "rigid" }, h("td", { text: m.index }), h("td", { text: "0 (rigid-body)" }),
+      return h("tr", { class: "rigid", "data-mode": m.number }, h("td", { text: m.number }), h("td", { text: "0 (rigid-body)" }),
         h("td", { colspan: 6, class: "text", text: "free motion: no stiffness resists it" }),
         h("td", { class: "text", text: m.dominant_dof }));
     }
-    const j = elastic.indexOf(m);
-    const d = exact.damped_modes[j];
-    const p = paper.damped_modes[j];
+    const d = exactDamped.get(m.number);
+    const p = paperDamped.get(m.number);
     const dz = d && p ? (p.damping_ratio - d.damping_ratio) * 100 : null;
-    return h("tr", {}, h("td", { text: m.index }), h("td", { text: fmt(m.frequency_hz) }),
+    return h("tr", { "data-mode": m.number }, h("td", { text: m.number }), h("td", { text: fmt(m.frequency_hz) }),
       h("td", { text: d ? fmt(d.natural_frequency_hz) : "" }), h("td", { text: d ? fmt(d.damped_frequency_hz) : "" }),
       h("td", { text: d ? fmt(d.damping_ratio * 100, 2) : "" }), h("td", { text: d ? fmt(d.settling_time_s) : "" }),
       h("td", { text: p ? fmt(p.damping_ratio * 100, 2) : "" }), h("td", { text: dz === null ? "" : (dz >= 0 ? "+" : "") + dz.toFixed(3) }),
@@ -67,9 +70,9 @@ function fillTable(exact, paper) {
     `${exact.modes.length} modes: ${elastic.length} with non-zero frequency, ${exact.rigid_body_modes} rigid-body; ` +
     `lowest ${fmt(elastic[0]?.frequency_hz, 2)} Hz; ${slow} mode(s) take longer than 1 s to settle to 1 %.`;
   const select = root.querySelector("#mode-index");
-  select.replaceChildren(...exact.modes.map((m) => h("option", { value: m.index,
-    text: `${m.index}: ${m.rigid_body ? "rigid-body" : fmt(m.frequency_hz, 2) + " Hz"} (${m.dominant_dof})` })));
-  select.value = String((elastic[0] || exact.modes[0]).index);
+  select.replaceChildren(...exact.modes.map((m) => h("option", { value: m.number,
+    text: `${m.number}: ${m.rigid_body ? "rigid-body" : fmt(m.frequency_hz, 2) + " Hz"} (${m.dominant_dof})` })));
+  select.value = String((elastic[0] || exact.modes[0]).number);
 }
 
 async function drawFrequencies() {

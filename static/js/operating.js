@@ -69,7 +69,7 @@ async function run() {
   const { data } = await api(`/api/machines/${state.id}/resonance-zones`, { method: "POST", body });
   zones = data;
   root.querySelector("#op-zones tbody").replaceChildren(...data.zones.map((z) => h("tr", {},
-    h("td", { text: z.rotor }), h("td", { text: z.order }), h("td", { text: z.mode }),
+    h("td", { text: z.rotor }), h("td", { text: z.order }), h("td", { text: z.number }),
     h("td", { text: fmt(z.frequency_hz, 2) }), h("td", { text: fmt(z.damping_ratio * 100, 2) }),
     h("td", { text: z.drive_rpm[0].toFixed(0) }), h("td", { text: z.drive_rpm[1].toFixed(0) }))));
   verdict();

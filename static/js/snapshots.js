@@ -81,7 +81,7 @@ async function create() {
 function modesTable(results) {
   return h("table", { class: "snap-modes" }, h("thead", {}, h("tr", {}, ["mode", "f_n, Hz", "ζ, %", "t(1 %), s"].map((t) => h("th", { text: t })),
     h("th", { class: "text", text: "dominant DOF" }))),
-    h("tbody", {}, results.damped_modes.map((d) => h("tr", {}, h("td", { text: d.index }), h("td", { text: fmt(d.natural_frequency_hz) }),
+    h("tbody", {}, results.damped_modes.map((d) => h("tr", {}, h("td", { text: d.number }), h("td", { text: fmt(d.natural_frequency_hz) }),
       h("td", { text: fmt(d.damping_ratio * 100, 2) }), h("td", { text: fmt(d.settling_time_s) }), h("td", { class: "text", text: d.dominant_dof })))));
 }
 
