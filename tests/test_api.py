@@ -227,7 +227,7 @@ def test_deleting_a_machine_deletes_its_snapshots(client):
 @pytest.mark.parametrize(
     ("path", "axis_titles"),
     [
-        ("frequencies", ["damped mode index", "natural frequency, Hz", "damping ratio, %"]),
+        ("frequencies", ["mode number", "natural frequency, Hz", "damping ratio, %"]),
         ("mode?index=5", ["x, m", "y, m", "z, m"]),
         ("mode?index=1&method=paper&scale=2", ["x, m", "y, m", "z, m"]),
         ("response?initial=frame.x=0.001&initial_velocity=frame.rz=0.01&t_end=1&samples=201",

@@ -785,15 +785,38 @@ def _intervals(
     return out
 
 
+def at_nominal(machine: Machine, nominal_rpm: float | None, path: str = "nominal_rpm") -> Machine:
+    """The machine with its drive's nominal speed moved to ``nominal_rpm`` (rpm, within the
+    drive's range); the machine itself when None."""
+    if nominal_rpm is None:
+        return machine
+    d = drive(machine)
+    if not d.speed_rpm_min <= nominal_rpm <= d.speed_rpm_max:
+        raise ModelError.single(
+            path,
+            f"must be within the {d.body}'s speed range {d.speed_rpm_min:g}–"
+            f"{d.speed_rpm_max:g} rpm",
+        )
+    rotors = tuple(
+        replace(r, speed_rpm_nominal=float(nominal_rpm)) if r is d else r for r in machine.rotors
+    )
+    return replace(machine, rotors=rotors)
+
+
 def resonance_zones(
-    machine: Machine, margin_percent: float | None = None, speeds: int = 400
+    machine: Machine,
+    margin_percent: float | None = None,
+    speeds: int = 400,
+    nominal_rpm: float | None = None,
 ) -> dict[str, Any]:
     """Speed intervals (drive rpm, and each rotor's own rpm) where an order of a rotor
     excites a mode within its half-power band f_n(1 ± ζ) or within f_n(1 ± margin), f_n the
     natural frequency |p|/2π of the damped root; each edge found by brentq to 10⁻⁴ rpm, every
-    mode followed by its shape along speed; and a verdict at exactly the nominal speed."""
+    mode followed by its shape along speed; and a verdict at exactly the nominal speed (the
+    definition's, or ``nominal_rpm``: the one place the verdict's words are made)."""
     if margin_percent is not None and not 0 < margin_percent < 100:
         raise ModelError.single("margin_percent", "must be between 0 and 100")
+    machine = at_nominal(machine, nominal_rpm)
     margin = None if margin_percent is None else margin_percent / 100
     grid = speed_grid(machine, speeds)
     lo, hi = float(grid[0]), float(grid[-1])

@@ -480,6 +480,11 @@ class ZonesFields(_Request):
         None, gt=0, lt=100, description="default: the half-power band"
     )
     speeds: StrictInt = Field(400, ge=2, le=10**6)
+    nominal_rpm: Speed | None = Field(
+        None,
+        description="judge this drive speed (rpm, within the drive's range) instead of the "
+        "definition's nominal speed; the verdict and every nominal figure are taken there",
+    )
 
 
 class CampbellFields(_Request):

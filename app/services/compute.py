@@ -43,7 +43,9 @@ def operating(machine: Machine, kind: str, req: dict[str, Any]) -> dict[str, Any
     if kind == "unbalance":
         return op.unbalance_response(machine, req.get("points"), req["speeds"], req["standard"])
     if kind == "resonance-zones":
-        return op.resonance_zones(machine, req.get("margin_percent"), req["speeds"])
+        return op.resonance_zones(
+            machine, req.get("margin_percent"), req["speeds"], req.get("nominal_rpm")
+        )
     return op.campbell(machine, req["speeds"], req.get("max_frequency_hz"))
 
 

@@ -38,7 +38,7 @@ export async function show(container) {
     h("p", {},
       h("label", { for: "op-nominal", text: `Nominal speed of the ${drive.body} (rpm) ` }),
       h("input", { id: "op-nominal", type: "range", min: sp.min, max: sp.max, step: 10, value: sp.nominal,
-                   oninput: () => verdict() }),
+                   oninput: () => marker(), onchange: guard(() => judge()) }),
       " ", h("output", { id: "op-nominal-value", for: "op-nominal", text: `${sp.nominal}` }),
       " ", h("label", { for: "op-margin", text: " zone criterion: margin % (blank: half-power band) " }),
       h("input", { id: "op-margin", type: "number", min: "0", max: "99", step: "any", size: 4 }),
@@ -63,39 +63,46 @@ function point(prefix) {
   return { body: root.querySelector(`#${prefix}-body`).value, point: nums, direction: root.querySelector(`#${prefix}-dir`).value };
 }
 
-async function run() {
+function zonesBody(nominal) {
   const margin = root.querySelector("#op-margin").value;
   const body = margin ? { margin_percent: Number(margin) } : {};
-  const { data } = await api(`/api/machines/${state.id}/resonance-zones`, { method: "POST", body });
+  if (nominal !== undefined) body.nominal_rpm = nominal;
+  return body;
+}
+
+async function run() {
+  const { data } = await api(`/api/machines/${state.id}/resonance-zones`, { method: "POST", body: zonesBody() });
   zones = data;
   root.querySelector("#op-zones tbody").replaceChildren(...data.zones.map((z) => h("tr", {},
     h("td", { text: z.rotor }), h("td", { text: z.order }), h("td", { text: z.number }),
     h("td", { text: fmt(z.frequency_hz, 2) }), h("td", { text: fmt(z.damping_ratio * 100, 2) }),
     h("td", { text: z.drive_rpm[0].toFixed(0) }), h("td", { text: z.drive_rpm[1].toFixed(0) }))));
-  verdict();
+  const rpm = Number(root.querySelector("#op-nominal").value);
+  if (rpm === data.nominal_rpm) showVerdict(data);
+  else await judge();
   await Promise.all([figure("op-unbalance", "unbalance", { speeds: 200 }), figure("op-campbell", "campbell", { speeds: 60 }), runFrf()]);
-  verdict();
+  marker();
 }
 
-// Re-judge the nominal speed against the zones, and move its marker on the charts.
-function verdict() {
+// The verdict is the server's (one source of its words): judged again at the chosen speed.
+async function judge() {
+  const rpm = Number(root.querySelector("#op-nominal").value);
+  const { data } = await api(`/api/machines/${state.id}/resonance-zones`, { method: "POST", body: zonesBody(rpm) });
+  if (Number(root.querySelector("#op-nominal").value) === rpm) showVerdict(data);
+}
+
+function showVerdict(data) {
+  const el = root.querySelector("#op-verdict");
+  el.textContent = data.verdict;
+  el.className = data.nominal.inside ? "errors" : "";
+  el.dataset.rpm = String(data.nominal_rpm);
+}
+
+// Move the nominal-speed marker on the charts (the verdict follows from the server on change).
+function marker() {
   if (!zones) return;
   const rpm = Number(root.querySelector("#op-nominal").value);
   root.querySelector("#op-nominal-value").textContent = `${rpm}`;
-  const hit = zones.zones.find((z) => z.drive_rpm[0] <= rpm && rpm <= z.drive_rpm[1]);
-  let text;
-  if (hit) {
-    text = `${rpm} rpm is inside a resonance zone: order ${hit.order} of the ${hit.rotor} excites mode ${hit.mode} (${fmt(hit.frequency_hz, 1)} Hz).`;
-  } else if (zones.zones.length) {
-    const dist = (z) => Math.min(Math.abs(rpm - z.drive_rpm[0]), Math.abs(rpm - z.drive_rpm[1]));
-    const near = zones.zones.reduce((a, b) => (dist(a) <= dist(b) ? a : b));
-    text = `${rpm} rpm is clear; the nearest zone (order ${near.order} of the ${near.rotor}, mode ${near.mode}) is ${dist(near).toFixed(0)} rpm away.`;
-  } else {
-    text = `${rpm} rpm is clear: no resonance zone in the operating range.`;
-  }
-  const el = root.querySelector("#op-verdict");
-  el.textContent = text;
-  el.className = hit ? "errors" : "";
   for (const id of ["op-unbalance", "op-campbell"]) {
     const div = root.querySelector(`#${id}`);
     if (!div.layout) continue;

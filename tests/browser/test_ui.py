@@ -233,10 +233,11 @@ def test_operating_speeds_view(page):
         wait_chart(page, chart)
     expect(page.locator("#op-zones tbody tr").first).to_be_visible()
     expect(page.locator("#op-verdict")).to_contain_text("rpm")
-    # move the nominal speed: the verdict follows, the marker moves
+    # move the nominal speed: the marker follows at once, the server's verdict on release
     page.fill("#op-nominal", "1000")
     page.dispatch_event("#op-nominal", "input")
-    expect(page.locator("#op-verdict")).to_contain_text("1000 rpm")
+    page.dispatch_event("#op-nominal", "change")
+    expect(page.locator("#op-verdict")).to_contain_text("nominal 1000 rpm")
     shapes = page.evaluate(
         "document.getElementById('op-unbalance').layout.shapes"
         ".filter(s => s.name === 'nominal').map(s => s.x0)"
