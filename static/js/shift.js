@@ -5,10 +5,10 @@ const signed = (x, digits) => (x >= 0 ? "+" : "") + x.toFixed(digits);
 
 export function shiftTable(pairs, id) {
   return h("table", { id }, h("thead", {}, h("tr", {},
-    ["mode", "a → b", "MAC", "f a, Hz", "f b, Hz", "shift, Hz", "shift, %", "ζ a, %", "ζ b, %"].map((t) => h("th", { text: t })),
+    ["mode a → b", "MAC", "f a, Hz", "f b, Hz", "shift, Hz", "shift, %", "ζ a, %", "ζ b, %"].map((t) => h("th", { text: t })),
     h("th", { class: "text", text: "dominant DOF" }))),
     h("tbody", {}, pairs.map((p) => h("tr", {},
-      h("td", { text: p.number }), h("td", { text: `${p.mode_a} → ${p.mode_b}` }), h("td", { text: fmt(p.mac) }),
+      h("td", { text: `${p.number} → ${p.mode_b}` }), h("td", { text: fmt(p.mac) }),
       h("td", { text: fmt(p.frequency_a_hz) }), h("td", { text: fmt(p.frequency_b_hz) }),
       h("td", { text: signed(p.shift_hz, 3) }), h("td", { text: signed(p.shift_percent, 2) }),
       h("td", { text: p.damping_ratio_a === null ? "" : fmt(p.damping_ratio_a * 100, 2) }),
