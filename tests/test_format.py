@@ -4,9 +4,11 @@ editor reads; revision comments and the diff between revisions; the generated do
 from __future__ import annotations
 
 import copy
+import re
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any
 
 import pytest
 from hypothesis import HealthCheck, given, settings
@@ -14,7 +16,7 @@ from sqlalchemy import select
 
 from app.db.models import RevisionRow
 from app.dynamics import Machine, preset_dict
-from app.dynamics.definition import MachineDefinition
+from app.dynamics.definition import MachineDefinition, machine_json_schema
 from app.dynamics.diff import definition_changes
 
 from .conftest import make_client
@@ -179,3 +181,33 @@ def test_the_format_document_is_generated_from_the_definition():
     assert out.returncode == 0, out.stdout + out.stderr
     text = (ROOT / "docs" / "machine-format.md").read_text(encoding="utf-8")
     assert "| `bodies[].mass` | number | kg | required |" in text
+
+
+def _format_fields(schema: dict[str, Any]) -> set[str]:
+    """Every field name of the machine format, at any depth."""
+    out: set[str] = set()
+
+    def walk(node: Any) -> None:
+        if isinstance(node, dict):
+            out.update(node.get("properties", {}))
+            for v in node.values():
+                walk(v)
+        elif isinstance(node, list):
+            for v in node:
+                walk(v)
+
+    walk(schema)
+    return out
+
+
+def test_the_readme_documents_the_format_once_by_the_generated_document():
+    # the README points at the generated field table and does not restate it: no list of
+    # format fields in backticks (the hand-written lists it had drifted from the definition)
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    assert readme.count("docs/machine-format.md") >= 2
+    fields = _format_fields(machine_json_schema())
+    assert {"mass", "inertia", "stiffness", "tied_to", "unbalance_kg_m"} <= fields
+    for line in readme.splitlines():
+        named = set(re.findall(r"`([a-z_]+)`", line)) & fields
+        # one field named in passing (e.g. `speed_rpm`, the drive) is prose, not a table
+        assert len(named) <= 1, line
