@@ -11,7 +11,8 @@ from sqlalchemy.orm import Session
 
 from app import charts
 from app.config import Settings
-from app.dynamics import DOF_NAMES, Issue, Machine, ModelError, assemble
+from app.dynamics import Issue, Machine, ModelError, assemble
+from app.dynamics.model import dof_labels
 from app.dynamics.response import initial_vector
 from app.schemas import ModalRequest, ResponseRequest
 
@@ -70,7 +71,7 @@ def chart_json(
         rev = read_revision(session, machine_id, revision)
     title = rev.definition["name"]
     # check what the definition alone decides before computing (a failed request caches nothing)
-    labels = [f"{b['name']}.{d}" for b in rev.definition["bodies"] for d in DOF_NAMES]
+    labels = dof_labels([b["name"] for b in rev.definition["bodies"]])
     index = params.get("index", 1)
     if kind in ("mode", "energy") and not 1 <= index <= len(labels):
         raise ModelError.single(

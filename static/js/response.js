@@ -24,7 +24,7 @@ export function show(container) {
       h("td", {}, h("button", { type: "button", class: "danger", "aria-label": `remove initial condition ${i}`,
         onclick: (e) => e.target.closest("tr").remove() }, "✕"))));
   };
-  addRow(`${frame}.x`, "0.001", "");
+  addRow(labels[0], "0.001", "");  // the first body's x: the server builds every label
   const checks = h("div", { class: "checks", id: "response-dofs" },
     labels.map((l) => h("label", {}, h("input", { type: "checkbox", value: l, checked: l.startsWith(`${frame}.`) }), ` ${l}`)));
   root.replaceChildren(
