@@ -55,11 +55,11 @@ def main(repeats: int = 5) -> None:
                              bounds=(0.02, 5.0), x_scale="jac")  # fmt: skip
 
     t_local = median_time(local, repeats)
-    t_full = median_time(lambda: identify(fd3, measured, groups), repeats)
+    t_full = median_time(lambda: identify(fd3, measured, groups).to_dict(), repeats)
     evaluations = 0
     t_naive = median_time(naive, repeats, warmup=0)
     n_naive = evaluations // repeats
-    rep = identify(fd3, measured, groups)
+    rep = identify(fd3, measured, groups).to_dict()
     x, std = local()
     print("## Identification: FD-3, 3 groups, 16 frequencies, 0.5 % noise (medians)")
     print(f"local fit (analytic, 4 starts):        {t_local * 1e3:8.1f} ms")

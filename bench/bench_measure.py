@@ -47,7 +47,7 @@ def main(repeats: int = 3) -> None:
     read, _ = read_uff(path)
     assert read is not None
     res = estimate_modes(read, fd3, pts)
-    report = identify(fd3, to_measured(res, fd3, pts), damping=False)
+    report = identify(fd3, to_measured(res, fd3, pts), damping=False).to_dict()
 
     def lscf_only() -> None:
         from sdypy import EMA
@@ -72,7 +72,9 @@ def main(repeats: int = 3) -> None:
         "read UFF58": lambda: read_uff(path),
         "LSCF poles only (baseline)": lscf_only,
         "EMA (LSCF + selection + LSFD)": lambda: estimate_modes(read, fd3, pts),
-        "identify (frequencies)": lambda: identify(fd3, to_measured(res, fd3, pts), damping=False),
+        "identify (frequencies)": lambda: identify(
+            fd3, to_measured(res, fd3, pts), damping=False
+        ).to_dict(),
         "running: generate": lambda: running_records(worn, pts, chans, 2850.0, noise_rms=5e-3),
         "running: analyse": lambda: analyse_running(run, fd3, pts),
     }

@@ -46,7 +46,7 @@ def main() -> None:
     grid = np.linspace(0, 3000, 200)
 
     def campbell() -> Any:
-        return op.campbell(fd3, speeds=200)
+        return op.campbell(fd3, speeds=200).to_dict()
 
     def naive_campbell() -> Any:
         Minv = np.linalg.inv(mats.M)
@@ -64,10 +64,10 @@ def main() -> None:
 
     t_c, t_cn = median_time(campbell, 3), median_time(naive_campbell, 3)
     t_z, t_g = (
-        median_time(lambda: op.resonance_zones(fd3), 3),
+        median_time(lambda: op.resonance_zones(fd3).to_dict(), 3),
         median_time(lambda: grid_zones(fd3, 400), 3),
     )
-    exact = op.resonance_zones(fd3)["zones"]
+    exact = op.resonance_zones(fd3).to_dict()["zones"]
     grid = grid_zones(fd3, 400)
     missed, worst = compare_zones(exact, grid)
     print("## FD-3 FRF, 2,000 frequencies, spindle at 6,000 rpm (gyroscopic)")

@@ -53,7 +53,7 @@ def test_endpoints_cached_and_inline(client, path, body, keys):
 
 def test_frf_through_the_api_equals_the_core(client):
     got = client.post("/api/machines/1/frf", json=FRF).json()
-    core = op.frf(load_preset("fd3"), NOSE, [NOSE], 2.0, 150.0, 400)
+    core = op.frf(load_preset("fd3"), NOSE, [NOSE], 2.0, 150.0, 400).to_dict()
     assert got == json.loads(json.dumps(core))
 
 

@@ -354,7 +354,7 @@ def test_identification_keeps_the_very_low_modes_of_a_badly_conditioned_machine(
         baseline,
         Measured(frequencies_hz=f),
         {"isolators": [f"iso{i}" for i in range(4)], "bearings": [f"brg{i}" for i in range(3)]},
-    )
+    ).to_dict()
     assert len(report["residuals"]) == f.size == 12  # all 12 modes paired, none dropped
     by = {g["group"]: g for g in report["groups"]}
     # exact data: the factors come back to the fit's tolerance (1e-6 relative)

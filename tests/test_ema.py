@@ -97,7 +97,7 @@ def test_flagship_worn_isolators_identified(fd3, points, tmp_path):
     read, _ = read_uff(path)
     assert read is not None
     res = estimate_modes(read, fd3, points)
-    report = identify(fd3, to_measured(res, fd3, points), damping=False)
+    report = identify(fd3, to_measured(res, fd3, points), damping=False).to_dict()
     factors = {g["group"]: g["stiffness_factor"] for g in report["groups"]}
     assert factors["isolator"] == pytest.approx(0.70, abs=0.02)
     assert factors["spindle-bearing"] == pytest.approx(1.0, abs=0.02)

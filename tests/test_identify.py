@@ -59,7 +59,7 @@ def test_default_groups_of_fd3(fd3):
     ],
 )  # fmt: skip
 def test_group_degradations_are_recovered(fd3, condition, degraded, seed):
-    report = identify(fd3, _measured(apply_condition(fd3, condition), seed))
+    report = identify(fd3, _measured(apply_condition(fd3, condition), seed)).to_dict()
     assert report["identifiable"] and not report["confounded"]
     for group, factor in _factors(report).items():
         if group in degraded:
@@ -76,7 +76,7 @@ def test_group_degradations_are_recovered(fd3, condition, degraded, seed):
 def test_one_isolator_at_60_percent_from_frequencies_and_shapes(fd3, seed):
     groups = {f"isolator-{i}": [f"isolator-{i}"] for i in range(1, 5)}
     degraded = apply_condition(fd3, {"isolator-1": {"stiffness": 0.6}})
-    report = identify(fd3, _measured(degraded, seed, shapes=True), groups)
+    report = identify(fd3, _measured(degraded, seed, shapes=True), groups).to_dict()
     f = _factors(report)
     assert report["identifiable"]
     assert f["isolator-1"] == pytest.approx(0.6, rel=0.05)
@@ -91,7 +91,7 @@ def test_per_element_isolators_from_two_frequencies_are_reported_unidentifiable(
     groups = {f"isolator-{i}": [f"isolator-{i}"] for i in range(1, 5)}
     degraded = apply_condition(fd3, {"isolator-1": {"stiffness": 0.6}})
     f = modal_analysis(degraded).frequencies_hz[2:4]
-    report = identify(fd3, Measured(f), groups)
+    report = identify(fd3, Measured(f), groups).to_dict()
     assert not report["identifiable"]
     assert report["confounded"]
     assert all("not identifiable" in g["verdict"] for g in report["groups"])
@@ -104,7 +104,7 @@ def test_symmetric_isolators_are_not_a_confident_wrong_answer(fd3):
     groups = {f"isolator-{i}": [f"isolator-{i}"] for i in range(1, 5)}
     degraded = apply_condition(fd3, {"isolator-1": {"stiffness": 0.6}})
     for seed in range(3):
-        report = identify(fd3, _measured(degraded, seed), groups)
+        report = identify(fd3, _measured(degraded, seed), groups).to_dict()
         f = _factors(report)
         right = f["isolator-1"] == pytest.approx(0.6, abs=0.1)
         if not right:
@@ -119,7 +119,7 @@ def test_damping_factors_when_damping_is_measured(fd3):
     degraded = apply_condition(fd3, {f"isolator-{i}": {"damping": 0.5} for i in range(1, 5)})
     r = modal_analysis(degraded)
     measured = Measured(r.natural_omega[:6] / (2 * np.pi), damping_ratios=r.damping_ratios[:6])
-    report = identify(fd3, measured, {"isolator": [f"isolator-{i}" for i in range(1, 5)]})
+    report = identify(fd3, measured, {"isolator": [f"isolator-{i}" for i in range(1, 5)]}).to_dict()
     g = report["groups"][0]
     assert report["damping_fitted"]
     assert g["damping_factor"] == pytest.approx(0.5, rel=0.05)
@@ -138,9 +138,9 @@ def test_mac_pairing_survives_a_swap_of_mode_order():
     dom_b = [m["dominant_dof"] for m in rb["modes"]]
     assert dom_a != dom_b  # the order changed
     cmp = compare_modal(ra, rb, assemble(a).M)
-    for p in cmp["pairs"]:
-        assert p["dominant_dof_a"] == p["dominant_dof_b"]
-        assert p["mac"] > 0.99
+    for p in cmp.pairs:
+        assert p.dominant_dof_a == p.dominant_dof_b
+        assert p.mac > 0.99
 
 
 def test_mac_matrix_properties(fd3):
@@ -217,7 +217,7 @@ def test_each_mode_is_compared_with_its_own_damped_root(fd3, damper):
     machine = _with_spindle_damper(fd3) if damper else fd3
     ref = _own_roots(machine)
     r = modal_analysis(machine).to_dict()
-    cmp = compare_modal(r, r, assemble(machine).M)
+    cmp = compare_modal(r, r, assemble(machine).M).to_dict()
     assert len(cmp["pairs"]) == 16
     by_position = []
     for k, p in enumerate(cmp["pairs"]):
@@ -288,7 +288,7 @@ def test_stiffness_and_damping_changed_together_are_recovered(fd3):
     exact, so it is consistent with any stated error."""
     truth = apply_condition(fd3, {n: {"stiffness": 0.8, "damping": 1.5} for n in ISOLATORS})
     f, zeta = _poles(truth)
-    report = identify(fd3, Measured(f, damping_ratios=zeta))
+    report = identify(fd3, Measured(f, damping_ratios=zeta)).to_dict()
     assert report["identifiable"] and report["goodness_of_fit"]["acceptable"]
     want = {"isolator": (0.8, 1.5), "spindle-bearing": (1.0, 1.0), "rotor-bearing": (1.0, 1.0)}
     for g in report["groups"]:
@@ -321,7 +321,7 @@ def test_bearings_unseen_by_frame_shapes_are_never_a_confident_answer(fd3, seed)
     value exposes. Now: not identifiable, the bearing intervals reach the bound and contain
     the truth, while the isolators (which the data do see) are identified."""
     truth = apply_condition(fd3, {n: {"stiffness": 0.7} for n in ISOLATORS})
-    report = identify(fd3, _frame_shapes(truth, seed))
+    report = identify(fd3, _frame_shapes(truth, seed)).to_dict()
     assert not report["identifiable"]
     g = {x["group"]: x for x in report["groups"]}
     assert g["isolator"]["stiffness_status"] == "identifiable"
@@ -355,7 +355,7 @@ def test_profile_interval_matches_an_independent_bisection(fd3):
     re-fit to ftol 1e-8–1e-6."""
     truth = apply_condition(fd3, {n: {"stiffness": 0.7} for n in ISOLATORS})
     fx = _freqs(truth, seed=3)
-    report = identify(fd3, Measured(fx), TWO)
+    report = identify(fd3, Measured(fx), TWO).to_dict()
 
     def res(ti: float, tb: float) -> np.ndarray:
         c = {n: {"stiffness": ti} for n in ISOLATORS}
@@ -388,7 +388,7 @@ def test_goodness_of_fit_rejects_a_model_that_cannot_fit(fd3):
     cond = {n: {"stiffness": 0.7} for n in ISOLATORS}
     cond |= {n: {"stiffness": 0.5} for n in ("rotor-bearing-1", "rotor-bearing-2")}
     fx = _freqs(apply_condition(fd3, cond), seed=0)
-    bad = identify(fd3, Measured(fx), {"isolator": ISOLATORS})
+    bad = identify(fd3, Measured(fx), {"isolator": ISOLATORS}).to_dict()
     k = bad["groups"][0]["stiffness_factor"]
     direct = modal_analysis(apply_condition(fd3, {n: {"stiffness": k} for n in ISOLATORS}))
     paired = direct.frequencies_hz[[row["model_mode"] - 1 for row in bad["residuals"]]]
@@ -397,7 +397,7 @@ def test_goodness_of_fit_rejects_a_model_that_cannot_fit(fd3):
     assert gof["chi2"] == pytest.approx(chi2, rel=1e-6) and gof["dof"] == 15
     assert gof["p_value"] < 1e-3 and not gof["acceptable"] and not bad["identifiable"]
     assert "does not fit" in gof["text"]
-    good = identify(fd3, Measured(fx))
+    good = identify(fd3, Measured(fx)).to_dict()
     assert good["goodness_of_fit"]["acceptable"] and good["identifiable"]
 
 
@@ -406,7 +406,7 @@ def test_a_factor_at_the_bound_is_never_a_confident_answer(fd3, factor, at_bound
     """§6.3: isolators at 1.2 % (below the search bound 2 %): the estimate sits at the bound,
     reported as such with no σ; at 5 % (inside) they are identified, interval around it."""
     truth = apply_condition(fd3, {n: {"stiffness": factor} for n in ISOLATORS})
-    report = identify(fd3, Measured(_freqs(truth, seed=1)), TWO)
+    report = identify(fd3, Measured(_freqs(truth, seed=1)), TWO).to_dict()
     iso = report["groups"][0]
     if at_bound:
         assert iso["stiffness_status"] == "at bound" and iso["stiffness_std"] is None
@@ -440,7 +440,7 @@ def _from_frequencies(fd3: Machine) -> list[float]:
     f = _freqs(apply_condition(fd3, cond))
     rng = np.random.default_rng(2026)
     reports = [
-        identify(fd3, Measured(f * (1 + NOISE * rng.standard_normal(f.size))), TWO)
+        identify(fd3, Measured(f * (1 + NOISE * rng.standard_normal(f.size))), TWO).to_dict()
         for _ in range(REPEATS["frequencies"])
     ]
     return _z_scores(reports, truth)
@@ -465,7 +465,7 @@ def _with_shapes(fd3: Machine) -> list[float]:
         fm = f * (1 + NOISE * rng.standard_normal(f.size))
         vm = v + sigma * rng.standard_normal(v.shape)
         reports.append(identify(fd3, Measured(fm, shape_dofs=FRAME, shapes=vm,
-                                              mac_error=mac_error), groups))  # fmt: skip
+                                              mac_error=mac_error), groups).to_dict())  # fmt: skip
     return _z_scores(reports, truth)
 
 

@@ -127,3 +127,26 @@ def test_zones_campbell_compare_identify_and_shift_use_the_modal_numbers(client)
     assert sorted(p["number"] for p in shift["pairs"]) == list(range(3, 19))
     for p in shift["pairs"]:
         assert p["frequency_a_hz"] == _f_of(modal, p["number"])
+
+
+def test_core_analyses_return_typed_results_that_are_the_api_documents():
+    # each analysis returns a frozen dataclass; its to_dict is exactly the document the
+    # API declares (the response models forbid extra fields, so drift fails here)
+    import dataclasses
+
+    from app.dynamics import operating as op
+    from app.schemas import CampbellResultOut, ZonesResultOut
+
+    fd3 = load_preset("fd3")
+    zones = op.resonance_zones(fd3, speeds=60)
+    camp = op.campbell(fd3, speeds=20)
+    for result, model in ((zones, ZonesResultOut), (camp, CampbellResultOut)):
+        assert dataclasses.is_dataclass(result)
+        try:
+            result.verdict = "changed"  # type: ignore[misc, attr-defined]
+        except dataclasses.FrozenInstanceError:
+            pass
+        else:
+            raise AssertionError("results are frozen")
+        model.model_validate(result.to_dict())
+    assert all(isinstance(z, op.Zone) and z.to_dict()["mode"] == z.number for z in zones.zones)

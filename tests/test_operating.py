@@ -20,7 +20,7 @@ def _peaks(f, mag):
 
 def test_frf_peaks_at_the_damped_natural_frequencies(fd3):
     r = modal_analysis(fd3)
-    d = op.frf(fd3, CORNER, [CORNER], 1.0, 200.0, 2000)
+    d = op.frf(fd3, CORNER, [CORNER], 1.0, 200.0, 2000).to_dict()
     f, mag = np.array(d["frequency_hz"]), np.array(d["outputs"][0]["magnitude"])
     peaks = _peaks(f, mag)
     # lightly damped modes (ζ < 3 %) seen at this point: the driving-point peak lies within
@@ -33,8 +33,8 @@ def test_frf_peaks_at_the_damped_natural_frequencies(fd3):
 
 
 def test_frf_equals_direct_solves_and_is_reciprocal(fd3):
-    d_ab = op.frf(fd3, CORNER, [NOSE], 2.0, 150.0, 300)
-    d_ba = op.frf(fd3, NOSE, [CORNER], 2.0, 150.0, 300)
+    d_ab = op.frf(fd3, CORNER, [NOSE], 2.0, 150.0, 300).to_dict()
+    d_ba = op.frf(fd3, NOSE, [CORNER], 2.0, 150.0, 300).to_dict()
     assert d_ab["frequency_hz"] == d_ba["frequency_hz"]
     h_ab = np.array(d_ab["outputs"][0]["magnitude"])
     h_ba = np.array(d_ba["outputs"][0]["magnitude"])
@@ -49,9 +49,9 @@ def test_frf_equals_direct_solves_and_is_reciprocal(fd3):
 
 
 def test_frf_kinds_scale_by_i_omega(fd3):
-    rec = op.frf(fd3, CORNER, [CORNER], 5.0, 50.0, 50)
-    mob = op.frf(fd3, CORNER, [CORNER], 5.0, 50.0, 50, kind="mobility")
-    acc = op.frf(fd3, CORNER, [CORNER], 5.0, 50.0, 50, kind="accelerance")
+    rec = op.frf(fd3, CORNER, [CORNER], 5.0, 50.0, 50).to_dict()
+    mob = op.frf(fd3, CORNER, [CORNER], 5.0, 50.0, 50, kind="mobility").to_dict()
+    acc = op.frf(fd3, CORNER, [CORNER], 5.0, 50.0, 50, kind="accelerance").to_dict()
     w = 2 * np.pi * np.array(rec["frequency_hz"])
     m = np.array(rec["outputs"][0]["magnitude"])
     np.testing.assert_allclose(mob["outputs"][0]["magnitude"], w * m, rtol=1e-12)
@@ -64,7 +64,7 @@ def test_harmonic_equals_the_steady_state_of_a_time_integration():
     block = isolated_block(stiffness=k, damping=tuple(2e-3 * x for x in k))  # ζ ≈ 14–30 %
     f_hz, amp = 15.0, 50.0
     res = op.harmonic(block, f_hz, [{"body": "block", "point": [0.1, 0.05, 0.0],
-                                     "force": [amp, 0.0, amp]}], [{"body": "block"}])  # fmt: skip
+                                     "force": [amp, 0.0, amp]}], [{"body": "block"}]).to_dict()  # fmt: skip
     X = np.array(res["q_amplitude"]) * np.exp(1j * np.radians(res["q_phase_deg"]))
     mats = assemble(block)
     n = block.n_dof
@@ -86,7 +86,7 @@ def test_harmonic_equals_the_steady_state_of_a_time_integration():
 
 
 def test_campbell_at_rest_equals_the_modal_analysis_and_the_whirl_splits(fd3):
-    c = op.campbell(fd3, speeds=31)
+    c = op.campbell(fd3, speeds=31).to_dict()
     at_rest = np.array([m["frequency_hz"][0] for m in c["modes"]])
     r = modal_analysis(fd3)
     np.testing.assert_allclose(at_rest, r.natural_omega / (2 * np.pi), rtol=1e-9)
@@ -140,7 +140,9 @@ def test_unbalance_response_of_a_single_dof_like_case():
     block["rotors"] = [{"body": "block", "speed_rpm": {"min": 100, "max": 3000, "nominal": 1500},
                         "unbalance_kg_m": U}]  # fmt: skip
     machine = Machine.from_dict(block)
-    res = op.unbalance_response(machine, [{"body": "block", "label": "centre"}], speeds=60)
+    res = op.unbalance_response(
+        machine, [{"body": "block", "label": "centre"}], speeds=60
+    ).to_dict()
     W = 2 * np.pi * np.array(res["speed_rpm"]) / 60
     expected = U * W**2 / np.sqrt((kx - mass * W**2) ** 2 + (bx * W) ** 2)
     got = np.array(res["points"][0]["displacement_peak_m"]["x"])
@@ -153,14 +155,14 @@ def test_resonance_zones_of_fd3_hold_the_critical_speeds_of_their_mode(fd3):
     """Each critical speed of the Campbell diagram (its own grid) inside the speed range is
     the crossing inside a zone of the same rotor, order and tracked mode (to 1e-3 rpm: both
     brentq to 1e-4 rpm), and the zone's frequency is the order line's there."""
-    z = op.resonance_zones(fd3, speeds=300)
+    z = op.resonance_zones(fd3, speeds=300).to_dict()
     ratio = {"rotor": 1.0, "spindle": 2.105}
     for zone in z["zones"]:
         if zone["edges"] != ["band", "band"]:  # cut by the range: may not hold a crossing
             continue
         f_exc = zone["order"] * ratio[zone["rotor"]] * zone["at_drive_rpm"] / 60
         assert f_exc == pytest.approx(zone["frequency_hz"], rel=1e-6)
-    c = op.campbell(fd3, speeds=121)
+    c = op.campbell(fd3, speeds=121).to_dict()
     lo, hi = z["speed_range_rpm"]
     inside = [x for x in c["critical_speeds"] if lo < x["drive_rpm"] < hi]
     assert len(inside) >= 30
@@ -170,7 +172,7 @@ def test_resonance_zones_of_fd3_hold_the_critical_speeds_of_their_mode(fd3):
                    and zz["drive_rpm"][0] <= crit["drive_rpm"] <= zz["drive_rpm"][1]]  # fmt: skip
         assert zone["at_drive_rpm"] == pytest.approx(crit["drive_rpm"], abs=1e-3)
     assert "nominal 2850 rpm" in z["verdict"]
-    with_margin = op.resonance_zones(fd3, margin_percent=10, speeds=300)
+    with_margin = op.resonance_zones(fd3, margin_percent=10, speeds=300).to_dict()
     assert len(with_margin["zones"]) >= 1 and "±10" in with_margin["criterion"]
 
 
@@ -182,7 +184,7 @@ def test_severity_zones_iso_10816_1_class_one(v, zone):
 
 
 def test_fd3_unbalance_at_nominal_speed(fd3):
-    res = op.unbalance_response(fd3, speeds=100)
+    res = op.unbalance_response(fd3, speeds=100).to_dict()
     assert res["standard"] == "iso10816-1-class-I"
     labels = [p["label"] for p in res["points"]]
     assert labels == ["frame centre", "spindle centre", "rotor centre"]
@@ -210,7 +212,7 @@ def test_rotor_validation(rotors, message):
 
 def test_analyses_over_speed_need_a_rotor():
     with pytest.raises(ModelError, match="rotors: needs at least one rotor with speed_rpm"):
-        op.campbell(isolated_block())
+        op.campbell(isolated_block()).to_dict()
 
 
 # ------------------------------------------------ exact zones, tracked modes, nominal speed
@@ -257,7 +259,7 @@ def _fd3_lines(fd3):
 
 @pytest.fixture(scope="module")
 def fd3_zones(fd3):
-    return op.resonance_zones(fd3)
+    return op.resonance_zones(fd3).to_dict()
 
 
 def test_fd3_zone_edges_equal_a_bisection_of_direct_solves(fd3, fd3_zones):
@@ -333,7 +335,7 @@ def test_single_dof_zone_edges_are_analytic(margin):
     """Order·Ω/60 = f_n(1 ± ζ) (or f_n(1 ± margin)): Ω = 60 f_n (1 ± ζ)/order exactly.
     Tolerance 1e-3 rpm: brentq runs to 1e-4 rpm on roots exact to ~1e-14."""
     machine = _block_rotor(orders=(1.0, 3.0))
-    z = op.resonance_zones(machine, margin_percent=margin, speeds=50)
+    z = op.resonance_zones(machine, margin_percent=margin, speeds=50).to_dict()
     for k_total, b_total in ((4e5, 800.0), (6e5, 1200.0)):
         fn, zeta = _sdof(k_total, b_total)
         half = zeta if margin is None else margin / 100
@@ -351,7 +353,7 @@ def test_zones_straddling_the_range_ends_are_clipped_and_say_so():
     """The 1× zone of the 10.07 Hz mode (566–642 rpm) cut by a range of 600–3000 rpm."""
     d = _block_rotor().to_dict()
     d["rotors"][0]["speed_rpm"] = {"min": 600, "max": 3000, "nominal": 1500}
-    z = op.resonance_zones(Machine.from_dict(d), speeds=40)
+    z = op.resonance_zones(Machine.from_dict(d), speeds=40).to_dict()
     fn, zeta = _sdof(4e5, 800.0)
     (zone,) = [x for x in z["zones"] if x["frequency_hz"] == pytest.approx(fn, rel=1e-9)]
     assert zone["drive_rpm"] == pytest.approx([600.0, 60 * fn * (1 + zeta)], abs=1e-3)
@@ -366,7 +368,7 @@ def test_verdict_says_inside_exactly_when_the_nominal_speed_is(nominal, inside):
     ζ 4.9 %) is 703.6–776.5 rpm and the rotations lie above 1800 rpm, so each nominal speed
     here is inside that one zone or clear of all, with the distance stated."""
     machine = _block_rotor(nominal=nominal)
-    z = op.resonance_zones(machine, speeds=30)
+    z = op.resonance_zones(machine, speeds=30).to_dict()
     fn, zeta = _sdof(4e5, 800.0)
     lo, hi = 60 * fn * (1 - zeta), 60 * fn * (1 + zeta)
     assert (lo <= nominal <= hi) == inside
@@ -399,7 +401,7 @@ def test_campbell_tracks_modes_through_crossings_where_sorting_swaps_them():
     line in sorted order does not. Critical speeds of the 1× line against the closed forms
     Ω = √(k_θ/(I_d ∓ J_p)) and ω_t, to 1e-3 rpm (brentq to 1e-4 rpm)."""
     machine, (k, L, m, i_d, j_p) = _symmetric_rotor()
-    c = op.campbell(machine, speeds=41)
+    c = op.campbell(machine, speeds=41).to_dict()
     kt, wt = 2 * k * L * L, math.sqrt(2 * k / m)
 
     def curves(rpm):
@@ -440,9 +442,9 @@ def test_a_mode_that_becomes_oscillatory_with_speed_starts_a_track():
     oscillatory as soon as the rotor spins: tracks begin there, zones say 'mode'."""
     machine, _ = _symmetric_rotor(damping=5000.0, vmax=60000.0)
     assert op.natural_frequencies(machine, {"r": 0.0})[0].size == 0
-    c = op.campbell(machine, speeds=30)
+    c = op.campbell(machine, speeds=30).to_dict()
     assert len(c["modes"]) == 2 and all(m["speed_rpm"][0] < 0.1 for m in c["modes"])
-    z = op.resonance_zones(machine, speeds=30)
+    z = op.resonance_zones(machine, speeds=30).to_dict()
     assert z["zones"] and all(zz["edges"][0] == "mode" for zz in z["zones"])
     _assert_finite(c)
     _assert_finite(z)
@@ -457,7 +459,7 @@ def test_nominal_speed_off_the_grid_is_evaluated_exactly(fd3):
     machine = Machine.from_dict(d)
     for grid in (op.speed_grid(machine, 100), op.speed_grid(machine, 7, from_zero=True)):
         assert 2851.37 in grid.tolist()
-    res = op.unbalance_response(machine, speeds=100)
+    res = op.unbalance_response(machine, speeds=100).to_dict()
     assert res["nominal_rotor_rpm"] == {"rotor": 2851.37, "spindle": 2.105 * 2851.37}
     sp = op.rotor_speeds(machine, 2851.37)
     for point in res["points"]:
@@ -471,7 +473,7 @@ def test_nominal_speed_off_the_grid_is_evaluated_exactly(fd3):
         ref = 1e3 * math.sqrt(v2.max())
         assert point["nominal_velocity_rms_mm_s"] == pytest.approx(ref, rel=1e-12)
         assert point["nominal_zone"] == op.severity_zone(ref)
-    z = op.resonance_zones(machine)
+    z = op.resonance_zones(machine).to_dict()
     p = _direct_roots(machine, 2851.37)
     fn, zeta = np.abs(p) / (2 * np.pi), -p.real / np.abs(p)
     for key, line in _fd3_lines(machine).items():
@@ -507,7 +509,7 @@ def test_undamped_frf_at_a_pole_is_marked_not_nan():
     machine = _undamped_block()
     fn, _ = _sdof(4e5, 0.0)
     x_in = {"body": "block", "direction": "x"}
-    d = op.frf(machine, x_in, [x_in], fn, 20.0, 200)
+    d = op.frf(machine, x_in, [x_in], fn, 20.0, 200).to_dict()
     _assert_finite(d)
     assert d["unbounded_at_hz"][0] == pytest.approx(fn, rel=1e-12)
     f = np.array(d["frequency_hz"])
@@ -522,8 +524,10 @@ def test_undamped_harmonic_and_unbalance_at_a_pole_say_so():
     fn, _ = _sdof(4e5, 0.0)
     machine = _undamped_block(nominal=60 * fn)
     with pytest.raises(ModelError, match=r"frequency_hz: is the undamped natural frequency"):
-        op.harmonic(machine, fn, [{"body": "block", "force": [1.0, 0, 0]}], [{"body": "block"}])
-    res = op.unbalance_response(machine, speeds=30)
+        op.harmonic(
+            machine, fn, [{"body": "block", "force": [1.0, 0, 0]}], [{"body": "block"}]
+        ).to_dict()
+    res = op.unbalance_response(machine, speeds=30).to_dict()
     assert res["nominal_unbounded"] and res["unbounded_speeds_rpm"] == [60 * fn]
     assert 60 * fn not in res["speed_rpm"]
     for p in res["points"]:
@@ -538,10 +542,10 @@ def test_every_operating_result_is_finite(fd3):
     for machine in (fd3, undamped):
         fn = op.natural_frequencies(machine, op.rotor_speeds(machine, 2850.0))[0]
         _assert_finite(op.frf(machine, CORNER, [NOSE], float(fn[0]), float(fn[-1]), 300,
-                              speed_rpm=2850.0))  # fmt: skip
-        _assert_finite(op.campbell(machine, speeds=20))
-        _assert_finite(op.resonance_zones(machine, speeds=60))
-        _assert_finite(op.unbalance_response(machine, speeds=40))
+                              speed_rpm=2850.0).to_dict())  # fmt: skip
+        _assert_finite(op.campbell(machine, speeds=20).to_dict())
+        _assert_finite(op.resonance_zones(machine, speeds=60).to_dict())
+        _assert_finite(op.unbalance_response(machine, speeds=40).to_dict())
 
 
 def test_two_crossings_between_the_same_two_samples_are_both_found():

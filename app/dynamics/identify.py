@@ -32,6 +32,7 @@ from .modal import _exact_dense, dense_undamped_modes
 from .model import FloatArray, Issue, Machine, ModelError
 from .pairing import assign as _assign
 from .pairing import frequency_cost, mac_matrix, pair_by_mac, pair_damped
+from .results import Result
 
 #: Factors are searched within these bounds (×baseline).
 FACTOR_BOUNDS = (0.02, 5.0)
@@ -63,9 +64,41 @@ def damped_partners(modal: Mapping[str, Any], M: np.ndarray[Any, Any]) -> list[i
 # ---------------------------------------------------------------------------- comparison
 
 
+@dataclass(frozen=True)
+class ModePair(Result):
+    """Elastic mode ``number`` of a (mode_a, the same) and its MAC partner mode_b in b
+    (b's own numbering): frequencies (Hz), the shift (Hz, %), each mode's damping ratio
+    from its own damped root (None: no root) and the change ζ_b − ζ_a."""
+
+    number: int
+    mode_a: int
+    mode_b: int
+    mac: float
+    frequency_a_hz: float
+    frequency_b_hz: float
+    shift_hz: float
+    shift_percent: float
+    damping_ratio_a: float | None
+    damping_ratio_b: float | None
+    damping_ratio_change: float | None
+    dominant_dof_a: str
+    dominant_dof_b: str
+
+
+@dataclass(frozen=True)
+class ModalComparison(Result):
+    """Two modal results compared: the numbers of a's and b's elastic modes, the
+    (len(modes_a) × len(modes_b)) mass-weighted MAC matrix, and the MAC-paired modes."""
+
+    modes_a: list[int]
+    modes_b: list[int]
+    mac: list[list[float]]
+    pairs: list[ModePair]
+
+
 def compare_modal(
     a: Mapping[str, Any], b: Mapping[str, Any], M: np.ndarray[Any, Any]
-) -> dict[str, Any]:
+) -> ModalComparison:
     """Compare two modal results (the modal JSON) of machines with the same DOFs: elastic
     modes paired by mass-weighted MAC, with frequency and damping-ratio changes (each
     mode's damping ratio is that of its own damped root, :func:`damped_partners`)."""
@@ -81,28 +114,28 @@ def compare_modal(
         za = a["damped_modes"][da[i]]["damping_ratio"] if da[i] >= 0 else None
         zb = b["damped_modes"][db[j]]["damping_ratio"] if db[j] >= 0 else None
         pairs.append(
-            {
-                "number": ea[i]["index"],
-                "mode_a": ea[i]["index"],
-                "mode_b": eb[j]["index"],
-                "mac": float(mac[i, j]),
-                "frequency_a_hz": fa,
-                "frequency_b_hz": fb,
-                "shift_hz": fb - fa,
-                "shift_percent": 100 * (fb - fa) / fa if fa else 0.0,
-                "damping_ratio_a": za,
-                "damping_ratio_b": zb,
-                "damping_ratio_change": None if za is None or zb is None else zb - za,
-                "dominant_dof_a": ea[i]["dominant_dof"],
-                "dominant_dof_b": eb[j]["dominant_dof"],
-            }
+            ModePair(
+                number=ea[i]["index"],
+                mode_a=ea[i]["index"],
+                mode_b=eb[j]["index"],
+                mac=float(mac[i, j]),
+                frequency_a_hz=fa,
+                frequency_b_hz=fb,
+                shift_hz=fb - fa,
+                shift_percent=100 * (fb - fa) / fa if fa else 0.0,
+                damping_ratio_a=za,
+                damping_ratio_b=zb,
+                damping_ratio_change=None if za is None or zb is None else zb - za,
+                dominant_dof_a=ea[i]["dominant_dof"],
+                dominant_dof_b=eb[j]["dominant_dof"],
+            )
         )
-    return {
-        "modes_a": [m["index"] for m in ea],
-        "modes_b": [m["index"] for m in eb],
-        "mac": mac.tolist(),
-        "pairs": pairs,
-    }
+    return ModalComparison(
+        modes_a=[m["index"] for m in ea],
+        modes_b=[m["index"] for m in eb],
+        mac=mac.tolist(),
+        pairs=pairs,
+    )
 
 
 # ------------------------------------------------------------------------ identification
@@ -582,6 +615,81 @@ FIT_P_MIN = 1e-3
 LINEAR_TOL = 0.3
 
 
+@dataclass(frozen=True)
+class GroupResult(Result):
+    """One element group's identified factors (× the definition's): the factor, σ where
+    the fit is linear there (else None), the 95 % profile-likelihood interval and the
+    status; damping likewise when fitted (else None, and left out of the document)."""
+
+    group: str
+    elements: list[str]
+    stiffness_factor: float
+    stiffness_std: float | None
+    stiffness_interval: list[float]
+    stiffness_status: str
+    damping_factor: float | None = None
+    damping_std: float | None = None
+    damping_interval: list[float] | None = None
+    damping_status: str | None = None
+    verdict: str = ""
+
+    def to_dict(self) -> dict[str, Any]:
+        out = super().to_dict()
+        if self.damping_status is None:
+            for key in ("damping_factor", "damping_std", "damping_interval", "damping_status"):
+                del out[key]
+        return out
+
+
+@dataclass(frozen=True)
+class GoodnessOfFit(Result):
+    """χ² of the final fit for dof degrees of freedom, its tail probability (None: no
+    redundant data) and whether it is consistent with the stated errors, in words too."""
+
+    chi2: float
+    dof: int
+    p_value: float | None
+    acceptable: bool
+    text: str
+
+
+@dataclass(frozen=True)
+class Residual(Result):
+    """A measured mode (Hz) against the identified model's and the baseline's frequency
+    (Hz) of the same mode; number: the baseline's mode number (:mod:`.pairing`),
+    model_mode: its position in the identified model's modes; residual, %."""
+
+    measured_hz: float
+    model_hz: float
+    baseline_hz: float
+    number: int
+    model_mode: int
+    residual_percent: float
+
+
+@dataclass(frozen=True)
+class IdentificationReport(Result):
+    """The identification report (see README, Technical state); condition: the identified
+    state as a snapshot condition {element: {stiffness, damping?}}."""
+
+    groups: list[GroupResult]
+    identifiable: bool
+    condition_number: float | None
+    confounded: list[list[str]]
+    goodness_of_fit: GoodnessOfFit
+    at_bound: list[str]
+    not_determined: list[str]
+    measure_next: list[str]
+    residuals: list[Residual]
+    rms_residual_percent: float
+    cost: float
+    evaluations: int
+    method: str
+    frequency_error: float
+    damping_fitted: bool
+    condition: dict[str, dict[str, float]]
+
+
 def identify(
     machine: Machine,
     measured: Measured,
@@ -589,9 +697,9 @@ def identify(
     *,
     damping: bool | None = None,
     jacobian: str = "analytic",
-) -> dict[str, Any]:
+) -> IdentificationReport:
     """Fit stiffness (and, with measured damping ratios, damping) factors per element group
-    to measured data; the report as a JSON-ready dict (see README, Technical state)."""
+    to measured data; the report (see README, Technical state)."""
     groups = dict(groups) if groups else default_groups(machine)
     names = {e.name for e in machine.elements}
     issues = [
@@ -721,33 +829,31 @@ def identify(
     report_groups = []
     for k, (g, members) in enumerate(groups.items()):
         st = params[k]
-        entry: dict[str, Any] = {
-            "group": g,
-            "elements": members,
-            "stiffness_factor": st["factor"],
-            "stiffness_std": st["std"],
-            "stiffness_interval": st["interval"],
-            "stiffness_status": st["status"],
-        }
-        if fit_damping:
-            sd = params[n_g + k]
-            entry |= {
-                "damping_factor": sd["factor"],
-                "damping_std": sd["std"],
-                "damping_interval": sd["interval"],
-                "damping_status": sd["status"],
-            }
-        entry["verdict"] = _verdict(g, params[k], params[n_g + k] if fit_damping else None)
-        report_groups.append(entry)
+        sd = params[n_g + k] if fit_damping else None
+        report_groups.append(
+            GroupResult(
+                group=g,
+                elements=list(members),
+                stiffness_factor=st["factor"],
+                stiffness_std=st["std"],
+                stiffness_interval=st["interval"],
+                stiffness_status=st["status"],
+                damping_factor=None if sd is None else sd["factor"],
+                damping_std=None if sd is None else sd["std"],
+                damping_interval=None if sd is None else sd["interval"],
+                damping_status=None if sd is None else sd["status"],
+                verdict=_verdict(g, st, sd),
+            )
+        )
     residual_rows = [
-        {
-            "measured_hz": float(prob.fx[i]),
-            "model_hz": float(final.f[i]),
-            "baseline_hz": float(f0[base_of[i]]),
-            "number": n_rigid + base_of[i] + 1,
-            "model_mode": n_rigid + idx[i] + 1,
-            "residual_percent": float(100 * (final.f[i] - prob.fx[i]) / prob.fx[i]),
-        }
+        Residual(
+            measured_hz=float(prob.fx[i]),
+            model_hz=float(final.f[i]),
+            baseline_hz=float(f0[base_of[i]]),
+            number=n_rigid + base_of[i] + 1,
+            model_mode=n_rigid + idx[i] + 1,
+            residual_percent=float(100 * (final.f[i] - prob.fx[i]) / prob.fx[i]),
+        )
         for i in range(len(prob.fx))
     ]
     fit_text = (
@@ -764,35 +870,31 @@ def identify(
             )
         )
     )
-    return {
-        "groups": report_groups,
-        "identifiable": bool(identifiable),
-        "condition_number": _finite(cond),
-        "confounded": confounded,
-        "goodness_of_fit": {
-            "chi2": chi2_value,
-            "dof": dof,
-            "p_value": p_value,
-            "acceptable": fit_ok,
-            "text": fit_text,
-        },
-        "at_bound": [param_names[k] for k, p in enumerate(params) if p["status"] == "at bound"],
-        "not_determined": [
+    return IdentificationReport(
+        groups=report_groups,
+        identifiable=bool(identifiable),
+        condition_number=_finite(cond),
+        confounded=confounded,
+        goodness_of_fit=GoodnessOfFit(
+            chi2=chi2_value, dof=dof, p_value=p_value, acceptable=fit_ok, text=fit_text
+        ),
+        at_bound=[param_names[k] for k, p in enumerate(params) if p["status"] == "at bound"],
+        not_determined=[
             param_names[k] for k, p in enumerate(params) if p["status"] == "not determined"
         ],
-        "measure_next": advice,
-        "residuals": residual_rows,
-        "rms_residual_percent": float(
-            np.sqrt(np.mean([r["residual_percent"] ** 2 for r in residual_rows]))
+        measure_next=advice,
+        residuals=residual_rows,
+        rms_residual_percent=float(
+            np.sqrt(np.mean([r.residual_percent**2 for r in residual_rows]))
         ),
-        "cost": best.cost,
-        "evaluations": prob.evaluations,
-        "method": f"scipy.optimize.least_squares (trf, bounds {lo}–{hi}, {jacobian} Jacobian), "
+        cost=float(best.cost),
+        evaluations=prob.evaluations,
+        method=f"scipy.optimize.least_squares (trf, bounds {lo}–{hi}, {jacobian} Jacobian), "
         f"profile-likelihood intervals ({100 * INTERVAL_LEVEL:.0f} %)",
-        "frequency_error": measured.frequency_error,
-        "damping_fitted": bool(fit_damping),
-        "condition": _condition(groups, theta, phi if fit_damping else None),
-    }
+        frequency_error=measured.frequency_error,
+        damping_fitted=bool(fit_damping),
+        condition=_condition(groups, theta, phi if fit_damping else None),
+    )
 
 
 def _finite(x: float) -> float | None:

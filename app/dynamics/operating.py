@@ -26,6 +26,7 @@ from .assembly import assemble, point_operators
 from .modal import undamped_modes
 from .model import DOF_NAMES, FloatArray, Issue, Machine, ModelError, Rotor
 from .pairing import mode_numbers
+from .results import Result
 from .tracking import Curve, Track, Tracker, oscillatory_roots
 
 ComplexArray = np.ndarray[Any, np.dtype[np.complex128]]
@@ -48,6 +49,182 @@ def severity_zone(v_rms_mm_s: float, standard: str = "iso10816-1-class-I") -> st
     """Zone A (new machine), B (unrestricted operation), C (restricted), D (damaging)."""
     a, b, c = SEVERITY_LIMITS[standard]
     return "A" if v_rms_mm_s <= a else "B" if v_rms_mm_s <= b else "C" if v_rms_mm_s <= c else "D"
+
+
+# ---------------------------------------------------------------------------- results
+
+
+@dataclass(frozen=True)
+class HarmonicOutput(Result):
+    """Response at one output point: amplitude (peak, m) and phase (°) by 'x', 'y', 'z'
+    (or 'along' the given direction); point in the body frame, m."""
+
+    body: str
+    point: list[float]
+    amplitude_m: dict[str, float]
+    phase_deg: dict[str, float]
+
+
+@dataclass(frozen=True)
+class HarmonicResult(Result):
+    """Steady state at frequency_hz (Hz): outputs, and the generalised amplitudes (n,) by
+    DOF (m or rad) with their phases (°)."""
+
+    frequency_hz: float
+    outputs: list[HarmonicOutput]
+    q_amplitude: list[float]
+    q_phase_deg: list[float]
+
+
+@dataclass(frozen=True)
+class FrfOutput(Result):
+    """|H| (in the result's unit) and arg H (°) at each of the result's frequencies (F,)."""
+
+    label: str
+    magnitude: list[float]
+    phase_deg: list[float]
+
+
+@dataclass(frozen=True)
+class FrfResult(Result):
+    """An FRF over frequency_hz (F,) Hz: unit m/N, m/(N·s) or m/(N·s²) by kind; the natural
+    frequencies f_n = |p|/2π (Hz) in the band, the undamped ones (unbounded, not sampled),
+    and the drive speed (rpm; None at rest)."""
+
+    kind: str
+    unit: str
+    frequency_hz: list[float]
+    outputs: list[FrfOutput]
+    natural_frequencies_hz: list[float]
+    unbounded_at_hz: list[float]
+    speed_rpm: float | None
+
+
+@dataclass(frozen=True)
+class UnbalancePoint(Result):
+    """At one measurement point (body frame, m), per drive speed (S,): displacement peak
+    (m) and velocity RMS (mm/s) by axis 'x', 'y', 'z', the largest axis's RMS, and at
+    exactly the nominal speed that RMS (None: unbounded there) and its severity zone."""
+
+    label: str
+    body: str
+    point: list[float]
+    displacement_peak_m: dict[str, list[float]]
+    velocity_rms_mm_s: dict[str, list[float]]
+    velocity_rms_max_mm_s: list[float]
+    nominal_velocity_rms_mm_s: float | None
+    nominal_zone: str
+
+
+@dataclass(frozen=True)
+class UnbalanceResult(Result):
+    """Unbalance response at drive speeds speed_rpm (S,) rpm, the nominal speed among them
+    unless unbounded; zone_limits_mm_s: A/B, B/C, C/D boundaries of the standard, mm/s."""
+
+    speed_rpm: list[float]
+    nominal_rpm: float
+    nominal_rotor_rpm: dict[str, float]
+    nominal_unbounded: bool
+    unbounded_speeds_rpm: list[float]
+    points: list[UnbalancePoint]
+    standard: str
+    zone_limits_mm_s: dict[str, float]
+
+
+@dataclass(frozen=True)
+class CampbellMode(Result):
+    """One mode followed along speed (its mode number, :mod:`app.dynamics.pairing`): at the
+    drive speeds speed_rpm (S,) rpm where it is oscillatory, f_n (Hz), ζ and whirl."""
+
+    number: int
+    speed_rpm: list[float]
+    frequency_hz: list[float]
+    damping_ratio: list[float]
+    whirl: list[str]
+
+    def aliases(self) -> dict[str, Any]:
+        return {"mode": self.number}
+
+
+@dataclass(frozen=True)
+class OrderLine(Result):
+    """order × the rotor's speed / 60 (Hz) at the Campbell result's speeds."""
+
+    rotor: str
+    order: float
+    frequency_hz: list[float]
+
+
+@dataclass(frozen=True)
+class CriticalSpeed(Result):
+    """Where an order line meets mode ``number``'s f_n: drive and rotor rpm, f_n (Hz), ζ."""
+
+    rotor: str
+    order: float
+    number: int
+    drive_rpm: float
+    rotor_rpm: float
+    frequency_hz: float
+    damping_ratio: float
+    whirl: str
+
+    def aliases(self) -> dict[str, Any]:
+        return {"mode": self.number}
+
+
+@dataclass(frozen=True)
+class CampbellResult(Result):
+    """Campbell diagram over drive speeds speed_rpm (rpm, 0 … max, nominal included)."""
+
+    speed_rpm: list[float]
+    nominal_rpm: float
+    modes: list[CampbellMode]
+    order_lines: list[OrderLine]
+    critical_speeds: list[CriticalSpeed]
+
+
+@dataclass(frozen=True)
+class Zone(Result):
+    """A resonance zone of mode ``number`` excited by an order of a rotor: [from, to] in
+    drive rpm and the rotor's own rpm, what bounds each end ('band', 'range', 'mode'), and
+    f_n (Hz) and ζ at at_drive_rpm (rpm); index: its position in the zones."""
+
+    rotor: str
+    order: float
+    number: int
+    frequency_hz: float
+    damping_ratio: float
+    at_drive_rpm: float
+    drive_rpm: list[float]
+    rotor_rpm: list[float]
+    edges: list[str]
+    index: int = -1
+
+    def aliases(self) -> dict[str, Any]:
+        return {"mode": self.number}
+
+
+@dataclass(frozen=True)
+class Nominal(Result):
+    """The nominal speed (drive rpm; each rotor's rpm), whether zones hold it, and which
+    (indices into the zones, the one whose band holds it nearest its f_n first)."""
+
+    drive_rpm: float
+    rotor_rpm: dict[str, float]
+    inside: bool
+    zones: list[int]
+
+
+@dataclass(frozen=True)
+class ZonesResult(Result):
+    """Resonance zones over speed_range_rpm (rpm) and the verdict at the nominal speed."""
+
+    zones: list[Zone]
+    nominal_rpm: float
+    nominal: Nominal
+    verdict: str
+    criterion: str
+    speed_range_rpm: list[float]
 
 
 # ---------------------------------------------------------------------------- speeds
@@ -378,7 +555,7 @@ def frf(
     points: int,
     kind: FrfKind = "receptance",
     speed_rpm: float | None = None,
-) -> dict[str, Any]:
+) -> FrfResult:
     """FRF from a unit force at ``inp`` (body, point, direction) to each output point and
     direction over [f_min, f_max] Hz; magnitude and phase (deg). Units: receptance m/N,
     mobility m/(N·s), accelerance m/(N·s²). Undamped natural frequencies in the band are
@@ -409,22 +586,18 @@ def frf(
         H = H * (-(w**2))[None, :]
     _finite(np.abs(H), "outputs.magnitude")
     unit = {"receptance": "m/N", "mobility": "m/(N·s)", "accelerance": "m/(N·s²)"}[kind]
-    return {
-        "kind": kind,
-        "unit": unit,
-        "frequency_hz": f.tolist(),
-        "outputs": [
-            {
-                "label": lab,
-                "magnitude": np.abs(h).tolist(),
-                "phase_deg": np.degrees(np.angle(h)).tolist(),
-            }
+    return FrfResult(
+        kind=kind,
+        unit=unit,
+        frequency_hz=f.tolist(),
+        outputs=[
+            FrfOutput(lab, np.abs(h).tolist(), np.degrees(np.angle(h)).tolist())
             for lab, h in zip(labels, H, strict=True)
         ],
-        "natural_frequencies_hz": [x for x in fn.tolist() if f_min <= x <= f_max],
-        "unbounded_at_hz": [x for x in _undamped_hz(fn, zeta).tolist() if f_min <= x <= f_max],
-        "speed_rpm": speed_rpm,
-    }
+        natural_frequencies_hz=[x for x in fn.tolist() if f_min <= x <= f_max],
+        unbounded_at_hz=[x for x in _undamped_hz(fn, zeta).tolist() if f_min <= x <= f_max],
+        speed_rpm=speed_rpm,
+    )
 
 
 def _check_bounded(
@@ -448,7 +621,7 @@ def harmonic(
     loads: Sequence[Mapping[str, Any]],
     outputs: Sequence[Mapping[str, Any]],
     speed_rpm: float | None = None,
-) -> dict[str, Any]:
+) -> HarmonicResult:
     """Steady-state amplitudes (m) and phases (deg) at output points for harmonic forces
     (N) and moments (N·m) at body points, all at ``frequency_hz`` (phase in the complex
     amplitude: give "phase_deg" per load). At an undamped natural frequency the response
@@ -477,19 +650,19 @@ def harmonic(
         u = point_row(machine, b, pt, d) @ X
         dirs = ["along"] if d is not None else list(DOF_NAMES[:3])
         out.append(
-            {
-                "body": b,
-                "point": pt.tolist(),
-                "amplitude_m": dict(zip(dirs, np.abs(u).tolist(), strict=True)),
-                "phase_deg": dict(zip(dirs, np.degrees(np.angle(u)).tolist(), strict=True)),
-            }
+            HarmonicOutput(
+                body=b,
+                point=pt.tolist(),
+                amplitude_m=dict(zip(dirs, np.abs(u).tolist(), strict=True)),
+                phase_deg=dict(zip(dirs, np.degrees(np.angle(u)).tolist(), strict=True)),
+            )
         )
-    return {
-        "frequency_hz": frequency_hz,
-        "outputs": out,
-        "q_amplitude": np.abs(X).tolist(),
-        "q_phase_deg": np.degrees(np.angle(X)).tolist(),
-    }
+    return HarmonicResult(
+        frequency_hz=frequency_hz,
+        outputs=out,
+        q_amplitude=np.abs(X).tolist(),
+        q_phase_deg=np.degrees(np.angle(X)).tolist(),
+    )
 
 
 def speed_grid(machine: Machine, points: int, from_zero: bool = False) -> FloatArray:
@@ -540,7 +713,7 @@ def unbalance_response(
     points: Sequence[Mapping[str, Any]] | None = None,
     speeds: int = 200,
     standard: str = "iso10816-1-class-I",
-) -> dict[str, Any]:
+) -> UnbalanceResult:
     """Displacement peak (m, sum over the rotors' frequencies) and velocity RMS (mm/s) in
     x, y, z at measurement points over the drive's speed range (its nominal speed one of
     the speeds), from every rotor's unbalance (a rotating force U Ω² in its plane), with
@@ -584,31 +757,29 @@ def unbalance_response(
         worst = vrms[:, sl].max(axis=1)
         v_nom = float(worst[at_nominal[0]]) if at_nominal.size else None
         out.append(
-            {
-                "label": pts[j].get("label") or f"{b} {pt.tolist()}",
-                "body": b,
-                "point": pt.tolist(),
-                "displacement_peak_m": {
-                    d: disp[:, 3 * j + k].tolist() for k, d in enumerate("xyz")
-                },
-                "velocity_rms_mm_s": {d: vrms[:, 3 * j + k].tolist() for k, d in enumerate("xyz")},
-                "velocity_rms_max_mm_s": worst.tolist(),
-                "nominal_velocity_rms_mm_s": v_nom,
+            UnbalancePoint(
+                label=pts[j].get("label") or f"{b} {pt.tolist()}",
+                body=b,
+                point=pt.tolist(),
+                displacement_peak_m={d: disp[:, 3 * j + k].tolist() for k, d in enumerate("xyz")},
+                velocity_rms_mm_s={d: vrms[:, 3 * j + k].tolist() for k, d in enumerate("xyz")},
+                velocity_rms_max_mm_s=worst.tolist(),
+                nominal_velocity_rms_mm_s=v_nom,
                 # unbounded at nominal: beyond every limit
-                "nominal_zone": "D" if v_nom is None else severity_zone(v_nom, standard),
-            }
+                nominal_zone="D" if v_nom is None else severity_zone(v_nom, standard),
+            )
         )
     a, b_, c = SEVERITY_LIMITS[standard]
-    return {
-        "speed_rpm": grid.tolist(),
-        "nominal_rpm": nominal,
-        "nominal_rotor_rpm": rotor_speeds(machine, nominal),
-        "nominal_unbounded": not at_nominal.size,
-        "unbounded_speeds_rpm": unbounded,
-        "points": out,
-        "standard": standard,
-        "zone_limits_mm_s": {"A/B": a, "B/C": b_, "C/D": c},
-    }
+    return UnbalanceResult(
+        speed_rpm=grid.tolist(),
+        nominal_rpm=nominal,
+        nominal_rotor_rpm=rotor_speeds(machine, nominal),
+        nominal_unbounded=not at_nominal.size,
+        unbounded_speeds_rpm=unbounded,
+        points=out,
+        standard=standard,
+        zone_limits_mm_s={"A/B": a, "B/C": b_, "C/D": c},
+    )
 
 
 def _whirls(machine: Machine, shapes: ComplexArray) -> list[str]:
@@ -700,7 +871,7 @@ def _tracker(machine: Machine, grid: FloatArray) -> tuple[SpinModel, Tracker]:
 
 def campbell(
     machine: Machine, speeds: int = 60, max_frequency_hz: float | None = None
-) -> dict[str, Any]:
+) -> CampbellResult:
     """Natural frequencies |p|/2π of the damped roots against the drive speed (0 … max,
     the nominal speed included, refined where modes are hard to tell apart) with
     gyroscopic coupling, each mode followed by its shape (MAC) rather than by sorted
@@ -709,54 +880,46 @@ def campbell(
     spin, tr = _tracker(machine, speed_grid(machine, speeds, from_zero=True))
     rpm = tr.rpm
     top = float(rpm[-1])
-    lines = []
-    criticals = []
+    lines: list[OrderLine] = []
+    criticals: list[CriticalSpeed] = []
     for line in _lines(machine):
-        lines.append(
-            {
-                "rotor": line.rotor,
-                "order": line.order,
-                "frequency_hz": (line.c * rpm + line.d).tolist(),
-            }
-        )
+        lines.append(OrderLine(line.rotor, line.order, (line.c * rpm + line.d).tolist()))
         for track in tr.tracks:
             for x in tr.crossings(track, line.c, line.d, _natural, 0.0, top):
                 p, w = tr.at(track, x)
                 criticals.append(
-                    {
-                        "rotor": line.rotor,
-                        "order": line.order,
-                        "number": track.number,
-                        "mode": track.number,
-                        "drive_rpm": x,
-                        "rotor_rpm": line.rotor_rpm(x),
-                        "frequency_hz": float(abs(p) / (2 * np.pi)),
-                        "damping_ratio": float(-p.real / abs(p)),
-                        "whirl": _whirl(machine, spin.Q @ w[: spin.m]),
-                    }
+                    CriticalSpeed(
+                        rotor=line.rotor,
+                        order=line.order,
+                        number=track.number,
+                        drive_rpm=x,
+                        rotor_rpm=line.rotor_rpm(x),
+                        frequency_hz=float(abs(p) / (2 * np.pi)),
+                        damping_ratio=float(-p.real / abs(p)),
+                        whirl=_whirl(machine, spin.Q @ w[: spin.m]),
+                    )
                 )
-    modes = []
+    modes: list[CampbellMode] = []
     for track in tr.tracks:
         f = _natural(track.p)
         if max_frequency_hz is not None and f.max() > max_frequency_hz:
             continue
         modes.append(
-            {
-                "number": track.number,
-                "mode": track.number,
-                "speed_rpm": track.rpm.tolist(),
-                "frequency_hz": f.tolist(),
-                "damping_ratio": (-track.p.real / np.abs(track.p)).tolist(),
-                "whirl": _whirls(machine, spin.Q @ track.W[: spin.m]),
-            }
+            CampbellMode(
+                number=track.number,
+                speed_rpm=track.rpm.tolist(),
+                frequency_hz=f.tolist(),
+                damping_ratio=(-track.p.real / np.abs(track.p)).tolist(),
+                whirl=_whirls(machine, spin.Q @ track.W[: spin.m]),
+            )
         )
-    return {
-        "speed_rpm": rpm.tolist(),
-        "nominal_rpm": drive(machine).speed_rpm_nominal,
-        "modes": modes,
-        "order_lines": lines,
-        "critical_speeds": sorted(criticals, key=lambda c: (c["drive_rpm"], c["mode"])),
-    }
+    return CampbellResult(
+        speed_rpm=rpm.tolist(),
+        nominal_rpm=drive(machine).speed_rpm_nominal,
+        modes=modes,
+        order_lines=lines,
+        critical_speeds=sorted(criticals, key=lambda c: (c.drive_rpm, c.number)),
+    )
 
 
 def _intervals(
@@ -808,7 +971,7 @@ def resonance_zones(
     margin_percent: float | None = None,
     speeds: int = 400,
     nominal_rpm: float | None = None,
-) -> dict[str, Any]:
+) -> ZonesResult:
     """Speed intervals (drive rpm, and each rotor's own rpm) where an order of a rotor
     excites a mode within its half-power band f_n(1 ± ζ) or within f_n(1 ± margin), f_n the
     natural frequency |p|/2π of the damped root; each edge found by brentq to 10⁻⁴ rpm, every
@@ -824,7 +987,7 @@ def resonance_zones(
     low_edge, up_edge = _band(-1.0, margin), _band(1.0, margin)
     d = drive(machine)
     nominal = d.speed_rpm_nominal
-    zones: list[dict[str, Any]] = []
+    found: list[Zone] = []
     hits: list[tuple[_Line, Track]] = []
     depth: dict[tuple[str, float, int], float] = {}  # |f_e − f_n| / band half-width there
     for line in _lines(machine):
@@ -844,35 +1007,34 @@ def resonance_zones(
             lower = [x for x in tr.crossings(track, line.c, line.d, low_edge, t0, t1) if x > t0]
             upper = [x for x in tr.crossings(track, line.c, line.d, up_edge, t0, t1) if x > t0]
             for a, b, ka, kb in _intervals(lower, upper, start, (t0, t1)):
-                zones.append(_zone(tr, track, line, (a, b), (ka, kb), (lo, hi)))
-    zones.sort(key=lambda z: (z["drive_rpm"][0], z["mode"]))
-    for i, z in enumerate(zones):
-        z["index"] = i
+                found.append(_zone(tr, track, line, (a, b), (ka, kb), (lo, hi)))
+    found.sort(key=lambda z: (z.drive_rpm[0], z.number))
+    zones = [replace(z, index=i) for i, z in enumerate(found)]
     inside = [
         min(
-            (z for z in zones if (z["rotor"], z["order"], z["mode"]) == key),
-            key=lambda z: max(z["drive_rpm"][0] - nominal, nominal - z["drive_rpm"][1], 0.0),
+            (z for z in zones if (z.rotor, z.order, z.number) == key),
+            key=lambda z: max(z.drive_rpm[0] - nominal, nominal - z.drive_rpm[1], 0.0),
         )
         for key in depth
     ]
     # deepest in its band first: the mode the nominal speed excites most nearly at f_n
-    inside.sort(key=lambda z: (depth[(z["rotor"], z["order"], z["mode"])], z["index"]))
+    inside.sort(key=lambda z: (depth[(z.rotor, z.order, z.number)], z.index))
     speeds_nom = rotor_speeds(machine, nominal)
-    return {
-        "zones": zones,
-        "nominal_rpm": nominal,
-        "nominal": {
-            "drive_rpm": nominal,
-            "rotor_rpm": speeds_nom,
-            "inside": bool(inside),
-            "zones": [z["index"] for z in inside],
-        },
-        "verdict": _verdict(machine, tr, zones, inside, hits, margin),
-        "criterion": f"±{margin_percent} %"
+    return ZonesResult(
+        zones=zones,
+        nominal_rpm=nominal,
+        nominal=Nominal(
+            drive_rpm=nominal,
+            rotor_rpm=speeds_nom,
+            inside=bool(inside),
+            zones=[z.index for z in inside],
+        ),
+        verdict=_verdict(machine, tr, zones, inside, hits, margin),
+        criterion=f"±{margin_percent} %"
         if margin_percent is not None
         else "half-power band ±ζ f_n",
-        "speed_range_rpm": [lo, hi],
-    }
+        speed_range_rpm=[lo, hi],
+    )
 
 
 def _zone(
@@ -882,7 +1044,7 @@ def _zone(
     span: tuple[float, float],
     kinds: tuple[str, str],
     rng: tuple[float, float],
-) -> dict[str, Any]:
+) -> Zone:
     """One zone: its edges (drive and rotor rpm) and kinds, and the mode at the speed where
     the excitation meets f_n in it (at its middle when it does not)."""
     a, b = span
@@ -893,25 +1055,24 @@ def _zone(
     def kind(k: str, x: float) -> str:
         return k if k == "band" else "range" if x in rng else "mode"
 
-    return {
-        "rotor": line.rotor,
-        "order": line.order,
-        "number": track.number,
-        "mode": track.number,
-        "frequency_hz": float(abs(p) / (2 * np.pi)),
-        "damping_ratio": float(-p.real / abs(p)),
-        "at_drive_rpm": at,
-        "drive_rpm": [a, b],
-        "rotor_rpm": [line.rotor_rpm(a), line.rotor_rpm(b)],
-        "edges": [kind(kinds[0], a), kind(kinds[1], b)],
-    }
+    return Zone(
+        rotor=line.rotor,
+        order=line.order,
+        number=track.number,
+        frequency_hz=float(abs(p) / (2 * np.pi)),
+        damping_ratio=float(-p.real / abs(p)),
+        at_drive_rpm=at,
+        drive_rpm=[a, b],
+        rotor_rpm=[line.rotor_rpm(a), line.rotor_rpm(b)],
+        edges=[kind(kinds[0], a), kind(kinds[1], b)],
+    )
 
 
 def _verdict(
     machine: Machine,
     tr: Tracker,
-    zones: list[dict[str, Any]],
-    inside: list[dict[str, Any]],
+    zones: list[Zone],
+    inside: list[Zone],
     hits: list[tuple[_Line, Track]],
     margin: float | None,
 ) -> str:
@@ -926,7 +1087,7 @@ def _verdict(
         line, track = next(
             (ln, t)
             for ln, t in hits
-            if (ln.rotor, ln.order, t.number) == (z["rotor"], z["order"], z["mode"])
+            if (ln.rotor, ln.order, t.number) == (z.rotor, z.order, z.number)
         )
         p, _ = tr.at(track, nominal)
         fe = line.c * nominal + line.d
@@ -936,26 +1097,26 @@ def _verdict(
         return (
             f"{head} is inside a resonance zone: order {line.order:g} of the {line.rotor} at "
             f"{line.rotor_rpm(nominal):.0f} rpm ({fe:.2f} Hz) excites mode {track.number} "
-            f"({fn:.2f} Hz, {band}); the zone spans {z['drive_rpm'][0]:.1f}–"
-            f"{z['drive_rpm'][1]:.1f} rpm of the {d.body}"
-            + _own(line.rotor, d.body, z["rotor_rpm"][0], z["rotor_rpm"][1])
-            + (", cut by the speed range" if "range" in z["edges"] else "")
+            f"({fn:.2f} Hz, {band}); the zone spans {z.drive_rpm[0]:.1f}–"
+            f"{z.drive_rpm[1]:.1f} rpm of the {d.body}"
+            + _own(line.rotor, d.body, z.rotor_rpm[0], z.rotor_rpm[1])
+            + (", cut by the speed range" if "range" in z.edges else "")
             + more
         )
     if not zones:
         return f"no resonance zone in the operating range; {head} is clear"
 
-    def gap(z: dict[str, Any]) -> float:
-        return float(min(abs(nominal - z["drive_rpm"][0]), abs(nominal - z["drive_rpm"][1])))
+    def gap(z: Zone) -> float:
+        return float(min(abs(nominal - z.drive_rpm[0]), abs(nominal - z.drive_rpm[1])))
 
     near = min(zones, key=gap)
-    edge = min(near["drive_rpm"], key=lambda v: abs(v - nominal))
-    rotor_edge = near["rotor_rpm"][near["drive_rpm"].index(edge)]
+    edge = min(near.drive_rpm, key=lambda v: abs(v - nominal))
+    rotor_edge = near.rotor_rpm[near.drive_rpm.index(edge)]
     return (
-        f"{head} is clear; the nearest zone (order {near['order']:g} of the {near['rotor']}, "
-        f"mode {near['mode']}) is {abs(edge - nominal):.1f} rpm away "
+        f"{head} is clear; the nearest zone (order {near.order:g} of the {near.rotor}, "
+        f"mode {near.number}) is {abs(edge - nominal):.1f} rpm away "
         f"({100 * abs(edge - nominal) / max(nominal, 1e-300):.1f} %), at {edge:.1f} rpm of "
-        f"the {d.body}" + _own(near["rotor"], d.body, rotor_edge)
+        f"the {d.body}" + _own(near.rotor, d.body, rotor_edge)
     )
 
 

@@ -237,8 +237,8 @@ def unbalance_amplitudes(
         res = harmonic(machine, rpm / 60, loads, outputs, speed_rpm=drive_rpm)
         X = np.array(
             [
-                o["amplitude_m"]["along"] * np.exp(1j * math.radians(o["phase_deg"]["along"]))
-                for o in res["outputs"]
+                o.amplitude_m["along"] * np.exp(1j * math.radians(o.phase_deg["along"]))
+                for o in res.outputs
             ]
         )
         out.append(RotorExcitation(r.body, rpm / 60, u, X))

@@ -11,6 +11,7 @@ import orjson
 from app.dynamics import Machine, ModelError, free_response, modal_analysis
 from app.dynamics import operating as op
 from app.dynamics.identify import Measured, identify
+from app.dynamics.results import Result
 
 #: A worker's answer: ("ok", JSON text) | ("model_error", [(path, rule), …]) |
 #: ("value_error", message). Errors travel as data: exceptions need not pickle.
@@ -24,7 +25,12 @@ def dumps(data: Any) -> str:
 
 
 def operating(machine: Machine, kind: str, req: dict[str, Any]) -> dict[str, Any]:
-    """Run one operating-condition analysis of the core on a validated machine."""
+    """Run one operating-condition analysis of the core on a validated machine; its JSON
+    document (``req``: the request's JSON, as it crosses to the worker process)."""
+    return _operating(machine, kind, req).to_dict()
+
+
+def _operating(machine: Machine, kind: str, req: dict[str, Any]) -> Result:
     if kind == "harmonic":
         return op.harmonic(
             machine, req["frequency_hz"], req["loads"], req["outputs"], req.get("speed_rpm")
@@ -66,7 +72,8 @@ def analyse(kind: str, definition: dict[str, Any], params: dict[str, Any]) -> st
         return dumps(response.to_dict())
     if kind == "identify":
         measured = Measured.from_dict(params["measured"], machine)
-        return dumps(identify(machine, measured, params["groups"], damping=params.get("damping")))
+        report = identify(machine, measured, params["groups"], damping=params.get("damping"))
+        return dumps(report.to_dict())
     return dumps(operating(machine, kind, params))
 
 

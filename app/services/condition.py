@@ -67,7 +67,7 @@ def compare(
         first = {"kind": "snapshot", "id": sa.id, "label": sa.label}
         second = {"kind": "snapshot", "id": sb.id, "label": sb.label}
     M = assemble(base, sparse=False).M
-    return {"a": first, "b": second, **compare_modal(results_a, results_b, M)}
+    return {"a": first, "b": second, **compare_modal(results_a, results_b, M).to_dict()}
 
 
 def trend(session: Session, settings: Settings, machine_id: int) -> dict[str, Any]:
@@ -102,13 +102,13 @@ def trend(session: Session, settings: Settings, machine_id: int) -> dict[str, An
                 "revision": s.revision.number,
                 "modes": [
                     {
-                        "baseline_mode": p["mode_a"],
-                        "frequency_hz": p["frequency_b_hz"],
-                        "damping_ratio": p["damping_ratio_b"],
-                        "mac": p["mac"],
-                        "shift_percent": p["shift_percent"],
+                        "baseline_mode": p.number,
+                        "frequency_hz": p.frequency_b_hz,
+                        "damping_ratio": p.damping_ratio_b,
+                        "mac": p.mac,
+                        "shift_percent": p.shift_percent,
                     }
-                    for p in cmp["pairs"]
+                    for p in cmp.pairs
                 ],
             }
         )

@@ -38,5 +38,5 @@ def diff(session: Session, settings: Settings, machine_id: int, a: int, b: int) 
         M = assemble(ma, sparse=False).M
         shift = compare_modal(
             exact_modal(session, settings, ma), exact_modal(session, settings, mb), M
-        )
+        ).to_dict()
     return {**meta, "changes": changes, "modal_shift": shift, "modal_shift_note": note}
