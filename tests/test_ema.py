@@ -47,6 +47,9 @@ def test_ema_recovers_the_frame_modes(fd3, baseline):
     zeta = modal.damping_ratios
     low = res.frequencies_hz < 40
     assert sorted(np.array(res.model_mode)[low].tolist()) == [0, 1, 2, 3, 4, 5]
+    # the frame modes are modes 3–8 of the Modes table (after the two rigid-body modes)
+    assert sorted(np.array(res.numbers)[low].tolist()) == [3, 4, 5, 6, 7, 8]
+    assert res.numbers == [modal.damped_numbers[j] for j in res.model_mode]
     for k in np.flatnonzero(low):
         j = res.model_mode[k]
         assert res.frequencies_hz[k] == pytest.approx(fn[j], rel=5e-4)

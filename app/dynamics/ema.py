@@ -80,7 +80,8 @@ class EmaResult:
 
     frequencies_hz: natural frequencies |p|/2π; damping_ratios: −Re p/|p|; shapes:
     (n_responses × n_modes) complex, unit norm, at ``responses``; model_mode: the index
-    (0-based, into the model's damped modes) each is paired with; mac_model: MAC of each
+    (0-based, into the model's damped modes) each is paired with, and number: that mode's
+    number (the modal result's, :mod:`.pairing`: what every table shows); mac_model: MAC of each
     shape with its model mode's shape at the channels; mac: the full MAC matrix
     (estimated × model); reconstruction_error: ‖H − H_LSFD‖/‖H‖ per FRF (responses ×
     references) in the band; selected_order: the LSCF order each pole was taken from.
@@ -92,6 +93,7 @@ class EmaResult:
     responses: tuple[Channel, ...]
     references: tuple[Channel, ...]
     model_mode: list[int]
+    numbers: list[int]
     model_frequencies_hz: FloatArray
     mac_model: FloatArray
     mac: FloatArray
@@ -108,6 +110,7 @@ class EmaResult:
                 {
                     "frequency_hz": float(self.frequencies_hz[k]),
                     "damping_ratio": float(self.damping_ratios[k]),
+                    "number": self.numbers[k],
                     "model_mode": self.model_mode[k] + 1,
                     "model_frequency_hz": float(self.model_frequencies_hz[self.model_mode[k]]),
                     "mac_model": float(self.mac_model[k]),
@@ -360,6 +363,7 @@ def estimate_modes(
         responses=frfs.responses,
         references=frfs.references,
         model_mode=model_mode,
+        numbers=[modal.damped_numbers[c] for c in model_mode],
         model_frequencies_hz=model_f,
         mac_model=np.array([mac_all[j, c] for j, c in enumerate(model_mode)]),
         mac=mac_all,
