@@ -174,3 +174,23 @@ def test_harmonic_at_an_undamped_pole_is_a_422_naming_the_field(client):
     assert r.status_code == 422
     assert r.json()["detail"][0]["path"] == "frequency_hz"
     assert "unbounded" in r.json()["detail"][0]["rule"]
+
+
+def test_the_verdict_at_another_speed_is_the_servers_and_a_speed_out_of_range_is_a_422(client):
+    # the Operating view's slider asks the server for the verdict (one source of its words)
+    r = client.post("/api/machines/1/resonance-zones", json={"nominal_rpm": 1000})
+    assert r.status_code == 200, r.text
+    z = r.json()
+    assert z["nominal_rpm"] == 1000 and z["nominal"]["drive_rpm"] == 1000
+    assert z["verdict"].startswith("nominal 1000 rpm of the rotor (spindle 2105 rpm)")
+    # the zones themselves do not depend on the speed judged, only the verdict does; at
+    # 1000 rpm FD-3 is inside a zone exactly when a zone's drive range holds 1000 rpm
+    held = [x for x in z["zones"] if x["drive_rpm"][0] <= 1000 <= x["drive_rpm"][1]]
+    assert z["nominal"]["inside"] is bool(held)
+    assert ("is inside a resonance zone" in z["verdict"]) is bool(held)
+    before = db_state(client)["analysis_cache"]
+    bad = client.post("/api/machines/1/resonance-zones", json={"nominal_rpm": 3500})
+    assert bad.status_code == 422
+    assert bad.json()["detail"][0]["path"] == "nominal_rpm"
+    assert "speed range 0–3000 rpm" in bad.json()["detail"][0]["rule"]
+    assert db_state(client)["analysis_cache"] == before
