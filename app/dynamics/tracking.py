@@ -104,7 +104,9 @@ class Sample:
 class Track:
     """One physical mode along speed: its roots and state eigenvectors at the samples
     ``rpm`` (ascending, consecutive samples of the analysis), and the root's index in each
-    sample's list (``root``)."""
+    sample's list (``root``). ``number``: by ascending frequency where the chains start;
+    the operating analyses replace it by the modal result's mode number
+    (:func:`app.dynamics.pairing.mode_numbers`)."""
 
     number: int
     rpm: FloatArray
