@@ -237,7 +237,8 @@ def test_operating_speeds_view(page):
     page.fill("#op-nominal", "1000")
     page.dispatch_event("#op-nominal", "input")
     page.dispatch_event("#op-nominal", "change")
-    expect(page.locator("#op-verdict")).to_contain_text("nominal 1000 rpm")
+    # the server judges the new speed (a zones analysis: seconds on a loaded machine)
+    expect(page.locator("#op-verdict")).to_contain_text("nominal 1000 rpm", timeout=60_000)
     shapes = page.evaluate(
         "document.getElementById('op-unbalance').layout.shapes"
         ".filter(s => s.name === 'nominal').map(s => s.x0)"
