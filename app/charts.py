@@ -46,9 +46,10 @@ def figure_json(fig: go.Figure) -> str:
 def frequencies_figure(modal: dict[str, Any], title: str) -> go.Figure:
     """Natural frequencies of the damped modes (bars) with their damping ratios (markers)."""
     damped = modal["damped_modes"]
-    idx = [m["index"] for m in damped]
+    idx = [m["number"] for m in damped]
     hover = [
-        f"f_n {m['natural_frequency_hz']:.3f} Hz<br>f_d {m['damped_frequency_hz']:.3f} Hz<br>"
+        f"mode {m['number']}<br>f_n {m['natural_frequency_hz']:.3f} Hz<br>"
+        f"f_d {m['damped_frequency_hz']:.3f} Hz<br>"
         f"ζ {m['damping_ratio'] * 100:.2f} %<br>"
         + (
             f"t(1 %) {m['settling_time_s']:.3f} s"
@@ -88,7 +89,7 @@ def frequencies_figure(modal: dict[str, Any], title: str) -> go.Figure:
         legend={"orientation": "h", "y": -0.2},
         bargap=0.25,
     )
-    fig.update_xaxes(title_text="damped mode index", dtick=1)
+    fig.update_xaxes(title_text="mode number (as in the modes table)", dtick=1)
     fig.update_yaxes(title_text="natural frequency, Hz", secondary_y=False)
     fig.update_yaxes(title_text="damping ratio, %", secondary_y=True, rangemode="tozero")
     return fig
@@ -480,7 +481,7 @@ def trend_figure(
 def identification_figure(report: dict[str, Any], title: str) -> go.Figure:
     """Measured against identified-model and baseline frequencies, per measured mode."""
     rows = report["residuals"]
-    x = [f"{i + 1} (model {r['model_mode']})" for i, r in enumerate(rows)]
+    x = [f"{i + 1} (mode {r['number']})" for i, r in enumerate(rows)]
     fig = go.Figure()
     fig.add_trace(
         go.Scatter(
@@ -581,19 +582,23 @@ def response_figure(
 def snapshots_figure(snapshots: Sequence[Any], title: str) -> go.Figure:
     """Natural frequency of each damped mode across condition snapshots (by taken_at)."""
     traces: list[go.Scatter] = []
-    if snapshots:
-        count = max(len(s.results["damped_modes"]) for s in snapshots)
-        for j in range(count):
-            xs, ys, texts = [], [], []
-            for s in snapshots:
-                modes = s.results["damped_modes"]
-                if j < len(modes):
+
+    # each damped mode by its mode number (a snapshot stored before numbers: its position)
+    def number(j: int, d: dict[str, Any]) -> int:
+        return int(d.get("number") or j + 1)
+
+    numbers = sorted(
+        {number(j, d) for s in snapshots for j, d in enumerate(s.results["damped_modes"])}
+    )
+    for n in numbers:
+        xs, ys, texts = [], [], []
+        for s in snapshots:
+            for j, d in enumerate(s.results["damped_modes"]):
+                if number(j, d) == n:
                     xs.append(s.taken_at.isoformat())
-                    ys.append(modes[j]["natural_frequency_hz"])
-                    texts.append(f"{s.label}: ζ {modes[j]['damping_ratio'] * 100:.2f} %")
-            traces.append(
-                go.Scatter(x=xs, y=ys, text=texts, mode="lines+markers", name=f"mode {j + 1}")
-            )
+                    ys.append(d["natural_frequency_hz"])
+                    texts.append(f"{s.label}: mode {n}, ζ {d['damping_ratio'] * 100:.2f} %")
+        traces.append(go.Scatter(x=xs, y=ys, text=texts, mode="lines+markers", name=f"mode {n}"))
     fig = go.Figure(data=traces)
     fig.update_layout(title=f"{title}: natural frequencies across condition snapshots")
     fig.update_xaxes(title_text="taken at (UTC)")
@@ -783,7 +788,7 @@ def campbell_figure(c: dict[str, Any], title: str) -> go.Figure:
                 y=m["frequency_hz"],
                 mode="lines",
                 line={"dash": dash, "width": 1.5},
-                name=f"mode {m['mode']}" + (f" ({whirl})" if whirl else ""),
+                name=f"mode {m['number']}" + (f" ({whirl})" if whirl else ""),
                 # the legend grouped by the body that moves most in the mode
                 legendgroup=f"body {m.get('body', '')}",
                 legendgrouptitle={"text": f"{m.get('body', 'other')} modes"},
@@ -812,7 +817,7 @@ def campbell_figure(c: dict[str, Any], title: str) -> go.Figure:
                 name="critical speeds",
                 legendgroup="critical",
                 legendgrouptitle={"text": "critical speeds"},
-                text=[f"{x['order']:g}× {x['rotor']}, mode {x['mode']}" for x in cs],
+                text=[f"{x['order']:g}× {x['rotor']}, mode {x['number']}" for x in cs],
             )
         )
     fig = go.Figure(data=traces)  # one validation for all traces, not one per add_trace

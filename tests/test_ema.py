@@ -47,6 +47,9 @@ def test_ema_recovers_the_frame_modes(fd3, baseline):
     zeta = modal.damping_ratios
     low = res.frequencies_hz < 40
     assert sorted(np.array(res.model_mode)[low].tolist()) == [0, 1, 2, 3, 4, 5]
+    # the frame modes are modes 3–8 of the Modes table (after the two rigid-body modes)
+    assert sorted(np.array(res.numbers)[low].tolist()) == [3, 4, 5, 6, 7, 8]
+    assert res.numbers == [modal.damped_numbers[j] for j in res.model_mode]
     for k in np.flatnonzero(low):
         j = res.model_mode[k]
         assert res.frequencies_hz[k] == pytest.approx(fn[j], rel=5e-4)
@@ -97,7 +100,7 @@ def test_flagship_worn_isolators_identified(fd3, points, tmp_path):
     read, _ = read_uff(path)
     assert read is not None
     res = estimate_modes(read, fd3, points)
-    report = identify(fd3, to_measured(res, fd3, points), damping=False)
+    report = identify(fd3, to_measured(res, fd3, points), damping=False).to_dict()
     factors = {g["group"]: g["stiffness_factor"] for g in report["groups"]}
     assert factors["isolator"] == pytest.approx(0.70, abs=0.02)
     assert factors["spindle-bearing"] == pytest.approx(1.0, abs=0.02)

@@ -11,7 +11,7 @@ from fastapi.concurrency import run_in_threadpool
 from pydantic_core import PydanticCustomError
 
 from app.dynamics import ModelError
-from app.schemas import IdentifyRequest, SnapshotOut
+from app.schemas import CompareOut, IdentificationOut, IdentifyRequest, SnapshotOut, TrendOut
 from app.schemas.machine import bounded_json
 from app.services import condition
 from app.services.compute import dumps
@@ -34,6 +34,7 @@ SnapshotQuery = Annotated[int, Query(ge=1, le=2**62, description="snapshot id")]
 
 @router.get(
     "/api/machines/{machine_id}/snapshots/compare",
+    response_model=CompareOut,
     responses=errors(404, 422, 503),
     summary="Compare snapshot a with b (or with its baseline): modes paired by MAC",
     dependencies=[VIEWER],
@@ -50,6 +51,7 @@ def compare(
 
 @router.get(
     "/api/machines/{machine_id}/trend",
+    response_model=TrendOut,
     responses=errors(404, 422, 503),
     summary="Each snapshot's modes, tracked by MAC against the baseline, by date",
     dependencies=[VIEWER],
@@ -60,7 +62,7 @@ def trend(machine_id: MachineId, session: SessionDep, settings: SettingsDep) -> 
 
 @router.post(
     "/api/machines/{machine_id}/identify",
-    response_model=dict[str, Any],
+    response_model=IdentificationOut,
     responses={**errors(404, 413, 422, 503), **ACCEPTED},
     summary="Identify element stiffness/damping factors from measured frequencies",
     dependencies=[ENGINEER],
@@ -73,11 +75,16 @@ def identify(
     actor: ActorDep,
     offer: EngineerOffer,
 ) -> Response:
-    req = request.model_dump()
     if offer.prefer_async:  # asked for as a job: its checks and work run there
-        spec = {"task": "identify", "machine_id": machine_id, "req": req, "actor": actor}
+        spec = {
+            "task": "identify",
+            "machine_id": machine_id,
+            "req": request.model_dump(),
+            "actor": actor,
+        }
         return accepted(offer.submit(spec, "identify"))
-    return json_text(dumps(condition.run_identification(session, settings, machine_id, req, actor)))
+    report = condition.run_identification(session, settings, machine_id, request, actor)
+    return json_text(dumps(report))
 
 
 @router.put(

@@ -20,6 +20,7 @@ from app.schemas import (
     InlineHarmonicRequest,
     InlineUnbalanceRequest,
     InlineZonesRequest,
+    PlotlyFigure,
     UnbalanceRequest,
     UnbalanceResultOut,
     ZonesRequest,
@@ -127,6 +128,7 @@ async def _chart(
 
 @router.post(
     "/api/machines/{machine_id}/charts/frf",
+    response_model=PlotlyFigure,
     responses=E,
     summary="FRF Bode chart",
     dependencies=[VIEWER],
@@ -139,6 +141,7 @@ async def chart_frf(
 
 @router.post(
     "/api/machines/{machine_id}/charts/unbalance",
+    response_model=PlotlyFigure,
     responses=E,
     summary="Unbalance response against speed, resonance zones shaded",
     dependencies=[VIEWER],
@@ -151,6 +154,7 @@ async def chart_unbalance(
 
 @router.post(
     "/api/machines/{machine_id}/charts/campbell",
+    response_model=PlotlyFigure,
     responses=E,
     summary="Campbell diagram with order lines and critical speeds",
     dependencies=[VIEWER],

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from scipy.optimize import brentq, least_squares, linear_sum_assignment
+from scipy.optimize import brentq, least_squares
 from scipy.stats import chi2
 
 from .assembly import assemble
@@ -31,8 +31,11 @@ from .condition import apply_condition
 from .measurement import Channel, channel_rows, parse_channel
 from .modal import _exact_dense, dense_undamped_modes
 from .model import FloatArray, Issue, Machine, ModelError
+from .pairing import assign as _assign
+from .pairing import frequency_cost, mac_matrix, pair_by_mac, pair_damped
 from .progress import Progress
 from .progress import report as report_progress
+from .results import Result
 from .verdicts import comparison as comparison_verdict
 from .verdicts import identification as identification_verdict
 
@@ -48,71 +51,6 @@ CONDITION_LIMIT = 1e4
 #: much to say that the frequency shift is one mode's (close modes that rotate, a mode that
 #: changed character).
 UNCERTAIN_MAC = 0.8
-
-
-def mac_matrix(
-    a: np.ndarray[Any, Any], b: np.ndarray[Any, Any], weight: np.ndarray[Any, Any] | None = None
-) -> FloatArray:
-    """MAC_ij = |a_iᴴ W b_j|² / ((a_iᴴ W a_i)(b_jᴴ W b_j)) for shapes in columns; W = I or
-    the mass matrix (mass-weighted MAC, independent of the units of the DOFs)."""
-    Wb = b if weight is None else weight @ b
-    Wa = a if weight is None else weight @ a
-    num = np.abs(np.conj(a).T @ Wb) ** 2
-    na = np.real(np.einsum("ij,ij->j", np.conj(a), Wa))
-    nb = np.real(np.einsum("ij,ij->j", np.conj(b), Wb))
-    den = np.outer(na, nb)
-    return np.asarray(np.where(den > 0, num / np.where(den > 0, den, 1.0), 0.0))
-
-
-def pair_by_mac(mac: FloatArray) -> list[tuple[int, int]]:
-    """Pairs (i, j) maximising the total MAC (Hungarian assignment), in i order."""
-    rows, cols = linear_sum_assignment(-mac)
-    return sorted(zip(rows.tolist(), cols.tolist(), strict=True))
-
-
-def _assign(cost: FloatArray) -> list[int]:
-    """For each row the column of a minimum-cost one-to-one assignment (−1: none left)."""
-    rows, cols = linear_sum_assignment(cost)
-    out = [-1] * cost.shape[0]
-    for r, c in zip(rows, cols, strict=True):
-        out[int(r)] = int(c)
-    return out
-
-
-def frequency_cost(
-    model_hz: Sequence[float] | FloatArray, measured_hz: Sequence[float] | FloatArray
-) -> FloatArray:
-    """(ln f_model / f_measured)², measured modes in rows: strictly convex in the log ratio,
-    so an assignment on it never crosses two close modes (Σ|ln| ties there)."""
-    fm = np.maximum(np.asarray(model_hz, float), 1e-300)
-    fx = np.maximum(np.asarray(measured_hz, float), 1e-300)
-    return np.asarray(np.log(fm[None, :] / fx[:, None]) ** 2)
-
-
-def pair_by_frequency(
-    model_hz: Sequence[float] | FloatArray, measured_hz: Sequence[float] | FloatArray
-) -> list[int]:
-    """For each measured frequency the model mode it belongs to: a one-to-one assignment
-    minimising Σ (ln f_model/f_measured)², robust to missing and extra modes."""
-    return _assign(frequency_cost(model_hz, measured_hz))
-
-
-def pair_damped(
-    V: np.ndarray[Any, Any],
-    U: np.ndarray[Any, Any],
-    M: np.ndarray[Any, Any],
-    omega: FloatArray,
-    natural_omega: FloatArray,
-) -> list[int]:
-    """For each undamped mode (columns of V, ω in rad/s) its own damped root (columns of U,
-    |p| in rad/s), one to one: the assignment maximising the mass-weighted MAC of the damped
-    shapes with the undamped ones, the squared log-frequency ratio breaking ties between
-    near-equal shapes. A damped rigid-body root matches no elastic mode and is left out;
-    −1 where no root is left (overdamped pairs of a truncated result)."""
-    if V.shape[1] == 0 or U.shape[1] == 0:
-        return [-1] * V.shape[1]
-    mac = mac_matrix(V, U, M)
-    return _assign(-mac + 1e-3 * frequency_cost(natural_omega, omega))
 
 
 def damped_partners(modal: Mapping[str, Any], M: np.ndarray[Any, Any]) -> list[int]:
@@ -135,9 +73,47 @@ def damped_partners(modal: Mapping[str, Any], M: np.ndarray[Any, Any]) -> list[i
 # ---------------------------------------------------------------------------- comparison
 
 
+@dataclass(frozen=True)
+class ModePair(Result):
+    """Elastic mode ``number`` of a (mode_a, the same) and its MAC partner mode_b in b
+    (b's own numbering): frequencies (Hz), the shift (Hz, %), each mode's damping ratio
+    from its own damped root (None: no root) and the change ζ_b − ζ_a."""
+
+    number: int
+    mode_a: int
+    mode_b: int
+    mac: float
+    uncertain: bool
+    frequency_a_hz: float
+    frequency_b_hz: float
+    shift_hz: float
+    shift_percent: float
+    damping_ratio_a: float | None
+    damping_ratio_b: float | None
+    damping_ratio_change: float | None
+    dominant_dof_a: str
+    dominant_dof_b: str
+
+
+@dataclass(frozen=True)
+class ModalComparison(Result):
+    """Two modal results compared: the numbers of a's and b's elastic modes, the
+    (len(modes_a) × len(modes_b)) mass-weighted MAC matrix, and the MAC-paired modes."""
+
+    modes_a: list[int]
+    modes_b: list[int]
+    mac: list[list[float]]
+    pairs: list[ModePair]
+    #: pairs with a MAC below this are ``uncertain``
+    uncertain_below: float = UNCERTAIN_MAC
+    #: the comparison in words, and what to do (:mod:`.verdicts`)
+    verdict: str = ""
+    action: str = ""
+
+
 def compare_modal(
     a: Mapping[str, Any], b: Mapping[str, Any], M: np.ndarray[Any, Any]
-) -> dict[str, Any]:
+) -> ModalComparison:
     """Compare two modal results (the modal JSON) of machines with the same DOFs: elastic
     modes paired by mass-weighted MAC, with frequency and damping-ratio changes (each
     mode's damping ratio is that of its own damped root, :func:`damped_partners`)."""
@@ -153,30 +129,31 @@ def compare_modal(
         za = a["damped_modes"][da[i]]["damping_ratio"] if da[i] >= 0 else None
         zb = b["damped_modes"][db[j]]["damping_ratio"] if db[j] >= 0 else None
         pairs.append(
-            {
-                "mode_a": ea[i]["index"],
-                "mode_b": eb[j]["index"],
-                "mac": float(mac[i, j]),
-                "uncertain": bool(mac[i, j] < UNCERTAIN_MAC),
-                "frequency_a_hz": fa,
-                "frequency_b_hz": fb,
-                "shift_hz": fb - fa,
-                "shift_percent": 100 * (fb - fa) / fa if fa else 0.0,
-                "damping_ratio_a": za,
-                "damping_ratio_b": zb,
-                "damping_ratio_change": None if za is None or zb is None else zb - za,
-                "dominant_dof_a": ea[i]["dominant_dof"],
-                "dominant_dof_b": eb[j]["dominant_dof"],
-            }
+            ModePair(
+                number=ea[i]["index"],
+                mode_a=ea[i]["index"],
+                mode_b=eb[j]["index"],
+                mac=float(mac[i, j]),
+                uncertain=bool(mac[i, j] < UNCERTAIN_MAC),
+                frequency_a_hz=fa,
+                frequency_b_hz=fb,
+                shift_hz=fb - fa,
+                shift_percent=100 * (fb - fa) / fa if fa else 0.0,
+                damping_ratio_a=za,
+                damping_ratio_b=zb,
+                damping_ratio_change=None if za is None or zb is None else zb - za,
+                dominant_dof_a=ea[i]["dominant_dof"],
+                dominant_dof_b=eb[j]["dominant_dof"],
+            )
         )
-    return {
-        "modes_a": [m["index"] for m in ea],
-        "modes_b": [m["index"] for m in eb],
-        "mac": mac.tolist(),
-        "pairs": pairs,
-        **comparison_verdict(pairs),
-        "uncertain_below": UNCERTAIN_MAC,
-    }
+    return ModalComparison(
+        modes_a=[m["index"] for m in ea],
+        modes_b=[m["index"] for m in eb],
+        mac=mac.tolist(),
+        pairs=pairs,
+        uncertain_below=UNCERTAIN_MAC,
+        **comparison_verdict([p.to_dict() for p in pairs]),
+    )
 
 
 # ------------------------------------------------------------------------ identification
@@ -712,6 +689,89 @@ FIT_P_MIN = 1e-3
 LINEAR_TOL = 0.3
 
 
+@dataclass(frozen=True)
+class GroupResult(Result):
+    """One element group's identified factors (× the definition's): the factor, σ where
+    the fit is linear there (else None), the 95 % profile-likelihood interval and the
+    status; damping likewise when fitted (else None, and left out of the document)."""
+
+    group: str
+    elements: list[str]
+    stiffness_factor: float
+    stiffness_std: float | None
+    stiffness_interval: list[float]
+    stiffness_status: str
+    damping_factor: float | None = None
+    damping_std: float | None = None
+    damping_interval: list[float] | None = None
+    damping_status: str | None = None
+    verdict: str = ""
+    #: the groups the data cannot tell this one apart from
+    confounded_with: list[str] = dataclasses.field(default_factory=list)
+    #: the group's state in plain words, and what to do (:mod:`.verdicts`)
+    plain: str = ""
+    action: str = ""
+
+    def to_dict(self) -> dict[str, Any]:
+        out = super().to_dict()
+        if self.damping_status is None:
+            for key in ("damping_factor", "damping_std", "damping_interval", "damping_status"):
+                del out[key]
+        return out
+
+
+@dataclass(frozen=True)
+class GoodnessOfFit(Result):
+    """χ² of the final fit for dof degrees of freedom, its tail probability (None: no
+    redundant data) and whether it is consistent with the stated errors, in words too."""
+
+    chi2: float
+    dof: int
+    p_value: float | None
+    acceptable: bool
+    text: str
+
+
+@dataclass(frozen=True)
+class Residual(Result):
+    """A measured mode (Hz) against the identified model's and the baseline's frequency
+    (Hz) of the same mode; number: the baseline's mode number (:mod:`.pairing`),
+    model_mode: its position in the identified model's modes; residual, %."""
+
+    measured_hz: float
+    model_hz: float
+    baseline_hz: float
+    number: int
+    model_mode: int
+    residual_percent: float
+
+
+@dataclass(frozen=True)
+class IdentificationReport(Result):
+    """The identification report (see README, Technical state); condition: the identified
+    state as a snapshot condition {element: {stiffness, damping?}}."""
+
+    groups: list[GroupResult]
+    identifiable: bool
+    condition_number: float | None
+    confounded: list[list[str]]
+    goodness_of_fit: GoodnessOfFit
+    at_bound: list[str]
+    not_determined: list[str]
+    measure_next: list[str]
+    residuals: list[Residual]
+    rms_residual_percent: float
+    cost: float
+    evaluations: int
+    method: str
+    frequency_error: float
+    damping_fitted: bool
+    condition: dict[str, dict[str, float]]
+    #: the identification in words, and what to do (:mod:`.verdicts`)
+    verdict: str = ""
+    action: str = ""
+
+
 def identify(
     machine: Machine,
     measured: Measured,
@@ -720,11 +780,10 @@ def identify(
     damping: bool | None = None,
     jacobian: str = "analytic",
     progress: Progress | None = None,
-) -> dict[str, Any]:
+) -> IdentificationReport:
     """Fit stiffness (and, with measured damping ratios, damping) factors per element group
-    to measured data; the report as a JSON-ready dict (see README, Technical state).
-    ``progress`` is told each start of the local fits (the first half) and each round of
-    profiles (the second)."""
+    to measured data; the report (see README, Technical state). ``progress`` is told each
+    start of the local fits (the first half) and each round of profiles (the second)."""
     groups = dict(groups) if groups else default_groups(machine)
     names = {e.name for e in machine.elements}
     issues = [
@@ -859,33 +918,32 @@ def identify(
     report_groups = []
     for k, (g, members) in enumerate(groups.items()):
         st = params[k]
-        entry: dict[str, Any] = {
-            "group": g,
-            "elements": members,
-            "stiffness_factor": st["factor"],
-            "stiffness_std": st["std"],
-            "stiffness_interval": st["interval"],
-            "stiffness_status": st["status"],
-            "confounded_with": st["partners"],
-        }
-        if fit_damping:
-            sd = params[n_g + k]
-            entry |= {
-                "damping_factor": sd["factor"],
-                "damping_std": sd["std"],
-                "damping_interval": sd["interval"],
-                "damping_status": sd["status"],
-            }
-        entry["verdict"] = _verdict(g, params[k], params[n_g + k] if fit_damping else None)
-        report_groups.append(entry)
+        sd = params[n_g + k] if fit_damping else None
+        report_groups.append(
+            GroupResult(
+                group=g,
+                elements=list(members),
+                stiffness_factor=st["factor"],
+                stiffness_std=st["std"],
+                stiffness_interval=st["interval"],
+                stiffness_status=st["status"],
+                damping_factor=None if sd is None else sd["factor"],
+                damping_std=None if sd is None else sd["std"],
+                damping_interval=None if sd is None else sd["interval"],
+                damping_status=None if sd is None else sd["status"],
+                verdict=_verdict(g, st, sd),
+                confounded_with=st["partners"],
+            )
+        )
     residual_rows = [
-        {
-            "measured_hz": float(prob.fx[i]),
-            "model_hz": float(final.f[i]),
-            "baseline_hz": float(f0[base_of[i]]),
-            "model_mode": n_rigid + idx[i] + 1,
-            "residual_percent": float(100 * (final.f[i] - prob.fx[i]) / prob.fx[i]),
-        }
+        Residual(
+            measured_hz=float(prob.fx[i]),
+            model_hz=float(final.f[i]),
+            baseline_hz=float(f0[base_of[i]]),
+            number=n_rigid + base_of[i] + 1,
+            model_mode=n_rigid + idx[i] + 1,
+            residual_percent=float(100 * (final.f[i] - prob.fx[i]) / prob.fx[i]),
+        )
         for i in range(len(prob.fx))
     ]
     fit_text = (
@@ -902,37 +960,42 @@ def identify(
             )
         )
     )
-    report: dict[str, Any] = {
-        "groups": report_groups,
-        "identifiable": bool(identifiable),
-        "condition_number": _finite(cond),
-        "confounded": confounded,
-        "goodness_of_fit": {
-            "chi2": chi2_value,
-            "dof": dof,
-            "p_value": p_value,
-            "acceptable": fit_ok,
-            "text": fit_text,
-        },
-        "at_bound": [param_names[k] for k, p in enumerate(params) if p["status"] == "at bound"],
-        "not_determined": [
+    report = IdentificationReport(
+        groups=report_groups,
+        identifiable=bool(identifiable),
+        condition_number=_finite(cond),
+        confounded=confounded,
+        goodness_of_fit=GoodnessOfFit(
+            chi2=chi2_value, dof=dof, p_value=p_value, acceptable=fit_ok, text=fit_text
+        ),
+        at_bound=[param_names[k] for k, p in enumerate(params) if p["status"] == "at bound"],
+        not_determined=[
             param_names[k] for k, p in enumerate(params) if p["status"] == "not determined"
         ],
-        "measure_next": advice,
-        "residuals": residual_rows,
-        "rms_residual_percent": float(
-            np.sqrt(np.mean([r["residual_percent"] ** 2 for r in residual_rows]))
+        measure_next=advice,
+        residuals=residual_rows,
+        rms_residual_percent=float(
+            np.sqrt(np.mean([r.residual_percent**2 for r in residual_rows]))
         ),
-        "cost": best.cost,
-        "evaluations": prob.evaluations,
-        "method": f"scipy.optimize.least_squares (trf, bounds {lo}–{hi}, {jacobian} Jacobian), "
+        cost=float(best.cost),
+        evaluations=prob.evaluations,
+        method=f"scipy.optimize.least_squares (trf, bounds {lo}–{hi}, {jacobian} Jacobian), "
         f"profile-likelihood intervals ({100 * INTERVAL_LEVEL:.0f} %)",
-        "frequency_error": measured.frequency_error,
-        "damping_fitted": bool(fit_damping),
-        "condition": _condition(groups, theta, phi if fit_damping else None),
-    }
+        frequency_error=measured.frequency_error,
+        damping_fitted=bool(fit_damping),
+        condition=_condition(groups, theta, phi if fit_damping else None),
+    )
     # the verdict in plain words and what to do (app.dynamics.verdicts), per group and overall
-    return report | identification_verdict(report)
+    words = identification_verdict(report.to_dict())
+    return dataclasses.replace(
+        report,
+        groups=[
+            dataclasses.replace(g, plain=w["plain"], action=w["action"])
+            for g, w in zip(report.groups, words["groups"], strict=True)
+        ],
+        verdict=words["verdict"],
+        action=words["action"],
+    )
 
 
 def _finite(x: float) -> float | None:

@@ -18,6 +18,7 @@ from app.dynamics.ema import EmaSettings, estimate_modes, measured_dict
 from app.dynamics.identify import Measured, identify
 from app.dynamics.measurement import Channel, parse_channel
 from app.dynamics.progress import Progress
+from app.dynamics.results import Result
 from app.dynamics.uff_io import FrfSet
 
 #: A worker's answer: ("ok", JSON text) | ("model_error", [(path, rule), …]) |
@@ -34,8 +35,15 @@ def dumps(data: Any) -> str:
 def operating(
     machine: Machine, kind: str, req: dict[str, Any], progress: Progress | None = None
 ) -> dict[str, Any]:
-    """Run one operating-condition analysis of the core on a validated machine (the sweeps
+    """Run one operating-condition analysis of the core on a validated machine; its JSON
+    document (``req``: the request's JSON, as it crosses to the worker process; the sweeps
     report ``progress`` by speed)."""
+    return _operating(machine, kind, req, progress).to_dict()
+
+
+def _operating(
+    machine: Machine, kind: str, req: dict[str, Any], progress: Progress | None = None
+) -> Result:
     if kind == "harmonic":
         return op.harmonic(
             machine, req["frequency_hz"], req["loads"], req["outputs"], req.get("speed_rpm")
@@ -56,7 +64,9 @@ def operating(
             machine, req.get("points"), req["speeds"], req["standard"], progress
         )
     if kind == "resonance-zones":
-        return op.resonance_zones(machine, req.get("margin_percent"), req["speeds"], progress)
+        return op.resonance_zones(
+            machine, req.get("margin_percent"), req["speeds"], req.get("nominal_rpm"), progress
+        )
     return op.campbell(machine, req["speeds"], req.get("max_frequency_hz"), progress)
 
 
@@ -84,7 +94,7 @@ def analyse(
         report = identify(
             machine, measured, params["groups"], damping=params.get("damping"), progress=progress
         )
-        return dumps(report)
+        return dumps(report.to_dict())
     if kind == "ema":
         return dumps(modal_estimate(machine, params))
     return dumps(operating(machine, kind, params, progress))

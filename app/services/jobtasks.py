@@ -28,6 +28,7 @@ from sqlalchemy.orm import Session
 from app.config import Settings
 from app.db.models import MachineRow, SnapshotRow
 from app.dynamics.progress import scaled
+from app.schemas import IdentifyRequest
 
 from . import cache, workers
 from .analysis import cached, modal_text
@@ -113,7 +114,7 @@ def _reidentify(factory: SessionFactory, settings: Settings, machine_id: int, ac
     def one(snapshot_id: int) -> dict[str, Any]:
         with factory() as session:
             report = run_identification(
-                session, settings, machine_id, {"snapshot": snapshot_id}, actor
+                session, settings, machine_id, IdentifyRequest(snapshot=snapshot_id), actor
             )
         return {"snapshot": snapshot_id, "identifiable": report["identifiable"]}
 
@@ -137,7 +138,11 @@ def run(spec: dict[str, Any], factory: SessionFactory, settings: Settings) -> st
     if task == "identify":
         with factory() as session:
             report = run_identification(
-                session, settings, int(spec["machine_id"]), spec["req"], str(spec["actor"])
+                session,
+                settings,
+                int(spec["machine_id"]),
+                IdentifyRequest.model_validate(spec["req"]),
+                str(spec["actor"]),
             )
         return dumps(report)
     if task == "reidentify":

@@ -138,8 +138,8 @@ async function render(data, snapshot) {
     // technical terms of the report explained where they appear
     h("p", { class: "chart-tools" }, csvButton("id-residuals", "the identification residuals", `identification residuals ${snapshot}`)),
     h("table", { id: "id-residuals" }, h("thead", {}, h("tr", {},
-      ["measured mode", "model mode", "measured, Hz", "model, Hz", "baseline, Hz", "residual, %"].map((t) => h("th", { text: t })))),
-      h("tbody", {}, data.residuals.map((r, i) => h("tr", {}, h("td", { text: i + 1 }), h("td", { text: r.model_mode }),
+      ["measured mode", "mode", "measured, Hz", "model, Hz", "baseline, Hz", "residual, %"].map((t) => h("th", { text: t })))),
+      h("tbody", {}, data.residuals.map((r, i) => h("tr", {}, h("td", { text: i + 1 }), h("td", { text: r.number }),
         h("td", { text: fmt(r.measured_hz) }), h("td", { text: fmt(r.model_hz) }), h("td", { text: fmt(r.baseline_hz) }),
         h("td", { text: r.residual_percent.toFixed(2) }))))),
     chartBox("id-chart", "measured and identified frequencies"));

@@ -42,7 +42,7 @@ export async function show(container) {
     h("p", {},
       h("label", { for: "op-nominal", text: `Nominal speed of the ${drive.body} (rpm) ` }),
       h("input", { id: "op-nominal", type: "range", min: sp.min, max: sp.max, step: 10, value: sp.nominal,
-                   oninput: () => verdict() }),
+                   oninput: () => marker(), onchange: guard(() => judge()) }),
       " ", h("output", { id: "op-nominal-value", for: "op-nominal", text: `${sp.nominal}` }),
       " ", h("label", { for: "op-margin", text: " zone criterion: margin % (blank: half-power band) " }),
       h("input", { id: "op-margin", type: "number", min: "0", max: "99", step: "any", size: 4 }),
@@ -74,11 +74,16 @@ function point(prefix) {
   return { body: root.querySelector(`#${prefix}-body`).value, point: nums, direction: root.querySelector(`#${prefix}-dir`).value };
 }
 
-async function run() {
+function zonesBody(nominal) {
   const margin = root.querySelector("#op-margin").value;
   const body = margin ? { margin_percent: Number(margin) } : {};
+  if (nominal !== undefined) body.nominal_rpm = nominal;
+  return body;
+}
+
+async function run() {
   const [{ data }, { data: unb }] = await Promise.all([
-    api(`/api/machines/${state.id}/resonance-zones`, { method: "POST", body }),
+    api(`/api/machines/${state.id}/resonance-zones`, { method: "POST", body: zonesBody() }),
     api(`/api/machines/${state.id}/unbalance`, { method: "POST", body: { speeds: 200 } }),
   ]);
   zones = data;
@@ -95,20 +100,16 @@ async function run() {
     ["standard", unb.standard],
     ...Object.entries(unb.zone_limits_mm_s).map(([k, v]) => [`limit ${k}`, `${v} mm/s`]),
   ]), unb.points.some((p) => p.nominal_zone === "C" || p.nominal_zone === "D") ? "bad" : ""));
-  verdict();
+  const rpm = Number(root.querySelector("#op-nominal").value);
+  zoneRows(rpm);
+  if (rpm === data.nominal_rpm) showVerdict(data);
+  else await judge();
   await Promise.all([figure("op-unbalance", "unbalance", { speeds: 200 }), figure("op-campbell", "campbell", { speeds: 60 }), runFrf()]);
-  verdict();
+  marker();
 }
 
 function drive() {
   return (state.definition.rotors || []).find((r) => r.speed_rpm);
-}
-
-// Every rotor's own speed with the drive at ``rpm`` (tied rotors turn at ratio × the drive).
-function ownSpeeds(rpm) {
-  const d = drive();
-  return (state.definition.rotors || []).filter((r) => r.tied_to && r.tied_to.body === d.body)
-    .map((r) => `${r.body} ${(rpm * r.tied_to.ratio).toFixed(0)} rpm`);
 }
 
 const distance = (z, rpm) => Math.max(z.drive_rpm[0] - rpm, rpm - z.drive_rpm[1], 0);
@@ -117,36 +118,33 @@ const distance = (z, rpm) => Math.max(z.drive_rpm[0] - rpm, rpm - z.drive_rpm[1]
 function zoneRows(rpm) {
   const ranked = [...zones.zones].sort((a, b) => distance(a, rpm) - distance(b, rpm) || a.index - b.index);
   root.querySelector("#op-zones tbody").replaceChildren(...ranked.map((z) => h("tr", { class: distance(z, rpm) === 0 ? "hit" : "" },
-    h("td", { text: z.rotor }), h("td", { text: z.order }), h("td", { text: z.mode }),
+    h("td", { text: z.rotor }), h("td", { text: z.order }), h("td", { text: z.number }),
     h("td", { text: fmt(z.frequency_hz, 2) }), h("td", { text: fmt(z.damping_ratio * 100, 2) }),
     h("td", { text: z.drive_rpm[0].toFixed(0) }), h("td", { text: z.drive_rpm[1].toFixed(0) }),
     h("td", { text: z.rotor_rpm[0].toFixed(0) }), h("td", { text: z.rotor_rpm[1].toFixed(0) }),
     h("td", { text: distance(z, rpm).toFixed(0) }))));
 }
 
-// Re-judge the nominal speed against the zones, and move its marker on the charts.
-function verdict() {
+// The verdict is the server's (one source of its words): judged again at the chosen speed.
+async function judge() {
+  const rpm = Number(root.querySelector("#op-nominal").value);
+  const { data } = await api(`/api/machines/${state.id}/resonance-zones`, { method: "POST", body: zonesBody(rpm) });
+  if (Number(root.querySelector("#op-nominal").value) === rpm) showVerdict(data);
+}
+
+function showVerdict(data) {
+  const el = root.querySelector("#op-verdict");
+  el.textContent = data.verdict;
+  el.className = data.nominal.inside ? "errors" : "";
+  el.dataset.rpm = String(data.nominal_rpm);
+}
+
+// Move the nominal-speed marker on the charts (the verdict follows from the server on change).
+function marker() {
   if (!zones) return;
   const rpm = Number(root.querySelector("#op-nominal").value);
   root.querySelector("#op-nominal-value").textContent = `${rpm}`;
-  const hit = zones.zones.find((z) => z.drive_rpm[0] <= rpm && rpm <= z.drive_rpm[1]);
   zoneRows(rpm);
-  // the verdict in the motor's (drive's) rpm and in each driven rotor's own
-  const own = ownSpeeds(rpm);
-  const at = `${rpm} rpm of the ${drive().body}${own.length ? ` (${own.join(", ")})` : ""}`;
-  let text;
-  if (hit) {
-    text = `${at} is inside a resonance zone: order ${hit.order} of the ${hit.rotor} excites mode ${hit.mode} (${fmt(hit.frequency_hz, 1)} Hz).`;
-  } else if (zones.zones.length) {
-    const dist = (z) => Math.min(Math.abs(rpm - z.drive_rpm[0]), Math.abs(rpm - z.drive_rpm[1]));
-    const near = zones.zones.reduce((a, b) => (dist(a) <= dist(b) ? a : b));
-    text = `${at} is clear; the nearest zone (order ${near.order} of the ${near.rotor}, mode ${near.mode}) is ${dist(near).toFixed(0)} rpm away.`;
-  } else {
-    text = `${at} is clear: no resonance zone in the operating range.`;
-  }
-  const el = root.querySelector("#op-verdict");
-  el.textContent = text;
-  el.className = hit ? "errors" : "";
   for (const id of ["op-unbalance", "op-campbell"]) {
     const div = root.querySelector(`#${id}`);
     if (!div.layout) continue;

@@ -10,7 +10,7 @@ export function shiftTable(pairs, id) {
     h("th", { class: "text", text: "dominant DOF" }), h("th", { class: "text", text: "pairing" }))), ["MAC", "ζ"]),
     // a weak MAC (the API's uncertain flag, MAC < 0.8) is marked here as on the chart
     h("tbody", {}, pairs.map((p) => h("tr", { class: p.uncertain ? "uncertain" : null },
-      h("td", { text: `${p.mode_a} → ${p.mode_b}` }), h("td", { text: fmt(p.mac) }),
+      h("td", { text: `${p.number} → ${p.mode_b}` }), h("td", { text: fmt(p.mac) }),
       h("td", { text: fmt(p.frequency_a_hz) }), h("td", { text: fmt(p.frequency_b_hz) }),
       h("td", { text: signed(p.shift_hz, 3) }), h("td", { text: signed(p.shift_percent, 2) }),
       h("td", { text: p.damping_ratio_a === null ? "" : fmt(p.damping_ratio_a * 100, 2) }),

@@ -237,10 +237,12 @@ def test_operating_speeds_view(page):
         wait_chart(page, chart)
     expect(page.locator("#op-zones tbody tr").first).to_be_visible()
     expect(page.locator("#op-verdict")).to_contain_text("rpm")
-    # move the nominal speed: the verdict follows, the marker moves
+    # move the nominal speed: the marker follows at once, the server's verdict on release
     page.fill("#op-nominal", "1000")
     page.dispatch_event("#op-nominal", "input")
-    expect(page.locator("#op-verdict")).to_contain_text("1000 rpm")
+    page.dispatch_event("#op-nominal", "change")
+    # the server judges the new speed (a zones analysis: seconds on a loaded machine)
+    expect(page.locator("#op-verdict")).to_contain_text("nominal 1000 rpm", timeout=60_000)
     shapes = page.evaluate(
         "document.getElementById('op-unbalance').layout.shapes"
         ".filter(s => s.name === 'nominal').map(s => s.x0)"
