@@ -75,7 +75,7 @@ def main(argv: list[str] | None = None) -> None:
     settings, _ = _context()
     if not settings.redis_url:
         parser.error("REDIS_URL is not set")
-    compute.warm_up()
+    compute.warm_up(None, settings.analysis_blas_threads)  # BLAS threads of the work-horses
     redis = Redis.from_url(settings.redis_url)
     worker = Worker([Queue(jobs.QUEUE, connection=redis)], connection=redis, name=args.name)
     worker.work(burst=args.burst, logging_level="WARNING")

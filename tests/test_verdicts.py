@@ -28,7 +28,7 @@ WORN = {f"isolator-{i}": {"stiffness": 0.7} for i in range(1, 5)}
 
 @pytest.mark.parametrize("seed", range(2))
 def test_worn_isolators_are_reported_with_the_repair(fd3, seed):
-    report = identify(fd3, _measured(apply_condition(fd3, WORN), seed))
+    report = identify(fd3, _measured(apply_condition(fd3, WORN), seed)).to_dict()
     # 30 % ± 1 %: identified within 5 % (test_identify), printed to the per cent
     assert report["verdict"].startswith("The four isolators have lost about 3")
     assert re.search(
@@ -48,7 +48,7 @@ def test_worn_isolators_are_reported_with_the_repair(fd3, seed):
 
 @pytest.mark.parametrize("seed", range(2))
 def test_an_unchanged_machine_is_not_called_worn(fd3, seed):
-    report = identify(fd3, _measured(fd3, seed))
+    report = identify(fd3, _measured(fd3, seed)).to_dict()
     assert "lost" not in report["verdict"] and "stiffer" not in report["verdict"]
     assert "No sign of wear" in report["verdict"]
     assert report["action"] == "No action needed; measure again at the next inspection."
@@ -106,7 +106,7 @@ def test_severity_is_judged_at_the_worst_point():
 
 
 def test_fd3_unbalance_verdict_names_zone_d_at_the_spindle(fd3):
-    unb = unbalance_response(fd3, speeds=50)
+    unb = unbalance_response(fd3, speeds=50).to_dict()
     worst = max(unb["points"], key=lambda p: p["nominal_velocity_rms_mm_s"])
     assert worst["nominal_zone"] == "D"
     assert f"highest at the {worst['label']}" in unb["verdict"] and "zone D" in unb["verdict"]
@@ -114,13 +114,13 @@ def test_fd3_unbalance_verdict_names_zone_d_at_the_spindle(fd3):
 
 
 def test_the_resonance_action_follows_the_nominal_speed(fd3):
-    z = resonance_zones(fd3, speeds=100)
+    z = resonance_zones(fd3, speeds=100).to_dict()
     assert z["nominal"]["inside"]  # FD-3: the spindle's 1× in the bearing modes' band
     assert z["action"].startswith("Avoid running long at this speed")
     assert all(x["distance_rpm"] >= 0 for x in z["zones"])
     assert min(x["distance_rpm"] for x in z["zones"]) == 0.0  # the zone that holds it
     # a margin so narrow that no zone holds the nominal speed: no "avoid"
-    narrow = resonance_zones(fd3, margin_percent=0.01, speeds=100)
+    narrow = resonance_zones(fd3, margin_percent=0.01, speeds=100).to_dict()
     if not narrow["nominal"]["inside"]:
         assert not narrow["action"].startswith("Avoid")
 

@@ -3,12 +3,22 @@ the batch jobs; and what the analysis routes need to answer 202 Accepted."""
 
 # no `from __future__ import annotations`: the dependency closures need real annotations
 
-from typing import Annotated, Any, Literal
+from typing import Annotated, Literal
 
 from fastapi import APIRouter, Depends, Path, Request, Response
 from fastapi.concurrency import run_in_threadpool
 from pydantic import BaseModel, Field
 
+from app.schemas import (
+    CampbellResultOut,
+    FrfResultOut,
+    HarmonicResultOut,
+    IdentificationOut,
+    ModalResultOut,
+    ResponseResultOut,
+    UnbalanceResultOut,
+    ZonesResultOut,
+)
 from app.services import auth
 from app.services.errors import Conflict
 from app.services.jobs import Accepted, Backend, JobStatus, Offer
@@ -35,6 +45,38 @@ class JobOut(BaseModel):
     message: str = Field(description="what it is doing now")
     result_url: str | None = Field(None, description="GET it for the result (state done)")
     error: str | None = Field(None, description="why it failed (state failed)")
+
+
+class BatchItem(BaseModel):
+    """One item of a batch job: what it was, whether it worked, and its figures."""
+
+    model_config = {"extra": "allow"}
+
+    item: str = Field(description="the machine or snapshot, in words")
+    ok: bool
+    error: str | None = Field(None, description="why this item failed")
+
+
+class BatchOut(BaseModel):
+    """A batch job's summary."""
+
+    items: list[BatchItem]
+    done: int = Field(description="items that worked")
+    failed: int = Field(description="items that failed")
+
+
+#: A job's result: the body of the synchronous analysis it ran, or a batch's summary.
+JobResult = (
+    ModalResultOut
+    | ResponseResultOut
+    | HarmonicResultOut
+    | FrfResultOut
+    | UnbalanceResultOut
+    | ZonesResultOut
+    | CampbellResultOut
+    | IdentificationOut
+    | BatchOut
+)
 
 
 def job_out(status: JobStatus) -> JobOut:
@@ -119,7 +161,7 @@ def get_job(job_id: JobId, backend: BackendDep) -> JobOut:
 
 @router.get(
     "/api/jobs/{job_id}/result",
-    response_model=dict[str, Any],
+    response_model=JobResult,
     responses={**errors(404, 409, 422), 200: {"description": "the analysis's own answer"}},
     summary="A finished job's result: the body the synchronous analysis answers",
     dependencies=[VIEWER],

@@ -166,7 +166,7 @@ def start(settings: Settings) -> None:
     if settings.analysis_workers > 0:
         p = settings_pool(settings)
         for _ in range(settings.analysis_workers):
-            p.schedule(compute.warm_up, args=(settings.analysis_blas_threads,))
+            p.schedule(compute.warm_up, args=(None, settings.analysis_blas_threads))
 
 
 def gate(settings: Settings) -> Gate:
