@@ -104,6 +104,15 @@ class Settings(BaseSettings):
         description="while no key but the local one exists, print a one-time sign-in URL at start",
     )
 
+    # webhooks (app/services/webhooks.py): bounded retries with exponential backoff
+    webhook_max_attempts: int = Field(
+        5, ge=1, le=20, description="delivery attempts of one event to one hook"
+    )
+    webhook_backoff_s: float = Field(
+        2.0, ge=0, description="wait before the 2nd attempt, s; doubled before each next one"
+    )
+    webhook_timeout_s: float = Field(5.0, gt=0, description="time a receiver has to answer, s")
+
     @field_validator("allowed_hosts", "cors_origins", mode="before")
     @classmethod
     def _split(cls, value: object) -> object:

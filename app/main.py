@@ -13,6 +13,7 @@ from fastapi.middleware.cors import CORSMiddleware
 from sqlalchemy.exc import OperationalError
 
 from app.api import (
+    alarms,
     analysis,
     charts,
     condition,
@@ -24,8 +25,10 @@ from app.api import (
     openapi,
     operating,
     presets,
+    running,
     schema,
     snapshots,
+    webhooks,
 )
 from app.api.security import CSRF_HEADER
 from app.assets import Assets
@@ -122,6 +125,9 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         machines,
         snapshots,
         analysis,
+        running,  # before charts: its /charts/waterfall precedes /charts/{kind}
+        alarms,
+        webhooks,
         charts,
     ):
         app.include_router(module.router)

@@ -132,7 +132,9 @@ class UnbalanceEstimate:
     """A rotor's unbalance implied by its measured 1×: ratio to the model's response to
     the definition's unbalance, U (kg·m), eccentricity e = U/m (m), G = eΩ (mm/s) and the
     smallest ISO 21940-11 grade that holds it; fit: relative residual of the complex
-    least-squares ratio over the channels."""
+    least-squares ratio over the channels; model_unbalance_kg_m: the definition's U₀;
+    measured / model: the complex 1× velocity amplitudes (m/s) at each channel, measured
+    and from U₀ (in the records' channel order)."""
 
     rotor: str
     frequency_hz: float
@@ -142,6 +144,9 @@ class UnbalanceEstimate:
     g_mm_s: float
     grade: str
     fit: float
+    model_unbalance_kg_m: float = 0.0
+    measured: tuple[complex, ...] = ()
+    model: tuple[complex, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -250,7 +255,19 @@ def analyse_running(
         e = u / mass
         g = e * w1 * 1e3
         estimates.append(
-            UnbalanceEstimate(ex.body, ex.frequency_hz, abs(s), u, e, g, g_grade(g), fit)
+            UnbalanceEstimate(
+                ex.body,
+                ex.frequency_hz,
+                abs(s),
+                u,
+                e,
+                g,
+                g_grade(g),
+                fit,
+                ex.unbalance_kg_m,
+                tuple(complex(v) for v in meas_v),
+                tuple(complex(v) for v in model_v),
+            )
         )
     return RunningAnalysis(
         rpm,

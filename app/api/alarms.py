@@ -1,0 +1,160 @@
+"""Alarm limits per machine, the machine's status, and the fleet overview."""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+from fastapi import APIRouter, Path, Request, Response
+from fastapi.concurrency import run_in_threadpool
+from pydantic import BaseModel, Field
+
+from app.db.models import AlarmLimitRow, MachineStatusRow
+from app.schemas.alarms import FleetRow, LimitIn, LimitOut, StatusOut
+from app.services import alarms, fleet
+
+from .common import MachineId, errors
+from .deps import SessionDep, SettingsDep
+from .security import ENGINEER, VIEWER, ActorDep
+
+router = APIRouter(tags=["alarms and fleet"])
+
+LimitId = Annotated[int, Path(ge=1, le=2**62, description="limit id")]
+
+
+class LimitsOut(BaseModel):
+    limits: list[LimitOut] = Field(description="the limits stored for this machine")
+    defaults: list[LimitIn] = Field(
+        description="the ISO zone boundaries (of the latest running records' standard) "
+        "that apply where no stored severity limit covers a channel"
+    )
+
+
+def _limit_out(row: AlarmLimitRow) -> LimitOut:
+    return LimitOut(
+        id=row.id,
+        machine_id=row.machine_id,
+        kind=row.kind,
+        target=row.target,
+        warning=row.warning,
+        alarm=row.alarm,
+        created_at=row.created_at,
+        created_by=row.created_by,
+    )
+
+
+def _status_out(row: MachineStatusRow) -> StatusOut:
+    return StatusOut.model_validate(
+        {
+            "machine_id": row.machine_id,
+            "status": row.status,
+            "reasons": row.reasons,
+            "updated_at": row.updated_at,
+        }
+    )
+
+
+@router.get(
+    "/api/machines/{machine_id}/limits",
+    response_model=LimitsOut,
+    responses=errors(404),
+    summary="The machine's alarm limits, and the ISO defaults",
+    dependencies=[VIEWER],
+)
+def get_limits(machine_id: MachineId, session: SessionDep) -> LimitsOut:
+    rows = alarms.list_limits(session, machine_id)
+    standard = alarms.latest_standard(session, machine_id)
+    return LimitsOut(limits=[_limit_out(r) for r in rows], defaults=alarms.default_limits(standard))
+
+
+async def _refresh(request: Request, session: SessionDep, settings: SettingsDep, mid: int) -> None:
+    factory = request.app.state.session_factory
+    await run_in_threadpool(fleet.update_status, session, settings, factory, mid)
+
+
+@router.post(
+    "/api/machines/{machine_id}/limits",
+    response_model=LimitOut,
+    status_code=201,
+    responses=errors(404, 422),
+    summary="Add an alarm limit (severity, identified factor or mode shift)",
+    dependencies=[ENGINEER],
+)
+async def add_limit(
+    machine_id: MachineId,
+    body: LimitIn,
+    request: Request,
+    session: SessionDep,
+    settings: SettingsDep,
+    actor: ActorDep,
+) -> LimitOut:
+    row = await run_in_threadpool(alarms.create_limit, session, machine_id, body, actor)
+    await _refresh(request, session, settings, machine_id)
+    return _limit_out(row)
+
+
+@router.put(
+    "/api/machines/{machine_id}/limits/{limit_id}",
+    response_model=LimitOut,
+    responses=errors(404, 422),
+    summary="Replace an alarm limit",
+    dependencies=[ENGINEER],
+)
+async def put_limit(
+    machine_id: MachineId,
+    limit_id: LimitId,
+    body: LimitIn,
+    request: Request,
+    session: SessionDep,
+    settings: SettingsDep,
+    actor: ActorDep,
+) -> LimitOut:
+    row = await run_in_threadpool(alarms.update_limit, session, machine_id, limit_id, body, actor)
+    await _refresh(request, session, settings, machine_id)
+    return _limit_out(row)
+
+
+@router.delete(
+    "/api/machines/{machine_id}/limits/{limit_id}",
+    status_code=204,
+    responses=errors(404),
+    summary="Remove an alarm limit",
+    dependencies=[ENGINEER],
+)
+async def remove_limit(
+    machine_id: MachineId,
+    limit_id: LimitId,
+    request: Request,
+    session: SessionDep,
+    settings: SettingsDep,
+) -> Response:
+    await run_in_threadpool(alarms.delete_limit, session, machine_id, limit_id)
+    await _refresh(request, session, settings, machine_id)
+    return Response(status_code=204)
+
+
+@router.get(
+    "/api/machines/{machine_id}/status",
+    response_model=StatusOut,
+    responses=errors(404, 422, 503),
+    summary="The machine's status (ok | warning | alarm) with the reasons in words",
+    dependencies=[VIEWER],
+)
+async def get_status(
+    machine_id: MachineId, request: Request, session: SessionDep, settings: SettingsDep
+) -> StatusOut:
+    factory = request.app.state.session_factory
+    row = await run_in_threadpool(fleet.update_status, session, settings, factory, machine_id)
+    return _status_out(row)
+
+
+@router.get(
+    "/api/fleet",
+    response_model=list[FleetRow],
+    responses=errors(503),
+    summary="Every machine: status, last measurement, worst severity zone, worn elements",
+    dependencies=[VIEWER],
+)
+async def get_fleet(request: Request, session: SessionDep, settings: SettingsDep) -> list[FleetRow]:
+    factory = request.app.state.session_factory
+    rows = await run_in_threadpool(fleet.fleet, session, settings, factory)
+    return [FleetRow.model_validate(r) for r in rows]

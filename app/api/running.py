@@ -1,0 +1,228 @@
+"""Running vibration: records uploaded with a snapshot, their severity and charts."""
+
+from __future__ import annotations
+
+import json
+from datetime import datetime
+from typing import Annotated, Any
+
+from fastapi import APIRouter, File, Form, Path, Query, Request, UploadFile
+from fastapi.concurrency import run_in_threadpool
+from pydantic import BaseModel, Field
+
+from app.charts_running import spectrum_figure, waterfall_figure
+from app.db.models import RunningRow
+from app.dynamics import ModelError
+from app.dynamics.operating import SEVERITY_LIMITS
+from app.schemas.alarms import RunningOut, RunningSummary
+from app.services import fleet, running
+from app.services.errors import NotFound
+from app.services.machines import get_machine
+
+from .common import MachineId, SnapshotId, errors
+from .deps import SessionDep, SettingsDep
+from .security import ENGINEER, VIEWER, ActorDep
+
+router = APIRouter(tags=["running vibration"])
+
+RunningId = Annotated[int, Path(ge=1, le=2**62, description="running measurement id")]
+
+
+class FigureOut(BaseModel):
+    """A Plotly figure: traces and layout."""
+
+    data: list[dict[str, Any]]
+    layout: dict[str, Any] = Field(default_factory=dict)
+
+
+def _figure(fig: Any) -> FigureOut:
+    doc = json.loads(fig.to_json())
+    return FigureOut(data=doc["data"], layout=doc["layout"])
+
+
+def running_out(row: RunningRow, taken_at: datetime) -> RunningOut:
+    return RunningOut.model_validate(
+        {
+            "id": row.id,
+            "snapshot_id": row.snapshot_id,
+            "machine_id": row.machine_id,
+            "taken_at": taken_at,
+            "files": [f["name"] for f in row.files],
+            "created_at": row.created_at,
+            "created_by": row.created_by,
+            "result": row.result,
+        }
+    )
+
+
+@router.post(
+    "/api/snapshots/{snapshot_id}/running",
+    response_model=RunningOut,
+    status_code=201,
+    responses=errors(404, 413, 422, 503),
+    summary="Upload running-vibration records (UFF 58 type 1 or CSV): severity, orders, unbalance",
+    dependencies=[ENGINEER],
+)
+async def upload_running(
+    snapshot_id: SnapshotId,
+    request: Request,
+    session: SessionDep,
+    settings: SettingsDep,
+    actor: ActorDep,
+    files: Annotated[
+        list[UploadFile],
+        File(description="UFF 58 (function type 1) or CSV (time_s, acc(12+X) | vel(12+X) …)"),
+    ],
+    speed_rpm: Annotated[
+        float | None,
+        Form(
+            gt=0,
+            le=1e6,
+            allow_inf_nan=False,
+            description="drive speed, rpm (omitted: "
+            "estimated from the rotors' 1× lines near the nominal speed)",
+        ),
+    ] = None,
+    standard: Annotated[
+        str, Form(description=f"severity standard: {', '.join(SEVERITY_LIMITS)}")
+    ] = "iso10816-1-class-I",
+    reference: Annotated[
+        str | None,
+        Form(max_length=20, description="phase reference channel, e.g. 11+X (omitted: no phases)"),
+    ] = None,
+    points: Annotated[
+        str | None,
+        Form(
+            max_length=100_000,
+            description="JSON [{node, body, point [x,y,z] body frame m, label?}] mapping the "
+            "records' nodes to body points (omitted: the definition's measurement points, "
+            "else node k = the k-th body's centre)",
+        ),
+    ] = None,
+) -> RunningOut:
+    uploads = [
+        running.Upload(f.filename or f"file {k + 1}", await f.read()) for k, f in enumerate(files)
+    ]
+    if standard not in SEVERITY_LIMITS:
+        raise ModelError.single("standard", f"must be one of {', '.join(SEVERITY_LIMITS)}")
+    given = None
+    if points:
+        try:
+            given = json.loads(points)
+        except json.JSONDecodeError as err:
+            raise ModelError.single("points", f"invalid JSON ({err.msg})") from None
+    row = await run_in_threadpool(
+        running.create_running,
+        session,
+        settings,
+        snapshot_id,
+        uploads,
+        speed_rpm=speed_rpm,
+        standard=standard,
+        reference=reference,
+        points=given,
+        created_by=actor,
+    )
+    factory = request.app.state.session_factory
+    await run_in_threadpool(fleet.update_status, session, settings, factory, row.machine_id)
+    got, taken = await run_in_threadpool(running.get_running, session, row.id)
+    return running_out(got, taken)
+
+
+@router.get(
+    "/api/snapshots/{snapshot_id}/running",
+    response_model=list[RunningOut],
+    responses=errors(404),
+    summary="The running measurements of a snapshot",
+    dependencies=[VIEWER],
+)
+def list_running(snapshot_id: SnapshotId, session: SessionDep) -> list[RunningOut]:
+    return [running_out(r, t) for r, t in running.list_for_snapshot(session, snapshot_id)]
+
+
+@router.get(
+    "/api/running/{running_id}",
+    response_model=RunningOut,
+    responses=errors(404),
+    summary="One running measurement with its result",
+    dependencies=[VIEWER],
+)
+def get_running(running_id: RunningId, session: SessionDep) -> RunningOut:
+    row, taken = running.get_running(session, running_id)
+    return running_out(row, taken)
+
+
+@router.get(
+    "/api/machines/{machine_id}/running",
+    response_model=list[RunningSummary],
+    responses=errors(404),
+    summary="Every running measurement of a machine, by snapshot date",
+    dependencies=[VIEWER],
+)
+def machine_running(machine_id: MachineId, session: SessionDep) -> list[RunningSummary]:
+    with session.begin():
+        rows = running.machine_history(session, machine_id)
+    return [
+        RunningSummary(
+            id=r.id,
+            snapshot_id=r.snapshot_id,
+            taken_at=s.taken_at,
+            speed_rpm=r.result["speed_rpm"],
+            worst_zone=r.result["worst_zone"],
+            worst_velocity_rms_mm_s=max(c["velocity_rms_mm_s"] for c in r.result["channels"]),
+            files=[f["name"] for f in r.files],
+        )
+        for r, s in rows
+    ]
+
+
+ChannelQuery = Annotated[
+    str | None, Query(max_length=20, description="channel, e.g. 12+X (default: the worst)")
+]
+
+
+@router.get(
+    "/api/running/{running_id}/charts/spectrum",
+    response_model=FigureOut,
+    responses=errors(404, 422),
+    summary="Velocity spectrum at a channel with the rotor orders marked (Plotly)",
+    dependencies=[VIEWER],
+)
+def spectrum_chart(
+    running_id: RunningId, session: SessionDep, channel: ChannelQuery = None
+) -> FigureOut:
+    row, _ = running.get_running(session, running_id)
+    name = channel.strip().upper() if channel else row.result["worst_channel"]
+    if name not in row.result["spectrum"]["velocity_rms_mm_s"]:
+        raise ModelError.single("channel", f"not measured here (one of {_channels(row.result)})")
+    return _figure(spectrum_figure(row.result, name, f"running {running_id}"))
+
+
+def _channels(result: dict[str, Any]) -> str:
+    return ", ".join(c["channel"] for c in result["channels"])
+
+
+@router.get(
+    "/api/machines/{machine_id}/charts/waterfall",
+    response_model=FigureOut,
+    responses=errors(404, 422),
+    summary="Waterfall of a channel's velocity spectra over the machine's snapshots (Plotly)",
+    dependencies=[VIEWER],
+)
+def waterfall_chart(
+    machine_id: MachineId, session: SessionDep, channel: ChannelQuery = None
+) -> FigureOut:
+    with session.begin():
+        rows = running.machine_history(session, machine_id)
+        if not rows:
+            get_machine(session, machine_id)
+            raise NotFound(f"machine {machine_id} has no running measurements", "machine_id")
+    name = channel.strip().upper() if channel else rows[-1][0].result["worst_channel"]
+    history = [
+        (s.taken_at, s.label, r.result)
+        for r, s in rows
+        if name in r.result["spectrum"]["velocity_rms_mm_s"]
+    ]
+    if not history:
+        raise ModelError.single("channel", f"{name} is not measured in any snapshot")
+    return _figure(waterfall_figure(history, name, f"machine {machine_id}"))

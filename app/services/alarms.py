@@ -1,0 +1,295 @@
+"""Alarm limits per machine and the machine's status (ok | warning | alarm) with reasons.
+
+Three kinds of limit, each with a warning and an alarm threshold:
+
+- ``severity``: the overall RMS velocity (10–1000 Hz, mm/s) of a channel in the latest
+  running records; at or above a threshold. Target: a channel ``12+X``, a node ``12`` or
+  ``*``. Without a stored limit the ISO zone boundaries of the records' standard apply:
+  warning at B/C (restricted operation), alarm at C/D (damage may occur).
+- ``factor``: an identified stiffness factor of an element group in the latest
+  identification (only factors reported identifiable: a factor the data cannot pin down
+  is no ground for an alarm); at or below a threshold. Target: a group name or ``*``.
+- ``mode_shift``: the |frequency shift| (%) of a baseline mode tracked by MAC into the
+  latest snapshot; at or above a threshold. Target: a baseline mode number or ``*``.
+
+The most specific limit for a target wins (channel over node over ``*`` over default).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from datetime import datetime
+from typing import Any
+
+from sqlalchemy import select
+from sqlalchemy.orm import Session
+
+from app.config import Settings
+from app.db.models import AlarmLimitRow, MachineStatusRow, SnapshotRow, utcnow
+from app.dynamics import ModelError
+from app.dynamics.operating import SEVERITY_LIMITS
+from app.schemas.alarms import LimitIn
+
+from . import running
+from .condition import compare
+from .errors import NotFound
+from .machines import get_machine
+
+LEVELS = ("ok", "warning", "alarm")
+DEFAULT_STANDARD = "iso10816-1-class-I"
+
+
+@dataclass(frozen=True)
+class StatusChange:
+    """A machine's status moved from ``previous`` to ``status`` (for the webhooks)."""
+
+    machine_id: int
+    machine_name: str
+    previous: str
+    status: str
+    reasons: list[dict[str, Any]]
+    at: datetime
+
+
+# ----------------------------------------------------------------------------- limits
+
+
+def check_limit(req: LimitIn) -> None:
+    """The thresholds' order and the target's form for the kind; ModelError names the field."""
+    w, a = req.warning, req.alarm
+    if req.kind in ("severity", "mode_shift"):
+        if not 0 < w <= a:
+            raise ModelError.single("warning", "needs 0 < warning ≤ alarm (alarms at or above)")
+    elif not 0 < a <= w:
+        raise ModelError.single("alarm", "needs 0 < alarm ≤ warning (a factor alarms at or below)")
+    t = req.target.strip()
+    if req.kind == "severity" and t != "*" and not t.isdigit():
+        running.parse_channel(t, "target")
+    if req.kind == "mode_shift" and t != "*" and not (t.isdigit() and int(t) > 0):
+        raise ModelError.single("target", "must be a baseline mode number (1-based) or *")
+
+
+def list_limits(session: Session, machine_id: int) -> list[AlarmLimitRow]:
+    with session.begin():
+        get_machine(session, machine_id)
+        return list(
+            session.scalars(
+                select(AlarmLimitRow)
+                .where(AlarmLimitRow.machine_id == machine_id)
+                .order_by(AlarmLimitRow.id)
+            )
+        )
+
+
+def create_limit(session: Session, machine_id: int, req: LimitIn, actor: str) -> AlarmLimitRow:
+    check_limit(req)
+    with session.begin():
+        get_machine(session, machine_id)
+        row = AlarmLimitRow(
+            machine_id=machine_id,
+            kind=req.kind,
+            target=req.target.strip().upper() if req.kind == "severity" else req.target.strip(),
+            warning=req.warning,
+            alarm=req.alarm,
+            created_by=actor,
+        )
+        session.add(row)
+        session.flush()
+        _ = row.created_at
+        return row
+
+
+def _limit(session: Session, machine_id: int, limit_id: int) -> AlarmLimitRow:
+    row = session.get(AlarmLimitRow, limit_id)
+    if row is None or row.machine_id != machine_id:
+        raise NotFound(f"limit {limit_id} of machine {machine_id} not found", "id")
+    return row
+
+
+def update_limit(
+    session: Session, machine_id: int, limit_id: int, req: LimitIn, actor: str
+) -> AlarmLimitRow:
+    check_limit(req)
+    with session.begin():
+        row = _limit(session, machine_id, limit_id)
+        row.kind = req.kind
+        row.target = req.target.strip().upper() if req.kind == "severity" else req.target.strip()
+        row.warning, row.alarm = req.warning, req.alarm
+        row.created_by, row.created_at = actor, utcnow()
+        session.flush()
+        return row
+
+
+def delete_limit(session: Session, machine_id: int, limit_id: int) -> None:
+    with session.begin():
+        session.delete(_limit(session, machine_id, limit_id))
+
+
+def latest_standard(session: Session, machine_id: int) -> str:
+    """The severity standard of the machine's latest running records (or the default)."""
+    with session.begin():
+        last = running.latest(session, machine_id)
+        return str(last[0].result["standard"]) if last is not None else DEFAULT_STANDARD
+
+
+def default_limits(standard: str = DEFAULT_STANDARD) -> list[LimitIn]:
+    """The ISO zone boundaries of ``standard``: warning at B/C, alarm at C/D (mm/s RMS)."""
+    _, bc, cd = SEVERITY_LIMITS[standard]
+    return [LimitIn(kind="severity", target="*", warning=bc, alarm=cd)]
+
+
+# ----------------------------------------------------------------------------- status
+
+
+def _pick(limits: Sequence[Any], kind: str, targets: Sequence[str]) -> Any | None:
+    """The most specific limit of ``kind`` for the first matching of ``targets``."""
+    for t in targets:
+        for lim in limits:
+            if lim.kind == kind and lim.target == t:
+                return lim
+    return None
+
+
+def _level(value: float, lim: Any, below: bool) -> str:
+    if below:
+        return "alarm" if value <= lim.alarm else "warning" if value <= lim.warning else "ok"
+    return "alarm" if value >= lim.alarm else "warning" if value >= lim.warning else "ok"
+
+
+def _severity_reasons(result: dict[str, Any], limits: Sequence[Any]) -> list[dict[str, Any]]:
+    defaults = default_limits(result["standard"])
+    out = []
+    for c in result["channels"]:
+        targets = [c["channel"], str(c["node"]), "*"]
+        lim = _pick(limits, "severity", targets) or _pick(defaults, "severity", ["*"])
+        assert lim is not None
+        v = c["velocity_rms_mm_s"]
+        level = _level(v, lim, below=False)
+        if level == "ok":
+            continue
+        where = f"{c['channel']} ({c['label'] or c['body']})"
+        source = "" if isinstance(lim, AlarmLimitRow) else f" ({result['standard']} zone boundary)"
+        thr = lim.alarm if level == "alarm" else lim.warning
+        out.append(
+            {
+                "level": level,
+                "kind": "severity",
+                "target": c["channel"],
+                "value": v,
+                "limit": thr,
+                "text": f"Vibration at {where} is {v:.2f} mm/s RMS (zone {c['zone']}), at or "
+                f"above the {level} limit of {thr:g} mm/s{source}.",
+            }
+        )
+    return out
+
+
+def _factor_reasons(report: dict[str, Any], limits: Sequence[Any]) -> list[dict[str, Any]]:
+    out = []
+    for g in report.get("groups", []):
+        lim = _pick(limits, "factor", [g["group"], "*"])
+        if lim is None or g.get("stiffness_status") != "identifiable":
+            continue
+        v = float(g["stiffness_factor"])
+        level = _level(v, lim, below=True)
+        if level == "ok":
+            continue
+        thr = lim.alarm if level == "alarm" else lim.warning
+        out.append(
+            {
+                "level": level,
+                "kind": "factor",
+                "target": g["group"],
+                "value": v,
+                "limit": thr,
+                "text": f"The {g['group']} are identified at {100 * v:.0f} % of their "
+                f"stiffness when new, at or below the {level} limit of {100 * thr:g} %.",
+            }
+        )
+    return out
+
+
+def _shift_reasons(pairs: Sequence[dict[str, Any]], limits: Sequence[Any]) -> list[dict[str, Any]]:
+    out = []
+    for p in pairs:
+        lim = _pick(limits, "mode_shift", [str(p["mode_a"]), "*"])
+        if lim is None:
+            continue
+        v = abs(float(p["shift_percent"]))
+        level = _level(v, lim, below=False)
+        if level == "ok":
+            continue
+        thr = lim.alarm if level == "alarm" else lim.warning
+        out.append(
+            {
+                "level": level,
+                "kind": "mode_shift",
+                "target": str(p["mode_a"]),
+                "value": v,
+                "limit": thr,
+                "text": f"Mode {p['mode_a']} ({p['frequency_a_hz']:.2f} Hz at the baseline) "
+                f"is now at {p['frequency_b_hz']:.2f} Hz, a shift of "
+                f"{p['shift_percent']:+.1f} %, beyond the {level} limit of ±{thr:g} %.",
+            }
+        )
+    return out
+
+
+def latest_snapshot(session: Session, machine_id: int, identified: bool) -> SnapshotRow | None:
+    q = select(SnapshotRow).where(SnapshotRow.machine_id == machine_id)
+    if identified:
+        q = q.where(SnapshotRow.identification.is_not(None))
+    return session.scalars(q.order_by(SnapshotRow.taken_at.desc(), SnapshotRow.id.desc())).first()
+
+
+def evaluate(session: Session, settings: Settings, machine_id: int) -> list[dict[str, Any]]:
+    """Every reason for a warning or an alarm on the machine's latest data, worst first."""
+    limits = list_limits(session, machine_id)
+    reasons: list[dict[str, Any]] = []
+    with session.begin():
+        last_run = running.latest(session, machine_id)
+        ident = latest_snapshot(session, machine_id, identified=True)
+        report = dict(ident.identification) if ident and ident.identification else None
+        latest = latest_snapshot(session, machine_id, identified=False)
+        latest_id = latest.id if latest is not None else None
+    if last_run is not None:
+        reasons += _severity_reasons(last_run[0].result, limits)
+    if report is not None:
+        reasons += _factor_reasons(report, limits)
+    if latest_id is not None and any(lim.kind == "mode_shift" for lim in limits):
+        cmp = compare(session, settings, machine_id, latest_id, None)
+        reasons += _shift_reasons(cmp["pairs"], limits)
+    reasons.sort(key=lambda r: -LEVELS.index(r["level"]))
+    return reasons
+
+
+def worst(reasons: Sequence[dict[str, Any]]) -> str:
+    return max((r["level"] for r in reasons), key=LEVELS.index, default="ok")
+
+
+def refresh(
+    session: Session, settings: Settings, machine_id: int
+) -> tuple[MachineStatusRow, StatusChange | None]:
+    """Evaluate the machine's status and store it; the change when it differs from the
+    stored one (a machine never evaluated counts as ok)."""
+    reasons = evaluate(session, settings, machine_id)
+    status = worst(reasons)
+    with session.begin():
+        machine = get_machine(session, machine_id)
+        row = session.get(MachineStatusRow, machine_id)
+        previous = row.status if row is not None else "ok"
+        now = utcnow()
+        if row is None:
+            row = MachineStatusRow(machine_id=machine_id, status=status, reasons=reasons)
+            session.add(row)
+        elif row.status != status or row.reasons != reasons:
+            row.status, row.reasons = status, reasons
+        row.updated_at = now
+        session.flush()
+        change = (
+            StatusChange(machine_id, machine.name, previous, status, reasons, now)
+            if previous != status
+            else None
+        )
+        return row, change

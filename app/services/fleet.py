@@ -1,0 +1,87 @@
+"""The fleet: every machine's status, last measurement, worst zone and worn elements; and
+the one step that refreshes a machine's status and notifies the webhooks of a change."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from datetime import datetime
+from typing import Any
+
+from sqlalchemy import or_, select
+from sqlalchemy.orm import Session
+
+from app.config import Settings
+from app.db.models import MachineRow, MachineStatusRow, RunningRow, SnapshotRow
+
+from . import alarms, running, webhooks
+
+
+def update_status(
+    session: Session, settings: Settings, factory: Callable[[], Session], machine_id: int
+) -> MachineStatusRow:
+    """Re-evaluate the machine's status; a change is queued to the webhooks."""
+    row, change = alarms.refresh(session, settings, machine_id)
+    if change is not None:
+        webhooks.notify(factory, settings, change)
+    return row
+
+
+def worn_elements(report: dict[str, Any] | None) -> list[str]:
+    """Groups an identification finds softer than new with confidence: identifiable and
+    the whole 95 % interval below 1 ('isolators 70 %')."""
+    if not report:
+        return []
+    return [
+        f"{g['group']} {100 * g['stiffness_factor']:.0f} %"
+        for g in report.get("groups", [])
+        if g.get("stiffness_status") == "identifiable" and g["stiffness_interval"][1] < 1.0
+    ]
+
+
+def _last_measurement(session: Session, machine_id: int) -> datetime | None:
+    has_running = select(RunningRow.id).where(RunningRow.snapshot_id == SnapshotRow.id).exists()
+    return session.scalars(
+        select(SnapshotRow.taken_at)
+        .where(SnapshotRow.machine_id == machine_id)
+        .where(
+            or_(
+                SnapshotRow.measured.is_not(None),
+                SnapshotRow.identification.is_not(None),
+                has_running,
+            )
+        )
+        .order_by(SnapshotRow.taken_at.desc())
+    ).first()
+
+
+def fleet(
+    session: Session, settings: Settings, factory: Callable[[], Session]
+) -> list[dict[str, Any]]:
+    """One row per machine (FleetRow), by name; each status is re-evaluated."""
+    with session.begin():
+        machines = [(m.id, m.name) for m in session.scalars(select(MachineRow))]
+    rows = []
+    for machine_id, name in sorted(machines, key=lambda m: m[1].casefold()):
+        status = update_status(session, settings, factory, machine_id)
+        with session.begin():
+            last_run = running.latest(session, machine_id)
+            ident = alarms.latest_snapshot(session, machine_id, identified=True)
+            report = ident.identification if ident is not None else None
+            last = _last_measurement(session, machine_id)
+        result = last_run[0].result if last_run is not None else None
+        worst_v = (
+            max(c["velocity_rms_mm_s"] for c in result["channels"]) if result is not None else None
+        )
+        rows.append(
+            {
+                "id": machine_id,
+                "name": name,
+                "status": status.status,
+                "reasons": status.reasons,
+                "last_measurement_at": last,
+                "worst_zone": result["worst_zone"] if result is not None else None,
+                "worst_velocity_rms_mm_s": worst_v,
+                "worn_elements": worn_elements(report),
+            }
+        )
+    return rows

@@ -1,0 +1,341 @@
+"""Running vibration with a snapshot: parse the uploaded records, compute the measured
+severity, order peaks and unbalance estimate (app.dynamics.vibration), store both.
+
+Records come as UFF 58 (function type 1) or CSV time records (``time_s`` then
+``acc(<node><dir>)`` or ``vel(…)`` columns). Channels name a node and a direction; the
+nodes map to body points through :func:`measurement_points` (the one place to change when
+machine definitions carry their own ``measurement_points``).
+"""
+
+from __future__ import annotations
+
+import math
+import tempfile
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from sqlalchemy import select
+from sqlalchemy.orm import Session
+
+from app.config import Settings
+from app.db.models import RunningRow, SnapshotRow
+from app.dynamics import Machine, ModelError, apply_condition
+from app.dynamics.measurement import Channel, MeasurementPoint, parse_points
+from app.dynamics.model import Issue
+from app.dynamics.operating import SEVERITY_LIMITS, rotor_speeds
+from app.dynamics.uff_io import DataError, TimeRecord, read_time_csv, read_uff
+from app.dynamics.vibration import RunningAnalysis, analyse_running
+
+from . import limits
+from .common import validated
+from .errors import LimitExceeded, NotFound
+from .machines import get_revision
+
+#: most lines kept per channel in the stored spectrum (Welch segments of 2 s: 0.5 Hz lines)
+SPECTRUM_SEGMENT_S = 2.0
+
+
+@dataclass(frozen=True)
+class Upload:
+    """One uploaded file: its name and its bytes."""
+
+    name: str
+    content: bytes
+
+
+def measurement_points(
+    definition: Mapping[str, Any], machine: Machine, given: Any | None
+) -> tuple[MeasurementPoint, ...]:
+    """The points the channels' nodes refer to: ``given`` (a list of {node, body, point,
+    label?}) when sent, else the definition's ``measurement_points`` when it has them,
+    else one point per body at its centre of mass, node = the body's 1-based position
+    (so ``3+X`` reads as the third body's x, i.e. its DOF label ``body.x``)."""
+    if given is not None:
+        return parse_points(given, machine, "points")
+    if definition.get("measurement_points"):
+        return parse_points(definition["measurement_points"], machine)
+    return tuple(
+        MeasurementPoint(k + 1, b.name, (0.0, 0.0, 0.0), f"{b.name} centre")
+        for k, b in enumerate(machine.bodies)
+    )
+
+
+def _is_uff(content: bytes) -> bool:
+    head = content.lstrip()[:6]
+    return head.startswith(b"-1")
+
+
+def read_records(files: Sequence[Upload]) -> list[TimeRecord]:
+    """Every file's time records; DataError names the file and its dataset or line."""
+    if not files:
+        raise ModelError.single("files", "upload at least one UFF 58 or CSV file")
+    issues: list[Issue] = []
+    records: list[TimeRecord] = []
+    for f in files:
+        where = f"files[{f.name}]"
+        try:
+            if _is_uff(f.content):
+                with tempfile.TemporaryDirectory() as tmp:
+                    path = Path(tmp) / "upload.uff"
+                    path.write_bytes(f.content)
+                    frfs, recs = read_uff(path)
+                if frfs is not None:
+                    issues.append(
+                        Issue(
+                            where,
+                            "holds FRFs (function type 4): running vibration needs time "
+                            "records (function type 1)",
+                        )
+                    )
+                    continue
+            else:
+                try:
+                    text = f.content.decode("utf-8")
+                except UnicodeDecodeError:
+                    issues.append(Issue(where, "neither a universal file nor UTF-8 CSV"))
+                    continue
+                recs = read_time_csv(text)
+        except ModelError as err:
+            issues += [Issue(f"{where}.{i.path}" if i.path else where, i.rule) for i in err.issues]
+            continue
+        bad = [r for r in recs if r.quantity not in ("acceleration", "velocity")]
+        if bad:
+            issues.append(
+                Issue(
+                    where,
+                    f"channel {bad[0].channel}: {bad[0].quantity} is not a running "
+                    "record (acceleration or velocity)",
+                )
+            )
+            continue
+        if not recs:
+            issues.append(Issue(where, "holds no time record"))
+        records += recs
+    seen: set[Channel] = set()
+    for r in records:
+        if r.channel in seen:
+            issues.append(Issue("files", f"channel {r.channel} appears twice"))
+        seen.add(r.channel)
+    if issues:
+        raise DataError(issues)
+    return records
+
+
+def parse_channel(text: str, path: str) -> Channel:
+    """``12+X`` → Channel(12, 1); ModelError at ``path`` otherwise."""
+    names = {"+X": 1, "+Y": 2, "+Z": 3, "-X": -1, "-Y": -2, "-Z": -3}
+    t = text.strip().upper()
+    if len(t) < 3 or not t[:-2].isdigit() or t[-2:] not in names or int(t[:-2]) <= 0:
+        raise ModelError.single(path, "must be a node and direction, e.g. 12+X")
+    return Channel(int(t[:-2]), names[t[-2:]])
+
+
+def _result(
+    analysis: RunningAnalysis,
+    machine: Machine,
+    points: Sequence[MeasurementPoint],
+) -> dict[str, Any]:
+    """The stored (and answered) JSON of an analysis: RunningResultOut."""
+    by_node = {p.node: p for p in points}
+    f = analysis.frequency_hz
+    keep = f <= analysis.band_hz[1]
+    df = float(f[1] - f[0])
+    channels = []
+    spectra: dict[str, list[float]] = {}
+    for c, psd in zip(analysis.channels, analysis.velocity_psd, strict=True):
+        p = by_node[c.channel.node]
+        name = str(c.channel)
+        channels.append(
+            {
+                "channel": name,
+                "node": c.channel.node,
+                "direction": c.channel.direction,
+                "body": p.body,
+                "point": list(p.point),
+                "label": p.label,
+                "velocity_rms_mm_s": c.velocity_rms_mm_s,
+                "zone": c.zone,
+                "peaks": [
+                    {
+                        "rotor": k.rotor,
+                        "order": k.order,
+                        "frequency_hz": k.frequency_hz,
+                        "velocity_mm_s": k.velocity_mm_s,
+                        "phase_deg": k.phase_deg,
+                    }
+                    for k in c.peaks
+                ],
+            }
+        )
+        spectra[name] = (1e3 * np.sqrt(psd[keep] * df)).tolist()
+    worst = max(analysis.channels, key=lambda c: c.velocity_rms_mm_s)
+    names = [str(c.channel) for c in analysis.channels]
+    unbalance = [
+        {
+            "rotor": u.rotor,
+            "frequency_hz": u.frequency_hz,
+            "model_unbalance_kg_m": u.model_unbalance_kg_m,
+            "ratio": u.ratio,
+            "unbalance_kg_m": u.unbalance_kg_m,
+            "eccentricity_m": u.eccentricity_m,
+            "g_mm_s": u.g_mm_s,
+            "grade": u.grade,
+            "fit": u.fit,
+            "channels": [
+                {
+                    "channel": n,
+                    "measured_mm_s": 1e3 * abs(m),
+                    "model_mm_s": 1e3 * abs(o),
+                    "measured_phase_deg": math.degrees(np.angle(m)),
+                    "model_phase_deg": math.degrees(np.angle(o)),
+                }
+                for n, m, o in zip(names, u.measured, u.model, strict=True)
+            ],
+        }
+        for u in analysis.unbalance
+    ]
+    return {
+        "speed_rpm": analysis.speed_rpm,
+        "speed_estimated": analysis.speed_estimated,
+        "rotor_speeds_rpm": rotor_speeds(machine, analysis.speed_rpm),
+        "standard": analysis.standard,
+        "band_hz": list(analysis.band_hz),
+        "zone_limits_mm_s": list(SEVERITY_LIMITS[analysis.standard]),
+        "worst_zone": analysis.worst_zone,
+        "worst_channel": str(worst.channel),
+        "channels": channels,
+        "unbalance": unbalance,
+        "spectrum": {"frequency_hz": f[keep].tolist(), "velocity_rms_mm_s": spectra},
+    }
+
+
+def analyse(
+    machine: Machine,
+    points: Sequence[MeasurementPoint],
+    records: Sequence[TimeRecord],
+    speed_rpm: float | None,
+    standard: str,
+    reference: Channel | None,
+) -> dict[str, Any]:
+    """Run the core's analysis on the records and shape its result (RunningResultOut)."""
+    by_node = {p.node for p in points}
+    missing = sorted({r.channel.node for r in records} - by_node)
+    if missing:
+        raise ModelError.single(
+            "points",
+            f"node(s) {', '.join(map(str, missing))} of the records are not "
+            "measurement points (send points, or use nodes 1..n for the bodies' centres)",
+        )
+    fs = 1 / records[0].dt
+    seg = min(len(records[0].data), max(16, round(SPECTRUM_SEGMENT_S * fs)))
+    res = analyse_running(
+        records,
+        machine,
+        points,
+        speed_rpm=speed_rpm,
+        standard=standard,
+        reference=reference,
+        nperseg=seg,
+    )
+    return _result(res, machine, points)
+
+
+def create_running(
+    session: Session,
+    settings: Settings,
+    snapshot_id: int,
+    files: Sequence[Upload],
+    *,
+    speed_rpm: float | None,
+    standard: str,
+    reference: str | None,
+    points: Any | None,
+    created_by: str,
+) -> RunningRow:
+    """Parse, analyse and store running records with a snapshot (the machine in the
+    snapshot's condition is the model they are compared with); nothing is stored when
+    any step fails."""
+    records = read_records(files)
+    with session.begin():
+        snap = session.get(SnapshotRow, snapshot_id)
+        if snap is None:
+            raise NotFound(f"snapshot {snapshot_id} not found", "id")
+        machine_id = snap.machine_id
+        definition = get_revision(session, machine_id, snap.revision.number).definition
+        condition = dict(snap.condition)
+    machine = apply_condition(validated(definition, settings), condition)
+    pts = measurement_points(definition, machine, points)
+    if len(records) > 3 * settings.max_output_points:
+        raise LimitExceeded(
+            f"{len(records)} channels exceed the limit of {3 * settings.max_output_points} "
+            "(3 × MAX_OUTPUT_POINTS)",
+            "files",
+        )
+    limits.check_budget(
+        "harmonic", definition, {"loads": [None] * (2 * max(1, len(machine.rotors)))}, settings
+    )
+    ref = parse_channel(reference, "reference") if reference else None
+    result = analyse(machine, pts, records, speed_rpm, standard, ref)
+    with session.begin():
+        if session.get(SnapshotRow, snapshot_id) is None:
+            raise NotFound(f"snapshot {snapshot_id} not found", "id")
+        row = RunningRow(
+            snapshot_id=snapshot_id,
+            machine_id=machine_id,
+            files=[{"name": f.name, "text": f.content.decode("utf-8", "replace")} for f in files],
+            points=[p.to_dict() for p in pts],
+            result=result,
+            created_by=created_by,
+        )
+        session.add(row)
+        session.flush()
+        _ = row.created_at
+    return row
+
+
+# -------------------------------------------------------------- queries (one place)
+
+
+def taken_at(session: Session, row: RunningRow) -> Any:
+    snap = session.get(SnapshotRow, row.snapshot_id)
+    assert snap is not None  # cascade: a running row never outlives its snapshot
+    return snap.taken_at
+
+
+def get_running(session: Session, running_id: int) -> tuple[RunningRow, Any]:
+    with session.begin():
+        row = session.get(RunningRow, running_id)
+        if row is None:
+            raise NotFound(f"running measurement {running_id} not found", "id")
+        return row, taken_at(session, row)
+
+
+def list_for_snapshot(session: Session, snapshot_id: int) -> list[tuple[RunningRow, Any]]:
+    with session.begin():
+        snap = session.get(SnapshotRow, snapshot_id)
+        if snap is None:
+            raise NotFound(f"snapshot {snapshot_id} not found", "id")
+        rows = session.scalars(
+            select(RunningRow).where(RunningRow.snapshot_id == snapshot_id).order_by(RunningRow.id)
+        )
+        return [(r, snap.taken_at) for r in rows]
+
+
+def machine_history(session: Session, machine_id: int) -> list[tuple[RunningRow, SnapshotRow]]:
+    """Every running measurement of a machine with its snapshot, oldest snapshot first."""
+    rows = session.execute(
+        select(RunningRow, SnapshotRow)
+        .join(SnapshotRow, SnapshotRow.id == RunningRow.snapshot_id)
+        .where(RunningRow.machine_id == machine_id)
+        .order_by(SnapshotRow.taken_at, RunningRow.id)
+    ).all()
+    return [(r, t) for r, t in rows]
+
+
+def latest(session: Session, machine_id: int) -> tuple[RunningRow, SnapshotRow] | None:
+    """The running measurement of the machine's most recent snapshot that has one."""
+    rows = machine_history(session, machine_id)
+    return rows[-1] if rows else None
