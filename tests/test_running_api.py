@@ -90,7 +90,7 @@ def test_a_sine_across_the_ca_d_boundary_and_a_zone_a_case(client):
     assert r.status_code == 201, r.text
     chans = r.json()["result"]["channels"]
     assert [c["zone"] for c in chans] == ["C", "D", "A"]
-    motor = [p for p in chans[0]["peaks"] if p["rotor"] == "rotor" and p["order"] == 1.0][0]
+    motor = next(p for p in chans[0]["peaks"] if p["rotor"] == "rotor" and p["order"] == 1.0)
     assert motor["frequency_hz"] == pytest.approx(47.5, rel=1e-12)
     assert motor["velocity_mm_s"] == pytest.approx(1e3 * amps[0], rel=1e-6)
     assert motor["phase_deg"] is None  # no reference given
