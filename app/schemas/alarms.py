@@ -163,8 +163,8 @@ class FleetRow(BaseModel):
     )
     worst_velocity_rms_mm_s: float | None
     worn_elements: list[str] = Field(
-        description="groups the latest identification finds softer than new (the 95 % "
-        "interval below 1), e.g. 'isolators 70 %'"
+        description="groups the latest identification finds worn: identifiable, the whole "
+        "95 % interval below 0.95 of the stiffness when new; e.g. 'isolator 70 %'"
     )
 
 

@@ -203,8 +203,8 @@ def _factor_reasons(report: dict[str, Any], limits: Sequence[Any]) -> list[dict[
                 "target": g["group"],
                 "value": v,
                 "limit": thr,
-                "text": f"The {g['group']} are identified at {100 * v:.0f} % of their "
-                f"stiffness when new, at or below the {level} limit of {100 * thr:g} %.",
+                "text": f"Element group {g['group']} is identified at {100 * v:.0f} % of "
+                f"its stiffness when new, at or below the {level} limit of {100 * thr:g} %.",
             }
         )
     return out

@@ -26,15 +26,20 @@ def update_status(
     return row
 
 
+#: "worn": an identifiable group whose whole 95 % interval lies below this stiffness
+#: factor, i.e. more than 5 % softer than new with confidence (a 1 % change found with
+#: confidence is real but no wear to report)
+WORN_BELOW = 0.95
+
+
 def worn_elements(report: dict[str, Any] | None) -> list[str]:
-    """Groups an identification finds softer than new with confidence: identifiable and
-    the whole 95 % interval below 1 ('isolators 70 %')."""
+    """Groups an identification finds worn (see WORN_BELOW): 'isolator 70 %'."""
     if not report:
         return []
     return [
         f"{g['group']} {100 * g['stiffness_factor']:.0f} %"
         for g in report.get("groups", [])
-        if g.get("stiffness_status") == "identifiable" and g["stiffness_interval"][1] < 1.0
+        if g.get("stiffness_status") == "identifiable" and g["stiffness_interval"][1] < WORN_BELOW
     ]
 
 
