@@ -1,0 +1,187 @@
+"""Webhooks against a local receiver (http.server in a thread): the signature verifies,
+a 500 is retried with backoff, the attempts are bounded and all recorded, nothing is sent
+when the status does not change, admin only, and only http(s) URLs."""
+
+from __future__ import annotations
+
+import hashlib
+import hmac
+import json
+import threading
+from collections.abc import Iterator
+from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
+
+import pytest
+
+from app.services import webhooks
+
+from .conftest import _role_client, make_client
+from .test_alarms import limit, run_at, status
+
+WAIT_S = 60.0  # deliveries are queued on a background thread: wait for it to go idle
+
+
+class Receiver:
+    """Records each POST (headers, raw body) and answers the next code of ``codes``
+    (then 200)."""
+
+    def __init__(self) -> None:
+        self.requests: list[tuple[dict[str, str], bytes]] = []
+        self.codes: list[int] = []
+        outer = self
+
+        class Handler(BaseHTTPRequestHandler):
+            def do_POST(self) -> None:
+                body = self.rfile.read(int(self.headers["Content-Length"]))
+                outer.requests.append((dict(self.headers), body))
+                code = outer.codes.pop(0) if outer.codes else 200
+                self.send_response(code)
+                self.send_header("Content-Length", "0")
+                self.end_headers()
+
+            def log_message(self, *args: object) -> None:
+                pass
+
+        self.server = ThreadingHTTPServer(("127.0.0.1", 0), Handler)
+        self.url = f"http://127.0.0.1:{self.server.server_address[1]}/hook"
+        self.thread = threading.Thread(target=self.server.serve_forever, daemon=True)
+        self.thread.start()
+
+    def close(self) -> None:
+        self.server.shutdown()
+        self.server.server_close()
+
+
+@pytest.fixture
+def receiver() -> Iterator[Receiver]:
+    r = Receiver()
+    yield r
+    r.close()
+
+
+@pytest.fixture
+def hclient(tmp_path):
+    # backoff 10 ms (then 20, 40 …): the retry path without slow tests; 3 attempts
+    with make_client(tmp_path, webhook_backoff_s=0.01, webhook_max_attempts=3) as c:
+        yield c
+
+
+def add_hook(client, url, machine_id=1):
+    r = client.post("/api/webhooks", json={"url": url, "machine_id": machine_id})
+    assert r.status_code == 201, r.text
+    return r.json()
+
+
+def deliveries(client, hook_id):
+    assert webhooks.wait_idle(WAIT_S)
+    r = client.get(f"/api/webhooks/{hook_id}/deliveries")
+    assert r.status_code == 200
+    return r.json()
+
+
+def test_a_status_change_is_signed_and_sent_once(hclient, receiver):
+    hook = add_hook(hclient, receiver.url)
+    assert len(hook["secret"]) == 64 and "secret" not in hclient.get("/api/webhooks").json()[0]
+    run_at(hclient, 6.0)  # zone D: ok → alarm
+    (d,) = deliveries(hclient, hook["id"])
+    (headers, body), = receiver.requests  # fmt: skip
+    # the receiver's check: HMAC-SHA256 of the raw body with the hook's secret
+    expected = "sha256=" + hmac.new(hook["secret"].encode(), body, hashlib.sha256).hexdigest()
+    assert hmac.compare_digest(headers["X-Signature-256"], expected)
+    event = json.loads(body)
+    assert event["event"] == "machine.status_changed" and event["machine"]["id"] == 1
+    assert (event["previous_status"], event["status"]) == ("ok", "alarm")
+    assert event["reasons"][0]["kind"] == "severity" and "mm/s" in event["reasons"][0]["text"]
+    assert headers["X-Webhook-Delivery"] == event["event_id"] == d["event_id"]
+    assert d["attempt"] == 1 and d["ok"] and d["status_code"] == 200 and d["body"] == body.decode()
+    # the same status again (a read, a second bad record): nothing sent
+    assert status(hclient)["status"] == "alarm"
+    run_at(hclient, 7.0)
+    assert len(deliveries(hclient, hook["id"])) == 1 and len(receiver.requests) == 1
+    # back to ok: a second event
+    limit(hclient, "severity", "*", 10.0, 20.0)
+    ds = deliveries(hclient, hook["id"])
+    assert len(ds) == 2 and len(receiver.requests) == 2
+    second = json.loads(receiver.requests[1][1])
+    assert (second["previous_status"], second["status"]) == ("alarm", "ok")
+    assert second["reasons"] == []
+
+
+def test_a_500_is_retried_and_every_attempt_recorded(hclient, receiver):
+    hook = add_hook(hclient, receiver.url)
+    receiver.codes = [500]
+    run_at(hclient, 6.0)
+    ds = deliveries(hclient, hook["id"])
+    assert [(d["attempt"], d["status_code"], d["ok"]) for d in ds] == [
+        (1, 500, False),
+        (2, 200, True),
+    ]
+    assert "500" in ds[0]["error"] and ds[1]["error"] == ""
+    assert ds[0]["event_id"] == ds[1]["event_id"]
+    (h1, b1), (h2, b2) = receiver.requests
+    assert b1 == b2 and h1["X-Signature-256"] == h2["X-Signature-256"]
+    assert (h1["X-Webhook-Attempt"], h2["X-Webhook-Attempt"]) == ("1", "2")
+
+
+def test_attempts_are_bounded(hclient, receiver):
+    hook = add_hook(hclient, receiver.url)
+    receiver.codes = [500, 503, 502, 500]
+    run_at(hclient, 6.0)
+    ds = deliveries(hclient, hook["id"])
+    assert [(d["attempt"], d["status_code"], d["ok"]) for d in ds] == [
+        (1, 500, False),
+        (2, 503, False),
+        (3, 502, False),
+    ]
+    assert len(receiver.requests) == 3  # WEBHOOK_MAX_ATTEMPTS = 3
+
+
+def test_an_unreachable_receiver_is_recorded(hclient, receiver):
+    url = receiver.url
+    receiver.close()  # nobody listens there now
+    hook = add_hook(hclient, url)
+    run_at(hclient, 6.0)
+    ds = deliveries(hclient, hook["id"])
+    assert len(ds) == 3 and all(d["status_code"] is None and not d["ok"] for d in ds)
+    assert all(d["error"].startswith("no answer") for d in ds)
+
+
+def test_hooks_of_other_machines_are_not_called_and_global_ones_are(hclient, receiver):
+    fd3 = hclient.get("/api/machines/1").json()["definition"]
+    other = hclient.post("/api/machines", json={**fd3, "name": "other"}).json()["id"]
+    mine = add_hook(hclient, receiver.url, machine_id=other)
+    everyone = add_hook(hclient, receiver.url, machine_id=None)
+    run_at(hclient, 6.0)  # machine 1
+    assert deliveries(hclient, mine["id"]) == []
+    assert len(deliveries(hclient, everyone["id"])) == 1
+
+
+@pytest.mark.parametrize(
+    "url",
+    [
+        "ftp://example.com/hook",
+        "file:///etc/passwd",
+        "http://user:pw@example.com/hook",
+        "http:///nohost",
+        "https://example.com/hook#frag",
+        "javascript:alert(1)//x",
+    ],
+)
+def test_only_http_urls_are_accepted(hclient, url):
+    r = hclient.post("/api/webhooks", json={"url": url})
+    assert r.status_code == 422, r.text
+    assert r.json()["detail"][0]["path"] == "url"
+    assert hclient.get("/api/webhooks").json() == []
+
+
+def test_webhooks_are_admin_only(hclient, receiver):
+    eng = _role_client(hclient, "engineer")
+    assert eng.post("/api/webhooks", json={"url": receiver.url}).status_code == 403
+    assert eng.get("/api/webhooks").status_code == 403
+    hook = add_hook(hclient, receiver.url)
+    assert eng.get(f"/api/webhooks/{hook['id']}/deliveries").status_code == 403
+    assert eng.delete(f"/api/webhooks/{hook['id']}").status_code == 403
+    assert hclient.delete(f"/api/webhooks/{hook['id']}").status_code == 204
+    assert hclient.get(f"/api/webhooks/{hook['id']}/deliveries").status_code == 404
+    r = hclient.post("/api/webhooks", json={"url": receiver.url, "machine_id": 99})
+    assert r.status_code == 404
