@@ -9,8 +9,9 @@ import * as operating from "./operating.js";
 import * as snapshots from "./snapshots.js";
 import * as condition from "./condition.js";
 import * as historyView from "./history.js";
+import * as fleet from "./fleet.js";
 
-const views = { editor, modes, response, operating, snapshots, condition, history: historyView };
+const views = { fleet, editor, modes, response, operating, snapshots, condition, history: historyView };
 let current = "editor";
 
 export async function refreshList(selectId = state.id, mode = "push") {
@@ -69,9 +70,13 @@ function onTabKey(event) {
   showView(tab.dataset.view);
 }
 
+// the landing page (no machine, no view) is the fleet; a link naming only a machine opens
+// its editor
 function viewFromUrl() {
-  const name = new URLSearchParams(location.search).get("view");
-  return Object.hasOwn(views, name ?? "") ? name : "editor";
+  const query = new URLSearchParams(location.search);
+  const name = query.get("view");
+  if (Object.hasOwn(views, name ?? "")) return name;
+  return query.get("machine") ? "editor" : "fleet";
 }
 
 function machineFromUrl() {

@@ -12,7 +12,7 @@ from playwright.sync_api import expect
 from .conftest import ARTIFACTS, open_view, sign_in, wait_ready
 
 AXE = Path(__file__).resolve().parents[2] / "node_modules" / "axe-core" / "axe.min.js"
-VIEWS = ["editor", "modes", "response", "operating", "snapshots", "condition", "history"]
+VIEWS = ["fleet", "editor", "modes", "response", "operating", "snapshots", "condition", "history"]
 
 
 def _query(page) -> dict[str, str]:
@@ -80,14 +80,14 @@ def test_tabs_follow_the_aria_pattern_with_arrow_keys(page):
     page.keyboard.press("End")
     expect(page.locator("#tab-history")).to_be_focused()
     page.keyboard.press("ArrowRight")  # wraps around
-    expect(page.locator("#tab-editor")).to_be_focused()
+    expect(page.locator("#tab-fleet")).to_be_focused()
     page.keyboard.press("ArrowLeft")
     expect(page.locator("#tab-history")).to_be_focused()
     page.keyboard.press("Home")
-    expect(page.locator("#tab-editor")).to_be_focused()
-    assert _selected(page) == "editor"
+    expect(page.locator("#tab-fleet")).to_be_focused()
+    assert _selected(page) == "fleet"
     page.keyboard.press("Tab")  # out of the tab list, into the open panel
-    expect(page.locator("#view-editor")).to_be_focused()
+    expect(page.locator("#view-fleet")).to_be_focused()
 
 
 def test_the_skip_link_is_first_and_jumps_to_the_content(page):
