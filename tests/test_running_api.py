@@ -167,10 +167,21 @@ def test_bad_files_name_file_and_line_and_store_nothing(client, tmp_path):
     r = upload(client, sid, [("g.csv", good)], speed_rpm=2850, points="[{")
     assert r.status_code == 422 and r.json()["detail"][0]["path"] == "points"
     # a sampling rate too low for the 1000 Hz band
-    t = np.arange(400) / 1000.0
+    t = np.arange(1200) / 1000.0
     low = time_csv([TimeRecord(Channel(1, 1), "velocity", 1e-3, np.sin(2 * math.pi * 50 * t))])
     r = upload(client, sid, [("low.csv", low.encode())], speed_rpm=2850)
     assert r.status_code == 422 and r.json()["detail"][0]["path"] == "band"
+    # too short (0.5 s); values no vibration record has (units wrong)
+    t = np.arange(1280) / FS
+    short = time_csv([TimeRecord(Channel(1, 1), "velocity", 1 / FS, np.sin(100 * t))])
+    r = upload(client, sid, [("short.csv", short.encode())], speed_rpm=2850)
+    assert r.status_code == 422 and "at least 1 s" in r.json()["detail"][0]["rule"]
+    huge = sine_csv([1e7])
+    r = upload(client, sid, [("huge.csv", huge)], speed_rpm=2850)
+    assert r.status_code == 422 and "not a plausible" in r.json()["detail"][0]["rule"]
+    assert r.json()["detail"][0]["path"] == "files[huge.csv]"
+    r = upload(client, sid, [("g.csv", good)], speed_rpm=2850, points="[" * 5000 + "]" * 5000)
+    assert r.status_code == 422 and r.json()["detail"][0]["path"] == "points"
     assert running_rows(client) == 0
     assert client.get(f"/api/snapshots/{sid}/running").json() == []
     r = upload(client, 999, [("g.csv", good)], speed_rpm=2850)

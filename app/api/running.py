@@ -9,17 +9,20 @@ from typing import Annotated, Any
 from fastapi import APIRouter, File, Form, Path, Query, Request, UploadFile
 from fastapi.concurrency import run_in_threadpool
 from pydantic import BaseModel, Field
+from pydantic_core import PydanticCustomError
 
 from app.charts_running import spectrum_figure, waterfall_figure
 from app.db.models import RunningRow
 from app.dynamics import ModelError
 from app.dynamics.operating import SEVERITY_LIMITS
 from app.schemas.alarms import RunningOut, RunningSummary
+from app.schemas.machine import bounded_json
 from app.services import fleet, running
 from app.services.errors import NotFound
 from app.services.machines import get_machine
 
 from .common import MachineId, SnapshotId, errors
+from .condition import _no_constant
 from .deps import SessionDep, SettingsDep
 from .security import ENGINEER, VIEWER, ActorDep
 
@@ -108,9 +111,10 @@ async def upload_running(
     given = None
     if points:
         try:
-            given = json.loads(points)
-        except json.JSONDecodeError as err:
-            raise ModelError.single("points", f"invalid JSON ({err.msg})") from None
+            given = json.loads(points, parse_constant=_no_constant)
+            bounded_json(given)
+        except (json.JSONDecodeError, RecursionError, ValueError, PydanticCustomError):
+            raise ModelError.single("points", "invalid JSON, NaN or Infinity") from None
     row = await run_in_threadpool(
         running.create_running,
         session,

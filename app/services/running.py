@@ -34,8 +34,13 @@ from .common import validated
 from .errors import LimitExceeded, NotFound
 from .machines import get_revision
 
-#: most lines kept per channel in the stored spectrum (Welch segments of 2 s: 0.5 Hz lines)
+#: Welch segments of the stored spectrum, s (0.5 Hz lines: 2000 per channel to 1000 Hz)
 SPECTRUM_SEGMENT_S = 2.0
+#: shortest record, s: 10 periods of the ISO band's lowest frequency (10 Hz), and 1 Hz
+#: resolution to tell a rotor's orders apart in the spectrum
+MIN_DURATION_S = 1.0
+#: largest |sample| accepted, m/s² or m/s (1e5 g): beyond, a file's units are wrong
+MAX_ABS_VALUE = 1e6
 
 
 @dataclass(frozen=True)
@@ -113,6 +118,16 @@ def read_records(files: Sequence[Upload]) -> list[TimeRecord]:
             continue
         if not recs:
             issues.append(Issue(where, "holds no time record"))
+        for r in recs:
+            peak = float(np.max(np.abs(r.data))) if len(r.data) else 0.0
+            if peak > MAX_ABS_VALUE:
+                issues.append(
+                    Issue(
+                        where,
+                        f"channel {r.channel}: |value| {peak:.3g} exceeds "
+                        f"{MAX_ABS_VALUE:g} (m/s² or m/s): not a plausible vibration record",
+                    )
+                )
         records += recs
     seen: set[Channel] = set()
     for r in records:
@@ -228,6 +243,12 @@ def analyse(
             "points",
             f"node(s) {', '.join(map(str, missing))} of the records are not "
             "measurement points (send points, or use nodes 1..n for the bodies' centres)",
+        )
+    duration = len(records[0].data) * records[0].dt
+    if duration < MIN_DURATION_S:
+        raise ModelError.single(
+            "files",
+            f"records of {duration:.3g} s: running records need at least {MIN_DURATION_S:g} s",
         )
     fs = 1 / records[0].dt
     seg = min(len(records[0].data), max(16, round(SPECTRUM_SEGMENT_S * fs)))
