@@ -16,6 +16,7 @@ from __future__ import annotations
 import hashlib
 import hmac
 import json
+import logging
 import secrets
 import threading
 import time
@@ -23,7 +24,6 @@ import urllib.error
 import urllib.request
 import uuid
 from collections.abc import Callable
-from concurrent.futures import Future, ThreadPoolExecutor, wait
 from typing import Any
 from urllib.parse import urlsplit
 
@@ -39,12 +39,16 @@ from .alarms import StatusChange
 from .errors import NotFound
 from .machines import get_machine
 
+log = logging.getLogger("app.webhooks")
+
 SIGNATURE_HEADER = "X-Signature-256"
 EVENT = "machine.status_changed"
 
-_pool = ThreadPoolExecutor(max_workers=2, thread_name_prefix="webhooks")
-_pending: set[Future[None]] = set()
+# one daemon thread per (event, hook): a stopping process does not wait for a receiver's
+# retries (pending deliveries are then lost; the delivery log shows the attempts made)
+_pending: set[threading.Thread] = set()
 _lock = threading.Lock()
+_idle = threading.Condition(_lock)
 
 
 def sign(secret: str, body: bytes) -> str:
@@ -54,7 +58,10 @@ def sign(secret: str, body: bytes) -> str:
 
 def check_url(url: str) -> str:
     """The URL if it is http(s) with a host and no user info; ModelError otherwise."""
-    parts = urlsplit(url.strip())
+    try:
+        parts = urlsplit(url.strip())
+    except ValueError:
+        raise ModelError.single("url", "is not a valid URL") from None
     if parts.scheme not in ("http", "https"):
         raise ModelError.single("url", "must be an http:// or https:// URL")
     if not parts.hostname:
@@ -220,23 +227,26 @@ def notify(factory: Callable[[], Session], settings: Settings, change: StatusCha
     for hook_id, url, secret in hooks:
         event_id = uuid.uuid4().hex
         body = event_body(change, event_id)
-        fut = _pool.submit(
-            _deliver, factory, settings, hook_id, url, secret, change.machine_id, event_id, body
-        )
+        args = (factory, settings, hook_id, url, secret, change.machine_id, event_id, body)
+        thread = threading.Thread(target=_run, args=args, name="webhook", daemon=True)
         with _lock:
-            _pending.add(fut)
-        fut.add_done_callback(_done)
+            _pending.add(thread)
+        thread.start()
     return len(hooks)
 
 
-def _done(fut: Future[None]) -> None:
-    with _lock:
-        _pending.discard(fut)
+def _run(*args: Any) -> None:
+    try:
+        _deliver(*args)
+    except Exception:  # a broken database or the like: logged, never lost silently
+        log.exception("webhook delivery failed")
+    finally:
+        with _idle:
+            _pending.discard(threading.current_thread())
+            _idle.notify_all()
 
 
 def wait_idle(timeout: float) -> bool:
     """Wait until every queued delivery has finished (True) or ``timeout`` s passed."""
-    with _lock:
-        futs = set(_pending)
-    _, not_done = wait(futs, timeout=timeout)
-    return not not_done
+    with _idle:
+        return _idle.wait_for(lambda: not _pending, timeout=timeout)
