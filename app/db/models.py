@@ -10,6 +10,7 @@ from sqlalchemy import (
     Boolean,
     DateTime,
     Dialect,
+    Float,
     ForeignKey,
     Integer,
     String,
@@ -203,8 +204,8 @@ class AlarmLimitRow(Base):
     )
     kind: Mapped[str] = mapped_column(String(16))
     target: Mapped[str] = mapped_column(String(200))
-    warning: Mapped[float] = mapped_column()
-    alarm: Mapped[float] = mapped_column()
+    warning: Mapped[float] = mapped_column(Float)
+    alarm: Mapped[float] = mapped_column(Float)
     created_at: Mapped[datetime] = mapped_column(UTCDateTime(), default=utcnow)
     created_by: Mapped[str | None] = mapped_column(String(300), nullable=True)
 
