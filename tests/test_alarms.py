@@ -5,12 +5,15 @@ shifts), and the fleet's rows."""
 from __future__ import annotations
 
 import math
+import threading
 
 import numpy as np
 import pytest
+from sqlalchemy import text
 
 from app.dynamics import apply_condition, load_preset, modal_analysis
 from app.dynamics.operating import SEVERITY_LIMITS
+from app.services import alarms
 
 from .test_running_api import sine_csv, snapshot, upload
 
@@ -211,3 +214,30 @@ def test_fleet_rows(client):
     assert fd["last_measurement_at"].startswith(
         client.get(f"/api/snapshots/{sid}").json()["taken_at"][:19]
     )
+
+
+def test_concurrent_refreshes_report_one_change(client):
+    """Four threads refresh a machine whose stored status is gone (ok by default) while
+    its data say alarm: exactly one sees the change (the one the webhooks would hear)."""
+    run_at(client, 6.0)
+    with client.app.state.engine.begin() as conn:
+        conn.execute(text("DELETE FROM machine_status"))
+    changes, errors = [], []
+    settings = client.app.state.settings
+
+    def refresh() -> None:
+        try:
+            with client.app.state.session_factory() as session:
+                _, change = alarms.refresh(session, settings, 1)
+            changes.append(change)
+        except Exception as exc:  # surfaced below
+            errors.append(exc)
+
+    threads = [threading.Thread(target=refresh) for _ in range(4)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert errors == []
+    assert sorted(c is not None for c in changes) == [False, False, False, True]
+    assert status(client)["status"] == "alarm"

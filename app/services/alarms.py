@@ -26,7 +26,8 @@ from sqlalchemy import select
 from sqlalchemy.orm import Session
 
 from app.config import Settings
-from app.db.models import AlarmLimitRow, MachineStatusRow, SnapshotRow, utcnow
+from app.db.models import AlarmLimitRow, MachineRow, MachineStatusRow, SnapshotRow, utcnow
+from app.db.session import write_transaction
 from app.dynamics import ModelError
 from app.dynamics.operating import SEVERITY_LIMITS
 from app.schemas.alarms import LimitIn
@@ -275,8 +276,12 @@ def refresh(
     stored one (a machine never evaluated counts as ok)."""
     reasons = evaluate(session, settings, machine_id)
     status = worst(reasons)
-    with session.begin():
-        machine = get_machine(session, machine_id)
+    # serialised per machine (BEGIN IMMEDIATE on SQLite, the machine's row locked on
+    # PostgreSQL): two refreshes never both see the old status and both notify
+    with write_transaction(session):
+        machine = session.get(MachineRow, machine_id, with_for_update=True)
+        if machine is None:
+            raise NotFound(f"machine {machine_id} not found", "id")
         row = session.get(MachineStatusRow, machine_id)
         previous = row.status if row is not None else "ok"
         now = utcnow()
