@@ -43,6 +43,7 @@ bench: $(STAMP)
 	$(BIN)/python bench/bench_campaign.py
 	$(BIN)/python bench/bench_limits.py
 	$(BIN)/python bench/bench_measure.py
+	$(BIN)/python bench/bench_running.py
 	$(BIN)/python bench/conditioning_validation.py
 
 clean:
