@@ -49,6 +49,7 @@ def test_every_view_works_under_the_csp(browser, server, admin_key, machine):
     pg.goto(f"{server}/?machine={machine['id']}")
     pg.wait_for_selector("#bodies tbody tr")
     charts = {
+        "fleet": None,
         "modes": "frequency-chart",
         "response": None,
         "operating": "op-campbell",
@@ -119,7 +120,7 @@ def test_signing_in_with_the_form_and_out(browser, server, admin_key):
     with pg.expect_navigation(url=f"{server}/"):
         pg.get_by_role("button", name="Sign in").click()
     expect(pg.locator("#whoami")).to_have_text("browser tests (admin)")
-    pg.wait_for_selector("#bodies tbody tr")
+    pg.wait_for_selector("#fleet tbody tr")  # the landing page: the fleet
     cookies = {c["name"]: c for c in context.cookies()}
     assert cookies["mv_session"]["httpOnly"] and cookies["mv_session"]["sameSite"] == "Strict"
     assert pg.evaluate("document.cookie").count("mv_session") == 0  # invisible to scripts
