@@ -228,3 +228,9 @@ def test_spectrum_and_waterfall_charts(client):
     assert "mm/s" in scene["zaxis"]["title"]["text"]
     listing = client.get("/api/machines/1/running").json()
     assert [x["snapshot_id"] for x in listing] == [first, second]
+    assert client.get("/api/machines/99/running").status_code == 404
+    assert client.get("/api/machines/99/charts/waterfall").status_code == 404
+    r = client.get("/api/machines/1/charts/waterfall?channel=1%2BQ")
+    assert r.status_code == 422 and r.json()["detail"][0]["path"] == "channel"
+    r = client.get("/api/machines/1/charts/waterfall?channel=9%2BZ")
+    assert r.status_code == 422 and "not measured" in r.json()["detail"][0]["rule"]

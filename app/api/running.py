@@ -18,8 +18,6 @@ from app.dynamics.operating import SEVERITY_LIMITS
 from app.schemas.alarms import RunningOut, RunningSummary
 from app.schemas.machine import bounded_json
 from app.services import fleet, running
-from app.services.errors import NotFound
-from app.services.machines import get_machine
 
 from .common import MachineId, SnapshotId, errors
 from .condition import _no_constant
@@ -164,8 +162,6 @@ def get_running(running_id: RunningId, session: SessionDep) -> RunningOut:
     dependencies=[VIEWER],
 )
 def machine_running(machine_id: MachineId, session: SessionDep) -> list[RunningSummary]:
-    with session.begin():
-        rows = running.machine_history(session, machine_id)
     return [
         RunningSummary(
             id=r.id,
@@ -176,7 +172,7 @@ def machine_running(machine_id: MachineId, session: SessionDep) -> list[RunningS
             worst_velocity_rms_mm_s=max(c["velocity_rms_mm_s"] for c in r.result["channels"]),
             files=[f["name"] for f in r.files],
         )
-        for r, s in rows
+        for r, s in running.machine_runs(session, machine_id)
     ]
 
 
@@ -216,17 +212,5 @@ def _channels(result: dict[str, Any]) -> str:
 def waterfall_chart(
     machine_id: MachineId, session: SessionDep, channel: ChannelQuery = None
 ) -> FigureOut:
-    with session.begin():
-        rows = running.machine_history(session, machine_id)
-        if not rows:
-            get_machine(session, machine_id)
-            raise NotFound(f"machine {machine_id} has no running measurements", "machine_id")
-    name = channel.strip().upper() if channel else rows[-1][0].result["worst_channel"]
-    history = [
-        (s.taken_at, s.label, r.result)
-        for r, s in rows
-        if name in r.result["spectrum"]["velocity_rms_mm_s"]
-    ]
-    if not history:
-        raise ModelError.single("channel", f"{name} is not measured in any snapshot")
+    name, history = running.waterfall_history(session, machine_id, channel)
     return _figure(waterfall_figure(history, name, f"machine {machine_id}"))

@@ -32,7 +32,7 @@ from app.dynamics.vibration import RunningAnalysis, analyse_running
 from . import limits
 from .common import validated
 from .errors import LimitExceeded, NotFound
-from .machines import get_revision
+from .machines import get_machine, get_revision
 
 #: Welch segments of the stored spectrum, s (0.5 Hz lines: 2000 per channel to 1000 Hz)
 SPECTRUM_SEGMENT_S = 2.0
@@ -360,3 +360,30 @@ def latest(session: Session, machine_id: int) -> tuple[RunningRow, SnapshotRow] 
     """The running measurement of the machine's most recent snapshot that has one."""
     rows = machine_history(session, machine_id)
     return rows[-1] if rows else None
+
+
+def machine_runs(session: Session, machine_id: int) -> list[tuple[RunningRow, SnapshotRow]]:
+    """A machine's running measurements with their snapshots (NotFound: no machine)."""
+    with session.begin():
+        get_machine(session, machine_id)
+        return machine_history(session, machine_id)
+
+
+def waterfall_history(
+    session: Session, machine_id: int, channel: str | None
+) -> tuple[str, list[tuple[Any, str, dict[str, Any]]]]:
+    """(channel, [(taken_at, label, result)]) of every snapshot that measured the channel
+    (default: the latest measurement's worst), oldest first."""
+    rows = machine_runs(session, machine_id)
+    if not rows:
+        raise NotFound(f"machine {machine_id} has no running measurements", "machine_id")
+    name = parse_channel(channel, "channel") if channel else None
+    text = str(name) if name else str(rows[-1][0].result["worst_channel"])
+    history = [
+        (s.taken_at, s.label, r.result)
+        for r, s in rows
+        if text in r.result["spectrum"]["velocity_rms_mm_s"]
+    ]
+    if not history:
+        raise ModelError.single("channel", f"{text} is not measured in any snapshot")
+    return text, history
