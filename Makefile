@@ -58,6 +58,7 @@ bench: $(STAMP)
 	$(BIN)/python bench/bench_jobs.py
 	$(BIN)/python bench/bench_flagship.py
 	$(BIN)/python bench/bench_scale.py
+	$(BIN)/python bench/bench_running.py
 	$(BIN)/python bench/conditioning_validation.py
 
 clean:

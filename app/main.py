@@ -14,6 +14,7 @@ from sqlalchemy.exc import OperationalError
 from sqlalchemy.orm import Session
 
 from app.api import (
+    alarms,
     analysis,
     charts,
     condition,
@@ -28,8 +29,10 @@ from app.api import (
     operating,
     presets,
     report,
+    running,
     schema,
     snapshots,
+    webhooks,
 )
 from app.api.security import CSRF_HEADER
 from app.assets import Assets
@@ -144,6 +147,9 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         snapshots,
         measurements,
         analysis,
+        running,  # before charts: its /charts/waterfall precedes /charts/{kind}
+        alarms,
+        webhooks,
         charts,
         jobs,
         report,
