@@ -79,3 +79,18 @@ def test_demo_setting_off_and_presets_off(tmp_path):
         assert count(c, "snapshots") == 0 and count(c, "machines") == 1
     with make_client(tmp_path / "b", seed_presets=False, seed_demo_history=True) as c:
         assert count(c, "machines") == 0 and count(c, "measurements") == 0
+
+
+def test_demo_running_records_are_analysed_for_the_fleet(demo):
+    """Each demo snapshot's running records are analysed as an upload would be, so the
+    fleet overview shows FD-3's severity from the latest of them (and not 'never measured')."""
+    snaps = demo.get("/api/machines/1/snapshots").json()
+    for s in snaps:
+        runs = demo.get(f"/api/snapshots/{s['id']}/running").json()
+        assert len(runs) == 1
+    fleet = demo.get("/api/fleet").json()
+    rows = fleet["machines"] if isinstance(fleet, dict) else fleet
+    fd3 = next(r for r in rows if r["name"] == "FD-3")
+    assert fd3["worst_zone"] in ("A", "B", "C", "D")
+    assert fd3["worst_velocity_rms_mm_s"] > 0
+    assert fd3["last_measurement_at"] is not None

@@ -23,12 +23,15 @@ from app.db.models import MachineRow, utcnow
 from app.dynamics import apply_condition
 from app.dynamics.measurement import FD3_REFERENCES, triaxial
 from app.dynamics.simulate import ImpactSettings, impact_test_frfs, running_records
+from app.dynamics.uff_io import time_datasets, uff_bytes
 from app.schemas import SnapshotCreate
 
 from . import compute
+from .alarms import DEFAULT_STANDARD
 from .common import validated
 from .machines import SEED_ACTOR, get_revision
 from .measurements import ParsedFile, insert_measurements
+from .running import Upload, create_running
 from .snapshots import insert_snapshot
 
 _ISOLATORS = [f"isolator-{i}" for i in range(1, 5)]
@@ -121,3 +124,17 @@ def seed_demo_history(session: Session, settings: Settings) -> None:
                 DEMO_ACTOR,
                 nominal,
             )
+            snapshot_id = snap.id
+        # the running records analysed as an upload would be (severity, orders, unbalance):
+        # what the fleet overview and the status show
+        create_running(
+            session,
+            settings,
+            snapshot_id,
+            [Upload(f"running-{day}.uff", uff_bytes(time_datasets(run)))],
+            speed_rpm=nominal,
+            standard=DEFAULT_STANDARD,
+            reference=None,
+            points=None,
+            created_by=DEMO_ACTOR,
+        )
