@@ -185,3 +185,22 @@ def test_webhooks_are_admin_only(hclient, receiver):
     assert hclient.get(f"/api/webhooks/{hook['id']}/deliveries").status_code == 404
     r = hclient.post("/api/webhooks", json={"url": receiver.url, "machine_id": 99})
     assert r.status_code == 404
+
+
+def test_an_identification_that_finds_wear_notifies_without_a_status_read(hclient, receiver):
+    """The status is re-judged when an identification is stored, so a factor limit's alarm
+    reaches the hook at once (no one has to read the status or the fleet first); an
+    identification that changes nothing sends nothing."""
+    from .test_alarms import _identified_worn_snapshot
+
+    limit(hclient, "factor", "isolator", 0.85, 0.75)  # the limit alone: no data yet, ok
+    hook = add_hook(hclient, receiver.url)
+    sid = _identified_worn_snapshot(hclient)  # isolators at 70 % ≤ 75 %: alarm
+    (d,) = deliveries(hclient, hook["id"])
+    event = json.loads(d["body"])
+    assert (event["previous_status"], event["status"]) == ("ok", "alarm")
+    assert event["reasons"][0]["kind"] == "factor"
+    # the same identification again: still alarm, nothing more sent
+    again = hclient.post("/api/machines/1/identify", json={"snapshot": sid})
+    assert again.status_code == 200
+    assert len(deliveries(hclient, hook["id"])) == 1

@@ -13,7 +13,7 @@ from pydantic_core import PydanticCustomError
 from app.dynamics import ModelError
 from app.schemas import CompareOut, IdentificationOut, IdentifyRequest, SnapshotOut, TrendOut
 from app.schemas.machine import bounded_json
-from app.services import condition
+from app.services import condition, fleet
 from app.services.compute import dumps
 
 from .common import MachineId, SnapshotId, errors
@@ -70,6 +70,7 @@ def trend(machine_id: MachineId, session: SessionDep, settings: SettingsDep) -> 
 def identify(
     machine_id: MachineId,
     request: IdentifyRequest,
+    http_request: Request,
     session: SessionDep,
     settings: SettingsDep,
     actor: ActorDep,
@@ -84,6 +85,8 @@ def identify(
         }
         return accepted(offer.submit(spec, "identify"))
     report = condition.run_identification(session, settings, machine_id, request, actor)
+    # a new identification can change the machine's status: the webhooks hear of it now
+    fleet.update_status(session, settings, http_request.app.state.session_factory, machine_id)
     return json_text(dumps(report))
 
 

@@ -30,7 +30,7 @@ from app.db.models import MachineRow, SnapshotRow
 from app.dynamics.progress import scaled
 from app.schemas import IdentifyRequest
 
-from . import cache, workers
+from . import cache, fleet, workers
 from .analysis import cached, modal_text
 from .common import dumps, validated
 from .condition import run_identification
@@ -144,6 +144,7 @@ def run(spec: dict[str, Any], factory: SessionFactory, settings: Settings) -> st
                 IdentifyRequest.model_validate(spec["req"]),
                 str(spec["actor"]),
             )
+            fleet.update_status(session, settings, factory, int(spec["machine_id"]))
         return dumps(report)
     if task == "reidentify":
         return _reidentify(factory, settings, int(spec["machine_id"]), str(spec["actor"]))
