@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import csv
 import math
 
 from playwright.sync_api import expect
@@ -41,7 +42,8 @@ def test_operating_verdicts_come_in_three_parts_and_zones_are_ranked(page):
     expect(numbers).to_contain_text("the spindle then turns at")
     # the slider's verdict in the motor's rpm and the spindle's own
     page.fill("#op-nominal", "1000")
-    page.dispatch_event("#op-nominal", "input")
+    page.dispatch_event("#op-nominal", "input")  # the marker and the ranking move at once
+    page.dispatch_event("#op-nominal", "change")  # the server judges the released speed
     expect(page.locator("#op-verdict")).to_contain_text("1000 rpm of the rotor (spindle 2105 rpm)")
     # zones ranked by their distance from that speed
     distances = [
@@ -51,6 +53,13 @@ def test_operating_verdicts_come_in_three_parts_and_zones_are_ranked(page):
     rows = page.locator("#op-zones tbody tr")
     first = [float(rows.nth(0).locator("td").nth(k).inner_text()) for k in (5, 6)]
     assert max(first[0] - 1000, 1000 - first[1], 0) == distances[0]
+    # the zones table downloads as CSV, as shown (ranked), with the units in its headers
+    with page.expect_download() as d:
+        page.get_by_role("button", name="Download the resonance zones as CSV").click()
+    with open(d.value.path(), encoding="utf-8", newline="") as f:
+        table = list(csv.reader(f))
+    assert table[0][:4] == ["rotor", "order", "mode", "f_n, Hz"]
+    assert [float(r[9]) for r in table[1:]] == distances
     snap(page, "operating")
 
 
