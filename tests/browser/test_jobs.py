@@ -16,6 +16,9 @@ import pytest
 from ..live_server import create_key, live_server
 from .conftest import sign_in, wait_ready, watch_errors
 
+#: the resonance-zones job's bar (the view's unbalance response runs as a job beside it)
+ZONES_JOB = '#jobs .job[aria-label^="resonance-zones"]'
+
 
 @pytest.fixture(scope="module")
 def job_server(tmp_path_factory) -> Iterator[tuple[str, str]]:
@@ -50,11 +53,14 @@ def job_page(browser, job_server, request):
 def test_a_job_shows_progress_then_its_result(job_page):
     pg = job_page
     pg.click("nav [data-view=operating]")
-    pg.wait_for_selector("#jobs progress.job-progress")
-    assert pg.get_attribute("#jobs .job", "aria-label").startswith("resonance-zones")
-    assert pg.is_visible("#jobs .job-cancel")
+    # the view asks for the zones and the unbalance response at once: both are jobs here
+    pg.wait_for_selector(f"{ZONES_JOB} progress.job-progress")
+    assert pg.is_visible(f"{ZONES_JOB} .job-cancel")
     # progress seen: the bar moves above zero while the job runs
-    pg.wait_for_function("() => (document.querySelector('#jobs progress')?.value || 0) > 0")
+    pg.wait_for_function(
+        "() => (document.querySelector('#jobs .job[aria-label^=\"resonance-zones\"] progress')"
+        "?.value || 0) > 0"
+    )
     wait_ready(pg, "operating")  # the view finished with the job's result …
     assert pg.locator("#op-zones tbody tr").count() >= 1  # … the zones table filled
     assert "resonance zone" in pg.text_content("#op-verdict")
@@ -64,8 +70,8 @@ def test_a_job_shows_progress_then_its_result(job_page):
 def test_cancel_stops_the_job_with_a_clear_message(job_page):
     pg = job_page
     pg.click("nav [data-view=operating]")
-    pg.wait_for_selector("#jobs .job-cancel")
-    pg.click("#jobs .job-cancel")
+    pg.wait_for_selector(f"{ZONES_JOB} .job-cancel")
+    pg.click(f"{ZONES_JOB} .job-cancel")
     pg.wait_for_selector("#message.error:has-text('cancelled')")
     assert "The resonance-zones analysis was cancelled." in pg.text_content("#message")
     pg.wait_for_function("() => !document.querySelector('#jobs .job')")
