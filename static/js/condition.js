@@ -9,6 +9,7 @@ import { numbersTable, verdictBlock } from "./verdict.js";
 import { chartBox, csvButton, download, slug, toCSV } from "./exports.js";
 import { measurementFlow, NEW } from "./measurement-flow.js";
 import * as measure from "./measure.js";
+import * as running from "./running.js";
 
 let root = null;
 
@@ -51,6 +52,7 @@ export async function show(container) {
       " ", h("button", { type: "button", id: "id-run", class: "primary", onclick: guard((e) => runFor(e.currentTarget, ["id-result"], identify)) }, "Identify")),
     h("div", { id: "id-result" }),
     measure.section(snaps, render),
+    running.section(snaps),
   ].filter(Boolean));
   newFields();
   if (snaps.length) {
