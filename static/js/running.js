@@ -6,7 +6,7 @@
 import { api, getJSON, plot } from "./api.js";
 import { fmt, guard, h, showMessage } from "./ui.js";
 import { state } from "./state.js";
-import { runFor } from "./notify.js";
+import { humanize, runFor } from "./notify.js";
 import { annotate } from "./glossary.js";
 import { chartBox, csvButton } from "./exports.js";
 
@@ -67,7 +67,8 @@ export function section(snaps) {
       " ", h("button", { type: "button", id: "al-add", onclick: guard((e) => runFor(e.currentTarget, ["al-limits"], addLimit)) }, "Add limit")));
   targetHint();
   if (snaps.length) root.querySelector("#rn-snapshot").value = String(snaps[snaps.length - 1].id);
-  Promise.all([snaps.length ? showStored() : null, limits()]).catch(guard(() => {}));
+  // a failure of these first reads is told (there is no button to tell it beside)
+  Promise.all([snaps.length ? showStored() : null, limits()]).catch((err) => showMessage(humanize(err), true));
   return root;
 }
 
@@ -137,6 +138,7 @@ async function render(run) {
         channels.map((c) => h("option", { value: c.channel, text: c.label ? `${c.channel} (${c.label})` : c.channel })))),
     h("div", { class: "row" }, chartBox("rn-spectrum", "velocity spectrum"), chartBox("rn-waterfall", "waterfall")));
   root.querySelector("#rn-channel").value = r.worst_channel;
+  root.querySelector("#rn-standard").value = r.standard; // the next upload as this one, unless changed
   annotate(root.querySelector("#rn-summary"), ["severity zone"]);
   await charts(run.id);
 }
