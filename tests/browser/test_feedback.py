@@ -118,7 +118,8 @@ def test_views_recover_after_an_outage_without_a_reload(browser, tmp_path):
         wait_until(lambda: healthy(base), proc, "the server answered")
         context = browser.new_context(viewport={"width": 1280, "height": 900})
         page = context.new_page()
-        sign_in(page, base, key)
+        sign_in(page, base, key)  # lands on the fleet overview
+        page.goto(f"{base}/?machine=1")
         wait_ready(page, "editor")
         stop_server(proc)  # the server goes away while the page is open
         page.click("nav [data-view=modes]")
