@@ -165,6 +165,9 @@ def test_configured_limits_name_the_setting(tmp_path):
         small = _fd3(name="small")
         small["bodies"] = small["bodies"][:2]
         small["rotors"] = []
+        small["measurement_points"] = [
+            p for p in small["measurement_points"] if p["body"] in ("frame", "spindle")
+        ]
         small["elements"] = small["elements"][:6]
         _check(client, "POST", "/api/analysis/modal", 422,
                "machine.elements: 6 elements exceed the limit of 5 (MAX_ELEMENTS)",
