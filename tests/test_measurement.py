@@ -223,7 +223,7 @@ def test_identification_takes_shapes_at_points(fd3):
     m = Measured.from_dict(data, fd3)
     np.testing.assert_array_equal(m.observation, channel_rows(fd3, fd3.measurement_points, chans))
     report = identify(fd3, m, damping=False)
-    factors = {g["group"]: g["stiffness_factor"] for g in report["groups"]}
+    factors = {g.group: g.stiffness_factor for g in report.groups}
     assert factors["isolator"] == pytest.approx(0.7, abs=1e-4)
     bad = Measured.from_dict  # unknown node and a text that is no channel, both named
     with pytest.raises(ModelError) as exc:

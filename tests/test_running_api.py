@@ -46,7 +46,7 @@ def upload(client, sid, files, **form):
 
 
 def sine_csv(amplitudes_m_s: list[float], f0: float = 50.0) -> bytes:
-    """Velocity sines v = a sin(2π f0 t) at the bodies' centres (nodes 1.. in +X)."""
+    """Velocity sines v = a sin(2π f0 t) at nodes 1, 2, … in +X."""
     t = np.arange(int(FS * T)) / FS
     recs = [
         TimeRecord(Channel(k + 1, 1), "velocity", 1 / FS, a * np.sin(2 * math.pi * f0 * t))
@@ -71,9 +71,9 @@ def test_a_sine_gives_its_rms_and_zones_either_side_of_a_boundary(client):
         assert got[f"{k + 1}+X"]["velocity_rms_mm_s"] == pytest.approx(v, rel=1e-4)
     assert [got[f"{k}+X"]["zone"] for k in (1, 2, 3)] == ["C", "B", "C"]
     assert res["speed_estimated"] is False and res["speed_rpm"] == 2850
-    # default points: node k is the k-th body's centre
-    assert [got[f"{k}+X"]["body"] for k in (1, 2, 3)] == ["frame", "spindle", "rotor"]
-    assert got["1+X"]["point"] == [0.0, 0.0, 0.0]
+    # the points are the definition's measurement points, by node (FD-3: 1–5 on the frame)
+    assert [got[f"{k}+X"]["body"] for k in (1, 2, 3)] == ["frame", "frame", "frame"]
+    assert got["1+X"]["point"] == [0.309, 0.316, -0.55]
     assert res["worst_zone"] == "C" and res["worst_channel"] == "1+X"
 
 
@@ -158,7 +158,7 @@ def test_bad_files_name_file_and_line_and_store_nothing(client, tmp_path):
     r = upload(client, sid, [("a.csv", good), ("b.csv", good)], speed_rpm=2850)
     assert r.status_code == 422 and "appears twice" in r.json()["detail"][0]["rule"]
     # nodes without points; a bad standard; a bad reference; bad points JSON
-    r = upload(client, sid, [("g.csv", sine_csv([1e-3] * 4))], speed_rpm=2850)
+    r = upload(client, sid, [("g.csv", sine_csv([1e-3] * 6))], speed_rpm=2850)  # no node 6
     assert r.status_code == 422 and r.json()["detail"][0]["path"] == "points"
     r = upload(client, sid, [("g.csv", good)], speed_rpm=2850, standard="iso-nothing")
     assert r.status_code == 422 and r.json()["detail"][0]["path"] == "standard"
