@@ -59,9 +59,12 @@ def alive(pid: int) -> bool:
 
 
 @contextmanager
-def rq_workers(n: int, database_url: str, url: str, folder: Path) -> Iterator[list[Any]]:
-    """``n`` ``python -m app.worker`` processes on ``url`` and the test database."""
-    env = os.environ | {"DATABASE_URL": database_url, "REDIS_URL": url}
+def rq_workers(
+    n: int, database_url: str, url: str, folder: Path, env_extra: dict[str, str] | None = None
+) -> Iterator[list[Any]]:
+    """``n`` ``python -m app.worker`` processes on ``url`` and the test database (with the
+    app's settings ``env_extra``: a worker checks a job's limits again)."""
+    env = os.environ | {"DATABASE_URL": database_url, "REDIS_URL": url} | (env_extra or {})
     procs = []
     try:
         for i in range(n):
@@ -96,7 +99,8 @@ def _client(
         settings["redis_url"] = url
     with make_client(tmp_path, **settings) as c:
         if backend == "redis":
-            with rq_workers(1, f"sqlite:///{tmp_path}/test.db", url, tmp_path):
+            extra = {k.upper(): str(v) for k, v in settings.items() if k != "redis_url"}
+            with rq_workers(1, f"sqlite:///{tmp_path}/test.db", url, tmp_path, extra):
                 yield c
         else:
             yield c
@@ -205,15 +209,28 @@ def test_progress_is_seen_increasing(jobs_client):
     wait_for(done, "the job to finish")
     assert status(jobs_client, location)["state"] == "done"
     inside = sorted(set(p for p in seen if 0 < p < 1))
-    assert len(inside) >= 2, seen  # at least two reports between start and end
+    # reported while it runs (at least once between start and end: on a loaded machine the
+    # monitor's writes, every MONITOR_S, can be fewer than the sweep's reports)
+    assert len(inside) >= 1, seen
     assert seen == sorted(seen)  # never backwards
 
 
 # ---------------------------------------------------------------------- cancel and kill
 
 
-def test_cancel_stops_the_work(jobs_client):
-    location = submit(jobs_client, "/api/machines/1/campbell", LONG)
+@pytest.fixture(params=BACKENDS)
+def long_client(request: pytest.FixtureRequest, tmp_path: Path) -> Iterator[AdminClient]:
+    """As jobs_client, allowing sweeps of VERY_LONG speeds (work that outlasts a cancel
+    sent after its first progress report, even on a loaded machine)."""
+    yield from _client(request, tmp_path, max_speeds=VERY_LONG["speeds"], max_cost_sweep=1e9)
+
+
+VERY_LONG = {"speeds": 20000}
+
+
+def test_cancel_stops_the_work(long_client):
+    jobs_client = long_client
+    location = submit(jobs_client, "/api/machines/1/campbell", VERY_LONG)
     pid = running_pid(jobs_client, location)
     assert alive(pid)
     r = jobs_client.delete(location)

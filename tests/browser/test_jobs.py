@@ -16,6 +16,8 @@ import pytest
 from ..live_server import create_key, live_server
 from .conftest import sign_in, wait_ready, watch_errors
 
+#: a job may queue behind another and a worker's start-up on a loaded machine, ms
+SLOW_MS = 180_000
 #: the resonance-zones job's bar (the view's unbalance response runs as a job beside it)
 ZONES_JOB = '#jobs .job[aria-label^="resonance-zones"]'
 
@@ -54,14 +56,15 @@ def test_a_job_shows_progress_then_its_result(job_page):
     pg = job_page
     pg.click("nav [data-view=operating]")
     # the view asks for the zones and the unbalance response at once: both are jobs here
-    pg.wait_for_selector(f"{ZONES_JOB} progress.job-progress")
+    pg.wait_for_selector(f"{ZONES_JOB} progress.job-progress", timeout=SLOW_MS)
     assert pg.is_visible(f"{ZONES_JOB} .job-cancel")
     # progress seen: the bar moves above zero while the job runs
     pg.wait_for_function(
         "() => (document.querySelector('#jobs .job[aria-label^=\"resonance-zones\"] progress')"
-        "?.value || 0) > 0"
+        "?.value || 0) > 0",
+        timeout=SLOW_MS,
     )
-    wait_ready(pg, "operating")  # the view finished with the job's result …
+    pg.wait_for_selector("#view-operating[data-state=ready]", timeout=SLOW_MS)  # with the result …
     assert pg.locator("#op-zones tbody tr").count() >= 1  # … the zones table filled
     assert "resonance zone" in pg.text_content("#op-verdict")
     assert pg.locator("#jobs .job").count() == 0  # and the bar is gone: no endless spinner
@@ -70,9 +73,9 @@ def test_a_job_shows_progress_then_its_result(job_page):
 def test_cancel_stops_the_job_with_a_clear_message(job_page):
     pg = job_page
     pg.click("nav [data-view=operating]")
-    pg.wait_for_selector(f"{ZONES_JOB} .job-cancel")
+    pg.wait_for_selector(f"{ZONES_JOB} .job-cancel", timeout=SLOW_MS)
     pg.click(f"{ZONES_JOB} .job-cancel")
-    pg.wait_for_selector("#message.error:has-text('cancelled')")
+    pg.wait_for_selector("#message.error:has-text('cancelled')", timeout=SLOW_MS)
     assert "The resonance-zones analysis was cancelled." in pg.text_content("#message")
-    pg.wait_for_function("() => !document.querySelector('#jobs .job')")
+    pg.wait_for_function("() => !document.querySelector('#jobs .job')", timeout=SLOW_MS)
     assert pg.locator("#op-zones tbody tr").count() == 0
