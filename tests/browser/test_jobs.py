@@ -1,8 +1,9 @@
 """A long analysis in the browser: a job's progress bar, its result, and its Cancel button.
 
-The server of these tests sets JOB_SYNC_MAX_COST between FD-3's modal analysis (18³ = 5832,
-synchronous) and its resonance zones (18³ × 400 speeds × 3 orders ≈ 7e6, a job): the
-Operating speeds view then runs its zones as a job, as a large machine's would be."""
+The server of these tests sets JOB_SYNC_MAX_COST between FD-3's unbalance response
+(18³ × 200 speeds × 3 orders ≈ 3.5e6, synchronous) and its resonance zones (18³ × 400 × 3
+≈ 7e6, a job): the Operating speeds view then runs its zones as a job, as a large
+machine's would be."""
 
 from __future__ import annotations
 
@@ -24,10 +25,11 @@ ZONES_JOB = '#jobs .job[aria-label^="resonance-zones"]'
 
 @pytest.fixture(scope="module")
 def job_server(tmp_path_factory) -> Iterator[tuple[str, str]]:
-    """A server whose analyses above a cost of 1e4 answer 202, and an admin key."""
+    """A server whose analyses above a cost of 5e6 answer 202 (FD-3's zones, 7e6; not its
+    unbalance response, 3.5e6), and an admin key."""
     db: Path = tmp_path_factory.mktemp("ui-jobs") / "jobs.db"
     key = create_key(db, "admin", "browser job tests")
-    with live_server(db, env={"JOB_SYNC_MAX_COST": "1e4"}) as srv:
+    with live_server(db, env={"JOB_SYNC_MAX_COST": "5e6"}) as srv:
         yield srv.base, key
 
 
@@ -55,15 +57,12 @@ def job_page(browser, job_server, request):
 def test_a_job_shows_progress_then_its_result(job_page):
     pg = job_page
     pg.click("nav [data-view=operating]")
-    # the view asks for the zones and the unbalance response at once: both are jobs here
+    # the zones are a job on this server (the unbalance response, cheaper, is not)
     pg.wait_for_selector(f"{ZONES_JOB} progress.job-progress", timeout=SLOW_MS)
     assert pg.is_visible(f"{ZONES_JOB} .job-cancel")
-    # progress seen: the bar moves above zero while the job runs
-    pg.wait_for_function(
-        "() => (document.querySelector('#jobs .job[aria-label^=\"resonance-zones\"] progress')"
-        "?.value || 0) > 0",
-        timeout=SLOW_MS,
-    )
+    # the bar is a fraction 0..1 (the values it moves through are checked at the API, in
+    # tests/test_jobs.py: on a loaded machine this page may see the job only at 0 and done)
+    assert pg.get_attribute(f"{ZONES_JOB} progress", "max") == "1"
     pg.wait_for_selector("#view-operating[data-state=ready]", timeout=SLOW_MS)  # with the result …
     assert pg.locator("#op-zones tbody tr").count() >= 1  # … the zones table filled
     assert "resonance zone" in pg.text_content("#op-verdict")
