@@ -14,6 +14,7 @@ from collections.abc import Callable, Iterator, Mapping
 from contextlib import contextmanager, suppress
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import httpx
 
@@ -80,21 +81,33 @@ def server_output(proc: subprocess.Popen[bytes]) -> str:
     return log.read_text(errors="replace") if log and log.exists() else ""
 
 
-def wait_until(
-    condition: Callable[[], bool],
-    proc: subprocess.Popen[bytes],
+def poll(
+    condition: Callable[[], Any],
     what: str,
     timeout: float = 60.0,
-) -> None:
-    """Poll ``condition`` until it holds; RuntimeError if ``proc`` exits or time runs out."""
+    proc: subprocess.Popen[bytes] | None = None,
+) -> Any:
+    """Poll ``condition`` until it returns a true value (returned): a wait on a state, not
+    on a time. RuntimeError if ``proc`` exits first or ``timeout`` s run out."""
     deadline = time.monotonic() + timeout
-    while not condition():
-        if proc.poll() is not None:
+    while not (value := condition()):
+        if proc is not None and proc.poll() is not None:
             output = server_output(proc)
             raise RuntimeError(f"the server exited ({proc.returncode}) before {what}: {output}")
         if time.monotonic() > deadline:
             raise RuntimeError(f"timed out waiting for {what}")
         time.sleep(0.05)  # polling interval, not a wait for the condition
+    return value
+
+
+def wait_until(
+    condition: Callable[[], Any],
+    proc: subprocess.Popen[bytes],
+    what: str,
+    timeout: float = 60.0,
+) -> None:
+    """Poll ``condition`` until it holds; RuntimeError if ``proc`` exits or time runs out."""
+    poll(condition, what, timeout, proc)
 
 
 def healthy(base: str) -> bool:

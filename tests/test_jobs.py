@@ -7,7 +7,6 @@ import os
 import signal
 import subprocess
 import sys
-import time
 import uuid
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager, suppress
@@ -22,6 +21,7 @@ from app.dynamics import operating as op
 from app.dynamics.identify import Measured, default_groups, identify
 
 from .conftest import AdminClient, _role_client, make_client
+from .live_server import poll
 from .redis_server import redis_url  # noqa: F401  (the session fixture)
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -37,13 +37,7 @@ TIMEOUT_S = 240.0
 
 def wait_for(condition: Callable[[], Any], what: str, timeout: float = TIMEOUT_S) -> Any:
     """Poll ``condition`` until it returns a true value (returned); fail after ``timeout``."""
-    deadline = time.monotonic() + timeout
-    while True:
-        value = condition()
-        if value:
-            return value
-        assert time.monotonic() < deadline, f"timed out waiting for {what}"
-        time.sleep(0.05)  # polling interval, not a wait for the condition
+    return poll(condition, what, timeout)
 
 
 def alive(pid: int) -> bool:

@@ -12,6 +12,7 @@ from app.services import cache, compute, workers
 
 from .api_helpers import count, db_state
 from .conftest import make_client
+from .live_server import poll
 
 NOSE = {"body": "spindle", "point": [0.0, 0.0, 0.15], "direction": "x"}
 FRF = {"input": NOSE, "outputs": [NOSE], "f_min_hz": 2.0, "f_max_hz": 150.0, "points": 400}
@@ -231,12 +232,7 @@ def _gate_inside(client) -> int:
 def _wait_until(condition, timeout=60.0):
     """Poll ``condition`` (a cheap read of the gate) until it holds: waiting on a state,
     not on a time."""
-    import time
-
-    deadline = time.monotonic() + timeout
-    while not condition():
-        assert time.monotonic() < deadline, "condition not reached"
-        time.sleep(0.01)
+    poll(condition, "the gate's state", timeout)
 
 
 def test_saturated_pool_leaves_health_and_cached_reads_fast(tmp_path):
