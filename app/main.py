@@ -135,7 +135,10 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.state.jobs = job_backend(session_factory, settings)
     errors.install(app)
     openapi.install(app)
+    # charts first: routes are matched in this order, and a cached chart is the hottest
+    # path (its GET route excludes the other routers' chart paths)
     for module in (
+        charts,
         health,
         login,
         keys,
@@ -147,10 +150,9 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         snapshots,
         measurements,
         analysis,
-        running,  # before charts: its /charts/waterfall precedes /charts/{kind}
+        running,
         alarms,
         webhooks,
-        charts,
         jobs,
         report,
     ):

@@ -4,8 +4,11 @@ and /api/health while charts are being drawn; every baseline measured in the sam
 The server is uvicorn in a subprocess (one app process, ANALYSIS_WORKERS=2) on a temporary
 SQLite file (bench_service.server). Measured:
 
-1. Throughput of a cached `GET charts/frequencies` at c = 16 over HTTP, against the
-   behaviour before charts were cached: the same figure drawn on every request, measured by
+1. Throughput of a cached `GET charts/frequencies` at c = 16 over HTTP, driven by `wrk`
+   (Debian package `wrk`: one C thread, keep-alive connections; a Python client on the
+   same two cores costs more per request than the server and would be what is measured;
+   without wrk the bench falls back to httpx and says so), against the behaviour before
+   charts were cached: the same figure drawn on every request, measured by
    calling that path directly (the cached modal analysis read + `frequencies_figure` +
    `to_json`) from 16 threads of this process, no HTTP at all (so the baseline is, if
    anything, flattered). Also the mode chart (3D, animated) cached against a cache bypass
@@ -23,7 +26,10 @@ from __future__ import annotations
 
 import argparse
 import asyncio
+import re
+import shutil
 import statistics
+import subprocess
 import sys
 import tempfile
 import threading
@@ -77,6 +83,31 @@ def rate(base: str, auth: dict[str, str], requests: list[Request], c: int) -> fl
     if errors:
         print(f"  ({errors} of {sent} requests failed)")
     return (sent - errors) / seconds
+
+
+WRK_SECONDS = 5
+
+
+def wrk_rate(base: str, auth: dict[str, str], path: str, c: int) -> float:
+    """Successful requests per second of ``GET path`` with ``c`` connections, by wrk over
+    WRK_SECONDS (httpx when wrk is not installed)."""
+    if shutil.which("wrk") is None:
+        return rate(base, auth, [("GET", path, None)] * 800, c)
+    header = [arg for k, v in auth.items() for arg in ("-H", f"{k}: {v}")]
+    out = subprocess.run(
+        ["wrk", "-t1", f"-c{c}", f"-d{WRK_SECONDS}s", *header, base + path],
+        capture_output=True, text=True, check=True,
+    ).stdout  # fmt: skip
+    total = int(re.search(r"(\d+) requests in", out).group(1))  # type: ignore[union-attr]
+    bad = re.search(r"Non-2xx or 3xx responses: (\d+)", out)
+    errors = re.search(r"Socket errors: connect (\d+), read (\d+), write (\d+), timeout (\d+)", out)
+    failed = (int(bad.group(1)) if bad else 0) + (
+        sum(int(g) for g in errors.groups()) if errors else 0
+    )
+    if failed:
+        print(f"  ({failed} of {total} requests failed)")
+    seconds = float(re.search(r"requests in ([\d.]+)s", out).group(1))  # type: ignore[union-attr]
+    return (total - failed) / seconds
 
 
 def threads_rate(fn: Callable[[], Any], n: int, c: int) -> float:
@@ -149,7 +180,6 @@ def median_ms(xs: list[float]) -> float:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--requests", type=int, default=800, help="cached requests per run")
     ap.add_argument("--repeats", type=int, default=5, help="uncached charts per kind")
     args = ap.parse_args()
     db_url = f"sqlite:///{tempfile.mkdtemp()}/bench.db"
@@ -161,7 +191,7 @@ def main() -> None:
         # 1. cached chart throughput against drawing on every request
         freq = ("GET", "/api/machines/1/charts/frequencies", None)
         assert client.get(freq[1]).status_code == 200  # analysis and chart now cached
-        cached = statistics.median(rate(base, auth, [freq] * args.requests, 16) for _ in range(3))
+        cached = statistics.median(wrk_rate(base, auth, freq[1], 16) for _ in range(3))
         # per-request cost on the server (Server-Timing), sequential: what bounds one
         # worker's throughput whatever the client costs
         served = [server_ms(client.get(freq[1])) for _ in range(60)]
@@ -171,9 +201,7 @@ def main() -> None:
         rebuilt = statistics.median(threads_rate(draw, 120, 16) for _ in range(3))
         mode = "/api/machines/1/charts/mode?index=7"
         client.get(mode)
-        mode_cached = statistics.median(
-            rate(base, auth, [("GET", mode, None)] * (args.requests // 2), 16) for _ in range(3)
-        )
+        mode_cached = statistics.median(wrk_rate(base, auth, mode, 16) for _ in range(3))
         bypass = [("GET", f"{mode}&scale={1 + i * 1e-3}", None) for i in range(3 * 60)]
         mode_rebuilt = statistics.median(
             rate(base, auth, bypass[k * 60 : (k + 1) * 60], 16) for k in range(3)
@@ -194,7 +222,8 @@ def main() -> None:
         busy = health_while_drawing(base, auth, client, 4)
 
     print("## Charts, one app process (uvicorn), ANALYSIS_WORKERS=2")
-    print(f"cached GET charts/frequencies, c=16:      {cached:8.1f} req/s")
+    client = "wrk" if shutil.which("wrk") else "httpx: client-bound, install wrk"
+    print(f"cached GET charts/frequencies, c=16:      {cached:8.1f} req/s ({client})")
     print(f"drawn on every request (16 threads):      {rebuilt:8.1f} /s (in-process, no HTTP)")
     print(f"ratio (goal >= 20x):                      {cached / rebuilt:8.1f} x")
     sm, dm = statistics.median(served), statistics.median(drawn)

@@ -20,9 +20,10 @@ router = APIRouter(prefix="/api/machines", tags=["charts"])
 
 class _GetChart(StringConvertor):
     """A chart kind in a GET path: any segment but the POST-only charts (their GET is then
-    405 with Allow: POST, not this route's 422 for an unknown kind)."""
+    405 with Allow: POST, not this route's 422 for an unknown kind) and the running
+    vibration's waterfall (its own route), so this router can be matched first."""
 
-    regex = "(?!(?:frf|unbalance|campbell)$)[^/]+"
+    regex = "(?!(?:frf|unbalance|campbell|waterfall)$)[^/]+"
 
 
 register_url_convertor("get_chart", _GetChart())

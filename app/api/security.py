@@ -15,7 +15,7 @@ from typing import Annotated
 from fastapi import Depends, Request, Security
 from fastapi.concurrency import run_in_threadpool
 from fastapi.security import APIKeyCookie, HTTPAuthorizationCredentials, HTTPBearer
-from sqlalchemy.orm import Session
+from sqlalchemy import Connection
 
 from app.services import auth
 from app.services.errors import ServiceError
@@ -53,19 +53,19 @@ class Forbidden(ServiceError):
 
 def _principal_of(
     request: Request,
-    session: Session,
+    db: Connection,
     bearer: HTTPAuthorizationCredentials | None,
     cookie: str | None,
 ) -> auth.Principal:
     if bearer is not None:
-        principal = auth.principal_for_key(session, bearer.credentials)
+        principal = auth.principal_for_key(db, bearer.credentials)
         if principal is None:
             raise Unauthorized("unknown or revoked API key", "Authorization")
         return principal
     if request.headers.get("authorization"):
         raise Unauthorized("use the Bearer scheme: Authorization: Bearer KEY", "Authorization")
     if cookie:
-        principal = auth.principal_for_session(session, cookie)
+        principal = auth.principal_for_session(db, cookie)
         if principal is None:
             raise Unauthorized("the session has ended: sign in again at /login", "cookie")
         if request.method not in SAFE_METHODS:
@@ -92,9 +92,9 @@ def _require(role: auth.Role) -> Callable[..., Awaitable[auth.Principal]]:
         cookie: Annotated[str | None, Security(cookie_scheme, scopes=[role])] = None,
     ) -> auth.Principal:
         settings = request.app.state.settings
-        # one indexed read on the event loop; the session is released right away
-        with request.app.state.session_factory() as session:
-            principal = _principal_of(request, session, bearer, cookie)
+        # one indexed Core read on the event loop; the connection is released right away
+        with request.app.state.engine.connect() as db:
+            principal = _principal_of(request, db, bearer, cookie)
         if not principal.allows(role):
             raise Forbidden(f"this needs the {role} role; {principal.name} is {principal.role}", "")
         resolution = settings.key_last_used_resolution_s

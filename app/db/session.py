@@ -49,6 +49,19 @@ def _begin_immediate(connection: Connection) -> None:
     connection.exec_driver_sql("BEGIN IMMEDIATE")
 
 
+@contextmanager
+def reading(session: Session) -> Iterator[Connection]:
+    """A connection for one short read by a Core statement, outside the session's ORM
+    machinery (about a quarter of the cost of ``session.execute``: it matters on the paths
+    that answer from the cache). The session's own connection when it is bound to one."""
+    bind = session.get_bind()
+    if isinstance(bind, Engine):
+        with bind.connect() as connection:
+            yield connection
+    else:
+        yield bind
+
+
 def is_sqlite(url: str) -> bool:
     return make_url(url).get_backend_name() == "sqlite"
 

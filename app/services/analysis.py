@@ -10,12 +10,14 @@ from typing import TYPE_CHECKING, Any
 from sqlalchemy.orm import Session
 
 from app.config import Settings
+from app.db.session import reading
 from app.dynamics import Machine
 from app.schemas import InlineModalRequest, InlineResponseRequest, ModalRequest, ResponseRequest
 
 from . import cache, workers
 from .common import content_hash, validated
-from .machines import definition_of, revision_lookup
+from .errors import NotFound
+from .machines import definition_of, get_revision, revision_lookup
 
 if TYPE_CHECKING:  # jobs imports the services that import this module
     from .jobs import Accepted, Offer
@@ -97,8 +99,13 @@ def lookup(
     """One query for the revision's content hash and its cached result (cheap enough for
     the event loop; NotFound for an unknown machine or revision)."""
     req_hash = cache.request_hash(kind, params)
-    with session.begin():
-        rev_id, digest, hit = revision_lookup(session, machine_id, revision, req_hash)
+    with reading(session) as db:
+        found = revision_lookup(db, machine_id, revision, req_hash)
+    if found is None:
+        with session.begin():
+            get_revision(session, machine_id, revision)  # raises the precise NotFound
+        raise NotFound(f"machine {machine_id} not found", "id")  # pragma: no cover
+    rev_id, digest, hit = found
     return Lookup(rev_id, digest, kind, params, req_hash, hit)
 
 

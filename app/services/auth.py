@@ -14,10 +14,11 @@ from dataclasses import dataclass
 from datetime import datetime, timedelta
 from typing import Literal, get_args
 
-from sqlalchemy import delete, or_, select, update
+from sqlalchemy import Connection, bindparam, delete, or_, select, update
 from sqlalchemy.orm import Session
 
 from app.db.models import ApiKeyRow, BrowserSessionRow, SignInTokenRow, utcnow
+from app.db.session import reading
 
 from .errors import NotFound
 
@@ -94,15 +95,15 @@ def revoke_key(session: Session, key_id: int) -> ApiKeyRow:
     return row
 
 
+# built once, with bound parameters: these reads run on every request
 _BY_KEY = select(ApiKeyRow.id, ApiKeyRow.name, ApiKeyRow.role, ApiKeyRow.last_used_at).where(
-    ApiKeyRow.revoked_at.is_(None)
+    ApiKeyRow.revoked_at.is_(None), ApiKeyRow.key_hash == bindparam("key_hash")
 )
 
 
-def principal_for_key(session: Session, secret: str) -> Principal | None:
-    """The principal of an active key, or None (unknown or revoked)."""
-    with session.begin():
-        row = session.execute(_BY_KEY.where(ApiKeyRow.key_hash == digest(secret))).first()
+def principal_for_key(db: Connection, secret: str) -> Principal | None:
+    """The principal of an active key, or None (unknown or revoked): one Core read."""
+    row = db.execute(_BY_KEY, {"key_hash": digest(secret)}).first()
     if row is None:
         return None
     return Principal(int(row[0]), str(row[1]), str(row[2]), "key", row[3])
@@ -117,19 +118,17 @@ _BY_SESSION = (
         BrowserSessionRow.csrf_token,
     )
     .join(ApiKeyRow, ApiKeyRow.id == BrowserSessionRow.key_id)
-    .where(ApiKeyRow.revoked_at.is_(None))
+    .where(
+        ApiKeyRow.revoked_at.is_(None),
+        BrowserSessionRow.token_hash == bindparam("token_hash"),
+        BrowserSessionRow.expires_at > bindparam("now"),
+    )
 )
 
 
-def principal_for_session(session: Session, token: str) -> Principal | None:
-    """The principal of a live browser session (its key active), or None."""
-    with session.begin():
-        row = session.execute(
-            _BY_SESSION.where(
-                BrowserSessionRow.token_hash == digest(token),
-                BrowserSessionRow.expires_at > utcnow(),
-            )
-        ).first()
+def principal_for_session(db: Connection, token: str) -> Principal | None:
+    """The principal of a live browser session (its key active), or None: one Core read."""
+    row = db.execute(_BY_SESSION, {"token_hash": digest(token), "now": utcnow()}).first()
     if row is None:
         return None
     return Principal(int(row[0]), str(row[1]), str(row[2]), "session", row[3], str(row[4]))
@@ -187,7 +186,8 @@ def end_session(session: Session, token: str) -> None:
 def sign_in(session: Session, secret: str, max_age_s: int) -> tuple[str, str] | None:
     """Exchange an active key, or a one-time sign-in token (consumed here), for a browser
     session; None if it is neither."""
-    principal = principal_for_key(session, secret)
+    with reading(session) as db:
+        principal = principal_for_key(db, secret)
     if principal is not None:
         return start_session(session, principal.key_id, max_age_s)
     with session.begin():

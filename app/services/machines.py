@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from sqlalchemy import Select, bindparam, func, select
+from sqlalchemy import Connection, Select, bindparam, func, select
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 
@@ -110,19 +110,16 @@ _LOOKUP_NUMBER = _lookup_statement(current=False)
 
 
 def revision_lookup(
-    session: Session, machine_id: int, number: int | None, req_hash: str
-) -> tuple[int, str, str | None]:
-    """(revision row id, content hash, cached result for ``req_hash`` or None) in one query;
-    NotFound as get_revision."""
+    db: Connection, machine_id: int, number: int | None, req_hash: str
+) -> tuple[int, str, str | None] | None:
+    """(revision row id, content hash, cached result for ``req_hash`` or None) in one Core
+    query; None when there is no such machine or revision (get_revision says which)."""
     params: dict[str, Any] = {"machine_id": machine_id, "request_hash": req_hash}
     if number is None:
-        row = session.execute(_LOOKUP_CURRENT, params).first()
+        row = db.execute(_LOOKUP_CURRENT, params).first()
     else:
-        row = session.execute(_LOOKUP_NUMBER, params | {"number": number}).first()
-    if row is None:
-        get_revision(session, machine_id, number)  # raises the precise NotFound
-        raise NotFound(f"machine {machine_id} not found", "id")  # pragma: no cover
-    return int(row[0]), str(row[1]), row[2]
+        row = db.execute(_LOOKUP_NUMBER, params | {"number": number}).first()
+    return None if row is None else (int(row[0]), str(row[1]), row[2])
 
 
 _DEFINITION = select(RevisionRow.definition).where(RevisionRow.id == bindparam("revision_id"))
