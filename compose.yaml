@@ -9,6 +9,9 @@ x-app: &app
     REDIS_URL: redis://redis:6379/0
     ALLOWED_HOSTS: localhost,127.0.0.1,app,proxy
     PUBLIC_URL: http://localhost:8000
+    # no first-start sign-in link: each replica's start would print one and void the
+    # others' (one-time links); create the first key as README says
+    SIGNIN_LINK_AT_START: "false"
     ANALYSIS_WORKERS: "2"
     ANALYSIS_BLAS_THREADS: "1"
   depends_on:
@@ -63,7 +66,9 @@ services:
       POSTGRES_DB: mv
     volumes: ["pgdata:/var/lib/postgresql/data"]
     healthcheck:
-      test: ["CMD-SHELL", "pg_isready -U mv -d mv"]
+      # over TCP: on a fresh volume the image's init server answers on the Unix socket
+      # only, so a socket check would pass before the apps can connect
+      test: ["CMD-SHELL", "pg_isready -h 127.0.0.1 -U mv -d mv"]
       interval: 5s
       timeout: 5s
       retries: 10
@@ -85,7 +90,9 @@ configs:
       upstream app { server app:8000; }
       server {
         listen 8000;
-        client_max_body_size 4m;
+        # the app's largest request is an upload (MAX_UPLOAD_BYTES, 64 MB): the app, not
+        # nginx, refuses what is over it, in its error format
+        client_max_body_size 64m;
         location / {
           proxy_pass http://app;
           proxy_set_header Host $$host;
