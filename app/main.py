@@ -32,6 +32,7 @@ from app.api import (
     running,
     schema,
     snapshots,
+    standards,
     webhooks,
 )
 from app.api.security import CSRF_HEADER
@@ -144,6 +145,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         keys,
         presets,
         schema,
+        standards,
         condition,
         operating,
         machines,

@@ -14,7 +14,7 @@ from pydantic_core import PydanticCustomError
 from app.charts_running import spectrum_figure, waterfall_figure
 from app.db.models import RunningRow
 from app.dynamics import ModelError
-from app.dynamics.operating import SEVERITY_LIMITS
+from app.dynamics.operating import DEFAULT_STANDARD, SEVERITY_LIMITS
 from app.schemas.alarms import RunningOut, RunningSummary
 from app.schemas.machine import bounded_json
 from app.services import fleet, running
@@ -86,7 +86,7 @@ async def upload_running(
     ] = None,
     standard: Annotated[
         str, Form(description=f"severity standard: {', '.join(SEVERITY_LIMITS)}")
-    ] = "iso10816-1-class-I",
+    ] = DEFAULT_STANDARD,
     reference: Annotated[
         str | None,
         Form(max_length=20, description="phase reference channel, e.g. 11+X (omitted: no phases)"),

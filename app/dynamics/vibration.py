@@ -29,7 +29,7 @@ import scipy.signal as sig
 
 from .measurement import Channel, MeasurementPoint
 from .model import FloatArray, Issue, Machine, ModelError
-from .operating import SEVERITY_LIMITS, drive, rotor_speeds, severity_zone
+from .operating import DEFAULT_STANDARD, SEVERITY_LIMITS, drive, rotor_speeds, severity_zone
 from .simulate import unbalance_amplitudes
 from .uff_io import TimeRecord
 
@@ -179,7 +179,7 @@ def analyse_running(
     points: Sequence[MeasurementPoint],
     *,
     speed_rpm: float | None = None,
-    standard: str = "iso10816-1-class-I",
+    standard: str = DEFAULT_STANDARD,
     band: tuple[float, float] = ISO_BAND_HZ,
     reference: Channel | None = None,
     nperseg: int | None = None,

@@ -44,6 +44,7 @@ from .results import (
     ModalShiftOut,
     PlotlyFigure,
     PresetSummary,
+    StandardOut,
     TrendOut,
 )
 
@@ -90,6 +91,7 @@ __all__ = [
     "SnapshotCreate",
     "SnapshotOut",
     "SnapshotSummary",
+    "StandardOut",
     "TrendOut",
     "UnbalanceRequest",
     "UnbalanceResultOut",

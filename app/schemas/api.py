@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 from datetime import datetime
-from typing import Annotated, Any, Literal, cast
+from typing import TYPE_CHECKING, Annotated, Any, Literal, cast
 
 from pydantic import AfterValidator, BaseModel, ConfigDict, Field
 from pydantic_core import PydanticCustomError
 
 from app.dynamics.model import PLAUSIBLE, plausible_rule
+from app.dynamics.operating import DEFAULT_STANDARD, SEVERITY_LIMITS
 
 from .machine import (
     FD3_EXAMPLE,
@@ -36,6 +37,13 @@ def _plausible_frequency(value: float) -> float:
         raise PydanticCustomError("plausible", plausible_rule("frequency_hz"))
     return value
 
+
+if TYPE_CHECKING:
+    StandardKey = str
+else:
+    #: A severity standard's key: the Literal of the core's keys (SEVERITY_STANDARDS), built
+    #: from them so the OpenAPI enum cannot drift (a type checker sees a plain str).
+    StandardKey = Literal[tuple(SEVERITY_LIMITS)]
 
 Frequency = Annotated[FiniteFloat, Field(gt=0), AfterValidator(_plausible_frequency)]
 Speed = Annotated[FiniteFloat, Field(ge=0, le=_RPM_HI)]
@@ -467,7 +475,7 @@ class UnbalanceFields(_Request):
                         {"body": "frame", "point": [0.0, 0.0, 0.4], "label": "frame top"},
                     ],
                     "speeds": 200,
-                    "standard": "iso10816-1-class-I",
+                    "standard": DEFAULT_STANDARD,
                 }
             ]
         }
@@ -477,13 +485,9 @@ class UnbalanceFields(_Request):
         None, max_length=LIST_MAX["points"], description="default: every body's centre"
     )
     speeds: StrictInt = Field(200, ge=2, le=10**6)
-    standard: Literal[
-        "iso10816-1-class-I",
-        "iso10816-3-group2-rigid",
-        "iso10816-3-group2-flexible",
-        "iso10816-3-group1-rigid",
-        "iso10816-3-group1-flexible",
-    ] = "iso10816-1-class-I"
+    standard: StandardKey = Field(
+        DEFAULT_STANDARD, description="severity standard (GET /api/standards lists them)"
+    )
 
 
 class ZonesFields(_Request):

@@ -40,6 +40,18 @@ class PresetSummary(_Out):
     description: str
 
 
+class StandardOut(_Out):
+    """One vibration severity standard (overall velocity RMS 10–1000 Hz, mm/s)."""
+
+    key: str = Field(description="the value of `standard` in /unbalance and running uploads")
+    label: str = Field(description="the standard's name shown to people")
+    default: bool = Field(description="true for the standard used when none is given")
+    zone_limits_mm_s: tuple[float, float, float] = Field(
+        description="zone boundaries A/B, B/C, C/D, velocity RMS in mm/s (zone A: new "
+        "machine, B: unrestricted operation, C: restricted, D: damaging)"
+    )
+
+
 class ModePair(_Out):
     """One elastic mode of a paired with one of b by the mass-weighted MAC."""
 

@@ -15,7 +15,7 @@ let root = null;
 
 export async function show(container) {
   root = container;
-  const snaps = await getJSON(`/api/machines/${state.id}/snapshots`);
+  const [snaps, standards] = await Promise.all([getJSON(`/api/machines/${state.id}/snapshots`), running.standards()]);
   const options = (withBaseline) => (withBaseline ? [h("option", { value: "", text: "baseline (no condition)" })] : [])
     .concat(snaps.map((s) => h("option", { value: s.id, text: `${s.label} (${new Date(s.taken_at).toLocaleDateString()})` })));
   root.replaceChildren(...[
@@ -52,7 +52,7 @@ export async function show(container) {
       " ", h("button", { type: "button", id: "id-run", class: "primary", onclick: guard((e) => runFor(e.currentTarget, ["id-result"], identify)) }, "Identify")),
     h("div", { id: "id-result" }),
     measure.section(snaps, render),
-    running.section(snaps),
+    running.section(snaps, standards),
   ].filter(Boolean));
   newFields();
   if (snaps.length) {

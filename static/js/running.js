@@ -10,14 +10,17 @@ import { humanize, runFor } from "./notify.js";
 import { annotate } from "./glossary.js";
 import { chartBox, csvButton } from "./exports.js";
 
-// The API's severity standards (app/dynamics/operating.py SEVERITY_LIMITS), default first.
-export const STANDARDS = [
-  ["iso10816-1-class-I", "ISO 10816-1 class I (small machines)"],
-  ["iso10816-3-group2-rigid", "ISO 10816-3 group 2, rigid foundation"],
-  ["iso10816-3-group2-flexible", "ISO 10816-3 group 2, flexible foundation"],
-  ["iso10816-3-group1-rigid", "ISO 10816-3 group 1, rigid foundation"],
-  ["iso10816-3-group1-flexible", "ISO 10816-3 group 1, flexible foundation"],
-];
+// The severity standards [{key, label, default, zone_limits_mm_s}], default first: the API's
+// (GET /api/standards, from app/dynamics/operating.py), fetched once a page load; a failed
+// read is tried again the next time.
+let standardsRead = null;
+export function standards() {
+  standardsRead ??= getJSON("/api/standards").catch((err) => {
+    standardsRead = null;
+    throw err;
+  });
+  return standardsRead;
+}
 
 const KINDS = {
   severity: { label: "severity (overall RMS velocity)", unit: "mm/s RMS", target: "12+X, 12 or *", dir: "at or above" },
@@ -30,8 +33,9 @@ let root = null;
 const sig = (x) => Number(x).toExponential(2);
 const snapLabel = (s) => `${s.label} (${new Date(s.taken_at).toLocaleDateString()})`;
 
-// The section's elements (two parts: running vibration, alarm limits and status).
-export function section(snaps) {
+// The section's elements (two parts: running vibration, alarm limits and status);
+// ``stds`` the severity standards of standards().
+export function section(snaps, stds) {
   root = h("section", { id: "running", "aria-labelledby": "running-title" },
     h("h2", { id: "running-title", text: "Running vibration" }),
     h("p", { text: "Accelerometer or velocity records taken with the machine running: UFF 58 " +
@@ -45,7 +49,7 @@ export function section(snaps) {
       " ", h("label", { for: "rn-speed", text: "speed, rpm " }),
       h("input", { id: "rn-speed", type: "number", min: "0", step: "any", placeholder: "estimated" }),
       " ", h("label", { for: "rn-standard", text: "severity standard " }),
-      h("select", { id: "rn-standard" }, STANDARDS.map(([value, text]) => h("option", { value, text }))),
+      h("select", { id: "rn-standard" }, stds.map((s) => h("option", { value: s.key, text: s.label }))),
       " ", h("button", { type: "button", id: "rn-upload", class: "primary",
         onclick: guard((e) => runFor(e.currentTarget, ["rn-result"], upload)) }, "Upload")),
     h("div", { id: "rn-result" }),

@@ -13,7 +13,7 @@ from playwright.sync_api import expect
 
 from app.dynamics import load_preset
 from app.dynamics.measurement import FD3_MEASUREMENT_POINTS, Channel, parse_points
-from app.dynamics.operating import SEVERITY_LIMITS
+from app.dynamics.operating import DEFAULT_STANDARD, SEVERITY_LIMITS
 from app.dynamics.simulate import running_records
 from app.dynamics.uff_io import time_csv
 
@@ -60,9 +60,15 @@ def test_upload_running_records_severity_unbalance_charts(
 ):
     sid = _snapshot(api, server, machine, "running survey")
     open_view(page, "condition")
-    # the standards offered are the API's, the newest snapshot is chosen
-    options = page.locator("#rn-standard option").evaluate_all("els => els.map(e => e.value)")
-    assert options == list(SEVERITY_LIMITS)
+    # the standards offered are the endpoint's (keys, labels, order), its default chosen;
+    # the newest snapshot is chosen
+    served = api.get(f"{server}/api/standards").json()
+    options = page.locator("#rn-standard option").evaluate_all(
+        "els => els.map(e => [e.value, e.textContent])"
+    )
+    assert options == [[s["key"], s["label"]] for s in served]
+    assert served[0]["default"] and served[0]["key"] == DEFAULT_STANDARD
+    expect(page.locator("#rn-standard")).to_have_value(DEFAULT_STANDARD)
     expect(page.locator("#rn-snapshot")).to_have_value(str(sid))
     expect(page.locator("#rn-none")).to_be_visible()
 
