@@ -151,6 +151,12 @@ class Settings(BaseSettings):
         True,
         description="while no key but the local one exists, print a one-time sign-in URL at start",
     )
+    signin_start_window_s: float = Field(
+        60.0,
+        ge=0,
+        description="processes starting within this of the first one are one start: the "
+        "sign-in links each prints all work; a later start voids them, s",
+    )
 
     # webhooks (app/services/webhooks.py): bounded retries with exponential backoff
     webhook_max_attempts: int = Field(

@@ -74,12 +74,17 @@ operation names its role. 401: no or an unknown key; 403: a role too low or no C
 
 
 def _print_signin_link(settings: Settings, session_factory: Any) -> None:
-    """While only the local user exists, print a one-time sign-in URL (as Jupyter does)."""
+    """While only the local user exists, print a one-time sign-in URL (as Jupyter does).
+    Every process of one start prints its own link, and each works once: see
+    :func:`app.services.auth.first_start_token`."""
+    session = session_factory()
     try:
-        token = first_start_token(session_factory())
-    except OperationalError:  # another worker is writing it at this moment and prints it
-        log.warning("sign-in link: the database is busy; another process prints it")
+        token = first_start_token(session, settings.signin_start_window_s)
+    except OperationalError:  # the database stayed locked past the busy timeout
+        log.warning("sign-in link: the database is busy; this process prints none")
         return
+    finally:
+        session.close()
     if token is not None:
         url = f"{settings.public_url.rstrip('/')}/login?key={token}"
         print(

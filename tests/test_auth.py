@@ -8,11 +8,17 @@ import re
 import sqlite3
 import subprocess
 import sys
+import threading
+from collections.abc import Iterator
+from concurrent.futures import ThreadPoolExecutor
+from contextlib import contextmanager
+from datetime import UTC, datetime, timedelta
 from pathlib import Path
 
 import pytest
 from fastapi.testclient import TestClient
 from sqlalchemy import select
+from sqlalchemy.exc import IntegrityError
 
 from app.config import Settings
 from app.db.models import ApiKeyRow, Base
@@ -323,25 +329,119 @@ def test_the_first_start_token_signs_in_once_and_stops_once_keys_exist(client):
         session.close()
 
 
-def test_first_start_token_is_one_time_and_a_restart_voids_the_old_one(tmp_path):
-    app_client = TestClient(
-        create_app(Settings(database_url=f"sqlite:///{tmp_path}/t.db", signin_link_at_start=False))
-    )
-    with app_client:
+@contextmanager
+def _first_start_app(database_url: str) -> Iterator[TestClient]:
+    """The app started on ``database_url`` (no key in it), printing no link itself."""
+    with TestClient(
+        create_app(Settings(database_url=database_url, signin_link_at_start=False))
+    ) as app_client:
+        yield app_client
+
+
+def _token(app_client: TestClient, window_s: float = 60.0, now: datetime | None = None) -> str:
+    session = app_client.app.state.session_factory()  # type: ignore[attr-defined]
+    try:
+        token = auth.first_start_token(session, window_s, now)
+    finally:
+        session.close()
+    assert token is not None
+    return token
+
+
+def _signs_in(app_client: TestClient, token: str) -> bool:
+    """Whether /login?key=TOKEN opens a session of the local user (a fresh browser)."""
+    browser = TestClient(app_client.app)
+    r = browser.get(f"/login?key={token}", follow_redirects=False)
+    if r.status_code == 401:
+        return False
+    assert r.status_code == 303, r.text
+    me = browser.get("/api/whoami").json()
+    assert me["name"] == auth.LOCAL_NAME and me["role"] == "admin" and me["via"] == "session"
+    return True
+
+
+def _local_keys(app_client: TestClient) -> list[ApiKeyRow]:
+    session = app_client.app.state.session_factory()  # type: ignore[attr-defined]
+    try:
+        return [k for k in auth.list_keys(session) if k.local]
+    finally:
+        session.close()
+
+
+def test_first_start_token_is_one_time_and_a_restart_voids_the_old_one(database_url):
+    t0 = datetime.now(UTC)
+    with _first_start_app(database_url) as app_client:
+        old = _token(app_client, 60.0, t0)
+        new = _token(app_client, 60.0, t0 + timedelta(seconds=61))  # as at the next start
+        assert old != new
+        assert not _signs_in(app_client, old)
+        assert _signs_in(app_client, new)
+        assert not _signs_in(app_client, new)  # once
+
+
+def test_the_processes_of_one_start_each_get_a_working_link(database_url):
+    """Calls within the window of the first are one start: none voids another's token;
+    the window is anchored at the first call, so the next start after it voids them all."""
+    t0 = datetime.now(UTC)
+    with _first_start_app(database_url) as app_client:
+        same = [_token(app_client, 60.0, t0 + timedelta(seconds=s)) for s in (0, 30, 59)]
+        assert len(set(same)) == 3
+        assert _signs_in(app_client, same[0])
+        # 61 s after the start's first call (2 s after its last): a new start
+        later = _token(app_client, 60.0, t0 + timedelta(seconds=61))
+        assert not _signs_in(app_client, same[1]) and not _signs_in(app_client, same[2])
+        assert _signs_in(app_client, later) and not _signs_in(app_client, later)
+        assert len(_local_keys(app_client)) == 1
+
+
+def test_concurrent_first_starts_make_one_local_key_and_every_link_works(database_url):
+    """Threads with their own sessions call first_start_token at once (a barrier)."""
+    n = 6
+    with _first_start_app(database_url) as app_client:
+        barrier = threading.Barrier(n)
+
+        def start(_: int) -> str:
+            session = app_client.app.state.session_factory()  # type: ignore[attr-defined]
+            try:
+                barrier.wait(timeout=30)
+                token = auth.first_start_token(session)
+            finally:
+                session.close()
+            assert token is not None
+            return token
+
+        with ThreadPoolExecutor(n) as pool:
+            tokens = list(pool.map(start, range(n)))
+        assert len(set(tokens)) == n
+        assert len(_local_keys(app_client)) == 1
+        assert all(_signs_in(app_client, t) for t in tokens)
+        assert not any(_signs_in(app_client, t) for t in tokens)  # each once
+
+
+def test_the_database_refuses_a_second_local_key(database_url):
+    with _first_start_app(database_url) as app_client:
+        _token(app_client)
         session = app_client.app.state.session_factory()
         try:
-            old = auth.first_start_token(session)
-            new = auth.first_start_token(session)  # as at the next start
+            with pytest.raises(IntegrityError):
+                auth.create_key(session, "another local", "admin", "tests", local=True)
         finally:
             session.close()
-        assert old and new and old != new
-        browser = TestClient(app_client.app)
-        assert browser.get(f"/login?key={old}", follow_redirects=False).status_code == 401
-        assert browser.get(f"/login?key={new}", follow_redirects=False).status_code == 303
-        me = browser.get("/api/whoami").json()
-        assert me["name"] == auth.LOCAL_NAME and me["role"] == "admin"
-        again = TestClient(app_client.app)
-        assert again.get(f"/login?key={new}", follow_redirects=False).status_code == 401
+        assert len(_local_keys(app_client)) == 1
+
+
+def test_a_revoked_local_user_stays_revoked_across_restarts(database_url):
+    with _first_start_app(database_url) as app_client:
+        token = _token(app_client)
+        [local] = _local_keys(app_client)
+        session = app_client.app.state.session_factory()
+        try:
+            auth.revoke_key(session, local.id)
+            assert auth.first_start_token(session) is None  # no new local admin
+        finally:
+            session.close()
+        assert not _signs_in(app_client, token)
+        assert [k.id for k in _local_keys(app_client)] == [local.id]
 
 
 # -------------------------------------------------------------------------------- audit

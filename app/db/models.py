@@ -12,12 +12,14 @@ from sqlalchemy import (
     Dialect,
     Float,
     ForeignKey,
+    Index,
     Integer,
     LargeBinary,
     String,
     Text,
     TypeDecorator,
     UniqueConstraint,
+    text,
 )
 from sqlalchemy.orm import DeclarativeBase, Mapped, mapped_column, relationship
 
@@ -166,9 +168,19 @@ class CacheRow(Base):
 
 class ApiKeyRow(Base):
     """An API key: only the SHA-256 of the secret is stored. Revoked keys stay (the audit
-    names them) but no longer authenticate."""
+    names them) but no longer authenticate. At most one row is ``local`` (the first-start
+    local user), revoked or not: a unique partial index says so."""
 
     __tablename__ = "api_keys"
+    __table_args__ = (
+        Index(
+            "uq_api_keys_local",
+            "local",
+            unique=True,
+            sqlite_where=text("local"),
+            postgresql_where=text("local"),
+        ),
+    )
 
     id: Mapped[int] = mapped_column(Integer, primary_key=True)
     name: Mapped[str] = mapped_column(String(200))

@@ -14,11 +14,11 @@ from dataclasses import dataclass
 from datetime import datetime, timedelta
 from typing import Literal, get_args
 
-from sqlalchemy import Connection, bindparam, delete, or_, select, update
+from sqlalchemy import Connection, bindparam, delete, func, or_, select, text, update
 from sqlalchemy.orm import Session
 
 from app.db.models import ApiKeyRow, BrowserSessionRow, SignInTokenRow, utcnow
-from app.db.session import reading
+from app.db.session import reading, write_transaction
 
 from .errors import NotFound
 
@@ -202,17 +202,39 @@ def sign_in(session: Session, secret: str, max_age_s: int) -> tuple[str, str] | 
     return start_session(session, key_id, max_age_s)
 
 
-def first_start_token(session: Session) -> str | None:
+#: pg_advisory_xact_lock key of the first-start sign-in (any fixed 64-bit number; "signin!!")
+PG_SIGNIN_LOCK = 0x7369676E696E2121
+
+
+def first_start_token(
+    session: Session, window_s: float = 60.0, now: datetime | None = None
+) -> str | None:
     """While no key but the local one exists (none was ever created by an admin), a fresh
-    one-time sign-in token for the local user (an admin key whose secret is discarded);
-    earlier unused tokens are void. None once real keys exist."""
-    with session.begin():
+    one-time sign-in token for the local user (an admin key whose secret is discarded).
+    None once real keys exist, or once the local user was revoked (it stays revoked: there
+    is only ever one local key, see migration 0010).
+
+    A *start* is every process that calls this within ``window_s`` seconds of the first
+    one (``uvicorn --workers N``, replicas started together): each gets its own token and
+    every one of them works. The first call of a start voids every unused token of earlier
+    starts, so a link printed at an earlier start is dead. All the tokens of one start
+    carry its start time as ``created_at``, so the window is anchored at the start's
+    first call (later calls cannot stretch it) and signing in with some of them does not
+    move it. Each token works once (``sign_in`` deletes it). ``now`` (UTC): tests only.
+
+    The whole read-then-write runs serialised across processes: ``BEGIN IMMEDIATE`` on
+    SQLite, a transaction-scoped advisory lock on PostgreSQL. So two first starts cannot
+    both create the local key (the unique index ``uq_api_keys_local`` would refuse the
+    second anyway), and a start's voiding cannot delete a token that a process of the
+    same start has just printed."""
+    now = now or utcnow()
+    with write_transaction(session):
+        if session.connection().dialect.name == "postgresql":
+            session.execute(text("SELECT pg_advisory_xact_lock(:k)"), {"k": PG_SIGNIN_LOCK})
         others = session.scalar(select(ApiKeyRow.id).where(ApiKeyRow.local.is_(False)).limit(1))
         if others is not None:
             return None
-        local = session.scalar(
-            select(ApiKeyRow).where(ApiKeyRow.local.is_(True), ApiKeyRow.revoked_at.is_(None))
-        )
+        local = session.scalar(select(ApiKeyRow).where(ApiKeyRow.local.is_(True)))
         if local is None:
             local = ApiKeyRow(
                 name=LOCAL_NAME,
@@ -220,12 +242,20 @@ def first_start_token(session: Session) -> str | None:
                 key_hash=digest(new_secret()),  # nobody learns this secret
                 prefix="(local)",
                 local=True,
-                created_at=utcnow(),
+                created_at=now,
                 created_by="first start",
             )
             session.add(local)
             session.flush()
-        session.execute(delete(SignInTokenRow).where(SignInTokenRow.key_id == local.id))
+        elif local.revoked_at is not None:
+            return None
+        start = session.scalar(
+            select(func.min(SignInTokenRow.created_at)).where(SignInTokenRow.key_id == local.id)
+        )
+        if start is None or abs((now - start).total_seconds()) >= window_s:
+            # a new start: the links of earlier starts are void
+            session.execute(delete(SignInTokenRow).where(SignInTokenRow.key_id == local.id))
+            start = now
         token = secrets.token_urlsafe(32)
-        session.add(SignInTokenRow(token_hash=digest(token), key_id=local.id, created_at=utcnow()))
+        session.add(SignInTokenRow(token_hash=digest(token), key_id=local.id, created_at=start))
     return token
