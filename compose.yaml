@@ -9,9 +9,8 @@ x-app: &app
     REDIS_URL: redis://redis:6379/0
     ALLOWED_HOSTS: localhost,127.0.0.1,app,proxy
     PUBLIC_URL: http://localhost:8000
-    # no first-start sign-in link: each replica's start would print one and void the
-    # others' (one-time links); create the first key as README says
-    SIGNIN_LINK_AT_START: "false"
+    # while no key exists each replica prints its own one-time sign-in link (`docker
+    # compose logs app`); every link of one start works (app.services.auth)
     ANALYSIS_WORKERS: "2"
     ANALYSIS_BLAS_THREADS: "1"
   depends_on:

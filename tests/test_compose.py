@@ -540,9 +540,11 @@ def _exercise(doc: dict[str, Any], apps: list[Process], ports: list[int], work: 
     bases = [f"http://127.0.0.1:{port}" for port in ports]
     for p, base in zip(apps, bases, strict=True):
         poll(partial(answers, base), f"{p.name} to answer", TIMEOUT_S, p.proc)
-    # a one-time sign-in link printed at start must open a session, wherever nginx sends
-    # it (each start voids the links printed before: compose.yaml turns them off)
-    for link in [link for p in apps for link in SIGNIN_URL.findall(p.output())]:
+    # each replica printed its one-time sign-in link, and each opens a session wherever
+    # nginx sends it (a replica's start does not void the other's)
+    links = [link for p in apps for link in SIGNIN_URL.findall(p.output())]
+    assert len(links) == len(apps), [p.output()[-2000:] for p in apps]
+    for link in links:
         url = httpx.URL(link)
         r = httpx.get(f"{bases[0]}{url.raw_path.decode()}", headers={"Host": NGINX_HOST})
         assert r.status_code == 303, f"{link}: {r.status_code}, void"
