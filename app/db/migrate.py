@@ -24,10 +24,16 @@ from typing import Any
 
 from alembic import command
 from alembic.config import Config
-from sqlalchemy import Connection, text
+from sqlalchemy import Connection
 from sqlalchemy.orm import Session
 
-from .session import check_foreign_keys, ensure_sqlite_folder, migration_engine, sqlite_file
+from .session import (
+    check_foreign_keys,
+    ensure_sqlite_folder,
+    migration_engine,
+    postgresql_lock,
+    sqlite_file,
+)
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -89,10 +95,7 @@ def migrate(
         engine = migration_engine(url)
         try:
             with engine.begin() as connection:
-                if connection.dialect.name == "postgresql":
-                    connection.execute(
-                        text("SELECT pg_advisory_xact_lock(:k)"), {"k": PG_STARTUP_LOCK}
-                    )
+                postgresql_lock(connection, PG_STARTUP_LOCK)
                 startup_step("locked")
                 cfg = alembic_config(url, connection)
                 if downgrade:

@@ -16,7 +16,7 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
-from sqlalchemy import Connection, Engine, create_engine, event
+from sqlalchemy import Connection, Engine, create_engine, event, text
 from sqlalchemy.engine import make_url
 from sqlalchemy.orm import Session, sessionmaker
 
@@ -60,6 +60,14 @@ def reading(session: Session) -> Iterator[Connection]:
             yield connection
     else:
         yield bind
+
+
+def postgresql_lock(connection: Connection, key: int) -> None:
+    """Take PostgreSQL's transaction-scoped advisory lock ``key`` (a fixed 64-bit number),
+    held until the transaction ends; nothing on other databases (SQLite serialises
+    writers by BEGIN IMMEDIATE or a file lock instead)."""
+    if connection.dialect.name == "postgresql":
+        connection.execute(text("SELECT pg_advisory_xact_lock(:k)"), {"k": key})
 
 
 def is_sqlite(url: str) -> bool:

@@ -14,11 +14,11 @@ from dataclasses import dataclass
 from datetime import datetime, timedelta
 from typing import Literal, get_args
 
-from sqlalchemy import Connection, bindparam, delete, func, or_, select, text, update
+from sqlalchemy import Connection, bindparam, delete, func, or_, select, update
 from sqlalchemy.orm import Session
 
 from app.db.models import ApiKeyRow, BrowserSessionRow, SignInTokenRow, utcnow
-from app.db.session import reading, write_transaction
+from app.db.session import postgresql_lock, reading, write_transaction
 
 from .errors import NotFound
 
@@ -229,8 +229,7 @@ def first_start_token(
     same start has just printed."""
     now = now or utcnow()
     with write_transaction(session):
-        if session.connection().dialect.name == "postgresql":
-            session.execute(text("SELECT pg_advisory_xact_lock(:k)"), {"k": PG_SIGNIN_LOCK})
+        postgresql_lock(session.connection(), PG_SIGNIN_LOCK)
         others = session.scalar(select(ApiKeyRow.id).where(ApiKeyRow.local.is_(False)).limit(1))
         if others is not None:
             return None
