@@ -748,8 +748,8 @@ class Residual(Result):
 
 @dataclass(frozen=True)
 class IdentificationReport(Result):
-    """The identification report (see README, Technical state); condition: the identified
-    state as a snapshot condition {element: {stiffness, damping?}}."""
+    """The identification report (see docs/numerics.md, Technical state); condition: the
+    identified state as a snapshot condition {element: {stiffness, damping?}}."""
 
     groups: list[GroupResult]
     identifiable: bool
@@ -782,8 +782,9 @@ def identify(
     progress: Progress | None = None,
 ) -> IdentificationReport:
     """Fit stiffness (and, with measured damping ratios, damping) factors per element group
-    to measured data; the report (see README, Technical state). ``progress`` is told each
-    start of the local fits (the first half) and each round of profiles (the second)."""
+    to measured data; the report (see docs/numerics.md, Technical state). ``progress`` is
+    told each start of the local fits (the first half) and each round of profiles (the
+    second)."""
     groups = dict(groups) if groups else default_groups(machine)
     names = {e.name for e in machine.elements}
     issues = [

@@ -15,7 +15,7 @@ MATERIAL_CHANGE = 0.05
 #: A mode has changed between two states when its frequency moved by at least this much:
 #: repeated impact tests on one machine agree to about 1 %.
 SHIFT_PERCENT = 2.0
-#: Pairs of modes with a weaker MAC are not surely the same mode (issue 14 §6).
+#: Pairs of modes with a weaker MAC are not surely the same mode: they are called uncertain.
 WEAK_MAC = 0.8
 #: A nominal speed this close to a resonance zone (relative) has a small margin.
 NEAR_ZONE = 0.10

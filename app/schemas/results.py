@@ -171,7 +171,7 @@ class Residual(_Out):
 
 
 class IdentificationOut(_Out):
-    """The identification report (see README, Technical state)."""
+    """The identification report (see docs/numerics.md, Technical state)."""
 
     groups: list[GroupResult]
     identifiable: bool

@@ -1,5 +1,5 @@
 """Validation figures of the seed paper, in one JSON file read by the tests, the
-benchmarks and the README's validation table (``bench/fd3_validation.py``)."""
+benchmarks and the validation tables of docs/validation.md (``bench/fd3_validation.py``)."""
 
 from __future__ import annotations
 
