@@ -1,6 +1,6 @@
 # Scaling out on one host: `docker compose up --build`, then http://localhost:8000.
 # Two app replicas behind nginx, analysis jobs on a Redis queue run by a worker, every
-# process sharing one PostgreSQL. See README "Scaling out" for the settings.
+# process sharing one PostgreSQL. See docs/operations.md for the settings.
 x-app: &app
   build: .
   image: machine-vibration

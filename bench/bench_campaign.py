@@ -64,7 +64,7 @@ class Load:
         return self.requests / self.seconds
 
 
-#: The benchmark's admin key for the load server (set in main(); see auth in the README).
+#: The benchmark's admin key for the load server (set in main(); see docs/security.md).
 AUTH: dict[str, str] = {}
 
 

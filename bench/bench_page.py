@@ -5,7 +5,7 @@ temporary database and waits for the editor to render. From the browser's resour
 the bytes transferred (encoded bodies plus headers) against the decoded size of the same
 resources (what an uncompressed transfer would cost: the baseline of the same run). Then a
 second, warm load of the same context: what the versioned, immutable URLs save. Medians of
-repeats. Goal (issue 12): a cold load ≤ 1.7 MB transferred.
+repeats. Goal: a cold load ≤ 1.7 MB transferred.
 """
 
 from __future__ import annotations

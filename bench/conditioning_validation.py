@@ -1,4 +1,5 @@
-"""Prints the README's validation table for badly conditioned machines (markdown): the
+"""Prints the validation table for badly conditioned machines (markdown; its figures are
+the conditioning rows of docs/validation.md's audit table): the
 lowest elastic frequency and the rigid count against 50-digit mpmath references, for the
 stiffness factor (dense SVD, sparse Lanczos + Rayleigh–Ritz) and for the former method
 (eigenvalues of the assembled C, rigid when ω² ≤ 1e-13·ω²max), in the same run.

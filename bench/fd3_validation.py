@@ -1,4 +1,4 @@
-"""Prints the README's FD-3 validation tables (markdown).
+"""Prints the FD-3 validation tables of docs/validation.md (markdown).
 
 Run: `.venv/bin/python bench/fd3_validation.py`.
 """

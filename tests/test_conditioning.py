@@ -1,4 +1,4 @@
-"""Undamped modes of badly conditioned machines (issue 9 §1): the rigid count is the exact
+"""Undamped modes of badly conditioned machines: the rigid count is the exact
 nullity of C, and the lowest elastic frequency keeps its digits when ω² spans ≥ 1e14.
 
 References are independent of the code under test: a closed-form two-mass chain, mpmath

@@ -46,7 +46,7 @@ def test_eighteen_modes_two_rigid_and_the_papers_frequencies(fd3: Machine):
     assert np.all(r.frequencies_hz[:2] == 0.0)  # reported as exactly zero
     ours = r.frequencies_hz[2:]
     # 0.5 %: the paper prints 4 significant digits and was computed in Mathematica from
-    # the same data; our largest deviation is 0.25 % (see README, Validation).
+    # the same data; our largest deviation is 0.25 % (see docs/validation.md).
     assert PAPER["frequency_rtol"] == 5e-3
     np.testing.assert_allclose(ours, PAPER_HZ, rtol=PAPER["frequency_rtol"])
     assert np.all(np.diff(r.frequencies_hz) >= 0)

@@ -1,4 +1,4 @@
-"""One mode numbering through the API (issue 10): on FD-3 the same physical mode, matched
+"""One mode numbering through the API: on FD-3 the same physical mode, matched
 by frequency, has the same number in the modal result (undamped and damped), the resonance
 zones, the Campbell diagram, a snapshot comparison, an identification and a revision's
 modal shift; rigid-body modes keep their numbers (1, 2) and are marked rigid."""

@@ -1,4 +1,4 @@
-"""Every 2xx response of the API declares a typed schema (issue 10: typed results)."""
+"""Every 2xx response of the API declares a typed schema (the core's typed results)."""
 
 from __future__ import annotations
 

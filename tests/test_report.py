@@ -33,7 +33,7 @@ def test_machine_report_holds_the_modal_api_s_numbers(viewer_client, client):
     assert html.escape(zones["verdict"]) in text  # the verdict as the API words it
     assert len(_cells(text, "report-zones", 0)) == len(zones["zones"])
     severity = _cells(text, "report-severity", 2)
-    assert "D" in severity and "A" in severity  # spindle in zone D, frame in A (README)
+    assert "D" in severity and "A" in severity  # spindle in zone D, frame in A (docs/numerics.md)
     assert 'Revision</dt><dd id="revision">1,' in text
     assert "No snapshot of this revision yet" in text  # nothing to compare: said so
     # the CSP: no inline script; scripts are the versioned assets

@@ -1,4 +1,4 @@
-"""Verdicts in plain language with what to do (issue 14 §2), on cases where wear, a
+"""Verdicts in plain language with what to do, on cases where wear, a
 resonance, a severe vibration or a change must be reported and where it must not."""
 
 from __future__ import annotations

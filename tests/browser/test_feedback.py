@@ -1,4 +1,4 @@
-"""Feedback where the user is looking (issue 14 §1): messages beside the button pressed and a
+"""Feedback where the user is looking: messages beside the button pressed and a
 toast that stays, stale results marked, the conflict panel with the other save's changes,
 errors in words, recovery after an outage, validation by row with a hint."""
 

@@ -1,4 +1,4 @@
-"""One mode number in every view (issue 10): the resonance verdict's mode is the Modes
+"""One mode number in every view: the resonance verdict's mode is the Modes
 table's row of the same frequency, and the frequency chart's axis and hover use the table's
 numbers."""
 

@@ -1,4 +1,4 @@
-"""Issue 14 §4–§6 in the browser: the mode shape as solids that loop until paused, CSV and
+"""In the browser: the mode shape as solids that loop until paused, CSV and
 chart exports, the printable report, the maintenance flow."""
 
 from __future__ import annotations

@@ -1,5 +1,5 @@
 """Verdicts in plain language with what to do, the glossary, and the operating-speeds view
-(issue 14 §2), in a real Chromium; each test saves a screenshot in test-artifacts/."""
+in a real Chromium; each test saves a screenshot in test-artifacts/."""
 
 from __future__ import annotations
 
