@@ -1,6 +1,8 @@
 """Universal files and CSV: write → read round trips, H1 against a closed-form SDOF FRF,
 and bad files named by dataset or line."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 import pyuff
@@ -16,6 +18,7 @@ from app.dynamics.uff_io import (
     frf_datasets,
     h1,
     read_frf_csv,
+    read_measurement,
     read_time_csv,
     read_uff,
     time_csv,
@@ -224,3 +227,152 @@ def test_h1_needs_force():
     rec = [TimeRecord(Channel(1, 1), "acceleration", 0.01, np.zeros(8), Channel(1, 1))]
     with pytest.raises(DataError, match="no force record"):
         h1(rec)
+
+
+# ----------------------------------------------------------------- units (written by pyuff)
+
+FS_U = 1024.0
+
+
+def _pyuff_file(path, datasets) -> None:
+    """A universal file written by pyuff itself (not the project's writer)."""
+    path.write_bytes(b"")
+    pyuff.UFF(str(path)).write_sets(datasets, mode="add")
+
+
+def _time_set(values, ordinate: int, label: str, binary: int = 0, **extra):
+    return pyuff.prepare_58(
+        binary=binary,
+        func_type=1,
+        rsp_node=3,
+        rsp_dir=2,
+        ref_node=0,
+        ref_dir=0,
+        data=np.asarray(values, float),
+        x=np.arange(len(values)) / FS_U,
+        abscissa_spacing=1,
+        abscissa_spec_data_type=17,
+        abscissa_axis_units_lab="s",
+        ordinate_spec_data_type=ordinate,
+        ordinate_axis_units_lab=label,
+        orddenom_spec_data_type=0,
+        z_axis_spec_data_type=0,
+        **extra,
+    )
+
+
+@pytest.mark.parametrize(
+    ("ordinate", "label", "quantity", "factor"),
+    [
+        # factors are the definitions: standard gravity (CGPM 1901), the international
+        # inch (25.4 mm) and pound-force (0.45359237 kg × g)
+        (12, "g", "acceleration", 9.80665),
+        (12, "G", "acceleration", 9.80665),
+        (12, "m/s^2", "acceleration", 1.0),
+        (12, "mm/s²", "acceleration", 1e-3),
+        (11, "mm/s", "velocity", 1e-3),
+        (11, "in/s", "velocity", 0.0254),
+        (8, "um", "displacement", 1e-6),
+        (13, "lbf", "force", 0.45359237 * 9.80665),
+        (13, "N", "force", 1.0),
+        (19, "rpm", "speed", 1.0),
+    ],
+)
+@pytest.mark.parametrize("binary", [0, 1])
+def test_uff_units_by_label(tmp_path, ordinate, label, quantity, factor, binary):
+    """pyuff-written records in g, mm/s, lbf …: read in SI (1e-6 relative: ASCII UFF58
+    keeps 13 significant digits, single-precision binary 7)."""
+    values = np.array([0.5, -1.25, 2.0, 0.125])
+    path = tmp_path / "u.uff"
+    _pyuff_file(path, [_time_set(values, ordinate, label, binary)])
+    _, recs = read_uff(path)
+    assert [r.quantity for r in recs] == [quantity]
+    assert recs[0].channel == Channel(3, 2)
+    assert recs[0].data == pytest.approx(factor * values, rel=1e-6)
+    assert recs[0].dt == pytest.approx(1 / FS_U, rel=1e-6)
+
+
+def test_uff_units_by_dataset_164(tmp_path):
+    """No unit label: the file's dataset 164 (mm, mN: factors 1000 and 1000 to SI, divided
+    out) with the record 8 exponents (length 1 for an acceleration, force 1 for a
+    force); a 164 applies to the datasets after it."""
+    values = np.array([1000.0, -500.0, 250.0])
+    units = pyuff.prepare_164(
+        units_code=5, units_description="mm (milli newton)", temp_mode=1,
+        length=1000.0, force=1000.0, temp=1.0, temp_offset=273.15,
+    )  # fmt: skip
+    path = tmp_path / "mm.uff"
+    before = _time_set(values, 12, "NONE")
+    acc = _time_set(values, 12, "NONE", ordinate_len_unit_exp=1)
+    force = _time_set(values, 13, "NONE", ordinate_force_unit_exp=1)
+    _pyuff_file(path, [before, units, acc, force])
+    _, recs = read_uff(path)
+    assert recs[0].data == pytest.approx(values, rel=1e-12)  # before the 164: SI
+    assert recs[1].data == pytest.approx(values / 1000, rel=1e-12)  # mm/s² → m/s²
+    assert recs[2].data == pytest.approx(values / 1000, rel=1e-12)  # mN → N
+
+
+@pytest.mark.parametrize(
+    ("ordinate", "label", "rule"),
+    [
+        (12, "furlong/fortnight^2", "ordinate unit 'furlong/fortnight^2' is not known"),
+        (12, "mm/s", "ordinate unit 'mm/s' is a velocity unit, the record is acceleration"),
+        (13, "g", "ordinate unit 'g' is a acceleration unit, the record is force"),
+    ],
+)
+def test_uff_unknown_or_wrong_unit_is_refused(tmp_path, ordinate, label, rule):
+    path = tmp_path / "bad.uff"
+    _pyuff_file(path, [_time_set([1.0, 2.0, 3.0], 12, "g"), _time_set([1.0, 2.0], ordinate, label)])
+    with pytest.raises(DataError) as err:
+        read_uff(path)
+    assert [(i.path, i.rule[: len(rule)]) for i in err.value.issues] == [("dataset 2", rule)]
+
+
+def test_project_writer_labels_si_units(tmp_path):
+    """The project's own writer states SI labels, read back unchanged."""
+    rec = TimeRecord(Channel(2, 1), "acceleration", 1 / 512, np.array([1.0, -2.0, 3.0]))
+    path = tmp_path / "si.uff"
+    write_uff(path, time_datasets([rec]))
+    raw = pyuff.UFF(str(path)).read_sets(0)
+    assert raw["ordinate_axis_units_lab"].strip() == "m/s^2"
+    assert read_uff(path)[1][0].data == pytest.approx(rec.data, rel=1e-12)
+
+
+# ------------------------------------------------------------ real files from pyuff's repo
+
+PYUFF_DATA = Path(__file__).parent / "data" / "pyuff"
+MPSTD = PYUFF_DATA / "MPSTD#Set001_2024_10_08_10_27_07.uff"
+
+
+def test_real_mpstd_binary_file():
+    """pyuff's MPSTD file (binary UFF58b, an analyser's export): four acceleration records
+    in m/s2 at 3200 Hz, 222 400 samples, channel 1+Z twice (Dof1 and Dof4). Values as
+    pyuff reads them (label m/s2: factor 1, exactly)."""
+    fmt, frfs, recs = read_measurement(MPSTD.read_bytes())
+    assert fmt == "uff" and frfs is None
+    assert [str(r.channel) for r in recs] == ["1+Z", "2+Z", "3+Z", "1+Z"]
+    assert {r.quantity for r in recs} == {"acceleration"}
+    assert all(r.dt == pytest.approx(1 / 3200, rel=1e-9) and len(r.data) == 222400 for r in recs)
+    raw = pyuff.UFF(str(MPSTD)).read_sets(3)
+    assert np.array_equal(recs[3].data, np.asarray(raw["data"], float))
+
+
+@pytest.mark.parametrize("name", ["Sample_UFF58b_bin.uff", "Sample_UFF58_ascii.uff"])
+def test_real_sample_files_binary_and_ascii(name):
+    """pyuff's sample pair (one microphone record, binary and ASCII) is read to its
+    ordinate: a pressure (specific type 21) at node 0, no vibration record; the refusal
+    names the dataset and both rules."""
+    with pytest.raises(DataError) as err:
+        read_measurement((PYUFF_DATA / name).read_bytes())
+    rules = [(i.path, i.rule) for i in err.value.issues]
+    assert ("dataset 1", "response node 0 must be a positive integer") in rules
+    assert any(p == "dataset 1" and r.startswith("ordinate type 21 is not") for p, r in rules)
+
+
+def test_real_sample_files_agree():
+    """The binary and ASCII samples hold the same record (ASCII's 6 significant digits:
+    5e-6 of the record's peak), as pyuff reads them."""
+    b = pyuff.UFF(str(PYUFF_DATA / "Sample_UFF58b_bin.uff")).read_sets(0)
+    a = pyuff.UFF(str(PYUFF_DATA / "Sample_UFF58_ascii.uff")).read_sets(0)
+    peak = float(np.max(np.abs(b["data"])))
+    assert np.max(np.abs(np.asarray(a["data"]) - b["data"])) < 5e-6 * peak

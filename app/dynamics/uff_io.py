@@ -6,10 +6,17 @@ Two kinds of data:
   with the reference (input) and response channels and, when estimated from time
   records, the coherence. UFF58 function type 4; CSV ``frequency_hz`` then per FRF
   ``re(<resp>/<ref>)`` and ``im(…)`` (or ``mag(…)`` and ``phase_deg(…)``), ``coh(…)``.
-- :class:`TimeRecord`: one channel's sampled time history (SI: N, m/s², m/s, m), with its
-  reference channel (the hammer's point for an impact test) and average number. UFF58
-  function type 1; CSV ``time_s`` then ``acc(<resp>[/<ref>])[#average]``, ``vel``,
-  ``disp`` or ``force``.
+- :class:`TimeRecord`: one channel's sampled time history (SI: N, m/s², m/s, m; a
+  tachometer's speed trace in rpm), with its reference channel (the hammer's point for an
+  impact test) and average number. UFF58 function type 1; CSV ``time_s`` then
+  ``acc(<resp>[/<ref>])[#average]``, ``vel``, ``disp``, ``force`` or ``rpm``.
+
+Units of a UFF58 time record (records 8–9): the ordinate's unit label when it names a
+unit of :data:`UNIT_LABELS` (``g``, ``mm/s``, ``in/s``, ``lbf`` …, case and spaces
+ignored); with no label (blank or ``NONE``), the file's unit system: the last dataset 164
+before the record (SI = value / (length^len_exp · force^force_exp)), SI without one. A
+label that is not known, or one of another quantity than the record's specific data
+type, is refused (the dataset and the label named).
 
 A channel is written ``<node><direction>``, e.g. ``12+X``, ``3-Z`` (UFF codes ±1..±3).
 H1 FRFs and coherence come from force/response records by Welch cross-spectra
@@ -36,7 +43,7 @@ from .measurement import CHANNEL_PATTERN, DIRECTION_NAMES, Channel, parse_channe
 from .model import FloatArray, Issue, ModelError
 
 ComplexArray = np.ndarray[Any, np.dtype[np.complex128]]
-Quantity = Literal["force", "acceleration", "velocity", "displacement"]
+Quantity = Literal["force", "acceleration", "velocity", "displacement", "speed"]
 FrfKind = Literal["receptance", "mobility", "accelerance"]
 
 #: UFF58 record 8/9 "specific data type" codes.
@@ -45,6 +52,7 @@ UFF_QUANTITY: dict[Quantity, int] = {
     "velocity": 11,
     "acceleration": 12,
     "force": 13,
+    "speed": 19,  # a tachometer's speed trace, rpm (UFF: 19 - rpm)
 }
 UFF_FRF_NUMERATOR: dict[FrfKind, Quantity] = {
     "receptance": "displacement",
@@ -58,9 +66,107 @@ CSV_QUANTITY: dict[str, Quantity] = {
     "vel": "velocity",
     "disp": "displacement",
     "force": "force",
+    "rpm": "speed",
 }
 _CSV_NAME = {v: k for k, v in CSV_QUANTITY.items()}
 _CHANNEL = CHANNEL_PATTERN
+
+_G0 = 9.80665  # standard gravity, m/s² (ISO 80000-3)
+_INCH, _FOOT, _LBF = 0.0254, 0.3048, 4.4482216152605  # m, m, N (international)
+#: Unit labels of a record's ordinate: label (lower case, no spaces, ``^``/``**``/``²``
+#: written as ``2``) → (quantity, factor to SI: N, m/s², m/s, m; rpm for speed).
+UNIT_LABELS: dict[str, tuple[Quantity, float]] = {
+    "m/s2": ("acceleration", 1.0),
+    "mm/s2": ("acceleration", 1e-3),
+    "g": ("acceleration", _G0),
+    "in/s2": ("acceleration", _INCH),
+    "ft/s2": ("acceleration", _FOOT),
+    "m/s": ("velocity", 1.0),
+    "mm/s": ("velocity", 1e-3),
+    "cm/s": ("velocity", 1e-2),
+    "in/s": ("velocity", _INCH),
+    "ips": ("velocity", _INCH),
+    "ft/s": ("velocity", _FOOT),
+    "m": ("displacement", 1.0),
+    "mm": ("displacement", 1e-3),
+    "um": ("displacement", 1e-6),
+    "µm": ("displacement", 1e-6),
+    "μm": ("displacement", 1e-6),
+    "in": ("displacement", _INCH),
+    "mil": ("displacement", 1e-3 * _INCH),
+    "n": ("force", 1.0),
+    "kn": ("force", 1e3),
+    "lbf": ("force", _LBF),
+    "kgf": ("force", _G0),
+    "rpm": ("speed", 1.0),
+    "1/min": ("speed", 1.0),
+    "r/min": ("speed", 1.0),
+}
+#: The label written with each quantity (its SI unit; rpm for speed).
+SI_LABELS: dict[Quantity, str] = {
+    "acceleration": "m/s^2",
+    "velocity": "m/s",
+    "displacement": "m",
+    "force": "N",
+    "speed": "rpm",
+}
+#: Unit labels of a time axis → s.
+TIME_LABELS = {"s": 1.0, "sec": 1.0, "ms": 1e-3}
+_NO_LABEL = ("", "none")
+#: UFF 58 record 8 length and force exponents of each quantity (time is always s).
+_EXPONENTS: dict[Quantity, tuple[int, int]] = {
+    "acceleration": (1, 0),
+    "velocity": (1, 0),
+    "displacement": (1, 0),
+    "force": (0, 1),
+    "speed": (0, 0),
+}
+
+
+def unit_key(label: str) -> str:
+    """A unit label as :data:`UNIT_LABELS` keys it (``m/s^2`` → ``m/s2``, ``G`` → ``g``)."""
+    key = "".join(str(label).split()).lower()
+    for sq in ("^2", "**2", "²"):
+        key = key.replace(sq, "2")
+    return key
+
+
+def ordinate_factor(
+    d: dict[str, Any], quantity: Quantity, units: dict[str, Any] | None
+) -> float | str:
+    """The factor taking a dataset 58's ordinate to SI (rpm for speed), from its unit
+    label, else from its record 8 exponents and the file's dataset 164 (``units``: pyuff's
+    164 dictionary, None: SI); a string is the rule the record breaks."""
+    label = str(d.get("ordinate_axis_units_lab", "")).strip()
+    key = unit_key(label)
+    if key not in _NO_LABEL:
+        if key not in UNIT_LABELS:
+            return f"ordinate unit {label!r} is not known (known: {', '.join(UNIT_LABELS)})"
+        q, factor = UNIT_LABELS[key]
+        if q != quantity:
+            return f"ordinate unit {label!r} is a {q} unit, the record is {quantity}"
+        return factor
+    if units is None:
+        return 1.0
+    e_len = int(d.get("ordinate_len_unit_exp", 0)) or _EXPONENTS[quantity][0]
+    e_force = int(d.get("ordinate_force_unit_exp", 0)) or _EXPONENTS[quantity][1]
+    length, force = float(units.get("length", 1.0)), float(units.get("force", 1.0))
+    if not (length > 0 and force > 0 and math.isfinite(length * force)):
+        return "dataset 164's length and force factors must be positive"
+    if quantity == "speed":
+        return 1.0
+    return 1.0 / (length**e_len * force**e_force)
+
+
+def time_factor(d: dict[str, Any]) -> float | str:
+    """The factor taking a dataset 58's abscissa (time) to s; a string: the rule broken."""
+    label = str(d.get("abscissa_axis_units_lab", "")).strip()
+    key = unit_key(label)
+    if key in _NO_LABEL:
+        return 1.0
+    if key not in TIME_LABELS:
+        return f"abscissa unit {label!r} is not a time unit ({', '.join(TIME_LABELS)})"
+    return TIME_LABELS[key]
 
 
 class DataError(ModelError):
@@ -171,6 +277,7 @@ def time_datasets(records: Sequence[TimeRecord], binary: bool = False) -> list[d
                 abscissa_spec_data_type=_ABSCISSA_TIME,
                 abscissa_axis_units_lab="s",
                 ordinate_spec_data_type=UFF_QUANTITY[r.quantity],
+                ordinate_axis_units_lab=SI_LABELS[r.quantity],
                 orddenom_spec_data_type=0,  # a time record has no denominator
                 z_axis_spec_data_type=0,
             )
@@ -227,14 +334,18 @@ def read_uff(path: str | Path) -> tuple[FrfSet | None, list[TimeRecord]]:
     records: list[TimeRecord] = []
     if 58 not in types:
         raise DataError([Issue("file", "no dataset 58 (function at nodal DOF) in the file")])
+    units: dict[str, Any] | None = None  # the last dataset 164 read (None: SI)
     for n, t in enumerate(types):
         k = n + 1
-        if t != 58:
+        if t not in (58, 164):
             continue
         try:
             d = uff.read_sets(n)
         except Exception as exc:
             issues.append(Issue(f"dataset {k}", f"cannot be read ({exc})"))
+            continue
+        if t == 164:
+            units = d
             continue
         ft = int(d.get("func_type", -1))
         if ft not in (1, 4):
@@ -268,33 +379,53 @@ def read_uff(path: str | Path) -> tuple[FrfSet | None, list[TimeRecord]]:
             if rsp is not None and ref is not None:
                 frfs.append((k, rsp, ref, x, y.astype(complex), kinds[ordinate]))
         else:
-            dt = float(x[1] - x[0])
-            if dt <= 0 or not np.allclose(np.diff(x), dt, rtol=1e-6, atol=0):
-                issues.append(Issue(f"dataset {k}", "a time record must be evenly spaced"))
-                continue
-            if ordinate not in _QUANTITY_OF_CODE:
-                issues.append(
-                    Issue(
-                        f"dataset {k}",
-                        f"ordinate type {ordinate} is not force (13), acceleration (12), "
-                        "velocity (11) or displacement (8)",
-                    )
-                )
-                continue
-            if np.iscomplexobj(y):
-                issues.append(Issue(f"dataset {k}", "a time record must be real"))
-                continue
-            ref_node = int(d.get("ref_node", 0))
-            ref = _uff_channel(d, "ref", k, issues) if ref_node else None
-            if rsp is not None:
-                avg = max(int(d.get("load_case_id", 1)), 1)
-                records.append(
-                    TimeRecord(rsp, _QUANTITY_OF_CODE[ordinate], dt, y.astype(float), ref, avg)
-                )
+            rec = _time_record(d, k, x, y, units, issues)
+            if rec is not None and rsp is not None:
+                records.append(TimeRecord(rsp, rec[0], rec[1], rec[2], rec[3], rec[4]))
     frf_set = _assemble_frfs(frfs, issues) if frfs else None
     if issues:
         raise DataError(issues)
     return frf_set, records
+
+
+def _time_record(
+    d: dict[str, Any],
+    k: int,
+    x: FloatArray,
+    y: np.ndarray[Any, Any],
+    units: dict[str, Any] | None,
+    issues: list[Issue],
+) -> tuple[Quantity, float, FloatArray, Channel | None, int] | None:
+    """(quantity, dt s, samples in SI, reference, average) of a function-type-1 dataset
+    ``k``, or None with its problems added to ``issues``."""
+    where = f"dataset {k}"
+    ordinate = int(d.get("ordinate_spec_data_type", 0))
+    if ordinate not in _QUANTITY_OF_CODE:
+        issues.append(
+            Issue(
+                where,
+                f"ordinate type {ordinate} is not force (13), acceleration (12), "
+                "velocity (11), displacement (8) or rpm (19, a tachometer)",
+            )
+        )
+        return None
+    if np.iscomplexobj(y):
+        issues.append(Issue(where, "a time record must be real"))
+        return None
+    quantity = _QUANTITY_OF_CODE[ordinate]
+    t_factor, factor = time_factor(d), ordinate_factor(d, quantity, units)
+    for f in (t_factor, factor):
+        if isinstance(f, str):
+            issues.append(Issue(where, f))
+    if isinstance(t_factor, str) or isinstance(factor, str):
+        return None
+    dt = float(x[1] - x[0]) * t_factor
+    if dt <= 0 or not np.allclose(np.diff(x), x[1] - x[0], rtol=1e-6, atol=0):
+        issues.append(Issue(where, "a time record must be evenly spaced"))
+        return None
+    ref = _uff_channel(d, "ref", k, issues) if int(d.get("ref_node", 0)) else None
+    avg = max(int(d.get("load_case_id", 1)), 1)
+    return quantity, dt, factor * y.astype(float), ref, avg
 
 
 def _assemble_frfs(
@@ -467,18 +598,19 @@ def read_frf_csv(text: str) -> FrfSet:
 
 
 def read_time_csv(text: str) -> list[TimeRecord]:
-    """Parse :func:`time_csv` text: ``time_s`` then ``acc|vel|disp|force(<ch>[/<ref>])[#k]``."""
+    """Parse :func:`time_csv` text: ``time_s`` then ``acc|vel|disp|force|rpm(<ch>[/<ref>])[#k]``
+    (SI units: m/s², m/s, m, N; rpm)."""
     hl, header, rows, _ = _csv_rows(text)
     issues: list[Issue] = []
     if header[0] != "time_s":
         issues.append(Issue(f"line {hl}", "first column must be time_s"))
-    pat = re.compile(rf"(acc|vel|disp|force)\({_CHANNEL}(?:/{_CHANNEL})?\)(?:#(\d+))?")
+    pat = re.compile(rf"(acc|vel|disp|force|rpm)\({_CHANNEL}(?:/{_CHANNEL})?\)(?:#(\d+))?")
     specs = []
     for c, name in enumerate(header[1:], start=1):
         m = pat.fullmatch(name)
         if not m:
             issues.append(
-                Issue(f"line {hl}", f"column {c + 1}: {name!r} is not acc|vel|disp|force(…)")
+                Issue(f"line {hl}", f"column {c + 1}: {name!r} is not acc|vel|disp|force|rpm(…)")
             )
             continue
         ch = parse_channel(m.group(2) + m.group(3))
