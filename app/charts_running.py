@@ -52,7 +52,10 @@ def spectrum_figure(result: dict[str, Any], channel: str, title: str) -> go.Figu
         )
     lo, hi = result["band_hz"]
     fig.update_layout(  # one layout update for every marker
-        title=f"{title}: velocity spectrum at {channel}, drive {result['speed_rpm']:.1f} rpm",
+        title=f"{title}: velocity spectrum at {channel}, drive "
+        + (
+            f"{result['speed_rpm']:.1f} rpm" if result["speed_rpm"] is not None else "speed unknown"
+        ),
         shapes=shapes,
         annotations=notes,
         xaxis={"title": {"text": "frequency, Hz"}, "range": [0, hi]},

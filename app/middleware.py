@@ -136,7 +136,7 @@ class BodyLimit:
         app: ASGIApp,
         max_bytes: int,
         upload_bytes: int | None = None,
-        upload_paths: str = r"/api/snapshots/\d+/measurements",
+        upload_paths: str = r"/api/snapshots/\d+/(measurements|running)",
     ) -> None:
         self.app = app
         self.max_bytes = max_bytes

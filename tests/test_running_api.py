@@ -71,6 +71,7 @@ def test_a_sine_gives_its_rms_and_zones_either_side_of_a_boundary(client):
         assert got[f"{k + 1}+X"]["velocity_rms_mm_s"] == pytest.approx(v, rel=1e-4)
     assert [got[f"{k}+X"]["zone"] for k in (1, 2, 3)] == ["C", "B", "C"]
     assert res["speed_estimated"] is False and res["speed_rpm"] == 2850
+    assert res["speed_source"] == "given" and res["speed_uncertainty_rpm"] is None
     # the points are the definition's measurement points, by node (FD-3: 1–5 on the frame)
     assert [got[f"{k}+X"]["body"] for k in (1, 2, 3)] == ["frame", "frame", "frame"]
     assert got["1+X"]["point"] == [0.309, 0.316, -0.55]
@@ -121,6 +122,9 @@ def test_unbalance_recovered_from_simulated_records(client, tmp_path: Path, fmt)
     assert r.status_code == 201, r.text
     res = r.json()["result"]
     assert res["speed_estimated"] and res["speed_rpm"] == pytest.approx(2870.0, abs=0.05)
+    assert res["speed_source"] == "estimated" and res["speed_message"] is None
+    assert abs(res["speed_rpm"] - 2870.0) < 4 * res["speed_uncertainty_rpm"]
+    assert res["speed_peak_to_floor"] >= 25
     est = {u["rotor"]: u for u in res["unbalance"]}
     assert est["spindle"]["ratio"] == pytest.approx(3.0, rel=0.01)
     assert est["rotor"]["ratio"] == pytest.approx(1.0, rel=0.01)
@@ -155,8 +159,6 @@ def test_bad_files_name_file_and_line_and_store_nothing(client, tmp_path):
     force = b"# t\ntime_s,force(1+X)#1\n0,1\n0.1,2\n0.2,3\n"
     r = upload(client, sid, [("f.csv", force)])
     assert r.status_code == 422 and "not a running record" in r.json()["detail"][0]["rule"]
-    r = upload(client, sid, [("a.csv", good), ("b.csv", good)], speed_rpm=2850)
-    assert r.status_code == 422 and "appears twice" in r.json()["detail"][0]["rule"]
     # nodes without points; a bad standard; a bad reference; bad points JSON
     r = upload(client, sid, [("g.csv", sine_csv([1e-3] * 6))], speed_rpm=2850)  # no node 6
     assert r.status_code == 422 and r.json()["detail"][0]["path"] == "points"
@@ -234,3 +236,138 @@ def test_spectrum_and_waterfall_charts(client):
     assert r.status_code == 422 and r.json()["detail"][0]["path"] == "channel"
     r = client.get("/api/machines/1/charts/waterfall?channel=9%2BZ")
     assert r.status_code == 422 and "not measured" in r.json()["detail"][0]["rule"]
+
+
+PYUFF_DATA = Path(__file__).parent / "data" / "pyuff"
+MPSTD = "MPSTD#Set001_2024_10_08_10_27_07.uff"
+
+
+def _parseval_band_rms(acc: np.ndarray, fs: float, lo: float, hi: float) -> float:
+    """An independent reference, m/s: the record high-passed at 3 Hz (4th-order
+    Butterworth, forward and back: gain 1 − 1e-4 at 10 Hz) so that its strong content
+    below the band cannot leak, then Parseval on the whole record's plain FFT (every
+    instant weighs alike), the acceleration's lines in [lo, hi] divided by 2πf."""
+    import scipy.signal as sig
+
+    a = sig.sosfiltfilt(sig.butter(4, 3.0, btype="high", fs=fs, output="sos"), acc)
+    n = len(a)
+    spec = np.fft.rfft(a)
+    f = np.fft.rfftfreq(n, 1 / fs)
+    sel = (f >= lo) & (f <= hi)
+    return math.sqrt(float(np.sum(2 * np.abs(spec[sel]) ** 2 / n**2 / (2 * math.pi * f[sel]) ** 2)))
+
+
+def test_real_mpstd_file_from_pyuff(client):
+    """pyuff's MPSTD file (an analyser's binary UFF58b, 1+Z recorded twice): stored by the
+    measurements upload, then analysed by /running with each record kept apart (1+Z#1,
+    1+Z#2). No speed given and no machine line in it (an ambient record): the estimate
+    does not stand (peak/floor 14 < 25), so severity only. Each band RMS lies between the
+    independent reference over the band and over the band widened by the stated 2h
+    (h = 0.25 Hz): a steep velocity spectrum at 10 Hz makes the edge matter by ~5 % here.
+    Slack 1 %: Welch's segment averages against the reference's single FFT."""
+    import pyuff
+
+    content = (PYUFF_DATA / MPSTD).read_bytes()
+    sid = snapshot(client)
+    r = client.post(
+        f"/api/snapshots/{sid}/measurements",
+        files=[("files", (MPSTD, content, "application/octet-stream"))],
+    )
+    assert r.status_code == 201, r.text
+    r = upload(client, sid, [(MPSTD, content)])
+    assert r.status_code == 201, r.text
+    res = r.json()["result"]
+    assert [c["channel"] for c in res["channels"]] == ["1+Z#1", "2+Z", "3+Z", "1+Z#2"]
+    assert res["speed_rpm"] is None and res["speed_source"] == "unknown"
+    assert res["speed_message"].startswith("speed unknown: give speed_rpm")
+    assert res["unbalance"] == [] and all(c["peaks"] == [] for c in res["channels"])
+    assert res["rotor_speeds_rpm"] == {}
+    uff = pyuff.UFF(str(PYUFF_DATA / MPSTD))
+    for k, c in enumerate(res["channels"]):
+        acc = np.asarray(uff.read_sets(k)["data"], float)
+        lower = 1e3 * _parseval_band_rms(acc, 3200.0, 10.0, 1000.0)
+        upper = 1e3 * _parseval_band_rms(acc, 3200.0, 9.5, 1000.5)
+        assert 0.99 * lower <= c["velocity_rms_mm_s"] <= 1.01 * upper, c["channel"]
+        assert c["zone"] == "A"  # 0.05–0.06 mm/s
+    rid = r.json()["id"]
+    fig = client.get(f"/api/running/{rid}/charts/spectrum").json()
+    assert "speed unknown" in fig["layout"]["title"]["text"]
+    listing = client.get("/api/machines/1/running").json()
+    assert listing[-1]["speed_rpm"] is None
+    # with the speed given: its source says so, and the orders and unbalance are there
+    r = upload(client, sid, [(MPSTD, content)], speed_rpm=2850, reference="1+Z#2")
+    assert r.status_code == 201, r.text
+    res = r.json()["result"]
+    assert res["speed_source"] == "given" and len(res["unbalance"]) == 2
+    ref = next(c for c in res["channels"] if c["channel"] == "1+Z#2")
+    assert all(p["phase_deg"] == pytest.approx(0.0, abs=1e-9) for p in ref["peaks"])
+    r = upload(client, sid, [(MPSTD, content)], speed_rpm=2850, reference="1+Z")
+    assert r.status_code == 422 and "1+Z has 2 records" in r.json()["detail"][0]["rule"]
+
+
+@pytest.mark.parametrize("name", ["Sample_UFF58b_bin.uff", "Sample_UFF58_ascii.uff"])
+def test_real_pressure_files_are_refused_by_dataset(client, name):
+    """pyuff's sample microphone record (binary and ASCII): read, and refused as a running
+    record with the file and dataset named; nothing stored."""
+    sid = snapshot(client)
+    r = upload(client, sid, [(name, (PYUFF_DATA / name).read_bytes())], speed_rpm=2850)
+    assert r.status_code == 422, r.text
+    paths = {d["path"] for d in r.json()["detail"]}
+    assert paths == {f"files[{name}].dataset 1"}
+    assert running_rows(client) == 0
+
+
+def test_speed_unknown_then_given_then_tachometer(client):
+    """FD-3 records at a true 2100 rpm (the nominal is 2850): with no speed the answer is
+    'speed unknown' and no unbalance, never a confident 2936 rpm; a tachometer column
+    (rpm) in the CSV sets the speed; a given speed wins over it."""
+    fd3 = load_preset("fd3")
+    pts = parse_points(list(FD3_MEASUREMENT_POINTS), fd3)
+    channels = [Channel(11, 1), Channel(11, 2), Channel(21, 1)]
+    recs = running_records(fd3, pts, channels, 2100.0, fs=FS, duration_s=T, noise_rms=5e-3)
+    sid = snapshot(client)
+    r = upload(client, sid, [("slow.csv", time_csv(recs).encode())], points=POINTS)
+    assert r.status_code == 201, r.text
+    res = r.json()["result"]
+    assert res["speed_rpm"] is None and res["unbalance"] == []
+    assert "speed unknown: give speed_rpm" in res["speed_message"]
+    tach = TimeRecord(Channel(99, 1), "speed", 1 / FS, np.full(len(recs[0].data), 2100.0))
+    text = time_csv([*recs, tach]).encode()
+    assert b"rpm(99+X)" in text
+    r = upload(client, sid, [("tach.csv", text)], points=POINTS)
+    assert r.status_code == 201, r.text
+    res = r.json()["result"]
+    assert res["speed_source"] == "tachometer" and res["speed_rpm"] == pytest.approx(2100.0)
+    assert res["speed_uncertainty_rpm"] == pytest.approx(0.0, abs=1e-9)
+    assert {u["rotor"]: round(u["ratio"], 2) for u in res["unbalance"]} == {
+        "rotor": 1.0,
+        "spindle": 1.0,
+    }
+    assert [c["channel"] for c in res["channels"]] == ["11+X", "11+Y", "21+X"]
+    r = upload(client, sid, [("tach.csv", text)], points=POINTS, speed_rpm=2101)
+    assert r.json()["result"]["speed_source"] == "given"
+
+
+def test_a_file_in_g_written_by_pyuff(client, tmp_path):
+    """A record written by pyuff itself in g: read as 9.80665 m/s² per g, so its band RMS
+    is that of the same record in SI (1e-4: pyuff writes single-precision ASCII with 6
+    significant digits, %13.5e; the measured error is 2.6e-5)."""
+    import pyuff
+
+    w = 2 * math.pi * 47.5
+    tt = np.arange(int(FS * T)) / FS
+    acc_si = 0.02 * w * np.cos(w * tt)  # velocity 20 mm/s peak
+    path = tmp_path / "g.uff"
+    path.write_bytes(b"")
+    d = pyuff.prepare_58(
+        binary=0, func_type=1, rsp_node=1, rsp_dir=1, ref_node=0, ref_dir=0,
+        data=acc_si / 9.80665, x=tt, abscissa_spacing=1, abscissa_spec_data_type=17,
+        abscissa_axis_units_lab="s", ordinate_spec_data_type=12, ordinate_axis_units_lab="g",
+        orddenom_spec_data_type=0, z_axis_spec_data_type=0,
+    )  # fmt: skip
+    pyuff.UFF(str(path)).write_sets([d], mode="add")
+    sid = snapshot(client)
+    r = upload(client, sid, [("g.uff", path.read_bytes())], speed_rpm=2850)
+    assert r.status_code == 201, r.text
+    v = r.json()["result"]["channels"][0]["velocity_rms_mm_s"]
+    assert v == pytest.approx(20 / math.sqrt(2), rel=1e-4)

@@ -280,8 +280,9 @@ def _time_set(values, ordinate: int, label: str, binary: int = 0, **extra):
 )
 @pytest.mark.parametrize("binary", [0, 1])
 def test_uff_units_by_label(tmp_path, ordinate, label, quantity, factor, binary):
-    """pyuff-written records in g, mm/s, lbf …: read in SI (1e-6 relative: ASCII UFF58
-    keeps 13 significant digits, single-precision binary 7)."""
+    """pyuff-written records in g, mm/s, lbf …: read in SI (1e-6 relative: the values are
+    exact in pyuff's single precision, ASCII %13.5e or binary float32; the factor is
+    applied in double)."""
     values = np.array([0.5, -1.25, 2.0, 0.125])
     path = tmp_path / "u.uff"
     _pyuff_file(path, [_time_set(values, ordinate, label, binary)])

@@ -2,6 +2,7 @@
 signal with known amplitudes and phases, the running-speed estimate, and the unbalance
 recovered from records simulated with a known unbalance."""
 
+import itertools
 import math
 
 import numpy as np
@@ -10,29 +11,68 @@ import pytest
 from app.dynamics.measurement import FD3_MEASUREMENT_POINTS, Channel, parse_points, triaxial
 from app.dynamics.simulate import running_records
 from app.dynamics.uff_io import TimeRecord
-from app.dynamics.vibration import analyse_running, band_rms, g_grade, velocity_spectrum
+from app.dynamics.vibration import (
+    SPEED_PEAK_TO_FLOOR,
+    analyse_running,
+    band_rms,
+    estimate_speed,
+    g_grade,
+    record_labels,
+)
 
 FS, T = 2560.0, 8.0
 t = np.arange(int(FS * T)) / FS
 
 
-@pytest.mark.parametrize("f0", [50.0, 333.3, 900.0])
-def test_band_rms_of_a_sine_in_band(f0):
-    """RMS of A sin = A/√2. Tolerance 1e-4 relative: the Hann window's leakage beyond the
-    10–1000 Hz edges is below that for a line ≥ 10 resolution lines inside."""
-    a = 3e-3  # m/s
-    f, p = velocity_spectrum(a * np.sin(2 * math.pi * f0 * t + 0.3), FS, "velocity")
-    assert band_rms(f, p) == pytest.approx(a / math.sqrt(2), rel=1e-4)
-    # the same velocity given as acceleration a ω cos(ωt): integrated in the frequency domain
-    acc = a * 2 * math.pi * f0 * np.cos(2 * math.pi * f0 * t + 0.3)
-    f, p = velocity_spectrum(acc, FS, "acceleration")
-    assert band_rms(f, p) == pytest.approx(a / math.sqrt(2), rel=1e-4)
+H = 4.0 / T  # Hz: the band window's main-lobe half-width (4 lines of 1/T)
 
 
-@pytest.mark.parametrize("f0", [4.0, 1100.0])
-def test_band_rms_of_a_sine_out_of_band(f0):
-    f, p = velocity_spectrum(np.sin(2 * math.pi * f0 * t), FS, "velocity")
-    assert band_rms(f, p) < 1e-4
+def _tone(f0: float, quantity: str) -> np.ndarray:
+    """A tone of RMS 1 m/s velocity at f0, as velocity or as its acceleration."""
+    w = 2 * math.pi * f0
+    v = math.sqrt(2) * np.sin(w * t + 0.3)
+    return v if quantity == "velocity" else math.sqrt(2) * w * np.cos(w * t + 0.3)
+
+
+@pytest.mark.parametrize("quantity", ["velocity", "acceleration"])
+@pytest.mark.parametrize("f0", [10.0, 10.05, 50.0, 333.3, 999.9, 1000.0])
+def test_band_rms_of_a_tone_inside_or_at_an_edge(f0, quantity):
+    """A tone of RMS 1 inside the band or exactly on an edge counts in full. Tolerance:
+    velocity 1e-8 (the Blackman–Harris side lobes, −92 dB, are all that falls beyond the
+    summed lines); acceleration 1/(T f0)² (the lines of the main lobe are divided by their
+    own 2πf, not the tone's: a second-order error, 1.45e-4 at 10 Hz for T = 8 s)."""
+    tol = 1e-8 if quantity == "velocity" else 1 / (T * f0) ** 2 + 1e-8
+    assert band_rms(_tone(f0, quantity), FS, quantity) == pytest.approx(1.0, rel=tol, abs=0)
+
+
+@pytest.mark.parametrize("quantity", ["velocity", "acceleration"])
+@pytest.mark.parametrize("f0", [10 - 2 * H - 0.01, 4.0, 1000 + 2 * H + 0.01, 1100.0])
+def test_band_rms_of_a_tone_just_outside(f0, quantity):
+    """A tone more than 2h outside an edge (h = 4/T = 0.5 Hz) does not count: what is left
+    is the window's side lobes, below 1e-4 of the tone's RMS (−80 dB in power)."""
+    assert band_rms(_tone(f0, quantity), FS, quantity) < 1e-4
+
+
+@pytest.mark.parametrize("f0", [10.0, 1000.0, 10 - 2 * 0.25 - 0.01, 1000 + 2 * 0.25 + 0.01])
+def test_band_rms_of_a_long_record(f0):
+    """40 s: Welch segments of 16 s (h = 4/16 = 0.25 Hz); a tone on an edge counts in full
+    (1e-6: the segments' side lobes and the overlap's end effects), one more than 2h
+    outside does not (1e-4)."""
+    tt = np.arange(int(FS * 40)) / FS
+    v = math.sqrt(2) * np.sin(2 * math.pi * f0 * tt + 0.3)
+    inside = 10.0 <= f0 <= 1000.0
+    got = band_rms(v, FS, "velocity")
+    assert got == pytest.approx(1.0, rel=1e-6) if inside else got < 1e-4
+
+
+def test_band_rms_transition_is_as_stated():
+    """Between the edge and 2h outside it the count falls monotonically from all to none
+    up to the side lobes' ripple (1e-4 of the RMS)."""
+    f0s = [10 - H * x for x in np.linspace(0.0, 2.0, 21)]
+    got = [band_rms(_tone(f, "velocity"), FS, "velocity") for f in f0s]
+    assert all(a > b - 1e-4 for a, b in itertools.pairwise(got))
+    assert 0.5 < got[10] < 0.95  # at h outside: part of it (0.87 for this record)
+    assert got[0] == pytest.approx(1.0, abs=1e-8) and got[-1] < 1e-4
 
 
 def test_g_grade():
@@ -96,7 +136,10 @@ def test_running_speed_and_unbalance(fd3, rpm):
         unbalance_kg_m={"spindle": u_spindle},
     )
     res = analyse_running(recs, fd3, pts)
-    assert res.speed_estimated and res.speed_rpm == pytest.approx(rpm, abs=0.05)
+    assert res.speed.source == "estimated" and res.speed_rpm == pytest.approx(rpm, abs=0.05)
+    # within 4 of its stated standard uncertainties (Cramér–Rao, floored at 1e-4 of 60/T)
+    assert abs(res.speed_rpm - rpm) < 4 * res.speed.uncertainty_rpm
+    assert res.speed.peak_to_floor > SPEED_PEAK_TO_FLOOR
     est = {u.rotor: u for u in res.unbalance}
     assert est["spindle"].ratio == pytest.approx(3.0, rel=0.01)
     assert est["rotor"].ratio == pytest.approx(1.0, rel=0.01)
@@ -115,3 +158,80 @@ def test_running_rejects_bad_input(fd3):
         analyse_running(recs, fd3, pts)
     with pytest.raises(Exception, match="standard: must be one of"):
         analyse_running(_records([(11, np.zeros(64))]), fd3, pts, standard="iso1")
+
+
+def _fd3_run(fd3, rpm, noise=5e-3, seed=3, duration=T):
+    pts = parse_points(list(FD3_MEASUREMENT_POINTS), fd3)
+    recs = running_records(
+        fd3, pts, triaxial(pts), rpm, fs=FS, duration_s=duration, noise_rms=noise, seed=seed
+    )
+    return pts, recs
+
+
+@pytest.mark.parametrize("rpm", [2100.0, 3140.0])
+def test_speed_outside_the_window_is_unknown_not_wrong(fd3, rpm):
+    """True 2100 rpm with the nominal 2850 (window 2565–3135): the old rule answered 2936
+    rpm. Now no line stands above the floor (peak/floor 1.4) → speed unknown, severity
+    only. True 3140 rpm, just past the window: its line's skirt peaks on the window's edge
+    → unknown too. Never a speed, no peaks, no unbalance."""
+    pts, recs = _fd3_run(fd3, rpm)
+    res = analyse_running(recs, fd3, pts)
+    assert res.speed.rpm is None and res.speed.source == "unknown"
+    assert res.speed.message.startswith("speed unknown: give speed_rpm")
+    assert ("noise" if rpm == 2100 else "edge") in res.speed.message
+    assert res.unbalance == () and all(c.peaks == () for c in res.channels)
+    assert res.channels and all(c.velocity_rms_mm_s > 0 for c in res.channels)
+    # given, the same records give the unbalance again (ratio 1: the preset's own)
+    given = analyse_running(recs, fd3, pts, speed_rpm=rpm)
+    assert given.speed.source == "given" and given.speed.uncertainty_rpm is None
+    assert {u.rotor: round(u.ratio, 2) for u in given.unbalance} == {"rotor": 1.0, "spindle": 1.0}
+
+
+def test_noise_floor_rule_yes_and_no(fd3):
+    """One motor 1× line of amplitude A in unit white noise, 8 s at 2560 Hz, one channel;
+    the floor rule stands at peak/floor 25. Measured with this seed: noise alone 6.7 and
+    A = 0.05 6.3 (unknown); A = 0.5 464 (estimated, within 4 standard uncertainties of
+    2850 rpm). For scale, a Hann periodogram puts A²N/(6 ln2) ≈ 1200 for A = 0.5 over one
+    rotor's line (the spindle's noise-only line in the sum halves it)."""
+    rng = np.random.default_rng(11)
+    noise = rng.standard_normal(len(t))
+    line = np.sin(2 * math.pi * 2850 / 60 * t)
+    for amp, stands in ((0.0, False), (0.05, False), (0.5, True)):
+        rec = _records([(11, amp * line + noise)])
+        est = estimate_speed(rec, fd3, None)
+        assert (est.rpm is not None) is stands, (amp, est)
+        assert (est.peak_to_floor >= SPEED_PEAK_TO_FLOOR) is stands
+        if stands:
+            assert abs(est.rpm - 2850) < 4 * est.uncertainty_rpm
+
+
+def test_tachometer_wins_over_estimate_and_given_over_both(fd3):
+    """A tachometer record (rpm samples) at 2861 ± 0.5 rpm while the vibration runs at
+    2850: the tachometer's mean wins (its standard deviation the uncertainty); a given
+    speed wins over both."""
+    pts, recs = _fd3_run(fd3, 2850.0)
+    tach_rpm = 2861 + 0.5 * np.sin(2 * math.pi * 0.5 * t)
+    tach = TimeRecord(Channel(99, 1), "speed", 1 / FS, tach_rpm)
+    res = analyse_running([*recs, tach], fd3, pts)
+    assert res.speed.source == "tachometer"
+    assert res.speed.rpm == pytest.approx(2861.0, abs=1e-9)  # whole periods of the ripple
+    assert res.speed.uncertainty_rpm == pytest.approx(0.5 / math.sqrt(2), rel=1e-9)
+    assert len(res.channels) == len(recs)  # the tachometer is no vibration channel
+    assert analyse_running(recs, fd3, pts).speed.source == "estimated"
+    given = analyse_running([*recs, tach], fd3, pts, speed_rpm=2855.0)
+    assert given.speed.source == "given" and given.speed.rpm == 2855.0
+
+
+def test_repeated_channel_records_are_kept_apart(fd3):
+    """Two records of 11+X: labelled 11+X#1 and 11+X#2, each its own severity; a phase
+    reference must name one."""
+    pts = parse_points(list(FD3_MEASUREMENT_POINTS), fd3)
+    a, b = 2e-3 * np.sin(2 * math.pi * 47.5 * t), 4e-3 * np.sin(2 * math.pi * 47.5 * t)
+    recs = _records([(11, a), (12, a), (11, b)])
+    assert record_labels(recs) == ["11+X#1", "12+X", "11+X#2"]
+    res = analyse_running(recs, fd3, pts, speed_rpm=2850.0, reference="11+X#2")
+    v = {c.label: c.velocity_rms_mm_s for c in res.channels}
+    assert v["11+X#2"] == pytest.approx(2 * v["11+X#1"], rel=1e-9)
+    assert v["11+X#1"] == pytest.approx(1e3 * 2e-3 / math.sqrt(2), rel=1e-8)
+    with pytest.raises(Exception, match="11\\+X has 2 records: name one"):
+        analyse_running(recs, fd3, pts, speed_rpm=2850.0, reference=Channel(11, 1))

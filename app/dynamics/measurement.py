@@ -39,15 +39,38 @@ class Channel:
 
 #: A channel in text: the node, then the direction, e.g. ``12+X``, ``3-Z``.
 CHANNEL_PATTERN = r"(\d+)([+-][XYZ])"
+#: One record of a channel measured more than once: ``1+Z#2`` is its second record.
+RECORD_PATTERN = CHANNEL_PATTERN + r"(?:#(\d+))?"
+CHANNEL_RULE = "must be a node and direction, e.g. 12+X (node ≥ 1)"
 
 
 def parse_channel(text: str) -> Channel | None:
-    """A channel from its text (``12+X``); None when the text is not one."""
-    m = re.fullmatch(CHANNEL_PATTERN, text.strip())
-    if not m:
+    """A channel from its text (``12+X``, case-insensitive, node ≥ 1); None when the text
+    is not one. The one channel parser: callers that answer errors use
+    :func:`require_channel`."""
+    m = re.fullmatch(CHANNEL_PATTERN, text.strip().upper())
+    if not m or int(m.group(1)) <= 0:
         return None
     sign = 1 if m.group(2)[0] == "+" else -1
     return Channel(int(m.group(1)), sign * ("XYZ".index(m.group(2)[1]) + 1))
+
+
+def require_channel(text: str, path: str) -> Channel:
+    """:func:`parse_channel`, with ModelError at ``path`` when the text is not a channel."""
+    ch = parse_channel(text)
+    if ch is None:
+        raise ModelError.single(path, CHANNEL_RULE)
+    return ch
+
+
+def parse_record_label(text: str, path: str) -> tuple[Channel, int | None]:
+    """``1+Z`` → (Channel(1, 3), None); ``1+Z#2`` → (Channel(1, 3), 2): a channel and,
+    when it was measured more than once, which record (1-based). ModelError at ``path``."""
+    m = re.fullmatch(RECORD_PATTERN, text.strip().upper())
+    k = int(m.group(3)) if m and m.group(3) else None
+    if not m or k == 0:
+        raise ModelError.single(path, CHANNEL_RULE + ", or 1+Z#2 for a channel's 2nd record")
+    return require_channel(m.group(1) + m.group(2), path), k
 
 
 def direction_vector(code: int) -> FloatArray:

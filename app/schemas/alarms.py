@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 from datetime import datetime
-from typing import Literal
+from typing import Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 Status = Literal["ok", "warning", "alarm"]
 LimitKind = Literal["severity", "factor", "mode_shift"]
@@ -23,7 +23,10 @@ class OrderPeakOut(BaseModel):
 
 
 class ChannelOut(BaseModel):
-    channel: str = Field(description="node and UFF direction, e.g. 12+X")
+    channel: str = Field(
+        description="node and UFF direction, e.g. 12+X; 12+X#2 for the 2nd record of a "
+        "channel recorded more than once (each record is kept apart)"
+    )
     node: int
     direction: int = Field(description="UFF direction code ±1..±3 (±X, ±Y, ±Z)")
     body: str
@@ -62,9 +65,33 @@ class SpectrumOut(BaseModel):
     )
 
 
+SpeedSource = Literal["given", "tachometer", "estimated", "unknown"]
+
+
 class RunningResultOut(BaseModel):
-    speed_rpm: float = Field(description="the drive's speed, rpm")
+    speed_rpm: float | None = Field(
+        description="the drive's speed, rpm; null: unknown (see speed_message): severity "
+        "only, no order peaks and no unbalance estimate"
+    )
     speed_estimated: bool = Field(description="true: estimated from the 1× lines")
+    speed_source: SpeedSource = Field(
+        description="given (speed_rpm sent: wins), tachometer (an rpm record: wins over an "
+        "estimate), estimated (the rotors' 1× lines within ±10 % of the nominal speed) or "
+        "unknown (no estimate stood)"
+    )
+    speed_uncertainty_rpm: float | None = Field(
+        None,
+        description="standard uncertainty of speed_rpm, rpm: the tachometer's standard "
+        "deviation, or the estimate's Cramér–Rao bound; null for a given speed (exact)",
+    )
+    speed_peak_to_floor: float | None = Field(
+        None,
+        description="an estimate's peak of summed 1× power over the search window's median "
+        "(it stands from 25 up); null when not estimated",
+    )
+    speed_message: str | None = Field(
+        None, description="why the speed is unknown ('speed unknown: give speed_rpm …')"
+    )
     rotor_speeds_rpm: dict[str, float]
     standard: str
     band_hz: list[float]
@@ -74,6 +101,14 @@ class RunningResultOut(BaseModel):
     channels: list[ChannelOut]
     unbalance: list[UnbalanceOut]
     spectrum: SpectrumOut
+
+    @model_validator(mode="before")
+    @classmethod
+    def _stored_before_speed_source(cls, data: Any) -> Any:
+        """Results stored before speed_source existed: given or estimated, by the flag."""
+        if isinstance(data, dict) and "speed_source" not in data:
+            data = dict(data, speed_source="estimated" if data.get("speed_estimated") else "given")
+        return data
 
 
 class RunningOut(BaseModel):
@@ -91,7 +126,7 @@ class RunningSummary(BaseModel):
     id: int
     snapshot_id: int
     taken_at: datetime
-    speed_rpm: float
+    speed_rpm: float | None = Field(description="the drive's speed, rpm; null: unknown")
     worst_zone: str
     worst_velocity_rms_mm_s: float
     files: list[str]

@@ -29,6 +29,7 @@ from app.config import Settings
 from app.db.models import AlarmLimitRow, MachineRow, MachineStatusRow, SnapshotRow, utcnow
 from app.db.session import write_transaction
 from app.dynamics import ModelError
+from app.dynamics.measurement import require_channel
 from app.dynamics.operating import DEFAULT_STANDARD, SEVERITY_LIMITS
 from app.schemas.alarms import LimitIn
 
@@ -65,7 +66,7 @@ def check_limit(req: LimitIn) -> None:
         raise ModelError.single("alarm", "needs 0 < alarm ≤ warning (a factor alarms at or below)")
     t = req.target.strip()
     if req.kind == "severity" and t != "*" and not t.isdigit():
-        running.parse_channel(t, "target")
+        require_channel(t, "target")
     if req.kind == "mode_shift" and t != "*" and not (t.isdigit() and int(t) > 0):
         raise ModelError.single("target", "must be a baseline mode number (1-based) or *")
 
@@ -161,7 +162,8 @@ def _severity_reasons(result: dict[str, Any], limits: Sequence[Any]) -> list[dic
     defaults = default_limits(result["standard"])
     out = []
     for c in result["channels"]:
-        targets = [c["channel"], str(c["node"]), "*"]
+        # a channel's k-th record (1+Z#2) falls under the channel's limit too
+        targets = [c["channel"], c["channel"].split("#")[0], str(c["node"]), "*"]
         lim = _pick(limits, "severity", targets) or _pick(defaults, "severity", ["*"])
         assert lim is not None
         v = c["velocity_rms_mm_s"]

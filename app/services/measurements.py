@@ -116,7 +116,8 @@ def parse_files(
             out.append(ParsedFile(name, fmt, "frf", frfs, []))
         else:
             n = len(records)
-            found = _check_channels(name, [r.channel for r in records], machine, "channel")
+            vib = [r.channel for r in records if r.quantity != "speed"]  # tach: anywhere
+            found = _check_channels(name, vib, machine, "channel")
             out.append(ParsedFile(name, fmt, "running", None, records))
         if n > settings.max_measured_channels:
             found.append(

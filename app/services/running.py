@@ -1,8 +1,10 @@
 """Running vibration with a snapshot: parse the uploaded records, compute the measured
 severity, order peaks and unbalance estimate (app.dynamics.vibration), store both.
 
-Records come as UFF 58 (function type 1) or CSV time records (``time_s`` then
-``acc(<node><dir>)`` or ``vel(…)`` columns). Channels name a node and a direction; the
+Records come as UFF 58 (function type 1, ASCII or binary, in the units their records 8–9
+or dataset 164 state) or CSV time records (``time_s`` then ``acc(<node><dir>)``,
+``vel(…)`` or a tachometer's ``rpm(…)`` columns), all read by
+:func:`app.dynamics.uff_io.read_measurement`. Channels name a node and a direction; the
 nodes map to body points through :func:`measurement_points` (the one place to change when
 machine definitions carry their own ``measurement_points``).
 """
@@ -10,10 +12,8 @@ machine definitions carry their own ``measurement_points``).
 from __future__ import annotations
 
 import math
-import tempfile
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -23,10 +23,14 @@ from sqlalchemy.orm import Session
 from app.config import Settings
 from app.db.models import RunningRow, SnapshotRow
 from app.dynamics import Machine, ModelError, apply_condition
-from app.dynamics.measurement import Channel, MeasurementPoint, parse_points
+from app.dynamics.measurement import (
+    MeasurementPoint,
+    parse_points,
+    parse_record_label,
+)
 from app.dynamics.model import Issue
 from app.dynamics.operating import SEVERITY_LIMITS, rotor_speeds
-from app.dynamics.uff_io import DataError, TimeRecord, read_time_csv, read_uff
+from app.dynamics.uff_io import DataError, TimeRecord, read_measurement
 from app.dynamics.vibration import RunningAnalysis, analyse_running
 
 from . import limits
@@ -68,13 +72,10 @@ def measurement_points(
     )
 
 
-def _is_uff(content: bytes) -> bool:
-    head = content.lstrip()[:6]
-    return head.startswith(b"-1")
-
-
 def read_records(files: Sequence[Upload]) -> list[TimeRecord]:
-    """Every file's time records; DataError names the file and its dataset or line."""
+    """Every file's time records through the one reader (:func:`read_measurement`):
+    acceleration or velocity, and tachometer (rpm) records; a channel recorded more than
+    once is kept, one result per record. DataError names the file and its dataset or line."""
     if not files:
         raise ModelError.single("files", "upload at least one UFF 58 or CSV file")
     issues: list[Issue] = []
@@ -82,37 +83,26 @@ def read_records(files: Sequence[Upload]) -> list[TimeRecord]:
     for f in files:
         where = f"files[{f.name}]"
         try:
-            if _is_uff(f.content):
-                with tempfile.TemporaryDirectory() as tmp:
-                    path = Path(tmp) / "upload.uff"
-                    path.write_bytes(f.content)
-                    frfs, recs = read_uff(path)
-                if frfs is not None:
-                    issues.append(
-                        Issue(
-                            where,
-                            "holds FRFs (function type 4): running vibration needs time "
-                            "records (function type 1)",
-                        )
-                    )
-                    continue
-            else:
-                try:
-                    text = f.content.decode("utf-8")
-                except UnicodeDecodeError:
-                    issues.append(Issue(where, "neither a universal file nor UTF-8 CSV"))
-                    continue
-                recs = read_time_csv(text)
+            _, frfs, recs = read_measurement(f.content)
         except ModelError as err:
             issues += [Issue(f"{where}.{i.path}" if i.path else where, i.rule) for i in err.issues]
             continue
-        bad = [r for r in recs if r.quantity not in ("acceleration", "velocity")]
+        if frfs is not None:
+            issues.append(
+                Issue(
+                    where,
+                    "holds FRFs (function type 4): running vibration needs time "
+                    "records (function type 1)",
+                )
+            )
+            continue
+        bad = [r for r in recs if r.quantity not in ("acceleration", "velocity", "speed")]
         if bad:
             issues.append(
                 Issue(
                     where,
                     f"channel {bad[0].channel}: {bad[0].quantity} is not a running "
-                    "record (acceleration or velocity)",
+                    "record (acceleration, velocity or a tachometer's rpm)",
                 )
             )
             continue
@@ -120,7 +110,7 @@ def read_records(files: Sequence[Upload]) -> list[TimeRecord]:
             issues.append(Issue(where, "holds no time record"))
         for r in recs:
             peak = float(np.max(np.abs(r.data))) if len(r.data) else 0.0
-            if peak > MAX_ABS_VALUE:
+            if r.quantity != "speed" and peak > MAX_ABS_VALUE:
                 issues.append(
                     Issue(
                         where,
@@ -129,23 +119,9 @@ def read_records(files: Sequence[Upload]) -> list[TimeRecord]:
                     )
                 )
         records += recs
-    seen: set[Channel] = set()
-    for r in records:
-        if r.channel in seen:
-            issues.append(Issue("files", f"channel {r.channel} appears twice"))
-        seen.add(r.channel)
     if issues:
         raise DataError(issues)
     return records
-
-
-def parse_channel(text: str, path: str) -> Channel:
-    """``12+X`` → Channel(12, 1); ModelError at ``path`` otherwise."""
-    names = {"+X": 1, "+Y": 2, "+Z": 3, "-X": -1, "-Y": -2, "-Z": -3}
-    t = text.strip().upper()
-    if len(t) < 3 or not t[:-2].isdigit() or t[-2:] not in names or int(t[:-2]) <= 0:
-        raise ModelError.single(path, "must be a node and direction, e.g. 12+X")
-    return Channel(int(t[:-2]), names[t[-2:]])
 
 
 def _result(
@@ -162,7 +138,7 @@ def _result(
     spectra: dict[str, list[float]] = {}
     for c, psd in zip(analysis.channels, analysis.velocity_psd, strict=True):
         p = by_node[c.channel.node]
-        name = str(c.channel)
+        name = c.label or str(c.channel)
         channels.append(
             {
                 "channel": name,
@@ -187,7 +163,8 @@ def _result(
         )
         spectra[name] = (1e3 * np.sqrt(psd[keep] * df)).tolist()
     worst = max(analysis.channels, key=lambda c: c.velocity_rms_mm_s)
-    names = [str(c.channel) for c in analysis.channels]
+    names = [c.label or str(c.channel) for c in analysis.channels]
+    speed = analysis.speed
     unbalance = [
         {
             "rotor": u.rotor,
@@ -213,14 +190,18 @@ def _result(
         for u in analysis.unbalance
     ]
     return {
-        "speed_rpm": analysis.speed_rpm,
-        "speed_estimated": analysis.speed_estimated,
-        "rotor_speeds_rpm": rotor_speeds(machine, analysis.speed_rpm),
+        "speed_rpm": speed.rpm,
+        "speed_estimated": speed.source == "estimated",
+        "speed_source": speed.source,
+        "speed_uncertainty_rpm": speed.uncertainty_rpm,
+        "speed_peak_to_floor": speed.peak_to_floor,
+        "speed_message": speed.message,
+        "rotor_speeds_rpm": {} if speed.rpm is None else rotor_speeds(machine, speed.rpm),
         "standard": analysis.standard,
         "band_hz": list(analysis.band_hz),
         "zone_limits_mm_s": list(SEVERITY_LIMITS[analysis.standard]),
         "worst_zone": analysis.worst_zone,
-        "worst_channel": str(worst.channel),
+        "worst_channel": worst.label or str(worst.channel),
         "channels": channels,
         "unbalance": unbalance,
         "spectrum": {"frequency_hz": f[keep].tolist(), "velocity_rms_mm_s": spectra},
@@ -233,25 +214,28 @@ def analyse(
     records: Sequence[TimeRecord],
     speed_rpm: float | None,
     standard: str,
-    reference: Channel | None,
+    reference: str | None,
 ) -> dict[str, Any]:
     """Run the core's analysis on the records and shape its result (RunningResultOut)."""
     by_node = {p.node for p in points}
-    missing = sorted({r.channel.node for r in records} - by_node)
+    missing = sorted({r.channel.node for r in records if r.quantity != "speed"} - by_node)
     if missing:
         raise ModelError.single(
             "points",
             f"node(s) {', '.join(map(str, missing))} of the records are not "
             "measurement points (send points, or use nodes 1..n for the bodies' centres)",
         )
-    duration = len(records[0].data) * records[0].dt
+    vib = [r for r in records if r.quantity != "speed"]
+    if not vib:
+        raise ModelError.single("files", "no acceleration or velocity record (only a tachometer)")
+    duration = len(vib[0].data) * vib[0].dt
     if duration < MIN_DURATION_S:
         raise ModelError.single(
             "files",
             f"records of {duration:.3g} s: running records need at least {MIN_DURATION_S:g} s",
         )
-    fs = 1 / records[0].dt
-    seg = min(len(records[0].data), max(16, round(SPECTRUM_SEGMENT_S * fs)))
+    fs = 1 / vib[0].dt
+    seg = min(len(vib[0].data), max(16, round(SPECTRUM_SEGMENT_S * fs)))
     res = analyse_running(
         records,
         machine,
@@ -262,6 +246,16 @@ def analyse(
         nperseg=seg,
     )
     return _result(res, machine, points)
+
+
+def _stored_file(f: Upload) -> dict[str, Any]:
+    """A file as stored with its result: its name, size and text (None for a binary
+    universal file, which no text decoding keeps)."""
+    try:
+        text: str | None = f.content.decode("utf-8")
+    except UnicodeDecodeError:
+        text = None
+    return {"name": f.name, "bytes": len(f.content), "text": text}
 
 
 def create_running(
@@ -298,7 +292,10 @@ def create_running(
     limits.check_budget(
         "harmonic", definition, {"loads": [None] * (2 * max(1, len(machine.rotors)))}, settings
     )
-    ref = parse_channel(reference, "reference") if reference else None
+    ref = None
+    if reference:
+        ch, k = parse_record_label(reference, "reference")
+        ref = f"{ch}#{k}" if k else str(ch)
     result = analyse(machine, pts, records, speed_rpm, standard, ref)
     with session.begin():
         if session.get(SnapshotRow, snapshot_id) is None:
@@ -306,7 +303,7 @@ def create_running(
         row = RunningRow(
             snapshot_id=snapshot_id,
             machine_id=machine_id,
-            files=[{"name": f.name, "text": f.content.decode("utf-8", "replace")} for f in files],
+            files=[_stored_file(f) for f in files],
             points=[p.to_dict() for p in pts],
             result=result,
             created_by=created_by,
@@ -377,8 +374,11 @@ def waterfall_history(
     rows = machine_runs(session, machine_id)
     if not rows:
         raise NotFound(f"machine {machine_id} has no running measurements", "machine_id")
-    name = parse_channel(channel, "channel") if channel else None
-    text = str(name) if name else str(rows[-1][0].result["worst_channel"])
+    if channel:
+        ch, k = parse_record_label(channel, "channel")
+        text = f"{ch}#{k}" if k else str(ch)
+    else:
+        text = str(rows[-1][0].result["worst_channel"])
     history = [
         (s.taken_at, s.label, r.result)
         for r, s in rows

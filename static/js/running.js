@@ -110,6 +110,14 @@ async function upload() {
   showMessage(`Analysed ${data.files.join(", ")}: worst zone ${data.result.worst_zone} at ${data.result.worst_channel}.`);
 }
 
+// The drive speed and where it came from; an unknown speed says what to give.
+function speedText(r) {
+  if (r.speed_rpm === null) return `${r.speed_message || "speed unknown: give speed_rpm"}`;
+  const from = { given: "as given", tachometer: "from the tachometer", estimated: "estimated from the rotors' 1× lines" };
+  const pm = r.speed_uncertainty_rpm === null || r.speed_uncertainty_rpm === undefined ? "" : ` ± ${sig(r.speed_uncertainty_rpm)}`;
+  return `speed ${fmt(r.speed_rpm, 1)}${pm} rpm (${from[r.speed_source] || r.speed_source})`;
+}
+
 // One running measurement: summary, severity table, unbalance, spectrum and waterfall.
 async function render(run) {
   const r = run.result;
@@ -118,8 +126,7 @@ async function render(run) {
   const table = `rn-table`;
   root.querySelector("#rn-result").replaceChildren(
     h("p", { id: "rn-summary", dataset: { running: run.id }, text:
-      `Running records ${run.files.join(", ")}: speed ${fmt(r.speed_rpm, 1)} rpm ` +
-      (r.speed_estimated ? "(estimated from the rotors' 1× lines)" : "(as given)") +
+      `Running records ${run.files.join(", ")}: ` + speedText(r) +
       `; worst severity zone ${r.worst_zone} at ${r.worst_channel} (${r.standard}: zone boundaries ` +
       `${r.zone_limits_mm_s.map((v) => fmt(v, 2)).join(" / ")} mm/s RMS).` }),
     h("p", { class: "chart-tools" }, csvButton(table, "the severity table", `running severity ${run.id}`)),
