@@ -72,7 +72,10 @@ async def upload_running(
     actor: ActorDep,
     files: Annotated[
         list[UploadFile],
-        File(description="UFF 58 (function type 1) or CSV (time_s, acc(12+X) | vel(12+X) …)"),
+        File(
+            description="UFF 58 (function type 1, ASCII or binary; units from the records' "
+            "labels or dataset 164) or CSV (time_s, acc(12+X) | vel(12+X) | rpm(…) …)"
+        ),
     ],
     speed_rpm: Annotated[
         float | None,
@@ -80,8 +83,11 @@ async def upload_running(
             gt=0,
             le=1e6,
             allow_inf_nan=False,
-            description="drive speed, rpm (omitted: "
-            "estimated from the rotors' 1× lines near the nominal speed)",
+            description="drive speed, rpm: wins over a tachometer record (rpm) and over "
+            "the estimate from the rotors' 1× lines within ±10 % of the nominal speed, which "
+            "stands only 25× above the noise floor and off the window's edge (else the answer "
+            "says 'speed unknown: give speed_rpm' and holds severity only); see "
+            "result.speed_source and speed_uncertainty_rpm",
         ),
     ] = None,
     standard: Annotated[
