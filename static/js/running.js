@@ -114,8 +114,8 @@ async function upload() {
 function speedText(r) {
   if (r.speed_rpm === null) return `${r.speed_message || "speed unknown: give speed_rpm"}`;
   const from = { given: "as given", tachometer: "from the tachometer", estimated: "estimated from the rotors' 1× lines" };
-  const pm = r.speed_uncertainty_rpm === null || r.speed_uncertainty_rpm === undefined ? "" : ` ± ${sig(r.speed_uncertainty_rpm)}`;
-  return `speed ${fmt(r.speed_rpm, 1)}${pm} rpm (${from[r.speed_source] || r.speed_source})`;
+  const pm = r.speed_uncertainty_rpm === null || r.speed_uncertainty_rpm === undefined ? "" : `, ± ${sig(r.speed_uncertainty_rpm)} rpm`;
+  return `speed ${fmt(r.speed_rpm, 1)} rpm (${from[r.speed_source] || r.speed_source}${pm})`;
 }
 
 // One running measurement: summary, severity table, unbalance, spectrum and waterfall.
