@@ -317,7 +317,7 @@ def test_real_pressure_files_are_refused_by_dataset(client, name):
     assert running_rows(client) == 0
 
 
-def test_speed_unknown_then_given_then_tachometer(client):
+def test_speed_unknown_then_given_then_tachometer(client, tmp_path):
     """FD-3 records at a true 2100 rpm (the nominal is 2850): with no speed the answer is
     'speed unknown' and no unbalance, never a confident 2936 rpm; a tachometer column
     (rpm) in the CSV sets the speed; a given speed wins over it."""
@@ -346,6 +346,13 @@ def test_speed_unknown_then_given_then_tachometer(client):
     assert [c["channel"] for c in res["channels"]] == ["11+X", "11+Y", "21+X"]
     r = upload(client, sid, [("tach.csv", text)], points=POINTS, speed_rpm=2101)
     assert r.json()["result"]["speed_source"] == "given"
+    # the same tachometer in a universal file: ordinate type 19 (rpm)
+    path = tmp_path / "tach.uff"
+    write_uff(path, time_datasets([*recs, tach]))
+    r = upload(client, sid, [("tach.uff", path.read_bytes())], points=POINTS)
+    assert r.status_code == 201, r.text
+    res = r.json()["result"]
+    assert res["speed_source"] == "tachometer" and res["speed_rpm"] == pytest.approx(2100.0)
 
 
 def test_a_file_in_g_written_by_pyuff(client, tmp_path):

@@ -235,3 +235,13 @@ def test_repeated_channel_records_are_kept_apart(fd3):
     assert v["11+X#1"] == pytest.approx(1e3 * 2e-3 / math.sqrt(2), rel=1e-8)
     with pytest.raises(Exception, match="11\\+X has 2 records: name one"):
         analyse_running(recs, fd3, pts, speed_rpm=2850.0, reference=Channel(11, 1))
+
+
+def test_a_non_positive_tachometer_is_refused(fd3):
+    pts = parse_points(list(FD3_MEASUREMENT_POINTS), fd3)
+    recs = _records([(11, np.sin(2 * math.pi * 47.5 * t))])
+    tach = TimeRecord(Channel(99, 1), "speed", 1 / FS, np.zeros(len(t)))
+    with pytest.raises(Exception, match="tachometer speed 0 rpm must be positive"):
+        analyse_running([*recs, tach], fd3, pts)
+    with pytest.raises(Exception, match="at least one acceleration or velocity record"):
+        analyse_running([tach], fd3, pts, speed_rpm=2850.0)

@@ -124,6 +124,34 @@ def read_records(files: Sequence[Upload]) -> list[TimeRecord]:
     return records
 
 
+def _unbalance_out(analysis: RunningAnalysis, names: Sequence[str]) -> list[dict[str, Any]]:
+    """The unbalance estimates as stored (UnbalanceOut), the 1× per record by its label."""
+    return [
+        {
+            "rotor": u.rotor,
+            "frequency_hz": u.frequency_hz,
+            "model_unbalance_kg_m": u.model_unbalance_kg_m,
+            "ratio": u.ratio,
+            "unbalance_kg_m": u.unbalance_kg_m,
+            "eccentricity_m": u.eccentricity_m,
+            "g_mm_s": u.g_mm_s,
+            "grade": u.grade,
+            "fit": u.fit,
+            "channels": [
+                {
+                    "channel": n,
+                    "measured_mm_s": 1e3 * abs(m),
+                    "model_mm_s": 1e3 * abs(o),
+                    "measured_phase_deg": math.degrees(np.angle(m)),
+                    "model_phase_deg": math.degrees(np.angle(o)),
+                }
+                for n, m, o in zip(names, u.measured, u.model, strict=True)
+            ],
+        }
+        for u in analysis.unbalance
+    ]
+
+
 def _result(
     analysis: RunningAnalysis,
     machine: Machine,
@@ -165,30 +193,7 @@ def _result(
     worst = max(analysis.channels, key=lambda c: c.velocity_rms_mm_s)
     names = [c.label or str(c.channel) for c in analysis.channels]
     speed = analysis.speed
-    unbalance = [
-        {
-            "rotor": u.rotor,
-            "frequency_hz": u.frequency_hz,
-            "model_unbalance_kg_m": u.model_unbalance_kg_m,
-            "ratio": u.ratio,
-            "unbalance_kg_m": u.unbalance_kg_m,
-            "eccentricity_m": u.eccentricity_m,
-            "g_mm_s": u.g_mm_s,
-            "grade": u.grade,
-            "fit": u.fit,
-            "channels": [
-                {
-                    "channel": n,
-                    "measured_mm_s": 1e3 * abs(m),
-                    "model_mm_s": 1e3 * abs(o),
-                    "measured_phase_deg": math.degrees(np.angle(m)),
-                    "model_phase_deg": math.degrees(np.angle(o)),
-                }
-                for n, m, o in zip(names, u.measured, u.model, strict=True)
-            ],
-        }
-        for u in analysis.unbalance
-    ]
+    unbalance = _unbalance_out(analysis, names)
     return {
         "speed_rpm": speed.rpm,
         "speed_estimated": speed.source == "estimated",
