@@ -295,8 +295,9 @@ def test_uff_units_by_label(tmp_path, ordinate, label, quantity, factor, binary)
 
 def test_uff_units_by_dataset_164(tmp_path):
     """No unit label: the file's dataset 164 (mm, mN: factors 1000 and 1000 to SI, divided
-    out) with the record 8 exponents (length 1 for an acceleration, force 1 for a
-    force); a 164 applies to the datasets after it."""
+    out) with the dimension of the specific data type (length 1 for an acceleration,
+    force 1 for a force; the exponent fields, zero in the force record, are not read);
+    a 164 applies to the datasets after it."""
     values = np.array([1000.0, -500.0, 250.0])
     units = pyuff.prepare_164(
         units_code=5, units_description="mm (milli newton)", temp_mode=1,
@@ -305,7 +306,7 @@ def test_uff_units_by_dataset_164(tmp_path):
     path = tmp_path / "mm.uff"
     before = _time_set(values, 12, "NONE")
     acc = _time_set(values, 12, "NONE", ordinate_len_unit_exp=1)
-    force = _time_set(values, 13, "NONE", ordinate_force_unit_exp=1)
+    force = _time_set(values, 13, "NONE")
     _pyuff_file(path, [before, units, acc, force])
     _, recs = read_uff(path)
     assert recs[0].data == pytest.approx(values, rel=1e-12)  # before the 164: SI

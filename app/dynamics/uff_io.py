@@ -11,12 +11,13 @@ Two kinds of data:
   impact test) and average number. UFF58 function type 1; CSV ``time_s`` then
   ``acc(<resp>[/<ref>])[#average]``, ``vel``, ``disp``, ``force`` or ``rpm``.
 
-Units of a UFF58 time record (records 8–9): the ordinate's unit label when it names a
-unit of :data:`UNIT_LABELS` (``g``, ``mm/s``, ``in/s``, ``lbf`` …, case and spaces
-ignored); with no label (blank or ``NONE``), the file's unit system: the last dataset 164
-before the record (SI = value / (length^len_exp · force^force_exp)), SI without one. A
-label that is not known, or one of another quantity than the record's specific data
-type, is refused (the dataset and the label named).
+Units of a UFF58 time record: the ordinate's (record 9) unit label when it names a unit
+of :data:`UNIT_LABELS` (``g``, ``mm/s``, ``in/s``, ``lbf`` …, case and spaces ignored;
+UFF 58: supplied labels "take precedence"); with no label (blank or ``NONE``), the file's
+unit system: the last dataset 164 before the record (SI = value / (length^a · force^b),
+a and b the dimension of the record's specific data type), SI without one. A label that
+is not known, or one of another quantity than the record's specific data type, is
+refused (the dataset and the label named). The time axis (record 8) in s or ms.
 
 A channel is written ``<node><direction>``, e.g. ``12+X``, ``3-Z`` (UFF codes ±1..±3).
 H1 FRFs and coherence come from force/response records by Welch cross-spectra
@@ -113,7 +114,7 @@ SI_LABELS: dict[Quantity, str] = {
 #: Unit labels of a time axis → s.
 TIME_LABELS = {"s": 1.0, "sec": 1.0, "ms": 1e-3}
 _NO_LABEL = ("", "none")
-#: UFF 58 record 8 length and force exponents of each quantity (time is always s).
+#: Length and force exponents of each quantity's unit (time is always s).
 _EXPONENTS: dict[Quantity, tuple[int, int]] = {
     "acceleration": (1, 0),
     "velocity": (1, 0),
@@ -134,9 +135,9 @@ def unit_key(label: str) -> str:
 def ordinate_factor(
     d: dict[str, Any], quantity: Quantity, units: dict[str, Any] | None
 ) -> float | str:
-    """The factor taking a dataset 58's ordinate to SI (rpm for speed), from its unit
-    label, else from its record 8 exponents and the file's dataset 164 (``units``: pyuff's
-    164 dictionary, None: SI); a string is the rule the record breaks."""
+    """The factor taking a dataset 58's ordinate (record 9) to SI (rpm for speed), from its
+    unit label, else from its quantity's dimension and the file's dataset 164 (``units``:
+    pyuff's 164 dictionary, None: SI); a string is the rule the record breaks."""
     label = str(d.get("ordinate_axis_units_lab", "")).strip()
     key = unit_key(label)
     if key not in _NO_LABEL:
@@ -148,8 +149,9 @@ def ordinate_factor(
         return factor
     if units is None:
         return 1.0
-    e_len = int(d.get("ordinate_len_unit_exp", 0)) or _EXPONENTS[quantity][0]
-    e_force = int(d.get("ordinate_force_unit_exp", 0)) or _EXPONENTS[quantity][1]
+    # record 9's exponent fields are "relevant only if the specific data type is general"
+    # (UFF 58): a specific type carries its own dimension
+    e_len, e_force = _EXPONENTS[quantity]
     length, force = float(units.get("length", 1.0)), float(units.get("force", 1.0))
     if not (length > 0 and force > 0 and math.isfinite(length * force)):
         return "dataset 164's length and force factors must be positive"
