@@ -196,7 +196,7 @@ def estimate_speed(
     ratio = float(coarse[k]) / floor if floor > 0 else math.inf
     window = f"{lo:.0f}–{hi:.0f} rpm"
     if ratio < SPEED_PEAK_TO_FLOOR:
-        why = f"no 1× line stands above the noise in {window} (peak/floor {ratio:.3g} < "
+        why = f"no 1× line stands above the noise in {window}: peak/floor {ratio:.3g} < "
         return SpeedEstimate(
             None, "unknown", None, ratio, f"{SPEED_UNKNOWN} ({why}{SPEED_PEAK_TO_FLOOR:g})"
         )

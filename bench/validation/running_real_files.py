@@ -39,6 +39,9 @@ def speeds() -> None:
         e = estimate_speed(recs, fd3, None)
         got = "unknown" if e.rpm is None else f"{e.rpm:.4f} ± {e.uncertainty_rpm:.2g} rpm"
         print(f"   true {rpm:.0f} rpm: {got}; peak/floor {e.peak_to_floor:.3g}; {e.message or ''}")
+        if rpm == 2100.0:  # the previous rule's answer here, 2967.18 rpm, taken as given
+            old = analyse_running(recs, fd3, pts, speed_rpm=2967.18).unbalance
+            print(f"   at 2967.18 rpm the unbalance ratios were {[round(u.ratio, 4) for u in old]}")
     recs = running_records(fd3, pts, triaxial(pts), 2850.0, fs=FS, duration_s=T, seed=3)
     t = np.arange(len(recs[0].data)) / FS
     tach = TimeRecord(recs[0].channel, "speed", 1 / FS, 2861 + 0.5 * np.sin(math.pi * t))
