@@ -36,6 +36,7 @@ lint: $(STAMP)
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
 	$(BIN)/mypy app
+	$(BIN)/lint-imports
 
 # pytest exits 5 when it collects no test: that is a failure here, not a pass
 test: lint $(AXE)

@@ -18,9 +18,9 @@ from pydantic import TypeAdapter, ValidationError
 from app.config import Settings
 from app.db.migrate import upgrade
 from app.db.session import ensure_sqlite_folder, make_engine, make_session_factory
+from app.errors import NotFound
 from app.schemas.auth import KeyName
 from app.services import auth
-from app.services.errors import NotFound
 
 CLI_ACTOR = "command line (app.admin)"
 _NAME = TypeAdapter(KeyName)

@@ -48,7 +48,7 @@ from app.middleware import (
     ServerTiming,
     TrustedHost,
 )
-from app.services import workers
+from app.services import jobtasks, workers
 from app.services.auth import first_start_token
 from app.services.demo import seed_demo_history
 from app.services.jobs import backend as job_backend
@@ -138,7 +138,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.state.settings = settings
     app.state.session_factory = session_factory
     app.state.engine = engine
-    app.state.jobs = job_backend(session_factory, settings)
+    app.state.jobs = job_backend(session_factory, settings, jobtasks.run)
     errors.install(app)
     openapi.install(app)
     # charts first: routes are matched in this order, and a cached chart is the hottest

@@ -16,14 +16,14 @@ from functools import lru_cache
 from typing import Any
 
 from app.config import Settings
-from app.db.session import make_engine, make_session_factory
+from app.db.session import SessionFactory, make_engine, make_session_factory
 from app.dynamics import ModelError
+from app.errors import ServiceError
 from app.services import compute, jobs, jobtasks, workers
-from app.services.errors import ServiceError
 
 
 @lru_cache
-def _context() -> tuple[Settings, jobtasks.SessionFactory]:
+def _context() -> tuple[Settings, SessionFactory]:
     """This worker's settings (from the environment; analyses run in the work-horse
     itself) and a session factory on its database."""
     settings = Settings().model_copy(update={"analysis_workers": 0})

@@ -18,8 +18,8 @@ from sqlalchemy import text
 from app import charts
 from app.dynamics import modal_analysis
 from app.dynamics import operating as op
-from app.services import cache
 from app.services.compute import dumps
+from app.store import cache
 
 from .test_api_operating import FRF
 

@@ -8,7 +8,8 @@ import pytest
 
 from app.dynamics import preset_dict
 from app.dynamics.examples import chain
-from app.services import cache, compute, workers
+from app.services import compute, workers
+from app.store import cache
 
 from .api_helpers import count, db_state
 from .conftest import make_client

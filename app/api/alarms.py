@@ -10,7 +10,7 @@ from pydantic import BaseModel, Field
 
 from app.db.models import AlarmLimitRow, MachineStatusRow
 from app.schemas.alarms import FleetRow, LimitIn, LimitOut, StatusOut
-from app.services import alarms, fleet
+from app.services import alarms, fleet, status
 
 from .common import MachineId, errors
 from .deps import SessionDep, SettingsDep
@@ -68,7 +68,7 @@ def get_limits(machine_id: MachineId, session: SessionDep) -> LimitsOut:
 
 async def _refresh(request: Request, session: SessionDep, settings: SettingsDep, mid: int) -> None:
     factory = request.app.state.session_factory
-    await run_in_threadpool(fleet.update_status, session, settings, factory, mid)
+    await run_in_threadpool(status.update_status, session, settings, factory, mid)
 
 
 @router.post(
@@ -143,7 +143,7 @@ async def get_status(
     machine_id: MachineId, request: Request, session: SessionDep, settings: SettingsDep
 ) -> StatusOut:
     factory = request.app.state.session_factory
-    row = await run_in_threadpool(fleet.update_status, session, settings, factory, machine_id)
+    row = await run_in_threadpool(status.update_status, session, settings, factory, machine_id)
     return _status_out(row)
 
 

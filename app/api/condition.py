@@ -13,7 +13,7 @@ from pydantic_core import PydanticCustomError
 from app.dynamics import ModelError
 from app.schemas import CompareOut, IdentificationOut, IdentifyRequest, SnapshotOut, TrendOut
 from app.schemas.machine import bounded_json
-from app.services import condition, fleet
+from app.services import condition, identification
 from app.services.compute import dumps
 
 from .common import MachineId, SnapshotId, errors
@@ -84,9 +84,8 @@ def identify(
             "actor": actor,
         }
         return accepted(offer.submit(spec, "identify"))
-    report = condition.run_identification(session, settings, machine_id, request, actor)
-    # a new identification can change the machine's status: the webhooks hear of it now
-    fleet.update_status(session, settings, http_request.app.state.session_factory, machine_id)
+    factory = http_request.app.state.session_factory
+    report = identification.identify(session, settings, factory, machine_id, request, actor)
     return json_text(dumps(report))
 
 

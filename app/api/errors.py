@@ -15,7 +15,7 @@ from starlette.routing import Match
 
 from app.dynamics import ModelError
 from app.dynamics.definition import loc_path as definition_path
-from app.services.errors import ServiceError
+from app.errors import ServiceError
 
 log = logging.getLogger("app")
 

@@ -7,8 +7,8 @@ import logging
 
 from fastapi import APIRouter
 from fastapi.responses import JSONResponse
-from sqlalchemy import text
 
+from app.db.session import ping
 from app.schemas import HealthOut
 
 from .deps import SessionDep
@@ -27,7 +27,7 @@ async def health(session: SessionDep) -> JSONResponse:
     # on the event loop, not in the thread pool: it answers while every worker thread is
     # busy (one indexed-free SELECT 1 on a pooled connection)
     try:
-        session.execute(text("SELECT 1"))
+        ping(session)
     except Exception:  # the database is unreachable: report, do not crash
         log.warning("health: the database is unreachable", exc_info=True)
         return JSONResponse({"status": "error", "database": "error"}, status_code=503)

@@ -9,6 +9,7 @@ from fastapi import APIRouter, Depends, Path, Request, Response
 from fastapi.concurrency import run_in_threadpool
 from pydantic import BaseModel, Field
 
+from app.errors import Conflict
 from app.schemas import (
     CampbellResultOut,
     FrfResultOut,
@@ -20,9 +21,8 @@ from app.schemas import (
     ZonesResultOut,
 )
 from app.services import auth
-from app.services.errors import Conflict
-from app.services.jobs import Accepted, Backend, JobStatus, Offer
 from app.services.machines import machine_with_definition
+from app.services.offer import Accepted, Backend, JobStatus, Offer
 
 from .common import MachineId, errors
 from .deps import SessionDep, SettingsDep, json_text

@@ -7,8 +7,8 @@ from typing import Any
 from fastapi import APIRouter
 
 from app.dynamics import ModelError, preset_dict, preset_names
+from app.errors import NotFound
 from app.schemas import MachineDefinition, PresetSummary
-from app.services.errors import NotFound
 
 from .common import errors
 from .security import VIEWER

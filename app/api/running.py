@@ -17,7 +17,7 @@ from app.dynamics import ModelError
 from app.dynamics.operating import DEFAULT_STANDARD, SEVERITY_LIMITS
 from app.schemas.alarms import RunningOut, RunningSummary
 from app.schemas.machine import bounded_json
-from app.services import fleet, running
+from app.services import running, status
 
 from .common import MachineId, SnapshotId, errors
 from .condition import _no_constant
@@ -126,7 +126,7 @@ async def upload_running(
         created_by=actor,
     )
     factory = request.app.state.session_factory
-    await run_in_threadpool(fleet.update_status, session, settings, factory, row.machine_id)
+    await run_in_threadpool(status.update_status, session, settings, factory, row.machine_id)
     got, taken = await run_in_threadpool(running.get_running, session, row.id)
     return running_out(got, taken)
 

@@ -17,8 +17,8 @@ from fastapi.concurrency import run_in_threadpool
 from fastapi.security import APIKeyCookie, HTTPAuthorizationCredentials, HTTPBearer
 from sqlalchemy import Connection
 
+from app.errors import ServiceError
 from app.services import auth
-from app.services.errors import ServiceError
 
 SESSION_COOKIE = "mv_session"
 CSRF_COOKIE = "mv_csrf"

@@ -11,7 +11,7 @@ DDL" recipe of SQLAlchemy's pysqlite documentation), so DDL is transactional.
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
@@ -21,6 +21,9 @@ from sqlalchemy.engine import make_url
 from sqlalchemy.orm import Session, sessionmaker
 
 SQLITE_BUSY_TIMEOUT_MS = 5000
+
+#: What opens a new session (a sessionmaker): the jobs and webhooks use their own.
+SessionFactory = Callable[[], Session]
 
 
 def _sqlite_pragmas(dbapi_connection: Any, foreign_keys: bool) -> None:
@@ -138,3 +141,8 @@ def write_transaction(session: Session) -> Iterator[Session]:
             if dbapi is not None and not dbapi.in_transaction:
                 connection.exec_driver_sql("BEGIN IMMEDIATE")
         yield session
+
+
+def ping(session: Session) -> None:
+    """One ``SELECT 1``: raises when the database is unreachable."""
+    session.execute(text("SELECT 1"))

@@ -13,8 +13,8 @@ CLI: ``python -m app.dynamics modal --preset fd3`` (see ``--help``).
 from .assembly import DENSE_MAX_DOF, ElementOperator, SystemMatrices, assemble, element_operator
 from .condition import apply_condition
 from .modal import ModalResult, modal_analysis, undamped_modes
-from .model import DOF_NAMES, Body, Element, Issue, Machine, ModelError
-from .presets import load_preset, preset_dict, preset_names
+from .model import DOF_NAMES, Body, Element, Issue, Machine, ModelError, load_preset
+from .presets import preset_dict, preset_names
 from .response import ResponseResult, free_response
 
 __all__ = [

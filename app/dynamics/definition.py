@@ -19,6 +19,8 @@ from typing import Annotated, Any
 from pydantic import AfterValidator, BaseModel, ConfigDict, Field, Strict, ValidationError
 from pydantic_core import PydanticCustomError
 
+from .presets import preset_dict
+
 NAME_MAX = 200
 DESCRIPTION_MAX = 20_000
 
@@ -215,8 +217,6 @@ class MeasurementPointDefinition(_Strict):
 
 
 def _fd3_example(schema: dict[str, Any]) -> None:
-    from .presets import preset_dict  # the preset module imports the model: import late
-
     schema["examples"] = [preset_dict("fd3")]
 
 

@@ -25,6 +25,9 @@ from .definition import (
     name_rule,
     structure_issues,
 )
+from .issues import Issue as Issue  # defined there so the presets need not import the model
+from .issues import ModelError as ModelError
+from .presets import preset_dict
 
 FloatArray = NDArray[np.float64]
 
@@ -40,42 +43,6 @@ def dof_labels(body_names: Sequence[str]) -> list[str]:
 
 #: Relative tolerance for symmetry of an inertia tensor and for the triangle inequality.
 INERTIA_RTOL = 1e-9
-
-
-@dataclass(frozen=True)
-class Issue:
-    """One broken rule: ``path`` locates the field (``bodies[1].inertia``), ``rule`` says what,
-    ``hint`` (for the physical rules) what usually causes it and how to put it right."""
-
-    path: str
-    rule: str
-    hint: str = ""
-
-    def __str__(self) -> str:
-        return f"{self.path}: {self.rule}" if self.path else self.rule
-
-
-class ModelError(ValueError):
-    """Invalid machine definition or analysis input; carries every :class:`Issue` found."""
-
-    def __init__(self, issues: Sequence[Issue]) -> None:
-        self.issues: tuple[Issue, ...] = tuple(issues)
-        super().__init__("; ".join(str(i) for i in self.issues))
-
-    @classmethod
-    def single(cls, path: str, rule: str) -> ModelError:
-        return cls([Issue(path, rule)])
-
-    def prefixed(self, prefix: str) -> ModelError:
-        """The same issues with ``prefix`` (e.g. ``"machine."``) before each path."""
-        if not prefix:
-            return self
-        return ModelError(
-            [
-                Issue(f"{prefix}{i.path}" if i.path else prefix.rstrip("."), i.rule, i.hint)
-                for i in self.issues
-            ]
-        )
 
 
 @dataclass(frozen=True, eq=False)
@@ -659,3 +626,8 @@ def _parse_machine(data: Any) -> Machine:
     except ValidationError as exc:
         raise ModelError([Issue(p, r) for p, r in structure_issues(exc, data)]) from None
     return machine_from_definition(d)
+
+
+def load_preset(name: str) -> Machine:
+    """A preset as a validated :class:`Machine`."""
+    return Machine.from_dict(preset_dict(name))

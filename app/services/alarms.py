@@ -18,38 +18,26 @@ The most specific limit for a target wins (channel over node over ``*`` over def
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
-from datetime import datetime
 from typing import Any
 
-from sqlalchemy import select
 from sqlalchemy.orm import Session
 
 from app.config import Settings
-from app.db.models import AlarmLimitRow, MachineRow, MachineStatusRow, SnapshotRow, utcnow
+from app.db.models import AlarmLimitRow, MachineStatusRow, utcnow
 from app.db.session import write_transaction
 from app.dynamics import ModelError
 from app.dynamics.operating import DEFAULT_STANDARD, SEVERITY_LIMITS
 from app.schemas.alarms import LimitIn
+from app.store import alarms as store
+from app.store.alarms import StatusChange
+from app.store.machines import get_machine
+from app.store.measurements import latest_running
+from app.store.snapshots import latest_snapshot
 
 from . import running
 from .condition import compare
-from .errors import NotFound
-from .machines import get_machine
 
 LEVELS = ("ok", "warning", "alarm")
-
-
-@dataclass(frozen=True)
-class StatusChange:
-    """A machine's status moved from ``previous`` to ``status`` (for the webhooks)."""
-
-    machine_id: int
-    machine_name: str
-    previous: str
-    status: str
-    reasons: list[dict[str, Any]]
-    at: datetime
 
 
 # ----------------------------------------------------------------------------- limits
@@ -73,13 +61,7 @@ def check_limit(req: LimitIn) -> None:
 def list_limits(session: Session, machine_id: int) -> list[AlarmLimitRow]:
     with session.begin():
         get_machine(session, machine_id)
-        return list(
-            session.scalars(
-                select(AlarmLimitRow)
-                .where(AlarmLimitRow.machine_id == machine_id)
-                .order_by(AlarmLimitRow.id)
-            )
-        )
+        return store.list_limits(session, machine_id)
 
 
 def create_limit(session: Session, machine_id: int, req: LimitIn, actor: str) -> AlarmLimitRow:
@@ -94,17 +76,7 @@ def create_limit(session: Session, machine_id: int, req: LimitIn, actor: str) ->
             alarm=req.alarm,
             created_by=actor,
         )
-        session.add(row)
-        session.flush()
-        _ = row.created_at
-        return row
-
-
-def _limit(session: Session, machine_id: int, limit_id: int) -> AlarmLimitRow:
-    row = session.get(AlarmLimitRow, limit_id)
-    if row is None or row.machine_id != machine_id:
-        raise NotFound(f"limit {limit_id} of machine {machine_id} not found", "id")
-    return row
+        return store.add_limit(session, row)
 
 
 def update_limit(
@@ -112,7 +84,7 @@ def update_limit(
 ) -> AlarmLimitRow:
     check_limit(req)
     with session.begin():
-        row = _limit(session, machine_id, limit_id)
+        row = store.get_limit(session, machine_id, limit_id)
         row.kind = req.kind
         row.target = req.target.strip().upper() if req.kind == "severity" else req.target.strip()
         row.warning, row.alarm = req.warning, req.alarm
@@ -123,13 +95,13 @@ def update_limit(
 
 def delete_limit(session: Session, machine_id: int, limit_id: int) -> None:
     with session.begin():
-        session.delete(_limit(session, machine_id, limit_id))
+        store.delete_limit(session, machine_id, limit_id)
 
 
 def latest_standard(session: Session, machine_id: int) -> str:
     """The severity standard of the machine's latest running records (or the default)."""
     with session.begin():
-        last = running.latest(session, machine_id)
+        last = latest_running(session, machine_id)
         return str(last[0].result["standard"]) if last is not None else DEFAULT_STANDARD
 
 
@@ -236,19 +208,12 @@ def _shift_reasons(pairs: Sequence[dict[str, Any]], limits: Sequence[Any]) -> li
     return out
 
 
-def latest_snapshot(session: Session, machine_id: int, identified: bool) -> SnapshotRow | None:
-    q = select(SnapshotRow).where(SnapshotRow.machine_id == machine_id)
-    if identified:
-        q = q.where(SnapshotRow.identification.is_not(None))
-    return session.scalars(q.order_by(SnapshotRow.taken_at.desc(), SnapshotRow.id.desc())).first()
-
-
 def evaluate(session: Session, settings: Settings, machine_id: int) -> list[dict[str, Any]]:
     """Every reason for a warning or an alarm on the machine's latest data, worst first."""
     limits = list_limits(session, machine_id)
     reasons: list[dict[str, Any]] = []
     with session.begin():
-        last_run = running.latest(session, machine_id)
+        last_run = latest_running(session, machine_id)
         ident = latest_snapshot(session, machine_id, identified=True)
         report = dict(ident.identification) if ident and ident.identification else None
         latest = latest_snapshot(session, machine_id, identified=False)
@@ -278,22 +243,4 @@ def refresh(
     # serialised per machine (BEGIN IMMEDIATE on SQLite, the machine's row locked on
     # PostgreSQL): two refreshes never both see the old status and both notify
     with write_transaction(session):
-        machine = session.get(MachineRow, machine_id, with_for_update=True)
-        if machine is None:
-            raise NotFound(f"machine {machine_id} not found", "id")
-        row = session.get(MachineStatusRow, machine_id)
-        previous = row.status if row is not None else "ok"
-        now = utcnow()
-        if row is None:
-            row = MachineStatusRow(machine_id=machine_id, status=status, reasons=reasons)
-            session.add(row)
-        elif row.status != status or row.reasons != reasons:
-            row.status, row.reasons = status, reasons
-        row.updated_at = now
-        session.flush()
-        change = (
-            StatusChange(machine_id, machine.name, previous, status, reasons, now)
-            if previous != status
-            else None
-        )
-        return row, change
+        return store.write_status(session, machine_id, status, reasons)

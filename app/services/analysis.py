@@ -5,22 +5,21 @@ from __future__ import annotations
 import json
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from sqlalchemy.orm import Session
 
 from app.config import Settings
 from app.db.session import reading
 from app.dynamics import Machine
+from app.errors import NotFound
 from app.schemas import InlineModalRequest, InlineResponseRequest, ModalRequest, ResponseRequest
+from app.store import cache
+from app.store.cache import content_hash
+from app.store.machines import get_revision, machine_of, revision_by_id, validated
 
-from . import cache, workers
-from .common import content_hash, validated
-from .errors import NotFound
-from .machines import definition_of, get_revision, revision_lookup
-
-if TYPE_CHECKING:  # jobs imports the services that import this module
-    from .jobs import Accepted, Offer
+from . import workers
+from .offer import Accepted, Offer
 
 
 def modal_text(
@@ -100,7 +99,7 @@ def lookup(
     the event loop; NotFound for an unknown machine or revision)."""
     req_hash = cache.request_hash(kind, params)
     with reading(session) as db:
-        found = revision_lookup(db, machine_id, revision, req_hash)
+        found = cache.revision_lookup(db, machine_id, revision, req_hash)
     if found is None:
         with session.begin():
             get_revision(session, machine_id, revision)  # raises the precise NotFound
@@ -118,9 +117,7 @@ def compute_stored(
 ) -> str | Accepted:
     """On a miss: load and validate the definition, then a job when ``offer`` takes it, or
     compute and store in the cache."""
-    with session.begin():
-        definition = definition_of(session, look.revision_id)
-    machine = validated(definition, settings)
+    machine = revision_machine(session, settings, look.revision_id)
     if offer is not None:
         job = offer.take(look.kind, machine.to_dict(), look.params, digest=look.digest)
         if job is not None:
@@ -128,6 +125,13 @@ def compute_stored(
     text = compute(machine)
     cache.store(session, look.digest, look.request_hash, look.kind, text, settings)
     return text
+
+
+def revision_machine(session: Session, settings: Settings, revision_id: int) -> Machine:
+    """The validated machine of the revision row ``revision_id`` (a look-up's)."""
+    with session.begin():
+        rev = revision_by_id(session, revision_id)
+    return machine_of(session, rev, settings)
 
 
 def lookup_modal(session: Session, machine_id: int, req: ModalRequest) -> Lookup:

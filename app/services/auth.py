@@ -1,4 +1,4 @@
-"""API keys, browser sessions and one-time sign-in tokens; all queries on them live here.
+"""API keys, browser sessions and one-time sign-in tokens (their queries: app/store/auth.py).
 
 A key is 256 random bits (``secrets.token_urlsafe(32)``). Only its SHA-256 is stored: with
 that much entropy a fast hash cannot be inverted by search, so a slow password hash
@@ -14,13 +14,12 @@ from dataclasses import dataclass
 from datetime import datetime, timedelta
 from typing import Literal, get_args
 
-from sqlalchemy import Connection, bindparam, delete, func, or_, select, update
+from sqlalchemy import Connection
 from sqlalchemy.orm import Session
 
 from app.db.models import ApiKeyRow, BrowserSessionRow, SignInTokenRow, utcnow
 from app.db.session import postgresql_lock, reading, write_transaction
-
-from .errors import NotFound
+from app.store import auth as store
 
 Role = Literal["viewer", "engineer", "admin"]
 ROLES: tuple[Role, ...] = get_args(Role)
@@ -73,62 +72,36 @@ def create_key(
         created_by=created_by,
     )
     with session.begin():
-        session.add(row)
+        store.add(session, row)
     return row, secret
 
 
 def list_keys(session: Session) -> list[ApiKeyRow]:
     with session.begin():
-        return list(session.scalars(select(ApiKeyRow).order_by(ApiKeyRow.id)))
+        return store.list_keys(session)
 
 
 def revoke_key(session: Session, key_id: int) -> ApiKeyRow:
     """Revoke a key (idempotent) and end its browser sessions and sign-in tokens."""
     with session.begin():
-        row = session.get(ApiKeyRow, key_id)
-        if row is None:
-            raise NotFound(f"key {key_id} not found", "id")
+        row = store.get_key(session, key_id)
         if row.revoked_at is None:
             row.revoked_at = utcnow()
-        session.execute(delete(BrowserSessionRow).where(BrowserSessionRow.key_id == key_id))
-        session.execute(delete(SignInTokenRow).where(SignInTokenRow.key_id == key_id))
+        store.end_sessions_of(session, key_id)
     return row
-
-
-# built once, with bound parameters: these reads run on every request
-_BY_KEY = select(ApiKeyRow.id, ApiKeyRow.name, ApiKeyRow.role, ApiKeyRow.last_used_at).where(
-    ApiKeyRow.revoked_at.is_(None), ApiKeyRow.key_hash == bindparam("key_hash")
-)
 
 
 def principal_for_key(db: Connection, secret: str) -> Principal | None:
     """The principal of an active key, or None (unknown or revoked): one Core read."""
-    row = db.execute(_BY_KEY, {"key_hash": digest(secret)}).first()
+    row = store.active_key(db, digest(secret))
     if row is None:
         return None
     return Principal(int(row[0]), str(row[1]), str(row[2]), "key", row[3])
 
 
-_BY_SESSION = (
-    select(
-        ApiKeyRow.id,
-        ApiKeyRow.name,
-        ApiKeyRow.role,
-        ApiKeyRow.last_used_at,
-        BrowserSessionRow.csrf_token,
-    )
-    .join(ApiKeyRow, ApiKeyRow.id == BrowserSessionRow.key_id)
-    .where(
-        ApiKeyRow.revoked_at.is_(None),
-        BrowserSessionRow.token_hash == bindparam("token_hash"),
-        BrowserSessionRow.expires_at > bindparam("now"),
-    )
-)
-
-
 def principal_for_session(db: Connection, token: str) -> Principal | None:
     """The principal of a live browser session (its key active), or None: one Core read."""
-    row = db.execute(_BY_SESSION, {"token_hash": digest(token), "now": utcnow()}).first()
+    row = store.live_session(db, digest(token), utcnow())
     if row is None:
         return None
     return Principal(int(row[0]), str(row[1]), str(row[2]), "session", row[3], str(row[4]))
@@ -144,17 +117,7 @@ def touch(session: Session, key_id: int, resolution_s: float) -> None:
     """Record a use of the key, unless another request did within ``resolution_s``."""
     now = utcnow()
     with session.begin():
-        session.execute(
-            update(ApiKeyRow)
-            .where(
-                ApiKeyRow.id == key_id,
-                or_(
-                    ApiKeyRow.last_used_at.is_(None),
-                    ApiKeyRow.last_used_at <= now - timedelta(seconds=resolution_s),
-                ),
-            )
-            .values(last_used_at=now)
-        )
+        store.touch(session, key_id, now, resolution_s)
 
 
 def start_session(session: Session, key_id: int, max_age_s: int) -> tuple[str, str]:
@@ -163,24 +126,23 @@ def start_session(session: Session, key_id: int, max_age_s: int) -> tuple[str, s
     token, csrf = secrets.token_urlsafe(32), secrets.token_urlsafe(32)
     now = utcnow()
     with session.begin():
-        session.execute(delete(BrowserSessionRow).where(BrowserSessionRow.expires_at <= now))
-        session.add(
+        store.sweep_sessions(session, now)
+        store.add(
+            session,
             BrowserSessionRow(
                 token_hash=digest(token),
                 key_id=key_id,
                 csrf_token=csrf,
                 created_at=now,
                 expires_at=now + timedelta(seconds=max_age_s),
-            )
+            ),
         )
     return token, csrf
 
 
 def end_session(session: Session, token: str) -> None:
     with session.begin():
-        session.execute(
-            delete(BrowserSessionRow).where(BrowserSessionRow.token_hash == digest(token))
-        )
+        store.end_session(session, digest(token))
 
 
 def sign_in(session: Session, secret: str, max_age_s: int) -> tuple[str, str] | None:
@@ -191,12 +153,7 @@ def sign_in(session: Session, secret: str, max_age_s: int) -> tuple[str, str] | 
     if principal is not None:
         return start_session(session, principal.key_id, max_age_s)
     with session.begin():
-        # the DELETE is the claim: of two racing sign-ins only one deletes the row
-        key_id = session.execute(
-            delete(SignInTokenRow)
-            .where(SignInTokenRow.token_hash == digest(secret))
-            .returning(SignInTokenRow.key_id)
-        ).scalar_one_or_none()
+        key_id = store.claim_sign_in_token(session, digest(secret))
     if key_id is None:
         return None
     return start_session(session, key_id, max_age_s)
@@ -230,10 +187,9 @@ def first_start_token(
     now = now or utcnow()
     with write_transaction(session):
         postgresql_lock(session.connection(), PG_SIGNIN_LOCK)
-        others = session.scalar(select(ApiKeyRow.id).where(ApiKeyRow.local.is_(False)).limit(1))
-        if others is not None:
+        if store.other_key_exists(session):
             return None
-        local = session.scalar(select(ApiKeyRow).where(ApiKeyRow.local.is_(True)))
+        local = store.local_key(session)
         if local is None:
             local = ApiKeyRow(
                 name=LOCAL_NAME,
@@ -244,17 +200,17 @@ def first_start_token(
                 created_at=now,
                 created_by="first start",
             )
-            session.add(local)
+            store.add(session, local)
             session.flush()
         elif local.revoked_at is not None:
             return None
-        start = session.scalar(
-            select(func.min(SignInTokenRow.created_at)).where(SignInTokenRow.key_id == local.id)
-        )
+        start = store.first_token_time(session, local.id)
         if start is None or abs((now - start).total_seconds()) >= window_s:
             # a new start: the links of earlier starts are void
-            session.execute(delete(SignInTokenRow).where(SignInTokenRow.key_id == local.id))
+            store.void_sign_in_tokens(session, local.id)
             start = now
         token = secrets.token_urlsafe(32)
-        session.add(SignInTokenRow(token_hash=digest(token), key_id=local.id, created_at=start))
+        store.add(
+            session, SignInTokenRow(token_hash=digest(token), key_id=local.id, created_at=start)
+        )
     return token

@@ -16,12 +16,11 @@ from app.dynamics import Issue, Machine, ModelError, assemble
 from app.dynamics.model import dof_labels
 from app.dynamics.response import initial_vector
 from app.schemas import ModalRequest, ResponseRequest
+from app.store import cache, snapshots
+from app.store.machines import get_revision, machine_of
 
-from . import cache, condition
+from . import condition
 from .analysis import Lookup, lookup, machine_modal, machine_response
-from .common import validated
-from .machines import machine_with_definition, read_revision
-from .snapshots import get_snapshot, list_snapshots
 
 ChartKind = Literal[
     "frequencies",
@@ -126,11 +125,8 @@ def chart_json(
 ) -> str:
     """The Plotly figure JSON (``{"data": [...], "layout": {...}}``) of a chart, drawn now;
     a chart drawn from analyses is then kept in the cache (see :func:`lookup_chart`)."""
-    revision = params.get("revision")
-    if revision is None:
-        _, rev = machine_with_definition(session, machine_id)
-    else:
-        rev = read_revision(session, machine_id, revision)
+    with session.begin():
+        rev = get_revision(session, machine_id, params.get("revision"))
     text = _draw(session, settings, machine_id, rev, kind, params)
     if kind in CACHED_CHARTS:
         # keyed by the revision drawn (an edit since the look-up gets its own key)
@@ -158,9 +154,9 @@ def _draw(
     if kind == "response" and unknown:
         raise ModelError.single("dofs", f"unknown DOF label(s): {', '.join(unknown)}")
     if kind == "snapshots":
-        return charts.figure_json(
-            charts.snapshots_figure(list_snapshots(session, machine_id), title)
-        )
+        with session.begin():
+            rows = snapshots.list_snapshots(session, machine_id)
+        return charts.figure_json(charts.snapshots_figure(rows, title))
     if kind in ("compare", "mac"):
         if params.get("a") is None:
             raise ModelError.single("a", "required: a snapshot id of this machine")
@@ -178,7 +174,8 @@ def _draw(
     if kind == "identification":
         if params.get("a") is None:
             raise ModelError.single("a", "required: the snapshot whose identification to show")
-        snap = get_snapshot(session, params["a"])
+        with session.begin():
+            snap = snapshots.get_snapshot(session, params["a"])
         if snap.machine_id != machine_id or not snap.identification:
             raise ModelError.single(
                 "a", f"snapshot {snap.id} of this machine has no identification"
@@ -201,7 +198,7 @@ def _draw(
             modal = json.loads(
                 machine_modal(session, settings, machine_id, ModalRequest(revision=rev.number))
             )
-            machine = validated(rev.definition, settings)
+            machine = machine_of(session, rev, settings)
             alpha = dominant_decay_rate(machine, modal, req.initial, req.initial_velocity)
         figure = charts.response_figure(doc, dofs, title, params.get("quantity", "q"), alpha)
         return charts.figure_json(figure)
@@ -217,7 +214,7 @@ def _draw(
         return charts.figure_json(charts.frequencies_figure(modal, title))
     if kind == "energy":
         return charts.figure_json(charts.energy_figure(modal, index, title))
-    machine = validated(rev.definition, settings)
+    machine = machine_of(session, rev, settings)
     figure = charts.mode_figure(
         machine, modal, index, params.get("scale"), params.get("frames", 24)
     )

@@ -12,34 +12,30 @@ from app.config import Settings
 from app.db.models import SnapshotRow
 from app.dynamics import Machine, ModelError, apply_condition, assemble
 from app.dynamics.identify import Measured, compare_modal, damped_partners, default_groups
+from app.errors import Conflict
 from app.schemas import IdentifyRequest, SnapshotCreate
+from app.store import snapshots
+from app.store.machines import get_revision, machine_of
+from app.store.snapshots import insert_snapshot
 
 from . import limits, workers
 from .analysis import exact_modal as _modal
 from .analysis import modal_text
-from .common import validated
-from .errors import Conflict, NotFound
-from .machines import get_revision, read_revision
 from .measured import parse_measured_csv
-from .snapshots import get_snapshot, insert_snapshot, list_snapshots
 
 __all__ = ["compare", "parse_measured_csv", "run_identification", "set_measured", "trend"]
 
 
 def _snapshot_of(session: Session, machine_id: int, snapshot_id: int, path: str) -> SnapshotRow:
-    try:
-        snap = get_snapshot(session, snapshot_id)
-    except NotFound:
-        raise NotFound(f"snapshot {snapshot_id} not found", path) from None
+    with session.begin():
+        snap = snapshots.get_snapshot(session, snapshot_id, path)
     if snap.machine_id != machine_id:
         raise ModelError.single(path, f"snapshot {snapshot_id} belongs to another machine")
     return snap
 
 
 def _baseline_of(session: Session, snap: SnapshotRow, settings: Settings) -> Machine:
-    with session.begin():
-        definition = get_revision(session, snap.machine_id, snap.revision.number).definition
-    return validated(definition, settings)
+    return machine_of(session, snap, settings)
 
 
 def compare(
@@ -73,10 +69,10 @@ def compare(
 
 def trend(session: Session, settings: Settings, machine_id: int) -> dict[str, Any]:
     """Each snapshot's modes tracked by MAC against its baseline revision, by taken_at."""
-    snaps = list_snapshots(session, machine_id)
     with session.begin():
+        snaps = snapshots.list_snapshots(session, machine_id)
         current = get_revision(session, machine_id, None)
-    base = validated(current.definition, settings)
+    base = machine_of(session, current, settings)
     limits.check_budget("trend", current.definition, {"snapshots": len(snaps)}, settings)
     baseline = _modal(session, settings, base)
     M = assemble(base, sparse=False).M
@@ -146,12 +142,11 @@ def set_measured(
     signed by ``measured_by`` (an audit label), dated ``measured_at`` (default: the
     snapshot's taken_at). Data already stored are replaced only with ``overwrite``
     (Conflict otherwise: nothing is lost silently)."""
-    snap = get_snapshot(session, snapshot_id)
+    with session.begin():
+        snap = snapshots.get_snapshot(session, snapshot_id)
     Measured.from_dict(measured, _baseline_of(session, snap, settings))
     with session.begin():
-        row = session.get(SnapshotRow, snapshot_id)
-        if row is None:
-            raise NotFound(f"snapshot {snapshot_id} not found", "id")
+        row = snapshots.get_snapshot(session, snapshot_id)
         if row.measured is not None and not overwrite:
             when = row.measured_when
             raise Conflict(
@@ -183,16 +178,17 @@ def run_identification(
         snap = _snapshot_of(session, machine_id, req.snapshot, "snapshot")
         if not snap.measured:
             raise ModelError.single("snapshot", f"snapshot {snap.id} has no measured data")
-        revision = read_revision(session, machine_id, snap.revision.number)
+        number: int | None = snap.revision.number
         raw = snap.measured
     else:
         if req.measured is None:
             raise ModelError.single("measured", "required (or a snapshot with measured data)")
-        with session.begin():
-            revision = get_revision(session, machine_id, req.revision)
+        number = req.revision
         raw = req.measured
+    with session.begin():
+        revision = get_revision(session, machine_id, number)
     revision_id, revision_number = revision.id, revision.number
-    machine = validated(revision.definition, settings)
+    machine = machine_of(session, revision, settings)
     Measured.from_dict(raw, machine)  # the input's errors before any work
     groups = req.groups
     if groups is None:
@@ -240,9 +236,7 @@ def run_identification(
             created.identification = report
             created.identified_by = actor
         if snap is not None:
-            row = session.get(SnapshotRow, snap.id)
-            if row is None:
-                raise NotFound(f"snapshot {snap.id} not found", "snapshot")
+            row = snapshots.get_snapshot(session, snap.id, "snapshot")
             row.identification = report
             row.identified_by = actor
     return report

@@ -15,24 +15,23 @@ import json
 from datetime import timedelta
 from typing import Any
 
-from sqlalchemy import select
 from sqlalchemy.orm import Session
 
 from app.config import Settings
-from app.db.models import MachineRow, utcnow
+from app.db.models import utcnow
 from app.dynamics import apply_condition
 from app.dynamics.measurement import FD3_REFERENCES, triaxial
 from app.dynamics.operating import DEFAULT_STANDARD
 from app.dynamics.simulate import ImpactSettings, impact_test_frfs, running_records
 from app.dynamics.uff_io import time_datasets, uff_bytes
 from app.schemas import SnapshotCreate
+from app.store.machines import get_revision, machine_named, machine_of
+from app.store.snapshots import insert_snapshot
 
 from . import compute
-from .common import validated
-from .machines import SEED_ACTOR, get_revision
+from .machines import SEED_ACTOR
 from .measurements import ParsedFile, insert_measurements
 from .running import Upload, create_running
-from .snapshots import insert_snapshot
 
 _ISOLATORS = [f"isolator-{i}" for i in range(1, 5)]
 
@@ -71,12 +70,12 @@ def seed_demo_history(session: Session, settings: Settings) -> None:
     """Add the demo history to the FD-3 just seeded (start-up, inside the seeding
     transaction)."""
     with session.begin():
-        machine = session.scalars(select(MachineRow).where(MachineRow.name == "FD-3")).first()
+        machine = machine_named(session, "FD-3")
         if machine is None or machine.revision != 1:
             return
         rev = get_revision(session, machine.id, None)
-        machine_id, revision_id, definition = machine.id, rev.id, rev.definition
-    base = validated(definition, settings)
+        machine_id, revision_id = machine.id, rev.id
+    base = machine_of(session, rev, settings)
     if not base.measurement_points:
         return
     points = base.measurement_points

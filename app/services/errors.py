@@ -1,79 +1,29 @@
-"""Service errors; the API maps each to its HTTP status (see app/api/errors.py)."""
+"""The service errors, defined in :mod:`app.errors` (the stores raise them too)."""
 
-from __future__ import annotations
+from app.errors import (
+    Busy,
+    Cancelled,
+    Conflict,
+    LimitExceeded,
+    NotFound,
+    PreconditionFailed,
+    PreconditionRequired,
+    ServiceError,
+    TimedOut,
+    TooLarge,
+    Unavailable,
+)
 
-
-class ServiceError(Exception):
-    """Base: ``code`` names the kind, ``path`` the field (or ''), ``message`` the rule."""
-
-    status = 400
-    code = "bad_request"
-    headers: dict[str, str] | None = None  # sent with the answer
-
-    def __init__(self, message: str, path: str = "") -> None:
-        super().__init__(message)
-        self.message = message
-        self.path = path
-
-
-class NotFound(ServiceError):
-    status = 404
-    code = "not_found"
-
-
-class Conflict(ServiceError):
-    status = 409
-    code = "conflict"
-
-
-class PreconditionFailed(ServiceError):
-    status = 412
-    code = "precondition_failed"
-
-
-class PreconditionRequired(ServiceError):
-    status = 428
-    code = "precondition_required"
-
-
-class LimitExceeded(ServiceError):
-    """A configured limit; the message names the setting (e.g. MAX_BODIES)."""
-
-    status = 422
-    code = "limit_exceeded"
-
-
-class TooLarge(ServiceError):
-    status = 413
-    code = "too_large"
-
-
-class Unavailable(ServiceError):
-    """The service cannot take the request now; ``retry_after`` s (Retry-After header)."""
-
-    status = 503
-    code = "unavailable"
-
-    def __init__(self, message: str, path: str = "", retry_after: int = 5) -> None:
-        super().__init__(message, path)
-        self.retry_after = retry_after
-        self.headers = {"Retry-After": str(retry_after)}
-
-
-class Busy(Unavailable):
-    """Every analysis worker is taken and the queue is full (or the wait ran out)."""
-
-    code = "busy"
-
-
-class TimedOut(Unavailable):
-    """An analysis ran past its wall-time limit; its worker was killed."""
-
-    code = "timeout"
-
-
-class Cancelled(ServiceError):
-    """The client went away: nobody reads the answer (499, as nginx logs it)."""
-
-    status = 499
-    code = "cancelled"
+__all__ = [
+    "Busy",
+    "Cancelled",
+    "Conflict",
+    "LimitExceeded",
+    "NotFound",
+    "PreconditionFailed",
+    "PreconditionRequired",
+    "ServiceError",
+    "TimedOut",
+    "TooLarge",
+    "Unavailable",
+]

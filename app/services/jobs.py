@@ -2,8 +2,9 @@
 
 Two backends, one interface (:class:`Backend`):
 
-- :class:`LocalBackend` (the default): job threads inside the app run the spec
-  (:mod:`app.services.jobtasks`) with their analyses in the app's worker-process pool
+- :class:`LocalBackend` (the default): job threads inside the app run the spec with the
+  task runner they are handed at wiring time (:func:`app.services.jobtasks.run`), their
+  analyses in the app's worker-process pool
   (:mod:`app.services.workers`); the jobs table holds state, progress and result, so every
   app instance sharing the database reads the same job. A cancel (from any instance) sets
   the row's flag; the instance running the job kills its worker process. Each instance
@@ -21,44 +22,34 @@ import queue
 import threading
 import time
 import uuid
-from dataclasses import dataclass
+from collections.abc import Callable
 from datetime import UTC, datetime, timedelta
-from typing import Any, Literal, Protocol
+from typing import Any
 
-from sqlalchemy import select, update
 from sqlalchemy.orm import Session
 
 from app.config import Settings
 from app.db.models import JobRow
+from app.db.session import SessionFactory
 from app.dynamics import ModelError
 from app.dynamics.progress import Progress
+from app.errors import Cancelled, NotFound, ServiceError
+from app.store import jobs as store
 
-from . import jobtasks, limits, workers
-from .errors import Cancelled, NotFound, ServiceError
+from . import workers
+from .offer import Backend, JobStatus, State
 
 log = logging.getLogger("app.jobs")
 
-State = Literal["queued", "running", "done", "failed", "cancelled"]
+#: What a job does with its spec: (spec, session factory, settings) → its result's JSON
+#: text (:func:`app.services.jobtasks.run`, handed over where the app is wired).
+TaskRunner = Callable[[dict[str, Any], SessionFactory, Settings], str]
 FINAL: frozenset[str] = frozenset({"done", "failed", "cancelled"})
 
 #: How often an instance writes its jobs' progress and heartbeat and reads cancel flags, s.
 MONITOR_S = 0.25
 #: RQ queue name.
 QUEUE = "analyses"
-
-
-@dataclass(frozen=True)
-class JobStatus:
-    """A job as the API shows it (``pid``: the process computing it, for operators)."""
-
-    id: str
-    kind: str
-    state: State
-    progress: float
-    message: str
-    error: str | None
-    role: str
-    pid: int | None
 
 
 def failure_text(err: BaseException) -> str:
@@ -68,14 +59,6 @@ def failure_text(err: BaseException) -> str:
     if isinstance(err, ServiceError):
         return err.message
     return f"internal error ({type(err).__name__})"
-
-
-class Backend(Protocol):
-    def submit(self, spec: dict[str, Any], kind: str, role: str, actor: str) -> str: ...
-    def status(self, job_id: str) -> JobStatus: ...
-    def result(self, job_id: str) -> str | None: ...
-    def cancel(self, job_id: str) -> JobStatus: ...
-    def close(self) -> None: ...
 
 
 def _not_found(job_id: str) -> NotFound:
@@ -88,8 +71,10 @@ def _not_found(job_id: str) -> NotFound:
 class LocalBackend:
     """Jobs in this app's threads and worker processes, their state in the database."""
 
-    def __init__(self, session_factory: jobtasks.SessionFactory, settings: Settings) -> None:
-        self.factory, self.settings = session_factory, settings
+    def __init__(
+        self, session_factory: SessionFactory, settings: Settings, tasks: TaskRunner
+    ) -> None:
+        self.factory, self.settings, self.tasks = session_factory, settings, tasks
         self._queue: queue.Queue[tuple[str, dict[str, Any]]] = queue.Queue()
         self._active: dict[str, workers.JobContext] = {}
         self._latest: dict[str, tuple[float, str]] = {}
@@ -116,7 +101,8 @@ class LocalBackend:
         self._start()
         job_id = uuid.uuid4().hex
         with self.factory() as session, session.begin():
-            session.add(
+            store.add_job(
+                session,
                 JobRow(
                     id=job_id,
                     kind=kind,
@@ -126,7 +112,7 @@ class LocalBackend:
                     role=role,
                     created_by=actor,
                     cancel_requested=False,
-                )
+                ),
             )
         with self._lock:
             self._active[job_id] = workers.JobContext(
@@ -143,10 +129,7 @@ class LocalBackend:
 
     def _set(self, session: Session, job_id: str, only: tuple[str, ...], **values: Any) -> bool:
         """Update the job when its state is one of ``only``; whether it was."""
-        done = session.execute(
-            update(JobRow).where(JobRow.id == job_id, JobRow.state.in_(only)).values(**values)
-        )
-        return bool(getattr(done, "rowcount", 0))
+        return store.set_job(session, job_id, only, **values)
 
     def _work(self) -> None:
         while not self._stop.is_set():
@@ -169,7 +152,7 @@ class LocalBackend:
                 return
             token = workers.JOB.set(job)
             try:
-                text = jobtasks.run(spec, self.factory, self.settings)
+                text = self.tasks(spec, self.factory, self.settings)
             finally:
                 workers.JOB.reset(token)
         except Cancelled:
@@ -208,17 +191,11 @@ class LocalBackend:
                     fraction, message = self._latest[job_id]
                     values |= {"progress": fraction, "message": message}
                 self._set(session, job_id, ("queued", "running"), **values)
-            flagged = session.scalars(
-                select(JobRow.id).where(JobRow.id.in_(active), JobRow.cancel_requested)
-            )
-            for job_id in flagged:
+            for job_id in store.cancel_flagged(session, active):
                 active[job_id].cancel.set()
 
     def _row(self, session: Session, job_id: str) -> JobRow:
-        row = session.get(JobRow, job_id)
-        if row is None:
-            raise _not_found(job_id)
-        return row
+        return store.get_job(session, job_id)
 
     def status(self, job_id: str) -> JobStatus:
         with self.factory() as session, session.begin():
@@ -421,56 +398,12 @@ def _last_line(job: Any) -> str:
 # ------------------------------------------------------------------------------ submitting
 
 
-def backend(session_factory: jobtasks.SessionFactory, settings: Settings) -> Backend:
-    """The backend the settings choose (REDIS_URL: Redis; otherwise local)."""
+def backend(session_factory: SessionFactory, settings: Settings, tasks: TaskRunner) -> Backend:
+    """The backend the settings choose (REDIS_URL: Redis, whose workers run ``tasks``
+    themselves; otherwise local, running ``tasks``)."""
     if settings.redis_url:
         return RedisBackend(settings.redis_url, settings)
-    return LocalBackend(session_factory, settings)
-
-
-@dataclass(frozen=True)
-class Accepted:
-    """An analysis taken as a job (the route answers 202)."""
-
-    job: JobStatus
-    prefer_async: bool
-
-
-@dataclass(frozen=True)
-class Offer:
-    """A request's chance to become a job: by ``Prefer: respond-async`` or by its cost."""
-
-    backend: Backend
-    settings: Settings
-    prefer_async: bool
-    role: str
-    actor: str
-
-    def submit(self, spec: dict[str, Any], kind: str) -> Accepted:
-        job_id = self.backend.submit(spec, kind, self.role, self.actor)
-        status = JobStatus(job_id, kind, "queued", 0.0, "queued", None, self.role, None)
-        return Accepted(status, self.prefer_async)
-
-    def take(
-        self,
-        kind: str,
-        definition: dict[str, Any],
-        params: dict[str, Any],
-        digest: str | None = None,
-    ) -> Accepted | None:
-        """A job for this analysis when the client asked for one or its cost is over
-        JOB_SYNC_MAX_COST (after every limit: a refusal stays a synchronous 4xx); else None."""
-        c = limits.check(kind, definition, params, self.settings)
-        if not self.prefer_async and c.value <= self.settings.job_sync_max_cost:
-            return None
-        spec = {
-            "task": "analysis",
-            "kind": kind,
-            "definition": definition,
-            "params": params,
-            "digest": digest,
-        }
-        return self.submit(spec, kind)
+    return LocalBackend(session_factory, settings, tasks)
 
 
 def progress_writer(write: Any, every_s: float = MONITOR_S) -> Progress:

@@ -22,25 +22,22 @@ import json
 from collections.abc import Callable
 from typing import Any
 
-from sqlalchemy import select
-from sqlalchemy.orm import Session
-
 from app.config import Settings
-from app.db.models import MachineRow, SnapshotRow
+from app.db.session import SessionFactory
 from app.dynamics.progress import scaled
-from app.schemas import IdentifyRequest
+from app.errors import Cancelled
+from app.schemas import IdentifyRequest, ModalRequest
+from app.store import cache
+from app.store.machines import get_revision, machine_ids
+from app.store.snapshots import measured_snapshot_ids
 
-from . import cache, fleet, workers
-from .analysis import cached, modal_text
-from .common import dumps, validated
-from .condition import run_identification
-from .errors import Cancelled
-from .machines import get_revision
-
-SessionFactory = Callable[[], Session]
+from . import workers
+from .analysis import machine_modal
+from .compute import dumps
+from .identification import identify
 
 #: The modal request a re-analysis computes (the one the browser and the snapshots use).
-REANALYSIS = {"method": "exact", "modes": None}
+REANALYSIS = ModalRequest(method="exact", modes=None)
 
 
 def _items(
@@ -79,22 +76,14 @@ def _items(
 
 def _reanalyse(factory: SessionFactory, settings: Settings) -> str:
     with factory() as session, session.begin():
-        ids = list(session.scalars(select(MachineRow.id).order_by(MachineRow.id)))
+        ids = machine_ids(session)
 
     def one(machine_id: int) -> dict[str, Any]:
         with factory() as session:
             with session.begin():
-                rev = get_revision(session, machine_id, None)
-                definition, digest, number = rev.definition, rev.content_hash, rev.number
-            machine = validated(definition, settings).to_dict()
-            text = cached(
-                session,
-                settings,
-                "modal",
-                digest,
-                REANALYSIS,
-                lambda: modal_text(machine, "exact", None, settings),
-            )
+                number = get_revision(session, machine_id, None).number
+            req = REANALYSIS.model_copy(update={"revision": number})
+            text = machine_modal(session, settings, machine_id, req)
         modes = len(json.loads(text)["modes"])
         return {"machine": machine_id, "revision": number, "modes": modes}
 
@@ -104,17 +93,17 @@ def _reanalyse(factory: SessionFactory, settings: Settings) -> str:
 def _reidentify(factory: SessionFactory, settings: Settings, machine_id: int, actor: str) -> str:
     with factory() as session, session.begin():
         get_revision(session, machine_id, None)  # NotFound for an unknown machine
-        rows = session.execute(
-            select(SnapshotRow.id, SnapshotRow.measured)
-            .where(SnapshotRow.machine_id == machine_id)
-            .order_by(SnapshotRow.id)
-        )
-        ids = [sid for sid, measured in rows if measured]  # JSON null or SQL NULL: none
+        ids = measured_snapshot_ids(session, machine_id)
 
     def one(snapshot_id: int) -> dict[str, Any]:
         with factory() as session:
-            report = run_identification(
-                session, settings, machine_id, IdentifyRequest(snapshot=snapshot_id), actor
+            report = identify(
+                session,
+                settings,
+                factory,
+                machine_id,
+                IdentifyRequest(snapshot=snapshot_id),
+                actor,
             )
         return {"snapshot": snapshot_id, "identifiable": report["identifiable"]}
 
@@ -137,14 +126,14 @@ def run(spec: dict[str, Any], factory: SessionFactory, settings: Settings) -> st
         return _reanalyse(factory, settings)
     if task == "identify":
         with factory() as session:
-            report = run_identification(
+            report = identify(
                 session,
                 settings,
+                factory,
                 int(spec["machine_id"]),
                 IdentifyRequest.model_validate(spec["req"]),
                 str(spec["actor"]),
             )
-            fleet.update_status(session, settings, factory, int(spec["machine_id"]))
         return dumps(report)
     if task == "reidentify":
         return _reidentify(factory, settings, int(spec["machine_id"]), str(spec["actor"]))

@@ -30,8 +30,7 @@ from dataclasses import dataclass
 from typing import Any, Literal
 
 from app.config import Settings
-
-from .errors import LimitExceeded
+from app.errors import LimitExceeded
 
 Kind = Literal[
     "modal",

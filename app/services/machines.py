@@ -4,17 +4,19 @@ from __future__ import annotations
 
 from typing import Any
 
-from sqlalchemy import Connection, Select, bindparam, func, select
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 
 from app.config import Settings
-from app.db.models import CacheRow, MachineRow, RevisionRow, utcnow
+from app.db.models import MachineRow, RevisionRow, utcnow
 from app.db.session import write_transaction
 from app.dynamics import preset_dict
-
-from .common import content_hash, validated
-from .errors import Conflict, NotFound, PreconditionFailed, PreconditionRequired
+from app.errors import Conflict, NotFound, PreconditionFailed, PreconditionRequired
+from app.store import machines
+from app.store.cache import content_hash
+from app.store.machines import get_machine as get_machine  # services/running.py imports it
+from app.store.machines import get_revision as get_revision  # and services/measurements.py
+from app.store.machines import machine_and_revision, validated
 
 SEED_ACTOR = "system (seed)"
 
@@ -48,88 +50,7 @@ def _check_if_match(if_match: str, machine: MachineRow) -> None:
 
 def list_machines(session: Session) -> list[MachineRow]:
     with session.begin():
-        return list(session.scalars(select(MachineRow).order_by(MachineRow.id)))
-
-
-def get_machine(session: Session, machine_id: int, for_update: bool = False) -> MachineRow:
-    """The machine row (locked until the transaction ends if ``for_update``, PostgreSQL)."""
-    machine = session.get(MachineRow, machine_id, with_for_update=for_update)
-    if machine is None:
-        raise NotFound(f"machine {machine_id} not found", "id")
-    return machine
-
-
-def machine_and_revision(
-    session: Session, machine_id: int, number: int | None
-) -> tuple[MachineRow, RevisionRow]:
-    """A machine with its revision ``number`` (current one if None), in one query, so
-    both come from one snapshot of the data; NotFound for either."""
-    wanted = MachineRow.revision if number is None else number
-    row = session.execute(
-        select(MachineRow, RevisionRow)
-        .outerjoin(
-            RevisionRow,
-            (RevisionRow.machine_id == MachineRow.id) & (RevisionRow.number == wanted),
-        )
-        .where(MachineRow.id == machine_id)
-    ).first()
-    if row is None:
-        raise NotFound(f"machine {machine_id} not found", "id")
-    machine, rev = row
-    if rev is None:
-        raise NotFound(
-            f"machine {machine_id} has no revision {number or machine.revision} "
-            f"(latest is {machine.revision})",
-            "revision",
-        )
-    return machine, rev
-
-
-def get_revision(session: Session, machine_id: int, number: int | None) -> RevisionRow:
-    """Revision ``number`` of a machine (its current one if None); NotFound otherwise."""
-    return machine_and_revision(session, machine_id, number)[1]
-
-
-def _lookup_statement(current: bool) -> Select[int, str, str]:
-    number = MachineRow.revision if current else bindparam("number")
-    return (
-        select(RevisionRow.id, RevisionRow.content_hash, CacheRow.result)
-        .join(MachineRow, MachineRow.id == RevisionRow.machine_id)
-        .outerjoin(
-            CacheRow,
-            (CacheRow.definition_hash == RevisionRow.content_hash)
-            & (CacheRow.request_hash == bindparam("request_hash")),
-        )
-        .where(MachineRow.id == bindparam("machine_id"), RevisionRow.number == number)
-    )
-
-
-# built once: constructing the statement per call cost more than running it
-_LOOKUP_CURRENT = _lookup_statement(current=True)
-_LOOKUP_NUMBER = _lookup_statement(current=False)
-
-
-def revision_lookup(
-    db: Connection, machine_id: int, number: int | None, req_hash: str
-) -> tuple[int, str, str | None] | None:
-    """(revision row id, content hash, cached result for ``req_hash`` or None) in one Core
-    query; None when there is no such machine or revision (get_revision says which)."""
-    params: dict[str, Any] = {"machine_id": machine_id, "request_hash": req_hash}
-    if number is None:
-        row = db.execute(_LOOKUP_CURRENT, params).first()
-    else:
-        row = db.execute(_LOOKUP_NUMBER, params | {"number": number}).first()
-    return None if row is None else (int(row[0]), str(row[1]), row[2])
-
-
-_DEFINITION = select(RevisionRow.definition).where(RevisionRow.id == bindparam("revision_id"))
-
-
-def definition_of(session: Session, revision_id: int) -> dict[str, Any]:
-    definition: dict[str, Any] = session.execute(
-        _DEFINITION, {"revision_id": revision_id}
-    ).scalar_one()
-    return definition
+        return machines.list_machines(session)
 
 
 def machine_with_definition(session: Session, machine_id: int) -> tuple[MachineRow, RevisionRow]:
@@ -142,13 +63,7 @@ def machine_with_definition(session: Session, machine_id: int) -> tuple[MachineR
 def list_revisions(session: Session, machine_id: int) -> list[RevisionRow]:
     """Every revision, oldest first, in one query (a machine always has revision 1)."""
     with session.begin():
-        revisions = list(
-            session.scalars(
-                select(RevisionRow)
-                .where(RevisionRow.machine_id == machine_id)
-                .order_by(RevisionRow.number)
-            )
-        )
+        revisions = machines.list_revisions(session, machine_id)
     if not revisions:
         raise NotFound(f"machine {machine_id} not found", "id")
     return revisions
@@ -157,12 +72,6 @@ def list_revisions(session: Session, machine_id: int) -> list[RevisionRow]:
 def read_revision(session: Session, machine_id: int, number: int) -> RevisionRow:
     with session.begin():
         return get_revision(session, machine_id, number)
-
-
-def _check_name_free(session: Session, name: str, machine_id: int | None = None) -> None:
-    other = session.scalar(select(MachineRow).where(MachineRow.name == name))
-    if other is not None and other.id != machine_id:
-        raise Conflict(f"a machine named {name!r} already exists (id {other.id})", "name")
 
 
 def _normalised(
@@ -184,7 +93,7 @@ def create_machine(
     canonical, digest = _normalised(definition, settings)
     try:
         with write_transaction(session):
-            _check_name_free(session, canonical["name"])
+            machines.check_name_free(session, canonical["name"])
             now = utcnow()
             machine = MachineRow(name=canonical["name"], revision=1, created_at=now, updated_at=now)
             rev = RevisionRow(
@@ -196,7 +105,7 @@ def create_machine(
                 comment=comment,
             )
             machine.revisions.append(rev)
-            session.add(machine)
+            machines.add_machine(session, machine)
     except IntegrityError:  # a concurrent create took the name between check and insert
         raise Conflict(f"a machine named {canonical['name']!r} already exists", "name") from None
     return machine, rev
@@ -226,7 +135,7 @@ def update_machine(
             latest = get_revision(session, machine_id, None)
             if digest == latest.content_hash:
                 return machine, latest
-            _check_name_free(session, canonical["name"], machine_id)
+            machines.check_name_free(session, canonical["name"], machine_id)
             now = utcnow()
             rev = RevisionRow(
                 number=machine.revision + 1,
@@ -249,7 +158,7 @@ def update_machine(
 
 def delete_machine(session: Session, machine_id: int) -> None:
     with write_transaction(session):
-        session.delete(get_machine(session, machine_id, for_update=True))
+        machines.delete_machine(session, machine_id)
 
 
 def seed_presets(session: Session) -> bool:
@@ -257,7 +166,7 @@ def seed_presets(session: Session) -> bool:
     the preset is trusted); True when it did. Start-up runs it inside the migration's
     transaction, under the start-up lock, so concurrent workers seed it once."""
     with session.begin():
-        count = session.scalar(select(func.count()).select_from(MachineRow))
+        count = machines.count_machines(session)
     if count == 0:
         create_machine(session, preset_dict("fd3"), None, SEED_ACTOR)
         return True

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import json
-from typing import TYPE_CHECKING, Any, Literal
+from typing import Any, Literal
 
 from pydantic import BaseModel
 from sqlalchemy.orm import Session
@@ -11,15 +11,12 @@ from sqlalchemy.orm import Session
 from app import charts
 from app.config import Settings
 from app.schemas import ZonesRequest
+from app.store.machines import definition_of, get_revision, validated
 
-from . import cache, limits, workers
-from .analysis import Lookup, cached, lookup
+from . import limits, workers
+from .analysis import Lookup, cached, compute_stored, lookup
 from .charts import chart_cache_key, store_chart
-from .common import validated
-from .machines import definition_of, machine_with_definition, read_revision
-
-if TYPE_CHECKING:  # jobs imports the services that import this module
-    from .jobs import Accepted, Offer
+from .offer import Accepted, Offer
 
 Kind = Literal["harmonic", "frf", "unbalance", "resonance-zones", "campbell"]
 
@@ -40,23 +37,16 @@ def stored(
     on a miss when ``offer`` takes it."""
     params = _params(req)
     limits.check_operating(kind, params, settings)
-    revision = getattr(req, "revision", None)
-    if revision is None:
-        _, rev = machine_with_definition(session, machine_id)
-    else:
-        rev = read_revision(session, machine_id, revision)
-    definition = rev.definition
-    if offer is not None:
-        with session.begin():
-            hit = cache.lookup(session, rev.content_hash, cache.request_hash(kind, params))
-        if hit is not None:
-            return hit
-        job = offer.take(
-            kind, validated(definition, settings).to_dict(), params, digest=rev.content_hash
-        )
-        if job is not None:
-            return job
-    return _analysis(session, settings, kind, rev.content_hash, rev.definition, params)
+    look = lookup(session, machine_id, getattr(req, "revision", None), kind, params)
+    if look.hit is not None:
+        return look.hit
+    return compute_stored(
+        session,
+        settings,
+        look,
+        lambda m: workers.execute(kind, m.to_dict(), params, settings),
+        offer,
+    )
 
 
 def _analysis(
@@ -129,7 +119,8 @@ def stored_dict(
     """The analysis as a dict and the machine's name (the printable report)."""
     text = stored(session, settings, machine_id, kind, req)
     assert isinstance(text, str)  # no offer: never a job
-    _, rev = machine_with_definition(session, machine_id)
+    with session.begin():
+        rev = get_revision(session, machine_id, None)
     result: dict[str, Any] = json.loads(text)
     return result, str(rev.definition["name"])
 

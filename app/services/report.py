@@ -16,11 +16,11 @@ from app.config import Settings
 from app.db.models import SnapshotRow, utcnow
 from app.dynamics.identify import UNCERTAIN_MAC
 from app.schemas import ModalRequest, UnbalanceRequest, ZonesRequest
+from app.store import snapshots
+from app.store.machines import get_revision
 
 from . import condition, operating
 from .analysis import machine_modal
-from .machines import machine_with_definition, read_revision
-from .snapshots import get_snapshot, list_snapshots
 
 TEMPLATES = jinja2.Environment(
     loader=jinja2.PackageLoader("app", "templates"),
@@ -106,16 +106,18 @@ def build(
     """The report's content: the machine (or snapshot), its revision, definition, modes and
     damping, operating verdicts, the comparison with the baseline and the identification."""
     snap: SnapshotRow | None = None
-    if snapshot_id is not None:
-        snap = get_snapshot(session, snapshot_id)
-        machine_id = snap.machine_id
-    _, current = machine_with_definition(session, machine_id)
-    revision = current if snap is None else read_revision(session, machine_id, snap.revision.number)
+    with session.begin():
+        if snapshot_id is not None:
+            snap = snapshots.get_snapshot(session, snapshot_id)
+            machine_id = snap.machine_id
+        current = get_revision(session, machine_id, None)
+        revision = (
+            current if snap is None else get_revision(session, machine_id, snap.revision.number)
+        )
+        every = snapshots.list_snapshots(session, machine_id)
     if snap is None:
         # the machine's newest snapshot of its current revision stands for its state
-        own = [
-            s for s in list_snapshots(session, machine_id) if s.revision.number == revision.number
-        ]
+        own = [s for s in every if s.revision.number == revision.number]
         latest = own[-1] if own else None
     else:
         latest = snap
@@ -128,11 +130,7 @@ def build(
     )
     definition = revision.definition
     identified = next(
-        (
-            s
-            for s in ([snap] if snap else reversed(list_snapshots(session, machine_id)))
-            if s and s.identification
-        ),
+        (s for s in ([snap] if snap else reversed(every)) if s and s.identification),
         None,
     )
     return {

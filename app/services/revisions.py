@@ -10,10 +10,9 @@ from app.config import Settings
 from app.dynamics import assemble
 from app.dynamics.diff import definition_changes
 from app.dynamics.identify import compare_modal
+from app.store.machines import get_revision, machine_of
 
 from .analysis import exact_modal
-from .common import validated
-from .machines import get_revision
 
 
 def diff(session: Session, settings: Settings, machine_id: int, a: int, b: int) -> dict[str, Any]:
@@ -29,7 +28,7 @@ def diff(session: Session, settings: Settings, machine_id: int, a: int, b: int) 
             "b": {"revision": rb.number, "comment": rb.comment, "created_at": rb.created_at},
         }
     changes = [c.to_dict() for c in definition_changes(old, new)]
-    ma, mb = validated(old, settings), validated(new, settings)
+    ma, mb = machine_of(session, ra, settings), machine_of(session, rb, settings)
     shift: dict[str, Any] | None = None
     note = ""
     if ma.dof_labels != mb.dof_labels:

@@ -27,17 +27,15 @@ from collections.abc import Callable
 from typing import Any
 from urllib.parse import urlsplit
 
-from sqlalchemy import or_, select
 from sqlalchemy.orm import Session
 
 from app.config import Settings
 from app.db.models import WebhookDeliveryRow, WebhookRow
 from app.dynamics import ModelError
 from app.schemas.alarms import WebhookIn
-
-from .alarms import StatusChange
-from .errors import NotFound
-from .machines import get_machine
+from app.store import webhooks as store
+from app.store.alarms import StatusChange
+from app.store.machines import get_machine
 
 log = logging.getLogger("app.webhooks")
 
@@ -91,40 +89,23 @@ def create_hook(session: Session, req: WebhookIn, actor: str) -> WebhookRow:
             secret=req.secret or secrets.token_hex(32),
             created_by=actor,
         )
-        session.add(row)
-        session.flush()
-        _ = row.created_at
-        return row
+        return store.add_hook(session, row)
 
 
 def list_hooks(session: Session) -> list[WebhookRow]:
     with session.begin():
-        return list(session.scalars(select(WebhookRow).order_by(WebhookRow.id)))
-
-
-def _hook(session: Session, hook_id: int) -> WebhookRow:
-    row = session.get(WebhookRow, hook_id)
-    if row is None:
-        raise NotFound(f"webhook {hook_id} not found", "id")
-    return row
+        return store.list_hooks(session)
 
 
 def delete_hook(session: Session, hook_id: int) -> None:
     with session.begin():
-        session.delete(_hook(session, hook_id))
+        store.delete_hook(session, hook_id)
 
 
 def deliveries(session: Session, hook_id: int) -> list[WebhookDeliveryRow]:
     """Every delivery attempt to the hook, oldest first."""
     with session.begin():
-        _hook(session, hook_id)
-        return list(
-            session.scalars(
-                select(WebhookDeliveryRow)
-                .where(WebhookDeliveryRow.webhook_id == hook_id)
-                .order_by(WebhookDeliveryRow.id)
-            )
-        )
+        return store.deliveries(session, hook_id)
 
 
 # ------------------------------------------------------------------------- delivering
@@ -191,9 +172,10 @@ def _deliver(
         if code is not None and not ok and not error:
             error = f"HTTP {code}"
         with factory() as session, session.begin():
-            if session.get(WebhookRow, hook_id) is None:
+            if not store.hook_exists(session, hook_id):
                 return  # the hook was deleted meanwhile
-            session.add(
+            store.add_delivery(
+                session,
                 WebhookDeliveryRow(
                     webhook_id=hook_id,
                     event_id=event_id,
@@ -203,7 +185,7 @@ def _deliver(
                     status_code=code,
                     ok=ok,
                     error=error,
-                )
+                ),
             )
         if ok:
             return
@@ -216,14 +198,7 @@ def notify(factory: Callable[[], Session], settings: Settings, change: StatusCha
     """Queue the change for every hook of its machine and every deployment-wide hook;
     the number of hooks queued. Returns at once: delivery runs in the background."""
     with factory() as session, session.begin():
-        hooks = [
-            (h.id, h.url, h.secret)
-            for h in session.scalars(
-                select(WebhookRow).where(
-                    or_(WebhookRow.machine_id.is_(None), WebhookRow.machine_id == change.machine_id)
-                )
-            )
-        ]
+        hooks = store.hooks_for(session, change.machine_id)
     for hook_id, url, secret in hooks:
         event_id = uuid.uuid4().hex
         body = event_body(change, event_id)

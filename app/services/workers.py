@@ -40,9 +40,9 @@ from app import blas
 from app.config import Settings
 from app.dynamics import Issue, ModelError
 from app.dynamics.progress import Progress
+from app.errors import Busy, Cancelled, TimedOut
 
 from . import compute, limits
-from .errors import Busy, Cancelled, TimedOut
 
 #: Set by the middleware when the request's client disconnects (None outside a request).
 CANCEL: ContextVar[threading.Event | None] = ContextVar("analysis_cancel", default=None)

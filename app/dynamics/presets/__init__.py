@@ -7,7 +7,7 @@ from functools import cache
 from importlib import resources
 from typing import Any
 
-from ..model import Machine, ModelError
+from ..issues import ModelError
 
 
 def preset_names() -> list[str]:
@@ -29,8 +29,3 @@ def preset_dict(name: str) -> dict[str, Any]:
         )
     data: dict[str, Any] = json.loads(_load(name))
     return data
-
-
-def load_preset(name: str) -> Machine:
-    """A preset as a validated :class:`Machine`."""
-    return Machine.from_dict(preset_dict(name))

@@ -1,0 +1,31 @@
+"""The identification use case: identify element factors, store the report, re-judge the
+machine's status (the webhooks hear of a change). The synchronous route, the identify job
+and each item of the re-identify batch call :func:`identify` alike."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from sqlalchemy.orm import Session
+
+from app.config import Settings
+from app.db.session import SessionFactory
+from app.schemas import IdentifyRequest
+
+from .condition import run_identification
+from .status import update_status
+
+
+def identify(
+    session: Session,
+    settings: Settings,
+    factory: SessionFactory,
+    machine_id: int,
+    req: IdentifyRequest,
+    actor: str,
+) -> dict[str, Any]:
+    """The identification report (see :func:`~app.services.condition.run_identification`),
+    after which the machine's status is re-evaluated: a new identification can change it."""
+    report = run_identification(session, settings, machine_id, req, actor)
+    update_status(session, settings, factory, machine_id)
+    return report

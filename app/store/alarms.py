@@ -1,0 +1,84 @@
+"""Alarm limits per machine and each machine's stored status (ok | warning | alarm)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from datetime import datetime
+from typing import Any
+
+from sqlalchemy import select
+from sqlalchemy.orm import Session
+
+from app.db.models import AlarmLimitRow, MachineRow, MachineStatusRow, utcnow
+from app.errors import NotFound
+
+
+@dataclass(frozen=True)
+class StatusChange:
+    """A machine's status moved from ``previous`` to ``status`` (for the webhooks)."""
+
+    machine_id: int
+    machine_name: str
+    previous: str
+    status: str
+    reasons: list[dict[str, Any]]
+    at: datetime
+
+
+def list_limits(session: Session, machine_id: int) -> list[AlarmLimitRow]:
+    return list(
+        session.scalars(
+            select(AlarmLimitRow)
+            .where(AlarmLimitRow.machine_id == machine_id)
+            .order_by(AlarmLimitRow.id)
+        )
+    )
+
+
+def add_limit(session: Session, row: AlarmLimitRow) -> AlarmLimitRow:
+    session.add(row)
+    session.flush()
+    _ = row.created_at
+    return row
+
+
+def get_limit(session: Session, machine_id: int, limit_id: int) -> AlarmLimitRow:
+    row = session.get(AlarmLimitRow, limit_id)
+    if row is None or row.machine_id != machine_id:
+        raise NotFound(f"limit {limit_id} of machine {machine_id} not found", "id")
+    return row
+
+
+def delete_limit(session: Session, machine_id: int, limit_id: int) -> None:
+    session.delete(get_limit(session, machine_id, limit_id))
+
+
+def get_status(session: Session, machine_id: int) -> MachineStatusRow | None:
+    return session.get(MachineStatusRow, machine_id)
+
+
+def write_status(
+    session: Session, machine_id: int, status: str, reasons: list[dict[str, Any]]
+) -> tuple[MachineStatusRow, StatusChange | None]:
+    """Store the machine's status (in the caller's write transaction, the machine's row
+    locked on PostgreSQL); the change when it differs from the stored one (a machine never
+    evaluated counts as ok)."""
+    machine = session.get(MachineRow, machine_id, with_for_update=True)
+    if machine is None:
+        raise NotFound(f"machine {machine_id} not found", "id")
+    row = session.get(MachineStatusRow, machine_id)
+    previous = row.status if row is not None else "ok"
+    now = utcnow()
+    if row is None:
+        row = MachineStatusRow(machine_id=machine_id, status=status, reasons=reasons)
+        session.add(row)
+    elif row.status != status or row.reasons != reasons:
+        row.status, row.reasons = status, reasons
+    row.updated_at = now
+    session.flush()
+    change = (
+        StatusChange(machine_id, machine.name, previous, status, reasons, now)
+        if previous != status
+        else None
+    )
+    return row, change

@@ -1,0 +1,38 @@
+"""Jobs of the local backend: state, progress, heartbeat, cancel flag and result."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from typing import Any
+
+from sqlalchemy import select, update
+from sqlalchemy.orm import Session
+
+from app.db.models import JobRow
+from app.errors import NotFound
+
+
+def add_job(session: Session, row: JobRow) -> None:
+    session.add(row)
+
+
+def get_job(session: Session, job_id: str) -> JobRow:
+    row = session.get(JobRow, job_id)
+    if row is None:
+        raise NotFound(f"job {job_id} not found (or expired)", "id")
+    return row
+
+
+def set_job(session: Session, job_id: str, only: tuple[str, ...], **values: Any) -> bool:
+    """Update the job when its state is one of ``only``; whether it was."""
+    done = session.execute(
+        update(JobRow).where(JobRow.id == job_id, JobRow.state.in_(only)).values(**values)
+    )
+    return bool(getattr(done, "rowcount", 0))
+
+
+def cancel_flagged(session: Session, job_ids: Iterable[str]) -> list[str]:
+    """Those of ``job_ids`` whose cancel was asked for (by any instance)."""
+    return list(
+        session.scalars(select(JobRow.id).where(JobRow.id.in_(job_ids), JobRow.cancel_requested))
+    )

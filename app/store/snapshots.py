@@ -1,0 +1,111 @@
+"""Condition snapshots: a machine's revision with element factors, its modal results, its
+measured data and identification report."""
+
+from __future__ import annotations
+
+from datetime import UTC, datetime
+from typing import Any
+
+from sqlalchemy import select
+from sqlalchemy.exc import IntegrityError
+from sqlalchemy.orm import Session
+
+from app.db.models import SnapshotRow, utcnow
+from app.errors import NotFound
+from app.schemas import SnapshotCreate
+
+from .machines import get_machine, revision_exists
+
+
+def insert_snapshot(
+    session: Session,
+    machine_id: int,
+    revision_id: int,
+    req: SnapshotCreate,
+    condition: dict[str, Any],
+    measured: dict[str, Any] | None,
+    results: dict[str, Any],
+    created_by: str,
+) -> SnapshotRow:
+    """Add a snapshot row in the caller's transaction, made by ``created_by`` (the audit
+    label; it also signs the measured data given with it); NotFound when the machine or
+    its revision was deleted since it was read (a delete racing the creation)."""
+    get_machine(session, machine_id)
+    if not revision_exists(session, revision_id):
+        raise NotFound(f"machine {machine_id} not found", "id")
+    taken_at = utc(req.taken_at or utcnow())
+    row = SnapshotRow(
+        machine_id=machine_id,
+        revision_id=revision_id,
+        label=req.label,
+        taken_at=taken_at,
+        condition=condition,
+        notes=req.notes,
+        measured=measured,
+        results=results,
+        created_by=created_by,
+        measured_by=created_by if measured is not None else None,
+        measured_at=utc(req.measured_at or taken_at) if measured is not None else None,
+    )
+    session.add(row)
+    try:
+        session.flush()
+    except IntegrityError:  # the machine went between the check and the insert
+        raise NotFound(f"machine {machine_id} not found", "id") from None
+    _ = row.revision.number  # loaded for the answer
+    return row
+
+
+def utc(t: datetime) -> datetime:
+    """A naive time read as UTC."""
+    return t.replace(tzinfo=UTC) if t.tzinfo is None else t
+
+
+def list_snapshots(session: Session, machine_id: int) -> list[SnapshotRow]:
+    """A machine's snapshots by taken_at, their revisions loaded (NotFound: no machine)."""
+    get_machine(session, machine_id)
+    rows = list(
+        session.scalars(
+            select(SnapshotRow)
+            .where(SnapshotRow.machine_id == machine_id)
+            .order_by(SnapshotRow.taken_at, SnapshotRow.id)
+        )
+    )
+    for row in rows:
+        _ = row.revision.number
+    return rows
+
+
+def find_snapshot(session: Session, snapshot_id: int) -> SnapshotRow | None:
+    return session.get(SnapshotRow, snapshot_id)
+
+
+def get_snapshot(session: Session, snapshot_id: int, path: str = "id") -> SnapshotRow:
+    """The snapshot with its revision loaded; NotFound (at ``path``) otherwise."""
+    row = session.get(SnapshotRow, snapshot_id)
+    if row is None:
+        raise NotFound(f"snapshot {snapshot_id} not found", path)
+    _ = row.revision.number  # loaded for the answer
+    return row
+
+
+def delete_snapshot(session: Session, snapshot_id: int) -> None:
+    session.delete(get_snapshot(session, snapshot_id))
+
+
+def latest_snapshot(session: Session, machine_id: int, identified: bool) -> SnapshotRow | None:
+    """The machine's latest snapshot (by taken_at), or its latest identified one."""
+    q = select(SnapshotRow).where(SnapshotRow.machine_id == machine_id)
+    if identified:
+        q = q.where(SnapshotRow.identification.is_not(None))
+    return session.scalars(q.order_by(SnapshotRow.taken_at.desc(), SnapshotRow.id.desc())).first()
+
+
+def measured_snapshot_ids(session: Session, machine_id: int) -> list[int]:
+    """The ids of a machine's snapshots that have measured data, in id order."""
+    rows = session.execute(
+        select(SnapshotRow.id, SnapshotRow.measured)
+        .where(SnapshotRow.machine_id == machine_id)
+        .order_by(SnapshotRow.id)
+    )
+    return [sid for sid, measured in rows if measured]  # JSON null or SQL NULL: none
