@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Annotated
 
-from fastapi import APIRouter, Path, Request, Response
+from fastapi import APIRouter, Path, Response
 from fastapi.concurrency import run_in_threadpool
 from pydantic import BaseModel, Field
 
@@ -13,8 +13,7 @@ from app.schemas.alarms import FleetRow, LimitIn, LimitOut, StatusOut
 from app.services import alarms, fleet, status
 
 from .common import MachineId, errors
-from .deps import SessionDep, SettingsDep
-from .security import ENGINEER, VIEWER, ActorDep
+from .deps import ENGINEER, VIEWER, ActorDep, SessionDep, SessionFactoryDep, SettingsDep
 
 router = APIRouter(tags=["alarms and fleet"])
 
@@ -61,14 +60,8 @@ def _status_out(row: MachineStatusRow) -> StatusOut:
     dependencies=[VIEWER],
 )
 def get_limits(machine_id: MachineId, session: SessionDep) -> LimitsOut:
-    rows = alarms.list_limits(session, machine_id)
-    standard = alarms.latest_standard(session, machine_id)
-    return LimitsOut(limits=[_limit_out(r) for r in rows], defaults=alarms.default_limits(standard))
-
-
-async def _refresh(request: Request, session: SessionDep, settings: SettingsDep, mid: int) -> None:
-    factory = request.app.state.session_factory
-    await run_in_threadpool(status.update_status, session, settings, factory, mid)
+    rows, defaults = alarms.limits_and_defaults(session, machine_id)
+    return LimitsOut(limits=[_limit_out(r) for r in rows], defaults=defaults)
 
 
 @router.post(
@@ -82,13 +75,14 @@ async def _refresh(request: Request, session: SessionDep, settings: SettingsDep,
 async def add_limit(
     machine_id: MachineId,
     body: LimitIn,
-    request: Request,
     session: SessionDep,
     settings: SettingsDep,
+    factory: SessionFactoryDep,
     actor: ActorDep,
 ) -> LimitOut:
-    row = await run_in_threadpool(alarms.create_limit, session, machine_id, body, actor)
-    await _refresh(request, session, settings, machine_id)
+    row = await run_in_threadpool(
+        status.add_limit, session, settings, factory, machine_id, body, actor
+    )
     return _limit_out(row)
 
 
@@ -103,13 +97,14 @@ async def put_limit(
     machine_id: MachineId,
     limit_id: LimitId,
     body: LimitIn,
-    request: Request,
     session: SessionDep,
     settings: SettingsDep,
+    factory: SessionFactoryDep,
     actor: ActorDep,
 ) -> LimitOut:
-    row = await run_in_threadpool(alarms.update_limit, session, machine_id, limit_id, body, actor)
-    await _refresh(request, session, settings, machine_id)
+    row = await run_in_threadpool(
+        status.replace_limit, session, settings, factory, machine_id, limit_id, body, actor
+    )
     return _limit_out(row)
 
 
@@ -123,12 +118,11 @@ async def put_limit(
 async def remove_limit(
     machine_id: MachineId,
     limit_id: LimitId,
-    request: Request,
     session: SessionDep,
     settings: SettingsDep,
+    factory: SessionFactoryDep,
 ) -> Response:
-    await run_in_threadpool(alarms.delete_limit, session, machine_id, limit_id)
-    await _refresh(request, session, settings, machine_id)
+    await run_in_threadpool(status.remove_limit, session, settings, factory, machine_id, limit_id)
     return Response(status_code=204)
 
 
@@ -140,9 +134,8 @@ async def remove_limit(
     dependencies=[VIEWER],
 )
 async def get_status(
-    machine_id: MachineId, request: Request, session: SessionDep, settings: SettingsDep
+    machine_id: MachineId, session: SessionDep, settings: SettingsDep, factory: SessionFactoryDep
 ) -> StatusOut:
-    factory = request.app.state.session_factory
     row = await run_in_threadpool(status.update_status, session, settings, factory, machine_id)
     return _status_out(row)
 
@@ -154,7 +147,8 @@ async def get_status(
     summary="Every machine: status, last measurement, worst severity zone, worn elements",
     dependencies=[VIEWER],
 )
-async def get_fleet(request: Request, session: SessionDep, settings: SettingsDep) -> list[FleetRow]:
-    factory = request.app.state.session_factory
+async def get_fleet(
+    session: SessionDep, settings: SettingsDep, factory: SessionFactoryDep
+) -> list[FleetRow]:
     rows = await run_in_threadpool(fleet.fleet, session, settings, factory)
     return [FleetRow.model_validate(r) for r in rows]

@@ -8,9 +8,8 @@ from app.schemas import InlineModalRequest, InlineResponseRequest, ModalResultOu
 from app.services import analysis
 
 from .common import errors
-from .deps import SettingsDep
-from .jobs import ACCEPTED, ViewerOffer, answer
-from .security import VIEWER
+from .deps import VIEWER, SettingsDep, ViewerOffer
+from .jobs import ACCEPTED, answer
 
 router = APIRouter(prefix="/api/analysis", tags=["analysis"])
 

@@ -12,8 +12,7 @@ from app.schemas import PlotlyFigure
 from app.services.charts import ChartKind, chart_json, lookup_chart
 
 from .common import MachineId, errors
-from .deps import SessionDep, SettingsDep, json_text
-from .security import VIEWER
+from .deps import VIEWER, SessionDep, SettingsDep, json_text
 
 router = APIRouter(prefix="/api/machines", tags=["charts"])
 

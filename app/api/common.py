@@ -1,4 +1,4 @@
-"""Shared route pieces: path parameters, error documentation."""
+"""Shared route pieces: path parameters, error documentation, strict JSON parsing."""
 
 from __future__ import annotations
 
@@ -27,3 +27,8 @@ def errors(*codes: int) -> dict[int | str, dict[str, Any]]:
         "past its time limit",
     }
     return {c: {"model": ErrorBody, "description": text.get(c, "error")} for c in codes}
+
+
+def no_constant(name: str) -> Any:
+    """``json.loads(parse_constant=...)``: NaN and Infinity are no JSON, so refused."""
+    raise ValueError(f"{name} is not JSON")

@@ -15,18 +15,23 @@ from app.schemas import CompareOut, IdentificationOut, IdentifyRequest, Snapshot
 from app.schemas.machine import bounded_json
 from app.services import condition, identification
 from app.services.compute import dumps
+from app.services.offer import Accepted
 
-from .common import MachineId, SnapshotId, errors
-from .deps import SessionDep, SettingsDep, json_text
-from .jobs import ACCEPTED, EngineerOffer, accepted
+from .common import MachineId, SnapshotId, errors, no_constant
+from .deps import (
+    ENGINEER,
+    VIEWER,
+    ActorDep,
+    EngineerOffer,
+    SessionDep,
+    SessionFactoryDep,
+    SettingsDep,
+    json_text,
+)
+from .jobs import ACCEPTED, accepted
 from .machines import snapshot_detail
-from .security import ENGINEER, VIEWER, ActorDep
 
 router = APIRouter(tags=["technical state"])
-
-
-def _no_constant(name: str) -> Any:
-    raise ValueError(f"{name} is not JSON")
 
 
 SnapshotQuery = Annotated[int, Query(ge=1, le=2**62, description="snapshot id")]
@@ -70,23 +75,16 @@ def trend(machine_id: MachineId, session: SessionDep, settings: SettingsDep) -> 
 def identify(
     machine_id: MachineId,
     request: IdentifyRequest,
-    http_request: Request,
     session: SessionDep,
     settings: SettingsDep,
+    factory: SessionFactoryDep,
     actor: ActorDep,
     offer: EngineerOffer,
 ) -> Response:
-    if offer.prefer_async:  # asked for as a job: its checks and work run there
-        spec = {
-            "task": "identify",
-            "machine_id": machine_id,
-            "req": request.model_dump(),
-            "actor": actor,
-        }
-        return accepted(offer.submit(spec, "identify"))
-    factory = http_request.app.state.session_factory
-    report = identification.identify(session, settings, factory, machine_id, request, actor)
-    return json_text(dumps(report))
+    result = identification.identify_or_submit(
+        session, settings, factory, machine_id, request, actor, offer
+    )
+    return accepted(result) if isinstance(result, Accepted) else json_text(dumps(result))
 
 
 @router.put(
@@ -135,7 +133,7 @@ async def put_measured(
         measured = condition.parse_measured_csv(text)
     else:
         try:
-            measured = json.loads(text, parse_constant=_no_constant)
+            measured = json.loads(text, parse_constant=no_constant)
         except (json.JSONDecodeError, RecursionError, ValueError):
             raise ModelError.single(
                 "body", "invalid JSON, NaN or Infinity (or send text/csv)"

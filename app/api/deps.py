@@ -1,6 +1,10 @@
-"""Request-scoped dependencies: settings and a database session."""
+"""Every dependency more than one router uses: settings, a database session and the session
+factory, the roles (who may call) and the caller, and an analysis's offer to become a job.
 
-from __future__ import annotations
+The authentication itself (bearer keys, session cookies, CSRF) is in :mod:`.security`.
+"""
+
+# no `from __future__ import annotations`: the offer closures need real annotations
 
 from collections.abc import AsyncIterator
 from typing import Annotated
@@ -9,6 +13,11 @@ from fastapi import Depends, Request, Response
 from sqlalchemy.orm import Session
 
 from app.config import Settings
+from app.db.session import SessionFactory
+from app.services import auth
+from app.services.offer import Backend, Offer
+
+from .security import require_admin, require_engineer, require_viewer
 
 
 # async: FastAPI would run a plain function in the thread pool, a hop per dependency
@@ -26,8 +35,73 @@ async def get_session(request: Request) -> AsyncIterator[Session]:
         session.close()
 
 
+async def get_session_factory(request: Request) -> SessionFactory:
+    """The app's session factory, for work that outlives the request's session (the
+    webhook deliveries a status change queues)."""
+    factory: SessionFactory = request.app.state.session_factory
+    return factory
+
+
 SettingsDep = Annotated[Settings, Depends(get_settings)]
 SessionDep = Annotated[Session, Depends(get_session)]
+SessionFactoryDep = Annotated[SessionFactory, Depends(get_session_factory)]
+
+# ------------------------------------------------------------------- roles and the caller
+
+# put one of these in a route's ``dependencies``
+VIEWER = Depends(require_viewer)
+ENGINEER = Depends(require_engineer)
+ADMIN = Depends(require_admin)
+
+
+async def current_principal(request: Request) -> auth.Principal:
+    """The principal the route's role dependency authenticated."""
+    principal: auth.Principal = request.state.principal
+    return principal
+
+
+async def current_actor(request: Request) -> str:
+    """The audit label of the caller (see Principal.actor)."""
+    return (await current_principal(request)).actor
+
+
+PrincipalDep = Annotated[auth.Principal, Depends(current_principal)]
+ActorDep = Annotated[str, Depends(current_actor)]
+
+# ------------------------------------------------------------------------------- jobs
+
+
+async def get_backend(request: Request) -> Backend:
+    backend: Backend = request.app.state.jobs
+    return backend
+
+
+BackendDep = Annotated[Backend, Depends(get_backend)]
+
+
+def prefers_async(request: Request) -> bool:
+    """Whether the request sends ``Prefer: respond-async`` (RFC 7240; tokens are
+    case-insensitive, several may be listed)."""
+    for header in request.headers.getlist("prefer"):
+        for item in header.split(","):
+            if item.split(";")[0].split("=")[0].strip().lower() == "respond-async":
+                return True
+    return False
+
+
+def _offer(role: auth.Role) -> object:
+    async def dependency(
+        request: Request, backend: BackendDep, settings: SettingsDep, principal: PrincipalDep
+    ) -> Offer:
+        return Offer(backend, settings, prefers_async(request), role, principal.actor)
+
+    dependency.__name__ = f"offer_{role}"
+    return Depends(dependency)
+
+
+#: The job offer of an analysis a viewer may run / of one that needs an engineer.
+ViewerOffer = Annotated[Offer, _offer("viewer")]
+EngineerOffer = Annotated[Offer, _offer("engineer")]
 
 
 def json_text(text: str, status_code: int = 200) -> Response:

@@ -5,7 +5,7 @@ the batch jobs; and what the analysis routes need to answer 202 Accepted."""
 
 from typing import Annotated, Literal
 
-from fastapi import APIRouter, Depends, Path, Request, Response
+from fastapi import APIRouter, Path, Response
 from fastapi.concurrency import run_in_threadpool
 from pydantic import BaseModel, Field
 
@@ -20,13 +20,12 @@ from app.schemas import (
     UnbalanceResultOut,
     ZonesResultOut,
 )
-from app.services import auth
 from app.services.machines import machine_with_definition
-from app.services.offer import Accepted, Backend, JobStatus, Offer
+from app.services.offer import Accepted, JobStatus
 
 from .common import MachineId, errors
-from .deps import SessionDep, SettingsDep, json_text
-from .security import ENGINEER, VIEWER, Forbidden, PrincipalDep
+from .deps import ENGINEER, VIEWER, BackendDep, EngineerOffer, PrincipalDep, SessionDep, json_text
+from .security import Forbidden
 
 router = APIRouter(tags=["jobs"])
 
@@ -90,38 +89,6 @@ def job_out(status: JobStatus) -> JobOut:
         error=status.error,
     )
 
-
-def _backend(request: Request) -> Backend:
-    backend: Backend = request.app.state.jobs
-    return backend
-
-
-BackendDep = Annotated[Backend, Depends(_backend)]
-
-
-def prefers_async(request: Request) -> bool:
-    """Whether the request sends ``Prefer: respond-async`` (RFC 7240; tokens are
-    case-insensitive, several may be listed)."""
-    for header in request.headers.getlist("prefer"):
-        for item in header.split(","):
-            if item.split(";")[0].split("=")[0].strip().lower() == "respond-async":
-                return True
-    return False
-
-
-def _offer(role: auth.Role) -> object:
-    async def dependency(
-        request: Request, backend: BackendDep, settings: SettingsDep, principal: PrincipalDep
-    ) -> Offer:
-        return Offer(backend, settings, prefers_async(request), role, principal.actor)
-
-    dependency.__name__ = f"offer_{role}"
-    return Depends(dependency)
-
-
-#: The job offer of an analysis a viewer may run / of one that needs an engineer.
-ViewerOffer = Annotated[Offer, _offer("viewer")]
-EngineerOffer = Annotated[Offer, _offer("engineer")]
 
 #: The 202 answer in the OpenAPI document of a route that may become a job.
 ACCEPTED: dict[int | str, dict[str, object]] = {

@@ -11,8 +11,7 @@ from app.schemas import KeyCreate, KeyCreated, KeyOut, WhoAmI
 from app.services import auth
 
 from .common import errors
-from .deps import SessionDep
-from .security import ADMIN, VIEWER, ActorDep, PrincipalDep
+from .deps import ADMIN, VIEWER, ActorDep, PrincipalDep, SessionDep
 
 router = APIRouter(prefix="/api", tags=["keys"])
 

@@ -12,8 +12,8 @@ from fastapi.responses import HTMLResponse, RedirectResponse
 from app.config import Settings
 from app.services import auth
 
-from .deps import SessionDep, SettingsDep
-from .security import CSRF_COOKIE, SESSION_COOKIE, VIEWER, PrincipalDep
+from .deps import VIEWER, PrincipalDep, SessionDep, SettingsDep
+from .security import CSRF_COOKIE, SESSION_COOKIE
 
 router = APIRouter(include_in_schema=False)
 

@@ -27,9 +27,8 @@ from app.schemas import (
 from app.services import analysis, machines, revisions, snapshots
 
 from .common import MachineId, RevisionNumber, errors
-from .deps import SessionDep, SettingsDep, json_text
-from .jobs import ACCEPTED, ViewerOffer, answer
-from .security import ADMIN, ENGINEER, VIEWER, ActorDep
+from .deps import ADMIN, ENGINEER, VIEWER, ActorDep, SessionDep, SettingsDep, ViewerOffer, json_text
+from .jobs import ACCEPTED, answer
 
 router = APIRouter(prefix="/api/machines", tags=["machines"])
 

@@ -12,8 +12,7 @@ from app.schemas.measurements import MeasurementOut, ModalEstimateOut, ModalEsti
 from app.services import measurements
 
 from .common import SnapshotId, errors
-from .deps import SessionDep, SettingsDep
-from .security import ENGINEER, VIEWER, ActorDep
+from .deps import ENGINEER, VIEWER, ActorDep, SessionDep, SettingsDep
 
 router = APIRouter(prefix="/api/snapshots", tags=["measurements"])
 

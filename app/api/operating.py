@@ -29,9 +29,8 @@ from app.schemas import (
 from app.services import operating
 
 from .common import MachineId, errors
-from .deps import SessionDep, SettingsDep, json_text
-from .jobs import ACCEPTED, ViewerOffer, answer
-from .security import VIEWER
+from .deps import VIEWER, SessionDep, SettingsDep, ViewerOffer, json_text
+from .jobs import ACCEPTED, answer
 
 router = APIRouter(tags=["operating conditions"])
 E = errors(404, 413, 422, 503)

@@ -11,7 +11,7 @@ from app.errors import NotFound
 from app.schemas import MachineDefinition, PresetSummary
 
 from .common import errors
-from .security import VIEWER
+from .deps import VIEWER
 
 router = APIRouter(prefix="/api/presets", tags=["presets"])
 

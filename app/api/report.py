@@ -10,8 +10,7 @@ from fastapi.responses import HTMLResponse
 from app.services import report
 
 from .common import MachineId, SnapshotId, errors
-from .deps import SessionDep, SettingsDep
-from .security import VIEWER
+from .deps import VIEWER, SessionDep, SettingsDep
 
 router = APIRouter(tags=["reports"])
 

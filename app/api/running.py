@@ -6,7 +6,7 @@ import json
 from datetime import datetime
 from typing import Annotated, Any
 
-from fastapi import APIRouter, File, Form, Path, Query, Request, UploadFile
+from fastapi import APIRouter, File, Form, Path, Query, UploadFile
 from fastapi.concurrency import run_in_threadpool
 from pydantic import BaseModel, Field
 from pydantic_core import PydanticCustomError
@@ -17,12 +17,10 @@ from app.dynamics import ModelError
 from app.dynamics.operating import DEFAULT_STANDARD, SEVERITY_LIMITS
 from app.schemas.alarms import RunningOut, RunningSummary
 from app.schemas.machine import bounded_json
-from app.services import running, status
+from app.services import running, running_upload
 
-from .common import MachineId, SnapshotId, errors
-from .condition import _no_constant
-from .deps import SessionDep, SettingsDep
-from .security import ENGINEER, VIEWER, ActorDep
+from .common import MachineId, SnapshotId, errors, no_constant
+from .deps import ENGINEER, VIEWER, ActorDep, SessionDep, SessionFactoryDep, SettingsDep
 
 router = APIRouter(tags=["running vibration"])
 
@@ -66,8 +64,8 @@ def running_out(row: RunningRow, taken_at: datetime) -> RunningOut:
 )
 async def upload_running(
     snapshot_id: SnapshotId,
-    request: Request,
     session: SessionDep,
+    factory: SessionFactoryDep,
     settings: SettingsDep,
     actor: ActorDep,
     files: Annotated[
@@ -109,14 +107,15 @@ async def upload_running(
     given = None
     if points:
         try:
-            given = json.loads(points, parse_constant=_no_constant)
+            given = json.loads(points, parse_constant=no_constant)
             bounded_json(given)
         except (json.JSONDecodeError, RecursionError, ValueError, PydanticCustomError):
             raise ModelError.single("points", "invalid JSON, NaN or Infinity") from None
-    row = await run_in_threadpool(
-        running.create_running,
+    got, taken = await run_in_threadpool(
+        running_upload.upload_running,
         session,
         settings,
+        factory,
         snapshot_id,
         uploads,
         speed_rpm=speed_rpm,
@@ -125,9 +124,6 @@ async def upload_running(
         points=given,
         created_by=actor,
     )
-    factory = request.app.state.session_factory
-    await run_in_threadpool(status.update_status, session, settings, factory, row.machine_id)
-    got, taken = await run_in_threadpool(running.get_running, session, row.id)
     return running_out(got, taken)
 
 

@@ -9,7 +9,7 @@ from fastapi import APIRouter
 from app.dynamics.definition import machine_json_schema
 from app.schemas import JsonSchemaDocument
 
-from .security import VIEWER
+from .deps import VIEWER
 
 router = APIRouter(prefix="/api/schema", tags=["presets"])
 

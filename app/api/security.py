@@ -1,4 +1,4 @@
-"""Who may call what: the role dependencies every endpoint declares.
+"""Who is calling: the authentication behind the role dependencies (app/api/deps.py).
 
 A request authenticates with ``Authorization: Bearer KEY`` or with the browser's session
 cookie. A cookie-authenticated request that changes state must also send
@@ -12,7 +12,7 @@ import hmac
 from collections.abc import Awaitable, Callable
 from typing import Annotated
 
-from fastapi import Depends, Request, Security
+from fastapi import Request, Security
 from fastapi.concurrency import run_in_threadpool
 from fastapi.security import APIKeyCookie, HTTPAuthorizationCredentials, HTTPBearer
 from sqlalchemy import Connection
@@ -115,23 +115,3 @@ def _touch(request: Request, key_id: int, resolution: float) -> None:
 require_viewer = _require("viewer")
 require_engineer = _require("engineer")
 require_admin = _require("admin")
-
-# put one of these in a route's ``dependencies``
-VIEWER = Depends(require_viewer)
-ENGINEER = Depends(require_engineer)
-ADMIN = Depends(require_admin)
-
-
-async def current_principal(request: Request) -> auth.Principal:
-    """The principal the route's role dependency authenticated."""
-    principal: auth.Principal = request.state.principal
-    return principal
-
-
-async def current_actor(request: Request) -> str:
-    """The audit label of the caller (see Principal.actor)."""
-    return (await current_principal(request)).actor
-
-
-PrincipalDep = Annotated[auth.Principal, Depends(current_principal)]
-ActorDep = Annotated[str, Depends(current_actor)]

@@ -8,9 +8,8 @@ from app.schemas import SnapshotOut
 from app.services import snapshots
 
 from .common import SnapshotId, errors
-from .deps import SessionDep
+from .deps import ADMIN, VIEWER, SessionDep
 from .machines import snapshot_detail
-from .security import ADMIN, VIEWER
 
 router = APIRouter(prefix="/api/snapshots", tags=["snapshots"])
 

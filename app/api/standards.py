@@ -7,7 +7,7 @@ from fastapi import APIRouter
 from app.dynamics.operating import DEFAULT_STANDARD, SEVERITY_STANDARDS
 from app.schemas import StandardOut
 
-from .security import VIEWER
+from .deps import VIEWER
 
 router = APIRouter(prefix="/api/standards", tags=["presets"])
 

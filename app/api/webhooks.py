@@ -12,8 +12,7 @@ from app.schemas.alarms import DeliveryOut, WebhookCreated, WebhookIn, WebhookOu
 from app.services import webhooks
 
 from .common import errors
-from .deps import SessionDep
-from .security import ADMIN, ActorDep
+from .deps import ADMIN, ActorDep, SessionDep
 
 router = APIRouter(prefix="/api/webhooks", tags=["webhooks"])
 

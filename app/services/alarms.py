@@ -111,6 +111,14 @@ def default_limits(standard: str = DEFAULT_STANDARD) -> list[LimitIn]:
     return [LimitIn(kind="severity", target="*", warning=bc, alarm=cd)]
 
 
+def limits_and_defaults(
+    session: Session, machine_id: int
+) -> tuple[list[AlarmLimitRow], list[LimitIn]]:
+    """The machine's stored limits, and the default ones of its latest records' standard."""
+    rows = list_limits(session, machine_id)
+    return rows, default_limits(latest_standard(session, machine_id))
+
+
 # ----------------------------------------------------------------------------- status
 
 

@@ -13,6 +13,7 @@ from app.db.session import SessionFactory
 from app.schemas import IdentifyRequest
 
 from .condition import run_identification
+from .offer import Accepted, Offer
 from .status import update_status
 
 
@@ -29,3 +30,25 @@ def identify(
     report = run_identification(session, settings, machine_id, req, actor)
     update_status(session, settings, factory, machine_id)
     return report
+
+
+def identify_or_submit(
+    session: Session,
+    settings: Settings,
+    factory: SessionFactory,
+    machine_id: int,
+    req: IdentifyRequest,
+    actor: str,
+    offer: Offer,
+) -> dict[str, Any] | Accepted:
+    """:func:`identify` now, or, when the client asked for a job (``Prefer:
+    respond-async``), the identify job that runs it (its checks run there too)."""
+    if offer.prefer_async:
+        spec = {
+            "task": "identify",
+            "machine_id": machine_id,
+            "req": req.model_dump(),
+            "actor": actor,
+        }
+        return offer.submit(spec, "identify")
+    return identify(session, settings, factory, machine_id, req, actor)

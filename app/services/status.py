@@ -6,8 +6,9 @@ from __future__ import annotations
 from sqlalchemy.orm import Session
 
 from app.config import Settings
-from app.db.models import MachineStatusRow
+from app.db.models import AlarmLimitRow, MachineStatusRow
 from app.db.session import SessionFactory
+from app.schemas.alarms import LimitIn
 
 from . import alarms, webhooks
 
@@ -20,3 +21,40 @@ def update_status(
     if change is not None:
         webhooks.notify(factory, settings, change)
     return row
+
+
+def add_limit(
+    session: Session,
+    settings: Settings,
+    factory: SessionFactory,
+    machine_id: int,
+    req: LimitIn,
+    actor: str,
+) -> AlarmLimitRow:
+    """A new alarm limit, then the machine's status re-judged against it."""
+    row = alarms.create_limit(session, machine_id, req, actor)
+    update_status(session, settings, factory, machine_id)
+    return row
+
+
+def replace_limit(
+    session: Session,
+    settings: Settings,
+    factory: SessionFactory,
+    machine_id: int,
+    limit_id: int,
+    req: LimitIn,
+    actor: str,
+) -> AlarmLimitRow:
+    """An alarm limit replaced, then the machine's status re-judged."""
+    row = alarms.update_limit(session, machine_id, limit_id, req, actor)
+    update_status(session, settings, factory, machine_id)
+    return row
+
+
+def remove_limit(
+    session: Session, settings: Settings, factory: SessionFactory, machine_id: int, limit_id: int
+) -> None:
+    """An alarm limit removed, then the machine's status re-judged without it."""
+    alarms.delete_limit(session, machine_id, limit_id)
+    update_status(session, settings, factory, machine_id)
