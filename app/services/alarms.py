@@ -35,7 +35,6 @@ from app.store.machines import get_machine
 from app.store.measurements import latest_running
 from app.store.snapshots import latest_snapshot
 
-from . import running
 from .condition import compare
 
 LEVELS = ("ok", "warning", "alarm")
