@@ -16,7 +16,17 @@ import scipy.linalg as sla
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from app.dynamics import assemble, load_preset
-from app.dynamics import operating as op
+from app.dynamics.campbell import _whirls, campbell
+from app.dynamics.points import generalized_force, point_row
+from app.dynamics.spin import (
+    FrequencyModel,
+    SpinModel,
+    drive,
+    gyroscopic_matrix,
+    natural_frequencies,
+    rotor_speeds,
+)
+from app.dynamics.zones import resonance_zones
 from bench.timing import median_time
 
 NOSE = {"body": "spindle", "point": [0.0, 0.0, 0.15], "direction": "x"}
@@ -27,13 +37,13 @@ def main() -> None:
     mats = assemble(fd3)
     f = np.geomspace(1.0, 200.0, 2000)
     w = 2 * np.pi * f
-    force = op.generalized_force(fd3, "spindle", NOSE["point"], [1, 0, 0]).real
-    row = op.point_row(fd3, "spindle", NOSE["point"], [1, 0, 0])
-    speeds = op.rotor_speeds(fd3, 2850.0)
-    G = op.gyroscopic_matrix(fd3, speeds)
+    force = generalized_force(fd3, "spindle", NOSE["point"], [1, 0, 0]).real
+    row = point_row(fd3, "spindle", NOSE["point"], [1, 0, 0])
+    speeds = rotor_speeds(fd3, 2850.0)
+    G = gyroscopic_matrix(fd3, speeds)
 
     def modal_frf() -> Any:
-        return op.FrequencyModel.build(fd3, speeds).receptance(w, force, row)
+        return FrequencyModel.build(fd3, speeds).receptance(w, force, row)
 
     def naive_frf() -> Any:
         D = mats.B + G
@@ -45,29 +55,29 @@ def main() -> None:
 
     grid = np.linspace(0, 3000, 200)
 
-    def campbell() -> Any:
-        return op.campbell(fd3, speeds=200).to_dict()
+    def modal_campbell() -> Any:
+        return campbell(fd3, speeds=200).to_dict()
 
     def naive_campbell() -> Any:
         Minv = np.linalg.inv(mats.M)
         out = []
         n = fd3.n_dof
         for rpm in grid:
-            Gs = op.gyroscopic_matrix(fd3, op.rotor_speeds(fd3, float(rpm)))
+            Gs = gyroscopic_matrix(fd3, rotor_speeds(fd3, float(rpm)))
             A = np.block([[np.zeros((n, n)), np.eye(n)], [-Minv @ mats.C, -Minv @ (mats.B + Gs)]])
             p, W = sla.eig(A)
             keep = p.imag > 1e-6
             order = np.argsort(np.abs(p[keep]))
             shapes = W[:n, keep][:, order]
-            out.append((np.abs(p[keep][order]) / (2 * np.pi), op._whirls(fd3, shapes)))
+            out.append((np.abs(p[keep][order]) / (2 * np.pi), _whirls(fd3, shapes)))
         return out
 
-    t_c, t_cn = median_time(campbell, 3), median_time(naive_campbell, 3)
+    t_c, t_cn = median_time(modal_campbell, 3), median_time(naive_campbell, 3)
     t_z, t_g = (
-        median_time(lambda: op.resonance_zones(fd3).to_dict(), 3),
+        median_time(lambda: resonance_zones(fd3).to_dict(), 3),
         median_time(lambda: grid_zones(fd3, 400), 3),
     )
-    exact = op.resonance_zones(fd3).to_dict()["zones"]
+    exact = resonance_zones(fd3).to_dict()["zones"]
     grid = grid_zones(fd3, 400)
     missed, worst = compare_zones(exact, grid)
     print("## FD-3 FRF, 2,000 frequencies, spindle at 6,000 rpm (gyroscopic)")
@@ -92,15 +102,15 @@ def main() -> None:
 def grid_zones(machine: Any, speeds: int) -> list[dict[str, Any]]:
     """The former method, kept here as the baseline: modes sorted by frequency at each of
     ``speeds`` grid speeds, zones read off the grid points inside the half-power band."""
-    d = op.drive(machine)
+    d = drive(machine)
     grid = np.linspace(d.speed_rpm_min, d.speed_rpm_max, speeds)
-    spin = op.SpinModel(machine)
-    data = [op.natural_frequencies(machine, op.rotor_speeds(machine, float(x)), spin)[:2]
+    spin = SpinModel(machine)
+    data = [natural_frequencies(machine, rotor_speeds(machine, float(x)), spin)[:2]
             for x in grid]  # fmt: skip
     F, Z = np.array([a for a, _ in data]), np.array([b for _, b in data])
     out = []
     for r in machine.rotors:
-        ratio = op.rotor_speeds(machine, 1.0)[r.body]
+        ratio = rotor_speeds(machine, 1.0)[r.body]
         for order in r.orders:
             fe = order * ratio * grid / 60.0
             for k in range(F.shape[1]):

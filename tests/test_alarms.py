@@ -12,7 +12,7 @@ import pytest
 from sqlalchemy import text
 
 from app.dynamics import apply_condition, load_preset, modal_analysis
-from app.dynamics.operating import SEVERITY_LIMITS
+from app.dynamics.severity import SEVERITY_LIMITS
 from app.services import alarms
 
 from .test_running_api import sine_csv, snapshot, upload

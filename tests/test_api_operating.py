@@ -6,8 +6,8 @@ import math
 import pytest
 
 from app.dynamics import load_preset
-from app.dynamics import operating as op
 from app.dynamics.examples import isolated_block
+from app.dynamics.frf import frf
 from app.schemas import (
     CampbellResultOut,
     FrfResultOut,
@@ -53,7 +53,7 @@ def test_endpoints_cached_and_inline(client, path, body, keys):
 
 def test_frf_through_the_api_equals_the_core(client):
     got = client.post("/api/machines/1/frf", json=FRF).json()
-    core = op.frf(load_preset("fd3"), NOSE, [NOSE], 2.0, 150.0, 400).to_dict()
+    core = frf(load_preset("fd3"), NOSE, [NOSE], 2.0, 150.0, 400).to_dict()
     assert got == json.loads(json.dumps(core))
 
 

@@ -17,7 +17,9 @@ from sqlalchemy import text
 
 from app import charts
 from app.dynamics import modal_analysis
-from app.dynamics import operating as op
+from app.dynamics.frf import frf as frf_response
+from app.dynamics.unbalance import unbalance_response
+from app.dynamics.zones import resonance_zones
 from app.services import cache
 from app.services.compute import dumps
 
@@ -156,8 +158,8 @@ def test_figure_json_is_plotlys_own_json_with_lists(fd3):
     """figure_json writes what fig.to_json writes, but arrays as number lists: the same
     document once plotly's base64 arrays are decoded (exact: the same float64 values)."""
     modal = json.loads(dumps(modal_analysis(fd3).to_dict()))
-    unb = json.loads(dumps(op.unbalance_response(fd3, None, 30).to_dict()))
-    zones = json.loads(dumps(op.resonance_zones(fd3, None, 30).to_dict()))
+    unb = json.loads(dumps(unbalance_response(fd3, None, 30).to_dict()))
+    zones = json.loads(dumps(resonance_zones(fd3, None, 30).to_dict()))
     for fig in (charts.mode_figure(fd3, modal, 7, frames=3),
                 charts.unbalance_figure(unb, zones, "FD-3")):  # fmt: skip
         ours = json.loads(charts.figure_json(fig))
@@ -169,7 +171,7 @@ def test_figure_json_is_plotlys_own_json_with_lists(fd3):
 def test_the_unvalidated_bode_figure_is_what_plotly_validates(fd3):
     """bode_figure skips plotly's validation: its document is unchanged when plotly
     validates it (go.Figure raises on an invalid property), subplot axes included."""
-    frf = json.loads(dumps(op.frf(fd3, FRF["input"], FRF["outputs"], 2.0, 150.0, 400)))
+    frf = json.loads(dumps(frf_response(fd3, FRF["input"], FRF["outputs"], 2.0, 150.0, 400)))
     ours = json.loads(charts.figure_json(charts.bode_figure(frf, "FD-3")))
     validated = go.Figure(ours)
     assert _decoded(json.loads(validated.to_json())) == ours

@@ -17,8 +17,10 @@ import numpy as np
 import pytest
 
 from app.dynamics import apply_condition, load_preset, modal_analysis, preset_dict
-from app.dynamics import operating as op
+from app.dynamics.campbell import campbell
 from app.dynamics.identify import Measured, default_groups, identify
+from app.dynamics.unbalance import unbalance_response
+from app.dynamics.zones import resonance_zones
 
 from .conftest import AdminClient, _role_client, make_client
 from .live_server import poll
@@ -368,9 +370,9 @@ class Stop(Exception):
 @pytest.mark.parametrize(
     "run",
     [
-        lambda m, p: op.campbell(m, 40, progress=p),
-        lambda m, p: op.resonance_zones(m, speeds=40, progress=p),
-        lambda m, p: op.unbalance_response(m, speeds=40, progress=p),
+        lambda m, p: campbell(m, 40, progress=p),
+        lambda m, p: resonance_zones(m, speeds=40, progress=p),
+        lambda m, p: unbalance_response(m, speeds=40, progress=p),
         lambda m, p: modal_analysis(m, progress=p),
     ],
     ids=["campbell", "zones", "unbalance", "modal"],

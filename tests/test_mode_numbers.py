@@ -134,12 +134,13 @@ def test_core_analyses_return_typed_results_that_are_the_api_documents():
     # API declares (the response models forbid extra fields, so drift fails here)
     import dataclasses
 
-    from app.dynamics import operating as op
+    from app.dynamics.campbell import campbell
+    from app.dynamics.zones import Zone, resonance_zones
     from app.schemas import CampbellResultOut, ZonesResultOut
 
     fd3 = load_preset("fd3")
-    zones = op.resonance_zones(fd3, speeds=60)
-    camp = op.campbell(fd3, speeds=20)
+    zones = resonance_zones(fd3, speeds=60)
+    camp = campbell(fd3, speeds=20)
     for result, model in ((zones, ZonesResultOut), (camp, CampbellResultOut)):
         assert dataclasses.is_dataclass(result)
         try:
@@ -149,4 +150,4 @@ def test_core_analyses_return_typed_results_that_are_the_api_documents():
         else:
             raise AssertionError("results are frozen")
         model.model_validate(result.to_dict())
-    assert all(isinstance(z, op.Zone) and z.to_dict()["mode"] == z.number for z in zones.zones)
+    assert all(isinstance(z, Zone) and z.to_dict()["mode"] == z.number for z in zones.zones)

@@ -7,8 +7,15 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from app.dynamics import Machine, ModelError, apply_condition, assemble, modal_analysis, preset_dict
-from app.dynamics import operating as op
+from app.dynamics.campbell import _whirl, campbell
 from app.dynamics.examples import isolated_block
+from app.dynamics.frf import frf
+from app.dynamics.harmonic import direct_receptance, harmonic
+from app.dynamics.points import generalized_force, point_row
+from app.dynamics.severity import severity_zone
+from app.dynamics.spin import gyroscopic_matrix, natural_frequencies, rotor_speeds, speed_grid
+from app.dynamics.unbalance import unbalance_response
+from app.dynamics.zones import resonance_zones
 
 CORNER = {"body": "frame", "point": [0.309, 0.316, -0.654], "direction": "z"}
 NOSE = {"body": "spindle", "point": [0.0, 0.0, 0.15], "direction": "x"}
@@ -20,7 +27,7 @@ def _peaks(f, mag):
 
 def test_frf_peaks_at_the_damped_natural_frequencies(fd3):
     r = modal_analysis(fd3)
-    d = op.frf(fd3, CORNER, [CORNER], 1.0, 200.0, 2000).to_dict()
+    d = frf(fd3, CORNER, [CORNER], 1.0, 200.0, 2000).to_dict()
     f, mag = np.array(d["frequency_hz"]), np.array(d["outputs"][0]["magnitude"])
     peaks = _peaks(f, mag)
     # lightly damped modes (ζ < 3 %) seen at this point: the driving-point peak lies within
@@ -33,25 +40,25 @@ def test_frf_peaks_at_the_damped_natural_frequencies(fd3):
 
 
 def test_frf_equals_direct_solves_and_is_reciprocal(fd3):
-    d_ab = op.frf(fd3, CORNER, [NOSE], 2.0, 150.0, 300).to_dict()
-    d_ba = op.frf(fd3, NOSE, [CORNER], 2.0, 150.0, 300).to_dict()
+    d_ab = frf(fd3, CORNER, [NOSE], 2.0, 150.0, 300).to_dict()
+    d_ba = frf(fd3, NOSE, [CORNER], 2.0, 150.0, 300).to_dict()
     assert d_ab["frequency_hz"] == d_ba["frequency_hz"]
     h_ab = np.array(d_ab["outputs"][0]["magnitude"])
     h_ba = np.array(d_ba["outputs"][0]["magnitude"])
     np.testing.assert_allclose(h_ab, h_ba, rtol=1e-8)  # H_ij = H_ji without gyroscopics
     # against one dense solve per frequency
-    f_in = op.generalized_force(fd3, "frame", CORNER["point"], [0, 0, 1]).real
-    row = op.point_row(fd3, "spindle", NOSE["point"], [1, 0, 0])
+    f_in = generalized_force(fd3, "frame", CORNER["point"], [0, 0, 1]).real
+    row = point_row(fd3, "spindle", NOSE["point"], [1, 0, 0])
     for k in range(0, 300, 37):
         w = 2 * np.pi * d_ab["frequency_hz"][k]
-        ref = abs((row @ op.direct_receptance(fd3, w, f_in))[0])
+        ref = abs((row @ direct_receptance(fd3, w, f_in))[0])
         assert h_ab[k] == pytest.approx(ref, rel=1e-8)
 
 
 def test_frf_kinds_scale_by_i_omega(fd3):
-    rec = op.frf(fd3, CORNER, [CORNER], 5.0, 50.0, 50).to_dict()
-    mob = op.frf(fd3, CORNER, [CORNER], 5.0, 50.0, 50, kind="mobility").to_dict()
-    acc = op.frf(fd3, CORNER, [CORNER], 5.0, 50.0, 50, kind="accelerance").to_dict()
+    rec = frf(fd3, CORNER, [CORNER], 5.0, 50.0, 50).to_dict()
+    mob = frf(fd3, CORNER, [CORNER], 5.0, 50.0, 50, kind="mobility").to_dict()
+    acc = frf(fd3, CORNER, [CORNER], 5.0, 50.0, 50, kind="accelerance").to_dict()
     w = 2 * np.pi * np.array(rec["frequency_hz"])
     m = np.array(rec["outputs"][0]["magnitude"])
     np.testing.assert_allclose(mob["outputs"][0]["magnitude"], w * m, rtol=1e-12)
@@ -63,12 +70,12 @@ def test_harmonic_equals_the_steady_state_of_a_time_integration():
     k = (2e5, 3e5, 5e5)
     block = isolated_block(stiffness=k, damping=tuple(2e-3 * x for x in k))  # ζ ≈ 14–30 %
     f_hz, amp = 15.0, 50.0
-    res = op.harmonic(block, f_hz, [{"body": "block", "point": [0.1, 0.05, 0.0],
+    res = harmonic(block, f_hz, [{"body": "block", "point": [0.1, 0.05, 0.0],
                                      "force": [amp, 0.0, amp]}], [{"body": "block"}]).to_dict()  # fmt: skip
     X = np.array(res["q_amplitude"]) * np.exp(1j * np.radians(res["q_phase_deg"]))
     mats = assemble(block)
     n = block.n_dof
-    fvec = op.generalized_force(block, "block", [0.1, 0.05, 0.0], [amp, 0.0, amp]).real
+    fvec = generalized_force(block, "block", [0.1, 0.05, 0.0], [amp, 0.0, amp]).real
     Minv = np.linalg.inv(mats.M)
     w = 2 * np.pi * f_hz
 
@@ -86,7 +93,7 @@ def test_harmonic_equals_the_steady_state_of_a_time_integration():
 
 
 def test_campbell_at_rest_equals_the_modal_analysis_and_the_whirl_splits(fd3):
-    c = op.campbell(fd3, speeds=31).to_dict()
+    c = campbell(fd3, speeds=31).to_dict()
     at_rest = np.array([m["frequency_hz"][0] for m in c["modes"]])
     r = modal_analysis(fd3)
     np.testing.assert_allclose(at_rest, r.natural_omega / (2 * np.pi), rtol=1e-9)
@@ -99,13 +106,13 @@ def test_campbell_at_rest_equals_the_modal_analysis_and_the_whirl_splits(fd3):
     tilt = [fd3.dof_index("spindle.rx"), fd3.dof_index("spindle.ry")]
     splits = []
     for rpm in (0.0, 500.0, 1000.0, 2000.0, 3000.0):
-        fn, _, shapes = op.natural_frequencies(fd3, op.rotor_speeds(fd3, rpm))
+        fn, _, shapes = natural_frequencies(fd3, rotor_speeds(fd3, rpm))
         energy = np.abs(shapes) ** 2 * M[:, None]
         share = energy[tilt].sum(axis=0) / energy.sum(axis=0)
         pair = np.argsort(share)[-2:]
         splits.append(abs(fn[pair[0]] - fn[pair[1]]))
         if rpm == 3000.0:
-            assert {op._whirl(fd3, shapes[:, k]) for k in pair} == {"forward", "backward"}
+            assert {_whirl(fd3, shapes[:, k]) for k in pair} == {"forward", "backward"}
     assert np.all(np.diff(splits) > 0) and splits[-1] > 30 * splits[0]
 
 
@@ -121,7 +128,7 @@ def test_symmetric_rotor_matches_its_closed_form():
         "rotors": [{"body": "r", "speed_rpm": {"min": 0, "max": 30000, "nominal": 20000}}],
     })  # fmt: skip
     spin = 20000.0
-    fn, _, _ = op.natural_frequencies(machine, {"r": spin})
+    fn, _, _ = natural_frequencies(machine, {"r": spin})
     W = 2 * math.pi * spin / 60
     kt = 2 * k * L * L
     a, b = j_p * W, math.sqrt((j_p * W) ** 2 + 4 * i_d * kt)
@@ -140,9 +147,7 @@ def test_unbalance_response_of_a_single_dof_like_case():
     block["rotors"] = [{"body": "block", "speed_rpm": {"min": 100, "max": 3000, "nominal": 1500},
                         "unbalance_kg_m": U}]  # fmt: skip
     machine = Machine.from_dict(block)
-    res = op.unbalance_response(
-        machine, [{"body": "block", "label": "centre"}], speeds=60
-    ).to_dict()
+    res = unbalance_response(machine, [{"body": "block", "label": "centre"}], speeds=60).to_dict()
     W = 2 * np.pi * np.array(res["speed_rpm"]) / 60
     expected = U * W**2 / np.sqrt((kx - mass * W**2) ** 2 + (bx * W) ** 2)
     got = np.array(res["points"][0]["displacement_peak_m"]["x"])
@@ -155,14 +160,14 @@ def test_resonance_zones_of_fd3_hold_the_critical_speeds_of_their_mode(fd3):
     """Each critical speed of the Campbell diagram (its own grid) inside the speed range is
     the crossing inside a zone of the same rotor, order and tracked mode (to 1e-3 rpm: both
     brentq to 1e-4 rpm), and the zone's frequency is the order line's there."""
-    z = op.resonance_zones(fd3, speeds=300).to_dict()
+    z = resonance_zones(fd3, speeds=300).to_dict()
     ratio = {"rotor": 1.0, "spindle": 2.105}
     for zone in z["zones"]:
         if zone["edges"] != ["band", "band"]:  # cut by the range: may not hold a crossing
             continue
         f_exc = zone["order"] * ratio[zone["rotor"]] * zone["at_drive_rpm"] / 60
         assert f_exc == pytest.approx(zone["frequency_hz"], rel=1e-6)
-    c = op.campbell(fd3, speeds=121).to_dict()
+    c = campbell(fd3, speeds=121).to_dict()
     lo, hi = z["speed_range_rpm"]
     inside = [x for x in c["critical_speeds"] if lo < x["drive_rpm"] < hi]
     assert len(inside) >= 30
@@ -172,7 +177,7 @@ def test_resonance_zones_of_fd3_hold_the_critical_speeds_of_their_mode(fd3):
                    and zz["drive_rpm"][0] <= crit["drive_rpm"] <= zz["drive_rpm"][1]]  # fmt: skip
         assert zone["at_drive_rpm"] == pytest.approx(crit["drive_rpm"], abs=1e-3)
     assert "nominal 2850 rpm" in z["verdict"]
-    with_margin = op.resonance_zones(fd3, margin_percent=10, speeds=300).to_dict()
+    with_margin = resonance_zones(fd3, margin_percent=10, speeds=300).to_dict()
     assert len(with_margin["zones"]) >= 1 and "±10" in with_margin["criterion"]
 
 
@@ -180,11 +185,11 @@ def test_resonance_zones_of_fd3_hold_the_critical_speeds_of_their_mode(fd3):
     ("v", "zone"), [(0.5, "A"), (0.71, "A"), (1.0, "B"), (3.0, "C"), (5.0, "D")]
 )
 def test_severity_zones_iso_10816_1_class_one(v, zone):
-    assert op.severity_zone(v) == zone
+    assert severity_zone(v) == zone
 
 
 def test_fd3_unbalance_at_nominal_speed(fd3):
-    res = op.unbalance_response(fd3, speeds=100).to_dict()
+    res = unbalance_response(fd3, speeds=100).to_dict()
     assert res["standard"] == "iso10816-1-class-I"
     labels = [p["label"] for p in res["points"]]
     assert labels == ["frame centre", "spindle centre", "rotor centre"]
@@ -212,7 +217,7 @@ def test_rotor_validation(rotors, message):
 
 def test_analyses_over_speed_need_a_rotor():
     with pytest.raises(ModelError, match="rotors: needs at least one rotor with speed_rpm"):
-        op.campbell(isolated_block()).to_dict()
+        campbell(isolated_block()).to_dict()
 
 
 # ------------------------------------------------ exact zones, tracked modes, nominal speed
@@ -224,7 +229,7 @@ def _direct_roots(machine, drive_rpm):
     mats = assemble(machine)
     n = machine.n_dof
     Minv = np.linalg.inv(mats.M)
-    D = mats.B + op.gyroscopic_matrix(machine, op.rotor_speeds(machine, drive_rpm))
+    D = mats.B + gyroscopic_matrix(machine, rotor_speeds(machine, drive_rpm))
     A = np.block([[np.zeros((n, n)), np.eye(n)], [-Minv @ mats.C, -Minv @ D]])
     p = np.linalg.eigvals(A)
     return p[p.imag > 1e-9 * np.maximum(np.abs(p), 1.0)]
@@ -249,7 +254,7 @@ def _union(intervals):
 
 
 def _fd3_lines(fd3):
-    ratio = {r.body: op.rotor_speeds(fd3, 1.0)[r.body] for r in fd3.rotors}
+    ratio = {r.body: rotor_speeds(fd3, 1.0)[r.body] for r in fd3.rotors}
     return {
         (r.body, o): (lambda rpm, k=o * ratio[r.body] / 60: k * rpm)
         for r in fd3.rotors
@@ -259,7 +264,7 @@ def _fd3_lines(fd3):
 
 @pytest.fixture(scope="module")
 def fd3_zones(fd3):
-    return op.resonance_zones(fd3).to_dict()
+    return resonance_zones(fd3).to_dict()
 
 
 def test_fd3_zone_edges_equal_a_bisection_of_direct_solves(fd3, fd3_zones):
@@ -335,7 +340,7 @@ def test_single_dof_zone_edges_are_analytic(margin):
     """Order·Ω/60 = f_n(1 ± ζ) (or f_n(1 ± margin)): Ω = 60 f_n (1 ± ζ)/order exactly.
     Tolerance 1e-3 rpm: brentq runs to 1e-4 rpm on roots exact to ~1e-14."""
     machine = _block_rotor(orders=(1.0, 3.0))
-    z = op.resonance_zones(machine, margin_percent=margin, speeds=50).to_dict()
+    z = resonance_zones(machine, margin_percent=margin, speeds=50).to_dict()
     for k_total, b_total in ((4e5, 800.0), (6e5, 1200.0)):
         fn, zeta = _sdof(k_total, b_total)
         half = zeta if margin is None else margin / 100
@@ -353,7 +358,7 @@ def test_zones_straddling_the_range_ends_are_clipped_and_say_so():
     """The 1× zone of the 10.07 Hz mode (566–642 rpm) cut by a range of 600–3000 rpm."""
     d = _block_rotor().to_dict()
     d["rotors"][0]["speed_rpm"] = {"min": 600, "max": 3000, "nominal": 1500}
-    z = op.resonance_zones(Machine.from_dict(d), speeds=40).to_dict()
+    z = resonance_zones(Machine.from_dict(d), speeds=40).to_dict()
     fn, zeta = _sdof(4e5, 800.0)
     (zone,) = [x for x in z["zones"] if x["frequency_hz"] == pytest.approx(fn, rel=1e-9)]
     assert zone["drive_rpm"] == pytest.approx([600.0, 60 * fn * (1 + zeta)], abs=1e-3)
@@ -368,7 +373,7 @@ def test_verdict_says_inside_exactly_when_the_nominal_speed_is(nominal, inside):
     ζ 4.9 %) is 703.6–776.5 rpm and the rotations lie above 1800 rpm, so each nominal speed
     here is inside that one zone or clear of all, with the distance stated."""
     machine = _block_rotor(nominal=nominal)
-    z = op.resonance_zones(machine, speeds=30).to_dict()
+    z = resonance_zones(machine, speeds=30).to_dict()
     fn, zeta = _sdof(4e5, 800.0)
     lo, hi = 60 * fn * (1 - zeta), 60 * fn * (1 + zeta)
     assert (lo <= nominal <= hi) == inside
@@ -401,7 +406,7 @@ def test_campbell_tracks_modes_through_crossings_where_sorting_swaps_them():
     line in sorted order does not. Critical speeds of the 1× line against the closed forms
     Ω = √(k_θ/(I_d ∓ J_p)) and ω_t, to 1e-3 rpm (brentq to 1e-4 rpm)."""
     machine, (k, L, m, i_d, j_p) = _symmetric_rotor()
-    c = op.campbell(machine, speeds=41).to_dict()
+    c = campbell(machine, speeds=41).to_dict()
     kt, wt = 2 * k * L * L, math.sqrt(2 * k / m)
 
     def curves(rpm):
@@ -423,7 +428,7 @@ def test_campbell_tracks_modes_through_crossings_where_sorting_swaps_them():
             assert set(mode["whirl"][1:]) == {name[0]}
     assert sorted(matched) == ["backward", "forward"] + ["translation"] * 3
     # sorted order: the 4th lowest is the backward whirl at rest and a translation later
-    sorted4 = np.array([np.sort(2 * np.pi * op.natural_frequencies(machine, {"r": x})[0])[3]
+    sorted4 = np.array([np.sort(2 * np.pi * natural_frequencies(machine, {"r": x})[0])[3]
                         for x in rpm])  # fmt: skip
     assert not any(np.allclose(sorted4, r, rtol=1e-6) for r in curves(rpm).values())
     crit = {(x["whirl"] or "translation", round(x["drive_rpm"], 6)) for x in c["critical_speeds"]}
@@ -441,10 +446,10 @@ def test_a_mode_that_becomes_oscillatory_with_speed_starts_a_track():
     """Overdamped at rest (ζ 1.29 in tilt, 1.12 in translation), the tilt pair turns
     oscillatory as soon as the rotor spins: tracks begin there, zones say 'mode'."""
     machine, _ = _symmetric_rotor(damping=5000.0, vmax=60000.0)
-    assert op.natural_frequencies(machine, {"r": 0.0})[0].size == 0
-    c = op.campbell(machine, speeds=30).to_dict()
+    assert natural_frequencies(machine, {"r": 0.0})[0].size == 0
+    c = campbell(machine, speeds=30).to_dict()
     assert len(c["modes"]) == 2 and all(m["speed_rpm"][0] < 0.1 for m in c["modes"])
-    z = op.resonance_zones(machine, speeds=30).to_dict()
+    z = resonance_zones(machine, speeds=30).to_dict()
     assert z["zones"] and all(zz["edges"][0] == "mode" for zz in z["zones"])
     _assert_finite(c)
     _assert_finite(z)
@@ -457,23 +462,23 @@ def test_nominal_speed_off_the_grid_is_evaluated_exactly(fd3):
     d = preset_dict("fd3")
     d["rotors"][0]["speed_rpm"]["nominal"] = 2851.37
     machine = Machine.from_dict(d)
-    for grid in (op.speed_grid(machine, 100), op.speed_grid(machine, 7, from_zero=True)):
+    for grid in (speed_grid(machine, 100), speed_grid(machine, 7, from_zero=True)):
         assert 2851.37 in grid.tolist()
-    res = op.unbalance_response(machine, speeds=100).to_dict()
+    res = unbalance_response(machine, speeds=100).to_dict()
     assert res["nominal_rotor_rpm"] == {"rotor": 2851.37, "spindle": 2.105 * 2851.37}
-    sp = op.rotor_speeds(machine, 2851.37)
+    sp = rotor_speeds(machine, 2851.37)
     for point in res["points"]:
-        row = op.point_row(machine, point["body"], point["point"])
+        row = point_row(machine, point["body"], point["point"])
         v2 = np.zeros(3)
         for r in machine.rotors:
             w = 2 * np.pi * sp[r.body] / 60
-            f = op.generalized_force(machine, r.body, r.unbalance_point,
+            f = generalized_force(machine, r.body, r.unbalance_point,
                                      r.unbalance_kg_m * w**2 * np.array([1, -1j, 0]))  # fmt: skip
-            v2 += (w * np.abs(row @ op.direct_receptance(machine, w, f, sp))) ** 2 / 2
+            v2 += (w * np.abs(row @ direct_receptance(machine, w, f, sp))) ** 2 / 2
         ref = 1e3 * math.sqrt(v2.max())
         assert point["nominal_velocity_rms_mm_s"] == pytest.approx(ref, rel=1e-12)
-        assert point["nominal_zone"] == op.severity_zone(ref)
-    z = op.resonance_zones(machine).to_dict()
+        assert point["nominal_zone"] == severity_zone(ref)
+    z = resonance_zones(machine).to_dict()
     p = _direct_roots(machine, 2851.37)
     fn, zeta = np.abs(p) / (2 * np.pi), -p.real / np.abs(p)
     for key, line in _fd3_lines(machine).items():
@@ -509,7 +514,7 @@ def test_undamped_frf_at_a_pole_is_marked_not_nan():
     machine = _undamped_block()
     fn, _ = _sdof(4e5, 0.0)
     x_in = {"body": "block", "direction": "x"}
-    d = op.frf(machine, x_in, [x_in], fn, 20.0, 200).to_dict()
+    d = frf(machine, x_in, [x_in], fn, 20.0, 200).to_dict()
     _assert_finite(d)
     assert d["unbounded_at_hz"][0] == pytest.approx(fn, rel=1e-12)
     f = np.array(d["frequency_hz"])
@@ -524,10 +529,10 @@ def test_undamped_harmonic_and_unbalance_at_a_pole_say_so():
     fn, _ = _sdof(4e5, 0.0)
     machine = _undamped_block(nominal=60 * fn)
     with pytest.raises(ModelError, match=r"frequency_hz: is the undamped natural frequency"):
-        op.harmonic(
+        harmonic(
             machine, fn, [{"body": "block", "force": [1.0, 0, 0]}], [{"body": "block"}]
         ).to_dict()
-    res = op.unbalance_response(machine, speeds=30).to_dict()
+    res = unbalance_response(machine, speeds=30).to_dict()
     assert res["nominal_unbounded"] and res["unbounded_speeds_rpm"] == [60 * fn]
     assert 60 * fn not in res["speed_rpm"]
     for p in res["points"]:
@@ -540,12 +545,12 @@ def test_every_operating_result_is_finite(fd3):
     """FD-3 as is and with no damping at all (every mode undamped)."""
     undamped = apply_condition(fd3, {e.name: {"damping": 0.0} for e in fd3.elements})
     for machine in (fd3, undamped):
-        fn = op.natural_frequencies(machine, op.rotor_speeds(machine, 2850.0))[0]
-        _assert_finite(op.frf(machine, CORNER, [NOSE], float(fn[0]), float(fn[-1]), 300,
+        fn = natural_frequencies(machine, rotor_speeds(machine, 2850.0))[0]
+        _assert_finite(frf(machine, CORNER, [NOSE], float(fn[0]), float(fn[-1]), 300,
                               speed_rpm=2850.0).to_dict())  # fmt: skip
-        _assert_finite(op.campbell(machine, speeds=20).to_dict())
-        _assert_finite(op.resonance_zones(machine, speeds=60).to_dict())
-        _assert_finite(op.unbalance_response(machine, speeds=40).to_dict())
+        _assert_finite(campbell(machine, speeds=20).to_dict())
+        _assert_finite(resonance_zones(machine, speeds=60).to_dict())
+        _assert_finite(unbalance_response(machine, speeds=40).to_dict())
 
 
 def test_two_crossings_between_the_same_two_samples_are_both_found():

@@ -14,7 +14,7 @@ from sqlalchemy import text
 
 from app.dynamics import load_preset
 from app.dynamics.measurement import FD3_MEASUREMENT_POINTS, Channel, parse_points
-from app.dynamics.operating import SEVERITY_LIMITS
+from app.dynamics.severity import SEVERITY_LIMITS
 from app.dynamics.simulate import running_records
 from app.dynamics.uff_io import TimeRecord, time_csv, time_datasets, write_uff
 

@@ -1,4 +1,4 @@
-"""The severity standards have one source, the core (app/dynamics/operating.py): GET
+"""The severity standards have one source, the core (app/dynamics/severity.py): GET
 /api/standards serves exactly it (labels, limits, order, default first), the request
 schemas' enum and the analyses take it from there, and no front-end file keeps a copy."""
 
@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from app.dynamics.operating import (
+from app.dynamics.severity import (
     DEFAULT_STANDARD,
     SEVERITY_LIMITS,
     SEVERITY_STANDARDS,

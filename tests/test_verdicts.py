@@ -10,8 +10,9 @@ import pytest
 
 from app.dynamics import apply_condition, modal_analysis
 from app.dynamics.identify import Measured, identify
-from app.dynamics.operating import resonance_zones, unbalance_response
+from app.dynamics.unbalance import unbalance_response
 from app.dynamics.verdicts import comparison, identification_group, severity
+from app.dynamics.zones import resonance_zones
 
 NOISE = 0.005  # 0.5 % random noise on the measured frequencies, as test_identify
 

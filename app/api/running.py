@@ -14,7 +14,7 @@ from pydantic_core import PydanticCustomError
 from app.charts_running import spectrum_figure, waterfall_figure
 from app.db.models import RunningRow
 from app.dynamics import ModelError
-from app.dynamics.operating import DEFAULT_STANDARD, SEVERITY_LIMITS
+from app.dynamics.severity import DEFAULT_STANDARD, SEVERITY_LIMITS
 from app.schemas.alarms import RunningOut, RunningSummary
 from app.schemas.machine import bounded_json
 from app.services import fleet, running

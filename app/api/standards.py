@@ -1,10 +1,10 @@
-"""/api/standards: the vibration severity standards (app/dynamics/operating.py), read-only."""
+"""/api/standards: the vibration severity standards (app/dynamics/severity.py), read-only."""
 
 from __future__ import annotations
 
 from fastapi import APIRouter
 
-from app.dynamics.operating import DEFAULT_STANDARD, SEVERITY_STANDARDS
+from app.dynamics.severity import DEFAULT_STANDARD, SEVERITY_STANDARDS
 from app.schemas import StandardOut
 
 from .security import VIEWER

@@ -19,7 +19,7 @@ import numpy as np
 
 from .model import FloatArray, Issue, Machine, ModelError
 from .model import MeasurementPoint as MeasurementPoint
-from .operating import point_row
+from .points import point_row
 from .presets import preset_dict
 
 #: UFF direction codes of the reference axes; a negative code is the opposite sense.

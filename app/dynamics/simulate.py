@@ -2,14 +2,14 @@
 
 Impact test: a half-sine hammer pulse F(t) = A sin(πt/T), 0 ≤ t ≤ T, at a reference
 channel; the responses are the exact solution of M q̈ + D q̇ + C q = b F(t) in the
-diagonal modal state form of :class:`~app.dynamics.operating.FrequencyModel` (each
+diagonal modal state form of :class:`~app.dynamics.spin.FrequencyModel` (each
 state z_k' = p_k z_k + c_k F(t) convolved with the pulse in closed form, free rigid modes
 analytically), sampled at ``oversample`` × fs and brought to fs by a polyphase low-pass
 (the analyser's anti-aliasing filter: the same filter on force and response leaves H1
 unchanged). Seeded Gaussian noise is added to every channel.
 
 Running records: the steady unbalance response of every rotor at its speed
-(:func:`~app.dynamics.operating.harmonic`, a direct solve with the gyroscopic matrix),
+(:func:`~app.dynamics.harmonic.harmonic`, a direct solve with the gyroscopic matrix),
 summed over the rotors, plus noise.
 """
 
@@ -23,9 +23,11 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.signal as sig
 
+from .harmonic import harmonic
 from .measurement import Channel, MeasurementPoint, channel_rows, direction_vector, triaxial
 from .model import FloatArray, Machine, ModelError
-from .operating import FrequencyModel, generalized_force, harmonic, rotor_speeds
+from .points import generalized_force
+from .spin import FrequencyModel, rotor_speeds
 from .uff_io import ComplexArray, FrfSet, Quantity, TimeRecord, h1
 
 _DERIVATIVE = {"displacement": 0, "velocity": 1, "acceleration": 2}

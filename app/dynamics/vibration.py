@@ -29,8 +29,9 @@ import scipy.signal as sig
 
 from .measurement import Channel, MeasurementPoint
 from .model import FloatArray, Issue, Machine, ModelError
-from .operating import DEFAULT_STANDARD, SEVERITY_LIMITS, drive, rotor_speeds, severity_zone
+from .severity import DEFAULT_STANDARD, SEVERITY_LIMITS, severity_zone
 from .simulate import unbalance_amplitudes
+from .spin import drive, rotor_speeds
 from .uff_io import TimeRecord
 
 #: ISO 21940-11 balance quality grades, mm/s.

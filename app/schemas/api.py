@@ -9,7 +9,7 @@ from pydantic import AfterValidator, BaseModel, ConfigDict, Field
 from pydantic_core import PydanticCustomError
 
 from app.dynamics.model import PLAUSIBLE, plausible_rule
-from app.dynamics.operating import DEFAULT_STANDARD, SEVERITY_LIMITS
+from app.dynamics.severity import DEFAULT_STANDARD, SEVERITY_LIMITS
 
 from .machine import (
     FD3_EXAMPLE,

@@ -29,7 +29,7 @@ from app.config import Settings
 from app.db.models import AlarmLimitRow, MachineRow, MachineStatusRow, SnapshotRow, utcnow
 from app.db.session import write_transaction
 from app.dynamics import ModelError
-from app.dynamics.operating import DEFAULT_STANDARD, SEVERITY_LIMITS
+from app.dynamics.severity import DEFAULT_STANDARD, SEVERITY_LIMITS
 from app.schemas.alarms import LimitIn
 
 from . import running

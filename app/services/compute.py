@@ -13,13 +13,17 @@ import numpy as np
 import orjson
 
 from app.dynamics import Machine, ModelError, free_response, modal_analysis
-from app.dynamics import operating as op
+from app.dynamics.campbell import campbell
 from app.dynamics.ema import EmaSettings, estimate_modes, measured_dict
+from app.dynamics.frf import frf
+from app.dynamics.harmonic import harmonic
 from app.dynamics.identify import Measured, identify
 from app.dynamics.measurement import Channel, parse_channel
 from app.dynamics.progress import Progress
 from app.dynamics.results import Result
 from app.dynamics.uff_io import FrfSet
+from app.dynamics.unbalance import unbalance_response
+from app.dynamics.zones import resonance_zones
 
 #: A worker's answer: ("ok", JSON text) | ("model_error", [(path, rule), …]) |
 #: ("value_error", message). Errors travel as data: exceptions need not pickle.
@@ -45,11 +49,11 @@ def _operating(
     machine: Machine, kind: str, req: dict[str, Any], progress: Progress | None = None
 ) -> Result:
     if kind == "harmonic":
-        return op.harmonic(
+        return harmonic(
             machine, req["frequency_hz"], req["loads"], req["outputs"], req.get("speed_rpm")
         )
     if kind == "frf":
-        return op.frf(
+        return frf(
             machine,
             req["input"],
             req["outputs"],
@@ -60,14 +64,14 @@ def _operating(
             req.get("speed_rpm"),
         )
     if kind == "unbalance":
-        return op.unbalance_response(
+        return unbalance_response(
             machine, req.get("points"), req["speeds"], req["standard"], progress
         )
     if kind == "resonance-zones":
-        return op.resonance_zones(
+        return resonance_zones(
             machine, req.get("margin_percent"), req["speeds"], req.get("nominal_rpm"), progress
         )
-    return op.campbell(machine, req["speeds"], req.get("max_frequency_hz"), progress)
+    return campbell(machine, req["speeds"], req.get("max_frequency_hz"), progress)
 
 
 def analyse(

@@ -22,7 +22,7 @@ from app.config import Settings
 from app.db.models import MachineRow, utcnow
 from app.dynamics import apply_condition
 from app.dynamics.measurement import FD3_REFERENCES, triaxial
-from app.dynamics.operating import DEFAULT_STANDARD
+from app.dynamics.severity import DEFAULT_STANDARD
 from app.dynamics.simulate import ImpactSettings, impact_test_frfs, running_records
 from app.dynamics.uff_io import time_datasets, uff_bytes
 from app.schemas import SnapshotCreate

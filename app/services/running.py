@@ -25,7 +25,8 @@ from app.db.models import RunningRow, SnapshotRow
 from app.dynamics import Machine, ModelError, apply_condition
 from app.dynamics.measurement import Channel, MeasurementPoint, parse_points
 from app.dynamics.model import Issue
-from app.dynamics.operating import SEVERITY_LIMITS, rotor_speeds
+from app.dynamics.severity import SEVERITY_LIMITS
+from app.dynamics.spin import rotor_speeds
 from app.dynamics.uff_io import DataError, TimeRecord, read_time_csv, read_uff
 from app.dynamics.vibration import RunningAnalysis, analyse_running
 

@@ -13,7 +13,7 @@ from playwright.sync_api import expect
 
 from app.dynamics import load_preset
 from app.dynamics.measurement import FD3_MEASUREMENT_POINTS, Channel, parse_points
-from app.dynamics.operating import DEFAULT_STANDARD, SEVERITY_LIMITS
+from app.dynamics.severity import DEFAULT_STANDARD, SEVERITY_LIMITS
 from app.dynamics.simulate import running_records
 from app.dynamics.uff_io import time_csv
 

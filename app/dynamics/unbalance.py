@@ -1,0 +1,168 @@
+"""Unbalance response over the drive's speed range: displacement and velocity RMS at
+measurement points, and the severity zone at the nominal speed. SI units, velocity RMS in
+mm/s; speeds in rpm."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+
+from .assembly import assemble
+from .model import FloatArray, Machine, ModelError
+from .points import check_point, default_points, generalized_force, point_row
+from .progress import Progress, report
+from .results import Result
+from .severity import DEFAULT_STANDARD, SEVERITY_LIMITS, severity_zone
+from .spin import (
+    SpinModel,
+    check_bounded,
+    check_finite,
+    drive,
+    gyroscopic_matrix,
+    rotor_speeds,
+    speed_grid,
+    spin_plane,
+    unit_vector,
+)
+from .verdicts import severity
+
+
+@dataclass(frozen=True)
+class UnbalancePoint(Result):
+    """At one measurement point (body frame, m), per drive speed (S,): displacement peak
+    (m) and velocity RMS (mm/s) by axis 'x', 'y', 'z', the largest axis's RMS, and at
+    exactly the nominal speed that RMS (None: unbounded there) and its severity zone."""
+
+    label: str
+    body: str
+    point: list[float]
+    displacement_peak_m: dict[str, list[float]]
+    velocity_rms_mm_s: dict[str, list[float]]
+    velocity_rms_max_mm_s: list[float]
+    nominal_velocity_rms_mm_s: float | None
+    nominal_zone: str
+
+
+@dataclass(frozen=True)
+class UnbalanceResult(Result):
+    """Unbalance response at drive speeds speed_rpm (S,) rpm, the nominal speed among them
+    unless unbounded; zone_limits_mm_s: A/B, B/C, C/D boundaries of the standard, mm/s."""
+
+    speed_rpm: list[float]
+    nominal_rpm: float
+    nominal_rotor_rpm: dict[str, float]
+    nominal_unbounded: bool
+    unbounded_speeds_rpm: list[float]
+    points: list[UnbalancePoint]
+    standard: str
+    zone_limits_mm_s: dict[str, float]
+    #: the severity at the nominal speed in words, and what to do (:mod:`.verdicts`)
+    verdict: str = ""
+    action: str = ""
+
+
+def _unbalance_at(
+    machine: Machine, B: FloatArray, K: FloatArray, M: FloatArray, rows: FloatArray, rpm: float
+) -> tuple[FloatArray, FloatArray]:
+    """Displacement peak (m, summed over the rotors' frequencies) and mean-square velocity
+    (m²/s², summed over the rotors) at the rows (x, y, z of each point) with the drive at
+    ``rpm``: each rotor's unbalance force U ω² rotating in its plane at its own speed ω."""
+    sp = rotor_speeds(machine, rpm)
+    D = B + gyroscopic_matrix(machine, sp)
+    disp = np.zeros(rows.shape[0])
+    vel2 = np.zeros(rows.shape[0])
+    for r in machine.rotors:
+        if r.unbalance_kg_m == 0 or sp[r.body] == 0:
+            continue
+        w = 2 * math.pi * sp[r.body] / 60
+        e1, e2 = spin_plane(unit_vector(r.axis))
+        fvec = r.unbalance_kg_m * w**2 * (e1 - 1j * e2)
+        f = generalized_force(machine, r.body, r.unbalance_point, fvec)
+        u = rows @ np.linalg.solve(K - w**2 * M + 1j * w * D, f)
+        disp += np.abs(u)
+        vel2 += (w * np.abs(u)) ** 2 / 2  # the RMS² of a harmonic of peak w|u|
+    return disp, vel2
+
+
+def unbalance_response(
+    machine: Machine,
+    points: Sequence[Mapping[str, Any]] | None = None,
+    speeds: int = 200,
+    standard: str = DEFAULT_STANDARD,
+    progress: Progress | None = None,
+) -> UnbalanceResult:
+    """Displacement peak (m, sum over the rotors' frequencies) and velocity RMS (mm/s) in
+    x, y, z at measurement points over the drive's speed range (its nominal speed one of
+    the speeds), from every rotor's unbalance (a rotating force U Ω² in its plane), with
+    the severity zone at exactly the nominal speed, judged by the largest axis.
+
+    Velocity RMS per axis: each rotor's harmonic contributes (peak velocity)/√2, summed in
+    power over the rotors (their frequencies differ). Drive speeds where an unbalance
+    excites an undamped mode at its natural frequency (the response is unbounded) are
+    left out of ``speed_rpm`` and listed in ``unbounded_speeds_rpm``. ``progress`` is told
+    each speed."""
+    if standard not in SEVERITY_LIMITS:
+        raise ModelError.single("standard", f"must be one of {', '.join(SEVERITY_LIMITS)}")
+    pts = list(points) if points else default_points(machine)
+    checked = [check_point(machine, p, f"points[{j}]", False) for j, p in enumerate(pts)]
+    rows = np.vstack([point_row(machine, b, pt) for b, pt, _ in checked])  # (3P × n)
+    spin = SpinModel(machine)
+    mats = assemble(machine, sparse=False)
+    nominal = drive(machine).speed_rpm_nominal
+    kept, unbounded, disp_rows, vel_rows = [], [], [], []
+    sweep = speed_grid(machine, speeds).tolist()
+    for i, rpm in enumerate(sweep, start=1):
+        report(progress, (i - 1) / len(sweep), f"speed {i} of {len(sweep)} ({rpm:.0f} rpm)")
+        sp = rotor_speeds(machine, rpm)
+        omegas = [
+            2 * math.pi * sp[r.body] / 60
+            for r in machine.rotors
+            if r.unbalance_kg_m != 0 and sp[r.body] != 0
+        ]
+        if check_bounded(machine, spin, rpm, omegas) is not None:
+            unbounded.append(rpm)
+            continue
+        d, v2 = _unbalance_at(machine, mats.B, mats.C, mats.M, rows, rpm)
+        kept.append(rpm)
+        disp_rows.append(d)
+        vel_rows.append(v2)
+    grid = np.array(kept)
+    disp = np.array(disp_rows).reshape(len(kept), rows.shape[0])
+    vrms = np.sqrt(np.array(vel_rows).reshape(len(kept), rows.shape[0])) * 1e3
+    check_finite(disp, "points.displacement_peak_m")
+    at_nominal = np.flatnonzero(grid == nominal)
+    out = []
+    for j, (b, pt, _) in enumerate(checked):
+        sl = slice(3 * j, 3 * j + 3)
+        worst = vrms[:, sl].max(axis=1)
+        v_nom = float(worst[at_nominal[0]]) if at_nominal.size else None
+        out.append(
+            UnbalancePoint(
+                label=pts[j].get("label") or f"{b} {pt.tolist()}",
+                body=b,
+                point=pt.tolist(),
+                displacement_peak_m={d: disp[:, 3 * j + k].tolist() for k, d in enumerate("xyz")},
+                velocity_rms_mm_s={d: vrms[:, 3 * j + k].tolist() for k, d in enumerate("xyz")},
+                velocity_rms_max_mm_s=worst.tolist(),
+                nominal_velocity_rms_mm_s=v_nom,
+                # unbounded at nominal: beyond every limit
+                nominal_zone="D" if v_nom is None else severity_zone(v_nom, standard),
+            )
+        )
+    a, b_, c = SEVERITY_LIMITS[standard]
+    result = UnbalanceResult(
+        speed_rpm=grid.tolist(),
+        nominal_rpm=nominal,
+        nominal_rotor_rpm=rotor_speeds(machine, nominal),
+        nominal_unbounded=not at_nominal.size,
+        unbounded_speeds_rpm=unbounded,
+        points=out,
+        standard=standard,
+        zone_limits_mm_s={"A/B": a, "B/C": b_, "C/D": c},
+    )
+    words = severity(result.to_dict(), drive(machine).body)
+    return replace(result, verdict=words["verdict"], action=words["action"])
