@@ -43,7 +43,7 @@ import httpx
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from app import charts  # noqa: E402
+from app import figures  # noqa: E402
 from app.dynamics import preset_dict  # noqa: E402
 from bench.bench_service import server, server_ms  # noqa: E402
 
@@ -149,7 +149,7 @@ def drawn_each_time(db_url: str) -> Callable[[], str]:
         with factory() as session:
             _, rev = machine_with_definition(session, 1)
             modal = orjson.loads(machine_modal(session, settings, 1, ModalRequest()))
-            return str(charts.frequencies_figure(modal, rev.definition["name"]).to_json())
+            return str(figures.frequencies_figure(modal, rev.definition["name"]).to_json())
 
     return draw
 

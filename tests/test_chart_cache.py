@@ -15,11 +15,12 @@ import plotly.graph_objects as go
 import pytest
 from sqlalchemy import text
 
-from app import charts
+from app import figures
 from app.dynamics import modal_analysis
+from app.dynamics.frf import FrfResult
 from app.dynamics.frf import frf as frf_response
-from app.dynamics.unbalance import unbalance_response
-from app.dynamics.zones import resonance_zones
+from app.dynamics.unbalance import UnbalanceResult, unbalance_response
+from app.dynamics.zones import ZonesResult, resonance_zones
 from app.services import cache
 from app.services.compute import dumps
 
@@ -45,14 +46,14 @@ def drawn(monkeypatch) -> Counter[str]:
         return wrapper
 
     for name in KINDS:
-        monkeypatch.setattr(charts, name, counting(name, getattr(charts, name)))
-    figure_json = charts.figure_json
+        monkeypatch.setattr(figures, name, counting(name, getattr(figures, name)))
+    figure_json = figures.figure_json
 
     def counting_json(fig: go.Figure) -> str:
         calls["to_json"] += 1
         return figure_json(fig)
 
-    monkeypatch.setattr(charts, "figure_json", counting_json)
+    monkeypatch.setattr(figures, "figure_json", counting_json)
     return calls
 
 
@@ -158,11 +159,11 @@ def test_figure_json_is_plotlys_own_json_with_lists(fd3):
     """figure_json writes what fig.to_json writes, but arrays as number lists: the same
     document once plotly's base64 arrays are decoded (exact: the same float64 values)."""
     modal = json.loads(dumps(modal_analysis(fd3).to_dict()))
-    unb = json.loads(dumps(unbalance_response(fd3, None, 30).to_dict()))
-    zones = json.loads(dumps(resonance_zones(fd3, None, 30).to_dict()))
-    for fig in (charts.mode_figure(fd3, modal, 7, frames=3),
-                charts.unbalance_figure(unb, zones, "FD-3")):  # fmt: skip
-        ours = json.loads(charts.figure_json(fig))
+    unb = UnbalanceResult.from_dict(json.loads(dumps(unbalance_response(fd3, None, 30))))
+    zones = ZonesResult.from_dict(json.loads(dumps(resonance_zones(fd3, None, 30))))
+    for fig in (figures.mode_figure(fd3, modal, 7, frames=3),
+                figures.unbalance_figure(unb, zones, "FD-3")):  # fmt: skip
+        ours = json.loads(figures.figure_json(fig))
         assert ours == _decoded(json.loads(fig.to_json()))
         assert isinstance(ours["data"][0]["x"], list)
     assert '"bdata"' in fig.to_json()  # the unbalance figure holds arrays: the case that differs
@@ -172,7 +173,7 @@ def test_the_unvalidated_bode_figure_is_what_plotly_validates(fd3):
     """bode_figure skips plotly's validation: its document is unchanged when plotly
     validates it (go.Figure raises on an invalid property), subplot axes included."""
     frf = json.loads(dumps(frf_response(fd3, FRF["input"], FRF["outputs"], 2.0, 150.0, 400)))
-    ours = json.loads(charts.figure_json(charts.bode_figure(frf, "FD-3")))
+    ours = json.loads(figures.figure_json(figures.bode_figure(FrfResult.from_dict(frf), "FD-3")))
     validated = go.Figure(ours)
     assert _decoded(json.loads(validated.to_json())) == ours
     assert ours["layout"]["xaxis2"]["title"]["text"] == "frequency, Hz"

@@ -5,7 +5,6 @@ identification)."""
 import numpy as np
 import pytest
 
-from app.charts import stabilisation_figure
 from app.dynamics import apply_condition, modal_analysis
 from app.dynamics.ema import EmaSettings, estimate_modes, to_measured
 from app.dynamics.identify import identify
@@ -17,6 +16,7 @@ from app.dynamics.measurement import (
 )
 from app.dynamics.simulate import ImpactSettings, impact_test
 from app.dynamics.uff_io import frf_datasets, h1, read_uff, write_uff
+from app.figures.ema import stabilisation_figure
 
 WORN = {f"isolator-{i}": {"stiffness": 0.7} for i in range(1, 5)}
 ACQUISITION = ImpactSettings(fs=640, oversample=8, duration_s=16, averages=4)

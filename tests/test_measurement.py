@@ -236,8 +236,8 @@ def test_identification_takes_shapes_at_points(fd3):
 def test_mode_figure_draws_the_points_moving_with_their_bodies(fd3):
     """The 3D mode chart has a trace of the measurement points labelled by node; each
     marker sits at body centre + point + scale × (the channel rows × the mode shape)."""
-    from app.charts import mode_figure
     from app.dynamics import modal_analysis
+    from app.figures.modal import mode_figure
 
     modal = modal_analysis(fd3).to_dict()
     fig = mode_figure(fd3, modal, 7, scale=0.5, frames=4)

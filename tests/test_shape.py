@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
-from app import charts
+from app import figures
 from app.dynamics import load_preset, modal_analysis
 from app.dynamics.shape import (
     AUTO_FRACTION,
@@ -89,7 +89,7 @@ def test_auto_scale_shows_every_mode_s_largest_displacement_clearly(fd3, index):
     a small body that would have to whirl round for that (the free rotors' spin, the rotor's
     tilt at 119 Hz), the body turns by MAX_ANGLE: a plainly visible 34°."""
     machine, modal = fd3
-    fig = json.loads(charts.mode_figure(machine, modal, index).to_json())
+    fig = json.loads(figures.mode_figure(machine, modal, index).to_json())
 
     def points(trace):
         return np.array(
@@ -125,7 +125,7 @@ def test_elastic_modes_of_fd3_mostly_reach_the_full_fraction(fd3):
     full = 0
     for index, mode in enumerate(modal["modes"], start=1):
         if not mode["rigid_body"]:
-            meta = json.loads(charts.mode_figure(machine, modal, index, frames=0).to_json())
+            meta = json.loads(figures.mode_figure(machine, modal, index, frames=0).to_json())
             meta = meta["layout"]["meta"]
             full += meta["scale"] * meta["peak_m"] == pytest.approx(AUTO_FRACTION * meta["size_m"])
     assert full == 14
@@ -133,7 +133,7 @@ def test_elastic_modes_of_fd3_mostly_reach_the_full_fraction(fd3):
 
 def test_an_explicit_scale_is_kept_and_boxes_have_the_bodies_inertia(fd3):
     machine, modal = fd3
-    fig = json.loads(charts.mode_figure(machine, modal, 3, scale=5.0, frames=0).to_json())
+    fig = json.loads(figures.mode_figure(machine, modal, 3, scale=5.0, frames=0).to_json())
     assert "× 5" in fig["layout"]["title"]["text"] and "frames" not in fig
     rest = fig["data"][0]
     pts = np.array([rest["x"], rest["y"], rest["z"]]).T.reshape(-1, 8, 3)

@@ -11,10 +11,10 @@ from fastapi.concurrency import run_in_threadpool
 from pydantic import BaseModel, Field
 from pydantic_core import PydanticCustomError
 
-from app.charts_running import spectrum_figure, waterfall_figure
 from app.db.models import RunningRow
 from app.dynamics import ModelError
 from app.dynamics.severity import DEFAULT_STANDARD, SEVERITY_LIMITS
+from app.figures.running import spectrum_figure, waterfall_figure
 from app.schemas.alarms import RunningOut, RunningSummary
 from app.schemas.machine import bounded_json
 from app.services import fleet, running

@@ -1,4 +1,4 @@
-"""Charts of stored machines: results through the analysis cache, figures from app.charts."""
+"""Charts of stored machines: results through the analysis cache, figures from app.figures."""
 
 from __future__ import annotations
 
@@ -7,9 +7,10 @@ import math
 from typing import Any, Literal
 
 import numpy as np
+import plotly.graph_objects as go
 from sqlalchemy.orm import Session
 
-from app import charts
+from app import figures
 from app.config import Settings
 from app.db.models import RevisionRow
 from app.dynamics import Issue, Machine, ModelError, assemble
@@ -147,7 +148,19 @@ def _draw(
     params: dict[str, Any],
 ) -> str:
     title = rev.definition["name"]
-    # check what the definition alone decides before computing (a failed request caches nothing)
+    _check_definition_params(rev, kind, params)
+    if kind in ("snapshots", "compare", "mac", "trend", "identification"):
+        figure = _condition_figure(session, settings, machine_id, kind, params, title)
+    elif kind == "response":
+        figure = _response_figure(session, settings, machine_id, rev, params, title)
+    else:
+        figure = _modal_figure(session, settings, machine_id, rev, kind, params, title)
+    return figures.figure_json(figure)
+
+
+def _check_definition_params(rev: RevisionRow, kind: ChartKind, params: dict[str, Any]) -> None:
+    """Check what the definition alone decides before computing (a failed request caches
+    nothing): the mode index and the DOF labels."""
     labels = dof_labels([b["name"] for b in rev.definition["bodies"]])
     index = params.get("index", 1)
     if kind in ("mode", "energy") and not 1 <= index <= len(labels):
@@ -157,54 +170,75 @@ def _draw(
     unknown = [d for d in params.get("dofs") or [] if d not in labels]
     if kind == "response" and unknown:
         raise ModelError.single("dofs", f"unknown DOF label(s): {', '.join(unknown)}")
+
+
+def _condition_figure(
+    session: Session,
+    settings: Settings,
+    machine_id: int,
+    kind: ChartKind,
+    params: dict[str, Any],
+    title: str,
+) -> go.Figure:
+    """The charts of stored snapshots: snapshots, compare, mac, trend, identification."""
     if kind == "snapshots":
-        return charts.figure_json(
-            charts.snapshots_figure(list_snapshots(session, machine_id), title)
-        )
+        return figures.snapshots_figure(list_snapshots(session, machine_id), title)
     if kind in ("compare", "mac"):
         if params.get("a") is None:
             raise ModelError.single("a", "required: a snapshot id of this machine")
         cmp = condition.compare(session, settings, machine_id, params["a"], params.get("b"))
-        figure = (
-            charts.compare_figure(cmp, title)
-            if kind == "compare"
-            else charts.mac_figure(cmp, title)
-        )
-        return charts.figure_json(figure)
+        if kind == "compare":
+            return figures.compare_figure(cmp, title)
+        return figures.mac_figure(cmp, title)
     if kind == "trend":
-        return charts.figure_json(
-            charts.trend_figure(condition.trend(session, settings, machine_id), title)
+        return figures.trend_figure(condition.trend(session, settings, machine_id), title)
+    if params.get("a") is None:
+        raise ModelError.single("a", "required: the snapshot whose identification to show")
+    snap = get_snapshot(session, params["a"])
+    if snap.machine_id != machine_id or not snap.identification:
+        raise ModelError.single("a", f"snapshot {snap.id} of this machine has no identification")
+    return figures.identification_figure(snap.identification, title)
+
+
+def _response_figure(
+    session: Session,
+    settings: Settings,
+    machine_id: int,
+    rev: RevisionRow,
+    params: dict[str, Any],
+    title: str,
+) -> go.Figure:
+    """The free response's time histories (through the cache), with the dominant mode's
+    envelope when asked."""
+    req = ResponseRequest(
+        initial=parse_assignments(params.get("initial", []), "initial"),
+        initial_velocity=parse_assignments(params.get("initial_velocity", []), "initial_velocity"),
+        t_end=params["t_end"],
+        samples=params["samples"],
+        revision=rev.number,
+    )
+    doc = json.loads(machine_response(session, settings, machine_id, req))
+    dofs = params.get("dofs") or None
+    alpha = None
+    if params.get("envelope"):
+        modal = json.loads(
+            machine_modal(session, settings, machine_id, ModalRequest(revision=rev.number))
         )
-    if kind == "identification":
-        if params.get("a") is None:
-            raise ModelError.single("a", "required: the snapshot whose identification to show")
-        snap = get_snapshot(session, params["a"])
-        if snap.machine_id != machine_id or not snap.identification:
-            raise ModelError.single(
-                "a", f"snapshot {snap.id} of this machine has no identification"
-            )
-        return charts.figure_json(charts.identification_figure(snap.identification, title))
-    if kind == "response":
-        req = ResponseRequest(
-            initial=parse_assignments(params.get("initial", []), "initial"),
-            initial_velocity=parse_assignments(
-                params.get("initial_velocity", []), "initial_velocity"
-            ),
-            t_end=params["t_end"],
-            samples=params["samples"],
-            revision=rev.number,
-        )
-        doc = json.loads(machine_response(session, settings, machine_id, req))
-        dofs = params.get("dofs") or None
-        alpha = None
-        if params.get("envelope"):
-            modal = json.loads(
-                machine_modal(session, settings, machine_id, ModalRequest(revision=rev.number))
-            )
-            machine = validated(rev.definition, settings)
-            alpha = dominant_decay_rate(machine, modal, req.initial, req.initial_velocity)
-        figure = charts.response_figure(doc, dofs, title, params.get("quantity", "q"), alpha)
-        return charts.figure_json(figure)
+        machine = validated(rev.definition, settings)
+        alpha = dominant_decay_rate(machine, modal, req.initial, req.initial_velocity)
+    return figures.response_figure(doc, dofs, title, params.get("quantity", "q"), alpha)
+
+
+def _modal_figure(
+    session: Session,
+    settings: Settings,
+    machine_id: int,
+    rev: RevisionRow,
+    kind: ChartKind,
+    params: dict[str, Any],
+    title: str,
+) -> go.Figure:
+    """The charts of the modal analysis (through the cache): frequencies, energy, mode."""
     modal = json.loads(
         machine_modal(
             session,
@@ -213,15 +247,13 @@ def _draw(
             ModalRequest(method=params.get("method", "exact"), revision=rev.number),
         )
     )
+    index = params.get("index", 1)
     if kind == "frequencies":
-        return charts.figure_json(charts.frequencies_figure(modal, title))
+        return figures.frequencies_figure(modal, title)
     if kind == "energy":
-        return charts.figure_json(charts.energy_figure(modal, index, title))
+        return figures.energy_figure(modal, index, title)
     machine = validated(rev.definition, settings)
-    figure = charts.mode_figure(
-        machine, modal, index, params.get("scale"), params.get("frames", 24)
-    )
-    return charts.figure_json(figure)
+    return figures.mode_figure(machine, modal, index, params.get("scale"), params.get("frames", 24))
 
 
 def dominant_decay_rate(

@@ -22,7 +22,6 @@ import numpy as np
 from sqlalchemy import select
 from sqlalchemy.orm import Session
 
-from app.charts import stabilisation_figure
 from app.config import Settings
 from app.db.models import MeasurementRow, SnapshotRow
 from app.dynamics import Issue, Machine, ModelError
@@ -30,6 +29,7 @@ from app.dynamics.ema import EmaSettings
 from app.dynamics.identify import Measured
 from app.dynamics.measurement import Channel, parse_channel
 from app.dynamics.uff_io import DataError, FrfSet, TimeRecord, h1, merge_frfs, read_measurement
+from app.figures.ema import stabilisation_figure
 
 from . import workers
 from .common import validated

@@ -8,8 +8,12 @@ from typing import TYPE_CHECKING, Any, Literal
 from pydantic import BaseModel
 from sqlalchemy.orm import Session
 
-from app import charts
+from app import figures
 from app.config import Settings
+from app.dynamics.campbell import CampbellResult
+from app.dynamics.frf import FrfResult
+from app.dynamics.unbalance import UnbalanceResult
+from app.dynamics.zones import ZonesResult
 from app.schemas import ZonesRequest
 
 from . import cache, limits, workers
@@ -111,14 +115,15 @@ def draw_chart(
 
     data = result(kind, params)
     if kind == "frf":
-        figure = charts.bode_figure(data, name)
+        figure = figures.bode_figure(FrfResult.from_dict(data), name)
     elif kind == "unbalance":
         zones_params = _params(ZonesRequest())
         limits.check_operating("resonance-zones", zones_params, settings)
-        figure = charts.unbalance_figure(data, result("resonance-zones", zones_params), name)
+        zones = ZonesResult.from_dict(result("resonance-zones", zones_params))
+        figure = figures.unbalance_figure(UnbalanceResult.from_dict(data), zones, name)
     else:
-        figure = charts.campbell_figure(data, name)
-    text = charts.figure_json(figure)
+        figure = figures.campbell_figure(CampbellResult.from_dict(data), name)
+    text = figures.figure_json(figure)
     store_chart(session, settings, look.digest, kind, params, text)
     return text
 

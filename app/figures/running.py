@@ -1,5 +1,5 @@
 """Plotly figures of running vibration: the velocity spectrum with the rotor orders marked,
-and a waterfall of a channel's spectra over a machine's snapshots."""
+and a waterfall of a channel's spectra over a machine's snapshots (mm/s against Hz)."""
 
 from __future__ import annotations
 
