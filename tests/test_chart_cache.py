@@ -159,8 +159,8 @@ def test_figure_json_is_plotlys_own_json_with_lists(fd3):
     """figure_json writes what fig.to_json writes, but arrays as number lists: the same
     document once plotly's base64 arrays are decoded (exact: the same float64 values)."""
     modal = json.loads(dumps(modal_analysis(fd3).to_dict()))
-    unb = UnbalanceResult.from_dict(json.loads(dumps(unbalance_response(fd3, None, 30))))
-    zones = ZonesResult.from_dict(json.loads(dumps(resonance_zones(fd3, None, 30))))
+    unb = UnbalanceResult.from_dict(json.loads(dumps(unbalance_response(fd3, None, 30).to_dict())))
+    zones = ZonesResult.from_dict(json.loads(dumps(resonance_zones(fd3, None, 30).to_dict())))
     for fig in (figures.mode_figure(fd3, modal, 7, frames=3),
                 figures.unbalance_figure(unb, zones, "FD-3")):  # fmt: skip
         ours = json.loads(figures.figure_json(fig))

@@ -164,3 +164,29 @@ def mechanical_energy(mats: SystemMatrices, result: ResponseResult) -> FloatArra
     return np.asarray(
         0.5 * np.einsum("ti,ij,tj->t", v, d.M, v) + 0.5 * np.einsum("ti,ij,tj->t", q, d.C, q)
     )
+
+
+def dominant_decay_rate(
+    machine: Machine,
+    modal: Mapping[str, Any],
+    initial: InitialValues,
+    initial_velocity: InitialValues,
+) -> float | None:
+    """Decay rate α (1/s) of the elastic mode holding most of the initial energy
+    ½(ω² a² + b²), a = vᵀM q(0), b = vᵀM q̇(0), from the modal analysis document
+    (``ModalResult.to_dict()``); None if nothing moves."""
+    mats = assemble(machine, sparse=False)
+    q0 = initial_vector(machine, initial, "initial")
+    v0 = initial_vector(machine, initial_velocity, "initial_velocity")
+    elastic = [m for m in modal["modes"] if not m["rigid_body"]]
+    if not elastic or not modal["damped_modes"]:
+        return None
+    V = np.array([m["shape"] for m in elastic]).T
+    w = np.array([m["omega_rad_s"] for m in elastic])
+    a, b = V.T @ (mats.M @ q0), V.T @ (mats.M @ v0)
+    energy = 0.5 * (w**2 * a**2 + b**2)
+    if not np.any(energy > 0):
+        return None
+    target = float(w[int(np.argmax(energy))]) / (2 * np.pi)
+    nearest = min(modal["damped_modes"], key=lambda d: abs(d["natural_frequency_hz"] - target))
+    return float(nearest["decay_rate_per_s"])

@@ -6,16 +6,15 @@ import json
 import math
 from typing import Any, Literal
 
-import numpy as np
 import plotly.graph_objects as go
 from sqlalchemy.orm import Session
 
 from app import figures
 from app.config import Settings
 from app.db.models import RevisionRow
-from app.dynamics import Issue, Machine, ModelError, assemble
+from app.dynamics import Issue, ModelError
 from app.dynamics.model import dof_labels
-from app.dynamics.response import initial_vector
+from app.dynamics.response import dominant_decay_rate
 from app.schemas import ModalRequest, ResponseRequest
 
 from . import cache, condition
@@ -254,28 +253,3 @@ def _modal_figure(
         return figures.energy_figure(modal, index, title)
     machine = validated(rev.definition, settings)
     return figures.mode_figure(machine, modal, index, params.get("scale"), params.get("frames", 24))
-
-
-def dominant_decay_rate(
-    machine: Machine,
-    modal: dict[str, Any],
-    initial: dict[str, float],
-    initial_velocity: dict[str, float],
-) -> float | None:
-    """Decay rate α (1/s) of the elastic mode holding most of the initial energy
-    ½(ω² a² + b²), a = vᵀM q(0), b = vᵀM q̇(0); None if nothing moves."""
-    mats = assemble(machine, sparse=False)
-    q0 = initial_vector(machine, initial, "initial")
-    v0 = initial_vector(machine, initial_velocity, "initial_velocity")
-    elastic = [m for m in modal["modes"] if not m["rigid_body"]]
-    if not elastic or not modal["damped_modes"]:
-        return None
-    V = np.array([m["shape"] for m in elastic]).T
-    w = np.array([m["omega_rad_s"] for m in elastic])
-    a, b = V.T @ (mats.M @ q0), V.T @ (mats.M @ v0)
-    energy = 0.5 * (w**2 * a**2 + b**2)
-    if not np.any(energy > 0):
-        return None
-    target = float(w[int(np.argmax(energy))]) / (2 * np.pi)
-    nearest = min(modal["damped_modes"], key=lambda d: abs(d["natural_frequency_hz"] - target))
-    return float(nearest["decay_rate_per_s"])
