@@ -27,7 +27,7 @@ from app.db.models import AlarmLimitRow, MachineStatusRow, utcnow
 from app.db.session import write_transaction
 from app.dynamics import ModelError
 from app.dynamics.measurement import require_channel
-from app.dynamics.operating import DEFAULT_STANDARD, SEVERITY_LIMITS
+from app.dynamics.severity import DEFAULT_STANDARD, SEVERITY_LIMITS
 from app.schemas.alarms import LimitIn
 from app.store import alarms as store
 from app.store.alarms import StatusChange

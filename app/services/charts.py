@@ -1,4 +1,4 @@
-"""Charts of stored machines: results through the analysis cache, figures from app.charts."""
+"""Charts of stored machines: results through the analysis cache, figures from app.figures."""
 
 from __future__ import annotations
 
@@ -6,15 +6,15 @@ import json
 import math
 from typing import Any, Literal
 
-import numpy as np
+import plotly.graph_objects as go
 from sqlalchemy.orm import Session
 
-from app import charts
+from app import figures
 from app.config import Settings
 from app.db.models import RevisionRow
-from app.dynamics import Issue, Machine, ModelError, assemble
+from app.dynamics import Issue, ModelError
 from app.dynamics.model import dof_labels
-from app.dynamics.response import initial_vector
+from app.dynamics.response import dominant_decay_rate
 from app.schemas import ModalRequest, ResponseRequest
 from app.store import cache, snapshots
 from app.store.machines import get_revision, machine_of
@@ -143,7 +143,19 @@ def _draw(
     params: dict[str, Any],
 ) -> str:
     title = rev.definition["name"]
-    # check what the definition alone decides before computing (a failed request caches nothing)
+    _check_definition_params(rev, kind, params)
+    if kind in ("snapshots", "compare", "mac", "trend", "identification"):
+        figure = _condition_figure(session, settings, machine_id, kind, params, title)
+    elif kind == "response":
+        figure = _response_figure(session, settings, machine_id, rev, params, title)
+    else:
+        figure = _modal_figure(session, settings, machine_id, rev, kind, params, title)
+    return figures.figure_json(figure)
+
+
+def _check_definition_params(rev: RevisionRow, kind: ChartKind, params: dict[str, Any]) -> None:
+    """Check what the definition alone decides before computing (a failed request caches
+    nothing): the mode index and the DOF labels."""
     labels = dof_labels([b["name"] for b in rev.definition["bodies"]])
     index = params.get("index", 1)
     if kind in ("mode", "energy") and not 1 <= index <= len(labels):
@@ -153,55 +165,78 @@ def _draw(
     unknown = [d for d in params.get("dofs") or [] if d not in labels]
     if kind == "response" and unknown:
         raise ModelError.single("dofs", f"unknown DOF label(s): {', '.join(unknown)}")
+
+
+def _condition_figure(
+    session: Session,
+    settings: Settings,
+    machine_id: int,
+    kind: ChartKind,
+    params: dict[str, Any],
+    title: str,
+) -> go.Figure:
+    """The charts of stored snapshots: snapshots, compare, mac, trend, identification."""
     if kind == "snapshots":
         with session.begin():
             rows = snapshots.list_snapshots(session, machine_id)
-        return charts.figure_json(charts.snapshots_figure(rows, title))
+        return figures.snapshots_figure(rows, title)
     if kind in ("compare", "mac"):
         if params.get("a") is None:
             raise ModelError.single("a", "required: a snapshot id of this machine")
         cmp = condition.compare(session, settings, machine_id, params["a"], params.get("b"))
-        figure = (
-            charts.compare_figure(cmp, title)
-            if kind == "compare"
-            else charts.mac_figure(cmp, title)
-        )
-        return charts.figure_json(figure)
+        if kind == "compare":
+            return figures.compare_figure(cmp, title)
+        return figures.mac_figure(cmp, title)
     if kind == "trend":
-        return charts.figure_json(
-            charts.trend_figure(condition.trend(session, settings, machine_id), title)
+        return figures.trend_figure(condition.trend(session, settings, machine_id), title)
+    if params.get("a") is None:
+        raise ModelError.single("a", "required: the snapshot whose identification to show")
+    with session.begin():
+        snap = snapshots.get_snapshot(session, params["a"])
+    if snap.machine_id != machine_id or not snap.identification:
+        raise ModelError.single("a", f"snapshot {snap.id} of this machine has no identification")
+    return figures.identification_figure(snap.identification, title)
+
+
+def _response_figure(
+    session: Session,
+    settings: Settings,
+    machine_id: int,
+    rev: RevisionRow,
+    params: dict[str, Any],
+    title: str,
+) -> go.Figure:
+    """The free response's time histories (through the cache), with the dominant mode's
+    envelope when asked."""
+    req = ResponseRequest(
+        initial=parse_assignments(params.get("initial", []), "initial"),
+        initial_velocity=parse_assignments(params.get("initial_velocity", []), "initial_velocity"),
+        t_end=params["t_end"],
+        samples=params["samples"],
+        revision=rev.number,
+    )
+    doc = json.loads(machine_response(session, settings, machine_id, req))
+    dofs = params.get("dofs") or None
+    alpha = None
+    if params.get("envelope"):
+        modal = json.loads(
+            machine_modal(session, settings, machine_id, ModalRequest(revision=rev.number))
         )
-    if kind == "identification":
-        if params.get("a") is None:
-            raise ModelError.single("a", "required: the snapshot whose identification to show")
-        with session.begin():
-            snap = snapshots.get_snapshot(session, params["a"])
-        if snap.machine_id != machine_id or not snap.identification:
-            raise ModelError.single(
-                "a", f"snapshot {snap.id} of this machine has no identification"
-            )
-        return charts.figure_json(charts.identification_figure(snap.identification, title))
-    if kind == "response":
-        req = ResponseRequest(
-            initial=parse_assignments(params.get("initial", []), "initial"),
-            initial_velocity=parse_assignments(
-                params.get("initial_velocity", []), "initial_velocity"
-            ),
-            t_end=params["t_end"],
-            samples=params["samples"],
-            revision=rev.number,
-        )
-        doc = json.loads(machine_response(session, settings, machine_id, req))
-        dofs = params.get("dofs") or None
-        alpha = None
-        if params.get("envelope"):
-            modal = json.loads(
-                machine_modal(session, settings, machine_id, ModalRequest(revision=rev.number))
-            )
-            machine = machine_of(session, rev, settings)
-            alpha = dominant_decay_rate(machine, modal, req.initial, req.initial_velocity)
-        figure = charts.response_figure(doc, dofs, title, params.get("quantity", "q"), alpha)
-        return charts.figure_json(figure)
+        machine = machine_of(session, rev, settings)
+        alpha = dominant_decay_rate(machine, modal, req.initial, req.initial_velocity)
+    return figures.response_figure(doc, dofs, title, params.get("quantity", "q"), alpha)
+
+
+def _modal_figure(
+    session: Session,
+    settings: Settings,
+    machine_id: int,
+    rev: RevisionRow,
+    kind: ChartKind,
+    params: dict[str, Any],
+    title: str,
+) -> go.Figure:
+    """The charts of the modal analysis (through the cache): frequencies, energy, mode."""
     modal = json.loads(
         machine_modal(
             session,
@@ -210,37 +245,10 @@ def _draw(
             ModalRequest(method=params.get("method", "exact"), revision=rev.number),
         )
     )
+    index = params.get("index", 1)
     if kind == "frequencies":
-        return charts.figure_json(charts.frequencies_figure(modal, title))
+        return figures.frequencies_figure(modal, title)
     if kind == "energy":
-        return charts.figure_json(charts.energy_figure(modal, index, title))
+        return figures.energy_figure(modal, index, title)
     machine = machine_of(session, rev, settings)
-    figure = charts.mode_figure(
-        machine, modal, index, params.get("scale"), params.get("frames", 24)
-    )
-    return charts.figure_json(figure)
-
-
-def dominant_decay_rate(
-    machine: Machine,
-    modal: dict[str, Any],
-    initial: dict[str, float],
-    initial_velocity: dict[str, float],
-) -> float | None:
-    """Decay rate α (1/s) of the elastic mode holding most of the initial energy
-    ½(ω² a² + b²), a = vᵀM q(0), b = vᵀM q̇(0); None if nothing moves."""
-    mats = assemble(machine, sparse=False)
-    q0 = initial_vector(machine, initial, "initial")
-    v0 = initial_vector(machine, initial_velocity, "initial_velocity")
-    elastic = [m for m in modal["modes"] if not m["rigid_body"]]
-    if not elastic or not modal["damped_modes"]:
-        return None
-    V = np.array([m["shape"] for m in elastic]).T
-    w = np.array([m["omega_rad_s"] for m in elastic])
-    a, b = V.T @ (mats.M @ q0), V.T @ (mats.M @ v0)
-    energy = 0.5 * (w**2 * a**2 + b**2)
-    if not np.any(energy > 0):
-        return None
-    target = float(w[int(np.argmax(energy))]) / (2 * np.pi)
-    nearest = min(modal["damped_modes"], key=lambda d: abs(d["natural_frequency_hz"] - target))
-    return float(nearest["decay_rate_per_s"])
+    return figures.mode_figure(machine, modal, index, params.get("scale"), params.get("frames", 24))

@@ -29,7 +29,8 @@ from app.dynamics.measurement import (
     parse_record_label,
 )
 from app.dynamics.model import Issue
-from app.dynamics.operating import SEVERITY_LIMITS, rotor_speeds
+from app.dynamics.severity import SEVERITY_LIMITS
+from app.dynamics.spin import rotor_speeds
 from app.dynamics.uff_io import DataError, TimeRecord, read_measurement
 from app.dynamics.vibration import RunningAnalysis, analyse_running
 
