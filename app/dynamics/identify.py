@@ -16,6 +16,7 @@ bound is never reported as a confident answer.
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import math
 import re
 from collections.abc import Mapping, Sequence
@@ -180,11 +181,42 @@ class Measured:
     damping_ratios: FloatArray | None = None
     shape_dofs: tuple[str, ...] = ()
     shapes: FloatArray | None = None  # (len(shape_dofs or shape_points), n_modes)
-    frequency_error: float = DEFAULT_FREQUENCY_ERROR
-    damping_error: float = DEFAULT_DAMPING_ERROR
-    mac_error: float = DEFAULT_MAC_ERROR
+    #: relative σ of each frequency: one for all modes or one per mode
+    frequency_error: float | Sequence[float] = DEFAULT_FREQUENCY_ERROR
+    #: relative σ of each damping ratio: one for all modes or one per mode
+    damping_error: float | Sequence[float] = DEFAULT_DAMPING_ERROR
+    #: the 1 − MAC that noise alone leaves on each shape: one for all modes or one per mode
+    mac_error: float | Sequence[float] = DEFAULT_MAC_ERROR
     shape_points: tuple[str, ...] = ()
     observation: FloatArray | None = None  # (len(shape_points), n_dof)
+
+    def per_mode(self, key: str) -> FloatArray:
+        """``frequency_error``, ``damping_error`` or ``mac_error`` as one value per mode."""
+        v = np.asarray(getattr(self, key), dtype=float)
+        n = len(self.frequencies_hz)
+        if v.ndim == 0:
+            return np.full(n, float(v))
+        if v.shape != (n,):
+            raise ModelError.single(f"measured.{key}", f"must have one value per frequency ({n})")
+        return v
+
+    def subset(self, keep: Sequence[int]) -> Measured:
+        """The measured modes ``keep`` (indices) only, with their errors."""
+        keep = list(keep)
+
+        def err(key: str) -> float | list[float]:
+            v = getattr(self, key)
+            return v if np.ndim(v) == 0 else [float(x) for x in self.per_mode(key)[keep]]
+
+        return dataclasses.replace(
+            self,
+            frequencies_hz=self.frequencies_hz[keep],
+            damping_ratios=None if self.damping_ratios is None else self.damping_ratios[keep],
+            shapes=None if self.shapes is None else self.shapes[:, keep],
+            frequency_error=err("frequency_error"),
+            damping_error=err("damping_error"),
+            mac_error=err("mac_error"),
+        )
 
     def observation_rows(self, machine: Machine) -> FloatArray:
         """The rows that take the coordinates q to the measured shape components."""
@@ -199,7 +231,8 @@ class Measured:
     def from_dict(cls, data: Any, machine: Machine, path: str = "measured") -> Measured:
         """Validate ``{"frequencies_hz": [...], "damping_ratios"?, "shape_dofs"? or
         "shape_points"? (channels ``<node><±X|Y|Z>`` at the machine's measurement points),
-        "mode_shapes"? (one list per mode), "frequency_error"?, "damping_error"?}``."""
+        "mode_shapes"? (one list per mode), "frequency_error"?, "damping_error"?,
+        "mac_error"?}``; each error is one number for all modes or a list, one per mode."""
         issues: list[Issue] = []
         if not isinstance(data, Mapping):
             raise ModelError.single(path, "must be an object with frequencies_hz")
@@ -271,17 +304,15 @@ class Measured:
                 shapes = np.array(rows, dtype=float).T
                 if not np.isfinite(shapes).all():
                     issues.append(Issue(f"{path}.mode_shapes", "must be finite numbers"))
-        errors = {}
-        for key, default in (
-            ("frequency_error", DEFAULT_FREQUENCY_ERROR),
-            ("damping_error", DEFAULT_DAMPING_ERROR),
-            ("mac_error", DEFAULT_MAC_ERROR),
-        ):
-            v = data.get(key, default)
-            if isinstance(v, bool) or not isinstance(v, int | float) or not 0 < v < 1:
-                issues.append(Issue(f"{path}.{key}", "must be a relative error between 0 and 1"))
-                v = default
-            errors[key] = float(v)
+        n_modes = None if freq is None else len(data["frequencies_hz"])
+        errors = {
+            key: _error_value(data.get(key, default), default, n_modes, f"{path}.{key}", issues)
+            for key, default in (
+                ("frequency_error", DEFAULT_FREQUENCY_ERROR),
+                ("damping_error", DEFAULT_DAMPING_ERROR),
+                ("mac_error", DEFAULT_MAC_ERROR),
+            )
+        }
         if issues:
             raise ModelError(issues)
         assert freq is not None
@@ -296,6 +327,33 @@ class Measured:
             points,
             observation,
         )
+
+
+def _error_value(
+    raw: Any, default: float, n_modes: int | None, path: str, issues: list[Issue]
+) -> float | list[float]:
+    """A measurement error: a number in (0, 1), or a list of them, one per mode; problems
+    are added to ``issues`` (the default is returned then)."""
+
+    def ok(v: Any) -> bool:
+        return not isinstance(v, bool) and isinstance(v, int | float) and 0 < v < 1
+
+    if isinstance(raw, list):
+        if n_modes is not None and len(raw) != n_modes:
+            issues.append(
+                Issue(path, f"must have one value per frequency ({n_modes}), got {len(raw)}")
+            )
+            return default
+        bad = [i for i, v in enumerate(raw) if not ok(v)]
+        for i in bad:
+            issues.append(Issue(f"{path}[{i}]", "must be a relative error between 0 and 1"))
+        return default if bad or not raw else [float(v) for v in raw]
+    if not ok(raw):
+        issues.append(
+            Issue(path, "must be a relative error between 0 and 1, or a list of them per mode")
+        )
+        return default
+    return float(raw)
 
 
 def _shape_points(
@@ -341,6 +399,8 @@ class _State:
     f: FloatArray
     lam: FloatArray
     V: FloatArray
+    #: the damping ratio of each elastic mode's own damped root (NaN: none), when fitted
+    zeta: FloatArray | None = None
 
     @property
     def cost(self) -> float:
@@ -403,12 +463,14 @@ class _Problem:
         self.n_par = self.n_g * (2 if fit_damping else 1)
         self.measured = measured
         self.fx = measured.frequencies_hz
-        self.sigma_f = measured.frequency_error * self.fx
+        self.ef = measured.per_mode("frequency_error")  # relative σ per mode
+        self.sigma_f = self.ef * self.fx
         self.sigma_z = (
-            measured.damping_error * np.maximum(measured.damping_ratios, 1e-3)
+            measured.per_mode("damping_error") * np.maximum(measured.damping_ratios, 1e-3)
             if measured.damping_ratios is not None
             else None
         )
+        self.mac_error = measured.per_mode("mac_error")
         self.P = measured.observation_rows(machine)  # (n_s, n): q → measured components
         self.n_s = self.P.shape[0]
         if measured.shapes is not None:
@@ -416,7 +478,7 @@ class _Problem:
             self.xs = measured.shapes / np.where(norms > 0, norms, 1.0)
             # mac_error is the 1 − MAC that noise alone leaves on a perfect model: isotropic
             # noise of this σ per component (relative to the shape's norm) leaves that much
-            self.sigma_s = math.sqrt(measured.mac_error / max(self.n_s - 1, 1))
+            self.sigma_s = np.sqrt(self.mac_error / max(self.n_s - 1, 1))
         self.bounds = (math.log(FACTOR_BOUNDS[0]), math.log(FACTOR_BOUNDS[1]))
         self.evaluations = 0
         self._cache: dict[bytes, _State] = {}
@@ -443,13 +505,22 @@ class _Problem:
         omega, V, rigid = dense_undamped_modes(op)
         return omega**2, V, rigid
 
-    def pairing(self, f_model: FloatArray, V_dofs: FloatArray | None) -> list[int]:
-        """One-to-one assignment of measured to model modes on the χ² each pair would add:
-        (ln f/f_x / frequency_error)² + (n_s − 1)(1 − MAC)/mac_error (strictly convex)."""
-        cost = frequency_cost(f_model, self.fx) / self.measured.frequency_error**2
+    def pairing(
+        self, f_model: FloatArray, V_dofs: FloatArray | None, zeta: FloatArray | None = None
+    ) -> list[int]:
+        """One-to-one assignment of measured to model modes (elastic, in columns) on the χ²
+        each pair would add: (ln f/f_x / frequency_error)² (strictly convex), plus
+        ((ζ − ζ_x)/σ_ζ)² when damping is fitted (f and ζ then of the damped roots, NaN:
+        a mode without a root), plus (n_s − 1)(1 − MAC)/mac_error with shapes."""
+        cost = frequency_cost(np.nan_to_num(f_model, nan=1.0), self.fx) / self.ef[:, None] ** 2
+        if zeta is not None and self.sigma_z is not None:
+            assert self.measured.damping_ratios is not None
+            dz = np.nan_to_num(zeta, nan=0.0)[None, :] - self.measured.damping_ratios[:, None]
+            cost = cost + (dz / self.sigma_z[:, None]) ** 2
+            cost = np.where(np.isnan(zeta)[None, :], 1e30, cost)
         if self.measured.shapes is not None and V_dofs is not None:
             mac = mac_matrix(self.measured.shapes, V_dofs)
-            cost = cost + max(self.n_s - 1, 1) * (1.0 - mac) / self.measured.mac_error
+            cost = cost + max(self.n_s - 1, 1) * (1.0 - mac) / self.mac_error[:, None]
         return _assign(cost)
 
     def state(self, x: FloatArray) -> _State:
@@ -470,22 +541,27 @@ class _Problem:
         lam, V = lam_all[el], V_all[:, el]
         w = np.sqrt(lam)
         shapes = self.measured.shapes is not None
-        idx = self.pairing(w / (2 * np.pi), self.P @ V if shapes else None)
-        Vp, wp = V[:, idx], w[idx]
-        n_m, n_g = len(idx), self.n_g
-        # ∂(ω²)/∂ln θ_g = θ_g vᵀ C_g v
-        dlam = theta[None, :] * (Vp[None] * (self.Cs @ Vp)).sum(axis=1).T
+        V_dofs = self.P @ V if shapes else None
         rows: list[FloatArray] = []
         jrows: list[FloatArray] = []
+        n_g = self.n_g
         if self.fit_damping:
             B = self.B0 + sum(
                 ((q - 1.0) * b for q, b in zip(phi, self.Bg, strict=True)), np.zeros_like(self.B0)
             )
             p_all, wn_all, U = _exact_dense(B, lam_all, V_all, rigid)
-            own = pair_damped(V, U, self.M, w, wn_all)
-            jj = [own[i] for i in idx]
-            if min(jj) < 0:
+            own = np.array(pair_damped(V, U, self.M, w, wn_all))
+            # measured poles are paired with the model's damped roots, on |p| and ζ (and the
+            # shapes): two close modes can have their |p| in the reverse order of their ω
+            has = own >= 0
+            f_root = np.where(has, wn_all[np.maximum(own, 0)] / (2 * np.pi), np.nan)
+            z_root = np.where(has, -p_all[np.maximum(own, 0)].real / wn_all[np.maximum(own, 0)],
+                              np.nan)  # fmt: skip
+            idx = self.pairing(f_root, V_dofs, z_root)
+            if min(idx) < 0 or not has[idx].all():
                 raise ModelError.single("measured", "a measured mode has no damped model root")
+            jj = own[idx]
+            n_m = len(idx)
             p, u = p_all[jj], U[:, jj]
             # ∂p = −uᵀ(p ∂B + ∂C)u / uᵀ(2pM + B)u (left = right eigenvector, symmetric)
             den = 2 * p * _quad(u, self.M) + np.einsum("ij,ik,kj->j", u, B, u)
@@ -500,6 +576,10 @@ class _Problem:
             zeta = -p.real / a
             dz = -dp.real / a[:, None] + (p.real / a**2)[:, None] * da
         else:
+            idx = self.pairing(w / (2 * np.pi), V_dofs)
+            Vp, wp = V[:, idx], w[idx]
+            # ∂(ω²)/∂ln θ_g = θ_g vᵀ C_g v
+            dlam = theta[None, :] * (Vp[None] * (self.Cs @ Vp)).sum(axis=1).T
             f = wp / (2 * np.pi)
             Jf = dlam / (2 * wp[:, None] * 2 * np.pi)
         rows.append((f - self.fx) / self.sigma_f)
@@ -512,7 +592,8 @@ class _Problem:
             r_s, J_s = self._shape_terms(theta, lam_all, V_all, el[idx])
             rows.append(r_s)
             jrows.append(J_s)
-        return _State(np.concatenate(rows), np.vstack(jrows), idx, f, lam, V)
+        z_all = z_root if self.fit_damping else None
+        return _State(np.concatenate(rows), np.vstack(jrows), idx, f, lam, V, z_all)
 
     def _shape_terms(
         self, theta: FloatArray, lam_all: FloatArray, V_all: FloatArray, modes: Any
@@ -679,6 +760,104 @@ class _Problem:
         return out
 
 
+def _pairing_change(prob: _Problem, ref: _State, st: _State) -> list[str]:
+    """How the pairing at ``st`` differs from that at ``ref``, in words (empty: not at all):
+    each measured mode paired with another model mode (modes tracked by mass-weighted MAC;
+    two modes count as different only where ``ref`` tells them apart beyond twice the
+    stated errors, in frequency or damping ratio), and each unpaired model mode that moved
+    into or out of the measured band (its frequencies ± twice their errors) when only
+    frequencies (and damping) are measured: any pole could then be that mode. With
+    measured shapes the MAC tells an unmeasured mode from the measured ones, and only
+    pairing changes count."""
+    track = _assign(-mac_matrix(st.V, ref.V, prob.M))  # st's mode → ref's mode
+    f_ref = np.sqrt(ref.lam) / (2 * np.pi)
+    out: list[str] = []
+    for i, (a, j) in enumerate(zip(ref.idx, st.idx, strict=True)):
+        b = track[j]
+        if b == a:
+            continue
+        apart = b < 0 or abs(math.log(f_ref[b] / f_ref[a])) > 2 * prob.ef[i]
+        if not apart and ref.zeta is not None and prob.sigma_z is not None:
+            apart = bool(abs(ref.zeta[b] - ref.zeta[a]) > 2 * prob.sigma_z[i])
+        if apart:
+            other = "no model mode" if b < 0 else f"the model mode at {f_ref[b]:.2f} Hz"
+            out.append(
+                f"the measured mode at {prob.fx[i]:.2f} Hz pairs with {other} instead of the "
+                f"one at {f_ref[a]:.2f} Hz"
+            )
+    lo_b = float(np.min(prob.fx * (1 - 2 * prob.ef)))
+    hi_b = float(np.max(prob.fx * (1 + 2 * prob.ef)))
+
+    def unpaired_in_band(state: _State) -> int:
+        f = np.sqrt(state.lam) / (2 * np.pi)
+        inside = (f >= lo_b) & (f <= hi_b)
+        inside[state.idx] = False
+        return int(np.count_nonzero(inside))
+
+    n_ref, n_st = unpaired_in_band(ref), unpaired_in_band(st)
+    if n_st != n_ref and prob.measured.shapes is None:
+        went = "into" if n_st > n_ref else "out of"
+        out.append(
+            f"{abs(n_st - n_ref)} unmeasured model mode(s) move {went} the measured band "
+            f"({lo_b:.1f}–{hi_b:.1f} Hz)"
+        )
+    return out
+
+
+def _alternatives(
+    prob: _Problem, best: _Fit, candidates: Sequence[tuple[FloatArray, float]]
+) -> list[tuple[FloatArray, list[str]]]:
+    """The candidate fits (log-factors, cost) that pair the measured modes otherwise than
+    the best fit yet fit nearly as well, each with how its pairing differs: one that
+    differs in q ways is a plausible alternative when its cost is within ½χ²_{q+1}(0.95)
+    of the best (the factor plus q discrete choices of which model mode a pole is)."""
+    ref = prob.state(best.x)
+    out: list[tuple[FloatArray, list[str]]] = []
+    for xv, cost in candidates:
+        change = _pairing_change(prob, ref, prob.state(xv))
+        limit = best.cost + 0.5 * float(chi2.ppf(INTERVAL_LEVEL, len(change) + 1))
+        if change and cost <= limit:
+            out.append((xv, change))
+    return out
+
+
+def _repairing(
+    prob: _Problem,
+    best: _Fit,
+    pr: _Profile,
+    k: int,
+    alternatives: Sequence[tuple[FloatArray, list[str]]],
+    frozen: Sequence[int],
+) -> tuple[list[str], float, float]:
+    """Where log-factor k's interval spans a change of pairing: the changes in words and
+    the interval widened to take in every plausible alternative pairing's value of it
+    (:func:`_alternatives`). Inside the interval any change counts: at the profile's grid
+    points and at its two edges (re-fitted there, the ``frozen`` factors kept)."""
+    ref = prob.state(best.x)
+    low, high = pr.low, pr.high
+    found: list[str] = []
+
+    def add(words: Sequence[str]) -> None:
+        found.extend(w for w in words if w not in found)
+
+    for tv, xv in zip(pr.t, pr.x, strict=True):
+        if low <= tv <= high:
+            add(_pairing_change(prob, ref, prob.state(xv)))
+    if k not in frozen:
+        prob._frozen = [j for j in frozen if j != k]
+        for tv in (pr.low, pr.high):
+            add(_pairing_change(prob, ref, prob.state(prob._fixed_fit(k, tv, best, best, None).x)))
+    for xv, words in alternatives:
+        if not low <= xv[k] <= high:
+            add(words)
+            low, high = min(low, float(xv[k])), max(high, float(xv[k]))
+    return found, low, high
+
+
+#: The local fits start from the baseline and from each group alone at these stiffness
+#: factors: a group that lost most of its stiffness moves its modes among others, where a
+#: local fit from the baseline stops at another pairing.
+START_LEVELS = (0.6, 0.25, 0.08)
 #: The profile grid: points over ln(0.02)…ln(5) (a step of ×1.6).
 PROFILE_POINTS = 12
 #: Confidence of the profile intervals; their threshold is ½χ²₁(0.95) in cost units.
@@ -687,6 +866,17 @@ INTERVAL_LEVEL = 0.95
 FIT_P_MIN = 1e-3
 #: σ is stated only where ±1.96σ agrees with the profile interval to this fraction.
 LINEAR_TOL = 0.3
+#: Why no factor of a fit the χ² test rejects is identifiable.
+REJECTED_REASON = (
+    "the model does not fit these data within the stated errors (χ² test), so no factor "
+    "is a confident answer"
+)
+#: A measured mode shape whose MAC (at the measured DOFs or channels) with every mode of
+#: the baseline model is below this is "not matched": it is no mode of this model (a mode
+#: of the foundation or of an attached part, a noise pole, a sensor fault) and is neither
+#: paired nor fitted. Two random shapes at six DOFs have a MAC of 1/6 on average; a mode of
+#: the model whose element factors changed keeps a MAC well above 0.5 with its old self.
+NOT_MATCHED_MAC = 0.5
 
 
 @dataclass(frozen=True)
@@ -708,6 +898,9 @@ class GroupResult(Result):
     verdict: str = ""
     #: the groups the data cannot tell this one apart from
     confounded_with: list[str] = dataclasses.field(default_factory=list)
+    #: why the stiffness (damping) factor is no confident answer, in words ("": it is)
+    stiffness_reason: str = ""
+    damping_reason: str | None = None
     #: the group's state in plain words, and what to do (:mod:`.verdicts`)
     plain: str = ""
     action: str = ""
@@ -715,7 +908,13 @@ class GroupResult(Result):
     def to_dict(self) -> dict[str, Any]:
         out = super().to_dict()
         if self.damping_status is None:
-            for key in ("damping_factor", "damping_std", "damping_interval", "damping_status"):
+            for key in (
+                "damping_factor",
+                "damping_std",
+                "damping_interval",
+                "damping_status",
+                "damping_reason",
+            ):
                 del out[key]
         return out
 
@@ -730,6 +929,8 @@ class GoodnessOfFit(Result):
     p_value: float | None
     acceptable: bool
     text: str
+    #: a rejected fit: the measured modes (Hz) with the largest shares of χ²
+    worst_hz: list[float] = dataclasses.field(default_factory=list)
 
 
 @dataclass(frozen=True)
@@ -744,6 +945,17 @@ class Residual(Result):
     number: int
     model_mode: int
     residual_percent: float
+    #: this mode's share of χ² (its frequency, damping and shape terms)
+    chi2: float = 0.0
+
+
+@dataclass(frozen=True)
+class NotMatched(Result):
+    """A measured mode (Hz) whose shape matches no model mode: its best MAC is below
+    :data:`NOT_MATCHED_MAC`; it is neither paired nor fitted."""
+
+    measured_hz: float
+    best_mac: float
 
 
 @dataclass(frozen=True)
@@ -764,12 +976,19 @@ class IdentificationReport(Result):
     cost: float
     evaluations: int
     method: str
-    frequency_error: float
+    frequency_error: float | list[float]
     damping_fitted: bool
     condition: dict[str, dict[str, float]]
+    #: measured modes whose shapes match no model mode, left out of the fit
+    not_matched: list[NotMatched] = dataclasses.field(default_factory=list)
     #: the identification in words, and what to do (:mod:`.verdicts`)
     verdict: str = ""
     action: str = ""
+
+    def confident_groups(self) -> list[GroupResult]:
+        """The groups whose stiffness is a confident answer (:func:`confident`)."""
+        ok = self.goodness_of_fit.acceptable
+        return [g for g in self.groups if confident(ok, g.stiffness_status)]
 
 
 def identify(
@@ -803,6 +1022,15 @@ def identify(
     if fit_damping and measured.damping_ratios is None:
         raise ModelError.single("damping", "needs measured damping_ratios")
     prob = _Problem(machine, groups, measured, fit_damping)
+    keep, not_matched = _not_matched(prob, prob.state(np.zeros(prob.n_par)), NOT_MATCHED_MAC)
+    if not keep:
+        raise ModelError.single(
+            "measured.mode_shapes",
+            f"no measured shape matches a mode of the model (MAC ≥ {NOT_MATCHED_MAC:g})",
+        )
+    if not_matched:
+        measured = measured.subset(keep)
+        prob = _Problem(machine, groups, measured, fit_damping)
     n_g, n_par = prob.n_g, prob.n_par
     base = prob.state(np.zeros(n_par))
     f0 = np.sqrt(base.lam) / (2 * np.pi)
@@ -814,9 +1042,9 @@ def identify(
     lo, hi = FACTOR_BOUNDS
     # local starts (baseline, each group alone degraded); the profiles below search globally
     starts = [np.zeros(n_par)]
-    for k in range(n_g):
+    for k, level in itertools.product(range(n_g), START_LEVELS):
         x0 = np.zeros(n_par)
-        x0[k] = math.log(0.6)
+        x0[k] = math.log(level)
         starts.append(x0)
     fits = []
     for i, x0 in enumerate(starts, start=1):
@@ -865,21 +1093,46 @@ def identify(
     p_value = float(chi2.sf(chi2_value, dof)) if dof > 0 else None
     fit_ok = p_value is None or p_value >= FIT_P_MIN
     lo_ln, hi_ln = prob.bounds
+    candidates = [(f.x, f.cost) for f in fits] + [
+        (xv, c) for pr in profiles for xv, c in zip(pr.x, pr.cost, strict=True)
+    ]
+    alternatives = _alternatives(prob, best, candidates)
+    flat = [k for k, pr in enumerate(profiles) if pr.alone_max < threshold]
     params: list[dict[str, Any]] = []
     confounded: list[list[str]] = []
     for k, pr in enumerate(profiles):
         at_bound = min(abs(x[k] - lo_ln), abs(x[k] - hi_ln)) < 1e-3
+        repaired, r_low, r_high = _repairing(prob, best, pr, k, alternatives, flat)
+        pr = profiles[k] = dataclasses.replace(pr, low=r_low, high=r_high)
         touches = pr.low <= lo_ln + 1e-9 or pr.high >= hi_ln - 1e-9
+        reason = ""
         if at_bound:
             status = "at bound"
+            reason = "the fit pushed it to the end of the search range"
         elif pr.alone_max < threshold:
             status = "not determined"
+            reason = "no measured mode moves it"
+        elif repaired:
+            status = "not identifiable"
+            reason = (
+                "its interval spans a change of mode pairing ("
+                + "; ".join(repaired[:3])
+                + "): these data do not tell which model mode each measured mode is"
+            )
         elif touches or pr.second_basin:
             status = "not identifiable"
+            reason = (
+                "another range of values fits these data too"
+                if pr.second_basin
+                else "its interval reaches the end of the search range"
+            )
         else:
             status = "identifiable"
+        if not fit_ok and status != "not determined":
+            status = "at bound" if status == "at bound" else "not identifiable"
+            reason = REJECTED_REASON
         partners: list[str] = []
-        if status == "not identifiable":
+        if status == "not identifiable" and fit_ok:
             inside = [xv for tv, xv in zip(pr.t, pr.x, strict=True) if pr.low <= tv <= pr.high]
             inside += [
                 xv for c, xv in zip(pr.cost, pr.x, strict=True) if c <= best.cost + threshold
@@ -905,6 +1158,7 @@ def identify(
                 "std": factor * float(std_ln[k]) if linear else None,
                 "interval": [math.exp(pr.low), math.exp(pr.high)],
                 "partners": sorted({p.split(".")[0] for p in partners}),
+                "reason": reason,
             }
         )
     identifiable = fit_ok and all(p["status"] == "identifiable" for p in params)
@@ -933,8 +1187,11 @@ def identify(
                 damping_status=None if sd is None else sd["status"],
                 verdict=_verdict(g, st, sd),
                 confounded_with=st["partners"],
+                stiffness_reason=st["reason"],
+                damping_reason=None if sd is None else sd["reason"],
             )
         )
+    contribution = _mode_chi2(prob, final)
     residual_rows = [
         Residual(
             measured_hz=float(prob.fx[i]),
@@ -943,31 +1200,16 @@ def identify(
             number=n_rigid + base_of[i] + 1,
             model_mode=n_rigid + idx[i] + 1,
             residual_percent=float(100 * (final.f[i] - prob.fx[i]) / prob.fx[i]),
+            chi2=float(contribution[i]),
         )
         for i in range(len(prob.fx))
     ]
-    fit_text = (
-        "no redundant data: the fit cannot be checked against the stated errors"
-        if p_value is None
-        else (
-            f"χ² = {chi2_value:.1f} for {dof} degrees of freedom (p = {p_value:.2g}): "
-            + (
-                "consistent with the stated errors"
-                if fit_ok
-                else "the model does not fit the data within the stated errors — other "
-                "elements may have changed, the modes may be mis-paired, or the stated "
-                "errors are too small; no factor is a confident answer"
-            )
-        )
-    )
     report = IdentificationReport(
         groups=report_groups,
         identifiable=bool(identifiable),
         condition_number=_finite(cond),
         confounded=confounded,
-        goodness_of_fit=GoodnessOfFit(
-            chi2=chi2_value, dof=dof, p_value=p_value, acceptable=fit_ok, text=fit_text
-        ),
+        goodness_of_fit=_goodness(chi2_value, dof, p_value, fit_ok, residual_rows),
         at_bound=[param_names[k] for k, p in enumerate(params) if p["status"] == "at bound"],
         not_determined=[
             param_names[k] for k, p in enumerate(params) if p["status"] == "not determined"
@@ -981,9 +1223,10 @@ def identify(
         evaluations=prob.evaluations,
         method=f"scipy.optimize.least_squares (trf, bounds {lo}–{hi}, {jacobian} Jacobian), "
         f"profile-likelihood intervals ({100 * INTERVAL_LEVEL:.0f} %)",
-        frequency_error=measured.frequency_error,
+        frequency_error=_error_out(measured.frequency_error),
         damping_fitted=bool(fit_damping),
         condition=_condition(groups, theta, phi if fit_damping else None),
+        not_matched=not_matched,
     )
     # the verdict in plain words and what to do (app.dynamics.verdicts), per group and overall
     words = identification_verdict(report.to_dict())
@@ -1000,6 +1243,98 @@ def identify(
 
 def _finite(x: float) -> float | None:
     return float(x) if math.isfinite(x) else None
+
+
+def _error_out(v: float | Sequence[float]) -> float | list[float]:
+    """A stated error as in the input: one number, or one per mode."""
+    a = np.asarray(v, float)
+    return float(a) if a.ndim == 0 else [float(e) for e in a]
+
+
+def _mode_chi2(prob: _Problem, st: _State) -> FloatArray:
+    """Each measured mode's share of χ² at ``st``: its frequency, damping and shape terms."""
+    n = len(prob.fx)
+    r2 = st.r**2
+    out = r2[:n].copy()
+    at = n
+    if prob.fit_damping:
+        out += r2[n : 2 * n]
+        at = 2 * n
+    if prob.measured.shapes is not None:
+        out += r2[at:].reshape(n, prob.n_s).sum(axis=1)
+    return out
+
+
+#: A rejected fit names at most this many modes as the ones that do not fit.
+WORST_SHOWN = 3
+
+
+def _goodness(
+    value: float, dof: int, p_value: float | None, ok: bool, rows: Sequence[Residual]
+) -> GoodnessOfFit:
+    """The χ² test in numbers and words; a rejected fit names the modes that carry most of
+    χ² (largest contributions first) and what to check."""
+    worst = sorted(rows, key=lambda r: -r.chi2)[:WORST_SHOWN] if not ok else []
+    if p_value is None:
+        text = "no redundant data: the fit cannot be checked against the stated errors"
+    elif ok:
+        text = (
+            f"χ² = {value:.1f} for {dof} degrees of freedom (p = {p_value:.2g}): "
+            "consistent with the stated errors"
+        )
+    else:
+        modes = ", ".join(
+            f"{r.measured_hz:.2f} Hz (model {r.model_hz:.2f} Hz, χ² {r.chi2:.1f})" for r in worst
+        )
+        text = (
+            f"χ² = {value:.1f} for {dof} degrees of freedom (p = {p_value:.2g}): the model "
+            "does not fit the data within the stated errors, so no factor is a confident "
+            f"answer. The modes that fit worst: {modes}. Check for a wrong pairing (another "
+            "model mode close to these), a mode the model lacks (a part or a foundation "
+            "mode not in the model), a bad measurement (a noise pole, a sensor or its "
+            "position), elements outside the fitted groups, or stated errors that are too "
+            "small."
+        )
+    return GoodnessOfFit(
+        chi2=value,
+        dof=dof,
+        p_value=p_value,
+        acceptable=ok,
+        text=text,
+        worst_hz=[r.measured_hz for r in worst],
+    )
+
+
+def confident(acceptable: bool, status: str | None) -> bool:
+    """The one rule for a confident statement about a factor: it is identifiable in a fit
+    the χ² test accepts. Alarms, worn flags, webhooks and saved states use only these."""
+    return bool(acceptable) and status == "identifiable"
+
+
+def confident_groups(report: Mapping[str, Any] | None) -> list[Mapping[str, Any]]:
+    """The groups of an identification report (its JSON document, as stored) whose
+    stiffness is a confident answer (:func:`confident`); none for no report."""
+    if not report:
+        return []
+    ok = bool((report.get("goodness_of_fit") or {}).get("acceptable"))
+    return [g for g in report.get("groups", []) if confident(ok, g.get("stiffness_status"))]
+
+
+def _not_matched(
+    prob: _Problem, base: _State, min_mac: float
+) -> tuple[list[int], list[NotMatched]]:
+    """The measured modes with a shape whose MAC with every baseline model mode (at the
+    measured DOFs or channels) is below ``min_mac``: kept indices and those not matched."""
+    if prob.measured.shapes is None:
+        return list(range(len(prob.fx))), []
+    best_mac = mac_matrix(prob.measured.shapes, prob.P @ base.V).max(axis=1)
+    keep = [i for i, m in enumerate(best_mac) if m >= min_mac]
+    out = [
+        NotMatched(measured_hz=float(prob.fx[i]), best_mac=float(best_mac[i]))
+        for i in range(len(prob.fx))
+        if best_mac[i] < min_mac
+    ]
+    return keep, out
 
 
 def _condition(
@@ -1112,10 +1447,10 @@ def _advice(
         sens = np.abs(S @ d)
         # a frequency within 3 errors of a mode that does not move with it could be that
         # mode's: measuring it would not tell (e.g. a spindle and a rotor mode at 120 Hz)
-        close = np.abs(np.log(lam[:, None] / lam[None, :])) / 2 < 3 * prob.measured.frequency_error
+        close = np.abs(np.log(lam[:, None] / lam[None, :])) / 2 < 3 * float(np.median(prob.ef))
         ambiguous = (close & (sens[None, :] < 0.5 * sens[:, None])).any(axis=1)
         move = np.where(ambiguous, 0.0, sens)[unmeasured]
-        if move.size and float(move.max()) > 0.1 * prob.measured.frequency_error:
+        if move.size and float(move.max()) > 0.1 * float(np.median(prob.ef)):
             r = unmeasured[int(np.argmax(move))]
             top = [labels[i] for i in np.argsort(energy[:, r])[::-1][:2]]
             f_base = math.sqrt(base.lam[base_of[r]]) / (2 * np.pi)
