@@ -241,3 +241,31 @@ def test_concurrent_refreshes_report_one_change(client):
     assert errors == []
     assert sorted(c is not None for c in changes) == [False, False, False, True]
     assert status(client)["status"] == "alarm"
+
+
+def test_a_rejected_fit_raises_no_alarm_and_no_worn_flag(client):
+    """Isolators at 70 % and rotor bearings at 50 %, only the isolators fitted: the χ² test
+    rejects the fit. Its isolator factor (≈ 70 %, interval below WORN_BELOW) would raise
+    the factor alarm and the worn flag if its status alone counted; it raises neither
+    (the yes case: test_factor_and_mode_shift_limits_alarm_and_do_not, test_fleet_rows)."""
+    from app.services.fleet import WORN_BELOW
+
+    cond = WORN | {f"rotor-bearing-{i}": {"stiffness": 0.5} for i in (1, 2)}
+    sid = snapshot(client, "rejected", condition=cond)
+    r = modal_analysis(apply_condition(load_preset("fd3"), cond))
+    f = r.frequencies_hz[~r.rigid]
+    f = f * (1 + 0.005 * np.random.default_rng(0).standard_normal(f.size))
+    assert client.put(
+        f"/api/snapshots/{sid}/measured", json={"frequencies_hz": f.tolist()}
+    ).status_code == 200  # fmt: skip
+    groups = {"isolator": [f"isolator-{i}" for i in range(1, 5)]}
+    rep = client.post("/api/machines/1/identify", json={"snapshot": sid, "groups": groups})
+    assert rep.status_code == 200, rep.text
+    report = rep.json()
+    (iso,) = report["groups"]
+    assert not report["goodness_of_fit"]["acceptable"]
+    assert iso["stiffness_factor"] < 0.75 and iso["stiffness_interval"][1] < WORN_BELOW
+    limit(client, "factor", "isolator", 0.85, 0.75)  # 70 % would be an alarm
+    assert status(client)["status"] == "ok"
+    fd = next(row for row in client.get("/api/fleet").json() if row["name"] == "FD-3")
+    assert fd["worn_elements"] == [] and fd["status"] == "ok"

@@ -63,6 +63,33 @@ def test_measured_json_and_csv(client):
     assert r.json()["measured"]["damping_ratios"] == [0.02] * 16
 
 
+def test_per_mode_errors_in_json_and_csv(client):
+    """Per-mode errors (as the modal estimate stores them) are kept, one per mode, from JSON
+    and from CSV columns; a list of the wrong length is a 422 naming the field, storing
+    nothing. An identification uses them (the report echoes them)."""
+    snap = _snap(client, "measured")
+    url = f"/api/snapshots/{snap['id']}/measured"
+    freqs = _measured_freqs(WORN)
+    errors = [0.004 + 0.0001 * i for i in range(len(freqs))]
+    body = {"frequencies_hz": freqs, "frequency_error": errors, "damping_error": 0.2}
+    r = client.put(url, json=body)
+    assert r.status_code == 200 and r.json()["measured"]["frequency_error"] == errors
+    csv = "frequency_hz,damping_ratio,frequency_error,damping_error\n" + "".join(
+        f"{f},0.02,{e},0.15\n" for f, e in zip(freqs, errors, strict=True)
+    )
+    r = client.put(url + "?overwrite=true", content=csv, headers={"content-type": "text/csv"})
+    assert r.status_code == 200, r.text
+    stored = r.json()["measured"]
+    assert stored["frequency_error"] == errors and stored["damping_error"] == [0.15] * 16
+    before = db_state(client)
+    r = client.put(url + "?overwrite=true", json=body | {"frequency_error": errors[:3]})
+    assert r.status_code == 422 and r.json()["detail"][0]["path"] == "measured.frequency_error"
+    assert "one value per frequency (16)" in r.json()["message"]
+    assert db_state(client) == before
+    rep = client.post("/api/machines/1/identify", json={"snapshot": snap["id"]})
+    assert rep.status_code == 200 and rep.json()["frequency_error"] == errors
+
+
 def test_measured_data_are_not_overwritten_silently(client):
     """Data already stored: a second PUT without overwrite=true is a 409 naming the flag and
     changes nothing; with it, the data are replaced. Data on an empty snapshot need none."""
@@ -115,6 +142,11 @@ def test_measured_at_dates_the_data_and_the_identified_state(client):
         ("freq\n4.9\n", "csv line 1: the header must start with frequency_hz"),
         ("frequency_hz,frame.w\n4.9,1\n", "measured.shape_dofs[0]: unknown DOF label 'frame.w'"),
         ("", "csv: empty"),
+        (
+            "frequency_hz,frequency_error\n4.9,0.01\n5.0,0\n",
+            "measured.frequency_error[1]: must be a relative error between 0 and 1",
+        ),
+        ("frequency_hz,mac_error,mac_error\n4.9,0.01,0.01\n", "mac_error: duplicate column"),
     ],
 )
 def test_bad_csv_names_the_line_and_stores_nothing(client, csv, message):
@@ -201,3 +233,49 @@ def test_a_state_that_is_not_a_confident_answer_is_saved_only_with_the_flag(clie
     assert "NOT A CONFIDENT ANSWER" in saved["notes"] and "isolator.stiffness" in saved["notes"]
     assert saved["identification"]["identifiable"] is False
     assert saved["identification"]["groups"][0]["stiffness_status"] == "at bound"
+
+
+#: isolators at 70 % and rotor bearings at 50 %, only the isolators fitted: χ² rejects
+#: the fit, though the isolator factor alone (≈ 70 %, a narrow interval) looks confident
+REJECTED = WORN | {f"rotor-bearing-{i}": {"stiffness": 0.5} for i in (1, 2)}
+ISOLATOR_ONLY = {"isolator": [f"isolator-{i}" for i in range(1, 5)]}
+
+
+def test_a_rejected_fit_saves_no_factor(client):
+    r = client.post(
+        "/api/machines/1/identify",
+        json={"measured": {"frequencies_hz": _measured_freqs(REJECTED)},
+              "groups": ISOLATOR_ONLY, "save_as": "rejected"},
+    )  # fmt: skip
+    assert r.status_code == 200, r.text
+    report = r.json()
+    assert report["goodness_of_fit"]["acceptable"] is False
+    iso = report["groups"][0]
+    assert iso["stiffness_factor"] == pytest.approx(0.7, rel=0.05)  # it would look worn
+    assert iso["stiffness_status"] == "not identifiable" and report["saved_flagged"] is True
+    saved = client.get(f"/api/snapshots/{report['saved_snapshot']}").json()
+    assert not any(name.startswith("isolator") for name in saved["condition"])  # design values
+    assert "does not fit" in saved["notes"] and "kept at the design values" in saved["notes"]
+
+
+def test_an_accepted_fit_saves_only_its_confident_groups(client):
+    """Worn isolators from the six lowest frequencies: the isolators are identifiable, the
+    bearings (which those modes hardly move) are not: only the isolators' factors are
+    saved, and the notes say which groups kept their design values."""
+    r = client.post(
+        "/api/machines/1/identify",
+        json={"measured": {"frequencies_hz": _measured_freqs(WORN)[:6]}, "save_as": "six"},
+    )
+    assert r.status_code == 200, r.text
+    report = r.json()
+    status = {g["group"]: g["stiffness_status"] for g in report["groups"]}
+    assert report["goodness_of_fit"]["acceptable"] and status["isolator"] == "identifiable"
+    doubtful = [g for g, s in status.items() if s != "identifiable"]
+    assert doubtful  # the case has both kinds
+    saved = client.get(f"/api/snapshots/{report['saved_snapshot']}").json()
+    iso = report["groups"][0]
+    assert saved["condition"]["isolator-1"]["stiffness"] == pytest.approx(iso["stiffness_factor"])
+    for g in report["groups"]:
+        if g["group"] in doubtful:
+            assert not any(e in saved["condition"] for e in g["elements"])
+    assert "kept at the design values" in saved["notes"]

@@ -482,3 +482,208 @@ def test_stated_sigma_is_calibrated(fd3):
     a = np.concatenate([freq, shapes])
     one, two = np.mean(a <= 1), np.mean(a <= 2)
     assert 0.60 <= one <= 0.76 and 0.90 <= two <= 0.99, (one, two)
+
+
+# ------------------------------------------------- pairing, re-pairing, rejection, errors
+
+SPINDLE = ["spindle-bearing-1", "spindle-bearing-2"]
+ROTOR = ["rotor-bearing-1", "rotor-bearing-2"]
+
+
+def test_close_damped_roots_are_paired_by_their_own_roots(fd3):
+    """Isolators k×0.8 with damping ×0.6 plus spindle bearings k×0.7: two modes at 100.700
+    and 100.713 Hz undamped have |p| in the reverse order (checked here on the modal
+    analysis, the independent reference). Pairing the measured poles with the undamped
+    frequencies swapped their damping ratios (spindle-bearing damping 0.917, reported
+    identifiable). Paired with the damped roots on |p| and ζ, the exact poles give back
+    the truth: within 1e-6 (the least-squares tolerance; the data are exact), inside the
+    interval."""
+    cond = {n: {"stiffness": 0.8, "damping": 0.6} for n in ISOLATORS}
+    cond |= {n: {"stiffness": 0.7} for n in SPINDLE}
+    r = modal_analysis(apply_condition(fd3, cond))
+    elastic = r.frequencies_hz[~r.rigid]
+    close = np.flatnonzero(np.abs(elastic - 100.7) < 0.05)
+    assert len(close) == 2
+    own = pair_damped(
+        r.shapes[:, ~r.rigid], r.damped_shapes, assemble(fd3).M,
+        2 * np.pi * elastic, r.natural_omega,
+    )  # fmt: skip
+    wn = r.natural_omega[[own[i] for i in close]]
+    assert wn[0] > wn[1]  # the higher undamped mode has the lower |p|
+    report = identify(fd3, Measured(r.natural_omega / (2 * np.pi), damping_ratios=r.damping_ratios))
+    want = {"isolator": (0.8, 0.6), "spindle-bearing": (0.7, 1.0), "rotor-bearing": (1.0, 1.0)}
+    assert report.goodness_of_fit.acceptable
+    for g in report.groups:
+        k, c = want[g.group]
+        assert g.stiffness_factor == pytest.approx(k, rel=1e-6)
+        assert g.damping_factor == pytest.approx(c, rel=1e-6)
+        assert g.stiffness_status == g.damping_status == "identifiable"
+        assert g.damping_interval is not None
+        assert g.damping_interval[0] < c < g.damping_interval[1]
+        assert g.stiffness_interval[0] < k < g.stiffness_interval[1]
+
+
+def _lowest(truth: Machine, n: int, seed: int) -> Measured:
+    """The n lowest undamped frequencies of ``truth`` with the stated 0.5 % noise."""
+    r = modal_analysis(truth)
+    f = np.sort(r.frequencies_hz[~r.rigid])[:n]
+    return Measured(f * (1 + NOISE * np.random.default_rng(seed).standard_normal(n)))
+
+
+def test_a_change_of_pairing_across_the_interval_is_not_identifiable(fd3):
+    """Rotor bearings at 5 % drop their modes to about 20 Hz, among the frame modes. From the
+    six lowest frequencies (seed 0) the best fit pairs them otherwise: spindle bearings at
+    2.7 % with an interval of 2.7–2.8 % (truth 100 %), which was reported identifiable. The
+    pairing changes across that group's range (the truth's pairing fits nearly as well),
+    so it is not identifiable, and the reason says so in words."""
+    truth = apply_condition(fd3, {n: {"stiffness": 0.05} for n in ROTOR})
+    report = identify(fd3, _lowest(truth, 6, seed=0))
+    g = {x.group: x for x in report.groups}
+    spindle = g["spindle-bearing"]
+    assert spindle.stiffness_factor < 0.1  # the re-paired fit: far from the truth …
+    assert spindle.stiffness_status == "not identifiable"  # … and not called a confident one
+    assert "pairing" in spindle.stiffness_reason and "Hz" in spindle.stiffness_reason
+    assert "pairing" in spindle.plain and not report.identifiable
+    assert spindle not in report.confident_groups()
+    for x in report.groups:  # no group is confidently wrong
+        lo, hi = x.stiffness_interval
+        truth_k = 0.05 if x.group == "rotor-bearing" else 1.0
+        assert x.stiffness_status != "identifiable" or lo <= truth_k <= hi
+
+
+@pytest.mark.parametrize("seed", range(2))
+def test_soft_rotor_bearings_seen_in_every_mode_stay_identifiable(fd3, seed):
+    """The same 5 % rotor bearings from all 16 frequencies: no other pairing fits, so every
+    group stays identifiable, and the pairing check gives no reason against it. The truth
+    lies within the 95 % interval widened 1.5× about the estimate (≈ ±2.9σ: a 0.4 % chance
+    to miss; the 95 % interval itself misses one time in twenty, as it should — seed 0's
+    spindle bearings, 99.1 % with 98.2–99.97 %)."""
+    truth = apply_condition(fd3, {n: {"stiffness": 0.05} for n in ROTOR})
+    report = identify(fd3, Measured(_freqs(truth, seed)))
+    want = {"isolator": 1.0, "spindle-bearing": 1.0, "rotor-bearing": 0.05}
+    assert report.identifiable and report.goodness_of_fit.acceptable
+    for g in report.groups:
+        lo, hi = np.log(g.stiffness_interval)
+        x = math.log(g.stiffness_factor)
+        assert g.stiffness_status == "identifiable" and g.stiffness_reason == ""
+        assert x - 1.5 * (x - lo) <= math.log(want[g.group]) <= x + 1.5 * (hi - x)
+    assert len(report.confident_groups()) == 3
+
+
+def test_a_rejected_fit_makes_no_confident_statement(fd3):
+    """Isolators at 70 % and rotor bearings at 50 %, only the isolators fitted: χ² rejects
+    the fit, so no factor is identifiable (the isolator factor alone looks confident: a
+    narrow interval); the text names the modes that carry χ², largest first (checked
+    against the residual rows' own contributions), and what to check."""
+    cond = {n: {"stiffness": 0.7} for n in ISOLATORS} | {n: {"stiffness": 0.5} for n in ROTOR}
+    report = identify(fd3, Measured(_freqs(apply_condition(fd3, cond), seed=0)),
+                      {"isolator": ISOLATORS})  # fmt: skip
+    gof = report.goodness_of_fit
+    assert not gof.acceptable and not report.identifiable
+    (iso,) = report.groups
+    assert iso.stiffness_interval[1] - iso.stiffness_interval[0] < 0.05  # looks confident
+    assert iso.stiffness_status == "not identifiable" and iso.stiffness_std is None
+    assert "does not fit" in iso.stiffness_reason
+    assert report.confident_groups() == [] and report.confounded == []
+    rows = sorted(report.residuals, key=lambda r: -r.chi2)
+    assert gof.worst_hz == [r.measured_hz for r in rows[:3]]
+    assert sum(r.chi2 for r in report.residuals) == pytest.approx(gof.chi2, rel=1e-9)
+    for r in rows[:3]:
+        assert f"{r.measured_hz:.2f} Hz" in gof.text
+    assert all(
+        w in gof.text for w in ("wrong pairing", "a mode the model lacks", "bad measurement")
+    )
+
+
+def test_confident_groups_of_a_stored_report():
+    """The one rule, on the stored JSON too: identifiable in an accepted fit."""
+    from app.dynamics.identify import confident_groups
+
+    groups = [{"group": "a", "stiffness_status": "identifiable"},
+              {"group": "b", "stiffness_status": "not identifiable"}]  # fmt: skip
+    ok = {"groups": groups, "goodness_of_fit": {"acceptable": True}}
+    assert [g["group"] for g in confident_groups(ok)] == ["a"]
+    assert confident_groups(ok | {"goodness_of_fit": {"acceptable": False}}) == []
+    assert confident_groups(None) == [] and confident_groups({}) == []
+
+
+def test_per_mode_errors_scale_each_residual(fd3):
+    """A list of per-mode errors equal to the scalar gives the same fit; doubling one mode's
+    frequency error divides its χ² term by four (checked against the direct sum at the
+    reported factors, with the report's pairing)."""
+    truth = apply_condition(fd3, {n: {"stiffness": 0.7} for n in ISOLATORS})
+    fx = _freqs(truth, seed=3)
+    same = identify(fd3, Measured(fx, frequency_error=[NOISE] * fx.size), TWO)
+    scalar = identify(fd3, Measured(fx), TWO)
+    assert same.goodness_of_fit.chi2 == pytest.approx(scalar.goodness_of_fit.chi2, rel=1e-9)
+    errors = np.full(fx.size, NOISE)
+    errors[5] *= 2
+    rep = identify(fd3, Measured(fx, frequency_error=errors.tolist()), TWO)
+    assert rep.frequency_error == pytest.approx(errors.tolist())
+    cond = {n: {"stiffness": g.stiffness_factor} for g in rep.groups for n in g.elements}
+    direct = modal_analysis(apply_condition(fd3, cond)).frequencies_hz
+    paired = direct[[r.model_mode - 1 for r in rep.residuals]]
+    terms = ((paired - fx) / (errors * fx)) ** 2
+    assert [r.chi2 for r in rep.residuals] == pytest.approx(terms.tolist(), rel=1e-6, abs=1e-9)
+
+
+@pytest.mark.parametrize(
+    ("data", "path", "rule"),
+    [
+        ({"frequency_error": [0.01]}, "measured.frequency_error", "one value per frequency (2)"),
+        ({"damping_error": [0.1, 0.0]}, "measured.damping_error[1]", "between 0 and 1"),
+        ({"mac_error": [0.01, -1]}, "measured.mac_error[1]", "between 0 and 1"),
+        ({"frequency_error": [0.01, True]}, "measured.frequency_error[1]", "between 0 and 1"),
+        ({"mac_error": "small"}, "measured.mac_error", "or a list of them per mode"),
+    ],
+)
+def test_per_mode_errors_are_validated(fd3, data, path, rule):
+    from app.dynamics import ModelError
+
+    with pytest.raises(ModelError) as err:
+        Measured.from_dict({"frequencies_hz": [4.9, 11.5]} | data, fd3)
+    assert any(i.path == path and rule in i.rule for i in err.value.issues), err.value.issues
+
+
+def test_per_mode_errors_from_json(fd3):
+    m = Measured.from_dict(
+        {"frequencies_hz": [4.9, 11.5], "frequency_error": [0.01, 0.02], "mac_error": 0.003}, fd3
+    )
+    assert m.per_mode("frequency_error").tolist() == [0.01, 0.02]
+    assert m.per_mode("mac_error").tolist() == [0.003, 0.003]
+    assert m.per_mode("damping_error").tolist() == [0.10, 0.10]  # the default
+
+
+@pytest.mark.parametrize("spurious", [True, False])
+def test_a_pole_matching_no_model_mode_is_not_matched(fd3, spurious):
+    """Six isolation modes with shapes at every DOF, and (yes case) a seventh pole whose
+    shape is orthogonal to every elastic model mode's (MAC 0 by construction, from the
+    null space): it is listed as not matched and left out, and the fit is that of the six
+    alone (the same factors to 1e-9). Without it, nothing is listed."""
+    from scipy.linalg import null_space
+
+    from app.dynamics.identify import NOT_MATCHED_MAC
+
+    truth = apply_condition(fd3, {n: {"stiffness": 0.7} for n in ISOLATORS})
+    six = _measured(truth, seed=1, shapes=True)
+    r = modal_analysis(fd3)
+    v = null_space(r.shapes[:, ~r.rigid].T)[:, :1]  # orthogonal to every elastic mode
+    assert mac_matrix(v, r.shapes[:, ~r.rigid]).max() < 1e-12 < NOT_MATCHED_MAC
+    data = six
+    if spurious:
+        data = Measured(np.append(six.frequencies_hz, 33.0), shape_dofs=six.shape_dofs,
+                        shapes=np.hstack([six.shapes, v]), mac_error=six.mac_error)  # fmt: skip
+    groups = {"isolator": ISOLATORS}
+    report = identify(fd3, data, groups)
+    if spurious:
+        assert [(n.measured_hz, n.best_mac) for n in report.not_matched] == [
+            (33.0, pytest.approx(0.0, abs=1e-12))
+        ]
+        assert 33.0 not in [row.measured_hz for row in report.residuals]
+        alone = identify(fd3, six, groups)
+        assert report.groups[0].stiffness_factor == pytest.approx(
+            alone.groups[0].stiffness_factor, rel=1e-9
+        )
+    else:
+        assert report.not_matched == []
+    assert len(report.residuals) == 6

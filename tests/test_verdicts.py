@@ -141,3 +141,63 @@ def test_a_comparison_reports_a_change_only_above_the_threshold():
     assert "Identify" in moved["action"]
     weak = comparison([_pair(0.1, mac=0.6)])
     assert "uncertain" in weak["verdict"]
+
+
+ISOLATORS = [f"isolator-{i}" for i in range(1, 5)]
+#: the words a group's sentence may use for each state of its stiffness: a confident one
+#: says how the group is; anything else says that it cannot
+CONFIDENT_WORDS = ("have lost about", "stiffer than designed", "show no sign of wear",
+                   "may have changed")  # fmt: skip
+DOUBT_WORDS = {
+    "rejected": ("No confident answer about",),
+    "not identifiable": ("cannot tell how stiff",),
+    "not determined": ("say nothing about",),
+    "at bound": ("not a confident answer",),
+}
+
+
+def _case(fd3, name):
+    """Three real reports: a rejected fit (the rotor bearings changed but only the
+    isolators fitted), a not identifiable one (four isolators from two frequencies) and an
+    identifiable one (worn isolators, all 16 frequencies)."""
+    if name == "rejected":
+        cond = WORN | {n: {"stiffness": 0.5} for n in ("rotor-bearing-1", "rotor-bearing-2")}
+        return identify(fd3, _measured(apply_condition(fd3, cond)), {"isolator": ISOLATORS})
+    if name == "not identifiable":
+        f = modal_analysis(apply_condition(fd3, {"isolator-1": {"stiffness": 0.6}}))
+        groups = {n: [n] for n in ISOLATORS}
+        return identify(fd3, Measured(f.frequencies_hz[2:4]), groups)
+    return identify(fd3, _measured(apply_condition(fd3, WORN)))
+
+
+@pytest.mark.parametrize("name", ["rejected", "not identifiable", "identifiable"])
+def test_every_verdict_sentence_agrees_with_the_status(fd3, name):
+    report = _case(fd3, name).to_dict()
+    accepted = report["goodness_of_fit"]["acceptable"]
+    assert accepted is (name != "rejected")  # the case is what it says
+    statuses = {g["stiffness_status"] for g in report["groups"]}
+    if name == "identifiable":
+        assert statuses == {"identifiable"}
+    else:
+        assert "identifiable" not in statuses
+    for g in report["groups"]:
+        state = "rejected" if not accepted and g["stiffness_status"] != "not determined" else (
+            g["stiffness_status"])  # fmt: skip
+        words = CONFIDENT_WORDS if state == "identifiable" else DOUBT_WORDS[state]
+        assert any(w in g["plain"] for w in words), (state, g["plain"])
+        if state != "identifiable":
+            assert not any(w in g["plain"] for w in CONFIDENT_WORDS), g["plain"]
+            assert "of baseline" not in g["verdict"] and "±" not in g["verdict"]
+            assert g["plain"] in report["verdict"]  # the report repeats the doubt
+        else:
+            assert "cannot" not in g["plain"] and "No confident" not in g["plain"]
+    if not accepted:
+        assert report["verdict"].startswith("The model does not match the measurement")
+        worst = f"{report['goodness_of_fit']['worst_hz'][0]:.2f}"
+        assert worst in report["verdict"]
+        assert report["action"].startswith("Check the measurement before replacing parts")
+    if name != "identifiable":
+        assert not any(w in report["verdict"] for w in CONFIDENT_WORDS), report["verdict"]
+        assert "No action needed" not in report["action"]
+    else:
+        assert "have lost about" in report["verdict"] and "cannot" not in report["verdict"]

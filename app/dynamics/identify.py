@@ -1379,11 +1379,14 @@ def _verdict(group: str, stiff: Mapping[str, Any], damp: Mapping[str, Any] | Non
                 f"{what} at the search bound ({_pc(p['factor'])}): not a confident "
                 f"answer (95% interval {_pc(lo)}–{_pc(hi)})"
             )
+        elif p["reason"] == REJECTED_REASON:
+            parts.append(f"{what} not identifiable: {REJECTED_REASON} (fitted {_pc(p['factor'])})")
         else:
             with_ = f", confounded with {', '.join(p['partners'])}" if p["partners"] else ""
+            why = f": {p['reason']}" if p["reason"] else ""
             parts.append(
                 f"{what} not identifiable from these data (anything from {_pc(lo)} to "
-                f"{_pc(hi)} fits{with_})"
+                f"{_pc(hi)} fits{with_}){why}"
             )
     text = f"{group}: " + "; ".join(parts)
     if all(p is None or p["status"] == "identifiable" for p in (stiff, damp)):

@@ -89,12 +89,21 @@ def _repair(group: str, softer: bool, parts: str) -> str:
     )
 
 
-def identification_group(group: Mapping[str, Any]) -> dict[str, Any]:
+def identification_group(group: Mapping[str, Any], fit_accepted: bool = True) -> dict[str, Any]:
     """The verdict on one element group of an identification report: ``plain`` (a sentence),
-    ``action`` and ``changed`` (-1 softer, +1 stiffer, 0 no material change, None unknown)."""
+    ``action`` and ``changed`` (-1 softer, +1 stiffer, 0 no material change, None unknown).
+    Only an identifiable stiffness in a fit the χ² test accepts says how the group is."""
     parts = _parts(group["group"], group["elements"])
     Parts = parts[0].upper() + parts[1:]
     status = group["stiffness_status"]
+    if not fit_accepted and status != "not determined":
+        return {
+            "plain": f"No confident answer about {parts}: the model does not fit these "
+            f"measurements within their stated accuracy, so the fitted stiffness "
+            f"({_pc(float(group['stiffness_factor']))} of the design) may be wrong.",
+            "action": f"Check the measurement and the mode pairing before acting on {parts}.",
+            "changed": None,
+        }
     factor = float(group["stiffness_factor"])
     lo, hi = (float(v) for v in group["stiffness_interval"])
     std = group.get("stiffness_std")
@@ -119,9 +128,11 @@ def identification_group(group: Mapping[str, Any]) -> dict[str, Any]:
     if status != "identifiable":
         partners = group.get("confounded_with") or []
         trade = f"; it trades off with {', '.join(partners)}" if partners else ""
+        why = group.get("stiffness_reason") or ""
+        why = f" ({why})" if why else ""
         return {
             "plain": f"These measurements cannot tell how stiff {parts} are: anything from "
-            f"{_pc(lo)} to {_pc(hi)} of the design fits{trade}.",
+            f"{_pc(lo)} to {_pc(hi)} of the design fits{trade}{why}.",
             "action": "Measure more modes (see 'what to measure next') before deciding.",
             "changed": None,
         }
@@ -170,7 +181,9 @@ def _damping_words(group: Mapping[str, Any]) -> str:
 def identification(report: Mapping[str, Any]) -> dict[str, Any]:
     """The whole identification in words: which parts changed, the largest frequency change
     that shows it, and what to do; each group gets ``plain`` and ``action`` too."""
-    groups = [dict(g) | identification_group(g) for g in report["groups"]]
+    fit = report.get("goodness_of_fit") or {}
+    accepted = fit.get("acceptable") is not False
+    groups = [dict(g) | identification_group(g, accepted) for g in report["groups"]]
     changed = [g for g in groups if g["changed"] in (-1, 1)]
     unknown = [g for g in groups if g["changed"] is None]
     sentences = [g["plain"] for g in changed]
@@ -194,12 +207,16 @@ def identification(report: Mapping[str, Any]) -> dict[str, Any]:
     if unknown:
         sentences.append(" ".join(g["plain"] for g in unknown))
         actions.append(next(iter(report.get("measure_next") or []), unknown[0]["action"]))
-    fit = report.get("goodness_of_fit") or {}
-    if fit.get("acceptable") is False:
+    if not accepted:
+        worst = ", ".join(f"{f:.2f}" for f in fit.get("worst_hz") or [])
         sentences.insert(0, "The model does not match the measurement within its stated "
-                            "accuracy, so none of this is a confident answer.")  # fmt: skip
-        actions = ["Check the measurement (mode pairing, sensor positions, stated errors) "
-                   "before replacing parts."]  # fmt: skip
+                            "accuracy, so none of this is a confident answer."
+                         + (f" The modes at {worst} Hz fit worst." if worst else ""))  # fmt: skip
+        actions = [
+            "Check the measurement before replacing parts: the pairing of the modes that fit "
+            "worst (another model mode close by), a mode the model lacks (a part or the "
+            "foundation), a bad pole or sensor, and the stated errors."
+        ]
     return {
         "verdict": " ".join(sentences),
         "action": " ".join(dict.fromkeys(actions)),

@@ -216,7 +216,8 @@ class IdentifyRequest(_Request):
         description="frequencies_hz (Hz; the natural frequencies |p| of the measured poles "
         "when damping_ratios are given), damping_ratios?, shape_dofs? + mode_shapes?, "
         "frequency_error? (relative s.d., default 0.005), damping_error? (relative s.d., "
-        "0.10), mac_error? (the 1 − MAC that noise alone leaves on a perfect model, 0.005)",
+        "0.10), mac_error? (the 1 − MAC that noise alone leaves on a perfect model, 0.005); "
+        "each error one number for all modes or a list with one per mode",
     )
     revision: StrictInt | None = Field(None, ge=1, le=2**62, description="default current")
     groups: (

@@ -7,6 +7,8 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
+from app.dynamics.identify import NOT_MATCHED_MAC
+
 NUMBER = (
     "the mode number: the modal analysis numbers the undamped modes of the machine at rest "
     "1, 2, … by ascending frequency, rigid-body modes included (first, marked rigid_body); "
@@ -149,6 +151,12 @@ class GroupResult(_Out):
     damping_status: Status | None = None
     verdict: str = Field(description="the group's result in words")
     confounded_with: list[str] = Field(description="groups the data cannot tell it apart from")
+    stiffness_reason: str = Field(
+        "", description="why the stiffness factor is no confident answer ('': it is)"
+    )
+    damping_reason: str | None = Field(
+        None, description="why the damping factor is no confident answer ('': it is)"
+    )
     plain: str = Field(description="the group's state in plain words")
     action: str = Field(description="what to do about the group")
 
@@ -159,6 +167,10 @@ class GoodnessOfFit(_Out):
     p_value: float | None
     acceptable: bool
     text: str
+    worst_hz: list[float] = Field(
+        default_factory=list,
+        description="a rejected fit: the measured modes (Hz) with the largest shares of χ²",
+    )
 
 
 class Residual(_Out):
@@ -168,6 +180,12 @@ class Residual(_Out):
     number: int = Field(description=f"{NUMBER}; the baseline's number of this mode")
     model_mode: int = Field(description="its position in the identified model's modes")
     residual_percent: float
+    chi2: float = Field(0.0, description="this mode's share of χ² (frequency, damping, shape)")
+
+
+class NotMatched(_Out):
+    measured_hz: float
+    best_mac: float = Field(description="its shape's best MAC with any model mode")
 
 
 class IdentificationOut(_Out):
@@ -186,8 +204,15 @@ class IdentificationOut(_Out):
     cost: float
     evaluations: int
     method: str
-    frequency_error: float
+    frequency_error: float | list[float] = Field(
+        description="relative σ of the frequencies: one for all modes or one per mode"
+    )
     damping_fitted: bool
+    not_matched: list[NotMatched] = Field(
+        default_factory=list,
+        description="measured modes whose shapes match no model mode (MAC below "
+        f"{NOT_MATCHED_MAC:g} with every one): neither paired nor fitted",
+    )
     verdict: str = Field(description="the identification in plain words")
     action: str = Field(description="the recommended action")
     condition: dict[str, dict[str, float]] = Field(

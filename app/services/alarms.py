@@ -29,6 +29,7 @@ from app.config import Settings
 from app.db.models import AlarmLimitRow, MachineRow, MachineStatusRow, SnapshotRow, utcnow
 from app.db.session import write_transaction
 from app.dynamics import ModelError
+from app.dynamics.identify import confident_groups
 from app.dynamics.operating import DEFAULT_STANDARD, SEVERITY_LIMITS
 from app.schemas.alarms import LimitIn
 
@@ -187,9 +188,9 @@ def _severity_reasons(result: dict[str, Any], limits: Sequence[Any]) -> list[dic
 
 def _factor_reasons(report: dict[str, Any], limits: Sequence[Any]) -> list[dict[str, Any]]:
     out = []
-    for g in report.get("groups", []):
+    for g in confident_groups(report):  # only confident answers raise an alarm
         lim = _pick(limits, "factor", [g["group"], "*"])
-        if lim is None or g.get("stiffness_status") != "identifiable":
+        if lim is None:
             continue
         v = float(g["stiffness_factor"])
         level = _level(v, lim, below=True)

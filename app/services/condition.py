@@ -11,7 +11,14 @@ from sqlalchemy.orm import Session
 from app.config import Settings
 from app.db.models import SnapshotRow
 from app.dynamics import Machine, ModelError, apply_condition, assemble
-from app.dynamics.identify import Measured, compare_modal, damped_partners, default_groups
+from app.dynamics.identify import (
+    Measured,
+    compare_modal,
+    confident,
+    confident_groups,
+    damped_partners,
+    default_groups,
+)
 from app.schemas import IdentifyRequest, SnapshotCreate
 
 from . import limits, workers
@@ -219,7 +226,7 @@ def run_identification(
             taken_at=measured_when,
             measured_at=measured_when,
             revision=revision_number,
-            condition=report["condition"],
+            condition=_confident_condition(report),
             notes="identified state"
             + (f" — NOT A CONFIDENT ANSWER: {'; '.join(flags)}" if flags else ""),
             measured=raw,
@@ -248,6 +255,21 @@ def run_identification(
     return report
 
 
+def _confident_condition(report: dict[str, Any]) -> dict[str, dict[str, float]]:
+    """The identified condition of the groups that are a confident answer (an accepted
+    fit, identifiable: :func:`confident_groups`); every other element keeps its design
+    values, and a damping factor is kept only where it is confident too."""
+    ok = bool(report["goodness_of_fit"]["acceptable"])
+    out: dict[str, dict[str, float]] = {}
+    for g in confident_groups(report):
+        for name in g["elements"]:
+            factors = dict(report["condition"][name])
+            if not confident(ok, g.get("damping_status")):
+                factors.pop("damping", None)
+            out[name] = factors
+    return out
+
+
 def _doubts(report: dict[str, Any]) -> list[str]:
     """Why an identified state is not a confident answer (empty: it is)."""
     out = [f"{p} at the search bound" for p in report["at_bound"]]
@@ -257,4 +279,8 @@ def _doubts(report: dict[str, Any]) -> list[str]:
         out.append("the model does not fit the data within the stated errors")
     if report["identifiable"] is False and not out:
         out.append("not identifiable from these data")
+    sure = {g["group"] for g in confident_groups(report)}
+    left = [g["group"] for g in report["groups"] if g["group"] not in sure]
+    if left:
+        out.append(f"kept at the design values (no confident answer): {', '.join(left)}")
     return out

@@ -12,6 +12,7 @@ from sqlalchemy.orm import Session
 
 from app.config import Settings
 from app.db.models import MachineRow, MachineStatusRow, RunningRow, SnapshotRow
+from app.dynamics.identify import confident_groups
 
 from . import alarms, running, webhooks
 
@@ -34,12 +35,10 @@ WORN_BELOW = 0.95
 
 def worn_elements(report: dict[str, Any] | None) -> list[str]:
     """Groups an identification finds worn (see WORN_BELOW): 'isolator 70 %'."""
-    if not report:
-        return []
     return [
         f"{g['group']} {100 * g['stiffness_factor']:.0f} %"
-        for g in report.get("groups", [])
-        if g.get("stiffness_status") == "identifiable" and g["stiffness_interval"][1] < WORN_BELOW
+        for g in confident_groups(report)
+        if g["stiffness_interval"][1] < WORN_BELOW
     ]
 
 

@@ -10,10 +10,16 @@ from typing import Any
 
 from app.dynamics import ModelError
 
+#: Optional columns of per-mode measurement errors (right after frequency_hz and
+#: damping_ratio, any order): each becomes that key of the measured JSON, one per mode.
+ERROR_COLUMNS = ("frequency_error", "damping_error", "mac_error")
+
 
 def parse_measured_csv(text: str) -> dict[str, Any]:
-    """CSV → measured JSON: a header ``frequency_hz[,damping_ratio][,<DOF label>…]`` and one
-    row a mode; '#' lines are comments. A bad row is a ModelError naming its line."""
+    """CSV → measured JSON: a header ``frequency_hz[,damping_ratio][,frequency_error]
+    [,damping_error][,mac_error][,<DOF label>…]`` and one row a mode; '#' lines are
+    comments. A bad row is a ModelError naming its line; the errors' own rules (0 < e < 1)
+    are checked with the rest of the data (app.dynamics.identify.Measured.from_dict)."""
     rows = [
         (n, r)
         for n, r in enumerate(csv.reader(io.StringIO(text)), start=1)
@@ -26,7 +32,15 @@ def parse_measured_csv(text: str) -> dict[str, Any]:
     if not header or header[0] != "frequency_hz":
         raise ModelError.single(f"csv line {line}", "the header must start with frequency_hz")
     has_zeta = len(header) > 1 and header[1] == "damping_ratio"
-    dofs = header[2 if has_zeta else 1 :]
+    first = 2 if has_zeta else 1
+    errors: list[str] = []
+    while first < len(header) and header[first] in ERROR_COLUMNS:
+        if header[first] in errors:
+            raise ModelError.single(f"csv line {line}", f"{header[first]}: duplicate column")
+        errors.append(header[first])
+        first += 1
+    dofs = header[first:]
+    error_values: dict[str, list[float]] = {key: [] for key in errors}
     freq: list[float] = []
     zeta: list[float] = []
     shapes: list[list[float]] = []
@@ -51,13 +65,16 @@ def parse_measured_csv(text: str) -> dict[str, Any]:
         freq.append(values[0])
         if has_zeta:
             zeta.append(values[1])
+        for j, key in enumerate(errors):
+            error_values[key].append(values[first - len(errors) + j])
         if dofs:
-            shapes.append(values[2 if has_zeta else 1 :])
+            shapes.append(values[first:])
     if not freq:
         raise ModelError.single("csv", "no data rows after the header")
     out: dict[str, Any] = {"frequencies_hz": freq}
     if has_zeta:
         out["damping_ratios"] = zeta
+    out |= error_values
     if dofs:
         out["shape_dofs"] = dofs
         out["mode_shapes"] = shapes

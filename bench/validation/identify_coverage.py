@@ -1,0 +1,199 @@
+"""Validation study of the identification verdict: is an "identifiable" factor ever
+confidently wrong, and do the 95 % intervals of identifiable factors cover the truth?
+
+The "measured" poles come from the FD-3 model with a known condition (app.dynamics:
+load_preset('fd3'), apply_condition, modal_analysis), with noise drawn by this study at
+the identification's stated errors (0.5 % on frequencies, 10 % on damping ratios), in
+three scenarios, each over ``--seeds`` seeds:
+
+- partial: the 4–6 lowest modes (frequencies only), each group's stiffness drawn from
+  50–100 %;
+- damping: all 16 poles (|p| and ζ), one or two groups with their stiffness drawn from
+  60–100 % and their damping from 50–150 %;
+- rotor: the rotor bearings at 5–30 % stiffness, the poles below 30 Hz (|p| and ζ), the
+  band of a hammer test: a soft bearing moves its modes into it, among the frame modes.
+
+Run: ``python bench/validation/identify_coverage.py --seeds 40`` (two worker processes).
+Prints, per scenario and pooled: factors fitted, identifiable, how many identifiable
+intervals exclude the truth, the interval coverage and the ±2σ coverage where σ is given.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from multiprocessing import get_context
+from pathlib import Path
+from typing import Any
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
+
+FREQUENCY_ERROR = 0.005  # the identification's stated defaults
+DAMPING_ERROR = 0.10
+SCENARIOS = ("partial", "damping", "rotor")
+GROUPS = ("isolator", "spindle-bearing", "rotor-bearing")
+#: the rotor scenario's band: poles below this are "measured"
+BAND_HZ = 30.0
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """One fitted factor: its scenario, seed, name, truth, status, interval and σ."""
+
+    scenario: str
+    seed: int
+    factor: str
+    truth: float
+    status: str
+    interval: tuple[float, float]
+    std: float | None
+    estimate: float
+    fit_accepted: bool
+
+
+def _case(scenario: str, seed: int) -> tuple[dict[str, dict[str, float]], dict[str, Any]]:
+    """The true condition ({group: {stiffness, damping}}) and the measured data."""
+    import numpy as np
+
+    from app.dynamics import apply_condition, load_preset, modal_analysis
+    from app.dynamics.identify import default_groups
+
+    rng = np.random.default_rng([SCENARIOS.index(scenario), seed])
+    fd3 = load_preset("fd3")
+    truth = {g: {"stiffness": 1.0, "damping": 1.0} for g in GROUPS}
+    if scenario == "partial":
+        for g in GROUPS:
+            truth[g]["stiffness"] = float(rng.uniform(0.5, 1.0))
+    elif scenario == "damping":
+        for g in rng.choice(GROUPS, size=int(rng.integers(1, 3)), replace=False):
+            truth[str(g)] = {
+                "stiffness": float(rng.uniform(0.6, 1.0)),
+                "damping": float(rng.uniform(0.5, 1.5)),
+            }
+    else:
+        truth["rotor-bearing"]["stiffness"] = float(rng.uniform(0.05, 0.30))
+    members = default_groups(fd3)
+    condition = {e: dict(truth[g]) for g in GROUPS for e in members[g]}
+    r = modal_analysis(apply_condition(fd3, condition))
+    f, zeta = r.natural_omega / (2 * np.pi), r.damping_ratios
+    if scenario == "partial":
+        keep = np.argsort(r.frequencies_hz[~r.rigid])[: int(rng.integers(4, 7))]
+        f = r.frequencies_hz[~r.rigid][keep]
+        zeta = None
+    elif scenario == "rotor":
+        keep = np.flatnonzero(f < BAND_HZ)
+        f, zeta = f[keep], zeta[keep]
+    measured: dict[str, Any] = {
+        "frequencies_hz": (f * (1 + FREQUENCY_ERROR * rng.standard_normal(f.size))).tolist()
+    }
+    if zeta is not None:
+        noisy = zeta * (1 + DAMPING_ERROR * rng.standard_normal(zeta.size))
+        measured["damping_ratios"] = np.abs(noisy).tolist()
+    return truth, measured
+
+
+def run_case(args: tuple[str, int]) -> list[Outcome]:
+    """Identify one seeded case; one Outcome per fitted factor."""
+    from app.dynamics import load_preset
+    from app.dynamics.identify import Measured, identify
+
+    scenario, seed = args
+    truth, data = _case(scenario, seed)
+    fd3 = load_preset("fd3")
+    report = identify(fd3, Measured.from_dict(data, fd3)).to_dict()
+    accepted = bool(report["goodness_of_fit"]["acceptable"])
+    out = []
+    for g in report["groups"]:
+        for what in ("stiffness", "damping"):
+            if f"{what}_status" not in g:
+                continue
+            lo, hi = g[f"{what}_interval"]
+            out.append(
+                Outcome(
+                    scenario,
+                    seed,
+                    f"{g['group']}.{what}",
+                    truth[g["group"]][what],
+                    g[f"{what}_status"],
+                    (lo, hi),
+                    g[f"{what}_std"],
+                    g[f"{what}_factor"],
+                    accepted,
+                )
+            )
+    return out
+
+
+def run(seeds: int, scenarios: Sequence[str] = SCENARIOS, workers: int = 2) -> list[Outcome]:
+    """Every scenario × seed, on at most two processes (one BLAS thread each)."""
+    jobs = [(s, k) for s in scenarios for k in range(seeds)]
+    if workers <= 1:
+        return [o for job in jobs for o in run_case(job)]
+    with get_context("spawn").Pool(min(workers, 2), initializer=_one_thread) as pool:
+        return [o for part in pool.map(run_case, jobs, chunksize=1) for o in part]
+
+
+def _one_thread() -> None:
+    for key in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ[key] = "1"
+
+
+def summary(outcomes: Sequence[Outcome]) -> dict[str, float]:
+    """Counts and coverages of the identifiable factors (a fit the χ² test rejects has
+    none)."""
+    ident = [o for o in outcomes if o.status == "identifiable"]
+    wrong = [o for o in ident if not o.interval[0] <= o.truth <= o.interval[1]]
+    with_std = [o for o in ident if o.std is not None]
+    two = [o for o in with_std if abs(o.estimate - o.truth) <= 2 * o.std]  # type: ignore[operator]
+    return {
+        "factors": len(outcomes),
+        "identifiable": len(ident),
+        "excluded": len(wrong),
+        "coverage": 1 - len(wrong) / len(ident) if ident else float("nan"),
+        "with_std": len(with_std),
+        "coverage_2std": len(two) / len(with_std) if with_std else float("nan"),
+        "rejected_fits": len({(o.scenario, o.seed) for o in outcomes if not o.fit_accepted}),
+    }
+
+
+def confidently_wrong(outcomes: Sequence[Outcome]) -> list[Outcome]:
+    """Identifiable factors whose 95 % interval excludes the truth."""
+    return [
+        o
+        for o in outcomes
+        if o.status == "identifiable" and not o.interval[0] <= o.truth <= o.interval[1]
+    ]
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--seeds", type=int, default=40)
+    parser.add_argument("--workers", type=int, default=2)
+    args = parser.parse_args()
+    t0 = time.perf_counter()
+    outcomes = run(args.seeds, workers=args.workers)
+    wall = time.perf_counter() - t0
+    print(f"{args.seeds} seeds per scenario, {wall:.0f} s wall on {min(args.workers, 2)} workers")
+    print("| scenario | factors | identifiable | interval excludes truth | interval coverage |"
+          " with σ | ±2σ coverage | rejected fits |")  # fmt: skip
+    print("|---|---:|---:|---:|---:|---:|---:|---:|")
+    for name in (*SCENARIOS, "pooled"):
+        part = [o for o in outcomes if name in (o.scenario, "pooled")]
+        s = summary(part)
+        print(f"| {name} | {s['factors']} | {s['identifiable']} | {s['excluded']} | "
+              f"{100 * s['coverage']:.1f} % | {s['with_std']} | {100 * s['coverage_2std']:.1f} % "
+              f"| {s['rejected_fits']} |")  # fmt: skip
+    for o in confidently_wrong(outcomes):
+        lo, hi = o.interval
+        print(
+            f"  excluded: {o.scenario} seed {o.seed} {o.factor}: truth {o.truth:.3f}, "
+            f"estimate {o.estimate:.3f}, interval {lo:.3f}–{hi:.3f}"
+        )
+
+
+if __name__ == "__main__":
+    main()
