@@ -808,15 +808,19 @@ def _alternatives(
     prob: _Problem, best: _Fit, candidates: Sequence[tuple[FloatArray, float]]
 ) -> list[tuple[FloatArray, list[str]]]:
     """The candidate fits (log-factors, cost) that pair the measured modes otherwise than
-    the best fit yet fit nearly as well, each with how its pairing differs: one that
-    differs in q ways is a plausible alternative when its cost is within ½χ²_{q+1}(0.95)
-    of the best (the factor plus q discrete choices of which model mode a pole is)."""
+    the best fit yet fit well enough, each with how its pairing differs. One that differs
+    in q ways is a plausible alternative when its cost is within ½χ²_{q+1}(0.95) of the
+    best (the factor plus q discrete choices of which model mode a pole is), or when the
+    χ² test would accept it on its own (p ≥ FIT_P_MIN): a pairing with fewer modes doing
+    the work can fit worse than the best and still be the truth."""
     ref = prob.state(best.x)
+    dof = prob.n_obs - prob.n_par
+    accept = 0.5 * float(chi2.isf(FIT_P_MIN, dof)) if dof > 0 else -math.inf
     out: list[tuple[FloatArray, list[str]]] = []
     for xv, cost in candidates:
         change = _pairing_change(prob, ref, prob.state(xv))
         limit = best.cost + 0.5 * float(chi2.ppf(INTERVAL_LEVEL, len(change) + 1))
-        if change and cost <= limit:
+        if change and cost <= max(limit, accept):
             out.append((xv, change))
     return out
 

@@ -21,6 +21,7 @@ intervals exclude the truth, the interval coverage and the ±2σ coverage where 
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import sys
 import time
@@ -146,13 +147,14 @@ def summary(outcomes: Sequence[Outcome]) -> dict[str, float]:
     """Counts and coverages of the identifiable factors (a fit the χ² test rejects has
     none)."""
     ident = [o for o in outcomes if o.status == "identifiable"]
-    wrong = [o for o in ident if not o.interval[0] <= o.truth <= o.interval[1]]
+    wrong = excluded(ident)
     with_std = [o for o in ident if o.std is not None]
     two = [o for o in with_std if abs(o.estimate - o.truth) <= 2 * o.std]  # type: ignore[operator]
     return {
         "factors": len(outcomes),
         "identifiable": len(ident),
         "excluded": len(wrong),
+        "confidently_wrong": len(confidently_wrong(ident)),
         "coverage": 1 - len(wrong) / len(ident) if ident else float("nan"),
         "with_std": len(with_std),
         "coverage_2std": len(two) / len(with_std) if with_std else float("nan"),
@@ -160,13 +162,33 @@ def summary(outcomes: Sequence[Outcome]) -> dict[str, float]:
     }
 
 
-def confidently_wrong(outcomes: Sequence[Outcome]) -> list[Outcome]:
+#: z beyond which an identifiable factor is confidently wrong: the truth lies outside its
+#: 99.9 % interval (a calibrated interval misses that one time in a thousand; its 95 %
+#: interval misses one time in twenty, which is what the coverage measures)
+WRONG_Z = 3.29
+
+
+def z_score(o: Outcome) -> float:
+    """How far the truth lies from the estimate, in σ of ln θ taken from the 95 % profile
+    interval's half on the truth's side (half-width / 1.96)."""
+    x, t = math.log(o.estimate), math.log(o.truth)
+    lo, hi = (math.log(v) for v in o.interval)
+    half = (hi - x) if t > x else (x - lo)
+    return abs(t - x) / max(half / 1.96, 1e-300)
+
+
+def excluded(outcomes: Sequence[Outcome]) -> list[Outcome]:
     """Identifiable factors whose 95 % interval excludes the truth."""
     return [
         o
         for o in outcomes
         if o.status == "identifiable" and not o.interval[0] <= o.truth <= o.interval[1]
     ]
+
+
+def confidently_wrong(outcomes: Sequence[Outcome]) -> list[Outcome]:
+    """Identifiable factors whose truth lies outside their 99.9 % interval (:data:`WRONG_Z`)."""
+    return [o for o in excluded(outcomes) if z_score(o) > WRONG_Z]
 
 
 def main() -> None:
@@ -178,20 +200,24 @@ def main() -> None:
     outcomes = run(args.seeds, workers=args.workers)
     wall = time.perf_counter() - t0
     print(f"{args.seeds} seeds per scenario, {wall:.0f} s wall on {min(args.workers, 2)} workers")
-    print("| scenario | factors | identifiable | interval excludes truth | interval coverage |"
-          " with σ | ±2σ coverage | rejected fits |")  # fmt: skip
-    print("|---|---:|---:|---:|---:|---:|---:|---:|")
+    print(
+        "| scenario | factors | identifiable | confidently wrong (truth beyond 99.9 %) | "
+        "95 % interval excludes truth | interval coverage | with σ | ±2σ coverage | "
+        "rejected fits |"
+    )
+    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|")
     for name in (*SCENARIOS, "pooled"):
-        part = [o for o in outcomes if name in (o.scenario, "pooled")]
-        s = summary(part)
-        print(f"| {name} | {s['factors']} | {s['identifiable']} | {s['excluded']} | "
-              f"{100 * s['coverage']:.1f} % | {s['with_std']} | {100 * s['coverage_2std']:.1f} % "
-              f"| {s['rejected_fits']} |")  # fmt: skip
-    for o in confidently_wrong(outcomes):
+        s = summary([o for o in outcomes if name in (o.scenario, "pooled")])
+        print(
+            f"| {name} | {s['factors']} | {s['identifiable']} | {s['confidently_wrong']} | "
+            f"{s['excluded']} | {100 * s['coverage']:.1f} % | {s['with_std']} | "
+            f"{100 * s['coverage_2std']:.1f} % | {s['rejected_fits']} |"
+        )
+    for o in excluded(outcomes):
         lo, hi = o.interval
         print(
             f"  excluded: {o.scenario} seed {o.seed} {o.factor}: truth {o.truth:.3f}, "
-            f"estimate {o.estimate:.3f}, interval {lo:.3f}–{hi:.3f}"
+            f"estimate {o.estimate:.3f}, interval {lo:.3f}–{hi:.3f}, z {z_score(o):.2f}"
         )
 
 
