@@ -31,11 +31,14 @@ def test_z_score_reads_the_interval_on_the_truths_side():
     assert confidently_wrong([doubt]) == []  # not a confident statement at all
 
 
-@pytest.mark.parametrize("scenario", SCENARIOS)
-def test_no_identifiable_factor_is_confidently_wrong(scenario):
-    """Seed 0 of each scenario (the study runs 40): every factor is either not a
-    confident answer or its interval is consistent with the truth."""
-    outcomes = run_case((scenario, 0))
+@pytest.mark.parametrize(("scenario", "seed"), [*((s, 0) for s in SCENARIOS), ("partial", 27)])
+def test_no_identifiable_factor_is_confidently_wrong(scenario, seed):
+    """Seed 0 of each scenario (the study runs 40), and partial-data seed 27, where a
+    re-paired fit put the spindle bearings at 6.8 % (interval 6.6–6.9 %, truth 77 %) and
+    called that identifiable, until a pairing the χ² test accepts on its own counted as a
+    plausible alternative: every factor is either not a confident answer or its interval
+    is consistent with the truth."""
+    outcomes = run_case((scenario, seed))
     assert outcomes  # a factor per group (and per damping group when fitted)
     assert confidently_wrong(outcomes) == [], [
         (o.factor, o.truth, o.estimate, o.interval) for o in outcomes

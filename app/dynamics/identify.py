@@ -1096,7 +1096,6 @@ def identify(
     chi2_value = 2 * best.cost
     p_value = float(chi2.sf(chi2_value, dof)) if dof > 0 else None
     fit_ok = p_value is None or p_value >= FIT_P_MIN
-    lo_ln, hi_ln = prob.bounds
     candidates = [(f.x, f.cost) for f in fits] + [
         (xv, c) for pr in profiles for xv, c in zip(pr.x, pr.cost, strict=True)
     ]
@@ -1105,36 +1104,9 @@ def identify(
     params: list[dict[str, Any]] = []
     confounded: list[list[str]] = []
     for k, pr in enumerate(profiles):
-        at_bound = min(abs(x[k] - lo_ln), abs(x[k] - hi_ln)) < 1e-3
         repaired, r_low, r_high = _repairing(prob, best, pr, k, alternatives, flat)
         pr = profiles[k] = dataclasses.replace(pr, low=r_low, high=r_high)
-        touches = pr.low <= lo_ln + 1e-9 or pr.high >= hi_ln - 1e-9
-        reason = ""
-        if at_bound:
-            status = "at bound"
-            reason = "the fit pushed it to the end of the search range"
-        elif pr.alone_max < threshold:
-            status = "not determined"
-            reason = "no measured mode moves it"
-        elif repaired:
-            status = "not identifiable"
-            reason = (
-                "its interval spans a change of mode pairing ("
-                + "; ".join(repaired[:3])
-                + "): these data do not tell which model mode each measured mode is"
-            )
-        elif touches or pr.second_basin:
-            status = "not identifiable"
-            reason = (
-                "another range of values fits these data too"
-                if pr.second_basin
-                else "its interval reaches the end of the search range"
-            )
-        else:
-            status = "identifiable"
-        if not fit_ok and status != "not determined":
-            status = "at bound" if status == "at bound" else "not identifiable"
-            reason = REJECTED_REASON
+        status, reason = _status(prob, pr, float(x[k]), repaired, threshold, fit_ok)
         partners: list[str] = []
         if status == "not identifiable" and fit_ok:
             inside = [xv for tv, xv in zip(pr.t, pr.x, strict=True) if pr.low <= tv <= pr.high]
@@ -1243,6 +1215,32 @@ def identify(
         verdict=words["verdict"],
         action=words["action"],
     )
+
+
+def _status(
+    prob: _Problem, pr: _Profile, xk: float, repaired: Sequence[str], threshold: float, ok: bool
+) -> tuple[str, str]:
+    """A factor's status (log-factor ``xk``, its profile ``pr``, the pairing changes its
+    interval spans) and why it is no confident answer, in words ("" when identifiable)."""
+    lo_ln, hi_ln = prob.bounds
+    also = "" if ok else "; " + REJECTED_REASON
+    if min(abs(xk - lo_ln), abs(xk - hi_ln)) < 1e-3:
+        return "at bound", "the fit pushed it to the end of the search range" + also
+    if pr.alone_max < threshold:
+        return "not determined", "no measured mode moves it" + also
+    if not ok:
+        return "not identifiable", REJECTED_REASON
+    if repaired:
+        return "not identifiable", (
+            "its interval spans a change of mode pairing ("
+            + "; ".join(repaired[:3])
+            + "): these data do not tell which model mode each measured mode is"
+        )
+    if pr.second_basin:
+        return "not identifiable", "another range of values fits these data too"
+    if pr.low <= lo_ln + 1e-9 or pr.high >= hi_ln - 1e-9:
+        return "not identifiable", "its interval reaches the end of the search range"
+    return "identifiable", ""
 
 
 def _finite(x: float) -> float | None:
