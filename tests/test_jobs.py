@@ -18,7 +18,7 @@ import pytest
 
 from app.dynamics import apply_condition, load_preset, modal_analysis, preset_dict
 from app.dynamics import operating as op
-from app.dynamics.identify import Measured, default_groups, identify
+from app.dynamics.identify import START_LEVELS, Measured, default_groups, identify
 
 from .conftest import AdminClient, _role_client, make_client
 from .live_server import poll
@@ -397,9 +397,9 @@ def test_identification_reports_each_start(fd3):
     measured = Measured.from_dict({"frequencies_hz": r.frequencies_hz[~r.rigid].tolist()}, fd3)
     messages: list[str] = []
     identify(fd3, measured, None, progress=lambda _f, m: messages.append(m))
-    groups = len(default_groups(fd3))
+    n = 1 + len(default_groups(fd3)) * len(START_LEVELS)  # the baseline, each group alone
     starts = [m for m in messages if m.startswith("start ")]
-    assert starts == [f"start {i} of {groups + 1}" for i in range(1, groups + 2)]
+    assert starts == [f"start {i} of {n}" for i in range(1, n + 1)]
     assert any(m.startswith("profile likelihood") for m in messages)
 
 
