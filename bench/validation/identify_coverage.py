@@ -14,8 +14,10 @@ three scenarios, each over ``--seeds`` seeds:
   band of a hammer test: a soft bearing moves its modes into it, among the frame modes.
 
 Run: ``python bench/validation/identify_coverage.py --seeds 40`` (two worker processes).
-Prints, per scenario and pooled: factors fitted, identifiable, how many identifiable
-intervals exclude the truth, the interval coverage and the ±2σ coverage where σ is given.
+Prints, per scenario and pooled: factors fitted, identifiable, how many are confidently
+wrong (identifiable, the truth beyond their 99.9 % interval), how many identifiable 95 %
+intervals exclude the truth, the interval coverage, the ±2σ coverage where σ is given and
+the fits the χ² test rejected; then each excluded factor.
 """
 
 from __future__ import annotations
