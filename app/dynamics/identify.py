@@ -11,6 +11,15 @@ profile-likelihood interval (the others re-fitted over the whole search range), 
 χ² is tested against its distribution for the stated errors. A factor whose interval reaches
 a bound, whose profile has a second basin, that the data do not move, or that sits at a
 bound is never reported as a confident answer.
+
+Measured poles are paired with the model's damped roots (on |p| and ζ, and the MAC where
+shapes are measured), re-paired at every evaluation. Which model mode a pole is, is a
+degree of freedom too: a factor whose interval spans a change of that pairing, or whose
+value differs in another pairing that fits (:func:`_alternatives`), is not identifiable.
+A fit the χ² test rejects has no identifiable factor; :func:`confident_groups` is the one
+rule for what may raise an alarm, a worn flag or a saved state. Measured shapes that match
+no model mode (MAC < :data:`NOT_MATCHED_MAC`) are listed as not matched and left out.
+See docs/identification.md.
 """
 
 from __future__ import annotations
@@ -471,6 +480,14 @@ class _Problem:
             else None
         )
         self.mac_error = measured.per_mode("mac_error")
+        # damping ratios are fitted in ln ζ with σ = damping_error (relative): scaling
+        # ζ − ζₓ by the measured, noisy ζₓ would weigh the poles measured low the most
+        self.ez = measured.per_mode("damping_error")
+        self.lzx = (
+            np.log(np.maximum(measured.damping_ratios, 1e-3))
+            if measured.damping_ratios is not None
+            else None
+        )
         self.P = measured.observation_rows(machine)  # (n_s, n): q → measured components
         self.n_s = self.P.shape[0]
         if measured.shapes is not None:
@@ -510,13 +527,12 @@ class _Problem:
     ) -> list[int]:
         """One-to-one assignment of measured to model modes (elastic, in columns) on the χ²
         each pair would add: (ln f/f_x / frequency_error)² (strictly convex), plus
-        ((ζ − ζ_x)/σ_ζ)² when damping is fitted (f and ζ then of the damped roots, NaN:
+        (ln ζ/ζ_x / damping_error)² when damping is fitted (f and ζ then of the damped roots, NaN:
         a mode without a root), plus (n_s − 1)(1 − MAC)/mac_error with shapes."""
         cost = frequency_cost(np.nan_to_num(f_model, nan=1.0), self.fx) / self.ef[:, None] ** 2
-        if zeta is not None and self.sigma_z is not None:
-            assert self.measured.damping_ratios is not None
-            dz = np.nan_to_num(zeta, nan=0.0)[None, :] - self.measured.damping_ratios[:, None]
-            cost = cost + (dz / self.sigma_z[:, None]) ** 2
+        if zeta is not None and self.lzx is not None:
+            lz = np.log(np.maximum(np.nan_to_num(zeta, nan=1.0), 1e-6))
+            cost = cost + ((lz[None, :] - self.lzx[:, None]) / self.ez[:, None]) ** 2
             cost = np.where(np.isnan(zeta)[None, :], 1e30, cost)
         if self.measured.shapes is not None and V_dofs is not None:
             mac = mac_matrix(self.measured.shapes, V_dofs)
@@ -585,9 +601,10 @@ class _Problem:
         rows.append((f - self.fx) / self.sigma_f)
         jrows.append(Jf / self.sigma_f[:, None])
         if self.fit_damping:
-            assert self.measured.damping_ratios is not None and self.sigma_z is not None
-            rows.append((zeta - self.measured.damping_ratios) / self.sigma_z)
-            jrows.append(dz / self.sigma_z[:, None])
+            assert self.lzx is not None
+            zm = np.maximum(zeta, 1e-6)
+            rows.append((np.log(zm) - self.lzx) / self.ez)
+            jrows.append(dz / (zm * self.ez)[:, None])
         if shapes:
             r_s, J_s = self._shape_terms(theta, lam_all, V_all, el[idx])
             rows.append(r_s)
