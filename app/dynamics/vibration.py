@@ -8,7 +8,7 @@ unbalance they imply.
   r.m.s. of velocity over 10–1000 Hz for machines above 600 rpm), as an ideal band with a
   stated edge (:func:`band_rms`: Blackman–Harris Welch segments of up to 16 s; a tone
   counts in full from edge to edge and not at all beyond 2h = 8/segment Hz outside), in
-  mm/s; its zone by :func:`~app.dynamics.operating.severity_zone`.
+  mm/s; its zone by :func:`~app.dynamics.severity.severity_zone`.
 - Running speed (:func:`running_speed`): given, else a tachometer record's (quantity
   ``speed``, rpm), else estimated as the drive speed that maximises the summed 1×
   power of all rotors (each at ratio × drive) within ± 10 % of the nominal, kept only when
