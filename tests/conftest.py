@@ -1,18 +1,84 @@
+import atexit
+import shutil
+import sqlite3
+import tempfile
 from collections.abc import Iterator
+from functools import cache
+from pathlib import Path
 from typing import Any
 
 import pytest
 from fastapi.testclient import TestClient
 
+from app import main as app_main
+from app.assets import Assets
 from app.config import Settings
+from app.db.migrate import migrate
 from app.dynamics import Machine, load_preset
 from app.main import create_app
 from app.services import auth
+from app.services.machines import seed_presets
 
 from .pg_server import TEMPLATE, PgServer, pg_server
 
-#: The databases that the API and database tests run on (the ``database_url`` fixture).
+#: The databases that the database tests run on (``database_url``, ``db_client``).
 DATABASES = ["sqlite", "postgresql"]
+#: Settings that change what start-up seeds: an app given one starts on an empty file.
+SEED_SETTINGS = ("seed_presets", "seed_demo_history")
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """Mark each test that runs on PostgreSQL ``postgres`` (by its parameter id, or by the
+    ``pg`` fixture) and each test under tests/browser ``browser``."""
+    for item in items:
+        callspec = getattr(item, "callspec", None)
+        on_pg = callspec is not None and "postgresql" in callspec.id.split("-")
+        if on_pg or "pg" in getattr(item, "fixturenames", ()):
+            item.add_marker(pytest.mark.postgres)
+        if "browser" in item.path.parts:
+            item.add_marker(pytest.mark.browser)
+
+
+@pytest.fixture(scope="session", autouse=True)
+def shared_assets() -> Iterator[Assets]:
+    """One :class:`app.assets.Assets` for every app of the session: each app would read and
+    gzip the static files and plotly.js again (level 9, about 1.5 s, most of an app's
+    start-up). The files do not change during a run; ``Assets(folder, vendor)`` with
+    arguments (test_assets.py) still loads anew."""
+    assets = Assets()
+    original = app_main.Assets
+
+    def shared(*args: Any, **kwargs: Any) -> Assets:
+        return original(*args, **kwargs) if args or kwargs else assets
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(app_main, "Assets", shared)
+        yield assets
+
+
+@cache
+def sqlite_template() -> Path:
+    """A SQLite file migrated to head with FD-3 seeded, made once per process (each xdist
+    worker has its own): what the app's start-up makes of an empty file, which per-test
+    databases copy. Deleted at exit."""
+    folder = Path(tempfile.mkdtemp(prefix="sqlite-template-"))
+    atexit.register(shutil.rmtree, folder, ignore_errors=True)
+    path = folder / "template.db"
+    migrate(f"sqlite:///{path}", seed=seed_presets)
+    conn = sqlite3.connect(path)  # the WAL into the main file: the copy is the file alone
+    try:
+        conn.execute("PRAGMA wal_checkpoint(TRUNCATE)")
+    finally:
+        conn.close()
+    return path
+
+
+def copy_template(path: Path) -> Path:
+    """``path``, a fresh copy of :func:`sqlite_template` (the app's start-up then finds it
+    migrated and seeded, and does nothing but check)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    shutil.copyfile(sqlite_template(), path)
+    return path
 
 
 @pytest.fixture(scope="session")
@@ -44,7 +110,14 @@ class AdminClient(TestClient):
 
 
 def make_client(tmp_path, **settings: Any) -> AdminClient:
-    settings.setdefault("database_url", f"sqlite:///{tmp_path}/test.db")
+    """The app (not started) on ``database_url``, else on ``tmp_path``/test.db: a copy of
+    the migrated, seeded template unless the file exists (a second app on it) or the
+    settings change what start-up seeds (then the app migrates and seeds it itself)."""
+    if "database_url" not in settings:
+        db = Path(tmp_path) / "test.db"
+        if not db.exists() and not any(k in settings for k in SEED_SETTINGS):
+            copy_template(db)
+        settings["database_url"] = f"sqlite:///{db}"
     settings.setdefault("seed_demo_history", False)  # tests that want it say so
     return AdminClient(create_app(Settings(**settings)))
 
@@ -63,7 +136,10 @@ def _fresh_database(
     request: pytest.FixtureRequest, tmp_path, template: str | None
 ) -> Iterator[str]:
     if request.param == "sqlite":
-        yield f"sqlite:///{tmp_path}/test.db"
+        db = Path(tmp_path) / "test.db"
+        if template is not None:
+            copy_template(db)
+        yield f"sqlite:///{db}"
         return
     server: PgServer = request.getfixturevalue("pg")
     with server.database(template) as url:
@@ -72,9 +148,9 @@ def _fresh_database(
 
 @pytest.fixture(params=DATABASES)
 def database_url(request: pytest.FixtureRequest, tmp_path) -> Iterator[str]:
-    """A fresh database, on each of DATABASES: a temporary SQLite file (the app migrates
-    and seeds it at start), or a PostgreSQL database copied from the migrated, seeded
-    template (dropped after the test)."""
+    """A fresh database, migrated and FD-3 seeded, on each of DATABASES: a temporary SQLite
+    file copied from :func:`sqlite_template`, or a PostgreSQL database copied from the
+    server's template (dropped after the test)."""
     yield from _fresh_database(request, tmp_path, TEMPLATE)
 
 
@@ -85,9 +161,18 @@ def empty_database_url(request: pytest.FixtureRequest, tmp_path) -> Iterator[str
 
 
 @pytest.fixture
-def client(tmp_path, database_url: str) -> Iterator[AdminClient]:
-    """The app on a fresh database (migrated, FD-3 seeded as machine 1), on SQLite and on
-    PostgreSQL, sending an admin key."""
+def client(tmp_path) -> Iterator[AdminClient]:
+    """The app on a fresh SQLite database (migrated, FD-3 seeded as machine 1), sending an
+    admin key: for the API's validation, numbers and errors, where the database does not
+    matter. Tests of what the database stores use ``db_client``."""
+    with make_client(tmp_path) as c:
+        yield c
+
+
+@pytest.fixture
+def db_client(tmp_path, database_url: str) -> Iterator[AdminClient]:
+    """``client`` on each of DATABASES (SQLite and PostgreSQL): for tests whose outcome
+    depends on the SQL (writes, transactions, constraints, ids, cascades)."""
     with make_client(tmp_path, database_url=database_url) as c:
         yield c
 

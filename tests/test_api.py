@@ -26,11 +26,11 @@ def test_health_and_presets(client):
     assert r.status_code == 404 and "unknown preset 'nope'" in r.json()["message"]
 
 
-def test_first_start_seeds_fd3(client):
-    machines = client.get("/api/machines").json()
+def test_first_start_seeds_fd3(db_client):
+    machines = db_client.get("/api/machines").json()
     assert [(m["id"], m["name"], m["revision"]) for m in machines] == [(1, "FD-3", 1)]
     assert set(machines[0]) == {"id", "name", "revision", "created_at", "updated_at"}
-    m = client.get("/api/machines/1").json()
+    m = db_client.get("/api/machines/1").json()
     assert set(m) == {
         "id",
         "name",
@@ -44,82 +44,84 @@ def test_first_start_seeds_fd3(client):
     assert m["created_at"].endswith(("Z", "+00:00"))  # timestamps carry their zone
 
 
-def test_crud_and_revisions(client):
-    r = client.post("/api/machines", json=_definition())
+def test_crud_and_revisions(db_client):
+    r = db_client.post("/api/machines", json=_definition())
     assert r.status_code == 201
     mid = r.json()["id"]
     assert r.headers["location"] == f"/api/machines/{mid}"
     assert r.headers["etag"] == f'"{mid}.1"'
-    got = client.get(f"/api/machines/{mid}")
+    got = db_client.get(f"/api/machines/{mid}")
     assert got.json()["revision"] == 1 and got.headers["etag"] == f'"{mid}.1"'
 
     edited = got.json()["definition"]
     edited["bodies"][0]["mass"] = 400.0
-    r = client.put(f"/api/machines/{mid}", json=edited, headers={"If-Match": got.headers["etag"]})
+    r = db_client.put(
+        f"/api/machines/{mid}", json=edited, headers={"If-Match": got.headers["etag"]}
+    )
     assert r.status_code == 200 and r.json()["revision"] == 2
     assert r.headers["etag"] == f'"{mid}.2"'
     # the same definition again makes no new revision
-    r = client.put(f"/api/machines/{mid}", json=edited, headers={"If-Match": f'"{mid}.2"'})
+    r = db_client.put(f"/api/machines/{mid}", json=edited, headers={"If-Match": f'"{mid}.2"'})
     assert r.json()["revision"] == 2
 
-    revs = client.get(f"/api/machines/{mid}/revisions").json()
+    revs = db_client.get(f"/api/machines/{mid}/revisions").json()
     assert [x["revision"] for x in revs] == [1, 2]
     assert revs[0]["content_hash"] != revs[1]["content_hash"]
-    first = client.get(f"/api/machines/{mid}/revisions/1").json()
+    first = db_client.get(f"/api/machines/{mid}/revisions/1").json()
     assert first["definition"]["bodies"][0]["mass"] == 391.52
-    assert client.get(f"/api/machines/{mid}/revisions/2").json()["definition"] == edited | {
+    assert db_client.get(f"/api/machines/{mid}/revisions/2").json()["definition"] == edited | {
         "description": edited["description"]
     }
     # an older revision can still be analysed
-    old = client.post(f"/api/machines/{mid}/modal", json={"revision": 1}).json()
-    new = client.post(f"/api/machines/{mid}/modal", json={}).json()
+    old = db_client.post(f"/api/machines/{mid}/modal", json={"revision": 1}).json()
+    new = db_client.post(f"/api/machines/{mid}/modal", json={}).json()
     assert old["modes"][2]["frequency_hz"] != new["modes"][2]["frequency_hz"]
 
-    assert client.delete(f"/api/machines/{mid}").status_code == 204
-    assert client.get(f"/api/machines/{mid}").status_code == 404
-    assert count(client, "machine_revisions") == 1  # only FD-3's
+    assert db_client.delete(f"/api/machines/{mid}").status_code == 204
+    assert db_client.get(f"/api/machines/{mid}").status_code == 404
+    assert count(db_client, "machine_revisions") == 1  # only FD-3's
 
 
-def test_rename_through_put(client):
-    g = client.get("/api/machines/1")
+def test_rename_through_put(db_client):
+    g = db_client.get("/api/machines/1")
     d = g.json()["definition"] | {"name": "FD-3 (shop 2)"}
-    r = client.put("/api/machines/1", json=d, headers={"If-Match": g.headers["etag"]})
+    r = db_client.put("/api/machines/1", json=d, headers={"If-Match": g.headers["etag"]})
     assert r.json()["name"] == "FD-3 (shop 2)"
-    assert client.get("/api/machines").json()[0]["name"] == "FD-3 (shop 2)"
+    assert db_client.get("/api/machines").json()[0]["name"] == "FD-3 (shop 2)"
 
 
-def test_if_match_required_stale_and_success(client):
-    g = client.get("/api/machines/1")
+def test_if_match_required_stale_and_success(db_client):
+    g = db_client.get("/api/machines/1")
     d = g.json()["definition"]
     d["elements"][0]["stiffness"] = [3e5, 3e5, 7e5]
-    before = db_state(client)
-    r = client.put("/api/machines/1", json=d)
+    before = db_state(db_client)
+    r = db_client.put("/api/machines/1", json=d)
     assert r.status_code == 428
     assert 'If-Match: send If-Match: "1.1"' in r.json()["message"]
-    assert db_state(client) == before
+    assert db_state(db_client) == before
     # two editors: the first wins, the second is stale
-    ok = client.put("/api/machines/1", json=d, headers={"If-Match": g.headers["etag"]})
+    ok = db_client.put("/api/machines/1", json=d, headers={"If-Match": g.headers["etag"]})
     assert ok.status_code == 200
     d2 = g.json()["definition"]
     d2["bodies"][0]["mass"] = 10.0
-    before = db_state(client)
-    stale = client.put("/api/machines/1", json=d2, headers={"If-Match": g.headers["etag"]})
+    before = db_state(db_client)
+    stale = db_client.put("/api/machines/1", json=d2, headers={"If-Match": g.headers["etag"]})
     assert stale.status_code == 412
     assert "stale" in stale.json()["message"] and '"1.2"' in stale.json()["message"]
-    assert db_state(client) == before
+    assert db_state(db_client) == before
     # only the strong comparison (RFC 9110 §13.1.1): the weak form of the current tag is
     # a false precondition, 412, and its message says why; nothing is written
     d["bodies"][0]["mass"] = 392.0
-    before = db_state(client)
-    weak = client.put("/api/machines/1", json=d, headers={"If-Match": 'W/"1.2"'})
+    before = db_state(db_client)
+    weak = db_client.put("/api/machines/1", json=d, headers={"If-Match": 'W/"1.2"'})
     assert weak.status_code == 412 and weak.json()["detail"][0]["path"] == "If-Match"
     assert "weak ETag never matches" in weak.json()["message"]
-    assert '"1.2"' in weak.json()["message"] and db_state(client) == before
+    assert '"1.2"' in weak.json()["message"] and db_state(db_client) == before
     # a list matches when one of its strong tags does
-    r = client.put("/api/machines/1", json=d, headers={"If-Match": 'W/"1.2", "1.0", "1.2"'})
+    r = db_client.put("/api/machines/1", json=d, headers={"If-Match": 'W/"1.2", "1.0", "1.2"'})
     assert r.status_code == 200 and r.json()["revision"] == 3
     d["bodies"][0]["mass"] = 393.0
-    r = client.put("/api/machines/1", json=d, headers={"If-Match": "*"})
+    r = db_client.put("/api/machines/1", json=d, headers={"If-Match": "*"})
     assert r.status_code == 200 and r.json()["revision"] == 4
 
 
@@ -138,20 +140,20 @@ def test_modal_without_body(client):
     assert r.status_code == 200 and r.json()["rigid_body_modes"] == 2
 
 
-def test_cache_hit_on_repeated_analysis(client, monkeypatch):
-    first = client.post("/api/machines/1/modal", json={"modes": 10})
-    assert count(client, "analysis_cache") == 1
+def test_cache_hit_on_repeated_analysis(db_client, monkeypatch):
+    first = db_client.post("/api/machines/1/modal", json={"modes": 10})
+    assert count(db_client, "analysis_cache") == 1
 
     def boom(*args, **kwargs):
         raise AssertionError("computed again: cache missed")
 
     monkeypatch.setattr(workers, "execute", boom)  # every computation goes through it
-    second = client.post("/api/machines/1/modal", json={"modes": 10})
+    second = db_client.post("/api/machines/1/modal", json={"modes": 10})
     assert second.content == first.content
-    assert count(client, "analysis_cache") == 1
+    assert count(db_client, "analysis_cache") == 1
     monkeypatch.undo()
-    client.post("/api/machines/1/modal", json={"modes": 9})  # another request, another entry
-    assert count(client, "analysis_cache") == 2
+    db_client.post("/api/machines/1/modal", json={"modes": 9})  # another request, another entry
+    assert count(db_client, "analysis_cache") == 2
 
 
 def test_response_endpoint_and_cache(client):
@@ -165,22 +167,22 @@ def test_response_endpoint_and_cache(client):
     assert count(client, "analysis_cache") == 1
 
 
-def test_inline_analysis_stores_nothing(client):
-    before = db_state(client)
-    r = client.post("/api/analysis/modal", json={"machine": _definition("inline"), "modes": 4})
+def test_inline_analysis_stores_nothing(db_client):
+    before = db_state(db_client)
+    r = db_client.post("/api/analysis/modal", json={"machine": _definition("inline"), "modes": 4})
     assert r.status_code == 200 and len(r.json()["modes"]) == 4
-    r = client.post(
+    r = db_client.post(
         "/api/analysis/response",
         json={"machine": _definition("inline"), "initial": {"frame.z": 1e-3}, "t_end": 0.5,
               "samples": 51},
     )  # fmt: skip
     assert r.status_code == 200 and len(r.json()["t"]) == 51
-    assert db_state(client) == before
+    assert db_state(db_client) == before
 
 
-def test_snapshots_store_their_results(client):
-    baseline = client.post("/api/machines/1/modal", json={}).json()
-    r = client.post(
+def test_snapshots_store_their_results(db_client):
+    baseline = db_client.post("/api/machines/1/modal", json={}).json()
+    r = db_client.post(
         "/api/machines/1/snapshots",
         json={"label": "worn isolators", "taken_at": "2026-06-01T10:00:00Z",
               "condition": {f"isolator-{i}": {"stiffness": 0.6} for i in range(1, 5)},
@@ -197,10 +199,10 @@ def test_snapshots_store_their_results(client):
     assert snap["results"]["modes"][4]["frequency_hz"] == pytest.approx(
         baseline["modes"][4]["frequency_hz"] * 0.6**0.5, rel=0.02
     )
-    got = client.get(f"/api/snapshots/{snap['id']}").json()
+    got = db_client.get(f"/api/snapshots/{snap['id']}").json()
     assert got["results"] == snap["results"] and got["condition"] == snap["condition"]
     # a loose bearing, one axis only
-    r2 = client.post(
+    r2 = db_client.post(
         "/api/machines/1/snapshots",
         json={
             "label": "loose bearing",
@@ -208,20 +210,20 @@ def test_snapshots_store_their_results(client):
         },
     )
     assert r2.status_code == 201
-    listed = client.get("/api/machines/1/snapshots").json()
+    listed = db_client.get("/api/machines/1/snapshots").json()
     assert [s["label"] for s in listed] == ["worn isolators", "loose bearing"]
     assert "results" not in listed[0]
-    assert client.delete(f"/api/snapshots/{snap['id']}").status_code == 204
-    assert client.get(f"/api/snapshots/{snap['id']}").status_code == 404
-    assert len(client.get("/api/machines/1/snapshots").json()) == 1
+    assert db_client.delete(f"/api/snapshots/{snap['id']}").status_code == 204
+    assert db_client.get(f"/api/snapshots/{snap['id']}").status_code == 404
+    assert len(db_client.get("/api/machines/1/snapshots").json()) == 1
 
 
-def test_deleting_a_machine_deletes_its_snapshots(client):
-    mid = client.post("/api/machines", json=_definition()).json()["id"]
-    client.post(f"/api/machines/{mid}/snapshots", json={"label": "x"})
-    assert count(client, "snapshots") == 1
-    client.delete(f"/api/machines/{mid}")
-    assert count(client, "snapshots") == 0
+def test_deleting_a_machine_deletes_its_snapshots(db_client):
+    mid = db_client.post("/api/machines", json=_definition()).json()["id"]
+    db_client.post(f"/api/machines/{mid}/snapshots", json={"label": "x"})
+    assert count(db_client, "snapshots") == 1
+    db_client.delete(f"/api/machines/{mid}")
+    assert count(db_client, "snapshots") == 0
 
 
 @pytest.mark.parametrize(

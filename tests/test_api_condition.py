@@ -24,16 +24,16 @@ def _measured_freqs(condition, seed=0):
     return (f * (1 + 0.005 * np.random.default_rng(seed).standard_normal(f.size))).tolist()
 
 
-def test_compare_with_baseline_and_between_snapshots(client):
-    worn = _snap(client, "worn", WORN)
-    loose = _snap(client, "loose bearing", {"spindle-bearing-1": {"stiffness": 0.5}})
-    cmp = client.get(f"/api/machines/1/snapshots/compare?a={worn['id']}").json()
+def test_compare_with_baseline_and_between_snapshots(db_client):
+    worn = _snap(db_client, "worn", WORN)
+    loose = _snap(db_client, "loose bearing", {"spindle-bearing-1": {"stiffness": 0.5}})
+    cmp = db_client.get(f"/api/machines/1/snapshots/compare?a={worn['id']}").json()
     assert cmp["a"]["kind"] == "baseline" and cmp["b"]["id"] == worn["id"]
     assert len(cmp["pairs"]) == 16 and len(cmp["mac"]) == 16
     lowest = cmp["pairs"][0]
     assert lowest["shift_percent"] == pytest.approx(100 * (0.7**0.5 - 1), abs=1.0)
     assert all(p["mac"] > 0.9 for p in cmp["pairs"])
-    both = client.get(f"/api/machines/1/snapshots/compare?a={worn['id']}&b={loose['id']}").json()
+    both = db_client.get(f"/api/machines/1/snapshots/compare?a={worn['id']}&b={loose['id']}").json()
     assert both["a"]["label"] == "worn" and both["b"]["label"] == "loose bearing"
     assert both["pairs"][0]["shift_percent"] > 0  # the loose bearing's isolators are intact
 
@@ -49,59 +49,59 @@ def test_trend_tracks_modes_by_mac(client):
     assert trend["snapshots"][1]["modes"][0]["shift_percent"] < -10
 
 
-def test_measured_json_and_csv(client):
-    snap = _snap(client, "measured")
+def test_measured_json_and_csv(db_client):
+    snap = _snap(db_client, "measured")
     freqs = _measured_freqs(WORN)
-    r = client.put(f"/api/snapshots/{snap['id']}/measured", json={"frequencies_hz": freqs})
+    r = db_client.put(f"/api/snapshots/{snap['id']}/measured", json={"frequencies_hz": freqs})
     assert r.status_code == 200 and r.json()["measured"]["frequencies_hz"] == freqs
     csv = "# from the test rig\nfrequency_hz,damping_ratio\n" + "".join(
         f"{f},0.02\n" for f in freqs
     )
-    r = client.put(f"/api/snapshots/{snap['id']}/measured?overwrite=true", content=csv,
+    r = db_client.put(f"/api/snapshots/{snap['id']}/measured?overwrite=true", content=csv,
                    headers={"content-type": "text/csv"})  # fmt: skip
     assert r.status_code == 200
     assert r.json()["measured"]["damping_ratios"] == [0.02] * 16
 
 
-def test_measured_data_are_not_overwritten_silently(client):
+def test_measured_data_are_not_overwritten_silently(db_client):
     """Data already stored: a second PUT without overwrite=true is a 409 naming the flag and
     changes nothing; with it, the data are replaced. Data on an empty snapshot need none."""
-    snap = _snap(client, "measured")
+    snap = _snap(db_client, "measured")
     url = f"/api/snapshots/{snap['id']}/measured"
     first, second = {"frequencies_hz": [4.5, 4.6]}, {"frequencies_hz": [4.4]}
-    assert client.put(url, json=first).status_code == 200
-    before = db_state(client)
-    r = client.put(url, json=second)
+    assert db_client.put(url, json=first).status_code == 200
+    before = db_state(db_client)
+    r = db_client.put(url, json=second)
     assert r.status_code == 409, r.text
     body = r.json()
     assert body["error"] == "conflict" and body["detail"][0]["path"] == "overwrite"
     assert "already has measured data" in body["message"] and "overwrite=true" in body["message"]
-    assert db_state(client) == before
-    assert client.get(f"/api/snapshots/{snap['id']}").json()["measured"] == first
-    r = client.put(url + "?overwrite=true", json=second)
+    assert db_state(db_client) == before
+    assert db_client.get(f"/api/snapshots/{snap['id']}").json()["measured"] == first
+    r = db_client.put(url + "?overwrite=true", json=second)
     assert r.status_code == 200 and r.json()["measured"] == second
 
 
-def test_measured_at_dates_the_data_and_the_identified_state(client):
+def test_measured_at_dates_the_data_and_the_identified_state(db_client):
     """The data are dated when measured (default: the snapshot's date); the state identified
     from them is dated then too, not when it was identified."""
-    snap = client.post(
+    snap = db_client.post(
         "/api/machines/1/snapshots",
         json={"label": "field", "taken_at": "2026-03-01T08:00:00Z"},
     ).json()
     assert snap["measured_at"] is None  # no data yet
     url = f"/api/snapshots/{snap['id']}/measured"
-    r = client.put(url, json={"frequencies_hz": _measured_freqs(WORN)})
+    r = db_client.put(url, json={"frequencies_hz": _measured_freqs(WORN)})
     assert r.json()["measured_at"].startswith("2026-03-01T08:00:00")
-    r = client.put(
+    r = db_client.put(
         url + "?overwrite=true&measured_at=2026-03-05T10:30:00Z",
         json={"frequencies_hz": _measured_freqs(WORN)},
     )
     assert r.status_code == 200 and r.json()["measured_at"].startswith("2026-03-05T10:30:00")
-    report = client.post(
+    report = db_client.post(
         "/api/machines/1/identify", json={"snapshot": snap["id"], "save_as": "identified"}
     ).json()
-    saved = client.get(f"/api/snapshots/{report['saved_snapshot']}").json()
+    saved = db_client.get(f"/api/snapshots/{report['saved_snapshot']}").json()
     assert saved["taken_at"].startswith("2026-03-05T10:30:00")
     assert saved["measured_at"].startswith("2026-03-05T10:30:00")
 
@@ -126,11 +126,11 @@ def test_bad_csv_names_the_line_and_stores_nothing(client, csv, message):
     assert db_state(client) == before
 
 
-def test_identify_from_a_snapshot_stores_the_report_and_saves_the_state(client):
-    snap = _snap(client, "field measurement")
-    client.put(f"/api/snapshots/{snap['id']}/measured",
+def test_identify_from_a_snapshot_stores_the_report_and_saves_the_state(db_client):
+    snap = _snap(db_client, "field measurement")
+    db_client.put(f"/api/snapshots/{snap['id']}/measured",
                json={"frequencies_hz": _measured_freqs(WORN)})  # fmt: skip
-    r = client.post(
+    r = db_client.post(
         "/api/machines/1/identify", json={"snapshot": snap["id"], "save_as": "identified"}
     )
     assert r.status_code == 200, r.text
@@ -138,13 +138,13 @@ def test_identify_from_a_snapshot_stores_the_report_and_saves_the_state(client):
     iso = report["groups"][0]
     assert iso["group"] == "isolator" and iso["stiffness_factor"] == pytest.approx(0.7, rel=0.05)
     assert iso["verdict"].startswith("isolator: stiffness 7")
-    stored = client.get(f"/api/snapshots/{snap['id']}").json()
+    stored = db_client.get(f"/api/snapshots/{snap['id']}").json()
     assert stored["identification"]["groups"][0]["stiffness_factor"] == iso["stiffness_factor"]
     assert report["saved_flagged"] is False  # a confident answer: no flag
-    saved = client.get(f"/api/snapshots/{report['saved_snapshot']}").json()
+    saved = db_client.get(f"/api/snapshots/{report['saved_snapshot']}").json()
     assert saved["label"] == "identified" and saved["notes"] == "identified state"
     assert saved["condition"]["isolator-1"]["stiffness"] == pytest.approx(iso["stiffness_factor"])
-    fig = client.get(f"/api/machines/1/charts/identification?a={snap['id']}").json()
+    fig = db_client.get(f"/api/machines/1/charts/identification?a={snap['id']}").json()
     assert [t["name"] for t in fig["data"]] == ["measured", "identified model", "baseline"]
 
 
@@ -183,13 +183,13 @@ def test_snapshot_without_measured_data(client):
     assert r.status_code == 422 and "has no measured data" in r.json()["message"]
 
 
-def test_a_state_that_is_not_a_confident_answer_is_saved_only_with_the_flag(client):
+def test_a_state_that_is_not_a_confident_answer_is_saved_only_with_the_flag(db_client):
     """§6.3: isolators at 1.2 % (below the 2 % search bound): the identified state is stored
     with the flag in its notes and with the report (identifiable false, factor at bound)."""
     cond = {f"isolator-{i}": {"stiffness": 0.012} for i in range(1, 5)}
     groups = {"isolator": [f"isolator-{i}" for i in range(1, 5)],
               "spindle-bearing": ["spindle-bearing-1", "spindle-bearing-2"]}  # fmt: skip
-    r = client.post(
+    r = db_client.post(
         "/api/machines/1/identify",
         json={"measured": {"frequencies_hz": _measured_freqs(cond)}, "groups": groups,
               "save_as": "guess"},
@@ -197,7 +197,7 @@ def test_a_state_that_is_not_a_confident_answer_is_saved_only_with_the_flag(clie
     assert r.status_code == 200, r.text
     report = r.json()
     assert report["at_bound"] == ["isolator.stiffness"] and report["saved_flagged"] is True
-    saved = client.get(f"/api/snapshots/{report['saved_snapshot']}").json()
+    saved = db_client.get(f"/api/snapshots/{report['saved_snapshot']}").json()
     assert "NOT A CONFIDENT ANSWER" in saved["notes"] and "isolator.stiffness" in saved["notes"]
     assert saved["identification"]["identifiable"] is False
     assert saved["identification"]["groups"][0]["stiffness_status"] == "at bound"

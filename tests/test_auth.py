@@ -27,6 +27,14 @@ from app.services import auth
 
 from .conftest import bearer, make_client, new_key
 
+
+@pytest.fixture
+def client(db_client):
+    """``db_client``: keys, sessions and sign-in tokens are rows, so every test here runs
+    on both databases."""
+    return db_client
+
+
 RANK = {"viewer": 0, "engineer": 1, "admin": 2}
 LOWER = {"engineer": "viewer", "admin": "engineer"}
 KEY = re.compile(r"mvk_[A-Za-z0-9_-]{43}")  # 32 random bytes, URL-safe base64

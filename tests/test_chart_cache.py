@@ -105,40 +105,40 @@ def test_a_repeated_post_chart_is_the_stored_text(client, drawn, kind, body, fig
     assert rows.scalar_one() == n
 
 
-def test_an_edit_draws_anew_and_the_old_revision_keeps_its_chart(client, drawn):
-    old = client.get("/api/machines/1/charts/frequencies")
-    got = client.get("/api/machines/1")
+def test_an_edit_draws_anew_and_the_old_revision_keeps_its_chart(db_client, drawn):
+    old = db_client.get("/api/machines/1/charts/frequencies")
+    got = db_client.get("/api/machines/1")
     definition = got.json()["definition"]
     # C → 2C and B → √2·B: every root p of det(p²M + pB + C) = 0 becomes √2·p
     for e in definition["elements"]:
         e["stiffness"] = [2.0 * k for k in e["stiffness"]]
         e["damping"] = [2**0.5 * c for c in e["damping"]]
-    r = client.put("/api/machines/1", json=definition, headers={"If-Match": got.headers["etag"]})
+    r = db_client.put("/api/machines/1", json=definition, headers={"If-Match": got.headers["etag"]})
     assert r.status_code == 200, r.text
-    new = client.get("/api/machines/1/charts/frequencies")
+    new = db_client.get("/api/machines/1/charts/frequencies")
     assert drawn["frequencies_figure"] == 2
     f_old = old.json()["data"][0]["y"]
     f_new = new.json()["data"][0]["y"]
     # f_n = |p|/2π scales by √2; 1e-9 relative: two independent eigen-solves agree to round-off
     assert f_new == pytest.approx([2**0.5 * f for f in f_old], rel=1e-9)
     # revision 1's chart is still its own, from the cache
-    again = client.get("/api/machines/1/charts/frequencies?revision=1")
+    again = db_client.get("/api/machines/1/charts/frequencies?revision=1")
     assert again.content == old.content and drawn["frequencies_figure"] == 2
 
 
-def test_clearing_the_cache_clears_the_charts(client, drawn):
-    client.get("/api/machines/1/charts/frequencies")
-    with client.app.state.session_factory() as session:
+def test_clearing_the_cache_clears_the_charts(db_client, drawn):
+    db_client.get("/api/machines/1/charts/frequencies")
+    with db_client.app.state.session_factory() as session:
         cache.clear(session)
-    assert chart_rows(client) == {}
-    client.get("/api/machines/1/charts/frequencies")
+    assert chart_rows(db_client) == {}
+    db_client.get("/api/machines/1/charts/frequencies")
     assert drawn["frequencies_figure"] == 2
 
 
-def test_a_failed_chart_caches_nothing(client, drawn):
-    n = chart_rows(client)
-    r = client.get("/api/machines/1/charts/mode?index=99")
-    assert r.status_code == 422 and chart_rows(client) == n
+def test_a_failed_chart_caches_nothing(db_client, drawn):
+    n = chart_rows(db_client)
+    r = db_client.get("/api/machines/1/charts/mode?index=99")
+    assert r.status_code == 422 and chart_rows(db_client) == n
 
 
 def _decoded(value: Any) -> Any:

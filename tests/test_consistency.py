@@ -4,12 +4,19 @@ from __future__ import annotations
 
 import sqlite3
 
+import pytest
 from sqlalchemy import event
 
 from app.db.migrate import upgrade
 from app.dynamics import preset_dict
 
 from .api_helpers import db_state
+
+
+@pytest.fixture
+def client(db_client):
+    """``db_client``: what one statement reads and which ids come back depend on the database."""
+    return db_client
 
 
 def _copy(name: str) -> dict:
