@@ -1,5 +1,6 @@
-# Quick start: `make run` serves the app, `make test` runs ruff, mypy and the whole suite;
-# both set up .venv first.
+# Quick start: `make run` serves the app, `make test` runs ruff, mypy and the whole suite,
+# `make test-fast` the inner loop (no browser, no PostgreSQL, nothing slow); all set up
+# .venv first. docs/testing.md says what each runs.
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
@@ -8,7 +9,7 @@ AXE := node_modules/axe-core/axe.min.js
 HOST ?= 127.0.0.1
 PORT ?= 8000
 
-.PHONY: install test lint bench clean run lock
+.PHONY: install test test-fast coverage lint bench clean run lock
 
 # exactly the locked versions (hash-checked), then the project itself without its deps
 $(STAMP): pyproject.toml requirements-dev.lock
@@ -37,10 +38,25 @@ lint: $(STAMP)
 	$(BIN)/ruff format --check .
 	$(BIN)/mypy app
 
+# the whole suite on both cores (pytest-xdist; at most 2 workers: the machines it runs on
+# have 2 cores); the browser tests share one server and one Chromium, so they stay on one
+# worker (--dist loadgroup, group "browser"). PYTEST_ARGS adds options (e.g. -x).
+WORKERS ?= 2
+PYTEST = $(BIN)/python -m pytest -n $(WORKERS) --dist loadgroup $(PYTEST_ARGS)
 # pytest exits 5 when it collects no test: that is a failure here, not a pass
+NO_TESTS = rc=$$?; if [ $$rc -eq 5 ]; then echo "pytest ran no tests" >&2; exit 1; fi; exit $$rc
+
 test: lint $(AXE)
-	$(BIN)/python -m pytest; rc=$$?; \
-	if [ $$rc -eq 5 ]; then echo "pytest ran no tests" >&2; exit 1; fi; exit $$rc
+	$(PYTEST); $(NO_TESTS)
+
+# the inner loop: no browser, no PostgreSQL, nothing slow (about 2 minutes)
+test-fast: $(STAMP)
+	$(PYTEST) -m "not browser and not postgres and not slow"; $(NO_TESTS)
+
+# line coverage of app/ by the whole suite (the browser tests' server runs in a
+# subprocess, which is not measured)
+coverage: $(STAMP) $(AXE)
+	$(PYTEST) --cov=app --cov-report=term --cov-report=html:test-artifacts/coverage; $(NO_TESTS)
 
 bench: $(STAMP)
 	$(BIN)/python bench/bench_core.py

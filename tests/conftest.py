@@ -29,7 +29,9 @@ SEED_SETTINGS = ("seed_presets", "seed_demo_history")
 
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
     """Mark each test that runs on PostgreSQL ``postgres`` (by its parameter id, or by the
-    ``pg`` fixture) and each test under tests/browser ``browser``."""
+    ``pg`` fixture) and each test under tests/browser ``browser``; the browser tests share
+    one server and one Chromium, so under pytest-xdist (``--dist loadgroup``) they all run
+    on one worker."""
     for item in items:
         callspec = getattr(item, "callspec", None)
         on_pg = callspec is not None and "postgresql" in callspec.id.split("-")
@@ -37,6 +39,7 @@ def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
             item.add_marker(pytest.mark.postgres)
         if "browser" in item.path.parts:
             item.add_marker(pytest.mark.browser)
+            item.add_marker(pytest.mark.xdist_group("browser"))
 
 
 @pytest.fixture(scope="session", autouse=True)

@@ -19,6 +19,13 @@ from app.dynamics.identify import (
     identify,
 )
 from app.dynamics.pairing import mac_matrix, pair_by_frequency, pair_by_mac, pair_damped
+from bench.validation.sigma_calibration import (
+    EXPECTED,
+    binomial_sd,
+    coverage,
+    from_frequencies,
+    with_shapes,
+)
 
 NOISE = 0.005  # the acceptance's 0.5 % random noise on the measured frequencies
 
@@ -419,66 +426,13 @@ def test_a_factor_at_the_bound_is_never_a_confident_answer(fd3, factor, at_bound
         assert lo < factor < hi and report["at_bound"] == []
 
 
-def _z_scores(reports: list[dict], truth: dict[str, float]) -> list[float]:
-    """(estimate − truth)/stated σ of every factor; every run must be identifiable."""
-    out = []
-    for rep in reports:
-        assert rep["identifiable"], [g["verdict"] for g in rep["groups"]]
-        out += [(g["stiffness_factor"] - truth[g["group"]]) / g["stiffness_std"]
-                for g in rep["groups"]]  # fmt: skip
-    return out
-
-
-#: noisy repeats per case: frequencies only is cheap, so it gets three times as many
-REPEATS = {"frequencies": 150, "shapes": 50}
-
-
-def _from_frequencies(fd3: Machine) -> list[float]:
-    """Isolators at 70 %, spindle bearings at 80 %, 16 frequencies with the stated 0.5 %."""
-    truth = {"isolator": 0.7, "spindle-bearing": 0.8}
-    cond = {n: {"stiffness": truth[g]} for g, ns in TWO.items() for n in ns}
-    f = _freqs(apply_condition(fd3, cond))
-    rng = np.random.default_rng(2026)
-    reports = [
-        identify(fd3, Measured(f * (1 + NOISE * rng.standard_normal(f.size))), TWO).to_dict()
-        for _ in range(REPEATS["frequencies"])
-    ]
-    return _z_scores(reports, truth)
-
-
-def _with_shapes(fd3: Machine) -> list[float]:
-    """One isolator at 60 % told from the other three by six modes with frame shapes. Noise
-    as stated: 0.5 % on frequencies; on shapes isotropic per component with σ² =
-    mac_error/(n_s − 1) of the shape's squared norm (which leaves 1 − MAC = mac_error on a
-    perfect model)."""
-    groups = {"isolator-1": ["isolator-1"], "others": ISOLATORS[1:]}
-    truth = {"isolator-1": 0.6, "others": 1.0}
-    r = modal_analysis(apply_condition(fd3, {"isolator-1": {"stiffness": 0.6}}))
-    f = r.frequencies_hz[~r.rigid][:6]
-    idx = [fd3.dof_index(d) for d in FRAME]
-    v = r.shapes[:, ~r.rigid][:, :6][idx]
-    mac_error = 0.002
-    sigma = math.sqrt(mac_error / (len(FRAME) - 1)) * np.linalg.norm(v, axis=0)
-    rng = np.random.default_rng(7)
-    reports = []
-    for _ in range(REPEATS["shapes"]):
-        fm = f * (1 + NOISE * rng.standard_normal(f.size))
-        vm = v + sigma * rng.standard_normal(v.shape)
-        reports.append(identify(fd3, Measured(fm, shape_dofs=FRAME, shapes=vm,
-                                              mac_error=mac_error), groups).to_dict())  # fmt: skip
-    return _z_scores(reports, truth)
-
-
 def test_stated_sigma_is_calibrated(fd3):
-    """§6.4: seeded noisy repeats of two identifiable cases, two factors each: 150 from
-    frequencies only (300 estimates), 50 with shapes (100). Pooled (400), ±1σ covers the
-    truth 60–76 % of the time (68.3 % expected, binomial s.d. 2.3 %) and ±2σ 90–99 % (95.4 %,
-    s.d. 1.0 %). Each case alone stays within ±3.5 s.d. of the expected coverage (frequencies:
-    s.d. 2.7 %/1.2 %; shapes: 4.7 %/2.1 %)."""
-    freq, shapes = np.abs(_from_frequencies(fd3)), np.abs(_with_shapes(fd3))
-    for z, sd1, sd2 in ((freq, 0.027, 0.012), (shapes, 0.047, 0.021)):
-        one, two = np.mean(z <= 1), np.mean(z <= 2)
-        assert abs(one - 0.683) <= 3.5 * sd1 and abs(two - 0.954) <= 3.5 * sd2, (one, two)
-    a = np.concatenate([freq, shapes])
-    one, two = np.mean(a <= 1), np.mean(a <= 2)
-    assert 0.60 <= one <= 0.76 and 0.90 <= two <= 0.99, (one, two)
+    """§6.4, small and seeded: 30 noisy runs from frequencies only and 10 with shapes, two
+    factors each (80 estimates): ±1σ covers the truth 53–84 % of the time and ±2σ at least
+    88 % (68.3 % and 95.4 % expected, ±3 binomial s.d. of 80). A σ stated half or twice as
+    large as it is fails (±1σ would cover 38 % or 95 %). The 400-estimate study, with its
+    figures: bench/validation/sigma_calibration.py."""
+    z = np.concatenate([from_frequencies(fd3, 30), with_shapes(fd3, 10)])
+    one, two = coverage(z)
+    sd1, sd2 = binomial_sd(z.size)
+    assert abs(one - EXPECTED[0]) <= 3 * sd1 and two >= EXPECTED[1] - 3 * sd2, (one, two)

@@ -6,38 +6,42 @@ Bounded to a few minutes: MAX_EXAMPLES examples per operation, positive and nega
 that delete can remove FD-3 mid-run, after which the others answer 404 (documented).
 """
 
-import tempfile
-from pathlib import Path
-
 import pytest
 import schemathesis
+from fastapi import FastAPI
 from hypothesis import HealthCheck, settings
 from schemathesis.specs.openapi.checks import positive_data_acceptance
 
 from app.config import Settings
-from app.db.migrate import upgrade
 from app.main import create_app
 from app.services import auth
-from app.services.machines import seed_presets
+
+from .conftest import copy_template
 
 #: Examples per operation: 36 operations × 25 ≈ 900 requests, about three minutes on a
 #: busy 2-core machine (the Plotly charts dominate).
 MAX_EXAMPLES = 25
 
-_DB = Path(tempfile.mkdtemp(prefix="schemathesis-")) / "fuzz.db"
-_URL = f"sqlite:///{_DB}"
-upgrade(_URL)
-APP = create_app(Settings(database_url=_URL))
-seed_presets(APP.state.session_factory())
 
-schema = schemathesis.openapi.from_asgi("/openapi.json", APP)
+@pytest.fixture(scope="module")
+def fuzz_app(tmp_path_factory) -> FastAPI:
+    """The app on a fresh copy of the migrated, FD-3-seeded template."""
+    db = copy_template(tmp_path_factory.mktemp("schemathesis") / "fuzz.db")
+    return create_app(Settings(database_url=f"sqlite:///{db}", seed_demo_history=False))
 
 
 @pytest.fixture(scope="module")
-def auth_headers() -> dict[str, str]:
+def api_schema(fuzz_app):
+    """The app's OpenAPI document, loaded when the test runs (not at collection: building
+    the app and reading its document took about 6 s of every collection)."""
+    return schemathesis.openapi.from_asgi("/openapi.json", fuzz_app)
+
+
+@pytest.fixture(scope="module")
+def auth_headers(fuzz_app) -> dict[str, str]:
     """Headers every request carries: an admin key, so every operation is reachable (the
     role checks themselves are tests/test_auth.py's)."""
-    session = APP.state.session_factory()
+    session = fuzz_app.state.session_factory()
     try:
         secret = auth.create_key(session, "schemathesis", "admin", "tests")[1]
     finally:
@@ -45,6 +49,18 @@ def auth_headers() -> dict[str, str]:
     return {"Authorization": f"Bearer {secret}"}
 
 
+@pytest.fixture(autouse=True)
+def node_id_for_schemathesis(request: pytest.FixtureRequest) -> None:
+    """schemathesis 4's lazy loader reads and rewrites ``node._nodeid`` (to name each
+    operation's subtest), an attribute pytest 9 no longer has: give it one. A plain
+    attribute now, so pytest's own ``nodeid`` and its reports are untouched."""
+    request.node._nodeid = request.node.nodeid
+
+
+schema = schemathesis.pytest.from_fixture("api_schema")
+
+
+@pytest.mark.slow  # about three minutes (MAX_EXAMPLES)
 @schema.parametrize()
 @settings(
     max_examples=MAX_EXAMPLES,
