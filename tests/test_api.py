@@ -7,8 +7,7 @@ import pytest
 
 from app.dynamics import load_preset, modal_analysis, preset_dict
 from app.services import workers
-
-from .api_helpers import count, db_state
+from tests.api_helpers import count, db_state
 
 
 def _definition(name: str = "bench") -> dict:

@@ -4,8 +4,7 @@ import numpy as np
 import pytest
 
 from app.dynamics import apply_condition, load_preset, modal_analysis
-
-from .api_helpers import count, db_state
+from tests.api_helpers import count, db_state
 
 WORN = {f"isolator-{i}": {"stiffness": 0.7} for i in range(1, 5)}
 

@@ -7,9 +7,8 @@ import json
 import pytest
 
 from app.dynamics import preset_dict
-
-from .api_helpers import db_state
-from .conftest import make_client
+from tests.api_helpers import db_state
+from tests.conftest import make_client
 
 
 def _fd3(**changes) -> dict:

@@ -15,9 +15,8 @@ from app.schemas import (
     UnbalanceResultOut,
     ZonesResultOut,
 )
-
-from .api_helpers import count, db_state
-from .conftest import make_client
+from tests.api_helpers import count, db_state
+from tests.conftest import make_client
 
 NOSE = {"body": "spindle", "point": [0.0, 0.0, 0.15], "direction": "x"}
 FRF = {"input": NOSE, "outputs": [NOSE], "f_min_hz": 2.0, "f_max_hz": 150.0, "points": 400}

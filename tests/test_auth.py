@@ -24,8 +24,7 @@ from app.config import Settings
 from app.db.models import ApiKeyRow, Base
 from app.main import create_app
 from app.services import auth
-
-from .conftest import bearer, make_client, new_key
+from tests.conftest import bearer, make_client, new_key
 
 
 @pytest.fixture

@@ -67,12 +67,10 @@ from sqlalchemy.engine import make_url
 
 from app.config import Settings
 from app.dynamics import load_preset, modal_analysis, preset_dict
+from tests.live_server import ROOT, SIGNIN_URL, free_port, poll, stop_server
+from tests.pg_server import PgServer, find_bin
+from tests.redis_server import redis_server
 
-from .live_server import SIGNIN_URL, free_port, poll, stop_server
-from .pg_server import PgServer, find_bin
-from .redis_server import redis_server
-
-ROOT = Path(__file__).resolve().parents[1]
 SCHEMA = ROOT / "tests" / "data" / "compose-spec.json"
 #: What nginx forwards as Host (``proxy_set_header Host $host``: the client's host name,
 #: no port) for a browser on PUBLIC_URL http://localhost:8000.

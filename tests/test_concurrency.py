@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from .edit_campaign import run_edits, verify
-from .live_server import create_key, live_server
+from tests.edit_campaign import run_edits, verify
+from tests.live_server import create_key, live_server
 
 
 def test_eight_editors_on_two_workers_lose_no_update(tmp_path):

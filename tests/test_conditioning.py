@@ -19,8 +19,7 @@ from hypothesis import HealthCheck, given, settings
 
 from app.dynamics import Machine, modal_analysis
 from app.dynamics.examples import chain, soft_under_stiff
-
-from .strategies import machines
+from tests.strategies import machines
 
 DPS = 50
 EYE = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]

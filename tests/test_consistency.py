@@ -9,8 +9,7 @@ from sqlalchemy import event
 
 from app.db.migrate import upgrade
 from app.dynamics import preset_dict
-
-from .api_helpers import db_state
+from tests.api_helpers import db_state
 
 
 @pytest.fixture

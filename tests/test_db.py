@@ -44,7 +44,7 @@ def test_sqlite_pragmas_on_every_connection(tmp_path):
 
 
 def test_app_start_migrates_and_seeds_once(tmp_path, empty_database_url):
-    from .conftest import make_client
+    from tests.conftest import make_client
 
     for _ in range(2):  # a restart on the same database neither re-migrates nor re-seeds
         with make_client(tmp_path, database_url=empty_database_url) as client:

@@ -8,9 +8,8 @@ import pytest
 from app.dynamics import apply_condition, modal_analysis
 from app.services.demo import HISTORY
 from app.services.measurements import running_records
-
-from .api_helpers import count
-from .conftest import make_client
+from tests.api_helpers import count
+from tests.conftest import make_client
 
 
 @pytest.fixture(scope="module")

@@ -11,9 +11,8 @@ from app.dynamics import apply_condition
 from app.dynamics.measurement import FD3_REFERENCES
 from app.dynamics.simulate import ImpactSettings, impact_test_frfs, running_records
 from app.dynamics.uff_io import frf_csv, frf_datasets, time_datasets, uff_bytes
-
-from .api_helpers import count
-from .conftest import _role_client, make_client
+from tests.api_helpers import count
+from tests.conftest import _role_client, make_client
 
 WORN = {f"isolator-{i}": {"stiffness": 0.7} for i in range(1, 5)}
 ACQUISITION = ImpactSettings(fs=640, oversample=8, duration_s=16, averages=4, noise=1e-4, seed=7)
@@ -229,8 +228,7 @@ def test_estimate_over_its_budget_is_refused_before_any_work(tmp_path, fd3, monk
     formula (27 FRFs × 122 lines to 30.4 Hz, the default band's cut at 0.95 × 32 Hz, × 80²),
     the worker never reached, nothing stored; at the cost itself the work starts."""
     from app.services import compute, workers
-
-    from .api_helpers import db_state
+    from tests.api_helpers import db_state
 
     frfs = impact_test_frfs(
         fd3, FD3_REFERENCES[:1], ImpactSettings(fs=64, duration_s=4, averages=1)

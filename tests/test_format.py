@@ -7,7 +7,6 @@ import copy
 import re
 import subprocess
 import sys
-from pathlib import Path
 from typing import Any
 
 import pytest
@@ -18,11 +17,9 @@ from app.db.models import RevisionRow
 from app.dynamics import Machine, preset_dict
 from app.dynamics.definition import MachineDefinition, machine_json_schema
 from app.dynamics.diff import definition_changes
-
-from .conftest import make_client
-from .strategies import full_definitions
-
-ROOT = Path(__file__).resolve().parents[1]
+from tests.conftest import make_client
+from tests.live_server import ROOT
+from tests.strategies import full_definitions
 
 
 @pytest.fixture(scope="module")

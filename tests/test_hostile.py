@@ -11,9 +11,8 @@ from app.services import compute
 from app.services import condition as condition_service
 from app.services import snapshots as snapshot_service
 from app.services.errors import NotFound
-
-from .api_helpers import count, db_state
-from .conftest import make_client
+from tests.api_helpers import count, db_state
+from tests.conftest import make_client
 
 
 def _fd3(path=None, value=None, name="hostile"):

@@ -7,10 +7,9 @@ import httpx
 from sqlalchemy import create_engine, func, select, update
 
 from app.db.models import CacheRow
-
-from .edit_campaign import run_edits, verify
-from .live_server import create_key, live_server
-from .pg_server import TEMPLATE
+from tests.edit_campaign import run_edits, verify
+from tests.live_server import create_key, live_server
+from tests.pg_server import TEMPLATE
 
 
 def test_two_instances_on_postgresql_lose_no_update(pg, tmp_path):

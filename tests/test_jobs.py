@@ -19,12 +19,10 @@ import pytest
 from app.dynamics import apply_condition, load_preset, modal_analysis, preset_dict
 from app.dynamics import operating as op
 from app.dynamics.identify import Measured, default_groups, identify
+from tests.conftest import AdminClient, _role_client, make_client
+from tests.live_server import ROOT, poll
+from tests.redis_server import redis_url  # noqa: F401  (the session fixture)
 
-from .conftest import AdminClient, _role_client, make_client
-from .live_server import poll
-from .redis_server import redis_url  # noqa: F401  (the session fixture)
-
-ROOT = Path(__file__).resolve().parents[1]
 BACKENDS = ["local", "redis"]
 #: The slowest request the limits allow on FD-3 (MAX_SPEEDS): tens of seconds of work, so a
 #: cancel or a kill lands while it runs.

@@ -9,10 +9,9 @@ import pytest
 from app.dynamics import preset_dict
 from app.dynamics.examples import chain
 from app.services import cache, compute, workers
-
-from .api_helpers import count, db_state
-from .conftest import make_client
-from .live_server import poll
+from tests.api_helpers import count, db_state
+from tests.conftest import make_client
+from tests.live_server import poll
 
 NOSE = {"body": "spindle", "point": [0.0, 0.0, 0.15], "direction": "x"}
 FRF = {"input": NOSE, "outputs": [NOSE], "f_min_hz": 2.0, "f_max_hz": 150.0, "points": 400}

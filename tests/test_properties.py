@@ -5,8 +5,7 @@ from hypothesis import HealthCheck, given, settings
 
 from app.dynamics import Machine, assemble, free_response, modal_analysis
 from app.dynamics.response import mechanical_energy
-
-from .strategies import machines
+from tests.strategies import machines
 
 SETTINGS = settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 

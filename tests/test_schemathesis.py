@@ -15,8 +15,7 @@ from schemathesis.specs.openapi.checks import positive_data_acceptance
 from app.config import Settings
 from app.main import create_app
 from app.services import auth
-
-from .conftest import copy_template
+from tests.conftest import copy_template
 
 #: Examples per operation: 36 operations × 25 ≈ 900 requests, about three minutes on a
 #: busy 2-core machine (the Plotly charts dominate).

@@ -9,7 +9,7 @@ from pathlib import Path
 import httpx
 from sqlalchemy import create_engine, text
 
-from .live_server import (
+from tests.live_server import (
     SIGNIN_URL,
     create_key,
     healthy,
@@ -19,7 +19,7 @@ from .live_server import (
     start_server,
     stop_server,
 )
-from .pg_server import TEMPLATE
+from tests.pg_server import TEMPLATE
 
 
 def test_uvicorn_serves_the_api(tmp_path):

@@ -15,8 +15,9 @@ from app.dynamics.operating import (
     SEVERITY_STANDARDS,
     severity_zone,
 )
+from tests.live_server import ROOT
 
-STATIC = Path(__file__).resolve().parent.parent / "static"
+STATIC = ROOT / "static"
 
 #: The zone boundaries A/B, B/C, C/D (mm/s RMS) as printed in the standards, an independent
 #: reference for the core's table: ISO 10816-1:1995 annex B (class I) and ISO 10816-3:2009

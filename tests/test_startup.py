@@ -12,8 +12,7 @@ from sqlalchemy import create_engine, select
 
 from app.db.migrate import alembic_config
 from app.db.models import MachineRow
-
-from .live_server import (
+from tests.live_server import (
     create_key,
     database_state,
     healthy,

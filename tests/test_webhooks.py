@@ -14,8 +14,8 @@ from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 import pytest
 
 from app.services import webhooks
+from tests.conftest import _role_client, make_client
 
-from .conftest import _role_client, make_client
 from .test_alarms import limit, run_at, status
 
 WAIT_S = 60.0  # deliveries are queued on a background thread: wait for it to go idle
