@@ -19,7 +19,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from app.dynamics import Machine, assemble, load_preset, modal_analysis
 from app.dynamics.examples import soft_under_stiff
-from tests.test_conditioning import _mp_nullity, _mp_omega_squared, _rel
+from tests.dynamics.test_conditioning import _mp_nullity, _mp_omega_squared, _rel
 
 
 def _former(machine: Machine) -> tuple[int, float]:

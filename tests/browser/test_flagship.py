@@ -10,7 +10,7 @@ from app.dynamics.measurement import FD3_REFERENCES
 from app.dynamics.simulate import impact_test_frfs
 from app.dynamics.uff_io import frf_datasets, write_uff
 
-from ..test_flagship import ACQUISITION, F_MAX, WORN
+from ..api.test_flagship import ACQUISITION, F_MAX, WORN
 from .conftest import open_view, wait_chart
 
 SLOW_MS = 300_000  # EMA and identification on a loaded 2-core machine: tens of seconds
