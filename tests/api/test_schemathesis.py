@@ -1,0 +1,76 @@
+"""Property-based fuzzing of every operation of the OpenAPI document (schemathesis): no
+5xx, every status documented, every body conforming to its documented schema.
+
+Bounded to a few minutes: MAX_EXAMPLES examples per operation, positive and negative
+(schema-violating) inputs. The app runs on a fresh SQLite file with FD-3 seeded; operations
+that delete can remove FD-3 mid-run, after which the others answer 404 (documented).
+"""
+
+import pytest
+import schemathesis
+from fastapi import FastAPI
+from hypothesis import HealthCheck, settings
+from schemathesis.specs.openapi.checks import positive_data_acceptance
+
+from app.config import Settings
+from app.main import create_app
+from app.services import auth
+from tests.conftest import copy_template
+
+#: Examples per operation: 36 operations × 25 ≈ 900 requests, about three minutes on a
+#: busy 2-core machine (the Plotly charts dominate).
+MAX_EXAMPLES = 25
+
+
+@pytest.fixture(scope="module")
+def fuzz_app(tmp_path_factory) -> FastAPI:
+    """The app on a fresh copy of the migrated, FD-3-seeded template."""
+    db = copy_template(tmp_path_factory.mktemp("schemathesis") / "fuzz.db")
+    return create_app(Settings(database_url=f"sqlite:///{db}", seed_demo_history=False))
+
+
+@pytest.fixture(scope="module")
+def api_schema(fuzz_app):
+    """The app's OpenAPI document, loaded when the test runs (not at collection: building
+    the app and reading its document took about 6 s of every collection)."""
+    return schemathesis.openapi.from_asgi("/openapi.json", fuzz_app)
+
+
+@pytest.fixture(scope="module")
+def auth_headers(fuzz_app) -> dict[str, str]:
+    """Headers every request carries: an admin key, so every operation is reachable (the
+    role checks themselves are tests/test_auth.py's)."""
+    session = fuzz_app.state.session_factory()
+    try:
+        secret = auth.create_key(session, "schemathesis", "admin", "tests")[1]
+    finally:
+        session.close()
+    return {"Authorization": f"Bearer {secret}"}
+
+
+@pytest.fixture(autouse=True)
+def node_id_for_schemathesis(request: pytest.FixtureRequest) -> None:
+    """schemathesis 4's lazy loader reads and rewrites ``node._nodeid`` (to name each
+    operation's subtest), an attribute pytest 9 no longer has: give it one. A plain
+    attribute now, so pytest's own ``nodeid`` and its reports are untouched."""
+    request.node._nodeid = request.node.nodeid
+
+
+schema = schemathesis.pytest.from_fixture("api_schema")
+
+
+@pytest.mark.slow  # about three minutes (MAX_EXAMPLES)
+@schema.parametrize()
+@settings(
+    max_examples=MAX_EXAMPLES,
+    deadline=None,
+    suppress_health_check=list(HealthCheck),
+    derandomize=True,
+)
+def test_every_operation(case, auth_headers):
+    # every default check (not_a_server_error, status_code_conformance,
+    # response_schema_conformance, content_type_conformance, response_headers_conformance,
+    # negative_data_rejection, unsupported_method, …) except positive_data_acceptance: a
+    # schema-valid request may break a rule that a JSON schema cannot state (a DOF label
+    # of this machine, a positive-definite inertia, f_max > f_min) and is rightly a 422.
+    case.call_and_validate(headers=auth_headers, excluded_checks=[positive_data_acceptance])
