@@ -1,5 +1,5 @@
 """Concurrent GET → edit → PUT (If-Match) clients against a live server, and the check
-that no acknowledged edit was lost (used by tests/test_concurrency.py and by
+that no acknowledged edit was lost (used by tests/db/test_concurrency.py and by
 bench/bench_campaign.py).
 
 Each edit appends a unique token to the definition's ``description``. Edits only ever

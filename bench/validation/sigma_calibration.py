@@ -6,7 +6,7 @@ Cases: isolators at 70 % and spindle bearings at 80 % from 16 frequencies with t
 0.5 % noise (two factors a run); one isolator at 60 % told from the other three by six
 modes with frame shapes (two factors a run). The study's acceptance, for 150 + 50 runs:
 pooled (400 estimates) ±1σ covers 60–76 % and ±2σ 90–99 %; each case alone within ±3.5
-binomial s.d. of the expected coverage. tests/test_identify.py runs a small seeded version.
+binomial s.d. of the expected coverage. tests/dynamics/test_identify.py runs a small seeded version.
 
 Run: `.venv/bin/python bench/validation/sigma_calibration.py [frequency runs] [shape runs]`
 (default 150 50; about 200 s on a quiet 2-core machine).

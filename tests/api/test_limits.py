@@ -248,7 +248,7 @@ def test_saturated_pool_leaves_health_and_cached_reads_fast(tmp_path):
     import time
 
     # JOB_SYNC_MAX_COST above HEAVY's cost: this is about synchronous requests (a job
-    # would answer 202 and wait in the job queue instead; see tests/test_jobs.py)
+    # would answer 202 and wait in the job queue instead; see tests/browser/test_jobs.py)
     with make_client(tmp_path, analysis_workers=2, analysis_queue=0, analysis_timeout_s=10.0,
                      max_cost_modal=1e10, max_bodies=200,
                      job_sync_max_cost=1e12) as client:  # fmt: skip

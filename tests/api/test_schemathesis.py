@@ -39,7 +39,7 @@ def api_schema(fuzz_app):
 @pytest.fixture(scope="module")
 def auth_headers(fuzz_app) -> dict[str, str]:
     """Headers every request carries: an admin key, so every operation is reachable (the
-    role checks themselves are tests/test_auth.py's)."""
+    role checks themselves are tests/api/test_auth.py's)."""
     session = fuzz_app.state.session_factory()
     try:
         secret = auth.create_key(session, "schemathesis", "admin", "tests")[1]

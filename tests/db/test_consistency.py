@@ -24,7 +24,7 @@ def _copy(name: str) -> dict:
 
 def test_get_reads_machine_and_definition_in_one_statement(client):
     """One SELECT gives the ETag's revision and the body: no second read can see a later
-    commit (the lost-update campaign of tests/test_concurrency.py checks it under load)."""
+    commit (the lost-update campaign of tests/db/test_concurrency.py checks it under load)."""
     statements: list[str] = []
     engine = client.app.state.engine
     listener = lambda *args: statements.append(args[2])  # noqa: E731
