@@ -231,7 +231,7 @@ def test_core_value_errors_are_422(tmp_path, monkeypatch):
         raise ValueError("operands could not be broadcast together with shapes (16,) (14,)")
 
     assert compute.run("campbell", _fd3(), {"speeds": 5})[0] == "ok"
-    monkeypatch.setattr(compute.op, "campbell", degenerate)
+    monkeypatch.setattr(compute, "campbell", degenerate)
     status, message = compute.run("campbell", _fd3(), {"speeds": 5})
     assert status == "value_error" and "broadcast" in message
     with make_client(tmp_path, analysis_workers=0) as client:  # in-process: sees the patch

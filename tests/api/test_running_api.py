@@ -238,7 +238,7 @@ def test_spectrum_and_waterfall_charts(client):
     assert r.status_code == 422 and "not measured" in r.json()["detail"][0]["rule"]
 
 
-PYUFF_DATA = Path(__file__).parent / "data" / "pyuff"
+PYUFF_DATA = Path(__file__).parents[1] / "data" / "pyuff"
 MPSTD = "MPSTD#Set001_2024_10_08_10_27_07.uff"
 
 

@@ -342,7 +342,7 @@ def test_project_writer_labels_si_units(tmp_path):
 
 # ------------------------------------------------------------ real files from pyuff's repo
 
-PYUFF_DATA = Path(__file__).parent / "data" / "pyuff"
+PYUFF_DATA = Path(__file__).parents[1] / "data" / "pyuff"
 MPSTD = PYUFF_DATA / "MPSTD#Set001_2024_10_08_10_27_07.uff"
 
 
