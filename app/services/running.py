@@ -17,12 +17,11 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from sqlalchemy import select
 from sqlalchemy.orm import Session
 
 from app.config import Settings
 from app.db.models import RunningRow, SnapshotRow
-from app.dynamics import Machine, ModelError, apply_condition
+from app.dynamics import Machine, ModelError
 from app.dynamics.measurement import (
     MeasurementPoint,
     parse_points,
@@ -33,11 +32,12 @@ from app.dynamics.severity import SEVERITY_LIMITS
 from app.dynamics.spin import rotor_speeds
 from app.dynamics.uff_io import DataError, TimeRecord, read_measurement
 from app.dynamics.vibration import RunningAnalysis, analyse_running
+from app.store import measurements as store
+from app.store.machines import definition_of, get_machine, machine_of
+from app.store.snapshots import get_snapshot
 
 from . import limits
-from .common import validated
 from .errors import LimitExceeded, NotFound
-from .machines import get_machine, get_revision
 
 #: Welch segments of the stored spectrum, s (0.5 Hz lines: 2000 per channel to 1000 Hz)
 SPECTRUM_SEGMENT_S = 2.0
@@ -281,13 +281,10 @@ def create_running(
     any step fails."""
     records = read_records(files)
     with session.begin():
-        snap = session.get(SnapshotRow, snapshot_id)
-        if snap is None:
-            raise NotFound(f"snapshot {snapshot_id} not found", "id")
+        snap = get_snapshot(session, snapshot_id)
         machine_id = snap.machine_id
-        definition = get_revision(session, machine_id, snap.revision.number).definition
-        condition = dict(snap.condition)
-    machine = apply_condition(validated(definition, settings), condition)
+        definition = definition_of(session, snap.revision_id)
+        machine = machine_of(session, snap, settings, snap.condition)
     pts = measurement_points(definition, machine, points)
     if len(records) > 3 * settings.max_output_points:
         raise LimitExceeded(
@@ -304,9 +301,9 @@ def create_running(
         ref = f"{ch}#{k}" if k else str(ch)
     result = analyse(machine, pts, records, speed_rpm, standard, ref)
     with session.begin():
-        if session.get(SnapshotRow, snapshot_id) is None:
-            raise NotFound(f"snapshot {snapshot_id} not found", "id")
-        row = RunningRow(
+        get_snapshot(session, snapshot_id)  # not deleted meanwhile
+        return store.add_running(
+            session,
             snapshot_id=snapshot_id,
             machine_id=machine_id,
             files=[_stored_file(f) for f in files],
@@ -314,62 +311,29 @@ def create_running(
             result=result,
             created_by=created_by,
         )
-        session.add(row)
-        session.flush()
-        _ = row.created_at
-    return row
 
 
-# -------------------------------------------------------------- queries (one place)
-
-
-def taken_at(session: Session, row: RunningRow) -> Any:
-    snap = session.get(SnapshotRow, row.snapshot_id)
-    assert snap is not None  # cascade: a running row never outlives its snapshot
-    return snap.taken_at
+# ------------------------------------------------------- reads (SQL in app.store)
 
 
 def get_running(session: Session, running_id: int) -> tuple[RunningRow, Any]:
+    """A running measurement with its snapshot's taken_at (NotFound: none)."""
     with session.begin():
-        row = session.get(RunningRow, running_id)
-        if row is None:
-            raise NotFound(f"running measurement {running_id} not found", "id")
-        return row, taken_at(session, row)
+        return store.get_running(session, running_id)
 
 
 def list_for_snapshot(session: Session, snapshot_id: int) -> list[tuple[RunningRow, Any]]:
+    """A snapshot's running measurements with its taken_at (NotFound: no snapshot)."""
     with session.begin():
-        snap = session.get(SnapshotRow, snapshot_id)
-        if snap is None:
-            raise NotFound(f"snapshot {snapshot_id} not found", "id")
-        rows = session.scalars(
-            select(RunningRow).where(RunningRow.snapshot_id == snapshot_id).order_by(RunningRow.id)
-        )
-        return [(r, snap.taken_at) for r in rows]
-
-
-def machine_history(session: Session, machine_id: int) -> list[tuple[RunningRow, SnapshotRow]]:
-    """Every running measurement of a machine with its snapshot, oldest snapshot first."""
-    rows = session.execute(
-        select(RunningRow, SnapshotRow)
-        .join(SnapshotRow, SnapshotRow.id == RunningRow.snapshot_id)
-        .where(RunningRow.machine_id == machine_id)
-        .order_by(SnapshotRow.taken_at, RunningRow.id)
-    ).all()
-    return [(r, t) for r, t in rows]
-
-
-def latest(session: Session, machine_id: int) -> tuple[RunningRow, SnapshotRow] | None:
-    """The running measurement of the machine's most recent snapshot that has one."""
-    rows = machine_history(session, machine_id)
-    return rows[-1] if rows else None
+        snap = get_snapshot(session, snapshot_id)
+        return [(r, snap.taken_at) for r in store.running_of_snapshot(session, snapshot_id)]
 
 
 def machine_runs(session: Session, machine_id: int) -> list[tuple[RunningRow, SnapshotRow]]:
     """A machine's running measurements with their snapshots (NotFound: no machine)."""
     with session.begin():
         get_machine(session, machine_id)
-        return machine_history(session, machine_id)
+        return store.running_history(session, machine_id)
 
 
 def waterfall_history(

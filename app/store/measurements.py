@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 from datetime import datetime
+from typing import Any
 
 from sqlalchemy import or_, select
 from sqlalchemy.orm import Session
 
 from app.db.models import RunningRow, SnapshotRow
+from app.errors import NotFound
 
 
 def running_history(session: Session, machine_id: int) -> list[tuple[RunningRow, SnapshotRow]]:
@@ -43,3 +45,31 @@ def last_measurement(session: Session, machine_id: int) -> datetime | None:
         )
         .order_by(SnapshotRow.taken_at.desc())
     ).first()
+
+
+def add_running(session: Session, **fields: Any) -> RunningRow:
+    """Store a running measurement (the caller's transaction); its id and created_at set."""
+    row = RunningRow(**fields)
+    session.add(row)
+    session.flush()
+    _ = row.created_at
+    return row
+
+
+def get_running(session: Session, running_id: int) -> tuple[RunningRow, datetime]:
+    """A running measurement and its snapshot's taken_at; NotFound otherwise."""
+    row = session.get(RunningRow, running_id)
+    if row is None:
+        raise NotFound(f"running measurement {running_id} not found", "id")
+    snap = session.get(SnapshotRow, row.snapshot_id)
+    assert snap is not None  # cascade: a running row never outlives its snapshot
+    return row, snap.taken_at
+
+
+def running_of_snapshot(session: Session, snapshot_id: int) -> list[RunningRow]:
+    """A snapshot's running measurements, oldest first."""
+    return list(
+        session.scalars(
+            select(RunningRow).where(RunningRow.snapshot_id == snapshot_id).order_by(RunningRow.id)
+        )
+    )
