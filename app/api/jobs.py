@@ -19,6 +19,7 @@ from app.schemas import (
     UnbalanceResultOut,
     ZonesResultOut,
 )
+from app.schemas.measurements import ModalEstimateOut
 from app.services import auth
 from app.services.errors import Conflict
 from app.services.jobs import Accepted, Backend, JobStatus, Offer
@@ -75,6 +76,7 @@ JobResult = (
     | ZonesResultOut
     | CampbellResultOut
     | IdentificationOut
+    | ModalEstimateOut
     | BatchOut
 )
 

@@ -4,15 +4,16 @@ from __future__ import annotations
 
 from typing import Annotated
 
-from fastapi import APIRouter, File, Form, UploadFile
+from fastapi import APIRouter, File, Form, Response, UploadFile
 from fastapi.concurrency import run_in_threadpool
 
 from app.db.models import MeasurementRow
 from app.schemas.measurements import MeasurementOut, ModalEstimateOut, ModalEstimateRequest
-from app.services import measurements
+from app.services import limits, measurements
 
 from .common import SnapshotId, errors
-from .deps import SessionDep, SettingsDep
+from .deps import SessionDep, SettingsDep, json_text
+from .jobs import ACCEPTED, EngineerOffer, accepted
 from .security import ENGINEER, VIEWER, ActorDep
 
 router = APIRouter(prefix="/api/snapshots", tags=["measurements"])
@@ -74,8 +75,9 @@ def list_measurements(snapshot_id: SnapshotId, session: SessionDep) -> list[Meas
 @router.post(
     "/{snapshot_id}/modal-estimate",
     response_model=ModalEstimateOut,
-    responses=errors(404, 413, 422, 503),
-    summary="Modal parameters from the snapshot's FRFs (sdypy-EMA), stored as its measured data",
+    responses={**errors(404, 413, 422, 503), **ACCEPTED},
+    summary="Modal parameters from the snapshot's FRFs (pLSCF, weighted LSFD), stored as its "
+    "measured data; a job (202, progress by band and model order) with Prefer: respond-async",
     dependencies=[ENGINEER],
 )
 def modal_estimate(
@@ -84,11 +86,17 @@ def modal_estimate(
     session: SessionDep,
     settings: SettingsDep,
     actor: ActorDep,
-) -> ModalEstimateOut:
-    result = measurements.modal_estimate(
-        session, settings, snapshot_id, request.model_dump(), actor
-    )
-    return ModalEstimateOut.model_validate(result)
+    offer: EngineerOffer,
+) -> Response:
+    req = request.model_dump()
+    if offer.prefer_async:  # as identify: a job when asked for (Prefer: respond-async)
+        # the checks (FRFs present, band within the data, limits) answer here, synchronously
+        machine, params = measurements.estimate_params(session, settings, snapshot_id, req)
+        limits.check("ema", machine.to_dict(), params, settings)
+        spec = {"task": "modal-estimate", "snapshot_id": snapshot_id, "req": req, "actor": actor}
+        return accepted(offer.submit(spec, "ema"))
+    result = measurements.modal_estimate(session, settings, snapshot_id, req, actor)
+    return json_text(ModalEstimateOut.model_validate(result).model_dump_json())
 
 
 @router.get(

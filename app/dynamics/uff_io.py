@@ -4,7 +4,8 @@ Two kinds of data:
 
 - :class:`FrfSet`: FRFs H (n_out × n_ref × n_freq, complex) on one frequency axis (Hz),
   with the reference (input) and response channels and, when estimated from time
-  records, the coherence. UFF58 function type 4; CSV ``frequency_hz`` then per FRF
+  records or uploaded with them, the coherence. UFF58 function type 4 (coherence: type
+  6); CSV ``frequency_hz`` then per FRF
   ``re(<resp>/<ref>)`` and ``im(…)`` (or ``mag(…)`` and ``phase_deg(…)``), ``coh(…)``.
 - :class:`TimeRecord`: one channel's sampled time history (SI: N, m/s², m/s, m), with its
   reference channel (the hammer's point for an impact test) and average number. UFF58
@@ -122,7 +123,8 @@ def _channel_text(c: Channel) -> str:
 
 
 def frf_datasets(frfs: FrfSet, binary: bool = False) -> list[dict[str, Any]]:
-    """pyuff dataset-58 dictionaries (function type 4), one per response/reference pair."""
+    """pyuff dataset-58 dictionaries (function type 4), one per response/reference pair,
+    each followed by its coherence (function type 6) when the set has one."""
     f = frfs.frequency_hz
     even = len(f) > 1 and bool(np.allclose(np.diff(f), f[1] - f[0], rtol=1e-9, atol=0))
     out = []
@@ -146,6 +148,25 @@ def frf_datasets(frfs: FrfSet, binary: bool = False) -> list[dict[str, Any]]:
                     orddenom_spec_data_type=UFF_QUANTITY["force"],
                 )
             )
+            if frfs.coherence is not None:
+                out.append(
+                    pyuff.prepare_58(
+                        binary=int(binary),
+                        func_type=6,
+                        id1=f"COH {_channel_text(rsp)}/{_channel_text(ref)}",
+                        rsp_node=rsp.node,
+                        rsp_dir=rsp.direction,
+                        ref_node=ref.node,
+                        ref_dir=ref.direction,
+                        data=np.asarray(frfs.coherence[i, j], float),
+                        x=np.asarray(f, float),
+                        abscissa_spacing=int(even),
+                        abscissa_spec_data_type=_ABSCISSA_FREQUENCY,
+                        abscissa_axis_units_lab="Hz",
+                        ordinate_spec_data_type=0,
+                        orddenom_spec_data_type=0,
+                    )
+                )
     return out
 
 
@@ -225,6 +246,7 @@ def read_uff(path: str | Path) -> tuple[FrfSet | None, list[TimeRecord]]:
     issues: list[Issue] = []
     frfs: list[tuple[int, Channel, Channel, FloatArray, ComplexArray, FrfKind]] = []
     records: list[TimeRecord] = []
+    coherences: list[tuple[int, Channel, Channel, FloatArray, FloatArray]] = []
     if 58 not in types:
         raise DataError([Issue("file", "no dataset 58 (function at nodal DOF) in the file")])
     for n, t in enumerate(types):
@@ -237,8 +259,8 @@ def read_uff(path: str | Path) -> tuple[FrfSet | None, list[TimeRecord]]:
             issues.append(Issue(f"dataset {k}", f"cannot be read ({exc})"))
             continue
         ft = int(d.get("func_type", -1))
-        if ft not in (1, 4):
-            issues.append(Issue(f"dataset {k}", f"function type {ft} not supported (1 or 4)"))
+        if ft not in (1, 4, 6):
+            issues.append(Issue(f"dataset {k}", f"function type {ft} not supported (1, 4 or 6)"))
             continue
         x = np.asarray(d.get("x", []), float)
         y = np.asarray(d.get("data", []))
@@ -250,7 +272,14 @@ def read_uff(path: str | Path) -> tuple[FrfSet | None, list[TimeRecord]]:
             continue
         rsp = _uff_channel(d, "rsp", k, issues)
         ordinate = int(d.get("ordinate_spec_data_type", 0))
-        if ft == 4:
+        if ft == 6:  # ordinary coherence of an FRF: real, 0…1
+            ref = _uff_channel(d, "ref", k, issues)
+            c = np.real(y).astype(float)
+            if not ((c >= 0) & (c <= 1 + 1e-9)).all():
+                issues.append(Issue(f"dataset {k}", "coherence must lie between 0 and 1"))
+            elif rsp is not None and ref is not None:
+                coherences.append((k, rsp, ref, x, np.minimum(c, 1.0)))
+        elif ft == 4:
             ref = _uff_channel(d, "ref", k, issues)
             kinds = {UFF_QUANTITY[q]: kind for kind, q in UFF_FRF_NUMERATOR.items()}
             if ordinate not in kinds:
@@ -292,9 +321,36 @@ def read_uff(path: str | Path) -> tuple[FrfSet | None, list[TimeRecord]]:
                     TimeRecord(rsp, _QUANTITY_OF_CODE[ordinate], dt, y.astype(float), ref, avg)
                 )
     frf_set = _assemble_frfs(frfs, issues) if frfs else None
+    if coherences and frf_set is None and not issues:
+        issues.append(Issue("file", "coherence (function type 6) without FRFs (type 4)"))
+    if frf_set is not None and coherences:
+        frf_set = _with_coherence(frf_set, coherences, issues)
     if issues:
         raise DataError(issues)
     return frf_set, records
+
+
+def _with_coherence(
+    frfs: FrfSet,
+    items: Sequence[tuple[int, Channel, Channel, FloatArray, FloatArray]],
+    issues: list[Issue],
+) -> FrfSet:
+    """The FRFs with the coherence of type-6 datasets: one per FRF, on the FRFs' axis."""
+    coh = np.full(frfs.H.shape, np.nan)
+    for k, rsp, ref, f, c in items:
+        if rsp not in frfs.responses or ref not in frfs.references:
+            issues.append(Issue(f"dataset {k}", f"coherence of {rsp}/{ref}, which has no FRF"))
+        elif len(f) != len(frfs.frequency_hz) or not np.allclose(
+            f, frfs.frequency_hz, rtol=1e-9, atol=1e-12
+        ):
+            issues.append(Issue(f"dataset {k}", "coherence frequency axis differs from the FRFs'"))
+        else:
+            coh[frfs.responses.index(rsp), frfs.references.index(ref)] = c
+    if np.isnan(coh).any() and not issues:
+        issues.append(Issue("file", "coherence (function type 6) missing for some FRFs"))
+    if issues:
+        return frfs
+    return FrfSet(frfs.frequency_hz, frfs.H, frfs.references, frfs.responses, frfs.kind, coh)
 
 
 def _assemble_frfs(

@@ -1,0 +1,556 @@
+"""Experimental modal analysis of measured FRFs: poly-reference LSCF poles, a
+stabilisation diagram, model-guided pole choice, weighted LSFD with Gauss–Newton
+refinement, and per-mode uncertainties.
+
+1. **Bands.** [f_min, f_max] is split where the model's modes leave a gap of more than a
+   factor 2 (:func:`auto_bands`); each band is fitted on its own lines only.
+2. **Weights** (:func:`line_weights`). The LSFD fit weights every FRF line by 1/σ with
+   σ ∝ |H|·√((1 − γ²)/γ²) when the data carry coherence γ² (an H1 estimate's relative
+   variance is proportional to (1 − γ²)/γ²), else σ ∝ |H| (relative noise), with a floor
+   at 1 % of the FRF's rms; pLSCF balances the FRFs by their rms and lowers the lines of
+   poor coherence.
+3. **Poles.** pLSCF (:mod:`.plscf`) over every reference at once, polynomial orders
+   1 … ⌈2·max_order/m⌉ (m references; model order = polynomial order × m poles).
+4. **Stabilisation.** A physical pole (Im p > 0, in the band, 0 < ζ < ``max_damping``) is
+   stable when it continues a pole of the order below (matched one-to-one by frequency)
+   within ``frequency_tol`` (relative frequency), ``damping_tol`` (relative damping)
+   and with a MAC of the participation vectors above ``mac_min`` (with one reference
+   the participation is a scalar and that test always passes). Consecutive stable poles
+   cluster across orders (:meth:`.stabilise.Diagram.candidates`); clusters spanning
+   ``min_run`` orders are the candidates, each represented by its member of median
+   frequency.
+5. **Choice.** Candidates are paired with the model's damped modes by an assignment on
+   the frequency ratio and the MAC of their LSFD shapes with the model's shapes at the
+   channels; candidates that match no mode are left out (spurious or noise poles).
+6. **Refinement and uncertainty** (:mod:`.lsfd`): the chosen poles are moved to the
+   weighted least-squares optimum of the LSFD model, whose Jacobian gives their
+   covariance (noise level from the residual); a pole that moves more than
+   ``MAX_MOVE_F`` in frequency or ``MAX_MOVE_Z`` in damping (relative) keeps its pLSCF
+   value (close pairs told apart only by the references: LSFD's free residues cannot),
+   and its σ then includes the two estimates' difference.
+   The stated σ of frequency and damping combine that with the spread over the
+   candidate's cluster of stable poles; ``mac_error`` is the
+   1 − MAC that the residues' variance leaves on the shape.
+7. **Warnings.** A model mode in the band that no pole matches is named: as merged with
+   its neighbour when a paired mode lies within ``close_tol`` (references that do not
+   separate a close pair give one pole), else as not found.
+
+Shapes at the response channels are the first singular vector of each mode's residue
+matrix (responses × references), so a mode one reference does not excite is taken from
+the others.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from scipy.optimize import linear_sum_assignment
+
+from ..identify import Measured
+from ..measurement import Channel, MeasurementPoint, channel_rows, shapes_at
+from ..modal import modal_analysis
+from ..model import FloatArray, Issue, Machine, ModelError
+from ..pairing import mac_matrix
+from ..progress import Progress, report
+from ..uff_io import ComplexArray, FrfSet
+from . import lsfd, plscf, stabilise
+
+
+@dataclass(frozen=True)
+class EmaSettings:
+    """Band (Hz), highest model order (``max_order``: up to 2 × max_order poles per band,
+    as sdypy-EMA's ``pol_order_high``), stability tolerances, the pairing window (relative
+    frequency ratio |ln f/f_model|: 0.2, an 18 % shift, covers FD-3's isolators at 70 %,
+    −16 % on the frame modes; and least MAC with the model's shape) and the relative
+    distance under which an unmatched model mode counts as merged with its neighbour."""
+
+    f_min: float = 2.0
+    f_max: float = 150.0
+    max_order: int = 40
+    max_damping: float = 0.4
+    frequency_tol: float = 0.01
+    damping_tol: float = 0.1
+    mac_min: float = 0.5
+    min_run: int = 5
+    pair_window: float = 0.2
+    pair_mac_min: float = 0.5
+    close_tol: float = 0.01
+
+
+@dataclass(frozen=True, eq=False)
+class StabilisationDiagram:
+    """Every physical pole of every order: model order (number of poles), natural
+    frequency (Hz), damping ratio and its stability flags."""
+
+    order: np.ndarray[Any, np.dtype[np.int_]]
+    frequency_hz: FloatArray
+    damping_ratio: FloatArray
+    stable_frequency: np.ndarray[Any, np.dtype[np.bool_]]
+    stable_damping: np.ndarray[Any, np.dtype[np.bool_]]
+    stable_mac: np.ndarray[Any, np.dtype[np.bool_]]
+
+    @property
+    def stable(self) -> np.ndarray[Any, np.dtype[np.bool_]]:
+        return np.asarray(self.stable_frequency & self.stable_damping & self.stable_mac)
+
+
+_DIAGRAM_FIELDS = (
+    "order",
+    "frequency_hz",
+    "damping_ratio",
+    "stable_frequency",
+    "stable_damping",
+    "stable_mac",
+)
+
+
+@dataclass(frozen=True, eq=False)
+class EmaResult:
+    """Estimated modes, ascending in frequency.
+
+    frequencies_hz: natural frequencies |p|/2π; damping_ratios: −Re p/|p|; shapes:
+    (n_responses × n_modes) complex, unit norm, at ``responses``; model_mode: the index
+    (0-based, into the model's damped modes) each is paired with, and numbers: that mode's
+    number (the modal result's); mac_model: MAC of each shape with its model mode's shape;
+    mac: the MAC matrix (estimated × model); reconstruction_error: ‖H − H_fit‖/‖H‖ per FRF
+    (responses × references) in the band; selected_order: the model order each pole was
+    taken from; frequency_error, damping_error: relative σ per mode; mac_error: 1 − MAC
+    that noise leaves per mode; warnings: sentences on modes merged or not found.
+    """
+
+    frequencies_hz: FloatArray
+    damping_ratios: FloatArray
+    shapes: ComplexArray
+    responses: tuple[Channel, ...]
+    references: tuple[Channel, ...]
+    model_mode: list[int]
+    numbers: list[int]
+    model_frequencies_hz: FloatArray
+    mac_model: FloatArray
+    mac: FloatArray
+    reconstruction_error: FloatArray
+    selected_order: list[int]
+    diagram: StabilisationDiagram
+    band_hz: tuple[float, float]
+    frequency_error: FloatArray
+    damping_error: FloatArray
+    mac_error: FloatArray
+    warnings: list[str] = field(default_factory=list)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready summary (shapes as real and imaginary parts)."""
+        return {
+            "band_hz": list(self.band_hz),
+            "modes": [
+                {
+                    "frequency_hz": float(self.frequencies_hz[k]),
+                    "damping_ratio": float(self.damping_ratios[k]),
+                    "frequency_error": float(self.frequency_error[k]),
+                    "damping_error": float(self.damping_error[k]),
+                    "mac_error": float(self.mac_error[k]),
+                    "number": self.numbers[k],
+                    "model_mode": self.model_mode[k] + 1,
+                    "model_frequency_hz": float(self.model_frequencies_hz[self.model_mode[k]]),
+                    "mac_model": float(self.mac_model[k]),
+                    "order": self.selected_order[k],
+                    "shape_real": self.shapes[:, k].real.tolist(),
+                    "shape_imag": self.shapes[:, k].imag.tolist(),
+                }
+                for k in range(len(self.frequencies_hz))
+            ],
+            "responses": [str(c) for c in self.responses],
+            "references": [str(c) for c in self.references],
+            "reconstruction_error": self.reconstruction_error.tolist(),
+            "warnings": list(self.warnings),
+            "stabilisation": {
+                "order": self.diagram.order.tolist(),
+                "frequency_hz": self.diagram.frequency_hz.tolist(),
+                "damping_ratio": self.diagram.damping_ratio.tolist(),
+                "stable": self.diagram.stable.tolist(),
+            },
+        }
+
+
+def _freq_damp(p: ComplexArray) -> tuple[FloatArray, FloatArray]:
+    w = np.abs(p)
+    return w / (2 * math.pi), -p.real / np.where(w > 0, w, 1.0)
+
+
+def _mode_shapes(A: ComplexArray, n_out: int, n_ref: int) -> ComplexArray:
+    """Shape per mode from its residues (rows: response-major, reference-minor):
+    the first left singular vector of the (n_out × n_ref) residue matrix, unit norm,
+    phase turned so that its largest entry is real positive."""
+    out = np.zeros((n_out, A.shape[1]), complex)
+    for k in range(A.shape[1]):
+        u = np.linalg.svd(A[:, k].reshape(n_out, n_ref), full_matrices=False)[0][:, 0]
+        big = u[int(np.argmax(np.abs(u)))]
+        out[:, k] = u * np.conj(big) / abs(big)
+    return out
+
+
+def auto_bands(model_hz: FloatArray, f_min: float, f_max: float) -> list[tuple[float, float]]:
+    """Split [f_min, f_max] at the geometric middle of every gap of more than a factor 2
+    between consecutive model frequencies: modes far apart in frequency fit better apart
+    (fewer poles per fit, each band's weights balanced on its own lines)."""
+    f = np.sort(model_hz[(model_hz >= f_min) & (model_hz <= f_max)])
+    edges = [f_min]
+    for a, b in itertools.pairwise(f):
+        if b > 2 * a:
+            edges.append(math.sqrt(a * b))
+    edges.append(f_max)
+    return list(itertools.pairwise(edges))
+
+
+def check_frequencies(f: FloatArray, s: EmaSettings) -> None:
+    """ModelError unless the lines are evenly spaced and increasing and the band lies
+    within them (the estimator does not resample: the caller resamples if it must)."""
+    issues: list[Issue] = []
+    steps = np.diff(f)
+    if len(f) < 8 or not np.isfinite(f).all():
+        issues.append(Issue("frequency_hz", "needs at least 8 finite frequency lines"))
+    elif steps[0] <= 0 or not np.allclose(steps, steps[0], rtol=1e-6, atol=0):
+        issues.append(
+            Issue(
+                "frequency_hz",
+                "must be evenly spaced and increasing (every step equal to the first within "
+                f"1e-6 relative; steps range {steps.min():g}…{steps.max():g} Hz)",
+            )
+        )
+    elif not f[0] - 1e-9 <= s.f_min < s.f_max <= f[-1] + 1e-9:
+        issues.append(
+            Issue(
+                "band", f"must satisfy {f[0]:g} ≤ f_min < f_max ≤ {f[-1]:g} Hz (the data's lines)"
+            )
+        )
+    if issues:
+        raise ModelError(issues)
+
+
+#: Largest relative change of frequency and damping the refinement may make to a pole.
+MAX_MOVE_F, MAX_MOVE_Z = 3e-3, 0.3
+
+#: Noise floor of the LSFD weights, relative to each FRF's rms over the lines.
+FLOOR = 1e-2
+
+
+def line_weights(
+    frfs: FrfSet, lines: np.ndarray[Any, np.dtype[np.bool_]], *, for_lscf: bool = False
+) -> FloatArray:
+    """Weights per FRF line of the selected lines, FRFs × lines.
+
+    For the LSFD fit (and its covariance) 1/σ with σ² = (|H|·ρ)² + (``FLOOR``·rms)²:
+    ρ = √((1 − γ²)/γ²) with coherence γ² (at least 10⁻²), else 10⁻² (relative noise); rms
+    is the FRF's over the lines. The floor stands for the noise a measurement always has
+    (the coherence of exact or leaky data is 1 at the anti-resonances, where the model's
+    leakage and truncation errors are largest); only relative values matter, the level
+    comes from the fit's residual. For pLSCF
+    (``for_lscf``) each FRF is scaled by 1/rms over the lines and its lines by the
+    coherence factor √(γ²/(1 − γ²)) relative to its median, capped at 1: pLSCF is an
+    equation-error fit, and 1/|H| weights would let the anti-resonances (where the
+    out-of-band modes and the noise matter most) steer the poles."""
+    H = frfs.H[:, :, lines].reshape(-1, int(lines.sum()))
+    mag = np.abs(H)
+    g = (
+        None
+        if frfs.coherence is None
+        else np.clip(frfs.coherence[:, :, lines].reshape(H.shape), 1e-6, 1 - 1e-9)
+    )
+    if for_lscf:
+        w = np.ones_like(mag) / np.sqrt(np.mean(mag**2, axis=1, keepdims=True) + 1e-300)
+        if g is not None:
+            q = np.sqrt(g / (1 - g))
+            w = w * np.minimum(q / np.median(q, axis=1, keepdims=True), 1.0)
+        return np.asarray(w)
+    rel = 1e-2 if g is None else np.sqrt(np.maximum((1.0 - g) / g, 1e-4))
+    rms = np.sqrt(np.mean(mag**2, axis=1, keepdims=True)) + 1e-300
+    return np.asarray(1.0 / np.sqrt((mag * rel) ** 2 + (FLOOR * rms) ** 2))
+
+
+@dataclass(frozen=True, eq=False)
+class _BandFit:
+    """One band: its lines, diagram and candidates."""
+
+    f_lo: float
+    f_hi: float
+    lines: np.ndarray[Any, np.dtype[np.bool_]]
+    diagram: stabilise.Diagram
+    candidates: list[stabilise.Candidate]
+
+
+def _fit_band(
+    frfs: FrfSet,
+    lo: float,
+    hi: float,
+    s: EmaSettings,
+    progress: Progress | None,
+    where: tuple[int, int],
+) -> _BandFit:
+    """pLSCF over the band's lines, order by order into its stabilisation diagram
+    (progress "band b of n, model order o" after each order)."""
+    f = frfs.frequency_hz
+    lines = (f >= lo - 1e-9) & (f <= hi + 1e-9)
+    m = len(frfs.references)
+    n_max = max(2, math.ceil(2 * s.max_order / m))
+    W = line_weights(frfs, lines, for_lscf=True).reshape(frfs.H.shape[0], m, -1)
+    sums = plscf.lag_sums(f[lines], frfs.H[:, :, lines], W, n_max, hi)
+    diagram = stabilise.Diagram(lo, hi, s)
+    b, nb = where
+    for k, at in enumerate(plscf.orders(sums, n_max)):
+        diagram.add(at)
+        report(
+            progress,
+            0.8 * (b + (k + 1) / n_max) / nb,
+            f"band {b + 1} of {nb}, model order {at.order}",
+        )
+    return _BandFit(lo, hi, lines, diagram, diagram.candidates())
+
+
+def _pair(
+    cand_f: FloatArray, mac: FloatArray, model_f: FloatArray, s: EmaSettings
+) -> list[tuple[int, int]]:
+    """(candidate, model mode) pairs by an assignment on |ln f/f_model|/window + 1 − MAC,
+    within the window and above the least MAC, in ascending frequency."""
+    ratio = np.abs(np.log(cand_f[:, None] / model_f[None, :]))
+    ri, ci = linear_sum_assignment(ratio / s.pair_window + (1 - mac))
+    ok = [
+        (int(r), int(c))
+        for r, c in zip(ri, ci, strict=True)
+        if ratio[r, c] < s.pair_window and mac[r, c] > s.pair_mac_min
+    ]
+    return sorted(ok, key=lambda rc: cand_f[rc[0]])
+
+
+def _warnings(
+    model_f: FloatArray, paired: Sequence[int], numbers: Sequence[int], s: EmaSettings
+) -> list[str]:
+    """A sentence per model mode in the band that no pole matched (module item 7)."""
+    out = []
+    inside = np.flatnonzero((model_f >= s.f_min) & (model_f <= s.f_max))
+    for j in inside.tolist():
+        if j in paired:
+            continue
+        near = [c for c in paired if abs(model_f[c] - model_f[j]) < s.close_tol * model_f[j]]
+        if near:
+            c = min(near, key=lambda c: abs(model_f[c] - model_f[j]))
+            gap = 100 * abs(model_f[c] - model_f[j]) / model_f[j]
+            out.append(
+                f"model modes {numbers[c]} and {numbers[j]} ({model_f[c]:.3f} and "
+                f"{model_f[j]:.3f} Hz, {gap:.2g} % apart) came out as one pole: the "
+                "references do not separate them; its frequency and damping are the pair's"
+            )
+        else:
+            out.append(
+                f"model mode {numbers[j]} ({model_f[j]:.3f} Hz) was not found in the data "
+                "(no stable pole matches it)"
+            )
+    return out
+
+
+def estimate_modes(
+    frfs: FrfSet,
+    machine: Machine,
+    points: Sequence[MeasurementPoint],
+    settings: EmaSettings | None = None,
+    bands: Sequence[tuple[float, float]] | None = None,
+    progress: Progress | None = None,
+) -> EmaResult:
+    """Modal parameters from FRFs (module docstring): pLSCF poles over orders, stable-pole
+    choice guided by the model's damped modes, weighted LSFD refinement, uncertainties.
+    ``progress`` hears "band b of n, model order o" and may raise to cancel."""
+    s = settings or EmaSettings()
+    check_frequencies(frfs.frequency_hz, s)
+    n_out, n_ref = len(frfs.responses), len(frfs.references)
+    modal = modal_analysis(machine)
+    model_f = modal.natural_omega / (2 * math.pi)
+    model_shapes = shapes_at(machine, points, frfs.responses, modal.damped_shapes)
+    spans = list(bands or auto_bands(model_f, s.f_min, s.f_max))
+    fitted = [
+        _fit_band(frfs, lo, hi, s, progress, (b, len(spans))) for b, (lo, hi) in enumerate(spans)
+    ]
+    # 5. pair the candidates of every band with the model's modes (frequency and MAC)
+    cands = [(b, c) for b, bf in enumerate(fitted) for c in bf.candidates]
+    if not cands:
+        raise ModelError.single("frfs", "no pole is stable over the model orders")
+    shapes = _candidate_shapes(frfs, np.array([c.pole for _, c in cands]), s)
+    cand_f = _freq_damp(np.array([c.pole for _, c in cands]))[0]
+    pairs = _pair(cand_f, mac_matrix(shapes, model_shapes), model_f, s)
+    if not pairs:
+        raise ModelError.single("frfs", "no stable pole matches a mode of the model")
+    report(progress, 0.85, "refining the chosen poles (weighted LSFD)")
+    modes, recon = _refine(frfs, fitted, cands, pairs, s)
+    modes.sort(key=lambda m: abs(m[2]))
+    # a refined pole must still pass the pairing window and MAC with its model mode
+    fit_shapes = _mode_shapes(np.column_stack([m[6] for m in modes]), n_out, n_ref)
+    fit_mac = mac_matrix(fit_shapes, model_shapes)
+    keep = [
+        k
+        for k, m in enumerate(modes)
+        if fit_mac[k, m[0]] > s.pair_mac_min
+        and abs(math.log(abs(m[2]) / (2 * math.pi) / model_f[m[0]])) < s.pair_window
+    ]
+    if not keep:
+        raise ModelError.single("frfs", "no refined pole matches a mode of the model")
+    modes = [modes[k] for k in keep]
+    poles = np.array([m[2] for m in modes])
+    fz, zz = _freq_damp(poles)
+    est_shapes = fit_shapes[:, keep]
+    mac_all = fit_mac[keep]
+    model_mode = [m[0] for m in modes]
+    arrays = [bf.diagram.arrays() for bf in fitted]
+    return EmaResult(
+        frequencies_hz=fz,
+        damping_ratios=zz,
+        shapes=est_shapes,
+        responses=frfs.responses,
+        references=frfs.references,
+        model_mode=model_mode,
+        numbers=[modal.damped_numbers[c] for c in model_mode],
+        model_frequencies_hz=model_f,
+        mac_model=np.array([mac_all[j, c] for j, c in enumerate(model_mode)]),
+        mac=mac_all,
+        reconstruction_error=recon,
+        selected_order=[m[1].order for m in modes],
+        diagram=StabilisationDiagram(*(np.concatenate(col) for col in zip(*arrays, strict=True))),
+        band_hz=(s.f_min, s.f_max),
+        frequency_error=np.array([m[3] for m in modes]),
+        damping_error=np.array([m[4] for m in modes]),
+        mac_error=np.array([m[5] for m in modes]),
+        warnings=_warnings(model_f, model_mode, modal.damped_numbers, s),
+    )
+
+
+_Mode = tuple[int, stabilise.Candidate, complex, float, float, float, ComplexArray]
+
+
+def _refine(
+    frfs: FrfSet,
+    fitted: Sequence[_BandFit],
+    cands: Sequence[tuple[int, stabilise.Candidate]],
+    pairs: Sequence[tuple[int, int]],
+    s: EmaSettings,
+) -> tuple[list[_Mode], FloatArray]:
+    """One weighted LSFD fit over the whole band [f_min, f_max] with every candidate of
+    every band (the unpaired ones model what the reported modes must not absorb; a band's
+    residual terms alone would not hold the modes of the next band), Gauss–Newton refined;
+    per paired mode (model mode, candidate, pole, σ_f, σ_ζ, mac_error, residues) and the
+    reconstruction error per FRF."""
+    n_out, n_ref = len(frfs.responses), len(frfs.references)
+    f = frfs.frequency_hz
+    lines = (f >= s.f_min - 1e-9) & (f <= s.f_max + 1e-9)
+    H = frfs.H[:, :, lines].reshape(n_out * n_ref, -1)
+    paired = {r for r, _ in pairs}
+    order = [r for r, _ in pairs] + [r for r in range(len(cands)) if r not in paired]
+    start = np.array([cands[r][1].pole for r in order])
+    W = line_weights(frfs, lines)
+    res = lsfd.fit(start, H, W, f[lines], frfs.kind)
+    # Gauss–Newton wanders along the flat valley of a pair that only the references tell
+    # apart (free residues per FRF cannot): such poles go back to their pLSCF values
+    f0, z0 = _freq_damp(start)
+    f1, z1 = _freq_damp(res.poles)
+    moved = (np.abs(f1 / f0 - 1) > MAX_MOVE_F) | (np.abs(z1 / z0 - 1) > MAX_MOVE_Z)
+    if moved.any():
+        res = lsfd.fit(np.where(moved, start, res.poles), H, W, f[lines], frfs.kind, iterations=0)
+    recon = np.linalg.norm(H - res.H_fit, axis=1) / np.maximum(np.linalg.norm(H, axis=1), 1e-300)
+    sf, sz = lsfd.freq_damp_sigma(res.poles, res.cov)
+    # a pole sent back is uncertain by at least the two estimators' disagreement
+    sf = np.where(moved, np.hypot(sf, f1 / f0 - 1), sf)
+    sz = np.where(moved, np.hypot(sz, z1 / z0 - 1), sz)
+    modes: list[_Mode] = []
+    for k, (r, model_j) in enumerate(pairs):
+        cand = cands[r][1]
+        # 1 − MAC that the residues' variance leaves: E‖δφ‖²/‖φ‖² (n−1)/n, shape length n
+        a2 = float(np.sum(np.abs(res.A[:, k]) ** 2))
+        mac_err = float(np.sum(res.residue_var[:, k])) / max(a2, 1e-300) * (n_out - 1) / n_out
+        modes.append(
+            (
+                model_j,
+                cand,
+                complex(res.poles[k]),
+                math.hypot(sf[k], cand.spread_f),
+                math.hypot(sz[k], cand.spread_z),
+                min(max(mac_err, 1e-6), 0.5),
+                res.A[:, k],
+            )
+        )
+    return modes, recon.reshape(n_out, n_ref)
+
+
+def _candidate_shapes(frfs: FrfSet, poles: ComplexArray, s: EmaSettings) -> ComplexArray:
+    """Shapes of all candidates from one weighted LSFD over [f_min, f_max] with all of
+    them (a band's residual terms alone would not hold the next band's modes)."""
+    n_out, n_ref = len(frfs.responses), len(frfs.references)
+    f = frfs.frequency_hz
+    lines = (f >= s.f_min - 1e-9) & (f <= s.f_max + 1e-9)
+    H = frfs.H[:, :, lines].reshape(n_out * n_ref, -1)
+    W = line_weights(frfs, lines)
+    res = lsfd.fit(poles, H, W, f[lines], frfs.kind, iterations=0, covariance=False)
+    return _mode_shapes(res.A, n_out, n_ref)
+
+
+def real_shapes(shapes: ComplexArray) -> FloatArray:
+    """Real mode shapes from complex ones: each turned by the phase that makes it most
+    nearly real (θ = ½ arg Σ φ²), then its real part."""
+    theta = 0.5 * np.angle(np.sum(shapes**2, axis=0))
+    return np.asarray((shapes * np.exp(-1j * theta)[None, :]).real)
+
+
+def to_measured(
+    result: EmaResult,
+    machine: Machine,
+    points: Sequence[MeasurementPoint],
+    *,
+    shapes: bool = False,
+    frequency_error: float | None = None,
+    errors: bool = False,
+) -> Measured:
+    """The estimate as identification input (:class:`~app.dynamics.identify.Measured`):
+    frequencies and damping ratios, with ``shapes`` the real shapes at the measured points
+    and directions (the channels' rows of the point operator); ``errors``: the per-mode
+    uncertainties (arrays, one per mode) as frequency_error, damping_error and mac_error,
+    else one ``frequency_error`` (or identification's default)."""
+    kwargs: dict[str, Any] = {}
+    if errors:
+        kwargs.update(
+            frequency_error=result.frequency_error,
+            damping_error=result.damping_error,
+            mac_error=result.mac_error,
+        )
+    if frequency_error is not None:
+        kwargs["frequency_error"] = frequency_error
+    if not shapes:
+        return Measured(result.frequencies_hz, result.damping_ratios, **kwargs)
+    return Measured(
+        result.frequencies_hz,
+        result.damping_ratios,
+        shapes=real_shapes(result.shapes),
+        shape_points=tuple(str(c) for c in result.responses),
+        observation=channel_rows(machine, points, result.responses),
+        **kwargs,
+    )
+
+
+#: The measured-data keys of the per-mode uncertainties (one float per mode each).
+ERROR_KEYS = ("frequency_error", "damping_error", "mac_error")
+
+
+def measured_dict(result: EmaResult, *, shapes: bool = True) -> dict[str, Any]:
+    """The estimate as stored measured data (JSON, :meth:`Measured.from_dict`):
+    frequencies, damping ratios, the per-mode uncertainties (``frequency_error`` and
+    ``damping_error``: relative σ; ``mac_error``: 1 − MAC that noise leaves) and the real
+    shapes at the measured channels."""
+    out: dict[str, Any] = {
+        "frequencies_hz": result.frequencies_hz.tolist(),
+        "damping_ratios": result.damping_ratios.tolist(),
+        "frequency_error": result.frequency_error.tolist(),
+        "damping_error": result.damping_error.tolist(),
+        "mac_error": result.mac_error.tolist(),
+    }
+    if shapes:
+        out["shape_points"] = [str(c) for c in result.responses]
+        out["mode_shapes"] = real_shapes(result.shapes).T.tolist()
+    return out
