@@ -12,9 +12,8 @@ from app.schemas.measurements import MeasurementOut, ModalEstimateOut, ModalEsti
 from app.services import limits, measurements
 
 from .common import SnapshotId, errors
-from .deps import SessionDep, SettingsDep, json_text
-from .jobs import ACCEPTED, EngineerOffer, accepted
-from .security import ENGINEER, VIEWER, ActorDep
+from .deps import ENGINEER, VIEWER, ActorDep, EngineerOffer, SessionDep, SettingsDep
+from .jobs import ACCEPTED, accepted
 
 router = APIRouter(prefix="/api/snapshots", tags=["measurements"])
 

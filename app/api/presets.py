@@ -7,11 +7,11 @@ from typing import Any
 from fastapi import APIRouter
 
 from app.dynamics import ModelError, preset_dict, preset_names
+from app.errors import NotFound
 from app.schemas import MachineDefinition, PresetSummary
-from app.services.errors import NotFound
 
 from .common import errors
-from .security import VIEWER
+from .deps import VIEWER
 
 router = APIRouter(prefix="/api/presets", tags=["presets"])
 

@@ -6,7 +6,7 @@ import json
 from datetime import datetime
 from typing import Annotated, Any
 
-from fastapi import APIRouter, File, Form, Path, Query, Request, UploadFile
+from fastapi import APIRouter, File, Form, Path, Query, UploadFile
 from fastapi.concurrency import run_in_threadpool
 from pydantic import BaseModel, Field
 from pydantic_core import PydanticCustomError
@@ -17,12 +17,10 @@ from app.dynamics import ModelError
 from app.dynamics.operating import DEFAULT_STANDARD, SEVERITY_LIMITS
 from app.schemas.alarms import RunningOut, RunningSummary
 from app.schemas.machine import bounded_json
-from app.services import fleet, running
+from app.services import running, running_upload
 
-from .common import MachineId, SnapshotId, errors
-from .condition import _no_constant
-from .deps import SessionDep, SettingsDep
-from .security import ENGINEER, VIEWER, ActorDep
+from .common import MachineId, SnapshotId, errors, no_constant
+from .deps import ENGINEER, VIEWER, ActorDep, SessionDep, SessionFactoryDep, SettingsDep
 
 router = APIRouter(tags=["running vibration"])
 
@@ -66,13 +64,16 @@ def running_out(row: RunningRow, taken_at: datetime) -> RunningOut:
 )
 async def upload_running(
     snapshot_id: SnapshotId,
-    request: Request,
     session: SessionDep,
+    factory: SessionFactoryDep,
     settings: SettingsDep,
     actor: ActorDep,
     files: Annotated[
         list[UploadFile],
-        File(description="UFF 58 (function type 1) or CSV (time_s, acc(12+X) | vel(12+X) …)"),
+        File(
+            description="UFF 58 (function type 1, ASCII or binary; units from the records' "
+            "labels or dataset 164) or CSV (time_s, acc(12+X) | vel(12+X) | rpm(…) …)"
+        ),
     ],
     speed_rpm: Annotated[
         float | None,
@@ -80,8 +81,11 @@ async def upload_running(
             gt=0,
             le=1e6,
             allow_inf_nan=False,
-            description="drive speed, rpm (omitted: "
-            "estimated from the rotors' 1× lines near the nominal speed)",
+            description="drive speed, rpm: wins over a tachometer record (rpm) and over "
+            "the estimate from the rotors' 1× lines within ±10 % of the nominal speed, which "
+            "stands only 25× above the noise floor and off the window's edge (else the answer "
+            "says 'speed unknown: give speed_rpm' and holds severity only); see "
+            "result.speed_source and speed_uncertainty_rpm",
         ),
     ] = None,
     standard: Annotated[
@@ -109,14 +113,15 @@ async def upload_running(
     given = None
     if points:
         try:
-            given = json.loads(points, parse_constant=_no_constant)
+            given = json.loads(points, parse_constant=no_constant)
             bounded_json(given)
         except (json.JSONDecodeError, RecursionError, ValueError, PydanticCustomError):
             raise ModelError.single("points", "invalid JSON, NaN or Infinity") from None
-    row = await run_in_threadpool(
-        running.create_running,
+    got, taken = await run_in_threadpool(
+        running_upload.upload_running,
         session,
         settings,
+        factory,
         snapshot_id,
         uploads,
         speed_rpm=speed_rpm,
@@ -125,9 +130,6 @@ async def upload_running(
         points=given,
         created_by=actor,
     )
-    factory = request.app.state.session_factory
-    await run_in_threadpool(fleet.update_status, session, settings, factory, row.machine_id)
-    got, taken = await run_in_threadpool(running.get_running, session, row.id)
     return running_out(got, taken)
 
 
