@@ -12,7 +12,7 @@ from app.schemas.measurements import MeasurementOut, ModalEstimateOut, ModalEsti
 from app.services import limits, measurements
 
 from .common import SnapshotId, errors
-from .deps import ENGINEER, VIEWER, ActorDep, EngineerOffer, SessionDep, SettingsDep
+from .deps import ENGINEER, VIEWER, ActorDep, EngineerOffer, SessionDep, SettingsDep, json_text
 from .jobs import ACCEPTED, accepted
 
 router = APIRouter(prefix="/api/snapshots", tags=["measurements"])
