@@ -45,13 +45,6 @@ def baseline(fd3, points):
     return frfs, estimate_modes(frfs, fd3, points)
 
 
-REGRESSION = (
-    "with 7 references on app.dynamics.simulate's H1 data (isolators at 70 %) the "
-    "candidates' LSFD shapes degenerate (all MAC 1 with one rotor mode) and the pairing "
-    "keeps 2 modes: a regression of the pLSCF estimator, not yet understood"
-)
-
-
 def test_ema_recovers_the_frame_modes(fd3, baseline):
     """Noise-free data, hammer on the frame only: the six frame modes (4.9–22.5 Hz) come
     back at the model's natural frequencies to 0.05 % and damping ratios to 2 % (LSCF on
@@ -99,7 +92,6 @@ def test_ema_rejects_bad_input(fd3, points, baseline):
         estimate_modes(frfs, fd3, points, EmaSettings(f_max=1e4))
 
 
-@pytest.mark.xfail(reason=REGRESSION, strict=True)
 def test_flagship_worn_isolators_identified(fd3, points, tmp_path):
     """FD-3 with the isolators at 70 %: impact test (7 references, noise 1e-4 of each
     channel's peak) → H1 → UFF58 FRFs on disk → read → EMA → identify (frequencies only).

@@ -26,7 +26,7 @@ from app.charts import stabilisation_figure
 from app.config import Settings
 from app.db.models import MeasurementRow, SnapshotRow
 from app.dynamics import Issue, Machine, ModelError
-from app.dynamics.ema import ERROR_KEYS, EmaSettings
+from app.dynamics.ema import EmaSettings
 from app.dynamics.identify import Measured
 from app.dynamics.measurement import Channel, parse_channel
 from app.dynamics.uff_io import DataError, FrfSet, TimeRecord, h1, merge_frfs, read_measurement
@@ -365,12 +365,7 @@ def modal_estimate(
     measured = result.pop("measured")
     if req.get("frequency_error") is not None:
         measured["frequency_error"] = req["frequency_error"]
-    # the core's own check of what is stored; the per-mode uncertainty lists are the
-    # estimator's own (finite, one per mode), read by identification
-    Measured.from_dict(
-        {k: v for k, v in measured.items() if not isinstance(v, list) or k not in ERROR_KEYS},
-        machine,
-    )
+    Measured.from_dict(measured, machine)  # the core's own check of what is stored
     title = f"Stabilisation diagram, snapshot {snapshot_id}"
     result["chart"] = json.loads(stabilisation_figure(result, title).to_json())
     result["estimated_by"] = actor

@@ -234,6 +234,10 @@ def check_frequencies(f: FloatArray, s: EmaSettings) -> None:
 #: Largest relative change of frequency and damping the refinement may make to a pole.
 MAX_MOVE_F, MAX_MOVE_Z = 3e-3, 0.3
 
+#: Largest relative σ stated (identification takes relative errors below 1): a σ this
+#: large says only that the value is not determined by the data.
+MAX_SIGMA = 0.99
+
 #: Noise floor of the LSFD weights, relative to each FRF's rms over the lines.
 FLOOR = 1e-2
 
@@ -376,7 +380,7 @@ def estimate_modes(
     cands = [(b, c) for b, bf in enumerate(fitted) for c in bf.candidates]
     if not cands:
         raise ModelError.single("frfs", "no pole is stable over the model orders")
-    shapes = _candidate_shapes(frfs, np.array([c.pole for _, c in cands]), s)
+    shapes = _candidate_shapes(frfs, fitted)
     cand_f = _freq_damp(np.array([c.pole for _, c in cands]))[0]
     pairs = _pair(cand_f, mac_matrix(shapes, model_shapes), model_f, s)
     if not pairs:
@@ -434,11 +438,12 @@ def _refine(
     pairs: Sequence[tuple[int, int]],
     s: EmaSettings,
 ) -> tuple[list[_Mode], FloatArray]:
-    """One weighted LSFD fit over the whole band [f_min, f_max] with every candidate of
-    every band (the unpaired ones model what the reported modes must not absorb; a band's
-    residual terms alone would not hold the modes of the next band), Gauss–Newton refined;
-    per paired mode (model mode, candidate, pole, σ_f, σ_ζ, mac_error, residues) and the
-    reconstruction error per FRF."""
+    """The poles from one weighted LSFD over the whole band [f_min, f_max] with every
+    candidate of every band (the unpaired ones model what the reported modes must not
+    absorb; a band's residual terms alone would not hold the modes of the next band),
+    Gauss–Newton refined; the residues band by band (:func:`_band_residues`). Per paired
+    mode (model mode, candidate, pole, σ_f, σ_ζ, mac_error, residues) and the
+    reconstruction error per FRF over the bands' lines."""
     n_out, n_ref = len(frfs.responses), len(frfs.references)
     f = frfs.frequency_hz
     lines = (f >= s.f_min - 1e-9) & (f <= s.f_max + 1e-9)
@@ -446,8 +451,15 @@ def _refine(
     paired = {r for r, _ in pairs}
     order = [r for r, _ in pairs] + [r for r in range(len(cands)) if r not in paired]
     start = np.array([cands[r][1].pole for r in order])
+    others = np.concatenate(
+        [
+            _with_others(np.array([c.pole for c in bf.candidates]), bf)[len(bf.candidates) :]
+            for bf in fitted
+        ]
+    )
     W = line_weights(frfs, lines)
-    res = lsfd.fit(start, H, W, f[lines], frfs.kind)
+    res = lsfd.fit(np.concatenate([start, others]), H, W, f[lines], frfs.kind, free=len(pairs))
+    res = lsfd.Fit(res.poles[: len(start)], res.A, res.H_fit, res.cov, res.residue_var, res.s2)
     # Gauss–Newton wanders along the flat valley of a pair that only the references tell
     # apart (free residues per FRF cannot): such poles go back to their pLSCF values
     f0, z0 = _freq_damp(start)
@@ -455,41 +467,100 @@ def _refine(
     moved = (np.abs(f1 / f0 - 1) > MAX_MOVE_F) | (np.abs(z1 / z0 - 1) > MAX_MOVE_Z)
     if moved.any():
         res = lsfd.fit(np.where(moved, start, res.poles), H, W, f[lines], frfs.kind, iterations=0)
-    recon = np.linalg.norm(H - res.H_fit, axis=1) / np.maximum(np.linalg.norm(H, axis=1), 1e-300)
     sf, sz = lsfd.freq_damp_sigma(res.poles, res.cov)
     # a pole sent back is uncertain by at least the two estimators' disagreement
     sf = np.where(moved, np.hypot(sf, f1 / f0 - 1), sf)
     sz = np.where(moved, np.hypot(sz, z1 / z0 - 1), sz)
+    pole_of = dict(zip(order, res.poles.tolist(), strict=True))
+    A, var, recon = _band_residues(frfs, fitted, cands, pole_of, [r for r, _ in pairs])
     modes: list[_Mode] = []
     for k, (r, model_j) in enumerate(pairs):
         cand = cands[r][1]
         # 1 − MAC that the residues' variance leaves: E‖δφ‖²/‖φ‖² (n−1)/n, shape length n
-        a2 = float(np.sum(np.abs(res.A[:, k]) ** 2))
-        mac_err = float(np.sum(res.residue_var[:, k])) / max(a2, 1e-300) * (n_out - 1) / n_out
+        a2 = float(np.sum(np.abs(A[:, k]) ** 2))
+        mac_err = float(np.sum(var[:, k])) / max(a2, 1e-300) * (n_out - 1) / n_out
         modes.append(
             (
                 model_j,
                 cand,
-                complex(res.poles[k]),
-                math.hypot(sf[k], cand.spread_f),
-                math.hypot(sz[k], cand.spread_z),
+                complex(pole_of[r]),
+                min(math.hypot(sf[k], cand.spread_f), MAX_SIGMA),
+                min(math.hypot(sz[k], cand.spread_z), MAX_SIGMA),
                 min(max(mac_err, 1e-6), 0.5),
-                res.A[:, k],
+                A[:, k],
             )
         )
     return modes, recon.reshape(n_out, n_ref)
 
 
-def _candidate_shapes(frfs: FrfSet, poles: ComplexArray, s: EmaSettings) -> ComplexArray:
-    """Shapes of all candidates from one weighted LSFD over [f_min, f_max] with all of
-    them (a band's residual terms alone would not hold the next band's modes)."""
+def _band_residues(
+    frfs: FrfSet,
+    fitted: Sequence[_BandFit],
+    cands: Sequence[tuple[int, stabilise.Candidate]],
+    pole_of: dict[int, complex],
+    wanted: Sequence[int],
+) -> tuple[ComplexArray, FloatArray, FloatArray]:
+    """Residues and their variances (FRFs × wanted candidates) from one weighted LSFD per
+    band on its own lines, with the band's candidates (at ``pole_of``) and its unstable
+    poles (:func:`_with_others`); the reconstruction error per FRF over all the lines."""
+    n = frfs.H.shape[0] * frfs.H.shape[1]
+    A = np.zeros((n, len(wanted)), complex)
+    var = np.zeros((n, len(wanted)))
+    err2, norm2 = np.zeros(n), np.zeros(n)
+    for b, bf in enumerate(fitted):
+        mine = [r for r, (bb, _) in enumerate(cands) if bb == b]
+        if not mine:
+            continue
+        H = frfs.H[:, :, bf.lines].reshape(n, -1)
+        poles = _with_others(np.array([pole_of[r] for r in mine]), bf)
+        W = line_weights(frfs, bf.lines)
+        res = lsfd.fit(poles, H, W, frfs.frequency_hz[bf.lines], frfs.kind, iterations=0)
+        for k, r in enumerate(wanted):
+            if r in mine:
+                A[:, k] = res.A[:, mine.index(r)]
+                var[:, k] = res.residue_var[:, mine.index(r)]
+        err2 += np.linalg.norm(H - res.H_fit, axis=1) ** 2
+        norm2 += np.linalg.norm(H, axis=1) ** 2
+    return A, var, np.sqrt(err2 / np.maximum(norm2, 1e-300))
+
+
+#: Least relative distance in frequency of an unstable pole kept in the LSFD fits from the
+#: candidates (and each other): a nearer one would share a candidate's columns and pull
+#: it (measured on FD-3's heavily damped 21.97 Hz mode: 0.07 % off with a 1 % gap, 0.03 %
+#: with 5 %).
+OTHERS_GAP = 0.05
+
+
+def _with_others(poles: ComplexArray, bf: _BandFit) -> ComplexArray:
+    """The poles followed by the physical poles of the band's highest order that lie
+    further than ``OTHERS_GAP`` from every one of them (and from each other): strong
+    modes that are not stable (close pairs) must be in the fit, or their response goes
+    into the other poles' residues."""
+    out = list(poles)
+    for p in bf.diagram.poles[-1] if bf.diagram.poles else []:
+        if all(abs(abs(p) / abs(q) - 1) > OTHERS_GAP for q in out):
+            out.append(p)
+    return np.array(out)
+
+
+def _candidate_shapes(frfs: FrfSet, fitted: Sequence[_BandFit]) -> ComplexArray:
+    """Shapes of the candidates, band by band: one weighted LSFD on the band's own lines
+    with the band's candidates (the lower and upper residual terms stand for the other
+    bands' modes). A fit over the whole range would need every mode of it: a strong mode
+    that no candidate holds (a close pair that is not stable) is then absorbed by the
+    other poles' columns, and all their shapes become its shape."""
     n_out, n_ref = len(frfs.responses), len(frfs.references)
-    f = frfs.frequency_hz
-    lines = (f >= s.f_min - 1e-9) & (f <= s.f_max + 1e-9)
-    H = frfs.H[:, :, lines].reshape(n_out * n_ref, -1)
-    W = line_weights(frfs, lines)
-    res = lsfd.fit(poles, H, W, f[lines], frfs.kind, iterations=0, covariance=False)
-    return _mode_shapes(res.A, n_out, n_ref)
+    out = []
+    for bf in fitted:
+        if not bf.candidates:
+            continue
+        H = frfs.H[:, :, bf.lines].reshape(n_out * n_ref, -1)
+        W = line_weights(frfs, bf.lines)
+        poles = _with_others(np.array([c.pole for c in bf.candidates]), bf)
+        f = frfs.frequency_hz[bf.lines]
+        res = lsfd.fit(poles, H, W, f, frfs.kind, iterations=0, covariance=False)
+        out.append(_mode_shapes(res.A[:, : len(bf.candidates)], n_out, n_ref))
+    return np.concatenate(out, axis=1)
 
 
 def real_shapes(shapes: ComplexArray) -> FloatArray:
@@ -532,10 +603,6 @@ def to_measured(
         observation=channel_rows(machine, points, result.responses),
         **kwargs,
     )
-
-
-#: The measured-data keys of the per-mode uncertainties (one float per mode each).
-ERROR_KEYS = ("frequency_error", "damping_error", "mac_error")
 
 
 def measured_dict(result: EmaResult, *, shapes: bool = True) -> dict[str, Any]:

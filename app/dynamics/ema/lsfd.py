@@ -100,19 +100,24 @@ def fit(
     kind: str,
     iterations: int = 4,
     covariance: bool = True,
+    free: int | None = None,
 ) -> Fit:
     """Refined poles (rad/s, Im > 0), residues and covariances of FRFs H (FRFs × lines)
-    with per-line weights 1/σ (same shape), ``iterations`` Levenberg–Marquardt steps;
-    without ``covariance`` the covariances are zeros (residues only: cheaper)."""
+    with per-line weights 1/σ (same shape), ``iterations`` Levenberg–Marquardt steps on
+    the first ``free`` poles (default all; the others stay where they are); without
+    ``covariance`` the covariances are zeros (residues only: cheaper)."""
     w = 2 * np.pi * f_hz
     p = np.asarray(poles, complex).copy()
     R = len(p)
     coef, Q, e, cost = _solve(p, H, weights, w, kind)
     lam = 1e-3
-    for _ in range(iterations):
+    n_free = 2 * (R if free is None else min(free, R))
+    for _ in range(iterations if n_free else 0):
         J, g = _normal(p, coef, Q, e, weights, w, kind)
+        J, g = J[:n_free, :n_free], g[:n_free]
         for _ in range(4):
-            step = np.linalg.solve(J + lam * np.diag(np.diag(J) + 1e-300), -g)
+            step = np.zeros(2 * R)
+            step[:n_free] = np.linalg.solve(J + lam * np.diag(np.diag(J) + 1e-300), -g)
             trial = p + step[0::2] + 1j * step[1::2]
             trial = trial.real.clip(max=-1e-9) + 1j * np.abs(trial.imag)
             c2, Q2, e2, cost2 = _solve(trial, H, weights, w, kind)
