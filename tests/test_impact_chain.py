@@ -128,8 +128,9 @@ def test_the_estimate_as_a_job_reports_stages_and_cancels(api, impact):
 
 
 @pytest.mark.xfail(
-    reason="needs the identification pairing fixes from branch identify (per-mode "
-    "frequency_error/damping_error/mac_error lists in measured data)",
+    reason="with branch identify merged the request is accepted (per-mode error lists), "
+    "but the isolators come out 'not identifiable' from this 2-reference estimate; "
+    "whether the estimate's modes or the identification are the cause is not yet found",
     strict=True,
 )
 def test_identification_of_the_estimate(api, estimate):
