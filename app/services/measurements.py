@@ -19,22 +19,22 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from sqlalchemy import select
 from sqlalchemy.orm import Session
 
 from app.config import Settings
-from app.db.models import MeasurementRow, SnapshotRow
+from app.db.models import MeasurementRow
 from app.dynamics import Issue, Machine, ModelError
 from app.dynamics.ema import EmaSettings
 from app.dynamics.identify import Measured
 from app.dynamics.measurement import Channel, parse_channel
 from app.dynamics.uff_io import DataError, FrfSet, TimeRecord, h1, merge_frfs, read_measurement
 from app.figures.ema import stabilisation_figure
+from app.store import measurements as store
+from app.store.machines import machine_of
+from app.store.snapshots import get_snapshot as snapshot_row
 
 from . import workers
-from .common import validated
 from .errors import NotFound
-from .machines import get_revision
 from .snapshots import get_snapshot
 
 Kind = str  # "frf" | "running"
@@ -215,12 +215,6 @@ def decode_records(row: MeasurementRow) -> list[TimeRecord]:
     ]
 
 
-def _machine_of(session: Session, snap: SnapshotRow, settings: Settings) -> Machine:
-    with session.begin():
-        definition = get_revision(session, snap.machine_id, snap.revision.number).definition
-    return validated(definition, settings)
-
-
 def store_measurements(
     session: Session,
     settings: Settings,
@@ -232,11 +226,10 @@ def store_measurements(
     """Parse and check every file against the snapshot's revision, then store them all in
     one transaction; ``speed_rpm`` is the drive speed given with running records."""
     snap = get_snapshot(session, snapshot_id)
-    machine = _machine_of(session, snap, settings)
+    machine = machine_of(session, snap, settings)
     parsed = parse_files(files, machine, settings)
     with session.begin():
-        if session.get(SnapshotRow, snapshot_id) is None:
-            raise NotFound(f"snapshot {snapshot_id} not found", "id")
+        snapshot_row(session, snapshot_id)  # not deleted meanwhile
         return insert_measurements(session, snapshot_id, parsed, actor, speed_rpm)
 
 
@@ -262,9 +255,7 @@ def insert_measurements(
                 created_by=actor,
             )
         )
-    session.add_all(rows)
-    session.flush()
-    return rows
+    return store.add_measurements(session, rows)
 
 
 def list_measurements(
@@ -272,12 +263,8 @@ def list_measurements(
 ) -> list[MeasurementRow]:
     """A snapshot's stored measurements in upload order (NotFound: no such snapshot)."""
     with session.begin():
-        if session.get(SnapshotRow, snapshot_id) is None:
-            raise NotFound(f"snapshot {snapshot_id} not found", "id")
-        q = select(MeasurementRow).where(MeasurementRow.snapshot_id == snapshot_id)
-        if kind is not None:
-            q = q.where(MeasurementRow.kind == kind)
-        return list(session.scalars(q.order_by(MeasurementRow.id)))
+        snapshot_row(session, snapshot_id)
+        return store.measurements_of(session, snapshot_id, kind)
 
 
 def running_records(session: Session, snapshot_id: int) -> list[RunningSet]:
@@ -323,7 +310,7 @@ def modal_estimate(
     and its stabilisation chart are stored with the snapshot, and its modes become the
     snapshot's measured data (``shapes``: with the shapes at the measured channels)."""
     snap = get_snapshot(session, snapshot_id)
-    machine = _machine_of(session, snap, settings)
+    machine = machine_of(session, snap, settings)
     frfs = snapshot_frfs(session, snapshot_id)
     f = frfs.frequency_hz
     default = EmaSettings()
@@ -357,9 +344,7 @@ def modal_estimate(
     result["chart"] = json.loads(stabilisation_figure(result, title).to_json())
     result["estimated_by"] = actor
     with session.begin():
-        row = session.get(SnapshotRow, snapshot_id)
-        if row is None:
-            raise NotFound(f"snapshot {snapshot_id} not found", "id")
+        row = snapshot_row(session, snapshot_id)
         row.modal_estimate = result
         row.measured = measured
         row.measured_by = actor

@@ -1,14 +1,16 @@
-"""Measurements of a snapshot: running records (their analysed results)."""
+"""Measurements of a snapshot: uploaded files (FRFs, time records) and running records
+(their analysed results)."""
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from datetime import datetime
 from typing import Any
 
 from sqlalchemy import or_, select
 from sqlalchemy.orm import Session
 
-from app.db.models import RunningRow, SnapshotRow
+from app.db.models import MeasurementRow, RunningRow, SnapshotRow
 from app.errors import NotFound
 
 
@@ -73,3 +75,20 @@ def running_of_snapshot(session: Session, snapshot_id: int) -> list[RunningRow]:
             select(RunningRow).where(RunningRow.snapshot_id == snapshot_id).order_by(RunningRow.id)
         )
     )
+
+
+def add_measurements(session: Session, rows: Sequence[MeasurementRow]) -> list[MeasurementRow]:
+    """Store uploaded files' rows (the caller's transaction); their ids set."""
+    session.add_all(rows)
+    session.flush()
+    return list(rows)
+
+
+def measurements_of(
+    session: Session, snapshot_id: int, kind: str | None = None
+) -> list[MeasurementRow]:
+    """A snapshot's uploaded files in upload order, of one ``kind`` when given."""
+    q = select(MeasurementRow).where(MeasurementRow.snapshot_id == snapshot_id)
+    if kind is not None:
+        q = q.where(MeasurementRow.kind == kind)
+    return list(session.scalars(q.order_by(MeasurementRow.id)))
