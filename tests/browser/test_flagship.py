@@ -47,8 +47,19 @@ def test_upload_estimate_identify_in_the_browser(page, api, server, machine, wor
     verdict = page.locator("#id-verdicts li:has-text('isolator: stiffness')")
     verdict.wait_for(timeout=SLOW_MS)
     text = verdict.first.text_content()
+    report = api.get(f"{server}/api/snapshots/{sid}").json()["identification"]
+    iso = next(g for g in report["groups"] if g["group"] == "isolator")
+    # the sentence agrees with the stored status: the estimate's shapes with the default
+    # errors of hand-typed data (0.005 MAC) can fail the χ² test, and then no factor is a
+    # confident answer and the sentence says so, still giving the fitted value
+    if iso["stiffness_status"] == "identifiable":
+        assert report["goodness_of_fit"]["acceptable"], report["goodness_of_fit"]
+        figure = text.split("stiffness ")[1]
+    else:
+        assert text.split("stiffness ")[1].startswith("not identifiable"), text
+        figure = text.split("fitted ")[1]
     # 70 % ± 2 %: the verdict's whole-percent figure is 68–72
-    pct = int(text.split("stiffness ")[1].split("%")[0])
+    pct = int(figure.split("%")[0])
     assert 68 <= pct <= 72, text
 
 
