@@ -29,7 +29,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from app.dynamics import Machine, modal_analysis, preset_dict  # noqa: E402
-from app.services.common import dumps  # noqa: E402
+from app.services.compute import dumps  # noqa: E402
 
 #: One body on one spring: the analysis costs next to nothing, so its uncached time is the
 #: fixed overhead of a request (HTTP, look-ups, loading, validation, JSON, cache write).

@@ -17,7 +17,7 @@ from itertools import pairwise
 
 import httpx
 
-from app.services.common import content_hash
+from app.store.cache import content_hash
 
 
 @dataclass

@@ -15,6 +15,7 @@ from app.schemas import CompareOut, IdentificationOut, IdentifyRequest, Snapshot
 from app.schemas.machine import bounded_json
 from app.services import condition, identification
 from app.services.compute import dumps
+from app.services.measured import parse_measured_csv
 from app.services.offer import Accepted
 
 from .common import MachineId, SnapshotId, errors, no_constant
@@ -130,7 +131,7 @@ async def put_measured(
     except UnicodeDecodeError:
         raise ModelError.single("body", "must be UTF-8 text") from None
     if ctype == "text/csv":
-        measured = condition.parse_measured_csv(text)
+        measured = parse_measured_csv(text)
     else:
         try:
             measured = json.loads(text, parse_constant=no_constant)

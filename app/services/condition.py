@@ -28,9 +28,6 @@ from app.store.snapshots import insert_snapshot
 from . import limits, workers
 from .analysis import exact_modal as _modal
 from .analysis import modal_text
-from .measured import parse_measured_csv
-
-__all__ = ["compare", "parse_measured_csv", "run_identification", "set_measured", "trend"]
 
 
 def _snapshot_of(session: Session, machine_id: int, snapshot_id: int, path: str) -> SnapshotRow:

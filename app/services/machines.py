@@ -14,9 +14,7 @@ from app.dynamics import preset_dict
 from app.errors import Conflict, NotFound, PreconditionFailed, PreconditionRequired
 from app.store import machines
 from app.store.cache import content_hash
-from app.store.machines import get_machine as get_machine  # services/running.py imports it
-from app.store.machines import get_revision as get_revision  # and services/measurements.py
-from app.store.machines import machine_and_revision, validated
+from app.store.machines import get_machine, get_revision, machine_and_revision, validated
 
 SEED_ACTOR = "system (seed)"
 

@@ -28,13 +28,13 @@ from app.dynamics.ema import EmaSettings
 from app.dynamics.identify import Measured
 from app.dynamics.measurement import Channel, parse_channel
 from app.dynamics.uff_io import DataError, FrfSet, TimeRecord, h1, merge_frfs, read_measurement
+from app.errors import NotFound
 from app.figures.ema import stabilisation_figure
 from app.store import measurements as store
 from app.store.machines import machine_of
 from app.store.snapshots import get_snapshot as snapshot_row
 
 from . import workers
-from .errors import NotFound
 from .snapshots import get_snapshot
 
 Kind = str  # "frf" | "running"

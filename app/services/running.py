@@ -32,12 +32,12 @@ from app.dynamics.severity import SEVERITY_LIMITS
 from app.dynamics.spin import rotor_speeds
 from app.dynamics.uff_io import DataError, TimeRecord, read_measurement
 from app.dynamics.vibration import RunningAnalysis, analyse_running
+from app.errors import LimitExceeded, NotFound
 from app.store import measurements as store
 from app.store.machines import definition_of, get_machine, machine_of
 from app.store.snapshots import get_snapshot
 
 from . import limits
-from .errors import LimitExceeded, NotFound
 
 #: Welch segments of the stored spectrum, s (0.5 Hz lines: 2000 per channel to 1000 Hz)
 SPECTRUM_SEGMENT_S = 2.0

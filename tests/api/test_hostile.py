@@ -7,10 +7,10 @@ import json
 import pytest
 
 from app.dynamics import preset_dict
+from app.errors import NotFound
 from app.services import compute
 from app.services import condition as condition_service
 from app.services import snapshots as snapshot_service
-from app.services.errors import NotFound
 from tests.api_helpers import count, db_state
 from tests.conftest import make_client
 

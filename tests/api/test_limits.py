@@ -296,7 +296,7 @@ def test_client_gone_kills_the_analysis(tmp_path):
     import threading
 
     from app.config import Settings
-    from app.services.errors import Cancelled
+    from app.errors import Cancelled
 
     settings = Settings(database_url=f"sqlite:///{tmp_path}/x.db", max_cost_modal=1e10,
                         max_bodies=200, analysis_queue=3)  # fmt: skip
