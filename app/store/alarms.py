@@ -11,6 +11,7 @@ from sqlalchemy.orm import Session
 
 from app.db.models import AlarmLimitRow, MachineRow, MachineStatusRow, utcnow
 from app.errors import NotFound
+from app.store.rows import added, get_or_404
 
 
 @dataclass(frozen=True)
@@ -36,10 +37,7 @@ def list_limits(session: Session, machine_id: int) -> list[AlarmLimitRow]:
 
 
 def add_limit(session: Session, row: AlarmLimitRow) -> AlarmLimitRow:
-    session.add(row)
-    session.flush()
-    _ = row.created_at
-    return row
+    return added(session, row)
 
 
 def get_limit(session: Session, machine_id: int, limit_id: int) -> AlarmLimitRow:
@@ -63,9 +61,7 @@ def write_status(
     """Store the machine's status (in the caller's write transaction, the machine's row
     locked on PostgreSQL); the change when it differs from the stored one (a machine never
     evaluated counts as ok)."""
-    machine = session.get(MachineRow, machine_id, with_for_update=True)
-    if machine is None:
-        raise NotFound(f"machine {machine_id} not found", "id")
+    machine = get_or_404(session, MachineRow, machine_id, f"machine {machine_id}", for_update=True)
     row = session.get(MachineStatusRow, machine_id)
     previous = row.status if row is not None else "ok"
     now = utcnow()

@@ -8,7 +8,7 @@ from sqlalchemy import Connection, Row, bindparam, delete, func, or_, select, up
 from sqlalchemy.orm import Session
 
 from app.db.models import ApiKeyRow, BrowserSessionRow, SignInTokenRow
-from app.errors import NotFound
+from app.store.rows import get_or_404
 
 
 def add(session: Session, row: ApiKeyRow | BrowserSessionRow | SignInTokenRow) -> None:
@@ -20,10 +20,7 @@ def list_keys(session: Session) -> list[ApiKeyRow]:
 
 
 def get_key(session: Session, key_id: int) -> ApiKeyRow:
-    row = session.get(ApiKeyRow, key_id)
-    if row is None:
-        raise NotFound(f"key {key_id} not found", "id")
-    return row
+    return get_or_404(session, ApiKeyRow, key_id, f"key {key_id}")
 
 
 def end_sessions_of(session: Session, key_id: int) -> None:

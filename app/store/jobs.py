@@ -9,7 +9,7 @@ from sqlalchemy import select, update
 from sqlalchemy.orm import Session
 
 from app.db.models import JobRow
-from app.errors import NotFound
+from app.store.rows import get_or_404
 
 
 def add_job(session: Session, row: JobRow) -> None:
@@ -17,10 +17,7 @@ def add_job(session: Session, row: JobRow) -> None:
 
 
 def get_job(session: Session, job_id: str) -> JobRow:
-    row = session.get(JobRow, job_id)
-    if row is None:
-        raise NotFound(f"job {job_id} not found (or expired)", "id")
-    return row
+    return get_or_404(session, JobRow, job_id, f"job {job_id}", suffix=" (or expired)")
 
 
 def set_job(session: Session, job_id: str, only: tuple[str, ...], **values: Any) -> bool:

@@ -13,6 +13,7 @@ from app.config import Settings
 from app.db.models import MachineRow, RevisionRow, SnapshotRow
 from app.dynamics import Machine, ModelError, apply_condition
 from app.errors import Conflict, LimitExceeded, NotFound
+from app.store.rows import get_or_404
 
 # ---------------------------------------------------------------------------- validation
 
@@ -112,10 +113,9 @@ def machine_named(session: Session, name: str) -> MachineRow | None:
 
 def get_machine(session: Session, machine_id: int, for_update: bool = False) -> MachineRow:
     """The machine row (locked until the transaction ends if ``for_update``, PostgreSQL)."""
-    machine = session.get(MachineRow, machine_id, with_for_update=for_update)
-    if machine is None:
-        raise NotFound(f"machine {machine_id} not found", "id")
-    return machine
+    return get_or_404(
+        session, MachineRow, machine_id, f"machine {machine_id}", for_update=for_update
+    )
 
 
 def check_name_free(session: Session, name: str, machine_id: int | None = None) -> None:
@@ -168,10 +168,7 @@ def get_revision(session: Session, machine_id: int, number: int | None) -> Revis
 
 def revision_by_id(session: Session, revision_id: int) -> RevisionRow:
     """The revision row ``revision_id``; NotFound when it is gone."""
-    rev = session.get(RevisionRow, revision_id)
-    if rev is None:
-        raise NotFound(f"revision {revision_id} not found", "revision")
-    return rev
+    return get_or_404(session, RevisionRow, revision_id, f"revision {revision_id}", "revision")
 
 
 def revision_exists(session: Session, revision_id: int) -> bool:

@@ -13,6 +13,7 @@ from sqlalchemy.orm import Session
 from app.db.models import SnapshotRow, utcnow
 from app.errors import NotFound
 from app.schemas import SnapshotCreate
+from app.store.rows import get_or_404
 
 from .machines import get_machine, revision_exists
 
@@ -82,9 +83,7 @@ def find_snapshot(session: Session, snapshot_id: int) -> SnapshotRow | None:
 
 def get_snapshot(session: Session, snapshot_id: int, path: str = "id") -> SnapshotRow:
     """The snapshot with its revision loaded; NotFound (at ``path``) otherwise."""
-    row = session.get(SnapshotRow, snapshot_id)
-    if row is None:
-        raise NotFound(f"snapshot {snapshot_id} not found", path)
+    row = get_or_404(session, SnapshotRow, snapshot_id, f"snapshot {snapshot_id}", path)
     _ = row.revision.number  # loaded for the answer
     return row
 

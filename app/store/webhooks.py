@@ -6,14 +6,11 @@ from sqlalchemy import or_, select
 from sqlalchemy.orm import Session
 
 from app.db.models import WebhookDeliveryRow, WebhookRow
-from app.errors import NotFound
+from app.store.rows import added, get_or_404
 
 
 def add_hook(session: Session, row: WebhookRow) -> WebhookRow:
-    session.add(row)
-    session.flush()
-    _ = row.created_at
-    return row
+    return added(session, row)
 
 
 def list_hooks(session: Session) -> list[WebhookRow]:
@@ -21,10 +18,7 @@ def list_hooks(session: Session) -> list[WebhookRow]:
 
 
 def get_hook(session: Session, hook_id: int) -> WebhookRow:
-    row = session.get(WebhookRow, hook_id)
-    if row is None:
-        raise NotFound(f"webhook {hook_id} not found", "id")
-    return row
+    return get_or_404(session, WebhookRow, hook_id, f"webhook {hook_id}")
 
 
 def hook_exists(session: Session, hook_id: int) -> bool:
