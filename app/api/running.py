@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-from datetime import datetime
 from typing import Annotated, Any
 
 from fastapi import APIRouter, File, Form, Path, Query, UploadFile
@@ -11,13 +10,13 @@ from fastapi.concurrency import run_in_threadpool
 from pydantic import BaseModel, Field
 from pydantic_core import PydanticCustomError
 
-from app.db.models import RunningRow
+from app.db.models import MeasurementRow, SnapshotRow
 from app.dynamics import ModelError
 from app.dynamics.severity import DEFAULT_STANDARD, SEVERITY_LIMITS
 from app.figures.running import spectrum_figure, waterfall_figure
 from app.schemas.alarms import RunningOut, RunningSummary
 from app.schemas.machine import bounded_json
-from app.services import running, running_upload
+from app.services import running
 
 from .common import MachineId, SnapshotId, errors, no_constant
 from .deps import ENGINEER, VIEWER, ActorDep, SessionDep, SessionFactoryDep, SettingsDep
@@ -39,17 +38,21 @@ def _figure(fig: Any) -> FigureOut:
     return FigureOut(data=doc["data"], layout=doc["layout"])
 
 
-def running_out(row: RunningRow, taken_at: datetime) -> RunningOut:
+def _file_names(row: MeasurementRow) -> list[str]:
+    return [f["name"] for f in row.files or ()]
+
+
+def running_out(row: MeasurementRow, snap: SnapshotRow) -> RunningOut:
     return RunningOut.model_validate(
         {
-            "id": row.id,
+            "id": row.running_id,
             "snapshot_id": row.snapshot_id,
-            "machine_id": row.machine_id,
-            "taken_at": taken_at,
-            "files": [f["name"] for f in row.files],
+            "machine_id": snap.machine_id,
+            "taken_at": snap.taken_at,
+            "files": _file_names(row),
             "created_at": row.created_at,
             "created_by": row.created_by,
-            "result": row.result,
+            "result": row.running_result,
         }
     )
 
@@ -117,20 +120,17 @@ async def upload_running(
             bounded_json(given)
         except (json.JSONDecodeError, RecursionError, ValueError, PydanticCustomError):
             raise ModelError.single("points", "invalid JSON, NaN or Infinity") from None
-    got, taken = await run_in_threadpool(
-        running_upload.upload_running,
+    got, snap = await run_in_threadpool(
+        running.upload_running,
         session,
         settings,
         factory,
         snapshot_id,
         uploads,
-        speed_rpm=speed_rpm,
-        standard=standard,
-        reference=reference,
-        points=given,
-        created_by=actor,
+        running.RunningOptions(speed_rpm, standard, reference, given),
+        actor,
     )
-    return running_out(got, taken)
+    return running_out(got, snap)
 
 
 @router.get(
@@ -152,8 +152,8 @@ def list_running(snapshot_id: SnapshotId, session: SessionDep) -> list[RunningOu
     dependencies=[VIEWER],
 )
 def get_running(running_id: RunningId, session: SessionDep) -> RunningOut:
-    row, taken = running.get_running(session, running_id)
-    return running_out(row, taken)
+    row, snap = running.get_running(session, running_id)
+    return running_out(row, snap)
 
 
 @router.get(
@@ -166,13 +166,15 @@ def get_running(running_id: RunningId, session: SessionDep) -> RunningOut:
 def machine_running(machine_id: MachineId, session: SessionDep) -> list[RunningSummary]:
     return [
         RunningSummary(
-            id=r.id,
+            id=r.running_id,
             snapshot_id=r.snapshot_id,
             taken_at=s.taken_at,
-            speed_rpm=r.result["speed_rpm"],
-            worst_zone=r.result["worst_zone"],
-            worst_velocity_rms_mm_s=max(c["velocity_rms_mm_s"] for c in r.result["channels"]),
-            files=[f["name"] for f in r.files],
+            speed_rpm=r.running_result["speed_rpm"],
+            worst_zone=r.running_result["worst_zone"],
+            worst_velocity_rms_mm_s=max(
+                c["velocity_rms_mm_s"] for c in r.running_result["channels"]
+            ),
+            files=_file_names(r),
         )
         for r, s in running.machine_runs(session, machine_id)
     ]
@@ -194,10 +196,11 @@ def spectrum_chart(
     running_id: RunningId, session: SessionDep, channel: ChannelQuery = None
 ) -> FigureOut:
     row, _ = running.get_running(session, running_id)
-    name = channel.strip().upper() if channel else row.result["worst_channel"]
-    if name not in row.result["spectrum"]["velocity_rms_mm_s"]:
-        raise ModelError.single("channel", f"not measured here (one of {_channels(row.result)})")
-    return _figure(spectrum_figure(row.result, name, f"running {running_id}"))
+    result = row.running_result
+    name = channel.strip().upper() if channel else result["worst_channel"]
+    if name not in result["spectrum"]["velocity_rms_mm_s"]:
+        raise ModelError.single("channel", f"not measured here (one of {_channels(result)})")
+    return _figure(spectrum_figure(result, name, f"running {running_id}"))
 
 
 def _channels(result: dict[str, Any]) -> str:

@@ -132,10 +132,12 @@ class SnapshotRow(Base):
 
 
 class MeasurementRow(Base):
-    """One uploaded file of a snapshot, as parsed: FRFs (``kind`` "frf": UFF58 type 4 or
-    CSV, or H1 from force/response time records) or running records (``kind``
-    "running"). ``summary`` describes it (channels, axis, quantity); ``data`` holds the
-    arrays (numpy .npz)."""
+    """One upload of a snapshot, as parsed: FRFs (``kind`` "frf": UFF58 type 4 or CSV, or
+    H1 from force/response time records) or running records (``kind`` "running").
+    ``summary`` describes it (channels, axis, quantity); ``data`` holds the arrays (numpy
+    .npz). Running records uploaded for analysis (…/running) also hold the files as
+    received, the measurement points used and the analysis ``result``; those rows are the
+    running measurements (:attr:`running_id`)."""
 
     __tablename__ = "measurements"
     __table_args__ = ({"sqlite_autoincrement": True},)
@@ -151,6 +153,30 @@ class MeasurementRow(Base):
     data: Mapped[bytes] = mapped_column(LargeBinary)
     created_at: Mapped[datetime] = mapped_column(UTCDateTime(), default=utcnow)
     created_by: Mapped[str | None] = mapped_column(String(300), nullable=True)
+    # the running analysis (RunningResultOut): None for a file uploaded to …/measurements
+    result: Mapped[dict[str, Any] | None] = mapped_column(JSON(none_as_null=True), nullable=True)
+    files: Mapped[list[dict[str, Any]] | None] = mapped_column(  # [{name, bytes, text}]
+        JSON(none_as_null=True), nullable=True
+    )
+    points: Mapped[list[dict[str, Any]] | None] = mapped_column(  # the points analysed
+        JSON(none_as_null=True), nullable=True
+    )
+    #: the id of a running measurement stored before the two tables became one (migration
+    #: 0011): the running endpoints still answer it; None for every later row
+    legacy_id: Mapped[int | None] = mapped_column(Integer, nullable=True, unique=True, index=True)
+
+    @property
+    def running_id(self) -> int:
+        """The id the running endpoints name this row by: its legacy id, else its id (the
+        migration started the ids above every legacy one, so the two never meet)."""
+        return self.legacy_id if self.legacy_id is not None else self.id
+
+    @property
+    def running_result(self) -> dict[str, Any]:
+        """The analysis of a running measurement (ValueError for a row without one)."""
+        if self.result is None:
+            raise ValueError(f"measurement {self.id} holds no running analysis")
+        return self.result
 
 
 class CacheRow(Base):
@@ -235,27 +261,6 @@ class JobRow(Base):
     pid: Mapped[int | None] = mapped_column(Integer, nullable=True)
     created_at: Mapped[datetime] = mapped_column(UTCDateTime(), default=utcnow)
     heartbeat_at: Mapped[datetime] = mapped_column(UTCDateTime(), default=utcnow)
-
-
-class RunningRow(Base):
-    """Running-vibration records uploaded with a snapshot: the files as received and the
-    computed severity, order peaks, unbalance estimate and velocity spectra (SI)."""
-
-    __tablename__ = "running_measurements"
-    __table_args__ = ({"sqlite_autoincrement": True},)
-
-    id: Mapped[int] = mapped_column(Integer, primary_key=True)
-    snapshot_id: Mapped[int] = mapped_column(
-        ForeignKey("snapshots.id", ondelete="CASCADE"), index=True
-    )
-    machine_id: Mapped[int] = mapped_column(
-        ForeignKey("machines.id", ondelete="CASCADE"), index=True
-    )
-    files: Mapped[list[dict[str, Any]]] = mapped_column(JSON)  # [{name, text}]
-    points: Mapped[list[dict[str, Any]]] = mapped_column(JSON)  # the points used
-    result: Mapped[dict[str, Any]] = mapped_column(JSON)
-    created_at: Mapped[datetime] = mapped_column(UTCDateTime(), default=utcnow)
-    created_by: Mapped[str | None] = mapped_column(String(300), nullable=True)
 
 
 class AlarmLimitRow(Base):

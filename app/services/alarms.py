@@ -103,7 +103,7 @@ def latest_standard(session: Session, machine_id: int) -> str:
     """The severity standard of the machine's latest running records (or the default)."""
     with session.begin():
         last = latest_running(session, machine_id)
-        return str(last[0].result["standard"]) if last is not None else DEFAULT_STANDARD
+        return str(last[0].running_result["standard"]) if last is not None else DEFAULT_STANDARD
 
 
 def default_limits(standard: str = DEFAULT_STANDARD) -> list[LimitIn]:
@@ -229,7 +229,7 @@ def evaluate(session: Session, settings: Settings, machine_id: int) -> list[dict
         latest = latest_snapshot(session, machine_id, identified=False)
         latest_id = latest.id if latest is not None else None
     if last_run is not None:
-        reasons += _severity_reasons(last_run[0].result, limits)
+        reasons += _severity_reasons(last_run[0].running_result, limits)
     if report is not None:
         reasons += _factor_reasons(report, limits)
     if latest_id is not None and any(lim.kind == "mode_shift" for lim in limits):

@@ -42,7 +42,7 @@ def fleet(session: Session, settings: Settings, factory: SessionFactory) -> list
             ident = latest_snapshot(session, machine_id, identified=True)
             report = ident.identification if ident is not None else None
             last = last_measurement(session, machine_id)
-        result = last_run[0].result if last_run is not None else None
+        result = last_run[0].running_result if last_run is not None else None
         worst_v = (
             max(c["velocity_rms_mm_s"] for c in result["channels"]) if result is not None else None
         )

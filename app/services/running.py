@@ -1,5 +1,7 @@
 """Running vibration with a snapshot: parse the uploaded records, compute the measured
-severity, order peaks and unbalance estimate (app.dynamics.vibration), store both.
+severity, order peaks and unbalance estimate (app.dynamics.vibration), store both as one
+measurement of kind ``running`` (the records, the files as received, the result), then
+re-judge the machine's status.
 
 Records come as UFF 58 (function type 1, ASCII or binary, in the units their records 8–9
 or dataset 164 state) or CSV time records (``time_s`` then ``acc(<node><dir>)``,
@@ -20,7 +22,8 @@ import numpy as np
 from sqlalchemy.orm import Session
 
 from app.config import Settings
-from app.db.models import RunningRow, SnapshotRow
+from app.db.models import MeasurementRow, SnapshotRow
+from app.db.session import SessionFactory
 from app.dynamics import Machine, ModelError
 from app.dynamics.measurement import (
     MeasurementPoint,
@@ -38,6 +41,8 @@ from app.store.machines import definition_of, get_machine, machine_of
 from app.store.snapshots import get_snapshot
 
 from . import limits
+from .measurements import ParsedFile, encode
+from .status import update_status
 
 #: Welch segments of the stored spectrum, s (0.5 Hz lines: 2000 per channel to 1000 Hz)
 SPECTRUM_SEGMENT_S = 2.0
@@ -54,6 +59,18 @@ class Upload:
 
     name: str
     content: bytes
+
+
+@dataclass(frozen=True)
+class RunningOptions:
+    """How an upload is analysed: the drive speed (rpm; None: from a tachometer or the
+    estimate), the severity standard, the phase reference channel and the measurement
+    points (the request's JSON; None: the definition's, else the bodies' centres)."""
+
+    speed_rpm: float | None
+    standard: str
+    reference: str | None
+    points: Any | None
 
 
 def measurement_points(
@@ -73,18 +90,21 @@ def measurement_points(
     )
 
 
-def read_records(files: Sequence[Upload]) -> list[TimeRecord]:
-    """Every file's time records through the one reader (:func:`read_measurement`):
-    acceleration or velocity, and tachometer (rpm) records; a channel recorded more than
-    once is kept, one result per record. DataError names the file and its dataset or line."""
+def read_records(files: Sequence[Upload]) -> tuple[str, list[TimeRecord]]:
+    """The first file's format (uff or csv) and every file's time records through the one
+    reader (:func:`read_measurement`): acceleration or velocity, and tachometer (rpm)
+    records; a channel recorded more than once is kept, one result per record. DataError
+    names the file and its dataset or line."""
     if not files:
         raise ModelError.single("files", "upload at least one UFF 58 or CSV file")
     issues: list[Issue] = []
     records: list[TimeRecord] = []
+    formats: list[str] = []
     for f in files:
         where = f"files[{f.name}]"
         try:
-            _, frfs, recs = read_measurement(f.content)
+            fmt, frfs, recs = read_measurement(f.content)
+            formats.append(fmt)
         except ModelError as err:
             issues += [Issue(f"{where}.{i.path}" if i.path else where, i.rule) for i in err.issues]
             continue
@@ -122,7 +142,7 @@ def read_records(files: Sequence[Upload]) -> list[TimeRecord]:
         records += recs
     if issues:
         raise DataError(issues)
-    return records
+    return formats[0], records
 
 
 def _unbalance_out(analysis: RunningAnalysis, names: Sequence[str]) -> list[dict[str, Any]]:
@@ -269,23 +289,18 @@ def create_running(
     settings: Settings,
     snapshot_id: int,
     files: Sequence[Upload],
-    *,
-    speed_rpm: float | None,
-    standard: str,
-    reference: str | None,
-    points: Any | None,
+    options: RunningOptions,
     created_by: str,
-) -> RunningRow:
+) -> MeasurementRow:
     """Parse, analyse and store running records with a snapshot (the machine in the
     snapshot's condition is the model they are compared with); nothing is stored when
     any step fails."""
-    records = read_records(files)
+    fmt, records = read_records(files)
     with session.begin():
         snap = get_snapshot(session, snapshot_id)
-        machine_id = snap.machine_id
         definition = definition_of(session, snap.revision_id)
         machine = machine_of(session, snap, settings, snap.condition)
-    pts = measurement_points(definition, machine, points)
+    pts = measurement_points(definition, machine, options.points)
     if len(records) > 3 * settings.max_output_points:
         raise LimitExceeded(
             f"{len(records)} channels exceed the limit of {3 * settings.max_output_points} "
@@ -296,40 +311,69 @@ def create_running(
         "harmonic", definition, {"loads": [None] * (2 * max(1, len(machine.rotors)))}, settings
     )
     ref = None
-    if reference:
-        ch, k = parse_record_label(reference, "reference")
+    if options.reference:
+        ch, k = parse_record_label(options.reference, "reference")
         ref = f"{ch}#{k}" if k else str(ch)
-    result = analyse(machine, pts, records, speed_rpm, standard, ref)
+    result = analyse(machine, pts, records, options.speed_rpm, options.standard, ref)
+    name = ", ".join(f.name for f in files)[:300]
+    summary, data = encode(ParsedFile(name, fmt, "running", None, records), options.speed_rpm)
     with session.begin():
         get_snapshot(session, snapshot_id)  # not deleted meanwhile
         return store.add_running(
             session,
-            snapshot_id=snapshot_id,
-            machine_id=machine_id,
-            files=[_stored_file(f) for f in files],
-            points=[p.to_dict() for p in pts],
-            result=result,
-            created_by=created_by,
+            MeasurementRow(
+                snapshot_id=snapshot_id,
+                kind="running",
+                filename=name,
+                file_format=fmt,
+                summary=summary,
+                data=data,
+                files=[_stored_file(f) for f in files],
+                points=[p.to_dict() for p in pts],
+                result=result,
+                created_by=created_by,
+            ),
         )
+
+
+def upload_running(
+    session: Session,
+    settings: Settings,
+    factory: SessionFactory,
+    snapshot_id: int,
+    files: Sequence[Upload],
+    options: RunningOptions,
+    created_by: str,
+) -> tuple[MeasurementRow, SnapshotRow]:
+    """The use case of an upload: :func:`create_running`, then the machine's status
+    re-judged (a new severity can change it; the webhooks hear of a change). Returns the
+    stored running measurement and its snapshot."""
+    row = create_running(session, settings, snapshot_id, files, options, created_by)
+    got, snap = get_running(session, row.running_id)
+    update_status(session, settings, factory, snap.machine_id)
+    return got, snap
 
 
 # ------------------------------------------------------- reads (SQL in app.store)
 
 
-def get_running(session: Session, running_id: int) -> tuple[RunningRow, Any]:
-    """A running measurement with its snapshot's taken_at (NotFound: none)."""
+def get_running(session: Session, running_id: int) -> tuple[MeasurementRow, SnapshotRow]:
+    """A running measurement (by the id the running endpoints name) with its snapshot
+    (NotFound: none)."""
     with session.begin():
         return store.get_running(session, running_id)
 
 
-def list_for_snapshot(session: Session, snapshot_id: int) -> list[tuple[RunningRow, Any]]:
-    """A snapshot's running measurements with its taken_at (NotFound: no snapshot)."""
+def list_for_snapshot(
+    session: Session, snapshot_id: int
+) -> list[tuple[MeasurementRow, SnapshotRow]]:
+    """A snapshot's running measurements with the snapshot (NotFound: no snapshot)."""
     with session.begin():
         snap = get_snapshot(session, snapshot_id)
-        return [(r, snap.taken_at) for r in store.running_of_snapshot(session, snapshot_id)]
+        return [(r, snap) for r in store.running_of_snapshot(session, snapshot_id)]
 
 
-def machine_runs(session: Session, machine_id: int) -> list[tuple[RunningRow, SnapshotRow]]:
+def machine_runs(session: Session, machine_id: int) -> list[tuple[MeasurementRow, SnapshotRow]]:
     """A machine's running measurements with their snapshots (NotFound: no machine)."""
     with session.begin():
         get_machine(session, machine_id)
@@ -348,11 +392,11 @@ def waterfall_history(
         ch, k = parse_record_label(channel, "channel")
         text = f"{ch}#{k}" if k else str(ch)
     else:
-        text = str(rows[-1][0].result["worst_channel"])
+        text = str(rows[-1][0].running_result["worst_channel"])
     history = [
-        (s.taken_at, s.label, r.result)
+        (s.taken_at, s.label, r.running_result)
         for r, s in rows
-        if text in r.result["spectrum"]["velocity_rms_mm_s"]
+        if text in r.running_result["spectrum"]["velocity_rms_mm_s"]
     ]
     if not history:
         raise ModelError.single("channel", f"{text} is not measured in any snapshot")

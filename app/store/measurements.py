@@ -1,31 +1,45 @@
-"""Measurements of a snapshot: uploaded files (FRFs, time records) and running records
-(their analysed results)."""
+"""Measurements of a snapshot, every kind in one table: uploaded files (FRFs, time
+records) and running measurements (running records uploaded for analysis, with their
+result)."""
 
 from __future__ import annotations
 
 from collections.abc import Sequence
 from datetime import datetime
-from typing import Any
 
-from sqlalchemy import or_, select
+from sqlalchemy import ColumnElement, and_, or_, select
 from sqlalchemy.orm import Session
 
-from app.db.models import MeasurementRow, RunningRow, SnapshotRow
+from app.db.models import MeasurementRow, SnapshotRow
 from app.errors import NotFound
 
+from .rows import added
 
-def running_history(session: Session, machine_id: int) -> list[tuple[RunningRow, SnapshotRow]]:
+#: a running measurement: running records stored with their analysis
+_ANALYSED = and_(MeasurementRow.kind == "running", MeasurementRow.result.is_not(None))
+
+
+def _running_id_is(running_id: int) -> ColumnElement[bool]:
+    """The row the running endpoints name ``running_id``: its legacy id, or its id when it
+    has none (see :attr:`MeasurementRow.running_id`)."""
+    return or_(
+        MeasurementRow.legacy_id == running_id,
+        and_(MeasurementRow.legacy_id.is_(None), MeasurementRow.id == running_id),
+    )
+
+
+def running_history(session: Session, machine_id: int) -> list[tuple[MeasurementRow, SnapshotRow]]:
     """Every running measurement of a machine with its snapshot, oldest snapshot first."""
     rows = session.execute(
-        select(RunningRow, SnapshotRow)
-        .join(SnapshotRow, SnapshotRow.id == RunningRow.snapshot_id)
-        .where(RunningRow.machine_id == machine_id)
-        .order_by(SnapshotRow.taken_at, RunningRow.id)
+        select(MeasurementRow, SnapshotRow)
+        .join(SnapshotRow, SnapshotRow.id == MeasurementRow.snapshot_id)
+        .where(SnapshotRow.machine_id == machine_id, _ANALYSED)
+        .order_by(SnapshotRow.taken_at, MeasurementRow.id)
     ).all()
     return [(r, t) for r, t in rows]
 
 
-def latest_running(session: Session, machine_id: int) -> tuple[RunningRow, SnapshotRow] | None:
+def latest_running(session: Session, machine_id: int) -> tuple[MeasurementRow, SnapshotRow] | None:
     """The running measurement of the machine's most recent snapshot that has one."""
     rows = running_history(session, machine_id)
     return rows[-1] if rows else None
@@ -34,7 +48,11 @@ def latest_running(session: Session, machine_id: int) -> tuple[RunningRow, Snaps
 def last_measurement(session: Session, machine_id: int) -> datetime | None:
     """When the machine's latest snapshot with measured data, an identification or running
     records was taken."""
-    has_running = select(RunningRow.id).where(RunningRow.snapshot_id == SnapshotRow.id).exists()
+    has_running = (
+        select(MeasurementRow.id)
+        .where(MeasurementRow.snapshot_id == SnapshotRow.id, _ANALYSED)
+        .exists()
+    )
     return session.scalars(
         select(SnapshotRow.taken_at)
         .where(SnapshotRow.machine_id == machine_id)
@@ -49,30 +67,31 @@ def last_measurement(session: Session, machine_id: int) -> datetime | None:
     ).first()
 
 
-def add_running(session: Session, **fields: Any) -> RunningRow:
+def add_running(session: Session, row: MeasurementRow) -> MeasurementRow:
     """Store a running measurement (the caller's transaction); its id and created_at set."""
-    row = RunningRow(**fields)
-    session.add(row)
-    session.flush()
-    _ = row.created_at
-    return row
+    return added(session, row)
 
 
-def get_running(session: Session, running_id: int) -> tuple[RunningRow, datetime]:
-    """A running measurement and its snapshot's taken_at; NotFound otherwise."""
-    row = session.get(RunningRow, running_id)
-    if row is None:
+def get_running(session: Session, running_id: int) -> tuple[MeasurementRow, SnapshotRow]:
+    """The running measurement the running endpoints name ``running_id``, and its snapshot;
+    NotFound otherwise."""
+    found = session.execute(
+        select(MeasurementRow, SnapshotRow)
+        .join(SnapshotRow, SnapshotRow.id == MeasurementRow.snapshot_id)
+        .where(_ANALYSED, _running_id_is(running_id))
+    ).first()
+    if found is None:
         raise NotFound(f"running measurement {running_id} not found", "id")
-    snap = session.get(SnapshotRow, row.snapshot_id)
-    assert snap is not None  # cascade: a running row never outlives its snapshot
-    return row, snap.taken_at
+    return found[0], found[1]
 
 
-def running_of_snapshot(session: Session, snapshot_id: int) -> list[RunningRow]:
+def running_of_snapshot(session: Session, snapshot_id: int) -> list[MeasurementRow]:
     """A snapshot's running measurements, oldest first."""
     return list(
         session.scalars(
-            select(RunningRow).where(RunningRow.snapshot_id == snapshot_id).order_by(RunningRow.id)
+            select(MeasurementRow)
+            .where(MeasurementRow.snapshot_id == snapshot_id, _ANALYSED)
+            .order_by(MeasurementRow.id)
         )
     )
 

@@ -33,7 +33,14 @@ def snapshot(client, label="running", condition=None, taken_at=None) -> int:
 
 def running_rows(client) -> int:
     with client.app.state.engine.connect() as conn:
-        return int(conn.execute(text("SELECT count(*) FROM running_measurements")).scalar_one())
+        return int(
+            conn.execute(
+                text(
+                    "SELECT count(*) FROM measurements"
+                    " WHERE kind = 'running' AND result IS NOT NULL"
+                )
+            ).scalar_one()
+        )
 
 
 def upload(client, sid, files, **form):
