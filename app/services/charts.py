@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+from dataclasses import dataclass
 from typing import Any, Literal
 
 import plotly.graph_objects as go
@@ -134,6 +135,23 @@ def chart_json(
     return text
 
 
+@dataclass(frozen=True)
+class _Chart:
+    """What one chart is drawn from: the machine, the revision drawn, the chart's kind and
+    query parameters, and the title (the machine's name)."""
+
+    session: Session
+    settings: Settings
+    machine_id: int
+    rev: RevisionRow
+    kind: ChartKind
+    params: dict[str, Any]
+
+    @property
+    def title(self) -> str:
+        return str(self.rev.definition["name"])
+
+
 def _draw(
     session: Session,
     settings: Settings,
@@ -142,14 +160,14 @@ def _draw(
     kind: ChartKind,
     params: dict[str, Any],
 ) -> str:
-    title = rev.definition["name"]
     _check_definition_params(rev, kind, params)
+    chart = _Chart(session, settings, machine_id, rev, kind, params)
     if kind in ("snapshots", "compare", "mac", "trend", "identification"):
-        figure = _condition_figure(session, settings, machine_id, kind, params, title)
+        figure = _condition_figure(chart)
     elif kind == "response":
-        figure = _response_figure(session, settings, machine_id, rev, params, title)
+        figure = _response_figure(chart)
     else:
-        figure = _modal_figure(session, settings, machine_id, rev, kind, params, title)
+        figure = _modal_figure(chart)
     return figures.figure_json(figure)
 
 
@@ -167,15 +185,10 @@ def _check_definition_params(rev: RevisionRow, kind: ChartKind, params: dict[str
         raise ModelError.single("dofs", f"unknown DOF label(s): {', '.join(unknown)}")
 
 
-def _condition_figure(
-    session: Session,
-    settings: Settings,
-    machine_id: int,
-    kind: ChartKind,
-    params: dict[str, Any],
-    title: str,
-) -> go.Figure:
+def _condition_figure(chart: _Chart) -> go.Figure:
     """The charts of stored snapshots: snapshots, compare, mac, trend, identification."""
+    session, settings, machine_id = chart.session, chart.settings, chart.machine_id
+    kind, params, title = chart.kind, chart.params, chart.title
     if kind == "snapshots":
         with session.begin():
             rows = snapshots.list_snapshots(session, machine_id)
@@ -198,16 +211,11 @@ def _condition_figure(
     return figures.identification_figure(snap.identification, title)
 
 
-def _response_figure(
-    session: Session,
-    settings: Settings,
-    machine_id: int,
-    rev: RevisionRow,
-    params: dict[str, Any],
-    title: str,
-) -> go.Figure:
+def _response_figure(chart: _Chart) -> go.Figure:
     """The free response's time histories (through the cache), with the dominant mode's
     envelope when asked."""
+    session, settings, machine_id = chart.session, chart.settings, chart.machine_id
+    rev, params = chart.rev, chart.params
     req = ResponseRequest(
         initial=parse_assignments(params.get("initial", []), "initial"),
         initial_velocity=parse_assignments(params.get("initial_velocity", []), "initial_velocity"),
@@ -224,24 +232,18 @@ def _response_figure(
         )
         machine = machine_of(session, rev, settings)
         alpha = dominant_decay_rate(machine, modal, req.initial, req.initial_velocity)
-    return figures.response_figure(doc, dofs, title, params.get("quantity", "q"), alpha)
+    return figures.response_figure(doc, dofs, chart.title, params.get("quantity", "q"), alpha)
 
 
-def _modal_figure(
-    session: Session,
-    settings: Settings,
-    machine_id: int,
-    rev: RevisionRow,
-    kind: ChartKind,
-    params: dict[str, Any],
-    title: str,
-) -> go.Figure:
+def _modal_figure(chart: _Chart) -> go.Figure:
     """The charts of the modal analysis (through the cache): frequencies, energy, mode."""
+    session, settings, rev, params = chart.session, chart.settings, chart.rev, chart.params
+    kind, title = chart.kind, chart.title
     modal = json.loads(
         machine_modal(
             session,
             settings,
-            machine_id,
+            chart.machine_id,
             ModalRequest(method=params.get("method", "exact"), revision=rev.number),
         )
     )

@@ -11,7 +11,8 @@ from sqlalchemy.orm import Session
 
 from app.db.models import AlarmLimitRow, MachineRow, MachineStatusRow, utcnow
 from app.errors import NotFound
-from app.store.rows import added, get_or_404
+
+from .rows import added, get_or_404
 
 
 @dataclass(frozen=True)

@@ -8,7 +8,8 @@ from sqlalchemy import Connection, Row, bindparam, delete, func, or_, select, up
 from sqlalchemy.orm import Session
 
 from app.db.models import ApiKeyRow, BrowserSessionRow, SignInTokenRow
-from app.store.rows import get_or_404
+
+from .rows import get_or_404
 
 
 def add(session: Session, row: ApiKeyRow | BrowserSessionRow | SignInTokenRow) -> None:

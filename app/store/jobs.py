@@ -9,7 +9,8 @@ from sqlalchemy import select, update
 from sqlalchemy.orm import Session
 
 from app.db.models import JobRow
-from app.store.rows import get_or_404
+
+from .rows import get_or_404
 
 
 def add_job(session: Session, row: JobRow) -> None:

@@ -13,7 +13,8 @@ from app.config import Settings
 from app.db.models import MachineRow, RevisionRow, SnapshotRow
 from app.dynamics import Machine, ModelError, apply_condition
 from app.errors import Conflict, LimitExceeded, NotFound
-from app.store.rows import get_or_404
+
+from .rows import get_or_404
 
 # ---------------------------------------------------------------------------- validation
 

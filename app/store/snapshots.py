@@ -13,9 +13,9 @@ from sqlalchemy.orm import Session
 from app.db.models import SnapshotRow, utcnow
 from app.errors import NotFound
 from app.schemas import SnapshotCreate
-from app.store.rows import get_or_404
 
 from .machines import get_machine, revision_exists
+from .rows import get_or_404
 
 
 def insert_snapshot(

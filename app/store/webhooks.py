@@ -6,7 +6,8 @@ from sqlalchemy import or_, select
 from sqlalchemy.orm import Session
 
 from app.db.models import WebhookDeliveryRow, WebhookRow
-from app.store.rows import added, get_or_404
+
+from .rows import added, get_or_404
 
 
 def add_hook(session: Session, row: WebhookRow) -> WebhookRow:
