@@ -406,3 +406,39 @@ def test_migration_0011_moves_running_records_into_measurements(empty_database_u
         assert got > new_id
     finally:
         engine.dispose()
+
+
+def test_running_answers_survive_the_migration_round_trip(tmp_path, database_url):
+    """Through the API: running uploads answered before a downgrade to 0010 and the
+    upgrade back (at the next start) are answered the same after it, id for id (the ids
+    the old table gave them, now legacy ids); a later upload gets an id none of them had."""
+    from tests.api.test_running_api import sine_csv, snapshot, upload
+    from tests.conftest import make_client
+
+    def answers(c) -> dict[str, object]:
+        paths = [f"/api/running/{i}" for i in ids] + [
+            f"/api/running/{i}/charts/spectrum" for i in ids
+        ]
+        paths += [f"/api/snapshots/{s}/running" for s in sids] + ["/api/machines/1/running"]
+        out = {}
+        for p in paths:
+            r = c.get(p)
+            assert r.status_code == 200, (p, r.text)
+            out[p] = r.json()
+        return out
+
+    with make_client(tmp_path, database_url=database_url) as c:
+        sids = [snapshot(c, "one"), snapshot(c, "two")]
+        ids = []
+        for sid, amp in ((sids[0], 1e-3), (sids[1], 2e-3), (sids[1], 3e-3)):
+            r = upload(c, sid, [("run.csv", sine_csv([amp]))], speed_rpm=2850)
+            assert r.status_code == 201, r.text
+            ids.append(r.json()["id"])
+        before = answers(c)
+    downgrade(database_url, "0010_one_local_key")
+    with make_client(tmp_path, database_url=database_url) as c:  # start-up upgrades
+        assert answers(c) == before
+        r = upload(c, sids[0], [("run.csv", sine_csv([4e-3]))], speed_rpm=2850)
+        assert r.status_code == 201, r.text
+        assert r.json()["id"] > max(ids)
+        assert c.get(f"/api/running/{r.json()['id']}").json() == r.json()
