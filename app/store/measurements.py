@@ -7,8 +7,8 @@ from __future__ import annotations
 from collections.abc import Sequence
 from datetime import datetime
 
-from sqlalchemy import ColumnElement, and_, or_, select
-from sqlalchemy.orm import Session
+from sqlalchemy import ColumnElement, Select, and_, or_, select
+from sqlalchemy.orm import Session, defer
 
 from app.db.models import MeasurementRow, SnapshotRow
 from app.errors import NotFound
@@ -17,6 +17,8 @@ from .rows import added
 
 #: a running measurement: running records stored with their analysis
 _ANALYSED = and_(MeasurementRow.kind == "running", MeasurementRow.result.is_not(None))
+#: the running reads need the result and the file names, not the stored arrays (MBs)
+_NO_ARRAYS = defer(MeasurementRow.data, raiseload=True)
 
 
 def _running_id_is(running_id: int) -> ColumnElement[bool]:
@@ -31,18 +33,29 @@ def _running_id_is(running_id: int) -> ColumnElement[bool]:
 def running_history(session: Session, machine_id: int) -> list[tuple[MeasurementRow, SnapshotRow]]:
     """Every running measurement of a machine with its snapshot, oldest snapshot first."""
     rows = session.execute(
-        select(MeasurementRow, SnapshotRow)
-        .join(SnapshotRow, SnapshotRow.id == MeasurementRow.snapshot_id)
-        .where(SnapshotRow.machine_id == machine_id, _ANALYSED)
-        .order_by(SnapshotRow.taken_at, MeasurementRow.id)
+        _running_of_machine(machine_id).order_by(SnapshotRow.taken_at, MeasurementRow.id)
     ).all()
     return [(r, t) for r, t in rows]
 
 
+def _running_of_machine(machine_id: int) -> Select[MeasurementRow, SnapshotRow]:
+    return (
+        select(MeasurementRow, SnapshotRow)
+        .join(SnapshotRow, SnapshotRow.id == MeasurementRow.snapshot_id)
+        .where(SnapshotRow.machine_id == machine_id, _ANALYSED)
+        .options(_NO_ARRAYS)
+    )
+
+
 def latest_running(session: Session, machine_id: int) -> tuple[MeasurementRow, SnapshotRow] | None:
-    """The running measurement of the machine's most recent snapshot that has one."""
-    rows = running_history(session, machine_id)
-    return rows[-1] if rows else None
+    """The running measurement of the machine's most recent snapshot that has one (the
+    last of :func:`running_history`)."""
+    found = session.execute(
+        _running_of_machine(machine_id)
+        .order_by(SnapshotRow.taken_at.desc(), MeasurementRow.id.desc())
+        .limit(1)
+    ).first()
+    return None if found is None else (found[0], found[1])
 
 
 def last_measurement(session: Session, machine_id: int) -> datetime | None:
@@ -79,6 +92,7 @@ def get_running(session: Session, running_id: int) -> tuple[MeasurementRow, Snap
         select(MeasurementRow, SnapshotRow)
         .join(SnapshotRow, SnapshotRow.id == MeasurementRow.snapshot_id)
         .where(_ANALYSED, _running_id_is(running_id))
+        .options(_NO_ARRAYS)
     ).first()
     if found is None:
         raise NotFound(f"running measurement {running_id} not found", "id")
@@ -92,6 +106,7 @@ def running_of_snapshot(session: Session, snapshot_id: int) -> list[MeasurementR
             select(MeasurementRow)
             .where(MeasurementRow.snapshot_id == snapshot_id, _ANALYSED)
             .order_by(MeasurementRow.id)
+            .options(_NO_ARRAYS)
         )
     )
 
