@@ -4,14 +4,15 @@ rpm."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Any
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import ClassVar, Literal, cast
 
 import numpy as np
 
 from .model import FloatArray, Machine
 from .progress import Progress, report
-from .results import Result
+from .results import DAMPING_RATIO, NATURAL_FREQUENCY, NUMBER, Result, about
 from .spin import (
     ComplexArray,
     drive,
@@ -23,22 +24,31 @@ from .spin import (
     unit_vector,
 )
 
+#: a mode's whirl, judged at the rotor that tilts most ('': no rotor tilts)
+Whirl = Literal["forward", "backward", ""]
+_TRACKED = f"{NUMBER}; the mode is followed along speed by its shape (MAC) and numbered by "
+
 
 @dataclass(frozen=True)
 class CampbellMode(Result):
     """One mode followed along speed (its mode number, :mod:`app.dynamics.pairing`): at the
     drive speeds speed_rpm (S,) rpm where it is oscillatory, f_n (Hz), ζ and whirl."""
 
-    number: int
-    speed_rpm: list[float]
-    frequency_hz: list[float]
-    damping_ratio: list[float]
-    whirl: list[str]
-    #: the body that moves most in the mode at standstill (the legend's group)
-    body: str = ""
+    ALIASES: ClassVar[Mapping[str, str]] = {"mode": "number"}
 
-    def aliases(self) -> dict[str, Any]:
-        return {"mode": self.number}
+    number: int = field(metadata=about(_TRACKED + "its shape at rest"))
+    speed_rpm: list[float] = field(
+        metadata=about("drive speeds where the mode is oscillatory, rpm")
+    )
+    frequency_hz: list[float] = field(metadata=about(f"{NATURAL_FREQUENCY}, Hz"))
+    damping_ratio: list[float] = field(metadata=about(DAMPING_RATIO))
+    whirl: list[Whirl] = field(
+        metadata=about("judged at the rotor that tilts most ('' none tilts)")
+    )
+    body: str = field(
+        default="",
+        metadata=about("the body holding most of the mode's kinetic energy at rest"),
+    )
 
 
 @dataclass(frozen=True)
@@ -47,31 +57,37 @@ class OrderLine(Result):
 
     rotor: str
     order: float
-    frequency_hz: list[float]
+    frequency_hz: list[float] = field(metadata=about("order × rotor speed / 60 at speed_rpm, Hz"))
 
 
 @dataclass(frozen=True)
 class CriticalSpeed(Result):
     """Where an order line meets mode ``number``'s f_n: drive and rotor rpm, f_n (Hz), ζ."""
 
+    ALIASES: ClassVar[Mapping[str, str]] = {"mode": "number"}
+
     rotor: str
     order: float
-    number: int
-    drive_rpm: float
-    rotor_rpm: float
-    frequency_hz: float
-    damping_ratio: float
-    whirl: str
-
-    def aliases(self) -> dict[str, Any]:
-        return {"mode": self.number}
+    number: int = field(metadata=about(NUMBER))
+    drive_rpm: float = field(
+        metadata=about("where the order line meets f_n (root finding, 1e-4 rpm)")
+    )
+    rotor_rpm: float = field(metadata=about("the same in the rotor's own rpm"))
+    frequency_hz: float = field(metadata=about(f"{NATURAL_FREQUENCY}, Hz"))
+    damping_ratio: float = field(metadata=about(DAMPING_RATIO))
+    whirl: Whirl
 
 
 @dataclass(frozen=True)
 class CampbellResult(Result):
-    """Campbell diagram over drive speeds speed_rpm (rpm, 0 … max, nominal included)."""
+    """Campbell diagram: natural frequencies against drive speed with gyroscopic coupling."""
 
-    speed_rpm: list[float]
+    speed_rpm: list[float] = field(
+        metadata=about(
+            "drive speeds analysed, rpm: 0 … max with the nominal speed, refined where "
+            "modes are hard to tell apart"
+        )
+    )
     nominal_rpm: float
     modes: list[CampbellMode]
     order_lines: list[OrderLine]
@@ -142,7 +158,7 @@ def _dominant_body(machine: Machine, M: FloatArray, shape: ComplexArray) -> str:
     return machine.bodies[int(np.argmax(energy))].name
 
 
-def _whirls(machine: Machine, shapes: ComplexArray) -> list[str]:
+def _whirls(machine: Machine, shapes: ComplexArray) -> list[Whirl]:
     """'forward', 'backward' or '' (no rotor tilts) for each complex mode shape (columns):
     judged at the rotor that tilts most; forward when the orbit turns with the spin."""
     best = np.zeros(shapes.shape[1])
@@ -158,9 +174,12 @@ def _whirls(machine: Machine, shapes: ComplexArray) -> list[str]:
         turn = np.where((np.conj(u1) * u2).imag < 0, "forward", "backward")
         kind = np.where(better, turn, kind)
     total = np.real(np.einsum("ij,ij->j", np.conj(shapes), shapes))
-    return [str(k) if b > 1e-6 * t else "" for k, b, t in zip(kind, best, total, strict=True)]
+    return [
+        cast(Whirl, str(k)) if b > 1e-6 * t else ""
+        for k, b, t in zip(kind, best, total, strict=True)
+    ]
 
 
-def _whirl(machine: Machine, shape: ComplexArray) -> str:
+def _whirl(machine: Machine, shape: ComplexArray) -> Whirl:
     """The whirl of one mode shape (see :func:`_whirls`)."""
     return _whirls(machine, shape[:, None])[0]

@@ -5,14 +5,14 @@ in rpm."""
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, Literal
 
 import numpy as np
 
 from .model import FloatArray, Machine
 from .points import check_point, generalized_force, point_row
-from .results import Result
+from .results import NATURAL_FREQUENCY, Result, about
 from .spin import (
     POLE_GAP,
     UNDAMPED,
@@ -32,23 +32,36 @@ class FrfOutput(Result):
     """|H| (in the result's unit) and arg H (°) at each of the result's frequencies (F,)."""
 
     label: str
-    magnitude: list[float]
-    phase_deg: list[float]
+    magnitude: list[float] = field(metadata=about("|H| at each frequency_hz, in unit"))
+    phase_deg: list[float] = field(metadata=about("arg H, °"))
 
 
 @dataclass(frozen=True)
 class FrfResult(Result):
-    """An FRF over frequency_hz (F,) Hz: unit m/N, m/(N·s) or m/(N·s²) by kind; the natural
-    frequencies f_n = |p|/2π (Hz) in the band, the undamped ones (unbounded, not sampled),
-    and the drive speed (rpm; None at rest)."""
+    """A frequency response function between an input and output points: unit m/N,
+    m/(N·s) or m/(N·s²) by kind."""
 
-    kind: str
+    kind: FrfKind
     unit: str
-    frequency_hz: list[float]
+    frequency_hz: list[float] = field(
+        metadata=about(
+            "sampled frequencies, Hz: log-spaced, refined around each resonance, never "
+            "within 1e-9 (relative) of an undamped natural frequency"
+        )
+    )
     outputs: list[FrfOutput]
-    natural_frequencies_hz: list[float]
-    unbounded_at_hz: list[float]
-    speed_rpm: float | None
+    natural_frequencies_hz: list[float] = field(
+        metadata=about(
+            f"{NATURAL_FREQUENCY}, Hz, of every oscillatory root in the band at this speed"
+        )
+    )
+    unbounded_at_hz: list[float] = field(
+        metadata=about(
+            "undamped natural frequencies in the band (ζ = 0): the FRF is unbounded there, "
+            "so they are not sampled"
+        )
+    )
+    speed_rpm: float | None = field(metadata=about("drive speed, rpm; null: at rest"))
 
 
 def _undamped_hz(fn: FloatArray, zeta: FloatArray) -> FloatArray:

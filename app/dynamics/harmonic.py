@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -13,7 +13,7 @@ import numpy as np
 from .assembly import assemble
 from .model import DOF_NAMES, FloatArray, Machine, ModelError
 from .points import check_point, generalized_force, point_row
-from .results import Result
+from .results import Result, about
 from .spin import (
     ComplexArray,
     SpinModel,
@@ -27,24 +27,25 @@ from .spin import (
 
 @dataclass(frozen=True)
 class HarmonicOutput(Result):
-    """Response at one output point: amplitude (peak, m) and phase (°) by 'x', 'y', 'z'
-    (or 'along' the given direction); point in the body frame, m."""
+    """Response at one output point: amplitude (peak, m) and phase (°)."""
 
     body: str
-    point: list[float]
-    amplitude_m: dict[str, float]
-    phase_deg: dict[str, float]
+    point: list[float] = field(metadata=about("body frame, m"))
+    amplitude_m: dict[str, float] = field(
+        metadata=about("amplitude (peak), m, by 'x', 'y', 'z' or 'along' the given direction")
+    )
+    phase_deg: dict[str, float] = field(metadata=about("phase of the complex amplitude, °"))
 
 
 @dataclass(frozen=True)
 class HarmonicResult(Result):
-    """Steady state at frequency_hz (Hz): outputs, and the generalised amplitudes (n,) by
-    DOF (m or rad) with their phases (°)."""
+    """Steady-state response at one frequency (422 on frequency_hz when it is an undamped
+    natural frequency: the response is unbounded there)."""
 
     frequency_hz: float
     outputs: list[HarmonicOutput]
-    q_amplitude: list[float]
-    q_phase_deg: list[float]
+    q_amplitude: list[float] = field(metadata=about("generalised amplitudes by DOF, m or rad"))
+    q_phase_deg: list[float] = field(metadata=about("their phases, °"))
 
 
 def direct_receptance(

@@ -29,8 +29,8 @@ import itertools
 import math
 import re
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
-from typing import Any
+from dataclasses import dataclass, field
+from typing import Any, ClassVar, Literal
 
 import numpy as np
 from scipy.optimize import brentq, least_squares
@@ -45,7 +45,7 @@ from .pairing import assign as _assign
 from .pairing import frequency_cost, mac_matrix, pair_by_mac, pair_damped
 from .progress import Progress
 from .progress import report as report_progress
-from .results import Result
+from .results import NUMBER, Result, about
 from .verdicts import comparison as comparison_verdict
 from .verdicts import identification as identification_verdict
 
@@ -85,40 +85,38 @@ def damped_partners(modal: Mapping[str, Any], M: np.ndarray[Any, Any]) -> list[i
 
 @dataclass(frozen=True)
 class ModePair(Result):
-    """Elastic mode ``number`` of a (mode_a, the same) and its MAC partner mode_b in b
-    (b's own numbering): frequencies (Hz), the shift (Hz, %), each mode's damping ratio
-    from its own damped root (None: no root) and the change ζ_b − ζ_a."""
+    """One elastic mode of a paired with one of b by the mass-weighted MAC."""
 
-    number: int
-    mode_a: int
-    mode_b: int
-    mac: float
-    uncertain: bool
+    number: int = field(metadata=about(f"{NUMBER}; here the number in a (the reference)"))
+    mode_a: int = field(metadata=about("the mode's number in a"))
+    mode_b: int = field(metadata=about("the number of its partner in b (b's own numbering)"))
+    mac: float = field(metadata=about("mass-weighted MAC of the pair, 0–1"))
+    uncertain: bool = field(metadata=about("a weak pairing: MAC below uncertain_below"))
     frequency_a_hz: float
     frequency_b_hz: float
-    shift_hz: float
-    shift_percent: float
-    damping_ratio_a: float | None
+    shift_hz: float = field(metadata=about("f_b − f_a, Hz"))
+    shift_percent: float = field(metadata=about("100 (f_b − f_a)/f_a, %"))
+    damping_ratio_a: float | None = field(metadata=about("ζ of the mode's own damped root in a"))
     damping_ratio_b: float | None
-    damping_ratio_change: float | None
+    damping_ratio_change: float | None = field(metadata=about("ζ_b − ζ_a"))
     dominant_dof_a: str
     dominant_dof_b: str
 
 
 @dataclass(frozen=True)
 class ModalComparison(Result):
-    """Two modal results compared: the numbers of a's and b's elastic modes, the
-    (len(modes_a) × len(modes_b)) mass-weighted MAC matrix, and the MAC-paired modes."""
+    """Elastic modes of two states paired by the mass-weighted MAC (Hungarian)."""
 
-    modes_a: list[int]
-    modes_b: list[int]
-    mac: list[list[float]]
+    modes_a: list[int] = field(metadata=about("numbers of a's elastic modes (rows of mac)"))
+    modes_b: list[int] = field(metadata=about("numbers of b's elastic modes (columns of mac)"))
+    mac: list[list[float]] = field(metadata=about("(modes_a × modes_b) mass-weighted MAC"))
     pairs: list[ModePair]
-    #: pairs with a MAC below this are ``uncertain``
-    uncertain_below: float = UNCERTAIN_MAC
-    #: the comparison in words, and what to do (:mod:`.verdicts`)
-    verdict: str = ""
-    action: str = ""
+    uncertain_below: float = field(
+        default=UNCERTAIN_MAC, metadata=about("pairs with a MAC below this are uncertain")
+    )
+    #: made by :mod:`.verdicts`
+    verdict: str = field(default="", metadata=about("the comparison in one plain sentence"))
+    action: str = field(default="", metadata=about("what to do about it"))
 
 
 def compare_modal(
@@ -900,6 +898,10 @@ REJECTED_REASON = (
 NOT_MATCHED_MAC = 0.5
 
 
+#: the status of an identified factor
+Status = Literal["identifiable", "not identifiable", "not determined", "at bound"]
+
+
 @dataclass(frozen=True)
 class GroupResult(Result):
     """One element group's identified factors (× the definition's): the factor, σ where
@@ -908,34 +910,41 @@ class GroupResult(Result):
 
     group: str
     elements: list[str]
-    stiffness_factor: float
-    stiffness_std: float | None
-    stiffness_interval: list[float]
-    stiffness_status: str
+    stiffness_factor: float = field(metadata=about("identified factor, × the definition's"))
+    stiffness_std: float | None = field(metadata=about("σ where the fit is linear there"))
+    stiffness_interval: list[float] = field(metadata=about("95 % profile-likelihood interval"))
+    stiffness_status: Status
     damping_factor: float | None = None
     damping_std: float | None = None
     damping_interval: list[float] | None = None
-    damping_status: str | None = None
-    verdict: str = ""
-    #: the groups the data cannot tell this one apart from
-    confounded_with: list[str] = dataclasses.field(default_factory=list)
-    #: why the stiffness (damping) factor is no confident answer, in words ("": it is)
-    stiffness_reason: str = ""
-    damping_reason: str | None = None
-    #: the group's state in plain words, and what to do (:mod:`.verdicts`)
-    plain: str = ""
-    action: str = ""
+    damping_status: Status | None = None
+    verdict: str = field(default="", metadata=about("the group's result in words"))
+    confounded_with: list[str] = field(
+        default_factory=list, metadata=about("groups the data cannot tell it apart from")
+    )
+    stiffness_reason: str = field(
+        default="", metadata=about("why the stiffness factor is no confident answer ('': it is)")
+    )
+    damping_reason: str | None = field(
+        default=None,
+        metadata=about("why the damping factor is no confident answer ('': it is)"),
+    )
+    #: made by :mod:`.verdicts`
+    plain: str = field(default="", metadata=about("the group's state in plain words"))
+    action: str = field(default="", metadata=about("what to do about the group"))
+
+    OPTIONAL_KEYS: ClassVar[tuple[str, ...]] = (
+        "damping_factor",
+        "damping_std",
+        "damping_interval",
+        "damping_status",
+        "damping_reason",
+    )
 
     def to_dict(self) -> dict[str, Any]:
         out = super().to_dict()
-        if self.damping_status is None:
-            for key in (
-                "damping_factor",
-                "damping_std",
-                "damping_interval",
-                "damping_status",
-                "damping_reason",
-            ):
+        if self.damping_status is None:  # damping not fitted
+            for key in self.OPTIONAL_KEYS:
                 del out[key]
         return out
 
@@ -950,24 +959,26 @@ class GoodnessOfFit(Result):
     p_value: float | None
     acceptable: bool
     text: str
-    #: a rejected fit: the measured modes (Hz) with the largest shares of χ²
-    worst_hz: list[float] = dataclasses.field(default_factory=list)
+    worst_hz: list[float] = field(
+        default_factory=list,
+        metadata=about("a rejected fit: the measured modes (Hz) with the largest shares of χ²"),
+    )
 
 
 @dataclass(frozen=True)
 class Residual(Result):
     """A measured mode (Hz) against the identified model's and the baseline's frequency
-    (Hz) of the same mode; number: the baseline's mode number (:mod:`.pairing`),
-    model_mode: its position in the identified model's modes; residual, %."""
+    (Hz) of the same mode; residual, %."""
 
     measured_hz: float
-    model_hz: float
-    baseline_hz: float
-    number: int
-    model_mode: int
+    model_hz: float = field(metadata=about("the identified model's frequency of this mode, Hz"))
+    baseline_hz: float = field(metadata=about("the baseline's frequency of the same shape, Hz"))
+    number: int = field(metadata=about(f"{NUMBER}; the baseline's number of this mode"))
+    model_mode: int = field(metadata=about("its position in the identified model's modes"))
     residual_percent: float
-    #: this mode's share of χ² (its frequency, damping and shape terms)
-    chi2: float = 0.0
+    chi2: float = field(
+        default=0.0, metadata=about("this mode's share of χ² (frequency, damping, shape)")
+    )
 
 
 @dataclass(frozen=True)
@@ -976,13 +987,12 @@ class NotMatched(Result):
     :data:`NOT_MATCHED_MAC`; it is neither paired nor fitted."""
 
     measured_hz: float
-    best_mac: float
+    best_mac: float = field(metadata=about("its shape's best MAC with any model mode"))
 
 
 @dataclass(frozen=True)
 class IdentificationReport(Result):
-    """The identification report (see docs/numerics.md, Technical state); condition: the
-    identified state as a snapshot condition {element: {stiffness, damping?}}."""
+    """The identification report (see docs/numerics.md, Technical state)."""
 
     groups: list[GroupResult]
     identifiable: bool
@@ -991,20 +1001,31 @@ class IdentificationReport(Result):
     goodness_of_fit: GoodnessOfFit
     at_bound: list[str]
     not_determined: list[str]
-    measure_next: list[str]
+    measure_next: list[str] = field(metadata=about("what to measure next, in plain words"))
     residuals: list[Residual]
     rms_residual_percent: float
     cost: float
     evaluations: int
     method: str
-    frequency_error: float | list[float]
+    frequency_error: float | list[float] = field(
+        metadata=about("relative σ of the frequencies: one for all modes or one per mode")
+    )
     damping_fitted: bool
-    condition: dict[str, dict[str, float]]
-    #: measured modes whose shapes match no model mode, left out of the fit
-    not_matched: list[NotMatched] = dataclasses.field(default_factory=list)
-    #: the identification in words, and what to do (:mod:`.verdicts`)
-    verdict: str = ""
-    action: str = ""
+    condition: dict[str, dict[str, float]] = field(
+        metadata=about(
+            "the identified state as a snapshot condition {element: {stiffness, damping}}"
+        )
+    )
+    not_matched: list[NotMatched] = field(
+        default_factory=list,
+        metadata=about(
+            "measured modes whose shapes match no model mode (MAC below "
+            f"{NOT_MATCHED_MAC:g} with every one): neither paired nor fitted"
+        ),
+    )
+    #: made by :mod:`.verdicts`
+    verdict: str = field(default="", metadata=about("the identification in plain words"))
+    action: str = field(default="", metadata=about("the recommended action"))
 
     def confident_groups(self) -> list[GroupResult]:
         """The groups whose stiffness is a confident answer (:func:`confident`)."""

@@ -14,7 +14,7 @@ gives the rigid-body count, without squaring the condition number (see
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, Literal
 
 import numpy as np
@@ -26,6 +26,7 @@ from .assembly import ElementOperator, SystemMatrices, assemble
 from .model import FloatArray, Machine, ModelError
 from .pairing import mode_numbers
 from .progress import Progress, report
+from .results import NUMBER, Result, about
 
 Method = Literal["exact", "paper"]
 Solver = Literal["auto", "dense", "sparse"]
@@ -75,7 +76,7 @@ class ModalResult:
     damped_shapes: ComplexArray
     damped_energy: FloatArray
     damped_numbers: list[int]
-    solver: str
+    solver: Literal["dense", "sparse"]
 
     @property
     def numbers(self) -> list[int]:
@@ -108,29 +109,43 @@ class ModalResult:
             return np.where(self.decay_rates > 0, SETTLING_LN / self.decay_rates, np.inf)
 
     def to_dict(self) -> dict[str, Any]:
-        """The modal JSON document (all numbers finite; an infinite settling time is null)."""
+        """The modal JSON document (:class:`ModalDocument`)."""
+        return self.document().to_dict()
+
+    def document(self) -> ModalDocument:
+        """The modal document: every mode as a record (all numbers finite; an infinite
+        settling time is None)."""
         labels = self.dof_labels
         nb = len(self.body_names)
         by_body = self.energy.reshape(nb, 6, -1).sum(axis=1)
-        modes = []
         freq = self.frequencies_hz
+        modes = []
         for j in range(self.omega.size):
             e = self.energy[:, j]
             modes.append(
-                {
-                    "number": j + 1,
-                    "index": j + 1,
-                    "frequency_hz": float(freq[j]),
-                    "omega_rad_s": float(self.omega[j]),
-                    "rigid_body": bool(self.rigid[j]),
-                    "shape": self.shapes[:, j].tolist(),
-                    "dominant_dof": labels[int(np.argmax(e))],
-                    "energy_by_body": dict(
-                        zip(self.body_names, by_body[:, j].tolist(), strict=True)
-                    ),
-                    "energy_by_dof": dict(zip(labels, e.tolist(), strict=True)),
-                }
+                Mode(
+                    number=j + 1,
+                    index=j + 1,
+                    frequency_hz=float(freq[j]),
+                    omega_rad_s=float(self.omega[j]),
+                    rigid_body=bool(self.rigid[j]),
+                    shape=self.shapes[:, j].tolist(),
+                    dominant_dof=labels[int(np.argmax(e))],
+                    energy_by_body=dict(zip(self.body_names, by_body[:, j].tolist(), strict=True)),
+                    energy_by_dof=dict(zip(labels, e.tolist(), strict=True)),
+                )
             )
+        return ModalDocument(
+            method=self.method,
+            solver=self.solver,
+            dof_labels=labels,
+            rigid_body_modes=self.rigid_body_modes,
+            modes=modes,
+            damped_modes=self._damped_modes(),
+        )
+
+    def _damped_modes(self) -> list[DampedMode]:
+        labels = self.dof_labels
         damped = []
         zeta, alpha, settle = self.damping_ratios, self.decay_rates, self.settling_times
         dom = np.argmax(self.damped_energy, axis=0) if self.eigenvalues.size else []
@@ -138,31 +153,71 @@ class ModalResult:
             u = self.damped_shapes[:, j]
             number = self.damped_numbers[j]
             damped.append(
-                {
-                    "number": number,
-                    "rigid_body": bool(number <= self.rigid.size and self.rigid[number - 1]),
-                    "index": j + 1,
-                    "kind": "oscillatory" if p.imag > 0 else "overdamped",
-                    "eigenvalue_real": float(p.real),
-                    "eigenvalue_imag": float(p.imag),
-                    "natural_frequency_hz": float(self.natural_omega[j] / (2 * math.pi)),
-                    "damped_frequency_hz": float(p.imag / (2 * math.pi)),
-                    "damping_ratio": float(zeta[j]),
-                    "decay_rate_per_s": float(alpha[j]),
-                    "settling_time_s": float(settle[j]) if math.isfinite(settle[j]) else None,
-                    "dominant_dof": labels[int(dom[j])],
-                    "shape_real": u.real.tolist(),
-                    "shape_imag": u.imag.tolist(),
-                }
+                DampedMode(
+                    number=number,
+                    rigid_body=bool(number <= self.rigid.size and self.rigid[number - 1]),
+                    index=j + 1,
+                    kind="oscillatory" if p.imag > 0 else "overdamped",
+                    eigenvalue_real=float(p.real),
+                    eigenvalue_imag=float(p.imag),
+                    natural_frequency_hz=float(self.natural_omega[j] / (2 * math.pi)),
+                    damped_frequency_hz=float(p.imag / (2 * math.pi)),
+                    damping_ratio=float(zeta[j]),
+                    decay_rate_per_s=float(alpha[j]),
+                    settling_time_s=float(settle[j]) if math.isfinite(settle[j]) else None,
+                    dominant_dof=labels[int(dom[j])],
+                    shape_real=u.real.tolist(),
+                    shape_imag=u.imag.tolist(),
+                )
             )
-        return {
-            "method": self.method,
-            "solver": self.solver,
-            "dof_labels": labels,
-            "rigid_body_modes": self.rigid_body_modes,
-            "modes": modes,
-            "damped_modes": damped,
-        }
+        return damped
+
+
+@dataclass(frozen=True)
+class Mode(Result):
+    """One undamped mode in the modal document."""
+
+    number: int = field(metadata=about(NUMBER))
+    index: int = field(metadata=about("the same as number (kept for older clients)"))
+    frequency_hz: float = field(metadata=about("natural frequency, Hz (exactly 0 if rigid-body)"))
+    omega_rad_s: float = field(metadata=about("natural circular frequency, rad/s"))
+    rigid_body: bool
+    shape: list[float] = field(metadata=about("mass-normalised shape, by dof_labels (m, rad)"))
+    dominant_dof: str
+    energy_by_body: dict[str, float] = field(metadata=about("kinetic-energy share by body"))
+    energy_by_dof: dict[str, float] = field(metadata=about("kinetic-energy share by DOF"))
+
+
+@dataclass(frozen=True)
+class DampedMode(Result):
+    """One damped root p (one per conjugate pair, Im p ≥ 0) and its complex shape."""
+
+    number: int = field(metadata=about(f"{NUMBER}; here the mode this damped root belongs to"))
+    rigid_body: bool = field(metadata=about("the root belongs to a (damped) rigid-body mode"))
+    index: int = field(metadata=about("position in damped_modes, 1-based (ascending |p|)"))
+    kind: Literal["oscillatory", "overdamped"]
+    eigenvalue_real: float = field(metadata=about("Re p, 1/s"))
+    eigenvalue_imag: float = field(metadata=about("Im p, rad/s"))
+    natural_frequency_hz: float = field(metadata=about("|p| / 2π, Hz"))
+    damped_frequency_hz: float = field(metadata=about("Im p / 2π, Hz"))
+    damping_ratio: float = field(metadata=about("−Re p / |p|"))
+    decay_rate_per_s: float = field(metadata=about("α = −Re p, 1/s"))
+    settling_time_s: float | None = field(metadata=about("ln(100)/α, s; null when undamped"))
+    dominant_dof: str
+    shape_real: list[float]
+    shape_imag: list[float]
+
+
+@dataclass(frozen=True)
+class ModalDocument(Result):
+    """The modal JSON document of a :class:`ModalResult`: its undamped and damped modes."""
+
+    method: Method
+    solver: Literal["dense", "sparse"]
+    dof_labels: list[str]
+    rigid_body_modes: int
+    modes: list[Mode]
+    damped_modes: list[DampedMode]
 
 
 # ---------------------------------------------------------------------------

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -22,6 +22,7 @@ from threadpoolctl import ThreadpoolController
 
 from .assembly import SystemMatrices, assemble
 from .model import FloatArray, Issue, Machine, ModelError
+from .results import Result, about
 
 InitialValues = Mapping[str, float] | FloatArray | None
 
@@ -41,13 +42,23 @@ class ResponseResult:
     v: FloatArray
 
     def to_dict(self) -> dict[str, Any]:
-        """The response JSON document: ``{"t", "dof_labels", "q": {label: [...]}, "v": {...}}``."""
-        return {
-            "t": self.t.tolist(),
-            "dof_labels": self.dof_labels,
-            "q": dict(zip(self.dof_labels, self.q.T.tolist(), strict=True)),
-            "v": dict(zip(self.dof_labels, self.v.T.tolist(), strict=True)),
-        }
+        """The response JSON document (:class:`ResponseDocument`)."""
+        return ResponseDocument(
+            t=self.t.tolist(),
+            dof_labels=self.dof_labels,
+            q=dict(zip(self.dof_labels, self.q.T.tolist(), strict=True)),
+            v=dict(zip(self.dof_labels, self.v.T.tolist(), strict=True)),
+        ).to_dict()
+
+
+@dataclass(frozen=True)
+class ResponseDocument(Result):
+    """The free response's JSON document: q(t) and q̇(t) by DOF label."""
+
+    t: list[float] = field(metadata=about("time, s"))
+    dof_labels: list[str]
+    q: dict[str, list[float]] = field(metadata=about("displacements by label, m or rad"))
+    v: dict[str, list[float]] = field(metadata=about("velocities by label, m/s or rad/s"))
 
 
 def state_matrix(mats: SystemMatrices) -> FloatArray:

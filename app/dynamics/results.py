@@ -6,13 +6,37 @@ from __future__ import annotations
 import types
 from collections.abc import Mapping
 from dataclasses import fields
-from typing import Any, Self, Union, get_args, get_origin, get_type_hints
+from typing import Any, ClassVar, Self, Union, get_args, get_origin, get_type_hints
+
+#: what a mode number is, in every result that carries one
+NUMBER = (
+    "the mode number: the modal analysis numbers the undamped modes of the machine at rest "
+    "1, 2, … by ascending frequency, rigid-body modes included (first, marked rigid_body); "
+    "every other result carries the number of the mode of the same shape (MAC), so one "
+    "physical mode has one number in every table and chart"
+)
+#: what "natural frequency" means in every operating result
+NATURAL_FREQUENCY = (
+    "natural frequency f_n = |p|/2π of the damped root p (not the damped frequency Im p/2π)"
+)
+DAMPING_RATIO = "damping ratio ζ = −Re p/|p| of the damped root"
+
+
+def about(description: str) -> dict[str, str]:
+    """A result field's metadata (``dataclasses.field(metadata=...)``): what it is, with its
+    unit, as the API's documents describe it."""
+    return {"description": description}
+
+
+_SCALARS = {float, int, str, bool}
 
 
 def plain(value: Any) -> Any:
     """A result's value as JSON-ready data: nested results by their own ``to_dict``."""
     if isinstance(value, Result):
         return value.to_dict()
+    if type(value) is list and (not value or type(value[0]) in _SCALARS):
+        return list(value)  # a list of numbers (shapes, spectra): a list has one item type
     if isinstance(value, list | tuple):
         return [plain(v) for v in value]
     if isinstance(value, dict):
@@ -38,16 +62,21 @@ def typed(hint: Any, value: Any) -> Any:
 
 
 class Result:
-    """Mixin of a frozen result dataclass: ``to_dict`` gives its fields (and any
-    :meth:`aliases`) as the JSON document, ``from_dict`` reads that document back."""
+    """Mixin of a frozen result dataclass: ``to_dict`` gives its fields (and its
+    :attr:`ALIASES`) as the JSON document, ``from_dict`` reads that document back.
 
-    def aliases(self) -> dict[str, Any]:
-        """Keys derived from the fields that the document also carries (none by default)."""
-        return {}
+    The dataclass is the document's one definition: the API's response models are made from
+    its fields, their types and their ``metadata`` (:func:`about`) and its docstring."""
+
+    #: keys the document also carries, each the value of a field: {key: field name}
+    ALIASES: ClassVar[Mapping[str, str]] = {}
+    #: the fields the document may leave out (a class's ``to_dict`` drops them); it has
+    #: every other field, defaulted or not
+    OPTIONAL_KEYS: ClassVar[tuple[str, ...]] = ()
 
     def to_dict(self) -> dict[str, Any]:
         out = {f.name: plain(getattr(self, f.name)) for f in fields(self)}  # type: ignore[arg-type]
-        out.update(self.aliases())
+        out.update({key: out[name] for key, name in self.ALIASES.items()})
         return out
 
     @classmethod

@@ -4,6 +4,7 @@ boundaries as velocity RMS, mm/s."""
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Literal
 
 
 @dataclass(frozen=True)
@@ -51,7 +52,11 @@ SEVERITY_LIMITS: dict[str, tuple[float, float, float]] = {
 }
 
 
-def severity_zone(v_rms_mm_s: float, standard: str = DEFAULT_STANDARD) -> str:
+#: a severity zone: A (new machine), B (unrestricted operation), C (restricted), D (damaging)
+SeverityZone = Literal["A", "B", "C", "D"]
+
+
+def severity_zone(v_rms_mm_s: float, standard: str = DEFAULT_STANDARD) -> SeverityZone:
     """Zone A (new machine), B (unrestricted operation), C (restricted), D (damaging)."""
     a, b, c = SEVERITY_LIMITS[standard]
     return "A" if v_rms_mm_s <= a else "B" if v_rms_mm_s <= b else "C" if v_rms_mm_s <= c else "D"

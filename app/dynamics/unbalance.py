@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -15,8 +15,8 @@ from .assembly import assemble
 from .model import FloatArray, Machine, ModelError
 from .points import check_point, default_points, generalized_force, point_row
 from .progress import Progress, report
-from .results import Result
-from .severity import DEFAULT_STANDARD, SEVERITY_LIMITS, severity_zone
+from .results import Result, about
+from .severity import DEFAULT_STANDARD, SEVERITY_LIMITS, SeverityZone, severity_zone
 from .spin import (
     SpinModel,
     check_bounded,
@@ -30,6 +30,13 @@ from .spin import (
 )
 from .verdicts import severity
 
+#: how the velocity RMS of several rotors is summed (each rotor's harmonic its own frequency)
+RMS_TEXT = (
+    "velocity RMS, mm/s, per axis: each rotor's harmonic contributes its peak velocity/√2 "
+    "(ω|u|/√2), and the rotors' harmonics (different frequencies) are summed in power: "
+    "√(Σ_rotors (ω|u|)²/2)"
+)
+
 
 @dataclass(frozen=True)
 class UnbalancePoint(Result):
@@ -39,30 +46,63 @@ class UnbalancePoint(Result):
 
     label: str
     body: str
-    point: list[float]
-    displacement_peak_m: dict[str, list[float]]
-    velocity_rms_mm_s: dict[str, list[float]]
-    velocity_rms_max_mm_s: list[float]
-    nominal_velocity_rms_mm_s: float | None
-    nominal_zone: str
+    point: list[float] = field(metadata=about("body frame, m"))
+    displacement_peak_m: dict[str, list[float]] = field(
+        metadata=about("peak displacement per axis x, y, z, m: the rotors' amplitudes summed")
+    )
+    velocity_rms_mm_s: dict[str, list[float]] = field(metadata=about(RMS_TEXT))
+    velocity_rms_max_mm_s: list[float] = field(
+        metadata=about(
+            "the largest of the three axes' velocity RMS at each speed, mm/s: the "
+            "severity zone is judged by the largest axis"
+        )
+    )
+    nominal_velocity_rms_mm_s: float | None = field(
+        metadata=about(
+            "velocity_rms_max_mm_s at exactly the nominal speed, mm/s; null only when "
+            "nominal_unbounded (an undamped resonance at the nominal speed)"
+        )
+    )
+    nominal_zone: SeverityZone = field(
+        metadata=about(
+            "severity zone of the largest axis at exactly the nominal speed (D when unbounded)"
+        )
+    )
 
 
 @dataclass(frozen=True)
 class UnbalanceResult(Result):
-    """Unbalance response at drive speeds speed_rpm (S,) rpm, the nominal speed among them
-    unless unbounded; zone_limits_mm_s: A/B, B/C, C/D boundaries of the standard, mm/s."""
+    """Unbalance response over the drive's speed range and severity at nominal speed."""
 
-    speed_rpm: list[float]
-    nominal_rpm: float
-    nominal_rotor_rpm: dict[str, float]
-    nominal_unbounded: bool
-    unbounded_speeds_rpm: list[float]
+    speed_rpm: list[float] = field(
+        metadata=about(
+            "drive speeds, rpm: equally spaced over its range with the nominal speed "
+            "exactly among them; speeds in unbounded_speeds_rpm left out"
+        )
+    )
+    nominal_rpm: float = field(metadata=about("the drive's nominal speed, rpm"))
+    nominal_rotor_rpm: dict[str, float] = field(
+        metadata=about("every rotor's own speed, rpm, with the drive at its nominal speed")
+    )
+    nominal_unbounded: bool = field(
+        metadata=about(
+            "an unbalance excites an undamped mode at its natural frequency at the nominal "
+            "speed: the response there is unbounded"
+        )
+    )
+    unbounded_speeds_rpm: list[float] = field(
+        metadata=about("drive speeds where the response is unbounded (undamped resonance), rpm")
+    )
     points: list[UnbalancePoint]
     standard: str
-    zone_limits_mm_s: dict[str, float]
-    #: the severity at the nominal speed in words, and what to do (:mod:`.verdicts`)
-    verdict: str = ""
-    action: str = ""
+    zone_limits_mm_s: dict[str, float] = field(
+        metadata=about("zone boundaries A/B, B/C, C/D of velocity RMS, mm/s")
+    )
+    #: made by :mod:`.verdicts`
+    verdict: str = field(
+        default="", metadata=about("the severity at the nominal speed, in plain words")
+    )
+    action: str = field(default="", metadata=about("what to do about it, in plain words"))
 
 
 def _unbalance_at(

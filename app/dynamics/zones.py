@@ -3,14 +3,15 @@ and the verdict at the nominal speed. Frequencies in Hz, speeds in rpm."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
-from typing import Any
+from collections.abc import Mapping
+from dataclasses import dataclass, field, replace
+from typing import ClassVar, Literal
 
 import numpy as np
 
 from .model import Machine, ModelError
 from .progress import Progress, report
-from .results import Result
+from .results import DAMPING_RATIO, NATURAL_FREQUENCY, NUMBER, Result, about
 from .spin import (
     ExcitationLine,
     at_nominal,
@@ -24,53 +25,83 @@ from .spin import (
 from .tracking import Curve, Track, Tracker
 from .verdicts import distance_rpm, resonance_action
 
+#: what bounds a zone's end: the excitation crosses a band edge there ('band'), the speed
+#: range ends ('range'), the root stops being oscillatory ('mode')
+Edge = Literal["band", "range", "mode"]
+
 
 @dataclass(frozen=True)
 class Zone(Result):
-    """A resonance zone of mode ``number`` excited by an order of a rotor: [from, to] in
-    drive rpm and the rotor's own rpm, what bounds each end ('band', 'range', 'mode'), and
-    f_n (Hz) and ζ at at_drive_rpm (rpm); index: its position in the zones."""
+    """A resonance zone of mode ``number`` excited by an order of a rotor."""
 
-    rotor: str
-    order: float
-    number: int
-    frequency_hz: float
-    damping_ratio: float
-    at_drive_rpm: float
-    drive_rpm: list[float]
-    rotor_rpm: list[float]
-    edges: list[str]
-    index: int = -1
-    #: how far the nominal speed is from the zone, drive rpm (0: inside)
-    distance_rpm: float = 0.0
+    ALIASES: ClassVar[Mapping[str, str]] = {"mode": "number"}
 
-    def aliases(self) -> dict[str, Any]:
-        return {"mode": self.number}
+    rotor: str = field(metadata=about("the rotor (its body) whose order excites"))
+    order: float = field(metadata=about("excitation multiple of that rotor's speed"))
+    number: int = field(
+        metadata=about(
+            f"{NUMBER}; the mode is followed along speed by its shape (MAC) and numbered by "
+            "its shape at the lowest speed analysed"
+        )
+    )
+    frequency_hz: float = field(metadata=about(f"{NATURAL_FREQUENCY}, Hz, at at_drive_rpm"))
+    damping_ratio: float = field(metadata=about(f"{DAMPING_RATIO}, at at_drive_rpm"))
+    at_drive_rpm: float = field(
+        metadata=about(
+            "drive speed where the order line meets f_n inside the zone (its middle when it "
+            "does not), rpm"
+        )
+    )
+    drive_rpm: list[float] = field(
+        metadata=about(
+            "the zone [from, to] in drive rpm: excitation within f_n(1 ± ζ) (or "
+            "f_n(1 ± margin)); each edge found by root finding to 1e-4 rpm"
+        )
+    )
+    rotor_rpm: list[float] = field(metadata=about("the same zone in the exciting rotor's own rpm"))
+    edges: list[Edge] = field(
+        metadata=about(
+            "what bounds each end: 'band' the excitation crosses a band edge there, 'range' "
+            "the speed range ends (the zone goes on beyond it), 'mode' the root stops being "
+            "oscillatory (located to 0.05 rpm)"
+        )
+    )
+    index: int = field(default=-1, metadata=about("position in zones"))
+    distance_rpm: float = field(
+        default=0.0,
+        metadata=about(
+            "how far the nominal speed is from the zone, drive rpm (0: inside it); rank the "
+            "zones by it"
+        ),
+    )
 
 
 @dataclass(frozen=True)
 class Nominal(Result):
-    """The nominal speed (drive rpm; each rotor's rpm), whether zones hold it, and which
-    (indices into the zones, the one whose band holds it nearest its f_n first)."""
+    """The nominal speed, whether zones hold it, and which."""
 
-    drive_rpm: float
-    rotor_rpm: dict[str, float]
-    inside: bool
-    zones: list[int]
+    drive_rpm: float = field(metadata=about("the drive's nominal speed, rpm"))
+    rotor_rpm: dict[str, float] = field(metadata=about("every rotor's own speed there, rpm"))
+    inside: bool = field(metadata=about("the nominal speed is inside a resonance zone"))
+    zones: list[int] = field(
+        metadata=about(
+            "indices of the zones that hold it, the one whose band holds it nearest its f_n first"
+        )
+    )
 
 
 @dataclass(frozen=True)
 class ZonesResult(Result):
-    """Resonance zones over speed_range_rpm (rpm) and the verdict at the nominal speed."""
+    """Resonance zones over the drive's speed range and the verdict at nominal speed."""
 
     zones: list[Zone]
     nominal_rpm: float
-    nominal: Nominal
-    verdict: str
+    nominal: Nominal = field(metadata=about("judged at exactly the nominal speed"))
+    verdict: str = field(metadata=about("in plain words, in the drive's rpm and each rotor's own"))
     criterion: str
     speed_range_rpm: list[float]
-    #: what to do about the nominal speed's place among the zones (:mod:`.verdicts`)
-    action: str = ""
+    #: made by :mod:`.verdicts`
+    action: str = field(default="", metadata=about("what to do about it, in plain words"))
 
 
 def resonance_zones(
@@ -204,8 +235,8 @@ def _zone(
     at = centre[0] if centre else 0.5 * (a + b)
     p, _ = tr.at(track, at)
 
-    def kind(k: str, x: float) -> str:
-        return k if k == "band" else "range" if x in rng else "mode"
+    def kind(k: str, x: float) -> Edge:
+        return "band" if k == "band" else "range" if x in rng else "mode"
 
     return Zone(
         rotor=line.rotor,

@@ -2,13 +2,10 @@
 
 from .api import (
     CampbellRequest,
-    CampbellResultOut,
     DefinitionChange,
     ErrorBody,
     FrfRequest,
-    FrfResultOut,
     HarmonicRequest,
-    HarmonicResultOut,
     IdentifyRequest,
     InlineCampbellRequest,
     InlineFrfRequest,
@@ -20,9 +17,7 @@ from .api import (
     MachineOut,
     MachineSummary,
     ModalRequest,
-    ModalResultOut,
     ResponseRequest,
-    ResponseResultOut,
     RevisionDiffOut,
     RevisionOut,
     RevisionSummary,
@@ -30,22 +25,27 @@ from .api import (
     SnapshotOut,
     SnapshotSummary,
     UnbalanceRequest,
-    UnbalanceResultOut,
     ZonesRequest,
-    ZonesResultOut,
 )
 from .auth import KeyCreate, KeyCreated, KeyOut, RoleName, WhoAmI
 from .machine import BodyDefinition, ElementDefinition, MachineDefinition
 from .results import (
+    CampbellResultOut,
     CompareOut,
+    FrfResultOut,
+    HarmonicResultOut,
     HealthOut,
     IdentificationOut,
     JsonSchemaDocument,
+    ModalResultOut,
     ModalShiftOut,
     PlotlyFigure,
     PresetSummary,
+    ResponseResultOut,
     StandardOut,
     TrendOut,
+    UnbalanceResultOut,
+    ZonesResultOut,
 )
 
 __all__ = [

@@ -1,5 +1,6 @@
-"""Typed responses of the condition, identification, health, preset and chart endpoints
-(the modal and operating results are in `api.py`)."""
+"""Typed responses: the core's results (modal, response, operating, comparison,
+identification) as models made from its dataclasses (:mod:`.derive`), and the responses the
+services shape themselves (health, presets, standards, trends, charts)."""
 
 from __future__ import annotations
 
@@ -7,14 +8,17 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
-from app.dynamics.identify import NOT_MATCHED_MAC
+from app.dynamics.campbell import CampbellResult
+from app.dynamics.frf import FrfResult
+from app.dynamics.harmonic import HarmonicResult
+from app.dynamics.identify import IdentificationReport, ModalComparison
+from app.dynamics.modal import DampedMode, ModalDocument, Mode
+from app.dynamics.response import ResponseDocument
+from app.dynamics.results import NUMBER
+from app.dynamics.unbalance import UnbalanceResult
+from app.dynamics.zones import Nominal, Zone, ZonesResult
 
-NUMBER = (
-    "the mode number: the modal analysis numbers the undamped modes of the machine at rest "
-    "1, 2, … by ascending frequency, rigid-body modes included (first, marked rigid_body); "
-    "every other result carries the number of the mode of the same shape (MAC), so one "
-    "physical mode has one number in every table and chart"
-)
+from .derive import response_model
 
 
 class _Out(BaseModel):
@@ -54,49 +58,11 @@ class StandardOut(_Out):
     )
 
 
-class ModePair(_Out):
-    """One elastic mode of a paired with one of b by the mass-weighted MAC."""
-
-    number: int = Field(description=f"{NUMBER}; here the number in a (the reference)")
-    mode_a: int = Field(description="the mode's number in a")
-    mode_b: int = Field(description="the number of its partner in b (b's own numbering)")
-    mac: float = Field(description="mass-weighted MAC of the pair, 0–1")
-    uncertain: bool = Field(description="a weak pairing: MAC below uncertain_below")
-    frequency_a_hz: float
-    frequency_b_hz: float
-    shift_hz: float = Field(description="f_b − f_a, Hz")
-    shift_percent: float = Field(description="100 (f_b − f_a)/f_a, %")
-    damping_ratio_a: float | None = Field(description="ζ of the mode's own damped root in a")
-    damping_ratio_b: float | None
-    damping_ratio_change: float | None = Field(description="ζ_b − ζ_a")
-    dominant_dof_a: str
-    dominant_dof_b: str
-
-
-class ModalShiftOut(_Out):
-    """Elastic modes of two states paired by the mass-weighted MAC (Hungarian)."""
-
-    modes_a: list[int] = Field(description="numbers of a's elastic modes (rows of mac)")
-    modes_b: list[int] = Field(description="numbers of b's elastic modes (columns of mac)")
-    mac: list[list[float]] = Field(description="(modes_a × modes_b) mass-weighted MAC")
-    pairs: list[ModePair]
-    uncertain_below: float = Field(description="pairs with a MAC below this are uncertain")
-    verdict: str = Field(description="the comparison in one plain sentence")
-    action: str = Field(description="what to do about it")
-
-
 class CompareSide(_Out):
     kind: Literal["baseline", "snapshot"]
     id: int | None = Field(None, description="the snapshot's id")
     revision: int | None = Field(None, description="the baseline's revision")
     label: str
-
-
-class CompareOut(ModalShiftOut):
-    """Snapshot a against b (or its baseline revision)."""
-
-    a: CompareSide
-    b: CompareSide
 
 
 class TrendMode(_Out):
@@ -135,96 +101,6 @@ class TrendOut(_Out):
     snapshots: list[TrendSnapshot]
 
 
-Status = Literal["identifiable", "not identifiable", "not determined", "at bound"]
-
-
-class GroupResult(_Out):
-    group: str
-    elements: list[str]
-    stiffness_factor: float = Field(description="identified factor, × the definition's")
-    stiffness_std: float | None = Field(description="σ where the fit is linear there")
-    stiffness_interval: list[float] = Field(description="95 % profile-likelihood interval")
-    stiffness_status: Status
-    damping_factor: float | None = None
-    damping_std: float | None = None
-    damping_interval: list[float] | None = None
-    damping_status: Status | None = None
-    verdict: str = Field(description="the group's result in words")
-    confounded_with: list[str] = Field(description="groups the data cannot tell it apart from")
-    stiffness_reason: str = Field(
-        "", description="why the stiffness factor is no confident answer ('': it is)"
-    )
-    damping_reason: str | None = Field(
-        None, description="why the damping factor is no confident answer ('': it is)"
-    )
-    plain: str = Field(description="the group's state in plain words")
-    action: str = Field(description="what to do about the group")
-
-
-class GoodnessOfFit(_Out):
-    chi2: float
-    dof: int
-    p_value: float | None
-    acceptable: bool
-    text: str
-    worst_hz: list[float] = Field(
-        default_factory=list,
-        description="a rejected fit: the measured modes (Hz) with the largest shares of χ²",
-    )
-
-
-class Residual(_Out):
-    measured_hz: float
-    model_hz: float = Field(description="the identified model's frequency of this mode, Hz")
-    baseline_hz: float = Field(description="the baseline's frequency of the same shape, Hz")
-    number: int = Field(description=f"{NUMBER}; the baseline's number of this mode")
-    model_mode: int = Field(description="its position in the identified model's modes")
-    residual_percent: float
-    chi2: float = Field(0.0, description="this mode's share of χ² (frequency, damping, shape)")
-
-
-class NotMatched(_Out):
-    measured_hz: float
-    best_mac: float = Field(description="its shape's best MAC with any model mode")
-
-
-class IdentificationOut(_Out):
-    """The identification report (see docs/numerics.md, Technical state)."""
-
-    groups: list[GroupResult]
-    identifiable: bool
-    condition_number: float | None
-    confounded: list[list[str]]
-    goodness_of_fit: GoodnessOfFit
-    at_bound: list[str]
-    not_determined: list[str]
-    measure_next: list[str] = Field(description="what to measure next, in plain words")
-    residuals: list[Residual]
-    rms_residual_percent: float
-    cost: float
-    evaluations: int
-    method: str
-    frequency_error: float | list[float] = Field(
-        description="relative σ of the frequencies: one for all modes or one per mode"
-    )
-    damping_fitted: bool
-    not_matched: list[NotMatched] = Field(
-        default_factory=list,
-        description="measured modes whose shapes match no model mode (MAC below "
-        f"{NOT_MATCHED_MAC:g} with every one): neither paired nor fitted",
-    )
-    verdict: str = Field(description="the identification in plain words")
-    action: str = Field(description="the recommended action")
-    condition: dict[str, dict[str, float]] = Field(
-        description="the identified state as a snapshot condition {element: {stiffness, damping}}"
-    )
-    revision: int
-    identified_by: str
-    snapshot: int | None = Field(None, description="the snapshot whose data were used")
-    saved_snapshot: int | None = Field(None, description="the snapshot save_as stored")
-    saved_flagged: bool | None = Field(None, description="that snapshot is flagged as doubtful")
-
-
 class JsonSchemaDocument(BaseModel):
     """A JSON Schema (draft 2020-12) of an object, as pydantic writes it."""
 
@@ -238,3 +114,43 @@ class JsonSchemaDocument(BaseModel):
     defs: dict[str, dict[str, Any]] = Field(
         default_factory=dict, alias="$defs", description="the nested definitions"
     )
+
+
+# ------------------------------------------------------------------ the core's results
+# Each a model made from the core's dataclass (nested results first, so that the names the
+# document has always shown are the ones its parts keep).
+
+ModeOut = response_model(Mode, "ModeOut")
+DampedModeOut = response_model(DampedMode, "DampedModeOut")
+ModalResultOut = response_model(ModalDocument, "ModalResultOut")
+ResponseResultOut = response_model(ResponseDocument, "ResponseResultOut")
+HarmonicResultOut = response_model(HarmonicResult, "HarmonicResultOut")
+FrfResultOut = response_model(FrfResult, "FrfResultOut")
+UnbalanceResultOut = response_model(UnbalanceResult, "UnbalanceResultOut")
+ZoneOut = response_model(Zone, "ZoneOut")
+NominalOut = response_model(Nominal, "NominalOut")
+ZonesResultOut = response_model(ZonesResult, "ZonesResultOut")
+CampbellResultOut = response_model(CampbellResult, "CampbellResultOut")
+ModalShiftOut = response_model(ModalComparison, "ModalShiftOut")
+CompareOut = response_model(
+    ModalComparison,
+    "CompareOut",
+    "Snapshot a against b (or its baseline revision): elastic modes paired by the "
+    "mass-weighted MAC.",
+    a=(CompareSide, Field(description="the reference")),
+    b=(CompareSide, Field(description="what is compared with it")),
+)
+IdentificationOut = response_model(
+    IdentificationReport,
+    "IdentificationOut",
+    "The identification report (see docs/numerics.md, Technical state): the core's report, "
+    "the revision and who ran it, and what was stored.",
+    revision=(int, Field(description="the revision identified")),
+    identified_by=(str, Field(description="who ran it: 'NAME (key N)'")),
+    snapshot=(int | None, Field(None, description="the snapshot whose data were used")),
+    saved_snapshot=(int | None, Field(None, description="the snapshot save_as stored")),
+    saved_flagged=(
+        bool | None,
+        Field(None, description="that snapshot is flagged as doubtful"),
+    ),
+)
