@@ -19,6 +19,7 @@ from app.main import create_app
 from app.services import auth
 from app.services.machines import seed_presets
 
+from .api_helpers import checked_request
 from .pg_server import TEMPLATE, PgServer, pg_server
 
 #: The databases that the database tests run on (``database_url``, ``db_client``).
@@ -57,6 +58,17 @@ def shared_assets() -> Iterator[Assets]:
     with pytest.MonkeyPatch.context() as mp:
         mp.setattr(app_main, "Assets", shared)
         yield assets
+
+
+@pytest.fixture(scope="session", autouse=True)
+def declared_bodies() -> Iterator[None]:
+    """Every 2xx JSON body any TestClient of the session receives is validated against the
+    response model its route declares (tests.api_helpers.check_body): the routes answer
+    cached JSON text, which FastAPI does not check, so a result that drifts from its
+    documented model fails the test that asked for it."""
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(TestClient, "request", checked_request)
+        yield
 
 
 @cache

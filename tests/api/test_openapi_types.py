@@ -1,14 +1,19 @@
-"""Every 2xx response of the API declares a typed schema (the core's typed results)."""
+"""Every 2xx response of the API declares a typed schema (the core's typed results), and
+every 2xx JSON body the tests receive is what its route declares."""
 
 from __future__ import annotations
 
 from typing import Any
 
+import pytest
 from fastapi import FastAPI
 from fastapi.responses import JSONResponse, Response
-from pydantic import BaseModel
+from fastapi.testclient import TestClient
+from pydantic import BaseModel, ConfigDict
+from sqlalchemy import text
 
 from app.main import create_app
+from tests.api_helpers import UndeclaredBody
 
 
 def _resolve(doc: dict[str, Any], schema: dict[str, Any]) -> dict[str, Any]:
@@ -95,3 +100,75 @@ def test_the_walker_reports_schema_less_and_free_form_routes() -> None:
         "GET /free-list 200",
         "GET /raw 200",
     ]
+
+
+# ---------------------------------------------------------------- the declared bodies
+
+
+class _Point(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+    x: float
+    label: str
+
+
+def _drifting_app() -> FastAPI:
+    """Routes that answer JSON text (as the app's cached analyses do), each declaring a
+    model: one body matches it, one lacks a field, one has an undocumented key, one 202
+    answers its own declared model, one answers a body of the wrong model."""
+    app = FastAPI()
+    text = {
+        "/good": '{"x": 1.5, "label": "a"}',
+        "/missing": '{"x": 1.5}',
+        "/extra": '{"x": 1.5, "label": "a", "unit": "m"}',
+    }
+    for path, body in text.items():
+        app.get(path, response_model=_Point)(
+            lambda body=body: Response(body, media_type="application/json")
+        )
+    accepted = {202: {"model": _Thing, "description": "a job"}}
+
+    @app.get("/job", response_model=_Point, responses=accepted)
+    def job() -> Response:
+        return Response('{"name": "job 1"}', 202, media_type="application/json")
+
+    @app.get("/job-wrong", response_model=_Point, responses=accepted)
+    def job_wrong() -> Response:
+        return Response('{"x": 1.5, "label": "a"}', 202, media_type="application/json")
+
+    @app.get("/free")
+    def free() -> Response:
+        return Response('{"anything": 1}', media_type="application/json")
+
+    return app
+
+
+def test_a_body_its_declared_model_refuses_fails_the_test_that_asked_for_it() -> None:
+    # the check must be able to fail: TestClient checks every 2xx JSON body (tests/conftest.py)
+    client = TestClient(_drifting_app())
+    for path in ("/good", "/job", "/free"):
+        assert client.get(path).status_code in (200, 202), path
+    for path, words in [
+        ("/missing", "label"),
+        ("/extra", "unit"),
+        ("/job-wrong", "_Thing"),
+    ]:
+        with pytest.raises(UndeclaredBody, match=words):
+            client.get(path)
+
+
+def test_a_cached_document_that_drifted_fails_the_test(client) -> None:
+    # the app's own routes are checked: a stored modal result whose cached JSON has lost a
+    # field (as a document cached before a change of its result type would) is refused
+    assert client.post("/api/machines/1/modal", json={}).status_code == 200
+    engine = client.app.state.engine
+    with engine.begin() as conn:
+        changed = conn.execute(
+            text(
+                "UPDATE analysis_cache SET result = replace(result, '\"solver\":', "
+                "'\"solver_name\":') WHERE kind = 'modal'"
+            )
+        ).rowcount
+    assert changed >= 1
+    with pytest.raises(UndeclaredBody, match="solver"):
+        client.post("/api/machines/1/modal", json={})
