@@ -8,8 +8,8 @@ fields (:mod:`app.dynamics.definition`).
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import asdict, dataclass
-from typing import Any
+from dataclasses import dataclass, field
+from typing import Any, Literal
 
 from pydantic import BaseModel
 
@@ -21,6 +21,7 @@ from .definition import (
     SpeedRange,
     TiedTo,
 )
+from .results import Result, about
 
 AXES = ("x", "y", "z")
 _LISTS: dict[str, tuple[str, str, type[BaseModel]]] = {
@@ -32,20 +33,22 @@ _LISTS: dict[str, tuple[str, str, type[BaseModel]]] = {
 _NESTED: dict[str, type[BaseModel]] = {"speed_rpm": SpeedRange, "tied_to": TiedTo}
 
 
+ChangeKind = Literal["changed", "added", "removed", "reordered"]
+
+
 @dataclass(frozen=True)
-class Change:
-    """One changed field: ``path`` in the new definition's terms (``elements[2].stiffness[2]``,
-    or the old one's for a removal), ``kind`` changed | added | removed, the old and new
-    values (None when absent) and ``text``, the change in words."""
+class Change(Result):
+    """One field changed between two revisions."""
 
-    path: str
-    kind: str
-    old: Any
-    new: Any
-    text: str
-
-    def to_dict(self) -> dict[str, Any]:
-        return asdict(self)
+    path: str = field(metadata=about("field path in the newer revision (the older for a removal)"))
+    kind: ChangeKind
+    old: Any = field(metadata=about("the old value (null: absent)"))
+    new: Any = field(metadata=about("the new value (null: absent)"))
+    text: str = field(
+        metadata=about(
+            "the change in words, e.g. \"element 'isolator-1' stiffness z: 800000 → 560000 N/m\""
+        )
+    )
 
 
 def _meta(model: type[BaseModel], key: str) -> tuple[str, str]:
@@ -88,7 +91,7 @@ class _Differ:
         self.changes: list[Change] = []
 
     def add(self, path: str, old: Any, new: Any, what: str, unit: str) -> None:
-        kind = "added" if old is None else "removed" if new is None else "changed"
+        kind: ChangeKind = "added" if old is None else "removed" if new is None else "changed"
         u = f" {unit}" if unit and not isinstance(old or new, str) else ""
         if isinstance(old, list | dict) or isinstance(new, list | dict):
             text = f"{what}: {kind}"

@@ -28,20 +28,37 @@ def about(description: str) -> dict[str, str]:
     return {"description": description}
 
 
-_SCALARS = {float, int, str, bool}
+_SCALARS = {float, int, str, bool, type(None)}
 
 
 def plain(value: Any) -> Any:
     """A result's value as JSON-ready data: nested results by their own ``to_dict``."""
+    kind = type(value)
+    if kind in _SCALARS:
+        return value
     if isinstance(value, Result):
         return value.to_dict()
-    if type(value) is list and (not value or type(value[0]) in _SCALARS):
-        return list(value)  # a list of numbers (shapes, spectra): a list has one item type
+    # a list or dict of numbers (a shape, a spectrum, energies by DOF): one item type each
+    if kind is list and (not value or type(value[0]) in _SCALARS):
+        return list(value)
+    if kind is dict and (not value or type(next(iter(value.values()))) in _SCALARS):
+        return dict(value)
     if isinstance(value, list | tuple):
         return [plain(v) for v in value]
     if isinstance(value, dict):
         return {k: plain(v) for k, v in value.items()}
     return value
+
+
+_NAMES: dict[type, tuple[str, ...]] = {}
+
+
+def _names(cls: type) -> tuple[str, ...]:
+    """The field names of a result class (looked up once a class)."""
+    names = _NAMES.get(cls)
+    if names is None:
+        names = _NAMES[cls] = tuple(f.name for f in fields(cls))
+    return names
 
 
 def typed(hint: Any, value: Any) -> Any:
@@ -75,7 +92,7 @@ class Result:
     OPTIONAL_KEYS: ClassVar[tuple[str, ...]] = ()
 
     def to_dict(self) -> dict[str, Any]:
-        out = {f.name: plain(getattr(self, f.name)) for f in fields(self)}  # type: ignore[arg-type]
+        out = {name: plain(getattr(self, name)) for name in _names(type(self))}
         out.update({key: out[name] for key, name in self.ALIASES.items()})
         return out
 

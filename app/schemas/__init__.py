@@ -2,7 +2,6 @@
 
 from .api import (
     CampbellRequest,
-    DefinitionChange,
     ErrorBody,
     FrfRequest,
     HarmonicRequest,
@@ -32,6 +31,7 @@ from .machine import BodyDefinition, ElementDefinition, MachineDefinition
 from .results import (
     CampbellResultOut,
     CompareOut,
+    DefinitionChange,
     FrfResultOut,
     HarmonicResultOut,
     HealthOut,

@@ -24,10 +24,11 @@ from .machine import (
     Vector3,
 )
 
-if TYPE_CHECKING:  # a model made at import (.derive): a type checker sees its base
+if TYPE_CHECKING:  # models made at import (.derive): a type checker sees their base
+    DefinitionChange = BaseModel
     ModalShiftOut = BaseModel
 else:
-    from .results import ModalShiftOut
+    from .results import DefinitionChange, ModalShiftOut
 
 _F_LO, _F_HI, _ = PLAUSIBLE["frequency_hz"]
 _RPM_HI = PLAUSIBLE["speed_rpm"][1]
@@ -284,17 +285,6 @@ class RevisionSummary(BaseModel):
 class RevisionOut(RevisionSummary):
     definition: dict[str, Any]
     dof_labels: list[str] = Field(description="the DOF labels of this revision")
-
-
-class DefinitionChange(BaseModel):
-    """One field changed between two revisions."""
-
-    path: str = Field(description="field path in the newer revision (the older for a removal)")
-    kind: Literal["changed", "added", "removed", "reordered"]
-    old: Any = Field(None, description="the old value (null: absent)")
-    new: Any = Field(None, description="the new value (null: absent)")
-    text: str = Field(description="the change in words, e.g. \"element 'isolator-1' "
-                      "stiffness z: 800000 → 560000 N/m\"")  # fmt: skip
 
 
 class RevisionSide(BaseModel):

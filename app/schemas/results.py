@@ -9,6 +9,7 @@ from typing import Any, Literal
 from pydantic import BaseModel, ConfigDict, Field
 
 from app.dynamics.campbell import CampbellResult
+from app.dynamics.diff import Change
 from app.dynamics.frf import FrfResult
 from app.dynamics.harmonic import HarmonicResult
 from app.dynamics.identify import IdentificationReport, ModalComparison
@@ -120,6 +121,7 @@ class JsonSchemaDocument(BaseModel):
 # Each a model made from the core's dataclass (nested results first, so that the names the
 # document has always shown are the ones its parts keep).
 
+DefinitionChange = response_model(Change, "DefinitionChange")
 ModeOut = response_model(Mode, "ModeOut")
 DampedModeOut = response_model(DampedMode, "DampedModeOut")
 ModalResultOut = response_model(ModalDocument, "ModalResultOut")
