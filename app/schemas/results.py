@@ -1,6 +1,6 @@
-"""Typed responses: the core's results (modal, response, operating, comparison,
+"""Typed responses: the core's results (modal, response, operating, comparison, trend,
 identification) as models made from its dataclasses (:mod:`.derive`), and the responses the
-services shape themselves (health, presets, standards, trends, charts)."""
+services shape themselves (health, presets, standards, charts)."""
 
 from __future__ import annotations
 
@@ -15,7 +15,7 @@ from app.dynamics.harmonic import HarmonicResult
 from app.dynamics.identify import IdentificationReport, ModalComparison
 from app.dynamics.modal import DampedMode, ModalDocument, Mode
 from app.dynamics.response import ResponseDocument
-from app.dynamics.results import NUMBER
+from app.dynamics.trend import Trend
 from app.dynamics.unbalance import UnbalanceResult
 from app.dynamics.zones import Nominal, Zone, ZonesResult
 
@@ -66,42 +66,6 @@ class CompareSide(_Out):
     label: str
 
 
-class TrendMode(_Out):
-    baseline_mode: int = Field(description=f"{NUMBER}; the baseline's number of this mode")
-    frequency_hz: float
-    damping_ratio: float | None
-    mac: float = Field(description="MAC with the baseline mode")
-    shift_percent: float
-
-
-class TrendSnapshot(_Out):
-    id: int
-    label: str
-    taken_at: str = Field(description="ISO 8601")
-    revision: int
-    modes: list[TrendMode]
-    note: str | None = Field(None, description="why the snapshot has no tracked modes")
-
-
-class BaselineMode(_Out):
-    mode: int = Field(description=NUMBER)
-    frequency_hz: float
-    damping_ratio: float | None
-    dominant_dof: str
-
-
-class TrendBaseline(_Out):
-    revision: int
-    modes: list[BaselineMode]
-
-
-class TrendOut(_Out):
-    """Each snapshot's modes, tracked by MAC against the current revision's baseline."""
-
-    baseline: TrendBaseline
-    snapshots: list[TrendSnapshot]
-
-
 class JsonSchemaDocument(BaseModel):
     """A JSON Schema (draft 2020-12) of an object, as pydantic writes it."""
 
@@ -142,6 +106,7 @@ CompareOut = response_model(
     a=(CompareSide, Field(description="the reference")),
     b=(CompareSide, Field(description="what is compared with it")),
 )
+TrendOut = response_model(Trend, "TrendOut")
 IdentificationOut = response_model(
     IdentificationReport,
     "IdentificationOut",

@@ -16,9 +16,9 @@ from app.dynamics.identify import (
     compare_modal,
     confident,
     confident_groups,
-    damped_partners,
     default_groups,
 )
+from app.dynamics.trend import Trend, TrendBaseline, TrendSnapshot, baseline_modes, tracked_modes
 from app.errors import Conflict
 from app.schemas import IdentifyRequest, SnapshotCreate
 from app.store import snapshots
@@ -85,55 +85,18 @@ def trend(session: Session, settings: Settings, machine_id: int) -> dict[str, An
     M = assemble(base, sparse=False).M
     rows = []
     for s in snaps:
-        if s.revision.number != current.number:
-            rows.append(
-                {
-                    "id": s.id,
-                    "label": s.label,
-                    "taken_at": s.taken_at.isoformat(),
-                    "revision": s.revision.number,
-                    "modes": [],
-                    "note": "another revision: compare it against its own baseline",
-                }
-            )
-            continue
-        cmp = compare_modal(baseline, s.results, M)
+        other = s.revision.number != current.number
         rows.append(
-            {
-                "id": s.id,
-                "label": s.label,
-                "taken_at": s.taken_at.isoformat(),
-                "revision": s.revision.number,
-                "modes": [
-                    {
-                        "baseline_mode": p.number,
-                        "frequency_hz": p.frequency_b_hz,
-                        "damping_ratio": p.damping_ratio_b,
-                        "mac": p.mac,
-                        "shift_percent": p.shift_percent,
-                    }
-                    for p in cmp.pairs
-                ],
-            }
+            TrendSnapshot(
+                id=s.id,
+                label=s.label,
+                taken_at=s.taken_at.isoformat(),
+                revision=s.revision.number,
+                modes=[] if other else tracked_modes(compare_modal(baseline, s.results, M)),
+                note="another revision: compare it against its own baseline" if other else None,
+            )
         )
-    elastic = [m for m in baseline["modes"] if not m["rigid_body"]]
-    own = damped_partners(baseline, M)  # each mode's own damped root, not list position
-    damped = baseline["damped_modes"]
-    return {
-        "baseline": {
-            "revision": current.number,
-            "modes": [
-                {
-                    "mode": m["index"],
-                    "frequency_hz": m["frequency_hz"],
-                    "damping_ratio": damped[j]["damping_ratio"] if j >= 0 else None,
-                    "dominant_dof": m["dominant_dof"],
-                }
-                for m, j in zip(elastic, own, strict=True)
-            ],
-        },
-        "snapshots": rows,
-    }
+    return Trend(TrendBaseline(current.number, baseline_modes(baseline, M)), rows).to_dict()
 
 
 def set_measured(
