@@ -68,6 +68,8 @@ def check_body(app: Any, response: httpx.Response) -> None:
     if not 200 <= response.status_code < 300 or not ctype.startswith("application/json"):
         return
     request = response.request
+    if request.method == "HEAD":  # no body to check
+        return
     model = declared_model(app, request.method, request.url.path, response.status_code)
     if model is None:
         return
