@@ -2,9 +2,11 @@
 
 Each element contributes through its relative point displacement
 δ = (u_a + θ_a × r_a) − (u_b + θ_b × r_b) = G_e q, with energy ½ δᵀ diag(k) δ and
-Rayleigh dissipation ½ δ̇ᵀ diag(b) δ̇ (the paper's eqs. 1–10). Stacking all G_e into
-one operator G (3E × n) gives C = Gᵀ diag(k) G and B = Gᵀ diag(b) G, dense or sparse
-from the same entries.
+Rayleigh dissipation ½ δ̇ᵀ diag(b) δ̇ (the paper's eqs. 1–10). An element with rotational
+stiffness or damping (a bushing) adds three rows for its relative rotation θ_a − θ_b, with
+energy ½ (θ_a − θ_b)ᵀ diag(k_r) (θ_a − θ_b). Stacking all rows into one operator G
+(R × n: the 3E translational rows, element by element, then the bushings' rotational
+rows) gives C = Gᵀ diag(k) G and B = Gᵀ diag(b) G, dense or sparse from the same entries.
 """
 
 from __future__ import annotations
@@ -27,10 +29,13 @@ DENSE_MAX_DOF = 600
 class ElementOperator:
     """The factors every matrix is built from (the one source of truth for M, C and B).
 
-    G (3E × n, from the COO entries rows, cols, vals): the element operator, δ = G q (m).
-    k, b: (3E,) stiffness (N/m) and damping (N·s/m) of each row. mass_blocks: (N, 6, 6) body
-    mass blocks (kg, kg·m²). L_inv_T: (N, 6, 6) blocks of L⁻ᵀ with M = L Lᵀ (Cholesky per
-    body). Small machines use dense forms, large ones sparse (:data:`DENSE_MAX_DOF`).
+    G (R × n, from the COO entries rows, cols, vals): the element operator, δ = G q (m, and
+    rad on rotational rows). k, b: (R,) stiffness (N/m, N·m/rad) and damping (N·s/m,
+    N·m·s/rad) of each row. mass_blocks: (N, 6, 6) body mass blocks (kg, kg·m²). L_inv_T:
+    (N, 6, 6) blocks of L⁻ᵀ with M = L Lᵀ (Cholesky per body). row_element: (R,) the element
+    of each row; rows 3i … 3i + 2 are element i's x, y, z, rotational rows follow (see
+    :meth:`rotation_rows`). Small machines use dense forms, large ones sparse
+    (:data:`DENSE_MAX_DOF`).
     """
 
     rows: np.ndarray[Any, np.dtype[np.intp]]
@@ -42,6 +47,17 @@ class ElementOperator:
     b: FloatArray
     mass_blocks: FloatArray
     L_inv_T: FloatArray
+    row_element: np.ndarray[Any, np.dtype[np.intp]]
+
+    @property
+    def n_elements(self) -> int:
+        """E: the translational rows are the first 3E."""
+        return int(self.row_element.max()) + 1 if self.row_element.size else 0
+
+    def rotation_rows(self, element: int) -> np.ndarray[Any, np.dtype[np.intp]]:
+        """The rows (rx, ry, rz) of an element's relative rotation; empty without any."""
+        rows = np.flatnonzero(self.row_element == element)
+        return rows[rows >= 3 * self.n_elements]
 
     @cached_property
     def g_csr(self) -> Any:
@@ -133,8 +149,27 @@ def point_operators(r: FloatArray) -> FloatArray:
     return t
 
 
+def _block_entries(
+    body_rows: Any, body_index: Any, t: FloatArray, sign: float
+) -> tuple[Any, Any, Any]:
+    """COO entries of the blocks sign·t (E, 3, 6) of the rows (E, 3) on the bodies (E,)."""
+    row = np.broadcast_to(body_rows[:, :, None], t.shape)
+    col = np.broadcast_to((6 * body_index)[:, None, None] + np.arange(6), t.shape)
+    return row.ravel(), col.ravel(), (sign * t).ravel()
+
+
+def _rotational(machine: Machine) -> list[int]:
+    """The elements with rotational stiffness or damping (their rows follow the 3E)."""
+    return [
+        i
+        for i, e in enumerate(machine.elements)
+        if np.any(e.rotational_stiffness) or np.any(e.rotational_damping)
+    ]
+
+
 def _operator_entries(machine: Machine) -> tuple[Any, Any, Any]:
-    """(rows, cols, values) of G, vectorised over elements."""
+    """(rows, cols, values) of G, vectorised over elements: translational rows 3i … 3i + 2
+    of element i (u + θ × r at its points), then three rows θ_a − θ_b per bushing."""
     n_el = len(machine.elements)
     if n_el == 0:
         empty = np.zeros(0)
@@ -144,28 +179,39 @@ def _operator_entries(machine: Machine) -> tuple[Any, Any, Any]:
     rb = np.array([e.point_b for e in machine.elements])
     ia = np.array([idx[e.body_a] for e in machine.elements])
     ib = np.array([-1 if e.body_b is None else idx[e.body_b] for e in machine.elements])
-
-    row = np.arange(3 * n_el).reshape(n_el, 3, 1).repeat(6, axis=2)
-    col_a = (6 * ia)[:, None, None] + np.arange(6)[None, None, :] + np.zeros((1, 3, 1), int)
-    rows, cols, vals = [row.ravel()], [col_a.ravel()], [point_operators(ra).ravel()]
-    on_body = ib >= 0
-    if np.any(on_body):
-        col_b = (
-            (6 * ib[on_body])[:, None, None]
-            + np.arange(6)[None, None, :]
-            + np.zeros((1, 3, 1), int)
-        )
-        rows.append(row[on_body].ravel())
-        cols.append(col_b.ravel())
-        vals.append(-point_operators(rb[on_body]).ravel())
-    return np.concatenate(rows), np.concatenate(cols), np.concatenate(vals)
+    rows = np.arange(3 * n_el).reshape(n_el, 3)
+    rot = np.array(_rotational(machine), dtype=int)
+    rot_rows = 3 * n_el + np.arange(3 * rot.size).reshape(rot.size, 3)
+    turn = np.zeros((rot.size, 3, 6))
+    turn[:, [0, 1, 2], [3, 4, 5]] = 1.0  # θ of the body
+    parts = [
+        _block_entries(rows, ia, point_operators(ra), 1.0),
+        _block_entries(rot_rows, ia[rot], turn, 1.0),
+    ]
+    on_b, rot_b = ib >= 0, ib[rot] >= 0
+    if np.any(on_b):
+        parts.append(_block_entries(rows[on_b], ib[on_b], point_operators(rb[on_b]), -1.0))
+    if np.any(rot_b):
+        parts.append(_block_entries(rot_rows[rot_b], ib[rot][rot_b], turn[rot_b], -1.0))
+    return tuple(np.concatenate([p[j] for p in parts]) for j in range(3))  # type: ignore[return-value]
 
 
 def element_operator(machine: Machine) -> ElementOperator:
     """G, k, b and the mass blocks with their Cholesky factors, vectorised over elements."""
     n_el = len(machine.elements)
-    k = np.array([e.stiffness for e in machine.elements], float).reshape(3 * n_el)
-    b = np.array([e.damping for e in machine.elements], float).reshape(3 * n_el)
+    rot = _rotational(machine)
+    els = machine.elements
+    k = np.concatenate(
+        [np.array([e.stiffness for e in els], float).reshape(3 * n_el)]
+        + [els[i].rotational_stiffness for i in rot]
+    )
+    b = np.concatenate(
+        [np.array([e.damping for e in els], float).reshape(3 * n_el)]
+        + [els[i].rotational_damping for i in rot]
+    )
+    row_element = np.concatenate(
+        [np.repeat(np.arange(n_el), 3), np.repeat(np.array(rot, dtype=int), 3)]
+    ).astype(np.intp)
     rows, cols, vals = _operator_entries(machine)
     mass_blocks = np.zeros((len(machine.bodies), 6, 6))
     for i, body in enumerate(machine.bodies):
@@ -173,7 +219,9 @@ def element_operator(machine: Machine) -> ElementOperator:
         mass_blocks[i, 3:, 3:] = 0.5 * (body.inertia + body.inertia.T)
     # validated bodies have positive mass and a positive definite inertia tensor
     L_inv_T = np.linalg.inv(np.linalg.cholesky(mass_blocks)).transpose(0, 2, 1)
-    return ElementOperator(rows, cols, vals, 3 * n_el, machine.n_dof, k, b, mass_blocks, L_inv_T)
+    return ElementOperator(
+        rows, cols, vals, k.size, machine.n_dof, k, b, mass_blocks, L_inv_T, row_element
+    )
 
 
 def assemble(machine: Machine, sparse: bool | None = None) -> SystemMatrices:

@@ -3,6 +3,8 @@
 A condition ``{"isolator-1": {"stiffness": 0.7, "damping": 1.0}}`` scales the element's
 stiffness and damping relative to the machine's definition (a worn isolator, a loose
 bearing). A factor is a number or [fx, fy, fz] per axis; omitted elements and factors are 1.
+A bushing's rotational stiffness and damping scale with the same factors (per axis: about
+x, y, z).
 """
 
 from __future__ import annotations
@@ -75,5 +77,7 @@ def apply_condition(machine: Machine, condition: Any, path: str = "condition") -
             e,
             stiffness=e.stiffness * factors.get("stiffness", 1.0),
             damping=e.damping * factors.get("damping", 1.0),
+            rotational_stiffness=e.rotational_stiffness * factors.get("stiffness", 1.0),
+            rotational_damping=e.rotational_damping * factors.get("damping", 1.0),
         )
     return replace(machine, elements=tuple(elements))

@@ -148,6 +148,25 @@ class ElementDefinition(_Strict):
     )
     stiffness: Vector3 = _f("[kx, ky, kz] along the reference axes (≥ 0)", "stiffness", "N/m")
     damping: Vector3 = _f("[bx, by, bz] along the reference axes (≥ 0)", "damping", "N·s/m")
+    rotational_stiffness: Vector3 = _f(
+        "[krx, kry, krz] about the reference axes on the relative rotation of body_a and "
+        "body_b (or the ground), ≥ 0; a bushing or a coupling",
+        "rot. stiffness",
+        "N·m/rad",
+        default=[0.0, 0.0, 0.0],
+    )
+    rotational_damping: Vector3 = _f(
+        "[brx, bry, brz] about the reference axes on the relative rotation rate (≥ 0)",
+        "rot. damping",
+        "N·m·s/rad",
+        default=[0.0, 0.0, 0.0],
+    )
+    max_static_deflection_m: FiniteFloat | None = _f(
+        "largest allowed static deflection under gravity (> 0; default 10 mm, for rubber)",
+        "max sag",
+        "m",
+        default=None,
+    )
 
 
 class SpeedRange(_Strict):

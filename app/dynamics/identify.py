@@ -465,7 +465,8 @@ class _Problem:
         self.row_groups = np.zeros((len(groups), self.operator.n_rows))
         for g, names in enumerate(groups.values()):
             for name in names:
-                self.row_groups[g, 3 * index[name] : 3 * index[name] + 3] = 1.0
+                # every row of the element: x, y, z and a bushing's rotations
+                self.row_groups[g, self.operator.row_element == index[name]] = 1.0
         self.Cs = np.stack(self.Cg)  # (g, n, n)
         self.n_g = len(self.Cg)
         self.fit_damping = fit_damping

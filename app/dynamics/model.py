@@ -68,7 +68,10 @@ class Element:
     ``body_b=None`` the element goes to the ground and point_b is the ground point in
     reference coordinates (used for drawing only); otherwise point_b is in body_b's
     local frame. stiffness [kx, ky, kz] N/m and damping [bx, by, bz] N·s/m act along the
-    reference axes on the relative displacement of the two points.
+    reference axes on the relative displacement of the two points; rotational_stiffness
+    [krx, kry, krz] N·m/rad and rotational_damping N·m·s/rad about the reference axes on
+    the relative rotation θ_a − θ_b (θ_b = 0 for the ground). max_static_deflection_m: the
+    allowed static deflection, m (None: :data:`DEFAULT_MAX_STATIC_DEFLECTION_M`).
     """
 
     name: str
@@ -78,7 +81,14 @@ class Element:
     point_b: FloatArray
     stiffness: FloatArray
     damping: FloatArray
+    rotational_stiffness: FloatArray = field(default_factory=lambda: np.zeros(3))
+    rotational_damping: FloatArray = field(default_factory=lambda: np.zeros(3))
+    max_static_deflection_m: float | None = None
     unset: frozenset[str] = frozenset()  # optional fields the definition left out
+
+
+#: Allowed static deflection of an element without ``max_static_deflection_m``, m (rubber).
+DEFAULT_MAX_STATIC_DEFLECTION_M = 0.010
 
 
 @dataclass(frozen=True, eq=False)
@@ -339,7 +349,16 @@ def _check_element(e: Element, p: str, bodies: dict[str, int]) -> list[Issue]:
             issues.append(Issue(f"{p}.body_b", f"joins body '{e.body_a}' to itself", HINT_SELF))
     issues += _check_array(e.point_a, (3,), f"{p}.point_a")
     issues += _check_array(e.point_b, (3,), f"{p}.point_b")
-    for key, vec in (("stiffness", e.stiffness), ("damping", e.damping)):
+    vectors = (
+        ("stiffness", e.stiffness),
+        ("damping", e.damping),
+        ("rotational_stiffness", e.rotational_stiffness),
+        ("rotational_damping", e.rotational_damping),
+    )
+    limit = e.max_static_deflection_m
+    if limit is not None and not (math.isfinite(limit) and limit > 0):
+        issues.append(Issue(f"{p}.max_static_deflection_m", "must be > 0 (m)"))
+    for key, vec in vectors:
         vec_issues = _check_array(vec, (3,), f"{p}.{key}")
         issues += vec_issues
         if not vec_issues:
@@ -454,6 +473,8 @@ PLAUSIBLE: dict[str, tuple[float, float, str]] = {
     "coordinate": (0.0, 1e4, "m"),  # |x|, |y|, |z| of positions and points
     "stiffness": (0.0, 1e13, "N/m"),
     "damping": (0.0, 1e10, "N·s/m"),
+    "rotational_stiffness": (0.0, 1e13, "N·m/rad"),
+    "rotational_damping": (0.0, 1e10, "N·m·s/rad"),
     "speed_rpm": (0.0, 1e6, "rpm"),
     "unbalance_kg_m": (0.0, 1e3, "kg·m"),
     "order": (1e-3, 1e3, "× speed"),
@@ -508,6 +529,10 @@ def _check_plausible(m: Machine) -> list[Issue]:
         rule(e.point_b, "coordinate", f"{p}.point_b")
         rule(e.stiffness, "stiffness", f"{p}.stiffness")
         rule(e.damping, "damping", f"{p}.damping")
+        rule(e.rotational_stiffness, "rotational_stiffness", f"{p}.rotational_stiffness")
+        rule(e.rotational_damping, "rotational_damping", f"{p}.rotational_damping")
+        if e.max_static_deflection_m is not None:
+            rule(e.max_static_deflection_m, "coordinate", f"{p}.max_static_deflection_m")
     for i, r in enumerate(m.rotors):
         p = f"rotors[{i}]"
         rule(r.unbalance_point, "coordinate", f"{p}.unbalance_point")
@@ -576,6 +601,9 @@ def _element(e: ElementDefinition, positions: Mapping[str, FloatArray]) -> Eleme
         point_b=point_b,
         stiffness=np.array(e.stiffness, dtype=float),
         damping=np.array(e.damping, dtype=float),
+        rotational_stiffness=np.array(e.rotational_stiffness, dtype=float),
+        rotational_damping=np.array(e.rotational_damping, dtype=float),
+        max_static_deflection_m=e.max_static_deflection_m,
         unset=_unset(e),
     )
 

@@ -18,6 +18,7 @@ from .progress import Progress, report
 from .results import Result
 from .severity import DEFAULT_STANDARD, SEVERITY_LIMITS, severity_zone
 from .spin import (
+    ComplexArray,
     SpinModel,
     check_bounded,
     check_finite,
@@ -65,16 +66,27 @@ class UnbalanceResult(Result):
     action: str = ""
 
 
-def _unbalance_at(
-    machine: Machine, B: FloatArray, K: FloatArray, M: FloatArray, rows: FloatArray, rpm: float
-) -> tuple[FloatArray, FloatArray]:
-    """Displacement peak (m, summed over the rotors' frequencies) and mean-square velocity
-    (m²/s², summed over the rotors) at the rows (x, y, z of each point) with the drive at
-    ``rpm``: each rotor's unbalance force U ω² rotating in its plane at its own speed ω."""
+@dataclass(frozen=True, eq=False)
+class UnbalanceHarmonic:
+    """One rotor's unbalance at one drive speed: omega (rad/s), the rotating force's
+    complex amplitude force (3,) N in reference axes (U ω² (e1 − i e2), the real part of
+    force·e^{iωt} is the force), and the response q (n,) m and rad, C q − ω² M q + iω D q =
+    generalised force."""
+
+    body: str
+    omega: float
+    force: ComplexArray
+    q: ComplexArray
+
+
+def unbalance_harmonics(
+    machine: Machine, B: FloatArray, K: FloatArray, M: FloatArray, rpm: float
+) -> list[UnbalanceHarmonic]:
+    """Each unbalanced rotor's harmonic with the drive at ``rpm``: its unbalance force
+    U ω² rotating in its plane at its own speed ω, and the steady response to it."""
     sp = rotor_speeds(machine, rpm)
     D = B + gyroscopic_matrix(machine, sp)
-    disp = np.zeros(rows.shape[0])
-    vel2 = np.zeros(rows.shape[0])
+    out = []
     for r in machine.rotors:
         if r.unbalance_kg_m == 0 or sp[r.body] == 0:
             continue
@@ -82,10 +94,48 @@ def _unbalance_at(
         e1, e2 = spin_plane(unit_vector(r.axis))
         fvec = r.unbalance_kg_m * w**2 * (e1 - 1j * e2)
         f = generalized_force(machine, r.body, r.unbalance_point, fvec)
-        u = rows @ np.linalg.solve(K - w**2 * M + 1j * w * D, f)
+        q = np.linalg.solve(K - w**2 * M + 1j * w * D, f)
+        out.append(UnbalanceHarmonic(r.body, w, np.asarray(fvec, complex), np.asarray(q, complex)))
+    return out
+
+
+def _unbalance_at(
+    machine: Machine, B: FloatArray, K: FloatArray, M: FloatArray, rows: FloatArray, rpm: float
+) -> tuple[FloatArray, FloatArray]:
+    """Displacement peak (m, summed over the rotors' frequencies) and mean-square velocity
+    (m²/s², summed over the rotors) at the rows (x, y, z of each point) with the drive at
+    ``rpm``."""
+    disp = np.zeros(rows.shape[0])
+    vel2 = np.zeros(rows.shape[0])
+    for h in unbalance_harmonics(machine, B, K, M, rpm):
+        u = rows @ h.q
         disp += np.abs(u)
-        vel2 += (w * np.abs(u)) ** 2 / 2  # the RMS² of a harmonic of peak w|u|
+        vel2 += (h.omega * np.abs(u)) ** 2 / 2  # the RMS² of a harmonic of peak w|u|
     return disp, vel2
+
+
+def bounded_speeds(
+    machine: Machine, speeds: int, progress: Progress | None = None
+) -> tuple[list[float], list[float]]:
+    """The drive speeds (rpm) of the sweep (:func:`speed_grid`) where every unbalance
+    response is bounded, and those where an unbalance hits an undamped mode at its natural
+    frequency. ``progress`` is told each speed."""
+    spin = SpinModel(machine)
+    kept, unbounded = [], []
+    sweep = speed_grid(machine, speeds).tolist()
+    for i, rpm in enumerate(sweep, start=1):
+        report(progress, (i - 1) / len(sweep), f"speed {i} of {len(sweep)} ({rpm:.0f} rpm)")
+        sp = rotor_speeds(machine, rpm)
+        omegas = [
+            2 * math.pi * sp[r.body] / 60
+            for r in machine.rotors
+            if r.unbalance_kg_m != 0 and sp[r.body] != 0
+        ]
+        if check_bounded(machine, spin, rpm, omegas) is not None:
+            unbounded.append(rpm)
+        else:
+            kept.append(rpm)
+    return kept, unbounded
 
 
 def unbalance_response(
@@ -110,24 +160,12 @@ def unbalance_response(
     pts = list(points) if points else default_points(machine)
     checked = [check_point(machine, p, f"points[{j}]", False) for j, p in enumerate(pts)]
     rows = np.vstack([point_row(machine, b, pt) for b, pt, _ in checked])  # (3P × n)
-    spin = SpinModel(machine)
     mats = assemble(machine, sparse=False)
     nominal = drive(machine).speed_rpm_nominal
-    kept, unbounded, disp_rows, vel_rows = [], [], [], []
-    sweep = speed_grid(machine, speeds).tolist()
-    for i, rpm in enumerate(sweep, start=1):
-        report(progress, (i - 1) / len(sweep), f"speed {i} of {len(sweep)} ({rpm:.0f} rpm)")
-        sp = rotor_speeds(machine, rpm)
-        omegas = [
-            2 * math.pi * sp[r.body] / 60
-            for r in machine.rotors
-            if r.unbalance_kg_m != 0 and sp[r.body] != 0
-        ]
-        if check_bounded(machine, spin, rpm, omegas) is not None:
-            unbounded.append(rpm)
-            continue
+    kept, unbounded = bounded_speeds(machine, speeds, progress)
+    disp_rows, vel_rows = [], []
+    for rpm in kept:
         d, v2 = _unbalance_at(machine, mats.B, mats.C, mats.M, rows, rpm)
-        kept.append(rpm)
         disp_rows.append(d)
         vel_rows.append(v2)
     grid = np.array(kept)
