@@ -33,6 +33,7 @@ from app.api import (
     schema,
     snapshots,
     standards,
+    statics,
     webhooks,
 )
 from app.api.security import CSRF_HEADER
@@ -153,6 +154,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         standards,
         condition,
         operating,
+        statics,
         machines,
         snapshots,
         measurements,

@@ -5,7 +5,8 @@ and numpy.
 - :mod:`.modal`: natural frequencies, the animated mode shape, a mode's energy by body;
 - :mod:`.response`: free damped time histories;
 - :mod:`.frf`: the Bode chart; :mod:`.unbalance` with :mod:`.zones`: velocity against
-  speed, severity limits and resonance zones; :mod:`.campbell`: the Campbell diagram;
+  speed, severity limits and resonance zones; :mod:`.transmitted`: forces into the floor;
+  :mod:`.campbell`: the Campbell diagram;
 - :mod:`.trend`: snapshots and the condition trend; :mod:`.compare`: frequency shifts and
   MAC of two snapshots; :mod:`.identification`: measured against identified frequencies;
 - :mod:`.ema`: the stabilisation diagram; :mod:`.running`: spectrum and waterfall;
@@ -24,6 +25,7 @@ from .identification import identification_figure
 from .modal import energy_figure, frequencies_figure, mode_figure
 from .response import default_dofs, response_figure
 from .running import spectrum_figure, waterfall_figure
+from .transmitted import transmitted_figure
 from .trend import snapshots_figure, trend_figure
 from .unbalance import unbalance_figure
 from .zones import zone_shapes
@@ -43,6 +45,7 @@ __all__ = [
     "snapshots_figure",
     "spectrum_figure",
     "stabilisation_figure",
+    "transmitted_figure",
     "trend_figure",
     "unbalance_figure",
     "waterfall_figure",

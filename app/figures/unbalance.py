@@ -13,7 +13,7 @@ import plotly.graph_objects as go
 from app.dynamics.unbalance import UnbalanceResult
 from app.dynamics.zones import ZonesResult
 
-from .zones import zone_shapes
+from .zones import nominal_line, zone_shapes
 
 Marks = tuple[list[dict[str, Any]], list[dict[str, Any]]]
 
@@ -96,16 +96,7 @@ def _severity_limits(unb: UnbalanceResult) -> Marks:
 def _nominal_speed(unb: UnbalanceResult) -> Marks:
     """A solid line at the nominal drive speed, labelled with every rotor's own speed."""
     nominal = unb.nominal_rpm
-    line = {
-        "type": "line",
-        "xref": "x",
-        "yref": "y domain",
-        "x0": nominal,
-        "x1": nominal,
-        "y0": 0,
-        "y1": 1,
-        "line": {"color": "#222222", "width": 2},
-    }
+    line = nominal_line(nominal)
     note = {
         "text": f"nominal {nominal:.0f} rpm ("
         + ", ".join(f"{body} {rpm:.0f} rpm" for body, rpm in unb.nominal_rotor_rpm.items())

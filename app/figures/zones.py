@@ -31,3 +31,17 @@ def zone_shapes(zones: ZonesResult, rpm: Sequence[float]) -> list[dict[str, Any]
         )
         if hi >= lo
     ]
+
+
+def nominal_line(nominal_rpm: float) -> dict[str, Any]:
+    """A solid vertical line at the nominal drive speed (rpm), across the plot."""
+    return {
+        "type": "line",
+        "xref": "x",
+        "yref": "y domain",
+        "x0": nominal_rpm,
+        "x1": nominal_rpm,
+        "y0": 0,
+        "y1": 1,
+        "line": {"color": "#222222", "width": 2},
+    }

@@ -21,6 +21,8 @@ from app.dynamics.identify import Measured, identify
 from app.dynamics.measurement import Channel, parse_channel
 from app.dynamics.progress import Progress
 from app.dynamics.results import Result
+from app.dynamics.static import static_deflection
+from app.dynamics.transmitted import transmitted_forces
 from app.dynamics.uff_io import FrfSet
 from app.dynamics.unbalance import unbalance_response
 from app.dynamics.zones import resonance_zones
@@ -67,6 +69,8 @@ def _operating(
         return unbalance_response(
             machine, req.get("points"), req["speeds"], req["standard"], progress
         )
+    if kind == "transmitted":
+        return transmitted_forces(machine, req["speeds"], progress)
     if kind == "resonance-zones":
         return resonance_zones(
             machine, req.get("margin_percent"), req["speeds"], req.get("nominal_rpm"), progress
@@ -101,6 +105,8 @@ def analyse(
         return dumps(report.to_dict())
     if kind == "ema":
         return dumps(modal_estimate(machine, params))
+    if kind == "static":
+        return dumps(static_deflection(machine, params["gravity_m_s2"]).to_dict())
     return dumps(operating(machine, kind, params, progress))
 
 

@@ -10,7 +10,10 @@ modal (and each snapshot)     DOF² × modes (all modes: DOF³)       MAX_COST_M
 response                      DOF² × (DOF + samples)               MAX_COST_RESPONSE
 harmonic                      DOF³ × loads                         MAX_COST_HARMONIC
 frf                           DOF² × (DOF + points)                MAX_COST_FRF
-unbalance, zones, campbell    DOF³ × speeds × orders               MAX_COST_SWEEP
+unbalance, zones, campbell,   DOF³ × speeds × orders               MAX_COST_SWEEP
+transmitted
+static                        DOF³ (one SVD of the stiffness       MAX_COST_MODAL
+                              factor)
 identify                      groups × starts × DOF³ (starts =     MAX_COST_IDENTIFY
                               groups + 1)
 compare, trend                DOF³ × (snapshots + 1)               MAX_COST_CONDITION
@@ -44,6 +47,8 @@ Kind = Literal[
     "compare",
     "trend",
     "ema",
+    "static",
+    "transmitted",
 ]
 
 #: The budget (Settings attribute) of each kind.
@@ -59,6 +64,8 @@ BUDGET: dict[str, str] = {
     "compare": "max_cost_condition",
     "trend": "max_cost_condition",
     "ema": "max_cost_ema",
+    "static": "max_cost_modal",
+    "transmitted": "max_cost_sweep",
 }
 
 
@@ -102,7 +109,9 @@ def cost(kind: str, size: Size, params: Mapping[str, Any]) -> Cost:
     if kind == "frf":
         p = int(params["points"])
         return Cost(float(n) ** 2 * (n + p), f"DOF² × (DOF + points) = {n}² × ({n} + {p})")
-    if kind in ("unbalance", "resonance-zones", "campbell"):
+    if kind == "static":
+        return Cost(float(n) ** 3, f"DOF³ = {n}³")
+    if kind in ("unbalance", "resonance-zones", "campbell", "transmitted"):
         s = int(params["speeds"])
         return Cost(
             float(n) ** 3 * s * size.orders,
@@ -159,13 +168,8 @@ def check_modal(definition: Mapping[str, Any], modes: int | None, settings: Sett
 def check_response(
     definition: Mapping[str, Any], t_end: float, samples: int, settings: Settings
 ) -> None:
+    check_dense("response", definition, settings)
     n = Size.of(definition).dof
-    if n > settings.max_dense_dof:
-        raise LimitExceeded(
-            f"a response is limited to {settings.max_dense_dof} DOF (MAX_DENSE_DOF); "
-            f"this machine has {n}",
-            "machine",
-        )
     if t_end > settings.max_t_end:
         raise LimitExceeded(f"must be ≤ {settings.max_t_end} s (MAX_T_END)", "t_end")
     if samples * n > settings.max_response_values:
@@ -173,6 +177,17 @@ def check_response(
             f"samples × DOF = {samples} × {n} = {samples * n} exceeds the limit of "
             f"{settings.max_response_values} (MAX_RESPONSE_VALUES)",
             "samples",
+        )
+
+
+def check_dense(what: str, definition: Mapping[str, Any], settings: Settings) -> None:
+    """An analysis on dense matrices (every mode, a dense solve) within MAX_DENSE_DOF."""
+    n = Size.of(definition).dof
+    if n > settings.max_dense_dof:
+        raise LimitExceeded(
+            f"a {what} is limited to {settings.max_dense_dof} DOF (MAX_DENSE_DOF); "
+            f"this machine has {n}",
+            "machine",
         )
 
 
@@ -205,6 +220,8 @@ def check(
         check_modal(definition, params.get("modes"), settings)
     elif kind == "response":
         check_response(definition, params["t_end"], params["samples"], settings)
-    elif kind in ("harmonic", "frf", "unbalance", "resonance-zones", "campbell"):
+    elif kind in ("harmonic", "frf", "unbalance", "resonance-zones", "campbell", "transmitted"):
         check_operating(kind, params, settings)
+    elif kind == "static":
+        check_dense("static deflection", definition, settings)
     return check_budget(kind, definition, params, settings)

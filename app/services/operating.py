@@ -12,6 +12,7 @@ from app import figures
 from app.config import Settings
 from app.dynamics.campbell import CampbellResult
 from app.dynamics.frf import FrfResult
+from app.dynamics.transmitted import TransmittedResult
 from app.dynamics.unbalance import UnbalanceResult
 from app.dynamics.zones import ZonesResult
 from app.schemas import ZonesRequest
@@ -22,7 +23,7 @@ from .analysis import Lookup, cached, compute_stored, lookup
 from .charts import chart_cache_key, store_chart
 from .offer import Accepted, Offer
 
-Kind = Literal["harmonic", "frf", "unbalance", "resonance-zones", "campbell"]
+Kind = Literal["harmonic", "frf", "unbalance", "resonance-zones", "campbell", "transmitted"]
 
 
 def _params(req: BaseModel) -> dict[str, Any]:
@@ -73,7 +74,7 @@ def _analysis(
     )
 
 
-ChartKind = Literal["frf", "unbalance", "campbell"]
+ChartKind = Literal["frf", "unbalance", "campbell", "transmitted"]
 
 
 def lookup_chart(
@@ -103,14 +104,18 @@ def draw_chart(
         )
         return doc
 
+    def zones() -> ZonesResult:
+        zones_params = _params(ZonesRequest())
+        limits.check_operating("resonance-zones", zones_params, settings)
+        return ZonesResult.from_dict(result("resonance-zones", zones_params))
+
     data = result(kind, params)
     if kind == "frf":
         figure = figures.bode_figure(FrfResult.from_dict(data), name)
     elif kind == "unbalance":
-        zones_params = _params(ZonesRequest())
-        limits.check_operating("resonance-zones", zones_params, settings)
-        zones = ZonesResult.from_dict(result("resonance-zones", zones_params))
-        figure = figures.unbalance_figure(UnbalanceResult.from_dict(data), zones, name)
+        figure = figures.unbalance_figure(UnbalanceResult.from_dict(data), zones(), name)
+    elif kind == "transmitted":
+        figure = figures.transmitted_figure(TransmittedResult.from_dict(data), zones(), name)
     else:
         figure = figures.campbell_figure(CampbellResult.from_dict(data), name)
     text = figures.figure_json(figure)
