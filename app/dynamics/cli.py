@@ -1,4 +1,4 @@
-"""Command line: ``python -m app.dynamics modal|response (FILE.json | --preset NAME) ...``.
+"""Command line: ``python -m app.dynamics modal|response|static (FILE.json | --preset NAME) ...``.
 
 Prints one JSON document on stdout (serialised by orjson, as the service does; ``modal
 --no-shapes`` leaves out the per-DOF arrays). Bad input: one line on stderr naming the field
@@ -78,6 +78,17 @@ def _parser() -> _Parser:
     )
     resp.add_argument("--t-end", type=float, required=True, help="end time, s")
     resp.add_argument("--samples", type=int, required=True, help="number of uniform samples")
+
+    static = sub.add_parser("static", help="static deflection under gravity")
+    source(static)
+    static.add_argument(
+        "--gravity",
+        type=float,
+        nargs=3,
+        default=None,
+        metavar=("GX", "GY", "GZ"),
+        help="gravity in reference axes, m/s² (default 0 0 -9.80665)",
+    )
     return parser
 
 
@@ -107,6 +118,7 @@ def run(argv: Sequence[str] | None = None) -> dict[str, Any]:
     """Parse arguments, run the analysis and return the JSON document (ModelError if bad)."""
     from .modal import modal_analysis
     from .response import free_response
+    from .static import STANDARD_GRAVITY, static_deflection
 
     args = _parser().parse_args(argv)
     machine = _load(args)
@@ -115,6 +127,8 @@ def run(argv: Sequence[str] | None = None) -> dict[str, Any]:
         if args.no_shapes:
             _drop_shapes(document)
         return document
+    if args.command == "static":
+        return static_deflection(machine, args.gravity or STANDARD_GRAVITY).to_dict()
     return free_response(
         machine,
         _pairs(args.initial, "--initial"),

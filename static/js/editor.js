@@ -7,6 +7,7 @@ import { api, ApiError, getJSON } from "./api.js";
 import { ask, guard, h, showMessage } from "./ui.js";
 import { detailInWords, near } from "./notify.js";
 import { state, set, onChange } from "./state.js";
+import { fillSags, sagCell, sagHeader, staticNote } from "./statics.js";
 
 const AXES = ["x", "y", "z"];
 const LISTS = [
@@ -171,13 +172,18 @@ function render() {
     h("div", { id: "editor-errors", class: "errors", role: "alert" }),
     h("div", { id: "editor-conflict" }),
   );
+  void fillSags(root, draft.elements);
 }
+
+// The static sag sits beside an element's stiffness: after its z column.
+const sagAfter = (list, c) => list.key === "elements" && c.path[0] === "stiffness" && c.path[1] === 2;
 
 function section(list) {
   const cols = columns(list.model);
   const rows = draft[list.key] || [];
   const head = h("tr", {}, h("th", { text: "" }),
-    cols.map((c) => h("th", { class: c.kind === "number" ? "" : "text", text: c.unit ? `${c.label}, ${c.unit}` : c.label })),
+    cols.flatMap((c) => [h("th", { class: c.kind === "number" ? "" : "text", text: c.unit ? `${c.label}, ${c.unit}` : c.label }),
+      ...(sagAfter(list, c) ? [sagHeader()] : [])]),
     h("th"));
   const table = h("table", { id: list.key },
     h("thead", {}, head),
@@ -186,14 +192,15 @@ function section(list) {
   const addId = `add-${list.noun.replaceAll(" ", "-")}`;
   const out = [h("h2", { text: title }), table,
     h("p", {}, h("button", { type: "button", id: addId, onclick: () => addRow(list) }, `+ ${list.noun}`))];
-  if (list.key === "elements") out.push(bulkBar());
+  if (list.key === "elements") out.push(staticNote(), bulkBar());
   return out;
 }
 
 function row(list, cols, item, i) {
   const n = i + 1;
   const aria = (c) => `${list.noun} ${n} ${c.label}${c.unit ? `, ${c.unit}` : ""}`;
-  const cells = cols.map((c) => h("td", { class: c.kind === "number" ? "nowrap" : "text" }, cell(list, item, i, c, aria(c))));
+  const cells = cols.flatMap((c) => [h("td", { class: c.kind === "number" ? "nowrap" : "text" }, cell(list, item, i, c, aria(c))),
+    ...(sagAfter(list, c) ? [sagCell(i)] : [])]);
   const rowActions = h("td", { class: "text nowrap" },
     h("button", { type: "button", "aria-label": `move ${list.noun} ${n} up`, disabled: i === 0, onclick: () => move(list, i, -1) }, "↑"),
     h("button", { type: "button", "aria-label": `move ${list.noun} ${n} down`, disabled: i === draft[list.key].length - 1, onclick: () => move(list, i, +1) }, "↓"),
@@ -275,6 +282,7 @@ function renderList(key) {
   const list = LISTS.find((l) => l.key === key);
   const cols = columns(list.model);
   root.querySelector(`#${key} tbody`).replaceChildren(...(draft[key] || []).map((item, i) => row(list, cols, item, i)));
+  if (key === "elements") void fillSags(root, draft.elements);
 }
 
 function renderTables() {
@@ -381,7 +389,10 @@ function bulkScale() {
   const f = pct / 100;
   for (const i of rows) {
     const e = draft.elements[i];
-    for (const k of keys) if (Array.isArray(e[k])) e[k] = e[k].map((v) => (v === null ? v : Number((v * f).toPrecision(SCALE_DIGITS))));
+    // a bushing's rotational stiffness and damping scale with them (as a condition factor does)
+    for (const k of keys.flatMap((x) => [x, `rotational_${x}`])) {
+      if (Array.isArray(e[k])) e[k] = e[k].map((v) => (v === null ? v : Number((v * f).toPrecision(SCALE_DIGITS))));
+    }
   }
   renderList("elements");
   showMessage(`Scaled ${keys.join(" and ")} of ${rows.length} element(s) to ${pct} % (not saved yet).`);

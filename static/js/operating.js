@@ -7,6 +7,7 @@ import { runFor } from "./notify.js";
 import { annotate, term } from "./glossary.js";
 import { numbersTable, verdictBlock } from "./verdict.js";
 import { csvButton } from "./exports.js";
+import { floorSection, showFloor } from "./statics.js";
 
 let root = null;
 let renderedFor = null;
@@ -47,7 +48,7 @@ export async function show(container) {
       " ", h("label", { for: "op-margin", text: " zone criterion: margin % (blank: half-power band) " }),
       h("input", { id: "op-margin", type: "number", min: "0", max: "99", step: "any", size: 4 }),
       " ", h("button", { type: "button", id: "op-run", class: "primary",
-        onclick: guard((e) => runFor(e.currentTarget, ["op-zones", "op-unbalance", "op-campbell"], run, "Analysed.")) }, "Analyse")),
+        onclick: guard((e) => runFor(e.currentTarget, ["op-zones", "op-unbalance", "op-campbell", "op-transmitted"], run, "Analysed.")) }, "Analyse")),
     h("p", { id: "op-verdict", role: "status" }),
     h("div", { id: "op-server-verdict" }),
     h("h2", {}, term("resonance zone", "Resonance zones"), ", nearest the speed first"),
@@ -59,6 +60,7 @@ export async function show(container) {
     h("div", { id: "op-unbalance", class: "chart" }),
     h("p", { class: "caption" }, "Campbell diagram: solid lines forward ", term("whirl"), ", dotted backward; the legend groups the modes by the body that moves most."),
     h("div", { id: "op-campbell", class: "chart" }),
+    ...floorSection(),
     h("h2", { text: "Frequency response" }),
     h("p", {}, "Input", ...pointInputs("frf-in", "spindle", [0, 0, 0.15], "x")),
     h("p", {}, "Output", ...pointInputs("frf-out", "frame", [0, 0, 0], "x"),
@@ -104,7 +106,8 @@ async function run() {
   zoneRows(rpm);
   if (rpm === data.nominal_rpm) showVerdict(data);
   else await judge();
-  await Promise.all([figure("op-unbalance", "unbalance", { speeds: 200 }), figure("op-campbell", "campbell", { speeds: 60 }), runFrf()]);
+  await Promise.all([figure("op-unbalance", "unbalance", { speeds: 200 }), figure("op-campbell", "campbell", { speeds: 60 }),
+    showFloor(root), runFrf()]);
   marker();
 }
 
@@ -145,7 +148,7 @@ function marker() {
   const rpm = Number(root.querySelector("#op-nominal").value);
   root.querySelector("#op-nominal-value").textContent = `${rpm}`;
   zoneRows(rpm);
-  for (const id of ["op-unbalance", "op-campbell"]) {
+  for (const id of ["op-unbalance", "op-campbell", "op-transmitted"]) {
     const div = root.querySelector(`#${id}`);
     if (!div.layout) continue;
     const others = (div.layout.shapes || []).filter((s) => s.name !== "nominal");

@@ -2,13 +2,14 @@
 a stacked pair, a bushing carrying a moment; free motions recognised as in the modal
 analysis; sag limits flagged when (and only when) exceeded."""
 
+import json
 import math
 
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 
-from app.dynamics import Machine, ModelError, assemble, modal_analysis
+from app.dynamics import Machine, ModelError, assemble, load_preset, modal_analysis
 from app.dynamics.static import STANDARD_GRAVITY, gravity_load, static_deflection
 from tests.strategies import machines
 
@@ -180,3 +181,17 @@ def test_equilibrium_on_random_machines(machine: Machine):
     assert np.abs(C @ q - f).max() <= 1e-9 * scale
     weight = sum(b.mass for b in machine.bodies) * G
     assert r.floor_total_n[2] == pytest.approx(-weight, rel=1e-8)
+
+
+def test_cli_static_prints_the_document_and_exits_2_naming_the_field(tmp_path, capsys):
+    from app.dynamics.cli import main
+
+    assert main(["static", "--preset", "fd3"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out == json.loads(json.dumps(static_deflection(load_preset("fd3")).to_dict()))
+    path = tmp_path / "block.json"
+    path.write_text(json.dumps(_block(2.5e5).to_dict()), encoding="utf-8")
+    assert main(["static", str(path), "--gravity", "0", "3", "-9.8"]) == 2
+    assert "gravity_m_s2: has a component along a free motion of body 'frame' along y" in (
+        capsys.readouterr().err
+    )
