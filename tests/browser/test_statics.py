@@ -28,6 +28,8 @@ def test_editor_shows_each_sag_beside_its_stiffness_and_flags_it_over_the_limit(
     expect(page.locator("#static-note")).to_contain_text("within its limit")
     # a limit below the sag: flagged once saved (the sag is the saved revision's)
     page.get_by_label("element 1 max sag, m").fill(str(iso1["sag_m"] / 2))
+    # a bushing's rotational stiffness is a column of the editor like any other
+    page.get_by_label("element 1 rot. stiffness x, N·m/rad").fill("2500")
     page.click("#save")
     expect(page.locator("#message")).to_contain_text("Saved revision 2")
     expect(_sag_cell(page, 0)).to_have_text(f"{iso1['sag_m'] * 1e3:.3g} ⚠")
@@ -36,6 +38,7 @@ def test_editor_shows_each_sag_beside_its_stiffness_and_flags_it_over_the_limit(
     expect(_sag_cell(page, 1)).to_have_text(f"{static['elements'][1]['sag_m'] * 1e3:.3g}")
     saved = api.get(f"{server}/api/machines/{mid}").json()["definition"]["elements"][0]
     assert saved["max_static_deflection_m"] == iso1["sag_m"] / 2
+    assert saved["rotational_stiffness"] == [2500.0, 0.0, 0.0]
 
 
 def test_editor_names_the_free_motion_when_there_is_no_equilibrium(page, server, machine, api):
