@@ -45,6 +45,26 @@ def isolated_block(
     )
 
 
+def rotor_block(
+    nominal_rpm: float,
+    inertia: tuple[float, float, float] = (8.0, 10.0, 12.0),
+    **block: Any,
+) -> Machine:
+    """:func:`isolated_block` spinning about z as its own rotor (0–6000 rpm, the nominal
+    given), with an unbalance of 1e-3 kg·m 0.1 m above its centre."""
+    d = isolated_block(inertia=inertia, **block).to_dict()
+    d["rotors"] = [
+        {
+            "body": "block",
+            "axis": [0, 0, 1],
+            "speed_rpm": {"min": 0, "max": 6000, "nominal": nominal_rpm},
+            "unbalance_kg_m": 1e-3,
+            "unbalance_point": [0, 0, 0.1],
+        }
+    ]
+    return Machine.from_dict(d)
+
+
 def chain(n: int, stiffness: float = 1e6, damping: float = 50.0) -> Machine:
     """n bodies in a row along x, 0.25 m apart; body k joined to body k+1 by three bearings at
     non-collinear points (so no free spin), body 1 on four isolators. 6n DOF."""

@@ -24,8 +24,17 @@ import numpy as np
 
 from .assembly import assemble
 from .model import FloatArray, Machine
-from .points import default_points, point_row
-from .spin import ComplexArray, SpinModel, drive, excitation_lines, rotor_speeds
+from .points import default_points, generalized_force, point_row
+from .spin import (
+    ComplexArray,
+    SpinModel,
+    drive,
+    excitation_lines,
+    gyroscopic_matrix,
+    rotor_speeds,
+    spin_plane,
+    unit_vector,
+)
 from .tracking import oscillatory_roots
 from .unbalance import _unbalance_at
 
@@ -70,6 +79,18 @@ class ScaledModel:
         if not pts:
             pts = [(p["body"], p["point"]) for p in default_points(machine)]
         self.point_rows = np.vstack([point_row(machine, b, pt) for b, pt in pts])
+
+        self.floor_rows = np.flatnonzero(np.repeat([e.body_b is None for e in machine.elements], 3))
+        speeds = rotor_speeds(machine, self.nominal_rpm) if machine.rotors else {}
+        self.unbalance_forces: list[tuple[float, ComplexArray]] = []
+        for r in machine.rotors:
+            w = 2 * math.pi * speeds[r.body] / 60
+            if r.unbalance_kg_m == 0 or w == 0:
+                continue
+            e1, e2 = spin_plane(unit_vector(r.axis))
+            fvec = r.unbalance_kg_m * w**2 * (e1 - 1j * e2)
+            f = generalized_force(machine, r.body, r.unbalance_point, fvec)
+            self.unbalance_forces.append((w, f))
 
     def rows(self, factors: Mapping[str, float] | FloatArray) -> FloatArray:
         """Per-row (3E,) factors from {element name: factor} (others 1) or (E,) factors."""
@@ -116,25 +137,18 @@ class ScaledModel:
         Yc = Yc / np.einsum("ij,ij->j", Yc, W)[None, :]
         return Evaluation(self.undamped_omega(k_rows), p, W, Yc, k_rows, b_rows)
 
-    def root_sensitivity(self, ev: Evaluation, row_groups: FloatArray) -> ComplexArray:
-        """∂p/∂ln θ_g (1/s) of each root for stiffness groups (g × 3E row masks):
-        ∂p = yᵀ ∂A x / yᵀ x with ∂A = [[0, 0], [−∂Kq, 0]], ∂Kq = Gqᵀ diag(k θ 1_g) Gq
-        (the identification's ∂ω²/∂θ = vᵀ C_g v, for the damped gyroscopic roots)."""
+    def root_sensitivity(
+        self, ev: Evaluation, row_groups: FloatArray, damping: bool = False
+    ) -> ComplexArray:
+        """∂p/∂ln θ_g (1/s, groups × roots) for stiffness groups (g × 3E row masks): ∂p =
+        yᵀ ∂A x / yᵀ x with ∂A = [[0, 0], [−∂Kq, 0]], ∂Kq = Gqᵀ diag(k θ 1_g) Gq (the
+        identification's ∂ω²/∂θ = vᵀ C_g v, for the damped gyroscopic roots); with
+        ``damping``, ∂p/∂ln φ_g of the damping factors (∂A = [[0, 0], [0, −∂Dq]])."""
         m = self.spin.m
-        x, y = ev.right[:m], ev.left[m:]
-        kq = self.k * ev.k_rows
-        gx = self.Gq @ x  # (3E, r)
-        gy = self.Gq @ y
-        return np.asarray(-(row_groups * kq) @ (gy * gx))
-
-    def omega_sensitivity(self, k_rows: FloatArray, row_groups: FloatArray) -> FloatArray:
-        """∂ω_r²/∂ln θ_g = θ_g v_rᵀ C_g v_r (rad²/s², elastic modes × groups), as the
-        identification takes it, with v_r the mass-normalised modes at k_rows."""
-        W = np.sqrt(self.k * k_rows)[:, None] * self.Gq
-        _, sig, Zt = np.linalg.svd(W, full_matrices=False)
-        order = np.argsort(sig)[self.Gq.shape[1] - self.n_elastic :]
-        strain = (W @ Zt[order].T) ** 2  # (3E, r): k θ (G v)² per row
-        return np.asarray((row_groups @ strain).T)
+        x = ev.right[m:] if damping else ev.right[:m]
+        y = ev.left[m:]
+        scale = self.b * ev.b_rows if damping else self.k * ev.k_rows
+        return np.asarray(-(row_groups * scale) @ ((self.Gq @ y) * (self.Gq @ x)))
 
     def severity(self, k_rows: FloatArray, b_rows: FloatArray | None = None) -> float:
         """The largest velocity RMS (mm/s, worst axis) at the measurement points (the
@@ -147,6 +161,25 @@ class ScaledModel:
         _, vel2 = _unbalance_at(self.machine, B, K, self.M, self.point_rows, self.nominal_rpm)
         rms = np.sqrt(vel2.reshape(-1, 3)) * 1e3
         return float(rms.max()) if rms.size else 0.0
+
+    def floor_force(self, k_rows: FloatArray, b_rows: FloatArray | None = None) -> float:
+        """The total force into the floor at the nominal speed, N: per rotor the complex
+        sum over floor elements of (k + iωb)δ, per axis; the rotors' harmonics summed in
+        power; the norm of the three axes' amplitudes."""
+        if not self.has_rotors:
+            return 0.0
+        b_rows = np.ones_like(k_rows) if b_rows is None else b_rows
+        k, b = self.k * k_rows, self.b * b_rows
+        K = self.G.T @ (k[:, None] * self.G)
+        D = self.G.T @ (b[:, None] * self.G)
+        D = D + gyroscopic_matrix(self.machine, self.rotor_speeds(self.nominal_rpm))
+        floor = self.floor_rows
+        power = np.zeros(3)
+        for w, f in self.unbalance_forces:
+            delta = self.G[floor] @ np.linalg.solve(K - w**2 * self.M + 1j * w * D, f)
+            force = ((k[floor] + 1j * w * b[floor]) * delta).reshape(-1, 3).sum(axis=0)
+            power += np.abs(force) ** 2
+        return float(np.sqrt(power.sum()))
 
     def static_deflection(self, k_rows: FloatArray, gravity: Sequence[float]) -> FloatArray:
         """Each element's static stretch |δ| (m) under gravity (m/s²), solved on the elastic

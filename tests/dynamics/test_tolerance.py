@@ -4,14 +4,13 @@ on the same draws (independent code paths: full assembly, tracked zones)."""
 from __future__ import annotations
 
 import math
-from typing import Any
 
 import numpy as np
 import pytest
 from scipy.stats import qmc
 
 from app.dynamics import Machine, ModelError, apply_condition, modal_analysis
-from app.dynamics.examples import isolated_block
+from app.dynamics.examples import rotor_block
 from app.dynamics.severity import severity_zone
 from app.dynamics.tolerance import tolerance_study
 from app.dynamics.unbalance import unbalance_response
@@ -20,17 +19,7 @@ from app.dynamics.zones import resonance_zones
 
 def _block(nominal_rpm: float = 1500.0) -> Machine:
     """A block on four isolators with a rotor in it (z axis, 0–6000 rpm)."""
-    d: dict[str, Any] = isolated_block(damping=(300.0, 300.0, 300.0)).to_dict()
-    d["rotors"] = [
-        {
-            "body": "block",
-            "axis": [0, 0, 1],
-            "speed_rpm": {"min": 0, "max": 6000, "nominal": nominal_rpm},
-            "unbalance_kg_m": 1e-3,
-            "unbalance_point": [0, 0, 0.1],
-        }
-    ]
-    return Machine.from_dict(d)
+    return rotor_block(nominal_rpm, damping=(300.0, 300.0, 300.0))
 
 
 @pytest.mark.parametrize("tol", [0.1, 0.2])
