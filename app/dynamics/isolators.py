@@ -29,11 +29,13 @@ from scipy.optimize import NonlinearConstraint, differential_evolution, minimize
 
 from .condition import apply_condition
 from .identify import default_groups
-from .model import FloatArray, Issue, Machine, ModelError
+from .model import DEFAULT_MAX_STATIC_DEFLECTION_M, FloatArray, Issue, Machine, ModelError
 from .progress import Progress, report
 from .results import Result
 from .scaled import Evaluation, ScaledModel
 from .spin import drive
+from .static import StaticResult, static_deflection
+from .transmitted import transmitted_forces
 from .unbalance import unbalance_response
 from .zones import ZonesResult, resonance_zones
 
@@ -62,8 +64,8 @@ class IsolatorDesign(Result):
     zones_clear: bool
     severity_before_mm_s: float
     severity_after_mm_s: float
-    floor_force_before_n: float
-    floor_force_after_n: float
+    floor_force_before_n: float | None
+    floor_force_after_n: float | None
     static_deflection_before_m: float
     static_deflection_max_m: float
     margin: float
@@ -125,7 +127,11 @@ class _Search:
         max_sag: float | None,
     ) -> None:
         self.model, self.masks, self.tune = model, masks, tune_damping
-        self.objective, self.max_sag = objective, max_sag
+        self.objective = objective
+        self.limits = np.array(
+            [max_sag or e.max_static_deflection_m or DEFAULT_MAX_STATIC_DEFLECTION_M
+             for e in model.machine.elements]
+        )  # fmt: skip
         self.margin = 0.0
         d = drive(model.machine)
         speeds = (d.speed_rpm_min, d.speed_rpm_max) if scope == "range" else (d.speed_rpm_nominal,)
@@ -185,14 +191,12 @@ class _Search:
         return np.asarray(-self.fe_lo[line] / fn**2 * dfn)
 
     def sag(self, x: FloatArray) -> float:
+        """The largest element's static sag over its limit (≤ 1 holds)."""
         k_rows, _ = self.rows(x)
-        return float(self.model.static_deflection(k_rows, GRAVITY).max())
+        return float((self.model.sag(k_rows, GRAVITY) / self.limits).max())
 
     def constraints(self, x: FloatArray) -> FloatArray:
-        c = [self.clearance(x)]
-        if self.max_sag is not None:
-            c.append(1.0 - self.sag(x) / self.max_sag)
-        return np.array(c)
+        return np.array([self.clearance(x), 1.0 - self.sag(x)])
 
     def cost(self, x: FloatArray) -> float:
         return math.log(max(self.at(x)[1], 1e-300))
@@ -223,8 +227,7 @@ def _search(s: _Search, bounds: list[tuple[float, float]], polish: bool) -> Floa
     cons: list[dict[str, Any]] = [
         {"type": "ineq", "fun": s.clearance, "jac": s.clearance_grad},
     ]
-    if s.max_sag is not None:
-        cons.append({"type": "ineq", "fun": lambda z: s.constraints(z)[1]})
+    cons.append({"type": "ineq", "fun": lambda z: 1.0 - s.sag(z)})
     res = minimize(s.cost, x, method="SLSQP", bounds=bounds, constraints=cons,
                    options={"maxiter": 30, "ftol": 1e-6})  # fmt: skip
     xp = np.asarray(res.x, float)
@@ -265,7 +268,7 @@ class _Checked:
     machine: Machine
     zones: ZonesResult
     clear: bool
-    sag: float
+    static: StaticResult
     model: ScaledModel
 
 
@@ -283,9 +286,18 @@ def _designed(
     }
     m = apply_condition(machine, condition)
     zones = resonance_zones(m, margin_percent=100 * margin)
-    model = ScaledModel(m)
-    sag = float(model.static_deflection(np.ones(model.k.size), GRAVITY).max())
-    return _Checked(m, zones, _clear(zones, scope), sag, model)
+    static = static_deflection(m, GRAVITY)
+    return _Checked(m, zones, _clear(zones, scope), static, ScaledModel(m))
+
+
+def _sag_ratio(static: StaticResult, max_sag: float | None) -> float:
+    """The largest element's sag over its limit (the request's, or each element's own)."""
+    return max((e.sag_m / (max_sag or e.limit_m) for e in static.elements), default=0.0)
+
+
+def _floor_force(machine: Machine) -> float | None:
+    """The floor total at nominal by the transmitted forces, N (None: unbounded there)."""
+    return transmitted_forces(machine, speeds=2).nominal_floor_total_n
 
 
 def _factor_words(
@@ -330,7 +342,11 @@ def _verdict(d: IsolatorDesign, words: str, where: str, zones: int, max_sag: flo
             f"nominal speed); {tail}."
         )
     lo, hi = d.stiffness_factor_range
-    limit = "" if max_sag is None else f" with a static deflection ≤ {1e3 * max_sag:g} mm"
+    limit = (
+        " within each element's static deflection limit"
+        if max_sag is None
+        else f" with a static deflection ≤ {1e3 * max_sag:g} mm"
+    )
     return (
         f"No factors within {lo:g}–{hi:g}× keep every mode {100 * d.margin:g} % from every "
         f"order {where}{limit}: the binding constraint is {BINDING[d.binding]}. The best "
@@ -352,7 +368,7 @@ def _binding(
     if s.clearance(xc) < 0:
         return "margin", xc
     stiffest = np.array([b[1] for b in bounds])
-    if s.max_sag is not None and s.sag(stiffest) > s.max_sag:
+    if s.sag(stiffest) > 1.0:
         return "static deflection", stiffest
     return "static deflection against margin", None
 
@@ -386,6 +402,7 @@ def design_isolators(
         raise ModelError.single("objective", "must be 'severity' or 'transmitted_force'")
     chosen = _check(machine, groups, stiffness_factor_range, margin, max_static_deflection_m)
     names = list(chosen)
+    before = static_deflection(machine, GRAVITY)  # refuses a weight on a free motion
     model = ScaledModel(machine)
     masks = np.array([model.rows({n: 0.0 for n in chosen[g]}) == 0.0 for g in names], float)
     s = _Search(model, masks, tune_damping, scope, objective, max_static_deflection_m)
@@ -402,7 +419,7 @@ def design_isolators(
         if not surrogate or checked.clear:
             break
         wide += 0.5 * margin  # the zones move with speed: ask the search for more room
-    sag_ok = max_static_deflection_m is None or checked.sag <= max_static_deflection_m
+    sag_ok = _sag_ratio(checked.static, max_static_deflection_m) <= 1.0 + 1e-9
     feasible = surrogate and checked.clear and sag_ok
     binding = ""
     if not feasible:
@@ -421,7 +438,6 @@ def design_isolators(
         if scope == "range"
         else "at the nominal speed"
     )
-    ones = np.ones(model.k.size)
     design = IsolatorDesign(
         factors=theta,
         damping_factors=phi,
@@ -431,10 +447,10 @@ def design_isolators(
         zones_clear=checked.clear,
         severity_before_mm_s=_severity(machine),
         severity_after_mm_s=_severity(checked.machine),
-        floor_force_before_n=model.floor_force(ones),
-        floor_force_after_n=checked.model.floor_force(ones),
-        static_deflection_before_m=float(model.static_deflection(ones, GRAVITY).max()),
-        static_deflection_max_m=checked.sag,
+        floor_force_before_n=_floor_force(machine),
+        floor_force_after_n=_floor_force(checked.machine),
+        static_deflection_before_m=before.max_sag_m,
+        static_deflection_max_m=checked.static.max_sag_m,
         margin=margin,
         scope=scope,
         objective=objective,

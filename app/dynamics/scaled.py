@@ -15,6 +15,7 @@ modes split off exactly) serves every factor: with Gq = G Q,
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -22,21 +23,14 @@ from typing import Any
 
 import numpy as np
 
-from .assembly import assemble
+from .assembly import ElementOperator, assemble
 from .model import FloatArray, Machine
-from .points import default_points, generalized_force, point_row
-from .spin import (
-    ComplexArray,
-    SpinModel,
-    drive,
-    excitation_lines,
-    gyroscopic_matrix,
-    rotor_speeds,
-    spin_plane,
-    unit_vector,
-)
+from .points import default_points, point_row
+from .spin import ComplexArray, SpinModel, drive, excitation_lines, rotor_speeds
+from .static import gravity_load, solve_static
 from .tracking import oscillatory_roots
-from .unbalance import _unbalance_at
+from .transmitted import floor_harmonics
+from .unbalance import _unbalance_at, unbalance_harmonics
 
 
 @dataclass(frozen=True)
@@ -62,6 +56,7 @@ class ScaledModel:
         self.machine = machine
         mats = assemble(machine, sparse=False)
         self.M = mats.M
+        self.op = mats.operator
         self.G = mats.operator.g_dense
         self.k = mats.operator.k
         self.b = mats.operator.b
@@ -80,27 +75,21 @@ class ScaledModel:
             pts = [(p["body"], p["point"]) for p in default_points(machine)]
         self.point_rows = np.vstack([point_row(machine, b, pt) for b, pt in pts])
 
-        self.floor_rows = np.flatnonzero(np.repeat([e.body_b is None for e in machine.elements], 3))
-        speeds = rotor_speeds(machine, self.nominal_rpm) if machine.rotors else {}
-        self.unbalance_forces: list[tuple[float, ComplexArray]] = []
-        for r in machine.rotors:
-            w = 2 * math.pi * speeds[r.body] / 60
-            if r.unbalance_kg_m == 0 or w == 0:
-                continue
-            e1, e2 = spin_plane(unit_vector(r.axis))
-            fvec = r.unbalance_kg_m * w**2 * (e1 - 1j * e2)
-            f = generalized_force(machine, r.body, r.unbalance_point, fvec)
-            self.unbalance_forces.append((w, f))
-
     def rows(self, factors: Mapping[str, float] | FloatArray) -> FloatArray:
-        """Per-row (3E,) factors from {element name: factor} (others 1) or (E,) factors."""
+        """Per-row (R,) factors of G's rows (an element's translational and rotational
+        rows alike) from {element name: factor} (others 1) or (E,) factors."""
         if isinstance(factors, Mapping):
             per = np.ones(len(self.element_index))
             for name, f in factors.items():
                 per[self.element_index[name]] = f
         else:
             per = np.asarray(factors, float)
-        return np.repeat(per, 3)
+        return np.asarray(per[self.op.row_element])
+
+    def operator(self, k_rows: FloatArray, b_rows: FloatArray | None = None) -> ElementOperator:
+        """The element operator with each row's stiffness (and damping) scaled."""
+        b = self.b if b_rows is None else self.b * b_rows
+        return dataclasses.replace(self.op, k=self.k * k_rows, b=b)
 
     def undamped_omega(self, k_rows: FloatArray) -> FloatArray:
         """The elastic modes' undamped ω (rad/s, ascending) at stiffness row factors."""
@@ -163,37 +152,26 @@ class ScaledModel:
         return float(rms.max()) if rms.size else 0.0
 
     def floor_force(self, k_rows: FloatArray, b_rows: FloatArray | None = None) -> float:
-        """The total force into the floor at the nominal speed, N: per rotor the complex
-        sum over floor elements of (k + iωb)δ, per axis; the rotors' harmonics summed in
-        power; the norm of the three axes' amplitudes."""
+        """The floor total at the nominal speed, N: the transmitted forces' convention
+        (peak amplitude per axis, rotors summed in power; the root-sum-square of the axes,
+        as ``nominal_floor_total_n``)."""
         if not self.has_rotors:
             return 0.0
-        b_rows = np.ones_like(k_rows) if b_rows is None else b_rows
-        k, b = self.k * k_rows, self.b * b_rows
-        K = self.G.T @ (k[:, None] * self.G)
-        D = self.G.T @ (b[:, None] * self.G)
-        D = D + gyroscopic_matrix(self.machine, self.rotor_speeds(self.nominal_rpm))
-        floor = self.floor_rows
-        power = np.zeros(3)
-        for w, f in self.unbalance_forces:
-            delta = self.G[floor] @ np.linalg.solve(K - w**2 * self.M + 1j * w * D, f)
-            force = ((k[floor] + 1j * w * b[floor]) * delta).reshape(-1, 3).sum(axis=0)
-            power += np.abs(force) ** 2
-        return float(np.sqrt(power.sum()))
+        op = self.operator(k_rows, b_rows)
+        K = self.G.T @ (op.k[:, None] * self.G)
+        B = self.G.T @ (op.b[:, None] * self.G)
+        harmonics = unbalance_harmonics(self.machine, B, K, self.M, self.nominal_rpm)
+        totals = [h.force.sum(axis=0) for h in floor_harmonics(self.machine, op, harmonics)]
+        return float(np.sqrt(sum(float(np.sum(np.abs(t) ** 2)) for t in totals)))
 
-    def static_deflection(self, k_rows: FloatArray, gravity: Sequence[float]) -> FloatArray:
-        """Each element's static stretch |δ| (m) under gravity (m/s²), solved on the elastic
-        modes (a load on a rigid mode is refused by the static analysis, not here)."""
-        f = np.zeros(self.machine.n_dof)
-        for i, body in enumerate(self.machine.bodies):
-            f[6 * i : 6 * i + 3] = body.mass * np.asarray(gravity, float)
-        W = np.sqrt(self.k * k_rows)[:, None] * self.Gq
-        _, sig, Zt = np.linalg.svd(W, full_matrices=False)
-        keep = sig > 1e-9 * max(float(sig.max()), 1e-300)
-        Z = Zt[keep].T
-        z = Z @ ((Z.T @ (self.Q.T @ f)) / sig[keep] ** 2)
-        delta = (self.Gq @ z).reshape(-1, 3)
-        return np.asarray(np.linalg.norm(delta, axis=1))
+    def sag(self, k_rows: FloatArray, gravity: Sequence[float]) -> FloatArray:
+        """Each element's static sag ‖δ‖ (m) under gravity (m/s²), as the static analysis
+        takes it (ModelError when the weight drives a free motion)."""
+        f = gravity_load(self.machine, np.asarray(gravity, float))
+        q, _ = solve_static(self.machine, f, op=self.operator(k_rows))
+        d = self.G @ q
+        n = len(self.element_index)
+        return np.asarray(np.linalg.norm(d[: 3 * n].reshape(n, 3), axis=1))
 
     def excitation_hz(self, drive_rpm: float) -> FloatArray:
         """Every order's excitation frequency (Hz) with the drive at ``drive_rpm``."""
