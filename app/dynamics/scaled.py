@@ -22,13 +22,14 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+import scipy.linalg as sla
 
 from .assembly import ElementOperator, assemble
 from .model import FloatArray, Machine
 from .points import default_points, point_row
 from .spin import ComplexArray, SpinModel, drive, excitation_lines, rotor_speeds
 from .static import gravity_load, solve_static
-from .tracking import oscillatory_roots
+from .tracking import _oscillatory, oscillatory_roots
 from .transmitted import floor_harmonics
 from .unbalance import _unbalance_at, unbalance_harmonics
 
@@ -116,15 +117,16 @@ class ScaledModel:
         the left eigenvectors when ``left``: for :meth:`root_sensitivity`)."""
         b_rows = np.ones_like(k_rows) if b_rows is None else b_rows
         A = self.state_matrix(k_rows, b_rows, self.nominal_rpm)
-        p, W = oscillatory_roots(A)
         if not left:
+            p, W = oscillatory_roots(A)
             return Evaluation(self.undamped_omega(k_rows), p, W, W[:, :0], k_rows, b_rows)
-        # left eigenvectors yᴴ A = p yᴴ, scaled so that yᴴ x = 1 (first-order perturbation)
-        pl, Y = np.linalg.eig(A.T)
-        pick = [int(np.argmin(np.abs(pl - root))) for root in p]
-        Yc = Y[:, pick]
-        Yc = Yc / np.einsum("ij,ij->j", Yc, W)[None, :]
-        return Evaluation(self.undamped_omega(k_rows), p, W, Yc, k_rows, b_rows)
+        # left eigenvectors in the same solve: yᵀ A = p yᵀ with y = conj(vl), scaled so
+        # that yᵀ x = 1 (first-order perturbation)
+        roots, vl, vr = sla.eig(A, left=True, right=True)
+        idx = _oscillatory(roots)
+        p, W, Y = roots[idx], vr[:, idx], np.conj(vl[:, idx])
+        Y = Y / np.einsum("ij,ij->j", Y, W)[None, :]
+        return Evaluation(self.undamped_omega(k_rows), p, W, Y, k_rows, b_rows)
 
     def root_sensitivity(
         self, ev: Evaluation, row_groups: FloatArray, damping: bool = False

@@ -127,6 +127,29 @@ def compute_stored(
     return text
 
 
+def stored_analysis(
+    session: Session,
+    settings: Settings,
+    machine_id: int,
+    revision: int | None,
+    kind: str,
+    params: dict[str, Any],
+    offer: Offer | None = None,
+) -> str | Accepted:
+    """Analysis ``kind`` of a stored revision as JSON text: from the cache when repeated,
+    else a job when ``offer`` takes it, else computed in a worker and cached."""
+    look = lookup(session, machine_id, revision, kind, params)
+    if look.hit is not None:
+        return look.hit
+    return compute_stored(
+        session,
+        settings,
+        look,
+        lambda m: workers.execute(kind, m.to_dict(), params, settings),
+        offer,
+    )
+
+
 def revision_machine(session: Session, settings: Settings, revision_id: int) -> Machine:
     """The validated machine of the revision row ``revision_id`` (a look-up's)."""
     with session.begin():

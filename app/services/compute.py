@@ -18,9 +18,11 @@ from app.dynamics.ema import EmaSettings, estimate_modes, measured_dict
 from app.dynamics.frf import frf
 from app.dynamics.harmonic import harmonic
 from app.dynamics.identify import Measured, identify
+from app.dynamics.isolators import design_isolators
 from app.dynamics.measurement import Channel, parse_channel
 from app.dynamics.progress import Progress
 from app.dynamics.results import Result
+from app.dynamics.tolerance import tolerance_study
 from app.dynamics.uff_io import FrfSet
 from app.dynamics.unbalance import unbalance_response
 from app.dynamics.zones import resonance_zones
@@ -74,6 +76,37 @@ def _operating(
     return campbell(machine, req["speeds"], req.get("max_frequency_hz"), progress)
 
 
+def _tolerance(machine: Machine, p: dict[str, Any], progress: Progress | None) -> Result:
+    return tolerance_study(
+        machine,
+        p["tolerances"],
+        p["correlated"],
+        p["samples"],
+        p.get("seed"),
+        p.get("margin_percent"),
+        p["standard"],
+        progress,
+    )
+
+
+def _isolators(machine: Machine, p: dict[str, Any], progress: Progress | None) -> Result:
+    return design_isolators(
+        machine,
+        p.get("groups"),
+        p["stiffness_factor_range"],
+        p["tune_damping"],
+        p["margin"],
+        p["scope"],
+        p.get("max_static_deflection_m"),
+        p["objective"],
+        progress,
+    )
+
+
+#: The design studies (:mod:`app.dynamics.tolerance`, :mod:`app.dynamics.isolators`).
+DESIGN = {"tolerance": _tolerance, "isolator-design": _isolators}
+
+
 def analyse(
     kind: str, definition: dict[str, Any], params: dict[str, Any], progress: Progress | None = None
 ) -> str:
@@ -101,6 +134,8 @@ def analyse(
         return dumps(report.to_dict())
     if kind == "ema":
         return dumps(modal_estimate(machine, params))
+    if kind in DESIGN:
+        return dumps(DESIGN[kind](machine, params, progress).to_dict())
     return dumps(operating(machine, kind, params, progress))
 
 

@@ -15,6 +15,9 @@ identify                      groups × starts × DOF³ (starts =     MAX_COST_I
                               groups + 1)
 compare, trend                DOF³ × (snapshots + 1)               MAX_COST_CONDITION
 ema (modal estimate)          FRFs × lines × (2 × max order)²      MAX_COST_EMA
+tolerance                     DOF³ × samples × orders              MAX_COST_SWEEP
+isolator-design               DOF³ × evaluations (population ×     MAX_COST_IDENTIFY
+                              dimensions × (generations + 1))
 ============================  ===================================  ==================
 
 ``orders`` counts every excitation order of every rotor (at least 1). Besides the budgets,
@@ -30,6 +33,9 @@ from dataclasses import dataclass
 from typing import Any, Literal
 
 from app.config import Settings
+from app.dynamics import Machine
+from app.dynamics.identify import default_groups
+from app.dynamics.isolators import GENERATIONS, POPULATION
 from app.errors import LimitExceeded
 
 Kind = Literal[
@@ -44,6 +50,8 @@ Kind = Literal[
     "compare",
     "trend",
     "ema",
+    "tolerance",
+    "isolator-design",
 ]
 
 #: The budget (Settings attribute) of each kind.
@@ -59,6 +67,8 @@ BUDGET: dict[str, str] = {
     "compare": "max_cost_condition",
     "trend": "max_cost_condition",
     "ema": "max_cost_ema",
+    "tolerance": "max_cost_sweep",
+    "isolator-design": "max_cost_identify",
 }
 
 
@@ -124,13 +134,36 @@ def cost(kind: str, size: Size, params: Mapping[str, Any]) -> Cost:
             float(frfs) * lines * order**2,
             f"FRFs × lines × (2 × max order)² = {frfs} × {lines} × {order}²",
         )
+    if kind == "tolerance":
+        s = int(params["samples"])
+        return Cost(
+            float(n) ** 3 * s * size.orders,
+            f"DOF³ × samples × orders = {n}³ × {s} × {size.orders}",
+        )
+    if kind == "isolator-design":
+        return _design_cost(n, params)
     raise ValueError(f"no cost model for {kind!r}")  # a programming error, not a request's
+
+
+def _design_cost(n: int, params: Mapping[str, Any]) -> Cost:
+    """The isolator search's evaluations at most: population × dimensions × (generations
+    + 1), dimensions = groups (twice with tuned damping)."""
+    groups = params["groups"]
+    g = len(groups) if isinstance(groups, Mapping) else int(groups)
+    dims = g * (2 if params.get("tune_damping") else 1)
+    evaluations = POPULATION * dims * (GENERATIONS + 1)
+    return Cost(
+        float(n) ** 3 * evaluations,
+        f"DOF³ × evaluations = {n}³ × {POPULATION} × {dims} × {GENERATIONS + 1}",
+    )
 
 
 def check_budget(
     kind: str, definition: Mapping[str, Any], params: Mapping[str, Any], settings: Settings
 ) -> Cost:
     """The request's cost, or LimitExceeded naming the budget when it is over."""
+    if kind == "isolator-design" and params.get("groups") is None:  # by name stem
+        params = {**params, "groups": len(default_groups(Machine.from_dict(definition)))}
     c = cost(kind, Size.of(definition), params)
     name = BUDGET[kind]
     budget = float(getattr(settings, name))

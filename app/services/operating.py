@@ -18,7 +18,7 @@ from app.schemas import ZonesRequest
 from app.store.machines import definition_of, get_revision, validated
 
 from . import limits, workers
-from .analysis import Lookup, cached, compute_stored, lookup
+from .analysis import Lookup, cached, lookup, stored_analysis
 from .charts import chart_cache_key, store_chart
 from .offer import Accepted, Offer
 
@@ -41,16 +41,8 @@ def stored(
     on a miss when ``offer`` takes it."""
     params = _params(req)
     limits.check_operating(kind, params, settings)
-    look = lookup(session, machine_id, getattr(req, "revision", None), kind, params)
-    if look.hit is not None:
-        return look.hit
-    return compute_stored(
-        session,
-        settings,
-        look,
-        lambda m: workers.execute(kind, m.to_dict(), params, settings),
-        offer,
-    )
+    revision = getattr(req, "revision", None)
+    return stored_analysis(session, settings, machine_id, revision, kind, params, offer)
 
 
 def _analysis(
