@@ -4,8 +4,10 @@
 from typing import Any
 
 from fastapi import APIRouter, Response
+from fastapi.concurrency import run_in_threadpool
 from pydantic import BaseModel
 
+from app.schemas import PlotlyFigure
 from app.schemas.design import (
     IsolatorDesignOut,
     IsolatorDesignRequest,
@@ -15,7 +17,7 @@ from app.schemas.design import (
 from app.services import design
 
 from .common import MachineId, errors
-from .deps import VIEWER, SessionDep, SettingsDep, ViewerOffer
+from .deps import VIEWER, SessionDep, SettingsDep, ViewerOffer, json_text
 from .jobs import ACCEPTED, answer
 
 router = APIRouter(prefix="/api/machines", tags=["design"])
@@ -56,3 +58,20 @@ _add(
     ToleranceOut,
     "Tolerance study: the chance of resonance when stiffnesses scatter",
 )
+
+
+@router.post(
+    "/{machine_id}/charts/isolator-design",
+    response_model=PlotlyFigure,
+    responses=errors(404, 413, 422, 503),
+    summary="Campbell diagram of an isolator design, before and after",
+    dependencies=[VIEWER],
+)
+async def chart_isolator_design(
+    machine_id: MachineId,
+    request: IsolatorDesignRequest,
+    session: SessionDep,
+    settings: SettingsDep,
+) -> Response:
+    text = await run_in_threadpool(design.design_chart, session, settings, machine_id, request)
+    return json_text(text)

@@ -54,13 +54,17 @@ class IsolatorDesign(Result):
     constraint by the exact check, the smallest relative distance |f_e − f_n|/f_n at the
     nominal speed over modes and orders, the severity (mm/s) and floor force (N) at
     nominal before and after, the largest element's static deflection (m), the binding
-    constraint when not feasible, and the machine with the factors applied."""
+    constraint when not feasible, and the machine with the factors applied. Zones before
+    and after: how many resonance zones at ±margin the operating range holds."""
 
     factors: dict[str, float]
     damping_factors: dict[str, float]
     groups: dict[str, list[str]]
     feasible: bool
+    nominal_margin_before: float
     nominal_margin: float
+    zones_before: int
+    zones_after: int
     zones_clear: bool
     severity_before_mm_s: float
     severity_after_mm_s: float
@@ -326,7 +330,7 @@ BINDING = {
 }
 
 
-def _verdict(d: IsolatorDesign, words: str, where: str, zones: int, max_sag: float | None) -> str:
+def _verdict(d: IsolatorDesign, words: str, where: str, max_sag: float | None) -> str:
     """The design in plain words: the factors, the margin reached, sag and severity; or,
     not feasible, the binding constraint and the best compromise."""
     trend = "falls" if d.severity_after_mm_s <= d.severity_before_mm_s else "rises"
@@ -350,9 +354,9 @@ def _verdict(d: IsolatorDesign, words: str, where: str, zones: int, max_sag: flo
     return (
         f"No factors within {lo:g}–{hi:g}× keep every mode {100 * d.margin:g} % from every "
         f"order {where}{limit}: the binding constraint is {BINDING[d.binding]}. The best "
-        f"compromise, {words}, leaves {zones} resonance zone(s) at ±{100 * d.margin:g} % and "
-        f"the nearest mode {100 * d.nominal_margin:.0f} % from an order at the nominal "
-        f"speed; {tail}."
+        f"compromise, {words}, leaves {d.zones_after} resonance zone(s) at "
+        f"±{100 * d.margin:g} % and the nearest mode {100 * d.nominal_margin:.0f} % from "
+        f"an order at the nominal speed; {tail}."
     )
 
 
@@ -443,7 +447,10 @@ def design_isolators(
         damping_factors=phi,
         groups=chosen,
         feasible=feasible,
+        nominal_margin_before=_nominal_margin(model),
         nominal_margin=_nominal_margin(checked.model),
+        zones_before=len(resonance_zones(machine, margin_percent=100 * margin).zones),
+        zones_after=len(checked.zones.zones),
         zones_clear=checked.clear,
         severity_before_mm_s=_severity(machine),
         severity_after_mm_s=_severity(checked.machine),
@@ -461,6 +468,6 @@ def design_isolators(
         verdict="",
     )
     words = _factor_words(machine, chosen, theta)
-    text = _verdict(design, words, where, len(checked.zones.zones), max_static_deflection_m)
+    text = _verdict(design, words, where, max_static_deflection_m)
     report(progress, 1.0, "done")
     return dataclasses.replace(design, verdict=text)

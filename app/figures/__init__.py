@@ -9,6 +9,7 @@ and numpy.
 - :mod:`.trend`: snapshots and the condition trend; :mod:`.compare`: frequency shifts and
   MAC of two snapshots; :mod:`.identification`: measured against identified frequencies;
 - :mod:`.ema`: the stabilisation diagram; :mod:`.running`: spectrum and waterfall;
+- :mod:`.design`: an isolator design's Campbell diagram before and after;
 - :mod:`.document`: a figure's JSON text.
 
 The services call the figures through this package (``figures.bode_figure``), the one
@@ -17,6 +18,7 @@ namespace a test watches to count what is drawn.
 
 from .campbell import campbell_figure
 from .compare import compare_figure, mac_figure
+from .design import design_campbell_figure
 from .document import figure_json
 from .ema import stabilisation_figure
 from .frf import bode_figure
@@ -33,6 +35,7 @@ __all__ = [
     "campbell_figure",
     "compare_figure",
     "default_dofs",
+    "design_campbell_figure",
     "energy_figure",
     "figure_json",
     "frequencies_figure",

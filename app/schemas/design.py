@@ -136,10 +136,13 @@ class IsolatorDesignOut(_Result):
     damping_factors: dict[str, float] = Field(description="damping factor per group (tuned)")
     groups: dict[str, list[str]]
     feasible: bool = Field(description="every constraint holds by the exact check")
-    nominal_margin: float = Field(
+    nominal_margin_before: float = Field(
         description="smallest |f_e − f_n|/f_n at the nominal speed over the damped roots and "
-        "orders of the design"
+        "orders, as defined"
     )
+    nominal_margin: float = Field(description="the same of the design")
+    zones_before: int = Field(description="resonance zones at ±margin in the range, as defined")
+    zones_after: int = Field(description="the same of the design")
     zones_clear: bool = Field(
         description="the exact resonance zones at ±margin: none in the range (scope range) "
         "or none holding the nominal speed (scope nominal)"

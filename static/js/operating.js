@@ -7,6 +7,7 @@ import { runFor } from "./notify.js";
 import { annotate, term } from "./glossary.js";
 import { numbersTable, verdictBlock } from "./verdict.js";
 import { csvButton } from "./exports.js";
+import { designPanel } from "./design.js";
 
 let root = null;
 let renderedFor = null;
@@ -59,6 +60,7 @@ export async function show(container) {
     h("div", { id: "op-unbalance", class: "chart" }),
     h("p", { class: "caption" }, "Campbell diagram: solid lines forward ", term("whirl"), ", dotted backward; the legend groups the modes by the body that moves most."),
     h("div", { id: "op-campbell", class: "chart" }),
+    designPanel(),
     h("h2", { text: "Frequency response" }),
     h("p", {}, "Input", ...pointInputs("frf-in", "spindle", [0, 0, 0.15], "x")),
     h("p", {}, "Output", ...pointInputs("frf-out", "frame", [0, 0, 0], "x"),
