@@ -76,6 +76,7 @@ bench: $(STAMP)
 	$(BIN)/python bench/bench_flagship.py
 	$(BIN)/python bench/bench_scale.py
 	$(BIN)/python bench/bench_running.py
+	$(BIN)/python bench/bench_design.py
 	$(BIN)/python bench/conditioning_validation.py
 
 clean:

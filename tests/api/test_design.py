@@ -45,6 +45,11 @@ def test_isolator_design_saved_as_a_revision(client: Any) -> None:
     assert body["verdict"].startswith("Bearing ") and body["groups"] == DESIGN["groups"]
     assert body["feasible"] and body["zones_clear"] and body["nominal_margin"] >= 0.15
     assert body["severity_after_mm_s"] < body["severity_before_mm_s"]
+    chart = client.post("/api/machines/1/charts/isolator-design", json=DESIGN)
+    assert chart.status_code == 200, chart.text
+    names = [t["name"] for t in chart.json()["data"]]
+    assert any(n.endswith(" before") for n in names) and "critical speeds" in names
+    assert "before (grey) and after" in chart.json()["layout"]["title"]["text"]
     etag = client.get("/api/machines/1").headers["ETag"]
     saved = client.put(
         "/api/machines/1",
