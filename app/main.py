@@ -34,6 +34,7 @@ from app.api import (
     schema,
     snapshots,
     standards,
+    statics,
     webhooks,
 )
 from app.api.security import CSRF_HEADER
@@ -155,6 +156,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         condition,
         operating,
         design,
+        statics,
         machines,
         snapshots,
         measurements,
