@@ -150,3 +150,17 @@ def test_bad_input_names_the_field(kwargs: dict[str, Any], path: str) -> None:
     with pytest.raises(ModelError) as err:
         design_isolators(_block(1500.0), **kwargs)
     assert err.value.issues[0].path == path
+
+
+def test_tuned_damping_is_searched_and_applied() -> None:
+    """With tune_damping each group gets a damping factor in the range too, and the design's
+    definition carries both factors on every element of the group."""
+    machine = _block(25 * 60.0)
+    r = design_isolators(machine, scope="nominal", tune_damping=True)
+    assert set(r.damping_factors) == {"isolator"}
+    phi, theta = r.damping_factors["isolator"], r.factors["isolator"]
+    assert 0.2 <= phi <= 5.0 and r.feasible
+    design = Machine.from_dict(r.definition)
+    for before, after in zip(machine.elements, design.elements, strict=True):
+        assert after.stiffness == pytest.approx(before.stiffness * theta, rel=1e-12)
+        assert after.damping == pytest.approx(before.damping * phi, rel=1e-12)
