@@ -253,14 +253,21 @@ def _severity(machine: Machine) -> float:
     return math.inf if any(v is None for v in values) else max(v or 0.0 for v in values)
 
 
-def _nominal_margin(model: ScaledModel) -> float:
-    """The smallest |f_e − f_n|/f_n at the nominal speed over the damped roots and orders."""
+def _nominal_margin(model: ScaledModel) -> tuple[float, str]:
+    """The smallest |f_e − f_n|/f_n at the nominal speed over the damped roots and orders,
+    and the pair in words ('82.7 Hz, 18 % below the spindle's 1× at 100.0 Hz')."""
     ev = model.evaluate(np.ones(model.k.size))
     fn = np.abs(ev.p) / (2 * math.pi)
     fe = model.excitation_hz(model.nominal_rpm)
     if not fn.size or not fe.size:
-        return math.inf
-    return float((np.abs(fe[None, :] - fn[:, None]) / fn[:, None]).min())
+        return math.inf, "no mode meets an order"
+    rel = np.abs(fe[None, :] - fn[:, None]) / fn[:, None]
+    r, k = np.unravel_index(int(np.argmin(rel)), rel.shape)
+    line, side = model.lines[k], "below" if fn[r] < fe[k] else "above"
+    return float(rel[r, k]), (
+        f"{fn[r]:.1f} Hz, {100 * rel[r, k]:.0f} % {side} the {line.rotor}'s "
+        f"{line.order:g}× at {fe[k]:.1f} Hz"
+    )
 
 
 def _clear(zones: ZonesResult, scope: Scope) -> bool:
@@ -330,7 +337,7 @@ BINDING = {
 }
 
 
-def _verdict(d: IsolatorDesign, words: str, where: str, max_sag: float | None) -> str:
+def _verdict(d: IsolatorDesign, words: str, where: str, nearest: str, max_sag: float | None) -> str:
     """The design in plain words: the factors, the margin reached, sag and severity; or,
     not feasible, the binding constraint and the best compromise."""
     trend = "falls" if d.severity_after_mm_s <= d.severity_before_mm_s else "rises"
@@ -341,9 +348,9 @@ def _verdict(d: IsolatorDesign, words: str, where: str, max_sag: float | None) -
     )
     if d.feasible:
         return (
-            f"{words[0].upper()}{words[1:]} keep every mode at least {100 * d.margin:g} % "
-            f"from every order {where} (the nearest {100 * d.nominal_margin:.0f} % at the "
-            f"nominal speed); {tail}."
+            f"{words[0].upper()}{words[1:]} {'keep' if len(d.factors) > 1 else 'keeps'} "
+            f"every mode at least {100 * d.margin:g} % from every order {where} (nearest at "
+            f"the nominal speed: a mode at {nearest}); {tail}."
         )
     lo, hi = d.stiffness_factor_range
     limit = (
@@ -355,8 +362,8 @@ def _verdict(d: IsolatorDesign, words: str, where: str, max_sag: float | None) -
         f"No factors within {lo:g}–{hi:g}× keep every mode {100 * d.margin:g} % from every "
         f"order {where}{limit}: the binding constraint is {BINDING[d.binding]}. The best "
         f"compromise, {words}, leaves {d.zones_after} resonance zone(s) at "
-        f"±{100 * d.margin:g} % and the nearest mode {100 * d.nominal_margin:.0f} % from "
-        f"an order at the nominal speed; {tail}."
+        f"±{100 * d.margin:g} % and, at the nominal speed, the nearest mode at {nearest}; "
+        f"{tail}."
     )
 
 
@@ -442,13 +449,15 @@ def design_isolators(
         if scope == "range"
         else "at the nominal speed"
     )
+    margin_before, _ = _nominal_margin(model)
+    margin_after, nearest = _nominal_margin(checked.model)
     design = IsolatorDesign(
         factors=theta,
         damping_factors=phi,
         groups=chosen,
         feasible=feasible,
-        nominal_margin_before=_nominal_margin(model),
-        nominal_margin=_nominal_margin(checked.model),
+        nominal_margin_before=margin_before,
+        nominal_margin=margin_after,
         zones_before=len(resonance_zones(machine, margin_percent=100 * margin).zones),
         zones_after=len(checked.zones.zones),
         zones_clear=checked.clear,
@@ -468,6 +477,6 @@ def design_isolators(
         verdict="",
     )
     words = _factor_words(machine, chosen, theta)
-    text = _verdict(design, words, where, max_static_deflection_m)
+    text = _verdict(design, words, where, nearest, max_static_deflection_m)
     report(progress, 1.0, "done")
     return dataclasses.replace(design, verdict=text)

@@ -56,7 +56,7 @@ def test_sag_limit_binds_the_softest_isolators_for_the_least_floor_force() -> No
     # the exact zones of the saved definition, judged again: clear at ±15 %
     assert not resonance_zones(design, margin_percent=15).nominal.inside
     assert r.verdict.startswith("Isolator 0.")
-    assert "keep every mode at least 15 % from every order at the nominal speed" in r.verdict
+    assert "keeps every mode at least 15 % from every order at the nominal speed" in r.verdict
 
 
 def _feasible_thetas(machine: Machine, margin: float, lo: float, hi: float) -> np.ndarray:
@@ -113,7 +113,7 @@ def test_a_feasible_design_lies_in_the_feasible_interval() -> None:
     assert r.feasible and r.zones_clear
     assert np.abs(np.log(ok / r.factors["isolator"])).min() <= np.log(25.0) / 60
     assert r.nominal_margin >= 0.15
-    assert r.verdict.startswith("Isolator ") and "keep every mode at least 15 %" in r.verdict
+    assert r.verdict.startswith("Isolator ") and "keeps every mode at least 15 %" in r.verdict
 
 
 def test_root_sensitivity_matches_finite_differences() -> None:
