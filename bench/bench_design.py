@@ -2,7 +2,8 @@
 (default groups by name stem, margin 15 % at the nominal speed; the default scope, the
 whole operating range, is timed too: it proves infeasible and also searches for the
 binding constraint), and the tolerance study at 1000 samples (rubber ±20 %, one factor per
-group). Medians of repeats; the ratio to the median of one exact modal analysis of FD-3.
+group). Medians of repeats; each ratio is to the median of one exact modal analysis of
+FD-3 measured just before that study (the shared machine's load drifts over minutes).
 Run: `.venv/bin/python bench/bench_design.py [repeats]`.
 """
 
@@ -21,7 +22,10 @@ from bench.timing import median_time
 
 def main(repeats: int = 3) -> None:
     fd3 = load_preset("fd3")
-    t_modal = median_time(lambda: modal_analysis(fd3), max(20, 10 * repeats))
+
+    def modal_time() -> float:
+        return median_time(lambda: modal_analysis(fd3), max(20, 10 * repeats))
+
     runs = {
         "isolator design, scope nominal": lambda: design_isolators(fd3, scope="nominal"),
         "isolator design, scope range (infeasible)": lambda: design_isolators(fd3),
@@ -29,10 +33,13 @@ def main(repeats: int = 3) -> None:
             fd3, {"isolator": 0.2}, correlated=True, samples=1000, seed=1
         ),
     }
-    print(f"one modal analysis of FD-3 (exact, 18 DOF): {1e3 * t_modal:.2f} ms (median)")
     for name, fn in runs.items():
+        t_modal = modal_time()
         t = median_time(fn, repeats, warmup=0)
-        print(f"{name}: {t:.2f} s (median of {repeats}) = {t / t_modal:.0f} modal analyses")
+        print(
+            f"{name}: {t:.2f} s (median of {repeats}) = {t / t_modal:.0f} modal analyses "
+            f"of FD-3 (exact, 18 DOF; {1e3 * t_modal:.2f} ms each, measured just before)"
+        )
     d = design_isolators(fd3, scope="nominal")
     print(f"  evaluations of the nominal search: {d.evaluations}; feasible {d.feasible}")
     print(f"  {d.verdict}")

@@ -131,7 +131,7 @@ class _Search:
         max_sag: float | None,
     ) -> None:
         self.model, self.masks, self.tune = model, masks, tune_damping
-        self.objective = objective
+        self.objective, self.max_sag = objective, max_sag
         self.limits = np.array(
             [max_sag or e.max_static_deflection_m or DEFAULT_MAX_STATIC_DEFLECTION_M
              for e in model.machine.elements]
@@ -391,6 +391,59 @@ def _factors(x: FloatArray, names: Sequence[str], tune: bool) -> tuple[dict[str,
     return theta, phi
 
 
+@dataclass(frozen=True)
+class _Found:
+    theta: dict[str, float]
+    phi: dict[str, float]
+    checked: _Checked
+    binding: str  # "" when feasible
+
+
+def _find(
+    machine: Machine,
+    groups: Mapping[str, Sequence[str]],
+    s: _Search,
+    bounds: list[tuple[float, float]],
+    margin: float,
+    scope: Scope,
+    progress: Progress | None,
+) -> _Found:
+    """The search in rounds, each design judged by the exact check (a wider margin for the
+    search when the zones move with speed); when none is feasible, the binding constraint
+    and the compromise to report."""
+    names, tune = list(groups), len(bounds) > len(groups)
+    wide = margin
+    for k in range(ROUNDS):
+        report(progress, 0.8 * k / ROUNDS, f"global search, round {k + 1}")
+        s.margin = wide
+        x = _search(s, bounds, polish=True)
+        surrogate = bool((s.constraints(x) >= 0).all())
+        theta, phi = _factors(x, names, tune)
+        checked = _designed(machine, groups, theta, phi or dict.fromkeys(names, 1.0), margin, scope)
+        if not surrogate or checked.clear:
+            break
+        wide += 0.5 * margin  # the zones move with speed: ask the search for more room
+    sag_ok = _sag_ratio(checked.static, s.max_sag) <= 1.0 + 1e-9
+    if surrogate and checked.clear and sag_ok:
+        return _Found(theta, phi, checked, "")
+    report(progress, 0.85, "finding the binding constraint")
+    binding, xc = _binding(s, bounds, margin, surrogate and sag_ok)
+    if xc is not None:
+        theta, phi = _factors(xc, names, tune)
+        checked = _designed(machine, groups, theta, phi or dict.fromkeys(names, 1.0), margin, scope)
+    return _Found(theta, phi, checked, binding)
+
+
+def _where(machine: Machine, scope: Scope) -> str:
+    d = drive(machine)
+    if scope == "nominal":
+        return "at the nominal speed"
+    return (
+        f"over the whole operating range ({d.speed_rpm_min:g}–{d.speed_rpm_max:g} rpm of "
+        f"the {d.body})"
+    )
+
+
 def design_isolators(
     machine: Machine,
     groups: Mapping[str, Sequence[str]] | None = None,
@@ -419,43 +472,16 @@ def design_isolators(
     s = _Search(model, masks, tune_damping, scope, objective, max_static_deflection_m)
     lo, hi = (math.log(float(v)) for v in stiffness_factor_range)
     bounds = [(lo, hi)] * (len(names) * (2 if tune_damping else 1))
-    wide = margin
-    for k in range(ROUNDS):
-        report(progress, 0.8 * k / ROUNDS, f"global search, round {k + 1}")
-        s.margin = wide
-        x = _search(s, bounds, polish=True)
-        surrogate = bool((s.constraints(x) >= 0).all())
-        theta, phi = _factors(x, names, tune_damping)
-        checked = _designed(machine, chosen, theta, phi or dict.fromkeys(names, 1.0), margin, scope)
-        if not surrogate or checked.clear:
-            break
-        wide += 0.5 * margin  # the zones move with speed: ask the search for more room
-    sag_ok = _sag_ratio(checked.static, max_static_deflection_m) <= 1.0 + 1e-9
-    feasible = surrogate and checked.clear and sag_ok
-    binding = ""
-    if not feasible:
-        report(progress, 0.85, "finding the binding constraint")
-        binding, xc = _binding(s, bounds, margin, surrogate and sag_ok)
-        if xc is not None:
-            theta, phi = _factors(xc, names, tune_damping)
-            checked = _designed(
-                machine, chosen, theta, phi or dict.fromkeys(names, 1.0), margin, scope
-            )
+    found = _find(machine, chosen, s, bounds, margin, scope, progress)
+    theta, phi, checked, binding = found.theta, found.phi, found.checked, found.binding
     report(progress, 0.95, "before and after")
-    d = drive(machine)
-    where = (
-        f"over the whole operating range ({d.speed_rpm_min:g}–{d.speed_rpm_max:g} rpm of "
-        f"the {d.body})"
-        if scope == "range"
-        else "at the nominal speed"
-    )
     margin_before, _ = _nominal_margin(model)
     margin_after, nearest = _nominal_margin(checked.model)
     design = IsolatorDesign(
         factors=theta,
         damping_factors=phi,
         groups=chosen,
-        feasible=feasible,
+        feasible=not binding,
         nominal_margin_before=margin_before,
         nominal_margin=margin_after,
         zones_before=len(resonance_zones(machine, margin_percent=100 * margin).zones),
@@ -477,6 +503,6 @@ def design_isolators(
         verdict="",
     )
     words = _factor_words(machine, chosen, theta)
-    text = _verdict(design, words, where, nearest, max_static_deflection_m)
+    text = _verdict(design, words, _where(machine, scope), nearest, max_static_deflection_m)
     report(progress, 1.0, "done")
     return dataclasses.replace(design, verdict=text)
