@@ -8,6 +8,7 @@ import { annotate, term } from "./glossary.js";
 import { numbersTable, verdictBlock } from "./verdict.js";
 import { csvButton } from "./exports.js";
 import { floorSection, showFloor } from "./statics.js";
+import { designPanel } from "./design.js";
 
 let root = null;
 let renderedFor = null;
@@ -61,6 +62,7 @@ export async function show(container) {
     h("p", { class: "caption" }, "Campbell diagram: solid lines forward ", term("whirl"), ", dotted backward; the legend groups the modes by the body that moves most."),
     h("div", { id: "op-campbell", class: "chart" }),
     ...floorSection(),
+    designPanel(),
     h("h2", { text: "Frequency response" }),
     h("p", {}, "Input", ...pointInputs("frf-in", "spindle", [0, 0, 0.15], "x")),
     h("p", {}, "Output", ...pointInputs("frf-out", "frame", [0, 0, 0], "x"),
