@@ -20,6 +20,7 @@ from app.schemas import (
     UnbalanceResultOut,
     ZonesResultOut,
 )
+from app.schemas.measurements import ModalEstimateOut
 from app.services.machines import machine_with_definition
 from app.services.offer import Accepted, JobStatus
 
@@ -74,6 +75,7 @@ JobResult = (
     | ZonesResultOut
     | CampbellResultOut
     | IdentificationOut
+    | ModalEstimateOut
     | BatchOut
 )
 
