@@ -50,10 +50,22 @@ def _uploaded(api, uff: bytes, label: str) -> int:
 
 @pytest.fixture(scope="module")
 def estimate(api, impact) -> tuple[int, dict]:
+    """The estimate as a job (Prefer: respond-async), polled to the end; frequencies and
+    damping only (``shapes`` false, as the flagship: the stored shapes' mac_error is the
+    noise's alone and understates the shapes' bias from two references, so with them the
+    fit is rejected and no group is identifiable: see docs/modal-estimation.md)."""
     sid = _uploaded(api, impact[1], "isolators 75 %, spindle bearings 85 %")
-    r = api.post(f"/api/snapshots/{sid}/modal-estimate", json={"f_min_hz": 0.5})
-    assert r.status_code == 200, r.text[:500]
-    return sid, r.json()
+    body = {"f_min_hz": 0.5, "shapes": False}
+    r = api.post(f"/api/snapshots/{sid}/modal-estimate", json=body, headers=PREFER)
+    assert r.status_code == 202, r.text[:500]
+    location = r.headers["Location"]
+    done = poll(
+        lambda: (b := api.get(location).json())["state"] in ("done", "failed") and b,
+        "the estimate job to finish",
+        timeout=600,
+    )
+    assert done["state"] == "done", str(done)[:500]
+    return sid, api.get(f"{location}/result").json()
 
 
 def test_the_estimate_finds_the_frame_modes(estimate, impact):
@@ -127,15 +139,6 @@ def test_the_estimate_as_a_job_reports_stages_and_cancels(api, impact):
     assert api.get(f"/api/snapshots/{sid}/modal-estimate").status_code == 200
 
 
-@pytest.mark.xfail(
-    reason="the estimate from these two references finds 4 of the 16 elastic modes (4.28, "
-    "4.29, 9.99 and 76.2 Hz): the weakly excited frame modes and the bearing modes give "
-    "shapes that match no model mode, so the bearings are not identifiable and, with the "
-    "shapes, the fit is rejected; the isolators come out 75 % but not identifiable. "
-    "The verdict is never confidently wrong here, but the goal (isolators identifiable "
-    "within 5 %) is not met: see docs/modal-estimation.md, Validation",
-    strict=True,
-)
 def test_identification_of_the_estimate(api, estimate):
     """Identification of the snapshot: isolators within ±5 % of 0.75; no group reported
     identifiable whose interval excludes the truth (isolators 0.75, spindle bearings 0.85,

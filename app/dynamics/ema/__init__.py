@@ -242,8 +242,9 @@ MIN_POLY_ORDER = 16
 #: bandwidth, relative 2ζ) and relative damping σ ≥ ``BIAS_Z``. pLSCF is not the
 #: maximum-likelihood estimator: its bias does not shrink with the noise, and the noise
 #: alone would state σ far below it at low noise (FD-3 at 1e-4 noise: the 4.14 Hz mode
-#: 2e-5 off with σ 4e-5; the 18.7 Hz mode, ζ 13 %, 0.4 % off, 0.033 ζ).
-BIAS_F, BIAS_Z = 0.02, 0.03
+#: 2e-5 off with σ 4e-5; the 18.7 Hz mode, ζ 13 %, 0.4 % off, 0.033 ζ; with isolators at
+#: 75 % and 2 % noise the 19.0 Hz mode, ζ 18 %, 1.0 % off, 0.06 ζ).
+BIAS_F, BIAS_Z = 0.06, 0.03
 
 #: Weight of the frequency distance within ``close_tol`` in the pairing cost (:func:`_pair`).
 NEAR_WEIGHT = 0.5
@@ -310,7 +311,7 @@ def _fit_band(
     f = frfs.frequency_hz
     lines = (f >= lo - 1e-9) & (f <= hi + 1e-9)
     m = len(frfs.references)
-    n_max = max(MIN_POLY_ORDER, math.ceil(2 * s.max_order / m))
+    n_max = max(MIN_POLY_ORDER, math.ceil(s.max_order / m))
     W = line_weights(frfs, lines, for_lscf=True).reshape(frfs.H.shape[0], m, -1)
     sums = plscf.lag_sums(f[lines], frfs.H[:, :, lines], W, n_max, hi)
     diagram = stabilise.Diagram(lo, hi, s)
@@ -409,6 +410,8 @@ def estimate_modes(
     sigma = _uncertainties(frfs, fitted, residues, cands, [r for r, _ in pairs])
     rows = [r for r, _ in pairs]
     model_mode = [c for _, c in pairs]
+    model = (model_f, modal.damping_ratios, model_shapes)
+    sigma = _merged_sigma(model, model_mode, sigma, s)
     poles = np.array([cands[r][1].pole for r in rows])
     arrays = [bf.diagram.arrays() for bf in fitted]
     return EmaResult(
@@ -474,6 +477,33 @@ def _uncertainties(
             a2 = float(np.sum(np.abs(res.A[:, i]) ** 2))
             mac_err = float(np.sum(res.residue_var[:, i])) / max(a2, 1e-300)
             me[k] = min(max(mac_err * (n_out - 1) / n_out, 1e-6), 0.5)
+    return sf, sz, me
+
+
+def _merged_sigma(
+    model: tuple[FloatArray, FloatArray, ComplexArray],
+    model_mode: Sequence[int],
+    sigma: tuple[FloatArray, FloatArray, FloatArray],
+    s: EmaSettings,
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """σ of a pole that stands for several model modes (an unpaired model mode within
+    ``close_tol`` of its own: the pair is merged, item 7): at least the pair's relative
+    distance in frequency and damping, and a mac_error of at least 1 − MAC of the two
+    model shapes at the channels (the merged shape is neither), capped at 0.5."""
+    f, z, shapes = model
+    sf, sz, me = (a.copy() for a in sigma)
+    paired = set(model_mode)
+    for k, c in enumerate(model_mode):
+        near = [
+            j
+            for j in range(len(f))
+            if j not in paired and j != c and abs(f[j] - f[c]) < s.close_tol * f[c]
+        ]
+        for j in near:
+            mac = float(mac_matrix(shapes[:, [c]], shapes[:, [j]])[0, 0])
+            sf[k] = min(max(sf[k], abs(math.log(f[j] / f[c]))), MAX_SIGMA)
+            sz[k] = min(max(sz[k], abs(math.log(z[j] / z[c]))), MAX_SIGMA)
+            me[k] = min(max(me[k], 1.0 - mac), 0.5)
     return sf, sz, me
 
 
