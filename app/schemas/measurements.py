@@ -51,8 +51,8 @@ class ModalEstimateRequest(BaseModel):
         None,
         ge=4,
         le=100,
-        description="up to 2 × max_order poles per band (pLSCF orders 1 … ⌈2 × max_order / "
-        "references⌉; default 40)",
+        description="up to max(16 × references, max_order) poles per band (pLSCF orders 1 … "
+        "max(16, ⌈max_order / references⌉); default 40)",
     )
     shapes: bool = Field(True, description="store the mode shapes at the measured channels")
     frequency_error: FiniteFloat | None = Field(

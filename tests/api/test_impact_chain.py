@@ -58,14 +58,18 @@ def estimate(api, impact) -> tuple[int, dict]:
     body = {"f_min_hz": 0.5, "shapes": False}
     r = api.post(f"/api/snapshots/{sid}/modal-estimate", json=body, headers=PREFER)
     assert r.status_code == 202, r.text[:500]
-    location = r.headers["Location"]
+    return sid, _finished(api, r.headers["Location"])
+
+
+def _finished(api, location: str) -> dict:
+    """The result of the job at ``location``, polled until it ends (it must end done)."""
     done = poll(
         lambda: (b := api.get(location).json())["state"] in ("done", "failed") and b,
         "the estimate job to finish",
         timeout=600,
     )
     assert done["state"] == "done", str(done)[:500]
-    return sid, api.get(f"{location}/result").json()
+    return api.get(f"{location}/result").json()
 
 
 def test_the_estimate_finds_the_frame_modes(estimate, impact):
@@ -127,14 +131,7 @@ def test_the_estimate_as_a_job_reports_stages_and_cancels(api, impact):
     assert api.get(f"/api/snapshots/{sid}/modal-estimate").status_code == 404
 
     r = api.post(f"/api/snapshots/{sid}/modal-estimate", json={"f_min_hz": 0.5}, headers=PREFER)
-    location = r.headers["Location"]
-    done = poll(
-        lambda: (b := api.get(location).json())["state"] in ("done", "failed") and b,
-        "the job to finish",
-        timeout=600,
-    )
-    assert done["state"] == "done", str(done)[:500]
-    result = api.get(f"{location}/result").json()
+    result = _finished(api, r.headers["Location"])
     assert result["modes"] and result["measured"]["frequency_error"]
     assert api.get(f"/api/snapshots/{sid}/modal-estimate").status_code == 200
 

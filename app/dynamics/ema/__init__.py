@@ -10,7 +10,7 @@ uncertainties.
    (1 − γ²)/γ²), else σ ∝ |H| (relative noise), with a floor at 1 % of the FRF's rms;
    pLSCF balances the FRFs by their rms and lowers the lines of poor coherence.
 3. **Poles.** pLSCF (:mod:`.plscf`) over every reference at once, polynomial orders
-   1 … ⌈2·max_order/m⌉ (m references; model order = polynomial order × m poles).
+   1 … max(16, ⌈max_order/m⌉) (m references; model order = polynomial order × m poles).
 4. **Stabilisation.** A physical pole (Im p > 0, in the band, 0 < ζ < ``max_damping``) is
    stable when it continues a pole of the order below (matched one-to-one by frequency)
    within ``frequency_tol`` (relative frequency), ``damping_tol`` (relative damping)
@@ -61,10 +61,11 @@ from . import lsfd, plscf, stabilise
 
 @dataclass(frozen=True)
 class EmaSettings:
-    """Band (Hz), highest model order (``max_order``: up to 2 × max_order poles per band,
-    as sdypy-EMA's ``pol_order_high``), stability tolerances, the pairing window (relative
-    frequency ratio |ln f/f_model|: 0.2, an 18 % shift, covers FD-3's isolators at 70 %,
-    −16 % on the frame modes; and least MAC with the model's shape) and the relative
+    """Band (Hz), highest model order (``max_order``: up to max_order poles per band, as
+    sdypy-EMA's ``pol_order_high``, and at least 16 polynomial orders), stability
+    tolerances, the pairing window (relative frequency ratio |ln f/f_model|: 0.3, a 26 %
+    shift, covers FD-3's isolators at 70 %, −16 % on the frame modes; and least MAC with
+    the model's shape) and the relative
     distance under which an unmatched model mode counts as merged with its neighbour."""
 
     f_min: float = 2.0
@@ -233,7 +234,7 @@ def check_frequencies(f: FloatArray, s: EmaSettings) -> None:
 #: large says only that the value is not determined by the data.
 MAX_SIGMA = 0.99
 
-#: Least highest polynomial order of pLSCF: with many references ⌈2·max_order/m⌉ orders
+#: Least highest polynomial order of pLSCF: with many references ⌈max_order/m⌉ orders
 #: are too few for ``min_run`` stable orders of heavily damped close modes (FD-3 with 7
 #: references: the 119–120 Hz bearing modes, ζ 11–16 %, were not stable with 12; found with 16).
 MIN_POLY_ORDER = 16
