@@ -10,8 +10,9 @@
 import { api, ApiError, draw, getJSON } from "./api.js";
 import { fmt, guard, h, showMessage } from "./ui.js";
 import { state } from "./state.js";
-import { near, runFor } from "./notify.js";
+import { humanize, near, runFor } from "./notify.js";
 import { measurementFlow, newSnapshot, NEW } from "./measurement-flow.js";
+import { chartBox } from "./exports.js";
 
 let root = null;
 let onIdentified = null;
@@ -167,8 +168,10 @@ async function store() {
     await api(`/api/snapshots/${sid}/measurements`, { method: "POST", raw: form });
   } catch (err) {
     await list();
-    if (created) err.message = `The snapshot was created, but its files were refused (nothing of them stored): ${err.message}`;
-    throw err;
+    if (!created || !err.status) throw err; // a lost server has its own message
+    // said in full beside the button (the status kept: an API refusal, not a page error)
+    throw Object.assign(new Error("The snapshot was created, but its files were refused (nothing of them " +
+      `stored): ${humanize(err)}. Choose corrected files and store them again.`), { status: err.status });
   }
   root.querySelector("#ms-files").value = "";
   await list();
@@ -225,7 +228,7 @@ async function estimate() {
         h("td", { text: fmt(100 * m.damping_ratio, 2) }), h("td", { text: m.model_mode }),
         h("td", { text: fmt(m.model_frequency_hz) }), h("td", { text: fmt(m.mac_model, 2) }),
         h("td", { text: m.order })))))),
-    h("div", { id: "ms-chart", class: "chart", role: "img", "aria-label": "stabilisation chart of the estimate" }));
+    chartBox("ms-chart", "stabilisation diagram"));
   await draw("ms-chart", data.chart);
   showMessage(`Estimated ${data.modes.length} modes; stored as the snapshot's measured data.`);
 }
