@@ -66,6 +66,9 @@ def test_a_csv_upload_downloads_as_uff58_with_the_stored_frfs(api, estimated, fr
     # stored in single precision (complex64: 6e-8 relative), so that far from the generator
     scale = np.abs(frfs.H).max()
     assert np.abs(back.H - frfs.H).max() < 1e-6 * scale
+    # the coherence goes along (function type 6), float32 as stored: 1.2e-7 absolute
+    assert back.coherence is not None and frfs.coherence is not None
+    assert np.abs(back.coherence - frfs.coherence).max() < 1e-6
 
 
 def test_running_records_download_as_uff58_time_records(api, fd3):
