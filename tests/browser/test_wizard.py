@@ -57,6 +57,8 @@ def axe_ready_page(browser, server: str, key: str, machine_id: int, name: str) -
     """A signed-in page on a machine that may inject axe-core (CSP bypassed for this
     context only); a screenshot at the end, and console errors fail the test."""
     context = browser.new_context(viewport={"width": 1400, "height": 1000}, bypass_csp=True)
+    # a page on a loaded 2-core machine (plotly.js is 4.8 MB) may take past the 30 s default
+    context.set_default_navigation_timeout(120_000)
     pg = context.new_page()
     errors = watch_errors(pg)
     sign_in(pg, server, key)
