@@ -881,11 +881,15 @@ def _repairing(
 START_LEVELS = (0.6, 0.25, 0.08)
 #: The profile grid: points over ln(0.02)…ln(5) (a step of ×1.6).
 PROFILE_POINTS = 12
-#: Confidence of the profile intervals; their threshold is ½χ²₁(0.95) in cost units.
+#: Confidence of the profile intervals. They are simultaneous: the threshold is
+#: ½χ²_p(0.95) in cost units for p fitted factors, so the box of all p intervals covers the
+#: truth with at least 95 % together (the projection of the joint likelihood region), not
+#: each factor's alone. One factor's interval therefore covers more than 95 % on its own.
 INTERVAL_LEVEL = 0.95
 #: A final cost whose χ² tail probability is below this rejects the fit.
 FIT_P_MIN = 1e-3
-#: σ is stated only where ±1.96σ agrees with the profile interval to this fraction.
+#: σ is stated only where ±zσ (z² = χ²_p(0.95), the intervals' own scale) agrees with the
+#: profile interval to this fraction.
 LINEAR_TOL = 0.3
 #: Why no factor of a fit the χ² test rejects is identifiable.
 REJECTED_REASON = (
@@ -1073,7 +1077,7 @@ def identify(
         report_progress(progress, 0.5 * (i - 1) / len(starts), f"start {i} of {len(starts)}")
         fits.append(prob.fit(x0, jacobian=jacobian))
     best = min(fits, key=lambda s: s.cost)
-    threshold = 0.5 * float(chi2.ppf(INTERVAL_LEVEL, 1))
+    threshold = joint_threshold(n_par)
 
     def all_profiles(best: _Fit) -> list[_Profile]:
         # factors the data do not move (alone, over the whole range) are not re-fitted
@@ -1141,8 +1145,9 @@ def identify(
             if group not in confounded:
                 confounded.append(group)
         width = (pr.high - x[k], x[k] - pr.low)
+        z = math.sqrt(2 * threshold)
         linear = status == "identifiable" and all(
-            abs(w - 1.96 * std_ln[k]) <= LINEAR_TOL * 1.96 * std_ln[k] for w in width
+            abs(w - z * std_ln[k]) <= LINEAR_TOL * z * std_ln[k] for w in width
         )
         factor = math.exp(x[k])
         params.append(
@@ -1216,7 +1221,7 @@ def identify(
         cost=float(best.cost),
         evaluations=prob.evaluations,
         method=f"scipy.optimize.least_squares (trf, bounds {lo}–{hi}, {jacobian} Jacobian), "
-        f"profile-likelihood intervals ({100 * INTERVAL_LEVEL:.0f} %)",
+        f"simultaneous profile-likelihood intervals ({100 * INTERVAL_LEVEL:.0f} % joint)",
         frequency_error=_error_out(measured.frequency_error),
         damping_fitted=bool(fit_damping),
         condition=_condition(groups, theta, phi if fit_damping else None),
@@ -1233,6 +1238,12 @@ def identify(
         verdict=words["verdict"],
         action=words["action"],
     )
+
+
+def joint_threshold(n_par: int) -> float:
+    """The profile intervals' cost threshold for n_par fitted factors: ½χ²_p(0.95), which
+    makes them simultaneous 95 % intervals (cost units: ½χ²)."""
+    return 0.5 * float(chi2.ppf(INTERVAL_LEVEL, max(n_par, 1)))
 
 
 def _status(

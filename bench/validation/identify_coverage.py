@@ -56,6 +56,9 @@ class Outcome:
     std: float | None
     estimate: float
     fit_accepted: bool
+    #: the interval's half-width in σ of ln θ: √χ²_p(0.95) for the fit's p factors (the
+    #: intervals are simultaneous), 1.96 for a one-factor fit
+    interval_z: float = 1.96
 
 
 def _case(scenario: str, seed: int) -> tuple[dict[str, dict[str, float]], dict[str, Any]]:
@@ -102,13 +105,15 @@ def _case(scenario: str, seed: int) -> tuple[dict[str, dict[str, float]], dict[s
 def run_case(args: tuple[str, int]) -> list[Outcome]:
     """Identify one seeded case; one Outcome per fitted factor."""
     from app.dynamics import load_preset
-    from app.dynamics.identify import Measured, identify
+    from app.dynamics.identify import Measured, identify, joint_threshold
 
     scenario, seed = args
     truth, data = _case(scenario, seed)
     fd3 = load_preset("fd3")
     report = identify(fd3, Measured.from_dict(data, fd3)).to_dict()
     accepted = bool(report["goodness_of_fit"]["acceptable"])
+    n_par = sum(f"{w}_status" in g for g in report["groups"] for w in ("stiffness", "damping"))
+    z = math.sqrt(2 * joint_threshold(n_par))
     out = []
     for g in report["groups"]:
         for what in ("stiffness", "damping"):
@@ -126,6 +131,7 @@ def run_case(args: tuple[str, int]) -> list[Outcome]:
                     g[f"{what}_std"],
                     g[f"{what}_factor"],
                     accepted,
+                    z,
                 )
             )
     return out
@@ -172,11 +178,11 @@ WRONG_Z = 3.29
 
 def z_score(o: Outcome) -> float:
     """How far the truth lies from the estimate, in σ of ln θ taken from the 95 % profile
-    interval's half on the truth's side (half-width / 1.96)."""
+    interval's half on the truth's side (half-width / its z, :attr:`Outcome.interval_z`)."""
     x, t = math.log(o.estimate), math.log(o.truth)
     lo, hi = (math.log(v) for v in o.interval)
     half = (hi - x) if t > x else (x - lo)
-    return abs(t - x) / max(half / 1.96, 1e-300)
+    return abs(t - x) / max(half / o.interval_z, 1e-300)
 
 
 def excluded(outcomes: Sequence[Outcome]) -> list[Outcome]:

@@ -258,12 +258,13 @@ def test_a_rejected_fit_saves_no_factor(client):
 
 
 def test_an_accepted_fit_saves_only_its_confident_groups(client):
-    """Worn isolators from the six lowest frequencies: the isolators are identifiable, the
-    bearings (which those modes hardly move) are not: only the isolators' factors are
-    saved, and the notes say which groups kept their design values."""
+    """Worn isolators from the ten lowest frequencies: the isolators are identifiable, the
+    bearings are not (their simultaneous intervals span changes of pairing; with only six
+    frequencies the isolators' does too): only the isolators' factors are saved, and the
+    notes say which groups kept their design values."""
     r = client.post(
         "/api/machines/1/identify",
-        json={"measured": {"frequencies_hz": _measured_freqs(WORN)[:6]}, "save_as": "six"},
+        json={"measured": {"frequencies_hz": _measured_freqs(WORN)[:10]}, "save_as": "ten"},
     )
     assert r.status_code == 200, r.text
     report = r.json()
