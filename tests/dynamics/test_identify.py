@@ -358,8 +358,8 @@ def test_profile_interval_matches_an_independent_bisection(fd3):
     """§6.3: the reported 95 % interval of the isolator factor against a bisection of an
     independent profile: full modal analyses of the conditioned machine, the bearing factor
     re-fitted by least squares (finite differences) at each trial value, edges where
-    2Δcost = χ²₂(0.95) = 5.991 (two factors: the intervals are simultaneous). Tolerance 2e-3 relative: both bisect to ~1e-4 in ln θ and
-    re-fit to ftol 1e-8–1e-6."""
+    2Δcost = χ²₂(0.95) = 5.991 (two factors: the intervals are simultaneous). Tolerance
+    2e-3 relative: both bisect to ~1e-4 in ln θ and re-fit to ftol 1e-8–1e-6."""
     truth = apply_condition(fd3, {n: {"stiffness": 0.7} for n in ISOLATORS})
     fx = _freqs(truth, seed=3)
     report = identify(fd3, Measured(fx), TWO).to_dict()
