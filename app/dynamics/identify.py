@@ -245,74 +245,15 @@ class Measured:
         issues: list[Issue] = []
         if not isinstance(data, Mapping):
             raise ModelError.single(path, "must be an object with frequencies_hz")
-        allowed = {
-            "frequencies_hz",
-            "damping_ratios",
-            "shape_dofs",
-            "shape_points",
-            "mode_shapes",
-            "frequency_error",
-            "damping_error",
-            "mac_error",
-            "note",
-        }
-        issues += [Issue(f"{path}.{k}", "unknown field") for k in data if k not in allowed]
-
-        def numbers(key: str, positive: bool) -> FloatArray | None:
-            raw = data.get(key)
-            if raw is None:
-                return None
-            if not isinstance(raw, list) or not raw:
-                issues.append(Issue(f"{path}.{key}", "must be a non-empty list of numbers"))
-                return None
-            out = []
-            for i, v in enumerate(raw):
-                ok = isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
-                if not ok or (positive and v <= 0) or v < 0:
-                    rule = "must be a finite number" + (" > 0" if positive else " ≥ 0")
-                    issues.append(Issue(f"{path}.{key}[{i}]", rule))
-                else:
-                    out.append(float(v))
-            return np.array(out)
-
-        freq = numbers("frequencies_hz", True)
+        issues += [Issue(f"{path}.{k}", "unknown field") for k in data if k not in _MEASURED_KEYS]
+        freq = _numbers(data, "frequencies_hz", True, path, issues)
         if "frequencies_hz" not in data:
             issues.append(Issue(f"{path}.frequencies_hz", "required"))
-        zeta = numbers("damping_ratios", False)
+        zeta = _numbers(data, "damping_ratios", False, path, issues)
         if freq is not None and zeta is not None and len(zeta) != len(freq):
             issues.append(Issue(f"{path}.damping_ratios", "must have one value per frequency"))
-        dofs = tuple(data.get("shape_dofs") or ())
-        for i, label in enumerate(dofs):
-            try:
-                machine.dof_index(str(label))
-            except KeyError:
-                issues.append(Issue(f"{path}.shape_dofs[{i}]", f"unknown DOF label {label!r}"))
-        points, observation = _shape_points(data.get("shape_points"), machine, path, issues)
-        if points and dofs:
-            issues.append(
-                Issue(f"{path}.shape_points", "give shape_dofs or shape_points, not both")
-            )
-        dofs = dofs or points
-        shapes = None
-        if data.get("mode_shapes") is not None:
-            rows = data["mode_shapes"]
-            ok = (
-                isinstance(rows, list)
-                and freq is not None
-                and len(rows) == len(freq)
-                and all(isinstance(r, list) and len(r) == len(dofs) for r in rows)
-            )
-            if not ok or not dofs:
-                issues.append(
-                    Issue(
-                        f"{path}.mode_shapes",
-                        "one list per frequency, one value per shape_dofs (or shape_points) entry",
-                    )
-                )
-            else:
-                shapes = np.array(rows, dtype=float).T
-                if not np.isfinite(shapes).all():
-                    issues.append(Issue(f"{path}.mode_shapes", "must be finite numbers"))
+        dofs, points, observation = _measured_dofs(data, machine, path, issues)
+        shapes = _mode_shapes(data.get("mode_shapes"), freq, dofs, path, issues)
         n_modes = None if freq is None else len(data["frequencies_hz"])
         errors = {
             key: _error_value(data.get(key, default), default, n_modes, f"{path}.{key}", issues)
@@ -336,6 +277,88 @@ class Measured:
             points,
             observation,
         )
+
+
+#: The fields of a measured document (:meth:`Measured.from_dict`).
+_MEASURED_KEYS = frozenset(
+    {
+        "frequencies_hz",
+        "damping_ratios",
+        "shape_dofs",
+        "shape_points",
+        "mode_shapes",
+        "frequency_error",
+        "damping_error",
+        "mac_error",
+        "note",
+    }
+)
+
+
+def _numbers(
+    data: Mapping[str, Any], key: str, positive: bool, path: str, issues: list[Issue]
+) -> FloatArray | None:
+    """``data[key]`` as a non-empty list of finite numbers (> 0 if ``positive``, else ≥ 0);
+    None if absent or wrong, problems added to ``issues``."""
+    raw = data.get(key)
+    if raw is None:
+        return None
+    if not isinstance(raw, list) or not raw:
+        issues.append(Issue(f"{path}.{key}", "must be a non-empty list of numbers"))
+        return None
+    out = []
+    for i, v in enumerate(raw):
+        ok = isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
+        if not ok or (positive and v <= 0) or v < 0:
+            rule = "must be a finite number" + (" > 0" if positive else " ≥ 0")
+            issues.append(Issue(f"{path}.{key}[{i}]", rule))
+        else:
+            out.append(float(v))
+    return np.array(out)
+
+
+def _measured_dofs(
+    data: Mapping[str, Any], machine: Machine, path: str, issues: list[Issue]
+) -> tuple[tuple[str, ...], tuple[str, ...], FloatArray | None]:
+    """The shape components of a measured document: its ``shape_dofs`` (DOF labels) or its
+    ``shape_points`` (channels) with their observation rows; problems added to ``issues``."""
+    dofs = tuple(data.get("shape_dofs") or ())
+    for i, label in enumerate(dofs):
+        try:
+            machine.dof_index(str(label))
+        except KeyError:
+            issues.append(Issue(f"{path}.shape_dofs[{i}]", f"unknown DOF label {label!r}"))
+    points, observation = _shape_points(data.get("shape_points"), machine, path, issues)
+    if points and dofs:
+        issues.append(Issue(f"{path}.shape_points", "give shape_dofs or shape_points, not both"))
+    return dofs or points, points, observation
+
+
+def _mode_shapes(
+    rows: Any, freq: FloatArray | None, dofs: Sequence[Any], path: str, issues: list[Issue]
+) -> FloatArray | None:
+    """``mode_shapes`` (one list per frequency, one value per shape component) as a
+    (component, mode) array; None if absent or wrong, problems added to ``issues``."""
+    if rows is None:
+        return None
+    ok = (
+        isinstance(rows, list)
+        and freq is not None
+        and len(rows) == len(freq)
+        and all(isinstance(r, list) and len(r) == len(dofs) for r in rows)
+    )
+    if not ok or not dofs:
+        issues.append(
+            Issue(
+                f"{path}.mode_shapes",
+                "one list per frequency, one value per shape_dofs (or shape_points) entry",
+            )
+        )
+        return None
+    shapes = np.array(rows, dtype=float).T
+    if not np.isfinite(shapes).all():
+        issues.append(Issue(f"{path}.mode_shapes", "must be finite numbers"))
+    return shapes
 
 
 def _error_value(
@@ -694,39 +717,17 @@ class _Problem:
         xk = float(best.x[k])
         grid = sorted(set(np.linspace(lo, hi, n_grid).tolist()) | {xk, 0.0})
         at = grid.index(xk)
-        fits: dict[int, _Fit] = {at: best}
-        for direction in (1, -1):
-            prev = best
-            i = at + direction
-            while 0 <= i < len(grid):
-                fits[i] = prev = self._fixed_fit(k, grid[i], prev, best, threshold)
-                i += direction
+        fits = self._grid_fits(k, grid, at, best, threshold)
         t = grid
         cost = [fits[i].cost for i in range(len(grid))]
         xs = [fits[i].x for i in range(len(grid))]
         limit = best.cost + threshold
-
         # the local (quadratic) prediction of the half-width narrows the bracket first
         J = best.J
         width = math.sqrt(2 * threshold * max(float(np.linalg.pinv(J.T @ J)[k, k]), 0.0))
 
         def edge(i_in: int, i_out: int) -> float:
-            def g(tv: float) -> float:
-                return self._fixed_fit(k, tv, fits[i_in], best, None).cost - limit
-
-            a, b = t[i_in], t[i_out]
-            s = 1.0 if b > a else -1.0
-            e = xk + s * width
-            if width > 0 and (e - a) * s > 0 and (b - e) * s > 0:
-                inside = g(e) <= 0
-                e2 = e + s * (0.15 if inside else -0.15) * width
-                if (e2 - a) * s > 0 and (b - e2) * s > 0 and (g(e2) <= 0) != inside:
-                    a, b = (e, e2) if inside else (e2, e)
-                elif inside:
-                    a = e
-                else:
-                    b = e
-            return float(brentq(g, a, b, xtol=max(2e-3 * width, 1e-7)))
+            return self._edge(k, t[i_in], t[i_out], fits[i_in], best, limit, width)
 
         i = at
         while i + 1 < len(t) and cost[i + 1] <= limit:
@@ -745,6 +746,43 @@ class _Problem:
             high = max(high, t[min(max(others) + 1, len(t) - 1)])
         alone = max(self.alone(k, best, n_grid)[1]) - best.cost
         return _Profile(t, cost, xs, low, high, second, alone)
+
+    def _grid_fits(
+        self, k: int, grid: Sequence[float], at: int, best: _Fit, threshold: float
+    ) -> dict[int, _Fit]:
+        """The fit at each grid value of log-factor k, continued outwards both ways from
+        the best fit (at index ``at``)."""
+        fits: dict[int, _Fit] = {at: best}
+        for direction in (1, -1):
+            prev = best
+            i = at + direction
+            while 0 <= i < len(grid):
+                fits[i] = prev = self._fixed_fit(k, grid[i], prev, best, threshold)
+                i += direction
+        return fits
+
+    def _edge(
+        self, k: int, a: float, b: float, start: _Fit, best: _Fit, limit: float, width: float
+    ) -> float:
+        """Where the profile of log-factor k crosses ``limit`` between grid values ``a``
+        (inside, fitted as ``start``) and ``b`` (outside), by root finding; the bracket is
+        first narrowed about the local prediction, best ± ``width``."""
+
+        def g(tv: float) -> float:
+            return self._fixed_fit(k, tv, start, best, None).cost - limit
+
+        s = 1.0 if b > a else -1.0
+        e = float(best.x[k]) + s * width
+        if width > 0 and (e - a) * s > 0 and (b - e) * s > 0:
+            inside = g(e) <= 0
+            e2 = e + s * (0.15 if inside else -0.15) * width
+            if (e2 - a) * s > 0 and (b - e2) * s > 0 and (g(e2) <= 0) != inside:
+                a, b = (e, e2) if inside else (e2, e)
+            elif inside:
+                a = e
+            else:
+                b = e
+        return float(brentq(g, a, b, xtol=max(2e-3 * width, 1e-7)))
 
     def _fixed_fit(self, k: int, tv: float, prev: _Fit, best: _Fit, limit: float | None) -> _Fit:
         """The fit with log-factor k at tv: continued from ``prev``; on the grid (``limit``
@@ -1026,181 +1064,34 @@ def identify(
     told each start of the local fits (the first half) and each round of profiles (the
     second)."""
     groups = dict(groups) if groups else default_groups(machine)
-    names = {e.name for e in machine.elements}
-    issues = [
-        Issue(f"groups.{g}", f"unknown element {n!r}")
-        for g, ns in groups.items()
-        for n in ns
-        if n not in names
-    ]
-    issues += [
-        Issue(f"groups.{g}", "must name at least one element") for g, ns in groups.items() if not ns
-    ]
-    if issues:
-        raise ModelError(issues)
-    if jacobian not in ("analytic", "2-point"):
-        raise ModelError.single("jacobian", "must be 'analytic' or '2-point'")
-    fit_damping = measured.damping_ratios is not None if damping is None else damping
-    if fit_damping and measured.damping_ratios is None:
-        raise ModelError.single("damping", "needs measured damping_ratios")
-    prob = _Problem(machine, groups, measured, fit_damping)
-    keep, not_matched = _not_matched(prob, prob.state(np.zeros(prob.n_par)), NOT_MATCHED_MAC)
-    if not keep:
-        raise ModelError.single(
-            "measured.mode_shapes",
-            f"no measured shape matches a mode of the model (MAC ≥ {NOT_MATCHED_MAC:g})",
-        )
-    if not_matched:
-        measured = measured.subset(keep)
-        prob = _Problem(machine, groups, measured, fit_damping)
-    n_g, n_par = prob.n_g, prob.n_par
-    base = prob.state(np.zeros(n_par))
+    fit_damping = _checked_request(machine, groups, measured, damping, jacobian)
+    prob, measured, not_matched = _matched_problem(machine, groups, measured, fit_damping)
+    base = prob.state(np.zeros(prob.n_par))
     f0 = np.sqrt(base.lam) / (2 * np.pi)
     if len(prob.fx) > len(f0):
         raise ModelError.single(
             "measured.frequencies_hz",
             f"{len(prob.fx)} frequencies but the model has {len(f0)} modes",
         )
-    lo, hi = FACTOR_BOUNDS
-    # local starts (baseline, each group alone degraded); the profiles below search globally
-    starts = [np.zeros(n_par)]
-    for k, level in itertools.product(range(n_g), START_LEVELS):
-        x0 = np.zeros(n_par)
-        x0[k] = math.log(level)
-        starts.append(x0)
-    fits = []
-    for i, x0 in enumerate(starts, start=1):
-        report_progress(progress, 0.5 * (i - 1) / len(starts), f"start {i} of {len(starts)}")
-        fits.append(prob.fit(x0, jacobian=jacobian))
-    best = min(fits, key=lambda s: s.cost)
+    fits = _local_fits(prob, jacobian, progress)
     threshold = 0.5 * float(chi2.ppf(INTERVAL_LEVEL, 1))
-
-    def all_profiles(best: _Fit) -> list[_Profile]:
-        # factors the data do not move (alone, over the whole range) are not re-fitted
-        flat = [
-            k
-            for k in range(n_par)
-            if max(prob.alone(k, best, PROFILE_POINTS)[1]) - best.cost < threshold
-        ]
-        return [
-            prob.untouched(k, best, threshold, PROFILE_POINTS)
-            if k in flat
-            else prob.profile(k, best, threshold, PROFILE_POINTS, flat)
-            for k in range(n_par)
-        ]
-
-    for r in range(4):  # a profile that finds a better minimum restarts from it
-        report_progress(progress, 0.5 + 0.1 * r, f"profile likelihood, round {r + 1}")
-        profiles = all_profiles(best)
-        better = min(
-            ((c, x) for pr in profiles for c, x in zip(pr.cost, pr.x, strict=True)),
-            key=lambda cx: cx[0],
-        )
-        if better[0] >= best.cost - 1e-6 * max(1.0, best.cost):
-            break
-        best = prob.fit(better[1], jacobian=jacobian)
-    else:  # still improving after four restarts: the profiles of the last best
-        profiles = all_profiles(best)
-    x = best.x
-    J = best.J
-    sv = np.linalg.svd(J, compute_uv=False) if J.size else np.zeros(0)
-    cond = float(sv[0] / sv[-1]) if len(sv) and sv[-1] > 0 else math.inf
-    cov = np.linalg.pinv(J.T @ J)
-    std_ln = np.sqrt(np.maximum(np.diag(cov), 0.0))
+    best, profiles = _profiled(prob, min(fits, key=lambda s: s.cost), threshold, jacobian, progress)
+    cond, std_ln = _spread(best.J)
     param_names = [f"{g}.stiffness" for g in groups] + (
         [f"{g}.damping" for g in groups] if fit_damping else []
     )
-    dof = prob.n_obs - n_par
-    chi2_value = 2 * best.cost
-    p_value = float(chi2.sf(chi2_value, dof)) if dof > 0 else None
-    fit_ok = p_value is None or p_value >= FIT_P_MIN
-    candidates = [(f.x, f.cost) for f in fits] + [
-        (xv, c) for pr in profiles for xv, c in zip(pr.x, pr.cost, strict=True)
-    ]
-    alternatives = _alternatives(prob, best, candidates)
-    flat = [k for k, pr in enumerate(profiles) if pr.alone_max < threshold]
-    params: list[dict[str, Any]] = []
-    confounded: list[list[str]] = []
-    for k, pr in enumerate(profiles):
-        repaired, r_low, r_high = _repairing(prob, best, pr, k, alternatives, flat)
-        pr = profiles[k] = dataclasses.replace(pr, low=r_low, high=r_high)
-        status, reason = _status(prob, pr, float(x[k]), repaired, threshold, fit_ok)
-        partners: list[str] = []
-        if status == "not identifiable" and fit_ok:
-            inside = [xv for tv, xv in zip(pr.t, pr.x, strict=True) if pr.low <= tv <= pr.high]
-            inside += [
-                xv for c, xv in zip(pr.cost, pr.x, strict=True) if c <= best.cost + threshold
-            ]
-            span = np.ptp(np.array(inside), axis=0) if inside else np.zeros(n_par)
-            partners = [
-                param_names[j]
-                for j in range(n_par)
-                if j != k and span[j] >= 0.25 * max(span[k], 1e-12)
-            ]
-            group = sorted([param_names[k], *partners])
-            if group not in confounded:
-                confounded.append(group)
-        width = (pr.high - x[k], x[k] - pr.low)
-        linear = status == "identifiable" and all(
-            abs(w - 1.96 * std_ln[k]) <= LINEAR_TOL * 1.96 * std_ln[k] for w in width
-        )
-        factor = math.exp(x[k])
-        params.append(
-            {
-                "status": status,
-                "factor": factor,
-                "std": factor * float(std_ln[k]) if linear else None,
-                "interval": [math.exp(pr.low), math.exp(pr.high)],
-                "partners": sorted({p.split(".")[0] for p in partners}),
-                "reason": reason,
-            }
-        )
-    identifiable = fit_ok and all(p["status"] == "identifiable" for p in params)
-    final = prob.state(x)
-    theta, phi = prob.factors(x)
-    idx = final.idx
+    chi2_value, dof, p_value, fit_ok = _chi2_test(prob, best)
+    params, confounded, profiles = _parameters(
+        prob, best, fits, profiles, threshold, fit_ok, std_ln, param_names
+    )
+    final = prob.state(best.x)
+    theta, phi = prob.factors(best.x)
     advice = _advice(prob, final, base, params, param_names, profiles, machine.dof_labels)
-    n_rigid = machine.n_dof - final.V.shape[1]
-    # the baseline frequency of each identified mode: the baseline mode of the same shape
-    base_of = _assign(-mac_matrix(final.V[:, idx], base.V, prob.M))
-    report_groups = []
-    for k, (g, members) in enumerate(groups.items()):
-        st = params[k]
-        sd = params[n_g + k] if fit_damping else None
-        report_groups.append(
-            GroupResult(
-                group=g,
-                elements=list(members),
-                stiffness_factor=st["factor"],
-                stiffness_std=st["std"],
-                stiffness_interval=st["interval"],
-                stiffness_status=st["status"],
-                damping_factor=None if sd is None else sd["factor"],
-                damping_std=None if sd is None else sd["std"],
-                damping_interval=None if sd is None else sd["interval"],
-                damping_status=None if sd is None else sd["status"],
-                verdict=_verdict(g, st, sd),
-                confounded_with=st["partners"],
-                stiffness_reason=st["reason"],
-                damping_reason=None if sd is None else sd["reason"],
-            )
-        )
-    contribution = _mode_chi2(prob, final)
-    residual_rows = [
-        Residual(
-            measured_hz=float(prob.fx[i]),
-            model_hz=float(final.f[i]),
-            baseline_hz=float(f0[base_of[i]]),
-            number=n_rigid + base_of[i] + 1,
-            model_mode=n_rigid + idx[i] + 1,
-            residual_percent=float(100 * (final.f[i] - prob.fx[i]) / prob.fx[i]),
-            chi2=float(contribution[i]),
-        )
-        for i in range(len(prob.fx))
-    ]
+    residual_rows = _residuals(prob, final, base, f0, machine.n_dof)
+    lo, hi = FACTOR_BOUNDS
     report = IdentificationReport(
-        groups=report_groups,
-        identifiable=bool(identifiable),
+        groups=_group_results(groups, params, fit_damping),
+        identifiable=bool(fit_ok and all(p["status"] == "identifiable" for p in params)),
         condition_number=_finite(cond),
         confounded=confounded,
         goodness_of_fit=_goodness(chi2_value, dof, p_value, fit_ok, residual_rows),
@@ -1222,7 +1113,247 @@ def identify(
         condition=_condition(groups, theta, phi if fit_damping else None),
         not_matched=not_matched,
     )
-    # the verdict in plain words and what to do (app.dynamics.verdicts), per group and overall
+    return _in_words(report)
+
+
+def _checked_request(
+    machine: Machine,
+    groups: Mapping[str, Sequence[str]],
+    measured: Measured,
+    damping: bool | None,
+    jacobian: str,
+) -> bool:
+    """Check the groups (known, non-empty element names) and the options of
+    :func:`identify`; whether damping factors are fitted (by default: when measured)."""
+    names = {e.name for e in machine.elements}
+    issues = [
+        Issue(f"groups.{g}", f"unknown element {n!r}")
+        for g, ns in groups.items()
+        for n in ns
+        if n not in names
+    ]
+    issues += [
+        Issue(f"groups.{g}", "must name at least one element") for g, ns in groups.items() if not ns
+    ]
+    if issues:
+        raise ModelError(issues)
+    if jacobian not in ("analytic", "2-point"):
+        raise ModelError.single("jacobian", "must be 'analytic' or '2-point'")
+    fit_damping = measured.damping_ratios is not None if damping is None else damping
+    if fit_damping and measured.damping_ratios is None:
+        raise ModelError.single("damping", "needs measured damping_ratios")
+    return fit_damping
+
+
+def _matched_problem(
+    machine: Machine, groups: Mapping[str, Sequence[str]], measured: Measured, fit_damping: bool
+) -> tuple[_Problem, Measured, list[NotMatched]]:
+    """The problem on the measured modes whose shapes match a mode of the baseline model
+    (MAC ≥ :data:`NOT_MATCHED_MAC`), those modes, and the ones left out."""
+    prob = _Problem(machine, groups, measured, fit_damping)
+    keep, not_matched = _not_matched(prob, prob.state(np.zeros(prob.n_par)), NOT_MATCHED_MAC)
+    if not keep:
+        raise ModelError.single(
+            "measured.mode_shapes",
+            f"no measured shape matches a mode of the model (MAC ≥ {NOT_MATCHED_MAC:g})",
+        )
+    if not_matched:
+        measured = measured.subset(keep)
+        prob = _Problem(machine, groups, measured, fit_damping)
+    return prob, measured, not_matched
+
+
+def _local_fits(prob: _Problem, jacobian: str, progress: Progress | None) -> list[_Fit]:
+    """Local fits from the baseline and from each group alone degraded to each of
+    :data:`START_LEVELS`; progress runs over the first half."""
+    starts = [np.zeros(prob.n_par)]
+    for k, level in itertools.product(range(prob.n_g), START_LEVELS):
+        x0 = np.zeros(prob.n_par)
+        x0[k] = math.log(level)
+        starts.append(x0)
+    fits = []
+    for i, x0 in enumerate(starts, start=1):
+        report_progress(progress, 0.5 * (i - 1) / len(starts), f"start {i} of {len(starts)}")
+        fits.append(prob.fit(x0, jacobian=jacobian))
+    return fits
+
+
+def _all_profiles(prob: _Problem, best: _Fit, threshold: float) -> list[_Profile]:
+    """The profile of each log-factor about ``best``; factors the data do not move (alone,
+    over the whole range, the cost rises less than ``threshold``) are not re-fitted."""
+    flat = [
+        k
+        for k in range(prob.n_par)
+        if max(prob.alone(k, best, PROFILE_POINTS)[1]) - best.cost < threshold
+    ]
+    return [
+        prob.untouched(k, best, threshold, PROFILE_POINTS)
+        if k in flat
+        else prob.profile(k, best, threshold, PROFILE_POINTS, flat)
+        for k in range(prob.n_par)
+    ]
+
+
+def _profiled(
+    prob: _Problem, best: _Fit, threshold: float, jacobian: str, progress: Progress | None
+) -> tuple[_Fit, list[_Profile]]:
+    """The profiles searching globally: a profile that finds a better minimum than ``best``
+    restarts from it (up to four times); the best fit and its profiles."""
+    for r in range(4):
+        report_progress(progress, 0.5 + 0.1 * r, f"profile likelihood, round {r + 1}")
+        profiles = _all_profiles(prob, best, threshold)
+        better = min(
+            ((c, x) for pr in profiles for c, x in zip(pr.cost, pr.x, strict=True)),
+            key=lambda cx: cx[0],
+        )
+        if better[0] >= best.cost - 1e-6 * max(1.0, best.cost):
+            return best, profiles
+        best = prob.fit(better[1], jacobian=jacobian)
+    # still improving after four restarts: the profiles of the last best
+    return best, _all_profiles(prob, best, threshold)
+
+
+def _spread(J: FloatArray) -> tuple[float, FloatArray]:
+    """The condition number of the scaled Jacobian and the linearised σ of each log-factor
+    (from the covariance (JᵀJ)⁻¹)."""
+    sv = np.linalg.svd(J, compute_uv=False) if J.size else np.zeros(0)
+    cond = float(sv[0] / sv[-1]) if len(sv) and sv[-1] > 0 else math.inf
+    cov = np.linalg.pinv(J.T @ J)
+    return cond, np.sqrt(np.maximum(np.diag(cov), 0.0))
+
+
+def _chi2_test(prob: _Problem, best: _Fit) -> tuple[float, int, float | None, bool]:
+    """χ² of the best fit, its degrees of freedom, p-value (None without any) and whether
+    the fit is acceptable (p ≥ :data:`FIT_P_MIN`)."""
+    dof = prob.n_obs - prob.n_par
+    chi2_value = 2 * best.cost
+    p_value = float(chi2.sf(chi2_value, dof)) if dof > 0 else None
+    return chi2_value, dof, p_value, p_value is None or p_value >= FIT_P_MIN
+
+
+def _parameters(
+    prob: _Problem,
+    best: _Fit,
+    fits: Sequence[_Fit],
+    profiles: Sequence[_Profile],
+    threshold: float,
+    fit_ok: bool,
+    std_ln: FloatArray,
+    param_names: Sequence[str],
+) -> tuple[list[dict[str, Any]], list[list[str]], list[_Profile]]:
+    """Each factor's status, value, σ, interval, confounded partners and reason; the
+    groups of confounded parameters; the profiles with intervals widened over pairing
+    changes and alternative fits (:func:`_repairing`)."""
+    candidates = [(f.x, f.cost) for f in fits] + [
+        (xv, c) for pr in profiles for xv, c in zip(pr.x, pr.cost, strict=True)
+    ]
+    alternatives = _alternatives(prob, best, candidates)
+    flat = [k for k, pr in enumerate(profiles) if pr.alone_max < threshold]
+    params: list[dict[str, Any]] = []
+    confounded: list[list[str]] = []
+    out: list[_Profile] = []
+    for k, pr in enumerate(profiles):
+        repaired, r_low, r_high = _repairing(prob, best, pr, k, alternatives, flat)
+        pr = dataclasses.replace(pr, low=r_low, high=r_high)
+        out.append(pr)
+        xk = float(best.x[k])
+        status, reason = _status(prob, pr, xk, repaired, threshold, fit_ok)
+        partners: list[str] = []
+        if status == "not identifiable" and fit_ok:
+            partners = _partners(pr, best, k, threshold, param_names)
+            group = sorted([param_names[k], *partners])
+            if group not in confounded:
+                confounded.append(group)
+        width = (pr.high - xk, xk - pr.low)
+        linear = status == "identifiable" and all(
+            abs(w - 1.96 * std_ln[k]) <= LINEAR_TOL * 1.96 * std_ln[k] for w in width
+        )
+        factor = math.exp(xk)
+        params.append(
+            {
+                "status": status,
+                "factor": factor,
+                "std": factor * float(std_ln[k]) if linear else None,
+                "interval": [math.exp(pr.low), math.exp(pr.high)],
+                "partners": sorted({p.split(".")[0] for p in partners}),
+                "reason": reason,
+            }
+        )
+    return params, confounded, out
+
+
+def _partners(
+    pr: _Profile, best: _Fit, k: int, threshold: float, param_names: Sequence[str]
+) -> list[str]:
+    """The parameters that move with factor ``k`` inside its interval or its near-best
+    profile points (span ≥ 25 % of factor k's own): those it is confounded with."""
+    inside = [xv for tv, xv in zip(pr.t, pr.x, strict=True) if pr.low <= tv <= pr.high]
+    inside += [xv for c, xv in zip(pr.cost, pr.x, strict=True) if c <= best.cost + threshold]
+    n_par = len(param_names)
+    span = np.ptp(np.array(inside), axis=0) if inside else np.zeros(n_par)
+    return [
+        param_names[j] for j in range(n_par) if j != k and span[j] >= 0.25 * max(span[k], 1e-12)
+    ]
+
+
+def _residuals(
+    prob: _Problem, final: _State, base: _State, f0: FloatArray, n_dof: int
+) -> list[Residual]:
+    """One row per measured mode: measured, fitted and baseline frequency (Hz), the mode
+    numbers (counting rigid modes), the residual (%) and its χ² contribution."""
+    n_rigid = n_dof - final.V.shape[1]
+    idx = final.idx
+    # the baseline frequency of each identified mode: the baseline mode of the same shape
+    base_of = _assign(-mac_matrix(final.V[:, idx], base.V, prob.M))
+    contribution = _mode_chi2(prob, final)
+    return [
+        Residual(
+            measured_hz=float(prob.fx[i]),
+            model_hz=float(final.f[i]),
+            baseline_hz=float(f0[base_of[i]]),
+            number=n_rigid + base_of[i] + 1,
+            model_mode=n_rigid + idx[i] + 1,
+            residual_percent=float(100 * (final.f[i] - prob.fx[i]) / prob.fx[i]),
+            chi2=float(contribution[i]),
+        )
+        for i in range(len(prob.fx))
+    ]
+
+
+def _group_results(
+    groups: Mapping[str, Sequence[str]], params: Sequence[Mapping[str, Any]], fit_damping: bool
+) -> list[GroupResult]:
+    """One result per group from its stiffness parameter (and damping, when fitted: the
+    second half of ``params``)."""
+    n_g = len(groups)
+    out = []
+    for k, (g, members) in enumerate(groups.items()):
+        st = params[k]
+        sd = params[n_g + k] if fit_damping else None
+        out.append(
+            GroupResult(
+                group=g,
+                elements=list(members),
+                stiffness_factor=st["factor"],
+                stiffness_std=st["std"],
+                stiffness_interval=st["interval"],
+                stiffness_status=st["status"],
+                damping_factor=None if sd is None else sd["factor"],
+                damping_std=None if sd is None else sd["std"],
+                damping_interval=None if sd is None else sd["interval"],
+                damping_status=None if sd is None else sd["status"],
+                verdict=_verdict(g, st, sd),
+                confounded_with=st["partners"],
+                stiffness_reason=st["reason"],
+                damping_reason=None if sd is None else sd["reason"],
+            )
+        )
+    return out
+
+
+def _in_words(report: IdentificationReport) -> IdentificationReport:
+    """The report with its verdict in plain words and what to do (:mod:`.verdicts`), per
+    group and overall."""
     words = identification_verdict(report.to_dict())
     return dataclasses.replace(
         report,
@@ -1444,16 +1575,8 @@ def _advice(
     for k, p in enumerate(params):
         if p["status"] == "identifiable":
             continue
-        if k >= n_g:  # a damping factor: the mode that group damps most, by modal share
-            g = k - n_g
-            share = _quad(V, prob.Bg[g]) / np.maximum(_quad(V, prob.B0), 1e-300)
-            r = int(np.argmax(share))
-            where = "its damping ratio" if r not in st.idx else "its damping ratio more exactly"
-            out.append(
-                f"To determine {names[k]}: measure {where} for mode {n_rigid + r + 1} (about "
-                f"{math.sqrt(lam[r]) / (2 * np.pi):.1f} Hz), where "
-                f"{names[k].split('.')[0]} gives {100 * share[r]:.0f}% of the damping."
-            )
+        if k >= n_g:  # a damping factor
+            out.append(_damping_advice(prob, st, k - n_g, names[k], n_rigid))
             continue
         who = tuple(sorted({names[k].split(".")[0], *p["partners"]}))
         if who in done:
@@ -1484,25 +1607,47 @@ def _advice(
                 "its frequency changes where these data do not."
             )
             continue
-        # shapes: ∂v_r along d at every DOF, over the measured modes
-        gap = lam[st.idx][None, :] - lam[:, None]
-        near = np.abs(gap) <= 1e-12 * float(lam.max())
-        inv = np.where(near, 0.0, 1.0 / np.where(near, 1.0, gap))
-        dV = sum(
-            (d[g] * theta[g] * V @ ((V.T @ prob.Cg[g] @ V[:, st.idx]) * inv) for g in range(n_g)),
-            np.zeros((V.shape[0], len(st.idx))),
-        )
-        change = np.abs(dV).max(axis=1)
-        change[np.abs(prob.P).sum(axis=0) > 0] = 0.0  # coordinates the data see
-        top = [labels[i] for i in np.argsort(change)[::-1][:3] if change[i] > 0]
-        if top:
-            out.append(
-                f"To {goal}: measure the mode shapes at {', '.join(top)} — the measured "
-                "modes' shapes change most there where these data do not."
-            )
-        else:
-            out.append(f"To {goal}: no further mode or DOF of this model is sensitive to it.")
+        out.append(_shape_advice(prob, st, d, theta, labels, goal))
     return out
+
+
+def _damping_advice(prob: _Problem, st: _State, g: int, name: str, n_rigid: int) -> str:
+    """What to measure for group ``g``'s damping factor ``name``: the mode that group damps
+    most, by modal share of the damping."""
+    V, lam = st.V, st.lam
+    share = _quad(V, prob.Bg[g]) / np.maximum(_quad(V, prob.B0), 1e-300)
+    r = int(np.argmax(share))
+    where = "its damping ratio" if r not in st.idx else "its damping ratio more exactly"
+    return (
+        f"To determine {name}: measure {where} for mode {n_rigid + r + 1} (about "
+        f"{math.sqrt(lam[r]) / (2 * np.pi):.1f} Hz), where "
+        f"{name.split('.')[0]} gives {100 * share[r]:.0f}% of the damping."
+    )
+
+
+def _shape_advice(
+    prob: _Problem, st: _State, d: FloatArray, theta: FloatArray, labels: list[str], goal: str
+) -> str:
+    """What to measure when no unmeasured mode's frequency moves along the unseen
+    direction ``d`` (of the stiffness log-factors): the unmeasured DOFs where the measured
+    modes' shapes change most along it (∂v_r by modal expansion)."""
+    V, lam = st.V, st.lam
+    gap = lam[st.idx][None, :] - lam[:, None]
+    near = np.abs(gap) <= 1e-12 * float(lam.max())
+    inv = np.where(near, 0.0, 1.0 / np.where(near, 1.0, gap))
+    dV = sum(
+        (d[g] * theta[g] * V @ ((V.T @ prob.Cg[g] @ V[:, st.idx]) * inv) for g in range(prob.n_g)),
+        np.zeros((V.shape[0], len(st.idx))),
+    )
+    change = np.abs(dV).max(axis=1)
+    change[np.abs(prob.P).sum(axis=0) > 0] = 0.0  # coordinates the data see
+    top = [labels[i] for i in np.argsort(change)[::-1][:3] if change[i] > 0]
+    if top:
+        return (
+            f"To {goal}: measure the mode shapes at {', '.join(top)} — the measured "
+            "modes' shapes change most there where these data do not."
+        )
+    return f"To {goal}: no further mode or DOF of this model is sensitive to it."
 
 
 def _quad(U: np.ndarray[Any, Any], A: np.ndarray[Any, Any]) -> np.ndarray[Any, Any]:
