@@ -383,16 +383,8 @@ def analyse_running(
     labels = record_labels(vib)
     ref_k = None if reference is None else _reference_index(labels, reference)
     speed = running_speed(records, machine, speed_rpm)
-    orders: list[tuple[str, float, float]] = []
-    if speed.rpm is not None:
-        speeds = rotor_speeds(machine, speed.rpm)
-        orders = [(r.body, o, o * speeds[r.body] / 60) for r in machine.rotors for o in r.orders]
-    freqs = [f for _, _, f in orders]
-    w = 2 * math.pi * np.asarray(freqs)
-    amps = []
-    for r in vib:
-        X = _fit_sines(r.data, fs, freqs) if freqs else np.zeros(0, complex)
-        amps.append(X / (1j * w) if r.quantity == "acceleration" else X)  # velocity
+    orders = _orders(machine, speed.rpm)
+    amps = _order_velocities(vib, fs, [f for _, _, f in orders])
     ref = None if ref_k is None else amps[ref_k]
     out = []
     psds = []
@@ -401,24 +393,56 @@ def analyse_running(
         f_axis, p = velocity_spectrum(r.data, fs, r.quantity, nperseg)
         psds.append(p)
         v = 1e3 * band_rms(r.data, fs, r.quantity, band)
-        peaks = tuple(
-            OrderPeak(
-                body,
-                o,
-                fk,
-                1e3 * float(abs(V[k])),
-                None
-                if ref is None
-                else float(np.degrees(np.angle(V[k] * np.conj(ref[k]) / abs(ref[k]) ** 2))),
-            )
-            for k, (body, o, fk) in enumerate(orders)
-        )
+        peaks = _order_peaks(orders, V, ref)
         out.append(ChannelVibration(r.channel, v, severity_zone(v, standard), peaks, label))
     estimates = (
         _unbalance(machine, points, vib, amps, orders, speed.rpm) if speed.rpm is not None else []
     )
     return RunningAnalysis(
         speed, standard, band, tuple(out), tuple(estimates), f_axis, np.array(psds)
+    )
+
+
+def _orders(machine: Machine, rpm: float | None) -> list[tuple[str, float, float]]:
+    """(rotor, order, frequency in Hz) of every order each rotor lists, at the drive's
+    ``rpm`` (none when the speed is unknown)."""
+    if rpm is None:
+        return []
+    speeds = rotor_speeds(machine, rpm)
+    return [(r.body, o, o * speeds[r.body] / 60) for r in machine.rotors for o in r.orders]
+
+
+def _order_velocities(
+    vib: Sequence[TimeRecord], fs: float, freqs: Sequence[float]
+) -> list[np.ndarray[Any, Any]]:
+    """Each record's complex velocity amplitude (m/s) at each of ``freqs`` (Hz), by a
+    least-squares sine fit (acceleration records divided by jω)."""
+    w = 2 * math.pi * np.asarray(freqs)
+    amps = []
+    for r in vib:
+        X = _fit_sines(r.data, fs, freqs) if freqs else np.zeros(0, complex)
+        amps.append(X / (1j * w) if r.quantity == "acceleration" else X)  # velocity
+    return amps
+
+
+def _order_peaks(
+    orders: Sequence[tuple[str, float, float]],
+    V: np.ndarray[Any, Any],
+    ref: np.ndarray[Any, Any] | None,
+) -> tuple[OrderPeak, ...]:
+    """One channel's peak per order: velocity amplitude (mm/s) and, with a reference
+    channel's amplitudes ``ref``, the phase against it (degrees)."""
+    return tuple(
+        OrderPeak(
+            body,
+            o,
+            fk,
+            1e3 * float(abs(V[k])),
+            None
+            if ref is None
+            else float(np.degrees(np.angle(V[k] * np.conj(ref[k]) / abs(ref[k]) ** 2))),
+        )
+        for k, (body, o, fk) in enumerate(orders)
     )
 
 
