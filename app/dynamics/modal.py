@@ -478,6 +478,24 @@ def _upper_half_plane(p: ComplexArray, X: ComplexArray) -> tuple[ComplexArray, C
     return np.array(out_p, dtype=complex), np.array(out_x, dtype=complex).T
 
 
+def _solver_choice(n: int, method: str, solver: str, modes: int | None) -> tuple[int, bool]:
+    """Check the options of :func:`modal_analysis` for a machine of ``n`` DOF; the number
+    of modes to compute and whether the sparse solver computes them (``solver="sparse"``,
+    or ``"auto"`` from :data:`SPARSE_MIN_DOF` DOF for at most a third of the modes; the
+    dense one whenever k ≥ n − 1)."""
+    if method not in ("exact", "paper"):
+        raise ModelError.single("method", "must be 'exact' or 'paper'")
+    if solver not in ("auto", "dense", "sparse"):
+        raise ModelError.single("solver", "must be 'auto', 'dense' or 'sparse'")
+    if modes is not None and (isinstance(modes, bool) or not isinstance(modes, int)):
+        raise ModelError.single("modes", "must be an integer")
+    if modes is not None and not 1 <= modes <= n:
+        raise ModelError.single("modes", f"must be between 1 and {n} (the number of DOF)")
+    k = n if modes is None else modes
+    use_sparse = solver == "sparse" or (solver == "auto" and n >= SPARSE_MIN_DOF and 3 * k <= n)
+    return k, use_sparse and k < n - 1
+
+
 def modal_analysis(
     machine: Machine,
     *,
@@ -502,19 +520,7 @@ def modal_analysis(
     the numerical nullity of C among the returned modes, however many decades the
     frequencies span.
     """
-    n = machine.n_dof
-    if method not in ("exact", "paper"):
-        raise ModelError.single("method", "must be 'exact' or 'paper'")
-    if solver not in ("auto", "dense", "sparse"):
-        raise ModelError.single("solver", "must be 'auto', 'dense' or 'sparse'")
-    if modes is not None and (isinstance(modes, bool) or not isinstance(modes, int)):
-        raise ModelError.single("modes", "must be an integer")
-    if modes is not None and not 1 <= modes <= n:
-        raise ModelError.single("modes", f"must be between 1 and {n} (the number of DOF)")
-    k = n if modes is None else modes
-    use_sparse = solver == "sparse" or (solver == "auto" and n >= SPARSE_MIN_DOF and 3 * k <= n)
-    if use_sparse and k >= n - 1:
-        use_sparse = False
+    k, use_sparse = _solver_choice(machine.n_dof, method, solver, modes)
     if matrices is None:
         report(progress, 0.0, "assembling M, B, C")
         matrices = assemble(machine, sparse=use_sparse)
