@@ -108,6 +108,87 @@ def _seed(settings: Settings) -> Callable[[Session], None] | None:
     return seed
 
 
+#: the routers, in the order routes are matched: charts first, since a cached chart is the
+#: hottest path (its GET route excludes the other routers' chart paths)
+_ROUTERS = (
+    charts,
+    health,
+    login,
+    keys,
+    presets,
+    schema,
+    standards,
+    condition,
+    operating,
+    machines,
+    snapshots,
+    measurements,
+    analysis,
+    running,
+    alarms,
+    webhooks,
+    jobs,
+    report,
+)
+
+
+def _add_pages(app: FastAPI) -> Assets:
+    """The front end's pages, the vendored scripts and the static files, outside the
+    API schema; the assets that serve them."""
+    assets = Assets()
+
+    @app.get("/", include_in_schema=False)
+    def index(request: Request) -> Response:
+        return assets.page(request, "index.html")
+
+    @app.get("/docs", include_in_schema=False)
+    def swagger_ui(request: Request) -> Response:
+        return assets.page(request, "docs.html")
+
+    @app.get("/redoc", include_in_schema=False)
+    def redoc(request: Request) -> Response:
+        return assets.page(request, "redoc.html")
+
+    @app.get("/vendor/{version}/{name}", include_in_schema=False)
+    def vendor(request: Request, version: str, name: str) -> Response:
+        """plotly.js, Swagger UI, ReDoc from the installed packages: no internet needed."""
+        return assets.vendor_file(request, name, version)
+
+    @app.get("/vendor/{name}", include_in_schema=False)
+    def vendor_unversioned(request: Request, name: str) -> Response:
+        return assets.vendor_file(request, name)
+
+    @app.get("/static/{path:path}", include_in_schema=False)
+    def static(request: Request, path: str) -> Response:
+        return assets.static(request, path)
+
+    return assets
+
+
+def _add_middleware(app: FastAPI, settings: Settings) -> None:
+    """The middleware stack on ``settings``."""
+    # the last added is the outermost: security headers ⊃ trusted host ⊃ CORS ⊃ timing ⊃
+    # body limit ⊃ response limit ⊃ cancellation ⊃ the app
+    app.add_middleware(CancelOnDisconnect)
+    app.add_middleware(ResponseLimit, max_bytes=settings.max_response_bytes)
+    app.add_middleware(
+        BodyLimit,
+        max_bytes=settings.max_request_bytes,
+        upload_bytes=settings.max_upload_bytes,
+    )
+    app.add_middleware(ServerTiming)
+    if settings.cors_origins:
+        app.add_middleware(
+            CORSMiddleware,
+            allow_origins=settings.cors_origins,
+            allow_methods=["GET", "POST", "PUT", "DELETE"],
+            allow_headers=["Authorization", "Content-Type", "If-Match", CSRF_HEADER],
+            expose_headers=["ETag", "Location"],
+        )
+    app.add_middleware(TrustedHost, allowed_hosts=settings.allowed_hosts)
+    app.add_middleware(SecurityHeaders)
+
+
 def create_app(settings: Settings | None = None) -> FastAPI:
     """An application on ``settings`` (default: from the environment). At start-up it
     migrates the database to head and seeds FD-3 into an empty one."""
@@ -141,78 +222,10 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.state.jobs = job_backend(session_factory, settings, jobtasks.run)
     errors.install(app)
     openapi.install(app)
-    # charts first: routes are matched in this order, and a cached chart is the hottest
-    # path (its GET route excludes the other routers' chart paths)
-    for module in (
-        charts,
-        health,
-        login,
-        keys,
-        presets,
-        schema,
-        standards,
-        condition,
-        operating,
-        machines,
-        snapshots,
-        measurements,
-        analysis,
-        running,
-        alarms,
-        webhooks,
-        jobs,
-        report,
-    ):
+    for module in _ROUTERS:
         app.include_router(module.router)
-
-    assets = Assets()
-    app.state.assets = assets  # the report pages version their asset URLs with it
-
-    @app.get("/", include_in_schema=False)
-    def index(request: Request) -> Response:
-        return assets.page(request, "index.html")
-
-    @app.get("/docs", include_in_schema=False)
-    def swagger_ui(request: Request) -> Response:
-        return assets.page(request, "docs.html")
-
-    @app.get("/redoc", include_in_schema=False)
-    def redoc(request: Request) -> Response:
-        return assets.page(request, "redoc.html")
-
-    @app.get("/vendor/{version}/{name}", include_in_schema=False)
-    def vendor(request: Request, version: str, name: str) -> Response:
-        """plotly.js, Swagger UI, ReDoc from the installed packages: no internet needed."""
-        return assets.vendor_file(request, name, version)
-
-    @app.get("/vendor/{name}", include_in_schema=False)
-    def vendor_unversioned(request: Request, name: str) -> Response:
-        return assets.vendor_file(request, name)
-
-    @app.get("/static/{path:path}", include_in_schema=False)
-    def static(request: Request, path: str) -> Response:
-        return assets.static(request, path)
-
-    # the last added is the outermost: security headers ⊃ trusted host ⊃ CORS ⊃ timing ⊃
-    # body limit ⊃ response limit ⊃ cancellation ⊃ the app
-    app.add_middleware(CancelOnDisconnect)
-    app.add_middleware(ResponseLimit, max_bytes=settings.max_response_bytes)
-    app.add_middleware(
-        BodyLimit,
-        max_bytes=settings.max_request_bytes,
-        upload_bytes=settings.max_upload_bytes,
-    )
-    app.add_middleware(ServerTiming)
-    if settings.cors_origins:
-        app.add_middleware(
-            CORSMiddleware,
-            allow_origins=settings.cors_origins,
-            allow_methods=["GET", "POST", "PUT", "DELETE"],
-            allow_headers=["Authorization", "Content-Type", "If-Match", CSRF_HEADER],
-            expose_headers=["ETag", "Location"],
-        )
-    app.add_middleware(TrustedHost, allowed_hosts=settings.allowed_hosts)
-    app.add_middleware(SecurityHeaders)
+    app.state.assets = _add_pages(app)  # the report pages version their asset URLs with it
+    _add_middleware(app, settings)
     return app
 
 
