@@ -20,6 +20,7 @@ from fastapi.testclient import TestClient
 from sqlalchemy import select
 from sqlalchemy.exc import IntegrityError
 
+from app import admin
 from app.config import Settings
 from app.db.models import ApiKeyRow, Base
 from app.main import create_app
@@ -240,9 +241,13 @@ def test_cli_creates_a_key_alone_on_stdout_lists_and_revokes_it(tmp_path):
         (["make-coffee"], "invalid choice"),
     ],
 )
-def test_cli_bad_arguments_exit_2_with_a_message(tmp_path, args, message):
-    out = _admin(tmp_path / "cli.db", *args)
-    assert out.returncode == 2 and out.stdout == "" and message in out.stderr
+def test_cli_bad_arguments_exit_2_with_a_message(capsys, args, message):
+    # argparse refuses them before any database is opened: main in this process (the
+    # tests around run `python -m app.admin` itself)
+    with pytest.raises(SystemExit) as stop:
+        admin.main(args)
+    out = capsys.readouterr()
+    assert stop.value.code == 2 and out.out == "" and message in out.err
 
 
 def test_cli_revoking_an_unknown_key_exits_1(tmp_path):

@@ -7,12 +7,24 @@ import sys
 import pytest
 
 from app.dynamics import preset_dict
+from app.dynamics.cli import main
 
 
 def _run(*args: str) -> subprocess.CompletedProcess[str]:
     return subprocess.run(
         [sys.executable, "-m", "app.dynamics", *args], capture_output=True, text=True, timeout=120
     )
+
+
+def _run_in_process(capsys: pytest.CaptureFixture[str], *args: str) -> tuple[int, str, str]:
+    """Exit status, stdout and stderr of ``main`` called as ``python -m app.dynamics`` calls
+    it, without a new interpreter (the tests above run that one)."""
+    try:
+        status = main(list(args))
+    except SystemExit as stop:  # argparse exits on bad arguments
+        status = stop.code if isinstance(stop.code, int) else 1
+    out = capsys.readouterr()
+    return status, out.out, out.err
 
 
 def test_modal_preset():
@@ -78,12 +90,12 @@ RESP = ["response", "--preset", "fd3", "--t-end", "1", "--samples", "3"]
         ([*RESP, "--initial", "frame.x=1", "--initial", "frame.x=2"], "given more than once"),
     ],
 )  # fmt: skip
-def test_bad_input_one_line_exit_2(args, message):
-    out = _run(*args)
-    assert out.returncode == 2
-    assert out.stdout == ""
-    assert len(out.stderr.strip().splitlines()) == 1
-    assert message in out.stderr
+def test_bad_input_one_line_exit_2(capsys, args, message):
+    status, stdout, stderr = _run_in_process(capsys, *args)
+    assert status == 2
+    assert stdout == ""
+    assert len(stderr.strip().splitlines()) == 1
+    assert message in stderr
 
 
 def test_bad_file_contents(tmp_path):
