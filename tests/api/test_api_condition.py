@@ -179,6 +179,7 @@ def test_identify_from_a_snapshot_stores_the_report_and_saves_the_state(db_clien
     assert [t["name"] for t in fig["data"]] == ["measured", "identified model", "baseline"]
 
 
+@pytest.mark.slow  # one profile per element of FD-3 (about two minutes under load); the core test of the same case runs in the fast loop
 def test_identify_inline_per_element_unidentifiable(client):
     before = count(client, "snapshots")
     r = client.post(

@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+import pytest
+
 from tests.edit_campaign import run_edits, verify
 from tests.live_server import create_key, live_server
 
 
+@pytest.mark.slow  # a campaign of edits on a two-worker server (about two minutes under load)
 def test_eight_editors_on_two_workers_lose_no_update(tmp_path):
     db = tmp_path / "edits.db"
     auth = {"Authorization": f"Bearer {create_key(db, 'engineer', 'editors')}"}

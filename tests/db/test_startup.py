@@ -7,6 +7,7 @@ from __future__ import annotations
 import sqlite3
 
 import httpx
+import pytest
 from alembic.script import ScriptDirectory
 from sqlalchemy import create_engine, select
 
@@ -33,6 +34,7 @@ def _key(db, url: str | None = None) -> dict[str, str]:
     return {"Authorization": f"Bearer {create_key(db, 'viewer', 'startup', url=url)}"}
 
 
+@pytest.mark.slow  # several server processes started at once (about two minutes under load)
 def test_processes_starting_together_on_a_fresh_database(tmp_path, empty_database_url):
     """Three single servers and one with --workers 2, all at once, on a fresh SQLite file
     or PostgreSQL database: every process finishes its start-up transaction, all answer,
@@ -67,6 +69,8 @@ def test_processes_starting_together_on_a_fresh_database(tmp_path, empty_databas
         assert integrity == "ok" and machines == ["FD-3"]
 
 
+# a study: a first start killed at each of its steps, then restarted (minutes under load)
+@pytest.mark.slow
 def test_kill_at_every_step_of_the_first_start(tmp_path):
     """kill -9 after the lock, after each migration and after seeding (before the commit):
     each time nothing at all is left in the database (one transaction) and it is intact;

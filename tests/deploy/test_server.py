@@ -7,6 +7,7 @@ from collections.abc import Mapping
 from pathlib import Path
 
 import httpx
+import pytest
 from sqlalchemy import create_engine, text
 
 from tests.live_server import (
@@ -88,6 +89,7 @@ def _links(proc: subprocess.Popen[bytes], base: str, count: int) -> list[str]:
     return links
 
 
+@pytest.mark.slow  # starts a multi-worker server (about a minute under load)
 def test_every_worker_of_one_start_prints_a_link_that_works_and_one_local_key(tmp_path):
     """uvicorn --workers 3 on a fresh SQLite file: three links, none voided by another
     worker, each signing in once; the racing first starts made one local key."""
