@@ -14,6 +14,10 @@ from app.dynamics.uff_io import frf_csv, frf_datasets, time_datasets, uff_bytes
 from tests.api_helpers import count
 from tests.conftest import _role_client, make_client
 
+# one worker for the module: the impact-test syntheses below (module fixtures) are made once
+# in the run, not once on each worker that gets one of these tests
+pytestmark = pytest.mark.xdist_group("flagship")
+
 WORN = {f"isolator-{i}": {"stiffness": 0.7} for i in range(1, 5)}
 ACQUISITION = ImpactSettings(fs=640, oversample=8, duration_s=16, averages=4, noise=1e-4, seed=7)
 """As the core's flagship test: 0.0625 Hz lines over 16 s (the 4.9 Hz frame modes, ζ 1.4 %,
