@@ -12,7 +12,7 @@ f − Gᵀ k G q recovers the digits the division by ω² may lose.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -20,7 +20,7 @@ import numpy as np
 from .assembly import ElementOperator, element_operator
 from .modal import dense_undamped_modes
 from .model import DEFAULT_MAX_STATIC_DEFLECTION_M, DOF_NAMES, FloatArray, Machine, ModelError
-from .results import Result
+from .results import Result, about
 
 #: Standard gravity, m/s², pointing down the reference z axis.
 STANDARD_GRAVITY = (0.0, 0.0, -9.80665)
@@ -37,7 +37,12 @@ class StaticBody(Result):
     (translations) and about the reference axes (rotations)."""
 
     name: str
-    displacement: list[float]
+    displacement: list[float] = field(
+        metadata=about(
+            "[x, y, z, rx, ry, rz]: the centre of mass's displacement, m, and the rotation "
+            "about the reference axes, rad"
+        )
+    )
 
 
 @dataclass(frozen=True)
@@ -53,14 +58,28 @@ class StaticElement(Result):
 
     name: str
     body_a: str
-    body_b: str | None
-    deflection_m: list[float]
-    force_n: list[float]
-    rotation_rad: list[float]
-    moment_nm: list[float]
-    sag_m: float
-    limit_m: float
-    over_limit: bool
+    body_b: str | None = field(metadata=about("null: the element goes to the floor"))
+    deflection_m: list[float] = field(
+        metadata=about(
+            "[dx, dy, dz]: point a's displacement minus point b's (0 for the floor), "
+            "reference axes, m (negative dz: compressed under a body)"
+        )
+    )
+    force_n: list[float] = field(
+        metadata=about(
+            "[fx, fy, fz] = stiffness ⊙ deflection, N: the force the element exerts on "
+            "body b or the floor (body a takes its negative)"
+        )
+    )
+    rotation_rad: list[float] = field(metadata=about("θ_a − θ_b about x, y, z, rad"))
+    moment_nm: list[float] = field(
+        metadata=about("rotational_stiffness ⊙ rotation, N·m (0 without rotational stiffness)")
+    )
+    sag_m: float = field(metadata=about("|deflection|, m"))
+    limit_m: float = field(
+        metadata=about("the element's max_static_deflection_m, or the default 0.01 m, m")
+    )
+    over_limit: bool = field(metadata=about("sag_m > limit_m"))
 
 
 @dataclass(frozen=True)
@@ -75,11 +94,15 @@ class StaticResult(Result):
     gravity_m_s2: list[float]
     bodies: list[StaticBody]
     elements: list[StaticElement]
-    floor_total_n: list[float]
-    free_motions: int
-    max_sag_m: float
-    over_limit: list[str]
-    verdict: str
+    floor_total_n: list[float] = field(
+        metadata=about("sum of the floor elements' force_n, N (the machine's weight)")
+    )
+    free_motions: int = field(
+        metadata=about("rigid-body modes (no stiffness) the load does not drive; they stay at 0")
+    )
+    max_sag_m: float = field(metadata=about("the largest element sag, m"))
+    over_limit: list[str] = field(metadata=about("the elements whose sag exceeds their limit"))
+    verdict: str = field(metadata=about("the sags against their limits, in plain words"))
 
 
 def check_gravity(gravity: Any, path: str = "gravity_m_s2") -> FloatArray:

@@ -11,18 +11,25 @@ Transmissibility = √(Σ_rotors Σ_axes |F_floor|²) / √(Σ_rotors Σ_axes |F
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from .assembly import ElementOperator, SystemMatrices, assemble
 from .model import FloatArray, Machine
 from .progress import Progress
-from .results import Result
+from .results import Result, about
 from .spin import ComplexArray, check_finite, drive
 from .unbalance import UnbalanceHarmonic, bounded_speeds, unbalance_harmonics
 
 AXES = ("x", "y", "z")
+#: how the documents' force and moment fields are keyed
+AXES_NOTE = "by axis 'x', 'y', 'z' of the reference frame"
+#: how the documents' force fields sum the rotors' harmonics
+PEAK = (
+    "peak amplitude of each rotor's harmonic (the unbalance response's convention), the "
+    "rotors' harmonics (different frequencies) summed in power: √(Σ |F|²)"
+)
 
 
 @dataclass(frozen=True)
@@ -30,10 +37,16 @@ class TransmittedElement(Result):
     """A floor element's force into the floor and moment (a bushing's), per drive speed
     (S,): peak amplitude by axis 'x', 'y', 'z' (N, N·m), rotors summed in power."""
 
-    name: str
-    body: str
-    force_n: dict[str, list[float]]
-    moment_nm: dict[str, list[float]]
+    name: str = field(metadata=about("a floor element (body_b null)"))
+    body: str = field(metadata=about("the body it holds"))
+    force_n: dict[str, list[float]] = field(
+        metadata=about(f"force into the floor at each speed, N, {AXES_NOTE}: {PEAK}")
+    )
+    moment_nm: dict[str, list[float]] = field(
+        metadata=about(
+            f"moment into the floor (rotational stiffness and damping), N·m, {AXES_NOTE}"
+        )
+    )
 
 
 @dataclass(frozen=True)
@@ -47,15 +60,38 @@ class TransmittedResult(Result):
     over axes and rotors. nominal_*: the same at exactly the nominal speed (None when
     unbounded there)."""
 
-    speed_rpm: list[float]
-    nominal_rpm: float
-    unbounded_speeds_rpm: list[float]
+    speed_rpm: list[float] = field(
+        metadata=about(
+            "drive speeds, rpm: the unbalance response's (equally spaced, the nominal speed "
+            "among them, undamped resonances left out)"
+        )
+    )
+    nominal_rpm: float = field(metadata=about("the drive's nominal speed, rpm"))
+    unbounded_speeds_rpm: list[float] = field(
+        metadata=about("drive speeds where the response is unbounded (undamped resonance), rpm")
+    )
     elements: list[TransmittedElement]
-    floor_total_n: dict[str, list[float]]
-    unbalance_force_n: dict[str, list[float]]
-    transmissibility: list[float]
-    nominal_floor_total_n: float | None
-    nominal_transmissibility: float | None
+    floor_total_n: dict[str, list[float]] = field(
+        metadata=about(f"the sum of the floor elements' forces, N, {AXES_NOTE}: {PEAK}")
+    )
+    unbalance_force_n: dict[str, list[float]] = field(
+        metadata=about(f"the unbalance forces U ω², N, {AXES_NOTE}: {PEAK}")
+    )
+    transmissibility: list[float] = field(
+        metadata=about(
+            "floor total over unbalance force, each the root-sum-square over axes and "
+            "rotors (1: the isolators pass the whole unbalance force on)"
+        )
+    )
+    nominal_floor_total_n: float | None = field(
+        metadata=about(
+            "root-sum-square of floor_total_n at exactly the nominal speed, N; null when "
+            "unbounded there"
+        )
+    )
+    nominal_transmissibility: float | None = field(
+        metadata=about("transmissibility at exactly the nominal speed; null when unbounded there")
+    )
 
 
 @dataclass(frozen=True, eq=False)
