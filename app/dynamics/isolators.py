@@ -31,7 +31,7 @@ from .condition import apply_condition
 from .identify import default_groups
 from .model import DEFAULT_MAX_STATIC_DEFLECTION_M, FloatArray, Issue, Machine, ModelError
 from .progress import Progress, report
-from .results import Result
+from .results import Result, about
 from .scaled import Evaluation, ScaledModel
 from .spin import drive
 from .static import StaticResult, static_deflection
@@ -57,28 +57,60 @@ class IsolatorDesign(Result):
     constraint when not feasible, and the machine with the factors applied. Zones before
     and after: how many resonance zones at ±margin the operating range holds."""
 
-    factors: dict[str, float]
-    damping_factors: dict[str, float]
+    factors: dict[str, float] = dataclasses.field(metadata=about("stiffness factor per group"))
+    damping_factors: dict[str, float] = dataclasses.field(
+        metadata=about("damping factor per group (tuned)")
+    )
     groups: dict[str, list[str]]
-    feasible: bool
-    nominal_margin_before: float
-    nominal_margin: float
-    zones_before: int
-    zones_after: int
-    zones_clear: bool
-    severity_before_mm_s: float
+    feasible: bool = dataclasses.field(metadata=about("every constraint holds by the exact check"))
+    nominal_margin_before: float = dataclasses.field(
+        metadata=about(
+            "smallest |f_e − f_n|/f_n at the nominal speed over the damped roots and "
+            "orders, as defined"
+        )
+    )
+    nominal_margin: float = dataclasses.field(metadata=about("the same of the design"))
+    zones_before: int = dataclasses.field(
+        metadata=about("resonance zones at ±margin in the range, as defined")
+    )
+    zones_after: int = dataclasses.field(metadata=about("the same of the design"))
+    zones_clear: bool = dataclasses.field(
+        metadata=about(
+            "the exact resonance zones at ±margin: none in the range (scope range) or none "
+            "holding the nominal speed (scope nominal)"
+        )
+    )
+    severity_before_mm_s: float = dataclasses.field(
+        metadata=about("largest velocity RMS at nominal, mm/s")
+    )
     severity_after_mm_s: float
-    floor_force_before_n: float | None
+    floor_force_before_n: float | None = dataclasses.field(
+        metadata=about("floor total at nominal (transmitted forces' convention), N")
+    )
     floor_force_after_n: float | None
-    static_deflection_before_m: float
-    static_deflection_max_m: float
+    static_deflection_before_m: float = dataclasses.field(metadata=about("largest element sag, m"))
+    static_deflection_max_m: float = dataclasses.field(
+        metadata=about("largest element sag of the design, m")
+    )
     margin: float
     scope: str
     objective: str
     stiffness_factor_range: list[float]
-    binding: str
-    evaluations: int
-    definition: dict[str, Any]
+    binding: str = dataclasses.field(
+        metadata=about(
+            "when not feasible: 'margin', 'static deflection', 'static deflection against "
+            "margin' or 'exact zones'"
+        )
+    )
+    evaluations: int = dataclasses.field(
+        metadata=about(
+            f"model evaluations of the search (differential evolution, population "
+            f"{POPULATION} per factor, at most {GENERATIONS} generations, then SLSQP)"
+        )
+    )
+    definition: dict[str, Any] = dataclasses.field(
+        metadata=about("the machine with the factors applied: PUT it to save as a revision")
+    )
     verdict: str
 
 

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.stats import qmc
@@ -24,7 +24,7 @@ from scipy.stats import qmc
 from .identify import default_groups
 from .model import Issue, Machine, ModelError
 from .progress import Progress, report
-from .results import Result
+from .results import Result, about
 from .scaled import ScaledModel, hz
 from .severity import DEFAULT_STANDARD, SEVERITY_LIMITS, severity_zone
 from .zones import _band
@@ -40,10 +40,10 @@ class ModeSpread(Result):
     """Undamped natural frequency of mode ``number`` (the modal analysis's numbers) over
     the samples: its 5th, 50th and 95th percentiles, Hz."""
 
-    number: int
-    f_hz_p5: float
-    f_hz_p50: float
-    f_hz_p95: float
+    number: int = field(metadata=about("mode number (the modal analysis's: rigid modes first)"))
+    f_hz_p5: float = field(metadata=about("5th percentile of the undamped natural frequency, Hz"))
+    f_hz_p50: float = field(metadata=about("median, Hz"))
+    f_hz_p95: float = field(metadata=about("95th percentile, Hz"))
 
 
 @dataclass(frozen=True)
@@ -58,12 +58,24 @@ class ToleranceResult(Result):
     seed: int | None
     correlated: bool
     tolerances: dict[str, float]
-    criterion: str
+    criterion: str = field(metadata=about("the zone criterion: half-power band or ±margin"))
     standard: str
-    nominal_rpm: float
-    p_in_zone: float
-    p_zone: dict[str, float]
-    p_error: float
+    nominal_rpm: float = field(metadata=about("the drive's nominal speed, rpm"))
+    p_in_zone: float = field(
+        metadata=about(
+            "share of the samples whose nominal speed lies in a resonance zone (an order's "
+            "excitation inside a damped root's band there)"
+        )
+    )
+    p_zone: dict[str, float] = field(
+        metadata=about(
+            "share per severity zone A–D of the largest velocity RMS at the measurement "
+            "points at nominal"
+        )
+    )
+    p_error: float = field(
+        metadata=about("conservative 95 % sampling half-width of a probability, 1.96·√(¼/n)")
+    )
     modes: list[ModeSpread]
     verdict: str
 

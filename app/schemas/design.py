@@ -2,15 +2,16 @@
 
 from __future__ import annotations
 
-from typing import Annotated, Any, Literal
+from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
-from app.dynamics.isolators import GENERATIONS, POPULATION
+from app.dynamics.isolators import IsolatorDesign
 from app.dynamics.severity import DEFAULT_STANDARD
-from app.dynamics.tolerance import MAX_SAMPLES, MAX_TOLERANCE
+from app.dynamics.tolerance import MAX_SAMPLES, MAX_TOLERANCE, ModeSpread, ToleranceResult
 
 from .api import StandardKey
+from .derive import response_model
 from .machine import LIST_MAX, FiniteFloat, Name, StrictBool, StrictInt
 
 Revision = Annotated[
@@ -93,81 +94,16 @@ class IsolatorDesignRequest(_Request):
     revision: Revision = None
 
 
-class _Result(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+# ------------------------------------------------------------------ the core's results
+# Models made from the core's dataclasses (:mod:`.derive`; the nested one first: its name is
+# the one the documents have always shown).
 
-
-class ModeSpreadOut(_Result):
-    number: int = Field(description="mode number (the modal analysis's: rigid modes first)")
-    f_hz_p5: float = Field(description="5th percentile of the undamped natural frequency, Hz")
-    f_hz_p50: float = Field(description="median, Hz")
-    f_hz_p95: float = Field(description="95th percentile, Hz")
-
-
-class ToleranceOut(_Result):
-    """The tolerance study's probabilities and the modes' spread."""
-
-    samples: int
-    seed: int | None
-    correlated: bool
-    tolerances: dict[str, float]
-    criterion: str = Field(description="the zone criterion: half-power band or ±margin")
-    standard: str
-    nominal_rpm: float = Field(description="the drive's nominal speed, rpm")
-    p_in_zone: float = Field(
-        description="share of the samples whose nominal speed lies in a resonance zone (an "
-        "order's excitation inside a damped root's band there)"
-    )
-    p_zone: dict[str, float] = Field(
-        description="share per severity zone A–D of the largest velocity RMS at the "
-        "measurement points at nominal"
-    )
-    p_error: float = Field(
-        description="conservative 95 % sampling half-width of a probability, 1.96·√(¼/n)"
-    )
-    modes: list[ModeSpreadOut]
-    verdict: str
-
-
-class IsolatorDesignOut(_Result):
-    """A design (feasible or the best compromise), before and after."""
-
-    factors: dict[str, float] = Field(description="stiffness factor per group")
-    damping_factors: dict[str, float] = Field(description="damping factor per group (tuned)")
-    groups: dict[str, list[str]]
-    feasible: bool = Field(description="every constraint holds by the exact check")
-    nominal_margin_before: float = Field(
-        description="smallest |f_e − f_n|/f_n at the nominal speed over the damped roots and "
-        "orders, as defined"
-    )
-    nominal_margin: float = Field(description="the same of the design")
-    zones_before: int = Field(description="resonance zones at ±margin in the range, as defined")
-    zones_after: int = Field(description="the same of the design")
-    zones_clear: bool = Field(
-        description="the exact resonance zones at ±margin: none in the range (scope range) "
-        "or none holding the nominal speed (scope nominal)"
-    )
-    severity_before_mm_s: float = Field(description="largest velocity RMS at nominal, mm/s")
-    severity_after_mm_s: float
-    floor_force_before_n: float | None = Field(
-        description="floor total at nominal (transmitted forces' convention), N"
-    )
-    floor_force_after_n: float | None
-    static_deflection_before_m: float = Field(description="largest element sag, m")
-    static_deflection_max_m: float = Field(description="largest element sag of the design, m")
-    margin: float
-    scope: str
-    objective: str
-    stiffness_factor_range: list[float]
-    binding: str = Field(
-        description="when not feasible: 'margin', 'static deflection', 'static deflection "
-        "against margin' or 'exact zones'"
-    )
-    evaluations: int = Field(
-        description=f"model evaluations of the search (differential evolution, population "
-        f"{POPULATION} per factor, at most {GENERATIONS} generations, then SLSQP)"
-    )
-    definition: dict[str, Any] = Field(
-        description="the machine with the factors applied: PUT it to save as a revision"
-    )
-    verdict: str
+ModeSpreadOut = response_model(ModeSpread, "ModeSpreadOut")
+ToleranceOut = response_model(
+    ToleranceResult, "ToleranceOut", "The tolerance study's probabilities and the modes' spread."
+)
+IsolatorDesignOut = response_model(
+    IsolatorDesign,
+    "IsolatorDesignOut",
+    "A design (feasible or the best compromise), before and after.",
+)
