@@ -20,7 +20,9 @@ from app.schemas import (
     UnbalanceResultOut,
     ZonesResultOut,
 )
+from app.schemas.design import IsolatorDesignOut, ToleranceOut
 from app.schemas.measurements import ModalEstimateOut
+from app.schemas.statics import TransmittedResultOut
 from app.services.machines import machine_with_definition
 from app.services.offer import Accepted, JobStatus
 
@@ -76,6 +78,9 @@ JobResult = (
     | CampbellResultOut
     | IdentificationOut
     | ModalEstimateOut
+    | TransmittedResultOut
+    | ToleranceOut
+    | IsolatorDesignOut
     | BatchOut
 )
 
