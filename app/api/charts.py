@@ -22,7 +22,7 @@ class _GetChart(StringConvertor):
     405 with Allow: POST, not this route's 422 for an unknown kind) and the running
     vibration's waterfall (its own route), so this router can be matched first."""
 
-    regex = "(?!(?:frf|unbalance|campbell|transmitted|waterfall)$)[^/]+"
+    regex = "(?!(?:frf|unbalance|campbell|transmitted|isolator-design|waterfall)$)[^/]+"
 
 
 register_url_convertor("get_chart", _GetChart())
