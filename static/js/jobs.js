@@ -39,19 +39,15 @@ const delay = (ms) => new Promise((resolve) => setTimeout(resolve, ms));
 
 // Follow the job at `location` (its first state `first`) to its end; `request(path, opts)`
 // is api() and `ApiError` its error class (passed in: this module does not import api.js).
-// `view` ({bar, message, cancel} elements of the caller's own) shows the job where the
-// user started it instead of in the list under the header; the caller shows and hides it.
-export async function followJob(location, first, request, ApiError, view = null) {
-  const ui = view ? { ...view, item: null } : row(first);
+export async function followJob(location, first, request, ApiError) {
+  const ui = row(first);
   let cancelling = false;
-  const cancel = async () => {
+  ui.cancel.addEventListener("click", async () => {
     cancelling = true;
     ui.cancel.disabled = true;
     ui.message.textContent = "cancelling…";
     await request(location, { method: "DELETE" });
-  };
-  ui.cancel.disabled = false;
-  ui.cancel.addEventListener("click", cancel);
+  });
   try {
     let job = first;
     while (!FINAL.has(job.state)) {
@@ -66,8 +62,6 @@ export async function followJob(location, first, request, ApiError, view = null)
       : `The ${job.kind} analysis failed: ${job.error || "no reason given"}.`;
     throw new ApiError(job.state === "cancelled" ? 499 : 500, { error: job.state, message: text });
   } finally {
-    ui.cancel.removeEventListener("click", cancel);
-    ui.cancel.disabled = true;
-    ui.item?.remove();
+    ui.item.remove();
   }
 }
