@@ -4,17 +4,15 @@ from __future__ import annotations
 
 from typing import Annotated
 
-from fastapi import APIRouter, File, Form, Response, UploadFile
+from fastapi import APIRouter, File, Form, UploadFile
 from fastapi.concurrency import run_in_threadpool
 
 from app.db.models import MeasurementRow
 from app.schemas.measurements import MeasurementOut, ModalEstimateOut, ModalEstimateRequest
 from app.services import measurements
-from app.services.offer import Accepted
 
 from .common import SnapshotId, errors
-from .deps import ENGINEER, VIEWER, ActorDep, EngineerOffer, SessionDep, SettingsDep, json_text
-from .jobs import ACCEPTED, accepted
+from .deps import ENGINEER, VIEWER, ActorDep, SessionDep, SettingsDep
 
 router = APIRouter(prefix="/api/snapshots", tags=["measurements"])
 
@@ -75,9 +73,8 @@ def list_measurements(snapshot_id: SnapshotId, session: SessionDep) -> list[Meas
 @router.post(
     "/{snapshot_id}/modal-estimate",
     response_model=ModalEstimateOut,
-    responses={**errors(404, 413, 422, 503), **ACCEPTED},
-    summary="Modal parameters from the snapshot's FRFs (pLSCF, weighted LSFD), stored as its "
-    "measured data; a job (202, progress by band and model order) with Prefer: respond-async",
+    responses=errors(404, 413, 422, 503),
+    summary="Modal parameters from the snapshot's FRFs (sdypy-EMA), stored as its measured data",
     dependencies=[ENGINEER],
 )
 def modal_estimate(
@@ -86,14 +83,11 @@ def modal_estimate(
     session: SessionDep,
     settings: SettingsDep,
     actor: ActorDep,
-    offer: EngineerOffer,
-) -> Response:
-    result = measurements.estimate_or_submit(
-        session, settings, snapshot_id, request.model_dump(), actor, offer
+) -> ModalEstimateOut:
+    result = measurements.modal_estimate(
+        session, settings, snapshot_id, request.model_dump(), actor
     )
-    if isinstance(result, Accepted):
-        return accepted(result)
-    return json_text(ModalEstimateOut.model_validate(result).model_dump_json())
+    return ModalEstimateOut.model_validate(result)
 
 
 @router.get(
