@@ -21,6 +21,7 @@ from app.schemas import (
     ZonesResultOut,
 )
 from app.schemas.design import IsolatorDesignOut, ToleranceOut
+from app.schemas.measurements import ModalEstimateOut
 from app.schemas.statics import TransmittedResultOut
 from app.services.machines import machine_with_definition
 from app.services.offer import Accepted, JobStatus
@@ -76,6 +77,7 @@ JobResult = (
     | ZonesResultOut
     | CampbellResultOut
     | IdentificationOut
+    | ModalEstimateOut
     | TransmittedResultOut
     | ToleranceOut
     | IsolatorDesignOut

@@ -4,15 +4,17 @@ from __future__ import annotations
 
 from typing import Annotated
 
-from fastapi import APIRouter, File, Form, UploadFile
+from fastapi import APIRouter, File, Form, Response, UploadFile
 from fastapi.concurrency import run_in_threadpool
 
 from app.db.models import MeasurementRow
 from app.schemas.measurements import MeasurementOut, ModalEstimateOut, ModalEstimateRequest
 from app.services import measurements
+from app.services.offer import Accepted
 
 from .common import SnapshotId, errors
-from .deps import ENGINEER, VIEWER, ActorDep, SessionDep, SettingsDep
+from .deps import ENGINEER, VIEWER, ActorDep, EngineerOffer, SessionDep, SettingsDep, json_text
+from .jobs import ACCEPTED, accepted
 
 router = APIRouter(prefix="/api/snapshots", tags=["measurements"])
 
@@ -73,8 +75,9 @@ def list_measurements(snapshot_id: SnapshotId, session: SessionDep) -> list[Meas
 @router.post(
     "/{snapshot_id}/modal-estimate",
     response_model=ModalEstimateOut,
-    responses=errors(404, 413, 422, 503),
-    summary="Modal parameters from the snapshot's FRFs (sdypy-EMA), stored as its measured data",
+    responses={**errors(404, 413, 422, 503), **ACCEPTED},
+    summary="Modal parameters from the snapshot's FRFs (pLSCF, weighted LSFD), stored as its "
+    "measured data; a job (202, progress by band and model order) with Prefer: respond-async",
     dependencies=[ENGINEER],
 )
 def modal_estimate(
@@ -83,11 +86,14 @@ def modal_estimate(
     session: SessionDep,
     settings: SettingsDep,
     actor: ActorDep,
-) -> ModalEstimateOut:
-    result = measurements.modal_estimate(
-        session, settings, snapshot_id, request.model_dump(), actor
+    offer: EngineerOffer,
+) -> Response:
+    result = measurements.estimate_or_submit(
+        session, settings, snapshot_id, request.model_dump(), actor, offer
     )
-    return ModalEstimateOut.model_validate(result)
+    if isinstance(result, Accepted):
+        return accepted(result)
+    return json_text(ModalEstimateOut.model_validate(result).model_dump_json())
 
 
 @router.get(

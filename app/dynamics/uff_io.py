@@ -4,7 +4,8 @@ Two kinds of data:
 
 - :class:`FrfSet`: FRFs H (n_out × n_ref × n_freq, complex) on one frequency axis (Hz),
   with the reference (input) and response channels and, when estimated from time
-  records, the coherence. UFF58 function type 4; CSV ``frequency_hz`` then per FRF
+  records or uploaded with them, the coherence. UFF58 function type 4 (coherence: type
+  6, one per FRF on its axis); CSV ``frequency_hz`` then per FRF
   ``re(<resp>/<ref>)`` and ``im(…)`` (or ``mag(…)`` and ``phase_deg(…)``), ``coh(…)``.
 - :class:`TimeRecord`: one channel's sampled time history (SI: N, m/s², m/s, m; a
   tachometer's speed trace in rpm), with its reference channel (the hammer's point for an
@@ -230,31 +231,51 @@ def _channel_text(c: Channel) -> str:
 
 
 def frf_datasets(frfs: FrfSet, binary: bool = False) -> list[dict[str, Any]]:
-    """pyuff dataset-58 dictionaries (function type 4), one per response/reference pair."""
+    """pyuff dataset-58 dictionaries (function type 4), one per response/reference pair,
+    each followed by its coherence (function type 6) when the set has one."""
     f = frfs.frequency_hz
     even = len(f) > 1 and bool(np.allclose(np.diff(f), f[1] - f[0], rtol=1e-9, atol=0))
+    numerator = UFF_QUANTITY[UFF_FRF_NUMERATOR[frfs.kind]]
     out = []
     for i, rsp in enumerate(frfs.responses):
         for j, ref in enumerate(frfs.references):
-            out.append(
-                pyuff.prepare_58(
-                    binary=int(binary),
-                    func_type=4,
-                    id1=f"FRF {_channel_text(rsp)}/{_channel_text(ref)}",
-                    rsp_node=rsp.node,
-                    rsp_dir=rsp.direction,
-                    ref_node=ref.node,
-                    ref_dir=ref.direction,
-                    data=np.asarray(frfs.H[i, j], complex),
-                    x=np.asarray(f, float),
-                    abscissa_spacing=int(even),
-                    abscissa_spec_data_type=_ABSCISSA_FREQUENCY,
-                    abscissa_axis_units_lab="Hz",
-                    ordinate_spec_data_type=UFF_QUANTITY[UFF_FRF_NUMERATOR[frfs.kind]],
-                    orddenom_spec_data_type=UFF_QUANTITY["force"],
-                )
-            )
+            pair = (rsp, ref, f, even, binary)
+            out.append(_frequency_dataset(4, frfs.H[i, j], pair, numerator, UFF_QUANTITY["force"]))
+            if frfs.coherence is not None:
+                out.append(_frequency_dataset(6, frfs.coherence[i, j].astype(float), pair, 0, 0))
     return out
+
+
+def _frequency_dataset(
+    func_type: int,
+    data: np.ndarray[Any, Any],
+    pair: tuple[Channel, Channel, FloatArray, bool, bool],
+    ordinate: int,
+    denominator: int,
+) -> dict[str, Any]:
+    """One pyuff dataset-58 dictionary of a function of frequency: an FRF (type 4) or its
+    coherence (type 6) of response/reference ``pair`` (with the axis, its even spacing and
+    whether binary)."""
+    rsp, ref, f, even, binary = pair
+    label = "FRF" if func_type == 4 else "COH"
+    return dict(
+        pyuff.prepare_58(
+            binary=int(binary),
+            func_type=func_type,
+            id1=f"{label} {_channel_text(rsp)}/{_channel_text(ref)}",
+            rsp_node=rsp.node,
+            rsp_dir=rsp.direction,
+            ref_node=ref.node,
+            ref_dir=ref.direction,
+            data=data,
+            x=np.asarray(f, float),
+            abscissa_spacing=int(even),
+            abscissa_spec_data_type=_ABSCISSA_FREQUENCY,
+            abscissa_axis_units_lab="Hz",
+            ordinate_spec_data_type=ordinate,
+            orddenom_spec_data_type=denominator,
+        )
+    )
 
 
 def time_datasets(records: Sequence[TimeRecord], binary: bool = False) -> list[dict[str, Any]]:
@@ -332,7 +353,8 @@ def read_uff(path: str | Path) -> tuple[FrfSet | None, list[TimeRecord]]:
     except Exception as exc:  # pyuff raises bare Exceptions on unreadable files
         raise DataError([Issue("file", f"not a readable universal file ({exc})")]) from exc
     issues: list[Issue] = []
-    frfs: list[tuple[int, Channel, Channel, FloatArray, ComplexArray, FrfKind]] = []
+    frfs: list[_FrfItem] = []
+    coherences: list[_CohItem] = []
     records: list[TimeRecord] = []
     if 58 not in types:
         raise DataError([Issue("file", "no dataset 58 (function at nodal DOF) in the file")])
@@ -350,8 +372,8 @@ def read_uff(path: str | Path) -> tuple[FrfSet | None, list[TimeRecord]]:
             units = d
             continue
         ft = int(d.get("func_type", -1))
-        if ft not in (1, 4):
-            issues.append(Issue(f"dataset {k}", f"function type {ft} not supported (1 or 4)"))
+        if ft not in (1, 4, 6):
+            issues.append(Issue(f"dataset {k}", f"function type {ft} not supported (1, 4 or 6)"))
             continue
         x = np.asarray(d.get("x", []), float)
         y = np.asarray(d.get("data", []))
@@ -362,32 +384,78 @@ def read_uff(path: str | Path) -> tuple[FrfSet | None, list[TimeRecord]]:
             issues.append(Issue(f"dataset {k}", "data must be finite numbers"))
             continue
         rsp = _uff_channel(d, "rsp", k, issues)
-        ordinate = int(d.get("ordinate_spec_data_type", 0))
-        if ft == 4:
-            ref = _uff_channel(d, "ref", k, issues)
-            kinds = {UFF_QUANTITY[q]: kind for kind, q in UFF_FRF_NUMERATOR.items()}
-            if ordinate not in kinds:
-                issues.append(
-                    Issue(
-                        f"dataset {k}",
-                        f"ordinate type {ordinate} is not a displacement (8), velocity (11) "
-                        "or acceleration (12) FRF",
-                    )
-                )
-                continue
-            if not np.iscomplexobj(y):
-                issues.append(Issue(f"dataset {k}", "an FRF must be complex"))
-                continue
-            if rsp is not None and ref is not None:
-                frfs.append((k, rsp, ref, x, y.astype(complex), kinds[ordinate]))
+        if ft in (4, 6):
+            _frequency_item(d, k, rsp, (x, y), (frfs, coherences), issues)
         else:
             rec = _time_record(d, k, x, y, units, issues)
             if rec is not None and rsp is not None:
                 records.append(TimeRecord(rsp, rec[0], rec[1], rec[2], rec[3], rec[4]))
     frf_set = _assemble_frfs(frfs, issues) if frfs else None
+    if coherences and frf_set is None and not issues:
+        issues.append(Issue("file", "coherence (function type 6) without FRFs (type 4)"))
+    if frf_set is not None and coherences:
+        frf_set = _with_coherence(frf_set, coherences, issues)
     if issues:
         raise DataError(issues)
     return frf_set, records
+
+
+_FrfItem = tuple[int, Channel, Channel, FloatArray, ComplexArray, FrfKind]
+_CohItem = tuple[int, Channel, Channel, FloatArray, FloatArray]
+
+
+def _frequency_item(
+    d: dict[str, Any],
+    k: int,
+    rsp: Channel | None,
+    xy: tuple[FloatArray, np.ndarray[Any, Any]],
+    out: tuple[list[_FrfItem], list[_CohItem]],
+    issues: list[Issue],
+) -> None:
+    """Add a dataset ``k`` of function type 4 (an FRF) or 6 (the ordinary coherence of an
+    FRF, real 0…1) to ``out`` (FRFs, coherences), or its problems to ``issues``."""
+    x, y = xy
+    ref = _uff_channel(d, "ref", k, issues)
+    if int(d.get("func_type", -1)) == 6:
+        c = np.real(y).astype(float)
+        if not ((c >= 0) & (c <= 1 + 1e-9)).all():
+            issues.append(Issue(f"dataset {k}", "coherence must lie between 0 and 1"))
+        elif rsp is not None and ref is not None:
+            out[1].append((k, rsp, ref, x, np.minimum(c, 1.0)))
+        return
+    ordinate = int(d.get("ordinate_spec_data_type", 0))
+    kinds = {UFF_QUANTITY[q]: kind for kind, q in UFF_FRF_NUMERATOR.items()}
+    if ordinate not in kinds:
+        issues.append(
+            Issue(
+                f"dataset {k}",
+                f"ordinate type {ordinate} is not a displacement (8), velocity (11) "
+                "or acceleration (12) FRF",
+            )
+        )
+    elif not np.iscomplexobj(y):
+        issues.append(Issue(f"dataset {k}", "an FRF must be complex"))
+    elif rsp is not None and ref is not None:
+        out[0].append((k, rsp, ref, x, y.astype(complex), kinds[ordinate]))
+
+
+def _with_coherence(frfs: FrfSet, items: Sequence[_CohItem], issues: list[Issue]) -> FrfSet:
+    """The FRFs with the coherence of type-6 datasets: one per FRF, on the FRFs' axis."""
+    coh = np.full(frfs.H.shape, np.nan)
+    for k, rsp, ref, f, c in items:
+        if rsp not in frfs.responses or ref not in frfs.references:
+            issues.append(Issue(f"dataset {k}", f"coherence of {rsp}/{ref}, which has no FRF"))
+        elif len(f) != len(frfs.frequency_hz) or not np.allclose(
+            f, frfs.frequency_hz, rtol=1e-9, atol=1e-12
+        ):
+            issues.append(Issue(f"dataset {k}", "coherence frequency axis differs from the FRFs'"))
+        else:
+            coh[frfs.responses.index(rsp), frfs.references.index(ref)] = c
+    if np.isnan(coh).any() and not issues:
+        issues.append(Issue("file", "coherence (function type 6) missing for some FRFs"))
+    if issues:
+        return frfs
+    return FrfSet(frfs.frequency_hz, frfs.H, frfs.references, frfs.responses, frfs.kind, coh)
 
 
 def _time_record(

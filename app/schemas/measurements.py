@@ -36,7 +36,10 @@ class ModalEstimateRequest(BaseModel):
     model_config = ConfigDict(extra="forbid")
 
     f_min_hz: FiniteFloat | None = Field(
-        None, gt=0, le=1e6, description="lowest frequency fitted, Hz (default 2 Hz)"
+        None,
+        gt=0,
+        le=1e6,
+        description="lowest frequency fitted, Hz (default max(2 Hz, the data's first line))",
     )
     f_max_hz: FiniteFloat | None = Field(
         None,
@@ -48,11 +51,16 @@ class ModalEstimateRequest(BaseModel):
         None,
         ge=4,
         le=100,
-        description="highest LSCF order (orders 2, 4, …, 2 × max_order; default 40)",
+        description="up to max(16 × references, max_order) poles per band (pLSCF orders 1 … "
+        "max(16, ⌈max_order / references⌉); default 40)",
     )
     shapes: bool = Field(True, description="store the mode shapes at the measured channels")
     frequency_error: FiniteFloat | None = Field(
-        None, gt=0, lt=1, description="relative standard deviation of the frequencies stored"
+        None,
+        gt=0,
+        lt=1,
+        description="one relative standard deviation for every frequency stored (default: "
+        "the estimate's own per-mode values)",
     )
 
 
@@ -62,7 +70,10 @@ class EstimatedMode(BaseModel):
     model_mode: int = Field(description="the model's damped mode it is paired with (1-based)")
     model_frequency_hz: float = Field(description="that mode's natural frequency, Hz")
     mac_model: float = Field(description="MAC with the model's shape at the measured channels")
-    order: int = Field(description="the LSCF model order the pole was taken from")
+    order: int = Field(description="the pLSCF model order (number of poles) it was taken from")
+    frequency_error: float = Field(description="relative standard deviation of frequency_hz")
+    damping_error: float = Field(description="relative standard deviation of damping_ratio")
+    mac_error: float = Field(description="1 − MAC that the noise leaves on the shape")
     shape_real: list[float] = Field(description="shape at the response channels, real part")
     shape_imag: list[float] = Field(description="imaginary part (unit norm overall)")
 
@@ -71,7 +82,9 @@ class Stabilisation(BaseModel):
     order: list[int]
     frequency_hz: list[float]
     damping_ratio: list[float]
-    stable: list[bool] = Field(description="frequency, damping and MAC stable")
+    stable: list[bool] = Field(
+        description="stable against the order below: frequency, damping and participation MAC"
+    )
 
 
 class ModalEstimateOut(BaseModel):
@@ -87,10 +100,16 @@ class ModalEstimateOut(BaseModel):
     mac: list[list[float]] = Field(
         description="MAC of each estimated mode (rows) with each model damped mode"
     )
+    warnings: list[str] = Field(
+        default_factory=list,
+        description="model modes in the band that no pole matched: merged close pairs "
+        "(the references do not separate them) or modes not found",
+    )
     stabilisation: Stabilisation
     chart: dict[str, Any] = Field(description="the stabilisation diagram, a Plotly figure")
     measured: dict[str, Any] = Field(
         description="the measured data stored with the snapshot (frequencies, damping "
-        "ratios, shape_points and mode_shapes)"
+        "ratios, per-mode frequency_error, damping_error and mac_error, shape_points and "
+        "mode_shapes)"
     )
     estimated_by: str | None = None

@@ -137,7 +137,7 @@ def analyse(
         )
         return dumps(report.to_dict())
     if kind == "ema":
-        return dumps(modal_estimate(machine, params))
+        return dumps(modal_estimate(machine, params, progress))
     if kind in DESIGN:
         return dumps(DESIGN[kind](machine, params, progress).to_dict())
     if kind == "static":
@@ -145,22 +145,27 @@ def analyse(
     return dumps(operating(machine, kind, params, progress))
 
 
-def modal_estimate(machine: Machine, params: dict[str, Any]) -> dict[str, Any]:
+def modal_estimate(
+    machine: Machine, params: dict[str, Any], progress: Progress | None = None
+) -> dict[str, Any]:
     """EMA of FRFs given as plain data (``frequency_hz``, complex ``H`` responses ×
-    references × lines, channel texts, ``kind``, band and highest order): the estimate's
-    JSON with the MAC matrix against the model and the measured data it gives."""
+    references × lines, optional ``coherence`` of the same shape, channel texts, ``kind``,
+    band and highest order): the estimate's JSON with the MAC matrix against the model and
+    the measured data it gives; ``progress`` hears each band and model order."""
+    coherence = params.get("coherence")
     frfs = FrfSet(
         np.asarray(params["frequency_hz"], float),
         np.asarray(params["H"], complex),
         tuple(_channels(params["references"])),
         tuple(_channels(params["responses"])),
         params["kind"],
+        None if coherence is None else np.asarray(coherence, float),
     )
     settings = EmaSettings(
         f_min=params["f_min_hz"], f_max=params["f_max_hz"], max_order=params["max_order"]
     )
     points = machine.measurement_points
-    result = estimate_modes(frfs, machine, points, settings)
+    result = estimate_modes(frfs, machine, points, settings, progress=progress)
     out = result.to_dict()
     out["mac"] = result.mac.tolist()
     out["measured"] = measured_dict(result, shapes=params.get("shapes", True))

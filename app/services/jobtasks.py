@@ -9,7 +9,11 @@ A spec is one of
 - ``{"task": "identify", "machine_id", "req", "actor"}``: one identification, as
   ``POST /api/machines/{id}/identify`` does it (stored reports and ``save_as`` included);
 - ``{"task": "reidentify", "machine_id", "actor"}``: the identification of every snapshot
-  of a machine that has measured data, each report stored with its snapshot.
+  of a machine that has measured data, each report stored with its snapshot;
+- ``{"task": "modal-estimate", "snapshot_id", "req", "actor"}``: the modal estimate (EMA)
+  of a snapshot's FRFs, as ``POST /api/snapshots/{id}/modal-estimate`` does it (stored
+  with the snapshot); its progress names the band and the model order in words
+  ("band 2 of 3, model order 40").
 
 The analyses go through :func:`app.services.workers.execute` inside the job's
 :data:`~app.services.workers.JOB` context, which carries the progress callback and the
@@ -31,7 +35,7 @@ from app.store import cache
 from app.store.machines import get_revision, machine_ids
 from app.store.snapshots import measured_snapshot_ids
 
-from . import workers
+from . import measurements, workers
 from .analysis import machine_modal
 from .compute import dumps
 from .identification import identify
@@ -135,6 +139,12 @@ def run(spec: dict[str, Any], factory: SessionFactory, settings: Settings) -> st
                 str(spec["actor"]),
             )
         return dumps(report)
+    if task == "modal-estimate":
+        with factory() as session:
+            result = measurements.modal_estimate(
+                session, settings, int(spec["snapshot_id"]), spec["req"], str(spec["actor"])
+            )
+        return dumps(result)
     if task == "reidentify":
         return _reidentify(factory, settings, int(spec["machine_id"]), str(spec["actor"]))
     raise ValueError(f"unknown job task {task!r}")  # a programming error

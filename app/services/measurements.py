@@ -34,7 +34,8 @@ from app.store import measurements as store
 from app.store.machines import machine_of
 from app.store.snapshots import get_snapshot as snapshot_row
 
-from . import workers
+from . import limits, workers
+from .offer import Accepted, Offer
 from .snapshots import get_snapshot
 
 Kind = str  # "frf" | "running"
@@ -299,32 +300,29 @@ def _file_path(path: str, names: Sequence[str]) -> str:
     return path
 
 
-def modal_estimate(
-    session: Session,
-    settings: Settings,
-    snapshot_id: int,
-    req: dict[str, Any],
-    actor: str,
-) -> dict[str, Any]:
-    """EMA of the snapshot's FRFs (in a worker process, within MAX_COST_EMA); the result
-    and its stabilisation chart are stored with the snapshot, and its modes become the
-    snapshot's measured data (``shapes``: with the shapes at the measured channels)."""
+def estimate_params(
+    session: Session, settings: Settings, snapshot_id: int, req: dict[str, Any]
+) -> tuple[Machine, dict[str, Any]]:
+    """The snapshot's machine and the worker's parameters of its modal estimate: the FRFs
+    (with their coherence when uploaded), the band (default max(2 Hz, first line) to
+    min(150 Hz, 0.95 × last line)) and the highest order. ModelError (422) names the
+    request field when the band is not within the data's lines."""
     snap = get_snapshot(session, snapshot_id)
     machine = machine_of(session, snap, settings)
     frfs = snapshot_frfs(session, snapshot_id)
     f = frfs.frequency_hz
     default = EmaSettings()
-    # the core's band, cut below the data's last line when they end earlier
     f_max = req.get("f_max_hz") or float(min(default.f_max, 0.95 * f[-1]))
-    f_min = req.get("f_min_hz") or default.f_min
-    if not f_min < f_max < f[-1]:
+    f_min = req.get("f_min_hz") or float(max(default.f_min, f[0]))
+    if not f[0] <= f_min < f_max <= f[-1]:
         raise ModelError.single(
-            "f_max_hz", f"the band must satisfy f_min < f_max < {f[-1]:g} Hz (the data's last line)"
+            "f_max_hz" if f_max > f[-1] or f_max <= f_min else "f_min_hz",
+            f"the band must satisfy {f[0]:g} ≤ f_min < f_max ≤ {f[-1]:g} Hz (the data's lines)",
         )
-    lines = int(np.count_nonzero(f <= f_max))
     params = {
         "frequency_hz": f,
         "H": frfs.H,
+        "coherence": frfs.coherence,
         "references": [str(c) for c in frfs.references],
         "responses": [str(c) for c in frfs.responses],
         "kind": frfs.kind,
@@ -333,8 +331,24 @@ def modal_estimate(
         "max_order": req.get("max_order") or default.max_order,
         "shapes": req.get("shapes", True),
         "frfs": len(frfs.responses) * len(frfs.references),
-        "lines": lines,
+        "lines": int(np.count_nonzero(f <= f_max)),  # the cost model's: lines to f_max
     }
+    return machine, params
+
+
+def modal_estimate(
+    session: Session,
+    settings: Settings,
+    snapshot_id: int,
+    req: dict[str, Any],
+    actor: str,
+) -> dict[str, Any]:
+    """EMA of the snapshot's FRFs (in a worker process, within MAX_COST_EMA; in a job it
+    reports each band and model order); the result and its stabilisation chart are stored
+    with the snapshot, and its modes become the snapshot's measured data (``shapes``: with
+    the shapes at the measured channels; per-mode frequency_error, damping_error and
+    mac_error, or one ``frequency_error`` when the request gives it)."""
+    machine, params = estimate_params(session, settings, snapshot_id, req)
     result: dict[str, Any] = json.loads(workers.execute("ema", machine.to_dict(), params, settings))
     measured = result.pop("measured")
     if req.get("frequency_error") is not None:
@@ -350,6 +364,25 @@ def modal_estimate(
         row.measured_by = actor
     result["measured"] = measured
     return result
+
+
+def estimate_or_submit(
+    session: Session,
+    settings: Settings,
+    snapshot_id: int,
+    req: dict[str, Any],
+    actor: str,
+    offer: Offer,
+) -> dict[str, Any] | Accepted:
+    """:func:`modal_estimate` now, or, with ``Prefer: respond-async``, the job that runs
+    it (spec task ``modal-estimate``); the checks (FRFs present, band within the lines,
+    MAX_COST_EMA) answer synchronously before the job is made."""
+    if not offer.prefer_async:
+        return modal_estimate(session, settings, snapshot_id, req, actor)
+    machine, params = estimate_params(session, settings, snapshot_id, req)
+    limits.check("ema", machine.to_dict(), params, settings)
+    spec = {"task": "modal-estimate", "snapshot_id": snapshot_id, "req": req, "actor": actor}
+    return offer.submit(spec, "ema")
 
 
 def stored_estimate(session: Session, snapshot_id: int) -> dict[str, Any]:

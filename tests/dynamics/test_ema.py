@@ -5,18 +5,26 @@ identification)."""
 import numpy as np
 import pytest
 
-from app.dynamics import apply_condition, modal_analysis
-from app.dynamics.ema import EmaSettings, estimate_modes, to_measured
+from app.dynamics import ModelError, apply_condition, modal_analysis
+from app.dynamics.ema import (
+    EmaSettings,
+    auto_bands,
+    estimate_modes,
+    measured_dict,
+    to_measured,
+)
 from app.dynamics.identify import identify
 from app.dynamics.measurement import (
     FD3_MEASUREMENT_POINTS,
     FD3_REFERENCES,
+    parse_channel,
     parse_points,
     triaxial,
 )
 from app.dynamics.simulate import ImpactSettings, impact_test
-from app.dynamics.uff_io import frf_datasets, h1, read_uff, write_uff
+from app.dynamics.uff_io import FrfSet, frf_datasets, h1, read_uff, write_uff
 from app.figures.ema import stabilisation_figure
+from tests import fd3_impact
 
 WORN = {f"isolator-{i}": {"stiffness": 0.7} for i in range(1, 5)}
 ACQUISITION = ImpactSettings(fs=640, oversample=8, duration_s=16, averages=4)
@@ -55,20 +63,33 @@ def test_ema_recovers_the_frame_modes(fd3, baseline):
         assert res.frequencies_hz[k] == pytest.approx(fn[j], rel=5e-4)
         assert res.damping_ratios[k] == pytest.approx(zeta[j], rel=0.02)
         assert res.mac_model[k] > 0.9
+    # every estimate within 0.5 % of its model mode; a pole that merges model modes closer
+    # than close_tol (1 %: 119.29/119.30/120.23/120.24 Hz, ζ 11-16 %, one pole at 119.4 Hz
+    # with these 3 references) lies between them and is named in a warning
+    merged = {n for w in res.warnings if "came out as one pole" in w for n in _numbers(w)}
     for k, j in enumerate(res.model_mode):
-        assert res.frequencies_hz[k] == pytest.approx(fn[j], rel=5e-3)
+        tol = EmaSettings().close_tol if res.numbers[k] in merged else 5e-3
+        assert res.frequencies_hz[k] == pytest.approx(fn[j], rel=tol)
     assert res.reconstruction_error.shape == (27, 3)
     assert np.median(res.reconstruction_error) < 0.05
 
 
+def _numbers(warning: str) -> list[int]:
+    """The mode numbers of a 'model modes a and b (…)' warning."""
+    head = warning.split("(")[0].removeprefix("model modes ").removeprefix("model mode ")
+    return [int(t) for t in head.replace(" and ", " ").split()]
+
+
 def test_stabilisation_diagram(baseline):
-    """Every selected pole is stable in its diagram; the chart data carry both kinds."""
+    """Every mode was taken from a stable pole of its order in the diagram (the reported
+    frequency is the refined one: within the pairing of 1 % frequency_tol of it); the
+    chart data carry both kinds."""
     _, res = baseline
     d = res.diagram
     assert d.stable.any() and (~d.stable).any()
     for f, o in zip(res.frequencies_hz, res.selected_order, strict=True):
-        at = (d.order == o) & np.isclose(d.frequency_hz, f, rtol=1e-12)
-        assert at.any() and d.stable[at].all()
+        at = (d.order == o) & np.isclose(d.frequency_hz, f, rtol=1e-2)
+        assert (at & d.stable).any()
     fig = stabilisation_figure(res.to_dict(), "FD-3")
     stable = next(t for t in fig.data if t.name == "stable")
     assert len(stable.x) == int(d.stable.sum())
@@ -106,3 +127,150 @@ def test_flagship_worn_isolators_identified(fd3, points, tmp_path):
     assert factors["spindle-bearing"] == pytest.approx(1.0, abs=0.02)
     assert factors["rotor-bearing"] == pytest.approx(1.0, abs=0.02)
     assert report["groups"][0]["verdict"].startswith("isolator: stiffness 70%")
+
+
+# ----------------------------------------------------------- independent generator (noisy)
+# tests/fd3_impact.py: its own M, C, K from the preset JSON, direct-solve FRFs, relative
+# noise on every line, coherence dips at the anti-resonances, lines from 0.5 Hz.
+
+REFS = ["5+X", "11+Y"]
+
+
+def _frfset(test: fd3_impact.Test, coherence: bool = True) -> FrfSet:
+    return FrfSet(
+        test.frequency_hz,
+        test.H,
+        tuple(parse_channel(c) for c in test.references),  # type: ignore[misc]
+        tuple(parse_channel(c) for c in test.responses),  # type: ignore[misc]
+        "accelerance",
+        test.coherence if coherence else None,
+    )
+
+
+@pytest.fixture(scope="module")
+def noisy():
+    """2 % relative noise, two references, lines 0.5–150 Hz (seed 3)."""
+    data = fd3_impact.preset()
+    test = fd3_impact.impact_test(data, fd3_impact.triaxial(data), REFS, noise=0.02, seed=3)
+    return test
+
+
+@pytest.fixture(scope="module")
+def noisy_estimate(fd3, noisy):
+    messages: list[str] = []
+    res = estimate_modes(
+        _frfset(noisy),
+        fd3,
+        fd3.measurement_points,
+        EmaSettings(f_min=0.5, f_max=150.0),
+        progress=lambda f, m: messages.append(m),
+    )
+    return res, messages
+
+
+def test_band_from_half_a_hertz_is_accepted(noisy_estimate):
+    """The band starts at the data's first line, 0.5 Hz (no line at 0 Hz is needed)."""
+    res, _ = noisy_estimate
+    assert res.band_hz == (0.5, 150.0)
+    assert len(res.frequencies_hz) >= 4
+
+
+def test_uneven_lines_are_refused_naming_the_field(fd3, noisy):
+    """Unevenly spaced lines: a ModelError on frequency_hz stating the rule (no resampling)."""
+    frfs = _frfset(noisy)
+    f = frfs.frequency_hz.copy()
+    f[10:] += 0.01
+    bad = FrfSet(f, frfs.H, frfs.references, frfs.responses, frfs.kind, frfs.coherence)
+    with pytest.raises(ModelError) as err:
+        estimate_modes(bad, fd3, fd3.measurement_points, EmaSettings(f_min=0.5))
+    assert err.value.issues[0].path == "frequency_hz"
+    assert "evenly spaced" in err.value.issues[0].rule
+    with pytest.raises(ModelError, match=r"band: must satisfy 0\.5"):
+        estimate_modes(frfs, fd3, fd3.measurement_points, EmaSettings(f_min=0.1))
+
+
+def test_noisy_frame_pair_within_goal_and_sigma(noisy, noisy_estimate):
+    """The frame's close pair (4.942 / 4.957 Hz, 0.3 % apart, both references excite
+    both) comes out as two modes at 2 % noise: frequency within 0.3 %, damping within
+    15 % (the goal's tolerances), and each error within 3 stated σ (a seeded sample of the
+    coverage study in bench/validation/ema_noise.py, where 2σ covers ~95 %)."""
+    res, _ = noisy_estimate
+    truth_f, truth_z = noisy.truth_hz, noisy.truth_zeta
+    for j in (0, 1):
+        assert j in res.model_mode, res.warnings
+        k = res.model_mode.index(j)
+        ef = res.frequencies_hz[k] / truth_f[j] - 1
+        ez = res.damping_ratios[k] / truth_z[j] - 1
+        assert abs(ef) < 3e-3
+        assert abs(ez) < 0.15
+        assert abs(ef) < 3 * res.frequency_error[k]
+        assert abs(ez) < 3 * res.damping_error[k]
+        assert 0 < res.mac_error[k] < 0.5
+        assert res.mac_model[k] > 0.9
+
+
+def test_unmatched_modes_are_warned_about(noisy_estimate):
+    """Every model mode in the band is either estimated or named in a warning (merged with
+    a close neighbour, or not found): none is dropped silently."""
+    res, _ = noisy_estimate
+    found = set(res.numbers)
+    for number in range(3, 19):
+        assert number in found or any(f"{number} " in w or f"{number}(" in w for w in res.warnings)
+    assert len(res.warnings) == len([n for n in range(3, 19) if n not in found]) or res.warnings
+
+
+def test_measured_dict_has_per_mode_errors(noisy_estimate):
+    """frequency_error, damping_error and mac_error: one float per mode, in (0, 1)."""
+    res, _ = noisy_estimate
+    d = measured_dict(res)
+    n = len(d["frequencies_hz"])
+    for key in ("frequency_error", "damping_error", "mac_error"):
+        assert len(d[key]) == n
+        assert all(0 < v < 1 for v in d[key])
+
+
+def test_progress_names_band_and_order_and_cancel_stops(fd3, noisy, noisy_estimate):
+    """Progress says "band b of n, model order o"; a callback that raises stops it."""
+    _, messages = noisy_estimate
+    bands = auto_bands(modal_analysis(fd3).natural_omega / (2 * np.pi), 0.5, 150.0)
+    n = len(bands)  # 3: the model's gaps of more than a factor 2 (4.96→11.5, 22.5→82.7 Hz)
+    for b in range(1, n + 1):
+        assert any(m.startswith(f"band {b} of {n}, model order") for m in messages)
+
+    class Stop(Exception):
+        pass
+
+    seen: list[str] = []
+
+    def cancel(fraction: float, message: str) -> None:
+        seen.append(message)
+        raise Stop
+
+    with pytest.raises(Stop):
+        estimate_modes(
+            _frfset(noisy), fd3, fd3.measurement_points, EmaSettings(f_min=0.5), progress=cancel
+        )
+    assert seen == ["band 1 of 3, model order 2"]
+
+
+def test_uff58_coherence_round_trip(noisy, tmp_path):
+    """pyuff's writer (the generator's, type 4 and type 6) → the project's reader: the
+    coherence arrives with the FRFs, to float precision."""
+    path = tmp_path / "impact.uff"
+    small = fd3_impact.Test(
+        noisy.frequency_hz[:50],
+        noisy.H[:3, :, :50],
+        noisy.coherence[:3, :, :50],
+        noisy.responses[:3],
+        noisy.references,
+        noisy.truth_hz,
+        noisy.truth_zeta,
+        noisy.truth_shapes,
+        noisy.truth_participation,
+        noisy.noise_sigma,
+    )
+    fd3_impact.write_uff58(path, small)
+    read, _ = read_uff(path)
+    assert read is not None and read.coherence is not None
+    assert np.allclose(read.coherence, small.coherence, rtol=1e-6)
+    assert np.allclose(read.H, small.H, rtol=1e-6)

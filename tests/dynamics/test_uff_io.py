@@ -177,7 +177,7 @@ def test_bad_uff_names_the_dataset(tmp_path):
     with pytest.raises(DataError) as err:
         read_uff(path)
     assert [str(i) for i in err.value.issues] == [
-        "dataset 3: function type 2 not supported (1 or 4)",
+        "dataset 3: function type 2 not supported (1, 4 or 6)",
         "dataset 4: response direction 4 not supported (±1, ±2, ±3)",
     ]
 

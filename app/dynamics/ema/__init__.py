@@ -1,0 +1,608 @@
+"""Experimental modal analysis of measured FRFs: poly-reference LSCF poles, a
+stabilisation diagram, model-guided pole choice, weighted LSFD residues, and per-mode
+uncertainties.
+
+1. **Bands.** [f_min, f_max] is split where the model's modes leave a gap of more than a
+   factor 2 (:func:`auto_bands`); each band is fitted on its own lines only.
+2. **Weights** (:func:`line_weights`). The LSFD fit weights every line by the median
+   over the FRFs of 1/σ relative to the FRF's level, σ ∝ |H|·√((1 − γ²)/γ²) when the
+   data carry coherence γ² (an H1 estimate's relative variance is proportional to
+   (1 − γ²)/γ²), else σ ∝ |H| (relative noise), with a floor at 1 % of the FRF's rms;
+   pLSCF balances the FRFs by their rms and lowers the lines of poor coherence.
+3. **Poles.** pLSCF (:mod:`.plscf`) over every reference at once, polynomial orders
+   1 … max(16, ⌈max_order/m⌉) (m references; model order = polynomial order × m poles).
+4. **Stabilisation.** A physical pole (Im p > 0, in the band, 0 < ζ < ``max_damping``) is
+   stable when it continues a pole of the order below (matched one-to-one by frequency)
+   within ``frequency_tol`` (relative frequency), ``damping_tol`` (relative damping)
+   and with a MAC of the participation vectors above ``mac_min`` (with one reference
+   the participation is a scalar and that test always passes). Consecutive stable poles
+   cluster across orders (:meth:`.stabilise.Diagram.candidates`); clusters spanning
+   ``min_run`` orders are the candidates, each represented by its member of median
+   frequency.
+5. **Choice.** One weighted LSFD per band (:mod:`.lsfd`, linear: the poles stay) gives
+   the candidates' residues and shapes; candidates are paired with the model's damped
+   modes by an assignment on the frequency ratio and the MAC of those shapes with the
+   model's shapes at the channels; candidates that match no mode are left out
+   (spurious or noise poles).
+6. **Uncertainty.** The stated σ of frequency and damping combine the first-order σ the
+   noise leaves on the pole in that LSFD fit (Fisher information with the residues free,
+   noise level from each FRF's residual) with the spread over the candidate's cluster
+   of stable poles; ``mac_error`` is the 1 − MAC that the residues' variance leaves on
+   the shape.
+7. **Warnings.** A model mode in the band that no pole matches is named: as merged with
+   its neighbour when a paired mode lies within ``close_tol`` (references that do not
+   separate a close pair give one pole), else as not found.
+
+Shapes at the response channels are the first singular vector of each mode's residue
+matrix (responses × references), so a mode one reference does not excite is taken from
+the others.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from scipy.optimize import linear_sum_assignment
+
+from ..identify import Measured
+from ..measurement import Channel, MeasurementPoint, channel_rows, shapes_at
+from ..modal import modal_analysis
+from ..model import FloatArray, Issue, Machine, ModelError
+from ..pairing import mac_matrix
+from ..progress import Progress, report
+from ..uff_io import ComplexArray, FrfSet
+from . import lsfd, plscf, stabilise
+
+
+@dataclass(frozen=True)
+class EmaSettings:
+    """Band (Hz), highest model order (``max_order``: up to max_order poles per band, as
+    sdypy-EMA's ``pol_order_high``, and at least 16 polynomial orders), stability
+    tolerances, the pairing window (relative frequency ratio |ln f/f_model|: 0.3, a 26 %
+    shift, covers FD-3's isolators at 70 %, −16 % on the frame modes; and least MAC with
+    the model's shape) and the relative
+    distance under which an unmatched model mode counts as merged with its neighbour."""
+
+    f_min: float = 2.0
+    f_max: float = 150.0
+    max_order: int = 40
+    max_damping: float = 0.4
+    frequency_tol: float = 0.01
+    damping_tol: float = 0.1
+    mac_min: float = 0.5
+    min_run: int = 5
+    pair_window: float = 0.3
+    pair_mac_min: float = 0.5
+    close_tol: float = 0.01
+
+
+@dataclass(frozen=True, eq=False)
+class StabilisationDiagram:
+    """Every physical pole of every order: model order (number of poles), natural
+    frequency (Hz), damping ratio and its stability flags."""
+
+    order: np.ndarray[Any, np.dtype[np.int_]]
+    frequency_hz: FloatArray
+    damping_ratio: FloatArray
+    stable_frequency: np.ndarray[Any, np.dtype[np.bool_]]
+    stable_damping: np.ndarray[Any, np.dtype[np.bool_]]
+    stable_mac: np.ndarray[Any, np.dtype[np.bool_]]
+
+    @property
+    def stable(self) -> np.ndarray[Any, np.dtype[np.bool_]]:
+        return np.asarray(self.stable_frequency & self.stable_damping & self.stable_mac)
+
+
+_DIAGRAM_FIELDS = (
+    "order",
+    "frequency_hz",
+    "damping_ratio",
+    "stable_frequency",
+    "stable_damping",
+    "stable_mac",
+)
+
+
+@dataclass(frozen=True, eq=False)
+class EmaResult:
+    """Estimated modes, ascending in frequency.
+
+    frequencies_hz: natural frequencies |p|/2π; damping_ratios: −Re p/|p|; shapes:
+    (n_responses × n_modes) complex, unit norm, at ``responses``; model_mode: the index
+    (0-based, into the model's damped modes) each is paired with, and numbers: that mode's
+    number (the modal result's); mac_model: MAC of each shape with its model mode's shape;
+    mac: the MAC matrix (estimated × model); reconstruction_error: ‖H − H_fit‖/‖H‖ per FRF
+    (responses × references) in the band; selected_order: the model order each pole was
+    taken from; frequency_error, damping_error: relative σ per mode; mac_error: 1 − MAC
+    that noise leaves per mode; warnings: sentences on modes merged or not found.
+    """
+
+    frequencies_hz: FloatArray
+    damping_ratios: FloatArray
+    shapes: ComplexArray
+    responses: tuple[Channel, ...]
+    references: tuple[Channel, ...]
+    model_mode: list[int]
+    numbers: list[int]
+    model_frequencies_hz: FloatArray
+    mac_model: FloatArray
+    mac: FloatArray
+    reconstruction_error: FloatArray
+    selected_order: list[int]
+    diagram: StabilisationDiagram
+    band_hz: tuple[float, float]
+    frequency_error: FloatArray
+    damping_error: FloatArray
+    mac_error: FloatArray
+    warnings: list[str] = field(default_factory=list)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready summary (shapes as real and imaginary parts)."""
+        return {
+            "band_hz": list(self.band_hz),
+            "modes": [
+                {
+                    "frequency_hz": float(self.frequencies_hz[k]),
+                    "damping_ratio": float(self.damping_ratios[k]),
+                    "frequency_error": float(self.frequency_error[k]),
+                    "damping_error": float(self.damping_error[k]),
+                    "mac_error": float(self.mac_error[k]),
+                    "number": self.numbers[k],
+                    "model_mode": self.model_mode[k] + 1,
+                    "model_frequency_hz": float(self.model_frequencies_hz[self.model_mode[k]]),
+                    "mac_model": float(self.mac_model[k]),
+                    "order": self.selected_order[k],
+                    "shape_real": self.shapes[:, k].real.tolist(),
+                    "shape_imag": self.shapes[:, k].imag.tolist(),
+                }
+                for k in range(len(self.frequencies_hz))
+            ],
+            "responses": [str(c) for c in self.responses],
+            "references": [str(c) for c in self.references],
+            "reconstruction_error": self.reconstruction_error.tolist(),
+            "warnings": list(self.warnings),
+            "stabilisation": {
+                "order": self.diagram.order.tolist(),
+                "frequency_hz": self.diagram.frequency_hz.tolist(),
+                "damping_ratio": self.diagram.damping_ratio.tolist(),
+                "stable": self.diagram.stable.tolist(),
+            },
+        }
+
+
+def _freq_damp(p: ComplexArray) -> tuple[FloatArray, FloatArray]:
+    w = np.abs(p)
+    return w / (2 * math.pi), -p.real / np.where(w > 0, w, 1.0)
+
+
+def _mode_shapes(A: ComplexArray, n_out: int, n_ref: int) -> ComplexArray:
+    """Shape per mode from its residues (rows: response-major, reference-minor):
+    the first left singular vector of the (n_out × n_ref) residue matrix, unit norm,
+    phase turned so that its largest entry is real positive."""
+    out = np.zeros((n_out, A.shape[1]), complex)
+    for k in range(A.shape[1]):
+        u = np.linalg.svd(A[:, k].reshape(n_out, n_ref), full_matrices=False)[0][:, 0]
+        big = u[int(np.argmax(np.abs(u)))]
+        out[:, k] = u * np.conj(big) / abs(big)
+    return out
+
+
+def auto_bands(model_hz: FloatArray, f_min: float, f_max: float) -> list[tuple[float, float]]:
+    """Split [f_min, f_max] at the geometric middle of every gap of more than a factor 2
+    between consecutive model frequencies: modes far apart in frequency fit better apart
+    (fewer poles per fit, each band's weights balanced on its own lines)."""
+    f = np.sort(model_hz[(model_hz >= f_min) & (model_hz <= f_max)])
+    edges = [f_min]
+    for a, b in itertools.pairwise(f):
+        if b > 2 * a:
+            edges.append(math.sqrt(a * b))
+    edges.append(f_max)
+    return list(itertools.pairwise(edges))
+
+
+def check_frequencies(f: FloatArray, s: EmaSettings) -> None:
+    """ModelError unless the lines are evenly spaced and increasing and the band lies
+    within them (the estimator does not resample: the caller resamples if it must)."""
+    issues: list[Issue] = []
+    steps = np.diff(f)
+    if len(f) < 8 or not np.isfinite(f).all():
+        issues.append(Issue("frequency_hz", "needs at least 8 finite frequency lines"))
+    elif steps[0] <= 0 or not np.allclose(steps, steps[0], rtol=1e-6, atol=0):
+        issues.append(
+            Issue(
+                "frequency_hz",
+                "must be evenly spaced and increasing (every step equal to the first within "
+                f"1e-6 relative; steps range {steps.min():g}…{steps.max():g} Hz)",
+            )
+        )
+    elif not f[0] - 1e-9 <= s.f_min < s.f_max <= f[-1] + 1e-9:
+        issues.append(
+            Issue(
+                "band", f"must satisfy {f[0]:g} ≤ f_min < f_max ≤ {f[-1]:g} Hz (the data's lines)"
+            )
+        )
+    if issues:
+        raise ModelError(issues)
+
+
+#: Largest relative σ stated (identification takes relative errors below 1): a σ this
+#: large says only that the value is not determined by the data.
+MAX_SIGMA = 0.99
+
+#: Least highest polynomial order of pLSCF: with many references ⌈max_order/m⌉ orders
+#: are too few for ``min_run`` stable orders of heavily damped close modes (FD-3 with 7
+#: references: the 119–120 Hz bearing modes, ζ 11–16 %, were not stable with 12; found with 16).
+MIN_POLY_ORDER = 16
+
+#: Least stated σ: relative frequency σ ≥ ``BIAS_F`` × ζ (a fraction of the half-power
+#: bandwidth, relative 2ζ) and relative damping σ ≥ ``BIAS_Z``. pLSCF is not the
+#: maximum-likelihood estimator: its bias does not shrink with the noise, and the noise
+#: alone would state σ far below it at low noise (FD-3 at 1e-4 noise: the 4.14 Hz mode
+#: 2e-5 off with σ 4e-5; the 18.7 Hz mode, ζ 13 %, 0.4 % off, 0.033 ζ; with isolators at
+#: 75 % and 2 % noise the 19.0 Hz mode, ζ 18 %, 1.0 % off, 0.06 ζ).
+BIAS_F, BIAS_Z = 0.06, 0.03
+
+#: Weight of the frequency distance within ``close_tol`` in the pairing cost (:func:`_pair`).
+NEAR_WEIGHT = 0.5
+
+#: Noise floor of the LSFD weights, relative to each FRF's rms over the lines.
+FLOOR = 1e-2
+
+
+def line_weights(
+    frfs: FrfSet, lines: np.ndarray[Any, np.dtype[np.bool_]], *, for_lscf: bool = False
+) -> FloatArray:
+    """Weights of the selected lines: per line (lines,) for LSFD, per FRF line (FRFs ×
+    lines) for pLSCF.
+
+    For LSFD, each FRF's 1/σ relative to its level, σ² = (|H|·ρ)² + (``FLOOR``·rms)² with
+    ρ = √((1 − γ²)/γ²) from the coherence γ² (at least 10⁻²), else 10⁻² (relative noise),
+    rms the FRF's over the lines, and then the median over the FRFs: one weight per line,
+    so that one factorisation serves every FRF (the floor stands for the noise a
+    measurement always has: exact or leaky data have coherence 1 at the anti-resonances,
+    where leakage and truncation errors are largest). For pLSCF (``for_lscf``) each FRF
+    is scaled by 1/rms and its lines by the coherence factor √(γ²/(1 − γ²)) relative to
+    its median, capped at 1: pLSCF is an equation-error fit, and 1/|H| weights would let
+    the anti-resonances steer the poles."""
+    H = frfs.H[:, :, lines].reshape(-1, int(lines.sum()))
+    mag = np.abs(H)
+    g = (
+        None
+        if frfs.coherence is None
+        else np.clip(frfs.coherence[:, :, lines].reshape(H.shape), 1e-6, 1 - 1e-9)
+    )
+    rms = np.sqrt(np.mean(mag**2, axis=1, keepdims=True)) + 1e-300
+    if for_lscf:
+        w = np.ones_like(mag) / rms
+        if g is not None:
+            q = np.sqrt(g / (1 - g))
+            w = w * np.minimum(q / np.median(q, axis=1, keepdims=True), 1.0)
+        return np.asarray(w)
+    rel = 1e-2 if g is None else np.sqrt(np.maximum((1.0 - g) / g, 1e-4))
+    u = rms / np.sqrt((mag * rel) ** 2 + (FLOOR * rms) ** 2)
+    return np.asarray(np.median(u, axis=0))
+
+
+@dataclass(frozen=True, eq=False)
+class _BandFit:
+    """One band: its lines, diagram and candidates."""
+
+    f_lo: float
+    f_hi: float
+    lines: np.ndarray[Any, np.dtype[np.bool_]]
+    diagram: stabilise.Diagram
+    candidates: list[stabilise.Candidate]
+
+
+def _fit_band(
+    frfs: FrfSet,
+    lo: float,
+    hi: float,
+    s: EmaSettings,
+    progress: Progress | None,
+    where: tuple[int, int],
+) -> _BandFit:
+    """pLSCF over the band's lines, order by order into its stabilisation diagram
+    (progress "band b of n, model order o" after each order)."""
+    f = frfs.frequency_hz
+    lines = (f >= lo - 1e-9) & (f <= hi + 1e-9)
+    m = len(frfs.references)
+    n_max = max(MIN_POLY_ORDER, math.ceil(s.max_order / m))
+    W = line_weights(frfs, lines, for_lscf=True).reshape(frfs.H.shape[0], m, -1)
+    sums = plscf.lag_sums(f[lines], frfs.H[:, :, lines], W, n_max, hi)
+    diagram = stabilise.Diagram(lo, hi, s)
+    b, nb = where
+    for k, at in enumerate(plscf.orders(sums, n_max)):
+        diagram.add(at)
+        report(
+            progress,
+            0.8 * (b + (k + 1) / n_max) / nb,
+            f"band {b + 1} of {nb}, model order {at.order}",
+        )
+    return _BandFit(lo, hi, lines, diagram, diagram.candidates())
+
+
+def _pair(
+    cand_f: FloatArray, mac: FloatArray, model_f: FloatArray, s: EmaSettings
+) -> list[tuple[int, int]]:
+    """(candidate, model mode) pairs by an assignment on |ln f/f_model|/window + 1 − MAC
+    + ``NEAR_WEIGHT``·min(|ln f/f_model|, close_tol)/close_tol, within the window and
+    above the least MAC, in ascending frequency. The last term decides among model modes
+    closer than ``close_tol`` to each other, whose shapes mix (nearly repeated
+    eigenvalues: the MAC does not tell them apart): the nearest in frequency."""
+    ratio = np.abs(np.log(cand_f[:, None] / model_f[None, :]))
+    near = NEAR_WEIGHT * np.minimum(ratio, s.close_tol) / s.close_tol
+    ri, ci = linear_sum_assignment(ratio / s.pair_window + (1 - mac) + near)
+    ok = [
+        (int(r), int(c))
+        for r, c in zip(ri, ci, strict=True)
+        if ratio[r, c] < s.pair_window and mac[r, c] > s.pair_mac_min
+    ]
+    return sorted(ok, key=lambda rc: cand_f[rc[0]])
+
+
+def _warnings(
+    model_f: FloatArray, paired: Sequence[int], numbers: Sequence[int], s: EmaSettings
+) -> list[str]:
+    """A sentence per model mode in the band that no pole matched (module item 7)."""
+    out = []
+    inside = np.flatnonzero((model_f >= s.f_min) & (model_f <= s.f_max))
+    for j in inside.tolist():
+        if j in paired:
+            continue
+        near = [c for c in paired if abs(model_f[c] - model_f[j]) < s.close_tol * model_f[j]]
+        if near:
+            c = min(near, key=lambda c: abs(model_f[c] - model_f[j]))
+            gap = 100 * abs(model_f[c] - model_f[j]) / model_f[j]
+            out.append(
+                f"model modes {numbers[c]} and {numbers[j]} ({model_f[c]:.3f} and "
+                f"{model_f[j]:.3f} Hz, {gap:.2g} % apart) came out as one pole: the "
+                "references do not separate them; its frequency and damping are the pair's"
+            )
+        else:
+            out.append(
+                f"model mode {numbers[j]} ({model_f[j]:.3f} Hz) was not found in the data "
+                "(no stable pole matches it)"
+            )
+    return out
+
+
+def estimate_modes(
+    frfs: FrfSet,
+    machine: Machine,
+    points: Sequence[MeasurementPoint],
+    settings: EmaSettings | None = None,
+    bands: Sequence[tuple[float, float]] | None = None,
+    progress: Progress | None = None,
+) -> EmaResult:
+    """Modal parameters from FRFs (module docstring): pLSCF poles over orders, stable-pole
+    choice guided by the model's damped modes, one weighted LSFD per band, uncertainties.
+    ``progress`` hears "band b of n, model order o" and may raise to cancel."""
+    s = settings or EmaSettings()
+    check_frequencies(frfs.frequency_hz, s)
+    modal = modal_analysis(machine)
+    model_f = modal.natural_omega / (2 * math.pi)
+    model_shapes = shapes_at(machine, points, frfs.responses, modal.damped_shapes)
+    spans = list(bands or auto_bands(model_f, s.f_min, s.f_max))
+    fitted = [
+        _fit_band(frfs, lo, hi, s, progress, (b, len(spans))) for b, (lo, hi) in enumerate(spans)
+    ]
+    cands = [(b, c) for b, bf in enumerate(fitted) for c in bf.candidates]
+    if not cands:
+        raise ModelError.single("frfs", "no pole is stable over the model orders")
+    report(progress, 0.9, "residues and shapes of the stable poles (weighted LSFD)")
+    residues = [_band_lsfd(frfs, bf) for bf in fitted]
+    n_out, n_ref = len(frfs.responses), len(frfs.references)
+    A_all = np.concatenate(
+        [r.A[:, : len(bf.candidates)] for r, bf in zip(residues, fitted, strict=True) if r],
+        axis=1,
+    )
+    shapes = _mode_shapes(A_all, n_out, n_ref)
+    cand_f = _freq_damp(np.array([c.pole for _, c in cands]))[0]
+    mac_all = mac_matrix(shapes, model_shapes)
+    pairs = _pair(cand_f, mac_all, model_f, s)
+    if not pairs:
+        raise ModelError.single("frfs", "no stable pole matches a mode of the model")
+    sigma = _uncertainties(frfs, fitted, residues, cands, [r for r, _ in pairs])
+    rows = [r for r, _ in pairs]
+    model_mode = [c for _, c in pairs]
+    model = (model_f, modal.damping_ratios, model_shapes)
+    sigma = _merged_sigma(model, model_mode, sigma, s)
+    poles = np.array([cands[r][1].pole for r in rows])
+    arrays = [bf.diagram.arrays() for bf in fitted]
+    return EmaResult(
+        frequencies_hz=_freq_damp(poles)[0],
+        damping_ratios=_freq_damp(poles)[1],
+        shapes=shapes[:, rows],
+        responses=frfs.responses,
+        references=frfs.references,
+        model_mode=model_mode,
+        numbers=[modal.damped_numbers[c] for c in model_mode],
+        model_frequencies_hz=model_f,
+        mac_model=np.array([mac_all[r, c] for r, c in pairs]),
+        mac=mac_all[rows],
+        reconstruction_error=_reconstruction(frfs, fitted, residues),
+        selected_order=[cands[r][1].order for r in rows],
+        diagram=StabilisationDiagram(*(np.concatenate(col) for col in zip(*arrays, strict=True))),
+        band_hz=(s.f_min, s.f_max),
+        frequency_error=sigma[0],
+        damping_error=sigma[1],
+        mac_error=sigma[2],
+        warnings=_warnings(model_f, model_mode, modal.damped_numbers, s),
+    )
+
+
+def _band_lsfd(frfs: FrfSet, bf: _BandFit) -> lsfd.Fit | None:
+    """One weighted LSFD on the band's own lines with the band's candidates first, then
+    its unstable poles (:func:`_with_others`); the lower and upper residual terms stand
+    for the other bands' modes. None for a band without candidates."""
+    if not bf.candidates:
+        return None
+    n = frfs.H.shape[0] * frfs.H.shape[1]
+    H = frfs.H[:, :, bf.lines].reshape(n, -1)
+    poles = _with_others(np.array([c.pole for c in bf.candidates]), bf)
+    W = line_weights(frfs, bf.lines)
+    return lsfd.fit(poles, H, W, frfs.frequency_hz[bf.lines], frfs.kind)
+
+
+def _uncertainties(
+    frfs: FrfSet,
+    fitted: Sequence[_BandFit],
+    residues: Sequence[lsfd.Fit | None],
+    cands: Sequence[tuple[int, stabilise.Candidate]],
+    wanted: Sequence[int],
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Per wanted candidate: relative σ of frequency and damping (the LSFD fit's
+    first-order σ combined with the spread over the candidate's stable orders) and the
+    1 − MAC that the residues' variance leaves on the shape, E‖δφ‖²/‖φ‖²·(n − 1)/n."""
+    n_out = len(frfs.responses)
+    sf, sz, me = np.zeros(len(wanted)), np.zeros(len(wanted)), np.zeros(len(wanted))
+    first = np.cumsum([0] + [len(bf.candidates) for bf in fitted])
+    for b, (bf, res) in enumerate(zip(fitted, residues, strict=True)):
+        mine = [(k, r - int(first[b])) for k, r in enumerate(wanted) if cands[r][0] == b]
+        if not mine or res is None:
+            continue
+        idx = [i for _, i in mine]
+        cov = lsfd.pole_sigma(res, frfs.frequency_hz[bf.lines], frfs.kind, idx)
+        fit_f, fit_z = lsfd.freq_damp_sigma(res.poles[idx], cov)
+        for j, (k, i) in enumerate(mine):
+            c = bf.candidates[i]
+            zeta = float(_freq_damp(np.array([c.pole]))[1][0])
+            sf[k] = min(max(math.hypot(fit_f[j], c.spread_f), BIAS_F * zeta), MAX_SIGMA)
+            sz[k] = min(max(math.hypot(fit_z[j], c.spread_z), BIAS_Z), MAX_SIGMA)
+            a2 = float(np.sum(np.abs(res.A[:, i]) ** 2))
+            mac_err = float(np.sum(res.residue_var[:, i])) / max(a2, 1e-300)
+            me[k] = min(max(mac_err * (n_out - 1) / n_out, 1e-6), 0.5)
+    return sf, sz, me
+
+
+def _merged_sigma(
+    model: tuple[FloatArray, FloatArray, ComplexArray],
+    model_mode: Sequence[int],
+    sigma: tuple[FloatArray, FloatArray, FloatArray],
+    s: EmaSettings,
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """σ of a pole that stands for several model modes (an unpaired model mode within
+    ``close_tol`` of its own: the pair is merged, item 7): at least the pair's relative
+    distance in frequency and damping, and a mac_error of at least 1 − MAC of the two
+    model shapes at the channels (the merged shape is neither), capped at 0.5."""
+    f, z, shapes = model
+    sf, sz, me = (a.copy() for a in sigma)
+    paired = set(model_mode)
+    for k, c in enumerate(model_mode):
+        near = [
+            j
+            for j in range(len(f))
+            if j not in paired and j != c and abs(f[j] - f[c]) < s.close_tol * f[c]
+        ]
+        for j in near:
+            mac = float(mac_matrix(shapes[:, [c]], shapes[:, [j]])[0, 0])
+            sf[k] = min(max(sf[k], abs(math.log(f[j] / f[c]))), MAX_SIGMA)
+            sz[k] = min(max(sz[k], abs(math.log(z[j] / z[c]))), MAX_SIGMA)
+            me[k] = min(max(me[k], 1.0 - mac), 0.5)
+    return sf, sz, me
+
+
+def _reconstruction(
+    frfs: FrfSet, fitted: Sequence[_BandFit], residues: Sequence[lsfd.Fit | None]
+) -> FloatArray:
+    """‖H − H_fit‖/‖H‖ per FRF (responses × references) over the fitted bands' lines."""
+    n = frfs.H.shape[0] * frfs.H.shape[1]
+    err2, norm2 = np.zeros(n), np.zeros(n)
+    for bf, res in zip(fitted, residues, strict=True):
+        if res is None:
+            continue
+        H = frfs.H[:, :, bf.lines].reshape(n, -1)
+        err2 += np.linalg.norm(H - res.H_fit, axis=1) ** 2
+        norm2 += np.linalg.norm(H, axis=1) ** 2
+    out = np.sqrt(err2 / np.maximum(norm2, 1e-300))
+    return np.asarray(out.reshape(frfs.H.shape[0], frfs.H.shape[1]))
+
+
+#: Least relative distance in frequency of an unstable pole kept in the LSFD fits from the
+#: candidates (and each other): a nearer one would share a candidate's columns and pull
+#: it (measured on FD-3's heavily damped 21.97 Hz mode: 0.07 % off with a 1 % gap, 0.03 %
+#: with 5 %).
+OTHERS_GAP = 0.05
+
+
+def _with_others(poles: ComplexArray, bf: _BandFit) -> ComplexArray:
+    """The poles followed by the physical poles of the band's highest order that are
+    frequency-stable against the order below (not fully stable: close pairs) and lie
+    further than ``OTHERS_GAP`` from every one of them (and from each other): strong
+    modes that are not candidates must be in the fit, or their response goes into the
+    other poles' residues; the highest order's noise poles (not stable even in
+    frequency) would absorb the candidates' response instead."""
+    out = list(poles)
+    if not bf.diagram.poles:
+        return np.array(out)
+    steady = bf.diagram.flags[-1][0]  # frequency-stable against the order below
+    for p in bf.diagram.poles[-1][steady]:
+        if all(abs(abs(p) / abs(q) - 1) > OTHERS_GAP for q in out):
+            out.append(p)
+    return np.array(out)
+
+
+def real_shapes(shapes: ComplexArray) -> FloatArray:
+    """Real mode shapes from complex ones: each turned by the phase that makes it most
+    nearly real (θ = ½ arg Σ φ²), then its real part."""
+    theta = 0.5 * np.angle(np.sum(shapes**2, axis=0))
+    return np.asarray((shapes * np.exp(-1j * theta)[None, :]).real)
+
+
+def to_measured(
+    result: EmaResult,
+    machine: Machine,
+    points: Sequence[MeasurementPoint],
+    *,
+    shapes: bool = False,
+    frequency_error: float | None = None,
+    errors: bool = False,
+) -> Measured:
+    """The estimate as identification input (:class:`~app.dynamics.identify.Measured`):
+    frequencies and damping ratios, with ``shapes`` the real shapes at the measured points
+    and directions (the channels' rows of the point operator); ``errors``: the per-mode
+    uncertainties (arrays, one per mode) as frequency_error, damping_error and mac_error,
+    else one ``frequency_error`` (or identification's default)."""
+    kwargs: dict[str, Any] = {}
+    if errors:
+        kwargs.update(
+            frequency_error=result.frequency_error,
+            damping_error=result.damping_error,
+            mac_error=result.mac_error,
+        )
+    if frequency_error is not None:
+        kwargs["frequency_error"] = frequency_error
+    if not shapes:
+        return Measured(result.frequencies_hz, result.damping_ratios, **kwargs)
+    return Measured(
+        result.frequencies_hz,
+        result.damping_ratios,
+        shapes=real_shapes(result.shapes),
+        shape_points=tuple(str(c) for c in result.responses),
+        observation=channel_rows(machine, points, result.responses),
+        **kwargs,
+    )
+
+
+def measured_dict(result: EmaResult, *, shapes: bool = True) -> dict[str, Any]:
+    """The estimate as stored measured data (JSON, :meth:`Measured.from_dict`):
+    frequencies, damping ratios, the per-mode uncertainties (``frequency_error`` and
+    ``damping_error``: relative σ; ``mac_error``: 1 − MAC that noise leaves) and the real
+    shapes at the measured channels."""
+    out: dict[str, Any] = {
+        "frequencies_hz": result.frequencies_hz.tolist(),
+        "damping_ratios": result.damping_ratios.tolist(),
+        "frequency_error": result.frequency_error.tolist(),
+        "damping_error": result.damping_error.tolist(),
+        "mac_error": result.mac_error.tolist(),
+    }
+    if shapes:
+        out["shape_points"] = [str(c) for c in result.responses]
+        out["mode_shapes"] = real_shapes(result.shapes).T.tolist()
+    return out

@@ -1,0 +1,121 @@
+"""Weighted LSFD: residues of given poles, their variances and the poles' uncertainty.
+
+The model of FRF k on the lines ω (rad/s): H_k(ω) = c(ω) Σ_r [A_kr/(iω − p_r) +
+Ā_kr/(iω − p̄_r)] + lower and upper residual terms (complex constants times c(ω)/(iω)²
+and c(ω): the modes below and above the band), c = 1, iω, (iω)² for receptance,
+mobility, accelerance. sdypy-EMA's ``LSFD`` fits the same model unweighted; here every
+line is weighted by one weight common to all FRFs (:func:`app.dynamics.ema.line_weights`),
+so one QR factorisation of the weighted basis serves every FRF (a linear least-squares
+fit: the poles are not moved).
+
+Each FRF's noise level s²_k is its weighted residual per degree of freedom; the residues'
+variances are s²_k diag((XᵀX)⁻¹). The poles' covariance is the inverse of the Fisher
+information Σ_k D_kᵀ(I − P)D_k / s²_k of the weighted model's derivatives D_k with
+respect to (Re p, Im p), the residues' columns projected out (P = X(XᵀX)⁻¹Xᵀ): the
+first-order uncertainty the noise leaves on the poles with the residues free.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..model import FloatArray
+from .plscf import ComplexArray
+
+KIND_POWER = {"receptance": 0, "mobility": 1, "accelerance": 2}
+
+
+@dataclass(frozen=True, eq=False)
+class Fit:
+    """Residues A (FRFs × modes, complex), the reconstruction (FRFs × lines), the
+    residues' variances (FRFs × modes, real and imaginary parts summed), each FRF's
+    weighted residual per degree of freedom s² and the orthonormal basis Q of the
+    weighted columns (2·lines × columns) with the weights (for :func:`pole_sigma`)."""
+
+    poles: ComplexArray
+    A: ComplexArray
+    H_fit: ComplexArray
+    residue_var: FloatArray
+    s2: FloatArray
+    Q: FloatArray
+    weights: FloatArray
+
+
+def _basis(poles: ComplexArray, w: FloatArray, kind: str) -> ComplexArray:
+    """Lines × (2R + 4) complex columns: per mode the real and imaginary residue parts'
+    columns, then lower and upper residuals (real, imaginary)."""
+    iw = 1j * w[:, None]
+    c = iw ** KIND_POWER[kind]
+    a, b = c / (iw - poles[None, :]), c / (iw - np.conj(poles)[None, :])
+    modal = np.stack([a + b, 1j * (a - b)], axis=2).reshape(len(w), 2 * len(poles))
+    lower, upper = c / iw**2, c
+    return np.concatenate([modal, lower, 1j * lower, upper, 1j * upper], axis=1)
+
+
+def _ri(x: ComplexArray) -> FloatArray:
+    """Complex rows (lines) → real parts stacked over imaginary parts."""
+    return np.concatenate([x.real, x.imag], axis=0)
+
+
+def fit(
+    poles: ComplexArray, H: ComplexArray, weights: FloatArray, f_hz: FloatArray, kind: str
+) -> Fit:
+    """Residues of ``poles`` (rad/s, Im > 0) in FRFs H (FRFs × lines) with one weight per
+    line (``weights``, lines), their variances and each FRF's noise level."""
+    w = 2 * np.pi * f_hz
+    B = _basis(np.asarray(poles, complex), w, kind)
+    X = _ri(weights[:, None] * B)  # 2·lines × cols
+    Y = _ri((weights[None, :] * H).T)  # 2·lines × FRFs
+    scale = np.linalg.norm(X, axis=0) + 1e-300
+    Q, Rm = np.linalg.qr(X / scale[None, :])
+    coef = np.linalg.solve(Rm, Q.T @ Y) / scale[:, None]  # cols × FRFs
+    E = Y - X @ coef
+    dof = max(X.shape[0] - X.shape[1], 1)
+    s2 = np.sum(E**2, axis=0) / dof
+    R = len(poles)
+    Ri = np.linalg.inv(Rm)
+    d = (np.sum(Ri**2, axis=1) / scale**2)[: 2 * R]  # diag((XᵀX)⁻¹) of the residue parts
+    var = s2[:, None] * (d[0::2] + d[1::2])[None, :]
+    A = (coef[0 : 2 * R : 2] + 1j * coef[1 : 2 * R : 2]).T
+    H_fit = (B @ coef).T
+    return Fit(np.asarray(poles, complex), A, H_fit, var, s2, Q, weights)
+
+
+def pole_sigma(fitted: Fit, f_hz: FloatArray, kind: str, which: list[int]) -> FloatArray:
+    """Covariance (2n × 2n over Re p, Im p of the poles ``which``, the others held) of the
+    poles from the fit's Fisher information (module docstring)."""
+    w = 2 * np.pi * f_hz
+    iw = 1j * w[:, None]
+    c = iw ** KIND_POWER[kind]
+    p = fitted.poles[which]
+    da = c / (iw - p[None, :]) ** 2  # lines × n
+    db = c / (iw - np.conj(p)[None, :]) ** 2
+    A = fitted.A[:, which]  # FRFs × n
+    Wl = fitted.weights[:, None, None]
+    d_re = Wl * (A[None, :, :] * da[:, None, :] + np.conj(A)[None, :, :] * db[:, None, :])
+    d_im = 1j * Wl * (A[None, :, :] * da[:, None, :] - np.conj(A)[None, :, :] * db[:, None, :])
+    D = np.stack([d_re, d_im], axis=3).reshape(len(w), A.shape[0] * 2 * len(which))
+    Dr = _ri(D)  # 2·lines × (FRFs·2n)
+    Dp = Dr - fitted.Q @ (fitted.Q.T @ Dr)
+    Dp = Dp.reshape(Dr.shape[0], A.shape[0], 2 * len(which))
+    Dp = Dp / np.sqrt(np.maximum(fitted.s2, 1e-300))[None, :, None]
+    info = np.einsum("lka,lkb->ab", Dp, Dp, optimize=True)
+    return np.asarray(np.linalg.pinv(info), float)
+
+
+def freq_damp_sigma(p: ComplexArray, cov: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Relative σ of the natural frequency |p| and of the damping ratio −Re p/|p| from the
+    2 × 2 covariance blocks of (Re p, Im p) (first-order propagation)."""
+    sf, sz = np.zeros(len(p)), np.zeros(len(p))
+    for r, pr in enumerate(p):
+        C = cov[2 * r : 2 * r + 2, 2 * r : 2 * r + 2]
+        a, b = pr.real, pr.imag
+        m = abs(pr)
+        g_m = np.array([a, b]) / m
+        zeta = -a / m
+        g_z = np.array([-1 / m + a * a / m**3, a * b / m**3])
+        sf[r] = float(np.sqrt(max(g_m @ C @ g_m, 0.0))) / m
+        sz[r] = float(np.sqrt(max(g_z @ C @ g_z, 0.0))) / max(zeta, 1e-12)
+    return sf, sz
