@@ -126,3 +126,11 @@ def measurements_of(
     if kind is not None:
         q = q.where(MeasurementRow.kind == kind)
     return list(session.scalars(q.order_by(MeasurementRow.id)))
+
+
+def measurement_of(session: Session, snapshot_id: int, measurement_id: int) -> MeasurementRow:
+    """One uploaded file of a snapshot; NotFound when the snapshot has no such file."""
+    row = session.get(MeasurementRow, measurement_id)
+    if row is None or row.snapshot_id != snapshot_id:
+        raise NotFound(f"measurement {measurement_id} of snapshot {snapshot_id} not found", "id")
+    return row

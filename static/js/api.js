@@ -50,7 +50,8 @@ export async function api(path, options = {}) {
   }
 }
 
-async function attempt(path, { method = "GET", body, headers = {}, raw } = {}) {
+// ``job``: where to show a job's progress and Cancel (see followJob), when it becomes one.
+async function attempt(path, { method = "GET", body, headers = {}, raw, job: view } = {}) {
   busy(+1);
   try {
     const init = { method, headers: { ...headers }, credentials: "same-origin" };
@@ -72,7 +73,7 @@ async function attempt(path, { method = "GET", body, headers = {}, raw } = {}) {
     if (res.status === 401) window.location.assign("/login"); // not signed in, or the session ended
     if (!res.ok) throw new ApiError(res.status, data);
     const job = res.headers.get("Location");
-    if (res.status === 202 && job && job.startsWith("/api/jobs/")) return await followJob(job, data, api, ApiError);
+    if (res.status === 202 && job && job.startsWith("/api/jobs/")) return await followJob(job, data, api, ApiError, view);
     return { data, headers: res.headers };
   } finally {
     busy(-1);

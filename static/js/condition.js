@@ -1,5 +1,6 @@
-// Condition: compare snapshots (MAC pairing), trend, identify worn parts from measurements.
-import { api, getJSON, plot } from "./api.js";
+// Condition: compare snapshots (MAC pairing), trend, and the New measurement wizard (measure.js:
+// from an impact test or typed frequencies to the identification, drawn here by render()).
+import { getJSON, plot } from "./api.js";
 import { fmt, guard, h, showMessage } from "./ui.js";
 import { state } from "./state.js";
 import { shiftTable } from "./shift.js";
@@ -7,7 +8,6 @@ import { runFor } from "./notify.js";
 import { annotate } from "./glossary.js";
 import { numbersTable, verdictBlock } from "./verdict.js";
 import { chartBox, csvButton, download, slug, toCSV } from "./exports.js";
-import { measurementFlow, NEW } from "./measurement-flow.js";
 import * as measure from "./measure.js";
 import * as running from "./running.js";
 
@@ -30,37 +30,12 @@ export async function show(container) {
     h("p", { class: "chart-tools" }, h("button", { type: "button", class: "export small", id: "trend-csv",
       "aria-label": "Download the trend as CSV", onclick: guard(trendCSV) }, "CSV")),
     chartBox("trend-chart", "trend", "chart tall"),
-    h("h2", { text: "Identify the technical state" }),
-    h("p", { text: "Measured natural frequencies (Hz), one mode a line; optional damping ratios and " +
-                   "mode shapes as CSV columns: frequency_hz[,damping_ratio][,<DOF label>…]." }),
-    h("p", {},
-      h("label", { for: "id-snapshot", text: "Store with snapshot " }),
-      h("select", { id: "id-snapshot", onchange: () => newFields() },
-        h("option", { value: NEW, text: "a new measurement (new snapshot)" }), options(false)),
-      " ", h("span", { id: "id-new" },
-        h("label", { for: "id-new-label", text: "label " }), h("input", { id: "id-new-label", class: "wide", placeholder: "e.g. May survey" }),
-        " ", h("label", { for: "id-measured-at", text: "measured on " }),
-        h("input", { id: "id-measured-at", type: "date", value: new Date().toISOString().slice(0, 10) })),
-      " ", h("label", { for: "id-file", text: "or load a CSV file " }),
-      h("input", { id: "id-file", type: "file", accept: ".csv,text/csv", onchange: guard(loadFile) })),
-    h("p", {}, h("label", { for: "id-csv", text: "Measured data (CSV) " }),
-      h("textarea", { id: "id-csv", rows: 6, cols: 60, placeholder: "frequency_hz\n4.51\n4.53\n…" })),
-    h("p", {},
-      h("label", {}, h("input", { type: "checkbox", id: "id-per-element" }), " one factor per element (default: per group)"),
-      " ", h("label", { for: "id-save", text: "save the identified state as snapshot " }),
-      h("input", { id: "id-save", placeholder: "label (optional)" }),
-      " ", h("button", { type: "button", id: "id-run", class: "primary", onclick: guard((e) => runFor(e.currentTarget, ["id-result"], identify)) }, "Identify")),
-    h("div", { id: "id-result" }),
     measure.section(snaps, render),
     running.section(snaps, standards),
   ].filter(Boolean));
-  newFields();
   if (snaps.length) {
     // the newest snapshot by default (the list is by date, oldest first)
-    const newest = String(snaps[snaps.length - 1].id);
-    root.querySelector("#cmp-b").value = newest;
-    root.querySelector("#id-snapshot").value = newest;
-    newFields();
+    root.querySelector("#cmp-b").value = String(snaps[snaps.length - 1].id);
     await plot("trend-chart", `/api/machines/${state.id}/charts/trend`);
   }
 }
@@ -77,11 +52,6 @@ async function trendCSV() {
   }
   download(`${slug(`trend ${state.definition?.name || state.id}`)}.csv`, toCSV(
     ["snapshot", "label", "taken at (UTC)", "baseline mode", "f_n, Hz", "shift, %", "ζ, %", "MAC"], rows));
-}
-
-// The label and date fields belong to a new measurement only.
-function newFields() {
-  root.querySelector("#id-new").hidden = root.querySelector("#id-snapshot").value !== NEW;
 }
 
 async function compare() {
@@ -105,22 +75,6 @@ async function compare() {
     plot("shift-chart", `/api/machines/${state.id}/charts/compare?${q}`),
     plot("mac-chart", `/api/machines/${state.id}/charts/mac?${q}`),
   ]);
-}
-
-async function loadFile(e) {
-  const file = e.target.files[0];
-  if (file) root.querySelector("#id-csv").value = await file.text();
-}
-
-async function identify() {
-  const csv = root.querySelector("#id-csv").value.trim();
-  const snapshot = await measurementFlow(root, csv);
-  if (snapshot === null) return; // the user kept the stored data and stopped
-  const body = { snapshot: Number(snapshot), per_element: root.querySelector("#id-per-element").checked };
-  const save = root.querySelector("#id-save").value.trim();
-  if (save) body.save_as = save;
-  const { data } = await api(`/api/machines/${state.id}/identify`, { method: "POST", body });
-  await render(data, snapshot);
 }
 
 // An identification report: summary, verdicts, fit, advice, residuals and chart.

@@ -39,15 +39,19 @@ const delay = (ms) => new Promise((resolve) => setTimeout(resolve, ms));
 
 // Follow the job at `location` (its first state `first`) to its end; `request(path, opts)`
 // is api() and `ApiError` its error class (passed in: this module does not import api.js).
-export async function followJob(location, first, request, ApiError) {
-  const ui = row(first);
+// `view` ({bar, message, cancel} elements of the caller's own) shows the job where the
+// user started it instead of in the list under the header; the caller shows and hides it.
+export async function followJob(location, first, request, ApiError, view = null) {
+  const ui = view ? { ...view, item: null } : row(first);
   let cancelling = false;
-  ui.cancel.addEventListener("click", async () => {
+  const cancel = async () => {
     cancelling = true;
     ui.cancel.disabled = true;
     ui.message.textContent = "cancelling…";
     await request(location, { method: "DELETE" });
-  });
+  };
+  ui.cancel.disabled = false;
+  ui.cancel.addEventListener("click", cancel);
   try {
     let job = first;
     while (!FINAL.has(job.state)) {
@@ -62,6 +66,8 @@ export async function followJob(location, first, request, ApiError) {
       : `The ${job.kind} analysis failed: ${job.error || "no reason given"}.`;
     throw new ApiError(job.state === "cancelled" ? 499 : 500, { error: job.state, message: text });
   } finally {
-    ui.item.remove();
+    ui.cancel.removeEventListener("click", cancel);
+    ui.cancel.disabled = true;
+    ui.item?.remove();
   }
 }

@@ -1,7 +1,7 @@
-// "New measurement" in one flow: create the snapshot dated when measured with its data (one
-// request: nothing is stored if the data are refused), or attach the data to a chosen
+// Where a new measurement's data go: a new snapshot dated when measured (with its typed
+// frequencies in the same request: nothing is stored if they are refused), or a chosen
 // snapshot, asking before replacing data it already holds (the API answers 409 unless
-// overwrite=true). Returns the snapshot id to identify, or null when the user stopped.
+// overwrite=true). Used by the New measurement wizard (measure.js).
 import { api, ApiError } from "./api.js";
 import { ask, h } from "./ui.js";
 import { state } from "./state.js";
@@ -13,20 +13,32 @@ async function putMeasured(id, csv, overwrite) {
     method: "PUT", headers: { "Content-Type": "text/csv" }, raw: csv });
 }
 
+// Create the snapshot the wizard's fields describe (label, date, note), with ``extra``
+// fields (e.g. measured_csv); it joins the snapshot lists and is selected.
+export async function newSnapshot(root, extra = {}) {
+  const day = root.querySelector("#id-measured-at").value; // YYYY-MM-DD, local
+  const when = day ? new Date(`${day}T12:00:00`).toISOString() : null;
+  const label = root.querySelector("#id-new-label").value.trim() || `measurement ${day || "today"}`;
+  const notes = root.querySelector("#id-note").value.trim();
+  const { data } = await api(`/api/machines/${state.id}/snapshots`, { method: "POST",
+    body: { label, taken_at: when, revision: state.revision, notes, ...extra } });
+  const option = () => h("option", { value: data.id, text: `${data.label} (${new Date(data.taken_at).toLocaleDateString()})` });
+  root.querySelector("#id-snapshot").append(option());
+  document.getElementById("cmp-b")?.append(option()); // the Condition view's comparison
+  root.querySelector("#id-snapshot").value = String(data.id);
+  root.querySelector("#id-new").hidden = true;
+  return String(data.id);
+}
+
+// Store typed frequencies (CSV) with the chosen or a new snapshot; its id, or null when
+// the user kept the stored data. Without ``csv``: the chosen snapshot as it is.
 export async function measurementFlow(root, csv) {
   const choice = root.querySelector("#id-snapshot").value;
   if (choice === NEW) {
-    if (!csv) throw new Error("A new measurement needs its data: paste them or load a CSV file.");
-    const day = root.querySelector("#id-measured-at").value; // YYYY-MM-DD, local
+    if (!csv) throw new Error("A new measurement needs its data: choose its files or type its frequencies.");
+    const day = root.querySelector("#id-measured-at").value;
     const when = day ? new Date(`${day}T12:00:00`).toISOString() : null;
-    const label = root.querySelector("#id-new-label").value.trim() || `measurement ${day || "today"}`;
-    const { data } = await api(`/api/machines/${state.id}/snapshots`, { method: "POST",
-      body: { label, taken_at: when, measured_at: when, revision: state.revision, measured_csv: csv } });
-    const option = () => h("option", { value: data.id, text: `${data.label} (${new Date(data.taken_at).toLocaleDateString()})` });
-    for (const id of ["#id-snapshot", "#cmp-b"]) root.querySelector(id).append(option());
-    root.querySelector("#id-snapshot").value = String(data.id);
-    root.querySelector("#id-new").hidden = true;
-    return String(data.id);
+    return newSnapshot(root, { measured_at: when, measured_csv: csv });
   }
   if (!choice) throw new Error("Pick the snapshot the measurement belongs to.");
   if (csv) {

@@ -1,66 +1,101 @@
-"""The flagship in the browser: an FD-3 impact test with the isolators at 70 % (a UFF
-file) is uploaded in the Condition view, its modes estimated (stabilisation chart, MAC
-table) and identified, and the verdict reads the isolators at 70 %."""
+"""The flagship in the browser: the chain of the API's end-to-end test on an impact test
+from the independent generator (tests/fd3_impact.py, not app.dynamics.simulate): FD-3
+with the isolators at 75 % and the spindle bearings at 85 %, two references, 2 % relative
+noise, lines from 0.5 Hz, written as UFF58 by pyuff's own writer. Through the New
+measurement wizard: snapshot and file in one step, the estimate as a job whose stages
+the page shows, the stabilisation chart, identification, and the verdict; plus the
+editor's measurement points and the mode view's drawing of them."""
+
+import re
+from pathlib import Path
 
 import pytest
 from playwright.sync_api import expect
 
-from app.dynamics import apply_condition, load_preset
-from app.dynamics.measurement import FD3_REFERENCES
-from app.dynamics.simulate import impact_test_frfs
-from app.dynamics.uff_io import frf_datasets, write_uff
+from tests import fd3_impact
 
-from ..api.test_flagship import ACQUISITION, F_MAX, WORN
 from .conftest import open_view, wait_chart
+from .test_wizard import axe_ready_page, axe_violations, store_new
 
-SLOW_MS = 300_000  # EMA and identification on a loaded 2-core machine: tens of seconds
+SLOW_MS = 600_000  # the estimate of 2 × 27 FRFs on 2393 lines on a loaded 2-core machine
+CONDITION = {"isolator": 0.75, "spindle-bearing": 0.85}
+TRUTH = {"isolator": 0.75, "spindle-bearing": 0.85, "rotor-bearing": 1.0}
+REFS = ["5+X", "11+Y"]
+#: how a group's sentence words each stiffness status (app/dynamics/identify.py)
+STATED = {
+    "identifiable": r"stiffness \d+%",
+    "not identifiable": r"stiffness not identifiable",
+    "not determined": r"stiffness not determined",
+    "at bound": r"stiffness at the search bound",
+}
 
 
 @pytest.fixture(scope="module")
-def worn_file(tmp_path_factory):
-    worn = apply_condition(load_preset("fd3"), WORN)
-    path = tmp_path_factory.mktemp("flagship") / "fd3-impact-isolators-70.uff"
-    write_uff(path, frf_datasets(impact_test_frfs(worn, FD3_REFERENCES, ACQUISITION, F_MAX), True))
+def impact_file(tmp_path_factory) -> Path:
+    data = fd3_impact.condition(fd3_impact.preset(), CONDITION)
+    test = fd3_impact.impact_test(data, fd3_impact.triaxial(data), REFS, noise=0.02, seed=11)
+    path = tmp_path_factory.mktemp("flagship") / "fd3-impact-2pct.uff"
+    fd3_impact.write_uff58(path, test)
     return path
 
 
-def test_upload_estimate_identify_in_the_browser(page, api, server, machine, worn_file):
-    r = api.post(
-        f"{server}/api/machines/{machine['id']}/snapshots",
-        json={"label": "impact test, isolators suspect", "condition": {}},
-    )
-    assert r.status_code == 201, r.text
-    sid = r.json()["id"]
-    open_view(page, "condition")
-    page.select_option("#ms-snapshot", str(sid))
-    page.wait_for_selector("#ms-list li:has-text('no measurements')")
-    page.set_input_files("#ms-files", str(worn_file))
-    page.click("#ms-upload")
-    page.wait_for_selector("#ms-list li:has-text('27 responses × 7 references')", timeout=SLOW_MS)
-    page.click("#ms-estimate")
-    page.wait_for_selector("#ms-modes tbody tr", timeout=SLOW_MS)
-    wait_chart(page, "ms-chart", 2)  # stable and not stable poles
-    # the MAC table: one row per estimated mode, each paired with a model mode
-    rows = page.locator("#ms-modes tbody tr")
-    assert rows.count() >= 6
-    page.click("#ms-identify")
-    verdict = page.locator("#id-verdicts li:has-text('isolator: stiffness')")
-    verdict.wait_for(timeout=SLOW_MS)
-    text = verdict.first.text_content()
+@pytest.fixture
+def axe_page(browser, server, admin_key, machine, request):
+    with axe_ready_page(browser, server, admin_key, machine["id"], request.node.name) as pg:
+        yield pg
+
+
+@pytest.mark.slow
+def test_impact_test_to_a_verdict_in_the_browser(axe_page, api, server, machine, impact_file):
+    pg = axe_page
+    open_view(pg, "condition")
+    note = "two hammer references, 5+X and 11+Y"
+    sid = store_new(pg, "impact test, isolators suspect", note, impact_file)
+    expect(pg.locator("#ms-list li").first).to_contain_text("27 responses × 2 references")
+    pg.fill("#ms-f-min", "0.5")
+    pg.click("#ms-estimate")
+    # the estimate's progress, in words, while identification waits for it
+    stage = pg.locator("#ms-stage")
+    expect(stage).to_contain_text(re.compile(r"band \d+ of \d+, model order \d+"), timeout=SLOW_MS)
+    expect(pg.locator("#id-run")).to_be_disabled()
+    expect(pg.locator("#ms-cancel")).to_be_enabled()
+    progress = float(pg.locator("#ms-bar").evaluate("(el) => el.value"))
+    assert 0 <= progress < 1
+    pg.wait_for_selector("#ms-modes tbody tr", timeout=SLOW_MS)
+    wait_chart(pg, "ms-chart", 2)  # stable and not stable poles, for review
+    est = api.get(f"{server}/api/snapshots/{sid}/modal-estimate").json()
+    assert est["band_hz"][0] == 0.5
+    assert pg.locator("#ms-modes tbody tr").count() == len(est["modes"])
+    assert axe_violations(pg) == []
+
+    pg.click("#id-run")
+    pg.wait_for_selector("#id-verdicts li", timeout=SLOW_MS)
     report = api.get(f"{server}/api/snapshots/{sid}").json()["identification"]
-    iso = next(g for g in report["groups"] if g["group"] == "isolator")
-    # the sentence agrees with the stored status: the estimate's shapes with the default
-    # errors of hand-typed data (0.005 MAC) can fail the χ² test, and then no factor is a
-    # confident answer and the sentence says so, still giving the fitted value
-    if iso["stiffness_status"] == "identifiable":
-        assert report["goodness_of_fit"]["acceptable"], report["goodness_of_fit"]
-        figure = text.split("stiffness ")[1]
-    else:
-        assert text.split("stiffness ")[1].startswith("not identifiable"), text
-        figure = text.split("fitted ")[1]
-    # 70 % ± 2 %: the verdict's whole-percent figure is 68–72
-    pct = int(figure.split("%")[0])
-    assert 68 <= pct <= 72, text
+    shown = pg.locator("#id-verdicts li").all_text_contents()
+    # the page shows the stored report's sentences, each agreeing with its status
+    assert shown == [g["verdict"] for g in report["groups"]]
+    groups = {g["group"]: g for g in report["groups"]}
+    # no group confidently wrong: a confident factor's 95 % interval holds the truth
+    wrong = [
+        n
+        for n, g in groups.items()
+        if g["stiffness_status"] == "identifiable"
+        and not g["stiffness_interval"][0] <= TRUTH[n] <= g["stiffness_interval"][1]
+    ]
+    assert wrong == [], report["groups"]
+    # and each sentence states its group's stiffness status
+    disagree = [
+        g for g in groups.values() if not re.search(STATED[g["stiffness_status"]], g["verdict"])
+    ]
+    assert disagree == []
+    # the issue's bound on the isolators: 75 % ± 5 % (fitted, whether or not the χ² test
+    # lets it be a confident answer), and the sentence gives that figure
+    iso = groups["isolator"]
+    assert iso["stiffness_factor"] == pytest.approx(0.75, abs=0.05)
+    shown_pct = [int(n) for n in re.findall(r"(\d+)%", iso["verdict"])]
+    assert any(abs(n - 100 * iso["stiffness_factor"]) <= 0.5 + 1e-9 for n in shown_pct), iso
+
+    assert axe_violations(pg) == []
 
 
 def test_editor_edits_measurement_points_with_errors_at_the_field(page, api, server, machine):
