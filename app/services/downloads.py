@@ -17,9 +17,9 @@ from typing import Any, Literal
 from sqlalchemy.orm import Session
 
 from app.dynamics.uff_io import frf_datasets, time_datasets, uff_bytes
+from app.errors import NotFound
 from app.store import measurements as store
 
-from .errors import NotFound
 from .measurements import decode_frfs, decode_records, stored_estimate
 from .snapshots import get_snapshot
 
