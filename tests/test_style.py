@@ -52,12 +52,6 @@ def test_function_lengths_counts_def_to_last_line() -> None:
     assert function_lengths(source) == [("f", 2, 5), ("f.inner", 4, 2), ("C.m", 8, 2)]
 
 
-#: The two long functions of the EMA module, rewritten on a branch of its own: each entry
-#: must still be too long (the test below fails once it is not, so the set only shrinks),
-#: and the set goes when that rewrite is merged.
-AWAITING_REWRITE = {("app/dynamics/ema.py", "_band"), ("app/dynamics/ema.py", "estimate_modes")}
-
-
 def test_every_function_in_app_is_short() -> None:
     too_long = {
         (str(path.relative_to(ROOT)), name): f"{path.relative_to(ROOT)}:{line} {name}: {n} lines"
@@ -65,10 +59,9 @@ def test_every_function_in_app_is_short() -> None:
         for name, line, n in function_lengths(path.read_text(encoding="utf-8"))
         if n > MAX_LINES
     }
-    new = [text for key, text in too_long.items() if key not in AWAITING_REWRITE]
-    assert not new, f"split into named steps (at most {MAX_LINES} lines each):\n" + ("\n".join(new))
-    missing = AWAITING_REWRITE - too_long.keys()
-    assert not missing, f"short now, remove from AWAITING_REWRITE: {sorted(missing)}"
+    assert not too_long, f"split into named steps (at most {MAX_LINES} lines each):\n" + (
+        "\n".join(too_long.values())
+    )
 
 
 def test_ruff_enforces_the_complexity_limit() -> None:
