@@ -40,8 +40,8 @@ lint: $(STAMP)
 	$(BIN)/lint-imports
 
 # the whole suite on both cores (pytest-xdist; at most 2 workers: the machines it runs on
-# have 2 cores); the browser tests share one server and one Chromium, so they stay on one
-# worker (--dist loadgroup, group "browser"). PYTEST_ARGS adds options (e.g. -x).
+# have 2 cores); --dist loadgroup keeps an xdist_group on one worker (the API flagship's
+# module fixtures are made once). PYTEST_ARGS adds options (e.g. -x).
 WORKERS ?= 2
 PYTEST = $(BIN)/python -m pytest -n $(WORKERS) --dist loadgroup $(PYTEST_ARGS)
 # pytest exits 5 when it collects no test: that is a failure here, not a pass

@@ -30,9 +30,9 @@ SEED_SETTINGS = ("seed_presets", "seed_demo_history")
 
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
     """Mark each test that runs on PostgreSQL ``postgres`` (by its parameter id, or by the
-    ``pg`` fixture) and each test under tests/browser ``browser``; the browser tests share
-    one server and one Chromium, so under pytest-xdist (``--dist loadgroup``) they all run
-    on one worker."""
+    ``pg`` fixture) and each test under tests/browser ``browser``. The browser tests spread
+    over the xdist workers like any other: each worker starts its own server and Chromium
+    (session fixtures), and each test makes its own copy of FD-3."""
     for item in items:
         callspec = getattr(item, "callspec", None)
         on_pg = callspec is not None and "postgresql" in callspec.id.split("-")
@@ -40,7 +40,6 @@ def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
             item.add_marker(pytest.mark.postgres)
         if "browser" in item.path.parts:
             item.add_marker(pytest.mark.browser)
-            item.add_marker(pytest.mark.xdist_group("browser"))
 
 
 @pytest.fixture(scope="session", autouse=True)

@@ -43,8 +43,21 @@ def auth(admin_key) -> dict[str, str]:
     return {"Authorization": f"Bearer {admin_key}"}
 
 
+ARGS = [
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+]
+#: The viewport of the shared context's pages (a test may resize its own page).
+VIEWPORT = {"width": 1400, "height": 1000}
+
+
 @pytest.fixture(scope="session")
-def browser() -> Iterator[object]:
+def playwright() -> Iterator[object]:
     if not Path(CHROMIUM).exists():
         message = "Chromium not found (apt-get install chromium): the browser tests need it"
         if os.environ.get("CI") == "true":
@@ -53,14 +66,32 @@ def browser() -> Iterator[object]:
     from playwright.sync_api import sync_playwright
 
     with sync_playwright() as p:
-        b = p.chromium.launch(
-            executable_path=CHROMIUM,
-            args=["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-                  "--disable-background-networking", "--disable-component-update",
-                  "--disable-sync"],
-        )  # fmt: skip
-        yield b
-        b.close()
+        yield p
+
+
+@pytest.fixture(scope="session")
+def browser(playwright) -> Iterator[object]:
+    """Chromium for the tests that make contexts of their own (another viewport, the CSP
+    bypassed for axe-core, a sign-in of their own)."""
+    b = playwright.chromium.launch(executable_path=CHROMIUM, args=ARGS)
+    yield b
+    b.close()
+
+
+@pytest.fixture(scope="session")
+def shared_context(playwright, server, admin_key, tmp_path_factory) -> Iterator[object]:
+    """One signed-in context on a profile folder, for the ``page`` fixture. Unlike a new
+    (incognito) context, a profile keeps V8's code cache, so plotly.js (4.6 MB) is compiled
+    once per run, not once per test (about 1.5 s a page). The app keeps nothing in the
+    browser but the session cookie, the same for every test; each test gets its own page."""
+    context = playwright.chromium.launch_persistent_context(
+        str(tmp_path_factory.mktemp("profile")), executable_path=CHROMIUM, args=ARGS,
+        viewport=VIEWPORT, accept_downloads=True,
+    )  # fmt: skip
+    r = context.request.get(f"{server}/login?key={admin_key}", max_redirects=0)
+    assert r.status == 303, r.text()
+    yield context
+    context.close()
 
 
 @pytest.fixture
@@ -87,20 +118,31 @@ def sign_in(pg, server: str, key: str) -> None:
         pg.goto(f"{server}/login?key={key}")
 
 
+def signed_in_context(browser, server: str, key: str, **options):
+    """A new browser context with a session: ``GET /login?key=`` through the context's own
+    request client (it shares the context's cookies), so no page renders the app for the
+    sign-in alone. Tests of the sign-in itself use :func:`sign_in`."""
+    context = browser.new_context(**options)
+    r = context.request.get(f"{server}/login?key={key}", max_redirects=0)
+    assert r.status == 303, r.text()
+    return context
+
+
 @pytest.fixture
-def page(browser, server, admin_key, machine, request):
-    """A signed-in page on the machine of the test; console errors fail the test."""
-    context = browser.new_context(viewport={"width": 1400, "height": 1000})
-    pg = context.new_page()
+def page(shared_context, server, machine, request):
+    """A signed-in page on the machine of the test; console errors fail the test. The pages
+    the test opens besides are closed with it."""
+    before = set(shared_context.pages)
+    pg = shared_context.new_page()
     errors = watch_errors(pg)
-    sign_in(pg, server, admin_key)
     pg.goto(f"{server}/?machine={machine['id']}")
     wait_ready(pg, "editor")
     pg.errors = errors
     yield pg
     ARTIFACTS.mkdir(exist_ok=True)
     pg.screenshot(path=str(ARTIFACTS / f"{request.node.name}.png"), full_page=True)
-    context.close()
+    for other in set(shared_context.pages) - before:
+        other.close()
     expected = [e for e in errors if "412" in e or "422" in e or "409" in e]
     assert [e for e in errors if e not in expected] == []
 

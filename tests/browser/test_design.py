@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from playwright.sync_api import expect
 
-from .conftest import ARTIFACTS, sign_in, wait_chart, watch_errors
+from .conftest import ARTIFACTS, signed_in_context, wait_chart, watch_errors
 from .test_navigation import AXE
 
 #: A search on FD-3's three groups and the exact checks take tens of seconds on a loaded box
@@ -17,10 +17,11 @@ def test_suggest_isolators_then_save_as_a_revision(
     browser, server, admin_key, machine, api
 ) -> None:
     # bypass_csp: axe is injected as an inline script (the app's CSP refuses those)
-    context = browser.new_context(viewport={"width": 1400, "height": 1000}, bypass_csp=True)
+    context = signed_in_context(
+        browser, server, admin_key, viewport={"width": 1400, "height": 1000}, bypass_csp=True
+    )
     page = context.new_page()
     errors = watch_errors(page)
-    sign_in(page, server, admin_key)
     try:
         _suggest_and_save(page, server, machine, api)
     finally:

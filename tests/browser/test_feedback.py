@@ -10,7 +10,7 @@ import httpx
 from playwright.sync_api import expect
 
 from ..live_server import create_key, healthy, start_server, stop_server, wait_until
-from .conftest import ARTIFACTS, open_view, sign_in, wait_chart, wait_ready
+from .conftest import ARTIFACTS, open_view, signed_in_context, wait_chart, wait_ready
 
 STALE = re.compile(r"(^|\s)stale(\s|$)")
 
@@ -116,9 +116,8 @@ def test_views_recover_after_an_outage_without_a_reload(browser, tmp_path):
     proc, base = start_server(database)
     try:
         wait_until(lambda: healthy(base), proc, "the server answered")
-        context = browser.new_context(viewport={"width": 1280, "height": 900})
+        context = signed_in_context(browser, base, key, viewport={"width": 1280, "height": 900})
         page = context.new_page()
-        sign_in(page, base, key)  # lands on the fleet overview
         page.goto(f"{base}/?machine=1")
         wait_ready(page, "editor")
         stop_server(proc)  # the server goes away while the page is open

@@ -22,7 +22,7 @@ import httpx
 import pytest
 
 from ..live_server import create_key, live_server
-from .conftest import sign_in, wait_ready, watch_errors
+from .conftest import signed_in_context, wait_ready, watch_errors
 
 #: a job may queue behind another and a worker's start-up on a loaded machine, ms
 SLOW_MS = 180_000
@@ -71,10 +71,9 @@ def job_page(browser, job_server, request):
     big = with_accessories(fd3, ACCESSORIES)
     r = httpx.post(f"{base}/api/machines", json=big | {"name": name}, headers=auth)
     assert r.status_code == 201, r.text
-    context = browser.new_context(viewport={"width": 1400, "height": 1000})
+    context = signed_in_context(browser, base, key, viewport={"width": 1400, "height": 1000})
     pg = context.new_page()
     errors = watch_errors(pg)
-    sign_in(pg, base, key)
     pg.goto(f"{base}/?machine={r.json()['id']}")
     wait_ready(pg, "editor")
     yield pg

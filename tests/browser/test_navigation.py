@@ -9,7 +9,7 @@ from urllib.parse import parse_qs, urlparse
 import pytest
 from playwright.sync_api import expect
 
-from .conftest import ARTIFACTS, open_view, sign_in, wait_ready
+from .conftest import ARTIFACTS, open_view, signed_in_context, wait_ready
 
 AXE = Path(__file__).resolve().parents[2] / "node_modules" / "axe-core" / "axe.min.js"
 VIEWS = ["fleet", "editor", "modes", "response", "operating", "snapshots", "condition", "history"]
@@ -104,9 +104,10 @@ def test_the_skip_link_is_first_and_jumps_to_the_content(page):
 def test_every_view_fits_narrow_and_laptop_screens(
     browser, server, admin_key, machine, width, height
 ):
-    context = browser.new_context(viewport={"width": width, "height": height})
+    context = signed_in_context(
+        browser, server, admin_key, viewport={"width": width, "height": height}
+    )
     pg = context.new_page()
-    sign_in(pg, server, admin_key)
     pg.goto(f"{server}/?machine={machine['id']}")
     wait_ready(pg, "editor")
     try:
@@ -148,9 +149,10 @@ def test_axe_finds_no_serious_or_critical_violation_in_any_view(
 ):
     assert AXE.exists(), "axe-core missing: run `make test` (npm ci installs it)"
     # CSP bypassed for this context only, so that the test can inject axe-core itself
-    context = browser.new_context(viewport={"width": 1280, "height": 900}, bypass_csp=True)
+    context = signed_in_context(
+        browser, server, admin_key, viewport={"width": 1280, "height": 900}, bypass_csp=True
+    )
     pg = context.new_page()
-    sign_in(pg, server, admin_key)
     pg.goto(f"{server}/?machine={machine['id']}")
     wait_ready(pg, "editor")
     pg.add_script_tag(path=str(AXE))

@@ -17,7 +17,7 @@ from app.dynamics.severity import DEFAULT_STANDARD, SEVERITY_LIMITS
 from app.dynamics.simulate import running_records
 from app.dynamics.uff_io import time_csv
 
-from .conftest import ARTIFACTS, open_view, sign_in, wait_chart, wait_ready
+from .conftest import ARTIFACTS, open_view, signed_in_context, wait_chart, wait_ready
 from .test_navigation import AXE
 
 SLOW_MS = 180_000  # the analysis on a loaded 2-core machine: seconds to tens of seconds
@@ -195,10 +195,11 @@ def test_axe_passes_on_the_condition_view_with_running_records(
     )
     assert r.status_code == 201, r.text
     # CSP bypassed for this context only, so that the test can inject axe-core itself
-    context = browser.new_context(viewport={"width": 1280, "height": 900}, bypass_csp=True)
+    context = signed_in_context(
+        browser, server, admin_key, viewport={"width": 1280, "height": 900}, bypass_csp=True
+    )
     try:
         pg = context.new_page()
-        sign_in(pg, server, admin_key)
         pg.goto(f"{server}/?machine={machine['id']}&view=condition")
         wait_ready(pg, "condition")
         pg.wait_for_selector("#rn-table tbody tr", timeout=SLOW_MS)

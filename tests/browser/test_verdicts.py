@@ -8,7 +8,7 @@ import math
 
 from playwright.sync_api import expect
 
-from .conftest import ARTIFACTS, open_view, sign_in, wait_chart, wait_ready
+from .conftest import ARTIFACTS, open_view, signed_in_context, wait_chart, wait_ready
 from .test_navigation import AXE
 
 WORN = {f"isolator-{i}": {"stiffness": 0.7} for i in range(1, 5)}
@@ -176,9 +176,10 @@ def test_verdicts_and_tooltips_pass_axe(browser, server, admin_key, machine, api
         f"{server}/api/machines/{mid}/snapshots", json={"label": "worn", "condition": WORN}
     )
     assert r.status_code == 201
-    context = browser.new_context(viewport={"width": 1280, "height": 900}, bypass_csp=True)
+    context = signed_in_context(
+        browser, server, admin_key, viewport={"width": 1280, "height": 900}, bypass_csp=True
+    )
     pg = context.new_page()
-    sign_in(pg, server, admin_key)
     pg.goto(f"{server}/?machine={mid}&view=operating")
     try:
         pg.wait_for_selector("#view-operating[data-state=ready]", timeout=60_000)
