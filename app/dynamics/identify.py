@@ -39,7 +39,7 @@ from scipy.stats import chi2
 from .assembly import assemble
 from .condition import apply_condition
 from .measurement import Channel, channel_rows, parse_channel
-from .modal import _exact_dense, dense_undamped_modes
+from .modal import dense_undamped_modes, exact_dense
 from .model import FloatArray, Issue, Machine, ModelError
 from .pairing import assign as _assign
 from .pairing import frequency_cost, mac_matrix, pair_by_mac, pair_damped
@@ -587,7 +587,7 @@ class _Problem:
             B = self.B0 + sum(
                 ((q - 1.0) * b for q, b in zip(phi, self.Bg, strict=True)), np.zeros_like(self.B0)
             )
-            p_all, wn_all, U = _exact_dense(B, lam_all, V_all, rigid)
+            p_all, wn_all, U = exact_dense(B, lam_all, V_all, rigid)
             own = np.array(pair_damped(V, U, self.M, w, wn_all))
             # measured poles are paired with the model's damped roots, on |p| and ζ (and the
             # shapes): two close modes can have their |p| in the reverse order of their ω

@@ -239,7 +239,7 @@ def _normalise_damped(z: ComplexArray) -> ComplexArray:
     return np.asarray(z / z[j, np.arange(z.shape[1])])
 
 
-def _exact_dense(
+def exact_dense(
     B: FloatArray, lam: FloatArray, V: FloatArray, rigid: np.ndarray[Any, np.dtype[np.bool_]]
 ) -> tuple[ComplexArray, FloatArray, ComplexArray]:
     """Exact damped roots and shapes, dense, in the (complete) undamped modal basis.
@@ -492,7 +492,7 @@ def _galerkin(
     rigid = sig <= rigid_threshold(op)
     Br = Phi.T @ (mats.B @ Phi)
     lam = np.where(rigid, 0.0, sig) ** 2
-    p, wn, Z = _exact_dense(Br, lam, np.eye(lam.size), rigid)
+    p, wn, Z = exact_dense(Br, lam, np.eye(lam.size), rigid)
     return p, wn, Phi @ Z
 
 
@@ -600,7 +600,7 @@ def modal_analysis(
         lam = omega**2
         report(progress, 0.4, "damped eigenproblem")
         if method == "exact":
-            p, wn, U = _exact_dense(mats.B, lam, V, rigid)
+            p, wn, U = exact_dense(mats.B, lam, V, rigid)
         else:
             p, wn, U = _paper_dense(M, mats.B, lam, V, rigid)
         omega, V, rigid = omega[:k], V[:, :k], rigid[:k]

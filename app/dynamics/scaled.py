@@ -29,9 +29,9 @@ from .model import FloatArray, Machine
 from .points import default_points, point_row
 from .spin import ComplexArray, SpinModel, drive, excitation_lines, rotor_speeds
 from .static import gravity_load, solve_static
-from .tracking import _oscillatory, oscillatory_roots
+from .tracking import oscillatory_indices, oscillatory_roots
 from .transmitted import floor_harmonics
-from .unbalance import _unbalance_at, unbalance_harmonics
+from .unbalance import unbalance_at, unbalance_harmonics
 
 
 @dataclass(frozen=True)
@@ -123,7 +123,7 @@ class ScaledModel:
         # left eigenvectors in the same solve: yᵀ A = p yᵀ with y = conj(vl), scaled so
         # that yᵀ x = 1 (first-order perturbation)
         roots, vl, vr = sla.eig(A, left=True, right=True)
-        idx = _oscillatory(roots)
+        idx = oscillatory_indices(roots)
         p, W, Y = roots[idx], vr[:, idx], np.conj(vl[:, idx])
         Y = Y / np.einsum("ij,ij->j", Y, W)[None, :]
         return Evaluation(self.undamped_omega(k_rows), p, W, Y, k_rows, b_rows)
@@ -149,7 +149,7 @@ class ScaledModel:
         b_rows = np.ones_like(k_rows) if b_rows is None else b_rows
         K = self.G.T @ ((self.k * k_rows)[:, None] * self.G)
         B = self.G.T @ ((self.b * b_rows)[:, None] * self.G)
-        _, vel2 = _unbalance_at(self.machine, B, K, self.M, self.point_rows, self.nominal_rpm)
+        _, vel2 = unbalance_at(self.machine, B, K, self.M, self.point_rows, self.nominal_rpm)
         rms = np.sqrt(vel2.reshape(-1, 3)) * 1e3
         return float(rms.max()) if rms.size else 0.0
 

@@ -9,7 +9,7 @@ the group draws one (rubber from one batch). The factors are a scrambled Halton 
 Each sample reuses the modal basis built once (:mod:`app.dynamics.scaled`): one SVD of the
 stiffness factor (3E × m) for the undamped ω and one eigen-solve of the 2m modal state
 matrix at the nominal speed for the damped roots, judged by the resonance zones' own band
-(:func:`app.dynamics.zones._band`), and one solve per rotor for the unbalance severity.
+(:func:`app.dynamics.zones.zone_edge`), and one solve per rotor for the unbalance severity.
 """
 
 from __future__ import annotations
@@ -27,7 +27,7 @@ from .progress import Progress, report
 from .results import Result, about
 from .scaled import ScaledModel, hz
 from .severity import DEFAULT_STANDARD, SEVERITY_LIMITS, severity_zone
-from .zones import _band
+from .zones import zone_edge
 
 #: Largest number of samples of one study.
 MAX_SAMPLES = 100_000
@@ -163,7 +163,7 @@ def tolerance_study(
     u = qmc.Halton(d=len(draws), scramble=True, seed=seed).random(samples)
     factors = 1.0 + (2.0 * u - 1.0) * np.asarray(widths)[None, :]
     margin = None if margin_percent is None else margin_percent / 100
-    low, up = _band(-1.0, margin), _band(1.0, margin)
+    low, up = zone_edge(-1.0, margin), zone_edge(1.0, margin)
     fe = model.excitation_hz(model.nominal_rpm)
     inside = np.zeros(samples, bool)
     zone_of: list[str] = []

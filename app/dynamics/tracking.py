@@ -47,7 +47,7 @@ DEGENERATE = 1e-7
 XTOL_RPM = 1e-4
 
 
-def _oscillatory(p: ComplexArray) -> np.ndarray[Any, Any]:
+def oscillatory_indices(p: ComplexArray) -> np.ndarray[Any, Any]:
     """Indices of the roots with Im p > 0, by ascending |p|."""
     keep = np.flatnonzero(p.imag > 1e-9 * np.maximum(np.abs(p), 1.0))
     return keep[np.argsort(np.abs(p[keep]), kind="stable")]
@@ -57,7 +57,7 @@ def oscillatory_roots(A: FloatArray) -> tuple[ComplexArray, ComplexArray]:
     """Roots with Im p > 0 of a real state matrix, ascending |p|, and their right
     eigenvectors (unit 2-norm columns)."""
     p, W = np.linalg.eig(A)
-    idx = _oscillatory(p)
+    idx = oscillatory_indices(p)
     return p[idx], W[:, idx]
 
 
@@ -89,7 +89,7 @@ class Sample:
     @classmethod
     def of(cls, rpm: float, A: FloatArray) -> Sample:
         p, W = np.linalg.eig(A)
-        idx = _oscillatory(p)
+        idx = oscillatory_indices(p)
         return cls(rpm, p[idx], W[:, idx], idx, _inverse(W))
 
     def share(self, V: ComplexArray) -> FloatArray:

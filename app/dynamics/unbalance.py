@@ -139,7 +139,7 @@ def unbalance_harmonics(
     return out
 
 
-def _unbalance_at(
+def unbalance_at(
     machine: Machine, B: FloatArray, K: FloatArray, M: FloatArray, rows: FloatArray, rpm: float
 ) -> tuple[FloatArray, FloatArray]:
     """Displacement peak (m, summed over the rotors' frequencies) and mean-square velocity
@@ -205,7 +205,7 @@ def unbalance_response(
     kept, unbounded = bounded_speeds(machine, speeds, progress)
     disp_rows, vel_rows = [], []
     for rpm in kept:
-        d, v2 = _unbalance_at(machine, mats.B, mats.C, mats.M, rows, rpm)
+        d, v2 = unbalance_at(machine, mats.B, mats.C, mats.M, rows, rpm)
         disp_rows.append(d)
         vel_rows.append(v2)
     grid = np.array(kept)

@@ -125,7 +125,7 @@ def resonance_zones(
     lo, hi = float(grid[0]), float(grid[-1])
     _, tr = track_modes(machine, grid, progress)
     report(progress, 0.9, "zone edges")
-    low_edge, up_edge = _band(-1.0, margin), _band(1.0, margin)
+    low_edge, up_edge = zone_edge(-1.0, margin), zone_edge(1.0, margin)
     d = drive(machine)
     nominal = d.speed_rpm_nominal
     found: list[Zone] = []
@@ -184,7 +184,7 @@ def resonance_zones(
     )
 
 
-def _band(side: float, margin: float | None) -> Curve:
+def zone_edge(side: float, margin: float | None) -> Curve:
     """The lower (side −1) or upper (+1) edge of the resonance band, Hz: f_n(1 ± ζ), the
     half-power band (ζ clipped at 0), or f_n(1 ± margin)."""
     if margin is not None:
