@@ -16,6 +16,8 @@ from tests.live_server import poll
 CONDITION = {"isolator": 0.75, "spindle-bearing": 0.85}
 REFS = ["5+X", "11+Y"]
 PREFER = {"Prefer": "respond-async"}
+#: How a verdict sentence words each status but "identifiable" (identify._verdict).
+NON_ANSWERS = ("not identifiable", "not determined by these data", "not a confident answer")
 
 
 @pytest.fixture(scope="module")
@@ -28,13 +30,30 @@ def impact(tmp_path_factory) -> tuple[fd3_impact.Test, bytes]:
 
 
 @pytest.fixture(scope="module")
+def long_impact(tmp_path_factory) -> bytes:
+    """A larger test of the same machine: three references and lines 8× as dense (18 177
+    lines, 81 FRFs). Its estimate at model order 100 takes several seconds even on an idle
+    machine (the two-reference one: about half a second), so a job's stages are written
+    many times (every jobs.MONITOR_S = 0.25 s) before it ends: work that outlasts the wait,
+    as the cancel tests of tests/services/test_jobs.py use."""
+    data = fd3_impact.condition(fd3_impact.preset(), CONDITION)
+    test = fd3_impact.impact_test(
+        data, fd3_impact.triaxial(data), [*REFS, "1+Z"], noise=0.02, seed=12, df=0.0625 / 8
+    )
+    path = Path(tmp_path_factory.mktemp("long")) / "long.uff"
+    fd3_impact.write_uff58(path, test)
+    return path.read_bytes()
+
+
+@pytest.fixture(scope="module")
 def api(tmp_path_factory):
-    # one worker process: the job test needs a process to cancel
-    with make_client(tmp_path_factory.mktemp("chain"), analysis_workers=1) as c:
+    # one worker process: the job test needs a process to cancel; the long test's
+    # estimate at order 100 costs 81 × 18177 × 200² = 5.9e10 (the default limit: 5e10)
+    with make_client(tmp_path_factory.mktemp("chain"), analysis_workers=1, max_cost_ema=1e11) as c:
         yield c
 
 
-def _uploaded(api, uff: bytes, label: str) -> int:
+def _uploaded(api, uff: bytes, label: str, references: int = 2) -> int:
     r = api.post("/api/machines/1/snapshots", json={"label": label, "condition": {}})
     assert r.status_code == 201, r.text[:500]
     sid = int(r.json()["id"])
@@ -44,7 +63,7 @@ def _uploaded(api, uff: bytes, label: str) -> int:
     )
     assert up.status_code == 201, up.text[:500]
     summary = up.json()[0]["summary"]
-    assert summary["coherence"] and len(summary["references"]) == 2
+    assert summary["coherence"] and len(summary["references"]) == references
     return sid
 
 
@@ -111,12 +130,13 @@ def test_uneven_lines_are_refused_naming_the_field(api, impact):
     assert api.get(f"/api/snapshots/{sid}/modal-estimate").status_code == 404
 
 
-def test_the_estimate_as_a_job_reports_stages_and_cancels(api, impact):
+def test_the_estimate_as_a_job_reports_stages_and_cancels(api, long_impact):
     """Prefer: respond-async → 202 and a job whose message names the band and the model
     order while it runs; a cancel stops it (state cancelled, no result, nothing stored);
     a second job runs to the end and its result is the estimate."""
-    sid = _uploaded(api, impact[1], "job")
-    r = api.post(f"/api/snapshots/{sid}/modal-estimate", json={"f_min_hz": 0.5}, headers=PREFER)
+    sid = _uploaded(api, long_impact, "job", references=3)
+    body = {"f_min_hz": 0.5, "max_order": 100}
+    r = api.post(f"/api/snapshots/{sid}/modal-estimate", json=body, headers=PREFER)
     assert r.status_code == 202, r.text[:500]
     location = r.headers["Location"]
     s = poll(
@@ -130,7 +150,7 @@ def test_the_estimate_as_a_job_reports_stages_and_cancels(api, impact):
     assert api.get(f"{location}/result").status_code == 409
     assert api.get(f"/api/snapshots/{sid}/modal-estimate").status_code == 404
 
-    r = api.post(f"/api/snapshots/{sid}/modal-estimate", json={"f_min_hz": 0.5}, headers=PREFER)
+    r = api.post(f"/api/snapshots/{sid}/modal-estimate", json=body, headers=PREFER)
     result = _finished(api, r.headers["Location"])
     assert result["modes"] and result["measured"]["frequency_error"]
     assert api.get(f"/api/snapshots/{sid}/modal-estimate").status_code == 200
@@ -154,4 +174,5 @@ def test_identification_of_the_estimate(api, estimate):
             assert lo <= truth[name] <= hi, (name, g)
             assert "not identifiable" not in g["verdict"]
         else:
-            assert "not identifiable" in g["verdict"] or "ambiguous" in g["verdict"], g
+            # no number stated as the answer: the sentence says which kind of non-answer
+            assert any(w in g["verdict"] for w in NON_ANSWERS), g
