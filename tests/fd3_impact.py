@@ -217,6 +217,26 @@ def write_uff58(path: Path, test: Test) -> None:
     uff.write_sets(sets, mode="add")
 
 
+#: The long test's references and its estimate's model order (tests that must see a job's
+#: stages before it ends, or cancel it while it runs).
+LONG_REFERENCES = ["5+X", "11+Y", "1+Z"]
+LONG_ORDER = 100
+#: The long estimate's cost, 81 FRFs × 18 177 lines × (2 × 100)² = 5.9e10, is over the
+#: default MAX_COST_EMA (5e10): the servers that run it raise the limit to this.
+LONG_MAX_COST = 1e11
+
+
+def write_long_test(path: Path, factors: dict[str, float]) -> Path:
+    """A larger impact test of FD-3 under ``factors``: three references and lines 8× as
+    dense as the default (18 177 lines, 81 FRFs, 37 MB of UFF58). Its estimate at
+    LONG_ORDER takes several seconds on an idle machine (two references at the default
+    lines: about half a second), so a job's stages are written many times before it ends."""
+    data = condition(preset(), factors)
+    test = impact_test(data, triaxial(data), LONG_REFERENCES, seed=12, df=0.0625 / 8)
+    write_uff58(path, test)
+    return path
+
+
 def modal_peak_snr(test: Test) -> np.ndarray:
     """Per mode: the largest ratio, over FRFs, of the mode's own accelerance term at its
     resonance line to the noise σ there (how far the mode stands above the noise)."""

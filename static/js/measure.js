@@ -62,7 +62,9 @@ export function section(snaps, render) {
         h("input", { id: "ms-f-min", type: "number", min: "0", step: "any", class: "narrow", placeholder: "default" }),
         " ", h("label", { for: "ms-f-max", text: "to " }),
         h("input", { id: "ms-f-max", type: "number", min: "0", step: "any", class: "narrow", placeholder: "default" }),
-        " Hz (empty: the default band for the data)"),
+        " Hz (empty: the default band for the data); ",
+        h("label", { for: "ms-order", text: "highest model order " }),
+        h("input", { id: "ms-order", type: "number", min: "4", max: "100", step: "1", class: "narrow", placeholder: "40" })),
       h("p", {},
         h("button", { type: "button", id: "ms-estimate", onclick: guard((e) => run("estimate", e, estimate)) }, "Estimate modes"),
         " ", h("span", { id: "ms-progress", class: "stage", hidden: true },
@@ -194,7 +196,7 @@ async function estimate() {
   view.message.textContent = "starting the estimate…";
   box.hidden = false;
   const body = {};
-  for (const [id, key] of [["#ms-f-min", "f_min_hz"], ["#ms-f-max", "f_max_hz"]]) {
+  for (const [id, key] of [["#ms-f-min", "f_min_hz"], ["#ms-f-max", "f_max_hz"], ["#ms-order", "max_order"]]) {
     const v = root.querySelector(id).value.trim();
     if (v) body[key] = Number(v);
   }

@@ -31,25 +31,18 @@ def impact(tmp_path_factory) -> tuple[fd3_impact.Test, bytes]:
 
 @pytest.fixture(scope="module")
 def long_impact(tmp_path_factory) -> bytes:
-    """A larger test of the same machine: three references and lines 8× as dense (18 177
-    lines, 81 FRFs). Its estimate at model order 100 takes several seconds even on an idle
-    machine (the two-reference one: about half a second), so a job's stages are written
-    many times (every jobs.MONITOR_S = 0.25 s) before it ends: work that outlasts the wait,
-    as the cancel tests of tests/services/test_jobs.py use."""
-    data = fd3_impact.condition(fd3_impact.preset(), CONDITION)
-    test = fd3_impact.impact_test(
-        data, fd3_impact.triaxial(data), [*REFS, "1+Z"], noise=0.02, seed=12, df=0.0625 / 8
-    )
+    """The generator's long test (fd3_impact.write_long_test): work that outlasts the
+    wait, as the cancel tests of tests/services/test_jobs.py use."""
     path = Path(tmp_path_factory.mktemp("long")) / "long.uff"
-    fd3_impact.write_uff58(path, test)
-    return path.read_bytes()
+    return fd3_impact.write_long_test(path, CONDITION).read_bytes()
 
 
 @pytest.fixture(scope="module")
 def api(tmp_path_factory):
-    # one worker process: the job test needs a process to cancel; the long test's
-    # estimate at order 100 costs 81 × 18177 × 200² = 5.9e10 (the default limit: 5e10)
-    with make_client(tmp_path_factory.mktemp("chain"), analysis_workers=1, max_cost_ema=1e11) as c:
+    # one worker process: the job test needs a process to cancel; the long estimate needs
+    # a higher cost limit than the default
+    limit = fd3_impact.LONG_MAX_COST
+    with make_client(tmp_path_factory.mktemp("chain"), analysis_workers=1, max_cost_ema=limit) as c:
         yield c
 
 
@@ -135,7 +128,7 @@ def test_the_estimate_as_a_job_reports_stages_and_cancels(api, long_impact):
     order while it runs; a cancel stops it (state cancelled, no result, nothing stored);
     a second job runs to the end and its result is the estimate."""
     sid = _uploaded(api, long_impact, "job", references=3)
-    body = {"f_min_hz": 0.5, "max_order": 100}
+    body = {"f_min_hz": 0.5, "max_order": fd3_impact.LONG_ORDER}
     r = api.post(f"/api/snapshots/{sid}/modal-estimate", json=body, headers=PREFER)
     assert r.status_code == 202, r.text[:500]
     location = r.headers["Location"]

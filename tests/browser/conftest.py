@@ -15,6 +15,7 @@ from pathlib import Path
 import httpx
 import pytest
 
+from .. import fd3_impact
 from ..live_server import create_key, live_server
 
 ARTIFACTS = Path(__file__).resolve().parents[2] / "test-artifacts"
@@ -34,8 +35,23 @@ def admin_key(ui_database) -> str:
 
 @pytest.fixture(scope="session")
 def server(ui_database, admin_key) -> Iterator[str]:
-    with live_server(ui_database) as srv:
+    # the wizard's long impact test (tests/fd3_impact.py) costs more than the default limit
+    env = {"MAX_COST_EMA": str(fd3_impact.LONG_MAX_COST)}
+    with live_server(ui_database, env=env) as srv:
         yield srv.base
+
+
+#: The condition of the long impact test the browser's EMA tests upload.
+LONG_CONDITION = {"isolator": 0.75, "spindle-bearing": 0.85}
+
+
+@pytest.fixture(scope="session")
+def long_impact_file(tmp_path_factory) -> Path:
+    """The generator's long impact test of FD-3 under LONG_CONDITION, as UFF58: an
+    estimate that lasts long enough to be seen running, and cancelled (made once per
+    worker: 18 177 lines of direct solves take some seconds)."""
+    path = tmp_path_factory.mktemp("long") / "fd3-impact-2pct.uff"
+    return fd3_impact.write_long_test(path, LONG_CONDITION)
 
 
 @pytest.fixture(scope="session")

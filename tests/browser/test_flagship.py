@@ -1,26 +1,24 @@
 """The flagship in the browser: the chain of the API's end-to-end test on an impact test
 from the independent generator (tests/fd3_impact.py, not app.dynamics.simulate): FD-3
-with the isolators at 75 % and the spindle bearings at 85 %, two references, 2 % relative
-noise, lines from 0.5 Hz, written as UFF58 by pyuff's own writer. Through the New
+with the isolators at 75 % and the spindle bearings at 85 %: its long test (three
+references, 2 % relative noise, 18 177 lines from 0.5 Hz, several seconds of estimate, so
+the page is seen showing the stages), written as UFF58 by pyuff's own writer. Through the New
 measurement wizard: snapshot and file in one step, the estimate as a job whose stages
 the page shows, the stabilisation chart, identification, and the verdict; plus the
 editor's measurement points and the mode view's drawing of them."""
 
 import re
-from pathlib import Path
 
 import pytest
 from playwright.sync_api import expect
 
 from tests import fd3_impact
 
-from .conftest import open_view, wait_chart
+from .conftest import LONG_CONDITION, open_view, wait_chart
 from .test_wizard import axe_ready_page, axe_violations, store_new
 
-SLOW_MS = 600_000  # the estimate of 2 × 27 FRFs on 2393 lines on a loaded 2-core machine
-CONDITION = {"isolator": 0.75, "spindle-bearing": 0.85}
-TRUTH = {"isolator": 0.75, "spindle-bearing": 0.85, "rotor-bearing": 1.0}
-REFS = ["5+X", "11+Y"]
+SLOW_MS = 600_000  # the estimate of 3 × 27 FRFs on 18 177 lines on a loaded 2-core machine
+TRUTH = {"rotor-bearing": 1.0} | LONG_CONDITION
 #: how a group's sentence words each stiffness status (app/dynamics/identify.py)
 STATED = {
     "identifiable": r"stiffness \d+%",
@@ -30,15 +28,6 @@ STATED = {
 }
 
 
-@pytest.fixture(scope="module")
-def impact_file(tmp_path_factory) -> Path:
-    data = fd3_impact.condition(fd3_impact.preset(), CONDITION)
-    test = fd3_impact.impact_test(data, fd3_impact.triaxial(data), REFS, noise=0.02, seed=11)
-    path = tmp_path_factory.mktemp("flagship") / "fd3-impact-2pct.uff"
-    fd3_impact.write_uff58(path, test)
-    return path
-
-
 @pytest.fixture
 def axe_page(browser, server, admin_key, machine, request):
     with axe_ready_page(browser, server, admin_key, machine["id"], request.node.name) as pg:
@@ -46,13 +35,14 @@ def axe_page(browser, server, admin_key, machine, request):
 
 
 @pytest.mark.slow
-def test_impact_test_to_a_verdict_in_the_browser(axe_page, api, server, machine, impact_file):
+def test_impact_test_to_a_verdict_in_the_browser(axe_page, api, server, machine, long_impact_file):
     pg = axe_page
     open_view(pg, "condition")
-    note = "two hammer references, 5+X and 11+Y"
-    sid = store_new(pg, "impact test, isolators suspect", note, impact_file)
-    expect(pg.locator("#ms-list li").first).to_contain_text("27 responses × 2 references")
+    note = "three hammer references, 5+X, 11+Y and 1+Z"
+    sid = store_new(pg, "impact test, isolators suspect", note, long_impact_file)
+    expect(pg.locator("#ms-list li").first).to_contain_text("27 responses × 3 references")
     pg.fill("#ms-f-min", "0.5")
+    pg.fill("#ms-order", str(fd3_impact.LONG_ORDER))
     pg.click("#ms-estimate")
     # the estimate's progress, in words, while identification waits for it
     stage = pg.locator("#ms-stage")

@@ -41,17 +41,6 @@ def quick_file(tmp_path_factory) -> Path:
     return _uff(tmp_path_factory.mktemp("wizard") / "fd3 impact.uff", QUICK, 150.0)
 
 
-@pytest.fixture(scope="module")
-def long_file(tmp_path_factory) -> Path:
-    """An estimate that lasts long enough to be cancelled: 2393 lines (0.5–150 Hz by
-    0.0625 Hz), from the independent generator (quick to make: direct solves)."""
-    data = fd3_impact.preset()
-    test = fd3_impact.impact_test(data, fd3_impact.triaxial(data), ["5+X", "11+Y"], seed=3)
-    path = tmp_path_factory.mktemp("wizard") / "fd3-long.uff"
-    fd3_impact.write_uff58(path, test)
-    return path
-
-
 @contextmanager
 def axe_ready_page(browser, server: str, key: str, machine_id: int, name: str) -> Iterator[Any]:
     """A signed-in page on a machine that may inject axe-core (CSP bypassed for this
@@ -121,6 +110,7 @@ def store_new(pg, label: str, note: str, file: Path, day: str | None = None) -> 
     return int(pg.locator("#id-snapshot").input_value())
 
 
+OCTETS = "application/octet-stream"
 CONTROLS = ["#sign-out", "#machine-select", "#ms-upload", "#ms-estimate", "#ms-cancel", "#id-run"]
 
 
@@ -160,11 +150,9 @@ def test_the_wizard_from_a_uff_file_to_a_verdict(axe_page, api, server, machine,
     assert frfs is not None and frfs.H.shape[:2] == (27, 7)
 
     pg.click("#ms-estimate")
-    # the next step waits for this one; the estimate shows its stage in words
+    # the next step waits for this one (its stages in words: the cancel test, whose
+    # estimate lasts long enough to be seen running; this one may end within a second)
     _steps_disabled(pg)
-    expect(pg.locator("#ms-stage")).to_contain_text("model order", timeout=SLOW_MS)
-    expect(pg.locator("#id-run")).to_be_disabled()
-    assert uncovered(pg, CONTROLS) == []
     pg.wait_for_selector("#ms-modes tbody tr", timeout=SLOW_MS)
     wait_chart(pg, "ms-chart", 2)  # the stabilisation chart: stable and not stable poles
     expect(pg.locator("#ms-progress")).to_be_hidden()
@@ -194,7 +182,7 @@ def test_the_wizard_from_a_uff_file_to_a_verdict(axe_page, api, server, machine,
 
 
 @pytest.mark.slow
-def test_cancel_stops_the_estimate_and_stores_nothing(page, api, server, machine, long_file):
+def test_cancel_stops_the_estimate_and_stores_nothing(page, api, server, machine, long_impact_file):
     r = api.post(
         f"{server}/api/machines/{machine['id']}/snapshots",
         json={"label": "impact test to cancel", "condition": {}},
@@ -202,15 +190,24 @@ def test_cancel_stops_the_estimate_and_stores_nothing(page, api, server, machine
     sid = r.json()["id"]
     up = api.post(
         f"{server}/api/snapshots/{sid}/measurements",
-        files=[("files", (long_file.name, long_file.read_bytes(), "application/octet-stream"))],
+        files=[
+            (
+                "files",
+                (long_impact_file.name, long_impact_file.read_bytes(), "application/octet-stream"),
+            )
+        ],
     )
     assert up.status_code == 201, up.text
     open_view(page, "condition")
     page.select_option("#id-snapshot", str(sid))
-    expect(page.locator("#ms-list li").first).to_contain_text("27 responses × 2 references")
+    expect(page.locator("#ms-list li").first).to_contain_text("27 responses × 3 references")
+    page.fill("#ms-order", str(fd3_impact.LONG_ORDER))
     page.click("#ms-estimate")
     _steps_disabled(page)
+    # the estimate shows its stage in words, and no busy indicator covers a control
     expect(page.locator("#ms-stage")).to_contain_text("model order", timeout=SLOW_MS)
+    expect(page.locator("#id-run")).to_be_disabled()
+    assert uncovered(page, CONTROLS) == []
     page.click("#ms-cancel")
     expect(page.locator("#ms-estimate-feedback")).to_contain_text(
         "Cancelled: the estimate stopped", timeout=SLOW_MS
