@@ -103,5 +103,6 @@ def modal_estimate(
     summary="The snapshot's stored modal estimate",
     dependencies=[VIEWER],
 )
-def get_modal_estimate(snapshot_id: SnapshotId, session: SessionDep) -> ModalEstimateOut:
-    return ModalEstimateOut.model_validate(measurements.stored_estimate(session, snapshot_id))
+def get_modal_estimate(snapshot_id: SnapshotId, session: SessionDep) -> Response:
+    stored = measurements.stored_estimate(session, snapshot_id)
+    return json_text(ModalEstimateOut.model_validate(stored).model_dump_json())

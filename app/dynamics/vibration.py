@@ -27,7 +27,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 import scipy.optimize as opt
@@ -115,6 +115,10 @@ SPEED_PEAK_TO_FLOOR = 25.0
 SPEED_UNKNOWN = "speed unknown: give speed_rpm"
 
 
+#: where a running analysis's drive speed came from
+SpeedSource = Literal["given", "tachometer", "estimated", "unknown"]
+
+
 @dataclass(frozen=True)
 class SpeedEstimate:
     """The drive speed an analysis used: rpm (None: unknown), where it came from
@@ -123,7 +127,7 @@ class SpeedEstimate:
     when unknown, why."""
 
     rpm: float | None
-    source: str
+    source: SpeedSource
     uncertainty_rpm: float | None = None
     peak_to_floor: float | None = None
     message: str | None = None

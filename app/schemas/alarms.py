@@ -7,100 +7,17 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
+from app.dynamics.running import RunningDocument
+
+from .derive import response_model
+
 Status = Literal["ok", "warning", "alarm"]
 LimitKind = Literal["severity", "factor", "mode_shift"]
 
 
-class OrderPeakOut(BaseModel):
-    rotor: str = Field(description="the rotor's body")
-    order: float = Field(description="× the rotor's speed (1 unbalance, z a z-knife cutter)")
-    frequency_hz: float
-    velocity_mm_s: float = Field(description="velocity amplitude (peak), mm/s")
-    phase_deg: float | None = Field(
-        description="phase against the same order at the reference channel, deg (None: "
-        "no reference given)"
-    )
-
-
-class ChannelOut(BaseModel):
-    channel: str = Field(
-        description="node and UFF direction, e.g. 12+X; 12+X#2 for the 2nd record of a "
-        "channel recorded more than once (each record is kept apart)"
-    )
-    node: int
-    direction: int = Field(description="UFF direction code ±1..±3 (±X, ±Y, ±Z)")
-    body: str
-    point: list[float] = Field(description="body frame, m")
-    label: str | None = None
-    velocity_rms_mm_s: float = Field(description="overall RMS velocity in the band, mm/s")
-    zone: Literal["A", "B", "C", "D"]
-    peaks: list[OrderPeakOut]
-
-
-class UnbalanceOut(BaseModel):
-    rotor: str
-    frequency_hz: float = Field(description="the rotor's 1×, Hz")
-    model_unbalance_kg_m: float = Field(description="the definition's unbalance, kg·m")
-    ratio: float = Field(description="measured 1× / the model's response to that unbalance")
-    unbalance_kg_m: float = Field(description="estimated actual unbalance U, kg·m")
-    eccentricity_m: float = Field(description="e = U / rotor mass, m")
-    g_mm_s: float = Field(description="e Ω, mm/s (ISO 21940-11)")
-    grade: str = Field(description="the smallest ISO 21940-11 grade holding it, e.g. G6.3")
-    fit: float = Field(description="relative residual of the 1× ratio fit over the channels")
-    channels: list[OneByOneOut] = Field(description="measured 1× beside the model's, per channel")
-
-
-class OneByOneOut(BaseModel):
-    channel: str
-    measured_mm_s: float = Field(description="measured 1× velocity amplitude, mm/s")
-    model_mm_s: float = Field(description="the model's 1× from the definition's unbalance, mm/s")
-    measured_phase_deg: float
-    model_phase_deg: float
-
-
-class SpectrumOut(BaseModel):
-    frequency_hz: list[float] = Field(description="lines up to the band's upper edge, Hz")
-    velocity_rms_mm_s: dict[str, list[float]] = Field(
-        description="per channel, the RMS velocity of each line √(PSD·Δf), mm/s"
-    )
-
-
-SpeedSource = Literal["given", "tachometer", "estimated", "unknown"]
-
-
-class RunningResultOut(BaseModel):
-    speed_rpm: float | None = Field(
-        description="the drive's speed, rpm; null: unknown (see speed_message): severity "
-        "only, no order peaks and no unbalance estimate"
-    )
-    speed_estimated: bool = Field(description="true: estimated from the 1× lines")
-    speed_source: SpeedSource = Field(
-        description="given (speed_rpm sent: wins), tachometer (an rpm record: wins over an "
-        "estimate), estimated (the rotors' 1× lines within ±10 % of the nominal speed) or "
-        "unknown (no estimate stood)"
-    )
-    speed_uncertainty_rpm: float | None = Field(
-        None,
-        description="standard uncertainty of speed_rpm, rpm: the tachometer's standard "
-        "deviation, or the estimate's Cramér–Rao bound; null for a given speed (exact)",
-    )
-    speed_peak_to_floor: float | None = Field(
-        None,
-        description="an estimate's peak of summed 1× power over the search window's median "
-        "(it stands from 25 up); null when not estimated",
-    )
-    speed_message: str | None = Field(
-        None, description="why the speed is unknown ('speed unknown: give speed_rpm …')"
-    )
-    rotor_speeds_rpm: dict[str, float]
-    standard: str
-    band_hz: list[float]
-    zone_limits_mm_s: list[float] = Field(description="A/B, B/C, C/D boundaries, mm/s RMS")
-    worst_zone: Literal["A", "B", "C", "D"]
-    worst_channel: str
-    channels: list[ChannelOut]
-    unbalance: list[UnbalanceOut]
-    spectrum: SpectrumOut
+class RunningResultOut(response_model(RunningDocument)):  # type: ignore[misc]
+    """The running analysis as stored and answered: the core's document
+    (:class:`app.dynamics.running.RunningDocument`)."""
 
     @model_validator(mode="before")
     @classmethod
@@ -240,6 +157,3 @@ class DeliveryOut(BaseModel):
     error: str
     at: datetime
     body: str = Field(description="the JSON body sent (signed as is)")
-
-
-UnbalanceOut.model_rebuild()

@@ -8,6 +8,9 @@ from typing import Any, Literal
 from pydantic import BaseModel, ConfigDict, Field
 
 from app.dynamics.definition import FiniteFloat
+from app.dynamics.ema.document import EmaDocument
+
+from .derive import response_model
 
 
 class MeasurementOut(BaseModel):
@@ -64,52 +67,18 @@ class ModalEstimateRequest(BaseModel):
     )
 
 
-class EstimatedMode(BaseModel):
-    frequency_hz: float = Field(description="natural frequency |p|/2π, Hz")
-    damping_ratio: float = Field(description="−Re p/|p|")
-    model_mode: int = Field(description="the model's damped mode it is paired with (1-based)")
-    model_frequency_hz: float = Field(description="that mode's natural frequency, Hz")
-    mac_model: float = Field(description="MAC with the model's shape at the measured channels")
-    order: int = Field(description="the pLSCF model order (number of poles) it was taken from")
-    frequency_error: float = Field(description="relative standard deviation of frequency_hz")
-    damping_error: float = Field(description="relative standard deviation of damping_ratio")
-    mac_error: float = Field(description="1 − MAC that the noise leaves on the shape")
-    shape_real: list[float] = Field(description="shape at the response channels, real part")
-    shape_imag: list[float] = Field(description="imaginary part (unit norm overall)")
-
-
-class Stabilisation(BaseModel):
-    order: list[int]
-    frequency_hz: list[float]
-    damping_ratio: list[float]
-    stable: list[bool] = Field(
-        description="stable against the order below: frequency, damping and participation MAC"
-    )
-
-
-class ModalEstimateOut(BaseModel):
-    """The estimate, stored with the snapshot; its modes are the snapshot's measured data."""
-
-    band_hz: list[float]
-    modes: list[EstimatedMode]
-    responses: list[str] = Field(description="response channels, e.g. '11+X'")
-    references: list[str] = Field(description="reference (hammer) channels")
-    reconstruction_error: list[list[float]] = Field(
-        description="‖H − H_fit‖/‖H‖ in the band, per response (rows) × reference"
-    )
-    mac: list[list[float]] = Field(
-        description="MAC of each estimated mode (rows) with each model damped mode"
-    )
-    warnings: list[str] = Field(
-        default_factory=list,
-        description="model modes in the band that no pole matched: merged close pairs "
-        "(the references do not separate them) or modes not found",
-    )
-    stabilisation: Stabilisation
-    chart: dict[str, Any] = Field(description="the stabilisation diagram, a Plotly figure")
-    measured: dict[str, Any] = Field(
-        description="the measured data stored with the snapshot (frequencies, damping "
-        "ratios, per-mode frequency_error, damping_error and mac_error, shape_points and "
-        "mode_shapes)"
-    )
-    estimated_by: str | None = None
+ModalEstimateOut = response_model(
+    EmaDocument,
+    "ModalEstimateOut",
+    "The estimate, stored with the snapshot; its modes are the snapshot's measured data.",
+    chart=(dict[str, Any], Field(description="the stabilisation diagram, a Plotly figure")),
+    measured=(
+        dict[str, Any],
+        Field(
+            description="the measured data stored with the snapshot (frequencies, damping "
+            "ratios, per-mode frequency_error, damping_error and mac_error, shape_points "
+            "and mode_shapes)"
+        ),
+    ),
+    estimated_by=(str | None, Field(None, description="who ran it: 'NAME (key N)'")),
+)

@@ -167,7 +167,6 @@ def modal_estimate(
     points = machine.measurement_points
     result = estimate_modes(frfs, machine, points, settings, progress=progress)
     out = result.to_dict()
-    out["mac"] = result.mac.tolist()
     out["measured"] = measured_dict(result, shapes=params.get("shapes", True))
     return out
 

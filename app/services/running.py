@@ -13,7 +13,6 @@ machine definitions carry their own ``measurement_points``).
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -31,10 +30,9 @@ from app.dynamics.measurement import (
     parse_record_label,
 )
 from app.dynamics.model import Issue
-from app.dynamics.severity import SEVERITY_LIMITS
-from app.dynamics.spin import rotor_speeds
+from app.dynamics.running import running_document
 from app.dynamics.uff_io import DataError, TimeRecord, read_measurement
-from app.dynamics.vibration import RunningAnalysis, analyse_running
+from app.dynamics.vibration import analyse_running
 from app.errors import LimitExceeded, NotFound
 from app.store import measurements as store
 from app.store.machines import definition_of, get_machine, machine_of
@@ -145,95 +143,6 @@ def read_records(files: Sequence[Upload]) -> tuple[str, list[TimeRecord]]:
     return formats[0], records
 
 
-def _unbalance_out(analysis: RunningAnalysis, names: Sequence[str]) -> list[dict[str, Any]]:
-    """The unbalance estimates as stored (UnbalanceOut), the 1× per record by its label."""
-    return [
-        {
-            "rotor": u.rotor,
-            "frequency_hz": u.frequency_hz,
-            "model_unbalance_kg_m": u.model_unbalance_kg_m,
-            "ratio": u.ratio,
-            "unbalance_kg_m": u.unbalance_kg_m,
-            "eccentricity_m": u.eccentricity_m,
-            "g_mm_s": u.g_mm_s,
-            "grade": u.grade,
-            "fit": u.fit,
-            "channels": [
-                {
-                    "channel": n,
-                    "measured_mm_s": 1e3 * abs(m),
-                    "model_mm_s": 1e3 * abs(o),
-                    "measured_phase_deg": math.degrees(np.angle(m)),
-                    "model_phase_deg": math.degrees(np.angle(o)),
-                }
-                for n, m, o in zip(names, u.measured, u.model, strict=True)
-            ],
-        }
-        for u in analysis.unbalance
-    ]
-
-
-def _result(
-    analysis: RunningAnalysis,
-    machine: Machine,
-    points: Sequence[MeasurementPoint],
-) -> dict[str, Any]:
-    """The stored (and answered) JSON of an analysis: RunningResultOut."""
-    by_node = {p.node: p for p in points}
-    f = analysis.frequency_hz
-    keep = f <= analysis.band_hz[1]
-    df = float(f[1] - f[0])
-    channels = []
-    spectra: dict[str, list[float]] = {}
-    for c, psd in zip(analysis.channels, analysis.velocity_psd, strict=True):
-        p = by_node[c.channel.node]
-        name = c.label or str(c.channel)
-        channels.append(
-            {
-                "channel": name,
-                "node": c.channel.node,
-                "direction": c.channel.direction,
-                "body": p.body,
-                "point": list(p.point),
-                "label": p.label,
-                "velocity_rms_mm_s": c.velocity_rms_mm_s,
-                "zone": c.zone,
-                "peaks": [
-                    {
-                        "rotor": k.rotor,
-                        "order": k.order,
-                        "frequency_hz": k.frequency_hz,
-                        "velocity_mm_s": k.velocity_mm_s,
-                        "phase_deg": k.phase_deg,
-                    }
-                    for k in c.peaks
-                ],
-            }
-        )
-        spectra[name] = (1e3 * np.sqrt(psd[keep] * df)).tolist()
-    worst = max(analysis.channels, key=lambda c: c.velocity_rms_mm_s)
-    names = [c.label or str(c.channel) for c in analysis.channels]
-    speed = analysis.speed
-    unbalance = _unbalance_out(analysis, names)
-    return {
-        "speed_rpm": speed.rpm,
-        "speed_estimated": speed.source == "estimated",
-        "speed_source": speed.source,
-        "speed_uncertainty_rpm": speed.uncertainty_rpm,
-        "speed_peak_to_floor": speed.peak_to_floor,
-        "speed_message": speed.message,
-        "rotor_speeds_rpm": {} if speed.rpm is None else rotor_speeds(machine, speed.rpm),
-        "standard": analysis.standard,
-        "band_hz": list(analysis.band_hz),
-        "zone_limits_mm_s": list(SEVERITY_LIMITS[analysis.standard]),
-        "worst_zone": analysis.worst_zone,
-        "worst_channel": worst.label or str(worst.channel),
-        "channels": channels,
-        "unbalance": unbalance,
-        "spectrum": {"frequency_hz": f[keep].tolist(), "velocity_rms_mm_s": spectra},
-    }
-
-
 def analyse(
     machine: Machine,
     points: Sequence[MeasurementPoint],
@@ -271,7 +180,7 @@ def analyse(
         reference=reference,
         nperseg=seg,
     )
-    return _result(res, machine, points)
+    return running_document(res, machine, points).to_dict()
 
 
 def _stored_file(f: Upload) -> dict[str, Any]:

@@ -2,6 +2,8 @@
 data came from, and the flagship chain (worn isolators → impact test → UFF → EMA →
 identification)."""
 
+import json
+
 import numpy as np
 import pytest
 
@@ -13,6 +15,7 @@ from app.dynamics.ema import (
     measured_dict,
     to_measured,
 )
+from app.dynamics.ema.document import EmaDocument
 from app.dynamics.identify import identify
 from app.dynamics.measurement import (
     FD3_MEASUREMENT_POINTS,
@@ -94,6 +97,18 @@ def test_stabilisation_diagram(baseline):
     stable = next(t for t in fig.data if t.name == "stable")
     assert len(stable.x) == int(d.stable.sum())
     assert fig.layout.yaxis.title.text == "model order"
+
+
+def test_the_document_is_the_estimate_and_reads_back(baseline):
+    """The document carries each mode's numbers from the estimate's arrays (the model mode
+    1-based, its number the modal result's) and reads back to the same document."""
+    _, res = baseline
+    doc = res.document()
+    assert [m.frequency_hz for m in doc.modes] == res.frequencies_hz.tolist()
+    assert [m.model_mode for m in doc.modes] == [k + 1 for k in res.model_mode]
+    assert [m.number for m in doc.modes] == res.numbers
+    assert doc.mac == res.mac.tolist() and doc.stabilisation.stable == res.diagram.stable.tolist()
+    assert EmaDocument.from_dict(json.loads(json.dumps(res.to_dict()))) == doc
 
 
 def test_ema_rejects_bad_input(fd3, points, baseline):

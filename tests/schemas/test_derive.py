@@ -70,3 +70,18 @@ def test_nested_results_are_the_models_the_api_names() -> None:
     assert nested == list[response_model(Zone)]
     assert response_model(Zone).__name__ == "ZoneOut"
     assert response_model(CampbellMode).__name__ == "CampbellMode"
+
+
+def test_the_modal_estimate_is_its_core_document_plus_what_the_service_adds() -> None:
+    """The API's modal estimate: the core's document (every field of EmaDocument and of its
+    nested modes, described there), plus the chart, the measured data and who ran it."""
+    from app.dynamics.ema.document import EmaDocument, EstimatedMode
+    from app.schemas.measurements import ModalEstimateOut
+
+    schema = ModalEstimateOut.model_json_schema()
+    own = {f.name for f in dataclasses.fields(EmaDocument)}
+    assert set(schema["properties"]) == own | {"chart", "measured", "estimated_by"}
+    mode = schema["$defs"]["EstimatedMode"]
+    for f in dataclasses.fields(EstimatedMode):
+        assert mode["properties"][f.name]["description"] == f.metadata["description"]
+    assert schema["additionalProperties"] is False and mode["additionalProperties"] is False

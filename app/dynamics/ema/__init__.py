@@ -57,6 +57,7 @@ from ..pairing import mac_matrix
 from ..progress import Progress, report
 from ..uff_io import ComplexArray, FrfSet
 from . import lsfd, plscf, stabilise
+from .document import EmaDocument, EstimatedMode, StabilisationPoles
 
 
 @dataclass(frozen=True)
@@ -141,38 +142,45 @@ class EmaResult:
     mac_error: FloatArray
     warnings: list[str] = field(default_factory=list)
 
+    def document(self) -> EmaDocument:
+        """The estimate's document (shapes as real and imaginary parts)."""
+        modes = [
+            EstimatedMode(
+                frequency_hz=float(self.frequencies_hz[k]),
+                damping_ratio=float(self.damping_ratios[k]),
+                frequency_error=float(self.frequency_error[k]),
+                damping_error=float(self.damping_error[k]),
+                mac_error=float(self.mac_error[k]),
+                number=self.numbers[k],
+                model_mode=self.model_mode[k] + 1,
+                model_frequency_hz=float(self.model_frequencies_hz[self.model_mode[k]]),
+                mac_model=float(self.mac_model[k]),
+                order=self.selected_order[k],
+                shape_real=self.shapes[:, k].real.tolist(),
+                shape_imag=self.shapes[:, k].imag.tolist(),
+            )
+            for k in range(len(self.frequencies_hz))
+        ]
+        poles = StabilisationPoles(
+            order=self.diagram.order.tolist(),
+            frequency_hz=self.diagram.frequency_hz.tolist(),
+            damping_ratio=self.diagram.damping_ratio.tolist(),
+            stable=self.diagram.stable.tolist(),
+        )
+        return EmaDocument(
+            band_hz=list(self.band_hz),
+            modes=modes,
+            responses=[str(c) for c in self.responses],
+            references=[str(c) for c in self.references],
+            reconstruction_error=self.reconstruction_error.tolist(),
+            mac=self.mac.tolist(),
+            warnings=list(self.warnings),
+            stabilisation=poles,
+        )
+
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready summary (shapes as real and imaginary parts)."""
-        return {
-            "band_hz": list(self.band_hz),
-            "modes": [
-                {
-                    "frequency_hz": float(self.frequencies_hz[k]),
-                    "damping_ratio": float(self.damping_ratios[k]),
-                    "frequency_error": float(self.frequency_error[k]),
-                    "damping_error": float(self.damping_error[k]),
-                    "mac_error": float(self.mac_error[k]),
-                    "number": self.numbers[k],
-                    "model_mode": self.model_mode[k] + 1,
-                    "model_frequency_hz": float(self.model_frequencies_hz[self.model_mode[k]]),
-                    "mac_model": float(self.mac_model[k]),
-                    "order": self.selected_order[k],
-                    "shape_real": self.shapes[:, k].real.tolist(),
-                    "shape_imag": self.shapes[:, k].imag.tolist(),
-                }
-                for k in range(len(self.frequencies_hz))
-            ],
-            "responses": [str(c) for c in self.responses],
-            "references": [str(c) for c in self.references],
-            "reconstruction_error": self.reconstruction_error.tolist(),
-            "warnings": list(self.warnings),
-            "stabilisation": {
-                "order": self.diagram.order.tolist(),
-                "frequency_hz": self.diagram.frequency_hz.tolist(),
-                "damping_ratio": self.diagram.damping_ratio.tolist(),
-                "stable": self.diagram.stable.tolist(),
-            },
-        }
+        """The document as JSON-ready data."""
+        return self.document().to_dict()
 
 
 def _freq_damp(p: ComplexArray) -> tuple[FloatArray, FloatArray]:
