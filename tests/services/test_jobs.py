@@ -238,9 +238,11 @@ def test_cancel_stops_the_work(long_client):
     assert jobs_client.app.state.jobs.result(job_id) is None  # nothing stored
 
 
-def test_cancel_of_a_queued_job(jobs_client):
-    # the backend runs one job at a time per worker here: the third waits
-    first = [submit(jobs_client, "/api/machines/1/campbell", LONG) for _ in range(2)]
+def test_cancel_of_a_queued_job(long_client):
+    # the backend runs one job at a time per worker here: the third waits (the first two
+    # outlast the test: a LONG sweep may end before its cancel on an idle machine)
+    jobs_client = long_client
+    first = [submit(jobs_client, "/api/machines/1/campbell", VERY_LONG) for _ in range(2)]
     queued = submit(jobs_client, "/api/machines/1/resonance-zones", LONG)
     assert status(jobs_client, queued)["state"] == "queued"
     assert jobs_client.delete(queued).json()["state"] == "cancelled"
@@ -250,8 +252,9 @@ def test_cancel_of_a_queued_job(jobs_client):
         assert finished(jobs_client, loc)["state"] == "cancelled"
 
 
-def test_killed_worker_fails_the_job(jobs_client):
-    location = submit(jobs_client, "/api/machines/1/campbell", LONG)
+def test_killed_worker_fails_the_job(long_client):
+    jobs_client = long_client
+    location = submit(jobs_client, "/api/machines/1/campbell", VERY_LONG)
     pid = running_pid(jobs_client, location)
     os.kill(pid, signal.SIGKILL)  # the pool's worker process, or RQ's work-horse
     s = finished(jobs_client, location)
@@ -406,9 +409,10 @@ def test_identification_reports_each_start(fd3):
 def test_local_jobs_are_shared_by_instances_on_one_database(tmp_path):
     """Two app instances on one database: a job taken by one is read, and cancelled, on
     the other; the instance running it stops the work (its cancel-flag poll)."""
-    with make_client(tmp_path) as a, make_client(tmp_path) as b:
+    limits = {"max_speeds": VERY_LONG["speeds"], "max_cost_sweep": 1e9}
+    with make_client(tmp_path, **limits) as a, make_client(tmp_path, **limits) as b:
         b.headers.update(a.headers)  # a's admin key: one database
-        location = submit(a, "/api/machines/1/campbell", LONG)
+        location = submit(a, "/api/machines/1/campbell", VERY_LONG)
         pid = running_pid(a, location)
         assert status(b, location)["state"] == "running"
         assert b.delete(location).json()["state"] == "cancelled"
