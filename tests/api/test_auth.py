@@ -214,6 +214,7 @@ def _admin(db: Path, *args: str) -> subprocess.CompletedProcess[str]:
     )  # fmt: skip
 
 
+@pytest.mark.slow  # runs the CLI in processes of its own
 def test_cli_creates_a_key_alone_on_stdout_lists_and_revokes_it(tmp_path):
     db = tmp_path / "new" / "cli.db"  # neither the folder nor the database exist yet
     out = _admin(db, "create-key", "--name", "CMMS", "--role", "engineer")
@@ -250,6 +251,7 @@ def test_cli_bad_arguments_exit_2_with_a_message(capsys, args, message):
     assert stop.value.code == 2 and out.out == "" and message in out.err
 
 
+@pytest.mark.slow  # runs the CLI in a process of its own
 def test_cli_revoking_an_unknown_key_exits_1(tmp_path):
     out = _admin(tmp_path / "cli.db", "revoke-key", "42")
     assert out.returncode == 1 and "key 42 not found" in out.stderr

@@ -16,7 +16,8 @@ from tests.conftest import _role_client, make_client
 
 # one worker for the module: the impact-test syntheses below (module fixtures) are made once
 # in the run, not once on each worker that gets one of these tests
-pytestmark = pytest.mark.xdist_group("flagship")
+# the chain end to end (an impact test simulated, estimated, identified): slow
+pytestmark = [pytest.mark.xdist_group("flagship"), pytest.mark.slow]
 
 WORN = {f"isolator-{i}": {"stiffness": 0.7} for i in range(1, 5)}
 ACQUISITION = ImpactSettings(fs=640, oversample=8, duration_s=16, averages=4, noise=1e-4, seed=7)

@@ -123,6 +123,7 @@ def test_uneven_lines_are_refused_naming_the_field(api, impact):
     assert api.get(f"/api/snapshots/{sid}/modal-estimate").status_code == 404
 
 
+@pytest.mark.slow
 def test_the_estimate_as_a_job_reports_stages_and_cancels(api, long_impact):
     """Prefer: respond-async → 202 and a job whose message names the band and the model
     order while it runs; a cancel stops it (state cancelled, no result, nothing stored);

@@ -235,6 +235,7 @@ def _wait_until(condition, timeout=60.0):
     poll(condition, "the gate's state", timeout)
 
 
+@pytest.mark.slow
 def test_saturated_pool_leaves_health_and_cached_reads_fast(tmp_path):
     """Two analyses keep both workers busy (and are killed at ANALYSIS_TIMEOUT_S); a third
     is refused at once with 503 and Retry-After (no queue). Meanwhile /api/health and a

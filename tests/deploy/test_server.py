@@ -23,6 +23,7 @@ from tests.live_server import (
 from tests.pg_server import TEMPLATE
 
 
+@pytest.mark.slow  # starts uvicorn in a process of its own
 def test_uvicorn_serves_the_api(tmp_path):
     db = tmp_path / "server.db"
     auth = {"Authorization": f"Bearer {create_key(db, 'viewer')}"}
@@ -40,6 +41,7 @@ def test_uvicorn_serves_the_api(tmp_path):
         assert SIGNIN_URL.search(srv.output()) is None
 
 
+@pytest.mark.slow  # starts uvicorn in a process of its own
 def test_first_start_prints_a_sign_in_link_that_works_once(tmp_path):
     """As Jupyter does: a fresh database, no key; the printed URL signs a browser in once."""
     with live_server(tmp_path / "fresh.db") as srv:

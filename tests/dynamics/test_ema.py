@@ -117,6 +117,7 @@ def test_ema_rejects_bad_input(fd3, points, baseline):
         estimate_modes(frfs, fd3, points, EmaSettings(f_max=1e4))
 
 
+@pytest.mark.slow
 def test_flagship_worn_isolators_identified(fd3, points, tmp_path):
     """FD-3 with the isolators at 70 %: impact test (7 references, noise 1e-4 of each
     channel's peak) → H1 → UFF58 FRFs on disk → read → EMA → identify (frequencies only).

@@ -11,6 +11,9 @@ from app.services.measurements import running_records
 from tests.api_helpers import count
 from tests.conftest import make_client
 
+# the demo history is seeded once, on one worker, for the module
+pytestmark = pytest.mark.xdist_group("demo")
+
 
 @pytest.fixture(scope="module")
 def demo(tmp_path_factory):

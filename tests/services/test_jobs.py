@@ -25,9 +25,12 @@ from tests.conftest import AdminClient, _role_client, make_client
 from tests.live_server import ROOT, poll
 from tests.redis_server import redis_url  # noqa: F401  (the session fixture)
 
-BACKENDS = ["local", "redis"]
-#: The slowest request the limits allow on FD-3 (MAX_SPEEDS): tens of seconds of work, so a
-#: cancel or a kill lands while it runs.
+#: The job backends: the local pool, and RQ on a real redis-server with worker processes
+#: (each test starts its own: slow, so the inner loop runs the local pool's only)
+BACKENDS = ["local", pytest.param("redis", marks=pytest.mark.slow)]
+#: A sweep of the most speeds the default limits allow on FD-3 (MAX_SPEEDS): about a
+#: second of work on an idle machine, a job that runs to its end (VERY_LONG outlasts a
+#: cancel or a kill).
 LONG = {"speeds": 2000}
 PREFER = {"Prefer": "respond-async"}
 #: Generous: the test machine is a shared, loaded 2-core box (a job of seconds may queue
