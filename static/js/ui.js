@@ -42,7 +42,9 @@ export function ask(title, text, fields = [], okLabel = "OK") {
     const input = f.options
       ? h("select", { name: f.name, id: `dlg-${f.name}` },
           f.options.map((o) => h("option", { value: o.value, text: o.label })))
-      : h("input", { name: f.name, id: `dlg-${f.name}`, type: f.type || "text", value: f.value ?? "" });
+      : h("input", { name: f.name, id: `dlg-${f.name}`, type: f.type || "text", value: f.value ?? "",
+                     // a number field takes any real number (G2.5, G16, 1e8), not steps from its value
+                     ...(f.type === "number" ? { step: "any" } : {}) });
     return h("p", {}, h("label", { for: `dlg-${f.name}`, text: `${f.label} ` }), input);
   }));
   document.getElementById("dialog-ok").textContent = okLabel;

@@ -229,3 +229,22 @@ def test_reloading_with_unsaved_edits_asks_first(page, server, machine):
     page.reload()
     wait_ready(page, "editor")
     assert dialogs == ["beforeunload"]
+
+
+@pytest.mark.parametrize("grade", ["2.5", "16", "1e2"])
+def test_balance_grades_and_engineering_numbers_are_accepted(page, server, machine, grade):
+    """The grade dialog takes any real G (standard grades G2.5 and G16, not steps of 1 from
+    6.3) and a stiffness field takes the engineering form 1e8; both are saved as typed."""
+    page.get_by_label("rotor 1 unbalance from balance grade").click()
+    page.fill("#dlg-grade", grade)
+    page.click("#dialog-ok")
+    expect(page.locator("#dialog")).not_to_be_visible()
+    page.get_by_label("element 1 stiffness z, N/m").fill("1e8")
+    _save(page, 2)
+    d = _stored(server, machine["id"])["definition"]
+    rotor = d["rotors"][0]
+    mass = next(b["mass"] for b in d["bodies"] if b["name"] == rotor["body"])
+    omega = 2 * math.pi * rotor["speed_rpm"]["nominal"] / 60
+    # U = G·m/Ω with G in m/s, to rounding
+    assert rotor["unbalance_kg_m"] == pytest.approx(float(grade) * 1e-3 * mass / omega, rel=1e-12)
+    assert d["elements"][0]["stiffness"][2] == 1e8
