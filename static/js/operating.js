@@ -50,8 +50,7 @@ export async function show(container) {
       h("input", { id: "op-margin", type: "number", min: "0", max: "99", step: "any", size: 4 }),
       " ", h("button", { type: "button", id: "op-run", class: "primary",
         onclick: guard((e) => runFor(e.currentTarget, ["op-zones", "op-unbalance", "op-campbell", "op-transmitted"], run, "Analysed.")) }, "Analyse")),
-    h("p", { id: "op-verdict", role: "status" }),
-    h("div", { id: "op-server-verdict" }),
+    h("div", { id: "op-server-verdict", role: "status" }),
     h("h2", {}, term("resonance zone", "Resonance zones"), ", nearest the speed first"),
     h("p", { class: "chart-tools" }, csvButton("op-zones", "the resonance zones", `zones ${state.definition?.name || state.id}`)),
     h("table", { id: "op-zones" }, annotate(h("thead", {}, h("tr", {}, ["rotor", "order", "mode", "f_n, Hz", "ζ, %",
@@ -91,14 +90,6 @@ async function run() {
     api(`/api/machines/${state.id}/unbalance`, { method: "POST", body: { speeds: 200 } }),
   ]);
   zones = data;
-  const sp = drive().speed_rpm;
-  root.querySelector("#op-server-verdict").replaceChildren(verdictBlock("op-zones-verdict", data, numbersTable([
-    [`nominal speed of the ${drive().body}`, `${fmt(data.nominal.drive_rpm, 0)} rpm`],
-    ...Object.entries(data.nominal.rotor_rpm).map(([b, v]) => [`the ${b} then turns at`, `${fmt(v, 0)} rpm`]),
-    ["operating range", `${sp.min}–${sp.max} rpm`],
-    ["zone criterion", data.criterion],
-    ["zones in the range", String(data.zones.length)],
-  ]), data.nominal.inside ? "bad" : ""));
   root.querySelector("#op-severity").replaceChildren(verdictBlock("op-severity-verdict", unb, numbersTable([
     ...unb.points.map((p) => [p.label, `${fmt(p.nominal_velocity_rms_mm_s, 2)} mm/s RMS, zone ${p.nominal_zone}`]),
     ["standard", unb.standard],
@@ -137,11 +128,16 @@ async function judge() {
   if (Number(root.querySelector("#op-nominal").value) === rpm) showVerdict(data);
 }
 
+// The one verdict of the zones, at the slider's speed: its words, what to do, the numbers.
 function showVerdict(data) {
-  const el = root.querySelector("#op-verdict");
-  el.textContent = data.verdict;
-  el.className = data.nominal.inside ? "errors" : "";
-  el.dataset.rpm = String(data.nominal_rpm);
+  const sp = drive().speed_rpm;
+  root.querySelector("#op-server-verdict").replaceChildren(verdictBlock("op-zones-verdict", data, numbersTable([
+    [`nominal speed of the ${drive().body}`, `${fmt(data.nominal.drive_rpm, 0)} rpm`],
+    ...Object.entries(data.nominal.rotor_rpm).map(([b, v]) => [`the ${b} then turns at`, `${fmt(v, 0)} rpm`]),
+    ["operating range", `${sp.min}–${sp.max} rpm`],
+    ["zone criterion", data.criterion],
+    ["zones in the range", String(data.zones.length)],
+  ]), data.nominal.inside ? "bad" : ""));
 }
 
 // Move the nominal-speed marker on the charts (the verdict follows from the server on change).

@@ -122,7 +122,7 @@ def test_add_a_rotor_tie_another_and_the_operating_view_uses_them(page, server, 
     zones = page.locator("#op-zones tbody tr")
     expect(zones.first).to_be_visible()
     assert any("spindle" in row for row in zones.all_inner_texts())
-    expect(page.locator("#op-verdict")).to_contain_text("rpm")
+    expect(page.locator("#op-zones-verdict-text")).to_contain_text("rpm")
 
 
 def test_a_rotor_error_appears_at_its_field(page, server, machine):

@@ -103,7 +103,7 @@ def test_a_job_shows_progress_then_its_result(job_page):
     assert re.fullmatch(r"speed \d+ of \d+ \(\d+ rpm\)|zone edges", seen["message"]), seen
     pg.wait_for_selector("#view-operating[data-state=ready]", timeout=SLOW_MS)  # with the result …
     assert pg.locator("#op-zones tbody tr").count() >= 1  # … the zones table filled
-    assert "resonance zone" in pg.text_content("#op-verdict")
+    assert "resonance zone" in pg.text_content("#op-zones-verdict-text")
     assert pg.locator("#jobs .job").count() == 0  # and the bar is gone: no endless spinner
 
 

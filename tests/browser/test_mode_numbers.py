@@ -13,7 +13,7 @@ from .conftest import open_view, wait_chart
 
 def test_verdict_mode_is_the_modes_table_row_of_that_frequency(page, server, machine, api):
     open_view(page, "operating")
-    verdict = page.locator("#op-verdict")
+    verdict = page.locator("#op-zones-verdict-text")
     expect(verdict).to_contain_text("excites mode")
     text = verdict.inner_text()
     # the verdict's words are the server's, not composed again in the browser

@@ -236,13 +236,15 @@ def test_operating_speeds_view(page):
     for chart in ("op-campbell", "op-frf", "op-unbalance"):
         wait_chart(page, chart)
     expect(page.locator("#op-zones tbody tr").first).to_be_visible()
-    expect(page.locator("#op-verdict")).to_contain_text("rpm")
+    expect(page.locator("#op-zones-verdict-text")).to_contain_text("rpm")
     # move the nominal speed: the marker follows at once, the server's verdict on release
     page.fill("#op-nominal", "1000")
     page.dispatch_event("#op-nominal", "input")
     page.dispatch_event("#op-nominal", "change")
     # the server judges the new speed (a zones analysis: seconds on a loaded machine)
-    expect(page.locator("#op-verdict")).to_contain_text("nominal 1000 rpm", timeout=60_000)
+    expect(page.locator("#op-zones-verdict-text")).to_contain_text(
+        "nominal 1000 rpm", timeout=60_000
+    )
     shapes = page.evaluate(
         "document.getElementById('op-unbalance').layout.shapes"
         ".filter(s => s.name === 'nominal').map(s => s.x0)"

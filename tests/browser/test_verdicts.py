@@ -31,6 +31,9 @@ def test_operating_verdicts_come_in_three_parts_and_zones_are_ranked(page):
     _open_operating(page)
     # FD-3: the nominal speed is inside a resonance zone, the spindle in severity zone D
     expect(page.locator("#op-zones-verdict-text")).to_contain_text("inside a resonance zone")
+    # the verdict is said once on the page, not again beside its block
+    said = page.locator("#op-zones-verdict-text").inner_text()
+    assert page.locator("#view-operating").inner_text().count(said) == 1
     expect(page.locator("#op-zones-verdict-action")).to_contain_text("Avoid running long")
     expect(page.locator("#op-severity-verdict-text")).to_contain_text("zone D")
     expect(page.locator("#op-severity-verdict-action")).to_contain_text("Do not run")
@@ -44,7 +47,9 @@ def test_operating_verdicts_come_in_three_parts_and_zones_are_ranked(page):
     page.fill("#op-nominal", "1000")
     page.dispatch_event("#op-nominal", "input")  # the marker and the ranking move at once
     page.dispatch_event("#op-nominal", "change")  # the server judges the released speed
-    expect(page.locator("#op-verdict")).to_contain_text("1000 rpm of the rotor (spindle 2105 rpm)")
+    expect(page.locator("#op-zones-verdict-text")).to_contain_text(
+        "1000 rpm of the rotor (spindle 2105 rpm)"
+    )
     # zones ranked by their distance from that speed
     distances = [
         float(t) for t in page.locator("#op-zones tbody tr td:nth-child(10)").all_inner_texts()
