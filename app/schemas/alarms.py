@@ -118,6 +118,10 @@ class FleetRow(BaseModel):
         description="groups the latest identification finds worn: identifiable, the whole "
         "95 % interval below 0.95 of the stiffness when new; e.g. 'isolator 70 %'"
     )
+    identified_at: datetime | None = Field(
+        description="the date of the latest identified snapshot (None: never identified, "
+        "so an empty worn_elements says nothing)"
+    )
 
 
 class WebhookIn(BaseModel):

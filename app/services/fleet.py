@@ -56,6 +56,7 @@ def fleet(session: Session, settings: Settings, factory: SessionFactory) -> list
                 "worst_zone": result["worst_zone"] if result is not None else None,
                 "worst_velocity_rms_mm_s": worst_v,
                 "worn_elements": worn_elements(report),
+                "identified_at": ident.taken_at if ident is not None else None,
             }
         )
     return rows

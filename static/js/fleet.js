@@ -47,6 +47,12 @@ function date(iso) {
   return iso ? new Date(iso).toLocaleString() : "never";
 }
 
+// Worn elements, or why there are none: never identified is not "none found".
+function wornText(r) {
+  if (!r.identified_at) return "not identified yet";
+  return r.worn_elements.join(", ") || "none found";
+}
+
 function draw() {
   const col = COLUMNS.find((c) => c.key === view.sort);
   const text = view.text.trim().toLowerCase();
@@ -68,7 +74,7 @@ function draw() {
     h("td", { class: "text" }, h("span", { class: `status status-${r.status}`, text: r.status })),
     h("td", { class: "text", text: date(r.last_measurement_at) }),
     h("td", { class: "text", text: r.worst_zone || "–" }),
-    h("td", { class: "text", text: r.worn_elements.join(", ") || "none found" }),
+    h("td", { class: "text", text: wornText(r) }),
     h("td", { class: "text reasons" },
       r.reasons.length ? h("ul", {}, r.reasons.map((x) => h("li", { text: x.text }))) : "–")));
   const table = root.querySelector("#fleet");

@@ -208,12 +208,12 @@ def test_fleet_rows(client):
     empty, fd = rows
     assert empty["status"] == "ok" and empty["last_measurement_at"] is None
     assert empty["worst_zone"] is None and empty["worn_elements"] == []
+    assert empty["identified_at"] is None  # never identified: no worn flag means nothing
     assert fd["status"] == "alarm" and fd["worst_zone"] == "D"
     assert fd["worst_velocity_rms_mm_s"] == pytest.approx(5.0, rel=1e-4)
     assert len(fd["worn_elements"]) == 1 and fd["worn_elements"][0].startswith("isolator 7")
-    assert fd["last_measurement_at"].startswith(
-        client.get(f"/api/snapshots/{sid}").json()["taken_at"][:19]
-    )
+    taken = client.get(f"/api/snapshots/{sid}").json()["taken_at"][:19]
+    assert fd["last_measurement_at"].startswith(taken) and fd["identified_at"].startswith(taken)
 
 
 def test_concurrent_refreshes_report_one_change(client):

@@ -64,6 +64,8 @@ def test_fleet_lists_sorts_filters_and_opens_a_machine(browser, server, admin_ke
         expect(bad_row.locator("td").nth(3)).to_have_text("D")
         good_row = pg.locator(f"#fleet tr[data-machine='{good}']")
         expect(good_row.locator(".status")).to_have_text("ok")
+        # measured but never identified: worn elements unknown, not "none found"
+        expect(good_row.locator("td").nth(4)).to_have_text("not identified yet")
         # sort by name: ascending, bad before good; again: descending
         pg.click("button[data-sort=name]")
         expect(pg.locator("th:has(button[data-sort=name])")).to_have_attribute(
