@@ -22,6 +22,7 @@ export async function show(container) {
   rows = await getJSON("/api/fleet");
   root.replaceChildren(
     h("h2", { text: "Fleet" }),
+    h("div", { id: "fleet-tiles", class: "fleet-tiles", role: "group", "aria-label": "machines by status" }),
     h("div", { class: "fleet-filters" },
       h("label", { for: "fleet-status" }, "Status "),
       h("select", { id: "fleet-status", onchange: (e) => { view.status = e.target.value; draw(); } },
@@ -53,7 +54,24 @@ function wornText(r) {
   return r.worn_elements.join(", ") || "none found";
 }
 
+// One tile per status with its count over the whole fleet; a tile filters by its status
+// (again: all machines).
+function drawTiles() {
+  const pick = (s) => {
+    view.status = view.status === s ? "all" : s;
+    root.querySelector("#fleet-status").value = view.status;
+    draw();
+  };
+  root.querySelector("#fleet-tiles").replaceChildren(...["alarm", "warning", "ok"].map((s) => {
+    const n = rows.filter((r) => r.status === s).length;
+    return h("button", { type: "button", class: `tile status-${s}`, dataset: { status: s },
+                         "aria-pressed": String(view.status === s), onclick: () => pick(s) },
+      h("span", { class: "tile-count", text: String(n) }), ` ${s}`);
+  }));
+}
+
 function draw() {
+  drawTiles();
   const col = COLUMNS.find((c) => c.key === view.sort);
   const text = view.text.trim().toLowerCase();
   const shown = rows

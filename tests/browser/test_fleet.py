@@ -53,6 +53,12 @@ def test_fleet_lists_sorts_filters_and_opens_a_machine(browser, server, admin_ke
         sign_in(pg, server, admin_key)
         wait_ready(pg, "fleet")  # the landing page
         expect(pg.locator("#tab-fleet")).to_have_attribute("aria-selected", "true")
+        # tiles above the table: the count of each status over the whole fleet
+        fleet = api.get(f"{server}/api/fleet").json()
+        for s in ("alarm", "warning", "ok"):
+            n = sum(r["status"] == s for r in fleet)
+            expect(pg.locator(f"#fleet-tiles [data-status={s}]")).to_have_text(f"{n} {s}")
+        assert sum(r["status"] == "alarm" for r in fleet) >= 1  # the bad machine
         pg.fill("#fleet-text", tag)
         rows = pg.locator("#fleet tbody tr")
         expect(rows).to_have_count(2)
@@ -81,6 +87,15 @@ def test_fleet_lists_sorts_filters_and_opens_a_machine(browser, server, admin_ke
         pg.select_option("#fleet-status", "alarm")
         expect(rows).to_have_count(1)
         expect(pg.locator("#fleet-count")).to_contain_text("1 of")
+        # a tile filters by its status, and again shows all
+        pg.click("#fleet-tiles [data-status=ok]")
+        expect(pg.locator("#fleet-status")).to_have_value("ok")
+        expect(rows).to_have_count(1)
+        expect(rows.nth(0)).to_have_attribute("data-machine", str(good))
+        pg.click("#fleet-tiles [data-status=ok]")
+        expect(pg.locator("#fleet-status")).to_have_value("all")
+        expect(rows).to_have_count(2)
+        pg.select_option("#fleet-status", "alarm")
         # accessibility of the fleet view
         pg.add_script_tag(path=str(AXE))
         violations = pg.evaluate(
