@@ -48,22 +48,43 @@ TREND_LIMIT_PERCENT = 5.0
 TREND_MARKERS_MAX = 60
 
 
+#: Marker symbols, cycled with the colours, so lines that overlap stay told apart.
+SYMBOLS = ("circle", "square", "diamond", "triangle-up", "x", "cross", "star", "hexagon")
+
+
+def changed_most(trend: dict[str, Any]) -> list[int]:
+    """The baseline modes' numbers, the one whose natural frequency moved furthest from
+    the baseline (largest |shift|, %, over the snapshots) first; ties by mode number."""
+    furthest: dict[int, float] = {b["mode"]: 0.0 for b in trend["baseline"]["modes"]}
+    for s in trend["snapshots"]:
+        for m in s["modes"]:
+            if m["baseline_mode"] in furthest and m["shift_percent"] is not None:
+                furthest[m["baseline_mode"]] = max(
+                    furthest[m["baseline_mode"]], abs(m["shift_percent"])
+                )
+    return sorted(furthest, key=lambda n: (-furthest[n], n))
+
+
 def trend_figure(
     trend: dict[str, Any],
     title: str,
-    max_modes: int = 8,
+    shown_modes: int = 8,
     limit_percent: float = TREND_LIMIT_PERCENT,
 ) -> go.Figure:
     """Tracked modes' natural-frequency shift from the baseline, % (top, with the limit
     lines at ± ``limit_percent``) and damping ratio, % (bottom, the baseline's dashed)
-    against taken_at. At most ``max_modes`` modes, one legend entry each; the date axis
-    keeps a bounded number of ticks, so 200 snapshots stay readable."""
+    against taken_at. Every baseline mode has its legend entry, the ones that changed
+    most first; the ``shown_modes`` of them that changed most are drawn, the others one
+    click on the legend away. The date axis keeps a bounded number of ticks, so 200
+    snapshots stay readable."""
     fig = make_subplots(rows=2, cols=1, shared_xaxes=True, vertical_spacing=0.08)
     snaps = [s for s in trend["snapshots"] if s["modes"]]
     style = "lines+markers" if len(snaps) <= TREND_MARKERS_MAX else "lines"
     palette = plotly_colors.qualitative.Plotly
-    for n, b in enumerate(trend["baseline"]["modes"][:max_modes]):
-        _add_mode(fig, b, snaps, style, {"color": palette[n % len(palette)]})
+    by_number = {b["mode"]: b for b in trend["baseline"]["modes"]}
+    for k, number in enumerate(changed_most(trend)):
+        look = {"color": palette[k % len(palette)], "symbol": SYMBOLS[k % len(SYMBOLS)]}
+        _add_mode(fig, by_number[number], snaps, style, look, k < shown_modes)
     for sign in (1, -1):
         fig.add_hline(
             y=sign * limit_percent,
@@ -94,10 +115,16 @@ def _add_mode(
     b: dict[str, Any],
     snaps: list[dict[str, Any]],
     style: str,
-    colour: dict[str, str],
+    look: dict[str, str],
+    shown: bool,
 ) -> None:
     """Baseline mode ``b`` over the snapshots: its shift (%, top), its damping ratio (%,
-    bottom) and the baseline's damping ratio dashed; None where a snapshot lacks it."""
+    bottom) and the baseline's damping ratio dashed; None where a snapshot lacks it. In
+    the colour and marker symbol of ``look``; drawn unless ``shown`` is false (then in
+    the legend only)."""
+    colour = {"color": look["color"]}
+    marker = colour | {"symbol": look["symbol"], "size": 7}
+    visible: bool | str = True if shown else "legendonly"
     dates = [s["taken_at"] for s in snaps]
     shift, zeta, freq = [], [], []
     for s in snaps:
@@ -115,14 +142,25 @@ def _add_mode(
             name=name,
             legendgroup=name,
             line=colour,
-            marker=colour,
+            marker=marker,
+            visible=visible,
             hovertemplate="%{x}<br>%{y:+.2f} % (%{customdata:.3f} Hz)",
         ),
         row=1,
         col=1,
     )
     fig.add_trace(
-        go.Scatter(x=dates, y=zeta, mode=style, name=name, legendgroup=name, showlegend=False),
+        go.Scatter(
+            x=dates,
+            y=zeta,
+            mode=style,
+            name=name,
+            legendgroup=name,
+            showlegend=False,
+            line=colour,
+            marker=marker,
+            visible=visible,
+        ),
         row=2,
         col=1,
     )
@@ -136,6 +174,7 @@ def _add_mode(
                 name=f"{name} baseline",
                 legendgroup=name,
                 showlegend=False,
+                visible=visible,
                 hoverinfo="skip",
             ),
             row=2,
