@@ -13,7 +13,6 @@ from pydantic_core import PydanticCustomError
 from app.db.models import MeasurementRow, SnapshotRow
 from app.dynamics import ModelError
 from app.dynamics.severity import DEFAULT_STANDARD, SEVERITY_LIMITS
-from app.figures.running import spectrum_figure, waterfall_figure
 from app.schemas.alarms import RunningOut, RunningSummary
 from app.schemas.machine import bounded_json
 from app.services import running
@@ -195,16 +194,7 @@ ChannelQuery = Annotated[
 def spectrum_chart(
     running_id: RunningId, session: SessionDep, channel: ChannelQuery = None
 ) -> FigureOut:
-    row, _ = running.get_running(session, running_id)
-    result = row.running_result
-    name = channel.strip().upper() if channel else result["worst_channel"]
-    if name not in result["spectrum"]["velocity_rms_mm_s"]:
-        raise ModelError.single("channel", f"not measured here (one of {_channels(result)})")
-    return _figure(spectrum_figure(result, name, f"running {running_id}"))
-
-
-def _channels(result: dict[str, Any]) -> str:
-    return ", ".join(c["channel"] for c in result["channels"])
+    return _figure(running.spectrum_chart(session, running_id, channel))
 
 
 @router.get(
@@ -217,5 +207,4 @@ def _channels(result: dict[str, Any]) -> str:
 def waterfall_chart(
     machine_id: MachineId, session: SessionDep, channel: ChannelQuery = None
 ) -> FigureOut:
-    name, history = running.waterfall_history(session, machine_id, channel)
-    return _figure(waterfall_figure(history, name, f"machine {machine_id}"))
+    return _figure(running.waterfall_chart(session, machine_id, channel))

@@ -33,6 +33,7 @@ from app.figures.ema import stabilisation_figure
 from app.store import measurements as store
 from app.store.machines import machine_of
 from app.store.snapshots import get_snapshot as snapshot_row
+from app.store.snapshots import snapshot_title
 
 from . import limits, workers
 from .offer import Accepted, Offer
@@ -354,7 +355,10 @@ def modal_estimate(
     if req.get("frequency_error") is not None:
         measured["frequency_error"] = req["frequency_error"]
     Measured.from_dict(measured, machine)  # the core's own check of what is stored
-    title = f"Stabilisation diagram, snapshot {snapshot_id}"
+    with session.begin():
+        title = (
+            f"Stabilisation diagram: {snapshot_title(session, snapshot_row(session, snapshot_id))}"
+        )
     result["chart"] = json.loads(stabilisation_figure(result, title).to_json())
     result["estimated_by"] = actor
     with session.begin():

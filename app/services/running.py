@@ -18,6 +18,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+import plotly.graph_objects as go
 from sqlalchemy.orm import Session
 
 from app.config import Settings
@@ -34,9 +35,10 @@ from app.dynamics.running import running_document
 from app.dynamics.uff_io import DataError, TimeRecord, read_measurement
 from app.dynamics.vibration import analyse_running
 from app.errors import LimitExceeded, NotFound
+from app.figures.running import spectrum_figure, waterfall_figure
 from app.store import measurements as store
 from app.store.machines import definition_of, get_machine, machine_of
-from app.store.snapshots import get_snapshot
+from app.store.snapshots import get_snapshot, snapshot_title
 
 from . import limits
 from .measurements import ParsedFile, encode
@@ -287,6 +289,29 @@ def machine_runs(session: Session, machine_id: int) -> list[tuple[MeasurementRow
     with session.begin():
         get_machine(session, machine_id)
         return store.running_history(session, machine_id)
+
+
+def spectrum_chart(session: Session, running_id: int, channel: str | None) -> go.Figure:
+    """The velocity spectrum of a running measurement at ``channel`` (default: its worst),
+    titled by its machine and snapshot."""
+    row, snap = get_running(session, running_id)
+    result = row.running_result
+    name = channel.strip().upper() if channel else result["worst_channel"]
+    if name not in result["spectrum"]["velocity_rms_mm_s"]:
+        measured = ", ".join(c["channel"] for c in result["channels"])
+        raise ModelError.single("channel", f"not measured here (one of {measured})")
+    with session.begin():
+        title = snapshot_title(session, snap)
+    return spectrum_figure(result, name, title)
+
+
+def waterfall_chart(session: Session, machine_id: int, channel: str | None) -> go.Figure:
+    """The waterfall of a channel's spectra over the machine's snapshots, titled by the
+    machine's name."""
+    name, history = waterfall_history(session, machine_id, channel)
+    with session.begin():
+        title = get_machine(session, machine_id).name
+    return waterfall_figure(history, name, title)
 
 
 def waterfall_history(

@@ -88,6 +88,13 @@ def get_snapshot(session: Session, snapshot_id: int, path: str = "id") -> Snapsh
     return row
 
 
+def snapshot_title(session: Session, snap: SnapshotRow) -> str:
+    """How charts name a snapshot: 'FD-3, June impact test (2026-06-02)', the machine's
+    name, the snapshot's label and its date (UTC)."""
+    name = get_machine(session, snap.machine_id).name
+    return f"{name}, {snap.label} ({utc(snap.taken_at):%Y-%m-%d})"
+
+
 def delete_snapshot(session: Session, snapshot_id: int) -> None:
     session.delete(get_snapshot(session, snapshot_id))
 

@@ -102,6 +102,10 @@ def test_the_estimate_finds_the_frame_modes(estimate, impact):
     measured = est["measured"]
     assert len(measured["frequency_error"]) == len(measured["frequencies_hz"])
     assert len(measured["damping_error"]) == len(measured["mac_error"]) == len(est["modes"])
+    # its chart is titled by the machine's and the snapshot's names
+    assert est["chart"]["layout"]["title"]["text"].startswith(
+        "Stabilisation diagram: FD-3, isolators 75 %, spindle bearings 85 % ("
+    )
 
 
 def test_uneven_lines_are_refused_naming_the_field(api, impact):

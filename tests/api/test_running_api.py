@@ -228,10 +228,13 @@ def test_spectrum_and_waterfall_charts(client):
     assert [p["frequency_hz"] for p in peaks] == pytest.approx(expected, rel=1e-12)
     assert fig["layout"]["xaxis"]["title"]["text"] == "frequency, Hz"
     assert "mm/s" in fig["layout"]["yaxis"]["title"]["text"]
+    # titled by the machine's and the snapshot's names, not the record's id
+    assert fig["layout"]["title"]["text"].startswith("FD-3, first (2026-01-01)")
     assert client.get(f"/api/running/{rid}/charts/spectrum?channel=7+Z").status_code == 422
     wf = client.get("/api/machines/1/charts/waterfall?channel=1%2BX").json()
     assert [tr["name"][:10] for tr in wf["data"]] == ["2026-01-01", "2026-06-01"]
     assert max(wf["data"][1]["z"]) == pytest.approx(2 * max(wf["data"][0]["z"]), rel=1e-9)
+    assert wf["layout"]["title"]["text"].startswith("FD-3")
     scene = wf["layout"]["scene"]
     assert scene["xaxis"]["title"]["text"] == "frequency, Hz"
     assert "mm/s" in scene["zaxis"]["title"]["text"]
