@@ -3,16 +3,21 @@ and a waterfall of a channel's spectra over a machine's snapshots (mm/s against 
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from datetime import datetime
 from typing import Any
 
 import plotly.graph_objects as go
 
+SQRT2 = math.sqrt(2.0)
+
 
 def spectrum_figure(result: dict[str, Any], channel: str, title: str) -> go.Figure:
     """RMS velocity per line (mm/s) against frequency (Hz) at one channel, each rotor order
-    marked by a dashed line at its frequency with its measured amplitude."""
+    marked by a dashed line at its frequency with its measured amplitude as an RMS (the
+    peak amplitude / √2: the axis's convention; a windowed tone spreads over a few lines,
+    so the lines' own heights stay below it)."""
     spec = result["spectrum"]
     ch = next(c for c in result["channels"] if c["channel"] == channel)
     fig = go.Figure(
@@ -46,7 +51,7 @@ def spectrum_figure(result: dict[str, Any], channel: str, title: str) -> go.Figu
                 "yanchor": "bottom",
                 "showarrow": False,
                 "textangle": -90,
-                "text": f"{p['order']:g}× {p['rotor']} {p['velocity_mm_s']:.2f} mm/s",
+                "text": f"{p['order']:g}× {p['rotor']} {p['velocity_mm_s'] / SQRT2:.2f} mm/s RMS",
                 "font": {"size": 10},
             }
         )

@@ -226,6 +226,12 @@ def test_spectrum_and_waterfall_charts(client):
     spindle_hz = 2.105 * 2850 / 60
     expected = [47.5, spindle_hz, 4 * spindle_hz]
     assert [p["frequency_hz"] for p in peaks] == pytest.approx(expected, rel=1e-12)
+    # the orders' labels in the axis's convention, RMS: the peak amplitude / √2
+    labels = [a["text"] for a in fig["layout"]["annotations"]]
+    assert labels == [
+        f"{p['order']:g}× {p['rotor']} {p['velocity_mm_s'] / math.sqrt(2):.2f} mm/s RMS"
+        for p in peaks
+    ]
     assert fig["layout"]["xaxis"]["title"]["text"] == "frequency, Hz"
     assert "mm/s" in fig["layout"]["yaxis"]["title"]["text"]
     # titled by the machine's and the snapshot's names, not the record's id
