@@ -9,6 +9,7 @@ import { numbersTable, verdictBlock } from "./verdict.js";
 import { csvButton } from "./exports.js";
 import { floorSection, showFloor } from "./statics.js";
 import { designPanel } from "./design.js";
+import { standards } from "./running.js";
 
 let root = null;
 let renderedFor = null;
@@ -31,6 +32,7 @@ export async function show(container) {
     return;
   }
   const sp = drive.speed_rpm;
+  const stds = await standards();
   const bodies = state.definition.bodies.map((b) => b.name);
   const pointInputs = (prefix, body, point, dir) => [
     h("label", { for: `${prefix}-body`, text: " body " }),
@@ -48,6 +50,10 @@ export async function show(container) {
       " ", h("output", { id: "op-nominal-value", for: "op-nominal", text: `${sp.nominal}` }),
       " ", h("label", { for: "op-margin", text: " zone criterion: margin % (blank: half-power band) " }),
       h("input", { id: "op-margin", type: "number", min: "0", max: "99", step: "any", size: 4 }),
+      " ", h("label", { for: "op-standard", text: " severity standard " }),
+      // a new standard judges the severity again (the Analyse button's run)
+      h("select", { id: "op-standard", onchange: () => root.querySelector("#op-run").click() },
+        stds.map((s) => h("option", { value: s.key, text: s.label }))),
       " ", h("button", { type: "button", id: "op-run", class: "primary",
         onclick: guard((e) => runFor(e.currentTarget, ["op-zones", "op-unbalance", "op-campbell", "op-transmitted"], run, "Analysed.")) }, "Analyse")),
     h("div", { id: "op-server-verdict", role: "status" }),
@@ -84,10 +90,15 @@ function zonesBody(nominal) {
   return body;
 }
 
+// The unbalance response's request: 200 speeds, judged by the chosen severity standard.
+function unbalanceBody() {
+  return { speeds: 200, standard: root.querySelector("#op-standard").value };
+}
+
 async function run() {
   const [{ data }, { data: unb }] = await Promise.all([
     api(`/api/machines/${state.id}/resonance-zones`, { method: "POST", body: zonesBody() }),
-    api(`/api/machines/${state.id}/unbalance`, { method: "POST", body: { speeds: 200 } }),
+    api(`/api/machines/${state.id}/unbalance`, { method: "POST", body: unbalanceBody() }),
   ]);
   zones = data;
   root.querySelector("#op-severity").replaceChildren(verdictBlock("op-severity-verdict", unb, numbersTable([
@@ -99,7 +110,7 @@ async function run() {
   zoneRows(rpm);
   if (rpm === data.nominal_rpm) showVerdict(data);
   else await judge();
-  await Promise.all([figure("op-unbalance", "unbalance", { speeds: 200 }), figure("op-campbell", "campbell", { speeds: 60 }),
+  await Promise.all([figure("op-unbalance", "unbalance", unbalanceBody()), figure("op-campbell", "campbell", { speeds: 60 }),
     showFloor(root), runFrf()]);
   marker();
 }

@@ -210,3 +210,27 @@ def test_verdicts_and_tooltips_pass_axe(browser, server, admin_key, machine, api
     finally:
         context.close()
     assert found == []
+
+
+def test_operating_view_judges_severity_by_the_chosen_standard(page, server, api, machine):
+    """The Operating view offers the API's severity standards, its default chosen; another
+    standard judges the severity again: the API's answer for that standard, in the table."""
+    _open_operating(page)
+    served = api.get(f"{server}/api/standards").json()
+    options = page.locator("#op-standard option").evaluate_all(
+        "els => els.map(e => [e.value, e.textContent])"
+    )
+    assert options == [[s["key"], s["label"]] for s in served]
+    expect(page.locator("#op-standard")).to_have_value(served[0]["key"])
+    other = served[-1]
+    page.select_option("#op-standard", other["key"])
+    numbers = page.locator("#op-severity-verdict-numbers")
+    expect(numbers).to_contain_text(other["key"], timeout=60_000)
+    want = api.post(
+        f"{server}/api/machines/{machine['id']}/unbalance",
+        json={"speeds": 200, "standard": other["key"]},
+    ).json()
+    for k, v in want["zone_limits_mm_s"].items():
+        expect(numbers).to_contain_text(f"limit {k}{v:g} mm/s")
+    zones = [f"zone {p['nominal_zone']}" for p in want["points"]]
+    assert all(z in numbers.text_content() for z in zones)
