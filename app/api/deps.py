@@ -9,7 +9,7 @@ The authentication itself (bearer keys, session cookies, CSRF) is in :mod:`.secu
 from collections.abc import AsyncIterator
 from typing import Annotated
 
-from fastapi import Depends, Request, Response
+from fastapi import Depends, Header, Request, Response
 from sqlalchemy.orm import Session
 
 from app.config import Settings
@@ -79,21 +79,36 @@ async def get_backend(request: Request) -> Backend:
 BackendDep = Annotated[Backend, Depends(get_backend)]
 
 
-def prefers_async(request: Request) -> bool:
-    """Whether the request sends ``Prefer: respond-async`` (RFC 7240; tokens are
-    case-insensitive, several may be listed)."""
-    for header in request.headers.getlist("prefer"):
+def prefers_async(headers: list[str] | None) -> bool:
+    """Whether the Prefer headers ask for ``respond-async`` (RFC 7240; tokens are
+    case-insensitive, several may be listed, in one header or many)."""
+    for header in headers or []:
         for item in header.split(","):
             if item.split(";")[0].split("=")[0].strip().lower() == "respond-async":
                 return True
     return False
 
 
+#: The Prefer header, declared on every operation that may answer 202, so generated
+#: clients can ask for a job.
+PreferHeader = Annotated[
+    list[str] | None,
+    Header(
+        description="RFC 7240; 'respond-async' asks for a job: 202 Accepted with Location "
+        "(the job), whatever the request's cost",
+        examples=["respond-async"],
+    ),
+]
+
+
 def _offer(role: auth.Role) -> object:
     async def dependency(
-        request: Request, backend: BackendDep, settings: SettingsDep, principal: PrincipalDep
+        backend: BackendDep,
+        settings: SettingsDep,
+        principal: PrincipalDep,
+        prefer: PreferHeader = None,
     ) -> Offer:
-        return Offer(backend, settings, prefers_async(request), role, principal.actor)
+        return Offer(backend, settings, prefers_async(prefer), role, principal.actor)
 
     dependency.__name__ = f"offer_{role}"
     return Depends(dependency)

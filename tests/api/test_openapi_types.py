@@ -63,6 +63,33 @@ def test_every_success_response_of_the_api_has_a_typed_schema() -> None:
     assert untyped_responses(create_app().openapi()) == []
 
 
+def test_every_operation_that_may_answer_202_declares_the_prefer_header() -> None:
+    """Generated clients can ask for a job: the operations with a 202 answer are exactly
+    those that declare the Prefer header (and there are such operations)."""
+    doc = create_app().openapi()
+    jobs, prefer = set(), set()
+    for path, item in doc["paths"].items():
+        for method, op in item.items():
+            name = f"{method.upper()} {path}"
+            if "202" in op.get("responses", {}):
+                jobs.add(name)
+            headers = [p for p in op.get("parameters", []) if p["in"] == "header"]
+            if any(p["name"].lower() == "prefer" for p in headers):
+                prefer.add(name)
+    assert "POST /api/machines/{machine_id}/modal" in jobs
+    assert jobs == prefer
+
+
+def test_prefer_respond_async_in_any_spelling_asks_for_a_job(client) -> None:
+    for header in ("respond-async", "RESPOND-ASYNC", "wait=5, respond-async", "respond-async; x"):
+        r = client.post("/api/machines/1/modal", json={}, headers={"Prefer": header})
+        assert r.status_code == 202, (header, r.text)
+    assert (
+        client.post("/api/machines/1/modal", json={}, headers={"Prefer": "wait=5"}).status_code
+        == 200
+    )
+
+
 class _Thing(BaseModel):
     name: str
 
