@@ -81,13 +81,13 @@ def test_every_operation_that_may_answer_202_declares_the_prefer_header() -> Non
 
 
 def test_prefer_respond_async_in_any_spelling_asks_for_a_job(client) -> None:
-    for header in ("respond-async", "RESPOND-ASYNC", "wait=5, respond-async", "respond-async; x"):
-        r = client.post("/api/machines/1/modal", json={}, headers={"Prefer": header})
+    # a request of its own each (the lowest k modes): a cached answer is 200 with any header
+    spellings = ("respond-async", "RESPOND-ASYNC", "wait=5, respond-async", "respond-async; x")
+    for k, header in enumerate(spellings, start=1):
+        r = client.post("/api/machines/1/modal", json={"modes": k}, headers={"Prefer": header})
         assert r.status_code == 202, (header, r.text)
-    assert (
-        client.post("/api/machines/1/modal", json={}, headers={"Prefer": "wait=5"}).status_code
-        == 200
-    )
+    r = client.post("/api/machines/1/modal", json={"modes": 9}, headers={"Prefer": "wait=5"})
+    assert r.status_code == 200
 
 
 class _Thing(BaseModel):
