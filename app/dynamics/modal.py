@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any, Literal
+from typing import Any, ClassVar, Literal
 
 import numpy as np
 import scipy.linalg as sla
@@ -133,6 +133,7 @@ class ModalResult:
                     dominant_dof=labels[int(np.argmax(e))],
                     energy_by_body=dict(zip(self.body_names, by_body[:, j].tolist(), strict=True)),
                     energy_by_dof=dict(zip(labels, e.tolist(), strict=True)),
+                    free_motion=free_motion(labels[int(np.argmax(e))]) if self.rigid[j] else None,
                 )
             )
         return ModalDocument(
@@ -173,9 +174,20 @@ class ModalResult:
         return damped
 
 
+def free_motion(dof_label: str) -> str:
+    """Why a rigid-body mode is free, by the DOF that moves most ('motor.rz'): 'motor.rz:
+    no element resists rotation about z'."""
+    axis = dof_label.rsplit(".", 1)[1]
+    motion = f"rotation about {axis[1]}" if axis.startswith("r") else f"translation along {axis}"
+    return f"{dof_label}: no element resists {motion}"
+
+
 @dataclass(frozen=True)
 class Mode(Result):
     """One undamped mode in the modal document."""
+
+    #: documents stored before free_motion existed lack it
+    OPTIONAL_KEYS: ClassVar[tuple[str, ...]] = ("free_motion",)
 
     number: int = field(metadata=about(NUMBER))
     index: int = field(metadata=about("the same as number (kept for older clients)"))
@@ -186,6 +198,14 @@ class Mode(Result):
     dominant_dof: str
     energy_by_body: dict[str, float] = field(metadata=about("kinetic-energy share by body"))
     energy_by_dof: dict[str, float] = field(metadata=about("kinetic-energy share by DOF"))
+    free_motion: str | None = field(
+        default=None,
+        metadata=about(
+            "a rigid-body mode's cause, by the DOF that moves most: 'motor.rz: no element "
+            "resists rotation about z' (elements are translational springs unless they "
+            "carry rotational_stiffness); null for an elastic mode"
+        ),
+    )
 
 
 @dataclass(frozen=True)

@@ -190,10 +190,19 @@ function section(list) {
     h("tbody", {}, rows.map((item, i) => row(list, cols, item, i))));
   const title = { bodies: "Bodies", elements: "Elements", rotors: "Rotors", measurement_points: "Measurement points" }[list.key];
   const addId = `add-${list.noun.replaceAll(" ", "-")}`;
-  const out = [h("h2", { text: title }), table,
+  const out = [h("h2", { text: title }), ...(list.key === "elements" ? [elementsNote()] : []), table,
     h("p", {}, h("button", { type: "button", id: addId, onclick: () => addRow(list) }, `+ ${list.noun}`))];
   if (list.key === "elements") out.push(staticNote(), bulkBar());
   return out;
+}
+
+// What an element is, since its table suggests more: a translational spring-damper.
+function elementsNote() {
+  return h("p", { id: "elements-note", class: "caption" },
+    "Each element is a translational spring-damper between two points (stiffness along x, y, z): " +
+    "it resists a body's rotation only through its distance from the body's centre, unless it has " +
+    "a rotational stiffness (N·m/rad, a bushing or a coupling). A body held at one point, or at " +
+    "points on one line, turns freely about it: the Modes view names each such free motion.");
 }
 
 function row(list, cols, item, i) {

@@ -61,7 +61,7 @@ function fillTable(exact, paper) {
   const rows = exact.modes.map((m) => {
     if (m.rigid_body) {
       return h("tr", { class: "rigid", "data-mode": m.number }, h("td", { text: m.number }), annotate(h("td", { text: "0 (rigid-body mode)" }), ["rigid-body mode"]),
-        h("td", { colspan: 6, class: "text", text: "free motion: no stiffness resists it" }),
+        h("td", { colspan: 6, class: "text", text: `free motion: ${m.free_motion || "no stiffness resists it"}` }),
         h("td", { class: "text", text: m.dominant_dof }));
     }
     const d = exactDamped.get(m.number);

@@ -30,6 +30,10 @@ def test_fd3_is_listed_and_the_modal_analysis_shows_its_modes(page, machine):
     # the paper's first elastic frequency, printed to 0.01 Hz
     assert freqs[0] == pytest.approx(fd3_paper()["natural_frequencies_hz"][0], abs=0.005)
     assert page.locator("#modes-table tbody tr.rigid").count() == 2
+    # each rigid-body mode says why it is free (the rotors spin on their bearings)
+    expect(page.locator("#modes-table tbody tr.rigid").first).to_contain_text(
+        "free motion: rotor.rz: no element resists rotation about z"
+    )
     expect(page.locator("#modes-summary")).to_contain_text("2 rigid-body")
     # the frequency chart is drawn, with the paper's method one click away
     wait_chart(page, "frequency-chart", 2)
@@ -38,6 +42,8 @@ def test_fd3_is_listed_and_the_modal_analysis_shows_its_modes(page, machine):
 
 
 def test_editing_kz_saves_a_revision_and_changes_the_frequencies(page, server, machine, api):
+    # the editor says what an element is: a translational spring unless rotational stiffness
+    expect(page.locator("#elements-note")).to_contain_text("translational spring-damper")
     _modes(page)
     before = _elastic_frequencies(page)
     open_view(page, "editor")

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from app.dynamics import Machine, assemble, modal_analysis
+from app.dynamics import Machine, assemble, load_preset, modal_analysis
 from app.dynamics.examples import isolated_block
 
 M_BLOCK, KX, KY, KZ = 100.0, 2e5, 3e5, 5e5
@@ -134,3 +134,33 @@ def test_free_body_is_valid_with_six_rigid_modes():
     )
     r = modal_analysis(free)
     assert r.rigid_body_modes == 6 and np.all(r.omega == 0) and r.eigenvalues.size == 0
+
+
+def _held_at_two_points(rotational: list[float] | None) -> Machine:
+    """A body held at two points on the x axis by translational springs (with a bushing's
+    rotational stiffness at each when ``rotational`` is given)."""
+    extra = {} if rotational is None else {"rotational_stiffness": rotational}
+    elements = [
+        {"name": f"mount-{i}", "body_a": "block", "point_a": [sx * 0.5, 0.0, 0.0],
+         "stiffness": [1e6, 1e6, 1e6], "damping": [0.0, 0.0, 0.0], **extra}
+        for i, sx in enumerate((1, -1), start=1)
+    ]  # fmt: skip
+    body = {"name": "block", "mass": 50.0, "inertia": [[2.0, 0, 0], [0, 3.0, 0], [0, 0, 4.0]]}
+    return Machine.from_dict({"name": "two points", "bodies": [body], "elements": elements})
+
+
+def test_a_rigid_body_mode_names_its_cause():
+    """Held at two points on x by translational springs, a body turns freely about x: one
+    rigid-body mode, 'block.rx: no element resists rotation about x'; with bushings at the
+    points, none (elastic modes name no cause). FD-3's two: the rotors' spins."""
+    modes = modal_analysis(_held_at_two_points(None)).to_dict()["modes"]
+    rigid = [m for m in modes if m["rigid_body"]]
+    assert [m["free_motion"] for m in rigid] == ["block.rx: no element resists rotation about x"]
+    assert all(m["free_motion"] is None for m in modes if not m["rigid_body"])
+    bushed = modal_analysis(_held_at_two_points([1e3, 1e3, 1e3])).to_dict()["modes"]
+    assert not any(m["rigid_body"] or m["free_motion"] for m in bushed)
+    fd3 = modal_analysis(load_preset("fd3")).to_dict()["modes"]
+    assert [m["free_motion"] for m in fd3 if m["rigid_body"]] == [
+        "rotor.rz: no element resists rotation about z",
+        "spindle.rz: no element resists rotation about z",
+    ]
