@@ -4,7 +4,7 @@
 // the field it shows and nothing else, and that object is sent back on save. Fields the
 // editor does not show survive untouched.
 import { api, ApiError, getJSON } from "./api.js";
-import { ask, guard, h, showMessage } from "./ui.js";
+import { ask, engineering, fitWidth, guard, h, showMessage } from "./ui.js";
 import { detailInWords, near } from "./notify.js";
 import { state, set, onChange } from "./state.js";
 import { fillSags, sagCell, sagHeader, staticNote } from "./statics.js";
@@ -227,12 +227,14 @@ function cell(list, item, i, c, label) {
   if (c.kind === "number") {
     const value = getAt(item, c.path);
     const fallback = c.vector && getAt(item, c.vector) === undefined ? c.prop.default?.[c.path[c.path.length - 1]] : undefined;
-    const input = h("input", { type: "number", step: "any", value: value ?? "", placeholder: fallback ?? "", "aria-label": label,
+    const input = h("input", { type: "number", step: "any", value: engineering(value), placeholder: engineering(fallback), "aria-label": label,
       disabled: off, dataset: { path }, oninput: (e) => {
+        fitWidth(e.target);
         const v = num(e.target.value);
         setAt(item, c.path, v, c);
         if (c.mirror) setAt(item, c.mirror, v, c);
       } });
+    fitWidth(input);
     if (list.key === "rotors" && c.path[0] === "unbalance_kg_m") {
       return [input, h("button", { type: "button", class: "small", "aria-label": `${list.noun} ${i + 1} unbalance from balance grade G…`,
         title: "from an ISO 21940-11 balance grade G", onclick: guard(() => fromGrade(item, i)) }, "G…")];

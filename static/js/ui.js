@@ -27,6 +27,25 @@ export function fmt(x, digits = 3) {
   return x === null || x === undefined ? "∞" : Number(x).toFixed(digits);
 }
 
+// A number as an engineer writes it, exactly (no digit lost): plain from 0.001 up to a
+// million, else in exponent form (1e8, 2.5e-5), never 100000000.
+export function engineering(x) {
+  if (x === null || x === undefined || x === "") return "";
+  const n = Number(x);
+  if (!Number.isFinite(n)) return String(x);
+  const a = Math.abs(n);
+  if (n === 0 || (a >= 1e-3 && a < 1e6)) return String(n);
+  return n.toExponential().replace("e+", "e");
+}
+
+// Widen a number field to show its whole value (about 0.62 em a character, room for the
+// spinner), never narrower than the stylesheet's 6.5 em.
+export function fitWidth(input) {
+  const chars = Math.max(input.value.length, (input.placeholder || "").length);
+  input.style.width = `${Math.max(6.5, 0.62 * chars + 2.4)}em`;
+  return input;
+}
+
 export function numberInput(value, label, path, step = "any") {
   return h("input", { type: "number", step, value: value ?? "", "aria-label": label,
                       dataset: { path } });

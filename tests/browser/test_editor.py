@@ -248,3 +248,16 @@ def test_balance_grades_and_engineering_numbers_are_accepted(page, server, machi
     # U = G·m/Ω with G in m/s, to rounding
     assert rotor["unbalance_kg_m"] == pytest.approx(float(grade) * 1e-3 * mass / omega, rel=1e-12)
     assert d["elements"][0]["stiffness"][2] == 1e8
+    # shown in engineering form, the field wide enough for its whole value
+    page.reload()
+    field = page.get_by_label("element 1 stiffness z, N/m")
+    expect(field).to_have_value("1e8")
+    # the value's text, in the field's font, fits its width (a 20-digit value, too)
+    fits = """(el) => { const c = document.createElement("canvas").getContext("2d");
+        c.font = getComputedStyle(el).font;
+        return c.measureText(el.value).width < el.clientWidth; }"""
+    assert field.evaluate(fits)
+    field.fill("12345678901234567890")
+    assert field.evaluate(fits)
+    unbalance = page.get_by_label("rotor 1 unbalance, kg·m")
+    assert float(unbalance.input_value()) == rotor["unbalance_kg_m"]  # exactly, no digit lost
