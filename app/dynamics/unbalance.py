@@ -29,7 +29,7 @@ from .spin import (
     spin_plane,
     unit_vector,
 )
-from .verdicts import severity
+from .verdicts import Context, severity
 
 #: how the velocity RMS of several rotors is summed (each rotor's harmonic its own frequency)
 RMS_TEXT = (
@@ -184,6 +184,7 @@ def unbalance_response(
     speeds: int = 200,
     standard: str = DEFAULT_STANDARD,
     progress: Progress | None = None,
+    context: Context = "service",
 ) -> UnbalanceResult:
     """Displacement peak (m, sum over the rotors' frequencies) and velocity RMS (mm/s) in
     x, y, z at measurement points over the drive's speed range (its nominal speed one of
@@ -242,5 +243,5 @@ def unbalance_response(
         standard=standard,
         zone_limits_mm_s={"A/B": a, "B/C": b_, "C/D": c},
     )
-    words = severity(result.to_dict(), drive(machine).body)
+    words = severity(result.to_dict(), drive(machine).body, context)
     return replace(result, verdict=words["verdict"], action=words["action"])

@@ -6,7 +6,7 @@ in the result, one click away in the viewer) and returns ``verdict`` and ``actio
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from typing import Any
+from typing import Any, Literal
 
 #: A stiffness or damping factor is reported as changed when its whole 95 % interval lies
 #: more than this far from 1: rubber mounts and bearings vary by a few per cent from part
@@ -224,8 +224,34 @@ def identification(report: Mapping[str, Any]) -> dict[str, Any]:
     }
 
 
-def severity(unb: Mapping[str, Any], drive_body: str) -> dict[str, str]:
-    """The vibration severity at the nominal speed in words, judged at the worst point."""
+#: Whom the advice is for: a design not yet built ("move the mode: …") or a machine in
+#: service ("plan a repair at the next stop").
+Context = Literal["design", "service"]
+
+_SERVICE_SEVERITY = {
+    "A": "No action needed.",
+    "B": "No action needed; keep the machine under routine monitoring.",
+    "C": "Plan a repair at the next stop: balance the rotors and check the bearings and "
+    "mounts; avoid long runs at this speed until then.",
+    "D": "Do not run at this speed: balance the rotors and check the bearings before "
+    "further use, or choose a speed outside the resonance zones.",
+}
+_DESIGN_SEVERITY = {
+    "A": "No change needed.",
+    "B": "No change needed: zone B allows unrestricted operation (a finer balance grade, "
+    "or a mode moved away from this speed, would bring it to zone A).",
+    "C": "Change the design before it runs: move the modes away from this speed (stiffer "
+    "or softer isolators: Suggest isolators) or specify a finer balance grade.",
+    "D": "Not acceptable as designed: move the modes away from this speed (Suggest "
+    "isolators), specify a finer balance grade, or choose another nominal speed.",
+}
+
+
+def severity(
+    unb: Mapping[str, Any], drive_body: str, context: Context = "service"
+) -> dict[str, str]:
+    """The vibration severity at the nominal speed in words, judged at the worst point;
+    the advice worded for ``context``."""
     rpm = float(unb["nominal_rpm"])
     points = unb["points"]
     if not points:
@@ -243,22 +269,18 @@ def severity(unb: Mapping[str, Any], drive_body: str) -> dict[str, str]:
     calm = [p for p in points if p["nominal_zone"] == "A" and p is not worst]
     if zone != "A" and calm:
         text += f" The {calm[0]['label']} stays in zone A."
-    action = {
-        "A": "No action needed.",
-        "B": "No action needed; keep the machine under routine monitoring.",
-        "C": "Plan a repair at the next stop: balance the rotors and check the bearings and "
-        "mounts; avoid long runs at this speed until then.",
-        "D": "Do not run at this speed: balance the rotors and check the bearings before "
-        "further use, or choose a speed outside the resonance zones.",
-    }[zone]
+    action = (_DESIGN_SEVERITY if context == "design" else _SERVICE_SEVERITY)[zone]
     return {"verdict": text, "action": action}
 
 
 def resonance_action(
     zones: Sequence[Mapping[str, Any]], inside: Sequence[Mapping[str, Any]], nominal: float,
-    drive_body: str,
+    drive_body: str, context: Context = "service",
 ) -> str:  # fmt: skip
-    """What to do about the nominal speed's place among the resonance zones."""
+    """What to do about the nominal speed's place among the resonance zones, worded for
+    ``context``."""
+    if context == "design":
+        return _design_resonance_action(zones, inside, nominal, drive_body)
     if inside:
         z = inside[0]
         a, b = z["drive_rpm"]
@@ -278,6 +300,33 @@ def resonance_action(
             f"from {edge:.0f} rpm, and check for resonance when the speed is changed."
         )
     return "No action needed: the nominal speed is well clear of every resonance zone."
+
+
+def _design_resonance_action(
+    zones: Sequence[Mapping[str, Any]], inside: Sequence[Mapping[str, Any]], nominal: float,
+    drive_body: str,
+) -> str:  # fmt: skip
+    """The resonance advice for a design: move the mode, not plan a repair."""
+    if inside:
+        z = inside[0]
+        a, b = z["drive_rpm"]
+        return (
+            f"Move the mode: change the design so that mode {z['mode']} leaves "
+            f"{a:.0f}–{b:.0f} rpm of the {drive_body} (stiffer or softer isolators: Suggest "
+            "isolators), or choose a nominal speed outside that zone."
+        )
+    if not zones:
+        return "No change needed: no resonance zone lies in the operating range."
+    near = min(zones, key=lambda z: distance_rpm(z, nominal))
+    gap = distance_rpm(near, nominal)
+    if gap <= NEAR_ZONE * max(nominal, 1e-300):
+        edge = min(near["drive_rpm"], key=lambda v: abs(v - nominal))
+        return (
+            f"The margin is small ({100 * gap / nominal:.0f} %): move the modes further from "
+            f"{edge:.0f} rpm of the {drive_body}, so that the isolators' tolerance cannot "
+            "bring a resonance to the nominal speed."
+        )
+    return "No change needed: the nominal speed is well clear of every resonance zone."
 
 
 def distance_rpm(zone: Mapping[str, Any], nominal: float) -> float:

@@ -23,7 +23,7 @@ from .spin import (
     track_modes,
 )
 from .tracking import Curve, Track, Tracker
-from .verdicts import distance_rpm, resonance_action
+from .verdicts import Context, distance_rpm, resonance_action
 
 #: what bounds a zone's end: the excitation crosses a band edge there ('band'), the speed
 #: range ends ('range'), the root stops being oscillatory ('mode')
@@ -110,6 +110,7 @@ def resonance_zones(
     speeds: int = 400,
     nominal_rpm: float | None = None,
     progress: Progress | None = None,
+    context: Context = "service",
 ) -> ZonesResult:
     """Speed intervals (drive rpm, and each rotor's own rpm) where an order of a rotor
     excites a mode within its half-power band f_n(1 ± ζ) or within f_n(1 ± margin), f_n the
@@ -175,7 +176,7 @@ def resonance_zones(
         ),
         verdict=_verdict(machine, tr, zones, inside, hits, margin),
         action=resonance_action(
-            [z.to_dict() for z in zones], [z.to_dict() for z in inside], nominal, d.body
+            [z.to_dict() for z in zones], [z.to_dict() for z in inside], nominal, d.body, context
         ),
         criterion=f"±{margin_percent} %"
         if margin_percent is not None

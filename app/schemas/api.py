@@ -434,6 +434,14 @@ class UnbalanceFields(_Request):
     standard: StandardKey = Field(
         DEFAULT_STANDARD, description="severity standard (GET /api/standards lists them)"
     )
+    context: Literal["design", "service"] | None = Field(
+        None,
+        description="whom the advice (action) is for: 'design' (change the design: move "
+        "a mode, a finer balance grade) or 'service' (a machine running: plan a repair); "
+        "default for a stored machine: 'service' once it has measured data (running "
+        "records, measured modes or an identification), else 'design'; for an inline "
+        "machine: 'design'",
+    )
 
 
 class ZonesFields(_Request):
@@ -451,6 +459,14 @@ class ZonesFields(_Request):
         None,
         description="judge this drive speed (rpm, within the drive's range) instead of the "
         "definition's nominal speed; the verdict and every nominal figure are taken there",
+    )
+    context: Literal["design", "service"] | None = Field(
+        None,
+        description="whom the advice (action) is for: 'design' (change the design: move "
+        "a mode, a finer balance grade) or 'service' (a machine running: plan a repair); "
+        "default for a stored machine: 'service' once it has measured data (running "
+        "records, measured modes or an identification), else 'design'; for an inline "
+        "machine: 'design'",
     )
 
 

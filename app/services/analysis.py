@@ -90,6 +90,7 @@ class Lookup:
     params: dict[str, Any]
     request_hash: str
     hit: str | None
+    machine_id: int
 
 
 def lookup(
@@ -105,7 +106,7 @@ def lookup(
             get_revision(session, machine_id, revision)  # raises the precise NotFound
         raise NotFound(f"machine {machine_id} not found", "id")  # pragma: no cover
     rev_id, digest, hit = found
-    return Lookup(rev_id, digest, kind, params, req_hash, hit)
+    return Lookup(rev_id, digest, kind, params, req_hash, hit, machine_id)
 
 
 def compute_stored(

@@ -69,13 +69,23 @@ def _operating(
         )
     if kind == "unbalance":
         return unbalance_response(
-            machine, req.get("points"), req["speeds"], req["standard"], progress
+            machine,
+            req.get("points"),
+            req["speeds"],
+            req["standard"],
+            progress,
+            req.get("context") or "service",
         )
     if kind == "transmitted":
         return transmitted_forces(machine, req["speeds"], progress)
     if kind == "resonance-zones":
         return resonance_zones(
-            machine, req.get("margin_percent"), req["speeds"], req.get("nominal_rpm"), progress
+            machine,
+            req.get("margin_percent"),
+            req["speeds"],
+            req.get("nominal_rpm"),
+            progress,
+            req.get("context") or "service",
         )
     return campbell(machine, req["speeds"], req.get("max_frequency_hz"), progress)
 

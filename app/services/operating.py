@@ -17,6 +17,7 @@ from app.dynamics.unbalance import UnbalanceResult
 from app.dynamics.zones import ZonesResult
 from app.schemas import ZonesRequest
 from app.store.machines import definition_of, get_revision, validated
+from app.store.measurements import last_measurement
 
 from . import limits, workers
 from .analysis import Lookup, cached, lookup, stored_analysis
@@ -30,6 +31,21 @@ def _params(req: BaseModel) -> dict[str, Any]:
     return req.model_dump(exclude={"revision", "machine"}, exclude_none=False)
 
 
+def _with_context(params: dict[str, Any], in_service: bool) -> dict[str, Any]:
+    """The params with the advice's context filled in where the request left it to us
+    (only the analyses that word advice have one)."""
+    if "context" in params and params["context"] is None:
+        return {**params, "context": "service" if in_service else "design"}
+    return params
+
+
+def in_service(session: Session, machine_id: int) -> bool:
+    """Whether the machine has measured data (running records, measured modes or an
+    identification): its advice is then for a machine in service, else for a design."""
+    with session.begin():
+        return last_measurement(session, machine_id) is not None
+
+
 def stored(
     session: Session,
     settings: Settings,
@@ -40,7 +56,7 @@ def stored(
 ) -> str | Accepted:
     """The analysis of a stored machine as JSON text, from the cache when repeated; a job
     on a miss when ``offer`` takes it."""
-    params = _params(req)
+    params = _with_context(_params(req), in_service(session, machine_id))
     limits.check_operating(kind, params, settings)
     revision = getattr(req, "revision", None)
     return stored_analysis(session, settings, machine_id, revision, kind, params, offer)
@@ -74,7 +90,7 @@ def lookup_chart(
 ) -> Lookup:
     """The cache look-up of the chart of analysis ``kind`` (one indexed query: cheap enough
     for the event loop), after the request's limits are checked."""
-    params = _params(req)
+    params = _with_context(_params(req), in_service(session, machine_id))
     limits.check_operating(kind, params, settings)
     cache_kind, key = chart_cache_key(kind, params)
     return lookup(session, machine_id, getattr(req, "revision", None), cache_kind, key)
@@ -85,7 +101,7 @@ def draw_chart(
 ) -> str:
     """On a chart miss: the analyses it draws (through the cache), the Plotly figure's JSON
     text, kept in the cache with them (a worker thread's work: figures take 10–100 ms)."""
-    params = _params(req)
+    params = _with_context(_params(req), in_service(session, look.machine_id))
     with session.begin():
         definition = definition_of(session, look.revision_id)
     name = str(definition["name"])
@@ -130,7 +146,7 @@ def stored_dict(
 def inline(
     settings: Settings, kind: Kind, req: BaseModel, offer: Offer | None = None
 ) -> str | Accepted:
-    params = _params(req)
+    params = _with_context(_params(req), False)
     limits.check_operating(kind, params, settings)
     machine = validated(req.machine.core_dict(), settings, prefix="machine.")  # type: ignore[attr-defined]
     job = None if offer is None else offer.take(kind, machine.to_dict(), params)

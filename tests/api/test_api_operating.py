@@ -193,3 +193,32 @@ def test_the_verdict_at_another_speed_is_the_servers_and_a_speed_out_of_range_is
     assert bad.json()["detail"][0]["path"] == "nominal_rpm"
     assert "speed range 0–3000 rpm" in bad.json()["detail"][0]["rule"]
     assert db_state(client)["analysis_cache"] == before
+
+
+def test_advice_is_for_a_design_until_the_machine_is_measured(client):
+    """FD-3 never measured is a design: its advice moves the mode and asks for another
+    design, never 'plan a repair'; once it has measured data (a snapshot's measured modes)
+    the advice is for a machine in service; a request may name its context; an inline
+    machine is a design."""
+    design = {
+        "resonance-zones": "Move the mode: change the design so that mode 14 leaves",
+        "unbalance": "Not acceptable as designed",
+    }
+    service = {"resonance-zones": "Avoid running long at this speed", "unbalance": "Do not run"}
+    for path, words in design.items():
+        assert client.post(f"/api/machines/1/{path}", json={}).json()["action"].startswith(words)
+        asked = client.post(f"/api/machines/1/{path}", json={"context": "service"}).json()
+        assert asked["action"].startswith(service[path])
+        inline = client.post(
+            f"/api/analysis/{path}", json={"machine": load_preset("fd3").to_dict()}
+        )
+        assert inline.json()["action"].startswith(words)
+    r = client.post("/api/machines/1/snapshots", json={"label": "measured", "condition": {}})
+    sid = r.json()["id"]
+    f = [m["frequency_hz"] for m in client.post("/api/machines/1/modal", json={}).json()["modes"]]
+    measured = {"frequencies_hz": [x for x in f if x > 0]}
+    assert client.put(f"/api/snapshots/{sid}/measured", json=measured).status_code == 200
+    for path, words in service.items():
+        assert client.post(f"/api/machines/1/{path}", json={}).json()["action"].startswith(words)
+    bad = client.post("/api/machines/1/unbalance", json={"context": "retired"})
+    assert bad.status_code == 422 and "context" in bad.text
