@@ -96,6 +96,13 @@ class Settings(BaseSettings):
     analysis_timeout_s: float = Field(
         120.0, gt=0, description="wall-time limit of one analysis, s (its worker is killed)"
     )
+    # the default limits of an identified stiffness factor (a stored limit overrides them)
+    factor_warning: float = Field(
+        0.85, gt=0, le=1, description="default factor limit: warning at or below (0.85: 85 %)"
+    )
+    factor_alarm: float = Field(
+        0.70, gt=0, le=1, description="default factor limit: alarm at or below (0.70: 70 %)"
+    )
     # jobs: analyses that answer 202 and run in the background (app/services/jobs.py)
     job_sync_max_cost: float = Field(
         2e7,

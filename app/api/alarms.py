@@ -23,8 +23,9 @@ LimitId = Annotated[int, Path(ge=1, le=2**62, description="limit id")]
 class LimitsOut(BaseModel):
     limits: list[LimitOut] = Field(description="the limits stored for this machine")
     defaults: list[LimitIn] = Field(
-        description="the ISO zone boundaries (of the latest running records' standard) "
-        "that apply where no stored severity limit covers a channel"
+        description="the limits that apply where no stored limit covers a target: the ISO "
+        "zone boundaries (of the latest running records' standard) for severity, and the "
+        "settings' FACTOR_WARNING and FACTOR_ALARM for an identified stiffness factor"
     )
 
 
@@ -59,8 +60,8 @@ def _status_out(row: MachineStatusRow) -> StatusOut:
     summary="The machine's alarm limits, and the ISO defaults",
     dependencies=[VIEWER],
 )
-def get_limits(machine_id: MachineId, session: SessionDep) -> LimitsOut:
-    rows, defaults = alarms.limits_and_defaults(session, machine_id)
+def get_limits(machine_id: MachineId, session: SessionDep, settings: SettingsDep) -> LimitsOut:
+    rows, defaults = alarms.limits_and_defaults(session, settings, machine_id)
     return LimitsOut(limits=[_limit_out(r) for r in rows], defaults=defaults)
 
 

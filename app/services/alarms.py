@@ -9,6 +9,8 @@ Three kinds of limit, each with a warning and an alarm threshold:
 - ``factor``: an identified stiffness factor of an element group in the latest
   identification (only factors reported identifiable: a factor the data cannot pin down
   is no ground for an alarm); at or below a threshold. Target: a group name or ``*``.
+  Without a stored limit the settings' defaults apply (FACTOR_WARNING 85 %, FACTOR_ALARM
+  70 %), so worn isolators raise the status without anyone adding a limit.
 - ``mode_shift``: the |frequency shift| (%) of a baseline mode tracked by MAC into the
   latest snapshot; at or above a threshold. Target: a baseline mode number or ``*``.
 
@@ -106,18 +108,24 @@ def latest_standard(session: Session, machine_id: int) -> str:
         return str(last[0].running_result["standard"]) if last is not None else DEFAULT_STANDARD
 
 
-def default_limits(standard: str = DEFAULT_STANDARD) -> list[LimitIn]:
-    """The ISO zone boundaries of ``standard``: warning at B/C, alarm at C/D (mm/s RMS)."""
+def default_limits(settings: Settings, standard: str = DEFAULT_STANDARD) -> list[LimitIn]:
+    """The defaults: the ISO zone boundaries of ``standard`` (warning at B/C, alarm at C/D,
+    mm/s RMS) and the settings' identified-factor limits (at or below)."""
     _, bc, cd = SEVERITY_LIMITS[standard]
-    return [LimitIn(kind="severity", target="*", warning=bc, alarm=cd)]
+    return [
+        LimitIn(kind="severity", target="*", warning=bc, alarm=cd),
+        LimitIn(
+            kind="factor", target="*", warning=settings.factor_warning, alarm=settings.factor_alarm
+        ),
+    ]
 
 
 def limits_and_defaults(
-    session: Session, machine_id: int
+    session: Session, settings: Settings, machine_id: int
 ) -> tuple[list[AlarmLimitRow], list[LimitIn]]:
-    """The machine's stored limits, and the default ones of its latest records' standard."""
+    """The machine's stored limits, and the defaults (its latest records' standard)."""
     rows = list_limits(session, machine_id)
-    return rows, default_limits(latest_standard(session, machine_id))
+    return rows, default_limits(settings, latest_standard(session, machine_id))
 
 
 # ----------------------------------------------------------------------------- status
@@ -138,8 +146,9 @@ def _level(value: float, lim: Any, below: bool) -> str:
     return "alarm" if value >= lim.alarm else "warning" if value >= lim.warning else "ok"
 
 
-def _severity_reasons(result: dict[str, Any], limits: Sequence[Any]) -> list[dict[str, Any]]:
-    defaults = default_limits(result["standard"])
+def _severity_reasons(
+    result: dict[str, Any], limits: Sequence[Any], defaults: Sequence[LimitIn]
+) -> list[dict[str, Any]]:
     out = []
     for c in result["channels"]:
         # a channel's k-th record (1+Z#2) falls under the channel's limit too
@@ -167,10 +176,12 @@ def _severity_reasons(result: dict[str, Any], limits: Sequence[Any]) -> list[dic
     return out
 
 
-def _factor_reasons(report: dict[str, Any], limits: Sequence[Any]) -> list[dict[str, Any]]:
+def _factor_reasons(
+    report: dict[str, Any], limits: Sequence[Any], defaults: Sequence[LimitIn]
+) -> list[dict[str, Any]]:
     out = []
     for g in confident_groups(report):  # only confident answers raise an alarm
-        lim = _pick(limits, "factor", [g["group"], "*"])
+        lim = _pick(limits, "factor", [g["group"], "*"]) or _pick(defaults, "factor", ["*"])
         if lim is None:
             continue
         v = float(g["stiffness_factor"])
@@ -186,7 +197,8 @@ def _factor_reasons(report: dict[str, Any], limits: Sequence[Any]) -> list[dict[
                 "value": v,
                 "limit": thr,
                 "text": f"Element group {g['group']} is identified at {100 * v:.0f} % of "
-                f"its stiffness when new, at or below the {level} limit of {100 * thr:g} %.",
+                f"its stiffness when new, at or below the {level} limit of {100 * thr:g} %"
+                + ("." if isinstance(lim, AlarmLimitRow) else " (the default limit)."),
             }
         )
     return out
@@ -229,9 +241,10 @@ def evaluate(session: Session, settings: Settings, machine_id: int) -> list[dict
         latest = latest_snapshot(session, machine_id, identified=False)
         latest_id = latest.id if latest is not None else None
     if last_run is not None:
-        reasons += _severity_reasons(last_run[0].running_result, limits)
+        result = last_run[0].running_result
+        reasons += _severity_reasons(result, limits, default_limits(settings, result["standard"]))
     if report is not None:
-        reasons += _factor_reasons(report, limits)
+        reasons += _factor_reasons(report, limits, default_limits(settings))
     if latest_id is not None and any(lim.kind == "mode_shift" for lim in limits):
         cmp = compare(session, settings, machine_id, latest_id, None)
         reasons += _shift_reasons(cmp["pairs"], limits)

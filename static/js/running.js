@@ -164,7 +164,13 @@ async function charts(runId) {
 
 // ----------------------------------------------------------------------------- limits
 
-// The limits table (stored ones with a delete button, then the ISO defaults) and the status.
+// Where a default limit comes from, and what a stored one replaces.
+const DEFAULT_SOURCE = {
+  severity: "ISO default (where no stored severity limit covers a channel)",
+  factor: "default (where no stored factor limit covers a group; add one to change it)",
+};
+
+// The limits table (stored ones with a delete button, then the defaults) and the status.
 async function limits() {
   const [lim, status] = await Promise.all([
     getJSON(`/api/machines/${state.id}/limits`),
@@ -174,7 +180,7 @@ async function limits() {
     h("td", { text: l.kind }), h("td", { text: l.target }),
     h("td", { text: String(l.warning) }), h("td", { text: String(l.alarm) }),
     h("td", { text: KINDS[l.kind].unit }), h("td", { text: KINDS[l.kind].dir }),
-    h("td", { text: stored ? `stored${l.created_by ? ` by ${l.created_by}` : ""}` : "ISO default (where no stored severity limit covers a channel)" }),
+    h("td", { text: stored ? `stored${l.created_by ? ` by ${l.created_by}` : ""}` : DEFAULT_SOURCE[l.kind] }),
     h("td", {}, stored
       ? h("button", { type: "button", id: `al-delete-${l.id}`, class: "small",
           "aria-label": `Delete the ${l.kind} limit on ${l.target}`,

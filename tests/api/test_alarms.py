@@ -14,6 +14,7 @@ from sqlalchemy import text
 from app.dynamics import apply_condition, load_preset, modal_analysis
 from app.dynamics.severity import SEVERITY_LIMITS
 from app.services import alarms
+from tests.conftest import make_client
 
 from .test_running_api import sine_csv, snapshot, upload
 
@@ -49,7 +50,10 @@ def test_no_data_is_ok_and_the_defaults_are_the_iso_boundaries(client):
     assert status(client)["status"] == "ok" and status(client)["reasons"] == []
     lim = client.get("/api/machines/1/limits").json()
     assert lim["limits"] == []
-    assert lim["defaults"] == [{"kind": "severity", "target": "*", "warning": BC, "alarm": CD}]
+    assert lim["defaults"] == [
+        {"kind": "severity", "target": "*", "warning": BC, "alarm": CD},
+        {"kind": "factor", "target": "*", "warning": 0.85, "alarm": 0.7},
+    ]
 
 
 @pytest.mark.parametrize(
@@ -164,8 +168,13 @@ def _identified_worn_snapshot(client) -> int:
 
 
 def test_factor_and_mode_shift_limits_alarm_and_do_not(client):
-    _identified_worn_snapshot(client)
-    assert status(client)["status"] == "ok"  # no factor or shift limit: no default
+    sid = _identified_worn_snapshot(client)
+    # no stored factor limit: the default one (warning at 85 %, alarm at 70 %) raises it
+    iso = client.get(f"/api/snapshots/{sid}").json()["identification"]["groups"][0]
+    s = status(client)
+    assert s["status"] == ("alarm" if iso["stiffness_factor"] <= 0.7 else "warning")
+    (reason,) = s["reasons"]
+    assert reason["kind"] == "factor" and "(the default limit)" in reason["text"]
     fac = limit(client, "factor", "isolator", 0.85, 0.75)  # 70 % ≤ 75 %: alarm
     s = status(client)
     assert s["status"] == "alarm"
@@ -194,6 +203,19 @@ def test_factor_and_mode_shift_limits_alarm_and_do_not(client):
     shifted = [r for r in s["reasons"] if r["kind"] == "mode_shift"]
     assert shifted and all(abs(r["value"] - 100 * (1 - math.sqrt(0.7))) < 2.5 for r in shifted)
     assert all("Mode" in r["text"] and "Hz" in r["text"] for r in shifted)
+
+
+def test_default_factor_limits_are_settings(tmp_path):
+    """FACTOR_WARNING and FACTOR_ALARM set the default factor limits: below both, the
+    worn isolators (≈ 70 %) raise nothing; above the warning, a warning."""
+    with make_client(tmp_path / "low", factor_warning=0.6, factor_alarm=0.5) as c:
+        _identified_worn_snapshot(c)
+        assert status(c)["status"] == "ok"
+        defaults = c.get("/api/machines/1/limits").json()["defaults"]
+        assert {"kind": "factor", "target": "*", "warning": 0.6, "alarm": 0.5} in defaults
+    with make_client(tmp_path / "high", factor_warning=0.9, factor_alarm=0.5) as c:
+        _identified_worn_snapshot(c)
+        assert status(c)["status"] == "warning"
 
 
 def test_fleet_rows(client):

@@ -152,6 +152,10 @@ def test_a_limit_added_in_the_form_warns_and_deleting_it_clears(
     defaults = page.locator("#al-limits tbody tr[data-limit=default]")
     expect(defaults.first).to_contain_text("ISO default")
     assert defaults.first.locator("td").nth(2).text_content() == "7.1"
+    # and the identified factor's default limits (85 % warning, 70 % alarm)
+    factor = page.locator("#al-limits tbody tr[data-limit=default][data-kind=factor]")
+    expect(factor).to_contain_text("default (where no stored factor limit covers a group")
+    assert [factor.locator("td").nth(k).text_content() for k in (2, 3)] == ["0.85", "0.7"]
 
     # a severity limit on every channel, warning below the worst, alarm far above
     page.select_option("#al-kind", "severity")
