@@ -10,7 +10,7 @@ import pytest
 import schemathesis
 from fastapi import FastAPI
 from hypothesis import HealthCheck, settings
-from schemathesis.specs.openapi.checks import positive_data_acceptance
+from schemathesis.specs.openapi.checks import negative_data_rejection, positive_data_acceptance
 
 from app.config import Settings
 from app.main import create_app
@@ -73,4 +73,10 @@ def test_every_operation(case, auth_headers):
     # negative_data_rejection, unsupported_method, …) except positive_data_acceptance: a
     # schema-valid request may break a rule that a JSON schema cannot state (a DOF label
     # of this machine, a positive-definite inertia, f_max > f_min) and is rightly a 422.
-    case.call_and_validate(headers=auth_headers, excluded_checks=[positive_data_acceptance])
+    # A 413 (a generated body over MAX_REQUEST_BYTES, refused before it is read) is a
+    # rejection too, though not one of the statuses negative_data_rejection expects.
+    response = case.call(headers=auth_headers)
+    excluded = [positive_data_acceptance]
+    if response.status_code == 413:
+        excluded.append(negative_data_rejection)
+    case.validate_response(response, excluded_checks=excluded, headers=auth_headers)

@@ -215,7 +215,11 @@ def test_trend_of_200_snapshots_has_limit_lines_and_readable_axes(page, server, 
     shapes = page.evaluate(f"() => {chart}.layout.shapes.map((s) => s.y0)")
     assert 5 in shapes and -5 in shapes  # the limit lines
     legend = page.locator("#trend-chart .legend .traces").count()
-    assert 1 <= legend <= 8  # one entry a mode, at most 8 modes
+    assert legend == 16  # one entry per elastic mode of FD-3
+    drawn = page.evaluate(
+        f"() => {chart}.data.filter((t) => t.showlegend !== false && t.visible === true).length"
+    )
+    assert drawn == 8  # the 8 that changed most drawn, the others one click away
     for axis in ("xtick", "x2tick"):
         boxes = [page.locator(f"#trend-chart .{axis} text").nth(i).bounding_box()
                  for i in range(page.locator(f"#trend-chart .{axis} text").count())]  # fmt: skip
