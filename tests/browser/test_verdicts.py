@@ -37,7 +37,9 @@ def test_operating_verdicts_come_in_three_parts_and_zones_are_ranked(page):
     # a machine never measured is a design: the advice changes the design, not a repair
     expect(page.locator("#op-zones-verdict-action")).to_contain_text("Move the mode")
     expect(page.locator("#op-severity-verdict-text")).to_contain_text("zone D")
-    expect(page.locator("#op-severity-verdict-action")).to_contain_text("Not acceptable as designed")
+    expect(page.locator("#op-severity-verdict-action")).to_contain_text(
+        "Not acceptable as designed"
+    )
     # the numbers one click away
     numbers = page.locator("#op-zones-verdict-numbers")
     expect(numbers.locator("table")).to_be_hidden()
