@@ -56,6 +56,21 @@ def campbell_figure(c: CampbellResult, title: str) -> go.Figure:
         )
     fig = go.Figure(data=traces)  # one validation for all traces, not one per add_trace
     fig.update_layout(title=f"{title}: Campbell diagram (gyroscopic coupling included)")
-    fig.update_xaxes(title_text="drive speed, rpm")
-    fig.update_yaxes(title_text="natural frequency, Hz")
+    fig.update_xaxes(title_text="drive speed, rpm", range=[0, max(rpm)])
+    fig.update_yaxes(title_text="natural frequency, Hz", range=[0, frequency_top(c)])
     return fig
+
+
+#: Headroom above the highest order line's frequency at the highest speed.
+HEADROOM = 1.15
+
+
+def frequency_top(c: CampbellResult) -> float:
+    """The frequency axis's top (Hz): the excitation orders' band up to the highest speed,
+    with 15 % headroom (the modes that can be met there, and every critical speed), not
+    the highest mode, which may lie far above anything the machine excites; with no
+    order line, the highest mode."""
+    reach = [max(line.frequency_hz) for line in c.order_lines if line.frequency_hz]
+    if not reach:
+        return HEADROOM * max((max(m.frequency_hz) for m in c.modes), default=1.0)
+    return HEADROOM * max(reach)

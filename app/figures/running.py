@@ -11,6 +11,8 @@ from typing import Any
 import plotly.graph_objects as go
 
 SQRT2 = math.sqrt(2.0)
+#: The most dates the waterfall's snapshot axis labels.
+WATERFALL_TICKS = 8
 
 
 def spectrum_figure(result: dict[str, Any], channel: str, title: str) -> go.Figure:
@@ -87,14 +89,17 @@ def waterfall_figure(
                 name=f"{when:%Y-%m-%d} {label}",
             )
         )
+    # at most WATERFALL_TICKS dates on the snapshot axis, evenly spaced: one a snapshot
+    # would overlap once there are more than a few
+    ticks = list(range(0, len(history), math.ceil(len(history) / WATERFALL_TICKS) or 1))
     fig.update_layout(
         title=f"{title}: waterfall of {channel} over {len(history)} snapshot(s)",
         scene={
             "xaxis": {"title": {"text": "frequency, Hz"}},
             "yaxis": {
                 "title": {"text": "snapshot taken at (date)"},
-                "tickvals": list(range(len(history))),
-                "ticktext": [f"{w:%Y-%m-%d}" for w, _, _ in history],
+                "tickvals": ticks,
+                "ticktext": [f"{history[k][0]:%Y-%m-%d}" for k in ticks],
             },
             "zaxis": {"title": {"text": "velocity RMS per line, mm/s"}},
         },

@@ -50,13 +50,21 @@ def unbalance_figure(unb: UnbalanceResult, zones: ZonesResult, title: str) -> go
     return fig
 
 
+#: The velocity axis spans at most this ratio below its top: the response near standstill
+#: (which falls like speed²) would otherwise stretch it to 1e-6 mm/s.
+VELOCITY_DECADES = 1e3
+
+
 def _velocity_range(unb: UnbalanceResult) -> tuple[float, float]:
-    """The y range (mm/s): every curve's positive values and every severity limit, with a
-    factor 2 to spare, so that no limit's label is clipped or left floating."""
+    """The y range (mm/s): from a tenth of the lowest severity limit (or a thousandth of
+    the top, if lower) up to every curve's largest value and every limit, with a factor
+    2 to spare, so that no limit's label is clipped and the range that matters fills the
+    chart; the curves' smaller values near standstill lie below it (zoom out to see)."""
     limits = unb.zone_limits_mm_s
     values = [x for p in unb.points for x in p.velocity_rms_max_mm_s if x > 0]
-    low = min([*values, min(limits.values())]) / 2
     high = max([*values, max(limits.values())]) * 2
+    floor = min(min(limits.values()) / 10, high / VELOCITY_DECADES)
+    low = max(min([*values, min(limits.values())]) / 2, floor)
     return low, high
 
 
