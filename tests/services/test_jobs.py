@@ -193,8 +193,12 @@ def test_cost_over_the_threshold_gives_202(low_threshold_client):
     assert r.status_code == 422 and r.json()["detail"][0]["path"] == "speeds"
 
 
-def test_progress_is_seen_increasing(jobs_client):
-    location = submit(jobs_client, "/api/machines/1/resonance-zones", {"speeds": 900})
+def test_progress_is_seen_increasing(long_client):
+    # 10 000 speeds: about 3.5 s of sweep on an idle machine, so the monitor (every
+    # MONITOR_S = 0.25 s) writes its progress many times before the end (900 speeds, a
+    # third of a second, could end before a running state with progress was seen)
+    jobs_client = long_client
+    location = submit(jobs_client, "/api/machines/1/resonance-zones", {"speeds": 10_000})
     seen: list[float] = []
 
     def done() -> bool:
