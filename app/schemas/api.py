@@ -10,6 +10,7 @@ from pydantic_core import PydanticCustomError
 
 from app.dynamics.model import PLAUSIBLE, plausible_rule
 from app.dynamics.severity import DEFAULT_STANDARD, SEVERITY_LIMITS
+from app.dynamics.verdicts import Context
 
 from .machine import (
     FD3_EXAMPLE,
@@ -409,6 +410,19 @@ class FrfFields(_Request):
     speed_rpm: Speed | None = Field(None, description="drive speed (gyroscopics), rpm")
 
 
+#: Whom an analysis's advice (``action``) is for (the core's verdicts.Context).
+AdviceContext = Annotated[
+    Context | None,
+    Field(
+        description="whom the advice (action) is for: 'design' (change the design: move "
+        "a mode, a finer balance grade) or 'service' (a machine running: plan a repair); "
+        "default for a stored machine: 'service' once it has measured data (running "
+        "records, measured modes or an identification), else 'design'; for an inline "
+        "machine: 'design'",
+    ),
+]
+
+
 class UnbalanceFields(_Request):
     """Unbalance response over the drive's speed range at measurement points."""
 
@@ -434,14 +448,7 @@ class UnbalanceFields(_Request):
     standard: StandardKey = Field(
         DEFAULT_STANDARD, description="severity standard (GET /api/standards lists them)"
     )
-    context: Literal["design", "service"] | None = Field(
-        None,
-        description="whom the advice (action) is for: 'design' (change the design: move "
-        "a mode, a finer balance grade) or 'service' (a machine running: plan a repair); "
-        "default for a stored machine: 'service' once it has measured data (running "
-        "records, measured modes or an identification), else 'design'; for an inline "
-        "machine: 'design'",
-    )
+    context: AdviceContext = None
 
 
 class ZonesFields(_Request):
@@ -460,14 +467,7 @@ class ZonesFields(_Request):
         description="judge this drive speed (rpm, within the drive's range) instead of the "
         "definition's nominal speed; the verdict and every nominal figure are taken there",
     )
-    context: Literal["design", "service"] | None = Field(
-        None,
-        description="whom the advice (action) is for: 'design' (change the design: move "
-        "a mode, a finer balance grade) or 'service' (a machine running: plan a repair); "
-        "default for a stored machine: 'service' once it has measured data (running "
-        "records, measured modes or an identification), else 'design'; for an inline "
-        "machine: 'design'",
-    )
+    context: AdviceContext = None
 
 
 class CampbellFields(_Request):
