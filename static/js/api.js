@@ -110,8 +110,30 @@ function fitTitle(layout, width) {
   return { ...layout, margin, title: { ...title, text: lines.join("<br>") } };
 }
 
+// plotly.js, loaded once, when the first chart is drawn: the views (the fleet first) paint
+// before it. Its versioned URL is the page's <meta name="plotly-src">.
+let plotlyLoading = null;
+export function loadPlotly() {
+  if (window.Plotly) return Promise.resolve(window.Plotly);
+  if (!plotlyLoading) {
+    busy(+1);
+    plotlyLoading = new Promise((resolve, reject) => {
+      const script = document.createElement("script");
+      script.src = document.querySelector("meta[name=plotly-src]").content;
+      script.onload = () => resolve(window.Plotly);
+      script.onerror = () => {
+        plotlyLoading = null; // a later chart tries again
+        reject(new Error("the chart library could not be loaded: check the connection and reload"));
+      };
+      document.head.append(script);
+    }).finally(() => busy(-1));
+  }
+  return plotlyLoading;
+}
+
 // Draw a Plotly figure {data, layout, frames?} into the element with id ``div``.
 export async function draw(div, fig) {
+  const Plotly = await loadPlotly();
   const width = document.getElementById(div)?.clientWidth;
   await Plotly.react(div, fig.data, fitTitle(fig.layout || {}, width), { responsive: true, displaylogo: false,
     // every chart: PNG from Plotly's camera button, SVG from this one

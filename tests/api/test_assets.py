@@ -13,7 +13,7 @@ RAW = {"Accept-Encoding": "identity"}
 
 
 def _asset_urls(page: str) -> list[str]:
-    return re.findall(r'(?:src|href)="(/(?:static|vendor)/[^"]+)"', page)
+    return re.findall(r'(?:src|href|content)="(/(?:static|vendor)/[^"]+)"', page)
 
 
 def test_the_page_names_versioned_urls_that_are_cached_for_a_year(client):

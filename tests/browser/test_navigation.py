@@ -100,7 +100,7 @@ def test_the_skip_link_is_first_and_jumps_to_the_content(page):
     expect(page.locator("#content")).to_be_focused()
 
 
-@pytest.mark.parametrize(("width", "height"), [(390, 844), (1280, 720)])
+@pytest.mark.parametrize(("width", "height"), [(360, 740), (768, 1024), (1280, 720)])
 def test_every_view_fits_narrow_and_laptop_screens(
     browser, server, admin_key, machine, width, height
 ):
@@ -139,7 +139,9 @@ def test_every_view_fits_narrow_and_laptop_screens(
             )
             assert clipped == [], f"{view}: chart titles clipped: {clipped}"
             ARTIFACTS.mkdir(exist_ok=True)
-            pg.screenshot(path=str(ARTIFACTS / f"layout-{width}x{height}-{view}.png"))
+            pg.screenshot(
+                path=str(ARTIFACTS / f"layout-{width}x{height}-{view}.png"), full_page=True
+            )
     finally:
         context.close()
 
@@ -161,13 +163,51 @@ def test_axe_finds_no_serious_or_critical_violation_in_any_view(
         for view in VIEWS:
             pg.click(f"#tab-{view}")
             pg.wait_for_selector(f"#view-{view}[data-state=ready]", timeout=60_000)
-            violations = pg.evaluate(
-                """async () => (await axe.run(document, {resultTypes: ['violations']}))
-                   .violations.filter(v => ['serious', 'critical'].includes(v.impact))
-                   .map(v => `${v.id}: ${v.nodes.slice(0, 3).map(n => n.target).join(' | ')}`)"""
-            )
+            violations = serious_violations(pg)
             if violations:
                 found[view] = violations
     finally:
         context.close()
     assert found == {}
+
+
+SERIOUS = """async () => (await axe.run(document, {resultTypes: ['violations']}))
+    .violations.filter(v => ['serious', 'critical'].includes(v.impact))
+    .map(v => `${v.id}: ${v.nodes.slice(0, 3).map(n => n.target).join(' | ')}`)"""
+
+
+def serious_violations(pg) -> list[str]:
+    """axe-core's serious and critical violations on the page (axe already injected)."""
+    return list(pg.evaluate(SERIOUS))
+
+
+@pytest.mark.parametrize(
+    ("page_path", "signed_in"),
+    [
+        ("/login", False),
+        ("/machines/{machine}/report", True),
+    ],
+)
+def test_axe_finds_no_serious_or_critical_violation_on_the_other_pages(
+    browser, server, admin_key, machine, page_path, signed_in
+):
+    """The pages besides the app's views: the sign-in page and the printable report (its
+    charts drawn). Not /docs and /redoc: they are Swagger UI's and ReDoc's own markup."""
+    options = {"viewport": {"width": 1280, "height": 900}, "bypass_csp": True}
+    context = (
+        signed_in_context(browser, server, admin_key, **options)
+        if signed_in
+        else browser.new_context(**options)
+    )
+    try:
+        pg = context.new_page()
+        pg.goto(server + page_path.format(machine=machine["id"]))
+        if signed_in:
+            pg.wait_for_selector("body[data-state=ready]", timeout=60_000)
+        else:
+            expect(pg.locator("input").first).to_be_visible()
+        pg.add_script_tag(path=str(AXE))
+        found = serious_violations(pg)
+        assert found == [], "\n".join(found)
+    finally:
+        context.close()
