@@ -110,6 +110,14 @@ class Settings(BaseSettings):
         description="an analysis costing more than this (the limits policy's cost model) "
         "runs as a job: 202 Accepted with Location /api/jobs/{id}",
     )
+    job_max_per_key: int = Field(
+        10, ge=1, description="jobs one key may have queued or running at once (then 429)"
+    )
+    job_max_total: int = Field(
+        50,
+        ge=1,
+        description="jobs queued or running at once, all keys together (then 429)",
+    )
     job_timeout_s: float = Field(
         3600.0, gt=0, description="wall-time limit of one job's analysis, s (then it fails)"
     )

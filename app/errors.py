@@ -48,16 +48,20 @@ class TooLarge(ServiceError):
     code = "too_large"
 
 
-class Unavailable(ServiceError):
-    """The service cannot take the request now; ``retry_after`` s (Retry-After header)."""
-
-    status = 503
-    code = "unavailable"
+class RetryLater(ServiceError):
+    """A refusal for now: try again in ``retry_after`` s (the Retry-After header)."""
 
     def __init__(self, message: str, path: str = "", retry_after: int = 5) -> None:
         super().__init__(message, path)
         self.retry_after = retry_after
         self.headers = {"Retry-After": str(retry_after)}
+
+
+class Unavailable(RetryLater):
+    """The service cannot take the request now."""
+
+    status = 503
+    code = "unavailable"
 
 
 class Busy(Unavailable):
@@ -70,6 +74,13 @@ class TimedOut(Unavailable):
     """An analysis ran past its wall-time limit; its worker was killed."""
 
     code = "timeout"
+
+
+class TooManyJobs(RetryLater):
+    """A cap on queued and running jobs (the message names it)."""
+
+    status = 429
+    code = "too_many_jobs"
 
 
 class Cancelled(ServiceError):

@@ -23,6 +23,7 @@ def errors(*codes: int) -> dict[int | str, dict[str, Any]]:
         413: "body too large",
         422: "invalid input (field path and rule)",
         428: "If-Match missing",
+        429: "a job cap reached (JOB_MAX_PER_KEY or JOB_MAX_TOTAL, named; see Retry-After)",
         503: "busy: every analysis worker is taken (see Retry-After), or the analysis ran "
         "past its time limit",
     }

@@ -108,7 +108,9 @@ def _offer(role: auth.Role) -> object:
         principal: PrincipalDep,
         prefer: PreferHeader = None,
     ) -> Offer:
-        return Offer(backend, settings, prefers_async(prefer), role, principal.actor)
+        return Offer(
+            backend, settings, prefers_async(prefer), role, principal.actor, principal.key_id
+        )
 
     dependency.__name__ = f"offer_{role}"
     return Depends(dependency)

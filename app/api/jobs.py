@@ -3,7 +3,7 @@ the batch jobs; and what the analysis routes need to answer 202 Accepted."""
 
 # no `from __future__ import annotations`: the dependency closures need real annotations
 
-from typing import Annotated, Literal
+from typing import Annotated, Any, Literal
 
 from fastapi import APIRouter, Path, Response
 from fastapi.concurrency import run_in_threadpool
@@ -97,13 +97,15 @@ def job_out(status: JobStatus) -> JobOut:
     )
 
 
-#: The 202 answer in the OpenAPI document of a route that may become a job.
-ACCEPTED: dict[int | str, dict[str, object]] = {
+#: The 202 answer in the OpenAPI document of a route that may become a job, and the 429
+#: of a job cap.
+ACCEPTED: dict[int | str, dict[str, Any]] = {
     202: {
         "model": JobOut,
         "description": "taken as a job (Prefer: respond-async, or a cost over "
         "JOB_SYNC_MAX_COST): poll Location",
-    }
+    },
+    **errors(429),
 }
 
 
@@ -166,7 +168,7 @@ def cancel_job(job_id: JobId, backend: BackendDep, principal: PrincipalDep) -> J
     "/api/batch/reanalyse",
     status_code=202,
     response_model=JobOut,
-    responses=errors(503),
+    responses=errors(429, 503),
     summary="Re-analyse every machine's current revision (e.g. after a solver upgrade): a job",
     dependencies=[ENGINEER],
 )
@@ -178,7 +180,7 @@ async def batch_reanalyse(offer: EngineerOffer) -> Response:
     "/api/machines/{machine_id}/batch/reidentify",
     status_code=202,
     response_model=JobOut,
-    responses=errors(404, 422, 503),
+    responses=errors(404, 422, 429, 503),
     summary="Re-identify every snapshot of a machine that has measured data: a job",
     dependencies=[ENGINEER],
 )

@@ -33,7 +33,7 @@ from app.db.models import JobRow
 from app.db.session import SessionFactory
 from app.dynamics import ModelError
 from app.dynamics.progress import Progress
-from app.errors import Cancelled, NotFound, ServiceError
+from app.errors import Cancelled, NotFound, ServiceError, TooManyJobs
 from app.store import jobs as store
 
 from . import workers
@@ -61,6 +61,27 @@ def failure_text(err: BaseException) -> str:
     return f"internal error ({type(err).__name__})"
 
 
+#: Retry-After of a refusal by a job cap, s
+QUOTA_RETRY_S = 10
+
+
+def check_quota(mine: int, total: int, settings: Settings) -> None:
+    """TooManyJobs (429) when a new job would pass a cap: ``mine`` and ``total`` are the
+    jobs queued or running, of the caller's key and in all."""
+    if total >= settings.job_max_total:
+        raise TooManyJobs(
+            f"the service has {total} jobs queued or running, its cap (JOB_MAX_TOTAL = "
+            f"{settings.job_max_total}): retry when one has ended",
+            retry_after=QUOTA_RETRY_S,
+        )
+    if mine >= settings.job_max_per_key:
+        raise TooManyJobs(
+            f"your key has {mine} jobs queued or running, the cap per key (JOB_MAX_PER_KEY "
+            f"= {settings.job_max_per_key}): wait for one to end, or cancel one",
+            retry_after=QUOTA_RETRY_S,
+        )
+
+
 def _not_found(job_id: str) -> NotFound:
     return NotFound(f"job {job_id} not found (or expired)", "id")
 
@@ -79,6 +100,7 @@ class LocalBackend:
         self._active: dict[str, workers.JobContext] = {}
         self._latest: dict[str, tuple[float, str]] = {}
         self._lock = threading.Lock()
+        self._quota = threading.Lock()
         self._stop = threading.Event()
         self._threads: list[threading.Thread] = []
 
@@ -97,10 +119,12 @@ class LocalBackend:
             for t in self._threads:
                 t.start()
 
-    def submit(self, spec: dict[str, Any], kind: str, role: str, actor: str) -> str:
+    def submit(self, spec: dict[str, Any], kind: str, role: str, actor: str, key_id: int) -> str:
         self._start()
         job_id = uuid.uuid4().hex
-        with self.factory() as session, session.begin():
+        # the count and the insert under one lock: this instance never passes a cap
+        with self._quota, self.factory() as session, session.begin():
+            check_quota(*store.count_active(session, key_id), self.settings)
             store.add_job(
                 session,
                 JobRow(
@@ -298,7 +322,8 @@ class RedisBackend:
         self.redis = Redis.from_url(url)
         self.queue = Queue(QUEUE, connection=self.redis)
 
-    def submit(self, spec: dict[str, Any], kind: str, role: str, actor: str) -> str:
+    def submit(self, spec: dict[str, Any], kind: str, role: str, actor: str, key_id: int) -> str:
+        check_quota(*self._active(key_id), self.settings)
         ttl = self.settings.job_result_ttl_s
         job = self.queue.enqueue(
             "app.worker.perform",
@@ -311,11 +336,22 @@ class RedisBackend:
                 "kind": kind,
                 "role": role,
                 "created_by": actor,
+                "key_id": key_id,
                 "progress": 0.0,
                 "message": "queued",
             },
         )
         return str(job.id)
+
+    def _active(self, key_id: int) -> tuple[int, int]:
+        """Queued and running jobs: (of the key, in all)."""
+        from rq.job import Job
+        from rq.registry import StartedJobRegistry
+
+        ids = self.queue.get_job_ids() + StartedJobRegistry(queue=self.queue).get_job_ids()
+        jobs = [j for j in Job.fetch_many(ids, connection=self.redis) if j is not None]
+        mine = sum(j.meta.get("key_id") == key_id for j in jobs)
+        return mine, len(jobs)
 
     def _job(self, job_id: str) -> Any:
         from rq.exceptions import NoSuchJobError

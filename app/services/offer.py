@@ -28,7 +28,9 @@ class JobStatus:
 
 
 class Backend(Protocol):
-    def submit(self, spec: dict[str, Any], kind: str, role: str, actor: str) -> str: ...
+    def submit(
+        self, spec: dict[str, Any], kind: str, role: str, actor: str, key_id: int
+    ) -> str: ...
     def status(self, job_id: str) -> JobStatus: ...
     def result(self, job_id: str) -> str | None: ...
     def cancel(self, job_id: str) -> JobStatus: ...
@@ -52,9 +54,11 @@ class Offer:
     prefer_async: bool
     role: str
     actor: str
+    key_id: int  # the caller's key: jobs are capped per key (JOB_MAX_PER_KEY)
 
     def submit(self, spec: dict[str, Any], kind: str) -> Accepted:
-        job_id = self.backend.submit(spec, kind, self.role, self.actor)
+        """Queue the job (TooManyJobs past JOB_MAX_PER_KEY or JOB_MAX_TOTAL)."""
+        job_id = self.backend.submit(spec, kind, self.role, self.actor, self.key_id)
         status = JobStatus(job_id, kind, "queued", 0.0, "queued", None, self.role, None)
         return Accepted(status, self.prefer_async)
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 from collections.abc import Iterable
 from typing import Any
 
-from sqlalchemy import select, update
+from sqlalchemy import func, or_, select, update
 from sqlalchemy.orm import Session
 
 from app.db.models import JobRow
@@ -34,3 +34,16 @@ def cancel_flagged(session: Session, job_ids: Iterable[str]) -> list[str]:
     return list(
         session.scalars(select(JobRow.id).where(JobRow.id.in_(job_ids), JobRow.cancel_requested))
     )
+
+
+def count_active(session: Session, key_id: int) -> tuple[int, int]:
+    """Queued and running jobs: (of the key ``key_id``, in all). A job's creator is its
+    audit label, ``NAME (key N)`` or ``NAME (key N, browser)`` (Principal.actor)."""
+    active = JobRow.state.in_(("queued", "running"))
+    mine = or_(
+        JobRow.created_by.like(f"%(key {key_id})"),
+        JobRow.created_by.like(f"%(key {key_id}, browser)"),
+    )
+    total = session.scalar(select(func.count()).select_from(JobRow).where(active))
+    own = session.scalar(select(func.count()).select_from(JobRow).where(active, mine))
+    return int(own or 0), int(total or 0)

@@ -229,6 +229,41 @@ def long_client(request: pytest.FixtureRequest, tmp_path: Path) -> Iterator[Admi
 VERY_LONG = {"speeds": 20000}
 
 
+@pytest.fixture(params=BACKENDS)
+def capped_client(request: pytest.FixtureRequest, tmp_path: Path) -> Iterator[AdminClient]:
+    """As long_client, with at most 2 jobs per key and 3 in all, one worker."""
+    yield from _client(
+        request, tmp_path, max_speeds=VERY_LONG["speeds"], max_cost_sweep=1e9,
+        job_max_per_key=2, job_max_total=3, analysis_workers=1,
+    )  # fmt: skip
+
+
+def refused(client: Any, cap: str) -> None:
+    """A job asked for past ``cap``: 429 with Retry-After, the message naming the cap."""
+    r = client.post("/api/machines/1/campbell", json=VERY_LONG, headers=PREFER)
+    assert r.status_code == 429, r.text
+    assert int(r.headers["Retry-After"]) > 0
+    assert cap in r.json()["message"], r.json()
+
+
+def test_jobs_are_capped_per_key_and_in_total(capped_client):
+    admin = capped_client
+    other = _role_client(admin, "engineer")
+    mine = [submit(admin, "/api/machines/1/campbell", VERY_LONG) for _ in range(2)]
+    refused(admin, "JOB_MAX_PER_KEY")  # a third of the same key's
+    theirs = submit(other, "/api/machines/1/campbell", VERY_LONG)  # another key: 3 in all
+    refused(other, "JOB_MAX_TOTAL")
+    refused(admin, "JOB_MAX_TOTAL")  # the total is checked first: the cap that binds
+    # a refusal queued nothing; a job that ends frees its place
+    assert admin.delete(theirs).json()["state"] == "cancelled"
+    wait_for(lambda: status(admin, theirs)["state"] == "cancelled", "the cancel")
+    again = submit(other, "/api/machines/1/campbell", VERY_LONG)
+    for loc in [*mine, again]:
+        admin.delete(loc)
+    for loc in [*mine, again]:
+        assert finished(admin, loc)["state"] == "cancelled"
+
+
 def test_cancel_stops_the_work(long_client):
     jobs_client = long_client
     location = submit(jobs_client, "/api/machines/1/campbell", VERY_LONG)
