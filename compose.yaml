@@ -75,6 +75,9 @@ services:
 
   redis:
     image: redis:7
+    # the append-only file on a volume: queued jobs survive a Redis restart
+    command: ["redis-server", "--appendonly", "yes", "--appendfsync", "everysec"]
+    volumes: ["redisdata:/data"]
     healthcheck:
       test: ["CMD", "redis-cli", "ping"]
       interval: 5s
@@ -101,3 +104,4 @@ configs:
 
 volumes:
   pgdata:
+  redisdata:

@@ -66,6 +66,25 @@ class PgServer:
         self.port = port
         self._names = itertools.count(1)
 
+    def start(self) -> None:
+        """Start the cluster (again) on its port; returns once it accepts connections."""
+        options = (
+            f"-p {self.port} -c listen_addresses=127.0.0.1 -k {self.root} {FAST} "
+            "-c max_connections=200"
+        )
+        _run(
+            [find_bin("pg_ctl"), "-D", str(self.data), "-l", str(self.root / "server.log"),
+             "-o", options, "-w", "-t", "60", "start"],
+            "pg_ctl start",
+        )  # fmt: skip
+
+    def stop(self) -> None:
+        """Stop the cluster at once (connections are cut, as in a crash)."""
+        _run(
+            [find_bin("pg_ctl"), "-D", str(self.data), "-m", "immediate", "-w", "stop"],
+            "pg_ctl stop",
+        )
+
     def url(self, database: str = "postgres", driver: str = "postgresql+psycopg") -> str:
         """A SQLAlchemy URL of ``database`` on this server."""
         return f"{driver}://{SUPERUSER}@127.0.0.1:{self.port}/{database}"
@@ -116,7 +135,7 @@ def _run(argv: list[str], what: str) -> None:
 @contextmanager
 def pg_server() -> Iterator[PgServer]:
     """Start a throw-away PostgreSQL cluster, yield it, stop it and delete its folder."""
-    initdb, pg_ctl = find_bin("initdb"), find_bin("pg_ctl")
+    initdb = find_bin("initdb")
     root = Path(tempfile.mkdtemp(prefix="pgtest-"))
     try:
         if os.geteuid() == 0:
@@ -128,18 +147,10 @@ def pg_server() -> Iterator[PgServer]:
              "--no-instructions", "--no-sync"],
             "initdb",
         )  # fmt: skip
-        options = (
-            f"-p {server.port} -c listen_addresses=127.0.0.1 -k {root} {FAST} "
-            "-c max_connections=200"
-        )
-        _run(
-            [pg_ctl, "-D", str(server.data), "-l", str(root / "server.log"), "-o", options,
-             "-w", "-t", "60", "start"],
-            "pg_ctl start",
-        )  # fmt: skip
+        server.start()
         try:
             yield server
         finally:
-            _run([pg_ctl, "-D", str(server.data), "-m", "immediate", "-w", "stop"], "pg_ctl stop")
+            server.stop()
     finally:
         shutil.rmtree(root, ignore_errors=True)

@@ -3,6 +3,7 @@ traceback."""
 
 from __future__ import annotations
 
+import errno
 import logging
 from collections.abc import Sequence
 from typing import Any
@@ -10,6 +11,7 @@ from typing import Any
 from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
+from sqlalchemy.exc import DBAPIError, InterfaceError, OperationalError
 from starlette.exceptions import HTTPException as StarletteHTTPException
 from starlette.routing import Match
 
@@ -24,6 +26,7 @@ _STATUS_CODES = {
     404: "not_found",
     405: "method_not_allowed",
     413: "too_large",
+    507: "insufficient_storage",
     415: "unsupported_media_type",
     422: "validation_error",
 }
@@ -100,6 +103,31 @@ def _allowed_methods(request: Request) -> str:
     return ", ".join(allowed)
 
 
+#: What SQLite (SQLITE_FULL) and PostgreSQL say when the database's disk is full
+DISK_FULL = ("database or disk is full", "no space left on device", "could not extend file")
+#: Retry-After of a database outage and of a full disk, s
+DATABASE_RETRY_S = 5
+DISK_RETRY_S = 60
+
+
+def database_error(exc: DBAPIError) -> JSONResponse | None:
+    """The answer to a database failure that is not the request's fault: 507 when its disk
+    is full, 503 when it is unreachable or busy (its transaction rolled back: nothing was
+    written); None for other errors (a bug: 500)."""
+    text = str(exc.orig).lower()
+    if any(t in text for t in DISK_FULL):
+        log.error("the database's disk is full: %s", exc.orig)
+        message = "the database's disk is full: nothing was written; free space and retry"
+        headers = {"Retry-After": str(DISK_RETRY_S)}
+        return error_response(507, "insufficient_storage", [("", message)], headers)
+    if isinstance(exc, OperationalError | InterfaceError) or exc.connection_invalidated:
+        log.warning("the database is unavailable: %s", exc.orig)
+        message = "the database is unavailable (unreachable or busy): nothing was written; retry"
+        headers = {"Retry-After": str(DATABASE_RETRY_S)}
+        return error_response(503, "database_unavailable", [("", message)], headers)
+    return None
+
+
 def install(app: FastAPI) -> None:
     @app.exception_handler(RequestValidationError)
     async def _validation(request: Request, exc: RequestValidationError) -> JSONResponse:
@@ -139,6 +167,24 @@ def install(app: FastAPI) -> None:
         return error_response(
             422, "validation_error", [("", f"not defined for this input: {str(exc)[:300]}")]
         )
+
+    @app.exception_handler(DBAPIError)
+    async def _database(_: Request, exc: DBAPIError) -> JSONResponse:
+        answer = database_error(exc)
+        if answer is not None:
+            return answer
+        log.exception("unhandled database error", exc_info=exc)
+        return error_response(500, "internal_error", [("", "internal error (logged)")])
+
+    @app.exception_handler(OSError)
+    async def _os(_: Request, exc: OSError) -> JSONResponse:
+        if exc.errno == errno.ENOSPC:  # a spool or export file on a full disk
+            log.error("disk full: %s", exc)
+            message = "the server's disk is full: nothing was written; free space and retry"
+            headers = {"Retry-After": str(DISK_RETRY_S)}
+            return error_response(507, "insufficient_storage", [("", message)], headers)
+        log.exception("unhandled error", exc_info=exc)
+        return error_response(500, "internal_error", [("", "internal error (logged)")])
 
     @app.exception_handler(Exception)
     async def _unexpected(_: Request, exc: Exception) -> JSONResponse:

@@ -13,12 +13,13 @@ from collections.abc import Awaitable, Callable
 from typing import Annotated
 
 from fastapi import Request, Security
-from fastapi.concurrency import run_in_threadpool
 from fastapi.security import APIKeyCookie, HTTPAuthorizationCredentials, HTTPBearer
 from sqlalchemy import Connection
 
 from app.errors import ServiceError
 from app.services import auth
+
+from .probes import off_loop
 
 SESSION_COOKIE = "mv_session"
 CSRF_COOKIE = "mv_csrf"
@@ -83,6 +84,15 @@ def _principal_of(
     )
 
 
+def _lookup(
+    request: Request,
+    bearer: HTTPAuthorizationCredentials | None,
+    cookie: str | None,
+) -> auth.Principal:
+    with request.app.state.engine.connect() as db:
+        return _principal_of(request, db, bearer, cookie)
+
+
 def _require(role: auth.Role) -> Callable[..., Awaitable[auth.Principal]]:
     async def dependency(
         request: Request,
@@ -92,14 +102,14 @@ def _require(role: auth.Role) -> Callable[..., Awaitable[auth.Principal]]:
         cookie: Annotated[str | None, Security(cookie_scheme, scopes=[role])] = None,
     ) -> auth.Principal:
         settings = request.app.state.settings
-        # one indexed Core read on the event loop; the connection is released right away
-        with request.app.state.engine.connect() as db:
-            principal = _principal_of(request, db, bearer, cookie)
+        # one indexed Core read, on a probe thread (never on the event loop: a database
+        # that hangs must not stop every other request)
+        principal = await off_loop(_lookup, request, bearer, cookie)
         if not principal.allows(role):
             raise Forbidden(f"this needs the {role} role; {principal.name} is {principal.role}", "")
         resolution = settings.key_last_used_resolution_s
         if auth.needs_touch(principal, resolution):
-            await run_in_threadpool(_touch, request, principal.key_id, resolution)
+            await off_loop(_touch, request, principal.key_id, resolution)
         request.state.principal = principal
         return principal
 

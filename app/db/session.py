@@ -97,6 +97,12 @@ def make_engine(url: str) -> Engine:
     kwargs: dict[str, Any] = {}
     if is_sqlite(url):
         kwargs["connect_args"] = {"check_same_thread": False}
+    else:
+        # a server that restarted leaves dead pooled connections: each checkout is tested
+        # (one round trip) so the first request after an outage succeeds; a connect that
+        # hangs ends after 5 s (a 503), never holding a thread for minutes
+        kwargs["pool_pre_ping"] = True
+        kwargs["connect_args"] = {"connect_timeout": 5}
     engine = create_engine(url, **kwargs)
     if is_sqlite(url):
         event.listen(engine, "connect", _app_connection)

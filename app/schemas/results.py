@@ -27,8 +27,12 @@ class _Out(BaseModel):
 
 
 class HealthOut(_Out):
-    status: Literal["ok", "error"]
+    status: Literal["ok", "degraded", "error"] = Field(
+        description="ok; degraded: the job queue is down (analyses that need no job still "
+        "answer); error: the database is down (503)"
+    )
     database: Literal["ok", "error"]
+    jobs: Literal["ok", "error"] = Field(description="the job backend (Redis when set)")
 
 
 class PlotlyFigure(BaseModel):

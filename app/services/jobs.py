@@ -17,6 +17,7 @@ Two backends, one interface (:class:`Backend`):
 
 from __future__ import annotations
 
+import functools
 import logging
 import queue
 import threading
@@ -24,7 +25,7 @@ import time
 import uuid
 from collections.abc import Callable
 from datetime import UTC, datetime, timedelta
-from typing import Any
+from typing import Any, TypeVar
 
 from sqlalchemy.orm import Session
 
@@ -33,7 +34,7 @@ from app.db.models import JobRow
 from app.db.session import SessionFactory
 from app.dynamics import ModelError
 from app.dynamics.progress import Progress
-from app.errors import Cancelled, NotFound, ServiceError, TooManyJobs
+from app.errors import Cancelled, NotFound, ServiceError, TooManyJobs, Unavailable
 from app.store import jobs as store
 
 from . import workers
@@ -289,6 +290,10 @@ class LocalBackend:
                         error="the app instance stopped",
                     )
 
+    def ping(self) -> None:
+        """The local pool lives in this process, its state in the database: nothing more
+        to reach."""
+
 
 def _now() -> datetime:
     return datetime.now(UTC)
@@ -311,6 +316,33 @@ _RQ_STATE: dict[str, State] = {
 }
 
 
+#: Retry-After while Redis is unreachable, s
+REDIS_RETRY_S = 5
+_T = TypeVar("_T")
+
+
+def _needs_redis(method: Callable[..., _T]) -> Callable[..., _T]:
+    """Redis unreachable, or not answering in time, is a 503 that names it (Unavailable),
+    not a 500; the client's next call reconnects."""
+
+    @functools.wraps(method)
+    def guarded(*args: Any, **kwargs: Any) -> _T:
+        from redis.exceptions import ConnectionError as Refused
+        from redis.exceptions import TimeoutError as Silent
+
+        try:
+            return method(*args, **kwargs)
+        except (Refused, Silent) as err:
+            log.warning("the job queue (Redis) is unavailable: %s", err)
+            raise Unavailable(
+                "the job queue (Redis) is unavailable: jobs cannot be queued or read now; "
+                "retry shortly",
+                retry_after=REDIS_RETRY_S,
+            ) from None
+
+    return guarded
+
+
 class RedisBackend:
     """Jobs in an RQ queue on Redis, run by ``python -m app.worker`` processes."""
 
@@ -319,9 +351,11 @@ class RedisBackend:
         from rq import Queue
 
         self.settings = settings
-        self.redis = Redis.from_url(url)
+        # bounded waits: a Redis that hangs gives a 503, not a request that never ends
+        self.redis = Redis.from_url(url, socket_connect_timeout=2, socket_timeout=10)
         self.queue = Queue(QUEUE, connection=self.redis)
 
+    @_needs_redis
     def submit(self, spec: dict[str, Any], kind: str, role: str, actor: str, key_id: int) -> str:
         check_quota(*self._active(key_id), self.settings)
         ttl = self.settings.job_result_ttl_s
@@ -362,6 +396,7 @@ class RedisBackend:
         except NoSuchJobError:
             raise _not_found(job_id) from None
 
+    @_needs_redis
     def status(self, job_id: str) -> JobStatus:
         job = self._job(job_id)
         rq_state = str(job.get_status(refresh=True).value)
@@ -394,6 +429,7 @@ class RedisBackend:
             meta.get("pid"),
         )
 
+    @_needs_redis
     def result(self, job_id: str) -> str | None:
         job = self._job(job_id)
         if job.get_status(refresh=True).value != "finished":
@@ -401,6 +437,7 @@ class RedisBackend:
         value = job.return_value(refresh=True)
         return None if value is None else str(value)
 
+    @_needs_redis
     def cancel(self, job_id: str) -> JobStatus:
         from rq.command import send_stop_job_command
         from rq.exceptions import InvalidJobOperation
@@ -421,6 +458,11 @@ class RedisBackend:
 
     def close(self) -> None:
         self.redis.close()
+
+    @_needs_redis
+    def ping(self) -> None:
+        """Raises Unavailable when Redis does not answer."""
+        self.redis.ping()
 
 
 def _last_line(job: Any) -> str:

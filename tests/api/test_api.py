@@ -17,7 +17,7 @@ def _definition(name: str = "bench") -> dict:
 
 
 def test_health_and_presets(client):
-    assert client.get("/api/health").json() == {"status": "ok", "database": "ok"}
+    assert client.get("/api/health").json() == {"status": "ok", "database": "ok", "jobs": "ok"}
     presets = client.get("/api/presets").json()
     assert presets[0]["name"] == "fd3" and presets[0]["machine"] == "FD-3"
     assert client.get("/api/presets/fd3").json() == preset_dict("fd3")

@@ -108,7 +108,7 @@ def test_an_anonymous_delete_of_fd3_is_refused(anonymous_client, client):
 
 def test_health_is_public_and_says_only_ok(anonymous_client):
     r = anonymous_client.get("/api/health")
-    assert r.status_code == 200 and r.json() == {"status": "ok", "database": "ok"}
+    assert r.status_code == 200 and r.json() == {"status": "ok", "database": "ok", "jobs": "ok"}
 
 
 def test_a_bad_scheme_or_unknown_key_is_401(anonymous_client):

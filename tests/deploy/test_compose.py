@@ -332,6 +332,18 @@ def test_the_database_url_is_the_db_service_s_database() -> None:
         assert (redis.host, redis.port) == ("redis", 6379)
 
 
+def test_redis_keeps_its_queue_across_a_restart() -> None:
+    """An append-only file on a named volume: queued jobs survive a Redis restart (the
+    restart itself is tests/api/test_outages.py, on a real redis-server)."""
+    redis = compose()["services"]["redis"]
+    command = redis["command"]
+    assert command[0] == "redis-server"
+    assert command[command.index("--appendonly") + 1] == "yes"
+    (volume,) = redis["volumes"]
+    name, _, path = volume.partition(":")
+    assert path == "/data" and name in compose()["volumes"]
+
+
 def test_the_image_healthcheck_is_the_app_service_s() -> None:
     (healthcheck,) = instruction("HEALTHCHECK")
     _, _, command = healthcheck.partition(" CMD ")
