@@ -10,7 +10,7 @@ from fastapi.responses import HTMLResponse
 from app.services import report
 
 from .common import MachineId, SnapshotId, errors
-from .deps import VIEWER, SessionDep, SettingsDep
+from .deps import VIEWER, SessionDep, SessionFactoryDep, SettingsDep
 
 router = APIRouter(tags=["reports"])
 
@@ -34,9 +34,13 @@ def _page(request: Request, content: dict[str, object]) -> HTMLResponse:
     dependencies=[VIEWER],
 )
 def machine_report(
-    machine_id: MachineId, request: Request, session: SessionDep, settings: SettingsDep
+    machine_id: MachineId,
+    request: Request,
+    session: SessionDep,
+    settings: SettingsDep,
+    factory: SessionFactoryDep,
 ) -> HTMLResponse:
-    return _page(request, report.build(session, settings, machine_id))
+    return _page(request, report.build(session, settings, factory, machine_id))
 
 
 @router.get(
@@ -44,11 +48,17 @@ def machine_report(
     response_class=HTMLResponse,
     response_model=None,
     responses=_HTML | errors(404, 503),
-    summary="Printable report of a snapshot: its condition against the baseline, "
-    "its identification (print: Save as PDF)",
+    summary="Printable report of a snapshot: what was measured (running severity per "
+    "point with its zone, the modal estimate against the model, the identification), the "
+    "machine's status with its reasons, the trend of the modes that changed, and the model "
+    "(print: Save as PDF, A4)",
     dependencies=[VIEWER],
 )
 def snapshot_report(
-    snapshot_id: SnapshotId, request: Request, session: SessionDep, settings: SettingsDep
+    snapshot_id: SnapshotId,
+    request: Request,
+    session: SessionDep,
+    settings: SettingsDep,
+    factory: SessionFactoryDep,
 ) -> HTMLResponse:
-    return _page(request, report.build(session, settings, 0, snapshot_id))
+    return _page(request, report.build(session, settings, factory, 0, snapshot_id))

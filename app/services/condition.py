@@ -174,7 +174,7 @@ def run_identification(
         report["snapshot"] = snap.id
     saved = None
     if req.save_as:
-        flags = _doubts(report)
+        flags = doubts(report)
         # the identified state held when the data were measured, not when identified
         measured_when = snap.measured_when if snap is not None else None
         new = SnapshotCreate(
@@ -224,7 +224,7 @@ def _confident_condition(report: dict[str, Any]) -> dict[str, dict[str, float]]:
     return out
 
 
-def _doubts(report: dict[str, Any]) -> list[str]:
+def doubts(report: dict[str, Any]) -> list[str]:
     """Why an identified state is not a confident answer (empty: it is)."""
     out = [f"{p} at the search bound" for p in report["at_bound"]]
     out += [f"{p} not determined by these data" for p in report["not_determined"]]

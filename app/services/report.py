@@ -14,12 +14,14 @@ from sqlalchemy.orm import Session
 
 from app.config import Settings
 from app.db.models import SnapshotRow, utcnow
+from app.db.session import SessionFactory
 from app.dynamics.identify import UNCERTAIN_MAC
 from app.schemas import ModalRequest, UnbalanceRequest, ZonesRequest
 from app.store import snapshots
 from app.store.machines import get_revision
 
 from . import condition, operating
+from . import report_measured as measured
 from .analysis import machine_modal
 
 TEMPLATES = jinja2.Environment(
@@ -97,14 +99,34 @@ def _definition_rows(definition: dict[str, Any]) -> dict[str, Any]:
     }
 
 
+def _measured(
+    session: Session,
+    settings: Settings,
+    factory: SessionFactory,
+    machine_id: int,
+    snap: SnapshotRow | None,
+) -> dict[str, Any]:
+    """The report's measured parts: the machine's status; for a snapshot its running
+    severity and modal estimate (None for a machine's report); the trend up to it."""
+    return {
+        "status": measured.status_section(session, settings, factory, machine_id),
+        "running": None if snap is None else measured.running_sections(session, snap.id),
+        "estimate": None if snap is None else measured.estimate_section(session, settings, snap),
+        "trend": measured.trend_section(session, settings, machine_id, snap),
+        "zone_meaning": measured.ZONE_MEANING,
+    }
+
+
 def build(
     session: Session,
     settings: Settings,
+    factory: SessionFactory,
     machine_id: int,
     snapshot_id: int | None = None,
 ) -> dict[str, Any]:
     """The report's content: the machine (or snapshot), its revision, definition, modes and
-    damping, operating verdicts, the comparison with the baseline and the identification."""
+    damping, operating verdicts (the model), the status, and what was measured: the running
+    severity, the modal estimate, the identification and the trend (:func:`_measured`)."""
     snap: SnapshotRow | None = None
     with session.begin():
         if snapshot_id is not None:
@@ -151,6 +173,12 @@ def build(
         "comparison": _comparison(session, settings, machine_id, latest),
         "compared_snapshot": latest,
         "identified": identified,
+        "identification_doubts": (
+            condition.doubts(identified.identification)
+            if identified is not None and identified.identification
+            else []
+        ),
+        **_measured(session, settings, factory, machine_id, snap),
         "condition": (snap.condition if snap else {}),
         "uncertain_below": UNCERTAIN_MAC,
     }
