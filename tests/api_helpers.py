@@ -91,3 +91,23 @@ def checked_request(self: TestClient, method: str, url: Any, *args: Any, **kwarg
 
 
 _plain_request = TestClient.request
+
+
+def estimate_and_identify(
+    api: Any, base: str, machine_id: int, snapshot_id: int, file: tuple[str, bytes, str],
+    shapes: bool,
+) -> tuple[dict[str, Any], dict[str, Any], dict[str, Any]]:  # fmt: skip
+    """An impact test ``file`` (name, bytes, content type) uploaded to a snapshot, its modal
+    estimate (with or without shapes) and the identification from it (stiffness only),
+    through ``api`` (a TestClient with ``base`` "", or an httpx client and the server's
+    URL): (the stored measurement, the estimate, the identification), each as answered."""
+    up = api.post(f"{base}/api/snapshots/{snapshot_id}/measurements", files=[("files", file)])
+    assert up.status_code == 201, up.text
+    est = api.post(f"{base}/api/snapshots/{snapshot_id}/modal-estimate", json={"shapes": shapes})
+    assert est.status_code == 200, est.text
+    ident = api.post(
+        f"{base}/api/machines/{machine_id}/identify",
+        json={"snapshot": snapshot_id, "damping": False},
+    )
+    assert ident.status_code == 200, ident.text
+    return up.json()[0], est.json(), ident.json()

@@ -11,7 +11,7 @@ from app.dynamics import apply_condition
 from app.dynamics.measurement import FD3_REFERENCES
 from app.dynamics.simulate import ImpactSettings, impact_test_frfs, running_records
 from app.dynamics.uff_io import frf_csv, frf_datasets, time_datasets, uff_bytes
-from tests.api_helpers import count
+from tests.api_helpers import count, estimate_and_identify
 from tests.conftest import _role_client, make_client
 
 # one worker for the module: the impact-test syntheses below (module fixtures) are made once
@@ -56,17 +56,9 @@ def _snapshot(api, label: str) -> int:
 
 def _diagnose(api, uff: bytes, label: str) -> tuple[dict, dict, dict]:
     sid = _snapshot(api, label)
-    up = api.post(
-        f"/api/snapshots/{sid}/measurements",
-        files=[("files", ("impact.uff", uff, "application/octet-stream"))],
-    )
-    assert up.status_code == 201, up.text
-    est = api.post(f"/api/snapshots/{sid}/modal-estimate", json={"shapes": False})
-    assert est.status_code == 200, est.text
-    ident = api.post("/api/machines/1/identify", json={"snapshot": sid, "damping": False})
-    assert ident.status_code == 200, ident.text
-    groups = {g["group"]: g for g in ident.json()["groups"]}
-    return up.json()[0], est.json(), groups
+    file = ("impact.uff", uff, "application/octet-stream")
+    stored, est, ident = estimate_and_identify(api, "", 1, sid, file, shapes=False)
+    return stored, est, {g["group"]: g for g in ident["groups"]}
 
 
 def _worn(g: dict) -> bool:
