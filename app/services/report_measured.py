@@ -92,11 +92,13 @@ def estimate_section(
     estimate = snap.modal_estimate
     if estimate is None:
         return None
-    model = exact_modal(session, settings, machine_of(session, snap, settings))
-    by_number = {d.get("number"): d for d in model["damped_modes"]}
+    damped = exact_modal(session, settings, machine_of(session, snap, settings))["damped_modes"]
+    by_number = {d.get("number"): d for d in damped}
     rows = []
     for m in estimate["modes"]:
-        paired = by_number.get(m["number"])
+        # by the paired mode's number; an estimate stored before numbers: its position
+        k = m["model_mode"] - 1
+        paired = by_number.get(m.get("number")) or (damped[k] if k < len(damped) else None)
         rows.append(
             {
                 **m,

@@ -271,3 +271,18 @@ def test_a_snapshot_without_measurements_says_so(client, viewer_client):
     assert "Nothing measured yet on this machine" in _section(page, "status")
     # the trend holds this snapshot, the model in its condition: the baseline's modes
     assert set(_cells(page, "report-trend", 2)) == {"+0.00"}
+
+
+def test_a_snapshot_of_an_older_revision_has_no_trend_and_says_why(client):
+    snap = client.post("/api/machines/1/snapshots", json={"label": "before the edit"}).json()
+    got = client.get("/api/machines/1")
+    definition = got.json()["definition"]
+    definition["elements"][0]["stiffness"][2] *= 1.1
+    r = client.put("/api/machines/1", json=definition, headers={"If-Match": got.headers["etag"]})
+    assert r.status_code == 200 and r.json()["revision"] == 2
+    trend = client.get("/api/machines/1/trend").json()
+    note = next(s["note"] for s in trend["snapshots"] if s["id"] == snap["id"])
+    section = _section(client.get(f"/snapshots/{snap['id']}/report").text, "trend")
+    assert "<table" not in section and "No trend for this snapshot" in section
+    assert "revision 2 against its baseline, and this one is of revision 1" in section
+    assert _esc(note) in section
