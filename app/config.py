@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from functools import lru_cache
+from ipaddress import IPv4Network, IPv6Network, ip_network
 from typing import Annotated
 
 from pydantic import Field, field_validator
@@ -10,6 +11,8 @@ from pydantic_settings import BaseSettings, NoDecode, SettingsConfigDict
 
 # a list setting from the environment: comma-separated (ALLOWED_HOSTS=a.example,b.example)
 CommaList = Annotated[list[str], NoDecode]
+#: CIDR networks, comma-separated (WEBHOOK_ALLOWED_NETWORKS=127.0.0.0/8,::1/128)
+NetworkList = Annotated[list[IPv4Network | IPv6Network], NoDecode]
 
 
 class Settings(BaseSettings):
@@ -173,12 +176,33 @@ class Settings(BaseSettings):
         2.0, ge=0, description="wait before the 2nd attempt, s; doubled before each next one"
     )
     webhook_timeout_s: float = Field(5.0, gt=0, description="time a receiver has to answer, s")
+    webhook_allowed_networks: NetworkList = Field(
+        default_factory=list,
+        description="CIDR networks webhooks may reach although refused by default (loopback, "
+        "link-local, metadata, reserved, …); the plant-private ranges need no entry",
+    )
+    webhook_workers: int = Field(
+        4, ge=1, le=64, description="delivery threads of one app process (a fixed pool)"
+    )
+    webhook_poll_s: float = Field(
+        2.0, gt=0, le=60, description="how often the outbox is read for deliveries due, s"
+    )
 
     @field_validator("allowed_hosts", "cors_origins", mode="before")
     @classmethod
     def _split(cls, value: object) -> object:
         if isinstance(value, str):
             return [v.strip() for v in value.split(",") if v.strip()]
+        return value
+
+    @field_validator("webhook_allowed_networks", mode="before")
+    @classmethod
+    def _networks(cls, value: object) -> object:
+        """CIDRs from a comma-separated string or a list; host bits are masked off."""
+        if isinstance(value, str):
+            value = [v.strip() for v in value.split(",") if v.strip()]
+        if isinstance(value, list):
+            return [ip_network(v, strict=False) if isinstance(v, str) else v for v in value]
         return value
 
 

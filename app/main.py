@@ -51,7 +51,7 @@ from app.middleware import (
     ServerTiming,
     TrustedHost,
 )
-from app.services import jobtasks, workers
+from app.services import jobtasks, webhooks_outbox, workers
 from app.services.auth import first_start_token
 from app.services.demo import seed_demo_history
 from app.services.jobs import backend as job_backend
@@ -209,7 +209,10 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         if settings.signin_link_at_start:
             _print_signin_link(settings, session_factory)
         workers.start(settings)
+        dispatcher = webhooks_outbox.Dispatcher(session_factory, settings).start()
+        app.state.webhooks = dispatcher
         yield
+        dispatcher.stop()
         app.state.jobs.close()
         engine.dispose()
 

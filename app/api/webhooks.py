@@ -12,7 +12,7 @@ from app.schemas.alarms import DeliveryOut, WebhookCreated, WebhookIn, WebhookOu
 from app.services import webhooks
 
 from .common import errors
-from .deps import ADMIN, ActorDep, SessionDep
+from .deps import ADMIN, ActorDep, SessionDep, SettingsDep
 
 router = APIRouter(prefix="/api/webhooks", tags=["webhooks"])
 
@@ -42,8 +42,10 @@ def list_hooks(session: SessionDep) -> list[WebhookOut]:
     summary="Add a webhook for one machine or all; the signing secret is shown once",
     dependencies=[ADMIN],
 )
-async def add_hook(body: WebhookIn, session: SessionDep, actor: ActorDep) -> WebhookCreated:
-    row = await run_in_threadpool(webhooks.create_hook, session, body, actor)
+async def add_hook(
+    body: WebhookIn, session: SessionDep, settings: SettingsDep, actor: ActorDep
+) -> WebhookCreated:
+    row = await run_in_threadpool(webhooks.create_hook, session, settings, body, actor)
     return WebhookCreated(**_out(row).model_dump(), secret=row.secret)
 
 

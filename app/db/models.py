@@ -312,6 +312,31 @@ class WebhookRow(Base):
     created_by: Mapped[str | None] = mapped_column(String(300), nullable=True)
 
 
+class WebhookEventRow(Base):
+    """The outbox: one event to deliver to one hook, written with the status change that
+    caused it and read by the dispatcher until it is delivered or has failed for good.
+    ``next_attempt_at`` is when it is due (while an attempt runs: the end of its lease)."""
+
+    __tablename__ = "webhook_events"
+    __table_args__ = (
+        Index("ix_webhook_events_due", "state", "next_attempt_at"),
+        {"sqlite_autoincrement": True},
+    )
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True)
+    webhook_id: Mapped[int] = mapped_column(
+        ForeignKey("webhooks.id", ondelete="CASCADE"), index=True
+    )
+    event_id: Mapped[str] = mapped_column(String(64), unique=True)
+    machine_id: Mapped[int] = mapped_column(Integer)
+    body: Mapped[str] = mapped_column(Text)
+    #: pending (an attempt is due at next_attempt_at), delivered, or failed (no more attempts)
+    state: Mapped[str] = mapped_column(String(16), default="pending")
+    attempts: Mapped[int] = mapped_column(Integer, default=0)
+    next_attempt_at: Mapped[datetime] = mapped_column(UTCDateTime(), default=utcnow)
+    created_at: Mapped[datetime] = mapped_column(UTCDateTime(), default=utcnow)
+
+
 class WebhookDeliveryRow(Base):
     """One delivery attempt of one event to one hook, with its outcome."""
 

@@ -19,7 +19,7 @@ The most specific limit for a target wins (channel over node over ``*`` over def
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 from sqlalchemy.orm import Session
@@ -257,13 +257,20 @@ def worst(reasons: Sequence[dict[str, Any]]) -> str:
 
 
 def refresh(
-    session: Session, settings: Settings, machine_id: int
+    session: Session,
+    settings: Settings,
+    machine_id: int,
+    on_change: Callable[[Session, StatusChange], object] | None = None,
 ) -> tuple[MachineStatusRow, StatusChange | None]:
     """Evaluate the machine's status and store it; the change when it differs from the
-    stored one (a machine never evaluated counts as ok)."""
+    stored one (a machine never evaluated counts as ok). ``on_change`` runs in the same
+    transaction as the write (the webhooks' outbox: no change is stored without it)."""
     reasons = evaluate(session, settings, machine_id)
     status = worst(reasons)
     # serialised per machine (BEGIN IMMEDIATE on SQLite, the machine's row locked on
     # PostgreSQL): two refreshes never both see the old status and both notify
     with write_transaction(session):
-        return store.write_status(session, machine_id, status, reasons)
+        row, change = store.write_status(session, machine_id, status, reasons)
+        if change is not None and on_change is not None:
+            on_change(session, change)
+        return row, change

@@ -10,16 +10,17 @@ from app.db.models import AlarmLimitRow, MachineStatusRow
 from app.db.session import SessionFactory
 from app.schemas.alarms import LimitIn
 
-from . import alarms, webhooks
+from . import alarms, webhooks, webhooks_outbox
 
 
 def update_status(
     session: Session, settings: Settings, factory: SessionFactory, machine_id: int
 ) -> MachineStatusRow:
-    """Re-evaluate the machine's status; a change is queued to the webhooks."""
-    row, change = alarms.refresh(session, settings, machine_id)
+    """Re-evaluate the machine's status; a change is written to the webhooks' outbox with
+    it, and the dispatchers woken."""
+    row, change = alarms.refresh(session, settings, machine_id, on_change=webhooks.enqueue)
     if change is not None:
-        webhooks.notify(factory, settings, change)
+        webhooks_outbox.wake()
     return row
 
 

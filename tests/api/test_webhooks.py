@@ -13,12 +13,14 @@ from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 
 import pytest
 
-from app.services import webhooks
+from app.services import webhooks_outbox
 from tests.conftest import _role_client, make_client
 
 from .test_alarms import limit, run_at, status
 
-WAIT_S = 60.0  # deliveries are queued on a background thread: wait for it to go idle
+WAIT_S = 60.0  # deliveries are sent by the dispatcher's threads: wait for it to go idle
+#: the local receiver listens on loopback, refused unless an operator allows it
+LOOPBACK = ["127.0.0.0/8"]
 
 
 class Receiver:
@@ -62,7 +64,12 @@ def receiver() -> Iterator[Receiver]:
 @pytest.fixture
 def hclient(tmp_path):
     # backoff 10 ms (then 20, 40 …): the retry path without slow tests; 3 attempts
-    with make_client(tmp_path, webhook_backoff_s=0.01, webhook_max_attempts=3) as c:
+    with make_client(
+        tmp_path,
+        webhook_backoff_s=0.01,
+        webhook_max_attempts=3,
+        webhook_allowed_networks=LOOPBACK,
+    ) as c:
         yield c
 
 
@@ -73,7 +80,7 @@ def add_hook(client, url, machine_id=1):
 
 
 def deliveries(client, hook_id):
-    assert webhooks.wait_idle(WAIT_S)
+    assert webhooks_outbox.wait_idle(WAIT_S)
     r = client.get(f"/api/webhooks/{hook_id}/deliveries")
     assert r.status_code == 200
     return r.json()
@@ -143,7 +150,7 @@ def test_an_unreachable_receiver_is_recorded(hclient, receiver):
     run_at(hclient, 6.0)
     ds = deliveries(hclient, hook["id"])
     assert len(ds) == 3 and all(d["status_code"] is None and not d["ok"] for d in ds)
-    assert all(d["error"].startswith("no answer") for d in ds)
+    assert all(d["error"] == "delivery failed: no answer from the receiver" for d in ds)
 
 
 def test_hooks_of_other_machines_are_not_called_and_global_ones_are(hclient, receiver):
