@@ -15,6 +15,7 @@ receivers de-duplicate on ``X-Event-Id``.
 
 from __future__ import annotations
 
+import itertools
 import logging
 import threading
 import time
@@ -36,6 +37,7 @@ Clock = Callable[[], datetime]
 
 _registry: set[Dispatcher] = set()
 _registry_lock = threading.Lock()
+_numbers = itertools.count(1)
 
 
 def lease_s(settings: Settings) -> float:
@@ -48,12 +50,14 @@ class Dispatcher:
 
     def __init__(self, factory: SessionFactory, settings: Settings, clock: Clock = utcnow):
         self.factory, self.settings, self.clock = factory, settings, clock
-        self._pool = ThreadPoolExecutor(settings.webhook_workers, thread_name_prefix="webhook")
+        #: the prefix of this dispatcher's thread names
+        self.name = f"webhook-{next(_numbers)}"
+        self._pool = ThreadPoolExecutor(settings.webhook_workers, thread_name_prefix=self.name)
         self._wake = threading.Event()
         self._stop = threading.Event()
-        self._lock = threading.Lock()
+        self._lock = threading.Condition()  # guards _inflight; notified as attempts end
         self._inflight: set[int] = set()
-        self._thread = threading.Thread(target=self._loop, name="webhook-dispatcher", daemon=True)
+        self._thread = threading.Thread(target=self._loop, name=self.name, daemon=True)
 
     def start(self) -> Dispatcher:
         with _registry_lock:
@@ -62,15 +66,18 @@ class Dispatcher:
         return self
 
     def stop(self, timeout: float = 5.0) -> None:
-        """The loop ended; attempts under way finish (or their lease lets another
-        process make them); events not yet taken stay pending in the database."""
+        """The loop ended, and the attempts under way given ``timeout`` s to finish and be
+        recorded (one that does not is made again after its lease); events not yet taken
+        stay pending in the database for the next start."""
         with _registry_lock:
             _registry.discard(self)
         self._stop.set()
         self._wake.set()
         if self._thread.is_alive():
             self._thread.join(timeout)
-        self._pool.shutdown(wait=False, cancel_futures=True)
+        with self._lock:
+            self._lock.wait_for(lambda: not self._inflight, timeout)
+        self._pool.shutdown(wait=False)
 
     def wake(self) -> None:
         self._wake.set()
@@ -128,6 +135,7 @@ class Dispatcher:
         finally:
             with self._lock:
                 self._inflight.discard(pk)
+                self._lock.notify_all()
             self._wake.set()
 
     # -------------------------------------------------------------- one attempt

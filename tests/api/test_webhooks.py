@@ -7,58 +7,21 @@ from __future__ import annotations
 import hashlib
 import hmac
 import json
-import threading
 from collections.abc import Iterator
-from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 
 import pytest
 
 from app.services import webhooks_outbox
 from tests.conftest import _role_client, make_client
+from tests.webhook_receiver import LOOPBACK, WAIT_S, Receiver, receiving
 
 from .test_alarms import limit, run_at, status
-
-WAIT_S = 60.0  # deliveries are sent by the dispatcher's threads: wait for it to go idle
-#: the local receiver listens on loopback, refused unless an operator allows it
-LOOPBACK = ["127.0.0.0/8"]
-
-
-class Receiver:
-    """Records each POST (headers, raw body) and answers the next code of ``codes``
-    (then 200)."""
-
-    def __init__(self) -> None:
-        self.requests: list[tuple[dict[str, str], bytes]] = []
-        self.codes: list[int] = []
-        outer = self
-
-        class Handler(BaseHTTPRequestHandler):
-            def do_POST(self) -> None:
-                body = self.rfile.read(int(self.headers["Content-Length"]))
-                outer.requests.append((dict(self.headers), body))
-                code = outer.codes.pop(0) if outer.codes else 200
-                self.send_response(code)
-                self.send_header("Content-Length", "0")
-                self.end_headers()
-
-            def log_message(self, *args: object) -> None:
-                pass
-
-        self.server = ThreadingHTTPServer(("127.0.0.1", 0), Handler)
-        self.url = f"http://127.0.0.1:{self.server.server_address[1]}/hook"
-        self.thread = threading.Thread(target=self.server.serve_forever, daemon=True)
-        self.thread.start()
-
-    def close(self) -> None:
-        self.server.shutdown()
-        self.server.server_close()
 
 
 @pytest.fixture
 def receiver() -> Iterator[Receiver]:
-    r = Receiver()
-    yield r
-    r.close()
+    with receiving() as r:
+        yield r
 
 
 @pytest.fixture
@@ -91,7 +54,8 @@ def test_a_status_change_is_signed_and_sent_once(hclient, receiver):
     assert len(hook["secret"]) == 64 and "secret" not in hclient.get("/api/webhooks").json()[0]
     run_at(hclient, 6.0)  # zone D: ok → alarm
     (d,) = deliveries(hclient, hook["id"])
-    (headers, body), = receiver.requests  # fmt: skip
+    (got,) = receiver.requests
+    headers, body = got.headers, got.body
     # the receiver's check: HMAC-SHA256 of the raw body with the hook's secret
     expected = "sha256=" + hmac.new(hook["secret"].encode(), body, hashlib.sha256).hexdigest()
     assert hmac.compare_digest(headers["X-Signature-256"], expected)
@@ -109,7 +73,7 @@ def test_a_status_change_is_signed_and_sent_once(hclient, receiver):
     limit(hclient, "severity", "*", 10.0, 20.0)
     ds = deliveries(hclient, hook["id"])
     assert len(ds) == 2 and len(receiver.requests) == 2
-    second = json.loads(receiver.requests[1][1])
+    second = json.loads(receiver.requests[1].body)
     assert (second["previous_status"], second["status"]) == ("alarm", "ok")
     assert second["reasons"] == []
 
@@ -125,8 +89,10 @@ def test_a_500_is_retried_and_every_attempt_recorded(hclient, receiver):
     ]
     assert "500" in ds[0]["error"] and ds[1]["error"] == ""
     assert ds[0]["event_id"] == ds[1]["event_id"]
-    (h1, b1), (h2, b2) = receiver.requests
-    assert b1 == b2 and h1["X-Signature-256"] == h2["X-Signature-256"]
+    first, again = receiver.requests
+    h1, h2 = first.headers, again.headers
+    assert first.body == again.body and h1["X-Signature-256"] == h2["X-Signature-256"]
+    assert h1["X-Event-Id"] == h2["X-Event-Id"] == ds[0]["event_id"]
     assert (h1["X-Webhook-Attempt"], h2["X-Webhook-Attempt"]) == ("1", "2")
 
 
@@ -164,21 +130,96 @@ def test_hooks_of_other_machines_are_not_called_and_global_ones_are(hclient, rec
 
 
 @pytest.mark.parametrize(
-    "url",
+    ("url", "rule"),
     [
-        "ftp://example.com/hook",
-        "file:///etc/passwd",
-        "http://user:pw@example.com/hook",
-        "http:///nohost",
-        "https://example.com/hook#frag",
-        "javascript:alert(1)//x",
+        ("ftp://example.com/hook", "http:// or https://"),
+        ("file:///etc/passwd", "http:// or https://"),
+        ("javascript:alert(1)//x", "http:// or https://"),
+        ("http://user:pw@example.com/hook", "user info"),
+        ("http://user@example.com/hook", "user info"),
+        ("http://@example.com/hook", "user info"),
+        ("http://example.com\\@10.0.0.1/hook", "user info"),
+        ("http:///nohost", "must name a host"),
+        ("https://example.com/hook#frag", "fragment"),
+        ("http://example.com/hook\r\nX-Injected: 1", "control characters"),
+        ("http://example.com/hook\r\n", "control characters"),
+        ("http://example.com/\nhook", "control characters"),
+        ("http://example.com/hook\x00", "control characters"),
+        ("http://example.com/\thook", "control characters"),
+        ("http://example.com/hook\x7f", "control characters"),
+        ("http://example.com/\x1bhook", "control characters"),
+        ("http://exa\rmple.com/hook", "control characters"),
+        ("http://example.com/a hook", "spaces"),
+        ("http://example.com:99999/hook", "port"),
     ],
 )
-def test_only_http_urls_are_accepted(hclient, url):
+def test_only_clean_http_urls_are_accepted(hclient, url, rule):
     r = hclient.post("/api/webhooks", json={"url": url})
     assert r.status_code == 422, r.text
-    assert r.json()["detail"][0]["path"] == "url"
+    (detail,) = r.json()["detail"]
+    assert detail["path"] == "url" and rule in detail["rule"], detail
     assert hclient.get("/api/webhooks").json() == []
+
+
+@pytest.mark.parametrize(
+    "host",
+    [
+        "127.0.0.1",
+        "127.1",
+        "0x7f000001",
+        "2130706433",
+        "0177.0.0.1",
+        "[::1]",
+        "[::ffff:127.0.0.1]",
+        "localhost",
+        "169.254.169.254",
+        "[fe80::1]",
+        "[fd00:ec2::254]",
+        "metadata.google.internal",
+        "0.0.0.0",
+    ],
+)
+def test_refused_addresses_are_a_422_on_url_and_write_nothing(client, host):
+    """Without WEBHOOK_ALLOWED_NETWORKS: loopback, link-local and metadata addresses
+    named in the URL are refused at registration (delivery checks the resolved ones)."""
+    r = client.post("/api/webhooks", json={"url": f"http://{host}:8080/hook"})
+    assert r.status_code == 422, r.text
+    (detail,) = r.json()["detail"]
+    assert detail["path"] == "url" and "WEBHOOK_ALLOWED_NETWORKS" in detail["rule"]
+    assert client.get("/api/webhooks").json() == []
+
+
+@pytest.mark.parametrize(
+    "url",
+    [
+        "http://10.1.2.3/hook",
+        "https://172.16.0.9:8443/hook",
+        "http://192.168.10.20/hook?plant=1",
+        "http://[fd12:3456::1]/hook",
+        "https://cmms.plant.example/hook",
+    ],
+)
+def test_plant_private_addresses_and_names_are_accepted(client, url):
+    r = client.post("/api/webhooks", json={"url": url})
+    assert r.status_code == 201, r.text
+    assert r.json()["url"] == url
+
+
+def test_a_change_is_stored_before_it_is_sent_and_a_restart_sends_it(tmp_path, receiver):
+    """The event is written with the status change; with no dispatcher running nothing is
+    sent and the event stays pending; the next start of the app sends it."""
+    settings = {"webhook_allowed_networks": LOOPBACK, "webhook_backoff_s": 0.01}
+    with make_client(tmp_path, **settings) as first:
+        first.app.state.webhooks.stop()  # as if the process died before sending
+        hook = add_hook(first, receiver.url)
+        run_at(first, 6.0)  # ok → alarm
+        assert first.get(f"/api/webhooks/{hook['id']}/deliveries").json() == []
+        assert receiver.requests == []
+    with make_client(tmp_path, **settings) as second:  # the same database
+        (d,) = deliveries(second, hook["id"])
+        assert d["ok"] and d["attempt"] == 1
+        (got,) = receiver.requests
+        assert got.headers["X-Event-Id"] == d["event_id"]
 
 
 def test_webhooks_are_admin_only(hclient, receiver):
