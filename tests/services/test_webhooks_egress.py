@@ -11,7 +11,9 @@ from collections.abc import Iterator
 from ipaddress import ip_address, ip_network
 
 import pytest
+from pydantic import ValidationError
 
+from app.config import Settings
 from app.dynamics import ModelError
 from app.services import webhooks_egress as egress
 from tests.webhook_receiver import LOOPBACK, Receiver, receiving, until
@@ -295,3 +297,11 @@ def test_a_name_that_does_not_resolve_is_retried_later(monkeypatch):
 def test_a_stored_url_that_is_no_longer_valid_is_refused_at_delivery(connects):
     got = deliver("http://example.com/\r\nhook")
     assert got == egress.Outcome(None, False, egress.BAD_URL, final=True) and connects == []
+
+
+def test_the_allow_list_setting_reads_cidrs_and_names_itself_when_wrong():
+    got = Settings(webhook_allowed_networks=" 127.0.0.1/8, ::1 ").webhook_allowed_networks
+    assert got == [ip_network("127.0.0.0/8"), ip_network("::1/128")]
+    assert Settings().webhook_allowed_networks == []
+    with pytest.raises(ValidationError, match="webhook_allowed_networks"):
+        Settings(webhook_allowed_networks="127.0.0.0/8,plant")
