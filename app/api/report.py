@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 from fastapi import APIRouter, Request
 from fastapi.responses import HTMLResponse
 
+from app.errors import NotFound
 from app.services import report
 
 from .common import MachineId, SnapshotId, errors
@@ -15,20 +17,32 @@ from .deps import VIEWER, SessionDep, SessionFactoryDep, SettingsDep
 router = APIRouter(tags=["reports"])
 
 _HTML: dict[int | str, dict[str, Any]] = {
-    200: {"content": {"text/html": {}}, "description": "the report, HTML with a print style"}
+    200: {"content": {"text/html": {}}, "description": "the report, HTML with a print style"},
+    404: {
+        "content": {"text/html": {}},
+        "description": "no such machine or snapshot: an HTML page saying which",
+    },
 }
 
 
-def _page(request: Request, content: dict[str, object]) -> HTMLResponse:
-    html = report.render(content, request.app.state.assets.versioned)
-    return HTMLResponse(html, headers={"Cache-Control": "no-store"})
+def _page(request: Request, build: Callable[[], dict[str, Any]]) -> HTMLResponse:
+    """The report that ``build`` gathers, or an HTML 404 page when its machine or snapshot
+    does not exist (a person opened the link: a page, not JSON)."""
+    versioned = request.app.state.assets.versioned
+    headers = {"Cache-Control": "no-store"}
+    try:
+        content = build()
+    except NotFound as err:
+        html = report.render_not_found(request.url.path, err.message, versioned)
+        return HTMLResponse(html, status_code=404, headers=headers)
+    return HTMLResponse(report.render(content, versioned), headers=headers)
 
 
 @router.get(
     "/machines/{machine_id}/report",
     response_class=HTMLResponse,
     response_model=None,
-    responses=_HTML | errors(404, 503),
+    responses=errors(503) | _HTML,
     summary="Printable report of a machine: definition, modes, operating verdicts, "
     "its newest snapshot against the baseline, identification (print: Save as PDF)",
     dependencies=[VIEWER],
@@ -40,14 +54,14 @@ def machine_report(
     settings: SettingsDep,
     factory: SessionFactoryDep,
 ) -> HTMLResponse:
-    return _page(request, report.build(session, settings, factory, machine_id))
+    return _page(request, lambda: report.build(session, settings, factory, machine_id))
 
 
 @router.get(
     "/snapshots/{snapshot_id}/report",
     response_class=HTMLResponse,
     response_model=None,
-    responses=_HTML | errors(404, 503),
+    responses=errors(503) | _HTML,
     summary="Printable report of a snapshot: what was measured (running severity per "
     "point with its zone, the modal estimate against the model, the identification), the "
     "machine's status with its reasons, the trend of the modes that changed, and the model "
@@ -61,4 +75,4 @@ def snapshot_report(
     settings: SettingsDep,
     factory: SessionFactoryDep,
 ) -> HTMLResponse:
-    return _page(request, report.build(session, settings, factory, 0, snapshot_id))
+    return _page(request, lambda: report.build(session, settings, factory, 0, snapshot_id))

@@ -190,5 +190,11 @@ def render(content: dict[str, Any], assets_versioned: Any) -> str:
     return str(assets_versioned(html))
 
 
+def render_not_found(what: str, message: str, assets_versioned: Any) -> str:
+    """The HTML page of a report that does not exist (``message``: which id)."""
+    html = TEMPLATES.get_template("not_found.html").render(what=what, message=message)
+    return str(assets_versioned(html))
+
+
 def _date(t: datetime | None) -> str:
     return "" if t is None else t.strftime("%Y-%m-%d %H:%M UTC")

@@ -92,10 +92,15 @@ def test_reports_need_a_viewer_and_name_unknown_ids(anonymous_client, viewer_cli
     for url in ("/machines/1/report", "/snapshots/1/report"):
         r = anonymous_client.get(url)
         assert r.status_code == 401 and r.json()["error"] == "unauthorized"
-    r = viewer_client.get("/machines/999/report")
-    assert r.status_code == 404 and r.json()["detail"][0]["path"] == "id"
-    r = viewer_client.get("/snapshots/999/report")
-    assert r.status_code == 404
+    # a person opened the link: an HTML page that says which id, not JSON
+    for url, what in (
+        ("/machines/999/report", "machine 999"),
+        ("/snapshots/999/report", "snapshot 999"),
+    ):
+        r = viewer_client.get(url)
+        assert r.status_code == 404 and r.headers["content-type"].startswith("text/html")
+        assert f"There is no report here: {what} not found." in r.text
+        assert r.headers["cache-control"] == "no-store"
 
 
 # ------------------------------------------------- what a snapshot's report says was measured
