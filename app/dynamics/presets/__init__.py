@@ -1,4 +1,6 @@
-"""Bundled machine definitions (JSON files beside this module)."""
+"""Bundled machine definitions (JSON files beside this module): the FD-3 reference machine,
+the design templates (``body-on-isolators``, ``motor-pump``, ``rotor-on-frame``) and the
+``blank`` machine to start a design from scratch."""
 
 from __future__ import annotations
 
@@ -11,9 +13,11 @@ from ..issues import ModelError
 
 
 def preset_names() -> list[str]:
-    """Names of the bundled presets (file stems), sorted."""
+    """Names of the bundled presets (file stems): FD-3 first (the machine every database is
+    seeded with, the menu's default), then the others by name."""
     files = resources.files(__name__).iterdir()
-    return sorted(f.name.removesuffix(".json") for f in files if f.name.endswith(".json"))
+    names = [f.name.removesuffix(".json") for f in files if f.name.endswith(".json")]
+    return sorted(names, key=lambda n: (n != "fd3", n))
 
 
 @cache
