@@ -16,6 +16,7 @@ from sqlalchemy.orm import Session
 from app.api import (
     alarms,
     analysis,
+    bodies,
     charts,
     condition,
     design,
@@ -119,6 +120,7 @@ _ROUTERS = (
     login,
     keys,
     presets,
+    bodies,
     schema,
     standards,
     condition,

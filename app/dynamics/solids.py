@@ -15,6 +15,9 @@ from typing import Literal
 from .issues import Issue, ModelError
 
 Axis = Literal["x", "y", "z"]
+Shape = Literal["box", "cylinder"]
+#: The dimensions each shape takes (the arguments of :func:`solid_inertia`).
+DIMENSIONS: dict[str, tuple[str, ...]] = {"box": ("a", "b", "c"), "cylinder": ("radius", "length")}
 AXES: tuple[Axis, ...] = ("x", "y", "z")
 Vector = tuple[float, float, float]
 
@@ -49,6 +52,28 @@ def cylinder_inertia(radius: float, length: float, mass: float, axis: Axis = "z"
     moments = [across, across, across]
     moments[AXES.index(axis)] = along
     return (moments[0], moments[1], moments[2])
+
+
+def solid_inertia(shape: Shape, mass: float, axis: Axis = "z", **dims: float | None) -> Vector:
+    """Principal moments (kg·m²) of a uniform ``shape`` of ``mass`` (kg) from its dimensions
+    (m): a, b, c for a box (:func:`box_inertia`), radius and length for a cylinder along
+    ``axis`` (:func:`cylinder_inertia`). ModelError naming each dimension that is missing
+    or belongs to the other shape."""
+    if shape not in DIMENSIONS:
+        raise ModelError.single("shape", "must be box or cylinder")
+    wanted = DIMENSIONS[shape]
+    issues = [Issue(k, f"required for a {shape}") for k in wanted if dims.get(k) is None]
+    issues += [
+        Issue(k, f"not a dimension of a {shape}")
+        for k, v in dims.items()
+        if v is not None and k not in wanted
+    ]
+    if issues:
+        raise ModelError(issues)
+    d = {k: float(dims[k]) for k in wanted}  # type: ignore[arg-type]
+    if shape == "box":
+        return box_inertia(d["a"], d["b"], d["c"], mass)
+    return cylinder_inertia(d["radius"], d["length"], mass, axis)
 
 
 def inertia_tensor(moments: Vector) -> list[list[float]]:

@@ -10,7 +10,13 @@ import numpy as np
 import pytest
 
 from app.dynamics import Machine, ModelError, modal_analysis
-from app.dynamics.solids import box_inertia, box_mount_points, cylinder_inertia, inertia_tensor
+from app.dynamics.solids import (
+    box_inertia,
+    box_mount_points,
+    cylinder_inertia,
+    inertia_tensor,
+    solid_inertia,
+)
 
 #: Monte-Carlo points per solid. A moment's estimate has a relative standard error of
 #: about 1/sqrt(N) (x² + y² has a coefficient of variation under 1): 1.6e-3 here, so the
@@ -147,3 +153,26 @@ def test_bad_input_names_each_field(call, paths: list[str]) -> None:
 def test_the_inset_just_below_half_the_shorter_edge_is_accepted() -> None:
     pts = box_mount_points(1.0, 0.4, 0.3, inset=0.199)
     assert pts[0] == pytest.approx((0.301, 0.001, -0.15), abs=1e-15)
+
+
+def test_solid_inertia_dispatches_by_shape() -> None:
+    assert solid_inertia("box", 250.0, a=0.8, b=0.6, c=0.5) == box_inertia(0.8, 0.6, 0.5, 250.0)
+    got = solid_inertia("cylinder", 9.0, "x", radius=0.1, length=0.3, a=None)
+    assert got == cylinder_inertia(0.1, 0.3, 9.0, "x")
+
+
+@pytest.mark.parametrize(
+    ("shape", "dims", "issues"),
+    [
+        ("box", {"a": 1.0, "b": 1.0}, [("c", "required for a box")]),
+        ("cylinder", {"radius": 0.1, "length": 1.0, "a": 1.0},
+         [("a", "not a dimension of a cylinder")]),
+        ("cylinder", {}, [("radius", "required for a cylinder"),
+                          ("length", "required for a cylinder")]),
+        ("sphere", {"radius": 1.0}, [("shape", "must be box or cylinder")]),
+    ],
+)  # fmt: skip
+def test_solid_inertia_names_missing_and_foreign_dimensions(shape, dims, issues) -> None:
+    with pytest.raises(ModelError) as e:
+        solid_inertia(shape, 1.0, **dims)
+    assert [(i.path, i.rule) for i in e.value.issues] == issues
