@@ -29,8 +29,8 @@ export function csrfToken() {
 }
 
 const SAFE = new Set(["GET", "HEAD", "OPTIONS"]);
-// analyses store nothing, so a request the network lost may be sent again
-const ANALYSIS = /\/(modal|response|harmonic|frf|unbalance|resonance-zones|campbell|static|transmitted)$|\/charts\/|^\/api\/analysis\//;
+// analyses and the body helpers store nothing, so a request the network lost may be sent again
+const ANALYSIS = /\/(modal|response|harmonic|frf|unbalance|resonance-zones|campbell|static|transmitted)$|\/charts\/|^\/api\/(analysis|bodies)\//;
 
 // A request that never reached the server (fetch rejects with a TypeError) waits until the
 // server answers again and is sent once more, if it is safe to repeat; otherwise it fails

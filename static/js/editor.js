@@ -8,6 +8,7 @@ import { ask, engineering, fitWidth, guard, h, showMessage } from "./ui.js";
 import { detailInWords, near } from "./notify.js";
 import { state, set, onChange } from "./state.js";
 import { fillSags, sagCell, sagHeader, staticNote } from "./statics.js";
+import { bodyHelpers } from "./bodies.js";
 
 const AXES = ["x", "y", "z"];
 const LISTS = [
@@ -239,6 +240,7 @@ function cell(list, item, i, c, label) {
       return [input, h("button", { type: "button", class: "small", "aria-label": `${list.noun} ${i + 1} unbalance from balance grade G…`,
         title: "from an ISO 21940-11 balance grade G", onclick: guard(() => fromGrade(item, i)) }, "G…")];
     }
+    if (list.key === "bodies" && c.path[0] === "mass") return [input, ...bodyHelpers(item, i, helperContext)];
     return input;
   }
   if (c.kind === "list") {
@@ -288,6 +290,13 @@ function alternativeSelect(list, item, i, c, label) {
     renderList("rotors");
   } }, c.options.map((k) => h("option", { value: k, text: labels[k] || k, selected: k === current })));
 }
+
+// What the body helpers (bodies.js) may read and redraw of the draft.
+const helperContext = {
+  elements: () => (draft.elements ??= []),
+  selected: () => selected.elements,
+  rerender: (key) => renderList(key),
+};
 
 function renderList(key) {
   const list = LISTS.find((l) => l.key === key);

@@ -21,7 +21,7 @@ export async function refreshList(selectId = state.id, mode = "push") {
   select.replaceChildren(...machines.map((m) => h("option", { value: m.id, text: m.name })));
   if (!machines.length) {
     clear();
-    showMessage("No machines stored: create one from a preset.");
+    showMessage("No machines stored: create one with New machine… (FD-3, a template or a blank machine).");
     return;
   }
   const id = machines.some((m) => m.id === selectId) ? selectId : machines[0].id;
@@ -116,12 +116,30 @@ export async function run(fn) {
   }
 }
 
+// The first sentence of a preset's description (at most about 240 characters), for the dialog.
+function summary(text) {
+  const first = (text || "").split(/(?<=\.)\s/)[0];
+  return first.length > 240 ? `${first.slice(0, first.lastIndexOf(" ", 237))}…` : first;
+}
+
+// A new machine from a bundled preset: FD-3, a design template, or the blank machine. The
+// name follows the preset picked until the user types one.
 async function newFromPreset() {
   if (!editor.confirmDiscard("open another machine")) return;
   const presets = await getJSON("/api/presets");
-  const answer = await ask("New machine", "Start from a bundled preset.", [
-    { name: "preset", label: "Preset", options: presets.map((p) => ({ value: p.name, label: p.machine })) },
-    { name: "name", label: "Name", value: `${presets[0].machine} (new)` },
+  const lead = "Start from FD-3, a design template or a blank machine. ";
+  const byName = Object.fromEntries(presets.map((p) => [p.name, p]));
+  let suggested = `${presets[0].machine} (new)`;
+  const picked = (name) => {
+    const p = byName[name];
+    document.getElementById("dialog-text").textContent = lead + summary(p.description);
+    const field = document.getElementById("dlg-name");
+    if (field.value === suggested) field.value = `${p.machine} (new)`;
+    suggested = `${p.machine} (new)`;
+  };
+  const answer = await ask("New machine", lead + summary(presets[0].description), [
+    { name: "preset", label: "Preset", options: presets.map((p) => ({ value: p.name, label: p.machine })), onchange: picked },
+    { name: "name", label: "Name", value: suggested },
   ], "Create");
   if (!answer) return;
   const definition = await getJSON(`/api/presets/${answer.preset}`);

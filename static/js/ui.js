@@ -51,7 +51,8 @@ export function numberInput(value, label, path, step = "any") {
                       dataset: { path } });
 }
 
-// A modal prompt using <dialog>: fields [{name, label, value, type, options}] → values or null.
+// A modal prompt using <dialog>: fields [{name, label, value, type, options, onchange}] →
+// values or null (a select's value picks its option; its onchange gets the value picked).
 export function ask(title, text, fields = [], okLabel = "OK") {
   const dialog = document.getElementById("dialog");
   document.getElementById("dialog-title").textContent = title;
@@ -59,8 +60,8 @@ export function ask(title, text, fields = [], okLabel = "OK") {
   const box = document.getElementById("dialog-fields");
   box.replaceChildren(...fields.map((f) => {
     const input = f.options
-      ? h("select", { name: f.name, id: `dlg-${f.name}` },
-          f.options.map((o) => h("option", { value: o.value, text: o.label })))
+      ? h("select", { name: f.name, id: `dlg-${f.name}`, onchange: f.onchange && ((e) => f.onchange(e.target.value)) },
+          f.options.map((o) => h("option", { value: o.value, text: o.label, selected: o.value === f.value })))
       : h("input", { name: f.name, id: `dlg-${f.name}`, type: f.type || "text", value: f.value ?? "",
                      // a number field takes any real number (G2.5, G16, 1e8), not steps from its value
                      ...(f.type === "number" ? { step: "any" } : {}) });
