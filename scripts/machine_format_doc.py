@@ -1,5 +1,6 @@
 """Writes docs/machine-format.md, the machine format's reference, from its one definition
-(the JSON Schema of `app.dynamics.definition.MachineDefinition`).
+(the JSON Schema of `app.dynamics.definition.MachineDefinition`), with the bundled presets
+(their names and descriptions, from `app/dynamics/presets/`) and the body helpers.
 
 Run: `.venv/bin/python scripts/machine_format_doc.py` (write) or `--check` (exit 1 if the
 file is not what the definition gives; a test runs this).
@@ -15,6 +16,7 @@ from typing import Any
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from app.dynamics import preset_dict, preset_names  # noqa: E402
 from app.dynamics.definition import machine_json_schema  # noqa: E402
 
 TARGET = ROOT / "docs" / "machine-format.md"
@@ -88,10 +90,90 @@ def _rows(schema: dict[str, Any], model: str, prefix: str) -> list[str]:
     return rows
 
 
+PRESETS = """
+## Presets: FD-3, the design templates and the blank machine
+
+Bundled definitions in this format, one JSON file each in `app/dynamics/presets/` (listed by
+`GET /api/presets`, read by `GET /api/presets/{name}`, `--preset NAME` of the CLI, and
+offered by the browser's **New machine…**). FD-3 is the seed paper's machine; the
+templates are starting points for a design, with realistic SI values whose assumptions
+their descriptions state; the blank machine is the smallest the validator accepts (one body,
+nothing else). Every template validates, has no free (rigid-body) motion, sags within its
+elements' limits under gravity, and has modes checked against closed forms and reduced
+models (`tests/dynamics/test_presets.py`).
+
+| name | machine | description |
+|---|---|---|
+"""
+
+HELPERS = """
+## Body helpers
+
+A body's `mass` and `inertia` and its elements' points are often those of a simple solid.
+The core's `app/dynamics/solids.py` gives them (SI units; a bad argument is a `ModelError`
+naming it); the API serves them and the editor's body rows call them (**shape…**,
+**mounts…**):
+
+| helper | API | gives |
+|---|---|---|
+{rows}
+
+The templates' inertias and attachment points are these helpers' values for the solids
+their descriptions name (a test checks it). A shape's missing dimension, one it does not
+take (a `radius` for a box), a dimension ≤ 0 or an inset not under half the shorter edge
+is a 422 naming the field.
+"""
+
+#: The helpers' table: (core function, API, what it gives).
+HELPER_ROWS = [
+    (
+        "box_inertia(a, b, c, mass)",
+        '`POST /api/bodies/inertia` `{"shape": "box", "mass", "a", "b", "c"}`',
+        "principal moments m(b²+c²)/12, m(a²+c²)/12, m(a²+b²)/12 of a uniform box, edges "
+        "a, b, c along x, y, z",
+    ),
+    (
+        "cylinder_inertia(radius, length, mass, axis)",
+        '`POST /api/bodies/inertia` `{"shape": "cylinder", "mass", "radius", "length", "axis"}`',
+        "m r²/2 about its axis (x, y or z), m(3r²+L²)/12 across",
+    ),
+    (
+        "solid_inertia(shape, mass, axis, **dims)",
+        "(what the route calls)",
+        "either of the two by `shape`, naming a dimension the shape lacks or does not take",
+    ),
+    (
+        "inertia_tensor(moments)",
+        "`inertia` of the answer",
+        "the diagonal 3×3 `inertia` of those moments (the body's axes along the solid's)",
+    ),
+    (
+        "box_mount_points(a, b, c, inset, face)",
+        '`POST /api/bodies/mount-points` `{"a", "b", "c", "inset"?, "face"?}`',
+        "the four corners (+x, +y), (+x, −y), (−x, +y), (−x, −y) of the bottom (z = −c/2) "
+        "or top face, `inset` in from the edges, in the body's frame",
+    ),
+]
+
+
+def _first_sentence(text: str) -> str:
+    first = text.split(". ")[0].rstrip(".")
+    return (first + ".").replace("|", "\\|")
+
+
 def render() -> str:
     schema = machine_json_schema()
     schema = {**schema, "$defs": schema.get("$defs", {})}
-    return HEADER + "\n".join(_rows(schema, "", "")) + "\n"
+    presets = [
+        f"| `{n}` | {preset_dict(n)['name']} | {_first_sentence(preset_dict(n)['description'])} |"
+        for n in preset_names()
+    ]
+    table = "\n".join(_rows(schema, "", ""))
+    helpers = "\n".join(f"| `{f}` | {api} | {gives} |" for f, api, gives in HELPER_ROWS)
+    return (
+        HEADER + table + "\n" + PRESETS + "\n".join(presets) + "\n"
+        + HELPERS.format(rows=helpers)
+    )  # fmt: skip
 
 
 def main(argv: list[str]) -> int:

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from app.dynamics import Machine, ModelError, modal_analysis, preset_dict, preset_names
-from app.dynamics.solids import box_inertia, cylinder_inertia, inertia_tensor
+from app.dynamics.solids import box_inertia, box_mount_points, cylinder_inertia, inertia_tensor
 from app.dynamics.static import static_deflection
 
 TEMPLATES = ["body-on-isolators", "motor-pump", "rotor-on-frame"]
@@ -167,3 +167,29 @@ def test_rotor_on_frame_isolated_below_its_running_speed() -> None:
     assert f[5] < running / math.sqrt(2)  # the frame's six modes on the isolators
     assert f[6] > 1.3 * running  # the coupling's torsion, the first above
     np.testing.assert_allclose(f[:6], np.sort(modal_analysis(_merged(d)).frequencies_hz), rtol=2e-2)
+
+
+@pytest.mark.parametrize(
+    ("name", "body", "size", "inset"),
+    [
+        ("body-on-isolators", "body", (0.8, 0.6, 0.5), 0.05),
+        ("motor-pump", "frame", (1.6, 0.7, 0.2), 0.1),
+        ("motor-pump", "motor", (0.75, 0.45, 0.45), 0.05),
+        ("motor-pump", "pump", (0.6, 0.45, 0.5), 0.05),
+        ("rotor-on-frame", "frame", (1.5, 0.6, 0.15), 0.1),
+    ],
+)
+def test_template_points_are_the_bottom_corners_their_descriptions_name(
+    name: str, body: str, size: tuple[float, float, float], inset: float
+) -> None:
+    """Each body's first four element ends (isolators or feet) sit at the corners of its
+    bottom face, ``inset`` in; a foot's frame end is the same point in the frame's axes."""
+    d = preset_dict(name)
+    bodies = {b["name"]: np.array(b.get("position", [0.0, 0.0, 0.0])) for b in d["bodies"]}
+    ends = [e for e in d["elements"] if e["body_a"] == body][:4]
+    want = box_mount_points(*size, inset=inset)
+    np.testing.assert_allclose([e["point_a"] for e in ends], want, rtol=0, atol=1e-12)
+    for e in ends:
+        if e.get("body_b"):
+            at = bodies[body] + e["point_a"] - bodies[e["body_b"]]
+            np.testing.assert_allclose(e["point_b"], at, rtol=0, atol=1e-12)
