@@ -293,7 +293,7 @@ function alternativeSelect(list, item, i, c, label) {
 
 // What the body helpers (bodies.js) may read and redraw of the draft.
 const helperContext = {
-  elements: () => (draft.elements ??= []),
+  elements: () => draft.elements || [],
   selected: () => selected.elements,
   rerender: (key) => renderList(key),
 };

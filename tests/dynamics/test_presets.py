@@ -13,6 +13,8 @@ import pytest
 from app.dynamics import Machine, ModelError, modal_analysis, preset_dict, preset_names
 from app.dynamics.solids import box_inertia, box_mount_points, cylinder_inertia, inertia_tensor
 from app.dynamics.static import static_deflection
+from app.dynamics.unbalance import unbalance_response
+from app.dynamics.zones import resonance_zones
 
 TEMPLATES = ["body-on-isolators", "motor-pump", "rotor-on-frame"]
 G = 9.80665
@@ -193,3 +195,26 @@ def test_template_points_are_the_bottom_corners_their_descriptions_name(
         if e.get("body_b"):
             at = bodies[body] + e["point_a"] - bodies[e["body_b"]]
             np.testing.assert_allclose(e["point_b"], at, rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("name", ["motor-pump", "rotor-on-frame"])
+def test_templates_run_clear_of_resonance_with_acceptable_unbalance_severity(name: str) -> None:
+    """At the nominal speed no resonance zone holds the drive and the unbalance response is
+    in severity zone A or B; both verdicts also the other way: at a zone's own speed the
+    nominal is inside it, and ten times the unbalance is past zone B."""
+    machine = _machine(preset_dict(name))
+    zones = resonance_zones(machine, speeds=120)
+    assert zones.zones and not zones.nominal.inside
+    crossing = zones.zones[zones.nominal.zones[0] if zones.nominal.zones else 0].at_drive_rpm
+    assert resonance_zones(machine, speeds=120, nominal_rpm=crossing).nominal.inside
+    worst = max(unbalance_response(machine, speeds=60).points, key=_nominal_rms)
+    assert worst.nominal_zone in ("A", "B")
+    d = preset_dict(name)
+    for rotor in d["rotors"]:
+        rotor["unbalance_kg_m"] *= 10
+    worse = max(unbalance_response(_machine(d), speeds=60).points, key=_nominal_rms)
+    assert worse.nominal_zone in ("C", "D")
+
+
+def _nominal_rms(point: Any) -> float:
+    return float(point.nominal_velocity_rms_mm_s or 0.0)
