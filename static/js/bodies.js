@@ -9,7 +9,8 @@ import { ask, guard, h, showMessage } from "./ui.js";
 const solids = new WeakMap();
 
 // The two buttons beside a body's mass. ctx: { elements(): the draft's elements,
-// selected(): the selected element rows, rerender(listKey) }.
+// selected(): the selected element rows, rerender(listKey), fail(path, rule): a refusal
+// shown at that field }.
 export function bodyHelpers(body, i, ctx) {
   const n = i + 1;
   return [
@@ -17,7 +18,7 @@ export function bodyHelpers(body, i, ctx) {
       title: "mass and inertia of a uniform solid box or cylinder", onclick: guard(() => fromShape(body, ctx)) }, "shape…"),
     h("button", { type: "button", class: "small", "aria-label": `body ${n} mounts…: attachment points from its size`,
       title: "the attachment points of its elements at the corners of its bottom or top face",
-      onclick: guard(() => mountPoints(body, ctx)) }, "mounts…"),
+      onclick: guard(() => mountPoints(body, i, ctx)) }, "mounts…"),
   ];
 }
 
@@ -61,9 +62,9 @@ function attachments(body, ctx) {
   return (picked.length ? picked : ends).slice(0, 4);
 }
 
-async function mountPoints(body, ctx) {
+async function mountPoints(body, i, ctx) {
   const ends = attachments(body, ctx);
-  if (!ends.length) throw new Error(`Mount points: no element attaches to body '${body.name}'; add its elements first.`);
+  if (!ends.length) return ctx.fail(`bodies[${i}].mass`, "mount points: no element attaches to this body; add its elements first");
   const last = solids.get(body) || {};
   const names = ends.map((x) => x.element.name).join(", ");
   const answer = await ask("Mount points from size",

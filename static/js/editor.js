@@ -296,6 +296,7 @@ const helperContext = {
   elements: () => draft.elements || [],
   selected: () => selected.elements,
   rerender: (key) => renderList(key),
+  fail: (path, rule) => showFieldErrorsLocal([{ path, rule }]),
 };
 
 function renderList(key) {

@@ -2,8 +2,8 @@
 motor-and-pump template in New machine…, sets the motor's mass and inertia with the body's
 "shape…" helper and the pump's feet with "mounts…", saves, and the stored machine has the
 template's bodies, the helper's inertia (against the closed form) and the new points; a
-blank machine starts as the bundled one; the dialogs pass axe (no serious or critical
-violation)."""
+blank machine starts as the bundled one and takes a cylinder's inertia; the dialogs pass
+axe (no serious or critical violation)."""
 
 from __future__ import annotations
 
@@ -132,3 +132,23 @@ def test_a_blank_machine_is_started(page, api, server) -> None:
     stored = _stored(api, server, name)
     assert stored["revision"] == 1
     assert stored["definition"] == preset_dict("blank") | {"name": name}
+    # no element to place yet: the mount helper says so at the body and opens nothing
+    page.click("[aria-label='body 1 mounts…: attachment points from its size']")
+    expect(page.locator("#bodies .field-error")).to_contain_text("no element attaches")
+    assert not page.locator("#dialog[open]").count()
+    # the body as a 40 kg cylinder along y (radius 0.1 m, length 0.5 m), saved
+    page.click("[aria-label='body 1 mass and inertia from a shape…']")
+    page.select_option("#dlg-shape", "cylinder")
+    page.fill("#dlg-mass", "40")
+    page.click("#dialog-ok")
+    page.fill("#dlg-radius", "0.1")
+    page.fill("#dlg-length", "0.5")
+    page.select_option("#dlg-axis", "y")
+    page.click("#dialog-ok")
+    expect(page.locator("#message")).to_contain_text("Body 'body': 40 kg")
+    page.click("#save")
+    expect(page.locator("#machine-meta")).to_have_text("revision 2")
+    body = _stored(api, server, name)["definition"]["bodies"][0]
+    across, along = 40 * (3 * 0.1**2 + 0.5**2) / 12, 40 * 0.1**2 / 2
+    assert body["mass"] == 40
+    np.testing.assert_allclose(body["inertia"], np.diag([across, along, across]), rtol=1e-12)
