@@ -68,6 +68,7 @@ def _stored(api, server: str, name: str) -> dict:
     return api.get(f"{server}/api/machines/{listed[name]}").json()
 
 
+@pytest.mark.slow  # five dialogs through axe-core: about 10 s on a loaded 2-core machine
 def test_motor_pump_from_the_template_with_the_body_helpers(axe_page, api, server) -> None:
     page = axe_page
     name = _create(page, "motor-pump", "Motor and pump on a common frame (new)")
