@@ -13,6 +13,7 @@ from app.services.charts import ChartKind, chart_json, lookup_chart
 
 from .common import MachineId, errors
 from .deps import VIEWER, SessionDep, SettingsDep, json_text
+from .probes import off_loop
 
 router = APIRouter(prefix="/api/machines", tags=["charts"])
 
@@ -90,9 +91,9 @@ async def chart(
         "a": a,
         "b": b,
     }
-    # a cached chart is one indexed read answered on the event loop, its JSON text as
-    # stored; drawing (and any analysis it needs) runs in a worker thread
-    look = lookup_chart(session, machine_id, kind, params)
+    # a cached chart is one indexed read on a probe thread (off the event loop), its JSON
+    # text as stored; drawing (and any analysis it needs) runs in a worker thread
+    look = await off_loop(lookup_chart, session, machine_id, kind, params)
     if look is not None and look.hit is not None:
         return json_text(look.hit)
     return json_text(

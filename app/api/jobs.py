@@ -16,6 +16,7 @@ from app.schemas import (
     HarmonicResultOut,
     IdentificationOut,
     ModalResultOut,
+    PlotlyFigure,
     ResponseResultOut,
     UnbalanceResultOut,
     ZonesResultOut,
@@ -67,7 +68,8 @@ class BatchOut(BaseModel):
     failed: int = Field(description="items that failed")
 
 
-#: A job's result: the body of the synchronous analysis it ran, or a batch's summary.
+#: A job's result: the body of the synchronous analysis (or chart) it ran, or a batch's
+#: summary.
 JobResult = (
     ModalResultOut
     | ResponseResultOut
@@ -82,6 +84,7 @@ JobResult = (
     | ToleranceOut
     | IsolatorDesignOut
     | BatchOut
+    | PlotlyFigure
 )
 
 

@@ -29,6 +29,7 @@ from app.services import analysis, machines, revisions, snapshots
 from .common import MachineId, RevisionNumber, errors
 from .deps import ADMIN, ENGINEER, VIEWER, ActorDep, SessionDep, SettingsDep, ViewerOffer, json_text
 from .jobs import ACCEPTED, answer
+from .probes import off_loop
 
 router = APIRouter(prefix="/api/machines", tags=["machines"])
 
@@ -231,8 +232,9 @@ async def modal(
     request: Annotated[ModalRequest | None, Body()] = None,
 ) -> Response:
     req = request or ModalRequest()
-    # a cache hit is two indexed reads, answered on the event loop; a miss computes in a thread
-    look = analysis.lookup_modal(session, machine_id, req)
+    # a cache hit is two indexed reads on a probe thread (off the event loop, not queued
+    # behind analyses); a miss computes in a worker thread
+    look = await off_loop(analysis.lookup_modal, session, machine_id, req)
     if look.hit is not None:
         return json_text(look.hit)
     return answer(
@@ -254,7 +256,7 @@ async def response(
     settings: SettingsDep,
     offer: ViewerOffer,
 ) -> Response:
-    look = analysis.lookup_response(session, machine_id, request)
+    look = await off_loop(analysis.lookup_response, session, machine_id, request)
     if look.hit is not None:
         return json_text(look.hit)
     return answer(

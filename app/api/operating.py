@@ -30,7 +30,8 @@ from app.services import operating
 
 from .common import MachineId, errors
 from .deps import VIEWER, SessionDep, SettingsDep, ViewerOffer, json_text
-from .jobs import ACCEPTED, answer
+from .jobs import ACCEPTED, accepted, answer
+from .probes import off_loop
 
 router = APIRouter(tags=["operating conditions"])
 E = errors(404, 413, 422, 503)
@@ -115,11 +116,18 @@ async def _chart(
     request: BaseModel,
     session: SessionDep,
     settings: SettingsDep,
+    offer: ViewerOffer,
 ) -> Response:
-    """A cached chart is one indexed read on the event loop; a miss draws in a thread."""
-    look = operating.lookup_chart(session, settings, machine_id, kind, request)
+    """A cached chart is one indexed read on a probe thread (off the event loop); a miss
+    draws in a worker thread, or becomes a job (202) when asked for or costly."""
+    look = await off_loop(operating.lookup_chart, session, settings, machine_id, kind, request)
     if look.hit is not None:
         return json_text(look.hit)
+    job = await run_in_threadpool(
+        operating.chart_job, session, settings, look, kind, request, offer
+    )
+    if job is not None:
+        return accepted(job)
     return json_text(
         await run_in_threadpool(operating.draw_chart, session, settings, look, kind, request)
     )
@@ -128,37 +136,49 @@ async def _chart(
 @router.post(
     "/api/machines/{machine_id}/charts/frf",
     response_model=PlotlyFigure,
-    responses=E,
+    responses={**E, **ACCEPTED},
     summary="FRF Bode chart",
     dependencies=[VIEWER],
 )
 async def chart_frf(
-    machine_id: MachineId, request: FrfRequest, session: SessionDep, settings: SettingsDep
+    machine_id: MachineId,
+    request: FrfRequest,
+    session: SessionDep,
+    settings: SettingsDep,
+    offer: ViewerOffer,
 ) -> Response:
-    return await _chart("frf", machine_id, request, session, settings)
+    return await _chart("frf", machine_id, request, session, settings, offer)
 
 
 @router.post(
     "/api/machines/{machine_id}/charts/unbalance",
     response_model=PlotlyFigure,
-    responses=E,
+    responses={**E, **ACCEPTED},
     summary="Unbalance response against speed, resonance zones shaded",
     dependencies=[VIEWER],
 )
 async def chart_unbalance(
-    machine_id: MachineId, request: UnbalanceRequest, session: SessionDep, settings: SettingsDep
+    machine_id: MachineId,
+    request: UnbalanceRequest,
+    session: SessionDep,
+    settings: SettingsDep,
+    offer: ViewerOffer,
 ) -> Response:
-    return await _chart("unbalance", machine_id, request, session, settings)
+    return await _chart("unbalance", machine_id, request, session, settings, offer)
 
 
 @router.post(
     "/api/machines/{machine_id}/charts/campbell",
     response_model=PlotlyFigure,
-    responses=E,
+    responses={**E, **ACCEPTED},
     summary="Campbell diagram with order lines and critical speeds",
     dependencies=[VIEWER],
 )
 async def chart_campbell(
-    machine_id: MachineId, request: CampbellRequest, session: SessionDep, settings: SettingsDep
+    machine_id: MachineId,
+    request: CampbellRequest,
+    session: SessionDep,
+    settings: SettingsDep,
+    offer: ViewerOffer,
 ) -> Response:
-    return await _chart("campbell", machine_id, request, session, settings)
+    return await _chart("campbell", machine_id, request, session, settings, offer)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from dataclasses import dataclass
 from datetime import UTC, datetime
 from typing import Any
 
@@ -132,14 +133,28 @@ def set_measured(
     return row
 
 
-def run_identification(
-    session: Session, settings: Settings, machine_id: int, req: IdentifyRequest, actor: str
-) -> dict[str, Any]:
-    """Identify element factors from ``req.measured`` or a stored snapshot's measured data
-    (the report is stored with that snapshot); ``save_as`` stores the identified condition
-    as a new snapshot (flagged when it is not a confident answer). ``actor`` signs the
-    stored report and snapshot (``identified_by``). One unit of work: everything is computed
-    first, then written in one transaction, so a failure at any step stores nothing."""
+@dataclass(frozen=True)
+class IdentificationInput:
+    """What an identification request resolves to, its input checked: the snapshot (if
+    any), the revision, the machine, the measured data and the element groups."""
+
+    snap: SnapshotRow | None
+    revision_id: int
+    revision_number: int
+    machine: Machine
+    raw: dict[str, Any]
+    groups: dict[str, list[str]]
+
+    def cost(self) -> float:
+        """The identification's cost (the limits policy's model: groups × starts × DOF³)."""
+        size = limits.Size.of(self.machine.to_dict())
+        return limits.cost("identify", size, {"groups": self.groups}).value
+
+
+def identification_input(
+    session: Session, settings: Settings, machine_id: int, req: IdentifyRequest
+) -> IdentificationInput:
+    """Resolve and check ``req`` (ModelError/NotFound before any work)."""
     snap = None
     if req.snapshot is not None:
         snap = _snapshot_of(session, machine_id, req.snapshot, "snapshot")
@@ -164,7 +179,21 @@ def run_identification(
             if req.per_element
             else default_groups(machine)
         )
-    params = {"measured": raw, "groups": groups, "damping": req.damping}
+    return IdentificationInput(snap, revision_id, revision_number, machine, raw, groups)
+
+
+def run_identification(
+    session: Session, settings: Settings, machine_id: int, req: IdentifyRequest, actor: str
+) -> dict[str, Any]:
+    """Identify element factors from ``req.measured`` or a stored snapshot's measured data
+    (the report is stored with that snapshot); ``save_as`` stores the identified condition
+    as a new snapshot (flagged when it is not a confident answer). ``actor`` signs the
+    stored report and snapshot (``identified_by``). One unit of work: everything is computed
+    first, then written in one transaction, so a failure at any step stores nothing."""
+    given = identification_input(session, settings, machine_id, req)
+    snap, machine, raw = given.snap, given.machine, given.raw
+    revision_id, revision_number = given.revision_id, given.revision_number
+    params = {"measured": raw, "groups": given.groups, "damping": req.damping}
     report: dict[str, Any] = json.loads(
         workers.execute("identify", machine.to_dict(), params, settings)
     )

@@ -12,7 +12,7 @@ from app.config import Settings
 from app.db.session import SessionFactory
 from app.schemas import IdentifyRequest
 
-from .condition import run_identification
+from .condition import identification_input, run_identification
 from .offer import Accepted, Offer
 from .status import update_status
 
@@ -41,9 +41,11 @@ def identify_or_submit(
     actor: str,
     offer: Offer,
 ) -> dict[str, Any] | Accepted:
-    """:func:`identify` now, or, when the client asked for a job (``Prefer:
-    respond-async``), the identify job that runs it (its checks run there too)."""
-    if offer.prefer_async:
+    """:func:`identify` now, or the identify job that runs it when the client asked for a
+    job (``Prefer: respond-async``) or its cost is over JOB_SYNC_MAX_COST. The input is
+    checked first either way: a refusal is a synchronous 4xx, never a failed job."""
+    given = identification_input(session, settings, machine_id, req)
+    if offer.prefer_async or given.cost() > settings.job_sync_max_cost:
         spec = {
             "task": "identify",
             "machine_id": machine_id,

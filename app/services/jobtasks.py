@@ -10,6 +10,8 @@ A spec is one of
   ``POST /api/machines/{id}/identify`` does it (stored reports and ``save_as`` included);
 - ``{"task": "reidentify", "machine_id", "actor"}``: the identification of every snapshot
   of a machine that has measured data, each report stored with its snapshot;
+- ``{"task": "chart", "machine_id", "kind", "req"}``: the Plotly chart of a stored
+  machine's FRF, unbalance response or Campbell diagram, as its chart route draws it;
 - ``{"task": "modal-estimate", "snapshot_id", "req", "actor"}``: the modal estimate (EMA)
   of a snapshot's FRFs, as ``POST /api/snapshots/{id}/modal-estimate`` does it (stored
   with the snapshot); its progress names the band and the model order in words
@@ -35,7 +37,7 @@ from app.store import cache
 from app.store.machines import get_revision, machine_ids
 from app.store.snapshots import measured_snapshot_ids
 
-from . import measurements, workers
+from . import measurements, operating, workers
 from .analysis import machine_modal
 from .compute import dumps
 from .identification import identify
@@ -147,4 +149,9 @@ def run(spec: dict[str, Any], factory: SessionFactory, settings: Settings) -> st
         return dumps(result)
     if task == "reidentify":
         return _reidentify(factory, settings, int(spec["machine_id"]), str(spec["actor"]))
+    if task == "chart":
+        kind = spec["kind"]
+        req = operating.CHART_REQUESTS[kind].model_validate(spec["req"])
+        with factory() as session:
+            return operating.chart_text(session, settings, int(spec["machine_id"]), kind, req)
     raise ValueError(f"unknown job task {task!r}")  # a programming error

@@ -15,7 +15,7 @@ from app.dynamics.frf import FrfResult
 from app.dynamics.transmitted import TransmittedResult
 from app.dynamics.unbalance import UnbalanceResult
 from app.dynamics.zones import ZonesResult
-from app.schemas import ZonesRequest
+from app.schemas import CampbellRequest, FrfRequest, UnbalanceRequest, ZonesRequest
 from app.store.machines import definition_of, get_revision, validated
 from app.store.measurements import last_measurement
 
@@ -129,6 +129,45 @@ def draw_chart(
     text = figures.figure_json(figure)
     store_chart(session, settings, look.digest, kind, params, text)
     return text
+
+
+#: The request model of each chart kind that may become a job (a job's spec holds the
+#: request as plain data; the worker reads it back through this).
+CHART_REQUESTS: dict[str, type[BaseModel]] = {
+    "frf": FrfRequest,
+    "unbalance": UnbalanceRequest,
+    "campbell": CampbellRequest,
+}
+
+
+def chart_job(
+    session: Session, settings: Settings, look: Lookup, kind: ChartKind, req: BaseModel,
+    offer: Offer,
+) -> Accepted | None:  # fmt: skip
+    """On a chart miss: the chart as a job when the client asked for one or its analysis
+    costs over JOB_SYNC_MAX_COST, so that no synchronous chart runs long; None: draw it
+    now. The limits were checked by :func:`lookup_chart` (a refusal stays a 4xx)."""
+    with session.begin():
+        definition = definition_of(session, look.revision_id)
+    params = _with_context(_params(req), in_service(session, look.machine_id))
+    c = limits.cost(kind, limits.Size.of(definition), params)
+    if not offer.prefer_async and c.value <= settings.job_sync_max_cost:
+        return None
+    spec = {
+        "task": "chart",
+        "machine_id": look.machine_id,
+        "kind": kind,
+        "req": req.model_dump(mode="json"),
+    }
+    return offer.submit(spec, f"{kind} chart")
+
+
+def chart_text(
+    session: Session, settings: Settings, machine_id: int, kind: ChartKind, req: BaseModel
+) -> str:
+    """The chart's Plotly JSON text, from the cache or drawn (a chart job's work)."""
+    look = lookup_chart(session, settings, machine_id, kind, req)
+    return look.hit if look.hit is not None else draw_chart(session, settings, look, kind, req)
 
 
 def stored_dict(

@@ -193,6 +193,41 @@ def test_cost_over_the_threshold_gives_202(low_threshold_client):
     assert r.status_code == 422 and r.json()["detail"][0]["path"] == "speeds"
 
 
+def test_costly_charts_and_identifications_become_jobs_by_their_cost(low_threshold_client):
+    """With JOB_SYNC_MAX_COST at 1e5: FD-3's unbalance chart over 60 speeds (18³ × 60 × 3
+    orders ≈ 1.0e6), its FRF chart over 1500 points (18² × 1518 ≈ 4.9e5) and an
+    identification per element (8 groups: 8 × 9 × 18³ ≈ 4.2e5) answer 202 unasked; a
+    cheap FRF chart (18² × 218 ≈ 7.1e4) is drawn at once. A job's result is the chart the
+    route then answers from the cache."""
+    c = low_threshold_client
+    frf = {"input": {"body": "frame", "point": [0, 0, 0], "direction": "z"},
+           "outputs": [{"body": "frame", "point": [0, 0, 0], "direction": "z"}]}  # fmt: skip
+    for path, body in (
+        ("/api/machines/1/charts/unbalance", {"speeds": 60}),
+        ("/api/machines/1/charts/frf", frf | {"points": 1500}),
+    ):
+        r = c.post(path, json=body)
+        assert r.status_code == 202 and "Preference-Applied" not in r.headers, r.text
+        done = finished(c, r.headers["Location"])
+        assert done["state"] == "done", done
+        chart = c.get(done["result_url"]).json()
+        assert chart["data"] and "layout" in chart  # a Plotly figure
+        again = c.post(path, json=body)
+        assert again.status_code == 200 and again.json() == chart
+    assert c.post("/api/machines/1/charts/frf", json=frf | {"points": 200}).status_code == 200
+    worn = {f"isolator-{i}": {"stiffness": 0.7} for i in range(1, 5)}
+    r = modal_analysis(apply_condition(load_preset("fd3"), worn))
+    measured = {"measured": {"frequencies_hz": r.frequencies_hz[~r.rigid].tolist()}}
+    # its 3 default groups cost 3 × 4 × 18³ ≈ 7.0e4: answered at once
+    assert c.post("/api/machines/1/identify", json=measured).status_code == 200
+    r = c.post("/api/machines/1/identify", json=measured | {"per_element": True})
+    assert r.status_code == 202, r.text
+    assert finished(c, r.headers["Location"])["state"] == "done"
+    # a refusal stays synchronous: bad input is a 422 now, not a failed job
+    bad = c.post("/api/machines/1/identify", json={"measured": {"frequencies_hz": [-1]}})
+    assert bad.status_code == 422, bad.text
+
+
 def test_progress_is_seen_increasing(long_client):
     # 10 000 speeds: about 3.5 s of sweep on an idle machine, so the monitor (every
     # MONITOR_S = 0.25 s) writes its progress many times before the end (900 speeds, a
