@@ -46,18 +46,35 @@ ISO_BAND_HZ = (10.0, 1000.0)
 
 
 def velocity_spectrum(
-    data: FloatArray, fs: float, quantity: str = "acceleration", nperseg: int | None = None
+    data: FloatArray,
+    fs: float,
+    quantity: str | Sequence[str] = "acceleration",
+    nperseg: int | None = None,
 ) -> tuple[FloatArray, FloatArray]:
-    """(f Hz, PSD of velocity m²/s²/Hz) from an acceleration or velocity record."""
-    if quantity not in ("acceleration", "velocity"):
-        raise ModelError.single("quantity", "must be acceleration or velocity")
-    n = len(data)
+    """(f Hz, PSD of velocity m²/s²/Hz) from acceleration or velocity records: ``data``
+    (n,) or (records × n) samples, ``quantity`` one for all or one per record; the PSD has
+    data's leading shape, one Welch (Hann) over the last axis for all records."""
+    accel = _is_acceleration(quantity, data)
+    n = data.shape[-1]
     seg = min(n, nperseg or n)
-    f, p = sig.welch(data, fs=fs, window="hann", nperseg=seg, detrend="constant")
-    if quantity == "acceleration":
+    f, p = sig.welch(data, fs=fs, window="hann", nperseg=seg, detrend="constant", axis=-1)
+    if np.any(accel):
         with np.errstate(divide="ignore"):
-            p = np.where(f > 0, p / (2 * math.pi * np.where(f > 0, f, 1.0)) ** 2, 0.0)
+            w2 = np.where(f > 0, (2 * math.pi * f) ** 2, np.inf)
+        p = np.where(accel[..., None], p / w2, p)
     return np.asarray(f, float), np.asarray(p, float)
+
+
+def _is_acceleration(quantity: str | Sequence[str], data: FloatArray) -> np.ndarray[Any, Any]:
+    """Whether each record of ``data`` (n,) or (records × n) is an acceleration (else a
+    velocity); a bad quantity is a ModelError."""
+    names = [quantity] * (data.shape[0] if data.ndim > 1 else 1)
+    if not isinstance(quantity, str):
+        names = list(quantity)
+    if any(q not in ("acceleration", "velocity") for q in names):
+        raise ModelError.single("quantity", "must be acceleration or velocity")
+    accel = np.array([q == "acceleration" for q in names])
+    return accel if data.ndim > 1 else accel.reshape(())
 
 
 #: ISO band RMS: Welch averages of 4-term Blackman–Harris segments of BAND_SEGMENT_S
@@ -74,37 +91,56 @@ def band_rms(
     quantity: str = "velocity",
     band: tuple[float, float] = ISO_BAND_HZ,
 ) -> float:
-    """RMS velocity (m/s) in ``band`` (Hz) of an acceleration (m/s²) or velocity (m/s)
-    record, as an ideal band with a stated edge: a Welch PSD (Blackman–Harris segments of
-    T = min(16 s, the record), 75 % overlap; the acceleration's lines divided by (2πf)²)
-    summed over the lines up to h = 4/T Hz (the window's main-lobe half-width) outside
-    each edge. A tone at f counts in full for band[0] ≤ f ≤ band[1], not at all for
-    f ≤ band[0] − 2h or f ≥ band[1] + 2h, and in part between (less the farther out)."""
-    if quantity not in ("acceleration", "velocity"):
-        raise ModelError.single("quantity", "must be acceleration or velocity")
-    seg = min(len(data), round(BAND_SEGMENT_S * fs))
+    """RMS velocity (m/s) in ``band`` (Hz) of one acceleration (m/s²) or velocity (m/s)
+    record (:func:`band_rms_rows` of a single row)."""
+    return float(band_rms_rows(data[None, :], fs, [quantity], band)[0])
+
+
+def band_rms_rows(
+    data: FloatArray,
+    fs: float,
+    quantities: Sequence[str],
+    band: tuple[float, float] = ISO_BAND_HZ,
+) -> FloatArray:
+    """RMS velocity (m/s) in ``band`` (Hz) of each record (rows of ``data``, records × n;
+    ``quantities`` acceleration or velocity per row), as an ideal band with a stated edge:
+    a Welch PSD (Blackman–Harris segments of T = min(16 s, the record), 75 % overlap; the
+    acceleration's lines divided by (2πf)²) summed over the lines up to h = 4/T Hz (the
+    window's main-lobe half-width) outside each edge. A tone at f counts in full for
+    band[0] ≤ f ≤ band[1], not at all for f ≤ band[0] − 2h or f ≥ band[1] + 2h, and in
+    part between (less the farther out). One Welch over the last axis for all rows."""
+    accel = _is_acceleration(quantities, data)
+    seg = min(data.shape[-1], round(BAND_SEGMENT_S * fs))
     f, p = sig.welch(
-        data, fs=fs, window=BAND_WINDOW, nperseg=seg, noverlap=3 * seg // 4, detrend="constant"
+        data,
+        fs=fs,
+        window=BAND_WINDOW,
+        nperseg=seg,
+        noverlap=3 * seg // 4,
+        detrend="constant",
+        axis=-1,
     )
     h = BAND_LOBE_BINS * fs / seg
     sel = (f >= max(band[0] - h, fs / seg)) & (f <= band[1] + h)
-    p = p[sel]
-    if quantity == "acceleration":
-        p = p / (2 * math.pi * f[sel]) ** 2
-    return math.sqrt(float(np.sum(p)) * fs / seg)
+    p = p[:, sel]
+    p = np.where(accel[:, None], p / (2 * math.pi * f[sel]) ** 2, p)
+    return np.asarray(np.sqrt(np.sum(p, axis=-1) * fs / seg), float)
 
 
 def _fit_sines(
     data: FloatArray, fs: float, freqs: Sequence[float]
 ) -> np.ndarray[Any, np.dtype[np.complex128]]:
-    """Complex amplitudes X_k with data ≈ c + Σ Re(X_k e^{i2πf_k t}) (least squares)."""
-    t = np.arange(len(data)) / fs
-    cols = [np.ones_like(t)]
-    for fk in freqs:
-        cols += [np.cos(2 * math.pi * fk * t), np.sin(2 * math.pi * fk * t)]
-    coef = np.linalg.lstsq(np.column_stack(cols), data, rcond=None)[0]
+    """Complex amplitudes X_k with each record ≈ c + Σ Re(X_k e^{i2πf_k t}) (least squares):
+    ``data`` records × n samples at ``fs`` Hz, the result records × len(freqs). The design
+    matrix is the same for every record (one time base): one least-squares solve for all."""
+    t = np.arange(data.shape[-1]) / fs
+    phase = 2 * math.pi * np.outer(t, np.asarray(freqs, float))
+    design = np.empty((t.size, 1 + 2 * phase.shape[1]))
+    design[:, 0] = 1.0
+    design[:, 1::2], design[:, 2::2] = np.cos(phase), np.sin(phase)
+    coef = np.linalg.lstsq(design, data.T, rcond=None)[0].T
     # a cos + b sin = Re((a − i b) e^{iωt})
-    return np.asarray(coef[1::2] - 1j * coef[2::2])
+    return np.asarray(coef[:, 1::2] - 1j * coef[:, 2::2])
 
 
 #: An estimated speed stands when its peak of summed 1× power is this many times the
@@ -164,17 +200,14 @@ def _crb_rpm(records: Sequence[TimeRecord], ratios: Sequence[float], rpm: float)
     the noise being all that the 1× sines leave unexplained (conservative): per channel
     and rotor the line's SNR η = A²/(2σ²), var f = 12 fs² / ((2π)² N³ Σ r² η)."""
     fs, n = 1 / records[0].dt, len(records[0].data)
-    info = 0.0
-    for rec in records:
-        freqs = [r * rpm / 60 for r in ratios]
-        X = _fit_sines(rec.data, fs, freqs)
-        t = np.arange(n) / fs
-        fit = np.real(
-            sum(x * np.exp(2j * math.pi * fk * t) for x, fk in zip(X, freqs, strict=True))
-        )
-        resid = rec.data - np.mean(rec.data) - fit
-        var = max(float(np.mean(resid**2)), 1e-300)
-        info += sum(r**2 * abs(x) ** 2 / (2 * var) for r, x in zip(ratios, X, strict=True))
+    data = np.array([rec.data for rec in records])
+    freqs = [r * rpm / 60 for r in ratios]
+    X = _fit_sines(data, fs, freqs)  # records × rotors
+    waves = np.exp(2j * math.pi * np.outer(freqs, np.arange(n) / fs))
+    resid = data - data.mean(axis=1, keepdims=True) - np.real(X @ waves)
+    var = np.maximum(np.mean(resid**2, axis=1), 1e-300)
+    r2 = np.asarray(ratios, float) ** 2
+    info = float(np.sum(r2 * np.abs(X) ** 2 / (2 * var[:, None])))
     info *= (2 * math.pi) ** 2 * n**3 / (12 * fs**2)
     return 60 * math.sqrt(1 / info) if info > 0 else math.inf
 
@@ -390,21 +423,20 @@ def analyse_running(
     orders = _orders(machine, speed.rpm)
     amps = _order_velocities(vib, fs, [f for _, _, f in orders])
     ref = None if ref_k is None else amps[ref_k]
-    out = []
-    psds = []
-    f_axis = np.zeros(0)
-    for r, V, label in zip(vib, amps, labels, strict=True):
-        f_axis, p = velocity_spectrum(r.data, fs, r.quantity, nperseg)
-        psds.append(p)
-        v = 1e3 * band_rms(r.data, fs, r.quantity, band)
-        peaks = _order_peaks(orders, V, ref)
-        out.append(ChannelVibration(r.channel, v, severity_zone(v, standard), peaks, label))
+    data = np.array([r.data for r in vib])
+    quantities = [r.quantity for r in vib]
+    f_axis, psd = velocity_spectrum(data, fs, quantities, nperseg)
+    rms = 1e3 * band_rms_rows(data, fs, quantities, band)
+    out = [
+        ChannelVibration(r.channel, float(v), severity_zone(float(v), standard), peaks, label)
+        for r, v, label, peaks in zip(
+            vib, rms, labels, (_order_peaks(orders, V, ref) for V in amps), strict=True
+        )
+    ]
     estimates = (
         _unbalance(machine, points, vib, amps, orders, speed.rpm) if speed.rpm is not None else []
     )
-    return RunningAnalysis(
-        speed, standard, band, tuple(out), tuple(estimates), f_axis, np.array(psds)
-    )
+    return RunningAnalysis(speed, standard, band, tuple(out), tuple(estimates), f_axis, psd)
 
 
 def _orders(machine: Machine, rpm: float | None) -> list[tuple[str, float, float]]:
@@ -418,15 +450,15 @@ def _orders(machine: Machine, rpm: float | None) -> list[tuple[str, float, float
 
 def _order_velocities(
     vib: Sequence[TimeRecord], fs: float, freqs: Sequence[float]
-) -> list[np.ndarray[Any, Any]]:
-    """Each record's complex velocity amplitude (m/s) at each of ``freqs`` (Hz), by a
-    least-squares sine fit (acceleration records divided by jω)."""
+) -> np.ndarray[Any, np.dtype[np.complex128]]:
+    """Each record's complex velocity amplitude (m/s) at each of ``freqs`` (Hz), records ×
+    freqs, by one least-squares sine fit for all records (acceleration divided by jω)."""
+    if not freqs:
+        return np.zeros((len(vib), 0), complex)
+    X = _fit_sines(np.array([r.data for r in vib]), fs, freqs)
+    accel = np.array([r.quantity == "acceleration" for r in vib])
     w = 2 * math.pi * np.asarray(freqs)
-    amps = []
-    for r in vib:
-        X = _fit_sines(r.data, fs, freqs) if freqs else np.zeros(0, complex)
-        amps.append(X / (1j * w) if r.quantity == "acceleration" else X)  # velocity
-    return amps
+    return np.asarray(np.where(accel[:, None], X / (1j * w), X))  # velocity
 
 
 def _order_peaks(
@@ -454,7 +486,7 @@ def _unbalance(
     machine: Machine,
     points: Sequence[MeasurementPoint],
     records: Sequence[TimeRecord],
-    amps: Sequence[np.ndarray[Any, np.dtype[np.complex128]]],
+    amps: np.ndarray[Any, np.dtype[np.complex128]],
     orders: Sequence[tuple[str, float, float]],
     rpm: float,
 ) -> list[UnbalanceEstimate]:
@@ -469,7 +501,7 @@ def _unbalance(
             continue
         w1 = 2 * math.pi * ex.frequency_hz
         model_v = 1j * w1 * ex.displacement
-        meas_v = np.array([a[k1] for a in amps])
+        meas_v = amps[:, k1]
         s = complex(np.vdot(model_v, meas_v) / np.vdot(model_v, model_v))
         resid = float(np.linalg.norm(meas_v - s * model_v))
         fit = resid / max(float(np.linalg.norm(meas_v)), 1e-300)

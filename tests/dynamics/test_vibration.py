@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 import pytest
+import scipy.signal as sig
 
 from app.dynamics.measurement import FD3_MEASUREMENT_POINTS, Channel, parse_points, triaxial
 from app.dynamics.simulate import running_records
@@ -245,3 +246,45 @@ def test_a_non_positive_tachometer_is_refused(fd3):
         analyse_running([*recs, tach], fd3, pts)
     with pytest.raises(Exception, match="at least one acceleration or velocity record"):
         analyse_running([tach], fd3, pts, speed_rpm=2850.0)
+
+
+def test_batched_analysis_equals_each_channel_alone(fd3):
+    """All 27 FD-3 channels are analysed at once (one sine fit, one Welch per spectrum):
+    every channel's band RMS, order amplitudes, phases and velocity PSD equal those of the
+    channel analysed alone, and its PSD and sine fit equal a direct scipy Welch and a
+    least-squares fit of that record, to 1e-12 (of the channel's largest order amplitude
+    for the orders; rounding of the shared solves).
+    Half the records are velocities, to mix the quantities in one batch."""
+    pts, recs = _fd3_run(fd3, 2850.0)
+    recs = [
+        r if k % 2 else TimeRecord(r.channel, "velocity", r.dt, r.data) for k, r in enumerate(recs)
+    ]
+    ref = recs[4].channel
+    res = analyse_running(recs, fd3, pts, speed_rpm=2850.0, nperseg=1280, reference=ref)
+    alone_ref = analyse_running([recs[4]], fd3, pts, speed_rpm=2850.0, nperseg=1280)
+    v_ref = [p.velocity_mm_s for p in alone_ref.channels[0].peaks]
+    for k, rec in enumerate(recs):
+        one = analyse_running([rec], fd3, pts, speed_rpm=2850.0, nperseg=1280)
+        got, alone = res.channels[k], one.channels[0]
+        assert got.velocity_rms_mm_s == pytest.approx(alone.velocity_rms_mm_s, rel=1e-12)
+        peak = max(p.velocity_mm_s for p in alone.peaks)
+        for p, q in zip(got.peaks, alone.peaks, strict=True):
+            assert p.velocity_mm_s == pytest.approx(q.velocity_mm_s, rel=0, abs=1e-12 * peak)
+        np.testing.assert_allclose(res.velocity_psd[k], one.velocity_psd[0], rtol=1e-12)
+        f, p = sig.welch(rec.data, fs=FS, window="hann", nperseg=1280)
+        if rec.quantity == "acceleration":
+            p = np.where(f > 0, p / (2 * math.pi * np.where(f > 0, f, 1.0)) ** 2, 0.0)
+        np.testing.assert_allclose(res.velocity_psd[k], p, rtol=1e-12, atol=0)
+        freqs = [p.frequency_hz for p in got.peaks]
+        cols = [np.ones_like(t)]
+        for fk in freqs:
+            cols += [np.cos(2 * math.pi * fk * t), np.sin(2 * math.pi * fk * t)]
+        c = np.linalg.lstsq(np.column_stack(cols), rec.data, rcond=None)[0]
+        x = np.abs(c[1::2] - 1j * c[2::2])
+        if rec.quantity == "acceleration":
+            x = x / (2 * math.pi * np.asarray(freqs))
+        np.testing.assert_allclose(
+            [p.velocity_mm_s for p in got.peaks], 1e3 * x, rtol=0, atol=1e-12 * peak
+        )
+    assert all(p.phase_deg == pytest.approx(0.0, abs=1e-9) for p in res.channels[4].peaks)
+    assert [p.velocity_mm_s for p in res.channels[4].peaks] == pytest.approx(v_ref, rel=1e-12)
