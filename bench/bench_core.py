@@ -1,9 +1,12 @@
 """Benchmarks of the numerical core (run: `make bench` or `.venv/bin/python bench/bench_core.py`).
 
 Every figure is a median of repeats, and every ratio is against a baseline measured in the
-same run on the same machine:
+same run on the same machine (the FD-3 figures: CPU time on one BLAS thread, each path
+interleaved with its baseline):
 1. FD-3 modal + exact damped analysis vs a bare scipy.linalg.eig of its 36×36 state matrix.
-2. FD-3 free response, 2 s at 1 kHz (2001 samples, 18 DOF) vs solve_ivp DOP853 rtol 1e-10.
+2. FD-3 free response, 2 s at 1 kHz (2001 samples, 18 DOF) vs the bare modal-sum kernel
+   (one eig, the modal sum as one matrix product), a naive expm stepper and solve_ivp
+   DOP853 rtol 1e-10 (speed and accuracy).
 3. Scale: chain of N bodies, lowest 20 modes (undamped + exact damped), time per N and the
    fitted growth exponent.
 """
@@ -11,6 +14,7 @@ same run on the same machine:
 from __future__ import annotations
 
 import argparse
+import copy
 import json
 import math
 import sys
@@ -20,32 +24,81 @@ from typing import Any
 import numpy as np
 import scipy.linalg as sla
 from scipy.integrate import solve_ivp
+from scipy.linalg.lapack import dgeev
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from app.dynamics import Machine, assemble, free_response, load_preset, modal_analysis
 from app.dynamics.examples import chain
-from app.dynamics.response import state_matrix
-from bench.timing import median_time
+from app.dynamics.response import exponential_table, state_matrix
+from bench.timing import interleaved_medians, median_time, one_blas_thread
 
 
 def bench_modal(fd3: Machine, repeats: int) -> dict[str, float]:
+    """FD-3 modal + exact damped against one bare scipy.linalg.eig (with eigenvectors) of
+    its 36×36 state matrix: CPU time, interleaved. ``modal`` is the analysis as called
+    (roots and shapes; energies and mode numbers on first read), ``full`` reads those
+    too, ``fresh`` is the full analysis of a new Machine object each call (nothing of its
+    assembly cached)."""
     A = state_matrix(assemble(fd3))
-    t_eig = median_time(lambda: sla.eig(A), repeats)
-    t_modal = median_time(lambda: modal_analysis(fd3), repeats)
+    fresh = iter([copy.copy(fd3) for _ in range(repeats + 1)])
+
+    def full(machine: Machine) -> None:
+        r = modal_analysis(machine)
+        r.energy, r.damped_energy, r.damped_numbers  # noqa: B018 (computed on first read)
+
+    t = interleaved_medians(
+        {
+            "eig": lambda: sla.eig(A, check_finite=False),
+            "modal": lambda: modal_analysis(fd3),
+            "full": lambda: full(fd3),
+            "fresh": lambda: full(next(fresh)),
+            "dgeev": lambda: dgeev(A, compute_vl=0),
+        },
+        repeats,
+    )
     t_json = median_time(lambda: modal_analysis(fd3).to_dict(), repeats)
     data = fd3.to_dict()
     t_parse = median_time(lambda: Machine.from_dict(data), repeats)
     return {
-        "eig_36x36_s": t_eig,
-        "modal_exact_s": t_modal,
-        "ratio_modal_to_eig": t_modal / t_eig,
+        "eig_36x36_s": t["eig"],
+        "dgeev_36x36_s": t["dgeev"],
+        "modal_exact_s": t["modal"],
+        "modal_full_s": t["full"],
+        "modal_fresh_s": t["fresh"],
+        "ratio_modal_to_eig": t["modal"] / t["eig"],
+        "ratio_full_to_eig": t["full"] / t["eig"],
+        "ratio_fresh_to_eig": t["fresh"] / t["eig"],
         "modal_exact_with_json_s": t_json,
         "parse_validate_s": t_parse,
     }
 
 
+def modal_sum_kernel(A: np.ndarray, x0: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """The bare kernel of a free response: one eig of the state matrix, its coefficients,
+    and the modal sum Re Σ z_j c_j e^{λ_j t} over one root of each conjugate pair (the
+    state is real) as one complex matrix product with the same e^{λt} table (doubling)
+    the path uses. Not exact for FD-3: its free rigid-body modes make A defective."""
+    p, Z = sla.eig(A, check_finite=False)
+    c = np.linalg.solve(Z, x0)
+    up = p.imag >= 0
+    w = np.where(p[up].imag > 0, 2.0, 1.0) * c[up]
+    return np.asarray((exponential_table(p[up], t[1], t.size) @ (Z[:, up] * w).T).real)
+
+
+def expm_steps(A: np.ndarray, x0: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """A naive exact stepper: Φ = expm(AΔt), then samples − 1 mat-vecs x_{k+1} = Φ x_k."""
+    step = sla.expm(A * t[1])
+    X = np.empty((t.size, x0.size))
+    X[0] = x0
+    for k in range(1, t.size):
+        X[k] = step @ X[k - 1]
+    return X
+
+
 def bench_response(fd3: Machine, repeats: int, ivp_repeats: int) -> dict[str, float]:
+    """FD-3 free response against the bare modal-sum kernel and a naive expm stepper (CPU
+    time, interleaved), and against solve_ivp DOP853 (wall time; also the accuracy)."""
     q0, v0 = {"frame.x": 1e-3}, {"spindle.rz": 10.0}
     t_end, samples = 2.0, 2001
 
@@ -62,19 +115,33 @@ def bench_response(fd3: Machine, repeats: int, ivp_repeats: int) -> dict[str, fl
             t_eval=r.t,
         )  # fmt: skip
 
-    t_ours = median_time(ours, repeats)
+    t = interleaved_medians(
+        {
+            "ours": ours,
+            "kernel": lambda: modal_sum_kernel(A, x0, r.t),
+            "steps": lambda: expm_steps(A, x0, r.t),
+        },
+        repeats,
+    )
     t_ivp = median_time(reference, ivp_repeats, warmup=0)
-    ref = reference().y.T
     n = fd3.n_dof
-    err_q = np.max(np.abs(r.q - ref[:, :n])) / np.max(np.abs(ref[:, :n]))
-    err_v = np.max(np.abs(r.v - ref[:, n:])) / np.max(np.abs(ref[:, n:]))
-    return {
-        "response_s": t_ours,
+    out = {
+        "response_s": t["ours"],
+        "modal_sum_kernel_s": t["kernel"],
+        "expm_steps_s": t["steps"],
+        "ratio_to_kernel": t["ours"] / t["kernel"],
+        "ratio_to_expm_steps": t["ours"] / t["steps"],
         "solve_ivp_dop853_s": t_ivp,
-        "speedup": t_ivp / t_ours,
-        "max_error_q_rel_peak": float(err_q),
-        "max_error_v_rel_peak": float(err_v),
+        "speedup": t_ivp / t["ours"],
     }
+    for name, ref in (("ivp", reference().y.T), ("steps", expm_steps(A, x0, r.t))):
+        out[f"max_error_q_rel_peak_{name}"] = float(
+            np.max(np.abs(r.q - ref[:, :n])) / np.max(np.abs(ref[:, :n]))
+        )
+        out[f"max_error_v_rel_peak_{name}"] = float(
+            np.max(np.abs(r.v - ref[:, n:])) / np.max(np.abs(ref[:, n:]))
+        )
+    return out
 
 
 def bench_scale(sizes: list[int], repeats: int) -> dict[str, Any]:
@@ -104,35 +171,37 @@ def bench_scale(sizes: list[int], repeats: int) -> dict[str, Any]:
     return {"rows": rows, "growth_exponent_30_to_max": slope}
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--quick", action="store_true", help="fewer repeats, smaller chains")
-    ap.add_argument("--json", type=Path, help="also write the figures here")
-    args = ap.parse_args()
-    fd3 = load_preset("fd3")
-    reps = 30 if args.quick else 300
-    out = {
-        "modal": bench_modal(fd3, reps),
-        "response": bench_response(fd3, 10 if args.quick else 50, 1 if args.quick else 5),
-        "scale": bench_scale(
-            [3, 30, 300] if args.quick else [3, 30, 300, 1000], 1 if args.quick else 3
-        ),
-    }
-    m, r, s = out["modal"], out["response"], out["scale"]
-    print("## FD-3 modal + exact damped (in-process)")
+def print_modal(m: dict[str, float]) -> None:
+    print("## FD-3 modal + exact damped (in-process; CPU time, 1 BLAS thread, interleaved)")
     print(f"bare scipy.linalg.eig 36×36:    {m['eig_36x36_s'] * 1e6:9.1f} µs")
+    print(f"  (LAPACK dgeev alone:          {m['dgeev_36x36_s'] * 1e6:9.1f} µs)")
     print(f"modal_analysis (exact):         {m['modal_exact_s'] * 1e6:9.1f} µs")
-    print(f"ratio (goal ≤ 3×):              {m['ratio_modal_to_eig']:9.2f} ×")
+    print(f"ratio (goal ≤ 2×):              {m['ratio_modal_to_eig']:9.2f} ×")
+    print(f"  + energies, mode numbers:     {m['modal_full_s'] * 1e6:9.1f} µs")
+    print(f"  ratio:                        {m['ratio_full_to_eig']:9.2f} ×")
+    print(f"  the same, new Machine object: {m['modal_fresh_s'] * 1e6:9.1f} µs")
+    print(f"  ratio:                        {m['ratio_fresh_to_eig']:9.2f} ×")
     print(f"  + to_dict (JSON-ready):       {m['modal_exact_with_json_s'] * 1e6:9.1f} µs")
     print(f"  parse + validate FD-3:        {m['parse_validate_s'] * 1e6:9.1f} µs")
-    print("## FD-3 free response, 2 s, 2001 samples, 18 DOF")
-    print(f"free_response (expm doubling):  {r['response_s'] * 1e3:9.2f} ms")
-    print(f"solve_ivp DOP853 rtol 1e-10:    {r['solve_ivp_dop853_s'] * 1e3:9.2f} ms")
+
+
+def print_response(r: dict[str, float]) -> None:
+    print("## FD-3 free response, 2 s, 2001 samples, 18 DOF (CPU time, 1 BLAS thread)")
+    print(f"bare kernel (eig + modal sum):  {r['modal_sum_kernel_s'] * 1e3:9.3f} ms")
+    print(f"free_response (modal sum):      {r['response_s'] * 1e3:9.3f} ms")
+    print(f"ratio (goal ≤ 1.5×):            {r['ratio_to_kernel']:9.2f} ×")
+    print(f"  expm(AΔt) + 2000 mat-vecs:    {r['expm_steps_s'] * 1e3:9.3f} ms")
+    print(f"  ratio to it:                  {r['ratio_to_expm_steps']:9.2f} ×")
+    print(f"solve_ivp DOP853 rtol 1e-10:    {r['solve_ivp_dop853_s'] * 1e3:9.2f} ms (wall)")
     print(f"speed-up (goal ≥ 50×):          {r['speedup']:9.1f} ×")
-    print(
-        f"max |Δq| / peak, |Δv| / peak:   {r['max_error_q_rel_peak']:.1e}, "
-        f"{r['max_error_v_rel_peak']:.1e}"
-    )
+    for name, what in (("ivp", "solve_ivp"), ("steps", "expm steps")):
+        print(
+            f"max |Δq|, |Δv| / peak vs {what}: {r['max_error_q_rel_peak_' + name]:.1e}, "
+            f"{r['max_error_v_rel_peak_' + name]:.1e}"
+        )
+
+
+def print_scale(s: dict[str, Any]) -> None:
     print("## Chain of N bodies, lowest 20 modes (undamped + exact damped)")
     print("| bodies | DOF | solver | assemble, s | modal, s |")
     print("|---:|---:|---|---:|---:|")
@@ -142,6 +211,26 @@ def main() -> None:
             f"{row['modal_lowest_20_s']:.4f} |"
         )
     print(f"fitted growth exponent (N ≥ 30): {s['growth_exponent_30_to_max']:.2f}")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--quick", action="store_true", help="fewer repeats, smaller chains")
+    ap.add_argument("--json", type=Path, help="also write the figures here")
+    ap.add_argument("--no-scale", action="store_true", help="only the FD-3 figures")
+    args = ap.parse_args()
+    one_blas_thread()
+    fd3 = load_preset("fd3")
+    out: dict[str, Any] = {
+        "modal": bench_modal(fd3, 30 if args.quick else 300),
+        "response": bench_response(fd3, 10 if args.quick else 50, 1 if args.quick else 5),
+    }
+    print_modal(out["modal"])
+    print_response(out["response"])
+    if not args.no_scale:
+        sizes = [3, 30, 300] if args.quick else [3, 30, 300, 1000]
+        out["scale"] = bench_scale(sizes, 1 if args.quick else 3)
+        print_scale(out["scale"])
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)
         args.json.write_text(json.dumps(out, indent=2))

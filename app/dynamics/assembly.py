@@ -11,6 +11,7 @@ rows) gives C = Gᵀ diag(k) G and B = Gᵀ diag(b) G, dense or sparse from the 
 
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass
 from functools import cached_property
 from typing import Any
@@ -66,9 +67,27 @@ class ElementOperator:
 
     @cached_property
     def g_dense(self) -> FloatArray:
+        """G as a dense array (read-only)."""
         G = np.zeros((self.n_rows, self.n_dof))
         G[self.rows, self.cols] = self.vals
+        G.setflags(write=False)
         return G
+
+    @cached_property
+    def dense_matrices(self) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """M, C = Gᵀ diag(k) G and B = Gᵀ diag(b) G, dense and read-only."""
+        n = self.n_dof
+        G = self.g_dense
+        M = np.zeros((n, n))
+        for i, block in enumerate(self.mass_blocks):
+            M[6 * i : 6 * i + 6, 6 * i : 6 * i + 6] = block
+        C = G.T @ (self.k[:, None] * G)
+        B = G.T @ (self.b[:, None] * G)
+        # exact symmetry (the products are symmetric only up to rounding)
+        out = (M, 0.5 * (C + C.T), 0.5 * (B + B.T))
+        for a in out:
+            a.setflags(write=False)
+        return out
 
     @cached_property
     def active_rows(self) -> np.ndarray[Any, np.dtype[np.intp]]:
@@ -93,13 +112,19 @@ class ElementOperator:
 
         Its singular values are the undamped ω (rad/s) and its right singular vectors Y give
         mass-normalised shapes V = L⁻ᵀ Y; its rank is the rank of C, without ever forming
-        C, so the condition number is not squared.
+        C, so the condition number is not squared. Built once per operator (read-only).
         """
-        return self._w_sparse if sparse else self._scaled(False, False)
+        return self._w_sparse if sparse else self._w_dense
 
     @cached_property
     def _w_sparse(self) -> Any:
         return self._scaled(False, True)
+
+    @cached_property
+    def _w_dense(self) -> FloatArray:
+        W = np.asarray(self._scaled(False, False))
+        W.setflags(write=False)
+        return W
 
     @cached_property
     def factor_error_scale(self) -> float:
@@ -109,12 +134,18 @@ class ElementOperator:
         bound = self._scaled(True, big)
         return float(spla.norm(bound) if big else np.linalg.norm(bound))
 
+    @cached_property
+    def _active_g(self) -> tuple[FloatArray, Any]:
+        """(k^½, G) over the active rows: G dense, or CSR above DENSE_MAX_DOF."""
+        r = self.active_rows
+        G = self.g_csr[r] if self.n_dof > DENSE_MAX_DOF else self.g_dense[r]
+        return np.sqrt(self.k[r]), G
+
     def stiff_displacements(self, V: FloatArray) -> FloatArray:
         """k^½ G V over the active rows (N^½ per unit of V): ‖·‖ of a column of
         mass-normalised V is that mode's Rayleigh-quotient ω (rad/s)."""
-        r = self.active_rows
-        G = self.g_csr[r] if self.n_dof > DENSE_MAX_DOF else self.g_dense[r]
-        return np.asarray(np.sqrt(self.k[r])[:, None] * (G @ V))
+        sk, G = self._active_g
+        return np.asarray(sk[:, None] * (G @ V))
 
 
 @dataclass(frozen=True, eq=False)
@@ -158,18 +189,20 @@ def _block_entries(
     return row.ravel(), col.ravel(), (sign * t).ravel()
 
 
-def _rotational(machine: Machine) -> list[int]:
-    """The elements with rotational stiffness or damping (their rows follow the 3E)."""
-    return [
-        i
-        for i, e in enumerate(machine.elements)
-        if np.any(e.rotational_stiffness) or np.any(e.rotational_damping)
-    ]
+def _rotational(machine: Machine) -> np.ndarray[Any, np.dtype[np.intp]]:
+    """The elements with rotational stiffness or damping (their rows follow the 3E), as
+    indices."""
+    els = machine.elements
+    if not els:
+        return np.zeros(0, dtype=np.intp)
+    turning = np.array([(e.rotational_stiffness, e.rotational_damping) for e in els], float)
+    return np.flatnonzero(np.any(turning != 0.0, axis=(1, 2)))
 
 
-def _operator_entries(machine: Machine) -> tuple[Any, Any, Any]:
+def _operator_entries(machine: Machine, rot: Any) -> tuple[Any, Any, Any]:
     """(rows, cols, values) of G, vectorised over elements: translational rows 3i … 3i + 2
-    of element i (u + θ × r at its points), then three rows θ_a − θ_b per bushing."""
+    of element i (u + θ × r at its points), then three rows θ_a − θ_b per bushing (the
+    elements ``rot``)."""
     n_el = len(machine.elements)
     if n_el == 0:
         empty = np.zeros(0)
@@ -180,7 +213,6 @@ def _operator_entries(machine: Machine) -> tuple[Any, Any, Any]:
     ia = np.array([idx[e.body_a] for e in machine.elements])
     ib = np.array([-1 if e.body_b is None else idx[e.body_b] for e in machine.elements])
     rows = np.arange(3 * n_el).reshape(n_el, 3)
-    rot = np.array(_rotational(machine), dtype=int)
     rot_rows = 3 * n_el + np.arange(3 * rot.size).reshape(rot.size, 3)
     turn = np.zeros((rot.size, 3, 6))
     turn[:, [0, 1, 2], [3, 4, 5]] = 1.0  # θ of the body
@@ -196,8 +228,21 @@ def _operator_entries(machine: Machine) -> tuple[Any, Any, Any]:
     return tuple(np.concatenate([p[j] for p in parts]) for j in range(3))  # type: ignore[return-value]
 
 
+#: The element operator of each machine alive (a Machine is immutable): the operator's
+#: arrays are read-only, so a caller cannot change another's.
+_OPERATORS: weakref.WeakKeyDictionary[Machine, ElementOperator] = weakref.WeakKeyDictionary()
+
+
 def element_operator(machine: Machine) -> ElementOperator:
-    """G, k, b and the mass blocks with their Cholesky factors, vectorised over elements."""
+    """G, k, b and the mass blocks with their Cholesky factors, vectorised over elements;
+    built once per machine (later calls return the same operator)."""
+    op = _OPERATORS.get(machine)
+    if op is None:
+        op = _OPERATORS.setdefault(machine, _build_operator(machine))
+    return op
+
+
+def _build_operator(machine: Machine) -> ElementOperator:
     n_el = len(machine.elements)
     rot = _rotational(machine)
     els = machine.elements
@@ -209,39 +254,32 @@ def element_operator(machine: Machine) -> ElementOperator:
         [np.array([e.damping for e in els], float).reshape(3 * n_el)]
         + [els[i].rotational_damping for i in rot]
     )
-    row_element = np.concatenate(
-        [np.repeat(np.arange(n_el), 3), np.repeat(np.array(rot, dtype=int), 3)]
-    ).astype(np.intp)
-    rows, cols, vals = _operator_entries(machine)
+    row_element = np.concatenate([np.repeat(np.arange(n_el), 3), np.repeat(rot, 3)]).astype(np.intp)
+    rows, cols, vals = _operator_entries(machine, rot)
     mass_blocks = np.zeros((len(machine.bodies), 6, 6))
     for i, body in enumerate(machine.bodies):
         mass_blocks[i, :3, :3] = body.mass * np.eye(3)
         mass_blocks[i, 3:, 3:] = 0.5 * (body.inertia + body.inertia.T)
     # validated bodies have positive mass and a positive definite inertia tensor
     L_inv_T = np.linalg.inv(np.linalg.cholesky(mass_blocks)).transpose(0, 2, 1)
+    arrays = (rows, cols, vals, k, b, mass_blocks, L_inv_T, row_element)
+    for a in arrays:
+        a.setflags(write=False)
     return ElementOperator(
         rows, cols, vals, k.size, machine.n_dof, k, b, mass_blocks, L_inv_T, row_element
     )
 
 
 def assemble(machine: Machine, sparse: bool | None = None) -> SystemMatrices:
-    """Build M, C, B. ``sparse=None`` chooses sparse above :data:`DENSE_MAX_DOF` DOF."""
-    n = machine.n_dof
+    """Build M, C, B. ``sparse=None`` chooses sparse above :data:`DENSE_MAX_DOF` DOF. The
+    dense matrices are built once per machine and are read-only (copy to change them)."""
     if sparse is None:
-        sparse = n > DENSE_MAX_DOF
+        sparse = machine.n_dof > DENSE_MAX_DOF
     op = element_operator(machine)
-    k, b = op.k, op.b
     if sparse:
         G = op.g_csr
         M = sp.csr_array(sp.block_diag(list(op.mass_blocks), format="csr"))
-        C = (G.T @ sp.diags_array(k) @ G).tocsr()
-        B = (G.T @ sp.diags_array(b) @ G).tocsr()
+        C = (G.T @ sp.diags_array(op.k) @ G).tocsr()
+        B = (G.T @ sp.diags_array(op.b) @ G).tocsr()
         return SystemMatrices(M, C, B, op)
-    G_d = op.g_dense
-    M_d = np.zeros((n, n))
-    for i, block in enumerate(op.mass_blocks):
-        M_d[6 * i : 6 * i + 6, 6 * i : 6 * i + 6] = block
-    C_d = G_d.T @ (k[:, None] * G_d)
-    B_d = G_d.T @ (b[:, None] * G_d)
-    # exact symmetry (the products are symmetric only up to rounding)
-    return SystemMatrices(M_d, 0.5 * (C_d + C_d.T), 0.5 * (B_d + B_d.T), op)
+    return SystemMatrices(*op.dense_matrices, op)

@@ -15,12 +15,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Any, ClassVar, Literal
 
 import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
+from scipy.linalg.lapack import dgeev
 
 from .assembly import ElementOperator, SystemMatrices, assemble
 from .model import FloatArray, Machine, ModelError
@@ -62,6 +64,10 @@ class ModalResult:
     marked by ``rigid``); damped_numbers: (m,) the number of the undamped mode each damped
     root belongs to (:func:`app.dynamics.pairing.mode_numbers`). Every table and chart
     shows these numbers.
+
+    The energy shares and the mode numbers are computed from ``mass`` (M, n × n, dense or
+    sparse) when first read, so an analysis that needs only the roots and shapes skips
+    them.
     """
 
     method: Method
@@ -70,13 +76,31 @@ class ModalResult:
     omega: FloatArray
     rigid: np.ndarray[Any, np.dtype[np.bool_]]
     shapes: FloatArray
-    energy: FloatArray
     eigenvalues: ComplexArray
     natural_omega: FloatArray
     damped_shapes: ComplexArray
-    damped_energy: FloatArray
-    damped_numbers: list[int]
     solver: Literal["dense", "sparse"]
+    mass: Any = field(repr=False)
+
+    @cached_property
+    def energy(self) -> FloatArray:
+        """(n, K) kinetic-energy share per DOF of each undamped mode, v_i (M v)_i."""
+        return np.asarray(self.shapes * (self.mass @ self.shapes))
+
+    @cached_property
+    def damped_energy(self) -> FloatArray:
+        """(n, m) share of Re(ūᵢ (M u)ᵢ) per DOF of each damped shape (columns sum to 1)."""
+        U = self.damped_shapes
+        e = np.real(np.conj(U) * (self.mass @ U))
+        total = e.sum(axis=0)
+        return np.asarray(e / np.where(total > 0, total, 1.0))
+
+    @cached_property
+    def damped_numbers(self) -> list[int]:
+        """(m,) the mode number of each damped root (:func:`mode_numbers`)."""
+        return mode_numbers(
+            self.shapes, self.rigid, self.omega, self.mass, self.damped_shapes, self.natural_omega
+        )
 
     @property
     def numbers(self) -> list[int]:
@@ -243,63 +267,110 @@ class ModalDocument(Result):
 # ---------------------------------------------------------------------------
 
 
-def _energy(M: Any, V: FloatArray) -> FloatArray:
-    return np.asarray(V * (M @ V))
-
-
-def _damped_energy(M: Any, U: ComplexArray) -> FloatArray:
-    e = np.real(np.conj(U) * (M @ U))
-    total = e.sum(axis=0)
-    return np.asarray(e / np.where(total > 0, total, 1.0))
-
-
 def _normalise_damped(z: ComplexArray) -> ComplexArray:
     """Scale each column so its largest (modal) component is exactly 1."""
     j = np.argmax(np.abs(z), axis=0)
     return np.asarray(z / z[j, np.arange(z.shape[1])])
 
 
+@dataclass(frozen=True, eq=False)
+class ModalStateSpace:
+    """The first-order damped problem in the undamped modal basis, free rigid-body modes
+    split off (they decouple exactly: no stiffness and no damping act on them).
+
+    basis: (n × m) mass-normalised directions kept (elastic modes, then damped rigid-body
+    combinations); free: (n × f) the free rigid-body directions (q = basis ξ + free φ, a
+    complete M-orthonormal split). scale: (m,) s (1/s): ω of an elastic mode, the modal
+    damping of a damped rigid one. A: (2m × 2m) d/dt [s ξ, ξ̇] = A [s ξ, ξ̇], i.e.
+    [[0, S], [−Λ S⁻¹, −Bₘ]] (1/s; scaled so that a mode's two state components are alike
+    in size). n_zero: damped rigid modes, each a simple zero root.
+    """
+
+    basis: FloatArray
+    free: FloatArray
+    scale: FloatArray
+    A: FloatArray
+    n_zero: int
+
+
+def modal_state_space(
+    B: FloatArray, lam: FloatArray, V: FloatArray, rigid: np.ndarray[Any, np.dtype[np.bool_]]
+) -> ModalStateSpace:
+    """The damped problem (p²M + pB + C)u = 0 in the complete undamped modal basis V
+    (n × n, ω² in ``lam``, rad²/s²), as :class:`ModalStateSpace`: the same eigenproblem as
+    eq. 12 because V is complete."""
+    Bm = V.T @ (B @ V)  # modal damping, all modes
+    Bm = 0.5 * (Bm + Bm.T)
+    elastic = np.flatnonzero(~rigid)
+    basis, Bt, lam_k = V[:, elastic], Bm[np.ix_(elastic, elastic)], lam[elastic]
+    scale = np.sqrt(lam_k)
+    free = V[:, :0]
+    rig = np.flatnonzero(rigid)
+    n_zero = 0
+    if rig.size:
+        s, U = np.linalg.eigh(Bm[np.ix_(rig, rig)])
+        damped_rigid = s > FREE_RIGID_TOL * max(float(np.max(np.abs(np.diag(Bm)))), 1e-300)
+        free = V[:, rig] @ U[:, ~damped_rigid]
+        n_zero = int(np.count_nonzero(damped_rigid))
+        if n_zero:  # the damped rigid directions join the basis (modal coordinates T)
+            T = np.zeros((V.shape[1], elastic.size + n_zero))
+            T[elastic, np.arange(elastic.size)] = 1.0
+            T[rig, elastic.size :] = U[:, damped_rigid]
+            basis, Bt = V @ T, T.T @ Bm @ T
+            lam_k = np.concatenate([lam_k, np.zeros(n_zero)])
+            scale = np.concatenate([scale, s[damped_rigid]])
+    m = basis.shape[1]
+    A = np.zeros((2 * m, 2 * m))
+    A[:m, m:] = np.diag(scale)
+    A[m:, :m] = -np.diag(lam_k / np.where(scale > 0, scale, 1.0))
+    A[m:, m:] = -Bt
+    return ModalStateSpace(basis, free, scale, A, n_zero)
+
+
 def exact_dense(
     B: FloatArray, lam: FloatArray, V: FloatArray, rigid: np.ndarray[Any, np.dtype[np.bool_]]
 ) -> tuple[ComplexArray, FloatArray, ComplexArray]:
-    """Exact damped roots and shapes, dense, in the (complete) undamped modal basis.
-
-    In modal coordinates the problem is (p² I + p VᵀBV + Λ) z = 0, the same eigenproblem
-    as eq. 12 because V is a complete basis. Free rigid-body modes (no stiffness and no
-    damping act on them) decouple exactly (their roots are a defective double zero) and are
-    removed; damped rigid-body modes stay and give simple zero roots, which are dropped.
-    """
-    elastic = np.flatnonzero(~rigid)
-    basis = V[:, elastic]
-    lam_k = lam[elastic]
-    n_zero = 0
-    rig = np.flatnonzero(rigid)
-    if rig.size:
-        Vr = V[:, rig]
-        Brr = Vr.T @ B @ Vr
-        s, U = np.linalg.eigh(0.5 * (Brr + Brr.T))
-        Bt_diag = np.einsum("ij,ij->j", V, B @ V)
-        damped_rigid = s > FREE_RIGID_TOL * max(float(np.max(np.abs(Bt_diag))), 1e-300)
-        n_zero = int(np.count_nonzero(damped_rigid))
-        if n_zero:
-            basis = np.hstack([basis, Vr @ U[:, damped_rigid]])
-            lam_k = np.concatenate([lam_k, np.zeros(n_zero)])
-    m = basis.shape[1]
+    """Exact damped roots and shapes, dense, from :func:`modal_state_space`: the free
+    rigid-body modes (a defective double zero root each) are not in it, and the simple
+    zero roots of the damped rigid-body modes are dropped."""
+    ss = modal_state_space(B, lam, V, rigid)
+    m = ss.basis.shape[1]
     if m == 0:
         return np.zeros(0, complex), np.zeros(0), np.zeros((V.shape[0], 0), complex)
-    Bt = basis.T @ B @ basis
-    A = np.zeros((2 * m, 2 * m))
-    A[:m, m:] = np.eye(m)
-    A[m:, :m] = -np.diag(lam_k)
-    A[m:, m:] = -0.5 * (Bt + Bt.T)
-    p, Z = sla.eig(A, overwrite_a=True, check_finite=False)
-    keep = np.ones(p.size, dtype=bool)
-    if n_zero:
-        keep[np.argsort(np.abs(p))[:n_zero]] = False
-    sel = np.flatnonzero(keep & (p.imag >= 0))
-    p = p[sel]
-    z = _normalise_damped(Z[:m, sel])
-    return p, np.abs(p), basis @ z
+    p, Z = _upper_eig(ss.A, m)
+    if ss.n_zero:
+        keep = np.ones(p.size, dtype=bool)
+        keep[np.argsort(np.abs(p))[: ss.n_zero]] = False
+        p, Z = p[keep], Z[:, keep]
+    return p, np.abs(p), ss.basis @ _normalise_damped(Z / ss.scale[:, None])
+
+
+def _upper_eig(A: FloatArray, rows: int) -> tuple[ComplexArray, ComplexArray]:
+    """Eigenvalues of real A with Im p ≥ 0 (one per conjugate pair, and the real ones) and
+    the first ``rows`` rows of their eigenvectors."""
+    wr, wi, vr = real_eig(A)
+    sel = np.flatnonzero(wi >= 0)
+    return wr[sel] + 1j * wi[sel], complex_vectors(vr[:rows], wi, sel)
+
+
+def real_eig(A: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """LAPACK's dgeev of real A: (Re p, Im p, right eigenvectors in real form); a pair
+    p, p̄ (Im p > 0 first) is stored as the two columns Re v, Im v, each vector of unit
+    norm."""
+    wr, wi, _, vr, info = dgeev(A, compute_vl=0)
+    if info != 0:
+        raise np.linalg.LinAlgError(f"dgeev did not converge (info {info})")
+    return wr, wi, vr
+
+
+def complex_vectors(
+    vr: FloatArray, wi: FloatArray, sel: np.ndarray[Any, np.dtype[np.intp]]
+) -> ComplexArray:
+    """The complex eigenvectors of the roots ``sel`` (Im p ≥ 0) from dgeev's real form."""
+    Z = vr[:, sel].astype(complex)
+    pair = wi[sel] > 0
+    Z[:, pair] += 1j * vr[:, sel[pair] + 1]
+    return Z
 
 
 def _paper_dense(
@@ -345,7 +416,7 @@ def _dense_undamped(op: ElementOperator) -> tuple[FloatArray, FloatArray]:
     W = op.stiffness_factor(sparse=False)
     if W.shape[0] < n:  # zero rows change no singular value and give a square SVD
         W = np.vstack([W, np.zeros((n - W.shape[0], n))])
-    _, sig, Yt = sla.svd(W, full_matrices=False, check_finite=False)
+    _, sig, Yt = np.linalg.svd(W, full_matrices=False)
     return sig[::-1].copy(), _apply_blocks(op.L_inv_T, Yt[::-1].T)
 
 
@@ -633,11 +704,9 @@ def modal_analysis(
         omega=omega,
         rigid=rigid,
         shapes=V,
-        energy=_energy(M, V),
         eigenvalues=p,
         natural_omega=wn,
         damped_shapes=U,
-        damped_energy=_damped_energy(M, U),
-        damped_numbers=mode_numbers(V, rigid, omega, M, U, wn),
         solver="sparse" if use_sparse else "dense",
+        mass=M,
     )

@@ -4,11 +4,12 @@ import math
 
 import numpy as np
 import pytest
+import scipy.linalg as sla
 from scipy.integrate import solve_ivp
 
 from app.dynamics import Machine, ModelError, assemble, free_response
 from app.dynamics.examples import isolated_block
-from app.dynamics.response import mechanical_energy, state_matrix
+from app.dynamics.response import mechanical_energy, modal_response, state_matrix
 
 T_END, SAMPLES = 2.0, 2001
 
@@ -99,3 +100,47 @@ def test_bad_response_input(fd3: Machine, kwargs, message):
     with pytest.raises(ModelError) as err:
         free_response(fd3, args.pop("initial"), args.pop("initial_velocity"), **args)
     assert message in str(err.value)
+
+
+def _expm_steps(machine: Machine, x0: np.ndarray, dt: float, samples: int) -> np.ndarray:
+    """The reference: x_{k+1} = Φ x_k with Φ = expm(A Δt), one step at a time."""
+    step = sla.expm(state_matrix(assemble(machine)) * dt)
+    X = np.empty((samples, x0.size))
+    X[0] = x0
+    for k in range(1, samples):
+        X[k] = step @ X[k - 1]
+    return X
+
+
+@pytest.mark.parametrize(
+    ("initial", "velocity"),
+    [({"frame.x": 1e-3}, {"spindle.rz": 10.0}), ({"rotor.y": 2e-4}, {"frame.rz": 0.01})],
+)
+def test_fd3_modal_sum_agrees_with_expm_stepping(fd3: Machine, initial, velocity):
+    """The modal sum (free rigid-body modes apart, the rest diagonalised) against stepping
+    the exact exponential 2000 times: within 1e-10 of the peak of q and of v (they agree to
+    ~1e-14 here; the stepping's own rounding grows with the steps)."""
+    r = free_response(fd3, initial, velocity, t_end=T_END, samples=SAMPLES)
+    ref = _expm_steps(fd3, np.concatenate([r.q[0], r.v[0]]), r.t[1], SAMPLES)
+    n = fd3.n_dof
+    for ours, part in ((r.q, ref[:, :n]), (r.v, ref[:, n:])):
+        assert np.max(np.abs(ours - part)) <= 1e-10 * np.max(np.abs(part))
+
+
+@pytest.mark.parametrize("zeta", [1.0, 1.0 + 1e-9, 1.0 + 1e-4])
+def test_critical_damping(zeta: float):
+    """The bounce mode at and near critical damping, where the modal state's eigenvectors
+    merge: exactly critical (rcond ~1e-8 < RCOND_MIN) takes the exact exponential, the
+    others the modal sum; each equals the closed form (a 2×2 exponential) to 1e-10 of z0."""
+    k = (2e5, 3e5, 5e5)
+    w = math.sqrt(4 * k[2] / 100.0)
+    block = isolated_block(stiffness=k, damping=tuple(2 * zeta / w * x for x in k))
+    z0 = 1e-3
+    mats = assemble(block)
+    x0 = z0 * np.eye(12)[2]
+    used_modal = modal_response(mats, x0[:6], x0[6:], 1e-3, 1001) is not None
+    assert used_modal is (zeta != 1.0)
+    r = free_response(block, {"block.z": z0}, None, t_end=1.0, samples=1001)
+    bounce = np.array([[0.0, 1.0], [-(w**2), -2 * zeta * w]])
+    expected = [(sla.expm(bounce * t) @ [z0, 0.0])[0] for t in r.t]
+    np.testing.assert_allclose(r.q[:, 2], expected, rtol=0, atol=1e-10 * z0)
