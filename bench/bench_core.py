@@ -30,7 +30,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from app.dynamics import Machine, assemble, free_response, load_preset, modal_analysis
 from app.dynamics.examples import chain
-from app.dynamics.response import exponential_table, state_matrix
+from app.dynamics.response import state_matrix
 from bench.timing import interleaved_medians, median_time, one_blas_thread
 
 
@@ -74,11 +74,21 @@ def bench_modal(fd3: Machine, repeats: int) -> dict[str, float]:
     }
 
 
+def exponential_table(p: np.ndarray, dt: float, samples: int) -> np.ndarray:
+    """e^{p_j k Δt} (samples × roots) as e^{p_j i b Δt} · e^{p_j l Δt}, k = i b + l, b ≈ √N:
+    two small tables of exponentials and one product (three roundings an entry; a plain
+    np.exp of the whole table costs several times more)."""
+    b = math.isqrt(samples - 1) + 1
+    outer = np.exp(np.outer(dt * b * np.arange(-(-samples // b)), p))
+    inner = np.exp(np.outer(dt * np.arange(b), p))
+    return (outer[:, None, :] * inner[None, :, :]).reshape(-1, p.size)[:samples]
+
+
 def modal_sum_kernel(A: np.ndarray, x0: np.ndarray, t: np.ndarray) -> np.ndarray:
     """The bare kernel of a free response: one eig of the state matrix, its coefficients,
     and the modal sum Re Σ z_j c_j e^{λ_j t} over one root of each conjugate pair (the
-    state is real) as one complex matrix product with the same e^{λt} table (doubling)
-    the path uses. Not exact for FD-3: its free rigid-body modes make A defective."""
+    state is real) as one complex matrix product with a cheap e^{λt} table. Not exact
+    for FD-3 (its free rigid-body modes make A defective): a timing kernel only."""
     p, Z = sla.eig(A, check_finite=False)
     c = np.linalg.solve(Z, x0)
     up = p.imag >= 0
@@ -188,7 +198,7 @@ def print_modal(m: dict[str, float]) -> None:
 def print_response(r: dict[str, float]) -> None:
     print("## FD-3 free response, 2 s, 2001 samples, 18 DOF (CPU time, 1 BLAS thread)")
     print(f"bare kernel (eig + modal sum):  {r['modal_sum_kernel_s'] * 1e3:9.3f} ms")
-    print(f"free_response (modal sum):      {r['response_s'] * 1e3:9.3f} ms")
+    print(f"free_response (expm doubling):  {r['response_s'] * 1e3:9.3f} ms")
     print(f"ratio (goal ≤ 1.5×):            {r['ratio_to_kernel']:9.2f} ×")
     print(f"  expm(AΔt) + 2000 mat-vecs:    {r['expm_steps_s'] * 1e3:9.3f} ms")
     print(f"  ratio to it:                  {r['ratio_to_expm_steps']:9.2f} ×")

@@ -273,44 +273,25 @@ def _normalise_damped(z: ComplexArray) -> ComplexArray:
     return np.asarray(z / z[j, np.arange(z.shape[1])])
 
 
-@dataclass(frozen=True, eq=False)
-class ModalStateSpace:
-    """The first-order damped problem in the undamped modal basis, free rigid-body modes
-    split off (they decouple exactly: no stiffness and no damping act on them).
-
-    basis: (n × m) mass-normalised directions kept (elastic modes, then damped rigid-body
-    combinations); free: (n × f) the free rigid-body directions (q = basis ξ + free φ, a
-    complete M-orthonormal split). scale: (m,) s (1/s): ω of an elastic mode, the modal
-    damping of a damped rigid one. A: (2m × 2m) d/dt [s ξ, ξ̇] = A [s ξ, ξ̇], i.e.
-    [[0, S], [−Λ S⁻¹, −Bₘ]] (1/s; scaled so that a mode's two state components are alike
-    in size). n_zero: damped rigid modes, each a simple zero root.
-    """
-
-    basis: FloatArray
-    free: FloatArray
-    scale: FloatArray
-    A: FloatArray
-    n_zero: int
-
-
-def modal_state_space(
+def exact_dense(
     B: FloatArray, lam: FloatArray, V: FloatArray, rigid: np.ndarray[Any, np.dtype[np.bool_]]
-) -> ModalStateSpace:
-    """The damped problem (p²M + pB + C)u = 0 in the complete undamped modal basis V
-    (n × n, ω² in ``lam``, rad²/s²), as :class:`ModalStateSpace`: the same eigenproblem as
-    eq. 12 because V is complete."""
+) -> tuple[ComplexArray, FloatArray, ComplexArray]:
+    """Exact damped roots and shapes, dense, in the (complete) undamped modal basis.
+
+    In modal coordinates the problem is (p² I + p VᵀBV + Λ) z = 0, the same eigenproblem
+    as eq. 12 because V is a complete basis. Free rigid-body modes (no stiffness and no
+    damping act on them) decouple exactly (their roots are a defective double zero) and are
+    removed; damped rigid-body modes stay and give simple zero roots, which are dropped.
+    """
     Bm = V.T @ (B @ V)  # modal damping, all modes
     Bm = 0.5 * (Bm + Bm.T)
     elastic = np.flatnonzero(~rigid)
     basis, Bt, lam_k = V[:, elastic], Bm[np.ix_(elastic, elastic)], lam[elastic]
-    scale = np.sqrt(lam_k)
-    free = V[:, :0]
-    rig = np.flatnonzero(rigid)
     n_zero = 0
+    rig = np.flatnonzero(rigid)
     if rig.size:
         s, U = np.linalg.eigh(Bm[np.ix_(rig, rig)])
         damped_rigid = s > FREE_RIGID_TOL * max(float(np.max(np.abs(np.diag(Bm)))), 1e-300)
-        free = V[:, rig] @ U[:, ~damped_rigid]
         n_zero = int(np.count_nonzero(damped_rigid))
         if n_zero:  # the damped rigid directions join the basis (modal coordinates T)
             T = np.zeros((V.shape[1], elastic.size + n_zero))
@@ -318,59 +299,33 @@ def modal_state_space(
             T[rig, elastic.size :] = U[:, damped_rigid]
             basis, Bt = V @ T, T.T @ Bm @ T
             lam_k = np.concatenate([lam_k, np.zeros(n_zero)])
-            scale = np.concatenate([scale, s[damped_rigid]])
     m = basis.shape[1]
-    A = np.zeros((2 * m, 2 * m))
-    A[:m, m:] = np.diag(scale)
-    A[m:, :m] = -np.diag(lam_k / np.where(scale > 0, scale, 1.0))
-    A[m:, m:] = -Bt
-    return ModalStateSpace(basis, free, scale, A, n_zero)
-
-
-def exact_dense(
-    B: FloatArray, lam: FloatArray, V: FloatArray, rigid: np.ndarray[Any, np.dtype[np.bool_]]
-) -> tuple[ComplexArray, FloatArray, ComplexArray]:
-    """Exact damped roots and shapes, dense, from :func:`modal_state_space`: the free
-    rigid-body modes (a defective double zero root each) are not in it, and the simple
-    zero roots of the damped rigid-body modes are dropped."""
-    ss = modal_state_space(B, lam, V, rigid)
-    m = ss.basis.shape[1]
     if m == 0:
         return np.zeros(0, complex), np.zeros(0), np.zeros((V.shape[0], 0), complex)
-    p, Z = _upper_eig(ss.A, m)
-    if ss.n_zero:
+    A = np.zeros((2 * m, 2 * m))
+    A[:m, m:] = np.eye(m)
+    A[m:, :m] = -np.diag(lam_k)
+    A[m:, m:] = -Bt
+    p, Z = _upper_eig(A, m)
+    if n_zero:
         keep = np.ones(p.size, dtype=bool)
-        keep[np.argsort(np.abs(p))[: ss.n_zero]] = False
+        keep[np.argsort(np.abs(p))[:n_zero]] = False
         p, Z = p[keep], Z[:, keep]
-    return p, np.abs(p), ss.basis @ _normalise_damped(Z / ss.scale[:, None])
+    return p, np.abs(p), basis @ _normalise_damped(Z)
 
 
 def _upper_eig(A: FloatArray, rows: int) -> tuple[ComplexArray, ComplexArray]:
     """Eigenvalues of real A with Im p ≥ 0 (one per conjugate pair, and the real ones) and
-    the first ``rows`` rows of their eigenvectors."""
-    wr, wi, vr = real_eig(A)
-    sel = np.flatnonzero(wi >= 0)
-    return wr[sel] + 1j * wi[sel], complex_vectors(vr[:rows], wi, sel)
-
-
-def real_eig(A: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """LAPACK's dgeev of real A: (Re p, Im p, right eigenvectors in real form); a pair
-    p, p̄ (Im p > 0 first) is stored as the two columns Re v, Im v, each vector of unit
-    norm."""
-    wr, wi, _, vr, info = dgeev(A, compute_vl=0)
+    the first ``rows`` rows of their eigenvectors, by LAPACK's dgeev (A is overwritten)."""
+    wr, wi, _, vr, info = dgeev(A, compute_vl=0, overwrite_a=1)
     if info != 0:
         raise np.linalg.LinAlgError(f"dgeev did not converge (info {info})")
-    return wr, wi, vr
-
-
-def complex_vectors(
-    vr: FloatArray, wi: FloatArray, sel: np.ndarray[Any, np.dtype[np.intp]]
-) -> ComplexArray:
-    """The complex eigenvectors of the roots ``sel`` (Im p ≥ 0) from dgeev's real form."""
-    Z = vr[:, sel].astype(complex)
+    # dgeev stores a pair p, p̄ (Im p > 0 first) as the columns Re v, Im v
+    sel = np.flatnonzero(wi >= 0)
+    Z = vr[:rows, sel].astype(complex)
     pair = wi[sel] > 0
-    Z[:, pair] += 1j * vr[:, sel[pair] + 1]
-    return Z
+    Z[:, pair] += 1j * vr[:rows, sel[pair] + 1]
+    return wr[sel] + 1j * wi[sel], Z
 
 
 def _paper_dense(

@@ -1,16 +1,13 @@
 """Free damped response q(t), q̇(t) of M q̈ + B q̇ + C q = 0 from q(0), q̇(0).
 
-In the complete undamped modal basis (:func:`app.dynamics.modal.modal_state_space`) the
-free rigid-body modes decouple exactly and move at constant rate, φ(t) = φ₀ + φ̇₀ t (a
-spindle given a spin rate turns at exactly that rate; there the state matrix is
-defective and an eigenvector expansion of it fails). The rest is diagonalised once,
-y(t) = Σ_j z_j c_j e^{p_j t}, and all samples are one real matrix product of the modal
-amplitudes with the table of e^{p_j t_k} (one column per conjugate pair; every entry a
-product of two correctly rounded exponentials, :func:`exponential_table`). Exact for the
-linear system, with no step error. When the eigenvectors are too ill-conditioned for that
-(RCOND_MIN: a mode at or near critical damping, where they merge), the samples come from
-the exact exponential instead: x_k = Φᵏ x₀, Φ = exp(A Δt) (Padé scaling-and-squaring),
-filled by doubling (:func:`propagate`)."""
+The state x = [q, q̇] obeys ẋ = A x with A = [[0, I], [−M⁻¹C, −M⁻¹B]], so at uniform
+samples x_{k} = Φᵏ x₀ with Φ = exp(A Δt) (scipy's Padé scaling-and-squaring). This is
+exact for the linear system — no integration step error — and stays correct when A is
+defective, as it is for free rigid-body modes (a spindle given a spin rate turns at a
+constant rate), where a modal (eigenvector) expansion would fail. The samples are filled
+by doubling: x_{j+2ᵏ} = Φ^{2ᵏ} x_j for a block of j at once, so only ~log₂(samples)
+matrix products are needed.
+"""
 
 from __future__ import annotations
 
@@ -23,17 +20,9 @@ from typing import Any
 
 import numpy as np
 import scipy.linalg as sla
-from scipy.linalg.lapack import dgecon, dgetrf, dgetrs
 from threadpoolctl import ThreadpoolController
 
 from .assembly import SystemMatrices, assemble
-from .modal import (
-    ComplexArray,
-    complex_vectors,
-    dense_undamped_modes,
-    modal_state_space,
-    real_eig,
-)
 from .model import FloatArray, Issue, Machine, ModelError
 from .results import Result, about
 
@@ -44,11 +33,6 @@ InitialValues = Mapping[str, float] | FloatArray | None
 SINGLE_THREAD_MAX_STATE = 400
 _BLAS = ThreadpoolController()
 _BLAS_LIBS = _BLAS.select(user_api="blas").lib_controllers
-#: Below this reciprocal condition number (1-norm) of the modal state's eigenvectors the
-#: modal sum could lose more than ~1e-10 of the state's size (its error is about
-#: eps/rcond, measured near critical damping); the exponential is used then. A mode at
-#: exactly critical damping gives ~1e-8 (the double root split by rounding).
-RCOND_MIN = 1e-6
 
 
 @dataclass(frozen=True, eq=False)
@@ -140,19 +124,28 @@ def check_times(t_end: Any, samples: Any) -> None:
         raise ModelError(issues)
 
 
+def _one_blas_thread(state_size: int) -> AbstractContextManager[Any]:
+    """One BLAS thread for a state of up to SINGLE_THREAD_MAX_STATE (nothing to do when
+    the libraries run one already, as in the service's workers: the limit costs ~40 µs)."""
+    if state_size > SINGLE_THREAD_MAX_STATE or all(c.num_threads == 1 for c in _BLAS_LIBS):
+        return contextlib.nullcontext()
+    limit: AbstractContextManager[Any] = _BLAS.limit(limits=1, user_api="blas")
+    return limit
+
+
 def propagate(A: FloatArray, x0: FloatArray, dt: float, samples: int) -> FloatArray:
-    """States x(k Δt), k = 0 … samples−1, of ẋ = A x, as a (samples × 2n) array, by the
-    exact exponential Φ = exp(A Δt) and doubling (x_{j+s} = Φˢ x_j for a block of j)."""
-    X = np.empty((samples, x0.size))
-    X[0] = x0
-    P = sla.expm(A * dt)
-    filled = 1
-    while filled < samples:
-        count = min(filled, samples - filled)
-        X[filled : filled + count] = X[:count] @ P.T  # P = Φ^filled
-        filled += count
-        if filled < samples:
-            P = P @ P
+    """States x(k Δt), k = 0 … samples−1, of ẋ = A x, as a (samples × 2n) array."""
+    with _one_blas_thread(x0.size):
+        X = np.empty((samples, x0.size))
+        X[0] = x0
+        P = sla.expm(A * dt)
+        filled = 1
+        while filled < samples:
+            count = min(filled, samples - filled)
+            X[filled : filled + count] = X[:count] @ P.T  # P = Φ^filled
+            filled += count
+            if filled < samples:
+                P = P @ P
     return X
 
 
@@ -179,75 +172,11 @@ def free_response(
             issues += err.issues
     if issues:
         raise ModelError(issues)
-    mats = (matrices if matrices is not None else assemble(machine, sparse=False)).dense()
-    dt = float(t_end) / (samples - 1)
-    with _one_blas_thread(2 * machine.n_dof):
-        X = modal_response(mats, vecs[0], vecs[1], dt, samples)
-        if X is None:  # ill-conditioned eigenvectors: the exact exponential
-            X = propagate(state_matrix(mats), np.concatenate(vecs), dt, samples)
-    t = np.linspace(0.0, float(t_end), samples)
+    A = state_matrix(matrices if matrices is not None else assemble(machine, sparse=False))
     n = machine.n_dof
+    X = propagate(A, np.concatenate(vecs), float(t_end) / (samples - 1), samples)
+    t = np.linspace(0.0, float(t_end), samples)
     return ResponseResult(t=t, dof_labels=machine.dof_labels, q=X[:, :n], v=X[:, n:])
-
-
-def _one_blas_thread(state_size: int) -> AbstractContextManager[Any]:
-    """One BLAS thread for a state of up to SINGLE_THREAD_MAX_STATE (nothing to do when
-    the libraries run one already, as in the service's workers: the limit costs ~40 µs)."""
-    if state_size > SINGLE_THREAD_MAX_STATE or all(c.num_threads == 1 for c in _BLAS_LIBS):
-        return contextlib.nullcontext()
-    limit: AbstractContextManager[Any] = _BLAS.limit(limits=1, user_api="blas")
-    return limit
-
-
-def modal_response(
-    mats: SystemMatrices, q0: FloatArray, v0: FloatArray, dt: float, samples: int
-) -> FloatArray | None:
-    """States [q, q̇] at t = k Δt, k = 0 … samples−1 (samples × 2n; m, rad, m/s, rad/s),
-    by the modal sum; None when its eigenvectors are too ill-conditioned (RCOND_MIN).
-
-    y(t) = Re Σ z_j c_j e^{p_j t} over one root of each conjugate pair of the modal state
-    (q = basis S⁻¹ y₁, q̇ = basis y₂) plus the free rigid-body modes' a + b t: one real
-    product of the time table [Re e^{pt}; Im e^{pt}; 1; t] with the amplitudes."""
-    omega, V, rigid = dense_undamped_modes(mats.operator)
-    ss = modal_state_space(mats.B, omega**2, V, rigid)
-    Mx = mats.M @ np.column_stack([q0, v0])
-    ab = ss.free @ (ss.free.T @ Mx)  # free rigid-body modes: φ₀ + φ̇₀ t
-    p, P = np.zeros(0, complex), np.zeros((2 * q0.size, 0), complex)
-    if ss.basis.shape[1]:
-        wr, wi, vr = real_eig(ss.A)
-        lu, piv, info = dgetrf(vr)
-        rcond, _ = dgecon(lu, np.abs(vr).sum(axis=0).max(), norm="1")
-        if info != 0 or rcond < RCOND_MIN:
-            return None
-        xi = ss.basis.T @ Mx
-        d = dgetrs(lu, piv, np.concatenate([ss.scale * xi[:, 0], xi[:, 1]]))[0]
-        sel = np.flatnonzero(wi >= 0)
-        # a pair's coefficients (d_re, d_im) on (Re z, Im z) are c = d_re − i d_im on z
-        W = complex_vectors(vr, wi, sel) * np.conj(complex_vectors(d[None, :], wi, sel))
-        p = wr[sel] + 1j * wi[sel]
-        m = ss.basis.shape[1]
-        P = np.vstack([ss.basis @ (W[:m] / ss.scale[:, None]), ss.basis @ W[m:]])
-    # time-major complex table: its float view is [Re e^{p₀t}, Im e^{p₀t}, …, 1, t] per
-    # sample, so the product with the matching rows of amplitudes needs no copy
-    table = exponential_table(np.append(p, 0.0), dt, samples)
-    table[:, -1] = 1.0 + 1j * dt * np.arange(samples)
-    amp = np.empty((2 * p.size + 2, P.shape[0]))
-    amp[0:-2:2], amp[1:-2:2] = P.real.T, -P.imag.T
-    amp[-2], amp[-1] = ab.T.ravel(), np.concatenate([ab[:, 1], np.zeros(q0.size)])
-    X = np.asarray(table.view(float) @ amp)
-    X[0] = np.concatenate([q0, v0])  # the sum gives it to rounding; the given state is exact
-    return X
-
-
-def exponential_table(p: ComplexArray, dt: float, samples: int) -> ComplexArray:
-    """e^{p_j k Δt} (samples × roots), k = 0 … samples−1, as e^{p_j i b Δt} · e^{p_j l Δt}
-    with k = i b + l and b ≈ √samples: two small tables of correctly rounded exponentials
-    and one product, so every entry carries three roundings."""
-    b = math.isqrt(samples - 1) + 1
-    outer = np.exp(np.outer(dt * b * np.arange(-(-samples // b)), p))
-    inner = np.exp(np.outer(dt * np.arange(b), p))
-    E = (outer[:, None, :] * inner[None, :, :]).reshape(-1, p.size)
-    return np.asarray(E[:samples])
 
 
 def mechanical_energy(mats: SystemMatrices, result: ResponseResult) -> FloatArray:

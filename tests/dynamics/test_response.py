@@ -9,7 +9,7 @@ from scipy.integrate import solve_ivp
 
 from app.dynamics import Machine, ModelError, assemble, free_response
 from app.dynamics.examples import isolated_block
-from app.dynamics.response import mechanical_energy, modal_response, state_matrix
+from app.dynamics.response import mechanical_energy, state_matrix
 
 T_END, SAMPLES = 2.0, 2001
 
@@ -116,9 +116,9 @@ def _expm_steps(machine: Machine, x0: np.ndarray, dt: float, samples: int) -> np
     ("initial", "velocity"),
     [({"frame.x": 1e-3}, {"spindle.rz": 10.0}), ({"rotor.y": 2e-4}, {"frame.rz": 0.01})],
 )
-def test_fd3_modal_sum_agrees_with_expm_stepping(fd3: Machine, initial, velocity):
-    """The modal sum (free rigid-body modes apart, the rest diagonalised) against stepping
-    the exact exponential 2000 times: within 1e-10 of the peak of q and of v (they agree to
+def test_fd3_doubling_agrees_with_expm_stepping(fd3: Machine, initial, velocity):
+    """The samples filled by doubling (log₂ N products of powers of Φ) against stepping
+    x_{k+1} = Φ x_k 2000 times: within 1e-10 of the peak of q and of v (they agree to
     ~1e-14 here; the stepping's own rounding grows with the steps)."""
     r = free_response(fd3, initial, velocity, t_end=T_END, samples=SAMPLES)
     ref = _expm_steps(fd3, np.concatenate([r.q[0], r.v[0]]), r.t[1], SAMPLES)
@@ -129,17 +129,13 @@ def test_fd3_modal_sum_agrees_with_expm_stepping(fd3: Machine, initial, velocity
 
 @pytest.mark.parametrize("zeta", [1.0, 1.0 + 1e-9, 1.0 + 1e-4])
 def test_critical_damping(zeta: float):
-    """The bounce mode at and near critical damping, where the modal state's eigenvectors
-    merge: exactly critical (rcond ~1e-8 < RCOND_MIN) takes the exact exponential, the
-    others the modal sum; each equals the closed form (a 2×2 exponential) to 1e-10 of z0."""
+    """The bounce mode at and near critical damping, where the state matrix is (nearly)
+    defective and an eigenvector expansion loses its accuracy: the exponential equals the
+    closed form (a 2×2 exponential) to 1e-10 of z0."""
     k = (2e5, 3e5, 5e5)
     w = math.sqrt(4 * k[2] / 100.0)
     block = isolated_block(stiffness=k, damping=tuple(2 * zeta / w * x for x in k))
     z0 = 1e-3
-    mats = assemble(block)
-    x0 = z0 * np.eye(12)[2]
-    used_modal = modal_response(mats, x0[:6], x0[6:], 1e-3, 1001) is not None
-    assert used_modal is (zeta != 1.0)
     r = free_response(block, {"block.z": z0}, None, t_end=1.0, samples=1001)
     bounce = np.array([[0.0, 1.0], [-(w**2), -2 * zeta * w]])
     expected = [(sla.expm(bounce * t) @ [z0, 0.0])[0] for t in r.t]
