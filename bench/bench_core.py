@@ -18,6 +18,7 @@ import copy
 import json
 import math
 import sys
+import time
 from pathlib import Path
 from typing import Any
 
@@ -57,9 +58,10 @@ def bench_modal(fd3: Machine, repeats: int) -> dict[str, float]:
         },
         repeats,
     )
-    t_json = median_time(lambda: modal_analysis(fd3).to_dict(), repeats)
+    cpu = time.process_time
+    t_json = median_time(lambda: modal_analysis(fd3).to_dict(), repeats, clock=cpu)
     data = fd3.to_dict()
-    t_parse = median_time(lambda: Machine.from_dict(data), repeats)
+    t_parse = median_time(lambda: Machine.from_dict(data), repeats, clock=cpu)
     return {
         "eig_36x36_s": t["eig"],
         "dgeev_36x36_s": t["dgeev"],
