@@ -161,8 +161,9 @@ def bench_scale(sizes: list[int], repeats: int) -> dict[str, Any]:
     for n in sizes:
         machine = chain(n)
         k = min(20, machine.n_dof)
-        t_build = median_time(lambda m=machine: assemble(m), repeats, warmup=0)
-        t = median_time(lambda m=machine, k=k: modal_analysis(m, modes=k), repeats)
+        # a new Machine object each call: the assembly is not taken from the cache
+        t_build = median_time(lambda m=machine: assemble(copy.copy(m)), repeats, warmup=0)
+        t = median_time(lambda m=machine, k=k: modal_analysis(copy.copy(m), modes=k), repeats)
         res = modal_analysis(machine, modes=k)
         rows.append(
             {

@@ -183,10 +183,14 @@ def point_operators(r: FloatArray) -> FloatArray:
 def _block_entries(
     body_rows: Any, body_index: Any, t: FloatArray, sign: float
 ) -> tuple[Any, Any, Any]:
-    """COO entries of the blocks sign·t (E, 3, 6) of the rows (E, 3) on the bodies (E,)."""
-    row = np.broadcast_to(body_rows[:, :, None], t.shape)
-    col = np.broadcast_to((6 * body_index)[:, None, None] + np.arange(6), t.shape)
-    return row.ravel(), col.ravel(), (sign * t).ravel()
+    """COO entries of the blocks sign·t (E, 3, 6) of the rows (E, 3) on the bodies (E,), in
+    t's element order (e, row, column)."""
+    per_row = t.shape[2]
+    rows = np.repeat(body_rows.ravel(), per_row)
+    cols = np.tile(np.arange(per_row), body_rows.size) + np.repeat(
+        6 * body_index, body_rows.shape[1] * per_row
+    )
+    return rows, cols, (sign * t).ravel()
 
 
 def _rotational(machine: Machine) -> np.ndarray[Any, np.dtype[np.intp]]:
