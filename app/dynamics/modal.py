@@ -15,12 +15,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Any, ClassVar, Literal
 
 import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
+from scipy.linalg.lapack import dgeev
 
 from .assembly import ElementOperator, SystemMatrices, assemble
 from .model import FloatArray, Machine, ModelError
@@ -62,6 +64,10 @@ class ModalResult:
     marked by ``rigid``); damped_numbers: (m,) the number of the undamped mode each damped
     root belongs to (:func:`app.dynamics.pairing.mode_numbers`). Every table and chart
     shows these numbers.
+
+    The energy shares and the mode numbers are computed from ``mass`` (M, n × n, dense or
+    sparse) when first read, so an analysis that needs only the roots and shapes skips
+    them.
     """
 
     method: Method
@@ -70,13 +76,31 @@ class ModalResult:
     omega: FloatArray
     rigid: np.ndarray[Any, np.dtype[np.bool_]]
     shapes: FloatArray
-    energy: FloatArray
     eigenvalues: ComplexArray
     natural_omega: FloatArray
     damped_shapes: ComplexArray
-    damped_energy: FloatArray
-    damped_numbers: list[int]
     solver: Literal["dense", "sparse"]
+    mass: Any = field(repr=False)
+
+    @cached_property
+    def energy(self) -> FloatArray:
+        """(n, K) kinetic-energy share per DOF of each undamped mode, v_i (M v)_i."""
+        return np.asarray(self.shapes * (self.mass @ self.shapes))
+
+    @cached_property
+    def damped_energy(self) -> FloatArray:
+        """(n, m) share of Re(ūᵢ (M u)ᵢ) per DOF of each damped shape (columns sum to 1)."""
+        U = self.damped_shapes
+        e = np.real(np.conj(U) * (self.mass @ U))
+        total = e.sum(axis=0)
+        return np.asarray(e / np.where(total > 0, total, 1.0))
+
+    @cached_property
+    def damped_numbers(self) -> list[int]:
+        """(m,) the mode number of each damped root (:func:`mode_numbers`)."""
+        return mode_numbers(
+            self.shapes, self.rigid, self.omega, self.mass, self.damped_shapes, self.natural_omega
+        )
 
     @property
     def numbers(self) -> list[int]:
@@ -243,16 +267,6 @@ class ModalDocument(Result):
 # ---------------------------------------------------------------------------
 
 
-def _energy(M: Any, V: FloatArray) -> FloatArray:
-    return np.asarray(V * (M @ V))
-
-
-def _damped_energy(M: Any, U: ComplexArray) -> FloatArray:
-    e = np.real(np.conj(U) * (M @ U))
-    total = e.sum(axis=0)
-    return np.asarray(e / np.where(total > 0, total, 1.0))
-
-
 def _normalise_damped(z: ComplexArray) -> ComplexArray:
     """Scale each column so its largest (modal) component is exactly 1."""
     j = np.argmax(np.abs(z), axis=0)
@@ -269,37 +283,49 @@ def exact_dense(
     damping act on them) decouple exactly (their roots are a defective double zero) and are
     removed; damped rigid-body modes stay and give simple zero roots, which are dropped.
     """
+    Bm = V.T @ (B @ V)  # modal damping, all modes
+    Bm = 0.5 * (Bm + Bm.T)
     elastic = np.flatnonzero(~rigid)
-    basis = V[:, elastic]
-    lam_k = lam[elastic]
+    basis, Bt, lam_k = V[:, elastic], Bm[np.ix_(elastic, elastic)], lam[elastic]
     n_zero = 0
     rig = np.flatnonzero(rigid)
     if rig.size:
-        Vr = V[:, rig]
-        Brr = Vr.T @ B @ Vr
-        s, U = np.linalg.eigh(0.5 * (Brr + Brr.T))
-        Bt_diag = np.einsum("ij,ij->j", V, B @ V)
-        damped_rigid = s > FREE_RIGID_TOL * max(float(np.max(np.abs(Bt_diag))), 1e-300)
+        s, U = np.linalg.eigh(Bm[np.ix_(rig, rig)])
+        damped_rigid = s > FREE_RIGID_TOL * max(float(np.max(np.abs(np.diag(Bm)))), 1e-300)
         n_zero = int(np.count_nonzero(damped_rigid))
-        if n_zero:
-            basis = np.hstack([basis, Vr @ U[:, damped_rigid]])
+        if n_zero:  # the damped rigid directions join the basis (modal coordinates T)
+            T = np.zeros((V.shape[1], elastic.size + n_zero))
+            T[elastic, np.arange(elastic.size)] = 1.0
+            T[rig, elastic.size :] = U[:, damped_rigid]
+            basis, Bt = V @ T, T.T @ Bm @ T
             lam_k = np.concatenate([lam_k, np.zeros(n_zero)])
     m = basis.shape[1]
     if m == 0:
         return np.zeros(0, complex), np.zeros(0), np.zeros((V.shape[0], 0), complex)
-    Bt = basis.T @ B @ basis
     A = np.zeros((2 * m, 2 * m))
     A[:m, m:] = np.eye(m)
     A[m:, :m] = -np.diag(lam_k)
-    A[m:, m:] = -0.5 * (Bt + Bt.T)
-    p, Z = sla.eig(A, overwrite_a=True, check_finite=False)
-    keep = np.ones(p.size, dtype=bool)
+    A[m:, m:] = -Bt
+    p, Z = _upper_eig(A, m)
     if n_zero:
+        keep = np.ones(p.size, dtype=bool)
         keep[np.argsort(np.abs(p))[:n_zero]] = False
-    sel = np.flatnonzero(keep & (p.imag >= 0))
-    p = p[sel]
-    z = _normalise_damped(Z[:m, sel])
-    return p, np.abs(p), basis @ z
+        p, Z = p[keep], Z[:, keep]
+    return p, np.abs(p), basis @ _normalise_damped(Z)
+
+
+def _upper_eig(A: FloatArray, rows: int) -> tuple[ComplexArray, ComplexArray]:
+    """Eigenvalues of real A with Im p ≥ 0 (one per conjugate pair, and the real ones) and
+    the first ``rows`` rows of their eigenvectors, by LAPACK's dgeev (A is overwritten)."""
+    wr, wi, _, vr, info = dgeev(A, compute_vl=0, overwrite_a=1)
+    if info != 0:
+        raise np.linalg.LinAlgError(f"dgeev did not converge (info {info})")
+    # dgeev stores a pair p, p̄ (Im p > 0 first) as the columns Re v, Im v
+    sel = np.flatnonzero(wi >= 0)
+    Z = vr[:rows, sel].astype(complex)
+    pair = wi[sel] > 0
+    Z[:, pair] += 1j * vr[:rows, sel[pair] + 1]
+    return wr[sel] + 1j * wi[sel], Z
 
 
 def _paper_dense(
@@ -345,7 +371,7 @@ def _dense_undamped(op: ElementOperator) -> tuple[FloatArray, FloatArray]:
     W = op.stiffness_factor(sparse=False)
     if W.shape[0] < n:  # zero rows change no singular value and give a square SVD
         W = np.vstack([W, np.zeros((n - W.shape[0], n))])
-    _, sig, Yt = sla.svd(W, full_matrices=False, check_finite=False)
+    _, sig, Yt = np.linalg.svd(W, full_matrices=False)
     return sig[::-1].copy(), _apply_blocks(op.L_inv_T, Yt[::-1].T)
 
 
@@ -633,11 +659,9 @@ def modal_analysis(
         omega=omega,
         rigid=rigid,
         shapes=V,
-        energy=_energy(M, V),
         eigenvalues=p,
         natural_omega=wn,
         damped_shapes=U,
-        damped_energy=_damped_energy(M, U),
-        damped_numbers=mode_numbers(V, rigid, omega, M, U, wn),
         solver="sparse" if use_sparse else "dense",
+        mass=M,
     )

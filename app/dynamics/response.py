@@ -11,8 +11,10 @@ matrix products are needed.
 
 from __future__ import annotations
 
+import contextlib
 import math
 from collections.abc import Mapping
+from contextlib import AbstractContextManager
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -30,6 +32,7 @@ InitialValues = Mapping[str, float] | FloatArray | None
 #: hand-off to a second thread costs more than it saves (10× on FD-3 on two cores).
 SINGLE_THREAD_MAX_STATE = 400
 _BLAS = ThreadpoolController()
+_BLAS_LIBS = _BLAS.select(user_api="blas").lib_controllers
 
 
 @dataclass(frozen=True, eq=False)
@@ -121,10 +124,18 @@ def check_times(t_end: Any, samples: Any) -> None:
         raise ModelError(issues)
 
 
+def _one_blas_thread(state_size: int) -> AbstractContextManager[Any]:
+    """One BLAS thread for a state of up to SINGLE_THREAD_MAX_STATE (nothing to do when
+    the libraries run one already, as in the service's workers: the limit costs ~40 µs)."""
+    if state_size > SINGLE_THREAD_MAX_STATE or all(c.num_threads == 1 for c in _BLAS_LIBS):
+        return contextlib.nullcontext()
+    limit: AbstractContextManager[Any] = _BLAS.limit(limits=1, user_api="blas")
+    return limit
+
+
 def propagate(A: FloatArray, x0: FloatArray, dt: float, samples: int) -> FloatArray:
     """States x(k Δt), k = 0 … samples−1, of ẋ = A x, as a (samples × 2n) array."""
-    threads = 1 if x0.size <= SINGLE_THREAD_MAX_STATE else None
-    with _BLAS.limit(limits=threads, user_api="blas"):
+    with _one_blas_thread(x0.size):
         X = np.empty((samples, x0.size))
         X[0] = x0
         P = sla.expm(A * dt)

@@ -4,6 +4,7 @@ import math
 
 import numpy as np
 import pytest
+import scipy.linalg as sla
 from scipy.integrate import solve_ivp
 
 from app.dynamics import Machine, ModelError, assemble, free_response
@@ -99,3 +100,43 @@ def test_bad_response_input(fd3: Machine, kwargs, message):
     with pytest.raises(ModelError) as err:
         free_response(fd3, args.pop("initial"), args.pop("initial_velocity"), **args)
     assert message in str(err.value)
+
+
+def _expm_steps(machine: Machine, x0: np.ndarray, dt: float, samples: int) -> np.ndarray:
+    """The reference: x_{k+1} = Φ x_k with Φ = expm(A Δt), one step at a time."""
+    step = sla.expm(state_matrix(assemble(machine)) * dt)
+    X = np.empty((samples, x0.size))
+    X[0] = x0
+    for k in range(1, samples):
+        X[k] = step @ X[k - 1]
+    return X
+
+
+@pytest.mark.parametrize(
+    ("initial", "velocity"),
+    [({"frame.x": 1e-3}, {"spindle.rz": 10.0}), ({"rotor.y": 2e-4}, {"frame.rz": 0.01})],
+)
+def test_fd3_doubling_agrees_with_expm_stepping(fd3: Machine, initial, velocity):
+    """The samples filled by doubling (log₂ N products of powers of Φ) against stepping
+    x_{k+1} = Φ x_k 2000 times: within 1e-10 of the peak of q and of v (they agree to
+    ~1e-14 here; the stepping's own rounding grows with the steps)."""
+    r = free_response(fd3, initial, velocity, t_end=T_END, samples=SAMPLES)
+    ref = _expm_steps(fd3, np.concatenate([r.q[0], r.v[0]]), r.t[1], SAMPLES)
+    n = fd3.n_dof
+    for ours, part in ((r.q, ref[:, :n]), (r.v, ref[:, n:])):
+        assert np.max(np.abs(ours - part)) <= 1e-10 * np.max(np.abs(part))
+
+
+@pytest.mark.parametrize("zeta", [1.0, 1.0 + 1e-9, 1.0 + 1e-4])
+def test_critical_damping(zeta: float):
+    """The bounce mode at and near critical damping, where the state matrix is (nearly)
+    defective and an eigenvector expansion loses its accuracy: the exponential equals the
+    closed form (a 2×2 exponential) to 1e-10 of z0."""
+    k = (2e5, 3e5, 5e5)
+    w = math.sqrt(4 * k[2] / 100.0)
+    block = isolated_block(stiffness=k, damping=tuple(2 * zeta / w * x for x in k))
+    z0 = 1e-3
+    r = free_response(block, {"block.z": z0}, None, t_end=1.0, samples=1001)
+    bounce = np.array([[0.0, 1.0], [-(w**2), -2 * zeta * w]])
+    expected = [(sla.expm(bounce * t) @ [z0, 0.0])[0] for t in r.t]
+    np.testing.assert_allclose(r.q[:, 2], expected, rtol=0, atol=1e-10 * z0)
