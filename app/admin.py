@@ -2,9 +2,10 @@
 
     python -m app.admin create-key --name NAME --role viewer|engineer|admin   # the key alone
     python -m app.admin list-keys
-    python -m app.admin revoke-key ID
+    python -m app.admin revoke-key ID [--last-admin]
 
-Bad arguments exit 2 with a message on stderr; an unknown key id exits 1.
+Bad arguments exit 2 with a message on stderr; an unknown key id, or the last admin key
+without ``--last-admin``, exits 1.
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ from pydantic import TypeAdapter, ValidationError
 from app.config import Settings
 from app.db.migrate import upgrade
 from app.db.session import ensure_sqlite_folder, make_engine, make_session_factory
-from app.errors import NotFound
+from app.errors import Conflict, NotFound
 from app.schemas.auth import KeyName
 from app.services import auth
 
@@ -54,6 +55,11 @@ def parser() -> argparse.ArgumentParser:
     sub.add_parser("list-keys", help="id, role, name, created, last used, revoked")
     revoke = sub.add_parser("revoke-key", help="revoke a key by id")
     revoke.add_argument("id", type=_key_id)
+    revoke.add_argument(
+        "--last-admin",
+        action="store_true",
+        help="revoke it even if it is the last admin key (this command can make a new one)",
+    )
     return p
 
 
@@ -75,8 +81,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                 print("\t".join("-" if c is None else str(c) for c in cells))
         else:
             try:
-                row = auth.revoke_key(session, args.id)
-            except NotFound as err:
+                row = auth.revoke_key(session, args.id, last_admin=args.last_admin)
+            except (NotFound, Conflict) as err:
                 print(f"python -m app.admin: {err.message}", file=sys.stderr)
                 return 1
             print(f"revoked key {row.id} ({row.name}, {row.role})", file=sys.stderr)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Annotated
 
-from fastapi import APIRouter, Path, Response
+from fastapi import APIRouter, Path, Query, Response
 
 from app.db.models import ApiKeyRow
 from app.schemas import KeyCreate, KeyCreated, KeyOut, WhoAmI
@@ -16,6 +16,9 @@ from .deps import ADMIN, VIEWER, ActorDep, PrincipalDep, SessionDep
 router = APIRouter(prefix="/api", tags=["keys"])
 
 KeyId = Annotated[int, Path(ge=1, le=2**62, description="key id")]
+Confirm = Annotated[
+    bool, Query(description="true to revoke the caller's own key (it signs the caller out)")
+]
 
 
 def key_out(row: ApiKeyRow) -> KeyOut:
@@ -43,12 +46,19 @@ def create_key(request: KeyCreate, session: SessionDep, actor: ActorDep) -> KeyC
 @router.delete(
     "/keys/{key_id}",
     status_code=204,
-    responses=errors(404),
+    responses=errors(404, 409),
     summary="Revoke an API key (it stays listed, with revoked_at); ends its browser sessions",
+    description="Refused (409) for the last admin key (create another admin key first), "
+    "and for the caller's own key unless `confirm=true`.",
     dependencies=[ADMIN],
 )
-def revoke_key(key_id: KeyId, session: SessionDep) -> Response:
-    auth.revoke_key(session, key_id)
+def revoke_key(
+    key_id: KeyId,
+    session: SessionDep,
+    principal: PrincipalDep,
+    confirm: Confirm = False,
+) -> Response:
+    auth.revoke_key(session, key_id, caller=principal.key_id, confirm=confirm)
     return Response(status_code=204)
 
 

@@ -19,6 +19,7 @@ from sqlalchemy.orm import Session
 
 from app.db.models import ApiKeyRow, BrowserSessionRow, SignInTokenRow, utcnow
 from app.db.session import postgresql_lock, reading, write_transaction
+from app.errors import Conflict
 from app.store import auth as store
 
 Role = Literal["viewer", "engineer", "admin"]
@@ -81,11 +82,42 @@ def list_keys(session: Session) -> list[ApiKeyRow]:
         return store.list_keys(session)
 
 
-def revoke_key(session: Session, key_id: int) -> ApiKeyRow:
-    """Revoke a key (idempotent) and end its browser sessions and sign-in tokens."""
-    with session.begin():
+#: pg_advisory_xact_lock key of a key's revocation (any fixed 64-bit number; "revoke!!")
+PG_REVOKE_LOCK = 0x7265766F6B652121
+LAST_ADMIN = "this is the last admin key: create another admin key before revoking it"
+
+
+def revoke_key(
+    session: Session,
+    key_id: int,
+    caller: int | None = None,
+    confirm: bool = False,
+    last_admin: bool = False,
+) -> ApiKeyRow:
+    """Revoke a key (idempotent) and end its browser sessions and sign-in tokens.
+
+    Refused (Conflict) when the key is the last active admin key (the local one does not
+    count: nobody knows its secret once its links are used) unless ``last_admin`` (the
+    command line's ``--last-admin``), and when it is the caller's own key (``caller``)
+    without ``confirm``. The check and the revocation are one transaction, serialised
+    (BEGIN IMMEDIATE on SQLite, an advisory lock on PostgreSQL): two admins revoking each
+    other at once cannot leave none."""
+    with write_transaction(session):
+        postgresql_lock(session.connection(), PG_REVOKE_LOCK)
         row = store.get_key(session, key_id)
         if row.revoked_at is None:
+            if caller == key_id and not confirm:
+                raise Conflict(
+                    f"key {key_id} is your own key: revoking it signs you out; send "
+                    "confirm=true to revoke it",
+                    "confirm",
+                )
+            if (
+                row.role == "admin"
+                and not last_admin
+                and not store.other_active_admins(session, key_id)
+            ):
+                raise Conflict(LAST_ADMIN, "key_id")
             row.revoked_at = utcnow()
         store.end_sessions_of(session, key_id)
     return row

@@ -24,6 +24,23 @@ def get_key(session: Session, key_id: int) -> ApiKeyRow:
     return get_or_404(session, ApiKeyRow, key_id, f"key {key_id}")
 
 
+def other_active_admins(session: Session, key_id: int) -> int:
+    """How many active admin keys other than ``key_id`` and the local one exist."""
+    return int(
+        session.scalar(
+            select(func.count())
+            .select_from(ApiKeyRow)
+            .where(
+                ApiKeyRow.role == "admin",
+                ApiKeyRow.revoked_at.is_(None),
+                ApiKeyRow.local.is_(False),
+                ApiKeyRow.id != key_id,
+            )
+        )
+        or 0
+    )
+
+
 def end_sessions_of(session: Session, key_id: int) -> None:
     """Delete the key's browser sessions and sign-in tokens."""
     session.execute(delete(BrowserSessionRow).where(BrowserSessionRow.key_id == key_id))

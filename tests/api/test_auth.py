@@ -23,6 +23,7 @@ from sqlalchemy.exc import IntegrityError
 from app import admin
 from app.config import Settings
 from app.db.models import ApiKeyRow, Base
+from app.errors import Conflict
 from app.main import create_app
 from app.services import auth
 from tests.conftest import bearer, make_client, new_key
@@ -158,6 +159,96 @@ def test_a_revoked_key_is_refused_and_stays_listed(client):
     listed = {k["id"]: k for k in client.get("/api/keys").json()}
     assert listed[created["id"]]["revoked_at"] is not None
     assert client.delete("/api/keys/999999").status_code == 404
+
+
+def _admin_ids(client: TestClient) -> list[int]:
+    """The active admin keys' ids (the local one aside)."""
+    keys = client.get("/api/keys").json()
+    return [k["id"] for k in keys if k["role"] == "admin" and not k["revoked_at"]
+            and k["prefix"] != "(local)"]  # fmt: skip
+
+
+def test_the_last_admin_key_cannot_be_revoked(client):
+    """Before: DELETE of the only admin key answered 204 and locked every admin out."""
+    me = client.get("/api/whoami").json()["key_id"]
+    assert _admin_ids(client) == [me]
+    r = client.delete(f"/api/keys/{me}?confirm=true")
+    assert r.status_code == 409, r.text
+    assert "last admin key" in r.json()["message"] and "create another" in r.json()["message"]
+    assert client.get("/api/whoami").status_code == 200  # still active
+    other = client.post("/api/keys", json={"name": "second admin", "role": "admin"}).json()
+    assert client.delete(f"/api/keys/{me}?confirm=true").status_code == 204  # now it may go
+    second = TestClient(client.app, headers=bearer(other["key"]))
+    r = second.delete(f"/api/keys/{other['id']}?confirm=true")
+    assert r.status_code == 409 and "last admin key" in r.json()["message"]
+    assert _admin_ids(second) == [other["id"]]
+
+
+def test_revoking_your_own_key_needs_confirm(client):
+    """Before: an admin's DELETE of its own key went through without a word."""
+    client.post("/api/keys", json={"name": "another admin", "role": "admin"})
+    me = client.get("/api/whoami").json()["key_id"]
+    for query in ("", "?confirm=false"):
+        r = client.delete(f"/api/keys/{me}{query}")
+        assert r.status_code == 409, r.text
+        assert r.json()["detail"][0]["path"] == "confirm" and "confirm=true" in r.json()["message"]
+    assert client.get("/api/whoami").status_code == 200
+    r = client.delete(f"/api/keys/{me}?confirm=maybe")
+    assert r.status_code == 422 and "confirm" in r.text
+    assert client.delete(f"/api/keys/{me}?confirm=true").status_code == 204
+    assert client.get("/api/whoami").status_code == 401
+
+
+def _revoke_both_at_once(client: TestClient, ids: list[int]) -> list[str]:
+    """Revoke each of ``ids`` on its own thread and session, released together: 'ok' or
+    the Conflict's message for each."""
+    barrier = threading.Barrier(len(ids))
+
+    def revoke(key_id: int) -> str:
+        session = client.app.state.session_factory()  # type: ignore[attr-defined]
+        try:
+            barrier.wait(timeout=30)
+            auth.revoke_key(session, key_id)
+            return "ok"
+        except Conflict as err:
+            return err.message
+        finally:
+            session.close()
+
+    with ThreadPoolExecutor(len(ids)) as pool:
+        return list(pool.map(revoke, ids))
+
+
+def test_two_revocations_of_the_last_two_admins_at_once_leave_one(client):
+    """The check and the revocation are one serialised transaction: of two revocations
+    racing for the last two admin keys one wins and the other is refused, on SQLite and
+    PostgreSQL (before: each saw the other admin still active, and both went)."""
+    factory = client.app.state.session_factory
+
+    def active_admins() -> list[int]:
+        session = factory()
+        try:
+            keys = auth.list_keys(session)
+            return sorted(k.id for k in keys if k.role == "admin" and not (k.revoked_at or k.local))
+        finally:
+            session.close()
+
+    def add_admin(name: str) -> int:
+        session = factory()
+        try:
+            return auth.create_key(session, name, "admin", "tests")[0].id
+        finally:
+            session.close()
+
+    pair = [add_admin("A")]
+    client.delete(f"/api/keys/{client.get('/api/whoami').json()['key_id']}?confirm=true")
+    for round_ in range(4):  # each round: the last survivor and a new admin race
+        pair.append(add_admin(f"B{round_}"))
+        assert active_admins() == sorted(pair)
+        outcomes = _revoke_both_at_once(client, pair)
+        assert sorted(outcomes) == sorted(["ok", auth.LAST_ADMIN]), outcomes
+        pair = [i for i, o in zip(pair, outcomes, strict=True) if o != "ok"]
+        assert active_admins() == pair
 
 
 BAD_KEY_REQUESTS = [
@@ -450,7 +541,9 @@ def test_a_revoked_local_user_stays_revoked_across_restarts(database_url):
         [local] = _local_keys(app_client)
         session = app_client.app.state.session_factory()
         try:
-            auth.revoke_key(session, local.id)
+            with pytest.raises(Conflict, match="last admin key"):
+                auth.revoke_key(session, local.id)  # the only admin: refused
+            auth.revoke_key(session, local.id, last_admin=True)  # as the CLI's --last-admin
             assert auth.first_start_token(session) is None  # no new local admin
         finally:
             session.close()
