@@ -57,8 +57,8 @@ def measure(
     warm: list[float],
     decoded: list[float],
 ) -> None:
-    """Per repeat, a fresh context (empty cache) signs in at /login?key=, which redirects
-    to the page: that load is the cold one; then the page again, warm."""
+    """Per repeat, a fresh context (empty cache) opens /login?key= and presses Sign in,
+    which redirects to the page: that load is the cold one; then the page again, warm."""
     browser = p.chromium.launch(
         executable_path="/usr/bin/chromium", args=["--no-sandbox", "--disable-gpu"]
     )
@@ -66,6 +66,8 @@ def measure(
         context = browser.new_context()
         page = context.new_page()
         page.goto(f"{base}/login?key={key}")
+        with page.expect_navigation(url=f"{base}/"):
+            page.get_by_role("button", name="Sign in").click()
         page.wait_for_load_state("networkidle")
         first = page.evaluate(TOTALS)
         page.goto(f"{base}/")

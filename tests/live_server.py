@@ -15,6 +15,7 @@ from contextlib import contextmanager, suppress
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
+from urllib.parse import parse_qs
 
 import httpx
 
@@ -74,6 +75,14 @@ def start_server(
         )  # fmt: skip
     _LOGS[proc.pid] = log
     return proc, base
+
+
+def link_sign_in(link: str) -> httpx.Response:
+    """What the Sign in button of a sign-in link's page sends: the link's key in a POST
+    body, with the page's Origin."""
+    base, _, query = link.partition("/login?")
+    key = parse_qs(query)["key"][0]
+    return httpx.post(f"{base}/login", data={"key": key}, headers={"Origin": base}, timeout=10)
 
 
 def server_output(proc: subprocess.Popen[bytes]) -> str:

@@ -11,6 +11,7 @@ cookie. A cookie-authenticated request that changes state must also send
 import hmac
 from collections.abc import Awaitable, Callable
 from typing import Annotated
+from urllib.parse import urlsplit
 
 from fastapi import Request, Security
 from fastapi.concurrency import run_in_threadpool
@@ -34,7 +35,7 @@ bearer_scheme = HTTPBearer(
 cookie_scheme = APIKeyCookie(
     name=SESSION_COOKIE,
     scheme_name="session",
-    description="the browser's session cookie from `GET /login?key=KEY`; state-changing "
+    description="the browser's session cookie from signing in at `/login`; state-changing "
     f"requests also send `{CSRF_HEADER}` (the `{CSRF_COOKIE}` cookie's value)",
     auto_error=False,
 )
@@ -49,6 +50,32 @@ class Unauthorized(ServiceError):
 class Forbidden(ServiceError):
     status = 403
     code = "forbidden"
+
+
+def _origin(url: str) -> str:
+    """The origin (scheme://host[:port]) of a URL, lower case."""
+    parts = urlsplit(url.strip())
+    return f"{parts.scheme}://{parts.netloc}".lower()
+
+
+def require_same_origin(request: Request, public_url: str) -> None:
+    """Refuse (403) a request a browser sent from another site: it must carry
+    ``Sec-Fetch-Site: same-origin`` or an ``Origin`` equal to the service's own (the
+    request's scheme and Host, or ``PUBLIC_URL``'s). A cross-site page cannot forge
+    either, so it cannot sign a browser in with a key of its choosing (login CSRF)."""
+    if request.headers.get("sec-fetch-site") == "same-origin":
+        return
+    origin = request.headers.get("origin", "")
+    host = request.headers.get("host", "")
+    own = {_origin(f"{request.url.scheme}://{host}"), _origin(public_url)}
+    if origin and _origin(origin) in own:
+        return
+    raise Forbidden(
+        "sign-in is accepted only from this service's own sign-in page (open /login and "
+        f"press Sign in): the request's Origin ({origin or 'none'}) is not this service's "
+        "and Sec-Fetch-Site is not same-origin",
+        "Origin",
+    )
 
 
 def _principal_of(

@@ -177,6 +177,18 @@ def end_session(session: Session, token: str) -> None:
         store.end_session(session, digest(token))
 
 
+def holder(session: Session, secret: str) -> tuple[str, str] | None:
+    """(name, role) of whom an active key, or an unused one-time sign-in token, signs in
+    as; None if it is neither. Nothing is claimed or written: the sign-in page's GET."""
+    with reading(session) as db:
+        principal = principal_for_key(db, secret)
+    if principal is not None:
+        return principal.name, principal.role
+    with session.begin():
+        row = store.sign_in_token_key(session, digest(secret))
+        return (row.name, row.role) if row is not None else None
+
+
 def sign_in(session: Session, secret: str, max_age_s: int) -> tuple[str, str] | None:
     """Exchange an active key, or a one-time sign-in token (consumed here), for a browser
     session; None if it is neither."""

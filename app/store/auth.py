@@ -118,6 +118,15 @@ def claim_sign_in_token(session: Session, token_hash: str) -> int | None:
     return key_id
 
 
+def sign_in_token_key(session: Session, token_hash: str) -> ApiKeyRow | None:
+    """The active key an unused sign-in token with this digest signs in as (not claimed)."""
+    return session.scalar(
+        select(ApiKeyRow)
+        .join(SignInTokenRow, SignInTokenRow.key_id == ApiKeyRow.id)
+        .where(SignInTokenRow.token_hash == token_hash, ApiKeyRow.revoked_at.is_(None))
+    )
+
+
 def other_key_exists(session: Session) -> bool:
     """Whether any key but the local one exists (revoked ones included)."""
     return (

@@ -151,7 +151,7 @@ def test_a_revoked_key_is_refused_and_stays_listed(client):
     other = TestClient(client.app, headers=bearer(created["key"]))
     assert other.get("/api/machines").status_code == 200
     browser = TestClient(client.app)
-    assert browser.get(f"/login?key={created['key']}", follow_redirects=False).status_code == 303
+    assert _post_login(browser, created["key"]).status_code == 303
     assert browser.get("/api/machines").status_code == 200
     assert client.delete(f"/api/keys/{created['id']}").status_code == 204
     assert other.get("/api/machines").status_code == 401
@@ -351,9 +351,19 @@ def test_cli_revoking_an_unknown_key_exits_1(tmp_path):
 # --------------------------------------------------------------------- browser sessions
 
 
+#: what a browser sends with the sign-in page's own POST
+SAME_ORIGIN = {"Origin": "http://testserver"}
+
+
+def _post_login(browser: TestClient, key: str, headers: dict[str, str] | None = None):
+    """The sign-in page's POST (the key in the form body) from ``browser``."""
+    sent = SAME_ORIGIN if headers is None else headers
+    return browser.post("/login", data={"key": key}, headers=sent, follow_redirects=False)
+
+
 def _signed_in(client: TestClient, role: auth.Role = "engineer", name: str = "Ann"):
     browser = TestClient(client.app)
-    r = browser.get(f"/login?key={new_key(client, role, name)}", follow_redirects=False)
+    r = _post_login(browser, new_key(client, role, name))
     assert r.status_code == 303
     return browser, r
 
@@ -377,11 +387,72 @@ def test_secure_cookies_when_configured(tmp_path):
 
 def test_login_without_a_key_shows_the_form_and_a_bad_key_says_so(anonymous_client):
     form = anonymous_client.get("/login")
-    assert form.status_code == 200 and '<form method="get" action="/login">' in form.text
-    assert 'id="login-error" hidden' in form.text
-    bad = anonymous_client.get("/login?key=mvk_wrong", follow_redirects=False)
-    assert bad.status_code == 401 and 'id="login-error"' in bad.text
-    assert 'id="login-error" hidden' not in bad.text and "set-cookie" not in bad.headers
+    assert form.status_code == 200 and '<form method="post" action="/login">' in form.text
+    assert 'method="get"' not in form.text  # the form never puts the key in a URL
+    assert 'id="login-error" hidden' in form.text and 'id="login-confirm" hidden' in form.text
+    for bad in (
+        anonymous_client.get("/login?key=mvk_wrong", follow_redirects=False),
+        _post_login(anonymous_client, "mvk_wrong"),
+    ):
+        assert bad.status_code == 401 and 'id="login-error"' in bad.text
+        assert 'id="login-error" hidden' not in bad.text and "set-cookie" not in bad.headers
+        assert 'id="login-confirm" hidden' in bad.text  # no holder named
+    r = anonymous_client.post("/login", data={}, headers=SAME_ORIGIN)
+    assert r.status_code == 422 and r.json()["detail"][0]["path"] == "key"
+
+
+def test_a_sign_in_link_shows_whose_key_it_is_and_signs_nothing_in(client):
+    """Before: GET /login?key=KEY set the session at once, so any page could sign a
+    visitor's browser into the attacker's key (an <img> or a link was enough)."""
+    key = new_key(client, "engineer", "Ann <b>&</b>")
+    browser = TestClient(client.app)
+    r = browser.get(f"/login?key={key}", follow_redirects=False)
+    assert r.status_code == 200 and "set-cookie" not in r.headers
+    assert r.headers["cache-control"] == "no-store"
+    assert 'id="login-confirm"' in r.text and 'id="login-confirm" hidden' not in r.text
+    assert "Ann &lt;b&gt;&amp;&lt;/b&gt;" in r.text and "<b>&</b>" not in r.text  # escaped
+    assert '<strong id="login-role">engineer</strong>' in r.text
+    assert f'name="key" value="{key}"' in r.text and '<button type="submit"' in r.text
+    assert "<script>" not in r.text  # the CSP refuses inline script: login.js drops the query
+    assert re.search(r'<script type="module" src="/static/[0-9a-f]{12}/js/login.js">', r.text)
+    assert browser.get("/api/whoami").status_code == 401  # not signed in
+    assert _post_login(browser, key).status_code == 303  # the page's button
+    assert browser.get("/api/whoami").json()["name"] == "Ann <b>&</b>"
+
+
+@pytest.mark.parametrize(
+    "headers",
+    [
+        {},  # neither header: not the sign-in page of a browser
+        {"Origin": "http://attacker.example"},
+        {"Origin": "null"},
+        {"Origin": "http://testserver.attacker.example"},
+        {"Sec-Fetch-Site": "cross-site", "Origin": "http://attacker.example"},
+        {"Sec-Fetch-Site": "same-site"},
+    ],
+)
+def test_a_cross_site_sign_in_post_is_refused(client, headers):
+    key = new_key(client, "viewer", "victim's key")
+    browser = TestClient(client.app)
+    r = _post_login(browser, key, headers)
+    assert r.status_code == 403, r.text
+    assert r.json()["detail"][0]["path"] == "Origin" and "sign-in page" in r.json()["message"]
+    assert "set-cookie" not in r.headers and browser.get("/api/whoami").status_code == 401
+
+
+def test_a_same_origin_sign_in_post_is_accepted(tmp_path):
+    """Origin equal to the request's own (scheme and Host) or PUBLIC_URL's (behind a
+    proxy that rewrites Host), or Sec-Fetch-Site: same-origin."""
+    with make_client(tmp_path, public_url="https://vib.plant.example/") as client:
+        key = new_key(client, "viewer")
+        for headers in (
+            {"Origin": "http://testserver"},
+            {"Origin": "https://vib.plant.example"},
+            {"Sec-Fetch-Site": "same-origin"},
+        ):
+            browser = TestClient(client.app)
+            assert _post_login(browser, key, headers).status_code == 303, headers
+            assert browser.get("/api/whoami").status_code == 200
 
 
 def test_a_cookie_write_needs_the_csrf_token(client):
@@ -456,9 +527,13 @@ def _token(app_client: TestClient, window_s: float = 60.0, now: datetime | None 
 def _signs_in(app_client: TestClient, token: str) -> bool:
     """Whether /login?key=TOKEN opens a session of the local user (a fresh browser)."""
     browser = TestClient(app_client.app)
-    r = browser.get(f"/login?key={token}", follow_redirects=False)
+    shown = browser.get(f"/login?key={token}", follow_redirects=False)  # claims nothing
+    r = _post_login(browser, token)
     if r.status_code == 401:
+        assert shown.status_code == 401 and 'id="login-confirm" hidden' in shown.text
         return False
+    holder = f'<strong id="login-holder">{auth.LOCAL_NAME}</strong>'
+    assert shown.status_code == 200 and holder in shown.text
     assert r.status_code == 303, r.text
     me = browser.get("/api/whoami").json()
     assert me["name"] == auth.LOCAL_NAME and me["role"] == "admin" and me["via"] == "session"

@@ -104,8 +104,7 @@ def shared_context(playwright, server, admin_key, tmp_path_factory) -> Iterator[
         str(tmp_path_factory.mktemp("profile")), executable_path=CHROMIUM, args=ARGS,
         viewport=VIEWPORT, accept_downloads=True,
     )  # fmt: skip
-    r = context.request.get(f"{server}/login?key={admin_key}", max_redirects=0)
-    assert r.status == 303, r.text()
+    post_sign_in(context, server, admin_key)
     yield context
     context.close()
 
@@ -129,18 +128,27 @@ def watch_errors(pg) -> list[str]:
 
 
 def sign_in(pg, server: str, key: str) -> None:
-    """Sign the page's browser context in through /login, as a person would."""
+    """Sign the page's browser context in through a sign-in link, as a person would: the
+    link's page names the key's holder, its Sign in button signs in."""
+    pg.goto(f"{server}/login?key={key}")
     with pg.expect_navigation(url=f"{server}/"):
-        pg.goto(f"{server}/login?key={key}")
+        pg.get_by_role("button", name="Sign in").click()
+
+
+def post_sign_in(context, server: str, key: str) -> None:
+    """The sign-in page's POST through the context's own request client (it shares the
+    context's cookies), with the Origin a browser sends from that page."""
+    r = context.request.post(
+        f"{server}/login", form={"key": key}, headers={"Origin": server}, max_redirects=0
+    )
+    assert r.status == 303, r.text()
 
 
 def signed_in_context(browser, server: str, key: str, **options):
-    """A new browser context with a session: ``GET /login?key=`` through the context's own
-    request client (it shares the context's cookies), so no page renders the app for the
-    sign-in alone. Tests of the sign-in itself use :func:`sign_in`."""
+    """A new browser context with a session (:func:`post_sign_in`), so no page renders
+    for the sign-in alone. Tests of the sign-in itself use :func:`sign_in`."""
     context = browser.new_context(**options)
-    r = context.request.get(f"{server}/login?key={key}", max_redirects=0)
-    assert r.status == 303, r.text()
+    post_sign_in(context, server, key)
     return context
 
 

@@ -137,6 +137,51 @@ def test_signing_in_with_the_form_and_out(browser, server, admin_key):
     context.close()
 
 
+def test_a_sign_in_link_asks_first_and_leaves_no_key_in_the_history(browser, server, admin_key):
+    """The printed link's page names the holder and signs in only on its button; the key
+    leaves the address bar and the history at once (login.js, no inline script)."""
+    context, _ = _context(browser)
+    pg = context.new_page()
+    errors = watch_errors(pg)
+    pg.goto(f"{server}/login?key={admin_key}")
+    expect(pg.locator("#login-holder")).to_have_text("browser tests")
+    expect(pg.locator("#login-role")).to_have_text("admin")
+    pg.wait_for_function("() => window.location.search === ''")
+    assert pg.url == f"{server}/login" and admin_key not in pg.evaluate("window.location.href")
+    assert [c["name"] for c in context.cookies()] == []  # nothing signed in yet
+    with pg.expect_navigation(url=f"{server}/"):
+        pg.get_by_role("button", name="Sign in").click()
+    expect(pg.locator("#whoami")).to_have_text("browser tests (admin)")
+    pg.go_back()
+    pg.wait_for_url(f"{server}/login")  # the history holds /login, not the key
+    assert pg.evaluate("window.__csp") == [] and errors == []
+    context.close()
+
+
+ATTACK = """<!doctype html><title>prize</title><form method="post" action="{url}">
+<input name="key" value="{key}"><button>Claim your prize</button></form>"""
+
+
+def test_a_cross_site_form_cannot_sign_a_browser_in(browser, server, admin_key):
+    """Login CSRF: a page of another site posting the attacker's key to /login is refused
+    (403: its Origin is not the service's), and a link to /login?key= signs nothing in."""
+    context, _ = _context(browser)
+    page = ATTACK.format(url=f"{server}/login", key=admin_key)
+    context.route(
+        "http://attacker.example/**", lambda r: r.fulfill(body=page, content_type="text/html")
+    )
+    pg = context.new_page()
+    pg.goto("http://attacker.example/prize")
+    with pg.expect_response(f"{server}/login") as answer:
+        pg.get_by_role("button", name="Claim your prize").click()
+    assert answer.value.status == 403
+    assert "sign-in page" in answer.value.json()["message"]
+    pg.goto(f"{server}/login?key={admin_key}", referer="http://attacker.example/")
+    expect(pg.get_by_role("button", name="Sign in")).to_be_visible()
+    assert not [c for c in context.cookies() if c["name"] == "mv_session"]
+    context.close()
+
+
 def test_history_and_snapshots_show_who_made_them(page, server, machine, api):
     page.get_by_label("body 1 mass, kg").fill("395")
     page.click("#save")

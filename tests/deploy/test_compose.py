@@ -549,9 +549,16 @@ def _exercise(doc: dict[str, Any], apps: list[Process], ports: list[int], work: 
     # nginx sends it (a replica's start does not void the other's)
     links = [link for p in apps for link in SIGNIN_URL.findall(p.output())]
     assert len(links) == len(apps), [p.output()[-2000:] for p in apps]
+    # the link's page, then its Sign in button: the key in a POST body, with the Origin of
+    # the page as the browser saw it (PUBLIC_URL: nginx passes the Host without its port)
+    public = services["app"]["environment"]["PUBLIC_URL"]
     for link in links:
         url = httpx.URL(link)
-        r = httpx.get(f"{bases[0]}{url.raw_path.decode()}", headers={"Host": NGINX_HOST})
+        shown = httpx.get(f"{bases[0]}{url.raw_path.decode()}", headers={"Host": NGINX_HOST})
+        assert shown.status_code == 200 and "local user" in shown.text, f"{link}: void"
+        key = url.params["key"]
+        headers = {"Host": NGINX_HOST, "Origin": public}
+        r = httpx.post(f"{bases[0]}/login", data={"key": key}, headers=headers)
         assert r.status_code == 303, f"{link}: {r.status_code}, void"
     # the image's code is what runs: `app` imported from /srv, not from the repository
     probe = subprocess.run(

@@ -14,6 +14,7 @@ from tests.live_server import (
     SIGNIN_URL,
     create_key,
     healthy,
+    link_sign_in,
     live_server,
     poll,
     server_output,
@@ -50,24 +51,27 @@ def test_first_start_prints_a_sign_in_link_that_works_once(tmp_path):
         url = match.group(0)
         assert url.startswith(srv.base + "/login?key=")
         assert httpx.get(f"{srv.base}/api/machines", timeout=10).status_code == 401
-        first = httpx.get(url, timeout=10)
+        shown = httpx.get(url, timeout=10)  # the link's page: whose it is, a Sign in button
+        assert shown.status_code == 200 and "local user" in shown.text
+        assert "mv_session" not in shown.cookies
+        first = link_sign_in(url)
         assert first.status_code == 303 and first.headers["location"] == "/"
         with httpx.Client(base_url=srv.base, cookies=first.cookies, timeout=10) as browser:
             me = browser.get("/api/whoami").json()
             assert me["role"] == "admin" and me["via"] == "session"
-        again = httpx.get(url, timeout=10)
+        again = link_sign_in(url)
         assert again.status_code == 401 and "mv_session" not in again.cookies
 
 
 def _signs_in_once(link: str) -> None:
     """The link opens a session of the local admin, and a second time it is refused."""
-    first = httpx.get(link, timeout=10)
+    first = link_sign_in(link)
     assert first.status_code == 303, f"{link}: {first.status_code}"
     base = link.split("/login?")[0]
     with httpx.Client(base_url=base, cookies=first.cookies, timeout=10) as browser:
         me = browser.get("/api/whoami").json()
         assert me["name"] == "local user" and me["role"] == "admin" and me["via"] == "session"
-    assert httpx.get(link, timeout=10).status_code == 401
+    assert link_sign_in(link).status_code == 401
 
 
 def _started(
