@@ -83,6 +83,8 @@ clean:
 	rm -rf $(VENV) .pytest_cache .mypy_cache .ruff_cache .hypothesis
 
 # serves on http://127.0.0.1:8000; the app migrates the database and seeds FD-3 at start;
-# on the first start (no API key yet) it prints a one-time sign-in link
+# on the first start (no API key yet) it prints a one-time sign-in link. No Server header
+# (--no-server-header); the access log shows every key=… as key=[redacted] (app/logs.py)
 run: $(STAMP)
-	PUBLIC_URL=http://$(HOST):$(PORT) $(BIN)/uvicorn app.main:app --host $(HOST) --port $(PORT)
+	PUBLIC_URL=http://$(HOST):$(PORT) $(BIN)/uvicorn app.main:app --host $(HOST) --port $(PORT) \
+		--no-server-header

@@ -86,9 +86,16 @@ configs:
   nginx:
     # nginx resolves "app" to both replicas and spreads requests over them
     content: |
+      # no key in the log: the access log names the path ($$uri) without its query, so a
+      # sign-in link's key (/login?key=…) is never written, nor a Referer; /login's error
+      # log (which would quote the request line) keeps only crit
+      log_format nokeys '$$remote_addr - $$remote_user [$$time_local] '
+                        '"$$request_method $$uri $$server_protocol" $$status $$body_bytes_sent '
+                        '"$$http_user_agent" $$request_time';
       upstream app { server app:8000; }
       server {
         listen 8000;
+        access_log /var/log/nginx/access.log nokeys;
         # the app's largest request is an upload (MAX_UPLOAD_BYTES, 64 MB): the app, not
         # nginx, refuses what is over it, in its error format
         client_max_body_size 64m;
@@ -96,6 +103,11 @@ configs:
           proxy_pass http://app;
           proxy_set_header Host $$host;
           proxy_read_timeout 180s;
+        }
+        location = /login {
+          error_log /var/log/nginx/error.log crit;
+          proxy_pass http://app;
+          proxy_set_header Host $$host;
         }
       }
 

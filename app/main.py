@@ -13,6 +13,7 @@ from fastapi.middleware.cors import CORSMiddleware
 from sqlalchemy.exc import OperationalError
 from sqlalchemy.orm import Session
 
+from app import logs
 from app.api import (
     alarms,
     analysis,
@@ -58,6 +59,7 @@ from app.services.jobs import backend as job_backend
 from app.services.machines import seed_presets
 
 log = logging.getLogger("app")
+logs.install()  # uvicorn has configured its logging by the time it imports this module
 
 
 DESCRIPTION = """Structural dynamics of machines as rigid bodies on spring-dampers.
@@ -192,7 +194,7 @@ def _add_middleware(app: FastAPI, settings: Settings) -> None:
             expose_headers=["ETag", "Location"],
         )
     app.add_middleware(TrustedHost, allowed_hosts=settings.allowed_hosts)
-    app.add_middleware(SecurityHeaders)
+    app.add_middleware(SecurityHeaders, hsts=settings.cookie_secure)
 
 
 def create_app(settings: Settings | None = None) -> FastAPI:

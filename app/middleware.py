@@ -106,11 +106,17 @@ class TrustedHost:
         await self.app(scope, receive, send)
 
 
-class SecurityHeaders:
-    """CSP, nosniff, frame and referrer policy on every response, errors and files too."""
+#: HSTS for a service behind HTTPS (``COOKIE_SECURE`` on): a year, subdomains too
+HSTS = (b"strict-transport-security", b"max-age=31536000; includeSubDomains")
 
-    def __init__(self, app: ASGIApp) -> None:
+
+class SecurityHeaders:
+    """CSP, nosniff, frame and referrer policy on every response, errors and files too;
+    with ``hsts`` (the service is behind HTTPS) also Strict-Transport-Security."""
+
+    def __init__(self, app: ASGIApp, hsts: bool = False) -> None:
         self.app = app
+        self.headers = [*SECURITY_HEADERS, HSTS] if hsts else SECURITY_HEADERS
 
     async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
         if scope["type"] != "http":
@@ -120,7 +126,7 @@ class SecurityHeaders:
         async def with_headers(message: Message) -> None:
             if message["type"] == "http.response.start":
                 names = {k.lower() for k, _ in message.get("headers", [])}
-                extra = [(k, v) for k, v in SECURITY_HEADERS if k not in names]
+                extra = [(k, v) for k, v in self.headers if k not in names]
                 message = {**message, "headers": [*message.get("headers", []), *extra]}
             await send(message)
 

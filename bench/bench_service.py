@@ -61,7 +61,7 @@ def server(settings: dict[str, str] | None = None) -> Iterator[tuple[str, dict[s
     ).stdout.strip()  # fmt: skip
     proc = subprocess.Popen(
         [sys.executable, "-m", "uvicorn", "app.main:app", "--port", str(port),
-         "--log-level", "warning"], cwd=ROOT, env=env,
+         "--log-level", "warning", "--no-server-header"], cwd=ROOT, env=env,
     )  # fmt: skip
     base = f"http://127.0.0.1:{port}"
     try:

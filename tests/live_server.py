@@ -49,13 +49,14 @@ def start_server(
     workers: int = 1,
     env: Mapping[str, str] | None = None,
     port: int | None = None,
+    log_level: str = "warning",
 ) -> tuple[subprocess.Popen[bytes], str]:
     """Start uvicorn on the SQLite file ``database`` (in its own process group) without
     waiting; returns the process and the base URL. Its output goes to a file beside the
     database (a pipe nobody reads could fill up and block the server). ``DATABASE_URL`` in
     ``env`` puts it on another database (PostgreSQL), the log still beside ``database``.
     ``port``: a given one (to start a server again where a page expects it), else a free
-    one."""
+    one. ``log_level`` "info" keeps uvicorn's access log in that file."""
     port = port or free_port()
     base = f"http://127.0.0.1:{port}"
     environment = (
@@ -69,7 +70,8 @@ def start_server(
     with log.open("wb") as out:
         proc = subprocess.Popen(
             [sys.executable, "-m", "uvicorn", "app.main:app", "--host", "127.0.0.1",
-             "--port", str(port), "--log-level", "warning", "--workers", str(workers)],
+             "--port", str(port), "--log-level", log_level, "--workers", str(workers),
+             "--no-server-header"],
             env=environment, cwd=ROOT, stdout=out, stderr=subprocess.STDOUT,
             start_new_session=True,
         )  # fmt: skip
@@ -155,9 +157,10 @@ def live_server(
     timeout: float = 60.0,
     workers: int = 1,
     env: Mapping[str, str] | None = None,
+    log_level: str = "warning",
 ) -> Iterator[Server]:
     """Start uvicorn on ``database``, wait for /api/health, yield the server, stop it."""
-    proc, base = start_server(database, workers, env)
+    proc, base = start_server(database, workers, env, log_level=log_level)
     try:
         wait_until(lambda: healthy(base), proc, "/api/health answered", timeout)
         yield Server(base, _LOGS[proc.pid])

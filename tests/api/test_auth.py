@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import hashlib
+import logging
 import os
 import re
 import sqlite3
@@ -20,7 +21,7 @@ from fastapi.testclient import TestClient
 from sqlalchemy import select
 from sqlalchemy.exc import IntegrityError
 
-from app import admin
+from app import admin, logs
 from app.config import Settings
 from app.db.models import ApiKeyRow, Base
 from app.errors import Conflict
@@ -761,3 +762,35 @@ def test_docs_assets_are_served_locally(anonymous_client):
         assert r.status_code == 200 and len(r.content) > 100_000
     assert anonymous_client.get("/vendor/swagger-ui.css").status_code == 200
     assert anonymous_client.get("/vendor/../app/main.py").status_code == 404
+
+
+def test_hsts_only_when_cookies_are_secure(tmp_path, client):
+    """COOKIE_SECURE says the service is behind HTTPS: then browsers are told to use HTTPS
+    only (before: no Strict-Transport-Security at all)."""
+    assert "strict-transport-security" not in client.get("/api/health").headers
+    with make_client(tmp_path / "secure", cookie_secure=True) as secure:
+        for path in ("/api/health", "/login", "/static/nothing.css"):
+            r = secure.get(path)
+            assert r.headers["strict-transport-security"] == "max-age=31536000; includeSubDomains"
+
+
+@pytest.mark.parametrize(
+    ("line", "logged"),
+    [
+        ("/login?key=mvk_secret", "/login?key=[redacted]"),
+        ("/login?a=1&key=mvk_secret&b=2", "/login?a=1&key=[redacted]&b=2"),
+        ("/x?KEY=s1&api_key=s2", "/x?KEY=[redacted]&api_key=[redacted]"),
+        ("/login", "/login"),
+    ],
+)
+def test_the_access_log_redacts_keys(caplog, line, logged):
+    """uvicorn's access logger (its message and arguments, as it logs them) shows no key."""
+    logs.install()
+    logs.install()  # idempotent: one filter
+    access = logging.getLogger("uvicorn.access")
+    assert sum(isinstance(f, logs.RedactKeys) for f in access.filters) == 1
+    with caplog.at_level(logging.INFO, logger="uvicorn.access"):
+        access.info('%s - "%s %s HTTP/%s" %d', "127.0.0.1:5", "GET", line, "1.1", 200)
+    (record,) = caplog.records
+    assert record.getMessage() == f'127.0.0.1:5 - "GET {logged} HTTP/1.1" 200'
+    assert len(record.args) == 5  # uvicorn's access formatter unpacks them

@@ -185,6 +185,7 @@ def serious_violations(pg) -> list[str]:
     ("page_path", "signed_in"),
     [
         ("/login", False),
+        ("/login?key={key}", False),  # a sign-in link's page: whose key, and its button
         ("/machines/{machine}/report", True),
     ],
 )
@@ -201,11 +202,11 @@ def test_axe_finds_no_serious_or_critical_violation_on_the_other_pages(
     )
     try:
         pg = context.new_page()
-        pg.goto(server + page_path.format(machine=machine["id"]))
+        pg.goto(server + page_path.format(machine=machine["id"], key=admin_key))
         if signed_in:
             pg.wait_for_selector("body[data-state=ready]", timeout=60_000)
         else:
-            expect(pg.locator("input").first).to_be_visible()
+            expect(pg.get_by_role("button", name="Sign in")).to_be_visible()
         pg.add_script_tag(path=str(AXE))
         found = serious_violations(pg)
         assert found == [], "\n".join(found)

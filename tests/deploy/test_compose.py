@@ -255,7 +255,7 @@ def test_nginx_forwards_to_the_app_service_on_the_port_the_image_serves() -> Non
     conf = interpolated(doc["configs"]["nginx"]["content"])
     (upstream,) = re.findall(r"upstream\s+(\S+)\s*\{\s*server\s+([^:\s;]+):(\d+)\s*;\s*\}", conf)
     name, host, port = upstream
-    assert re.findall(r"proxy_pass\s+http://([^;/\s]+)\s*;", conf) == [name]
+    assert set(re.findall(r"proxy_pass\s+http://([^;/\s]+)\s*;", conf)) == {name}
     assert "proxy_set_header Host $host;" in conf  # the client's host, checked by the app
     assert host == "app" and host in doc["services"]  # Docker's DNS: every replica of it
     cmd = image_cmd()
@@ -273,6 +273,30 @@ def test_nginx_forwards_to_the_app_service_on_the_port_the_image_serves() -> Non
     allowed = env["ALLOWED_HOSTS"].split(",")
     assert httpx.URL(env["PUBLIC_URL"]).host == NGINX_HOST
     assert {NGINX_HOST, "127.0.0.1"} <= set(allowed)
+
+
+def test_nginx_logs_no_key() -> None:
+    """The proxy's access log format names the path without its query (no $request, $args,
+    $request_uri, $query_string, nor the Referer), so /login?key=… leaves no key there,
+    and /login's error log (which quotes a failed request's line) keeps only crit."""
+    conf = interpolated(compose()["configs"]["nginx"]["content"])
+    ((name, fmt),) = re.findall(r"log_format\s+(\S+)\s+((?:'[^']*'\s*)+);", conf)
+    assert "$uri" in fmt and "$request_method" in fmt
+    for leaky in (
+        "$request ",
+        '$request"',
+        "$request_uri",
+        "$args",
+        "$query_string",
+        "$http_referer",
+    ):
+        assert leaky not in fmt, leaky
+    assert re.findall(r"access_log\s+(\S+)\s+(\S+)\s*;", conf) == [
+        ("/var/log/nginx/access.log", name)
+    ]
+    (login,) = re.findall(r"location\s+=\s+/login\s*\{([^}]*)\}", conf)
+    assert re.search(r"error_log\s+\S+\s+crit\s*;", login)
+    assert "proxy_pass http://app;" in login and "proxy_set_header Host $host;" in login
 
 
 def setting(env: dict[str, Any], name: str) -> float:

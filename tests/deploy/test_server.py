@@ -43,6 +43,29 @@ def test_uvicorn_serves_the_api(tmp_path):
 
 
 @pytest.mark.slow  # starts uvicorn in a process of its own
+def test_the_real_server_logs_no_key_names_no_server_and_sends_hsts(tmp_path):
+    """uvicorn as the project starts it, its access log on: a sign-in link's key and a key
+    put in any query are logged as key=[redacted] (before: the whole URL, key included);
+    no ``server: uvicorn`` header; HSTS with COOKIE_SECURE on."""
+    db = tmp_path / "server.db"
+    key = create_key(db, "viewer", "logged")
+    env = {"COOKIE_SECURE": "true"}
+    with live_server(db, env=env, log_level="info") as srv:
+        shown = httpx.get(f"{srv.base}/login?key={key}", timeout=10)
+        assert shown.status_code == 200 and "logged" in shown.text
+        stray = httpx.get(f"{srv.base}/api/machines?x=1&key={key}&y=2", timeout=10)
+        assert stray.status_code == 401
+        for r in (shown, stray):
+            assert "server" not in r.headers, r.headers.get("server")
+            assert r.headers["strict-transport-security"] == "max-age=31536000; includeSubDomains"
+        poll(lambda: "/api/machines?x=1" in srv.output(), "the access log's lines", 30)
+        out = srv.output()
+        assert key not in out and key[:12] not in out
+        assert '"GET /login?key=[redacted] HTTP/1.1" 200' in out, out
+        assert '"GET /api/machines?x=1&key=[redacted]&y=2 HTTP/1.1" 401' in out, out
+
+
+@pytest.mark.slow  # starts uvicorn in a process of its own
 def test_first_start_prints_a_sign_in_link_that_works_once(tmp_path):
     """As Jupyter does: a fresh database, no key; the printed URL signs a browser in once."""
     with live_server(tmp_path / "fresh.db") as srv:
