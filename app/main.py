@@ -57,6 +57,7 @@ from app.services.auth import first_start_token
 from app.services.demo import seed_demo_history
 from app.services.jobs import backend as job_backend
 from app.services.machines import seed_presets
+from app.services.status import judge_unjudged
 
 log = logging.getLogger("app")
 logs.install()  # uvicorn has configured its logging by the time it imports this module
@@ -71,7 +72,8 @@ snapshots, and get Plotly charts. SI units throughout. Every error answers
 
 **Authentication.** Every call but `GET /api/health` sends `Authorization: Bearer KEY`
 (create keys with `python -m app.admin create-key --name NAME --role ROLE` or
-`POST /api/keys`); a browser signs in at `/login?key=KEY` and then sends its session cookie,
+`POST /api/keys`); a browser signs in at `/login` (a sign-in link `/login?key=KEY` shows whose
+key it is and a Sign in button) and then sends its session cookie,
 plus `X-CSRF-Token` (the `mv_csrf` cookie) on state-changing requests. Roles:
 **viewer** reads and runs analyses that store nothing; **engineer** also creates and edits
 machines, snapshots and measured data; **admin** also deletes and manages keys. Each
@@ -208,6 +210,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     async def lifespan(_: FastAPI) -> AsyncIterator[None]:
         # atomic and serialised across workers: see app.db.migrate
         migrate(settings.database_url, seed=_seed(settings))
+        # the machines never judged (a seeded demo history): judged once, here, not on a read
+        judge_unjudged(session_factory, settings)
         if settings.signin_link_at_start:
             _print_signin_link(settings, session_factory)
         workers.start(settings)

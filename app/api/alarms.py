@@ -130,26 +130,21 @@ async def remove_limit(
 @router.get(
     "/api/machines/{machine_id}/status",
     response_model=StatusOut,
-    responses=errors(404, 422, 503),
+    responses=errors(404),
     summary="The machine's status (ok | warning | alarm) with the reasons in words",
     dependencies=[VIEWER],
 )
-async def get_status(
-    machine_id: MachineId, session: SessionDep, settings: SettingsDep, factory: SessionFactoryDep
-) -> StatusOut:
-    row = await run_in_threadpool(status.update_status, session, settings, factory, machine_id)
-    return _status_out(row)
+def get_status(machine_id: MachineId, session: SessionDep) -> StatusOut:
+    """The stored status, judged when its inputs last changed: reading it writes nothing."""
+    return _status_out(status.read_status(session, machine_id))
 
 
 @router.get(
     "/api/fleet",
     response_model=list[FleetRow],
-    responses=errors(503),
     summary="Every machine: status, last measurement, worst severity zone, worn elements",
     dependencies=[VIEWER],
 )
-async def get_fleet(
-    session: SessionDep, settings: SettingsDep, factory: SessionFactoryDep
-) -> list[FleetRow]:
-    rows = await run_in_threadpool(fleet.fleet, session, settings, factory)
-    return [FleetRow.model_validate(r) for r in rows]
+def get_fleet(session: SessionDep) -> list[FleetRow]:
+    """Every machine's stored status and latest data: reading it writes nothing."""
+    return [FleetRow.model_validate(r) for r in fleet.fleet(session)]

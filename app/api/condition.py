@@ -13,7 +13,7 @@ from pydantic_core import PydanticCustomError
 from app.dynamics import ModelError
 from app.schemas import CompareOut, IdentificationOut, IdentifyRequest, SnapshotOut, TrendOut
 from app.schemas.machine import bounded_json
-from app.services import condition, identification
+from app.services import condition, identification, snapshots
 from app.services.compute import dumps
 from app.services.measured import parse_measured_csv
 from app.services.offer import Accepted
@@ -116,6 +116,7 @@ async def put_measured(
     request: Request,
     session: SessionDep,
     settings: SettingsDep,
+    factory: SessionFactoryDep,
     actor: ActorDep,
     overwrite: Annotated[
         bool, Query(description="replace measured data already stored (else 409)")
@@ -144,9 +145,10 @@ async def put_measured(
     except PydanticCustomError as err:
         raise ModelError.single("body", str(err)) from None
     row = await run_in_threadpool(
-        condition.set_measured,
+        snapshots.store_measured,
         session,
         settings,
+        factory,
         snapshot_id,
         measured,
         actor,

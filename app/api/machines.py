@@ -27,7 +27,17 @@ from app.schemas import (
 from app.services import analysis, machines, revisions, snapshots
 
 from .common import MachineId, RevisionNumber, errors
-from .deps import ADMIN, ENGINEER, VIEWER, ActorDep, SessionDep, SettingsDep, ViewerOffer, json_text
+from .deps import (
+    ADMIN,
+    ENGINEER,
+    VIEWER,
+    ActorDep,
+    SessionDep,
+    SessionFactoryDep,
+    SettingsDep,
+    ViewerOffer,
+    json_text,
+)
 from .jobs import ACCEPTED, answer
 
 router = APIRouter(prefix="/api/machines", tags=["machines"])
@@ -276,9 +286,10 @@ def create_snapshot(
     response: Response,
     session: SessionDep,
     settings: SettingsDep,
+    factory: SessionFactoryDep,
     actor: ActorDep,
 ) -> SnapshotOut:
-    row = snapshots.create_snapshot(session, settings, machine_id, snapshot, actor)
+    row = snapshots.create_snapshot(session, settings, factory, machine_id, snapshot, actor)
     response.headers["Location"] = f"/api/snapshots/{row.id}"
     return snapshot_detail(row)
 

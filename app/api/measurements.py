@@ -13,7 +13,16 @@ from app.services import measurements
 from app.services.offer import Accepted
 
 from .common import SnapshotId, errors
-from .deps import ENGINEER, VIEWER, ActorDep, EngineerOffer, SessionDep, SettingsDep, json_text
+from .deps import (
+    ENGINEER,
+    VIEWER,
+    ActorDep,
+    EngineerOffer,
+    SessionDep,
+    SessionFactoryDep,
+    SettingsDep,
+    json_text,
+)
 from .jobs import ACCEPTED, accepted
 
 router = APIRouter(prefix="/api/snapshots", tags=["measurements"])
@@ -42,6 +51,7 @@ async def upload(
     ],
     session: SessionDep,
     settings: SettingsDep,
+    factory: SessionFactoryDep,
     actor: ActorDep,
     speed_rpm: Annotated[
         float | None,
@@ -53,6 +63,7 @@ async def upload(
         measurements.store_measurements,
         session,
         settings,
+        factory,
         snapshot_id,
         contents,
         actor,

@@ -8,7 +8,7 @@ from app.schemas import SnapshotOut
 from app.services import snapshots
 
 from .common import SnapshotId, errors
-from .deps import ADMIN, VIEWER, SessionDep
+from .deps import ADMIN, VIEWER, SessionDep, SessionFactoryDep, SettingsDep
 from .machines import snapshot_detail
 
 router = APIRouter(prefix="/api/snapshots", tags=["snapshots"])
@@ -26,6 +26,9 @@ def get_snapshot(snapshot_id: SnapshotId, session: SessionDep) -> SnapshotOut:
 
 
 @router.delete("/{snapshot_id}", status_code=204, responses=errors(404), dependencies=[ADMIN])
-def delete_snapshot(snapshot_id: SnapshotId, session: SessionDep) -> Response:
-    snapshots.delete_snapshot(session, snapshot_id)
+def delete_snapshot(
+    snapshot_id: SnapshotId, session: SessionDep, settings: SettingsDep, factory: SessionFactoryDep
+) -> Response:
+    """Delete the snapshot; its machine's status is re-judged without it."""
+    snapshots.delete_snapshot(session, settings, factory, snapshot_id)
     return Response(status_code=204)

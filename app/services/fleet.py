@@ -6,14 +6,13 @@ from typing import Any
 
 from sqlalchemy.orm import Session
 
-from app.config import Settings
-from app.db.session import SessionFactory
 from app.dynamics.identify import confident_groups
+from app.store.alarms import statuses
 from app.store.machines import list_machines
 from app.store.measurements import last_measurement, latest_running
 from app.store.snapshots import latest_snapshot
 
-from .status import update_status
+from .status import unjudged
 
 #: "worn": an identifiable group whose whole 95 % interval lies below this stiffness
 #: factor, i.e. more than 5 % softer than new with confidence (a 1 % change found with
@@ -30,13 +29,15 @@ def worn_elements(report: dict[str, Any] | None) -> list[str]:
     ]
 
 
-def fleet(session: Session, settings: Settings, factory: SessionFactory) -> list[dict[str, Any]]:
-    """One row per machine (FleetRow), by name; each status is re-evaluated."""
+def fleet(session: Session) -> list[dict[str, Any]]:
+    """One row per machine (FleetRow), by name, with its stored status: reads only (the
+    status is judged when its inputs change, app.services.status)."""
     with session.begin():
-        machines = [(m.id, m.name) for m in list_machines(session)]
+        machines = [(m.id, m.name, m.created_at) for m in list_machines(session)]
+        stored = statuses(session)
     rows = []
-    for machine_id, name in sorted(machines, key=lambda m: m[1].casefold()):
-        status = update_status(session, settings, factory, machine_id)
+    for machine_id, name, created in sorted(machines, key=lambda m: m[1].casefold()):
+        status = stored.get(machine_id) or unjudged(machine_id, created)
         with session.begin():
             last_run = latest_running(session, machine_id)
             ident = latest_snapshot(session, machine_id, identified=True)

@@ -23,6 +23,7 @@ from sqlalchemy.orm import Session
 
 from app.config import Settings
 from app.db.models import MeasurementRow
+from app.db.session import SessionFactory
 from app.dynamics import Issue, Machine, ModelError
 from app.dynamics.ema import EmaSettings
 from app.dynamics.identify import Measured
@@ -38,6 +39,7 @@ from app.store.snapshots import snapshot_title
 from . import limits, workers
 from .offer import Accepted, Offer
 from .snapshots import get_snapshot
+from .status import update_status
 
 Kind = str  # "frf" | "running"
 
@@ -220,19 +222,23 @@ def decode_records(row: MeasurementRow) -> list[TimeRecord]:
 def store_measurements(
     session: Session,
     settings: Settings,
+    factory: SessionFactory,
     snapshot_id: int,
     files: Sequence[tuple[str, bytes]],
     actor: str,
     speed_rpm: float | None = None,
 ) -> list[MeasurementRow]:
     """Parse and check every file against the snapshot's revision, then store them all in
-    one transaction; ``speed_rpm`` is the drive speed given with running records."""
+    one transaction, and re-judge the machine's status; ``speed_rpm`` is the drive speed
+    given with running records."""
     snap = get_snapshot(session, snapshot_id)
     machine = machine_of(session, snap, settings)
     parsed = parse_files(files, machine, settings)
     with session.begin():
         snapshot_row(session, snapshot_id)  # not deleted meanwhile
-        return insert_measurements(session, snapshot_id, parsed, actor, speed_rpm)
+        rows = insert_measurements(session, snapshot_id, parsed, actor, speed_rpm)
+    update_status(session, settings, factory, snap.machine_id)
+    return rows
 
 
 def insert_measurements(

@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 from sqlalchemy.orm import Session
 
 from app.config import Settings
 from app.db.models import SnapshotRow
+from app.db.session import SessionFactory
 from app.dynamics import ModelError, apply_condition
 from app.dynamics.identify import Measured
 from app.schemas import SnapshotCreate
@@ -13,13 +16,21 @@ from app.store import snapshots
 from app.store.machines import get_revision, machine_of
 
 from .analysis import exact_modal
+from .condition import set_measured
 from .measured import parse_measured_csv
+from .status import update_status
 
 
 def create_snapshot(
-    session: Session, settings: Settings, machine_id: int, req: SnapshotCreate, created_by: str
+    session: Session,
+    settings: Settings,
+    factory: SessionFactory,
+    machine_id: int,
+    req: SnapshotCreate,
+    created_by: str,
 ) -> SnapshotRow:
-    """Compute the modal results (exact) of the machine in the condition and store both;
+    """Compute the modal results (exact) of the machine in the condition and store both,
+    then re-judge the machine's status (the latest snapshot is one of its inputs);
     ``created_by`` is the audit label (it also signs the measured data given with it).
     Nothing is stored when any step fails (NotFound if the machine went meanwhile)."""
     with session.begin():
@@ -38,6 +49,7 @@ def create_snapshot(
         row = snapshots.insert_snapshot(
             session, machine_id, rev.id, req, condition, measured, results, created_by
         )
+    update_status(session, settings, factory, machine_id)
     return row
 
 
@@ -51,6 +63,22 @@ def get_snapshot(session: Session, snapshot_id: int) -> SnapshotRow:
         return snapshots.get_snapshot(session, snapshot_id)
 
 
-def delete_snapshot(session: Session, snapshot_id: int) -> None:
+def delete_snapshot(
+    session: Session, settings: Settings, factory: SessionFactory, snapshot_id: int
+) -> None:
+    """Delete a snapshot (its measurements with it), then re-judge its machine's status."""
     with session.begin():
+        machine_id = snapshots.get_snapshot(session, snapshot_id).machine_id
         snapshots.delete_snapshot(session, snapshot_id)
+    update_status(session, settings, factory, machine_id)
+
+
+def store_measured(
+    session: Session, settings: Settings, factory: SessionFactory, *args: Any, **options: Any
+) -> SnapshotRow:
+    """Measured data stored with a snapshot: :func:`app.services.condition.set_measured`
+    with ``args`` and ``options`` (snapshot id, data, signer; measured_at, overwrite),
+    then its machine's status re-judged."""
+    row = set_measured(session, settings, *args, **options)
+    update_status(session, settings, factory, row.machine_id)
+    return row

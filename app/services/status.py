@@ -1,7 +1,15 @@
-"""A machine's status re-judged: evaluated, stored, and a change sent to the webhooks. Every
-use case that can change the status (identification, running records, limits) ends here."""
+"""A machine's status re-judged: evaluated, stored, and a change sent to the webhooks.
+
+:func:`update_status` is the one place a status is judged. Every use case that changes one
+of its inputs ends there: a snapshot created, deleted or given measured data, an
+identification stored, a measurement or running upload, a limit added, replaced or
+removed; and start-up judges the machines that have never been (a seeded history, a
+database from before). Reads (:func:`read_status`, the fleet) only read: a GET writes
+nothing and fires no webhook."""
 
 from __future__ import annotations
+
+from datetime import datetime
 
 from sqlalchemy.orm import Session
 
@@ -9,6 +17,8 @@ from app.config import Settings
 from app.db.models import AlarmLimitRow, MachineStatusRow
 from app.db.session import SessionFactory
 from app.schemas.alarms import LimitIn
+from app.store import alarms as store
+from app.store.machines import get_machine
 
 from . import alarms, webhooks
 
@@ -16,11 +26,37 @@ from . import alarms, webhooks
 def update_status(
     session: Session, settings: Settings, factory: SessionFactory, machine_id: int
 ) -> MachineStatusRow:
-    """Re-evaluate the machine's status; a change is queued to the webhooks."""
+    """Re-judge the machine's status on its current inputs and store it; a change is sent
+    to the webhooks (:func:`app.services.webhooks.notify`)."""
     row, change = alarms.refresh(session, settings, machine_id)
     if change is not None:
         webhooks.notify(factory, settings, change)
     return row
+
+
+def unjudged(machine_id: int, since: datetime) -> MachineStatusRow:
+    """The status of a machine never judged (no input was ever stored): ok, no reasons.
+    Not added to any session: nothing is written."""
+    return MachineStatusRow(machine_id=machine_id, status="ok", reasons=[], updated_at=since)
+
+
+def read_status(session: Session, machine_id: int) -> MachineStatusRow:
+    """The machine's stored status (NotFound: no machine); reads only."""
+    with session.begin():
+        machine = get_machine(session, machine_id)
+        row = store.get_status(session, machine_id)
+        return row if row is not None else unjudged(machine_id, machine.created_at)
+
+
+def judge_unjudged(factory: SessionFactory, settings: Settings) -> int:
+    """Judge every machine that has no stored status (at start-up: the seeded demo
+    history, or a database whose statuses were only ever judged on reads); how many."""
+    with factory() as session:
+        with session.begin():
+            ids = store.unjudged_machines(session)
+        for machine_id in ids:
+            update_status(session, settings, factory, machine_id)
+    return len(ids)
 
 
 def add_limit(

@@ -56,6 +56,19 @@ def get_status(session: Session, machine_id: int) -> MachineStatusRow | None:
     return session.get(MachineStatusRow, machine_id)
 
 
+def statuses(session: Session) -> dict[int, MachineStatusRow]:
+    """Every stored status, by machine id: one read."""
+    return {row.machine_id: row for row in session.scalars(select(MachineStatusRow))}
+
+
+def unjudged_machines(session: Session) -> list[int]:
+    """The ids of the machines that have no stored status."""
+    judged = select(MachineStatusRow.machine_id).where(MachineStatusRow.machine_id == MachineRow.id)
+    return list(
+        session.scalars(select(MachineRow.id).where(~judged.exists()).order_by(MachineRow.id))
+    )
+
+
 def write_status(
     session: Session, machine_id: int, status: str, reasons: list[dict[str, Any]]
 ) -> tuple[MachineStatusRow, StatusChange | None]:

@@ -9,12 +9,14 @@ import threading
 
 import numpy as np
 import pytest
-from sqlalchemy import text
+from sqlalchemy import select, text
 
+from app.db.models import Base
 from app.dynamics import apply_condition, load_preset, modal_analysis
 from app.dynamics.severity import SEVERITY_LIMITS
-from app.services import alarms
-from tests.conftest import make_client
+from app.services import alarms, webhooks
+from tests.conftest import _role_client, make_client
+from tests.live_server import poll
 
 from .test_running_api import sine_csv, snapshot, upload
 
@@ -291,3 +293,99 @@ def test_a_rejected_fit_raises_no_alarm_and_no_worn_flag(client):
     assert status(client)["status"] == "ok"
     fd = next(row for row in client.get("/api/fleet").json() if row["name"] == "FD-3")
     assert fd["worn_elements"] == [] and fd["status"] == "ok"
+
+
+# ------------------------------------------------------------------ reads write nothing
+
+
+def _content(client) -> dict[str, list[str]]:
+    """Every row of every table: the database's whole content, comparable."""
+    with client.app.state.engine.connect() as db:
+        return {
+            t.name: sorted(repr(tuple(row)) for row in db.execute(select(t)))
+            for t in Base.metadata.sorted_tables
+        }
+
+
+def _stored_status(client) -> dict | None:
+    """FD-3's machine_status row as stored (read past the API)."""
+    with client.app.state.engine.connect() as db:
+        row = db.execute(text("SELECT status, updated_at FROM machine_status WHERE machine_id = 1"))
+        found = row.first()
+    return None if found is None else {"status": found[0], "updated_at": found[1]}
+
+
+def test_a_viewers_status_and_fleet_reads_write_nothing_and_fire_no_webhook(db_client):
+    """Before: each GET of /status or /fleet re-judged and wrote the status row (its
+    updated_at every time), and sent a webhook when the judgement differed. Now the
+    database is the same row for row after any number of reads, on SQLite and
+    PostgreSQL, and the receiver hears nothing."""
+    from .test_webhooks import Receiver, add_hook
+
+    receiver = Receiver()
+    try:
+        add_hook(db_client, receiver.url)
+        run_at(db_client, 6.0)  # zone D: the upload judges alarm, the hook hears of it
+        poll(lambda: len(receiver.requests) == 1, "the upload's webhook", 60)
+        viewer = _role_client(db_client, "viewer")
+        assert viewer.get("/api/whoami").status_code == 200  # its last_used_at written now
+        before = _content(db_client)
+        for _ in range(3):
+            s = viewer.get("/api/machines/1/status")
+            assert s.status_code == 200 and s.json()["status"] == "alarm"
+            fleet = viewer.get("/api/fleet")
+            assert fleet.status_code == 200
+            assert next(r for r in fleet.json() if r["id"] == 1)["status"] == "alarm"
+        assert _content(db_client) == before
+        assert webhooks.wait_idle(60) and len(receiver.requests) == 1
+    finally:
+        receiver.close()
+
+
+def test_every_input_change_re_judges_the_status_without_a_read(db_client):
+    """Limits, a snapshot created, measured data stored, a measurement uploaded, a
+    snapshot deleted: each judges the status in its own request (identification and
+    running uploads: the tests above). Read past the API: no GET takes part."""
+    c = db_client
+    start = _stored_status(c)
+    assert start is not None and start["status"] == "ok"  # judged at start-up
+
+    def judged_since(previous: dict) -> dict:
+        now = _stored_status(c)
+        assert now is not None and now["updated_at"] > previous["updated_at"]
+        return now
+
+    shift = limit(c, "mode_shift", "*", 5.0, 10.0)
+    at = judged_since(start)
+    sid = snapshot(c, "worn", condition=WORN)  # its isolator modes drop by about 16 %
+    at = judged_since(at)
+    assert at["status"] == "alarm"
+    modes = c.get(f"/api/snapshots/{sid}").json()["results"]["modes"]
+    measured = {"frequencies_hz": [m["frequency_hz"] for m in modes[2:6]]}
+    assert c.put(f"/api/snapshots/{sid}/measured", json=measured).status_code == 200
+    at = judged_since(at)
+    files = [("files", ("r.csv", sine_csv([1e-3]), "text/csv"))]
+    r = c.post(f"/api/snapshots/{sid}/measurements", files=files, data={"speed_rpm": "2850"})
+    assert r.status_code == 201, r.text
+    at = judged_since(at)
+    assert c.delete(f"/api/snapshots/{sid}").status_code == 204
+    at = judged_since(at)
+    assert at["status"] == "ok"  # the latest snapshot is gone: no shift left
+    c.put(
+        f"/api/machines/1/limits/{shift['id']}",
+        json={"kind": "mode_shift", "target": "*", "warning": 1.0, "alarm": 2.0},
+    )
+    judged_since(at)
+
+
+def test_start_up_judges_the_machines_never_judged(tmp_path):
+    """A database whose statuses were only ever judged on reads (or a seeded demo
+    history): the next start judges each machine once, and a read shows it."""
+    with make_client(tmp_path) as c:
+        run_at(c, 6.0)
+        with c.app.state.engine.begin() as db:
+            db.execute(text("DELETE FROM machine_status"))
+        assert _stored_status(c) is None
+    with make_client(tmp_path) as again:  # the same file, started again
+        assert _stored_status(again)["status"] == "alarm"
+        assert status(again)["status"] == "alarm"

@@ -343,6 +343,19 @@ def test_cli_bad_arguments_exit_2_with_a_message(capsys, args, message):
     assert stop.value.code == 2 and out.out == "" and message in out.err
 
 
+def test_cli_refuses_the_last_admin_key_unless_told(tmp_path, monkeypatch, capsys):
+    """admin.main in this process on the client's database: the last admin key is kept
+    (exit 1, the reason on stderr) until --last-admin says otherwise."""
+    with make_client(tmp_path) as client:
+        me = str(client.get("/api/whoami").json()["key_id"])
+        monkeypatch.setenv("DATABASE_URL", client.app.state.settings.database_url)
+        assert admin.main(["revoke-key", me]) == 1
+        assert "last admin key" in capsys.readouterr().err
+        assert client.get("/api/whoami").status_code == 200
+        assert admin.main(["revoke-key", me, "--last-admin"]) == 0
+        assert client.get("/api/whoami").status_code == 401
+
+
 @pytest.mark.slow  # runs the CLI in a process of its own
 def test_cli_revoking_an_unknown_key_exits_1(tmp_path):
     out = _admin(tmp_path / "cli.db", "revoke-key", "42")
