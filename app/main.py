@@ -210,11 +210,11 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     async def lifespan(_: FastAPI) -> AsyncIterator[None]:
         # atomic and serialised across workers: see app.db.migrate
         migrate(settings.database_url, seed=_seed(settings))
-        # the machines never judged (a seeded demo history): judged once, here, not on a read
-        judge_unjudged(session_factory, settings)
         if settings.signin_link_at_start:
             _print_signin_link(settings, session_factory)
         workers.start(settings)
+        # the machines never judged (a seeded demo history): judged once, here, not on a read
+        judge_unjudged(session_factory, settings)
         yield
         app.state.jobs.close()
         engine.dispose()

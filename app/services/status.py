@@ -9,6 +9,7 @@ nothing and fires no webhook."""
 
 from __future__ import annotations
 
+import logging
 from datetime import datetime
 
 from sqlalchemy.orm import Session
@@ -16,11 +17,15 @@ from sqlalchemy.orm import Session
 from app.config import Settings
 from app.db.models import AlarmLimitRow, MachineStatusRow
 from app.db.session import SessionFactory
+from app.dynamics import ModelError
+from app.errors import ServiceError
 from app.schemas.alarms import LimitIn
 from app.store import alarms as store
 from app.store.machines import get_machine
 
 from . import alarms, webhooks
+
+log = logging.getLogger("app.status")
 
 
 def update_status(
@@ -51,12 +56,17 @@ def read_status(session: Session, machine_id: int) -> MachineStatusRow:
 def judge_unjudged(factory: SessionFactory, settings: Settings) -> int:
     """Judge every machine that has no stored status (at start-up: the seeded demo
     history, or a database whose statuses were only ever judged on reads); how many."""
+    judged = 0
     with factory() as session:
         with session.begin():
             ids = store.unjudged_machines(session)
         for machine_id in ids:
-            update_status(session, settings, factory, machine_id)
-    return len(ids)
+            try:
+                update_status(session, settings, factory, machine_id)
+                judged += 1
+            except (ServiceError, ModelError) as err:  # deleted meanwhile, over a budget
+                log.warning("status of machine %d not judged at start-up: %s", machine_id, err)
+    return judged
 
 
 def add_limit(
