@@ -13,6 +13,7 @@ from fastapi.middleware.cors import CORSMiddleware
 from sqlalchemy.exc import OperationalError
 from sqlalchemy.orm import Session
 
+from app import logs
 from app.api import (
     alarms,
     analysis,
@@ -57,8 +58,10 @@ from app.services.auth import first_start_token
 from app.services.demo import seed_demo_history
 from app.services.jobs import backend as job_backend
 from app.services.machines import seed_presets
+from app.services.status import judge_unjudged
 
 log = logging.getLogger("app")
+logs.install()  # uvicorn has configured its logging by the time it imports this module
 
 
 DESCRIPTION = """Structural dynamics of machines as rigid bodies on spring-dampers.
@@ -70,7 +73,8 @@ snapshots, and get Plotly charts. SI units throughout. Every error answers
 
 **Authentication.** Every call but `GET /api/health` sends `Authorization: Bearer KEY`
 (create keys with `python -m app.admin create-key --name NAME --role ROLE` or
-`POST /api/keys`); a browser signs in at `/login?key=KEY` and then sends its session cookie,
+`POST /api/keys`); a browser signs in at `/login` (a sign-in link `/login?key=KEY` shows whose
+key it is and a Sign in button) and then sends its session cookie,
 plus `X-CSRF-Token` (the `mv_csrf` cookie) on state-changing requests. Roles:
 **viewer** reads and runs analyses that store nothing; **engineer** also creates and edits
 machines, snapshots and measured data; **admin** also deletes and manages keys. Each
@@ -194,7 +198,7 @@ def _add_middleware(app: FastAPI, settings: Settings) -> None:
             expose_headers=["ETag", "Location"],
         )
     app.add_middleware(TrustedHost, allowed_hosts=settings.allowed_hosts)
-    app.add_middleware(SecurityHeaders)
+    app.add_middleware(SecurityHeaders, hsts=settings.cookie_secure)
 
 
 def create_app(settings: Settings | None = None) -> FastAPI:
@@ -213,6 +217,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         workers.start(settings)
         dispatcher = webhooks_outbox.Dispatcher(session_factory, settings).start()
         app.state.webhooks = dispatcher
+        # the machines never judged (a seeded demo history): judged once, here, not on a read
+        judge_unjudged(session_factory, settings)
         yield
         dispatcher.stop()
         app.state.jobs.close()

@@ -15,6 +15,7 @@ from contextlib import contextmanager, suppress
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
+from urllib.parse import parse_qs
 
 import httpx
 
@@ -48,13 +49,14 @@ def start_server(
     workers: int = 1,
     env: Mapping[str, str] | None = None,
     port: int | None = None,
+    log_level: str = "warning",
 ) -> tuple[subprocess.Popen[bytes], str]:
     """Start uvicorn on the SQLite file ``database`` (in its own process group) without
     waiting; returns the process and the base URL. Its output goes to a file beside the
     database (a pipe nobody reads could fill up and block the server). ``DATABASE_URL`` in
     ``env`` puts it on another database (PostgreSQL), the log still beside ``database``.
     ``port``: a given one (to start a server again where a page expects it), else a free
-    one."""
+    one. ``log_level`` "info" keeps uvicorn's access log in that file."""
     port = port or free_port()
     base = f"http://127.0.0.1:{port}"
     environment = (
@@ -68,12 +70,21 @@ def start_server(
     with log.open("wb") as out:
         proc = subprocess.Popen(
             [sys.executable, "-m", "uvicorn", "app.main:app", "--host", "127.0.0.1",
-             "--port", str(port), "--log-level", "warning", "--workers", str(workers)],
+             "--port", str(port), "--log-level", log_level, "--workers", str(workers),
+             "--no-server-header"],
             env=environment, cwd=ROOT, stdout=out, stderr=subprocess.STDOUT,
             start_new_session=True,
         )  # fmt: skip
     _LOGS[proc.pid] = log
     return proc, base
+
+
+def link_sign_in(link: str) -> httpx.Response:
+    """What the Sign in button of a sign-in link's page sends: the link's key in a POST
+    body, with the page's Origin."""
+    base, _, query = link.partition("/login?")
+    key = parse_qs(query)["key"][0]
+    return httpx.post(f"{base}/login", data={"key": key}, headers={"Origin": base}, timeout=10)
 
 
 def server_output(proc: subprocess.Popen[bytes]) -> str:
@@ -146,9 +157,10 @@ def live_server(
     timeout: float = 60.0,
     workers: int = 1,
     env: Mapping[str, str] | None = None,
+    log_level: str = "warning",
 ) -> Iterator[Server]:
     """Start uvicorn on ``database``, wait for /api/health, yield the server, stop it."""
-    proc, base = start_server(database, workers, env)
+    proc, base = start_server(database, workers, env, log_level=log_level)
     try:
         wait_until(lambda: healthy(base), proc, "/api/health answered", timeout)
         yield Server(base, _LOGS[proc.pid])

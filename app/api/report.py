@@ -12,7 +12,7 @@ from app.errors import NotFound
 from app.services import report
 
 from .common import MachineId, SnapshotId, errors
-from .deps import VIEWER, SessionDep, SessionFactoryDep, SettingsDep
+from .deps import VIEWER, SessionDep, SettingsDep
 
 router = APIRouter(tags=["reports"])
 
@@ -52,9 +52,8 @@ def machine_report(
     request: Request,
     session: SessionDep,
     settings: SettingsDep,
-    factory: SessionFactoryDep,
 ) -> HTMLResponse:
-    return _page(request, lambda: report.build(session, settings, factory, machine_id))
+    return _page(request, lambda: report.build(session, settings, machine_id))
 
 
 @router.get(
@@ -73,6 +72,5 @@ def snapshot_report(
     request: Request,
     session: SessionDep,
     settings: SettingsDep,
-    factory: SessionFactoryDep,
 ) -> HTMLResponse:
-    return _page(request, lambda: report.build(session, settings, factory, 0, snapshot_id))
+    return _page(request, lambda: report.build(session, settings, 0, snapshot_id))

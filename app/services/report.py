@@ -14,7 +14,6 @@ from sqlalchemy.orm import Session
 
 from app.config import Settings
 from app.db.models import SnapshotRow, utcnow
-from app.db.session import SessionFactory
 from app.dynamics.identify import UNCERTAIN_MAC
 from app.schemas import ModalRequest, UnbalanceRequest, ZonesRequest
 from app.store import snapshots
@@ -102,14 +101,13 @@ def _definition_rows(definition: dict[str, Any]) -> dict[str, Any]:
 def _measured(
     session: Session,
     settings: Settings,
-    factory: SessionFactory,
     machine_id: int,
     snap: SnapshotRow | None,
 ) -> dict[str, Any]:
     """The report's measured parts: the machine's status; for a snapshot its running
     severity and modal estimate (None for a machine's report); the trend up to it."""
     return {
-        "status": measured.status_section(session, settings, factory, machine_id),
+        "status": measured.status_section(session, machine_id),
         "running": None if snap is None else measured.running_sections(session, snap.id),
         "estimate": None if snap is None else measured.estimate_section(session, settings, snap),
         "trend": measured.trend_section(session, settings, machine_id, snap),
@@ -120,7 +118,6 @@ def _measured(
 def build(
     session: Session,
     settings: Settings,
-    factory: SessionFactory,
     machine_id: int,
     snapshot_id: int | None = None,
 ) -> dict[str, Any]:
@@ -178,7 +175,7 @@ def build(
             if identified is not None and identified.identification
             else []
         ),
-        **_measured(session, settings, factory, machine_id, snap),
+        **_measured(session, settings, machine_id, snap),
         "condition": (snap.condition if snap else {}),
         "uncertain_below": UNCERTAIN_MAC,
     }

@@ -12,7 +12,6 @@ from sqlalchemy.orm import Session
 
 from app.config import Settings
 from app.db.models import SnapshotRow
-from app.db.session import SessionFactory
 from app.dynamics.severity import SEVERITY_STANDARDS
 from app.figures.trend import changed_most
 from app.store.machines import machine_of
@@ -21,7 +20,7 @@ from app.store.snapshots import latest_snapshot
 
 from . import condition, running
 from .analysis import exact_modal
-from .status import update_status
+from .status import read_status
 
 #: The trend table's columns: this many of the modes that moved furthest from the baseline.
 TREND_MODES = 6
@@ -57,12 +56,10 @@ def running_sections(session: Session, snapshot_id: int) -> list[dict[str, Any]]
     return out
 
 
-def status_section(
-    session: Session, settings: Settings, factory: SessionFactory, machine_id: int
-) -> dict[str, Any]:
-    """The machine's status as GET …/machines/{id}/status answers it (re-judged and stored
-    by the same service), and which snapshots' data it was judged on."""
-    row = update_status(session, settings, factory, machine_id)
+def status_section(session: Session, machine_id: int) -> dict[str, Any]:
+    """The machine's status as GET …/machines/{id}/status answers it (the stored one: a
+    report reads and writes nothing), and which snapshots' data it was judged on."""
+    row = read_status(session, machine_id)
     with session.begin():
         last_run = latest_running(session, machine_id)
         ident = latest_snapshot(session, machine_id, identified=True)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import hashlib
+import logging
 import os
 import re
 import sqlite3
@@ -20,9 +21,10 @@ from fastapi.testclient import TestClient
 from sqlalchemy import select
 from sqlalchemy.exc import IntegrityError
 
-from app import admin
+from app import admin, logs
 from app.config import Settings
 from app.db.models import ApiKeyRow, Base
+from app.errors import Conflict
 from app.main import create_app
 from app.services import auth
 from tests.conftest import bearer, make_client, new_key
@@ -150,7 +152,7 @@ def test_a_revoked_key_is_refused_and_stays_listed(client):
     other = TestClient(client.app, headers=bearer(created["key"]))
     assert other.get("/api/machines").status_code == 200
     browser = TestClient(client.app)
-    assert browser.get(f"/login?key={created['key']}", follow_redirects=False).status_code == 303
+    assert _post_login(browser, created["key"]).status_code == 303
     assert browser.get("/api/machines").status_code == 200
     assert client.delete(f"/api/keys/{created['id']}").status_code == 204
     assert other.get("/api/machines").status_code == 401
@@ -158,6 +160,96 @@ def test_a_revoked_key_is_refused_and_stays_listed(client):
     listed = {k["id"]: k for k in client.get("/api/keys").json()}
     assert listed[created["id"]]["revoked_at"] is not None
     assert client.delete("/api/keys/999999").status_code == 404
+
+
+def _admin_ids(client: TestClient) -> list[int]:
+    """The active admin keys' ids (the local one aside)."""
+    keys = client.get("/api/keys").json()
+    return [k["id"] for k in keys if k["role"] == "admin" and not k["revoked_at"]
+            and k["prefix"] != "(local)"]  # fmt: skip
+
+
+def test_the_last_admin_key_cannot_be_revoked(client):
+    """Before: DELETE of the only admin key answered 204 and locked every admin out."""
+    me = client.get("/api/whoami").json()["key_id"]
+    assert _admin_ids(client) == [me]
+    r = client.delete(f"/api/keys/{me}?confirm=true")
+    assert r.status_code == 409, r.text
+    assert "last admin key" in r.json()["message"] and "create another" in r.json()["message"]
+    assert client.get("/api/whoami").status_code == 200  # still active
+    other = client.post("/api/keys", json={"name": "second admin", "role": "admin"}).json()
+    assert client.delete(f"/api/keys/{me}?confirm=true").status_code == 204  # now it may go
+    second = TestClient(client.app, headers=bearer(other["key"]))
+    r = second.delete(f"/api/keys/{other['id']}?confirm=true")
+    assert r.status_code == 409 and "last admin key" in r.json()["message"]
+    assert _admin_ids(second) == [other["id"]]
+
+
+def test_revoking_your_own_key_needs_confirm(client):
+    """Before: an admin's DELETE of its own key went through without a word."""
+    client.post("/api/keys", json={"name": "another admin", "role": "admin"})
+    me = client.get("/api/whoami").json()["key_id"]
+    for query in ("", "?confirm=false"):
+        r = client.delete(f"/api/keys/{me}{query}")
+        assert r.status_code == 409, r.text
+        assert r.json()["detail"][0]["path"] == "confirm" and "confirm=true" in r.json()["message"]
+    assert client.get("/api/whoami").status_code == 200
+    r = client.delete(f"/api/keys/{me}?confirm=maybe")
+    assert r.status_code == 422 and "confirm" in r.text
+    assert client.delete(f"/api/keys/{me}?confirm=true").status_code == 204
+    assert client.get("/api/whoami").status_code == 401
+
+
+def _revoke_both_at_once(client: TestClient, ids: list[int]) -> list[str]:
+    """Revoke each of ``ids`` on its own thread and session, released together: 'ok' or
+    the Conflict's message for each."""
+    barrier = threading.Barrier(len(ids))
+
+    def revoke(key_id: int) -> str:
+        session = client.app.state.session_factory()  # type: ignore[attr-defined]
+        try:
+            barrier.wait(timeout=30)
+            auth.revoke_key(session, key_id)
+            return "ok"
+        except Conflict as err:
+            return err.message
+        finally:
+            session.close()
+
+    with ThreadPoolExecutor(len(ids)) as pool:
+        return list(pool.map(revoke, ids))
+
+
+def test_two_revocations_of_the_last_two_admins_at_once_leave_one(client):
+    """The check and the revocation are one serialised transaction: of two revocations
+    racing for the last two admin keys one wins and the other is refused, on SQLite and
+    PostgreSQL (before: each saw the other admin still active, and both went)."""
+    factory = client.app.state.session_factory
+
+    def active_admins() -> list[int]:
+        session = factory()
+        try:
+            keys = auth.list_keys(session)
+            return sorted(k.id for k in keys if k.role == "admin" and not (k.revoked_at or k.local))
+        finally:
+            session.close()
+
+    def add_admin(name: str) -> int:
+        session = factory()
+        try:
+            return auth.create_key(session, name, "admin", "tests")[0].id
+        finally:
+            session.close()
+
+    pair = [add_admin("A")]
+    client.delete(f"/api/keys/{client.get('/api/whoami').json()['key_id']}?confirm=true")
+    for round_ in range(4):  # each round: the last survivor and a new admin race
+        pair.append(add_admin(f"B{round_}"))
+        assert active_admins() == sorted(pair)
+        outcomes = _revoke_both_at_once(client, pair)
+        assert sorted(outcomes) == sorted(["ok", auth.LAST_ADMIN]), outcomes
+        pair = [i for i, o in zip(pair, outcomes, strict=True) if o != "ok"]
+        assert active_admins() == pair
 
 
 BAD_KEY_REQUESTS = [
@@ -251,6 +343,19 @@ def test_cli_bad_arguments_exit_2_with_a_message(capsys, args, message):
     assert stop.value.code == 2 and out.out == "" and message in out.err
 
 
+def test_cli_refuses_the_last_admin_key_unless_told(tmp_path, monkeypatch, capsys):
+    """admin.main in this process on the client's database: the last admin key is kept
+    (exit 1, the reason on stderr) until --last-admin says otherwise."""
+    with make_client(tmp_path) as client:
+        me = str(client.get("/api/whoami").json()["key_id"])
+        monkeypatch.setenv("DATABASE_URL", client.app.state.settings.database_url)
+        assert admin.main(["revoke-key", me]) == 1
+        assert "last admin key" in capsys.readouterr().err
+        assert client.get("/api/whoami").status_code == 200
+        assert admin.main(["revoke-key", me, "--last-admin"]) == 0
+        assert client.get("/api/whoami").status_code == 401
+
+
 @pytest.mark.slow  # runs the CLI in a process of its own
 def test_cli_revoking_an_unknown_key_exits_1(tmp_path):
     out = _admin(tmp_path / "cli.db", "revoke-key", "42")
@@ -260,9 +365,19 @@ def test_cli_revoking_an_unknown_key_exits_1(tmp_path):
 # --------------------------------------------------------------------- browser sessions
 
 
+#: what a browser sends with the sign-in page's own POST
+SAME_ORIGIN = {"Origin": "http://testserver"}
+
+
+def _post_login(browser: TestClient, key: str, headers: dict[str, str] | None = None):
+    """The sign-in page's POST (the key in the form body) from ``browser``."""
+    sent = SAME_ORIGIN if headers is None else headers
+    return browser.post("/login", data={"key": key}, headers=sent, follow_redirects=False)
+
+
 def _signed_in(client: TestClient, role: auth.Role = "engineer", name: str = "Ann"):
     browser = TestClient(client.app)
-    r = browser.get(f"/login?key={new_key(client, role, name)}", follow_redirects=False)
+    r = _post_login(browser, new_key(client, role, name))
     assert r.status_code == 303
     return browser, r
 
@@ -286,11 +401,72 @@ def test_secure_cookies_when_configured(tmp_path):
 
 def test_login_without_a_key_shows_the_form_and_a_bad_key_says_so(anonymous_client):
     form = anonymous_client.get("/login")
-    assert form.status_code == 200 and '<form method="get" action="/login">' in form.text
-    assert 'id="login-error" hidden' in form.text
-    bad = anonymous_client.get("/login?key=mvk_wrong", follow_redirects=False)
-    assert bad.status_code == 401 and 'id="login-error"' in bad.text
-    assert 'id="login-error" hidden' not in bad.text and "set-cookie" not in bad.headers
+    assert form.status_code == 200 and '<form method="post" action="/login">' in form.text
+    assert 'method="get"' not in form.text  # the form never puts the key in a URL
+    assert 'id="login-error" hidden' in form.text and 'id="login-confirm" hidden' in form.text
+    for bad in (
+        anonymous_client.get("/login?key=mvk_wrong", follow_redirects=False),
+        _post_login(anonymous_client, "mvk_wrong"),
+    ):
+        assert bad.status_code == 401 and 'id="login-error"' in bad.text
+        assert 'id="login-error" hidden' not in bad.text and "set-cookie" not in bad.headers
+        assert 'id="login-confirm" hidden' in bad.text  # no holder named
+    r = anonymous_client.post("/login", data={}, headers=SAME_ORIGIN)
+    assert r.status_code == 422 and r.json()["detail"][0]["path"] == "key"
+
+
+def test_a_sign_in_link_shows_whose_key_it_is_and_signs_nothing_in(client):
+    """Before: GET /login?key=KEY set the session at once, so any page could sign a
+    visitor's browser into the attacker's key (an <img> or a link was enough)."""
+    key = new_key(client, "engineer", "Ann <b>&</b>")
+    browser = TestClient(client.app)
+    r = browser.get(f"/login?key={key}", follow_redirects=False)
+    assert r.status_code == 200 and "set-cookie" not in r.headers
+    assert r.headers["cache-control"] == "no-store"
+    assert 'id="login-confirm"' in r.text and 'id="login-confirm" hidden' not in r.text
+    assert "Ann &lt;b&gt;&amp;&lt;/b&gt;" in r.text and "<b>&</b>" not in r.text  # escaped
+    assert '<strong id="login-role">engineer</strong>' in r.text
+    assert f'name="key" value="{key}"' in r.text and '<button type="submit"' in r.text
+    assert "<script>" not in r.text  # the CSP refuses inline script: login.js drops the query
+    assert re.search(r'<script type="module" src="/static/[0-9a-f]{12}/js/login.js">', r.text)
+    assert browser.get("/api/whoami").status_code == 401  # not signed in
+    assert _post_login(browser, key).status_code == 303  # the page's button
+    assert browser.get("/api/whoami").json()["name"] == "Ann <b>&</b>"
+
+
+@pytest.mark.parametrize(
+    "headers",
+    [
+        {},  # neither header: not the sign-in page of a browser
+        {"Origin": "http://attacker.example"},
+        {"Origin": "null"},
+        {"Origin": "http://testserver.attacker.example"},
+        {"Sec-Fetch-Site": "cross-site", "Origin": "http://attacker.example"},
+        {"Sec-Fetch-Site": "same-site"},
+    ],
+)
+def test_a_cross_site_sign_in_post_is_refused(client, headers):
+    key = new_key(client, "viewer", "victim's key")
+    browser = TestClient(client.app)
+    r = _post_login(browser, key, headers)
+    assert r.status_code == 403, r.text
+    assert r.json()["detail"][0]["path"] == "Origin" and "sign-in page" in r.json()["message"]
+    assert "set-cookie" not in r.headers and browser.get("/api/whoami").status_code == 401
+
+
+def test_a_same_origin_sign_in_post_is_accepted(tmp_path):
+    """Origin equal to the request's own (scheme and Host) or PUBLIC_URL's (behind a
+    proxy that rewrites Host), or Sec-Fetch-Site: same-origin."""
+    with make_client(tmp_path, public_url="https://vib.plant.example/") as client:
+        key = new_key(client, "viewer")
+        for headers in (
+            {"Origin": "http://testserver"},
+            {"Origin": "https://vib.plant.example"},
+            {"Sec-Fetch-Site": "same-origin"},
+        ):
+            browser = TestClient(client.app)
+            assert _post_login(browser, key, headers).status_code == 303, headers
+            assert browser.get("/api/whoami").status_code == 200
 
 
 def test_a_cookie_write_needs_the_csrf_token(client):
@@ -365,9 +541,13 @@ def _token(app_client: TestClient, window_s: float = 60.0, now: datetime | None 
 def _signs_in(app_client: TestClient, token: str) -> bool:
     """Whether /login?key=TOKEN opens a session of the local user (a fresh browser)."""
     browser = TestClient(app_client.app)
-    r = browser.get(f"/login?key={token}", follow_redirects=False)
+    shown = browser.get(f"/login?key={token}", follow_redirects=False)  # claims nothing
+    r = _post_login(browser, token)
     if r.status_code == 401:
+        assert shown.status_code == 401 and 'id="login-confirm" hidden' in shown.text
         return False
+    holder = f'<strong id="login-holder">{auth.LOCAL_NAME}</strong>'
+    assert shown.status_code == 200 and holder in shown.text
     assert r.status_code == 303, r.text
     me = browser.get("/api/whoami").json()
     assert me["name"] == auth.LOCAL_NAME and me["role"] == "admin" and me["via"] == "session"
@@ -450,7 +630,9 @@ def test_a_revoked_local_user_stays_revoked_across_restarts(database_url):
         [local] = _local_keys(app_client)
         session = app_client.app.state.session_factory()
         try:
-            auth.revoke_key(session, local.id)
+            with pytest.raises(Conflict, match="last admin key"):
+                auth.revoke_key(session, local.id)  # the only admin: refused
+            auth.revoke_key(session, local.id, last_admin=True)  # as the CLI's --last-admin
             assert auth.first_start_token(session) is None  # no new local admin
         finally:
             session.close()
@@ -593,3 +775,35 @@ def test_docs_assets_are_served_locally(anonymous_client):
         assert r.status_code == 200 and len(r.content) > 100_000
     assert anonymous_client.get("/vendor/swagger-ui.css").status_code == 200
     assert anonymous_client.get("/vendor/../app/main.py").status_code == 404
+
+
+def test_hsts_only_when_cookies_are_secure(tmp_path, client):
+    """COOKIE_SECURE says the service is behind HTTPS: then browsers are told to use HTTPS
+    only (before: no Strict-Transport-Security at all)."""
+    assert "strict-transport-security" not in client.get("/api/health").headers
+    with make_client(tmp_path / "secure", cookie_secure=True) as secure:
+        for path in ("/api/health", "/login", "/static/nothing.css"):
+            r = secure.get(path)
+            assert r.headers["strict-transport-security"] == "max-age=31536000; includeSubDomains"
+
+
+@pytest.mark.parametrize(
+    ("line", "logged"),
+    [
+        ("/login?key=mvk_secret", "/login?key=[redacted]"),
+        ("/login?a=1&key=mvk_secret&b=2", "/login?a=1&key=[redacted]&b=2"),
+        ("/x?KEY=s1&api_key=s2", "/x?KEY=[redacted]&api_key=[redacted]"),
+        ("/login", "/login"),
+    ],
+)
+def test_the_access_log_redacts_keys(caplog, line, logged):
+    """uvicorn's access logger (its message and arguments, as it logs them) shows no key."""
+    logs.install()
+    logs.install()  # idempotent: one filter
+    access = logging.getLogger("uvicorn.access")
+    assert sum(isinstance(f, logs.RedactKeys) for f in access.filters) == 1
+    with caplog.at_level(logging.INFO, logger="uvicorn.access"):
+        access.info('%s - "%s %s HTTP/%s" %d', "127.0.0.1:5", "GET", line, "1.1", 200)
+    (record,) = caplog.records
+    assert record.getMessage() == f'127.0.0.1:5 - "GET {logged} HTTP/1.1" 200'
+    assert len(record.args) == 5  # uvicorn's access formatter unpacks them
