@@ -40,6 +40,17 @@ class Settings(BaseSettings):
     max_upload_bytes: int = Field(
         64_000_000, ge=1024, description="measurement upload size (all files of one request), bytes"
     )
+    measurement_quota_machine: int = Field(
+        2_000_000_000,
+        ge=0,
+        description="bytes of stored measurements (arrays and files kept) of one machine; "
+        "an upload past it is refused with 507",
+    )
+    measurement_quota_total: int = Field(
+        20_000_000_000,
+        ge=0,
+        description="bytes of stored measurements of all machines together (then 507)",
+    )
     max_measured_channels: int = Field(
         1000, ge=1, description="FRFs (response × reference pairs) or time records of one snapshot"
     )

@@ -48,6 +48,13 @@ class TooLarge(ServiceError):
     code = "too_large"
 
 
+class QuotaFull(ServiceError):
+    """Storing would take a quota past its setting (named in the message)."""
+
+    status = 507
+    code = "insufficient_storage"
+
+
 class Unavailable(ServiceError):
     """The service cannot take the request now; ``retry_after`` s (Retry-After header)."""
 

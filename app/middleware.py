@@ -128,8 +128,12 @@ class SecurityHeaders:
 
 
 class BodyLimit:
-    """Answer 413, naming the limit, when a request body exceeds ``max_bytes``. The body is
-    read here (it is small by construction) and replayed to the app."""
+    """Answer 413, naming the limit and its setting, when a request body exceeds
+    ``max_bytes`` (``upload_bytes`` on the upload paths). A declared Content-Length over
+    the limit is refused at once; otherwise the body passes through in its chunks,
+    counted as they go (nothing is buffered here: an upload streams to the multipart
+    parser's spool files). Past the limit the app is told the client went away and its
+    answer is replaced by the 413."""
 
     def __init__(
         self,
@@ -154,6 +158,15 @@ class BodyLimit:
         ):
             await send(message)
 
+    def _declared(self, scope: Scope) -> int:
+        for header, value in scope["headers"]:
+            if header == b"content-length":
+                try:
+                    return int(value)
+                except ValueError:
+                    return 0
+        return 0
+
     async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
         if scope["type"] != "http":
             await self.app(scope, receive, send)
@@ -161,40 +174,36 @@ class BodyLimit:
         upload = scope["method"] == "POST" and self.upload_paths.fullmatch(scope["path"])
         limit = self.upload_bytes if upload else self.max_bytes
         name = "MAX_UPLOAD_BYTES" if upload else "MAX_REQUEST_BYTES"
-        for header, value in scope["headers"]:
-            if header == b"content-length":
-                try:
-                    declared = int(value)
-                except ValueError:
-                    declared = 0
-                if declared > limit:
-                    await self._reject(send, str(declared), limit, name)
-                    return
-        chunks: list[bytes] = []
+        declared = self._declared(scope)
+        if declared > limit:
+            await self._reject(send, str(declared), limit, name)
+            return
         size = 0
-        while True:
+        over = False
+
+        async def counted() -> Message:
+            nonlocal size, over
+            if over:
+                return {"type": "http.disconnect"}
             message = await receive()
-            if message["type"] != "http.request":
-                break
-            chunk = message.get("body", b"")
-            size += len(chunk)
-            if size > limit:
-                await self._reject(send, f"more than {limit}", limit, name)
-                return
-            chunks.append(chunk)
-            if not message.get("more_body", False):
-                break
-        body = b"".join(chunks)
-        replayed = False
+            if message["type"] == "http.request":
+                size += len(message.get("body", b""))
+                if size > limit:
+                    over = True
+                    return {"type": "http.disconnect"}
+            return message
 
-        async def replay() -> Message:
-            nonlocal replayed
-            if not replayed:
-                replayed = True
-                return {"type": "http.request", "body": body, "more_body": False}
-            return await receive()
+        async def unless_over(message: Message) -> None:
+            if not over:
+                await send(message)
 
-        await self.app(scope, replay, send)
+        try:
+            await self.app(scope, counted, unless_over)
+        except Exception:
+            if not over:
+                raise
+        if over:
+            await self._reject(send, f"more than {limit}", limit, name)
 
 
 class ServerTiming:
@@ -259,8 +268,10 @@ class ResponseLimit:
 
 class CancelOnDisconnect:
     """Give each request a cancel event (workers.CANCEL) that is set when its client
-    disconnects, so that its analysis's worker process is stopped. The body is read first;
-    a watcher then waits for ``http.disconnect`` while the app runs."""
+    disconnects, so that its analysis's worker process is stopped. The body's first chunk
+    is read first; the rest passes through as the app reads it (an upload is not held
+    here), and once the whole body is in, a watcher waits for ``http.disconnect`` while
+    the app runs."""
 
     def __init__(self, app: ASGIApp) -> None:
         self.app = app
@@ -269,17 +280,17 @@ class CancelOnDisconnect:
         if scope["type"] != "http":
             await self.app(scope, receive, send)
             return
-        messages: list[Message] = []
-        while True:
-            message = await receive()
-            messages.append(message)
-            if message["type"] != "http.request" or not message.get("more_body", False):
-                break
         cancel = threading.Event()
         gone = asyncio.Event()
-        if messages[-1]["type"] == "http.disconnect":
-            cancel.set()
-            gone.set()
+        watcher: asyncio.Task[None] | None = None
+
+        def ended(message: Message) -> bool:
+            """Whether ``message`` ends the body; a disconnect sets the cancel event."""
+            if message["type"] == "http.disconnect":
+                cancel.set()
+                gone.set()
+                return True
+            return not message.get("more_body", False)
 
         async def watch() -> None:
             while not gone.is_set():
@@ -287,16 +298,29 @@ class CancelOnDisconnect:
                     cancel.set()
                     gone.set()
 
-        async def replay() -> Message:
-            if messages:
-                return messages.pop(0)
-            await gone.wait()
-            return {"type": "http.disconnect"}
+        first = await receive()
+        pending: list[Message] = [first]
+        body_done = ended(first)
 
-        watcher = asyncio.create_task(watch()) if not gone.is_set() else None
+        async def relay() -> Message:
+            nonlocal body_done, watcher
+            if pending:
+                message = pending.pop(0)
+            elif not body_done:
+                message = await receive()
+                body_done = ended(message)
+            else:
+                await gone.wait()
+                return {"type": "http.disconnect"}
+            if body_done and watcher is None and not gone.is_set() and not pending:
+                watcher = asyncio.create_task(watch())
+            return message
+
+        if body_done and not gone.is_set():
+            watcher = asyncio.create_task(watch())
         token = CANCEL.set(cancel)
         try:
-            await self.app(scope, replay, send)
+            await self.app(scope, relay, send)
         finally:
             CANCEL.reset(token)
             if watcher is not None:

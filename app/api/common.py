@@ -25,6 +25,7 @@ def errors(*codes: int) -> dict[int | str, dict[str, Any]]:
         428: "If-Match missing",
         503: "busy: every analysis worker is taken (see Retry-After), or the analysis ran "
         "past its time limit",
+        507: "a measurement quota is full (MEASUREMENT_QUOTA_MACHINE, MEASUREMENT_QUOTA_TOTAL)",
     }
     return {c: {"model": ErrorBody, "description": text.get(c, "error")} for c in codes}
 

@@ -112,7 +112,9 @@ def install(app: FastAPI) -> None:
     @app.exception_handler(ModelError)
     async def _model(request: Request, exc: ModelError) -> JSONResponse:
         items: list[Item] = [(i.path, i.rule, i.hint) for i in exc.issues]
-        return error_response(422, "validation_error", capped(items, _limit(request)))
+        # a file's "… and N more lines with errors" is a count, not one more error
+        counts = sum(i.rule.startswith("… and ") for i in exc.issues)
+        return error_response(422, "validation_error", capped(items, _limit(request) + counts))
 
     @app.exception_handler(ServiceError)
     async def _service(_: Request, exc: ServiceError) -> JSONResponse:

@@ -15,6 +15,7 @@ from app.services.offer import Accepted
 from .common import SnapshotId, errors
 from .deps import ENGINEER, VIEWER, ActorDep, EngineerOffer, SessionDep, SettingsDep, json_text
 from .jobs import ACCEPTED, accepted
+from .uploads import spooled
 
 router = APIRouter(prefix="/api/snapshots", tags=["measurements"])
 
@@ -27,7 +28,7 @@ def _out(row: MeasurementRow) -> MeasurementOut:
     "/{snapshot_id}/measurements",
     status_code=201,
     response_model=list[MeasurementOut],
-    responses=errors(404, 413, 422),
+    responses=errors(404, 413, 422, 503, 507),
     summary="Upload measured data: UFF58 FRFs or time records, or CSV (multipart, files)",
     dependencies=[ENGINEER],
 )
@@ -48,16 +49,16 @@ async def upload(
         Form(ge=0, le=1e6, allow_inf_nan=False, description="drive speed of running records, rpm"),
     ] = None,
 ) -> list[MeasurementOut]:
-    contents = [(f.filename or f"files[{k}]", await f.read()) for k, f in enumerate(files)]
-    rows = await run_in_threadpool(
-        measurements.store_measurements,
-        session,
-        settings,
-        snapshot_id,
-        contents,
-        actor,
-        speed_rpm,
-    )
+    async with spooled(files) as paths:
+        rows = await run_in_threadpool(
+            measurements.store_measurements,
+            session,
+            settings,
+            snapshot_id,
+            paths,
+            actor,
+            speed_rpm,
+        )
     return [_out(r) for r in rows]
 
 

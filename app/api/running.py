@@ -19,6 +19,7 @@ from app.services import running
 
 from .common import MachineId, SnapshotId, errors, no_constant
 from .deps import ENGINEER, VIEWER, ActorDep, SessionDep, SessionFactoryDep, SettingsDep
+from .uploads import spooled
 
 router = APIRouter(tags=["running vibration"])
 
@@ -60,7 +61,7 @@ def running_out(row: MeasurementRow, snap: SnapshotRow) -> RunningOut:
     "/api/snapshots/{snapshot_id}/running",
     response_model=RunningOut,
     status_code=201,
-    responses=errors(404, 413, 422, 503),
+    responses=errors(404, 413, 422, 503, 507),
     summary="Upload running-vibration records (UFF 58 type 1 or CSV): severity, orders, unbalance",
     dependencies=[ENGINEER],
 )
@@ -107,9 +108,6 @@ async def upload_running(
         ),
     ] = None,
 ) -> RunningOut:
-    uploads = [
-        running.Upload(f.filename or f"file {k + 1}", await f.read()) for k, f in enumerate(files)
-    ]
     if standard not in SEVERITY_LIMITS:
         raise ModelError.single("standard", f"must be one of {', '.join(SEVERITY_LIMITS)}")
     given = None
@@ -119,16 +117,17 @@ async def upload_running(
             bounded_json(given)
         except (json.JSONDecodeError, RecursionError, ValueError, PydanticCustomError):
             raise ModelError.single("points", "invalid JSON, NaN or Infinity") from None
-    got, snap = await run_in_threadpool(
-        running.upload_running,
-        session,
-        settings,
-        factory,
-        snapshot_id,
-        uploads,
-        running.RunningOptions(speed_rpm, standard, reference, given),
-        actor,
-    )
+    async with spooled(files, "file {n}") as paths:
+        got, snap = await run_in_threadpool(
+            running.upload_running,
+            session,
+            settings,
+            factory,
+            snapshot_id,
+            [running.Upload(name, path) for name, path in paths],
+            running.RunningOptions(speed_rpm, standard, reference, given),
+            actor,
+        )
     return running_out(got, snap)
 
 

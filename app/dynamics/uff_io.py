@@ -32,10 +32,10 @@ import csv
 import io
 import math
 import re
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, BinaryIO, Literal
 
 import numpy as np
 import pyuff
@@ -563,52 +563,200 @@ def _write_csv(comment: str, cols: list[str], data: list[FloatArray]) -> str:
     return buf.getvalue()
 
 
-def _csv_rows(text: str) -> tuple[int, list[str], list[tuple[int, list[float]]], str]:
-    """(header line number, header, [(line, values)], first comment) with line-numbered
-    errors for a wrong number of columns or a value that is not a finite number."""
-    issues: list[Issue] = []
-    header: list[str] | None = None
-    header_line = 0
+#: The first column of a measured-data CSV file: FRFs or time records.
+_CSV_FIRST_COLUMNS = ("frequency_hz", "time_s")
+#: Bad lines of a CSV file worded in one DataError; the rest are counted, not listed.
+MAX_LISTED_ERRORS = 50
+#: Bytes of complete lines a CSV file is read and parsed in at a time (memory: a few of
+#: these, plus the table of floats).
+CSV_CHUNK_BYTES = 1 << 20
+
+
+@dataclass(frozen=True, eq=False)
+class CsvTable:
+    """A measured-data CSV file as numbers: ``values`` (rows × columns, finite floats) with
+    the 1-based file line of each row, the header (its line and cells) and the first
+    ``#`` comment."""
+
+    header_line: int
+    header: list[str]
+    values: FloatArray
+    lines: np.ndarray[Any, np.dtype[np.int64]]
+    comment: str
+
+
+class _Errors:
+    """The first ``limit`` issues of a file, and a count of the lines beyond them."""
+
+    def __init__(self, limit: int) -> None:
+        self.limit, self.listed, self.more = limit, list[Issue](), 0
+
+    def add(self, issue: Issue) -> None:
+        if len(self.listed) < self.limit:
+            self.listed.append(issue)
+        else:
+            self.more += 1
+
+    def issues(self) -> list[Issue]:
+        """The listed issues, then one saying how many more lines have errors."""
+        if not self.more:
+            return self.listed
+        more = f"{self.more:,}".replace(",", " ")
+        return [*self.listed, Issue("", f"… and {more} more lines with errors")]
+
+
+def _text(line: bytes) -> str:
+    return line.decode("utf-8", errors="replace")
+
+
+def _line_values(line: bytes, n: int, ncols: int) -> list[float] | Issue:
+    """One data line by the rule of every cell (the slow path: it words what is wrong):
+    ``ncols`` comma-separated cells (quotes as in RFC 4180), each a finite number."""
+    cells: list[Any] = next(csv.reader([_text(line)])) if b'"' in line else line.split(b",")
+    if len(cells) != ncols:
+        return Issue(f"line {n}", f"expected {ncols} columns, got {len(cells)}")
+    vals = []
+    for c, cell in enumerate(cells, start=1):
+        try:
+            v = float(cell)
+        except ValueError:
+            v = math.nan
+        if not math.isfinite(v):
+            text = cell if isinstance(cell, str) else _text(cell)
+            return Issue(f"line {n}", f"column {c}: {text!r} is not a finite number")
+        vals.append(v)
+    return vals
+
+
+def _fast_chunk(piece: bytes, ncols: int) -> FloatArray | None:
+    """Complete data lines (``piece`` ends with a newline) as one float array in one pass,
+    or None when any line is not exactly ``ncols`` finite numbers (the slow path words it)."""
+    a = np.frombuffer(piece, np.uint8)
+    ends = np.flatnonzero(a == 10)
+    starts = np.concatenate(([0], ends[:-1] + 1))
+    commas = np.add.reduceat(a == 44, starts, dtype=np.int64)
+    if len(ends) == 0 or np.any(commas != ncols - 1) or np.any(ends == starts):
+        return None
+    parts = piece[:-1].replace(b"\n", b",").split(b",")
+    try:
+        vals = np.fromiter(map(float, parts), float, count=len(parts))
+    except ValueError:
+        return None
+    if not np.isfinite(vals).all():
+        return None
+    return vals.reshape(len(ends), ncols)
+
+
+def _slow_chunk(
+    piece: bytes, first: int, ncols: int, errors: _Errors
+) -> tuple[list[list[float]], list[int], str]:
+    """The rows of lines that the one-pass parse refused, line by line: blank and ``#``
+    lines skipped, each bad line one issue. Returns the rows, their lines and the first
+    comment."""
+    rows: list[list[float]] = []
+    lines: list[int] = []
     comment = ""
-    rows: list[tuple[int, list[float]]] = []
-    for n, line in enumerate(text.splitlines(), start=1):
+    for n, line in enumerate(piece.split(b"\n")[:-1], start=first):
+        stripped = line.strip()
+        if not stripped:
+            continue
+        if stripped.startswith(b"#"):
+            comment = comment or _text(stripped).lstrip("# ").strip()
+            continue
+        got = _line_values(line, n, ncols)
+        if isinstance(got, Issue):
+            errors.add(got)
+        else:
+            rows.append(got)
+            lines.append(n)
+    return rows, lines, comment
+
+
+def _read_header(f: BinaryIO) -> tuple[int, list[str], str]:
+    """(line, cells, first comment) of the header: the first line neither blank nor ``#``."""
+    comment = ""
+    n = 0
+    for raw in iter(f.readline, b""):
+        n += 1
+        try:
+            line = raw.decode("utf-8-sig" if n == 1 else "utf-8")
+        except UnicodeDecodeError:
+            raise DataError([Issue("file", "neither a universal file nor UTF-8 CSV")]) from None
         if not line.strip():
             continue
         if line.lstrip().startswith("#"):
             comment = comment or line.lstrip("# ").strip()
             continue
-        cells = next(csv.reader([line]))
-        if header is None:
-            header, header_line = [c.strip() for c in cells], n
-            continue
-        if len(cells) != len(header):
-            issues.append(Issue(f"line {n}", f"expected {len(header)} columns, got {len(cells)}"))
-            continue
-        vals = []
-        for c, cell in enumerate(cells, start=1):
-            try:
-                v = float(cell)
-                if not math.isfinite(v):
-                    raise ValueError
-            except ValueError:
-                issues.append(Issue(f"line {n}", f"column {c}: {cell!r} is not a finite number"))
-                break
-            vals.append(v)
+        return n, [c.strip() for c in next(csv.reader([line.rstrip("\r\n")]))], comment
+    raise DataError([Issue("line 1", "no header line")])
+
+
+def _pieces(f: BinaryIO) -> Iterator[bytes]:
+    """The file from its position in pieces of about CSV_CHUNK_BYTES of whole lines, each
+    ending with a newline."""
+    while block := f.read(CSV_CHUNK_BYTES):
+        rest = f.readline() if not block.endswith(b"\n") else b""
+        piece = block + rest
+        yield piece if piece.endswith(b"\n") else piece + b"\n"
+
+
+def read_csv_table(
+    f: BinaryIO, max_errors: int = MAX_LISTED_ERRORS, first_columns: tuple[str, ...] = ()
+) -> CsvTable:
+    """Read a CSV file (binary, from its start) into one float table: each piece of lines
+    in one pass; only a piece that pass refuses is read line by line, to word each bad
+    line (its line, column and rule). DataError lists the first ``max_errors`` bad lines
+    and counts the rest. Memory: the table, its line numbers and a few pieces.
+    ``first_columns``: the names one of which the header must start with (checked before
+    any data line is read)."""
+    header_line, header, comment = _read_header(f)
+    if first_columns and not header[0].startswith(first_columns):
+        raise DataError(
+            [
+                Issue(
+                    "line 1", "a CSV header must start with frequency_hz (FRFs) or time_s (records)"
+                )
+            ]
+        )
+    ncols = len(header)
+    errors = _Errors(max_errors)
+    blocks: list[FloatArray] = []
+    numbers: list[np.ndarray[Any, np.dtype[np.int64]]] = []
+    line = header_line + 1
+    for piece in _pieces(f):
+        k = piece.count(b"\n")
+        fast = _fast_chunk(piece, ncols)
+        if fast is not None:
+            blocks.append(fast)
+            numbers.append(np.arange(line, line + k, dtype=np.int64))
         else:
-            rows.append((n, vals))
-    if header is None:
-        issues.append(Issue("line 1", "no header line"))
-    elif not rows and not issues:
-        issues.append(Issue(f"line {header_line + 1}", "no data rows"))
+            rows, lines, first_comment = _slow_chunk(piece, line, ncols, errors)
+            comment = comment or first_comment
+            if rows:
+                blocks.append(np.array(rows, float).reshape(-1, ncols))
+                numbers.append(np.array(lines, np.int64))
+        line += k
+    issues = errors.issues()
+    if not issues and not blocks:
+        issues = [Issue(f"line {header_line + 1}", "no data rows")]
     if issues:
         raise DataError(issues)
-    assert header is not None
-    return header_line, header, rows, comment
+    values = blocks[0] if len(blocks) == 1 else np.concatenate(blocks)
+    blocks.clear()
+    return CsvTable(header_line, header, values, np.concatenate(numbers), comment)
 
 
-def read_frf_csv(text: str) -> FrfSet:
+def _table(text: str | bytes | CsvTable) -> CsvTable:
+    if isinstance(text, CsvTable):
+        return text
+    data = text.encode() if isinstance(text, str) else text
+    return read_csv_table(io.BytesIO(data))
+
+
+def read_frf_csv(text: str | bytes | CsvTable) -> FrfSet:
     """Parse :func:`frf_csv` text (re/im or mag/phase_deg columns, optional coh)."""
-    hl, header, rows, comment = _csv_rows(text)
+    table = _table(text)
+    hl, header, comment = table.header_line, table.header, table.comment
     issues: list[Issue] = []
     if header[0] != "frequency_hz":
         issues.append(Issue(f"line {hl}", "first column must be frequency_hz"))
@@ -641,11 +789,11 @@ def read_frf_csv(text: str) -> FrfSet:
             )
     if issues:
         raise DataError(issues)
-    data = np.array([v for _, v in rows])
+    data = table.values
     f = data[:, 0]
     bad = np.flatnonzero(np.diff(f) <= 0)
     if len(bad):
-        raise DataError([Issue(f"line {rows[bad[0] + 1][0]}", "frequency must increase")])
+        raise DataError([Issue(f"line {table.lines[bad[0] + 1]}", "frequency must increase")])
     rsps = list(dict.fromkeys(k[0] for k in parts))
     refs = list(dict.fromkeys(k[1] for k in parts))
     H = np.full((len(rsps), len(refs), len(f)), np.nan, complex)
@@ -667,10 +815,11 @@ def read_frf_csv(text: str) -> FrfSet:
     return FrfSet(f, H, tuple(refs), tuple(rsps), kind, coh)
 
 
-def read_time_csv(text: str) -> list[TimeRecord]:
+def read_time_csv(text: str | bytes | CsvTable) -> list[TimeRecord]:
     """Parse :func:`time_csv` text: ``time_s`` then ``acc|vel|disp|force|rpm(<ch>[/<ref>])[#k]``
     (SI units: m/s², m/s, m, N; rpm)."""
-    hl, header, rows, _ = _csv_rows(text)
+    table = _table(text)
+    hl, header = table.header_line, table.header
     issues: list[Issue] = []
     if header[0] != "time_s":
         issues.append(Issue(f"line {hl}", "first column must be time_s"))
@@ -689,12 +838,12 @@ def read_time_csv(text: str) -> list[TimeRecord]:
         specs.append((c, CSV_QUANTITY[m.group(1)], ch, ref, int(m.group(6) or 1)))
     if issues:
         raise DataError(issues)
-    data = np.array([v for _, v in rows])
+    data = table.values
     t = data[:, 0]
     dt = float(t[1] - t[0]) if len(t) > 1 else 0.0
     if dt <= 0 or not np.allclose(np.diff(t), dt, rtol=1e-6, atol=1e-12):
         bad = int(np.argmax(np.abs(np.diff(t) - dt) > 1e-6 * abs(dt))) + 1 if dt > 0 else 1
-        raise DataError([Issue(f"line {rows[bad][0]}", "time_s must be evenly spaced")])
+        raise DataError([Issue(f"line {table.lines[bad]}", "time_s must be evenly spaced")])
     return [TimeRecord(ch, q, dt, data[:, c].copy(), ref, avg) for c, q, ch, ref, avg in specs]
 
 
@@ -762,36 +911,36 @@ FileFormat = Literal["uff", "csv"]
 
 
 def read_measurement(
-    content: bytes,
+    content: bytes, max_errors: int = MAX_LISTED_ERRORS
 ) -> tuple[FileFormat, FrfSet | None, list[TimeRecord]]:
-    """One measured-data file as uploaded: a universal file (its first non-blank line is
-    ``-1``) or CSV (``frequency_hz`` FRFs or ``time_s`` records). Returns the format, the
-    FRFs (or None) and the time records; DataError names the dataset or line."""
-    head = content.lstrip()[:8].decode("latin-1")
-    if head.startswith("-1"):
-        import tempfile
+    """:func:`read_measurement_file` of a file's content (bytes)."""
+    import tempfile
 
-        # pyuff reads from a path only
-        with tempfile.NamedTemporaryFile(suffix=".uff") as tmp:
-            tmp.write(content)
-            tmp.flush()
-            frfs, records = read_uff(tmp.name)
-        return "uff", frfs, records
-    try:
-        text = content.decode("utf-8-sig")
-    except UnicodeDecodeError:
-        raise DataError([Issue("file", "neither a universal file nor UTF-8 CSV")]) from None
-    first = next(
-        (ln.strip() for ln in text.splitlines() if ln.strip() and not ln.lstrip().startswith("#")),
-        "",
-    )
-    if first.startswith("frequency_hz"):
-        return "csv", read_frf_csv(text), []
-    if first.startswith("time_s"):
-        return "csv", None, read_time_csv(text)
-    raise DataError(
-        [Issue("line 1", "a CSV header must start with frequency_hz (FRFs) or time_s (records)")]
-    )
+    with tempfile.NamedTemporaryFile(suffix=".dat") as tmp:
+        tmp.write(content)
+        tmp.flush()
+        return read_measurement_file(tmp.name, max_errors)
+
+
+def read_measurement_file(
+    path: str | Path, max_errors: int = MAX_LISTED_ERRORS
+) -> tuple[FileFormat, FrfSet | None, list[TimeRecord]]:
+    """One measured-data file as uploaded, read from disk: a universal file (its first
+    non-blank line is ``-1``) or CSV (``frequency_hz`` FRFs or ``time_s`` records), read in
+    pieces (memory: the numbers, not the text). Returns the format, the FRFs (or None) and
+    the time records; DataError names the dataset or line (at most ``max_errors`` bad
+    lines listed, the rest counted)."""
+    with open(path, "rb") as f:
+        head = f.read(1 << 16).lstrip()[:8].decode("latin-1")
+        if head.startswith("-1"):
+            f.close()
+            frfs, records = read_uff(path)
+            return "uff", frfs, records
+        f.seek(0)
+        table = read_csv_table(f, max_errors, _CSV_FIRST_COLUMNS)
+    if table.header[0].startswith("frequency_hz"):
+        return "csv", read_frf_csv(table), []
+    return "csv", None, read_time_csv(table)
 
 
 def merge_frfs(sets: Sequence[FrfSet]) -> FrfSet:

@@ -14,7 +14,9 @@ start-up stays quick; the modal estimate is left to the user (one click or one P
 from __future__ import annotations
 
 import json
+import tempfile
 from datetime import timedelta
+from pathlib import Path
 from typing import Any
 
 from sqlalchemy.orm import Session
@@ -25,14 +27,15 @@ from app.dynamics import apply_condition
 from app.dynamics.measurement import FD3_REFERENCES, triaxial
 from app.dynamics.severity import DEFAULT_STANDARD
 from app.dynamics.simulate import ImpactSettings, impact_test_frfs, running_records
-from app.dynamics.uff_io import time_datasets, uff_bytes
+from app.dynamics.uff_io import time_datasets, write_uff
 from app.schemas import SnapshotCreate
 from app.store.machines import get_revision, machine_named, machine_of
 from app.store.snapshots import insert_snapshot
 
 from . import compute
 from .machines import SEED_ACTOR
-from .measurements import ParsedFile, insert_measurements
+from .measurements import insert_measurements
+from .parsing import ParsedFile
 from .running import RunningOptions, Upload, create_running
 
 _ISOLATORS = [f"isolator-{i}" for i in range(1, 5)]
@@ -124,11 +127,14 @@ def seed_demo_history(session: Session, settings: Settings) -> None:
             snapshot_id = snap.id
         # the running records analysed as an upload would be (severity, orders, unbalance):
         # what the fleet overview and the status show
-        create_running(
-            session,
-            settings,
-            snapshot_id,
-            [Upload(f"running-{day}.uff", uff_bytes(time_datasets(run)))],
-            RunningOptions(nominal, DEFAULT_STANDARD, None, None),
-            DEMO_ACTOR,
-        )
+        with tempfile.TemporaryDirectory() as tmp:
+            path = Path(tmp) / "running.uff"
+            write_uff(path, time_datasets(run))
+            create_running(
+                session,
+                settings,
+                snapshot_id,
+                [Upload(f"running-{day}.uff", path)],
+                RunningOptions(nominal, DEFAULT_STANDARD, None, None),
+                DEMO_ACTOR,
+            )

@@ -16,6 +16,7 @@ import io
 import json
 from collections.abc import Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -27,8 +28,8 @@ from app.dynamics import Issue, Machine, ModelError
 from app.dynamics.ema import EmaSettings
 from app.dynamics.identify import Measured
 from app.dynamics.measurement import Channel, parse_channel
-from app.dynamics.uff_io import DataError, FrfSet, TimeRecord, h1, merge_frfs, read_measurement
-from app.errors import NotFound
+from app.dynamics.uff_io import DataError, FrfSet, TimeRecord, merge_frfs
+from app.errors import NotFound, QuotaFull
 from app.figures.ema import stabilisation_figure
 from app.store import measurements as store
 from app.store.machines import machine_of
@@ -37,20 +38,8 @@ from app.store.snapshots import snapshot_title
 
 from . import limits, workers
 from .offer import Accepted, Offer
+from .parsing import Kind, ParsedFile, parse_upload
 from .snapshots import get_snapshot
-
-Kind = str  # "frf" | "running"
-
-
-@dataclass(frozen=True, eq=False)
-class ParsedFile:
-    """One uploaded file as parsed: FRFs (``kind`` "frf") or running records."""
-
-    filename: str
-    file_format: str
-    kind: Kind
-    frfs: FrfSet | None
-    records: list[TimeRecord]
 
 
 @dataclass(frozen=True, eq=False)
@@ -62,10 +51,6 @@ class RunningSet:
     filename: str
     records: list[TimeRecord]
     speed_rpm: float | None
-
-
-def _where(filename: str, issues: Sequence[Issue]) -> list[Issue]:
-    return [Issue(f"{filename}: {i.path}" if i.path else filename, i.rule) for i in issues]
 
 
 def _check_channels(
@@ -86,53 +71,54 @@ def _check_channels(
 
 
 def parse_files(
-    files: Sequence[tuple[str, bytes]], machine: Machine, settings: Settings
+    files: Sequence[tuple[str, str | Path]], machine: Machine, settings: Settings
 ) -> list[ParsedFile]:
-    """Parse every file; ModelError (422) lists each bad file's problems, the path naming
-    the file and its dataset or line."""
+    """Parse every file (``(name, path)``: the name it was uploaded under and where it is
+    spooled), each in a worker process; ModelError (422) lists each bad file's problems,
+    the path naming the file and its dataset or line (at most MAX_VALIDATION_ERRORS bad
+    lines a file, the rest counted)."""
     issues: list[Issue] = []
     out: list[ParsedFile] = []
     if not files:
         raise ModelError.single("files", "at least one file is required")
-    for name, content in files:
-        try:
-            fmt, frfs, records = read_measurement(content)
-            if frfs is None and any(r.quantity == "force" for r in records):
-                frfs, records = h1(records), []  # an impact test's time records
-        except ModelError as err:  # DataError and the core's other refusals
-            issues += _where(name, err.issues)
+    for name, path in files:
+        got = workers.call(
+            f"parsing {name}",
+            parse_upload,
+            (str(path), name, settings.max_validation_errors),
+            settings,
+        )
+        if isinstance(got, list):
+            issues += got
             continue
-        except (ValueError, IndexError) as err:  # numpy on a malformed table
-            issues.append(Issue(name, f"not a readable measurement file ({str(err)[:200]})"))
-            continue
-        if frfs is not None and records:
-            issues.append(Issue(name, "holds both FRFs and time records: upload them apart"))
-            continue
-        if frfs is None and not records:
-            issues.append(Issue(name, "no FRF and no time record in the file"))
-            continue
-        if frfs is not None:
-            n = len(frfs.responses) * len(frfs.references)
-            found = _check_channels(name, frfs.responses, machine, "response")
-            found += _check_channels(name, frfs.references, machine, "reference")
-            out.append(ParsedFile(name, fmt, "frf", frfs, []))
-        else:
-            n = len(records)
-            vib = [r.channel for r in records if r.quantity != "speed"]  # tach: anywhere
-            found = _check_channels(name, vib, machine, "channel")
-            out.append(ParsedFile(name, fmt, "running", None, records))
-        if n > settings.max_measured_channels:
-            found.append(
-                Issue(
-                    name,
-                    f"{n} FRFs or records exceed the limit of {settings.max_measured_channels} "
-                    "(MAX_MEASURED_CHANNELS)",
-                )
-            )
-        issues += found
+        out.append(got)
+        issues += _file_checks(got, machine, settings)
     if issues:
         raise DataError(issues)
     return out
+
+
+def _file_checks(parsed: ParsedFile, machine: Machine, settings: Settings) -> list[Issue]:
+    """A parsed file's channels against the machine's measurement points, and its count of
+    FRFs or records against MAX_MEASURED_CHANNELS."""
+    name = parsed.filename
+    if parsed.frfs is not None:
+        n = len(parsed.frfs.responses) * len(parsed.frfs.references)
+        found = _check_channels(name, parsed.frfs.responses, machine, "response")
+        found += _check_channels(name, parsed.frfs.references, machine, "reference")
+    else:
+        n = len(parsed.records)
+        vib = [r.channel for r in parsed.records if r.quantity != "speed"]  # tach: anywhere
+        found = _check_channels(name, vib, machine, "channel")
+    if n > settings.max_measured_channels:
+        found.append(
+            Issue(
+                name,
+                f"{n} FRFs or records exceed the limit of {settings.max_measured_channels} "
+                "(MAX_MEASURED_CHANNELS)",
+            )
+        )
+    return found
 
 
 def encode(parsed: ParsedFile, speed_rpm: float | None) -> tuple[dict[str, Any], bytes]:
@@ -221,28 +207,68 @@ def store_measurements(
     session: Session,
     settings: Settings,
     snapshot_id: int,
-    files: Sequence[tuple[str, bytes]],
+    files: Sequence[tuple[str, str | Path]],
     actor: str,
     speed_rpm: float | None = None,
 ) -> list[MeasurementRow]:
-    """Parse and check every file against the snapshot's revision, then store them all in
-    one transaction; ``speed_rpm`` is the drive speed given with running records."""
+    """Parse and check every file (``(name, spooled path)``) against the snapshot's
+    revision, then store them all in one transaction, within the measurement quotas;
+    ``speed_rpm`` is the drive speed given with running records."""
     snap = get_snapshot(session, snapshot_id)
     machine = machine_of(session, snap, settings)
     parsed = parse_files(files, machine, settings)
+    rows = measurement_rows(snapshot_id, parsed, actor, speed_rpm)
     with session.begin():
-        snapshot_row(session, snapshot_id)  # not deleted meanwhile
-        return insert_measurements(session, snapshot_id, parsed, actor, speed_rpm)
+        machine_id = snapshot_row(session, snapshot_id).machine_id  # not deleted meanwhile
+        check_quota(session, settings, machine_id, sum(stored_size(r) for r in rows))
+        return store.add_measurements(session, rows)
 
 
-def insert_measurements(
-    session: Session,
+def stored_size(row: MeasurementRow) -> int:
+    """What a measurement row counts against the quotas, bytes: its stored arrays and the
+    JSON text of the files kept with it (as :func:`app.store.measurements.stored_bytes`
+    sums them)."""
+    files = 0 if row.files is None else len(json.dumps(row.files))
+    return len(row.data) + files
+
+
+def _size(n: float) -> str:
+    """A byte count for people: 1.9 GB, 12 MB, 300 kB, 12 bytes."""
+    for unit, scale in (("GB", 1e9), ("MB", 1e6), ("kB", 1e3)):
+        if n >= scale:
+            return f"{n / scale:.3g} {unit}"
+    return f"{int(n)} bytes"
+
+
+def check_quota(session: Session, settings: Settings, machine_id: int, adding: int) -> None:
+    """QuotaFull (507) when ``adding`` bytes of measurements would take the machine past
+    MEASUREMENT_QUOTA_MACHINE or the database past MEASUREMENT_QUOTA_TOTAL (the caller's
+    transaction: nothing is stored)."""
+    held = store.stored_bytes(session, machine_id)
+    if held + adding > settings.measurement_quota_machine:
+        raise QuotaFull(
+            f"machine {machine_id} holds {_size(held)} of measurements and this upload "
+            f"adds {_size(adding)}; the quota MEASUREMENT_QUOTA_MACHINE is "
+            f"{_size(settings.measurement_quota_machine)}",
+            "files",
+        )
+    total = store.stored_bytes(session)
+    if total + adding > settings.measurement_quota_total:
+        raise QuotaFull(
+            f"the service holds {_size(total)} of measurements and this upload adds "
+            f"{_size(adding)}; the quota MEASUREMENT_QUOTA_TOTAL is "
+            f"{_size(settings.measurement_quota_total)}",
+            "files",
+        )
+
+
+def measurement_rows(
     snapshot_id: int,
     parsed: Sequence[ParsedFile],
     actor: str,
     speed_rpm: float | None = None,
 ) -> list[MeasurementRow]:
-    """Add parsed files to a snapshot in the caller's transaction."""
+    """The rows of parsed files of a snapshot (encoded, not yet added)."""
     rows = []
     for p in parsed:
         summary, data = encode(p, speed_rpm if p.kind == "running" else None)
@@ -257,7 +283,19 @@ def insert_measurements(
                 created_by=actor,
             )
         )
-    return store.add_measurements(session, rows)
+    return rows
+
+
+def insert_measurements(
+    session: Session,
+    snapshot_id: int,
+    parsed: Sequence[ParsedFile],
+    actor: str,
+    speed_rpm: float | None = None,
+) -> list[MeasurementRow]:
+    """Add parsed files to a snapshot in the caller's transaction (no quota: the seeded
+    demo history)."""
+    return store.add_measurements(session, measurement_rows(snapshot_id, parsed, actor, speed_rpm))
 
 
 def list_measurements(

@@ -6,7 +6,7 @@ re-judge the machine's status.
 Records come as UFF 58 (function type 1, ASCII or binary, in the units their records 8–9
 or dataset 164 state) or CSV time records (``time_s`` then ``acc(<node><dir>)``,
 ``vel(…)`` or a tachometer's ``rpm(…)`` columns), all read by
-:func:`app.dynamics.uff_io.read_measurement`. Channels name a node and a direction; the
+:func:`app.dynamics.uff_io.read_measurement_file`. Channels name a node and a direction; the
 nodes map to body points through :func:`measurement_points` (the one place to change when
 machine definitions carry their own ``measurement_points``).
 """
@@ -15,6 +15,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -32,7 +33,7 @@ from app.dynamics.measurement import (
 )
 from app.dynamics.model import Issue
 from app.dynamics.running import running_document
-from app.dynamics.uff_io import DataError, TimeRecord, read_measurement
+from app.dynamics.uff_io import DataError, TimeRecord
 from app.dynamics.vibration import analyse_running
 from app.errors import LimitExceeded, NotFound
 from app.figures.running import spectrum_figure, waterfall_figure
@@ -40,8 +41,9 @@ from app.store import measurements as store
 from app.store.machines import definition_of, get_machine, machine_of
 from app.store.snapshots import get_snapshot, snapshot_title
 
-from . import limits
-from .measurements import ParsedFile, encode
+from . import limits, workers
+from .measurements import check_quota, encode, stored_size
+from .parsing import ParsedFile, read_upload
 from .status import update_status
 
 #: Welch segments of the stored spectrum, s (0.5 Hz lines: 2000 per channel to 1000 Hz)
@@ -55,10 +57,10 @@ MAX_ABS_VALUE = 1e6
 
 @dataclass(frozen=True)
 class Upload:
-    """One uploaded file: its name and its bytes."""
+    """One uploaded file: its name and where it is spooled (a temporary file)."""
 
     name: str
-    content: bytes
+    path: Path
 
 
 @dataclass(frozen=True)
@@ -90,11 +92,11 @@ def measurement_points(
     )
 
 
-def read_records(files: Sequence[Upload]) -> tuple[str, list[TimeRecord]]:
+def read_records(files: Sequence[Upload], settings: Settings) -> tuple[str, list[TimeRecord]]:
     """The first file's format (uff or csv) and every file's time records through the one
-    reader (:func:`read_measurement`): acceleration or velocity, and tachometer (rpm)
-    records; a channel recorded more than once is kept, one result per record. DataError
-    names the file and its dataset or line."""
+    reader (:func:`read_measurement_file`, in a worker process): acceleration or velocity,
+    and tachometer (rpm) records; a channel recorded more than once is kept, one result per
+    record. DataError names the file and its dataset or line."""
     if not files:
         raise ModelError.single("files", "upload at least one UFF 58 or CSV file")
     issues: list[Issue] = []
@@ -102,12 +104,17 @@ def read_records(files: Sequence[Upload]) -> tuple[str, list[TimeRecord]]:
     formats: list[str] = []
     for f in files:
         where = f"files[{f.name}]"
-        try:
-            fmt, frfs, recs = read_measurement(f.content)
-            formats.append(fmt)
-        except ModelError as err:
-            issues += [Issue(f"{where}.{i.path}" if i.path else where, i.rule) for i in err.issues]
+        got = workers.call(
+            f"parsing {f.name}",
+            read_upload,
+            (str(f.path), where, settings.max_validation_errors, "."),
+            settings,
+        )
+        if isinstance(got, list):
+            issues += got
             continue
+        fmt, frfs, recs = got
+        formats.append(fmt)
         if frfs is not None:
             issues.append(
                 Issue(
@@ -188,11 +195,12 @@ def analyse(
 def _stored_file(f: Upload) -> dict[str, Any]:
     """A file as stored with its result: its name, size and text (None for a binary
     universal file, which no text decoding keeps)."""
+    content = f.path.read_bytes()
     try:
-        text: str | None = f.content.decode("utf-8")
+        text: str | None = content.decode("utf-8")
     except UnicodeDecodeError:
         text = None
-    return {"name": f.name, "bytes": len(f.content), "text": text}
+    return {"name": f.name, "bytes": len(content), "text": text}
 
 
 def create_running(
@@ -206,7 +214,7 @@ def create_running(
     """Parse, analyse and store running records with a snapshot (the machine in the
     snapshot's condition is the model they are compared with); nothing is stored when
     any step fails."""
-    fmt, records = read_records(files)
+    fmt, records = read_records(files, settings)
     with session.begin():
         snap = get_snapshot(session, snapshot_id)
         definition = definition_of(session, snap.revision_id)
@@ -228,23 +236,22 @@ def create_running(
     result = analyse(machine, pts, records, options.speed_rpm, options.standard, ref)
     name = ", ".join(f.name for f in files)[:300]
     summary, data = encode(ParsedFile(name, fmt, "running", None, records), options.speed_rpm)
+    row = MeasurementRow(
+        snapshot_id=snapshot_id,
+        kind="running",
+        filename=name,
+        file_format=fmt,
+        summary=summary,
+        data=data,
+        files=[_stored_file(f) for f in files],
+        points=[p.to_dict() for p in pts],
+        result=result,
+        created_by=created_by,
+    )
     with session.begin():
-        get_snapshot(session, snapshot_id)  # not deleted meanwhile
-        return store.add_running(
-            session,
-            MeasurementRow(
-                snapshot_id=snapshot_id,
-                kind="running",
-                filename=name,
-                file_format=fmt,
-                summary=summary,
-                data=data,
-                files=[_stored_file(f) for f in files],
-                points=[p.to_dict() for p in pts],
-                result=result,
-                created_by=created_by,
-            ),
-        )
+        snap = get_snapshot(session, snapshot_id)  # not deleted meanwhile
+        check_quota(session, settings, snap.machine_id, stored_size(row))
+        return store.add_running(session, row)
 
 
 def upload_running(

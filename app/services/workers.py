@@ -26,13 +26,13 @@ import logging
 import multiprocessing
 import os
 import threading
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from concurrent.futures import CancelledError, wait
 from concurrent.futures import TimeoutError as FutureTimeout
 from contextlib import AbstractContextManager, contextmanager, nullcontext
 from contextvars import ContextVar
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, TypeVar
 
 from pebble import ProcessExpired, ProcessPool
 
@@ -51,6 +51,7 @@ CANCEL: ContextVar[threading.Event | None] = ContextVar("analysis_cancel", defau
 POLL_S = 0.05
 
 log = logging.getLogger("app.workers")
+T = TypeVar("T")
 
 
 @dataclass
@@ -188,6 +189,31 @@ def _stop_pools() -> None:
         p.join(timeout=5)
 
 
+def _wait(
+    future: Any, cancel: threading.Event | None, gone: str, what: str, limit: tuple[float, str]
+) -> Any:
+    """The result of a pool ``future``, polled so that ``cancel`` kills its worker; its
+    time limit (``limit``: s and the setting) or its worker's death is TimedOut naming
+    ``what``."""
+    try:
+        while True:
+            done, _ = wait([future], timeout=POLL_S)
+            if done:
+                return future.result()
+            if cancel is not None and cancel.is_set():
+                future.cancel()  # pebble kills its worker
+                raise Cancelled(gone)
+    except FutureTimeout:
+        raise TimedOut(
+            f"{what} ran longer than {limit[0]} s ({limit[1]}) and was stopped",
+            retry_after=max(1, round(limit[0])),
+        ) from None
+    except ProcessExpired as err:  # the worker died (killed, out of memory): the work fails
+        raise TimedOut(f"{what}'s worker process ended unexpectedly ({err})") from None
+    except CancelledError:
+        raise Cancelled(gone) from None
+
+
 def _in_worker(
     kind: str, definition: dict[str, Any], params: dict[str, Any], settings: Settings
 ) -> compute.Outcome:
@@ -211,26 +237,27 @@ def _in_worker(
         )
         cancel = job.cancel
     try:
-        while True:
-            done, _ = wait([future], timeout=POLL_S)
-            if done:
-                break
-            if cancel is not None and cancel.is_set():
-                future.cancel()  # type: ignore[no-untyped-call]  # pebble kills its worker
-                raise Cancelled(gone)
-        outcome: compute.Outcome = future.result()
+        outcome: compute.Outcome = _wait(
+            future, cancel, gone, f"the {kind} analysis", (timeout, limit)
+        )
         return outcome
-    except FutureTimeout:
-        raise TimedOut(
-            f"the {kind} analysis ran longer than {timeout} s ({limit}) and was stopped",
-            retry_after=max(1, round(timeout)),
-        ) from None
-    except ProcessExpired as err:  # the worker died (killed, out of memory): the work fails
-        raise TimedOut(f"the {kind} analysis's worker process ended unexpectedly ({err})") from None
-    except CancelledError:
-        raise Cancelled(gone) from None
     finally:
         _listeners.pop(token, None)
+
+
+def call(what: str, fn: Callable[..., T], args: tuple[Any, ...], settings: Settings) -> T:
+    """``fn(*args)`` in a worker process (a module-level function of plain data in and
+    out, e.g. parsing an uploaded file), through the same gate, wall-time limit
+    (ANALYSIS_TIMEOUT_S) and cancellation as an analysis; in this thread when
+    ANALYSIS_WORKERS is 0. ``what`` names the work in errors."""
+    with gate(settings).slot(CANCEL.get()):
+        if settings.analysis_workers == 0:
+            return fn(*args)
+        timeout = settings.analysis_timeout_s
+        future = settings_pool(settings).schedule(fn, args=args, timeout=timeout)
+        limit = (timeout, "ANALYSIS_TIMEOUT_S")
+        result: T = _wait(future, CANCEL.get(), "the client went away", what, limit)
+        return result
 
 
 def execute(

@@ -7,7 +7,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from datetime import datetime
 
-from sqlalchemy import ColumnElement, Select, and_, or_, select
+from sqlalchemy import ColumnElement, Select, Text, and_, cast, func, or_, select
 from sqlalchemy.orm import Session, defer
 
 from app.db.models import MeasurementRow, SnapshotRow
@@ -134,3 +134,17 @@ def measurement_of(session: Session, snapshot_id: int, measurement_id: int) -> M
     if row is None or row.snapshot_id != snapshot_id:
         raise NotFound(f"measurement {measurement_id} of snapshot {snapshot_id} not found", "id")
     return row
+
+
+def stored_bytes(session: Session, machine_id: int | None = None) -> int:
+    """Bytes of measurements stored for a machine (None: every machine): each row's arrays
+    and the JSON text of the files kept with it."""
+    size = func.length(MeasurementRow.data) + func.coalesce(
+        func.length(cast(MeasurementRow.files, Text)), 0
+    )
+    q = select(func.coalesce(func.sum(size), 0))
+    if machine_id is not None:
+        q = q.join(SnapshotRow, SnapshotRow.id == MeasurementRow.snapshot_id).where(
+            SnapshotRow.machine_id == machine_id
+        )
+    return int(session.scalar(q) or 0)
