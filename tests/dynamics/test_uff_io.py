@@ -1,13 +1,14 @@
 """Universal files and CSV: write → read round trips, H1 against a closed-form SDOF FRF,
 and bad files named by dataset or line."""
 
+import io
 from pathlib import Path
 
 import numpy as np
 import pytest
 import pyuff
 
-from app.dynamics import Machine
+from app.dynamics import Machine, uff_io
 from app.dynamics.measurement import Channel, MeasurementPoint
 from app.dynamics.simulate import ImpactSettings, impact_test
 from app.dynamics.uff_io import (
@@ -17,8 +18,10 @@ from app.dynamics.uff_io import (
     frf_csv,
     frf_datasets,
     h1,
+    read_csv_table,
     read_frf_csv,
     read_measurement,
+    read_measurement_file,
     read_time_csv,
     read_uff,
     time_csv,
@@ -378,3 +381,156 @@ def test_real_sample_files_agree():
     a = pyuff.UFF(str(PYUFF_DATA / "Sample_UFF58_ascii.uff")).read_sets(0)
     peak = float(np.max(np.abs(b["data"])))
     assert np.max(np.abs(np.asarray(a["data"]) - b["data"])) < 5e-6 * peak
+
+
+# ------------------------------------------------- the CSV reader: one pass, errors capped
+
+
+def _line_by_line(text: str) -> tuple[int, list[str], list[tuple[int, list[float]]], str]:
+    """The former reader (a list per row, every cell through float()): the reference the
+    one-pass reader must equal on valid files."""
+    import csv
+    import math
+
+    header: list[str] | None = None
+    header_line, comment, rows = 0, "", []
+    for n, line in enumerate(text.splitlines(), start=1):
+        if not line.strip():
+            continue
+        if line.lstrip().startswith("#"):
+            comment = comment or line.lstrip("# ").strip()
+            continue
+        cells = next(csv.reader([line]))
+        if header is None:
+            header, header_line = [c.strip() for c in cells], n
+            continue
+        vals = [float(c) for c in cells]
+        assert len(vals) == len(header) and all(math.isfinite(v) for v in vals)
+        rows.append((n, vals))
+    assert header is not None
+    return header_line, header, rows, comment
+
+
+def _same_as_line_by_line(text: str) -> None:
+    table = read_csv_table(io.BytesIO(text.encode()))
+    hl, header, rows, comment = _line_by_line(text)
+    assert (table.header_line, table.header, table.comment) == (hl, header, comment)
+    assert table.lines.tolist() == [n for n, _ in rows]
+    assert np.array_equal(table.values, np.array([v for _, v in rows]))  # bit for bit
+
+
+@pytest.mark.parametrize("chunk", [64, 1 << 20])
+def test_one_pass_reader_equals_the_line_by_line_one(sdof_frf, monkeypatch, chunk):
+    """Written FRFs and time records, and hand-made files with comments, blank lines, CRLF
+    line ends, quoted cells, spaces, exponents and no final newline, read to the same
+    header, rows, line numbers and floats (bit for bit) as the former reader; in small
+    pieces (64 bytes: every line its own piece, pieces refused and read line by line
+    between pieces read in one pass) and in the default ones."""
+    monkeypatch.setattr(uff_io, "CSV_CHUNK_BYTES", chunk)
+    recs = [
+        TimeRecord(
+            Channel(1, 1), "acceleration", 1 / 256, np.random.default_rng(1).normal(size=300)
+        ),
+        TimeRecord(Channel(2, -3), "force", 1 / 256, np.random.default_rng(2).normal(size=300)),
+    ]
+    texts = [
+        frf_csv(sdof_frf.up_to(40.0)),
+        time_csv(recs),
+        "# frf: mobility\n\nfrequency_hz,re(2+X/1+Z),im(2+X/1+Z)\r\n0,1e-3,-2E+2\r\n\r\n"
+        '# a note\n1, .5 ,"3"\n2,+4.,1_0',
+        "time_s,acc(1+X)\n0,1\n   \n0.5,2\n#\n1.0,3\n",
+    ]
+    for text in texts:
+        _same_as_line_by_line(text)
+
+
+def _mpstd_records(samples: int | None = None) -> list[TimeRecord]:
+    """pyuff's MPSTD records (an analyser's data), the first ``samples`` of each."""
+    _, _, recs = read_measurement(MPSTD.read_bytes())
+    return [TimeRecord(r.channel, r.quantity, r.dt, r.data[:samples]) for r in recs]
+
+
+def test_one_pass_reader_equals_the_line_by_line_one_on_a_real_file():
+    """pyuff's MPSTD records (4 × 222 400 samples; here the first 30 000) written as CSV
+    and read back: the same floats as the former reader, and as the records."""
+    recs = _mpstd_records(30_000)
+    text = time_csv(recs)
+    _same_as_line_by_line(text)
+    back = read_time_csv(text)
+    assert all(np.array_equal(a.data, b.data) for a, b in zip(recs, back, strict=False))
+
+
+@pytest.mark.parametrize(
+    ("line", "rule"),
+    [
+        ("0.5,abc", "line 4: column 2: 'abc' is not a finite number"),
+        ("0.5,nan", "line 4: column 2: 'nan' is not a finite number"),
+        ("0.5,1e999", "line 4: column 2: '1e999' is not a finite number"),
+        ("0.5,", "line 4: column 2: '' is not a finite number"),
+        ("0.5,1.2.3", "line 4: column 2: '1.2.3' is not a finite number"),
+        ("x,1", "line 4: column 1: 'x' is not a finite number"),
+        ("0.5", "line 4: expected 2 columns, got 1"),
+        ("0.5,1,2", "line 4: expected 2 columns, got 3"),
+        ('0.5,"1,2"', "line 4: column 2: '1,2' is not a finite number"),
+    ],
+)
+def test_bad_cell_is_worded_by_line_column_and_rule(line, rule):
+    text = f"# records\ntime_s,acc(1+X)\n0,1\n{line}\n1.0,3\n"
+    with pytest.raises(DataError) as err:
+        read_time_csv(text)
+    assert [str(i) for i in err.value.issues] == [rule]
+
+
+def test_errors_are_capped_and_the_rest_counted():
+    """12 395 bad lines among good ones: the first 50 are worded (line and rule), then
+    one issue counts the other 12 345."""
+    good = "\n".join(f"{k},{k}" for k in range(100))
+    bad = "\n".join(f"{k},x{k}" for k in range(12_395))
+    text = f"time_s,acc(1+X)\n{good}\n{bad}\n"
+    with pytest.raises(DataError) as err:
+        read_time_csv(text)
+    issues = err.value.issues
+    assert len(issues) == 51
+    assert str(issues[0]) == "line 102: column 2: 'x0' is not a finite number"
+    assert str(issues[49]) == "line 151: column 2: 'x49' is not a finite number"
+    assert (issues[50].path, issues[50].rule) == ("", "… and 12 345 more lines with errors")
+    with pytest.raises(DataError) as err:
+        read_csv_table(io.BytesIO(text.encode()), max_errors=3)
+    assert [i.rule for i in err.value.issues][-1] == "… and 12 392 more lines with errors"
+
+
+def test_read_measurement_file_reads_a_path(tmp_path, sdof_frf):
+    path = tmp_path / "frf.csv"
+    path.write_text(frf_csv(sdof_frf.up_to(20.0)))
+    fmt, frfs, recs = read_measurement_file(path)
+    assert fmt == "csv" and recs == [] and frfs is not None
+    assert np.array_equal(frfs.H, sdof_frf.up_to(20.0).H)
+    path.write_text("freq,x\n1,2\n")
+    with pytest.raises(DataError, match="a CSV header must start with frequency_hz"):
+        read_measurement_file(path)
+    path.write_bytes(b"time_s,acc(1+X)\n0,\xff\n")
+    with pytest.raises(DataError, match="line 2: column 2: '\ufffd' is not a finite number"):
+        read_measurement_file(path)
+
+
+@pytest.mark.slow
+def test_parse_memory_is_bounded(tmp_path):
+    """A ~20 MB CSV of time records (the real MPSTD records, 222 400 rows × 5 columns)
+    parses with a peak of traced memory under 3 × its size + 100 MB (the former reader
+    held the text, a list per row and a float object per cell: about 12 × the size)."""
+    import tracemalloc
+
+    recs = _mpstd_records()
+    path = tmp_path / "big.csv"
+    path.write_text(time_csv(recs))
+    size = path.stat().st_size
+    assert size > 15e6
+    tracemalloc.start()
+    try:
+        _, _, back = read_measurement_file(path)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert len(back) == 4 and len(back[0].data) == 222_400
+    assert peak <= 3 * size + 100e6, (peak, size)
+    assert peak <= 2 * size, (peak, size)  # what it takes today: the floats, twice at most
