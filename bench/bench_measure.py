@@ -3,7 +3,13 @@ impact test (7 references × 27 channels, 4 hits, noise 1e-4 of peak) → H1 →
 written and read → EMA (sdypy-EMA LSCF/LSFD, automatic pole choice) → identification; and
 running records → severity and unbalance. Median of repeats; the EMA is set against the
 library's LSCF pole computation alone on the same FRFs (the baseline, this run).
-Run: `.venv/bin/python bench/bench_measure.py [repeats]`.
+
+The upload's service path: a running upload (27 channels × 8 s at 2560 Hz, an 11.5 MB CSV)
+sent to ``POST /api/snapshots/{id}/running`` of the app in this process (spooled to disk,
+parsed in a worker process, analysed, stored, the status re-judged), against the core's
+``analyse_running`` of the same records with the speed given (the baseline, this run); and
+the CSV reader alone against the former line-by-line one on that file.
+Run: `.venv/bin/python bench/bench_measure.py [repeats] [--upload-only]`.
 """
 
 from __future__ import annotations
@@ -26,12 +32,57 @@ from app.dynamics.measurement import (
     triaxial,
 )
 from app.dynamics.simulate import ImpactSettings, impact_test, running_records
-from app.dynamics.uff_io import frf_datasets, h1, read_uff, write_uff
+from app.dynamics.uff_io import frf_datasets, h1, read_time_csv, read_uff, time_csv, write_uff
 from app.dynamics.vibration import analyse_running
+from app.services.running import SPECTRUM_SEGMENT_S
 from bench.timing import median_time
 
 WORN = {f"isolator-{i}": {"stiffness": 0.7} for i in range(1, 5)}
 SETTINGS = ImpactSettings(fs=640, oversample=8, duration_s=16, averages=4, noise=1e-4, seed=7)
+
+
+def line_by_line(text: str) -> list[list[float]]:
+    """The former CSV reader's work (csv.reader and float() per cell, a list per row): the
+    baseline of the one-pass reader."""
+    import csv
+
+    lines = text.splitlines()
+    return [[float(c) for c in next(csv.reader([ln]))] for ln in lines[2:] if ln.strip()]
+
+
+def running_upload(repeats: int) -> None:
+    """The service path of a running upload against the core analysis, median of
+    ``repeats`` each, and the ratio."""
+    from tests.conftest import make_client
+
+    fd3 = load_preset("fd3")
+    pts = parse_points(list(FD3_MEASUREMENT_POINTS), fd3)
+    recs = running_records(
+        fd3, pts, triaxial(pts), 2870.0, fs=2560.0, duration_s=8.0, noise_rms=5e-3, seed=1
+    )
+    text = time_csv(recs)
+    seg = round(SPECTRUM_SEGMENT_S * 2560)
+    base = median_time(
+        lambda: analyse_running(recs, fd3, pts, speed_rpm=2870.0, nperseg=seg), repeats
+    )
+    with make_client(Path(tempfile.mkdtemp()), analysis_workers=2) as c:
+        sid = c.post("/api/machines/1/snapshots", json={"label": "bench"}).json()["id"]
+
+        def upload() -> None:
+            files = [("files", ("run.csv", text, "text/csv"))]
+            r = c.post(f"/api/snapshots/{sid}/running", files=files, data={"speed_rpm": "2870"})
+            assert r.status_code == 201, r.text
+
+        service = median_time(upload, repeats)
+    new = median_time(lambda: read_time_csv(text), repeats)
+    old = median_time(lambda: line_by_line(text), repeats)
+    print(f"running upload, 27 channels × 8 s at 2560 Hz: {len(text) / 1e6:.1f} MB CSV; "
+          f"median of {repeats}")  # fmt: skip
+    print(f"  core analyse_running, speed given (baseline) {base:8.3f} s")
+    print(f"  POST …/running (service path)              {service:8.3f} s")
+    print(f"  service / core: {service / base:.2f}× (goal ≤ 1.5×)")
+    print(f"  CSV read, one pass {new:.3f} s; line by line (former) {old:.3f} s: "
+          f"{old / new:.1f}× faster")  # fmt: skip
 
 
 def main(repeats: int = 3) -> None:
@@ -122,4 +173,8 @@ def main(repeats: int = 3) -> None:
 
 
 if __name__ == "__main__":
-    main(int(sys.argv[1]) if len(sys.argv) > 1 else 3)
+    args = [a for a in sys.argv[1:] if not a.startswith("--")]
+    n = int(args[0]) if args else 3
+    running_upload(max(5, n))
+    if "--upload-only" not in sys.argv:
+        main(n)

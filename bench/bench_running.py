@@ -8,10 +8,12 @@ Run: `.venv/bin/python bench/bench_running.py [repeats]`.
 from __future__ import annotations
 
 import sys
+import tempfile
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from app.config import Settings
 from app.dynamics import load_preset
 from app.dynamics.measurement import FD3_MEASUREMENT_POINTS, parse_points, triaxial
 from app.dynamics.simulate import running_records
@@ -34,7 +36,11 @@ def main(repeats: int = 3) -> None:
     base = median_time(
         lambda: analyse_running(recs, fd3, pts, speed_rpm=2870.0, nperseg=seg), repeats
     )
-    read = median_time(lambda: read_records([Upload("run.csv", text)]), repeats)
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "run.csv"
+        path.write_bytes(text)
+        files = [Upload("run.csv", path)]
+        read = median_time(lambda: read_records(files, Settings(analysis_workers=0)), repeats)
     given = median_time(lambda: analyse(fd3, pts, recs, 2870.0, STANDARD, None), repeats)
     est = median_time(lambda: analyse(fd3, pts, recs, None, STANDARD, None), repeats)
     print(f"CSV of 27 channels × 8 s at 2560 Hz: {len(text) / 1e6:.1f} MB")

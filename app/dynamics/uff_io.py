@@ -38,6 +38,7 @@ from pathlib import Path
 from typing import Any, BinaryIO, Literal
 
 import numpy as np
+import orjson
 import pyuff
 import scipy.signal as sig
 
@@ -563,6 +564,8 @@ def _write_csv(comment: str, cols: list[str], data: list[FloatArray]) -> str:
     return buf.getvalue()
 
 
+#: The bytes of a CSV table of plain numbers (what JSON reads as numbers, and blanks).
+_NUMBER_BYTES = b"0123456789+-.eE, \t\r"
 #: The first column of a measured-data CSV file: FRFs or time records.
 _CSV_FIRST_COLUMNS = ("frequency_hz", "time_s")
 #: Bad lines of a CSV file worded in one DataError; the rest are counted, not listed.
@@ -628,6 +631,22 @@ def _line_values(line: bytes, n: int, ncols: int) -> list[float] | Issue:
     return vals
 
 
+def _numbers(flat: bytes) -> FloatArray | None:
+    """Comma-separated numbers as floats: read as one JSON array (orjson: about 3× float()
+    per cell, and as exact) when the text holds nothing but numbers, else by float() of
+    each cell (which takes ``+1``, ``.5``, ``1.``, ``1_000`` too); None if a cell is none."""
+    if not flat.translate(None, _NUMBER_BYTES):  # digits, signs, points, exponents only
+        try:
+            return np.array(orjson.loads(b"[" + flat + b"]"), float)
+        except (orjson.JSONDecodeError, ValueError, OverflowError):
+            pass  # JSON's stricter number grammar, or 1e999: cell by cell
+    try:
+        parts = flat.split(b",")
+        return np.fromiter(map(float, parts), float, count=len(parts))
+    except ValueError:
+        return None
+
+
 def _fast_chunk(piece: bytes, ncols: int) -> FloatArray | None:
     """Complete data lines (``piece`` ends with a newline) as one float array in one pass,
     or None when any line is not exactly ``ncols`` finite numbers (the slow path words it)."""
@@ -637,12 +656,9 @@ def _fast_chunk(piece: bytes, ncols: int) -> FloatArray | None:
     commas = np.add.reduceat(a == 44, starts, dtype=np.int64)
     if len(ends) == 0 or np.any(commas != ncols - 1) or np.any(ends == starts):
         return None
-    parts = piece[:-1].replace(b"\n", b",").split(b",")
-    try:
-        vals = np.fromiter(map(float, parts), float, count=len(parts))
-    except ValueError:
-        return None
-    if not np.isfinite(vals).all():
+    flat = piece[:-1].replace(b"\n", b",")
+    vals = _numbers(flat)
+    if vals is None or len(vals) != len(ends) * ncols or not np.isfinite(vals).all():
         return None
     return vals.reshape(len(ends), ncols)
 

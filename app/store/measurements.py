@@ -19,6 +19,8 @@ from .rows import added
 _ANALYSED = and_(MeasurementRow.kind == "running", MeasurementRow.result.is_not(None))
 #: the running reads need the result and the file names, not the stored arrays (MBs)
 _NO_ARRAYS = defer(MeasurementRow.data, raiseload=True)
+#: the status and the fleet need the result alone, not the files kept as received (MBs)
+_NO_FILES = defer(MeasurementRow.files, raiseload=True)
 
 
 def _running_id_is(running_id: int) -> ColumnElement[bool]:
@@ -49,9 +51,10 @@ def _running_of_machine(machine_id: int) -> Select[MeasurementRow, SnapshotRow]:
 
 def latest_running(session: Session, machine_id: int) -> tuple[MeasurementRow, SnapshotRow] | None:
     """The running measurement of the machine's most recent snapshot that has one (the
-    last of :func:`running_history`)."""
+    last of :func:`running_history`), without its files."""
     found = session.execute(
         _running_of_machine(machine_id)
+        .options(_NO_FILES)
         .order_by(SnapshotRow.taken_at.desc(), MeasurementRow.id.desc())
         .limit(1)
     ).first()
