@@ -13,7 +13,12 @@ requests and time:
 - lost updates: 8 GET → edit → PUT clients on one machine (tests/edit_campaign.py);
 - kills: kill -9 at a random moment of a first start (after the start-up lock is taken),
   then a start on the same file must come up with FD-3 once and an intact file; and kill -9
-  of a server under concurrent creates, then every acknowledged create must be there.
+  of a server under concurrent creates, then every acknowledged create must be there;
+- uploads (``--uploads``, alone with ``--uploads-only``): 4 concurrent 60 MB CSV uploads to
+  ``POST /api/snapshots/{id}/measurements`` (3 of valid time records, 1 of bad lines)
+  while GET /api/health is polled: the worst health latency and the server's largest
+  resident memory (the uvicorn process and its worker processes, from /proc) against the
+  goals (0.5 s, 1.5 GB), and each upload's status and time.
 """
 
 from __future__ import annotations
@@ -261,6 +266,129 @@ def write_kills(tmp: Path, cycles: int, rng: random.Random) -> tuple[int, int, i
     return survived, cycles, len(acknowledged), len(set(acknowledged) - set(stored))
 
 
+UPLOAD_MB = 60
+GOALS = {"health_s": 0.5, "rss_bytes": 1.5e9}
+
+
+def upload_files() -> tuple[bytes, bytes]:
+    """A CSV of FD-3's 27 triaxial channels (time records, ~UPLOAD_MB MB) and one of as
+    many bytes of bad lines."""
+    import numpy as np
+
+    from app.dynamics.measurement import FD3_MEASUREMENT_POINTS, parse_points, triaxial
+    from app.dynamics.uff_io import DIRECTION_NAMES
+
+    fd3 = preset_dict("fd3")
+    from app.dynamics import Machine
+
+    chans = triaxial(parse_points(list(FD3_MEASUREMENT_POINTS), Machine.from_dict(fd3)))
+    header = "time_s," + ",".join(f"acc({c.node}{DIRECTION_NAMES[c.direction]})" for c in chans)
+    rng = np.random.default_rng(5)
+    block = rng.normal(size=(2000, len(chans)))
+    rows = [",".join(repr(float(v)) for v in row) for row in block]
+    lines, size, k = [header], len(header), 0
+    while size < UPLOAD_MB * 1e6:
+        line = f"{k / 2560!r}," + rows[k % len(rows)]
+        lines.append(line)
+        size += len(line) + 1
+        k += 1
+    valid = ("\n".join(lines) + "\n").encode()
+    bad_line = ",".join(["x"] * (len(chans) + 1))
+    bad = (header + "\n" + (bad_line + "\n") * (len(valid) // (len(bad_line) + 1))).encode()
+    return valid, bad
+
+
+def tree_rss(pid: int) -> tuple[int, int]:
+    """(resident bytes of ``pid``, of ``pid`` and all its descendants), from /proc."""
+    parents: dict[int, int] = {}
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+            parents[int(stat.parent.name)] = int(fields[1])
+        except (OSError, IndexError, ValueError):
+            continue
+    tree, frontier = {pid}, [pid]
+    while frontier:
+        p = frontier.pop()
+        kids = [c for c, pp in parents.items() if pp == p and c not in tree]
+        tree.update(kids)
+        frontier += kids
+    rss = {}
+    for p in tree:
+        try:
+            text = Path(f"/proc/{p}/status").read_text()
+        except OSError:
+            continue
+        kb = next((int(ln.split()[1]) for ln in text.splitlines() if ln.startswith("VmRSS:")), 0)
+        rss[p] = kb * 1024
+    return rss.get(pid, 0), sum(rss.values())
+
+
+async def upload_campaign(base: str, pid: int, files: list[tuple[str, bytes]]) -> dict[str, Any]:
+    """The uploads sent together while health and memory are polled; the maxima."""
+    worst: dict[str, float] = {"health_s": 0.0, "rss_main": 0.0, "rss_tree": 0.0}
+    done = asyncio.Event()
+
+    async def probe(http: httpx.AsyncClient) -> None:
+        while not done.is_set():
+            t0 = time.perf_counter()
+            await http.get("/api/health")
+            worst["health_s"] = max(worst["health_s"], time.perf_counter() - t0)
+            main_rss, all_rss = tree_rss(pid)
+            worst["rss_main"] = max(worst["rss_main"], main_rss)
+            worst["rss_tree"] = max(worst["rss_tree"], all_rss)
+            await asyncio.sleep(0.05)  # polling interval
+
+    async def send(http: httpx.AsyncClient, sid: int, name: str, data: bytes) -> tuple:
+        t0 = time.perf_counter()
+        r = await http.post(
+            f"/api/snapshots/{sid}/measurements", files=[("files", (name, data, "text/csv"))]
+        )
+        detail = r.json().get("detail", []) if r.status_code >= 400 else []
+        return name, r.status_code, time.perf_counter() - t0, len(detail)
+
+    async with httpx.AsyncClient(base_url=base, timeout=900, headers=AUTH) as http:
+        sids = []
+        for name, _ in files:
+            r = await http.post("/api/machines/1/snapshots", json={"label": name})
+            sids.append(r.json()["id"])
+        prober = asyncio.create_task(probe(httpx.AsyncClient(base_url=base, timeout=60)))
+        t0 = time.perf_counter()
+        results = await asyncio.gather(
+            *(send(http, sid, n, d) for sid, (n, d) in zip(sids, files, strict=True))
+        )
+        wall = time.perf_counter() - t0
+        done.set()
+        await prober
+    return {"worst": worst, "results": results, "wall": wall}
+
+
+def uploads(tmp: Path) -> None:
+    """Run the upload campaign on a fresh server and print its figures."""
+    valid, bad = upload_files()
+    files = [(f"valid-{k}.csv", valid) for k in range(3)] + [("bad-lines.csv", bad)]
+    db = tmp / "uploads.db"
+    AUTH.clear()
+    AUTH.update(auth_for(db))
+    proc, base = start_server(db)
+    try:
+        wait_until(lambda: healthy(base), proc, "/api/health answered")
+        idle_main, idle_tree = tree_rss(proc.pid)
+        got = asyncio.run(upload_campaign(base, proc.pid, files))
+    finally:
+        stop_server(proc)
+    w = got["worst"]
+    print(f"## 4 concurrent uploads of {len(valid) / 1e6:.1f} MB (3 valid, 1 of bad lines), "
+          f"one uvicorn process, ANALYSIS_WORKERS=2")  # fmt: skip
+    for name, status, seconds, listed in got["results"]:
+        print(f"  {name:14s} {status}  {seconds:6.1f} s  {listed} errors listed")
+    print(f"  all four answered in {got['wall']:.1f} s")
+    print(f"  /api/health worst latency {w['health_s']:.3f} s (goal < {GOALS['health_s']} s)")
+    print(f"  resident memory, largest: server process {w['rss_main'] / 1e9:.2f} GB, with its "
+          f"worker processes {w['rss_tree'] / 1e9:.2f} GB (goal < {GOALS['rss_bytes'] / 1e9} GB; "
+          f"idle {idle_main / 1e9:.2f} / {idle_tree / 1e9:.2f} GB)")  # fmt: skip
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--repeats", type=int, default=3)
@@ -269,9 +397,14 @@ def main() -> None:
         "--kills", type=int, default=8, help="start-up kills (half as many write kills)"
     )
     ap.add_argument("--seed", type=int, default=11)
+    ap.add_argument("--uploads", action="store_true", help="also the upload campaign")
+    ap.add_argument("--uploads-only", action="store_true", help="the upload campaign alone")
     args = ap.parse_args()
     rng = random.Random(args.seed)
     tmp = Path(tempfile.mkdtemp())
+    if args.uploads_only:
+        uploads(tmp)
+        return
 
     AUTH.update(auth_for(tmp / "load.db"))
     with live_server(tmp / "load.db", workers=2) as server:
@@ -315,6 +448,8 @@ def main() -> None:
           f"{s_empty}; after it, complete: {s_n - s_empty})")  # fmt: skip
     print(f"write kills survived: {w_ok} / {w_n}; acknowledged creates lost: "
           f"{w_lost} of {w_acked}")  # fmt: skip
+    if args.uploads:
+        uploads(tmp)
 
 
 if __name__ == "__main__":
