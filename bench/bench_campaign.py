@@ -327,40 +327,43 @@ def tree_rss(pid: int) -> tuple[int, int]:
 async def upload_campaign(base: str, pid: int, files: list[tuple[str, bytes]]) -> dict[str, Any]:
     """The uploads sent together while health and memory are polled; the maxima."""
     worst: dict[str, float] = {"health_s": 0.0, "rss_main": 0.0, "rss_tree": 0.0}
+    latencies: list[tuple[float, float]] = []  # (s since the start, latency s)
     done = asyncio.Event()
+    start = 0.0
 
     async def probe(http: httpx.AsyncClient) -> None:
         while not done.is_set():
             t0 = time.perf_counter()
             await http.get("/api/health")
-            worst["health_s"] = max(worst["health_s"], time.perf_counter() - t0)
+            latencies.append((t0 - start, time.perf_counter() - t0))
+            worst["health_s"] = max(worst["health_s"], latencies[-1][1])
             main_rss, all_rss = tree_rss(pid)
             worst["rss_main"] = max(worst["rss_main"], main_rss)
             worst["rss_tree"] = max(worst["rss_tree"], all_rss)
             await asyncio.sleep(0.05)  # polling interval
 
     async def send(http: httpx.AsyncClient, sid: int, name: str, data: bytes) -> tuple:
-        t0 = time.perf_counter()
         r = await http.post(
             f"/api/snapshots/{sid}/measurements", files=[("files", (name, data, "text/csv"))]
         )
         detail = r.json().get("detail", []) if r.status_code >= 400 else []
-        return name, r.status_code, time.perf_counter() - t0, len(detail)
+        return name, r.status_code, time.perf_counter() - start, len(detail)
 
     async with httpx.AsyncClient(base_url=base, timeout=900, headers=AUTH) as http:
         sids = []
         for name, _ in files:
             r = await http.post("/api/machines/1/snapshots", json={"label": name})
             sids.append(r.json()["id"])
+        start = time.perf_counter()
         prober = asyncio.create_task(probe(httpx.AsyncClient(base_url=base, timeout=60)))
-        t0 = time.perf_counter()
+        t0 = start
         results = await asyncio.gather(
             *(send(http, sid, n, d) for sid, (n, d) in zip(sids, files, strict=True))
         )
         wall = time.perf_counter() - t0
         done.set()
         await prober
-    return {"worst": worst, "results": results, "wall": wall}
+    return {"worst": worst, "results": results, "wall": wall, "latencies": latencies}
 
 
 def uploads(tmp: Path) -> None:
@@ -381,9 +384,15 @@ def uploads(tmp: Path) -> None:
     print(f"## 4 concurrent uploads of {len(valid) / 1e6:.1f} MB (3 valid, 1 of bad lines), "
           f"one uvicorn process, ANALYSIS_WORKERS=2")  # fmt: skip
     for name, status, seconds, listed in got["results"]:
-        print(f"  {name:14s} {status}  {seconds:6.1f} s  {listed} errors listed")
+        print(f"  {name:14s} {status}  answered at {seconds:6.1f} s  {listed} errors listed")
     print(f"  all four answered in {got['wall']:.1f} s")
-    print(f"  /api/health worst latency {w['health_s']:.3f} s (goal < {GOALS['health_s']} s)")
+    lat = sorted(t for _, t in got["latencies"])
+    p50, p99 = lat[len(lat) // 2], lat[min(len(lat) - 1, int(0.99 * len(lat)))]
+    print(f"  /api/health worst latency {w['health_s']:.3f} s (goal < {GOALS['health_s']} s); "
+          f"{len(lat)} probes, median {p50 * 1e3:.1f} ms, p99 {p99 * 1e3:.0f} ms")  # fmt: skip
+    slow = [(at, t) for at, t in got["latencies"] if t > 0.2]
+    print("  probes over 0.2 s (at s: latency s): "
+          + (", ".join(f"{at:.1f}: {t:.2f}" for at, t in slow) or "none"))  # fmt: skip
     print(f"  resident memory, largest: server process {w['rss_main'] / 1e9:.2f} GB, with its "
           f"worker processes {w['rss_tree'] / 1e9:.2f} GB (goal < {GOALS['rss_bytes'] / 1e9} GB; "
           f"idle {idle_main / 1e9:.2f} / {idle_tree / 1e9:.2f} GB)")  # fmt: skip

@@ -14,6 +14,7 @@ Run: `.venv/bin/python bench/bench_measure.py [repeats] [--upload-only]`.
 
 from __future__ import annotations
 
+import statistics
 import sys
 import tempfile
 from pathlib import Path
@@ -62,9 +63,6 @@ def running_upload(repeats: int) -> None:
     )
     text = time_csv(recs)
     seg = round(SPECTRUM_SEGMENT_S * 2560)
-    base = median_time(
-        lambda: analyse_running(recs, fd3, pts, speed_rpm=2870.0, nperseg=seg), repeats
-    )
     with make_client(Path(tempfile.mkdtemp()), analysis_workers=2) as c:
         sid = c.post("/api/machines/1/snapshots", json={"label": "bench"}).json()["id"]
 
@@ -73,14 +71,22 @@ def running_upload(repeats: int) -> None:
             r = c.post(f"/api/snapshots/{sid}/running", files=files, data={"speed_rpm": "2870"})
             assert r.status_code == 201, r.text
 
-        service = median_time(upload, repeats)
+        def core() -> None:
+            analyse_running(recs, fd3, pts, speed_rpm=2870.0, nperseg=seg)
+
+        # interleaved, so that the machine's load weighs on both alike
+        pairs = [(median_time(core, 1, warmup=0), median_time(upload, 1, warmup=0))
+                 for _ in range(repeats + 1)][1:]  # fmt: skip
+    base = statistics.median(b for b, _ in pairs)
+    service = statistics.median(s for _, s in pairs)
     new = median_time(lambda: read_time_csv(text), repeats)
     old = median_time(lambda: line_by_line(text), repeats)
     print(f"running upload, 27 channels × 8 s at 2560 Hz: {len(text) / 1e6:.1f} MB CSV; "
           f"median of {repeats}")  # fmt: skip
     print(f"  core analyse_running, speed given (baseline) {base:8.3f} s")
     print(f"  POST …/running (service path)              {service:8.3f} s")
-    print(f"  service / core: {service / base:.2f}× (goal ≤ 1.5×)")
+    print(f"  service / core analysis: {service / base:.2f}× (goal ≤ 1.5×)")
+    print(f"  service / core read + analysis: {service / (base + new):.2f}×")
     print(f"  CSV read, one pass {new:.3f} s; line by line (former) {old:.3f} s: "
           f"{old / new:.1f}× faster")  # fmt: skip
 

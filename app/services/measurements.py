@@ -38,7 +38,7 @@ from app.store.snapshots import snapshot_title
 
 from . import limits, workers
 from .offer import Accepted, Offer
-from .parsing import Kind, ParsedFile, parse_upload
+from .parsing import Kind, ParsedFile, encode, parse_upload
 from .snapshots import get_snapshot
 
 
@@ -71,10 +71,14 @@ def _check_channels(
 
 
 def parse_files(
-    files: Sequence[tuple[str, str | Path]], machine: Machine, settings: Settings
+    files: Sequence[tuple[str, str | Path]],
+    machine: Machine,
+    settings: Settings,
+    speed_rpm: float | None = None,
 ) -> list[ParsedFile]:
-    """Parse every file (``(name, path)``: the name it was uploaded under and where it is
-    spooled), each in a worker process; ModelError (422) lists each bad file's problems,
+    """Parse and encode every file (``(name, path)``: the name it was uploaded under and
+    where it is spooled; ``speed_rpm`` goes with running records), each in a worker
+    process; ModelError (422) lists each bad file's problems,
     the path naming the file and its dataset or line (at most MAX_VALIDATION_ERRORS bad
     lines a file, the rest counted)."""
     issues: list[Issue] = []
@@ -85,7 +89,7 @@ def parse_files(
         got = workers.call(
             f"parsing {name}",
             parse_upload,
-            (str(path), name, settings.max_validation_errors),
+            (str(path), name, settings.max_validation_errors, speed_rpm),
             settings,
         )
         if isinstance(got, list):
@@ -119,47 +123,6 @@ def _file_checks(parsed: ParsedFile, machine: Machine, settings: Settings) -> li
             )
         )
     return found
-
-
-def encode(parsed: ParsedFile, speed_rpm: float | None) -> tuple[dict[str, Any], bytes]:
-    """The stored form of a parsed file: a JSON summary and the arrays (.npz)."""
-    buf = io.BytesIO()
-    if parsed.frfs is not None:
-        f = parsed.frfs
-        # single precision, as analysers record (24-bit converters: ~6e-8 of full scale)
-        arrays: dict[str, Any] = {"frequency_hz": f.frequency_hz, "H": f.H.astype(np.complex64)}
-        if f.coherence is not None:
-            arrays["coherence"] = f.coherence.astype(np.float32)
-        summary: dict[str, Any] = {
-            "frf_kind": f.kind,
-            "responses": [str(c) for c in f.responses],
-            "references": [str(c) for c in f.references],
-            "lines": len(f.frequency_hz),
-            "f_max_hz": float(f.frequency_hz[-1]),
-            "df_hz": float(f.frequency_hz[1] - f.frequency_hz[0]),
-            "coherence": f.coherence is not None,
-        }
-        if f.coherence is not None:
-            summary["coherence_min"] = float(np.min(f.coherence[:, :, 1:]))
-    else:
-        recs = parsed.records
-        arrays = {f"r{k}": r.data.astype(np.float32) for k, r in enumerate(recs)}
-        summary = {
-            "records": [
-                {
-                    "channel": str(r.channel),
-                    "quantity": r.quantity,
-                    "dt_s": r.dt,
-                    "samples": len(r.data),
-                    "reference": None if r.reference is None else str(r.reference),
-                    "average": r.average,
-                }
-                for r in recs
-            ],
-            "speed_rpm": speed_rpm,
-        }
-    np.savez_compressed(buf, **arrays)
-    return summary, buf.getvalue()
 
 
 def _arrays(row: MeasurementRow) -> dict[str, Any]:
@@ -216,7 +179,7 @@ def store_measurements(
     ``speed_rpm`` is the drive speed given with running records."""
     snap = get_snapshot(session, snapshot_id)
     machine = machine_of(session, snap, settings)
-    parsed = parse_files(files, machine, settings)
+    parsed = parse_files(files, machine, settings, speed_rpm)
     rows = measurement_rows(snapshot_id, parsed, actor, speed_rpm)
     with session.begin():
         machine_id = snapshot_row(session, snapshot_id).machine_id  # not deleted meanwhile
@@ -271,7 +234,7 @@ def measurement_rows(
     """The rows of parsed files of a snapshot (encoded, not yet added)."""
     rows = []
     for p in parsed:
-        summary, data = encode(p, speed_rpm if p.kind == "running" else None)
+        summary, data = p.encoded or encode(p, speed_rpm if p.kind == "running" else None)
         rows.append(
             MeasurementRow(
                 snapshot_id=snapshot_id,

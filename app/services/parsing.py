@@ -5,9 +5,14 @@ app; the app never holds a file's text, only what it parses to."""
 
 from __future__ import annotations
 
+import io
+import zipfile
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import Any
+
+import numpy as np
 
 from app.dynamics import Issue, ModelError
 from app.dynamics.uff_io import MAX_LISTED_ERRORS, FrfSet, TimeRecord, h1, read_measurement_file
@@ -24,6 +29,7 @@ class ParsedFile:
     kind: Kind
     frfs: FrfSet | None
     records: list[TimeRecord]
+    encoded: tuple[dict[str, Any], bytes] | None = None  # its stored form, when made
 
 
 def where(filename: str, issues: Sequence[Issue], sep: str = ": ") -> list[Issue]:
@@ -47,10 +53,15 @@ def read_upload(
 
 
 def parse_upload(
-    path: str | Path, filename: str, max_errors: int = MAX_LISTED_ERRORS
+    path: str | Path,
+    filename: str,
+    max_errors: int = MAX_LISTED_ERRORS,
+    speed_rpm: float | None = None,
 ) -> ParsedFile | list[Issue]:
-    """The file at ``path`` as a measurement of a snapshot: FRFs, FRFs by H1 of an impact
-    test's force and response records, or running records; else the issues."""
+    """The file at ``path`` as a measurement of a snapshot, with its stored form (the
+    worker does that work too: the app only checks and stores it): FRFs, FRFs by H1 of an
+    impact test's force and response records, or running records (``speed_rpm``: the
+    drive speed given with them); else the issues."""
     got = read_upload(path, filename, max_errors)
     if isinstance(got, list):
         return got
@@ -65,5 +76,58 @@ def parse_upload(
     if frfs is None and not records:
         return [Issue(filename, "no FRF and no time record in the file")]
     if frfs is not None:
-        return ParsedFile(filename, fmt, "frf", frfs, [])
-    return ParsedFile(filename, fmt, "running", None, records)
+        parsed = ParsedFile(filename, fmt, "frf", frfs, [])
+        return replace(parsed, encoded=encode(parsed, None))
+    parsed = ParsedFile(filename, fmt, "running", None, records)
+    return replace(parsed, encoded=encode(parsed, speed_rpm))
+
+
+def encode(parsed: ParsedFile, speed_rpm: float | None) -> tuple[dict[str, Any], bytes]:
+    """The stored form of a parsed file: a JSON summary and the arrays (.npz)."""
+    if parsed.frfs is not None:
+        f = parsed.frfs
+        # single precision, as analysers record (24-bit converters: ~6e-8 of full scale)
+        arrays: dict[str, Any] = {"frequency_hz": f.frequency_hz, "H": f.H.astype(np.complex64)}
+        if f.coherence is not None:
+            arrays["coherence"] = f.coherence.astype(np.float32)
+        summary: dict[str, Any] = {
+            "frf_kind": f.kind,
+            "responses": [str(c) for c in f.responses],
+            "references": [str(c) for c in f.references],
+            "lines": len(f.frequency_hz),
+            "f_max_hz": float(f.frequency_hz[-1]),
+            "df_hz": float(f.frequency_hz[1] - f.frequency_hz[0]),
+            "coherence": f.coherence is not None,
+        }
+        if f.coherence is not None:
+            summary["coherence_min"] = float(np.min(f.coherence[:, :, 1:]))
+    else:
+        recs = parsed.records
+        arrays = {f"r{k}": r.data.astype(np.float32) for k, r in enumerate(recs)}
+        summary = {
+            "records": [
+                {
+                    "channel": str(r.channel),
+                    "quantity": r.quantity,
+                    "dt_s": r.dt,
+                    "samples": len(r.data),
+                    "reference": None if r.reference is None else str(r.reference),
+                    "average": r.average,
+                }
+                for r in recs
+            ],
+            "speed_rpm": speed_rpm,
+        }
+    return summary, npz(arrays)
+
+
+def npz(arrays: dict[str, Any]) -> bytes:
+    """Arrays as a .npz file (what np.load reads), deflated at level 1: as small as the
+    default level 6 within a few per cent on measured data (noise does not compress),
+    several times faster."""
+    buf = io.BytesIO()
+    with zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED, compresslevel=1) as zf:
+        for name, a in arrays.items():
+            with zf.open(f"{name}.npy", "w", force_zip64=True) as f:
+                np.lib.format.write_array(f, np.asanyarray(a), allow_pickle=False)
+    return buf.getvalue()

@@ -13,7 +13,9 @@ machine definitions carry their own ``measurement_points``).
 
 from __future__ import annotations
 
+import contextlib
 from collections.abc import Mapping, Sequence
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -42,8 +44,8 @@ from app.store.machines import definition_of, get_machine, machine_of
 from app.store.snapshots import get_snapshot, snapshot_title
 
 from . import limits, workers
-from .measurements import check_quota, encode, stored_size
-from .parsing import ParsedFile, read_upload
+from .measurements import check_quota, stored_size
+from .parsing import ParsedFile, encode, read_upload
 from .status import update_status
 
 #: Welch segments of the stored spectrum, s (0.5 Hz lines: 2000 per channel to 1000 Hz)
@@ -51,6 +53,9 @@ SPECTRUM_SEGMENT_S = 2.0
 #: shortest record, s: 10 periods of the ISO band's lowest frequency (10 Hz), and 1 Hz
 #: resolution to tell a rotor's orders apart in the spectrum
 MIN_DURATION_S = 1.0
+#: largest file whose text is kept with its running measurement, bytes (a larger one's
+#: records are stored, its text is not: every read of the row would decode it)
+KEPT_TEXT_BYTES = 1_000_000
 #: largest |sample| accepted, m/s² or m/s (1e5 g): beyond, a file's units are wrong
 MAX_ABS_VALUE = 1e6
 
@@ -194,13 +199,14 @@ def analyse(
 
 def _stored_file(f: Upload) -> dict[str, Any]:
     """A file as stored with its result: its name, size and text (None for a binary
-    universal file, which no text decoding keeps)."""
-    content = f.path.read_bytes()
-    try:
-        text: str | None = content.decode("utf-8")
-    except UnicodeDecodeError:
-        text = None
-    return {"name": f.name, "bytes": len(content), "text": text}
+    universal file, which no text decoding keeps, and for a file over KEPT_TEXT_BYTES,
+    whose records are stored anyway)."""
+    size = f.path.stat().st_size
+    text: str | None = None
+    if size <= KEPT_TEXT_BYTES:
+        with contextlib.suppress(UnicodeDecodeError):
+            text = f.path.read_bytes().decode("utf-8")
+    return {"name": f.name, "bytes": size, "text": text}
 
 
 def create_running(
@@ -233,9 +239,14 @@ def create_running(
     if options.reference:
         ch, k = parse_record_label(options.reference, "reference")
         ref = f"{ch}#{k}" if k else str(ch)
-    result = analyse(machine, pts, records, options.speed_rpm, options.standard, ref)
     name = ", ".join(f.name for f in files)[:300]
-    summary, data = encode(ParsedFile(name, fmt, "running", None, records), options.speed_rpm)
+    # the records are compressed (zlib, which releases the GIL) while they are analysed
+    with ThreadPoolExecutor(1, thread_name_prefix="encode") as pool:
+        encoded = pool.submit(
+            encode, ParsedFile(name, fmt, "running", None, records), options.speed_rpm
+        )
+        result = analyse(machine, pts, records, options.speed_rpm, options.standard, ref)
+        summary, data = encoded.result()
     row = MeasurementRow(
         snapshot_id=snapshot_id,
         kind="running",
@@ -267,9 +278,10 @@ def upload_running(
     re-judged (a new severity can change it; the webhooks hear of a change). Returns the
     stored running measurement and its snapshot."""
     row = create_running(session, settings, snapshot_id, files, options, created_by)
-    got, snap = get_running(session, row.running_id)
+    with session.begin():
+        snap = get_snapshot(session, row.snapshot_id)
     update_status(session, settings, factory, snap.machine_id)
-    return got, snap
+    return row, snap
 
 
 # ------------------------------------------------------- reads (SQL in app.store)

@@ -53,10 +53,10 @@ def test_the_route_parses_a_spooled_file_by_its_path(tmp_path, frf_text, monkeyp
     calls: list[tuple[str, str, bytes]] = []
     parse = measurements.parse_upload
 
-    def spy(path, filename, max_errors):
+    def spy(path, filename, *rest):
         with open(path, "rb") as f:
             calls.append((path, filename, f.read()))
-        return parse(path, filename, max_errors)
+        return parse(path, filename, *rest)
 
     monkeypatch.setattr(measurements, "parse_upload", spy)
     with make_client(tmp_path, analysis_workers=0) as c:

@@ -394,3 +394,30 @@ def test_a_file_in_g_written_by_pyuff(client, tmp_path):
     assert r.status_code == 201, r.text
     v = r.json()["result"]["channels"][0]["velocity_rms_mm_s"]
     assert v == pytest.approx(20 / math.sqrt(2), rel=1e-4)
+
+
+@pytest.mark.slow  # three running analyses: about 6 s on the loaded 2-core machine
+def test_running_uploads_count_against_the_machine_quota(tmp_path):
+    """A running upload stores its records and its file: with the machine quota at
+    exactly two of them the second is taken, the third is a 507 naming
+    MEASUREMENT_QUOTA_MACHINE and stores nothing."""
+    from app.store.measurements import stored_bytes
+    from tests.api_helpers import db_state
+    from tests.conftest import make_client
+
+    csv = sine_csv([1e-3])
+    with make_client(tmp_path, analysis_workers=0) as c:
+        sid = snapshot(c)
+        assert upload(c, sid, [("a.csv", csv)], speed_rpm=2850).status_code == 201
+        session = c.app.state.session_factory()
+        with session.begin():
+            one = stored_bytes(session, 1)
+        session.close()
+        settings = c.app.state.settings
+        c.app.state.settings = settings.model_copy(update={"measurement_quota_machine": 2 * one})
+        assert upload(c, sid, [("a.csv", csv)], speed_rpm=2850).status_code == 201
+        before = db_state(c)
+        r = upload(c, sid, [("a.csv", csv)], speed_rpm=2850)
+        assert r.status_code == 507, r.text
+        assert "the quota MEASUREMENT_QUOTA_MACHINE is" in r.json()["message"]
+        assert db_state(c) == before and running_rows(c) == 2
