@@ -48,6 +48,13 @@ class TooLarge(ServiceError):
     code = "too_large"
 
 
+class QuotaFull(ServiceError):
+    """Storing would take a quota past its setting (named in the message)."""
+
+    status = 507
+    code = "insufficient_storage"
+
+
 class RetryLater(ServiceError):
     """A refusal for now: try again in ``retry_after`` s (the Retry-After header)."""
 

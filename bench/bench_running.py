@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 import sys
+import tempfile
 from pathlib import Path
 from typing import Any
 
@@ -24,6 +25,7 @@ import scipy.signal as sig
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from app.config import Settings
 from app.dynamics import load_preset
 from app.dynamics.measurement import FD3_MEASUREMENT_POINTS, parse_points, triaxial
 from app.dynamics.simulate import running_records
@@ -77,7 +79,11 @@ def bench_service(fd3: Any, pts: Any, recs: list[TimeRecord], repeats: int) -> N
     text = time_csv(recs).encode()
     seg = round(SPECTRUM_SEGMENT_S * FS)
     base = median_time(lambda: analyse_running(recs, fd3, pts, speed_rpm=RPM, nperseg=seg), repeats)
-    read = median_time(lambda: read_records([Upload("run.csv", text)]), repeats)
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "run.csv"
+        path.write_bytes(text)
+        files = [Upload("run.csv", path)]
+        read = median_time(lambda: read_records(files, Settings(analysis_workers=0)), repeats)
     given = median_time(lambda: analyse(fd3, pts, recs, RPM, STANDARD, None), repeats)
     est = median_time(lambda: analyse(fd3, pts, recs, None, STANDARD, None), repeats)
     print("## Running vibration through the service layer (wall time)")

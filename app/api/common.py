@@ -26,6 +26,7 @@ def errors(*codes: int) -> dict[int | str, dict[str, Any]]:
         429: "a job cap reached (JOB_MAX_PER_KEY or JOB_MAX_TOTAL, named; see Retry-After)",
         503: "busy: every analysis worker is taken (see Retry-After), or the analysis ran "
         "past its time limit",
+        507: "a measurement quota is full (MEASUREMENT_QUOTA_MACHINE, MEASUREMENT_QUOTA_TOTAL)",
     }
     return {c: {"model": ErrorBody, "description": text.get(c, "error")} for c in codes}
 

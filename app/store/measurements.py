@@ -7,7 +7,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from datetime import datetime
 
-from sqlalchemy import ColumnElement, Select, and_, or_, select
+from sqlalchemy import ColumnElement, Select, Text, and_, cast, func, or_, select
 from sqlalchemy.orm import Session, defer
 
 from app.db.models import MeasurementRow, SnapshotRow
@@ -19,6 +19,8 @@ from .rows import added
 _ANALYSED = and_(MeasurementRow.kind == "running", MeasurementRow.result.is_not(None))
 #: the running reads need the result and the file names, not the stored arrays (MBs)
 _NO_ARRAYS = defer(MeasurementRow.data, raiseload=True)
+#: the status and the fleet need the result alone, not the files kept as received (MBs)
+_NO_FILES = defer(MeasurementRow.files, raiseload=True)
 
 
 def _running_id_is(running_id: int) -> ColumnElement[bool]:
@@ -49,9 +51,10 @@ def _running_of_machine(machine_id: int) -> Select[MeasurementRow, SnapshotRow]:
 
 def latest_running(session: Session, machine_id: int) -> tuple[MeasurementRow, SnapshotRow] | None:
     """The running measurement of the machine's most recent snapshot that has one (the
-    last of :func:`running_history`)."""
+    last of :func:`running_history`), without its files."""
     found = session.execute(
         _running_of_machine(machine_id)
+        .options(_NO_FILES)
         .order_by(SnapshotRow.taken_at.desc(), MeasurementRow.id.desc())
         .limit(1)
     ).first()
@@ -134,3 +137,17 @@ def measurement_of(session: Session, snapshot_id: int, measurement_id: int) -> M
     if row is None or row.snapshot_id != snapshot_id:
         raise NotFound(f"measurement {measurement_id} of snapshot {snapshot_id} not found", "id")
     return row
+
+
+def stored_bytes(session: Session, machine_id: int | None = None) -> int:
+    """Bytes of measurements stored for a machine (None: every machine): each row's arrays
+    and the JSON text of the files kept with it."""
+    size = func.length(MeasurementRow.data) + func.coalesce(
+        func.length(cast(MeasurementRow.files, Text)), 0
+    )
+    q = select(func.coalesce(func.sum(size), 0))
+    if machine_id is not None:
+        q = q.join(SnapshotRow, SnapshotRow.id == MeasurementRow.snapshot_id).where(
+            SnapshotRow.machine_id == machine_id
+        )
+    return int(session.scalar(q) or 0)

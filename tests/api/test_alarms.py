@@ -315,9 +315,7 @@ def _stored_status(client) -> dict | None:
     return None if found is None else {"status": found[0], "updated_at": found[1]}
 
 
-def test_a_viewers_status_and_fleet_reads_write_nothing_and_fire_no_webhook(
-    tmp_path, database_url
-):
+def test_a_viewers_status_and_fleet_reads_write_nothing_and_fire_no_webhook(tmp_path, database_url):
     """Before: each GET of /status, /fleet or the report re-judged and wrote the status row
     (its updated_at every time), and sent a webhook when the judgement differed. Now the
     database is the same row for row after any number of reads, on SQLite and
