@@ -9,7 +9,7 @@ AXE := node_modules/axe-core/axe.min.js
 HOST ?= 127.0.0.1
 PORT ?= 8000
 
-.PHONY: install test test-fast coverage lint bench clean run lock
+.PHONY: install test test-fast coverage lint bench clean run lock demo-golden
 
 # exactly the locked versions (hash-checked), then the project itself without its deps
 $(STAMP): pyproject.toml requirements-dev.lock
@@ -59,6 +59,11 @@ test-fast: $(STAMP)
 coverage: $(STAMP) $(AXE)
 	$(PYTEST) --cov=app --cov-report=term --cov-report=html:test-artifacts/coverage; $(NO_TESTS)
 
+# the demo history's golden file (app/services/data/demo_history.zip), recomputed: run it
+# after changing what the demo computes (tests/services/test_demo.py says when)
+demo-golden: $(STAMP)
+	$(BIN)/python -m app.services.demo
+
 bench: $(STAMP)
 	$(BIN)/python bench/bench_core.py
 	$(BIN)/python bench/bench_service.py
@@ -74,6 +79,7 @@ bench: $(STAMP)
 	$(BIN)/python bench/bench_measure.py
 	$(BIN)/python bench/bench_jobs.py
 	$(BIN)/python bench/bench_flagship.py
+	$(BIN)/python bench/bench_start.py
 	$(BIN)/python bench/bench_scale.py
 	$(BIN)/python bench/bench_running.py
 	$(BIN)/python bench/bench_design.py

@@ -7,22 +7,31 @@ to 70 %; then, with the isolators still at 70 %, a loose rotor bearing (rotor-be
 at 40 %). The measurements are stored as an upload of them would store them: the FRFs as
 an upload to …/measurements, the running records as an upload to …/running (one
 measurement of kind running, with its analysis). Sizes are
-modest (320 Hz lines to 150 Hz, one hit per reference, 4 s of running records) so that
-start-up stays quick; the modal estimate is left to the user (one click or one POST).
+modest (320 Hz lines to 150 Hz, one hit per reference, 4 s of running records); the modal
+estimate is left to the user (one click or one POST).
+
+Start-up does not compute the history: it stores the rows of the golden file
+(:mod:`app.services.demo_golden`), which :func:`compute_demo_history` gives and a test
+recomputes; ``python -m app.services.demo`` (``make demo-golden``) regenerates it. When the
+file's fingerprint is not that of today's inputs (the preset, the history, the simulated
+tests' settings) start-up computes the history instead.
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
+import logging
+import sys
 import tempfile
-from datetime import timedelta
+from datetime import datetime, timedelta
 from pathlib import Path
 from typing import Any
 
 from sqlalchemy.orm import Session
 
 from app.config import Settings
-from app.db.models import utcnow
+from app.db.models import MeasurementRow, utcnow
 from app.dynamics import apply_condition
 from app.dynamics.measurement import FD3_REFERENCES, triaxial
 from app.dynamics.severity import DEFAULT_STANDARD
@@ -30,13 +39,16 @@ from app.dynamics.simulate import ImpactSettings, impact_test_frfs, running_reco
 from app.dynamics.uff_io import time_datasets, write_uff
 from app.schemas import SnapshotCreate
 from app.store.machines import get_revision, machine_named, machine_of
+from app.store.measurements import add_measurements
 from app.store.snapshots import insert_snapshot
 
-from . import compute
+from . import compute, demo_golden
 from .machines import SEED_ACTOR
 from .measurements import insert_measurements
 from .parsing import ParsedFile
 from .running import RunningOptions, Upload, create_running
+
+log = logging.getLogger(__name__)
 
 _ISOLATORS = [f"isolator-{i}" for i in range(1, 5)]
 
@@ -68,18 +80,92 @@ DEMO_REFERENCES = (FD3_REFERENCES[0], FD3_REFERENCES[2], FD3_REFERENCES[3], FD3_
 """The table edge in X and Z, the spindle nose in X, the motor shaft end in Y: the frame
 modes and both bearing groups' modes, with 4 of the 7 hits of a full test."""
 DEMO_F_MAX_HZ = 150.0
+DEMO_RUNNING_FS, DEMO_RUNNING_S, DEMO_RUNNING_NOISE = 2560.0, 4.0, 0.002
+"""The running records: 4 s at 2560 Hz, noise 0.002 m/s² rms."""
 DEMO_ACTOR = SEED_ACTOR
+
+
+def demo_target(session: Session) -> tuple[int, int, str] | None:
+    """(machine id, revision id, content hash) of a freshly seeded FD-3, else None."""
+    with session.begin():
+        machine = machine_named(session, "FD-3")
+        if machine is None or machine.revision != 1:
+            return None
+        rev = get_revision(session, machine.id, None)
+        return machine.id, rev.id, rev.content_hash
+
+
+def fingerprint(content_hash: str) -> str:
+    """The fingerprint of the demo's inputs: the machine's definition (its content hash),
+    the history and the simulated tests' settings."""
+    inputs = {
+        "machine": content_hash,
+        "history": HISTORY,
+        "impact": DEMO_IMPACT.__dict__,
+        "references": [str(r) for r in DEMO_REFERENCES],
+        "f_max_hz": DEMO_F_MAX_HZ,
+        "running": [DEMO_RUNNING_FS, DEMO_RUNNING_S, DEMO_RUNNING_NOISE],
+        "standard": str(DEFAULT_STANDARD),
+    }
+    return hashlib.sha256(json.dumps(inputs, sort_keys=True, default=str).encode()).hexdigest()
+
+
+def _add_snapshot(
+    session: Session, target: tuple[int, int, str], k: int, now: datetime, results: Any
+) -> tuple[int, str]:
+    """Store the ``k``-th snapshot of :data:`HISTORY` (the caller's transaction), taken its
+    days before ``now``; its id and its day (ISO date, in file names)."""
+    days, label, condition, notes = HISTORY[k]
+    taken = now - timedelta(days=days)
+    req = SnapshotCreate(label=label, taken_at=taken, condition=condition, notes=notes)
+    row = insert_snapshot(
+        session, target[0], target[1], req, req.condition_dict(), None, results, DEMO_ACTOR
+    )
+    return row.id, taken.date().isoformat()
 
 
 def seed_demo_history(session: Session, settings: Settings) -> None:
     """Add the demo history to the FD-3 just seeded (start-up, inside the seeding
-    transaction)."""
+    transaction): the golden file's rows, or, when it does not fit the inputs, computed."""
+    target = demo_target(session)
+    if target is None:
+        return
+    golden = demo_golden.read()
+    if golden is not None and golden.fingerprint == fingerprint(target[2]):
+        _store_golden(session, target, golden)
+        return
+    log.warning("demo history: the golden file does not fit the inputs; computing it")
+    compute_demo_history(session, settings)
+
+
+def _store_golden(
+    session: Session, target: tuple[int, int, str], golden: demo_golden.Golden
+) -> None:
+    """Store the golden file's snapshots and measurement rows, dated back from today."""
+    now = utcnow()
+    for k, snap in enumerate(golden.snapshots):
+        with session.begin():
+            snapshot_id, day = _add_snapshot(session, target, k, now, snap.results)
+            measurements = [
+                MeasurementRow(
+                    snapshot_id=snapshot_id,
+                    data=m.data,
+                    created_by=DEMO_ACTOR,
+                    **demo_golden.dated(m.columns, day),
+                )
+                for m in snap.measurements
+            ]
+            add_measurements(session, measurements)
+
+
+def compute_demo_history(session: Session, settings: Settings) -> None:
+    """Compute and store the demo history of the FD-3 just seeded: the source of truth
+    that the golden file holds (``python -m app.services.demo`` writes it)."""
+    target = demo_target(session)
+    if target is None:
+        return
     with session.begin():
-        machine = machine_named(session, "FD-3")
-        if machine is None or machine.revision != 1:
-            return
-        rev = get_revision(session, machine.id, None)
-        machine_id, revision_id = machine.id, rev.id
+        rev = get_revision(session, target[0], None)
     base = machine_of(session, rev, settings)
     if not base.measurement_points:
         return
@@ -87,7 +173,7 @@ def seed_demo_history(session: Session, settings: Settings) -> None:
     channels = triaxial(points)
     nominal = base.rotors[0].speed_rpm_nominal if base.rotors else 0.0
     now = utcnow()
-    for k, (days, label, condition, notes) in enumerate(HISTORY):
+    for k, (_, _, condition, _) in enumerate(HISTORY):
         effective = apply_condition(base, condition)
         results = json.loads(
             compute.analyse("modal", effective.to_dict(), {"method": "exact", "modes": None})
@@ -99,32 +185,19 @@ def seed_demo_history(session: Session, settings: Settings) -> None:
             points,
             channels,
             nominal,
-            fs=2560.0,
-            duration_s=4.0,
-            noise_rms=0.002,
+            fs=DEMO_RUNNING_FS,
+            duration_s=DEMO_RUNNING_S,
+            noise_rms=DEMO_RUNNING_NOISE,
             seed=200 + k,
         )
-        taken = now - timedelta(days=days)
-        day = taken.date().isoformat()
-        req = SnapshotCreate(label=label, taken_at=taken, condition=condition, notes=notes)
         with session.begin():
-            snap = insert_snapshot(
-                session,
-                machine_id,
-                revision_id,
-                req,
-                req.condition_dict(),
-                None,
-                results,
-                DEMO_ACTOR,
-            )
+            snapshot_id, day = _add_snapshot(session, target, k, now, results)
             insert_measurements(
                 session,
-                snap.id,
+                snapshot_id,
                 [ParsedFile(f"impact-test-{day}.uff", "uff", "frf", frfs, [])],
                 DEMO_ACTOR,
             )
-            snapshot_id = snap.id
         # the running records analysed as an upload would be (severity, orders, unbalance):
         # what the fleet overview and the status show
         with tempfile.TemporaryDirectory() as tmp:
@@ -138,3 +211,48 @@ def seed_demo_history(session: Session, settings: Settings) -> None:
                 RunningOptions(nominal, DEFAULT_STANDARD, None, None),
                 DEMO_ACTOR,
             )
+
+
+def compute_golden() -> demo_golden.Golden:
+    """The demo history computed afresh (on a temporary SQLite database, as a first start
+    without the golden file stores it)."""
+    from app.db.migrate import migrate
+    from app.db.session import make_engine, make_session_factory
+
+    from .machines import seed_presets
+
+    with tempfile.TemporaryDirectory() as tmp:
+        settings = Settings(
+            database_url=f"sqlite:///{tmp}/demo.db", analysis_workers=0, seed_demo_history=True
+        )
+
+        def seed(session: Session) -> None:
+            if seed_presets(session):
+                compute_demo_history(session, settings)
+
+        migrate(settings.database_url, seed=seed)
+        engine = make_engine(settings.database_url)
+        try:
+            with make_session_factory(engine)() as session:
+                target = demo_target(session)
+                assert target is not None, "no FD-3 at revision 1"
+                return demo_golden.golden_of(session, target[0], fingerprint(target[2]))
+        finally:
+            engine.dispose()
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Recompute the demo history and write the golden file (path: the first argument)."""
+    args = sys.argv[1:] if argv is None else argv
+    path = Path(args[0]) if args else demo_golden.GOLDEN
+    golden = compute_golden()
+    old = demo_golden.read(path)
+    demo_golden.write(golden, path)
+    same = old is not None and not demo_golden.differences(old, golden)
+    print(f"{path}: {len(golden.snapshots)} snapshots, {path.stat().st_size} bytes", end=" ")
+    print("(unchanged)" if same else "(rewritten)")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

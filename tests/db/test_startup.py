@@ -9,10 +9,11 @@ import sqlite3
 import httpx
 import pytest
 from alembic.script import ScriptDirectory
-from sqlalchemy import create_engine, select
+from sqlalchemy import create_engine, func, select
 
 from app.db.migrate import alembic_config
-from app.db.models import MachineRow
+from app.db.models import MachineRow, MeasurementRow, SnapshotRow
+from app.services.demo import HISTORY
 from tests.live_server import (
     create_key,
     database_state,
@@ -38,9 +39,10 @@ def _key(db, url: str | None = None) -> dict[str, str]:
 def test_processes_starting_together_on_a_fresh_database(tmp_path, empty_database_url):
     """Three single servers and one with --workers 2, all at once, on a fresh SQLite file
     or PostgreSQL database: every process finishes its start-up transaction, all answer,
-    and FD-3 is stored once."""
+    and FD-3 is stored once, with its demo history once."""
     db, marker = tmp_path / "test.db", tmp_path / "marker"
     env = {"APP_STARTUP_MARKER": str(marker), "DATABASE_URL": empty_database_url}
+    env["SEED_DEMO_HISTORY"] = "true"
     servers = [start_server(db, env=env) for _ in range(3)] + [start_server(db, 2, env)]
     try:
         for proc, base in servers:
@@ -62,6 +64,9 @@ def test_processes_starting_together_on_a_fresh_database(tmp_path, empty_databas
     try:
         with engine.connect() as conn:
             assert list(conn.scalars(select(MachineRow.name))) == ["FD-3"]
+            labels = list(conn.scalars(select(SnapshotRow.label).order_by(SnapshotRow.id)))
+            assert labels == [h[1] for h in HISTORY]
+            assert conn.scalar(select(func.count()).select_from(MeasurementRow)) == 8
     finally:
         engine.dispose()
     if empty_database_url.startswith("sqlite"):

@@ -1,12 +1,14 @@
 """The demo history of a fresh database (SEED_DEMO_HISTORY), and its setting."""
 
+import io
 from datetime import UTC, datetime
 
 import numpy as np
 import pytest
 
 from app.dynamics import apply_condition, modal_analysis
-from app.services.demo import HISTORY
+from app.services import demo_golden
+from app.services.demo import HISTORY, demo_target, fingerprint
 from app.services.measurements import running_records
 from tests.api_helpers import count
 from tests.conftest import make_client
@@ -96,3 +98,70 @@ def test_demo_running_records_are_analysed_for_the_fleet(demo):
     assert fd3["worst_zone"] in ("A", "B", "C", "D")
     assert fd3["worst_velocity_rms_mm_s"] > 0
     assert fd3["last_measurement_at"] is not None
+
+
+def _stored_history(client) -> demo_golden.Golden:
+    """The demo history stored in ``client``'s database, as the golden file holds it."""
+    session = client.app.state.session_factory()
+    try:
+        target = demo_target(session)
+        assert target is not None
+        return demo_golden.golden_of(session, target[0], fingerprint(target[2]))
+    finally:
+        session.close()
+
+
+def test_demo_history_is_the_golden_files_rows(demo):
+    """Start-up stored the golden file's rows: the file fits today's inputs (the FD-3
+    preset, the history, the tests' settings) and the stored snapshots and measurements
+    are its content, arrays bit for bit."""
+    golden = demo_golden.read()
+    assert golden is not None, f"no golden file at {demo_golden.GOLDEN}"
+    stored = _stored_history(demo)
+    assert golden.fingerprint == stored.fingerprint, (
+        "the demo's inputs changed: regenerate the golden file (make demo-golden)"
+    )
+    assert demo_golden.differences(stored, golden) == []
+
+
+@pytest.mark.slow  # computes the whole demo history (about 10 s on an idle core)
+def test_golden_file_is_what_the_computation_gives(tmp_path, monkeypatch):
+    """Without the golden file, start-up computes the demo history (impact tests, running
+    records and their analyses): what it stores is the golden file's content, exactly.
+    This fails when the computation changes; then regenerate the file."""
+    golden = demo_golden.read()
+    assert golden is not None
+    monkeypatch.setattr(demo_golden, "GOLDEN", tmp_path / "none.zip")
+    with make_client(tmp_path / "computed", seed_demo_history=True) as c:
+        computed = _stored_history(c)
+    assert demo_golden.differences(computed, golden) == [], (
+        "the demo history's computation changed: regenerate the golden file with "
+        "`python -m app.services.demo_golden` (make demo-golden) and commit it"
+    )
+
+
+def test_golden_file_round_trip_and_differences(tmp_path):
+    """The golden file written and read back is the same history; a changed array, result
+    or column is named by ``differences``."""
+    golden = demo_golden.read()
+    assert golden is not None
+    path = tmp_path / "copy.zip"
+    demo_golden.write(golden, path)
+    again = demo_golden.read(path)
+    assert again is not None and demo_golden.differences(again, golden) == []
+    first = golden.snapshots[0]
+    m = first.measurements[0]
+    arrays = demo_golden._arrays(m.data)
+    key = next(iter(arrays))
+    arrays[key] = arrays[key].copy()
+    arrays[key].flat[0] += 1e-3  # one value
+    buf = io.BytesIO()
+    np.savez_compressed(buf, **arrays)
+    changed = demo_golden.GoldenMeasurement({**m.columns, "file_format": "csv"}, buf.getvalue())
+    snap = demo_golden.GoldenSnapshot({**first.results, "x": 1}, (changed, *first.measurements[1:]))
+    other = demo_golden.Golden(golden.fingerprint, (snap, *golden.snapshots[1:]))
+    assert demo_golden.differences(other, golden) == [
+        "snapshot 0: results",
+        "snapshot 0, measurement 0: file_format",
+        "snapshot 0, measurement 0: data",
+    ]
