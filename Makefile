@@ -80,6 +80,7 @@ bench: $(STAMP)
 	$(BIN)/python bench/bench_jobs.py
 	$(BIN)/python bench/bench_flagship.py
 	$(BIN)/python bench/bench_start.py
+	$(BIN)/python bench/bench_throughput.py
 	$(BIN)/python bench/bench_scale.py
 	$(BIN)/python bench/bench_running.py
 	$(BIN)/python bench/bench_design.py
