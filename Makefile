@@ -74,7 +74,7 @@ bench: $(STAMP)
 	$(BIN)/python bench/bench_charts.py
 	$(BIN)/python bench/bench_blas.py
 	$(BIN)/python bench/bench_capacity.py
-	$(BIN)/python bench/bench_campaign.py
+	$(BIN)/python bench/bench_campaign.py --uploads --outside
 	$(BIN)/python bench/bench_limits.py
 	$(BIN)/python bench/bench_measure.py
 	$(BIN)/python bench/bench_jobs.py

@@ -18,7 +18,11 @@ requests and time:
   ``POST /api/snapshots/{id}/measurements`` (3 of valid time records, 1 of bad lines)
   while GET /api/health is polled: the worst health latency and the server's largest
   resident memory (the uvicorn process and its worker processes, from /proc) against the
-  goals (0.5 s, 1.5 GB), and each upload's status and time.
+  goals (0.5 s, 1.5 GB), and each upload's status and time;
+- outside (``--outside``, alone with ``--outside-only``): job quotas (one viewer's 60
+  submits at once, then six viewers past the total cap), a full disk (SQLite on a small
+  tmpfs), Redis down and PostgreSQL down for 10 s under load, counted by status
+  (:mod:`bench.campaign_outside`).
 """
 
 from __future__ import annotations
@@ -41,6 +45,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from app.dynamics import preset_dict  # noqa: E402
+from bench import campaign_outside  # noqa: E402
 from tests.edit_campaign import run_edits, verify  # noqa: E402
 from tests.live_server import (  # noqa: E402
     create_key,
@@ -408,11 +413,18 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=11)
     ap.add_argument("--uploads", action="store_true", help="also the upload campaign")
     ap.add_argument("--uploads-only", action="store_true", help="the upload campaign alone")
+    ap.add_argument(
+        "--outside", action="store_true", help="also quotas, a full disk, Redis and PostgreSQL down"
+    )
+    ap.add_argument("--outside-only", action="store_true", help="those four alone")
     args = ap.parse_args()
     rng = random.Random(args.seed)
     tmp = Path(tempfile.mkdtemp())
-    if args.uploads_only:
-        uploads(tmp)
+    if args.uploads_only or args.outside_only:
+        if args.uploads_only:
+            uploads(tmp)
+        if args.outside_only:
+            outside(tmp)
         return
 
     AUTH.update(auth_for(tmp / "load.db"))
@@ -459,6 +471,22 @@ def main() -> None:
           f"{w_lost} of {w_acked}")  # fmt: skip
     if args.uploads:
         uploads(tmp)
+    if args.outside:
+        outside(tmp)
+
+
+def outside(tmp: Path) -> None:
+    """Job quotas, a full disk, Redis down, PostgreSQL down under load
+    (:mod:`bench.campaign_outside`), each on servers of its own."""
+    for part in (
+        campaign_outside.quotas,
+        campaign_outside.disk_full,
+        campaign_outside.redis_down,
+        campaign_outside.postgres_down,
+    ):
+        print()
+        for line in part(tmp):
+            print(line, flush=True)
 
 
 if __name__ == "__main__":

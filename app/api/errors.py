@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import errno
 import logging
+import time
 from collections.abc import Sequence
 from typing import Any
 
@@ -110,6 +111,18 @@ DATABASE_RETRY_S = 5
 DISK_RETRY_S = 60
 
 
+def disk_found_full(request: Request) -> None:
+    """Remember when a write last found the disk full: ``/api/health`` reads it (database
+    "full", for DISK_RETRY_S after it)."""
+    request.app.state.disk_full_at = time.monotonic()
+
+
+def disk_recently_full(state: object) -> bool:
+    """Whether a write found the disk full within the last DISK_RETRY_S seconds."""
+    at = getattr(state, "disk_full_at", None)
+    return at is not None and time.monotonic() - at < DISK_RETRY_S
+
+
 def database_error(exc: DBAPIError) -> JSONResponse | None:
     """The answer to a database failure that is not the request's fault: 507 when its disk
     is full, 503 when it is unreachable or busy (its transaction rolled back: nothing was
@@ -171,17 +184,20 @@ def install(app: FastAPI) -> None:
         )
 
     @app.exception_handler(DBAPIError)
-    async def _database(_: Request, exc: DBAPIError) -> JSONResponse:
+    async def _database(request: Request, exc: DBAPIError) -> JSONResponse:
         answer = database_error(exc)
         if answer is not None:
+            if answer.status_code == 507:
+                disk_found_full(request)
             return answer
         log.exception("unhandled database error", exc_info=exc)
         return error_response(500, "internal_error", [("", "internal error (logged)")])
 
     @app.exception_handler(OSError)
-    async def _os(_: Request, exc: OSError) -> JSONResponse:
+    async def _os(request: Request, exc: OSError) -> JSONResponse:
         if exc.errno == errno.ENOSPC:  # a spool or export file on a full disk
             log.error("disk full: %s", exc)
+            disk_found_full(request)
             message = "the server's disk is full: nothing was written; free space and retry"
             headers = {"Retry-After": str(DISK_RETRY_S)}
             return error_response(507, "insufficient_storage", [("", message)], headers)

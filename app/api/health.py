@@ -15,6 +15,7 @@ from app.db.session import ping
 from app.errors import Unavailable
 from app.schemas import HealthOut
 
+from .errors import disk_recently_full
 from .probes import off_loop
 
 log = logging.getLogger("app")
@@ -22,7 +23,7 @@ router = APIRouter(prefix="/api", tags=["health"])
 
 #: How long a probe may take before its part reads "error", s
 PROBE_TIMEOUT_S = 3.0
-Part = Literal["ok", "error"]
+Part = Literal["ok", "full", "error"]
 
 
 async def _probe(what: str, call: Callable[..., object], *args: object) -> Part:
@@ -58,6 +59,9 @@ async def health(request: Request) -> JSONResponse:
     database, jobs = await asyncio.gather(
         _probe("the database", _database, request), _probe("the job queue", _jobs, request)
     )
-    status = "error" if database == "error" else "degraded" if jobs == "error" else "ok"
+    if database == "ok" and disk_recently_full(request.app.state):
+        database = "full"  # reads work; the last write found the disk full
+    degraded = jobs == "error" or database == "full"
+    status = "error" if database == "error" else "degraded" if degraded else "ok"
     body = {"status": status, "database": database, "jobs": jobs}
     return JSONResponse(body, status_code=503 if database == "error" else 200)

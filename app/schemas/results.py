@@ -29,9 +29,11 @@ class _Out(BaseModel):
 class HealthOut(_Out):
     status: Literal["ok", "degraded", "error"] = Field(
         description="ok; degraded: the job queue is down (analyses that need no job still "
-        "answer); error: the database is down (503)"
+        "answer) or the database's disk was found full; error: the database is down (503)"
     )
-    database: Literal["ok", "error"]
+    database: Literal["ok", "full", "error"] = Field(
+        description="full: a write found its disk full within the last minute (reads work)"
+    )
     jobs: Literal["ok", "error"] = Field(description="the job backend (Redis when set)")
 
 

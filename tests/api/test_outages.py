@@ -49,6 +49,9 @@ def test_a_full_disk_is_507_writes_nothing_and_writes_resume(tmp_path):
         assert "disk is full" in message and "nothing was written" in message
         assert int(r.headers["Retry-After"]) > 0
         assert machine_names(c) == before  # reads still work; nothing half-written
+        health = c.get("/api/health")  # the full disk shows: reads work, writes do not
+        assert health.status_code == 200
+        assert health.json() == {"status": "degraded", "database": "full", "jobs": "ok"}
         # space freed: the next write works, no restart
         event.remove(engine, "connect", full)
         engine.dispose()
