@@ -41,9 +41,10 @@ lint: $(STAMP)
 
 # the whole suite on both cores (pytest-xdist; at most 2 workers: the machines it runs on
 # have 2 cores); --dist loadgroup keeps an xdist_group on one worker (the API flagship's
-# module fixtures are made once). PYTEST_ARGS adds options (e.g. -x).
+# module fixtures are made once); the 15 slowest tests are listed at the end, to keep an
+# eye on the suite's time budget. PYTEST_ARGS adds options (e.g. -x).
 WORKERS ?= 2
-PYTEST = $(BIN)/python -m pytest -n $(WORKERS) --dist loadgroup $(PYTEST_ARGS)
+PYTEST = $(BIN)/python -m pytest -n $(WORKERS) --dist loadgroup --durations=15 $(PYTEST_ARGS)
 # pytest exits 5 when it collects no test: that is a failure here, not a pass
 NO_TESTS = rc=$$?; if [ $$rc -eq 5 ]; then echo "pytest ran no tests" >&2; exit 1; fi; exit $$rc
 
