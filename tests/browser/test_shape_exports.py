@@ -229,3 +229,31 @@ def test_trend_of_200_snapshots_has_limit_lines_and_readable_axes(page, server, 
         for a, b in itertools.pairwise(boxes):
             assert a["x"] + a["width"] <= b["x"] + 0.5  # tick labels do not overlap
     page.locator("#trend-chart").screenshot(path=str(ARTIFACTS / "trend-200-snapshots.png"))
+
+
+def test_trend_of_a_loose_rotor_bearing_draws_the_rotor_modes(page, server, machine, api):
+    """Before: the chart drew the 8 lowest modes, so the modes a loose rotor bearing moves
+    (the rotor's, 90–120 Hz on FD-3) were left out and the snapshot looked unchanged. Now
+    the modes that changed most are drawn: the rotor's, by the model's own shifts."""
+    mid = machine["id"]
+    for label, condition in (
+        ("as new", {}),
+        ("loose rotor bearing", {"rotor-bearing-1": {"stiffness": 0.4}}),
+    ):
+        body = {"label": label, "condition": condition}
+        assert api.post(f"{server}/api/machines/{mid}/snapshots", json=body).status_code == 201
+    trend = api.get(f"{server}/api/machines/{mid}/trend").json()
+    loose = trend["snapshots"][-1]["modes"]
+    moved = {m["baseline_mode"] for m in loose if abs(m["shift_percent"] or 0) > 5}
+    dof = {b["mode"]: b["dominant_dof"] for b in trend["baseline"]["modes"]}
+    assert moved and all(dof[n].startswith("rotor.") for n in moved)  # the model's account
+    open_view(page, "condition")
+    wait_chart(page, "trend-chart")
+    drawn = page.evaluate(
+        "() => document.getElementById('trend-chart').data"
+        ".filter((t) => t.showlegend !== false && t.visible === true).map((t) => t.name)"
+    )
+    numbers = {int(name.split()[1]) for name in drawn}
+    assert moved <= numbers, (moved, drawn)  # every mode that moved over 5 % is drawn
+    assert any("rotor." in name for name in drawn)
+    page.locator("#trend-chart").screenshot(path=str(ARTIFACTS / "trend-loose-rotor-bearing.png"))
