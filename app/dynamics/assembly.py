@@ -282,7 +282,9 @@ def assemble(machine: Machine, sparse: bool | None = None) -> SystemMatrices:
     op = element_operator(machine)
     if sparse:
         G = op.g_csr
-        M = sp.csr_array(sp.block_diag(list(op.mass_blocks), format="csr"))
+        nb = op.mass_blocks.shape[0]  # block-diagonal, built directly (block_diag is slow)
+        M = sp.bsr_array((op.mass_blocks, np.arange(nb), np.arange(nb + 1)), shape=(6 * nb,) * 2)
+        M = sp.csr_array(M)
         C = (G.T @ sp.diags_array(op.k) @ G).tocsr()
         B = (G.T @ sp.diags_array(op.b) @ G).tocsr()
         return SystemMatrices(M, C, B, op)

@@ -45,6 +45,12 @@ EQUAL_FREQ_TOL = 1e-9
 #: ``solver="auto"`` goes sparse from this many DOF when at most a third of the modes are
 #: wanted (measured crossover on a chain: ~100 DOF for the lowest 20).
 SPARSE_MIN_DOF = 120
+#: A projected damped root is accepted when one more enrichment of the basis moves it by at
+#: most this fraction of |p|; the root kept is the enriched one, whose error is a small
+#: fraction of that change (the tests ask 1e-8…1e-9 of the dense and mpmath roots).
+ROOT_TOL = 1e-9
+#: Rounds of inverse iteration on the roots that still move, before the Arnoldi fallback.
+REFINE_ROUNDS = 3
 SETTLING_LN = math.log(100.0)  # settling to 1 % amplitude: t = ln(100) / α
 
 ComplexArray = np.ndarray[Any, np.dtype[np.complex128]]
@@ -81,6 +87,8 @@ class ModalResult:
     damped_shapes: ComplexArray
     solver: Literal["dense", "sparse"]
     mass: Any = field(repr=False)
+    #: the sparse exact path's check of its damped roots (None on the other paths)
+    check: DampedCheck | None = None
 
     @cached_property
     def energy(self) -> FloatArray:
@@ -384,25 +392,56 @@ def _apply_blocks(blocks: FloatArray, X: FloatArray) -> FloatArray:
 
 def _m_orthonormal(op: ElementOperator, X: FloatArray) -> FloatArray:
     """An M-orthonormal basis of span(X) in Y = Lᵀ X coordinates (orthonormal columns), by
-    pivoted QR; columns adding less than 1e-10 of the largest are dropped."""
+    Householder QR of the unit-normalised columns in order; a column within 1e-10 of the
+    span of those before it adds nothing and is dropped, and the QR is redone without it
+    (its Q column is rounding noise, and later columns may lean on it). Unpivoted: LAPACK's
+    blocked dgeqrf, several times faster than the pivoted dgeqp3."""
     L_T = np.asarray(np.linalg.cholesky(op.mass_blocks).transpose(0, 2, 1), dtype=float)
-    Q, R, _ = sla.qr(_apply_blocks(L_T, X), mode="economic", pivoting=True)
-    d = np.abs(np.diag(R))
-    return np.asarray(Q[:, d > 1e-10 * d[0]]) if d.size else np.asarray(Q)
+    Y = _apply_blocks(L_T, X)
+    norms = np.linalg.norm(Y, axis=0)
+    Y = Y[:, norms > 0] / norms[norms > 0]
+    if Y.shape[1] > Y.shape[0]:  # more columns than rows: pivoting picks the independent
+        Q, R, _ = sla.qr(Y, mode="economic", pivoting=True)
+        d = np.abs(np.diag(R))
+        return np.asarray(Q[:, d > 1e-10 * d[0]])
+    for _ in range(3):
+        if Y.shape[1] == 0:
+            break
+        Q, R = sla.qr(Y, mode="economic", check_finite=False)
+        keep = np.abs(np.diag(R)) > 1e-10
+        if keep.all():
+            return np.asarray(Q)
+        Y = Y[:, keep]
+    return np.asarray(sla.qr(Y, mode="economic", check_finite=False)[0])
 
 
 def _ritz_on_factor(op: ElementOperator, Y: FloatArray) -> tuple[FloatArray, FloatArray]:
     """Rayleigh–Ritz of the undamped problem on span(L⁻ᵀY), Y orthonormal: the Ritz ω
     (rad/s, descending) are the singular values of W Y, and Φ = L⁻ᵀ Y Z its M-orthonormal
-    Ritz vectors (n × r)."""
+    Ritz vectors (n × r). W Y is tall (3E × r): its R factor (Householder, no Q formed) has
+    the same singular values and right vectors at a fraction of a full SVD's cost."""
     P = np.asarray(op.stiffness_factor(sparse=True) @ Y)
+    if P.shape[0] > 2 * P.shape[1]:
+        P = sla.qr(P, mode="r", overwrite_a=True, check_finite=False)[0][: P.shape[1]]
     if P.shape[0] < Y.shape[1]:  # zero rows: a square SVD with the same singular values
         P = np.vstack([P, np.zeros((Y.shape[1] - P.shape[0], Y.shape[1]))])
     _, sig, Zt = np.linalg.svd(P, full_matrices=False)
     return sig, _apply_blocks(op.L_inv_T, Y @ Zt.T)
 
 
-def _sparse_undamped(mats: SystemMatrices, k: int) -> tuple[FloatArray, FloatArray]:
+@dataclass(frozen=True)
+class _SparseBasis:
+    """The sparse undamped solution and what the damped projection reuses: ``sig`` (k,) Ritz
+    ω (rad/s), ``shapes`` (n × k, mass-normalised), ``extra`` (n × r) the completion
+    vectors (near the next modes up), ``lu`` the SuperLU factor of C + sM."""
+
+    sig: FloatArray
+    shapes: FloatArray
+    extra: FloatArray
+    lu: Any
+
+
+def _sparse_undamped(mats: SystemMatrices, k: int) -> _SparseBasis:
     """Lowest k ω (rad/s, ascending) and mass-normalised shapes of a sparse machine.
 
     1. Shift-invert Lanczos (ARPACK) on (C, M) at −s, s = SHIFT_FRACTION·max C_ii/M_ii, gives
@@ -428,16 +467,17 @@ def _sparse_undamped(mats: SystemMatrices, k: int) -> tuple[FloatArray, FloatArr
     rng = np.random.default_rng(0)  # reproducible start vectors
     _, X = spla.eigsh(C, k=k, M=M, sigma=-shift, which="LM", OPinv=opinv, v0=rng.random(n))
     extra = min(k, n - k)
+    X2 = np.zeros((n, 0))
     if extra > 0:
         X2 = rng.standard_normal((n, extra))
         for _ in range(2):
             X2 = lu.solve(np.asarray(M @ X2))
             X2 -= X @ np.linalg.solve(X.T @ (M @ X), X.T @ (M @ X2))
             X2 = np.linalg.qr(X2)[0]
-        X = np.hstack([X, X2])
-    sig, Phi = _ritz_on_factor(op, _m_orthonormal(op, X))
-    order = np.argsort(sig, kind="stable")[:k]
-    return sig[order], Phi[:, order]
+    sig, Phi = _ritz_on_factor(op, _m_orthonormal(op, np.hstack([X, X2])))
+    order = np.argsort(sig, kind="stable")
+    rest = order[k:]  # the Ritz vectors above the k wanted: the best of the completion
+    return _SparseBasis(sig[order[:k]], Phi[:, order[:k]], Phi[:, rest], lu)
 
 
 def undamped_modes(
@@ -450,8 +490,8 @@ def undamped_modes(
         return dense_undamped_modes(mats.operator)
     if k is None:
         raise ValueError("the sparse solver needs the number of modes k")
-    sig, V = _sparse_undamped(mats, k)
-    return _from_factor(mats.operator, sig, V)
+    basis = _sparse_undamped(mats, k)
+    return _from_factor(mats.operator, basis.sig, basis.shapes)
 
 
 def dense_undamped_modes(
@@ -514,10 +554,159 @@ def _sparse_exact(
     held = int(np.where(p.imag > 0, 2, 1).sum())
     p, _, U = _galerkin(mats, np.hstack([V, X[:n].real, X[:n].imag]))
     p, _, U = _lowest_roots(p, np.abs(p), U, held)
+    return p, np.abs(p), U
+
+
+def _sparse_damped(
+    mats: SystemMatrices,
+    basis: _SparseBasis,
+    V: FloatArray,
+    omega: FloatArray,
+    rigid: np.ndarray[Any, np.dtype[np.bool_]],
+) -> tuple[ComplexArray, FloatArray, ComplexArray, DampedCheck]:
+    """Lowest exact damped roots of a sparse machine: the checked projection
+    (:func:`_sparse_projection`), else shift-invert Arnoldi (:func:`_sparse_exact`). Shapes
+    scaled so that their projection on their dominant undamped mode is 1."""
+    done = _sparse_projection(mats, basis, V, rigid)
+    if done is None:
+        p, wn, U = _sparse_exact(mats, V, omega, rigid)
+        res = backward_errors(mats, p, U)
+        check = DampedCheck("arnoldi", float(np.max(res, initial=0.0)), 0.0, 0, 0)
+    else:
+        p, wn, U, check = done
     z = V.T @ (mats.M @ U)  # projections on the undamped modes
     j = np.argmax(np.abs(z), axis=0)
-    U = U / z[j, np.arange(z.shape[1])]
-    return p, np.abs(p), U
+    return p, wn, np.asarray(U / z[j, np.arange(z.shape[1])]), check
+
+
+@dataclass(frozen=True)
+class DampedCheck:
+    """How the sparse path's damped roots were obtained and checked.
+
+    path: "projection" (the enlarged undamped basis sufficed), "refined" (inverse
+    iteration refined some roots) or "arnoldi" (the shift-invert Arnoldi fallback).
+    max_residual: the largest normwise backward error of a returned pair,
+    ‖(p²M + pB + C)u‖ / ((|p|²‖M‖₁ + |p|‖B‖₁ + ‖C‖₁)‖u‖) (dimensionless). max_change: the
+    largest relative change |Δp|/|p| of a root on the last enrichment of the basis (the
+    acceptance test, ≤ :data:`ROOT_TOL`). refined: roots refined by inverse iteration.
+    basis: columns of the last projection basis.
+    """
+
+    path: Literal["projection", "refined", "arnoldi"]
+    max_residual: float
+    max_change: float
+    refined: int
+    basis: int
+
+
+def backward_errors(mats: SystemMatrices, p: ComplexArray, U: ComplexArray) -> FloatArray:
+    """Normwise backward error of each pair (p, u) of (p²M + pB + C)u = 0 (dimensionless):
+    ‖Q(p)u‖₂ / ((|p|²‖M‖₁ + |p|‖B‖₁ + ‖C‖₁)‖u‖₂); ~eps for a pair exact to rounding.
+
+    Matrix norms, not ‖Cu‖: a low bending mode of a long chain has ‖Cu‖ ≈ ω²‖Mu‖, far below
+    the rounding of C u itself (~eps ‖C‖‖u‖), so a residual relative to ‖Cu‖ has a floor
+    of ~eps (ω_max/ω)² whatever the solver.
+    """
+    if p.size == 0:
+        return np.zeros(0)
+    norms = [float(spla.norm(A, 1)) if sp.issparse(A) else float(np.linalg.norm(A, 1))
+             for A in (mats.M, mats.B, mats.C)]  # fmt: skip
+    r = np.linalg.norm(_pencil_times(mats, p, U), axis=0)
+    a = np.abs(p)
+    scale = (a**2 * norms[0] + a * norms[1] + norms[2]) * np.linalg.norm(U, axis=0)
+    return np.asarray(r / np.where(scale > 0, scale, 1.0))
+
+
+def _pencil_times(mats: SystemMatrices, p: ComplexArray, U: ComplexArray) -> ComplexArray:
+    """Q(p_j) u_j for each column: (p²M + pB + C) u, column by column (N, N·s … units)."""
+    return np.asarray(p**2 * (mats.M @ U) + p * (mats.B @ U) + mats.C @ U)
+
+
+def _solve_real_lu(lu: Any, R: ComplexArray) -> ComplexArray:
+    """A real SuperLU factor applied to complex right-hand sides (real and imaginary
+    parts as one block)."""
+    m = R.shape[1]
+    X = lu.solve(np.ascontiguousarray(np.hstack([R.real, R.imag])))
+    return np.asarray(X[:, :m] + 1j * X[:, m:])
+
+
+def _projected(
+    mats: SystemMatrices, blocks: list[FloatArray], want: int
+) -> tuple[ComplexArray, FloatArray, ComplexArray, int]:
+    """The lowest ``want`` damped roots (counting conjugates) projected on span(blocks),
+    ascending by |p|, and the basis size (after dropping dependent columns)."""
+    p, wn, U = _galerkin(mats, np.hstack(blocks))
+    p, wn, U = _lowest_roots(p, wn, U, want)
+    return p, wn, U, sum(b.shape[1] for b in blocks)
+
+
+def _relative_change(new: ComplexArray, old: ComplexArray) -> FloatArray:
+    """|p − (nearest old root)| / |p| for each new root (inf when nothing to compare)."""
+    if old.size == 0:
+        return np.full(new.size, np.inf)
+    d = np.min(np.abs(new[:, None] - old[None, :]), axis=1)
+    return np.asarray(d / np.maximum(np.abs(new), 1e-300))
+
+
+def _inverse_iteration(mats: SystemMatrices, p: complex, u: ComplexArray) -> ComplexArray:
+    """Two steps of inverse iteration with an LU of the n × n Q(p) = p²M + pB + C at the
+    root p (1/s): x ← Q(p)⁻¹ Q′(p) x, Q′ = 2pM + B; the columns [x₁, x₂] (n × 2)."""
+    Q = sp.csc_array(p * p * mats.M + p * mats.B + mats.C, dtype=complex)
+    lu = spla.splu(Q)
+    dQ = sp.csr_array(2 * p * mats.M + mats.B, dtype=complex)
+    out = []
+    x = u
+    for _ in range(2):
+        x = lu.solve(np.asarray(dQ @ x))
+        x = x / np.linalg.norm(x)
+        out.append(x)
+    return np.stack(out, axis=1)
+
+
+def _sparse_projection(
+    mats: SystemMatrices,
+    basis: _SparseBasis,
+    V: FloatArray,
+    rigid: np.ndarray[Any, np.dtype[np.bool_]],
+) -> tuple[ComplexArray, FloatArray, ComplexArray, DampedCheck] | None:
+    """Lowest exact damped roots by projecting the quadratic pencil on an enlarged basis;
+    None when the check fails (the caller then runs shift-invert Arnoldi).
+
+    Basis: the k undamped modes V, the completion's Ritz vectors (near the next modes up)
+    and (C + sM)⁻¹ B V (M-orthogonal to V), the first-order damping correction. The roots
+    are then enriched by their preconditioned residuals (C + sM)⁻¹ Q(p)u and projected
+    again; a root is accepted when that moves it by ≤ ROOT_TOL·|p| (Ritz values converge
+    faster than their vectors, so the change bounds the error left). Roots that move more
+    get inverse iteration at the root (an LU of the n × n Q(p)), up to REFINE_ROUNDS times.
+    """
+    want = 2 * int(np.count_nonzero(~rigid))
+    F = np.asarray(mats.B @ V)
+    F -= mats.M @ (V @ (V.T @ F))  # no component along V (those are in the basis already)
+    blocks = [V, basis.extra, basis.lu.solve(F)]
+    p, wn, U, size = _projected(mats, blocks, want)
+    R = _solve_real_lu(basis.lu, _pencil_times(mats, p, U))
+    blocks += [R.real, R.imag]
+    old = p
+    p, wn, U, size = _projected(mats, blocks, want)
+    change = _relative_change(p, old)
+    refined: set[int] = set()
+    for _ in range(REFINE_ROUNDS):
+        bad = np.flatnonzero(change > ROOT_TOL)
+        if bad.size == 0:
+            break
+        for j in bad:
+            X = _inverse_iteration(mats, complex(p[j]), U[:, j])
+            blocks += [X.real, X.imag]
+            refined.add(int(j))
+        old = p
+        p, wn, U, size = _projected(mats, blocks, want)
+        change = _relative_change(p, old)
+    if p.size == 0 or np.any(change > ROOT_TOL):
+        return None
+    res = backward_errors(mats, p, U)
+    path: Literal["projection", "refined"] = "refined" if refined else "projection"
+    check = DampedCheck(path, float(np.max(res)), float(np.max(change)), len(refined), size)
+    return p, wn, U, check
 
 
 def _galerkin(
@@ -626,12 +815,14 @@ def modal_analysis(
         report(progress, 0.0, "assembling M, B, C")
         matrices = assemble(machine, sparse=use_sparse)
     report(progress, 0.1, "undamped eigenproblem")
+    check = None
     if use_sparse:
-        omega, V, rigid = undamped_modes(matrices, k)
+        basis = _sparse_undamped(matrices, k)
+        omega, V, rigid = _from_factor(matrices.operator, basis.sig, basis.shapes)
         lam = omega**2
         report(progress, 0.4, "damped eigenproblem")
         if method == "exact":
-            p, wn, U = _sparse_exact(matrices, V, omega, rigid)
+            p, wn, U, check = _sparse_damped(matrices, basis, V, omega, rigid)
         else:
             # the paper's method over the computed modes only: in their own coordinates the
             # basis is the identity, and the shapes map back through V
@@ -664,4 +855,5 @@ def modal_analysis(
         damped_shapes=U,
         solver="sparse" if use_sparse else "dense",
         mass=M,
+        check=check,
     )
