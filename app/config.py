@@ -24,8 +24,9 @@ class Settings(BaseSettings):
         "sqlite:///./var/machines.db",
         description="SQLAlchemy URL; SQLite by default (the folder is created)",
     )
-    max_bodies: int = Field(500, ge=1, description="bodies per machine")
-    max_elements: int = Field(5000, ge=1, description="elements per machine")
+    # at most the machine format's caps (LIST_MAX), which bound the work of validation
+    max_bodies: int = Field(500, ge=1, le=20_000, description="bodies per machine (≤ 20000)")
+    max_elements: int = Field(5000, ge=1, le=100_000, description="elements per machine (≤ 100000)")
     max_response_values: int = Field(
         2_000_000, ge=1, description="samples × DOF of one response (each of q and v)"
     )

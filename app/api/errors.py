@@ -17,6 +17,7 @@ from starlette.exceptions import HTTPException as StarletteHTTPException
 from starlette.routing import Match
 
 from app.dynamics import ModelError
+from app.dynamics.definition import is_array_field, list_cap_rule
 from app.dynamics.definition import loc_path as definition_path
 from app.errors import ServiceError
 
@@ -69,6 +70,10 @@ def _rule(err: dict[str, Any]) -> str:
         where = err["loc"][-1] if len(err["loc"]) > 1 else "?"
         return f"invalid JSON at character {where}: {err.get('ctx', {}).get('error', '')}"
     msg = str(err.get("msg", "invalid"))
+    ctx = err.get("ctx") or {}
+    loc = err.get("loc", ())
+    if err.get("type") == "too_long" and "max_length" in ctx and not is_array_field(loc):
+        return list_cap_rule(loc, ctx.get("actual_length"), ctx["max_length"])
     at_root = len(err.get("loc", ())) <= 1
     if at_root and err.get("type") == "missing":
         return "request body required (a JSON object)"

@@ -25,11 +25,12 @@ NAME_MAX = 200
 DESCRIPTION_MAX = 20_000
 
 #: Longest lists, checked while parsing (before the items are validated): a request of
-#: 660,000 empty bodies is one error, not 660,000. The configured limits (MAX_BODIES, …)
-#: are lower and say more; these bound the work of validation itself.
+#: 660,000 empty bodies is one error, not 660,000. They bound the work of validation
+#: itself, and the highest the configured limits (MAX_BODIES, MAX_ELEMENTS) can be set to
+#: (a 20,000-body chain has ~60,000 elements).
 LIST_MAX = {
-    "bodies": 5000,
-    "elements": 50_000,
+    "bodies": 20_000,
+    "elements": 100_000,
     "rotors": 100,
     "orders": 32,
     "loads": 100,
@@ -39,6 +40,19 @@ LIST_MAX = {
     "modes": 2000,
     "dofs": 12_000,
 }
+
+
+#: The setting each capped list's configured limit is read from (its ceiling is LIST_MAX).
+LIST_SETTING = {"bodies": "MAX_BODIES", "elements": "MAX_ELEMENTS"}
+
+
+def list_cap_rule(loc: Sequence[Any], actual: Any, cap: Any) -> str:
+    """The rule for a list longer than its format cap, naming the cap and its setting:
+    '25000 is over the limit of 20000 (MAX_BODIES cannot be set higher)'."""
+    names = [p for p in loc if isinstance(p, str)]
+    setting = LIST_SETTING.get(names[-1]) if names else None
+    why = f"{setting} cannot be set higher" if setting else "the machine format's cap"
+    return f"{actual} is over the limit of {cap} ({why})"
 
 
 def name_rule(name: str) -> str | None:
@@ -309,6 +323,12 @@ def _array_fields() -> tuple[frozenset[str], frozenset[str]]:
     return frozenset(vectors), frozenset(matrices)
 
 
+def is_array_field(loc: Sequence[Any]) -> bool:
+    """Whether ``loc`` is in a 3-vector or 3×3-matrix field (a shape, not a list cap)."""
+    vectors, matrices = _array_fields()
+    return any(isinstance(p, str) and (p in vectors or p in matrices) for p in loc)
+
+
 def _shape_rule(loc: Sequence[Any]) -> str:
     """The rule for a list of the wrong type or length at ``loc``."""
     vectors, matrices = _array_fields()
@@ -344,6 +364,9 @@ def _rule(err: Mapping[str, Any]) -> str:
         # an integer too large for a float (10**400) is a number, just not a finite one
         finite_int = isinstance(value, int) and not isinstance(value, bool)
         return "must be a finite number" if finite_int else "must be a number"
+    ctx = err.get("ctx") or {}
+    if kind == "too_long" and "max_length" in ctx and not is_array_field(loc):
+        return list_cap_rule(loc, ctx.get("actual_length"), ctx["max_length"])
     if kind in ("list_type", "too_short", "too_long"):
         return _shape_rule(loc)
     return str(err.get("msg", "invalid"))

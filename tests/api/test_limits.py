@@ -168,7 +168,7 @@ def test_list_length_checked_before_the_items(client):
     assert r.json()["detail"] == [
         {
             "path": "bodies",
-            "rule": "List should have at most 5000 items after validation, not 66000",
+            "rule": "66000 is over the limit of 20000 (MAX_BODIES cannot be set higher)",
         }
     ]
 

@@ -133,3 +133,16 @@ def test_ground_point_defaults_to_the_rest_position():
     np.testing.assert_allclose(
         m.elements[0].point_b, np.add([1, 2, 3], d["elements"][0]["point_a"])
     )
+
+
+def test_a_list_over_the_format_cap_names_the_cap_and_its_setting():
+    """25,000 bodies (over the 20,000 cap): the message says so, not 'must be a list'."""
+    from app.dynamics.definition import LIST_MAX
+
+    body = {"name": "b", "mass": 1.0, "inertia": [[1, 0, 0], [0, 1, 0], [0, 0, 1]]}
+    with pytest.raises(ModelError) as exc:
+        Machine.from_dict({"name": "x", "bodies": [body] * (LIST_MAX["bodies"] + 5000)})
+    assert (
+        str(exc.value)
+        == "bodies: 25000 is over the limit of 20000 (MAX_BODIES cannot be set higher)"
+    )
