@@ -391,16 +391,24 @@ def _apply_blocks(blocks: FloatArray, X: FloatArray) -> FloatArray:
 
 
 def _m_orthonormal(op: ElementOperator, X: FloatArray) -> FloatArray:
-    """An M-orthonormal basis of span(X) in Y = Lᵀ X coordinates (orthonormal columns), by
-    Householder QR of the unit-normalised columns in order; a column within 1e-10 of the
-    span of those before it adds nothing and is dropped, and the QR is redone without it
-    (its Q column is rounding noise, and later columns may lean on it). Unpivoted: LAPACK's
-    blocked dgeqrf, several times faster than the pivoted dgeqp3."""
-    L_T = np.asarray(np.linalg.cholesky(op.mass_blocks).transpose(0, 2, 1), dtype=float)
-    Y = _apply_blocks(L_T, X)
+    """An M-orthonormal basis of span(X) in Y = Lᵀ X coordinates (orthonormal columns)."""
+    return _orthonormal(_apply_blocks(_mass_factor_t(op), X))
+
+
+def _mass_factor_t(op: ElementOperator) -> FloatArray:
+    """Lᵀ of each body's mass block, M = L Lᵀ: (N, 6, 6)."""
+    return np.asarray(np.linalg.cholesky(op.mass_blocks).transpose(0, 2, 1), dtype=float)
+
+
+def _orthonormal(Y: FloatArray) -> FloatArray:
+    """An orthonormal basis of span(Y), by Householder QR of the unit-normalised columns in
+    order; a column within 1e-10 of the span of those before it adds nothing and is
+    dropped, and the QR is redone without it (its Q column is rounding noise, and later
+    columns may lean on it). Unpivoted: LAPACK's blocked dgeqrf, several times faster than
+    the pivoted dgeqp3, which is kept for more columns than rows."""
     norms = np.linalg.norm(Y, axis=0)
     Y = Y[:, norms > 0] / norms[norms > 0]
-    if Y.shape[1] > Y.shape[0]:  # more columns than rows: pivoting picks the independent
+    if Y.shape[1] > Y.shape[0]:
         Q, R, _ = sla.qr(Y, mode="economic", pivoting=True)
         d = np.abs(np.diag(R))
         return np.asarray(Q[:, d > 1e-10 * d[0]])
@@ -413,6 +421,14 @@ def _m_orthonormal(op: ElementOperator, X: FloatArray) -> FloatArray:
             return np.asarray(Q)
         Y = Y[:, keep]
     return np.asarray(sla.qr(Y, mode="economic", check_finite=False)[0])
+
+
+def _extend(op: ElementOperator, Y: FloatArray, X: FloatArray) -> FloatArray:
+    """An orthonormal basis (Lᵀ coordinates) of span(Y) extended by span(X) (n × r,
+    physical): one Householder QR of the whole. Block Gram–Schmidt against Y was measured
+    no faster here, and its normalised remainders carry magnified rounding (backward
+    errors 1e4 times larger on the 40-body chain)."""
+    return _orthonormal(np.hstack([Y, _apply_blocks(_mass_factor_t(op), X)]))
 
 
 def _ritz_on_factor(op: ElementOperator, Y: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -588,7 +604,8 @@ class DampedCheck:
     max_residual: the largest normwise backward error of a returned pair,
     ‖(p²M + pB + C)u‖ / ((|p|²‖M‖₁ + |p|‖B‖₁ + ‖C‖₁)‖u‖) (dimensionless). max_change: the
     largest relative change |Δp|/|p| of a root on the last enrichment of the basis (the
-    acceptance test, ≤ :data:`ROOT_TOL`). refined: roots refined by inverse iteration.
+    acceptance test, ≤ :data:`ROOT_TOL`). refined: inverse iterations run (one per root
+    and round).
     basis: columns of the last projection basis.
     """
 
@@ -631,13 +648,13 @@ def _solve_real_lu(lu: Any, R: ComplexArray) -> ComplexArray:
 
 
 def _projected(
-    mats: SystemMatrices, blocks: list[FloatArray], want: int
-) -> tuple[ComplexArray, FloatArray, ComplexArray, int]:
-    """The lowest ``want`` damped roots (counting conjugates) projected on span(blocks),
-    ascending by |p|, and the basis size (after dropping dependent columns)."""
-    p, wn, U = _galerkin(mats, np.hstack(blocks))
-    p, wn, U = _lowest_roots(p, wn, U, want)
-    return p, wn, U, sum(b.shape[1] for b in blocks)
+    mats: SystemMatrices, Y: FloatArray, X: FloatArray, want: int
+) -> tuple[ComplexArray, FloatArray, ComplexArray, FloatArray]:
+    """The lowest ``want`` damped roots (counting conjugates) projected on span(Y) extended
+    by span(X) (:func:`_extend`), ascending by |p|, and the extended Y."""
+    Y = _extend(mats.operator, Y, X)
+    p, wn, U = _galerkin_on(mats, Y, want)
+    return p, wn, U, Y
 
 
 def _relative_change(new: ComplexArray, old: ComplexArray) -> FloatArray:
@@ -682,30 +699,27 @@ def _sparse_projection(
     want = 2 * int(np.count_nonzero(~rigid))
     F = np.asarray(mats.B @ V)
     F -= mats.M @ (V @ (V.T @ F))  # no component along V (those are in the basis already)
-    blocks = [V, basis.extra, basis.lu.solve(F)]
-    p, wn, U, size = _projected(mats, blocks, want)
+    Y = _m_orthonormal(mats.operator, V)
+    p, wn, U, Y = _projected(mats, Y, basis.lu.solve(F), want)
     R = _solve_real_lu(basis.lu, _pencil_times(mats, p, U))
-    blocks += [R.real, R.imag]
     old = p
-    p, wn, U, size = _projected(mats, blocks, want)
+    p, wn, U, Y = _projected(mats, Y, np.hstack([R.real, R.imag]), want)
     change = _relative_change(p, old)
-    refined: set[int] = set()
+    refined = 0
     for _ in range(REFINE_ROUNDS):
         bad = np.flatnonzero(change > ROOT_TOL)
         if bad.size == 0:
             break
-        for j in bad:
-            X = _inverse_iteration(mats, complex(p[j]), U[:, j])
-            blocks += [X.real, X.imag]
-            refined.add(int(j))
+        X = np.hstack([_inverse_iteration(mats, complex(p[j]), U[:, j]) for j in bad])
+        refined += bad.size
         old = p
-        p, wn, U, size = _projected(mats, blocks, want)
+        p, wn, U, Y = _projected(mats, Y, np.hstack([X.real, X.imag]), want)
         change = _relative_change(p, old)
     if p.size == 0 or np.any(change > ROOT_TOL):
         return None
     res = backward_errors(mats, p, U)
     path: Literal["projection", "refined"] = "refined" if refined else "projection"
-    check = DampedCheck(path, float(np.max(res)), float(np.max(change)), len(refined), size)
+    check = DampedCheck(path, float(np.max(res)), float(np.max(change)), refined, Y.shape[1])
     return p, wn, U, check
 
 
@@ -722,12 +736,21 @@ def _galerkin(
     Dependent columns are dropped (the real and imaginary parts of a real root's shape are
     parallel).
     """
+    return _galerkin_on(mats, _m_orthonormal(mats.operator, basis), None)
+
+
+def _galerkin_on(
+    mats: SystemMatrices, Y: FloatArray, n_roots: int | None
+) -> tuple[ComplexArray, FloatArray, ComplexArray]:
+    """:func:`_galerkin` on span(L⁻ᵀY), Y orthonormal (n × r); with ``n_roots`` only the
+    entries holding the lowest n_roots roots, whose shapes alone are formed (n × m)."""
     op = mats.operator
-    sig, Phi = _ritz_on_factor(op, _m_orthonormal(op, basis))
+    sig, Phi = _ritz_on_factor(op, Y)
     rigid = sig <= rigid_threshold(op)
     Br = Phi.T @ (mats.B @ Phi)
     lam = np.where(rigid, 0.0, sig) ** 2
     p, wn, Z = exact_dense(Br, lam, np.eye(lam.size), rigid)
+    p, wn, Z = _lowest_roots(p, wn, Z, n_roots)
     return p, wn, Phi @ Z
 
 
