@@ -9,6 +9,10 @@ interleaved with its baseline):
    DOP853 rtol 1e-10 (speed and accuracy).
 3. Scale: chain of N bodies, lowest 20 modes (undamped + exact damped), time per N and the
    fitted growth exponent.
+4. Sparse against its bare kernel: chains of 300…4000 bodies, lowest 20 modes (undamped +
+   exact damped) against one bare shift-invert ``eigsh`` of (C, M) for the lowest 20
+   (CPU time, 1 BLAS thread, interleaved), the ratio, the fitted growth exponent, the
+   largest relative residual of the damped roots; and one 20,000-body chain (wall time).
 """
 
 from __future__ import annotations
@@ -24,6 +28,7 @@ from typing import Any
 
 import numpy as np
 import scipy.linalg as sla
+import scipy.sparse.linalg as spla
 from scipy.integrate import solve_ivp
 from scipy.linalg.lapack import dgeev
 
@@ -184,6 +189,93 @@ def bench_scale(sizes: list[int], repeats: int) -> dict[str, Any]:
     return {"rows": rows, "growth_exponent_30_to_max": slope}
 
 
+def damped_residual(machine: Machine, res: Any) -> tuple[float, float]:
+    """Largest relative residual of the damped roots, ‖(p²M + pB + C)u‖ / (|p|²‖Mu‖ +
+    |p|‖Bu‖ + ‖Cu‖), and largest normwise backward error, ‖(p²M + pB + C)u‖ / ((|p|²‖M‖₁ +
+    |p|‖B‖₁ + ‖C‖₁)‖u‖), both computed here from the assembled matrices (independent of
+    the solver)."""
+    mats = assemble(machine, sparse=True)
+    U, p = res.damped_shapes, res.eigenvalues
+    MU, BU, CU = mats.M @ U, mats.B @ U, mats.C @ U
+    r = np.linalg.norm(p**2 * MU + p * BU + CU, axis=0)
+    a = np.abs(p)
+    den = a**2 * np.linalg.norm(MU, axis=0) + a * np.linalg.norm(BU, axis=0)
+    nm, nb, nc = (float(spla.norm(A, 1)) for A in (mats.M, mats.B, mats.C))
+    backward = r / ((a**2 * nm + a * nb + nc) * np.linalg.norm(U, axis=0))
+    return float(np.max(r / (den + np.linalg.norm(CU, axis=0)))), float(np.max(backward))
+
+
+def bare_eigsh(machine: Machine, k: int) -> Any:
+    """The bare kernel: one shift-invert ``eigsh`` of (C, M) for the lowest k, at the shift
+    modal_analysis uses (scipy factorises C − σM itself), from assembled matrices."""
+    mats = assemble(machine, sparse=True)
+    C, M = mats.C.tocsc(), mats.M.tocsc()
+    shift = 1e-13 * float(np.max(C.diagonal() / M.diagonal()))
+    v0 = np.random.default_rng(0).random(C.shape[0])
+
+    def run() -> Any:
+        return spla.eigsh(C, k=k, M=M, sigma=-shift, which="LM", v0=v0)
+
+    return run
+
+
+def bench_sparse(sizes: list[int], repeats: int, big: int | None) -> dict[str, Any]:
+    """modal_analysis (lowest 20, exact damped) against the bare eigsh per chain size."""
+    rows = []
+    for n in sizes:
+        machine = chain(n)
+        assemble(machine, sparse=True)  # both use the cached assembly
+        t = interleaved_medians(
+            {
+                "eigsh": bare_eigsh(machine, 20),
+                "ours": lambda m=machine: modal_analysis(m, modes=20, solver="sparse"),
+            },
+            repeats,
+        )
+        res = modal_analysis(machine, modes=20, solver="sparse")
+        rows.append(
+            {
+                "bodies": n,
+                "dof": machine.n_dof,
+                "eigsh_s": t["eigsh"],
+                "modal_s": t["ours"],
+                "ratio": t["ours"] / t["eigsh"],
+                **_residuals(machine, res),
+            }
+        )
+    logn = [math.log(r["bodies"]) for r in rows]
+    out: dict[str, Any] = {
+        "rows": rows,
+        "growth_exponent": float(np.polyfit(logn, [math.log(r["modal_s"]) for r in rows], 1)[0]),
+        "eigsh_growth_exponent": float(
+            np.polyfit(logn, [math.log(r["eigsh_s"]) for r in rows], 1)[0]
+        ),
+    }
+    if big:
+        t0 = time.perf_counter()
+        machine = chain(big)
+        t_build = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        res = modal_analysis(machine, modes=20, solver="sparse")
+        out["big"] = {
+            "bodies": big,
+            "dof": machine.n_dof,
+            "build_s": t_build,
+            "modal_s": time.perf_counter() - t0,
+            **_residuals(machine, res),
+        }
+    return out
+
+
+def _residuals(machine: Machine, res: Any) -> dict[str, Any]:
+    """Both residual measures and the damped path the solver took (its check, when it
+    has one: the code before it always ran Arnoldi)."""
+    residual, backward = damped_residual(machine, res)
+    check = getattr(res, "check", None)
+    path = "arnoldi" if check is None else check.path
+    return {"max_rel_residual": residual, "backward_error": backward, "path": path}
+
+
 def print_modal(m: dict[str, float]) -> None:
     print("## FD-3 modal + exact damped (in-process; CPU time, 1 BLAS thread, interleaved)")
     print(f"bare scipy.linalg.eig 36×36:    {m['eig_36x36_s'] * 1e6:9.1f} µs")
@@ -226,13 +318,50 @@ def print_scale(s: dict[str, Any]) -> None:
     print(f"fitted growth exponent (N ≥ 30): {s['growth_exponent_30_to_max']:.2f}")
 
 
+def print_sparse(s: dict[str, Any]) -> None:
+    print("## Sparse: chain, lowest 20 modes (undamped + exact damped) vs bare eigsh")
+    print("(CPU time, 1 BLAS thread, interleaved medians)")
+    print("residual: max ‖Q(p)u‖ / (|p|²‖Mu‖ + |p|‖Bu‖ + ‖Cu‖); backward error: max")
+    print("‖Q(p)u‖ / ((|p|²‖M‖₁ + |p|‖B‖₁ + ‖C‖₁)‖u‖); both from the assembled matrices")
+    print("| bodies | DOF | bare eigsh, s | modal_analysis, s | ratio | residual | "
+          "backward error | damped path |")  # fmt: skip
+    print("|---:|---:|---:|---:|---:|---:|---:|---|")
+    for r in s["rows"]:
+        print(
+            f"| {r['bodies']} | {r['dof']} | {r['eigsh_s']:.3f} | {r['modal_s']:.3f} | "
+            f"{r['ratio']:.2f}× | {r['max_rel_residual']:.1e} | {r['backward_error']:.1e} | "
+            f"{r['path']} |"
+        )
+    print(
+        f"growth exponent of modal_analysis (goal ≤ 1.05): {s['growth_exponent']:.2f}; "
+        f"of the bare eigsh: {s['eigsh_growth_exponent']:.2f}"
+    )
+    if "big" in s:
+        b = s["big"]
+        print(
+            f"chain of {b['bodies']} bodies ({b['dof']} DOF), lowest 20: {b['modal_s']:.1f} s "
+            f"wall (goal < 30 s; building the Machine {b['build_s']:.1f} s), "
+            f"residual {b['max_rel_residual']:.1e}, backward error {b['backward_error']:.1e}, "
+            f"{b['path']}"
+        )
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--quick", action="store_true", help="fewer repeats, smaller chains")
     ap.add_argument("--json", type=Path, help="also write the figures here")
     ap.add_argument("--no-scale", action="store_true", help="only the FD-3 figures")
+    ap.add_argument("--no-big", action="store_true", help="without the 20,000-body chain")
+    ap.add_argument("--only-sparse", action="store_true", help="only the sparse chain rows")
     args = ap.parse_args()
     one_blas_thread()
+    if args.only_sparse:
+        big = None if args.no_big else 20_000
+        out_s = {"sparse": bench_sparse([300, 1000, 2000, 4000], 3, big)}
+        print_sparse(out_s["sparse"])
+        if args.json:
+            args.json.write_text(json.dumps(out_s, indent=2))
+        return
     fd3 = load_preset("fd3")
     out: dict[str, Any] = {
         "modal": bench_modal(fd3, 30 if args.quick else 300),
@@ -244,6 +373,10 @@ def main() -> None:
         sizes = [3, 30, 300] if args.quick else [3, 30, 300, 1000]
         out["scale"] = bench_scale(sizes, 1 if args.quick else 3)
         print_scale(out["scale"])
+        sparse_sizes = [300, 1000] if args.quick else [300, 1000, 2000, 4000]
+        big = None if args.quick or args.no_big else 20_000
+        out["sparse"] = bench_sparse(sparse_sizes, 1 if args.quick else 3, big)
+        print_sparse(out["sparse"])
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)
         args.json.write_text(json.dumps(out, indent=2))

@@ -49,6 +49,9 @@ SPARSE_MIN_DOF = 120
 #: most this fraction of |p|; the root kept is the enriched one, whose error is a small
 #: fraction of that change (the tests ask 1e-8…1e-9 of the dense and mpmath roots).
 ROOT_TOL = 1e-9
+#: ... and when its pair's normwise backward error (:func:`backward_errors`) is at most this:
+#: rounding gives ~1e-15…1e-12 on the chains; a shape wrong by δ in its stiff directions ~δ.
+RESIDUAL_TOL = 1e-10
 #: Rounds of inverse iteration on the roots that still move, before the Arnoldi fallback.
 REFINE_ROUNDS = 3
 SETTLING_LN = math.log(100.0)  # settling to 1 % amplitude: t = ln(100) / α
@@ -693,8 +696,9 @@ def _sparse_projection(
     and (C + sM)⁻¹ B V (M-orthogonal to V), the first-order damping correction. The roots
     are then enriched by their preconditioned residuals (C + sM)⁻¹ Q(p)u and projected
     again; a root is accepted when that moves it by ≤ ROOT_TOL·|p| (Ritz values converge
-    faster than their vectors, so the change bounds the error left). Roots that move more
-    get inverse iteration at the root (an LU of the n × n Q(p)), up to REFINE_ROUNDS times.
+    faster than their vectors, so the change bounds the error left) and its pair's backward
+    error is ≤ RESIDUAL_TOL. Other roots get inverse iteration at the root (an LU of the
+    n × n Q(p)), up to REFINE_ROUNDS times.
     """
     want = 2 * int(np.count_nonzero(~rigid))
     F = np.asarray(mats.B @ V)
@@ -704,20 +708,19 @@ def _sparse_projection(
     R = _solve_real_lu(basis.lu, _pencil_times(mats, p, U))
     old = p
     p, wn, U, Y = _projected(mats, Y, np.hstack([R.real, R.imag]), want)
-    change = _relative_change(p, old)
+    change, res = _relative_change(p, old), backward_errors(mats, p, U)
     refined = 0
     for _ in range(REFINE_ROUNDS):
-        bad = np.flatnonzero(change > ROOT_TOL)
+        bad = np.flatnonzero((change > ROOT_TOL) | (res > RESIDUAL_TOL))
         if bad.size == 0:
             break
         X = np.hstack([_inverse_iteration(mats, complex(p[j]), U[:, j]) for j in bad])
         refined += bad.size
         old = p
         p, wn, U, Y = _projected(mats, Y, np.hstack([X.real, X.imag]), want)
-        change = _relative_change(p, old)
-    if p.size == 0 or np.any(change > ROOT_TOL):
+        change, res = _relative_change(p, old), backward_errors(mats, p, U)
+    if p.size == 0 or np.any(change > ROOT_TOL) or np.any(res > RESIDUAL_TOL):
         return None
-    res = backward_errors(mats, p, U)
     path: Literal["projection", "refined"] = "refined" if refined else "projection"
     check = DampedCheck(path, float(np.max(res)), float(np.max(change)), refined, Y.shape[1])
     return p, wn, U, check

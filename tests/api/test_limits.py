@@ -357,3 +357,34 @@ def test_disconnect_sets_the_cancel_event():
     with concurrent.futures.ThreadPoolExecutor(1) as pool:
         pool.submit(asyncio.run, CancelOnDisconnect(app)({"type": "http"}, receive, send)).result()
     assert seen == {"body": b"{}", "cancelled": True}
+
+
+def test_an_operator_can_raise_the_machine_size_limits(tmp_path):
+    """Bodies over the default MAX_BODIES (500) are refused naming it; with MAX_BODIES,
+    MAX_ELEMENTS, MAX_REQUEST_BYTES and MAX_COST_MODAL raised (a 20,000-body chain needs
+    20000, 60001, ~16 MB and 2.9e11) the sparse analysis answers. 700 bodies here (4200
+    DOF) keeps the test fast; bench/bench_core.py times the 20,000-body chain."""
+    machine = chain(700).to_dict()
+    body = {"machine": machine, "modes": 20}
+    with make_client(tmp_path, job_sync_max_cost=1e12) as client:
+        r = client.post("/api/analysis/modal", json=body)
+        assert r.status_code == 422
+        assert "700 bodies exceed the limit of 500 (MAX_BODIES)" in r.json()["message"]
+    raised = {"max_bodies": 20_000, "max_elements": 100_000, "max_request_bytes": 20_000_000,
+              "max_cost_modal": 3e11, "job_sync_max_cost": 1e12}  # fmt: skip
+    with make_client(tmp_path / "raised", **raised) as client:
+        r = client.post("/api/analysis/modal", json=body)
+        assert r.status_code == 200, r.text
+        doc = r.json()
+        assert doc["solver"] == "sparse" and len(doc["modes"]) == 20
+
+
+def test_the_size_limits_cannot_be_set_above_the_format_caps():
+    from pydantic import ValidationError
+
+    from app.config import Settings
+
+    with pytest.raises(ValidationError):
+        Settings(max_bodies=20_001)
+    with pytest.raises(ValidationError):
+        Settings(max_elements=100_001)

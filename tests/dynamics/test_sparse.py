@@ -40,9 +40,9 @@ def _agree_with_dense(machine, modes: int = 20):
     # modal state matrix (error ~eps·ω_max/|p| ≈ 1e-12 here); ROOT_TOL is 1e-9 on the change
     # of an enrichment, the root kept is the enriched one
     np.testing.assert_allclose(sparse.eigenvalues, dense.eigenvalues, rtol=1e-9)
-    # normwise backward error: observed ≤ 4e-11 (the lowest roots' shapes carry rounding
-    # amplified by the ω span); 1e-9 is far below what a wrong shape gives (≥ 1e-6)
-    assert sparse.check.max_residual < 1e-9
+    # normwise backward error: the solver refines until ≤ RESIDUAL_TOL (1e-10; observed
+    # ≤ 3e-12 on these chains); a shape wrong by δ in its stiff directions gives ~δ
+    assert sparse.check.max_residual <= modal.RESIDUAL_TOL
     return sparse.check
 
 
