@@ -451,12 +451,10 @@ def _ritz_on_factor(op: ElementOperator, Y: FloatArray) -> tuple[FloatArray, Flo
 @dataclass(frozen=True)
 class _SparseBasis:
     """The sparse undamped solution and what the damped projection reuses: ``sig`` (k,) Ritz
-    ω (rad/s), ``shapes`` (n × k, mass-normalised), ``extra`` (n × r) the completion
-    vectors (near the next modes up), ``lu`` the SuperLU factor of C + sM."""
+    ω (rad/s), ``shapes`` (n × k, mass-normalised), ``lu`` the SuperLU factor of C + sM."""
 
     sig: FloatArray
     shapes: FloatArray
-    extra: FloatArray
     lu: Any
 
 
@@ -494,9 +492,8 @@ def _sparse_undamped(mats: SystemMatrices, k: int) -> _SparseBasis:
             X2 -= X @ np.linalg.solve(X.T @ (M @ X), X.T @ (M @ X2))
             X2 = np.linalg.qr(X2)[0]
     sig, Phi = _ritz_on_factor(op, _m_orthonormal(op, np.hstack([X, X2])))
-    order = np.argsort(sig, kind="stable")
-    rest = order[k:]  # the Ritz vectors above the k wanted: the best of the completion
-    return _SparseBasis(sig[order[:k]], Phi[:, order[:k]], Phi[:, rest], lu)
+    order = np.argsort(sig, kind="stable")[:k]
+    return _SparseBasis(sig[order], Phi[:, order], lu)
 
 
 def undamped_modes(
@@ -542,7 +539,8 @@ def _sparse_exact(
     omega: FloatArray,
     rigid: np.ndarray[Any, np.dtype[np.bool_]],
 ) -> tuple[ComplexArray, FloatArray, ComplexArray]:
-    """Lowest exact damped roots by shift-invert Arnoldi on the first-order pencil.
+    """Lowest exact damped roots by shift-invert Arnoldi on the first-order pencil (the
+    fallback of :func:`_sparse_projection`); shapes not yet scaled.
 
     A x = p E x with A = [[0, I], [−C, −B]], E = [[I, 0], [0, M]], x = [u, p u].
     """
@@ -692,8 +690,9 @@ def _sparse_projection(
     """Lowest exact damped roots by projecting the quadratic pencil on an enlarged basis;
     None when the check fails (the caller then runs shift-invert Arnoldi).
 
-    Basis: the k undamped modes V, the completion's Ritz vectors (near the next modes up)
-    and (C + sM)⁻¹ B V (M-orthogonal to V), the first-order damping correction. The roots
+    Basis: the k undamped modes V and (C + sM)⁻¹ B V (M-orthogonal to V), the first-order
+    damping correction (the completion's Ritz vectors were measured to cost more time than
+    they saved refinements, and are left out). The roots
     are then enriched by their preconditioned residuals (C + sM)⁻¹ Q(p)u and projected
     again; a root is accepted when that moves it by ≤ ROOT_TOL·|p| (Ritz values converge
     faster than their vectors, so the change bounds the error left) and its pair's backward
