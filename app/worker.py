@@ -41,6 +41,8 @@ def perform(spec: dict[str, Any]) -> str:
 
     job = get_current_job()
     settings, factory = _context()
+    if job is not None and job.connection.exists(jobs.cancel_key(job.id)):
+        raise JobFailed("cancelled before it started")  # a cancel that raced its start
     if job is not None:
         job.meta.update({"pid": os.getpid(), "message": "started"})
         job.save_meta()  # type: ignore[no-untyped-call]

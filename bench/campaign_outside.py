@@ -245,6 +245,7 @@ def postgres_down(tmp: Path, seconds_down: float = 10.0) -> list[str]:
 
             def flip() -> None:
                 time.sleep(4.0)  # the load's first seconds against a healthy database
+                pg.execute("CHECKPOINT")  # the cluster's synchronous_commit is off
                 outage["stop"] = time.monotonic()
                 pg.stop()
                 time.sleep(seconds_down)

@@ -17,6 +17,7 @@ Two backends, one interface (:class:`Backend`):
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import logging
 import queue
@@ -343,6 +344,12 @@ def _needs_redis(method: Callable[..., _T]) -> Callable[..., _T]:
     return guarded
 
 
+def cancel_key(job_id: str) -> str:
+    """The Redis key that marks a job cancelled. Not the job's meta: its work-horse writes
+    the meta with each progress report, whole, and would erase a flag set meanwhile."""
+    return f"mv:cancelled:{job_id}"
+
+
 class RedisBackend:
     """Jobs in an RQ queue on Redis, run by ``python -m app.worker`` processes."""
 
@@ -409,7 +416,7 @@ class RedisBackend:
             rq_state = str(job.get_status(refresh=True).value)
         meta = job.get_meta(refresh=True)
         state = _RQ_STATE.get(rq_state, "queued")
-        if meta.get("cancelled"):
+        if self.redis.exists(cancel_key(job_id)):
             state = "cancelled"
         error = None
         if state == "failed":
@@ -434,6 +441,8 @@ class RedisBackend:
         job = self._job(job_id)
         if job.get_status(refresh=True).value != "finished":
             return None
+        if self.redis.exists(cancel_key(job_id)):
+            return None  # cancelled, though its work ended before the stop reached it
         value = job.return_value(refresh=True)
         return None if value is None else str(value)
 
@@ -445,15 +454,18 @@ class RedisBackend:
         job = self._job(job_id)
         state = str(job.get_status(refresh=True).value)
         if _RQ_STATE.get(state, "queued") not in FINAL:
-            job.meta["cancelled"] = True
-            job.save_meta()
-            if state == "started":
-                send_stop_job_command(self.redis, job_id)  # the worker kills the horse
-            else:
-                try:
-                    job.cancel()
-                except InvalidJobOperation:  # it started meanwhile
+            self.redis.set(cancel_key(job_id), "1", ex=self.settings.job_result_ttl_s)
+            # the worker kills the horse of a started job; a queued one leaves the queue. A
+            # job that ended or started meanwhile refuses the one or the other
+            # (InvalidJobOperation): the flag above still makes it read cancelled
+            with contextlib.suppress(InvalidJobOperation):
+                if state == "started":
                     send_stop_job_command(self.redis, job_id)
+                else:
+                    try:
+                        job.cancel()
+                    except InvalidJobOperation:  # it started meanwhile
+                        send_stop_job_command(self.redis, job_id)
         return self.status(job_id)
 
     def close(self) -> None:

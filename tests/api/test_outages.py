@@ -96,6 +96,9 @@ def test_postgresql_down_is_503_naming_it_and_the_service_recovers(tmp_path):
             make_client(tmp_path, database_url=url) as c,
         ):
             before = machine_names(c)
+            # the throw-away cluster runs with synchronous_commit off: an immediate stop could
+            # lose the last commits (the test's key among them), which a real server keeps
+            server.execute("CHECKPOINT")
             server.stop()
             for answer in (c.get("/api/machines"), new_machine(c, "during")):
                 assert answer.status_code == 503, answer.text

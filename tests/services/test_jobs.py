@@ -509,3 +509,31 @@ def test_identification_as_a_job_equals_the_synchronous_report(jobs_client):
     assert sync.status_code == 200 and result.text == sync.text
     viewer = _role_client(jobs_client, "viewer")
     assert viewer.post("/api/machines/1/identify", json=body, headers=PREFER).status_code == 403
+
+
+def test_a_cancel_outlives_the_work_horses_progress_writes(request, tmp_path):
+    """Before: the cancel was a flag in the job's meta, and the work-horse writes its meta
+    whole with every progress report (from the copy it read at its start), so a cancel
+    sent while it ran was erased and a job that then finished read "done". The flag now
+    has a Redis key of its own, which no meta write touches."""
+    from redis import Redis
+    from rq.job import Job, JobStatus
+
+    from app.config import Settings
+    from app.services.jobs import RedisBackend
+
+    url = request.getfixturevalue("redis_url")
+    Redis.from_url(url).flushdb()
+    backend = RedisBackend(url, Settings(database_url=f"sqlite:///{tmp_path}/t.db"))
+    spec = {"task": "analysis", "kind": "campbell"}
+    job_id = backend.submit(spec, "campbell", "viewer", "tests", key_id=1)
+    horse = Job.fetch(job_id, connection=backend.redis)  # the copy a work-horse holds
+    horse.set_status(JobStatus.STARTED)  # as a worker marks it (no worker runs here)
+    assert backend.cancel(job_id).state == "cancelled"
+    horse.meta.update({"progress": 0.5, "message": "speed 10 of 20"})
+    horse.save_meta()  # the next progress report
+    assert backend.status(job_id).state == "cancelled"
+    horse.set_status(JobStatus.FINISHED)  # the stop came too late: the work ended
+    assert backend.status(job_id).state == "cancelled"
+    assert backend.result(job_id) is None  # and no result is offered
+    backend.close()
