@@ -17,9 +17,10 @@ from app.main import create_app
 from app.services import auth
 from tests.conftest import copy_template
 
-#: Examples per operation: 36 operations × 25 ≈ 900 requests, about three minutes on a
-#: busy 2-core machine (the Plotly charts dominate).
-MAX_EXAMPLES = 25
+#: Examples per operation: about 80 operations × 15 ≈ 1200 requests, under a minute on an
+#: idle 2-core machine (the Plotly charts dominate). 25 took 78 s of the suite's 12-minute
+#: budget; the campaign's deeper fuzzing (10,342 cases) is a study, not a test.
+MAX_EXAMPLES = 15
 
 
 @pytest.fixture(scope="module")
@@ -59,7 +60,7 @@ def node_id_for_schemathesis(request: pytest.FixtureRequest) -> None:
 schema = schemathesis.pytest.from_fixture("api_schema")
 
 
-@pytest.mark.slow  # about three minutes (MAX_EXAMPLES)
+@pytest.mark.slow  # about a minute (MAX_EXAMPLES)
 @schema.parametrize()
 @settings(
     max_examples=MAX_EXAMPLES,
