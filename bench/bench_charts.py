@@ -88,14 +88,18 @@ def rate(base: str, auth: dict[str, str], requests: list[Request], c: int) -> fl
 WRK_SECONDS = 5
 
 
-def wrk_rate(base: str, auth: dict[str, str], path: str, c: int) -> float:
-    """Successful requests per second of ``GET path`` with ``c`` connections, by wrk over
-    WRK_SECONDS (httpx when wrk is not installed)."""
+def wrk_rate(
+    base: str, auth: dict[str, str], path: str, c: int, script: Path | None = None
+) -> float:
+    """Successful requests per second of ``GET path`` (or what the Lua ``script`` sends)
+    with ``c`` connections, by wrk over WRK_SECONDS (httpx GETs when wrk is not
+    installed)."""
     if shutil.which("wrk") is None:
         return rate(base, auth, [("GET", path, None)] * 800, c)
     header = [arg for k, v in auth.items() for arg in ("-H", f"{k}: {v}")]
+    lua = ["-s", str(script)] if script else []
     out = subprocess.run(
-        ["wrk", "-t1", f"-c{c}", f"-d{WRK_SECONDS}s", *header, base + path],
+        ["wrk", "-t1", f"-c{c}", f"-d{WRK_SECONDS}s", *header, *lua, base + path],
         capture_output=True, text=True, check=True,
     ).stdout  # fmt: skip
     total = int(re.search(r"(\d+) requests in", out).group(1))  # type: ignore[union-attr]
@@ -105,7 +109,7 @@ def wrk_rate(base: str, auth: dict[str, str], path: str, c: int) -> float:
         sum(int(g) for g in errors.groups()) if errors else 0
     )
     if failed:
-        print(f"  ({failed} of {total} requests failed)")
+        print(f"  ({failed} of {total} requests to {path} failed)")
     seconds = float(re.search(r"requests in ([\d.]+)s", out).group(1))  # type: ignore[union-attr]
     return (total - failed) / seconds
 

@@ -14,10 +14,8 @@ Run: `.venv/bin/python bench/bench_throughput.py [repeats]` (part of `make bench
 
 from __future__ import annotations
 
-import re
 import shutil
 import statistics
-import subprocess
 import sys
 import tempfile
 from pathlib import Path
@@ -26,32 +24,12 @@ import httpx
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from bench.bench_charts import WRK_SECONDS, wrk_rate
 from bench.bench_service import server
 
-WRK_SECONDS = 5
 CONNECTIONS = 8
 #: the modal request of the front end's modal view
 BODY = '{"method": "exact"}'
-
-
-def wrk_rate(base: str, auth: dict[str, str], path: str, script: Path | None) -> float:
-    """Successful requests per second of ``path`` (GET, or what ``script`` sends)."""
-    header = [arg for k, v in auth.items() for arg in ("-H", f"{k}: {v}")]
-    lua = ["-s", str(script)] if script else []
-    out = subprocess.run(
-        ["wrk", "-t1", f"-c{CONNECTIONS}", f"-d{WRK_SECONDS}s", *header, *lua, base + path],
-        capture_output=True, text=True, check=True,
-    ).stdout  # fmt: skip
-    total = int(re.search(r"(\d+) requests in", out).group(1))  # type: ignore[union-attr]
-    bad = re.search(r"Non-2xx or 3xx responses: (\d+)", out)
-    errors = re.search(r"Socket errors: connect (\d+), read (\d+), write (\d+), timeout (\d+)", out)
-    failed = (int(bad.group(1)) if bad else 0) + (
-        sum(int(g) for g in errors.groups()) if errors else 0
-    )
-    if failed:
-        print(f"  ({failed} of {total} requests to {path} failed)")
-    seconds = float(re.search(r"requests in ([\d.]+)s", out).group(1))  # type: ignore[union-attr]
-    return (total - failed) / seconds
 
 
 def main(repeats: int = 5) -> int:
@@ -71,11 +49,11 @@ def main(repeats: int = 5) -> int:
             assert first.status_code == 200, first.text
             again = httpx.post(base + path, content=BODY, headers=headers, timeout=120)
             assert again.text == first.text  # the cached answer
-            wrk_rate(base, auth, "/api/health", None)  # warm-up
+            wrk_rate(base, auth, "/api/health", CONNECTIONS)  # warm-up
             health, modal = [], []
             for _ in range(repeats):
-                health.append(wrk_rate(base, auth, "/api/health", None))
-                modal.append(wrk_rate(base, auth, path, script))
+                health.append(wrk_rate(base, auth, "/api/health", CONNECTIONS))
+                modal.append(wrk_rate(base, auth, path, CONNECTIONS, script))
     h, m = statistics.median(health), statistics.median(modal)
     print(
         f"## Cached POST /modal (FD-3, {len(first.content) / 1e3:.1f} kB) against GET /api/health"

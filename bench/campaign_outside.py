@@ -12,34 +12,21 @@ from __future__ import annotations
 
 import asyncio
 import collections
-import contextlib
 import shutil
 import subprocess
 import time
-from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
 import httpx
 
 from app.dynamics import preset_dict
-from tests.live_server import create_key, healthy, start_server, stop_server, wait_until
+from tests.live_server import create_key, live_server
 
 PREFER = {"Prefer": "respond-async"}
 FD3 = preset_dict("fd3")
 #: a job that takes long enough that the submits all arrive while it is queued or running
 CAMPBELL = {"speeds": 300}
-
-
-@contextlib.contextmanager
-def server(db: Path, env: dict[str, str] | None = None) -> Iterator[str]:
-    """A uvicorn on ``db`` (or on ``env``'s DATABASE_URL) until health answers: its URL."""
-    proc, base = start_server(db, env=env)
-    try:
-        wait_until(lambda: healthy(base), proc, "/api/health answered")
-        yield base
-    finally:
-        stop_server(proc)
 
 
 def bearer(key: str) -> dict[str, str]:
@@ -72,7 +59,8 @@ def quotas(tmp: Path) -> list[str]:
     submit 12 each at once, past the total cap."""
     db = tmp / "quotas.db"
     first, *viewers = [create_key(db, "viewer", f"viewer-{k}") for k in range(7)]
-    with server(db) as base:
+    with live_server(db) as srv:
+        base = srv.base
         one = asyncio.run(burst(base, bearer(first), 60))
         refused = next(a for a in one if isinstance(a, httpx.Response) and a.status_code == 429)
         wait_done(base, bearer(first), one)
@@ -122,7 +110,8 @@ def disk_full(tmp: Path) -> list[str]:
     try:
         db = mount / "full.db"
         key = create_key(db, "admin", "disk")
-        with server(db) as base:
+        with live_server(db) as srv:
+            base = srv.base
             headers = bearer(key)
             free = shutil.disk_usage(mount).free
             filler = mount / "filler"
@@ -166,7 +155,8 @@ def redis_down(tmp: Path) -> list[str]:
     try:
         db = tmp / "redis.db"
         headers = bearer(create_key(db, "admin", "redis"))
-        with server(db, {"REDIS_URL": redis.url}) as base:
+        with live_server(db, env={"REDIS_URL": redis.url}) as srv:
+            base = srv.base
             job = httpx.post(f"{base}/api/machines/1/campbell", json=CAMPBELL,
                              headers=headers | PREFER, timeout=60).headers["Location"]  # fmt: skip
             redis.stop()
@@ -239,7 +229,8 @@ def postgres_down(tmp: Path, seconds_down: float = 10.0) -> list[str]:
         url = pg.url(pg.template("outage"))
         db = tmp / "pg.db"
         headers = bearer(create_key(db, "admin", "pg", url=url))
-        with server(db, {"DATABASE_URL": url}) as base:
+        with live_server(db, env={"DATABASE_URL": url}) as srv:
+            base = srv.base
             httpx.post(f"{base}/api/machines/1/modal", json={}, headers=headers, timeout=60)
             outage: dict[str, float] = {}
 

@@ -4,12 +4,13 @@ with a deadline for what the dispatcher does in the background."""
 from __future__ import annotations
 
 import threading
-import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from typing import TypeVar
+
+from tests.live_server import poll
 
 #: the receivers listen on loopback, refused unless an operator allows it
 LOOPBACK = ["127.0.0.0/8"]
@@ -69,13 +70,6 @@ def receiving() -> Iterator[Receiver]:
         r.close()
 
 
-def until(probe: Callable[[], T], timeout: float = WAIT_S, every: float = 0.02) -> T:
-    """``probe()``'s first truthy value, polled until ``timeout`` s (then AssertionError)."""
-    deadline = time.monotonic() + timeout
-    while True:
-        value = probe()
-        if value:
-            return value
-        if time.monotonic() > deadline:
-            raise AssertionError(f"not reached within {timeout} s: {probe}")
-        time.sleep(every)
+def until(probe: Callable[[], T], timeout: float = WAIT_S) -> T:
+    """``probe()``'s first truthy value, polled until ``timeout`` s (:func:`poll`)."""
+    return poll(probe, str(probe), timeout)  # type: ignore[no-any-return]  (poll: Any)
