@@ -44,6 +44,10 @@ lint: $(STAMP)
 # module fixtures are made once); the 15 slowest tests are listed at the end, to keep an
 # eye on the suite's time budget. PYTEST_ARGS adds options (e.g. -x).
 WORKERS ?= 2
+# the suite starts a hundred-odd Python processes (servers, workers, the CLI): with
+# byte-code written once each start imports app/ 0.2 s sooner (a shell may have turned
+# writing it off)
+unexport PYTHONDONTWRITEBYTECODE
 PYTEST = $(BIN)/python -m pytest -n $(WORKERS) --dist loadgroup --durations=15 $(PYTEST_ARGS)
 # pytest exits 5 when it collects no test: that is a failure here, not a pass
 NO_TESTS = rc=$$?; if [ $$rc -eq 5 ]; then echo "pytest ran no tests" >&2; exit 1; fi; exit $$rc

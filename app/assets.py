@@ -4,8 +4,9 @@ The page's assets are served under ``/static/{version}/…`` and ``/vendor/{vers
 the version is a hash of their content: a URL never changes meaning, so browsers may keep it
 for a year (``immutable``), and a new release changes every URL at once. The JS modules import
 each other by relative paths, so they inherit the version of the page that loaded them.
-Each file is read and gzip-compressed once (level 9, about 3.3× smaller for plotly.js) and
-kept in memory; a client that does not accept gzip gets the raw bytes.
+Each file is read once at start-up and gzip-compressed on its first request (level 9, about
+3.3× smaller for plotly.js; compressing every file at start-up cost each process 0.25 s),
+and kept in memory; a client that does not accept gzip gets the raw bytes.
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ import gzip
 import hashlib
 import re
 from collections.abc import Mapping
-from dataclasses import dataclass
+from functools import cached_property
 from importlib import resources
 from pathlib import Path
 
@@ -49,21 +50,25 @@ TYPES = {
 COMPRESSIBLE = {".js", ".css", ".html", ".json", ".svg"}
 
 
-@dataclass(frozen=True)
 class Asset:
-    """One file's bytes, gzip-compressed copy (None when not worth it) and media type."""
+    """One file's bytes, media type and gzip-compressed copy (made when first asked for;
+    None when not worth it)."""
 
-    raw: bytes
-    gz: bytes | None
-    media_type: str
+    def __init__(self, raw: bytes, media_type: str, compressible: bool) -> None:
+        self.raw, self.media_type, self._compressible = raw, media_type, compressible
+
+    @cached_property
+    def gz(self) -> bytes | None:
+        # two threads asking at once may both compress: the same bytes, no harm
+        if not self._compressible:
+            return None
+        gz = gzip.compress(self.raw, compresslevel=9, mtime=0)
+        return gz if len(gz) < len(self.raw) else None
 
 
 def _load(path: Path) -> Asset:
-    raw = path.read_bytes()
-    gz = gzip.compress(raw, compresslevel=9, mtime=0) if path.suffix in COMPRESSIBLE else None
-    if gz is not None and len(gz) >= len(raw):
-        gz = None
-    return Asset(raw, gz, TYPES.get(path.suffix, "application/octet-stream"))
+    media_type = TYPES.get(path.suffix, "application/octet-stream")
+    return Asset(path.read_bytes(), media_type, path.suffix in COMPRESSIBLE)
 
 
 def _digest(data: bytes) -> str:
@@ -134,8 +139,7 @@ def _not_found() -> Response:
 
 
 def _load_text(text: str, suffix: str) -> Asset:
-    raw = text.encode()
-    return Asset(raw, gzip.compress(raw, compresslevel=9, mtime=0), TYPES[suffix])
+    return Asset(text.encode(), TYPES[suffix], True)
 
 
 def _accepts_gzip(request: Request) -> bool:

@@ -116,10 +116,13 @@ def _seed(settings: Settings) -> Callable[[Session], None] | None:
     return seed
 
 
-#: the routers, in the order routes are matched: charts first, since a cached chart is the
-#: hottest path (its GET route excludes the other routers' chart paths)
+#: the routers, in the order routes are matched (each request tries the routes before its
+#: own): charts first, since a cached chart is the hottest path (its GET route excludes the
+#: other routers' chart paths), then the machines' cached analyses; no two routers' paths
+#: overlap, so the order changes only the time
 _ROUTERS = (
     charts,
+    machines,
     health,
     login,
     keys,
@@ -131,7 +134,6 @@ _ROUTERS = (
     operating,
     design,
     statics,
-    machines,
     snapshots,
     measurements,
     downloads,

@@ -12,7 +12,7 @@ from app.schemas import PlotlyFigure
 from app.services.charts import ChartKind, chart_json, lookup_chart
 
 from .common import MachineId, errors
-from .deps import VIEWER, SessionDep, SettingsDep, json_text
+from .deps import VIEWER, SessionFactoryDep, SettingsDep, in_session, json_text
 from .probes import off_loop
 
 router = APIRouter(prefix="/api/machines", tags=["charts"])
@@ -44,7 +44,7 @@ QUERY_LIST_MAX = 600
 async def chart(
     machine_id: MachineId,
     kind: ChartKind,
-    session: SessionDep,
+    factory: SessionFactoryDep,
     settings: SettingsDep,
     method: Literal["exact", "paper"] = "exact",
     revision: Annotated[int | None, Query(ge=1, le=2**62)] = None,
@@ -93,9 +93,9 @@ async def chart(
     }
     # a cached chart is one indexed read on a probe thread (off the event loop), its JSON
     # text as stored; drawing (and any analysis it needs) runs in a worker thread
-    look = await off_loop(lookup_chart, session, machine_id, kind, params)
+    look = await off_loop(in_session, factory, lookup_chart, machine_id, kind, params)
     if look is not None and look.hit is not None:
         return json_text(look.hit)
     return json_text(
-        await run_in_threadpool(chart_json, session, settings, machine_id, kind, params)
+        await run_in_threadpool(in_session, factory, chart_json, settings, machine_id, kind, params)
     )

@@ -6,8 +6,8 @@ The authentication itself (bearer keys, session cookies, CSRF) is in :mod:`.secu
 
 # no `from __future__ import annotations`: the offer closures need real annotations
 
-from collections.abc import AsyncIterator
-from typing import Annotated
+from collections.abc import AsyncIterator, Callable
+from typing import Annotated, Any, TypeVar
 
 from fastapi import Depends, Header, Request, Response
 from sqlalchemy.orm import Session
@@ -18,6 +18,8 @@ from app.services import auth
 from app.services.offer import Backend, Offer
 
 from .security import require_admin, require_engineer, require_viewer
+
+_T = TypeVar("_T")
 
 
 # async: FastAPI would run a plain function in the thread pool, a hop per dependency
@@ -40,6 +42,14 @@ async def get_session_factory(request: Request) -> SessionFactory:
     webhook deliveries a status change queues)."""
     factory: SessionFactory = request.app.state.session_factory
     return factory
+
+
+def in_session(factory: SessionFactory, call: Callable[..., _T], *args: Any) -> _T:
+    """``call(session, *args)`` in a session of its own, closed after: for a route that
+    hands its work to threads (a cache hit's read, then maybe the analysis), so that a hit
+    costs no request-long session dependency."""
+    with factory() as session:
+        return call(session, *args)
 
 
 SettingsDep = Annotated[Settings, Depends(get_settings)]
@@ -102,15 +112,14 @@ PreferHeader = Annotated[
 
 
 def _offer(role: auth.Role) -> object:
-    async def dependency(
-        backend: BackendDep,
-        settings: SettingsDep,
-        principal: PrincipalDep,
-        prefer: PreferHeader = None,
-    ) -> Offer:
+    # one dependency reading the app's state, not one per part: FastAPI's solving costs
+    # about 20 µs a dependency, a tenth of a cached answer's time
+    async def dependency(request: Request, prefer: PreferHeader = None) -> Offer:
+        state, principal = request.app.state, request.state.principal
         return Offer(
-            backend, settings, prefers_async(prefer), role, principal.actor, principal.key_id
-        )
+            state.jobs, state.settings, prefers_async(prefer), role, principal.actor,
+            principal.key_id,
+        )  # fmt: skip
 
     dependency.__name__ = f"offer_{role}"
     return Depends(dependency)

@@ -36,6 +36,7 @@ from .deps import (
     SessionFactoryDep,
     SettingsDep,
     ViewerOffer,
+    in_session,
     json_text,
 )
 from .jobs import ACCEPTED, answer
@@ -236,19 +237,19 @@ def diff_revisions(
 )
 async def modal(
     machine_id: MachineId,
-    session: SessionDep,
-    settings: SettingsDep,
+    factory: SessionFactoryDep,
     offer: ViewerOffer,
     request: Annotated[ModalRequest | None, Body()] = None,
 ) -> Response:
     req = request or ModalRequest()
-    # a cache hit is two indexed reads on a probe thread (off the event loop, not queued
+    # a cache hit is one indexed read on a probe thread (off the event loop, not queued
     # behind analyses); a miss computes in a worker thread
-    look = await off_loop(analysis.lookup_modal, session, machine_id, req)
+    look = await off_loop(in_session, factory, analysis.lookup_modal, machine_id, req)
     if look.hit is not None:
         return json_text(look.hit)
+    compute = analysis.compute_modal
     return answer(
-        await run_in_threadpool(analysis.compute_modal, session, settings, look, req, offer)
+        await run_in_threadpool(in_session, factory, compute, offer.settings, look, req, offer)
     )
 
 
@@ -262,15 +263,15 @@ async def modal(
 async def response(
     machine_id: MachineId,
     request: ResponseRequest,
-    session: SessionDep,
-    settings: SettingsDep,
+    factory: SessionFactoryDep,
     offer: ViewerOffer,
 ) -> Response:
-    look = await off_loop(analysis.lookup_response, session, machine_id, request)
+    look = await off_loop(in_session, factory, analysis.lookup_response, machine_id, request)
     if look.hit is not None:
         return json_text(look.hit)
+    compute, settings = analysis.compute_response, offer.settings
     return answer(
-        await run_in_threadpool(analysis.compute_response, session, settings, look, request, offer)
+        await run_in_threadpool(in_session, factory, compute, settings, look, request, offer)
     )
 
 

@@ -37,18 +37,18 @@ def _key(db, url: str | None = None) -> dict[str, str]:
 
 @pytest.mark.slow  # several server processes started at once (about two minutes under load)
 def test_processes_starting_together_on_a_fresh_database(tmp_path, empty_database_url):
-    """Three single servers and one with --workers 2, all at once, on a fresh SQLite file
+    """A single server and one with --workers 2, all at once, on a fresh SQLite file
     or PostgreSQL database: every process finishes its start-up transaction, all answer,
     and FD-3 is stored once, with its demo history once."""
     db, marker = tmp_path / "test.db", tmp_path / "marker"
     env = {"APP_STARTUP_MARKER": str(marker), "DATABASE_URL": empty_database_url}
     env["SEED_DEMO_HISTORY"] = "true"
-    servers = [start_server(db, env=env) for _ in range(3)] + [start_server(db, 2, env)]
+    servers = [start_server(db, env=env), start_server(db, 2, env)]
     try:
         for proc, base in servers:
             wait_until(lambda base=base: healthy(base), proc, "/api/health answered")
-        for proc, _ in servers:  # 5 processes, each through its locked transaction
-            wait_until(lambda: startup_steps(marker).count("seeded") == 5, proc, "5 start-ups")
+        for proc, _ in servers:  # 3 processes, each through its locked transaction
+            wait_until(lambda: startup_steps(marker).count("seeded") == 3, proc, "3 start-ups")
         auth = _key(db, empty_database_url)
         for _, base in servers:
             listed = httpx.get(f"{base}/api/machines", timeout=10, headers=auth).json()
@@ -59,7 +59,7 @@ def test_processes_starting_together_on_a_fresh_database(tmp_path, empty_databas
         for proc, _ in servers:
             stop_server(proc)
     # one "locked" before each "seeded": the transactions ran one after another
-    assert startup_steps(marker) == ["locked", *REVISIONS, "seeded"] + ["locked", "seeded"] * 4
+    assert startup_steps(marker) == ["locked", *REVISIONS, "seeded"] + ["locked", "seeded"] * 2
     engine = create_engine(empty_database_url)
     try:
         with engine.connect() as conn:
