@@ -24,6 +24,7 @@ from app.dynamics.measurement import (
     parse_points,
     triaxial,
 )
+from app.dynamics.model import Machine
 from app.dynamics.simulate import ImpactSettings, impact_test
 from app.dynamics.uff_io import FrfSet, frf_datasets, h1, read_uff, write_uff
 from app.figures.ema import stabilisation_figure
@@ -290,3 +291,79 @@ def test_uff58_coherence_round_trip(noisy, tmp_path):
     assert read is not None and read.coherence is not None
     assert np.allclose(read.coherence, small.coherence, rtol=1e-6)
     assert np.allclose(read.H, small.H, rtol=1e-6)
+
+
+# a close pair 0.1 % apart: two equal bodies on mounts, joined by a soft link. Their
+# lateral modes pair up: in phase at f, out of phase 0.1 % higher (the link's share of the
+# stiffness); a hammer on each body excites both modes, differently (+ + and + −).
+
+
+def _twin(link: float = 1.8e-3) -> dict:
+    """Two 100 kg bodies 1.5 m apart, each on four mounts (k, 1.3k, 3k), joined by a link
+    of ``link`` × 4k in every direction: every mode of one body pairs with the other's."""
+    k = 2.0e5
+    corners = [[sx * 0.3, sy * 0.25, -0.2] for sx in (1, -1) for sy in (1, -1)]
+    data: dict = {"name": "twin", "bodies": [], "elements": [], "measurement_points": []}
+    for n, (name, x0) in enumerate((("a", 0.0), ("b", 1.5))):
+        inertia = [[10.0, 0, 0], [0, 12.0, 0], [0, 0, 14.0]]
+        data["bodies"].append(
+            {"name": name, "mass": 100.0, "inertia": inertia, "position": [x0, 0, 0]}
+        )
+        for i, c in enumerate(corners):
+            data["elements"].append({
+                "name": f"mount-{name}{i + 1}", "body_a": name, "point_a": c, "body_b": None,
+                "point_b": None,
+                "stiffness": [k, 1.3 * k, 3 * k], "damping": [150.0, 200.0, 300.0],
+            })  # fmt: skip
+            data["measurement_points"].append(
+                {"node": 4 * n + i + 1, "body": name, "point": [c[0], c[1], 0.1], "label": ""}
+            )
+    kc = 4 * k * link
+    data["elements"].append({
+        "name": "link", "body_a": "a", "point_a": [0.75, 0, 0], "body_b": "b",
+        "point_b": [-0.75, 0, 0], "stiffness": [kc, kc, kc], "damping": [0.0, 0.0, 0.0],
+    })  # fmt: skip
+    return data
+
+
+def _twin_estimate(references: list[str]):
+    data = _twin()
+    machine = Machine.from_dict(data)
+    responses = fd3_impact.triaxial(data)
+    test = fd3_impact.impact_test(data, responses, references, f_max=40.0, df=0.03125, seed=3)
+    res = estimate_modes(_frfset(test), machine, machine.measurement_points, EmaSettings(0.5, 40.0))
+    return test, res
+
+
+def test_close_pair_resolved_when_both_references_excite_it():
+    """The twin's lateral pair, 12.840 / 12.853 Hz (0.1 % apart, ζ 2.75 %: the pair is 4 %
+    of its half-power bandwidth apart), 2 % noise, a hammer on each body: two modes, each
+    paired with its own model mode, frequency within 0.3 % and damping within 15 % (the
+    goal's tolerances; measured over seeds 1–6: +0.13 % and ≤ 4.4 %), shapes MAC > 0.95
+    with the model's (in phase and out of phase; measured ≥ 0.985). Before the shapes
+    of close poles were taken from residues tied to their participation vectors, both
+    shapes came out in phase and the second pole went unpaired ("came out as one pole")."""
+    test, res = _twin_estimate(["1+X", "5+X"])
+    assert abs(test.truth_hz[1] / test.truth_hz[0] - 1.001) < 2e-4  # the pair is 0.1 % apart
+    for j in (0, 1):
+        assert j in res.model_mode, res.warnings
+        k = res.model_mode.index(j)
+        assert abs(res.frequencies_hz[k] / test.truth_hz[j] - 1) < 3e-3
+        assert abs(res.damping_ratios[k] / test.truth_zeta[j] - 1) < 0.15
+        assert res.mac_model[k] > 0.95
+    assert not any("modes 1 and 2" in w for w in res.warnings)
+
+
+def test_close_pair_is_one_pole_with_a_warning_when_one_reference_cannot_separate_it():
+    """The same pair with the hammer on one body only: one reference cannot tell the two
+    modes apart, so the pair is one pole, with a warning naming both model modes, and its
+    stated σ covers both true frequencies (within 2σ). Before: the fit split the pair
+    into two poles 1.2 % apart (12.79 and 12.94 Hz), reported as the two modes, with no
+    warning."""
+    test, res = _twin_estimate(["1+X"])
+    paired = [j for j in (0, 1) if j in res.model_mode]
+    assert len(paired) == 1
+    assert any("model modes 1 and 2" in w and "one pole" in w for w in res.warnings)
+    k = res.model_mode.index(paired[0])
+    for j in (0, 1):
+        assert abs(res.frequencies_hz[k] / test.truth_hz[j] - 1) < 2 * res.frequency_error[k]

@@ -194,9 +194,39 @@ def _mode_shapes(A: ComplexArray, n_out: int, n_ref: int) -> ComplexArray:
     phase turned so that its largest entry is real positive."""
     out = np.zeros((n_out, A.shape[1]), complex)
     for k in range(A.shape[1]):
-        u = np.linalg.svd(A[:, k].reshape(n_out, n_ref), full_matrices=False)[0][:, 0]
-        big = u[int(np.argmax(np.abs(u)))]
-        out[:, k] = u * np.conj(big) / abs(big)
+        out[:, k] = np.linalg.svd(A[:, k].reshape(n_out, n_ref), full_matrices=False)[0][:, 0]
+    return _unit_phase(out)
+
+
+def _unit_phase(shapes: ComplexArray) -> ComplexArray:
+    """Each column at unit norm, turned so that its largest entry is real positive."""
+    big = shapes[np.argmax(np.abs(shapes), axis=0), np.arange(shapes.shape[1])]
+    scale = np.linalg.norm(shapes, axis=0) * big / np.maximum(np.abs(big), 1e-300)
+    return np.asarray(shapes / np.where(scale == 0, 1.0, scale)[None, :])
+
+
+def _band_shapes(frfs: FrfSet, bf: _BandFit, residues: lsfd.Fit, close_tol: float) -> ComplexArray:
+    """The band's candidates' shapes at the responses, from their residues in
+    ``residues``; with several references, a candidate within ``close_tol`` (relative
+    frequency) of another takes its shape from residues tied to the pLSCF participation
+    vectors instead (:func:`.lsfd.shapes`): free residues split at random between poles
+    that close, tied ones keep two shapes where the references excite the two
+    differently. (Tied everywhere, the heavily damped modes' rougher participation
+    vectors cost their shapes: FD-3's 22 Hz pair lost its match to the model.)"""
+    n_out, n_ref = len(frfs.responses), len(frfs.references)
+    R = len(bf.candidates)
+    out = _mode_shapes(residues.A[:, :R], n_out, n_ref)
+    f = np.abs(residues.poles[:R])
+    close = np.abs(np.log(f[:, None] / f[None, :])) < close_tol
+    tied = np.flatnonzero(close.sum(axis=1) > 1)
+    if n_ref == 1 or tied.size == 0:
+        return out
+    L = np.column_stack([bf.candidates[k].participation for k in tied])
+    free = np.delete(residues.poles, tied)
+    lines = bf.lines
+    H, W = frfs.H[:, :, lines], line_weights(frfs, lines)
+    psi = lsfd.shapes(residues.poles[tied], L, free, H, W, frfs.frequency_hz[lines], frfs.kind)
+    out[:, tied] = _unit_phase(psi)
     return out
 
 
@@ -405,22 +435,29 @@ def estimate_modes(
         raise ModelError.single("frfs", "no pole is stable over the model orders")
     report(progress, 0.9, "residues and shapes of the stable poles (weighted LSFD)")
     residues = [_band_lsfd(frfs, bf) for bf in fitted]
-    n_out, n_ref = len(frfs.responses), len(frfs.references)
-    A_all = np.concatenate(
-        [r.A[:, : len(bf.candidates)] for r, bf in zip(residues, fitted, strict=True) if r],
+    shapes = np.concatenate(
+        [
+            _band_shapes(frfs, bf, r, s.close_tol)
+            for r, bf in zip(residues, fitted, strict=True)
+            if r
+        ],
         axis=1,
     )
-    shapes = _mode_shapes(A_all, n_out, n_ref)
     cand_f = _freq_damp(np.array([c.pole for _, c in cands]))[0]
     mac_all = mac_matrix(shapes, model_shapes)
     pairs = _pair(cand_f, mac_all, model_f, s)
     if not pairs:
         raise ModelError.single("frfs", "no stable pole matches a mode of the model")
+    strength = [
+        float(np.linalg.norm(r.A[:, k])) for r in residues if r for k in range(r.A.shape[1])
+    ]
+    pairs, merged_with = _unseparated(pairs, cands, strength, model_f, s)
     sigma = _uncertainties(frfs, fitted, residues, cands, [r for r, _ in pairs])
     rows = [r for r, _ in pairs]
     model_mode = [c for _, c in pairs]
     model = (model_f, modal.damping_ratios, model_shapes)
     sigma = _merged_sigma(model, model_mode, sigma, s)
+    sigma = _spread_to(sigma, [cands[r][1].pole for r in rows], merged_with)
     poles = np.array([cands[r][1].pole for r in rows])
     arrays = [bf.diagram.arrays() for bf in fitted]
     return EmaResult(
@@ -486,6 +523,51 @@ def _uncertainties(
             a2 = float(np.sum(np.abs(res.A[:, i]) ** 2))
             mac_err = float(np.sum(res.residue_var[:, i])) / max(a2, 1e-300)
             me[k] = min(max(mac_err * (n_out - 1) / n_out, 1e-6), 0.5)
+    return sf, sz, me
+
+
+def _unseparated(
+    pairs: list[tuple[int, int]],
+    cands: Sequence[tuple[int, stabilise.Candidate]],
+    strength: Sequence[float],
+    model_f: FloatArray,
+    s: EmaSettings,
+) -> tuple[list[tuple[int, int]], list[list[complex]]]:
+    """Pairs without the candidates that the references cannot tell from a neighbour:
+    two candidates paired with model modes closer than ``close_tol`` whose participation
+    vectors are nearly parallel (MAC above ``stabilise.DUPLICATE_MAC``; always so with
+    one reference) are one pole that the fit split; the stronger (residue norm) stays and
+    stands for both (the other model mode is then warned about as merged). Also, per kept
+    pair, the poles (rad/s) of the candidates dropped in its favour."""
+    drop: set[int] = set()
+    for (ra, ca), (rb, cb) in itertools.combinations(pairs, 2):
+        if abs(math.log(model_f[ca] / model_f[cb])) >= s.close_tol or {ra, rb} & drop:
+            continue
+        la, lb = cands[ra][1].participation, cands[rb][1].participation
+        if float(mac_matrix(la[:, None], lb[:, None])[0, 0]) > stabilise.DUPLICATE_MAC:
+            drop.add(rb if strength[ra] >= strength[rb] else ra)
+    kept = [(r, c) for r, c in pairs if r not in drop]
+    merged: list[list[complex]] = [[] for _ in kept]
+    for d in sorted(drop):
+        pd = cands[d][1].pole
+        k = min(range(len(kept)), key=lambda k: abs(cands[kept[k][0]][1].pole - pd))
+        merged[k].append(pd)
+    return kept, merged
+
+
+def _spread_to(
+    sigma: tuple[FloatArray, FloatArray, FloatArray],
+    poles: Sequence[complex],
+    merged_with: Sequence[Sequence[complex]],
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """σ of each kept pole at least its relative distance in frequency and damping to the
+    poles it stands for (:func:`_unseparated`), capped at ``MAX_SIGMA``."""
+    sf, sz, me = (a.copy() for a in sigma)
+    for k, (p, others) in enumerate(zip(poles, merged_with, strict=True)):
+        for q in others:
+            fp, zp = _freq_damp(np.array([p, q]))
+            sf[k] = min(max(sf[k], abs(math.log(fp[1] / fp[0]))), MAX_SIGMA)
+            sz[k] = min(max(sz[k], abs(math.log(zp[1] / zp[0]))), MAX_SIGMA)
     return sf, sz, me
 
 

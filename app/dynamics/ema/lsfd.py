@@ -119,3 +119,45 @@ def freq_damp_sigma(p: ComplexArray, cov: FloatArray) -> tuple[FloatArray, Float
         sf[r] = float(np.sqrt(max(g_m @ C @ g_m, 0.0))) / m
         sz[r] = float(np.sqrt(max(g_z @ C @ g_z, 0.0))) / max(zeta, 1e-12)
     return sf, sz
+
+
+def shapes(
+    tied: ComplexArray,
+    participation: ComplexArray,
+    free: ComplexArray,
+    H: ComplexArray,
+    weights: FloatArray,
+    f_hz: FloatArray,
+    kind: str,
+) -> ComplexArray:
+    """Mode shapes ψ (responses × R, complex, unscaled) of the R poles ``tied`` (rad/s)
+    with each residue matrix held to rank one, A_r = ψ_r L_rᵀ (L_r: column r of
+    ``participation``, references × R, pLSCF's participation vectors); the residues of the
+    poles ``free`` and the residual terms stay free per FRF. H: responses × references ×
+    lines.
+
+    Two poles much closer than their half-power bandwidth have nearly equal basis columns,
+    so free residues split between them at random; with the residues tied to their
+    participation vectors, references that excite the pair differently (L₁, L₂ not
+    parallel) tell the two shapes apart. With one reference this is :func:`fit`'s shape."""
+    w = 2 * np.pi * f_hz
+    n_out, n_ref, n_lines = H.shape
+    R = len(tied)
+    iw = 1j * w[:, None]
+    c = iw ** KIND_POWER[kind]
+    a, b = c / (iw - tied[None, :]), c / (iw - np.conj(tied)[None, :])
+    rest = _basis(np.asarray(free, complex), w, kind)  # lines × F
+    n_free = rest.shape[1]
+    X = np.zeros((n_ref * n_lines, 2 * R + n_ref * n_free), complex)
+    for i in range(n_ref):
+        rows = slice(i * n_lines, (i + 1) * n_lines)
+        L = participation[i][None, :]
+        tied = np.stack([L * a + np.conj(L) * b, 1j * (L * a - np.conj(L) * b)], axis=2)
+        X[rows, : 2 * R] = tied.reshape(n_lines, 2 * R)
+        X[rows, 2 * R + i * n_free : 2 * R + (i + 1) * n_free] = rest
+    Wl = np.tile(weights, n_ref)[:, None]
+    Xr = _ri(np.asarray(Wl * X, complex))
+    Y = _ri(Wl * H.transpose(1, 2, 0).reshape(n_ref * n_lines, n_out))
+    scale = np.linalg.norm(Xr, axis=0) + 1e-300
+    coef = np.linalg.lstsq(Xr / scale[None, :], Y, rcond=None)[0] / scale[:, None]
+    return np.asarray((coef[0 : 2 * R : 2] + 1j * coef[1 : 2 * R : 2]).T)
