@@ -89,6 +89,7 @@ bench: $(STAMP)
 	$(BIN)/python bench/bench_scale.py
 	$(BIN)/python bench/bench_running.py
 	$(BIN)/python bench/bench_design.py
+	$(BIN)/python bench/bench_history.py
 	$(BIN)/python bench/conditioning_validation.py
 
 clean:

@@ -101,10 +101,14 @@ def delete_snapshot(session: Session, snapshot_id: int) -> None:
 
 def latest_snapshot(session: Session, machine_id: int, identified: bool) -> SnapshotRow | None:
     """The machine's latest snapshot (by taken_at), or its latest identified one."""
-    q = select(SnapshotRow).where(SnapshotRow.machine_id == machine_id)
+    # the id first, then the row: sorting whole rows (each with its modal results) made
+    # this 95 ms at 200 snapshots, and every snapshot's status judgement calls it twice
+    q = select(SnapshotRow.id).where(SnapshotRow.machine_id == machine_id)
     if identified:
         q = q.where(SnapshotRow.identification.is_not(None))
-    return session.scalars(q.order_by(SnapshotRow.taken_at.desc(), SnapshotRow.id.desc())).first()
+    order = (SnapshotRow.taken_at.desc(), SnapshotRow.id.desc())
+    found = session.scalars(q.order_by(*order).limit(1)).first()
+    return None if found is None else session.get(SnapshotRow, found)
 
 
 def measured_snapshot_ids(session: Session, machine_id: int) -> list[int]:

@@ -1,0 +1,66 @@
+"""A machine's long history: the time to store a snapshot as the history grows.
+
+FD-3 on a temporary SQLite file, the app in this process (``TestClient``); snapshots of
+worn isolators (as the trend of 200 weekly snapshots in the browser tests) are posted one
+after another. The median time of a ``POST /api/machines/{id}/snapshots`` among the
+first snapshots (the baseline, same run) and among the last ones is printed with their
+ratio: a store whose cost grows with the history shows it there.
+Run: `.venv/bin/python bench/bench_history.py [snapshots]` (default 200).
+"""
+
+from __future__ import annotations
+
+import os
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+#: how many posts each median is over (the first WINDOW after a warm-up, the last WINDOW)
+WINDOW = 20
+
+
+def main(total: int = 200) -> int:
+    from fastapi.testclient import TestClient
+
+    from app.config import Settings
+    from app.main import create_app
+    from app.services import auth
+
+    with tempfile.TemporaryDirectory() as tmp:
+        url = f"sqlite:///{tmp}/history.db"
+        app = create_app(Settings(database_url=url, seed_demo_history=False))
+        with TestClient(app) as client:
+            session = app.state.session_factory()
+            try:
+                key = auth.create_key(session, "bench", "engineer", "bench")[1]
+            finally:
+                session.close()
+            headers = {"Authorization": f"Bearer {key}"}
+            mid = client.get("/api/machines", headers=headers).json()[0]["id"]
+            times = []
+            for k in range(total + 1):
+                factor = 1.0 - 0.3 * k / total
+                body = {
+                    "label": f"week {k}",
+                    "condition": {f"isolator-{i}": {"stiffness": factor} for i in range(1, 5)},
+                }
+                t = time.perf_counter()
+                r = client.post(f"/api/machines/{mid}/snapshots", json=body, headers=headers)
+                times.append(time.perf_counter() - t)
+                assert r.status_code == 201, r.text
+    first = statistics.median(times[1 : 1 + WINDOW])  # times[0]: the warm-up
+    last = statistics.median(times[-WINDOW:])
+    print(f"## Storing a snapshot as the history grows (FD-3, {total} snapshots, in-process)")
+    print(f"snapshots 1-{WINDOW}:        median {first * 1e3:7.1f} ms")
+    print(f"snapshots {total - WINDOW + 1}-{total}:    median {last * 1e3:7.1f} ms")
+    print(f"ratio last / first:     {last / first:7.2f} x")
+    return 0
+
+
+if __name__ == "__main__":
+    os.environ.setdefault("ANALYSIS_WORKERS", "1")
+    raise SystemExit(main(int(sys.argv[1]) if len(sys.argv) > 1 else 200))
