@@ -4,7 +4,8 @@ FD-3 on a temporary SQLite file, the app in this process (``TestClient``); snaps
 worn isolators (as the trend of 200 weekly snapshots in the browser tests) are posted one
 after another. The median time of a ``POST /api/machines/{id}/snapshots`` among the
 first snapshots (the baseline, same run) and among the last ones is printed with their
-ratio: a store whose cost grows with the history shows it there.
+ratio: a store whose cost grows with the history shows it there. Then the median of 5
+reads of the machine's snapshot list (``GET …/snapshots``, summaries) at that length.
 Run: `.venv/bin/python bench/bench_history.py [snapshots]` (default 200).
 """
 
@@ -52,12 +53,19 @@ def main(total: int = 200) -> int:
                 r = client.post(f"/api/machines/{mid}/snapshots", json=body, headers=headers)
                 times.append(time.perf_counter() - t)
                 assert r.status_code == 201, r.text
+            lists = []
+            for _ in range(5):
+                t = time.perf_counter()
+                r = client.get(f"/api/machines/{mid}/snapshots", headers=headers)
+                lists.append(time.perf_counter() - t)
+                assert r.status_code == 200 and len(r.json()) == total + 1
     first = statistics.median(times[1 : 1 + WINDOW])  # times[0]: the warm-up
     last = statistics.median(times[-WINDOW:])
     print(f"## Storing a snapshot as the history grows (FD-3, {total} snapshots, in-process)")
     print(f"snapshots 1-{WINDOW}:        median {first * 1e3:7.1f} ms")
     print(f"snapshots {total - WINDOW + 1}-{total}:    median {last * 1e3:7.1f} ms")
     print(f"ratio last / first:     {last / first:7.2f} x")
+    print(f"GET the list of {total + 1}:   median {statistics.median(lists) * 1e3:7.1f} ms of 5")
     return 0
 
 

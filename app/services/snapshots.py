@@ -54,8 +54,9 @@ def create_snapshot(
 
 
 def list_snapshots(session: Session, machine_id: int) -> list[SnapshotRow]:
+    """A machine's snapshots by taken_at, summary columns only (see the store)."""
     with session.begin():
-        return snapshots.list_snapshots(session, machine_id)
+        return snapshots.list_snapshots(session, machine_id, summary=True)
 
 
 def get_snapshot(session: Session, snapshot_id: int) -> SnapshotRow:

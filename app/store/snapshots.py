@@ -8,7 +8,7 @@ from typing import Any
 
 from sqlalchemy import select
 from sqlalchemy.exc import IntegrityError
-from sqlalchemy.orm import Session
+from sqlalchemy.orm import Session, load_only, selectinload
 
 from app.db.models import SnapshotRow, utcnow
 from app.errors import NotFound
@@ -62,19 +62,32 @@ def utc(t: datetime) -> datetime:
     return t.replace(tzinfo=UTC) if t.tzinfo is None else t
 
 
-def list_snapshots(session: Session, machine_id: int) -> list[SnapshotRow]:
-    """A machine's snapshots by taken_at, their revisions loaded (NotFound: no machine)."""
+#: The columns of a snapshot's summary (the list): none of its JSON documents.
+_SUMMARY = (
+    SnapshotRow.machine_id,
+    SnapshotRow.revision_id,
+    SnapshotRow.label,
+    SnapshotRow.taken_at,
+    SnapshotRow.notes,
+    SnapshotRow.created_at,
+    SnapshotRow.created_by,
+)
+
+
+def list_snapshots(session: Session, machine_id: int, summary: bool = False) -> list[SnapshotRow]:
+    """A machine's snapshots by taken_at, their revisions loaded (NotFound: no machine);
+    with ``summary`` only the summary's columns (the JSON documents left unread: a list
+    of 200 snapshots read them in 0.1 s)."""
     get_machine(session, machine_id)
-    rows = list(
-        session.scalars(
-            select(SnapshotRow)
-            .where(SnapshotRow.machine_id == machine_id)
-            .order_by(SnapshotRow.taken_at, SnapshotRow.id)
-        )
+    q = (
+        select(SnapshotRow)
+        .where(SnapshotRow.machine_id == machine_id)
+        .order_by(SnapshotRow.taken_at, SnapshotRow.id)
+        .options(selectinload(SnapshotRow.revision))
     )
-    for row in rows:
-        _ = row.revision.number
-    return rows
+    if summary:
+        q = q.options(load_only(*_SUMMARY))
+    return list(session.scalars(q))
 
 
 def find_snapshot(session: Session, snapshot_id: int) -> SnapshotRow | None:
