@@ -52,13 +52,21 @@ def _running_of_machine(machine_id: int) -> Select[MeasurementRow, SnapshotRow]:
 def latest_running(session: Session, machine_id: int) -> tuple[MeasurementRow, SnapshotRow] | None:
     """The running measurement of the machine's most recent snapshot that has one (the
     last of :func:`running_history`), without its files."""
+    # the ids first, then the two rows: sorting the joined whole rows (the snapshot's
+    # modal results, the result) took a tenth of a running upload's time
     found = session.execute(
-        _running_of_machine(machine_id)
-        .options(_NO_FILES)
+        select(MeasurementRow.id, SnapshotRow.id)
+        .join(SnapshotRow, SnapshotRow.id == MeasurementRow.snapshot_id)
+        .where(SnapshotRow.machine_id == machine_id, _ANALYSED)
         .order_by(SnapshotRow.taken_at.desc(), MeasurementRow.id.desc())
         .limit(1)
     ).first()
-    return None if found is None else (found[0], found[1])
+    if found is None:
+        return None
+    row = session.get(MeasurementRow, found[0], options=[_NO_ARRAYS, _NO_FILES])
+    snap = session.get(SnapshotRow, found[1])
+    assert row is not None and snap is not None  # just read, in the same transaction
+    return row, snap
 
 
 def last_measurement(session: Session, machine_id: int) -> datetime | None:
