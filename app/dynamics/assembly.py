@@ -90,6 +90,30 @@ class ElementOperator:
         return out
 
     @cached_property
+    def mass_factor_t(self) -> FloatArray:
+        """Lᵀ of each body's mass block, M = L Lᵀ: (N, 6, 6), contiguous and read-only."""
+        Lt = np.ascontiguousarray(np.linalg.cholesky(self.mass_blocks).transpose(0, 2, 1))
+        Lt.setflags(write=False)
+        return Lt
+
+    @cached_property
+    def sparse_matrices(self) -> tuple[Any, Any, Any]:
+        """M, C = Gᵀ diag(k) G and B = Gᵀ diag(b) G as CSR, read-only (built once: a
+        modal analysis of a large machine would otherwise spend a tenth of its time here)."""
+        G = self.g_csr
+        nb = self.mass_blocks.shape[0]  # block-diagonal, built directly (block_diag is slow)
+        M = sp.bsr_array((self.mass_blocks, np.arange(nb), np.arange(nb + 1)), shape=(6 * nb,) * 2)
+        out = (
+            sp.csr_array(M),
+            (G.T @ sp.diags_array(self.k) @ G).tocsr(),
+            (G.T @ sp.diags_array(self.b) @ G).tocsr(),
+        )
+        for a in out:
+            for part in (a.data, a.indices, a.indptr):
+                part.setflags(write=False)
+        return out
+
+    @cached_property
     def active_rows(self) -> np.ndarray[Any, np.dtype[np.intp]]:
         """Rows of G that carry stiffness (k > 0)."""
         return np.flatnonzero(self.k > 0.0)
@@ -265,7 +289,10 @@ def _build_operator(machine: Machine) -> ElementOperator:
         mass_blocks[i, :3, :3] = body.mass * np.eye(3)
         mass_blocks[i, 3:, 3:] = 0.5 * (body.inertia + body.inertia.T)
     # validated bodies have positive mass and a positive definite inertia tensor
-    L_inv_T = np.linalg.inv(np.linalg.cholesky(mass_blocks)).transpose(0, 2, 1)
+    # contiguous: batched 6 × 6 products with a transposed view run at half speed
+    L_inv_T = np.ascontiguousarray(
+        np.linalg.inv(np.linalg.cholesky(mass_blocks)).transpose(0, 2, 1)
+    )
     arrays = (rows, cols, vals, k, b, mass_blocks, L_inv_T, row_element)
     for a in arrays:
         a.setflags(write=False)
@@ -276,16 +303,10 @@ def _build_operator(machine: Machine) -> ElementOperator:
 
 def assemble(machine: Machine, sparse: bool | None = None) -> SystemMatrices:
     """Build M, C, B. ``sparse=None`` chooses sparse above :data:`DENSE_MAX_DOF` DOF. The
-    dense matrices are built once per machine and are read-only (copy to change them)."""
+    matrices are built once per machine and are read-only (copy to change them)."""
     if sparse is None:
         sparse = machine.n_dof > DENSE_MAX_DOF
     op = element_operator(machine)
     if sparse:
-        G = op.g_csr
-        nb = op.mass_blocks.shape[0]  # block-diagonal, built directly (block_diag is slow)
-        M = sp.bsr_array((op.mass_blocks, np.arange(nb), np.arange(nb + 1)), shape=(6 * nb,) * 2)
-        M = sp.csr_array(M)
-        C = (G.T @ sp.diags_array(op.k) @ G).tocsr()
-        B = (G.T @ sp.diags_array(op.b) @ G).tocsr()
-        return SystemMatrices(M, C, B, op)
+        return SystemMatrices(*op.sparse_matrices, op)
     return SystemMatrices(*op.dense_matrices, op)

@@ -14,7 +14,7 @@ gives the rigid-body count, without squaring the condition number (see
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import cached_property
 from typing import Any, ClassVar, Literal
 
@@ -22,7 +22,7 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
-from scipy.linalg.lapack import dgeev
+from scipy.linalg.lapack import dgeev, dgemqrt, dgeqrt
 
 from .assembly import ElementOperator, SystemMatrices, assemble
 from .model import FloatArray, Machine, ModelError
@@ -393,59 +393,157 @@ def _apply_blocks(blocks: FloatArray, X: FloatArray) -> FloatArray:
     return np.asarray(out.reshape(6 * nb, -1), dtype=float)
 
 
-def _m_orthonormal(op: ElementOperator, X: FloatArray) -> FloatArray:
-    """An M-orthonormal basis of span(X) in Y = Lᵀ X coordinates (orthonormal columns)."""
-    return _orthonormal(_apply_blocks(_mass_factor_t(op), X))
-
-
-def _mass_factor_t(op: ElementOperator) -> FloatArray:
-    """Lᵀ of each body's mass block, M = L Lᵀ: (N, 6, 6)."""
-    return np.asarray(np.linalg.cholesky(op.mass_blocks).transpose(0, 2, 1), dtype=float)
-
-
 def _orthonormal(Y: FloatArray) -> FloatArray:
     """An orthonormal basis of span(Y), by Householder QR of the unit-normalised columns in
     order; a column within 1e-10 of the span of those before it adds nothing and is
-    dropped, and the QR is redone without it (its Q column is rounding noise, and later
-    columns may lean on it). Unpivoted: LAPACK's blocked dgeqrf, several times faster than
-    the pivoted dgeqp3, which is kept for more columns than rows."""
-    norms = np.linalg.norm(Y, axis=0)
-    Y = Y[:, norms > 0] / norms[norms > 0]
+    dropped (:func:`_householder_basis`). Unpivoted: LAPACK's blocked dgeqrf, several
+    times faster than the pivoted dgeqp3, which is kept for more columns than rows."""
+    Y = _unit_columns(Y)
     if Y.shape[1] > Y.shape[0]:
         Q, R, _ = sla.qr(Y, mode="economic", pivoting=True)
         d = np.abs(np.diag(R))
         return np.asarray(Q[:, d > 1e-10 * d[0]])
-    for _ in range(3):
-        if Y.shape[1] == 0:
-            break
-        Q, R = sla.qr(Y, mode="economic", check_finite=False)
-        keep = np.abs(np.diag(R)) > 1e-10
+    return _householder_basis(Y)[0]
+
+
+def _unit_columns(Y: FloatArray) -> FloatArray:
+    """The nonzero columns of Y, each scaled to norm 1."""
+    norms = np.sqrt(np.einsum("ij,ij->j", Y, Y))
+    if not np.all(norms > 0):
+        Y, norms = Y[:, norms > 0], norms[norms > 0]
+    return np.asarray(Y * (1.0 / norms))
+
+
+#: Householder reflectors acting on rows o onwards, in LAPACK's compact WY form I − V T Vᵀ
+#: (:func:`_qrt`): (row offset o, V below the diagonal, T).
+Block = tuple[int, FloatArray, FloatArray]
+
+
+def _householder_basis(Y: FloatArray) -> tuple[FloatArray, Block]:
+    """Q of the Householder QR of Y (n × r, r ≤ n, columns of norm ≤ 1) without the
+    columns whose |R_jj| ≤ 1e-10: the QR is redone without them (their Q column is
+    rounding noise, and later columns may lean on it). Also its reflectors (row offset
+    0), which apply as two matrix products, measured 2–3× faster than dormqr here."""
+    qr, T = _qrt(Y)
+    for _ in range(2):
+        keep = np.abs(np.diag(qr)) > 1e-10
         if keep.all():
-            return np.asarray(Q)
+            break
+        if not keep.any():
+            return Y[:, :0], (0, Y[:, :0], np.zeros((0, 0)))
         Y = Y[:, keep]
-    return np.asarray(sla.qr(Y, mode="economic", check_finite=False)[0])
+        qr, T = _qrt(Y)
+    E = np.zeros_like(qr, order="F")
+    E[np.arange(qr.shape[1]), np.arange(qr.shape[1])] = 1.0
+    return np.asarray(dgemqrt(qr, T, E, overwrite_c=1)[0]), (0, qr, T)
 
 
-def _extend(op: ElementOperator, Y: FloatArray, X: FloatArray) -> FloatArray:
-    """An orthonormal basis (Lᵀ coordinates) of span(Y) extended by span(X) (n × r,
-    physical): one Householder QR of the whole. Block Gram–Schmidt against Y was measured
-    no faster here, and its normalised remainders carry magnified rounding (backward
-    errors 1e4 times larger on the 40-body chain)."""
-    return _orthonormal(np.hstack([Y, _apply_blocks(_mass_factor_t(op), X)]))
+def _qrt(Y: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Householder QR of Y (m × k, k ≤ m) by LAPACK's dgeqrt: R on and above the
+    diagonal, the reflectors V below it, and T (blocks of 32 columns, 32 × k; measured
+    faster than one block of k)."""
+    if Y.shape[1] == 0:
+        return np.array(Y, order="F"), np.zeros((0, 0))
+    qr, T, info = dgeqrt(min(Y.shape[1], 32), Y)
+    if info != 0:
+        raise np.linalg.LinAlgError(f"dgeqrt failed (info {info})")
+    return np.asarray(qr), np.asarray(T)
 
 
-def _ritz_on_factor(op: ElementOperator, Y: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """Rayleigh–Ritz of the undamped problem on span(L⁻ᵀY), Y orthonormal: the Ritz ω
-    (rad/s, descending) are the singular values of W Y, and Φ = L⁻ᵀ Y Z its M-orthonormal
-    Ritz vectors (n × r). W Y is tall (3E × r): its R factor (Householder, no Q formed) has
-    the same singular values and right vectors at a fraction of a full SVD's cost."""
-    P = np.asarray(op.stiffness_factor(sparse=True) @ Y)
-    if P.shape[0] > 2 * P.shape[1]:
-        P = sla.qr(P, mode="r", overwrite_a=True, check_finite=False)[0][: P.shape[1]]
-    if P.shape[0] < Y.shape[1]:  # zero rows: a square SVD with the same singular values
-        P = np.vstack([P, np.zeros((Y.shape[1] - P.shape[0], Y.shape[1]))])
+def _apply_q(blocks: tuple[Block, ...], X: FloatArray, transpose: bool) -> FloatArray:
+    """Q X or Qᵀ X for Q = Q₁ Q₂ … kept as blocks of Householder reflectors, block j
+    (row offset o, V, T) acting on rows o onwards (X is overwritten)."""
+    order = blocks if transpose else blocks[::-1]
+    for off, V, T in order:
+        if T.size:
+            X[off:] = dgemqrt(V, T, X[off:], trans="T" if transpose else "N")[0]
+    return X
+
+
+@dataclass(frozen=True)
+class _Factored:
+    """A projection basis and the QR of its stiffness image, kept for extension: Y (n × r)
+    orthonormal in Lᵀ coordinates, Y = Q_Y [I; 0], and W Y = Q_W R (R: r × r, rad/s).
+    Both Q are kept as Householder reflectors (``y_blocks``, ``w_blocks``), one block per
+    extension, so that extending Y costs Qᵀ applied to the new columns only. Without
+    blocks (a basis not much taller than wide), R is W Y itself and nothing is reused.
+    ``phys``: L⁻ᵀ Y, the basis in physical coordinates (n × r, M-orthonormal);
+    ``damping``: Yᵀ L⁻¹ B L⁻ᵀ Y (r × r, 1/s), when the basis is for the damped problem."""
+
+    Y: FloatArray
+    phys: FloatArray
+    R: FloatArray
+    y_blocks: tuple[Block, ...] | None
+    w_blocks: tuple[Block, ...] | None
+    damping: FloatArray | None = None
+
+
+def _factored_basis(op: ElementOperator, X: FloatArray, B: Any = None) -> _Factored:
+    """The orthonormal basis of span(LᵀX) (X: n × r, physical; :func:`_orthonormal`)
+    with the QR of its image under W, and with B given its projected damping."""
+    Z = _unit_columns(_apply_blocks(op.mass_factor_t, X))
+    Y0 = np.zeros((Z.shape[0], 0))
+    empty = _Factored(Y0, Y0, Y0[:0], None, None, None if B is None else Y0[:0])
+    if Z.shape[1] > Z.shape[0] // 2:
+        return _with_image(op, empty, _orthonormal(Z), B)
+    Y, block = _householder_basis(Z)
+    return _with_image(op, replace(empty, y_blocks=(block,), w_blocks=()), Y, B)
+
+
+def _with_image(op: ElementOperator, f: _Factored, Y2: FloatArray, B: Any) -> _Factored:
+    """f with the orthonormal columns Y2 appended (f.y_blocks already holding them): the R
+    factor of W [Y, Y2] is [[R₁₁, R₁₂], [0, R₂₂]], [R₁₂; ·] = Q_Wᵀ W Y2 and R₂₂ the R of
+    the rows below r₁, so R₁₁ and its reflectors are not recomputed; the damping likewise
+    gains only its new rows and columns."""
+    W = op.stiffness_factor(sparse=True)
+    Y, X2 = np.hstack([f.Y, Y2]), _apply_blocks(op.L_inv_T, Y2)
+    phys = np.hstack([f.phys, X2])
+    r1, r = f.Y.shape[1], Y.shape[1]
+    damping = None if f.damping is None else _damping_extended(B, f.phys, X2, f.damping)
+    if f.w_blocks is None or W.shape[0] <= 2 * r:
+        return _Factored(Y, phys, np.asarray(W @ Y), None, None, damping)
+    P = _apply_q(f.w_blocks, np.asarray(W @ Y2), transpose=True)
+    qr, T = _qrt(P[r1:])
+    R = np.zeros((r, r))
+    R[:r1, :r1], R[:r1, r1:] = f.R, P[:r1]
+    R[r1:, r1:] = np.triu(qr[: Y2.shape[1]])
+    return _Factored(Y, phys, R, f.y_blocks, (*f.w_blocks, (r1, qr, T)), damping)
+
+
+def _damping_extended(B: Any, X: FloatArray, X2: FloatArray, D: FloatArray) -> FloatArray:
+    """[X, X2]ᵀ B [X, X2] (1/s for M-orthonormal columns) from D = XᵀBX: only the new
+    rows and columns."""
+    BX2 = np.asarray(B @ X2)
+    D12, D22 = X.T @ BX2, X2.T @ BX2
+    return np.block([[D, D12], [D12.T, 0.5 * (D22 + D22.T)]])
+
+
+def _extended(op: ElementOperator, f: _Factored, X: FloatArray, B: Any) -> _Factored:
+    """f extended by span(LᵀX) (X: n × c, physical) as one Householder QR of
+    [Y, unit-normalised LᵀX] would extend it, a column within 1e-10 of the span of those
+    before it dropped: the new columns' Q_Yᵀ image, the QR of its rows below r and that Q
+    mapped back. Block Gram–Schmidt against Y was measured to lose orthogonality (the
+    remainder's R⁻¹ magnifies the rounding left along Y, 1e-7 on the 30-body chain)."""
+    Z = _unit_columns(_apply_blocks(op.mass_factor_t, X))
+    r, n = f.Y.shape[1], f.Y.shape[0]
+    if f.y_blocks is None or r + Z.shape[1] > n // 2:
+        return _factored_basis(op, _apply_blocks(op.L_inv_T, np.hstack([f.Y, Z])), B)
+    C = _apply_q(f.y_blocks, Z, transpose=True)
+    Q2, (_, V, T) = _householder_basis(C[r:])
+    Y2 = _apply_q(f.y_blocks, np.vstack([np.zeros((r, Q2.shape[1])), Q2]), transpose=False)
+    return _with_image(op, replace(f, y_blocks=(*f.y_blocks, (r, V, T))), Y2, B)
+
+
+def _ritz(f: _Factored) -> tuple[FloatArray, FloatArray]:
+    """Rayleigh–Ritz of the undamped problem on span(L⁻ᵀY): the Ritz ω (rad/s, descending)
+    are the singular values of W Y, those of its R factor (a fraction of a full SVD's
+    cost), and with their right singular vectors Z (r × r, columns) Φ = L⁻ᵀ Y Z are the
+    M-orthonormal Ritz vectors."""
+    P = f.R
+    if P.shape[0] < P.shape[1]:  # zero rows: a square SVD with the same singular values
+        P = np.vstack([P, np.zeros((P.shape[1] - P.shape[0], P.shape[1]))])
     _, sig, Zt = np.linalg.svd(P, full_matrices=False)
-    return sig, _apply_blocks(op.L_inv_T, Y @ Zt.T)
+    return sig, Zt.T
 
 
 @dataclass(frozen=True)
@@ -491,9 +589,10 @@ def _sparse_undamped(mats: SystemMatrices, k: int) -> _SparseBasis:
             X2 = lu.solve(np.asarray(M @ X2))
             X2 -= X @ np.linalg.solve(X.T @ (M @ X), X.T @ (M @ X2))
             X2 = np.linalg.qr(X2)[0]
-    sig, Phi = _ritz_on_factor(op, _m_orthonormal(op, np.hstack([X, X2])))
+    f = _factored_basis(op, np.hstack([X, X2]))
+    sig, Z = _ritz(f)
     order = np.argsort(sig, kind="stable")[:k]
-    return _SparseBasis(sig[order], Phi[:, order], lu)
+    return _SparseBasis(sig[order], f.phys @ Z[:, order], lu)
 
 
 def undamped_modes(
@@ -641,21 +740,30 @@ def _pencil_times(mats: SystemMatrices, p: ComplexArray, U: ComplexArray) -> Com
 
 
 def _solve_real_lu(lu: Any, R: ComplexArray) -> ComplexArray:
-    """A real SuperLU factor applied to complex right-hand sides (real and imaginary
-    parts as one block)."""
-    m = R.shape[1]
-    X = lu.solve(np.ascontiguousarray(np.hstack([R.real, R.imag])))
-    return np.asarray(X[:, :m] + 1j * X[:, m:])
+    """A real SuperLU factor applied to complex right-hand sides (the real and imaginary
+    parts as real blocks)."""
+    return np.asarray(_lu_solve(lu, R.real) + 1j * _lu_solve(lu, R.imag))
+
+
+def _lu_solve(lu: Any, X: FloatArray) -> FloatArray:
+    """SuperLU solves of X (n × c) in blocks of at most 20 columns: a wider block was
+    measured slower than two of half its width (4000-body chain: 21 ms against 2 × 8 ms)."""
+    if X.shape[1] <= 20:
+        return np.asarray(lu.solve(np.ascontiguousarray(X)))
+    return np.hstack(
+        [lu.solve(np.ascontiguousarray(X[:, j : j + 20])) for j in range(0, X.shape[1], 20)]
+    )
 
 
 def _projected(
-    mats: SystemMatrices, Y: FloatArray, X: FloatArray, want: int
-) -> tuple[ComplexArray, FloatArray, ComplexArray, FloatArray]:
-    """The lowest ``want`` damped roots (counting conjugates) projected on span(Y) extended
-    by span(X) (:func:`_extend`), ascending by |p|, and the extended Y."""
-    Y = _extend(mats.operator, Y, X)
-    p, wn, U = _galerkin_on(mats, Y, want)
-    return p, wn, U, Y
+    mats: SystemMatrices, f: _Factored, X: FloatArray, want: int
+) -> tuple[ComplexArray, FloatArray, ComplexArray, _Factored]:
+    """The lowest ``want`` damped roots (counting conjugates) projected on span(f.Y)
+    extended by span(X) (n × r, physical; :func:`_extended`), ascending by |p|, and
+    the extended basis."""
+    f = _extended(mats.operator, f, X, mats.B)
+    p, wn, U = _galerkin_on(mats, f, want)
+    return p, wn, U, f
 
 
 def _relative_change(new: ComplexArray, old: ComplexArray) -> FloatArray:
@@ -702,11 +810,11 @@ def _sparse_projection(
     want = 2 * int(np.count_nonzero(~rigid))
     F = np.asarray(mats.B @ V)
     F -= mats.M @ (V @ (V.T @ F))  # no component along V (those are in the basis already)
-    Y = _m_orthonormal(mats.operator, V)
-    p, wn, U, Y = _projected(mats, Y, basis.lu.solve(F), want)
+    f = _factored_basis(mats.operator, V, mats.B)
+    p, wn, U, f = _projected(mats, f, basis.lu.solve(F), want)
     R = _solve_real_lu(basis.lu, _pencil_times(mats, p, U))
     old = p
-    p, wn, U, Y = _projected(mats, Y, np.hstack([R.real, R.imag]), want)
+    p, wn, U, f = _projected(mats, f, np.hstack([R.real, R.imag]), want)
     change, res = _relative_change(p, old), backward_errors(mats, p, U)
     refined = 0
     for _ in range(REFINE_ROUNDS):
@@ -716,12 +824,12 @@ def _sparse_projection(
         X = np.hstack([_inverse_iteration(mats, complex(p[j]), U[:, j]) for j in bad])
         refined += bad.size
         old = p
-        p, wn, U, Y = _projected(mats, Y, np.hstack([X.real, X.imag]), want)
+        p, wn, U, f = _projected(mats, f, np.hstack([X.real, X.imag]), want)
         change, res = _relative_change(p, old), backward_errors(mats, p, U)
     if p.size == 0 or np.any(change > ROOT_TOL) or np.any(res > RESIDUAL_TOL):
         return None
     path: Literal["projection", "refined"] = "refined" if refined else "projection"
-    check = DampedCheck(path, float(np.max(res)), float(np.max(change)), refined, Y.shape[1])
+    check = DampedCheck(path, float(np.max(res)), float(np.max(change)), refined, f.Y.shape[1])
     return p, wn, U, check
 
 
@@ -734,26 +842,29 @@ def _galerkin(
     solves, relative to the largest wanted 1/(p − σ), and lose digits when the roots span
     many decades. Its vectors span the wanted invariant subspace well, so the pencil is
     projected on them (with the undamped modes): the stiffness from the factor
-    (:func:`_ritz_on_factor`), then the dense exact solver in that small modal basis.
+    (:func:`_ritz`), then the dense exact solver in that small modal basis.
     Dependent columns are dropped (the real and imaginary parts of a real root's shape are
     parallel).
     """
-    return _galerkin_on(mats, _m_orthonormal(mats.operator, basis), None)
+    return _galerkin_on(mats, _factored_basis(mats.operator, basis, mats.B), None)
 
 
 def _galerkin_on(
-    mats: SystemMatrices, Y: FloatArray, n_roots: int | None
+    mats: SystemMatrices, f: _Factored, n_roots: int | None
 ) -> tuple[ComplexArray, FloatArray, ComplexArray]:
-    """:func:`_galerkin` on span(L⁻ᵀY), Y orthonormal (n × r); with ``n_roots`` only the
-    entries holding the lowest n_roots roots, whose shapes alone are formed (n × m)."""
+    """:func:`_galerkin` on span(L⁻ᵀY) (Y = f.Y orthonormal, n × r); with ``n_roots`` only
+    the entries holding the lowest n_roots roots, whose shapes alone are formed (n × m)."""
     op = mats.operator
-    sig, Phi = _ritz_on_factor(op, Y)
+    if f.damping is None:
+        raise ValueError("the basis carries no projected damping")
+    sig, Z = _ritz(f)
     rigid = sig <= rigid_threshold(op)
-    Br = Phi.T @ (mats.B @ Phi)
     lam = np.where(rigid, 0.0, sig) ** 2
-    p, wn, Z = exact_dense(Br, lam, np.eye(lam.size), rigid)
-    p, wn, Z = _lowest_roots(p, wn, Z, n_roots)
-    return p, wn, Phi @ Z
+    p, wn, Zd = exact_dense(Z.T @ f.damping @ Z, lam, np.eye(lam.size), rigid)
+    p, wn, Zd = _lowest_roots(p, wn, Zd, n_roots)
+    G = Z @ Zd  # shapes L⁻ᵀ Y G, formed from the real and imaginary parts (real products)
+    U = f.phys @ np.hstack([G.real, G.imag])
+    return p, wn, np.asarray(U[:, : G.shape[1]] + 1j * U[:, G.shape[1] :])
 
 
 def _lowest_roots(
