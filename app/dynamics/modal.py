@@ -54,6 +54,10 @@ ROOT_TOL = 1e-9
 RESIDUAL_TOL = 1e-10
 #: Rounds of inverse iteration on the roots that still move, before the Arnoldi fallback.
 REFINE_ROUNDS = 3
+#: ... except that in the first round a root that moved by at most this fraction of |p|
+#: gets one more preconditioned residual instead (a solve with the factor at hand, not an LU
+#: of Q(p)): one such step took the 300-body chain's last roots from 4e-9 to 1e-12.
+NEAR_TOL = 1e-8
 SETTLING_LN = math.log(100.0)  # settling to 1 % amplitude: t = ln(100) / α
 
 ComplexArray = np.ndarray[Any, np.dtype[np.complex128]]
@@ -433,9 +437,14 @@ def _householder_basis(Y: FloatArray) -> tuple[FloatArray, Block]:
             return Y[:, :0], (0, Y[:, :0], np.zeros((0, 0)))
         Y = Y[:, keep]
         qr, T = _qrt(Y)
+    return _q_of(qr, T), (0, qr, T)
+
+
+def _q_of(qr: FloatArray, T: FloatArray) -> FloatArray:
+    """The first k columns of Q from :func:`_qrt`'s output (m × k)."""
     E = np.zeros_like(qr, order="F")
     E[np.arange(qr.shape[1]), np.arange(qr.shape[1])] = 1.0
-    return np.asarray(dgemqrt(qr, T, E, overwrite_c=1)[0]), (0, qr, T)
+    return np.asarray(dgemqrt(qr, T, E, overwrite_c=1)[0])
 
 
 def _qrt(Y: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -463,15 +472,16 @@ def _apply_q(blocks: tuple[Block, ...], X: FloatArray, transpose: bool) -> Float
 @dataclass(frozen=True)
 class _Factored:
     """A projection basis and the QR of its stiffness image, kept for extension: Y (n × r)
-    orthonormal in Lᵀ coordinates, Y = Q_Y [I; 0], and W Y = Q_W R (R: r × r, rad/s).
+    orthonormal in Lᵀ coordinates (not stored), Y = Q_Y [I; 0], and W Y = Q_W R (R: r × r,
+    rad/s).
     Both Q are kept as Householder reflectors (``y_blocks``, ``w_blocks``), one block per
     extension, so that extending Y costs Qᵀ applied to the new columns only. Without
     blocks (a basis not much taller than wide), R is W Y itself and nothing is reused.
-    ``phys``: L⁻ᵀ Y, the basis in physical coordinates (n × r, M-orthonormal);
+    ``phys``: L⁻ᵀ Y, the basis in physical coordinates (n × r, M-orthonormal), as the
+    column blocks of its extensions (joining them would copy it at each one);
     ``damping``: Yᵀ L⁻¹ B L⁻ᵀ Y (r × r, 1/s), when the basis is for the damped problem."""
 
-    Y: FloatArray
-    phys: FloatArray
+    phys: tuple[FloatArray, ...]
     R: FloatArray
     y_blocks: tuple[Block, ...] | None
     w_blocks: tuple[Block, ...] | None
@@ -482,8 +492,8 @@ def _factored_basis(op: ElementOperator, X: FloatArray, B: Any = None) -> _Facto
     """The orthonormal basis of span(LᵀX) (X: n × r, physical; :func:`_orthonormal`)
     with the QR of its image under W, and with B given its projected damping."""
     Z = _unit_columns(_apply_blocks(op.mass_factor_t, X))
-    Y0 = np.zeros((Z.shape[0], 0))
-    empty = _Factored(Y0, Y0, Y0[:0], None, None, None if B is None else Y0[:0])
+    none = np.zeros((0, 0))
+    empty = _Factored((), none, None, None, None if B is None else none)
     if Z.shape[1] > Z.shape[0] // 2:
         return _with_image(op, empty, _orthonormal(Z), B)
     Y, block = _householder_basis(Z)
@@ -496,25 +506,37 @@ def _with_image(op: ElementOperator, f: _Factored, Y2: FloatArray, B: Any) -> _F
     the rows below r₁, so R₁₁ and its reflectors are not recomputed; the damping likewise
     gains only its new rows and columns."""
     W = op.stiffness_factor(sparse=True)
-    Y, X2 = np.hstack([f.Y, Y2]), _apply_blocks(op.L_inv_T, Y2)
-    phys = np.hstack([f.phys, X2])
-    r1, r = f.Y.shape[1], Y.shape[1]
+    X2 = _apply_blocks(op.L_inv_T, Y2)
+    phys = (*f.phys, X2)
+    r1, r = f.R.shape[1], f.R.shape[1] + Y2.shape[1]
     damping = None if f.damping is None else _damping_extended(B, f.phys, X2, f.damping)
-    if f.w_blocks is None or W.shape[0] <= 2 * r:
-        return _Factored(Y, phys, np.asarray(W @ Y), None, None, damping)
-    P = _apply_q(f.w_blocks, np.asarray(W @ Y2), transpose=True)
+    P = np.asarray(W @ Y2)
+    if f.w_blocks is None or W.shape[0] <= 2 * r:  # R is W Y itself
+        return _Factored(phys, np.hstack([_plain_image(op, f), P]), None, None, damping)
+    P = _apply_q(f.w_blocks, P, transpose=True)
     qr, T = _qrt(P[r1:])
     R = np.zeros((r, r))
     R[:r1, :r1], R[:r1, r1:] = f.R, P[:r1]
     R[r1:, r1:] = np.triu(qr[: Y2.shape[1]])
-    return _Factored(Y, phys, R, f.y_blocks, (*f.w_blocks, (r1, qr, T)), damping)
+    return _Factored(phys, R, f.y_blocks, (*f.w_blocks, (r1, qr, T)), damping)
 
 
-def _damping_extended(B: Any, X: FloatArray, X2: FloatArray, D: FloatArray) -> FloatArray:
-    """[X, X2]ᵀ B [X, X2] (1/s for M-orthonormal columns) from D = XᵀBX: only the new
-    rows and columns."""
+def _plain_image(op: ElementOperator, f: _Factored) -> FloatArray:
+    """W Y of f (3E × r): f.R itself when f keeps no reflectors, else W L^T phys."""
+    if f.w_blocks is None or not f.phys:
+        return f.R if f.R.size else np.zeros((op.stiffness_factor(sparse=True).shape[0], 0))
+    Y = _apply_blocks(op.mass_factor_t, np.hstack(f.phys))
+    return np.asarray(op.stiffness_factor(sparse=True) @ Y)
+
+
+def _damping_extended(
+    B: Any, X: tuple[FloatArray, ...], X2: FloatArray, D: FloatArray
+) -> FloatArray:
+    """[X, X2]ᵀ B [X, X2] (1/s for M-orthonormal columns) from D = XᵀBX (X as column
+    blocks): only the new rows and columns."""
     BX2 = np.asarray(B @ X2)
-    D12, D22 = X.T @ BX2, X2.T @ BX2
+    D12 = np.vstack([Xb.T @ BX2 for Xb in X]) if X else np.zeros((0, X2.shape[1]))
+    D22 = X2.T @ BX2
     return np.block([[D, D12], [D12.T, 0.5 * (D22 + D22.T)]])
 
 
@@ -525,13 +547,25 @@ def _extended(op: ElementOperator, f: _Factored, X: FloatArray, B: Any) -> _Fact
     mapped back. Block Gram–Schmidt against Y was measured to lose orthogonality (the
     remainder's R⁻¹ magnifies the rounding left along Y, 1e-7 on the 30-body chain)."""
     Z = _unit_columns(_apply_blocks(op.mass_factor_t, X))
-    r, n = f.Y.shape[1], f.Y.shape[0]
+    r, n = f.R.shape[1], Z.shape[0]
     if f.y_blocks is None or r + Z.shape[1] > n // 2:
-        return _factored_basis(op, _apply_blocks(op.L_inv_T, np.hstack([f.Y, Z])), B)
+        return _factored_basis(op, np.hstack([*f.phys, _apply_blocks(op.L_inv_T, Z)]), B)
     C = _apply_q(f.y_blocks, Z, transpose=True)
     Q2, (_, V, T) = _householder_basis(C[r:])
-    Y2 = _apply_q(f.y_blocks, np.vstack([np.zeros((r, Q2.shape[1])), Q2]), transpose=False)
+    Y2 = np.zeros((n, Q2.shape[1]), order="F")
+    Y2[r:] = Q2
+    Y2 = _apply_q(f.y_blocks, Y2, transpose=False)
     return _with_image(op, replace(f, y_blocks=(*f.y_blocks, (r, V, T))), Y2, B)
+
+
+def _phys_times(f: _Factored, G: FloatArray) -> FloatArray:
+    """L⁻ᵀ Y G (n × c) for G (r × c), block by block."""
+    out, row = np.zeros((0, G.shape[1])), 0
+    for Xb in f.phys:
+        part = Xb @ G[row : row + Xb.shape[1]]
+        out = part if row == 0 else out + part
+        row += Xb.shape[1]
+    return out
 
 
 def _ritz(f: _Factored) -> tuple[FloatArray, FloatArray]:
@@ -585,14 +619,17 @@ def _sparse_undamped(mats: SystemMatrices, k: int) -> _SparseBasis:
     X2 = np.zeros((n, 0))
     if extra > 0:
         X2 = rng.standard_normal((n, extra))
-        for _ in range(2):
-            X2 = lu.solve(np.asarray(M @ X2))
-            X2 -= X @ np.linalg.solve(X.T @ (M @ X), X.T @ (M @ X2))
-            X2 = np.linalg.qr(X2)[0]
+        MX = np.asarray(M @ X)
+        gram = X.T @ MX
+        for step in range(2):
+            X2 = _lu_solve(lu, np.asarray(M @ X2))
+            X2 -= X @ np.linalg.solve(gram, MX.T @ X2)
+            if step == 0:  # after the last step the Rayleigh–Ritz QR orthonormalises
+                X2 = _q_of(*_qrt(X2))
     f = _factored_basis(op, np.hstack([X, X2]))
     sig, Z = _ritz(f)
     order = np.argsort(sig, kind="stable")[:k]
-    return _SparseBasis(sig[order], f.phys @ Z[:, order], lu)
+    return _SparseBasis(sig[order], _phys_times(f, Z[:, order]), lu)
 
 
 def undamped_modes(
@@ -699,8 +736,9 @@ def _sparse_damped(
 class DampedCheck:
     """How the sparse path's damped roots were obtained and checked.
 
-    path: "projection" (the enlarged undamped basis sufficed), "refined" (inverse
-    iteration refined some roots) or "arnoldi" (the shift-invert Arnoldi fallback).
+    path: "projection" (the enlarged undamped basis and residual enrichments sufficed),
+    "refined" (inverse iteration refined some roots) or "arnoldi" (the shift-invert
+    Arnoldi fallback).
     max_residual: the largest normwise backward error of a returned pair,
     ‖(p²M + pB + C)u‖ / ((|p|²‖M‖₁ + |p|‖B‖₁ + ‖C‖₁)‖u‖) (dimensionless). max_change: the
     largest relative change |Δp|/|p| of a root on the last enrichment of the basis (the
@@ -805,7 +843,8 @@ def _sparse_projection(
     again; a root is accepted when that moves it by ≤ ROOT_TOL·|p| (Ritz values converge
     faster than their vectors, so the change bounds the error left) and its pair's backward
     error is ≤ RESIDUAL_TOL. Other roots get inverse iteration at the root (an LU of the
-    n × n Q(p)), up to REFINE_ROUNDS times.
+    n × n Q(p)), up to REFINE_ROUNDS times; in the first round those that moved by at
+    most NEAR_TOL get their preconditioned residual again instead.
     """
     want = 2 * int(np.count_nonzero(~rigid))
     F = np.asarray(mats.B @ V)
@@ -817,11 +856,15 @@ def _sparse_projection(
     p, wn, U, f = _projected(mats, f, np.hstack([R.real, R.imag]), want)
     change, res = _relative_change(p, old), backward_errors(mats, p, U)
     refined = 0
-    for _ in range(REFINE_ROUNDS):
+    for i in range(REFINE_ROUNDS):
         bad = np.flatnonzero((change > ROOT_TOL) | (res > RESIDUAL_TOL))
         if bad.size == 0:
             break
-        X = np.hstack([_inverse_iteration(mats, complex(p[j]), U[:, j]) for j in bad])
+        near = bad[change[bad] <= NEAR_TOL] if i == 0 else bad[:0]
+        bad = np.setdiff1d(bad, near)
+        parts = [_inverse_iteration(mats, complex(p[j]), U[:, j]) for j in bad]
+        parts.append(_solve_real_lu(basis.lu, _pencil_times(mats, p[near], U[:, near])))
+        X = np.hstack(parts)
         refined += bad.size
         old = p
         p, wn, U, f = _projected(mats, f, np.hstack([X.real, X.imag]), want)
@@ -829,7 +872,7 @@ def _sparse_projection(
     if p.size == 0 or np.any(change > ROOT_TOL) or np.any(res > RESIDUAL_TOL):
         return None
     path: Literal["projection", "refined"] = "refined" if refined else "projection"
-    check = DampedCheck(path, float(np.max(res)), float(np.max(change)), refined, f.Y.shape[1])
+    check = DampedCheck(path, float(np.max(res)), float(np.max(change)), refined, f.R.shape[1])
     return p, wn, U, check
 
 
@@ -852,7 +895,7 @@ def _galerkin(
 def _galerkin_on(
     mats: SystemMatrices, f: _Factored, n_roots: int | None
 ) -> tuple[ComplexArray, FloatArray, ComplexArray]:
-    """:func:`_galerkin` on span(L⁻ᵀY) (Y = f.Y orthonormal, n × r); with ``n_roots`` only
+    """:func:`_galerkin` on span(f.phys) (M-orthonormal, n × r); with ``n_roots`` only
     the entries holding the lowest n_roots roots, whose shapes alone are formed (n × m)."""
     op = mats.operator
     if f.damping is None:
@@ -863,7 +906,7 @@ def _galerkin_on(
     p, wn, Zd = exact_dense(Z.T @ f.damping @ Z, lam, np.eye(lam.size), rigid)
     p, wn, Zd = _lowest_roots(p, wn, Zd, n_roots)
     G = Z @ Zd  # shapes L⁻ᵀ Y G, formed from the real and imaginary parts (real products)
-    U = f.phys @ np.hstack([G.real, G.imag])
+    U = _phys_times(f, np.hstack([G.real, G.imag]))
     return p, wn, np.asarray(U[:, : G.shape[1]] + 1j * U[:, G.shape[1] :])
 
 
