@@ -22,7 +22,7 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
-from scipy.linalg.lapack import dgeev, dgemqrt, dgeqrt
+from scipy.linalg.lapack import dgeev, dgemqrt, dgeqrf
 
 from .assembly import ElementOperator, SystemMatrices, assemble
 from .model import FloatArray, Machine, ModelError
@@ -450,15 +450,24 @@ def _q_of(qr: FloatArray, T: FloatArray) -> FloatArray:
 
 
 def _qrt(Y: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """Householder QR of Y (m × k, k ≤ m) by LAPACK's dgeqrt: R on and above the
-    diagonal, the reflectors V below it, and T (blocks of 32 columns, 32 × k; measured
-    faster than one block of k)."""
-    if Y.shape[1] == 0:
+    """Householder QR of Y (m × k, k ≤ m) in LAPACK's compact WY form: R on and above the
+    diagonal, the reflectors V below it (unit diagonal implied), and T (k × k, upper
+    triangular) with Q = I − V T Vᵀ. By dgeqrf and dlarft's recurrence for T, its inner
+    products VᵀV from one matrix product: measured faster than dgeqrt (36000 × 20: 4 ms
+    against 7–10 ms)."""
+    k = Y.shape[1]
+    if k == 0:
         return np.array(Y, order="F"), np.zeros((0, 0))
-    qr, T, info = dgeqrt(min(Y.shape[1], 32), Y)
+    qr, tau, _, info = dgeqrf(Y)
     if info != 0:
-        raise np.linalg.LinAlgError(f"dgeqrt failed (info {info})")
-    return np.asarray(qr), np.asarray(T)
+        raise np.linalg.LinAlgError(f"dgeqrf failed (info {info})")
+    top = np.tril(qr[:k], -1) + np.eye(k)
+    S = top.T @ top + qr[k:].T @ qr[k:]
+    T = np.zeros((k, k))
+    for i in range(k):
+        T[i, i] = tau[i]
+        T[:i, i] = -tau[i] * (T[:i, :i] @ S[:i, i])
+    return np.asarray(qr), T
 
 
 def _apply_q(blocks: tuple[Block, ...], X: FloatArray, transpose: bool) -> FloatArray:
