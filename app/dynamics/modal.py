@@ -744,7 +744,8 @@ def _sparse_damped(
         check = DampedCheck("arnoldi", float(np.max(res, initial=0.0)), 0.0, 0, 0)
     else:
         p, wn, U, check = done
-    z = V.T @ (mats.M @ U)  # projections on the undamped modes
+    # projections on the undamped modes, real products (real @ complex copies V to complex)
+    z = V.T @ (mats.M @ U.real) + 1j * (V.T @ (mats.M @ U.imag))
     j = np.argmax(np.abs(z), axis=0)
     return p, wn, np.asarray(U / z[j, np.arange(z.shape[1])]), check
 
