@@ -869,9 +869,8 @@ def _sparse_projection(
     want = 2 * int(np.count_nonzero(~rigid))
     F = np.asarray(mats.B @ V)
     F -= mats.M @ (V @ (V.T @ F))  # no component along V (those are in the basis already)
-    f = _factored_basis(mats.operator, V, mats.B)
     Y1 = _lu_solve(basis.lu, F)
-    f = _extended(mats.operator, f, Y1, mats.B)
+    f = _factored_basis(mats.operator, np.hstack([V, Y1]), mats.B)
     old = _galerkin_on(mats, f, want, shapes=False)[0]
     K = _lu_solve(basis.lu, np.hstack([mats.M @ Y1, mats.B @ Y1]))
     p, wn, U, f = _projected(mats, f, K, want)
