@@ -625,9 +625,8 @@ def _sparse_undamped(mats: SystemMatrices, k: int) -> _SparseBasis:
     M = sp.csc_array(mats.M)
     top = float(np.max(C.diagonal() / M.diagonal())) if n else 0.0
     shift = SHIFT_FRACTION * top if top > 0 else 1.0
-    # C + sM is symmetric positive definite: a symmetric fill-reducing order and no
-    # pivoting (stable for it, as Cholesky), measured to make the single-vector solves of
-    # the Lanczos run ~30 % faster than the default column order
+    # SuperLU's default column order: a symmetric minimum-degree order was measured 7 %
+    # faster at 1000 bodies but 4 % slower at 4000
     lu = spla.splu(sp.csc_array(C + shift * M))
     opinv = spla.LinearOperator((n, n), matvec=lu.solve, dtype=float)
     rng = np.random.default_rng(0)  # reproducible start vectors
