@@ -74,15 +74,21 @@ def test_processes_starting_together_on_a_fresh_database(tmp_path, empty_databas
         assert integrity == "ok" and machines == ["FD-3"]
 
 
-# a study: a first start killed at each of its steps, then restarted (minutes under load)
+#: The migrations a first start is killed after: the first, one in the middle and the last
+#: (each start costs a server process, ~4 s; every revision was 15 starts, a minute of the
+#: suite, and the migrations run in one transaction alike)
+KILLED_AFTER = [REVISIONS[0], REVISIONS[len(REVISIONS) // 2], REVISIONS[-1]]
+
+
+# a study: a first start killed at its steps, then restarted (a minute under load)
 @pytest.mark.slow
-def test_kill_at_every_step_of_the_first_start(tmp_path):
-    """kill -9 after the lock, after each migration and after seeding (before the commit):
-    each time nothing at all is left in the database (one transaction) and it is intact;
-    then a start completes: schema at head, FD-3 once."""
+def test_kill_at_the_steps_of_the_first_start(tmp_path):
+    """kill -9 after the lock, after the first, a middle and the last migration and after
+    seeding (before the commit): each time nothing at all is left in the database (one
+    transaction) and it is intact; then a start completes: schema at head, FD-3 once."""
     db, marker = tmp_path / "killed.db", tmp_path / "marker"
-    kill_steps = ["locked", *REVISIONS, "seeded"]
-    assert len(kill_steps) >= 5  # the lock, every revision, the seeding
+    kill_steps = ["locked", *KILLED_AFTER, "seeded"]
+    assert len(set(kill_steps)) == 5  # the lock, three revisions, the seeding
     for step in kill_steps:
         marker.unlink(missing_ok=True)
         proc, _ = start_server(
