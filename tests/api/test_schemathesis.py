@@ -17,10 +17,10 @@ from app.main import create_app
 from app.services import auth
 from tests.conftest import copy_template
 
-#: Examples per operation: about 80 operations × 15 ≈ 1200 requests, under a minute on an
-#: idle 2-core machine (the Plotly charts dominate). 25 took 78 s of the suite's 12-minute
-#: budget; the campaign's deeper fuzzing (10,342 cases) is a study, not a test.
-MAX_EXAMPLES = 15
+#: Examples per operation: about 80 operations × 10 ≈ 800 requests (the Plotly charts
+#: dominate). 25 took 78 s of the suite's 12-minute budget, 15 took 50–110 s in the CI
+#: runs of one day; the campaign's deeper fuzzing (10,342 cases) is a study, not a test.
+MAX_EXAMPLES = 10
 
 
 @pytest.fixture(scope="module")

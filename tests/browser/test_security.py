@@ -9,6 +9,9 @@ from playwright.sync_api import expect
 
 from .conftest import sign_in, watch_errors
 
+#: How long a page may take to land on its next URL, ms (Playwright's navigation default)
+NAVIGATION_MS = 30_000
+
 # collects every CSP violation the page reports, from before its first script runs
 CSP_WATCH = """
 window.__csp = [];
@@ -114,8 +117,10 @@ def test_signing_in_with_the_form_and_out(browser, server, admin_key):
     context, _ = _context(browser)
     pg = context.new_page()
     errors = watch_errors(pg)
-    pg.goto(f"{server}/")  # not signed in: the page's first API call sends it to /login
-    pg.wait_for_url(f"{server}/login")
+    # not signed in: the page's first API call sends it to /login. That navigation may
+    # abort the first one's load, which wait_for_url reports as an error: poll the URL
+    pg.goto(f"{server}/", wait_until="commit")
+    expect(pg).to_have_url(f"{server}/login", timeout=NAVIGATION_MS)
     pg.get_by_label("API key").fill(admin_key)
     with pg.expect_navigation(url=f"{server}/"):
         pg.get_by_role("button", name="Sign in").click()
@@ -125,9 +130,9 @@ def test_signing_in_with_the_form_and_out(browser, server, admin_key):
     assert cookies["mv_session"]["httpOnly"] and cookies["mv_session"]["sameSite"] == "Strict"
     assert pg.evaluate("document.cookie").count("mv_session") == 0  # invisible to scripts
     pg.click("#sign-out")
-    pg.wait_for_url(f"{server}/login")
-    pg.goto(f"{server}/")
-    pg.wait_for_url(f"{server}/login")
+    expect(pg).to_have_url(f"{server}/login", timeout=NAVIGATION_MS)
+    pg.goto(f"{server}/", wait_until="commit")
+    expect(pg).to_have_url(f"{server}/login", timeout=NAVIGATION_MS)
     pg.get_by_label("API key").fill("mvk_wrong")
     pg.get_by_role("button", name="Sign in").click()
     expect(pg.locator("#login-error")).to_be_visible()
