@@ -1,6 +1,6 @@
 """A machine's long history: the time to store a snapshot as the history grows.
 
-FD-3 on a temporary SQLite file, the app in this process (``TestClient``); snapshots of
+FD-3 on a temporary SQLite file, the app in this process (the tests' ``make_client``); snapshots of
 worn isolators (as the trend of 200 weekly snapshots in the browser tests) are posted one
 after another. The median time of a ``POST /api/machines/{id}/snapshots`` among the
 first snapshots (the baseline, same run) and among the last ones is printed with their
@@ -25,40 +25,27 @@ WINDOW = 20
 
 
 def main(total: int = 200) -> int:
-    from fastapi.testclient import TestClient
+    from tests.conftest import make_client
 
-    from app.config import Settings
-    from app.main import create_app
-    from app.services import auth
-
-    with tempfile.TemporaryDirectory() as tmp:
-        url = f"sqlite:///{tmp}/history.db"
-        app = create_app(Settings(database_url=url, seed_demo_history=False))
-        with TestClient(app) as client:
-            session = app.state.session_factory()
-            try:
-                key = auth.create_key(session, "bench", "engineer", "bench")[1]
-            finally:
-                session.close()
-            headers = {"Authorization": f"Bearer {key}"}
-            mid = client.get("/api/machines", headers=headers).json()[0]["id"]
-            times = []
-            for k in range(total + 1):
-                factor = 1.0 - 0.3 * k / total
-                body = {
-                    "label": f"week {k}",
-                    "condition": {f"isolator-{i}": {"stiffness": factor} for i in range(1, 5)},
-                }
-                t = time.perf_counter()
-                r = client.post(f"/api/machines/{mid}/snapshots", json=body, headers=headers)
-                times.append(time.perf_counter() - t)
-                assert r.status_code == 201, r.text
-            lists = []
-            for _ in range(5):
-                t = time.perf_counter()
-                r = client.get(f"/api/machines/{mid}/snapshots", headers=headers)
-                lists.append(time.perf_counter() - t)
-                assert r.status_code == 200 and len(r.json()) == total + 1
+    with tempfile.TemporaryDirectory() as tmp, make_client(Path(tmp)) as client:
+        mid = client.get("/api/machines").json()[0]["id"]
+        times = []
+        for k in range(total + 1):
+            factor = 1.0 - 0.3 * k / total
+            body = {
+                "label": f"week {k}",
+                "condition": {f"isolator-{i}": {"stiffness": factor} for i in range(1, 5)},
+            }
+            t = time.perf_counter()
+            r = client.post(f"/api/machines/{mid}/snapshots", json=body)
+            times.append(time.perf_counter() - t)
+            assert r.status_code == 201, r.text
+        lists = []
+        for _ in range(5):
+            t = time.perf_counter()
+            r = client.get(f"/api/machines/{mid}/snapshots")
+            lists.append(time.perf_counter() - t)
+            assert r.status_code == 200 and len(r.json()) == total + 1
     first = statistics.median(times[1 : 1 + WINDOW])  # times[0]: the warm-up
     last = statistics.median(times[-WINDOW:])
     print(f"## Storing a snapshot as the history grows (FD-3, {total} snapshots, in-process)")
