@@ -40,6 +40,7 @@ from app.api import (
     statics,
     webhooks,
 )
+from app.api.hits import CachedHits
 from app.api.security import CSRF_HEADER
 from app.assets import Assets
 from app.config import Settings, get_settings
@@ -182,8 +183,9 @@ def _add_pages(app: FastAPI) -> Assets:
 def _add_middleware(app: FastAPI, settings: Settings) -> None:
     """The middleware stack on ``settings``."""
     # the last added is the outermost: security headers ⊃ trusted host ⊃ CORS ⊃ timing ⊃
-    # body limit ⊃ response limit ⊃ cancellation ⊃ the app
+    # body limit ⊃ response limit ⊃ cached hits ⊃ cancellation ⊃ the app
     app.add_middleware(CancelOnDisconnect)
+    app.add_middleware(CachedHits)
     app.add_middleware(ResponseLimit, max_bytes=settings.max_response_bytes)
     app.add_middleware(
         BodyLimit,

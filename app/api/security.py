@@ -79,12 +79,14 @@ def require_same_origin(request: Request, public_url: str) -> None:
     )
 
 
-def _principal_of(
+def principal_of(
     request: Request,
     db: Connection,
     bearer: HTTPAuthorizationCredentials | None,
     cookie: str | None,
 ) -> auth.Principal:
+    """The caller a bearer key or a session cookie names (Unauthorized, or Forbidden for a
+    browser's state change without its CSRF token)."""
     if bearer is not None:
         principal = auth.principal_for_key(db, bearer.credentials)
         if principal is None:
@@ -117,7 +119,7 @@ def _lookup(
     cookie: str | None,
 ) -> auth.Principal:
     with request.app.state.engine.connect() as db:
-        return _principal_of(request, db, bearer, cookie)
+        return principal_of(request, db, bearer, cookie)
 
 
 def _require(role: auth.Role) -> Callable[..., Awaitable[auth.Principal]]:
