@@ -22,7 +22,7 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
-from scipy.linalg.lapack import dgeev, dgemqrt, dgeqrf
+from scipy.linalg.lapack import dgeev, dgemqrt, dgeqrf, dtrtri
 
 from .assembly import ElementOperator, SystemMatrices, assemble
 from .model import FloatArray, Machine, ModelError
@@ -443,31 +443,53 @@ def _householder_basis(Y: FloatArray) -> tuple[FloatArray, Block]:
 
 
 def _q_of(qr: FloatArray, T: FloatArray) -> FloatArray:
-    """The first k columns of Q from :func:`_qrt`'s output (m × k)."""
-    E = np.zeros_like(qr, order="F")
-    E[np.arange(qr.shape[1]), np.arange(qr.shape[1])] = 1.0
-    return np.asarray(dgemqrt(qr, T, E, overwrite_c=1)[0])
+    """The first k columns of Q from :func:`_qrt`'s output (m × k): Q [I; 0] = [I; 0] −
+    V T V₁ᵀ (V₁ the top k × k of V), one matrix product; dgemqrt applied to [I; 0] also
+    multiplies its zero rows (twice the work)."""
+    k = qr.shape[1]
+    V = np.tril(qr, -1)
+    V[np.arange(k), np.arange(k)] = 1.0
+    Q = V @ (-(T @ V[:k].T))
+    Q[np.arange(k), np.arange(k)] += 1.0
+    return np.asarray(Q)
 
 
 def _qrt(Y: FloatArray) -> tuple[FloatArray, FloatArray]:
     """Householder QR of Y (m × k, k ≤ m) in LAPACK's compact WY form: R on and above the
     diagonal, the reflectors V below it (unit diagonal implied), and T (k × k, upper
-    triangular) with Q = I − V T Vᵀ. By dgeqrf and dlarft's recurrence for T, its inner
-    products VᵀV from one matrix product: measured faster than dgeqrt (36000 × 20: 4 ms
-    against 7–10 ms)."""
-    k = Y.shape[1]
-    if k == 0:
-        return np.array(Y, order="F"), np.zeros((0, 0))
+    triangular) with Q = I − V T Vᵀ. By dgeqrf and :func:`_t_factor`: measured faster
+    than dgeqrt (36000 × 20: 4 ms against 7–10 ms)."""
+    qr, tau = _qr_tau(Y)
+    return qr, _t_factor(qr, tau)
+
+
+def _qr_tau(Y: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """dgeqrf of Y (m × k, k ≤ m): R and the reflectors V in one array, and their τ."""
+    if Y.shape[1] == 0:
+        return np.array(Y, order="F"), np.zeros(0)
     qr, tau, _, info = dgeqrf(Y)
     if info != 0:
         raise np.linalg.LinAlgError(f"dgeqrf failed (info {info})")
+    return np.asarray(qr), np.asarray(tau)
+
+
+def _t_factor(qr: FloatArray, tau: FloatArray) -> FloatArray:
+    """T of Q = I − V T Vᵀ for dgeqrf's reflectors (k × k, upper triangular), from the
+    inner products VᵀV (one matrix product): T⁻¹ = diag(1/τ) + the strict upper triangle
+    of VᵀV (Joffrain et al., "Accumulating Householder transformations, revisited",
+    2006), one triangular inverse; dlarft's recurrence when some τ = 0."""
+    k = tau.size
     top = np.tril(qr[:k], -1) + np.eye(k)
     S = top.T @ top + qr[k:].T @ qr[k:]
+    if np.all(tau != 0):
+        T, info = dtrtri(np.triu(S, 1) + np.diag(1.0 / tau))
+        if info == 0:
+            return np.asarray(T)
     T = np.zeros((k, k))
-    for i in range(k):
+    for i in range(k):  # a reflector with τ = 0 is the identity
         T[i, i] = tau[i]
         T[:i, i] = -tau[i] * (T[:i, :i] @ S[:i, i])
-    return np.asarray(qr), T
+    return T
 
 
 def _apply_q(blocks: tuple[Block, ...], X: FloatArray, transpose: bool) -> FloatArray:
@@ -486,7 +508,8 @@ class _Factored:
     orthonormal in Lᵀ coordinates (not stored), Y = Q_Y [I; 0], and W Y = Q_W R (R: r × r,
     rad/s).
     Both Q are kept as Householder reflectors (``y_blocks``, ``w_blocks``), one block per
-    extension, so that extending Y costs Qᵀ applied to the new columns only. Without
+    extension, so that extending Y costs Qᵀ applied to the new columns only; a W block
+    holds τ in place of T (:func:`_t_factor` forms T when an extension applies it). Without
     blocks (a basis not much taller than wide), R is W Y itself and nothing is reused.
     ``phys``: L⁻ᵀ Y, the basis in physical coordinates (n × r, M-orthonormal), as the
     column blocks of its extensions (joining them would copy it at each one);
@@ -524,12 +547,13 @@ def _with_image(op: ElementOperator, f: _Factored, Y2: FloatArray, B: Any) -> _F
     P = np.asarray(W @ Y2)
     if f.w_blocks is None or W.shape[0] <= 2 * r:  # R is W Y itself
         return _Factored(phys, np.hstack([_plain_image(op, f), P]), None, None, damping)
-    P = _apply_q(f.w_blocks, P, transpose=True)
-    qr, T = _qrt(P[r1:])
+    # the image's T only when a later extension applies its reflectors (often none does)
+    P = _apply_q(tuple((o, V, _t_factor(V, t)) for o, V, t in f.w_blocks), P, transpose=True)
+    qr, tau = _qr_tau(P[r1:])
     R = np.zeros((r, r))
     R[:r1, :r1], R[:r1, r1:] = f.R, P[:r1]
     R[r1:, r1:] = np.triu(qr[: Y2.shape[1]])
-    return _Factored(phys, R, f.y_blocks, (*f.w_blocks, (r1, qr, T)), damping)
+    return _Factored(phys, R, f.y_blocks, (*f.w_blocks, (r1, qr, tau)), damping)
 
 
 def _plain_image(op: ElementOperator, f: _Factored) -> FloatArray:
@@ -771,9 +795,15 @@ class DampedCheck:
     basis: int
 
 
-def backward_errors(mats: SystemMatrices, p: ComplexArray, U: ComplexArray) -> FloatArray:
+def backward_errors(
+    mats: SystemMatrices,
+    p: ComplexArray,
+    U: ComplexArray,
+    norms: tuple[float, float, float] | None = None,
+) -> FloatArray:
     """Normwise backward error of each pair (p, u) of (p²M + pB + C)u = 0 (dimensionless):
     ‖Q(p)u‖₂ / ((|p|²‖M‖₁ + |p|‖B‖₁ + ‖C‖₁)‖u‖₂); ~eps for a pair exact to rounding.
+    ``norms``: (‖M‖₁, ‖B‖₁, ‖C‖₁) when already known (:func:`pencil_norms`).
 
     Matrix norms, not ‖Cu‖: a low bending mode of a long chain has ‖Cu‖ ≈ ω²‖Mu‖, far below
     the rounding of C u itself (~eps ‖C‖‖u‖), so a residual relative to ‖Cu‖ has a floor
@@ -781,12 +811,25 @@ def backward_errors(mats: SystemMatrices, p: ComplexArray, U: ComplexArray) -> F
     """
     if p.size == 0:
         return np.zeros(0)
-    norms = [float(spla.norm(A, 1)) if sp.issparse(A) else float(np.linalg.norm(A, 1))
-             for A in (mats.M, mats.B, mats.C)]  # fmt: skip
+    nm, nb, nc = pencil_norms(mats) if norms is None else norms
     r = np.linalg.norm(_pencil_times(mats, p, U), axis=0)
     a = np.abs(p)
-    scale = (a**2 * norms[0] + a * norms[1] + norms[2]) * np.linalg.norm(U, axis=0)
+    scale = (a**2 * nm + a * nb + nc) * np.linalg.norm(U, axis=0)
     return np.asarray(r / np.where(scale > 0, scale, 1.0))
+
+
+def pencil_norms(mats: SystemMatrices) -> tuple[float, float, float]:
+    """(‖M‖₁, ‖B‖₁, ‖C‖₁), the largest absolute column sums (kg, N·s/m, N/m …)."""
+    return (_norm_1(mats.M), _norm_1(mats.B), _norm_1(mats.C))
+
+
+def _norm_1(A: Any) -> float:
+    """‖A‖₁ of a dense or sparse matrix; a CSR one by one weighted count of its column
+    indices (spla.norm builds |A| and sums it, ~1 ms at 1800 DOF)."""
+    if isinstance(A, (sp.csr_array, sp.csr_matrix)) and A.has_canonical_format:
+        sums = np.bincount(A.indices, weights=np.abs(A.data), minlength=A.shape[1])
+        return float(sums.max(initial=0.0))
+    return float(spla.norm(A, 1)) if sp.issparse(A) else float(np.linalg.norm(A, 1))
 
 
 def _pencil_times(mats: SystemMatrices, p: ComplexArray, U: ComplexArray) -> ComplexArray:
@@ -873,7 +916,8 @@ def _sparse_projection(
     old = _galerkin_on(mats, f, want, shapes=False)[0]
     K = _lu_solve(basis.lu, np.hstack([mats.M @ Y1, mats.B @ Y1]))
     p, wn, U, f = _projected(mats, f, K, want)
-    change, res = _relative_change(p, old), backward_errors(mats, p, U)
+    norms = pencil_norms(mats)
+    change, res = _relative_change(p, old), backward_errors(mats, p, U, norms)
     refined = 0
     for i in range(REFINE_ROUNDS):
         bad = np.flatnonzero((change > ROOT_TOL) | (res > RESIDUAL_TOL))
@@ -887,7 +931,7 @@ def _sparse_projection(
         refined += bad.size
         old = p
         p, wn, U, f = _projected(mats, f, np.hstack([X.real, X.imag]), want)
-        change, res = _relative_change(p, old), backward_errors(mats, p, U)
+        change, res = _relative_change(p, old), backward_errors(mats, p, U, norms)
     if p.size == 0 or np.any(change > ROOT_TOL) or np.any(res > RESIDUAL_TOL):
         return None
     path: Literal["projection", "refined"] = "refined" if refined else "projection"
@@ -923,13 +967,71 @@ def _galerkin_on(
     sig, Z = _ritz(f)
     rigid = sig <= rigid_threshold(op)
     lam = np.where(rigid, 0.0, sig) ** 2
-    p, wn, Zd = exact_dense(Z.T @ f.damping @ Z, lam, np.eye(lam.size), rigid)
-    p, wn, Zd = _lowest_roots(p, wn, Zd, n_roots)
+    D = Z.T @ f.damping @ Z
+    found = None
+    if n_roots is not None and not rigid.any():
+        found = _lowest_elastic(0.5 * (D + D.T), lam, n_roots, shapes)
+    if found is None:
+        p, wn, Zd = exact_dense(D, lam, np.eye(lam.size), rigid)
+        p, wn, Zd = _lowest_roots(p, wn, Zd, n_roots)
+    else:
+        p, wn, Zd = found
     if not shapes:
         return p, wn, np.zeros((0, p.size), dtype=complex)
     G = Z @ Zd  # shapes L⁻ᵀ Y G, formed from the real and imaginary parts (real products)
     U = _phys_times(f, np.hstack([G.real, G.imag]))
     return p, wn, np.asarray(U[:, : G.shape[1]] + 1j * U[:, G.shape[1] :])
+
+
+#: :func:`_lowest_elastic` forms a root's vector by inverse iteration only when no other
+#: root is within this fraction of |p| (else two close roots could get one vector)
+ISOLATED_TOL = 1e-6
+
+
+def _lowest_elastic(
+    D: FloatArray, lam: FloatArray, n_roots: int, vectors: bool
+) -> tuple[ComplexArray, FloatArray, ComplexArray] | None:
+    """The entries holding the lowest n_roots roots of (p² I + p D + Λ) z = 0 (Λ = diag(lam)
+    > 0, rad²/s²; D symmetric, 1/s), ascending by |p|, and with ``vectors`` their z (m × s,
+    largest component 1). The roots by dgeev without vectors (half the time), each wanted
+    z by inverse iteration at its root (:func:`_null_vectors`); None when a wanted root has
+    another within ISOLATED_TOL (the caller then takes dgeev's vectors)."""
+    m = lam.size
+    A = np.zeros((2 * m, 2 * m))
+    A[:m, m:] = np.eye(m)
+    A[m:, :m] = -np.diag(lam)
+    A[m:, m:] = -D
+    wr, wi, _, _, info = dgeev(A, compute_vl=0, compute_vr=0, overwrite_a=1)
+    if info != 0:
+        raise np.linalg.LinAlgError(f"dgeev did not converge (info {info})")
+    roots = wr + 1j * wi
+    upper = roots[wi >= 0]
+    p, wn, _ = _lowest_roots(upper, np.abs(upper), np.zeros((0, upper.size)), n_roots)
+    if not vectors:
+        return p, wn, np.zeros((m, 0), dtype=complex)
+    gap = np.partition(np.abs(roots[None, :] - p[:, None]), 1, axis=1)[:, 1]
+    if np.any(gap <= ISOLATED_TOL * wn):
+        return None
+    try:
+        return p, wn, _normalise_damped(_null_vectors(D, lam, p))
+    except np.linalg.LinAlgError:  # a root exact to the last bit: Q(p) singular
+        return None
+
+
+def _null_vectors(D: FloatArray, lam: FloatArray, p: ComplexArray) -> ComplexArray:
+    """z with (p² I + p D + Λ) z ≈ 0 for each (isolated, accurate) root p: one step of
+    inverse iteration from a fixed random start, on Q(p) scaled two-sided by
+    (λᵢ + |p|² + |p| Dᵢᵢ)^-½ so that every entry is at most ~1 (Λ spans many decades);
+    the residual is then at the rounding of Q(p), as dgeev's vectors (m × s)."""
+    m = lam.size
+    a = np.abs(p)[:, None]
+    s = 1.0 / np.sqrt(lam[None, :] + a * a + a * np.diag(D)[None, :])  # (s, m)
+    Q = p[:, None, None] * D[None, :, :]
+    idx = np.arange(m)
+    Q[:, idx, idx] += lam[None, :] + (p * p)[:, None]
+    Q *= s[:, :, None] * s[:, None, :]
+    b = np.random.default_rng(0).standard_normal((p.size, m, 1)) + 0j
+    return np.asarray((s[:, :, None] * np.linalg.solve(Q, b))[:, :, 0].T)
 
 
 def _lowest_roots(

@@ -68,3 +68,59 @@ def test_arnoldi_fallback_agrees_with_dense(monkeypatch):
     monkeypatch.setattr(modal, "ROOT_TOL", 0.0)
     check = _agree_with_dense(chain(40))
     assert check.path == "arnoldi"
+
+
+def test_wanted_roots_and_vectors_of_the_projected_problem_equal_dgeev():
+    """The projected quadratic (p² I + p D + Λ) z = 0: the lowest roots by eigenvalues
+    alone and their vectors by inverse iteration equal the dense exact solver's (dgeev
+    with vectors), Λ spanning ten decades as on the chains."""
+    rng = np.random.default_rng(3)
+    m = 30
+    lam = np.sort(np.logspace(-4, 6, m) * (1 + 0.1 * rng.random(m)))
+    F = rng.standard_normal((m, m))
+    D = 0.01 * (F @ F.T) / m
+    found = modal._lowest_elastic(D, lam, 20, True)
+    assert found is not None
+    p, _, Z = found
+    ref_p, _, ref_Z = modal.exact_dense(D, lam, np.eye(m), np.zeros(m, dtype=bool))
+    ref_p, _, ref_Z = modal._lowest_roots(ref_p, np.abs(ref_p), ref_Z, 20)
+    np.testing.assert_allclose(p, ref_p, rtol=1e-12)
+    Q = p[:, None, None] ** 2 * np.eye(m) + p[:, None, None] * D + np.diag(lam)
+    residual = np.linalg.norm(np.einsum("kij,jk->ik", Q, Z), axis=0)
+    scale = (np.abs(p) ** 2 + np.abs(p) * np.linalg.norm(D, 2) + lam.max()) * np.linalg.norm(
+        Z, axis=0
+    )
+    assert np.max(residual / scale) < 1e-14
+    # the same directions as dgeev's (both scaled to a largest component 1)
+    overlap = np.abs(np.sum(np.conj(ref_Z) * Z, axis=0))
+    np.testing.assert_allclose(overlap, np.sum(np.abs(ref_Z) ** 2, axis=0), rtol=1e-8)
+
+
+def test_close_roots_take_dgeev_vectors():
+    """Two equal undamped frequencies with proportional damping give a double root: inverse
+    iteration would give both one vector, so the caller is told to use dgeev's."""
+    lam = np.array([1.0, 4.0, 4.0, 9.0])
+    assert modal._lowest_elastic(0.01 * np.diag(lam), lam, 6, True) is None
+    assert modal._lowest_elastic(0.01 * np.diag(lam), lam, 6, False) is not None
+
+
+def test_householder_t_and_q_equal_lapack():
+    """T by one triangular inverse and Q [I; 0] by one product equal LAPACK's Q from the
+    same reflectors (dorgqr, which needs no T), also with a zero column (its reflector is
+    the identity, τ = 0); T applied by dgemqrt gives Q's transpose times Y = R."""
+    from scipy.linalg.lapack import dgemqrt, dgeqrf, dorgqr
+
+    rng = np.random.default_rng(4)
+    middle_zero = np.hstack(
+        [rng.standard_normal((40, 3)), np.zeros((40, 1)), rng.standard_normal((40, 2))]
+    )
+    for Y in (rng.standard_normal((500, 12)), middle_zero):
+        qr, T = modal._qrt(Y)
+        qr_ref, tau = dgeqrf(Y)[:2]
+        Q_ref = dorgqr(qr_ref, tau)[0]
+        Q = modal._q_of(qr, T)
+        R = dgemqrt(qr, T, np.array(Y, order="F"), trans="T")[0][: Y.shape[1]]
+        np.testing.assert_allclose(R, np.triu(qr[: Y.shape[1]]), atol=1e-13)
+        np.testing.assert_allclose(Q, Q_ref, atol=1e-14)
+        np.testing.assert_allclose(Q.T @ Q, np.eye(Y.shape[1]), atol=1e-14)
+        np.testing.assert_allclose(Q @ np.triu(qr[: Y.shape[1]]), Y, atol=1e-13)
