@@ -102,7 +102,9 @@ def prefers_async(headers: list[str] | None) -> bool:
 #: The Prefer header, declared on every operation that may answer 202, so generated
 #: clients can ask for a job.
 PreferHeader = Annotated[
-    list[str] | None,
+    # documented as one string (a header's value on the wire); the offer reads every
+    # Prefer header the request carries (RFC 7240 allows several)
+    str | None,
     Header(
         description="RFC 7240; 'respond-async' asks for a job: 202 Accepted with Location "
         "(the job), whatever the request's cost",
@@ -116,10 +118,8 @@ def _offer(role: auth.Role) -> object:
     # about 20 µs a dependency, a tenth of a cached answer's time
     async def dependency(request: Request, prefer: PreferHeader = None) -> Offer:
         state, principal = request.app.state, request.state.principal
-        return Offer(
-            state.jobs, state.settings, prefers_async(prefer), role, principal.actor,
-            principal.key_id,
-        )  # fmt: skip
+        wants_job = prefers_async(request.headers.getlist("prefer"))
+        return Offer(state.jobs, state.settings, wants_job, role, principal.actor, principal.key_id)
 
     dependency.__name__ = f"offer_{role}"
     return Depends(dependency)

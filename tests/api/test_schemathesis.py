@@ -1,7 +1,7 @@
 """Property-based fuzzing of every operation of the OpenAPI document (schemathesis): no
 5xx, every status documented, every body conforming to its documented schema.
 
-Bounded to a few minutes: MAX_EXAMPLES examples per operation, positive and negative
+Bounded to about a minute of the suite: MAX_EXAMPLES examples per operation, positive and negative
 (schema-violating) inputs. The app runs on a fresh SQLite file with FD-3 seeded; operations
 that delete can remove FD-3 mid-run, after which the others answer 404 (documented).
 """
@@ -59,16 +59,19 @@ def node_id_for_schemathesis(request: pytest.FixtureRequest) -> None:
 
 schema = schemathesis.pytest.from_fixture("api_schema")
 
+#: The operations in three tests, so that the suite's two workers share them: the inline
+#: analyses, a stored machine's operations, and every other (together: all of them).
+INLINE, STORED = r"^/api/analysis/", r"^/api/machines/"
 
-@pytest.mark.slow  # about a minute (MAX_EXAMPLES)
-@schema.parametrize()
-@settings(
+FUZZ = settings(
     max_examples=MAX_EXAMPLES,
     deadline=None,
     suppress_health_check=list(HealthCheck),
     derandomize=True,
 )
-def test_every_operation(case, auth_headers):
+
+
+def check(case, auth_headers) -> None:
     # every default check (not_a_server_error, status_code_conformance,
     # response_schema_conformance, content_type_conformance, response_headers_conformance,
     # negative_data_rejection, unsupported_method, …) except positive_data_acceptance: a
@@ -81,3 +84,24 @@ def test_every_operation(case, auth_headers):
     if response.status_code == 413:
         excluded.append(negative_data_rejection)
     case.validate_response(response, excluded_checks=excluded, headers=auth_headers)
+
+
+@pytest.mark.slow  # about 20 s each (MAX_EXAMPLES)
+@schema.include(path_regex=INLINE).parametrize()
+@FUZZ
+def test_every_inline_analysis(case, auth_headers):
+    check(case, auth_headers)
+
+
+@pytest.mark.slow
+@schema.include(path_regex=STORED).parametrize()
+@FUZZ
+def test_every_operation_of_a_stored_machine(case, auth_headers):
+    check(case, auth_headers)
+
+
+@pytest.mark.slow
+@schema.exclude(path_regex=f"{INLINE}|{STORED}").parametrize()
+@FUZZ
+def test_every_other_operation(case, auth_headers):
+    check(case, auth_headers)

@@ -154,6 +154,18 @@ def running_pid(client: Any, location: str) -> int:
 # ---------------------------------------------------------------------------- the answers
 
 
+def test_respond_async_in_any_of_several_prefer_headers_asks_for_a_job(tmp_path):
+    """RFC 7240 allows several Prefer headers; the documented header is one string, and
+    every one the request carries is read."""
+    body = {"machine": preset_dict("fd3"), "speeds": 12}
+    headers = [("Prefer", "handling=lenient"), ("Prefer", "wait=5, respond-async")]
+    with make_client(tmp_path) as client:
+        r = client.post("/api/analysis/campbell", json=body, headers=headers)
+        assert r.status_code == 202, r.text
+        single = client.post("/api/analysis/campbell", json=body, headers={"Prefer": "wait=5"})
+        assert single.status_code == 200
+
+
 def test_prefer_respond_async_gives_202_and_the_synchronous_body(jobs_client):
     fd3 = preset_dict("fd3")
     body = {"machine": fd3, "speeds": 120}
