@@ -6,7 +6,8 @@ element group g (B likewise). The log-factors x = ln θ are fitted by bounded no
 squares (scipy.optimize.least_squares) on residuals scaled by the stated measurement errors,
 with analytic sensitivities: ∂(ω_r²)/∂θ_g = v_rᵀ C_g v_r (mass-normalised v_r); for a damped
 root p with shape u, ∂p = −uᵀ(p ∂B + ∂C)u / uᵀ(2pM + B)u; for shapes, the modal expansion
-of ∂v_r. Near the optimum (JᵀJ)⁻¹ is the covariance; globally, each factor gets a
+of ∂v_r. Near the optimum (JᵀJ)⁻¹ is the covariance (σ is stated only where the fit is
+linear and every factor the data move is identifiable); globally, each factor gets a
 profile-likelihood interval (the others re-fitted over the whole search range), and the final
 χ² is tested against its distribution for the stated errors. A factor whose interval reaches
 a bound, whose profile has a second basin, that the data do not move, or that sits at a
@@ -926,7 +927,7 @@ INTERVAL_LEVEL = 0.95
 #: A final cost whose χ² tail probability is below this rejects the fit.
 FIT_P_MIN = 1e-3
 #: σ is stated only where ±zσ (z² = χ²_p(0.95), the intervals' own scale) agrees with the
-#: profile interval to this fraction.
+#: profile interval to this fraction, and only in a regular fit (:func:`regular_fit`).
 LINEAR_TOL = 0.3
 #: Why no factor of a fit the χ² test rejects is identifiable.
 REJECTED_REASON = (
@@ -948,13 +949,18 @@ Status = Literal["identifiable", "not identifiable", "not determined", "at bound
 @dataclass(frozen=True)
 class GroupResult(Result):
     """One element group's identified factors (× the definition's): the factor, σ where
-    the fit is linear there (else None), the 95 % profile-likelihood interval and the
-    status; damping likewise when fitted (else None, and left out of the document)."""
+    the fit is linear there and regular (:func:`regular_fit`; else None), the 95 %
+    profile-likelihood interval and the status; damping likewise when fitted (else None,
+    and left out of the document)."""
 
     group: str
     elements: list[str]
     stiffness_factor: float = field(metadata=about("identified factor, × the definition's"))
-    stiffness_std: float | None = field(metadata=about("σ where the fit is linear there"))
+    stiffness_std: float | None = field(
+        metadata=about(
+            "σ where the fit is linear there and every factor the data move is identifiable"
+        )
+    )
     stiffness_interval: list[float] = field(metadata=about("95 % profile-likelihood interval"))
     stiffness_status: Status
     damping_factor: float | None = None
@@ -1306,7 +1312,20 @@ def _parameters(
                 "reason": reason,
             }
         )
+    if not regular_fit([p["status"] for p in params]):
+        for p in params:
+            p["std"] = None
     return params, confounded, out
+
+
+def regular_fit(statuses: Sequence[str]) -> bool:
+    """Whether a σ may be stated at all: every factor the data move is identifiable (a
+    factor no measured mode moves, "not determined", does not count). σ is the local
+    covariance (JᵀJ)⁻¹ at the best fit; where another factor is at a bound, has a second
+    basin or spans a change of pairing, that covariance is conditional on where that
+    factor landed, and from one noise draw to the next it lands elsewhere: the estimates
+    scatter more than σ says (docs/identification.md, Validation study)."""
+    return all(s in ("identifiable", "not determined") for s in statuses)
 
 
 def _partners(

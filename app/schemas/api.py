@@ -197,8 +197,9 @@ class IdentifyRequest(_Request):
     """Identify element stiffness (and damping) factors from measured natural frequencies.
 
     The report gives per group each factor with its status (identifiable, not identifiable,
-    not determined, at bound), σ where the fit is linear there, the 95 % profile-likelihood
-    interval, a verdict in words; the χ² goodness of fit; and what to measure next."""
+    not determined, at bound), σ where the fit is linear there and every factor the data
+    move is identifiable, the 95 % profile-likelihood interval, a verdict in words; the χ²
+    goodness of fit; and what to measure next."""
 
     model_config = ConfigDict(
         json_schema_extra={

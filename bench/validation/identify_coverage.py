@@ -199,6 +199,11 @@ def confidently_wrong(outcomes: Sequence[Outcome]) -> list[Outcome]:
     return [o for o in excluded(outcomes) if z_score(o) > WRONG_Z]
 
 
+def _percent(share: float) -> str:
+    """A share as a percentage; "–" for none (no factor to count)."""
+    return "–" if math.isnan(share) else f"{100 * share:.1f} %"
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--seeds", type=int, default=40)
@@ -219,7 +224,7 @@ def main() -> None:
         print(
             f"| {name} | {s['factors']} | {s['identifiable']} | {s['confidently_wrong']} | "
             f"{s['excluded']} | {100 * s['coverage']:.1f} % | {s['with_std']} | "
-            f"{100 * s['coverage_2std']:.1f} % | {s['rejected_fits']} |"
+            f"{_percent(s['coverage_2std'])} | {s['rejected_fits']} |"
         )
     for o in excluded(outcomes):
         lo, hi = o.interval

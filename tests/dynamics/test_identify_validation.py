@@ -1,7 +1,8 @@
 """A seeded small version of the identification validation study
 (bench/validation/identify_coverage.py): a few cases of each scenario, generated from the
 FD-3 model with a known condition and noise at the stated errors, and no factor reported
-identifiable may be confidently wrong (its truth beyond its 99.9 % interval)."""
+identifiable may be confidently wrong (its truth beyond its 99.9 % interval), and σ is
+stated only in a regular fit (every factor the data move identifiable)."""
 
 from __future__ import annotations
 
@@ -9,6 +10,7 @@ import math
 
 import pytest
 
+from app.dynamics.identify import regular_fit
 from bench.validation.identify_coverage import (
     SCENARIOS,
     WRONG_Z,
@@ -43,3 +45,30 @@ def test_no_identifiable_factor_is_confidently_wrong(scenario, seed):
     assert confidently_wrong(outcomes) == [], [
         (o.factor, o.truth, o.estimate, o.interval) for o in outcomes
     ]
+
+
+def test_a_sigma_needs_every_factor_the_data_move_to_be_identifiable():
+    """regular_fit: a factor no measured mode moves does not count; one at a bound, or not
+    identifiable (a second basin, a change of pairing, a bound in its interval), does."""
+    assert regular_fit(["identifiable", "identifiable", "not determined"])
+    assert not regular_fit(["identifiable", "not identifiable"])
+    assert not regular_fit(["identifiable", "at bound", "not determined"])
+
+
+def test_a_regular_fit_states_sigma():
+    """Damping-data seed 1: every factor identifiable, each with σ (yes)."""
+    outcomes = run_case(("damping", 1))
+    assert all(o.status == "identifiable" and o.std is not None for o in outcomes)
+
+
+def test_no_sigma_beside_a_factor_the_data_leave_open():
+    """Rotor seed 29 (no): the best fit puts the spindle bearings at 5.6 % (truth 100 %,
+    interval 2 %–500 %, spanning a change of pairing); the isolators' stiffness is
+    identifiable (1.014, interval 0.999–1.029, truth 1.000) but the local σ there, 0.0043,
+    is conditional on where the spindle bearings landed: over noise draws of this
+    condition the isolator estimates scatter with s.d. 0.0057. The interval stays, σ goes."""
+    outcomes = {o.factor: o for o in run_case(("rotor", 29))}
+    iso = outcomes["isolator.stiffness"]
+    assert iso.status == "identifiable" and iso.interval[0] <= iso.truth <= iso.interval[1]
+    assert outcomes["spindle-bearing.stiffness"].status == "not identifiable"
+    assert all(o.std is None for o in outcomes.values())
