@@ -740,7 +740,7 @@ def _sparse_exact(
     elastic = omega[~rigid]
     sigma = -math.sqrt(float(elastic.min() * elastic.max())) if elastic.size else -1.0
     v0 = np.random.default_rng(0).random(2 * n)  # reproducible start vector
-    p, X = spla.eigs(A, k=k, M=E, sigma=sigma, which="LM", v0=v0)
+    p, X = spla.eigs(A, k=k, M=E, sigma=sigma, which="LM", v0=v0, maxiter=ARNOLDI_MAXITER)
     order = np.argsort(np.abs(p))[n_drop:]
     p, X = p[order], X[:, order]
     p, X = _upper_half_plane(p, X)
@@ -762,9 +762,8 @@ def _sparse_damped(
     scaled so that their projection on their dominant undamped mode is 1."""
     done = _sparse_projection(mats, basis, V, rigid)
     if done is None:
-        p, wn, U = _sparse_exact(mats, V, omega, rigid)
-        res = backward_errors(mats, p, U)
-        check = DampedCheck("arnoldi", float(np.max(res, initial=0.0)), 0.0, 0, 0)
+        p, wn, U, path = _sparse_fallback(mats, V, omega, rigid)
+        check = DampedCheck(path, _max_error(mats, p, U), 0.0, 0, 0)
     else:
         p, wn, U, check = done
     # projections on the undamped modes, real products (real @ complex copies V to complex)
@@ -773,13 +772,60 @@ def _sparse_damped(
     return p, wn, np.asarray(U / z[j, np.arange(z.shape[1])]), check
 
 
+#: ARPACK restarts before the Arnoldi fallback gives up (scipy's default, 10 n, ran 140 s
+#: on a heavily damped 900-DOF chain before failing)
+ARNOLDI_MAXITER = 1000
+#: Up to this many DOF a failed Arnoldi fallback is answered by the dense exact solver
+#: (about 7 s at 900 DOF, 43 s at 1500 on this machine); above it, a clear error.
+DENSE_FALLBACK_DOF = 1000
+
+
+def _sparse_fallback(
+    mats: SystemMatrices,
+    V: FloatArray,
+    omega: FloatArray,
+    rigid: np.ndarray[Any, np.dtype[np.bool_]],
+) -> tuple[ComplexArray, FloatArray, ComplexArray, Literal["arnoldi", "dense"]]:
+    """The damped roots when the projection is refused: shift-invert Arnoldi when its pairs'
+    backward errors pass RESIDUAL_TOL; else (it did not converge, or its roots are not
+    accurate: heavily damped chains) the dense exact solver up to DENSE_FALLBACK_DOF, and
+    above that a clear error, never inaccurate roots. Shapes not yet scaled."""
+    n = mats.M.shape[0]
+    try:
+        p, wn, U = _sparse_exact(mats, V, omega, rigid)
+        error = _max_error(mats, p, U)
+        why = f"shift-invert Arnoldi's roots have a backward error of {error:.1e}"
+    except spla.ArpackNoConvergence as err:
+        error = math.inf
+        why = (
+            f"shift-invert Arnoldi stopped after {ARNOLDI_MAXITER} restarts with "
+            f"{len(err.eigenvalues)} roots converged"
+        )
+    if error <= RESIDUAL_TOL:
+        return p, wn, U, "arnoldi"
+    if n > DENSE_FALLBACK_DOF:
+        raise ArithmeticError(
+            f"the exact damped roots of this {n}-DOF machine did not converge (the "
+            f"projection's check failed and {why}): ask for fewer modes, or method 'paper'"
+        )
+    dense = mats.dense()
+    w, Vd, rig = undamped_modes(dense)
+    p, wn, U = exact_dense(dense.B, w**2, Vd, rig)
+    return p, wn, U, "dense"
+
+
+def _max_error(mats: SystemMatrices, p: ComplexArray, U: ComplexArray) -> float:
+    """The largest normwise backward error of the pairs (dimensionless)."""
+    return float(np.max(backward_errors(mats, p, U), initial=0.0))
+
+
 @dataclass(frozen=True)
 class DampedCheck:
     """How the sparse path's damped roots were obtained and checked.
 
     path: "projection" (the enlarged undamped basis and residual enrichments sufficed),
-    "refined" (inverse iteration refined some roots) or "arnoldi" (the shift-invert
-    Arnoldi fallback).
+    "refined" (inverse iteration refined some roots), "arnoldi" (the shift-invert
+    Arnoldi fallback) or "dense" (Arnoldi did not converge: the dense exact solver).
     max_residual: the largest normwise backward error of a returned pair,
     ‖(p²M + pB + C)u‖ / ((|p|²‖M‖₁ + |p|‖B‖₁ + ‖C‖₁)‖u‖) (dimensionless). max_change: the
     largest relative change |Δp|/|p| of a root on the last enrichment of the basis (the
@@ -788,7 +834,7 @@ class DampedCheck:
     basis: columns of the last projection basis.
     """
 
-    path: Literal["projection", "refined", "arnoldi"]
+    path: Literal["projection", "refined", "arnoldi", "dense"]
     max_residual: float
     max_change: float
     refined: int

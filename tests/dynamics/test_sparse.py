@@ -70,6 +70,20 @@ def test_arnoldi_fallback_agrees_with_dense(monkeypatch):
     assert check.path == "arnoldi"
 
 
+def test_an_inaccurate_arnoldi_answer_is_replaced_by_the_dense_solver():
+    """A 60-body chain damped 2000x: the projection is refused, and Arnoldi's roots (its
+    shift orders them by |p - sigma|, not |p|) were 0.7 % off with a backward error of
+    9e-5, returned as they were; below DENSE_FALLBACK_DOF the dense exact solver answers."""
+    check = _agree_with_dense(chain(60, damping=1e5))
+    assert check.path == "dense"
+
+
+def test_above_the_dense_fallback_an_inaccurate_arnoldi_answer_is_a_clear_error(monkeypatch):
+    monkeypatch.setattr(modal, "DENSE_FALLBACK_DOF", 100)
+    with pytest.raises(ArithmeticError, match=r"360-DOF machine did not converge.*backward"):
+        modal_analysis(chain(60, damping=1e5), modes=20, solver="sparse")
+
+
 def test_wanted_roots_and_vectors_of_the_projected_problem_equal_dgeev():
     """The projected quadratic (p² I + p D + Λ) z = 0: the lowest roots by eigenvalues
     alone and their vectors by inverse iteration equal the dense exact solver's (dgeev
