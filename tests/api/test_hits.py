@@ -8,7 +8,6 @@ from fastapi.testclient import TestClient
 from sqlalchemy.exc import OperationalError
 
 from app.api import hits
-from app.services import auth
 from tests.conftest import bearer, make_client, new_key
 
 MODAL = "/api/machines/1/modal"
@@ -199,9 +198,11 @@ async def test_a_body_in_chunks_reaches_the_app_whole_and_in_order():
     assert [m.get("more_body") for m in seen] == [True, True, False]
 
 
-def test_the_routes_it_serves_exist_with_the_viewer_role(client):
+def test_the_routes_it_serves_exist_and_need_the_viewer_role_it_checks(client):
+    """The layer's paths are the routes' own, and their declared role is the one it
+    checks (viewer): a change of either in app/api/machines.py fails here."""
     operations = client.get("/openapi.json").json()["paths"]
     for route in hits.ROUTES:
-        path = route.path.replace(":int", "")
-        assert "post" in operations[path], path
-    assert auth.RANK["viewer"] == min(auth.RANK.values())
+        op = operations[route.path.replace(":int", "")]["post"]
+        roles = {s for requirement in op["security"] for v in requirement.values() for s in v}
+        assert roles == {"viewer"}, (route.path, roles)
