@@ -6,6 +6,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from datetime import datetime
+from typing import Any, TypeVar
 
 from sqlalchemy import ColumnElement, Select, Text, and_, cast, func, or_, select
 from sqlalchemy.orm import Session, defer
@@ -40,13 +41,18 @@ def running_history(session: Session, machine_id: int) -> list[tuple[Measurement
     return [(r, t) for r, t in rows]
 
 
-def _running_of_machine(machine_id: int) -> Select[MeasurementRow, SnapshotRow]:
-    return (
-        select(MeasurementRow, SnapshotRow)
-        .join(SnapshotRow, SnapshotRow.id == MeasurementRow.snapshot_id)
-        .where(SnapshotRow.machine_id == machine_id, _ANALYSED)
-        .options(_NO_ARRAYS)
+_Stmt = TypeVar("_Stmt", bound=Select[*tuple[Any, ...]])
+
+
+def _of_machine(stmt: _Stmt, machine_id: int) -> _Stmt:
+    """``stmt`` over the machine's analysed running measurements joined to their snapshots."""
+    return stmt.join(SnapshotRow, SnapshotRow.id == MeasurementRow.snapshot_id).where(
+        SnapshotRow.machine_id == machine_id, _ANALYSED
     )
+
+
+def _running_of_machine(machine_id: int) -> Select[MeasurementRow, SnapshotRow]:
+    return _of_machine(select(MeasurementRow, SnapshotRow), machine_id).options(_NO_ARRAYS)
 
 
 def latest_running(session: Session, machine_id: int) -> tuple[MeasurementRow, SnapshotRow] | None:
@@ -55,9 +61,7 @@ def latest_running(session: Session, machine_id: int) -> tuple[MeasurementRow, S
     # the ids first, then the two rows: sorting the joined whole rows (the snapshot's
     # modal results, the result) took a tenth of a running upload's time
     found = session.execute(
-        select(MeasurementRow.id, SnapshotRow.id)
-        .join(SnapshotRow, SnapshotRow.id == MeasurementRow.snapshot_id)
-        .where(SnapshotRow.machine_id == machine_id, _ANALYSED)
+        _of_machine(select(MeasurementRow.id, SnapshotRow.id), machine_id)
         .order_by(SnapshotRow.taken_at.desc(), MeasurementRow.id.desc())
         .limit(1)
     ).first()
