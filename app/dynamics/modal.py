@@ -758,14 +758,10 @@ def _sparse_damped(
     rigid: np.ndarray[Any, np.dtype[np.bool_]],
 ) -> tuple[ComplexArray, FloatArray, ComplexArray, DampedCheck]:
     """Lowest exact damped roots of a sparse machine: the checked projection
-    (:func:`_sparse_projection`), else shift-invert Arnoldi (:func:`_sparse_exact`). Shapes
-    scaled so that their projection on their dominant undamped mode is 1."""
+    (:func:`_sparse_projection`), else :func:`_sparse_fallback`. Shapes scaled so that
+    their projection on their dominant undamped mode is 1."""
     done = _sparse_projection(mats, basis, V, rigid)
-    if done is None:
-        p, wn, U, path = _sparse_fallback(mats, V, omega, rigid)
-        check = DampedCheck(path, _max_error(mats, p, U), 0.0, 0, 0)
-    else:
-        p, wn, U, check = done
+    p, wn, U, check = _sparse_fallback(mats, V, omega, rigid) if done is None else done
     # projections on the undamped modes, real products (real @ complex copies V to complex)
     z = V.T @ (mats.M @ U.real) + 1j * (V.T @ (mats.M @ U.imag))
     j = np.argmax(np.abs(z), axis=0)
@@ -785,7 +781,7 @@ def _sparse_fallback(
     V: FloatArray,
     omega: FloatArray,
     rigid: np.ndarray[Any, np.dtype[np.bool_]],
-) -> tuple[ComplexArray, FloatArray, ComplexArray, Literal["arnoldi", "dense"]]:
+) -> tuple[ComplexArray, FloatArray, ComplexArray, DampedCheck]:
     """The damped roots when the projection is refused: shift-invert Arnoldi when its pairs'
     backward errors pass RESIDUAL_TOL; else (it did not converge, or its roots are not
     accurate: heavily damped chains) the dense exact solver up to DENSE_FALLBACK_DOF, and
@@ -802,7 +798,7 @@ def _sparse_fallback(
             f"{len(err.eigenvalues)} roots converged"
         )
     if error <= RESIDUAL_TOL:
-        return p, wn, U, "arnoldi"
+        return p, wn, U, DampedCheck("arnoldi", error, 0.0, 0, 0)
     if n > DENSE_FALLBACK_DOF:
         raise ArithmeticError(
             f"the exact damped roots of this {n}-DOF machine did not converge (the "
@@ -811,7 +807,7 @@ def _sparse_fallback(
     dense = mats.dense()
     w, Vd, rig = undamped_modes(dense)
     p, wn, U = exact_dense(dense.B, w**2, Vd, rig)
-    return p, wn, U, "dense"
+    return p, wn, U, DampedCheck("dense", _max_error(mats, p, U), 0.0, 0, 0)
 
 
 def _max_error(mats: SystemMatrices, p: ComplexArray, U: ComplexArray) -> float:
