@@ -3,8 +3,9 @@ confidently wrong, and do the 95 % intervals of identifiable factors cover the t
 
 The "measured" poles come from the FD-3 model with a known condition (app.dynamics:
 load_preset('fd3'), apply_condition, modal_analysis), with noise drawn by this study at
-the identification's stated errors (0.5 % on frequencies, 10 % on damping ratios), in
-three scenarios, each over ``--seeds`` seeds:
+the identification's stated errors (0.5 % on frequencies, relative to the true |p|; 10 %
+on damping ratios, in ln ζ as the fit models them: :func:`noisy_damping`), in three
+scenarios, each over ``--seeds`` seeds:
 
 - partial: the 4–6 lowest modes (frequencies only), each group's stiffness drawn from
   50–100 %;
@@ -13,7 +14,8 @@ three scenarios, each over ``--seeds`` seeds:
 - rotor: the rotor bearings at 5–30 % stiffness, the poles below 30 Hz (|p| and ζ), the
   band of a hammer test: a soft bearing moves its modes into it, among the frame modes.
 
-Run: ``python bench/validation/identify_coverage.py --seeds 40`` (two worker processes).
+Run: ``python bench/validation/identify_coverage.py --seeds 40`` (two worker processes;
+``--workers 1``: one).
 Prints, per scenario and pooled: factors fitted, identifiable, how many are confidently
 wrong (identifiable, the truth beyond their 99.9 % interval), how many identifiable 95 %
 intervals exclude the truth, the interval coverage, the ±2σ coverage where σ is given and
@@ -97,9 +99,19 @@ def _case(scenario: str, seed: int) -> tuple[dict[str, dict[str, float]], dict[s
         "frequencies_hz": (f * (1 + FREQUENCY_ERROR * rng.standard_normal(f.size))).tolist()
     }
     if zeta is not None:
-        noisy = zeta * (1 + DAMPING_ERROR * rng.standard_normal(zeta.size))
-        measured["damping_ratios"] = np.abs(noisy).tolist()
+        measured["damping_ratios"] = noisy_damping(zeta, rng.standard_normal(zeta.size)).tolist()
     return truth, measured
+
+
+def noisy_damping(zeta: Any, draw: Any) -> Any:
+    """Measured damping ratios as the identification models them: it fits ln ζ with σ =
+    damping_error, so ln ζₓ = ln ζ + DAMPING_ERROR · draw (standard normal). A normal
+    relative error, ζ (1 + 0.1 n), agrees to first order only: it puts −σ²/2 = −0.005 on
+    every ln ζ and a heavier lower tail, which at the damping seed-2 condition doubled the
+    damping factors' chance of leaving their simultaneous interval (8.0e-4 against 3.9e-4)."""
+    import numpy as np
+
+    return np.asarray(zeta) * np.exp(DAMPING_ERROR * np.asarray(draw))
 
 
 def run_case(args: tuple[str, int]) -> list[Outcome]:

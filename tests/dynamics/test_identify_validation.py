@@ -7,14 +7,21 @@ stated only in a regular fit (every factor the data move identifiable)."""
 from __future__ import annotations
 
 import math
+from typing import Any
 
+import numpy as np
 import pytest
 
-from app.dynamics.identify import regular_fit
+from app.dynamics import load_preset
+from app.dynamics.identify import Measured, _Problem, default_groups, regular_fit
 from bench.validation.identify_coverage import (
+    DAMPING_ERROR,
+    FREQUENCY_ERROR,
+    GROUPS,
     SCENARIOS,
     WRONG_Z,
     Outcome,
+    _case,
     confidently_wrong,
     run_case,
     z_score,
@@ -72,3 +79,34 @@ def test_no_sigma_beside_a_factor_the_data_leave_open():
     assert iso.status == "identifiable" and iso.interval[0] <= iso.truth <= iso.interval[1]
     assert outcomes["spindle-bearing.stiffness"].status == "not identifiable"
     assert all(o.std is None for o in outcomes.values())
+
+
+class _Draws:
+    """A generator whose standard normal draws are all ``value`` (the others its own)."""
+
+    def __init__(self, seed: Any, value: float) -> None:
+        self._rng = np.random.Generator(np.random.PCG64(seed))
+        self.value = value
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._rng, name)
+
+    def standard_normal(self, size: int) -> Any:
+        return np.full(size, self.value)
+
+
+def test_the_studys_noise_is_the_identifications_residual_model(monkeypatch):
+    """Every noise draw set to −3: at the true factors the identification's residuals
+    (its own scaled misfits) are +3 on every damping ratio (it fits ln ζ with σ =
+    damping_error; the study drew ζ (1 + 0.1 n), 3.57 here, until it drew ln ζ) and +3 to
+    O(frequency_error) on every frequency (σ relative to the measured value: 3.05)."""
+    monkeypatch.setattr(np.random, "default_rng", lambda seed: _Draws(seed, -3.0))
+    truth, data = _case("damping", 2)
+    fd3 = load_preset("fd3")
+    x = np.log([truth[g][w] for w in ("stiffness", "damping") for g in GROUPS])
+    prob = _Problem(fd3, default_groups(fd3), Measured.from_dict(data, fd3), True)
+    n = len(data["frequencies_hz"])
+    r = prob.state(x).r
+    assert prob.measured.damping_error == DAMPING_ERROR
+    assert r[n:] == pytest.approx(np.full(n, 3.0), abs=1e-9)
+    assert r[:n] == pytest.approx(np.full(n, 3.0), rel=4 * FREQUENCY_ERROR)
