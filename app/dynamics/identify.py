@@ -34,8 +34,7 @@ from dataclasses import dataclass, field
 from typing import Any, ClassVar, Literal
 
 import numpy as np
-from scipy.optimize import brentq, least_squares
-from scipy.stats import chi2
+from scipy.special import chdtrc, chdtri, gammaincinv
 
 from .assembly import assemble
 from .condition import apply_condition
@@ -662,6 +661,8 @@ class _Problem:
 
     def fit(self, x0: FloatArray, fixed: Sequence[int] = (), jacobian: str = "analytic") -> _Fit:
         """Bounded least squares from x0; the ``fixed`` log-factors stay at x0."""
+        from scipy.optimize import least_squares
+
         free = [k for k in range(self.n_par) if k not in fixed]
         lo, hi = self.bounds
         x0 = np.clip(np.asarray(x0, float), lo, hi)
@@ -768,6 +769,8 @@ class _Problem:
         (inside, fitted as ``start``) and ``b`` (outside), by root finding; the bracket is
         first narrowed about the local prediction, best ± ``width``."""
 
+        from scipy.optimize import brentq
+
         def g(tv: float) -> float:
             return self._fixed_fit(k, tv, start, best, None).cost - limit
 
@@ -870,11 +873,11 @@ def _alternatives(
     the work can fit worse than the best and still be the truth."""
     ref = prob.state(best.x)
     dof = prob.n_obs - prob.n_par
-    accept = 0.5 * float(chi2.isf(FIT_P_MIN, dof)) if dof > 0 else -math.inf
+    accept = 0.5 * float(chdtri(dof, FIT_P_MIN)) if dof > 0 else -math.inf
     out: list[tuple[FloatArray, list[str]]] = []
     for xv, cost in candidates:
         change = _pairing_change(prob, ref, prob.state(xv))
-        limit = best.cost + 0.5 * float(chi2.ppf(INTERVAL_LEVEL, len(change) + 1))
+        limit = best.cost + 0.5 * _chi2_ppf(INTERVAL_LEVEL, len(change) + 1)
         if change and cost <= max(limit, accept):
             out.append((xv, change))
     return out
@@ -1254,12 +1257,18 @@ def _spread(J: FloatArray) -> tuple[float, FloatArray]:
     return cond, np.sqrt(np.maximum(np.diag(cov), 0.0))
 
 
+def _chi2_ppf(q: float, dof: int) -> float:
+    """The χ² distribution's q-quantile for ``dof`` degrees of freedom (as scipy.stats.chi2
+    computes it, without importing scipy.stats: 0.6 s of every start)."""
+    return 2.0 * float(gammaincinv(dof / 2.0, q))
+
+
 def _chi2_test(prob: _Problem, best: _Fit) -> tuple[float, int, float | None, bool]:
     """χ² of the best fit, its degrees of freedom, p-value (None without any) and whether
     the fit is acceptable (p ≥ :data:`FIT_P_MIN`)."""
     dof = prob.n_obs - prob.n_par
     chi2_value = 2 * best.cost
-    p_value = float(chi2.sf(chi2_value, dof)) if dof > 0 else None
+    p_value = float(chdtrc(dof, chi2_value)) if dof > 0 else None
     return chi2_value, dof, p_value, p_value is None or p_value >= FIT_P_MIN
 
 
@@ -1415,7 +1424,7 @@ def _in_words(report: IdentificationReport) -> IdentificationReport:
 def joint_threshold(n_par: int) -> float:
     """The profile intervals' cost threshold for n_par fitted factors: ½χ²_p(0.95), which
     makes them simultaneous 95 % intervals (cost units: ½χ²)."""
-    return 0.5 * float(chi2.ppf(INTERVAL_LEVEL, max(n_par, 1)))
+    return 0.5 * _chi2_ppf(INTERVAL_LEVEL, max(n_par, 1))
 
 
 def _status(

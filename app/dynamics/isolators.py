@@ -25,7 +25,6 @@ from dataclasses import dataclass
 from typing import Any, Literal
 
 import numpy as np
-from scipy.optimize import NonlinearConstraint, differential_evolution, minimize
 
 from .condition import apply_condition
 from .identify import default_groups
@@ -240,6 +239,8 @@ class _Search:
 
 def _evolve(cost: Any, bounds: list[tuple[float, float]], constraints: Any = ()) -> FloatArray:
     """scipy's differential evolution with the search's settings (no built-in polish)."""
+    from scipy.optimize import differential_evolution
+
     de = differential_evolution(
         cost,
         bounds,
@@ -257,6 +258,8 @@ def _evolve(cost: Any, bounds: list[tuple[float, float]], constraints: Any = ())
 def _search(s: _Search, bounds: list[tuple[float, float]], polish: bool) -> FloatArray:
     """Differential evolution over the box, then an SLSQP polish with the analytic
     clearance gradient (kept when it stays feasible and lowers the cost)."""
+    from scipy.optimize import NonlinearConstraint, minimize
+
     x = _evolve(s.cost, bounds, NonlinearConstraint(s.constraints, 0.0, np.inf))
     if not polish or (s.constraints(x) < 0).any():
         return x

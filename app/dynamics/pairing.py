@@ -13,7 +13,6 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
-from scipy.optimize import linear_sum_assignment
 
 from .model import FloatArray
 
@@ -34,12 +33,16 @@ def mac_matrix(
 
 def pair_by_mac(mac: FloatArray) -> list[tuple[int, int]]:
     """Pairs (i, j) maximising the total MAC (Hungarian assignment), in i order."""
+    from scipy.optimize import linear_sum_assignment
+
     rows, cols = linear_sum_assignment(-mac)
     return sorted(zip(rows.tolist(), cols.tolist(), strict=True))
 
 
 def assign(cost: FloatArray) -> list[int]:
     """For each row the column of a minimum-cost one-to-one assignment (−1: none left)."""
+    from scipy.optimize import linear_sum_assignment
+
     rows, cols = linear_sum_assignment(cost)
     out = [-1] * cost.shape[0]
     for r, c in zip(rows, cols, strict=True):

@@ -6,7 +6,6 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 FloatArray = np.ndarray[Any, np.dtype[np.float64]]
 
@@ -66,6 +65,8 @@ def move_rigidly(points: FloatArray, centre: FloatArray, q: FloatArray, f: float
     """``points`` (n, 3, relative to ``centre``) of a body moved by f × its 6 DOF ``q``
     (u, θ): translated by f·u and turned by the finite rotation f·θ, so the body stays
     rigid at any scale (the small-motion u + θ × r is its first-order form)."""
+    from scipy.spatial.transform import Rotation
+
     turned = Rotation.from_rotvec(f * q[3:]).apply(points)
     result: FloatArray = centre + f * q[:3] + turned
     return result

@@ -21,7 +21,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg as sla
-import scipy.signal as sig
 
 from .harmonic import harmonic
 from .measurement import Channel, MeasurementPoint, channel_rows, direction_vector, triaxial
@@ -140,6 +139,8 @@ def impact_test(
 ) -> list[TimeRecord]:
     """Force and response records of an impact test: for each reference channel
     (hammer point, direction) ``settings.averages`` hits, each recorded from rest."""
+    import scipy.signal as sig
+
     s = settings or ImpactSettings()
     if s.fs <= 0 or s.duration_s <= 0 or s.pulse_s <= 0 or s.averages < 1 or s.oversample < 1:
         raise ModelError.single("settings", "fs, duration, pulse, averages must be positive")

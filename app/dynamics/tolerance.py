@@ -19,7 +19,6 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.stats import qmc
 
 from .identify import default_groups
 from .model import Issue, Machine, ModelError
@@ -148,6 +147,8 @@ def tolerance_study(
     """The probabilities that the nominal speed lies in a resonance zone (the half-power
     band, or ±margin_percent as the zones take it) and of each severity zone, and the
     modes' 5/50/95 % frequencies, over ``samples`` quasi-random stiffness factors."""
+    from scipy.stats import qmc
+
     if isinstance(samples, bool) or not isinstance(samples, int) or samples < 2:
         raise ModelError.single("samples", "must be an integer ≥ 2")
     if samples > MAX_SAMPLES:

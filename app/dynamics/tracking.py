@@ -25,7 +25,6 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from scipy.optimize import brentq, linear_sum_assignment, minimize_scalar
 
 from .progress import Progress, report
 
@@ -130,6 +129,8 @@ def pair(a: Sample, b: Sample) -> tuple[list[tuple[int, int]], bool]:
     state vectors in a's modal metric (``Sample.share``), and whether it is ambiguous: a
     root appears or vanishes, or a pair's MAC does not beat its rivals by MAC_MARGIN
     (rivals degenerate with a partner do not count: their shapes are any basis)."""
+    from scipy.optimize import linear_sum_assignment
+
     mm = a.share(b.W)
     rows, cols = linear_sum_assignment(mm, maximize=True)
     ambiguous = len(a.p) != len(b.p)
@@ -268,6 +269,8 @@ class Tracker:
         self, track: Track, c: float, d: float, curve: Curve, lo: float, hi: float
     ) -> list[float]:
         """Speeds (rpm, ascending) in [lo, hi] where c·Ω + d = curve(p(Ω)) on this track."""
+        from scipy.optimize import brentq, minimize_scalar
+
         x = track.rpm
         g = c * x + d - curve(track.p)
 

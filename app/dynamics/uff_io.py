@@ -40,7 +40,6 @@ from typing import Any, BinaryIO, Literal
 import numpy as np
 import orjson
 import pyuff
-import scipy.signal as sig
 
 from .measurement import CHANNEL_PATTERN, DIRECTION_NAMES, Channel, parse_channel
 from .model import FloatArray, Issue, ModelError
@@ -871,6 +870,8 @@ def h1(records: Sequence[TimeRecord]) -> FrfSet:
     records (channel = reference) and each response's records with the same average
     numbers. Each average is one Welch segment (rectangular window, no overlap: a hit
     whose response has died out within the record needs no window)."""
+    import scipy.signal as sig
+
     forces = [r for r in records if r.quantity == "force"]
     responses = [r for r in records if r.quantity != "force"]
     if not forces:

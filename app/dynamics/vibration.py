@@ -30,8 +30,6 @@ from dataclasses import dataclass
 from typing import Any, Literal
 
 import numpy as np
-import scipy.optimize as opt
-import scipy.signal as sig
 
 from .measurement import Channel, MeasurementPoint
 from .model import FloatArray, Issue, Machine, ModelError
@@ -54,6 +52,8 @@ def velocity_spectrum(
     """(f Hz, PSD of velocity m²/s²/Hz) from acceleration or velocity records: ``data``
     (n,) or (records × n) samples, ``quantity`` one for all or one per record; the PSD has
     data's leading shape, one Welch (Hann) over the last axis for all records."""
+    import scipy.signal as sig
+
     accel = _is_acceleration(quantity, data)
     n = data.shape[-1]
     seg = min(n, nperseg or n)
@@ -109,6 +109,8 @@ def band_rms_rows(
     window's main-lobe half-width) outside each edge. A tone at f counts in full for
     band[0] ≤ f ≤ band[1], not at all for f ≤ band[0] − 2h or f ≥ band[1] + 2h, and in
     part between (less the farther out). One Welch over the last axis for all rows."""
+    import scipy.signal as sig
+
     accel = _is_acceleration(quantities, data)
     seg = min(data.shape[-1], round(BAND_SEGMENT_S * fs))
     f, p = sig.welch(
@@ -221,6 +223,8 @@ def estimate_speed(
     SPEED_PEAK_TO_FLOOR times the window's median (its noise floor) and lies more than the
     Hann main-lobe half-width (2/T Hz at the 1× line) inside the window's ends; otherwise
     the speed is unknown (``rpm`` None, the rule that failed in ``message``)."""
+    import scipy.optimize as opt
+
     nominal = nominal_rpm or drive(machine).speed_rpm_nominal
     ratios = list(rotor_speeds(machine, 1.0).values())
     fs = 1 / records[0].dt

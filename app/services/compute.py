@@ -206,9 +206,14 @@ REPORT_EVERY_S = 0.1
 
 def warm_up(reports: Any = None, blas_threads: int = 1) -> None:
     """Worker initializer: ``blas_threads`` BLAS threads per worker (ANALYSIS_BLAS_THREADS,
-    1 by default: the pool is the parallelism), the core imported before the first request
-    (this module imports it), and the queue for progress reports."""
+    1 by default: the pool is the parallelism), the core and the parts of scipy it imports
+    on use loaded before the first request, and the queue for progress reports."""
     global _reports
+    # the core defers these to first use (a server or the CLI may never need them); a
+    # worker runs analyses, so it imports them now rather than on the first request
+    import scipy.optimize
+    import scipy.signal  # noqa: F401
+
     from app.blas import limit
 
     limit(blas_threads)

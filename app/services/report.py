@@ -6,9 +6,8 @@ from __future__ import annotations
 import json
 from datetime import datetime
 from functools import cache
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import jinja2
 import numpy as np
 from sqlalchemy.orm import Session
 
@@ -23,15 +22,25 @@ from . import condition, operating
 from . import report_measured as measured
 from .analysis import machine_modal
 
-TEMPLATES = jinja2.Environment(
-    loader=jinja2.PackageLoader("app", "templates"),
-    autoescape=True,  # every value is escaped: names and notes are user input
-)
+if TYPE_CHECKING:
+    import jinja2
 
 
 @cache
-def _template() -> jinja2.Template:
-    return TEMPLATES.get_template("report.html")
+def _environment() -> jinja2.Environment:
+    """The templates of app/templates, loaded on the first page (importing Jinja2 at every
+    start cost 0.2 s)."""
+    import jinja2
+
+    return jinja2.Environment(
+        loader=jinja2.PackageLoader("app", "templates"),
+        autoescape=True,  # every value is escaped: names and notes are user input
+    )
+
+
+@cache
+def _template(name: str = "report.html") -> jinja2.Template:
+    return _environment().get_template(name)
 
 
 def _modal_table(modal: dict[str, Any]) -> list[dict[str, Any]]:
@@ -189,7 +198,7 @@ def render(content: dict[str, Any], assets_versioned: Any) -> str:
 
 def render_not_found(what: str, message: str, assets_versioned: Any) -> str:
     """The HTML page of a report that does not exist (``message``: which id)."""
-    html = TEMPLATES.get_template("not_found.html").render(what=what, message=message)
+    html = _template("not_found.html").render(what=what, message=message)
     return str(assets_versioned(html))
 
 

@@ -47,7 +47,6 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from scipy.optimize import linear_sum_assignment
 
 from ..identify import Measured
 from ..measurement import Channel, MeasurementPoint, channel_rows, shapes_at
@@ -373,6 +372,8 @@ def _pair(
     above the least MAC, in ascending frequency. The last term decides among model modes
     closer than ``close_tol`` to each other, whose shapes mix (nearly repeated
     eigenvalues: the MAC does not tell them apart): the nearest in frequency."""
+    from scipy.optimize import linear_sum_assignment
+
     ratio = np.abs(np.log(cand_f[:, None] / model_f[None, :]))
     near = NEAR_WEIGHT * np.minimum(ratio, s.close_tol) / s.close_tol
     ri, ci = linear_sum_assignment(ratio / s.pair_window + (1 - mac) + near)

@@ -10,7 +10,6 @@ from dataclasses import dataclass, field
 from typing import Any, Protocol
 
 import numpy as np
-from scipy.optimize import linear_sum_assignment
 
 from ..model import FloatArray
 from ..pairing import mac_matrix
@@ -67,6 +66,8 @@ class Diagram:
     def add(self, at: PolesAtOrder) -> None:
         """The physical poles of one order, matched one-to-one by frequency with the
         order below and flagged (frequency, damping, participation MAC)."""
+        from scipy.optimize import linear_sum_assignment
+
         p, v = at.poles, at.participation
         f, z = _freq_damp(p)
         ok = (
