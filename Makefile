@@ -11,12 +11,15 @@ PORT ?= 8000
 
 .PHONY: install test test-fast coverage lint bench clean run lock demo-golden
 
-# exactly the locked versions (hash-checked), then the project itself without its deps
+# exactly the locked versions (hash-checked), then the project itself without its deps;
+# --no-compile: byte-code is written on first import instead, for the modules used (pip
+# compiling every module of every package, plotly's thousands among them, was 44 of its
+# 70 CPU seconds)
 $(STAMP): pyproject.toml requirements-dev.lock
 	$(PYTHON) -c 'import sys; assert sys.version_info >= (3, 11), "Python 3.11+ needed"'
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet -r requirements-dev.lock
-	$(BIN)/python -m pip install --quiet --no-deps -e .
+	$(BIN)/python -m pip install --quiet --no-compile -r requirements-dev.lock
+	$(BIN)/python -m pip install --quiet --no-compile --no-deps -e .
 	touch $(STAMP)
 
 # after editing the dependencies in pyproject.toml: re-pin both lock files (uv, dev extra)
