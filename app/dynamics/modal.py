@@ -22,7 +22,7 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
-from scipy.linalg.lapack import dgeev, dgemqrt, dgeqrf, dtrtri
+from scipy.linalg.lapack import dgeev, dgemqrt, dgeqrf, dpbtrf, dpbtrs, dtrtri
 
 from .assembly import ElementOperator, SystemMatrices, assemble
 from .model import FloatArray, Machine, ModelError
@@ -61,6 +61,7 @@ NEAR_TOL = 1e-8
 SETTLING_LN = math.log(100.0)  # settling to 1 % amplitude: t = ln(100) / α
 
 ComplexArray = np.ndarray[Any, np.dtype[np.complex128]]
+IntArray = np.ndarray[Any, np.dtype[np.intp]]
 
 
 @dataclass(frozen=True, eq=False)
@@ -547,13 +548,15 @@ def _with_image(op: ElementOperator, f: _Factored, Y2: FloatArray, B: Any) -> _F
     P = np.asarray(W @ Y2)
     if f.w_blocks is None or W.shape[0] <= 2 * r:  # R is W Y itself
         return _Factored(phys, np.hstack([_plain_image(op, f), P]), None, None, damping)
-    # the image's T only when a later extension applies its reflectors (often none does)
-    P = _apply_q(tuple((o, V, _t_factor(V, t)) for o, V, t in f.w_blocks), P, transpose=True)
+    # the image's T only when a later extension applies its reflectors (often none does),
+    # then kept in place of τ (a block holds τ, 1-D, until then)
+    blocks = tuple((o, V, _t_factor(V, t) if t.ndim == 1 else t) for o, V, t in f.w_blocks)
+    P = _apply_q(blocks, P, transpose=True)
     qr, tau = _qr_tau(P[r1:])
     R = np.zeros((r, r))
     R[:r1, :r1], R[:r1, r1:] = f.R, P[:r1]
     R[r1:, r1:] = np.triu(qr[: Y2.shape[1]])
-    return _Factored(phys, R, f.y_blocks, (*f.w_blocks, (r1, qr, tau)), damping)
+    return _Factored(phys, R, f.y_blocks, (*blocks, (r1, qr, tau)), damping)
 
 
 def _plain_image(op: ElementOperator, f: _Factored) -> FloatArray:
@@ -626,6 +629,9 @@ class _SparseBasis:
     sig: FloatArray
     shapes: FloatArray
     lu: Any
+    #: the factored basis of span(shapes) with its projected damping, when the Rayleigh–Ritz
+    #: was on the Lanczos vectors alone: the damped projection extends it
+    factored: _Factored | None = None
 
 
 def _sparse_undamped(mats: SystemMatrices, k: int) -> _SparseBasis:
@@ -637,21 +643,20 @@ def _sparse_undamped(mats: SystemMatrices, k: int) -> _SparseBasis:
        (a null space of several free spins). k more random vectors, M-orthogonal to X, get
        two steps of subspace iteration with (C + sM)⁻¹M, which amplifies any missed
        direction below s by ≥ (λ_{k+1}/s)² ≫ 1/eps; a block method misses no multiplicity.
-    3. Rayleigh–Ritz on the factor: with Y an orthonormal basis of Lᵀ[X, X₂], the SVD of
-       W Y (3E × 2k, dense and small) gives the Ritz ω directly and their vectors. ω² is
-       never taken from C, so neither the ill-conditioned shifted solve nor squaring costs
+    3. Rayleigh–Ritz on the factor: with Y an orthonormal basis of LᵀX, the SVD of W Y
+       (3E × k, dense and small) gives the Ritz ω directly and their vectors. ω² is never
+       taken from C, so neither the ill-conditioned shifted solve nor squaring costs
        accuracy, and rigid modes are the singular values below :func:`rigid_threshold`,
-       as on the dense path.
+       as on the dense path. When span(X₂) holds a Ritz ω not above the largest of those
+       (a direction X missed) or couples to span(X) (:func:`_completion_apart`), or X is
+       not of full rank, the Rayleigh–Ritz is on Lᵀ[X, X₂] instead.
     """
     op = mats.operator
     n = op.n_dof
-    C = sp.csc_array(mats.C)
-    M = sp.csc_array(mats.M)
+    C, M = mats.C, mats.M
     top = float(np.max(C.diagonal() / M.diagonal())) if n else 0.0
     shift = SHIFT_FRACTION * top if top > 0 else 1.0
-    # SuperLU's default column order: a symmetric minimum-degree order was measured 7 %
-    # faster at 1000 bodies but 4 % slower at 4000
-    lu = spla.splu(sp.csc_array(C + shift * M))
+    lu = _factorised(sp.csr_array(C + shift * M))
     opinv = spla.LinearOperator((n, n), matvec=lu.solve, dtype=float)
     rng = np.random.default_rng(0)  # reproducible start vectors
     _, X = spla.eigsh(C, k=k, M=M, sigma=-shift, which="LM", OPinv=opinv, v0=rng.random(n))
@@ -666,10 +671,85 @@ def _sparse_undamped(mats: SystemMatrices, k: int) -> _SparseBasis:
             X2 -= X @ np.linalg.solve(gram, MX.T @ X2)
             if step == 0:  # after the last step the Rayleigh–Ritz QR orthonormalises
                 X2 = _q_of(*_qrt(X2))
-    f = _factored_basis(op, np.hstack([X, X2]))
+    f = _factored_basis(op, X, mats.B)
     sig, Z = _ritz(f)
+    reuse: _Factored | None = f
+    top = float(np.max(sig, initial=0.0))
+    if f.R.shape[1] < k or (X2.shape[1] and not _completion_apart(op, f, X2, top)):
+        f, reuse = _factored_basis(op, np.hstack([X, X2])), None
+        sig, Z = _ritz(f)
     order = np.argsort(sig, kind="stable")[:k]
-    return _SparseBasis(sig[order], _phys_times(f, Z[:, order]), lu)
+    return _SparseBasis(sig[order], _phys_times(f, Z[:, order]), lu, reuse)
+
+
+def _completion_apart(op: ElementOperator, f: _Factored, X2: FloatArray, top: float) -> bool:
+    """Whether the Rayleigh–Ritz on span(f.phys) alone (the Lanczos vectors, M-orthonormal,
+    largest Ritz ω ``top``, rad/s) gives the lowest Ritz pairs of span[f.phys, X2] (X2:
+    n × c, the completion). With Y₂ an orthonormal basis of LᵀX₂ ⊥ span(Y) (Cholesky QR
+    of the unit columns: a test needs no more), every Ritz ω² of span(X₂) (eigenvalues of
+    (W Y₂)ᵀ W Y₂, from the factor as the Rayleigh–Ritz itself) must exceed top² by 2e-6
+    of it beyond their rounding (20 eps of the largest; else X missed a direction), and
+    the coupling ‖(W Y)ᵀ W Y₂‖₂, which would turn the Ritz vectors by about its ratio to
+    the gap of ω², must be at most 1e-7 of that gap (their Rayleigh quotients then move
+    by ~1e-14: X holds eigenvectors to rounding; a Lanczos run that resolved them less
+    well fails this). Any doubt (Y₂ near rank-deficient) answers False: the caller then
+    runs the Rayleigh–Ritz on both."""
+    Y = _apply_blocks(op.mass_factor_t, np.hstack(f.phys))
+    Z = _unit_columns(_apply_blocks(op.mass_factor_t, X2))
+    Y2 = _unit_columns(Z - Y @ (Y.T @ Z))
+    try:
+        G = np.linalg.cholesky(Y2.T @ Y2)
+    except np.linalg.LinAlgError:
+        return False
+    if not np.min(np.diag(G)) > 1e-4:
+        return False
+    W = op.stiffness_factor(sparse=True)
+    P = np.asarray(W @ Y)
+    P2 = sla.solve_triangular(G, np.asarray(W @ Y2).T, lower=True).T  # W Y₂ G⁻ᵀ
+    q = np.linalg.eigvalsh(P2.T @ P2)
+    gap = float(q[0]) - 20 * np.finfo(float).eps * float(q[-1]) - top * top * (1.0 + 2e-6)
+    return bool(gap > 0 and np.linalg.norm(P.T @ P2, 2) <= 1e-7 * gap)
+
+
+#: C + sM is factorised by banded Cholesky (LAPACK dpbtrf) when its band, stored as
+#: (kd + 1) × n, holds at most this many times its nonzeros (a chain: 1.6), else by SuperLU
+BAND_FILL = 4.0
+
+
+@dataclass(frozen=True)
+class _BandedCholesky:
+    """Cholesky factor of a symmetric positive definite band matrix, LAPACK's upper band
+    storage ((kd + 1) × n, from dpbtrf); ``solve`` as SuperLU's (dpbtrs). On a chain
+    (kd = 11) it factorises ~10× and solves one vector ~4× faster than SuperLU, whose
+    per-call cost dominated the shift-invert Lanczos."""
+
+    factor: FloatArray
+
+    def solve(self, b: FloatArray) -> FloatArray:
+        """A⁻¹ b for b (n,) or (n × c)."""
+        x, info = dpbtrs(self.factor, b)
+        if info != 0:
+            raise np.linalg.LinAlgError(f"dpbtrs failed (info {info})")
+        return np.asarray(x)
+
+
+def _factorised(A: Any) -> Any:
+    """A factor of the symmetric positive definite A (CSR, n × n) with ``solve``: banded
+    Cholesky when A is banded enough in its own order (:data:`BAND_FILL`) and dpbtrf
+    succeeds, else SuperLU with its default column order (a symmetric minimum-degree order
+    was measured 7 % faster at 1000 bodies but 4 % slower at 4000). Only A's upper
+    triangle enters the banded factor (A is symmetric)."""
+    n = A.shape[0]
+    rows = np.repeat(np.arange(n), np.diff(A.indptr))
+    upper = A.indices >= rows
+    kd = int(np.max(A.indices[upper] - rows[upper], initial=0))
+    if (kd + 1) * n <= BAND_FILL * A.nnz:
+        band = np.zeros((kd + 1, n))
+        band[kd + rows[upper] - A.indices[upper], A.indices[upper]] = A.data[upper]
+        factor, info = dpbtrf(band, overwrite_ab=1)
+        if info == 0:
+            return _BandedCholesky(np.asarray(factor))
+    return spla.splu(sp.csc_array(A))
 
 
 def undamped_modes(
@@ -888,6 +968,8 @@ def _solve_real_lu(lu: Any, R: ComplexArray) -> ComplexArray:
 def _lu_solve(lu: Any, X: FloatArray) -> FloatArray:
     """SuperLU solves of X (n × c) in blocks of at most 20 columns: a wider block was
     measured slower than two of half its width (4000-body chain: 21 ms against 2 × 8 ms)."""
+    if isinstance(lu, _BandedCholesky):
+        return lu.solve(X)
     if X.shape[1] <= 20:
         return np.asarray(lu.solve(np.ascontiguousarray(X)))
     return np.hstack(
@@ -954,7 +1036,10 @@ def _sparse_projection(
     F = np.asarray(mats.B @ V)
     F -= mats.M @ (V @ (V.T @ F))  # no component along V (those are in the basis already)
     Y1 = _lu_solve(basis.lu, F)
-    f = _factored_basis(mats.operator, np.hstack([V, Y1]), mats.B)
+    if basis.factored is not None:  # span(V) already factored: extend it by Y1
+        f = _extended(mats.operator, basis.factored, Y1, mats.B)
+    else:
+        f = _factored_basis(mats.operator, np.hstack([V, Y1]), mats.B)
     old = _galerkin_on(mats, f, want, shapes=False)[0]
     K = _lu_solve(basis.lu, np.hstack([mats.M @ Y1, mats.B @ Y1]))
     p, wn, U, f = _projected(mats, f, K, want)
@@ -972,7 +1057,15 @@ def _sparse_projection(
         X = np.hstack(parts)
         refined += bad.size
         old = p
-        p, wn, U, f = _projected(mats, f, np.hstack([X.real, X.imag]), want)
+        Xr = np.hstack([X.real, X.imag])
+        step = _near_refined(mats, f, Xr, p, near) if bad.size == 0 else None
+        if step is not None:  # only the near roots change; the others stay accepted
+            f, q, Uq = step
+            p, U = p.copy(), U.copy()
+            p[near], U[:, near], wn = q, Uq, np.abs(p)
+            change[near], res[near] = _relative_change(q, old), backward_errors(mats, q, Uq, norms)
+            continue
+        p, wn, U, f = _projected(mats, f, Xr, want)
         change, res = _relative_change(p, old), backward_errors(mats, p, U, norms)
     if p.size == 0 or np.any(change > ROOT_TOL) or np.any(res > RESIDUAL_TOL):
         return None
@@ -1003,16 +1096,10 @@ def _galerkin_on(
     """:func:`_galerkin` on span(f.phys) (M-orthonormal, n × r); with ``n_roots`` only
     the entries holding the lowest n_roots roots, whose shapes alone are formed (n × m;
     with ``shapes=False`` none, n × 0)."""
-    op = mats.operator
-    if f.damping is None:
-        raise ValueError("the basis carries no projected damping")
-    sig, Z = _ritz(f)
-    rigid = sig <= rigid_threshold(op)
-    lam = np.where(rigid, 0.0, sig) ** 2
-    D = Z.T @ f.damping @ Z
+    lam, D, Z, rigid = _ritz_quadratic(mats.operator, f)
     found = None
     if n_roots is not None and not rigid.any():
-        found = _lowest_elastic(0.5 * (D + D.T), lam, n_roots, shapes)
+        found = _lowest_elastic(D, lam, n_roots, shapes)
     if found is None:
         p, wn, Zd = exact_dense(D, lam, np.eye(lam.size), rigid)
         p, wn, Zd = _lowest_roots(p, wn, Zd, n_roots)
@@ -1023,6 +1110,69 @@ def _galerkin_on(
     G = Z @ Zd  # shapes L⁻ᵀ Y G, formed from the real and imaginary parts (real products)
     U = _phys_times(f, np.hstack([G.real, G.imag]))
     return p, wn, np.asarray(U[:, : G.shape[1]] + 1j * U[:, G.shape[1] :])
+
+
+def _ritz_quadratic(
+    op: ElementOperator, f: _Factored
+) -> tuple[FloatArray, FloatArray, FloatArray, np.ndarray[Any, np.dtype[np.bool_]]]:
+    """The projected quadratic (p² I + p D + Λ) z = 0 on span(f.phys) in its undamped Ritz
+    coordinates: Λ = diag(lam) (rad²/s², 0 for a rigid Ritz value), D symmetric (1/s),
+    the Ritz coordinates Z (r × r, :func:`_ritz`) and the rigid mask."""
+    if f.damping is None:
+        raise ValueError("the basis carries no projected damping")
+    sig, Z = _ritz(f)
+    rigid = sig <= rigid_threshold(op)
+    lam = np.where(rigid, 0.0, sig) ** 2
+    D = Z.T @ f.damping @ Z
+    return lam, 0.5 * (D + D.T), Z, rigid
+
+
+def _near_refined(
+    mats: SystemMatrices, f: _Factored, X: FloatArray, p: ComplexArray, near: IntArray
+) -> tuple[_Factored, ComplexArray, ComplexArray] | None:
+    """The roots p[near] (1/s) alone, refined in span(f.phys) extended by X (n × c,
+    physical: their preconditioned residuals), each by :func:`_refined_roots` from its
+    current value instead of all roots of the projected problem; the extended basis, the
+    roots and their shapes (n × len(near)). None when the projection has a rigid Ritz
+    value or a refined root comes within ISOLATED_TOL·|p| of another root (two roots may
+    then have converged to one): the caller projects as a whole."""
+    f = _extended(mats.operator, f, X, mats.B)
+    lam, D, Z, rigid = _ritz_quadratic(mats.operator, f)
+    if rigid.any():
+        return None
+    try:
+        q, z = _refined_roots(D, lam, p[near])
+    except np.linalg.LinAlgError:  # a root exact to the last bit: Q(p) singular
+        return None
+    others = np.concatenate([np.delete(p, near), q])
+    gap = np.partition(np.abs(others[None, :] - q[:, None]), 1, axis=1)[:, 1]
+    if not np.all(np.isfinite(q)) or np.any(gap <= ISOLATED_TOL * np.abs(q)):
+        return None
+    G = Z @ z
+    U = _phys_times(f, np.hstack([G.real, G.imag]))
+    return f, q, np.asarray(U[:, : q.size] + 1j * U[:, q.size :])
+
+
+def _refined_roots(
+    D: FloatArray, lam: FloatArray, p0: ComplexArray
+) -> tuple[ComplexArray, ComplexArray]:
+    """The roots of (p² I + p D + Λ) z = 0 nearest p0 (1/s, each close to an isolated
+    root) and their z (m × s): twice a vector by inverse iteration at the current value
+    (:func:`_null_vectors`), then the root by the two-sided Rayleigh functional zᵀQ(p)z = 0
+    (Q is complex symmetric, so zᵀ is the left vector and the root's error is quadratic
+    in the vector's), the root of that scalar quadratic nearest the current value."""
+    p = p0
+    for _ in range(2):
+        z = _null_vectors(D, lam, p)
+        a = np.einsum("is,is->s", z, z)
+        b = np.einsum("is,ij,js->s", z, D, z)
+        c = np.einsum("is,i,is->s", z, lam, z)
+        root = np.sqrt(b * b - 4 * a * c)
+        root = np.where(np.abs(b + root) >= np.abs(b - root), root, -root)
+        q = -0.5 * (b + root)  # the two roots q / a and c / q, without cancellation
+        r1, r2 = q / a, c / q
+        p = np.where(np.abs(r1 - p) <= np.abs(r2 - p), r1, r2)
+    return p, z
 
 
 #: :func:`_lowest_elastic` forms a root's vector by inverse iteration only when no other
