@@ -624,7 +624,8 @@ def _ritz(f: _Factored) -> tuple[FloatArray, FloatArray]:
 @dataclass(frozen=True)
 class _SparseBasis:
     """The sparse undamped solution and what the damped projection reuses: ``sig`` (k,) Ritz
-    ω (rad/s), ``shapes`` (n × k, mass-normalised), ``lu`` the SuperLU factor of C + sM."""
+    ω (rad/s), ``shapes`` (n × k, mass-normalised), ``lu`` the factor of C + sM (banded
+    Cholesky or SuperLU, :func:`_factorised`)."""
 
     sig: FloatArray
     shapes: FloatArray
@@ -966,8 +967,9 @@ def _solve_real_lu(lu: Any, R: ComplexArray) -> ComplexArray:
 
 
 def _lu_solve(lu: Any, X: FloatArray) -> FloatArray:
-    """SuperLU solves of X (n × c) in blocks of at most 20 columns: a wider block was
-    measured slower than two of half its width (4000-body chain: 21 ms against 2 × 8 ms)."""
+    """Solves of X (n × c) with the factor of C + sM: a banded Cholesky one at once, SuperLU
+    in blocks of at most 20 columns (a wider block was measured slower than two of half
+    its width, 4000-body chain: 21 ms against 2 × 8 ms)."""
     if isinstance(lu, _BandedCholesky):
         return lu.solve(X)
     if X.shape[1] <= 20:
@@ -1030,7 +1032,9 @@ def _sparse_projection(
     faster than their vectors, so the change bounds the error left) and its pair's backward
     error is ≤ RESIDUAL_TOL. Other roots get inverse iteration at the root (an LU of the
     n × n Q(p)), up to REFINE_ROUNDS times; in the first round those that moved by at
-    most NEAR_TOL get their preconditioned residual again instead.
+    most NEAR_TOL get their preconditioned residual again instead, and when they are the
+    only ones, only they are found again in the extended basis (:func:`_near_refined`),
+    the others kept as accepted.
     """
     want = 2 * int(np.count_nonzero(~rigid))
     F = np.asarray(mats.B @ V)

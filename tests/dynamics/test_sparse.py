@@ -138,3 +138,108 @@ def test_householder_t_and_q_equal_lapack():
         np.testing.assert_allclose(Q, Q_ref, atol=1e-14)
         np.testing.assert_allclose(Q.T @ Q, np.eye(Y.shape[1]), atol=1e-14)
         np.testing.assert_allclose(Q @ np.triu(qr[: Y.shape[1]]), Y, atol=1e-13)
+
+
+@pytest.mark.parametrize(("bodies", "damping", "modes"), [(40, 50.0, 4), (60, 1e3, 6)])
+def test_roots_that_narrowly_miss_are_refined_alone_and_equal_dense(
+    monkeypatch, bodies: int, damping: float, modes: int
+):
+    """After the second projection some roots miss the check but moved by at most NEAR_TOL:
+    the basis is extended by their preconditioned residuals and only they are found again
+    (_near_refined), the others kept; every root still equals the dense exact solver's."""
+    used = []
+    real = modal._near_refined
+
+    def spy(*args):
+        out = real(*args)
+        used.append(out is not None)
+        return out
+
+    monkeypatch.setattr(modal, "_near_refined", spy)
+    check = _agree_with_dense(chain(bodies, damping=damping), modes=modes)
+    assert used == [True] and check.path == "projection" and check.refined == 0
+
+
+def test_refined_roots_equal_dgeev_from_nearby_starts():
+    """Inverse iteration and the two-sided Rayleigh functional, from roots 1e-8 off, give
+    the projected quadratic's roots (dgeev's) and vectors at the rounding of Q(p)."""
+    rng = np.random.default_rng(5)
+    m = 30
+    lam = np.sort(np.logspace(-4, 6, m) * (1 + 0.1 * rng.random(m)))
+    F = rng.standard_normal((m, m))
+    D = 0.01 * (F @ F.T) / m
+    ref_p, _, _ = modal.exact_dense(D, lam, np.eye(m), np.zeros(m, dtype=bool))
+    ref_p, _, _ = modal._lowest_roots(ref_p, np.abs(ref_p), np.zeros((m, ref_p.size)), 20)
+    start = ref_p * (1 + 1e-8 * np.exp(2j * np.pi * rng.random(ref_p.size)))
+    p, Z = modal._refined_roots(D, lam, start)
+    np.testing.assert_allclose(p, ref_p, rtol=1e-12)
+    Q = p[:, None, None] ** 2 * np.eye(m) + p[:, None, None] * D + np.diag(lam)
+    residual = np.linalg.norm(np.einsum("kij,jk->ik", Q, Z), axis=0)
+    scale = (np.abs(p) ** 2 + np.abs(p) * np.linalg.norm(D, 2) + lam.max()) * np.linalg.norm(
+        Z, axis=0
+    )
+    assert np.max(residual / scale) < 1e-14
+
+
+def test_banded_cholesky_solves_as_superlu_and_falls_back():
+    """A chain's C + sM (half-bandwidth 11) is factorised by dpbtrf; its solves are
+    backward stable like SuperLU's, for one vector and a block. A matrix whose band is
+    wide (one row and column coupled to all) or that is not positive definite gets
+    SuperLU."""
+    import scipy.sparse as sp
+    from scipy.sparse.linalg import splu
+
+    from app.dynamics import assemble
+
+    mats = assemble(chain(30), sparse=True)
+    shift = modal.SHIFT_FRACTION * float(np.max(mats.C.diagonal() / mats.M.diagonal()))
+    A = sp.csr_array(mats.C + shift * mats.M)
+    lu = modal._factorised(A)
+    assert isinstance(lu, modal._BandedCholesky)
+    rng = np.random.default_rng(6)
+    superlu = splu(sp.csc_array(A))
+    for b in (rng.standard_normal(A.shape[0]), rng.standard_normal((A.shape[0], 7))):
+        for x in (lu.solve(b), superlu.solve(b)):
+            assert x.shape == b.shape
+            r = np.linalg.norm(A @ x - b) / (modal._norm_1(A) * np.linalg.norm(x))
+            assert r < 1e-15
+        block = modal._lu_solve(lu, b.reshape(b.shape[0], -1))
+        np.testing.assert_allclose(block.ravel(), lu.solve(b).ravel())
+    n = 200
+    arrow = sp.lil_array(sp.identity(n) * 4.0)
+    arrow[0, 1:] = 0.01
+    arrow[1:, 0] = 0.01
+    assert not isinstance(modal._factorised(sp.csr_array(arrow)), modal._BandedCholesky)
+    indefinite = sp.csr_array(sp.diags([np.r_[1.0, -1.0, np.ones(n - 2)]], [0]))
+    assert not isinstance(modal._factorised(indefinite), modal._BandedCholesky)
+
+
+def test_rayleigh_ritz_on_the_lanczos_vectors_alone_equals_the_whole(monkeypatch):
+    """When the completion stays apart (_completion_apart), the Rayleigh–Ritz on the
+    Lanczos vectors alone gives the same modes and damped roots as on both blocks."""
+    from app.dynamics import assemble
+
+    machine = chain(40)
+    alone = modal_analysis(machine, modes=20, solver="sparse")
+    assert modal._sparse_undamped(assemble(machine, sparse=True), 20).factored is not None
+    monkeypatch.setattr(modal, "_completion_apart", lambda *args: False)
+    whole = modal_analysis(machine, modes=20, solver="sparse")
+    np.testing.assert_allclose(alone.omega, whole.omega, rtol=1e-12)
+    dots = np.abs(np.sum(alone.shapes * (alone.mass @ whole.shapes), axis=0))
+    np.testing.assert_allclose(dots, 1.0, rtol=1e-10)
+    np.testing.assert_allclose(alone.eigenvalues, whole.eigenvalues, rtol=1e-10)
+
+
+def test_a_missed_direction_fails_the_completion_test():
+    """The Lanczos vectors without the 10th mode, and that mode in the completion: its
+    Ritz ω lies below the largest of the others, so the whole Rayleigh–Ritz must run."""
+    from app.dynamics import assemble
+
+    mats = assemble(chain(30), sparse=True)
+    _, V, _ = modal.dense_undamped_modes(mats.operator)
+    op = mats.operator
+    keep = [j for j in range(21) if j != 9]
+    f = modal._factored_basis(op, V[:, keep], mats.B)
+    top = float(np.max(modal._ritz(f)[0]))
+    assert not modal._completion_apart(op, f, V[:, [9, *range(21, 30)]], top)
+    assert modal._completion_apart(op, f, V[:, 21:30], top)
