@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import sqlite3
+import threading
 
 import pytest
 from sqlalchemy import event
@@ -27,7 +28,13 @@ def test_get_reads_machine_and_definition_in_one_statement(client):
     commit (the lost-update campaign of tests/db/test_concurrency.py checks it under load)."""
     statements: list[str] = []
     engine = client.app.state.engine
-    listener = lambda *args: statements.append(args[2])  # noqa: E731
+
+    def listener(*args: object) -> None:
+        # the app's own loops (the webhook outbox "webhook-N", the jobs' "job-…") read
+        # the same engine on their own threads, at any moment: not the request's reads
+        if not threading.current_thread().name.startswith(("webhook-", "job-")):
+            statements.append(str(args[2]))
+
     event.listen(engine, "before_cursor_execute", listener)
     try:
         r = client.get("/api/machines/1")
