@@ -10,6 +10,7 @@ import pytest
 import schemathesis
 from fastapi import FastAPI
 from hypothesis import HealthCheck, settings
+from schemathesis.python.asgi import ASGIClient
 from schemathesis.specs.openapi.checks import negative_data_rejection, positive_data_acceptance
 
 from app.config import Settings
@@ -49,6 +50,16 @@ def auth_headers(fuzz_app) -> dict[str, str]:
     return {"Authorization": f"Bearer {secret}"}
 
 
+@pytest.fixture(scope="module")
+def asgi_session(fuzz_app) -> ASGIClient:
+    """One in-process client for every case instead of a new one each (schemathesis's
+    default), blind to proxy variables (requests read them from the environment on every
+    call): the three tests' CPU went from 127 to 79 s, the cases unchanged."""
+    session = ASGIClient(fuzz_app)
+    session.trust_env = False
+    return session
+
+
 @pytest.fixture(autouse=True)
 def node_id_for_schemathesis(request: pytest.FixtureRequest) -> None:
     """schemathesis 4's lazy loader reads and rewrites ``node._nodeid`` (to name each
@@ -71,7 +82,7 @@ FUZZ = settings(
 )
 
 
-def check(case, auth_headers) -> None:
+def check(case, auth_headers, session: ASGIClient) -> None:
     # every default check (not_a_server_error, status_code_conformance,
     # response_schema_conformance, content_type_conformance, response_headers_conformance,
     # negative_data_rejection, unsupported_method, …) except positive_data_acceptance: a
@@ -79,7 +90,8 @@ def check(case, auth_headers) -> None:
     # of this machine, a positive-definite inertia, f_max > f_min) and is rightly a 422.
     # A 413 (a generated body over MAX_REQUEST_BYTES, refused before it is read) is a
     # rejection too, though not one of the statuses negative_data_rejection expects.
-    response = case.call(headers=auth_headers)
+    session.cookies.clear()  # each case on its own, as with a fresh client
+    response = case.call(headers=auth_headers, session=session)
     excluded = [positive_data_acceptance]
     if response.status_code == 413:
         excluded.append(negative_data_rejection)
@@ -89,19 +101,19 @@ def check(case, auth_headers) -> None:
 @pytest.mark.slow  # about 20 s each (MAX_EXAMPLES)
 @schema.include(path_regex=INLINE).parametrize()
 @FUZZ
-def test_every_inline_analysis(case, auth_headers):
-    check(case, auth_headers)
+def test_every_inline_analysis(case, auth_headers, asgi_session):
+    check(case, auth_headers, asgi_session)
 
 
 @pytest.mark.slow
 @schema.include(path_regex=STORED).parametrize()
 @FUZZ
-def test_every_operation_of_a_stored_machine(case, auth_headers):
-    check(case, auth_headers)
+def test_every_operation_of_a_stored_machine(case, auth_headers, asgi_session):
+    check(case, auth_headers, asgi_session)
 
 
 @pytest.mark.slow
 @schema.exclude(path_regex=f"{INLINE}|{STORED}").parametrize()
 @FUZZ
-def test_every_other_operation(case, auth_headers):
-    check(case, auth_headers)
+def test_every_other_operation(case, auth_headers, asgi_session):
+    check(case, auth_headers, asgi_session)
