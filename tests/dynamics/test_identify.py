@@ -641,3 +641,19 @@ def test_a_pole_matching_no_model_mode_is_not_matched(fd3, spurious):
     else:
         assert report.not_matched == []
     assert len(report.residuals) == 6
+
+
+@settings(max_examples=60, deadline=None)
+@given(q=st.floats(0.001, 0.999), dof=st.integers(1, 400))
+def test_chi2_quantile_and_tail_are_scipy_stats(q, dof):
+    """The χ² quantile and tail the fit's test and intervals use (from scipy.special, to
+    keep scipy.stats out of every start) equal scipy.stats.chi2's to 1e-12 relative: the
+    same special functions, so only rounding may differ."""
+    from scipy.stats import chi2
+
+    from app.dynamics.identify import _chi2_ppf, chdtrc, chdtri
+
+    assert _chi2_ppf(q, dof) == pytest.approx(float(chi2.ppf(q, dof)), rel=1e-12)
+    assert float(chdtri(dof, q)) == pytest.approx(float(chi2.isf(q, dof)), rel=1e-12)
+    x = float(chi2.ppf(q, dof))
+    assert float(chdtrc(dof, x)) == pytest.approx(float(chi2.sf(x, dof)), rel=1e-12)
