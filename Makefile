@@ -55,18 +55,8 @@ PYTEST = $(BIN)/python -m pytest -n $(WORKERS) --dist loadgroup --durations=15 $
 # pytest exits 5 when it collects no test: that is a failure here, not a pass
 NO_TESTS = rc=$$?; if [ $$rc -eq 5 ]; then echo "pytest ran no tests" >&2; exit 1; fi; exit $$rc
 
-# lint runs beside the suite at the lowest priority (nice 19), its output shown after the
-# suite's: an idle CI run leaves about a third of the two cores unused (16.5 CPU minutes
-# in 12.3), where lint's ~28 CPU seconds fit without taking the suite's; a lint failure
-# still fails the target
-LINT_LOG := test-artifacts/lint.log
-test: $(STAMP)
-	@mkdir -p $(dir $(LINT_LOG))
-	@nice -n 19 $(MAKE) --no-print-directory lint > $(LINT_LOG) 2>&1 & lint=$$!; \
-	$(MAKE) --no-print-directory $(AXE) && $(PYTEST); rc=$$?; \
-	wait $$lint; lint_rc=$$?; cat $(LINT_LOG); \
-	if [ $$lint_rc -ne 0 ]; then echo "lint failed" >&2; exit $$lint_rc; fi; \
-	if [ $$rc -eq 5 ]; then echo "pytest ran no tests" >&2; exit 1; fi; exit $$rc
+test: lint $(AXE)
+	$(PYTEST); $(NO_TESTS)
 
 # the inner loop: no browser, no PostgreSQL, nothing slow (about 2 minutes)
 test-fast: $(STAMP)
