@@ -7,6 +7,18 @@ from app.dynamics import modal, modal_analysis
 from app.dynamics.examples import chain
 
 
+def _largest_backward_error(D, lam, p, Z) -> float:
+    """The largest ‖Q(p)z‖ / ((|p|² + |p|‖D‖ + max Λ)‖z‖) of the projected quadratic
+    Q(p) = p² I + p D + diag(lam) over the roots p and columns z of Z."""
+    m = lam.size
+    Q = p[:, None, None] ** 2 * np.eye(m) + p[:, None, None] * D + np.diag(lam)
+    residual = np.linalg.norm(np.einsum("kij,jk->ik", Q, Z), axis=0)
+    scale = (np.abs(p) ** 2 + np.abs(p) * np.linalg.norm(D, 2) + lam.max()) * np.linalg.norm(
+        Z, axis=0
+    )
+    return float(np.max(residual / scale))
+
+
 def test_chain_sparse_matches_dense():
     machine = chain(40)  # 240 DOF: dense is still cheap
     dense = modal_analysis(machine, modes=20, solver="dense")
@@ -99,12 +111,7 @@ def test_wanted_roots_and_vectors_of_the_projected_problem_equal_dgeev():
     ref_p, _, ref_Z = modal.exact_dense(D, lam, np.eye(m), np.zeros(m, dtype=bool))
     ref_p, _, ref_Z = modal._lowest_roots(ref_p, np.abs(ref_p), ref_Z, 20)
     np.testing.assert_allclose(p, ref_p, rtol=1e-12)
-    Q = p[:, None, None] ** 2 * np.eye(m) + p[:, None, None] * D + np.diag(lam)
-    residual = np.linalg.norm(np.einsum("kij,jk->ik", Q, Z), axis=0)
-    scale = (np.abs(p) ** 2 + np.abs(p) * np.linalg.norm(D, 2) + lam.max()) * np.linalg.norm(
-        Z, axis=0
-    )
-    assert np.max(residual / scale) < 1e-14
+    assert _largest_backward_error(D, lam, p, Z) < 1e-14
     # the same directions as dgeev's (both scaled to a largest component 1)
     overlap = np.abs(np.sum(np.conj(ref_Z) * Z, axis=0))
     np.testing.assert_allclose(overlap, np.sum(np.abs(ref_Z) ** 2, axis=0), rtol=1e-8)
@@ -173,12 +180,7 @@ def test_refined_roots_equal_dgeev_from_nearby_starts():
     start = ref_p * (1 + 1e-8 * np.exp(2j * np.pi * rng.random(ref_p.size)))
     p, Z = modal._refined_roots(D, lam, start)
     np.testing.assert_allclose(p, ref_p, rtol=1e-12)
-    Q = p[:, None, None] ** 2 * np.eye(m) + p[:, None, None] * D + np.diag(lam)
-    residual = np.linalg.norm(np.einsum("kij,jk->ik", Q, Z), axis=0)
-    scale = (np.abs(p) ** 2 + np.abs(p) * np.linalg.norm(D, 2) + lam.max()) * np.linalg.norm(
-        Z, axis=0
-    )
-    assert np.max(residual / scale) < 1e-14
+    assert _largest_backward_error(D, lam, p, Z) < 1e-14
 
 
 def test_banded_cholesky_solves_as_superlu_and_falls_back():
