@@ -127,10 +127,16 @@ def _modes(M: np.ndarray, C: np.ndarray, K: np.ndarray) -> tuple[np.ndarray, np.
 
 
 def _envelope(mag: np.ndarray, f: np.ndarray, rel: float = 0.05) -> np.ndarray:
-    out = np.empty_like(mag)
-    for k, fk in enumerate(f):
-        lo, hi = np.searchsorted(f, fk * (1 - rel)), np.searchsorted(f, fk * (1 + rel), "right")
-        out[k] = mag[lo:hi].max()
+    """The largest of ``mag`` (… × lines) within ±``rel`` of each line's frequency, along
+    the last axis: one reduceat over every window instead of a loop over the lines (the
+    long test's 81 FRFs × 18 177 lines took 12 s that way)."""
+    lo = np.searchsorted(f, f * (1 - rel))
+    hi = np.searchsorted(f, f * (1 + rel), "right")
+    # reduceat's even entries reduce [lo, hi), a non-empty window (it holds its own line);
+    # a padding line lets hi be the last line's end
+    pad = np.full((*mag.shape[:-1], 1), -np.inf)
+    bounds = np.column_stack([lo, hi]).ravel()
+    out: np.ndarray = np.maximum.reduceat(np.concatenate([mag, pad], -1), bounds, -1)[..., ::2]
     return out
 
 
@@ -160,9 +166,7 @@ def impact_test(
         H[:, :, k] = -(wk**2) * (out @ X)
     rng = np.random.default_rng(seed)
     mag = np.abs(H)
-    env = np.array(
-        [[_envelope(mag[i, j], f) for j in range(H.shape[1])] for i in range(H.shape[0])]
-    )
+    env = _envelope(mag, f)
     sigma = noise * np.sqrt(mag**2 + (floor * env) ** 2)
     z = (rng.standard_normal(H.shape) + 1j * rng.standard_normal(H.shape)) / np.sqrt(2)
     coherence = 1.0 / (1.0 + 2 * averages * (sigma / np.maximum(mag, 1e-300)) ** 2)
@@ -189,8 +193,6 @@ def triaxial(data: dict[str, Any]) -> list[str]:
 def write_uff58(path: Path, test: Test) -> None:
     """The FRFs (function type 4, accelerance: ordinate 12 over force 13) and their
     coherence (function type 6) as UFF58 with pyuff's writer."""
-    path.write_bytes(b"")  # pyuff's "overwrite" truncates again after a binary header
-    uff = pyuff.UFF(str(path))
     steps = np.diff(test.frequency_hz)
     even = int(np.allclose(steps, steps[0], rtol=1e-9, atol=0))
     sets = []
@@ -214,7 +216,21 @@ def write_uff58(path: Path, test: Test) -> None:
                         abscissa_spacing=even,
                     )
                 )
-    uff.write_sets(sets, mode="add")
+    _write_sets(path, sets)
+
+
+def _write_sets(path: Path, sets: list[dict[str, Any]]) -> None:
+    """pyuff's ``write_sets(sets, mode="add")`` on a new file ``path``, the same bytes:
+    each set is written alone to a scratch file, appended to ``path``. pyuff re-reads the
+    whole file after each set it adds (``refresh``), which made the long test's 162 sets
+    (37 MB) 8 s of re-reading."""
+    part = path.with_name(f"{path.name}.part")
+    with path.open("wb") as out:
+        for dset in sets:
+            part.write_bytes(b"")  # pyuff's "overwrite" truncates again after a binary header
+            pyuff.UFF(str(part)).write_sets(dset, mode="add")
+            out.write(part.read_bytes())
+    part.unlink()
 
 
 #: The long test's references and its estimate's model order (tests that must see a job's
