@@ -44,6 +44,31 @@ def create_key(
     return out.stdout.strip()
 
 
+def key_on(url: str, role: str = "admin", name: str = "tests") -> str:
+    """A key made in this process on the migrated database ``url``, as the CLI makes it:
+    without the CLI's process (its import of the app and its migration were about 2.5 s
+    of each key). Tests of the CLI itself use :func:`create_key`."""
+    from app.admin import CLI_ACTOR
+    from app.db.session import make_engine, make_session_factory
+    from app.services import auth
+
+    engine = make_engine(url)
+    try:
+        with make_session_factory(engine)() as session:
+            return auth.create_key(session, name, role, CLI_ACTOR)[1]  # type: ignore[arg-type]
+    finally:
+        engine.dispose()
+
+
+def seeded_with_key(database: Path, role: str = "admin", name: str = "tests") -> str:
+    """``database``, a copy of the tests' migrated, FD-3-seeded SQLite template (what a
+    first start makes of an empty file), and a key on it (:func:`key_on`)."""
+    from tests.conftest import copy_template
+
+    copy_template(database)
+    return key_on(f"sqlite:///{database}", role, name)
+
+
 def start_server(
     database: Path,
     workers: int = 1,

@@ -16,7 +16,7 @@ import httpx
 import pytest
 
 from .. import fd3_impact
-from ..live_server import create_key, live_server
+from ..live_server import live_server, seeded_with_key
 
 ARTIFACTS = Path(__file__).resolve().parents[2] / "test-artifacts"
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
@@ -29,8 +29,9 @@ def ui_database(tmp_path_factory) -> Path:
 
 @pytest.fixture(scope="session")
 def admin_key(ui_database) -> str:
-    """An admin key made by the CLI before the server starts."""
-    return create_key(ui_database, "admin", "browser tests")
+    """An admin key on the server's database, made before the server starts (on a copy of
+    the migrated, FD-3-seeded template)."""
+    return seeded_with_key(ui_database, "admin", "browser tests")
 
 
 @pytest.fixture(scope="session")

@@ -9,7 +9,7 @@ import re
 import httpx
 from playwright.sync_api import expect
 
-from ..live_server import create_key, healthy, start_server, stop_server, wait_until
+from ..live_server import healthy, seeded_with_key, start_server, stop_server, wait_until
 from .conftest import ARTIFACTS, open_view, signed_in_context, wait_chart, wait_ready
 
 STALE = re.compile(r"(^|\s)stale(\s|$)")
@@ -112,7 +112,7 @@ def test_validation_problems_are_numbered_by_row_with_a_hint(page, server, machi
 
 def test_views_recover_after_an_outage_without_a_reload(browser, tmp_path):
     database = tmp_path / "outage.db"
-    key = create_key(database, "admin", "outage test")
+    key = seeded_with_key(database, "admin", "outage test")
     proc, base = start_server(database)
     try:
         wait_until(lambda: healthy(base), proc, "the server answered")

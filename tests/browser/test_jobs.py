@@ -21,7 +21,7 @@ from typing import Any
 import httpx
 import pytest
 
-from ..live_server import create_key, live_server
+from ..live_server import live_server, seeded_with_key
 from .conftest import signed_in_context, wait_ready, watch_errors
 
 #: a job may queue behind another and a worker's start-up on a loaded machine, ms
@@ -55,7 +55,7 @@ def job_server(tmp_path_factory) -> Iterator[tuple[str, str]]:
     """A server whose analyses above a cost of 5e6 answer 202 (FD-3's zones, 7e6; not its
     unbalance response, 3.5e6), and an admin key."""
     db: Path = tmp_path_factory.mktemp("ui-jobs") / "jobs.db"
-    key = create_key(db, "admin", "browser job tests")
+    key = seeded_with_key(db, "admin", "browser job tests")
     with live_server(db, env={"JOB_SYNC_MAX_COST": "5e6"}) as srv:
         yield srv.base, key
 

@@ -5,13 +5,13 @@ from __future__ import annotations
 import pytest
 
 from tests.edit_campaign import run_edits, verify
-from tests.live_server import create_key, live_server
+from tests.live_server import live_server, seeded_with_key
 
 
 @pytest.mark.slow  # a campaign of edits on a two-worker server (about two minutes under load)
 def test_eight_editors_on_two_workers_lose_no_update(tmp_path):
     db = tmp_path / "edits.db"
-    auth = {"Authorization": f"Bearer {create_key(db, 'engineer', 'editors')}"}
+    auth = {"Authorization": f"Bearer {seeded_with_key(db, 'engineer', 'editors')}"}
     with live_server(db, workers=2) as server:
         # bounded: 10 s, or 25 accepted edits per client
         run = run_edits(server.base, 1, clients=8, seconds=10.0, max_edits=25, headers=auth)

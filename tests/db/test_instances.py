@@ -8,13 +8,13 @@ from sqlalchemy import create_engine, func, select, update
 
 from app.db.models import CacheRow
 from tests.edit_campaign import run_edits, verify
-from tests.live_server import create_key, live_server
+from tests.live_server import key_on, live_server
 from tests.pg_server import TEMPLATE
 
 
 def test_two_instances_on_postgresql_lose_no_update(pg, tmp_path):
     with pg.database(TEMPLATE) as url:
-        auth = {"Authorization": f"Bearer {create_key(tmp_path / 'k.db', 'engineer', url=url)}"}
+        auth = {"Authorization": f"Bearer {key_on(url, 'engineer')}"}
         env = {"DATABASE_URL": url}
         with (
             live_server(tmp_path / "a.db", env=env) as a,
@@ -43,7 +43,7 @@ def test_two_instances_on_postgresql_lose_no_update(pg, tmp_path):
 
 def test_an_analysis_computed_on_one_instance_is_a_hit_on_the_other(pg, tmp_path):
     with pg.database(TEMPLATE) as url:
-        auth = {"Authorization": f"Bearer {create_key(tmp_path / 'k.db', 'viewer', url=url)}"}
+        auth = {"Authorization": f"Bearer {key_on(url, 'viewer')}"}
         env = {"DATABASE_URL": url}
         engine = create_engine(url)
         try:

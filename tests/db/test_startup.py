@@ -15,9 +15,9 @@ from app.db.migrate import alembic_config
 from app.db.models import MachineRow, MeasurementRow, SnapshotRow
 from app.services.demo import HISTORY
 from tests.live_server import (
-    create_key,
     database_state,
     healthy,
+    key_on,
     start_server,
     startup_steps,
     stop_server,
@@ -30,9 +30,9 @@ REVISIONS = [s.revision for s in reversed(list(SCRIPTS.walk_revisions()))]  # ba
 
 
 def _key(db, url: str | None = None) -> dict[str, str]:
-    """A viewer key made after the start-ups (the CLI migrates first: made before, it would
-    have done the first start's work itself)."""
-    return {"Authorization": f"Bearer {create_key(db, 'viewer', 'startup', url=url)}"}
+    """A viewer key made after the start-ups, on the database they migrated (made before,
+    its migration would have done the first start's work itself)."""
+    return {"Authorization": f"Bearer {key_on(url or f'sqlite:///{db}', 'viewer', 'startup')}"}
 
 
 @pytest.mark.slow  # several server processes started at once (about two minutes under load)
