@@ -6,6 +6,8 @@ Bounded to about a minute of the suite: MAX_EXAMPLES examples per operation, pos
 that delete can remove FD-3 mid-run, after which the others answer 404 (documented).
 """
 
+from collections.abc import Iterator
+
 import pytest
 import schemathesis
 from fastapi import FastAPI
@@ -25,10 +27,18 @@ MAX_EXAMPLES = 10
 
 
 @pytest.fixture(scope="module")
-def fuzz_app(tmp_path_factory) -> FastAPI:
-    """The app on a fresh copy of the migrated, FD-3-seeded template."""
+def fuzz_app(tmp_path_factory) -> Iterator[FastAPI]:
+    """The app on a fresh copy of the migrated, FD-3-seeded template. One job at a time:
+    the fuzzing checks the 202 answers (and the 429 of a job over the cap), not the jobs'
+    work, and some 300 cases ask for a job (the documented example of ``Prefer`` is
+    respond-async); with ten at once their work took 20–30 s of CPU beside the suite's
+    other tests. Its jobs are stopped when the module ends (the ASGI client runs no
+    lifespan)."""
     db = copy_template(tmp_path_factory.mktemp("schemathesis") / "fuzz.db")
-    return create_app(Settings(database_url=f"sqlite:///{db}", seed_demo_history=False))
+    settings = Settings(database_url=f"sqlite:///{db}", seed_demo_history=False, job_max_per_key=1)
+    app = create_app(settings)
+    yield app
+    app.state.jobs.close()
 
 
 @pytest.fixture(scope="module")
