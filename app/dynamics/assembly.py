@@ -97,6 +97,19 @@ class ElementOperator:
         return Lt
 
     @cached_property
+    def mass_factor_csr(self) -> tuple[Any, Any]:
+        """L and Lᵀ (M = L Lᵀ, block-diagonal Cholesky per body) as CSR, read-only."""
+        nb = self.mass_blocks.shape[0]
+        ptr = (self.mass_factor_t.transpose(0, 2, 1), np.arange(nb), np.arange(nb + 1))
+        L = sp.csr_array(sp.bsr_array(ptr, shape=(6 * nb,) * 2))
+        L.eliminate_zeros()
+        out = (L, sp.csr_array(L.T))
+        for a in out:
+            for part in (a.data, a.indices, a.indptr):
+                part.setflags(write=False)
+        return out
+
+    @cached_property
     def sparse_matrices(self) -> tuple[Any, Any, Any]:
         """M, C = Gᵀ diag(k) G and B = Gᵀ diag(b) G as CSR, read-only (built once: a
         modal analysis of a large machine would otherwise spend a tenth of its time here)."""

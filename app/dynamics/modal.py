@@ -54,10 +54,12 @@ ROOT_TOL = 1e-9
 RESIDUAL_TOL = 1e-10
 #: Rounds of inverse iteration on the roots that still move, before the Arnoldi fallback.
 REFINE_ROUNDS = 3
-#: ... except that in the first round a root that moved by at most this fraction of |p|
-#: gets one more preconditioned residual instead (a solve with the factor at hand, not an LU
-#: of Q(p)): one such step took the 300-body chain's last roots from 4e-9 to 1e-12.
+#: ... except that in the first NEAR_ROUNDS rounds a root that moved by at most this
+#: fraction of |p| gets one more preconditioned residual instead (a solve with the factor at
+#: hand, not an LU of Q(p)): one such step took the 300-body chain's last roots from 5e-10
+#: to 6e-11 in backward error; the heavily damped 60-body chain's need two.
 NEAR_TOL = 1e-8
+NEAR_ROUNDS = 2
 SETTLING_LN = math.log(100.0)  # settling to 1 % amplitude: t = ln(100) / α
 
 ComplexArray = np.ndarray[Any, np.dtype[np.complex128]]
@@ -638,19 +640,26 @@ class _SparseBasis:
 def _sparse_undamped(mats: SystemMatrices, k: int) -> _SparseBasis:
     """Lowest k ω (rad/s, ascending) and mass-normalised shapes of a sparse machine.
 
-    1. Shift-invert Lanczos (ARPACK) on (C, M) at −s, s = SHIFT_FRACTION·max C_ii/M_ii, gives
-       a basis X of the lowest modes (rigid modes and soft modes alike map near 1/s).
+    1. Shift-invert Lanczos (ARPACK) at −s, s = SHIFT_FRACTION·max C_ii/M_ii, on the
+       symmetric Lᵀ(C + sM)⁻¹L (coordinates y = Lᵀu, M = LLᵀ: ARPACK's standard mode,
+       whose inner products need no M products, 2 ms less at 1800 DOF than its generalised
+       mode on (C, M)), then one step of subspace iteration X = (C + sM)⁻¹M L⁻ᵀY, which
+       takes out the ~eps of the stiffest modes that Lanczos vectors keep: a basis X of the
+       lowest modes (rigid modes and soft modes alike map near 1/s).
     2. Completion: Lanczos from one start vector may miss copies of a multiple eigenvalue
-       (a null space of several free spins). k more random vectors, M-orthogonal to X, get
-       two steps of subspace iteration with (C + sM)⁻¹M, which amplifies any missed
-       direction below s by ≥ (λ_{k+1}/s)² ≫ 1/eps; a block method misses no multiplicity.
+       (a null space of several free spins). Random vectors, M-orthogonal to X, get two
+       steps of subspace iteration with (C + sM)⁻¹M, which amplifies any missed direction
+       below s by ≥ (λ_{k+1}/s)² ≫ 1/eps: first a probe of PROBE_VECTORS, which shows any
+       missed direction (step 3's test); only then the full block of k, so that no
+       multiplicity up to k is missed.
     3. Rayleigh–Ritz on the factor: with Y an orthonormal basis of LᵀX, the SVD of W Y
        (3E × k, dense and small) gives the Ritz ω directly and their vectors. ω² is never
        taken from C, so neither the ill-conditioned shifted solve nor squaring costs
        accuracy, and rigid modes are the singular values below :func:`rigid_threshold`,
-       as on the dense path. When span(X₂) holds a Ritz ω not above the largest of those
-       (a direction X missed) or couples to span(X) (:func:`_completion_apart`), or X is
-       not of full rank, the Rayleigh–Ritz is on Lᵀ[X, X₂] instead.
+       as on the dense path. When span(X₂) (the probe) holds a Ritz ω not above the
+       largest of those (a direction X missed) or couples to span(X)
+       (:func:`_completion_apart`), or X is not of full rank, the Rayleigh–Ritz is on
+       Lᵀ[X, X₂] instead, X₂ the full block.
     """
     op = mats.operator
     n = op.n_dof
@@ -658,29 +667,52 @@ def _sparse_undamped(mats: SystemMatrices, k: int) -> _SparseBasis:
     top = float(np.max(C.diagonal() / M.diagonal())) if n else 0.0
     shift = SHIFT_FRACTION * top if top > 0 else 1.0
     lu = _factorised(sp.csr_array(C + shift * M))
-    opinv = spla.LinearOperator((n, n), matvec=lu.solve, dtype=float)
+    L, Lt = op.mass_factor_csr
+    # (C + sM)⁻¹ in the coordinates y = Lᵀu: symmetric, so Lanczos needs no M products
+    opinv = spla.LinearOperator((n, n), matvec=lambda y: Lt @ lu.solve(L @ y), dtype=float)
     rng = np.random.default_rng(0)  # reproducible start vectors
-    _, X = spla.eigsh(C, k=k, M=M, sigma=-shift, which="LM", OPinv=opinv, v0=rng.random(n))
+    _, Y = spla.eigsh(opinv, k=k, which="LM", v0=rng.random(n))
+    # one step of subspace iteration: Lanczos vectors keep ~eps of the stiffest modes, which
+    # cost a stiff machine's Ritz ω digits (span 1.5e14: 8e-12 before the step, 1e-14 after)
+    X = _lu_solve(lu, np.asarray(M @ _apply_blocks(op.L_inv_T, Y)))
     extra = min(k, n - k)
-    X2 = np.zeros((n, 0))
-    if extra > 0:
-        X2 = rng.standard_normal((n, extra))
-        MX = np.asarray(M @ X)
-        gram = X.T @ MX
-        for step in range(2):
-            X2 = _lu_solve(lu, np.asarray(M @ X2))
-            X2 -= X @ np.linalg.solve(gram, MX.T @ X2)
-            if step == 0:  # after the last step the Rayleigh–Ritz QR orthonormalises
-                X2 = _q_of(*_qrt(X2))
+    MX = np.asarray(M @ X)
+    X2 = _completion(lu, mats, X, MX, rng, min(PROBE_VECTORS, extra))
     f = _factored_basis(op, X, mats.B)
     sig, Z = _ritz(f)
     reuse: _Factored | None = f
     top = float(np.max(sig, initial=0.0))
     if f.R.shape[1] < k or (X2.shape[1] and not _completion_apart(op, f, X2, top)):
+        X2 = _completion(lu, mats, X, MX, rng, extra)
         f, reuse = _factored_basis(op, np.hstack([X, X2])), None
         sig, Z = _ritz(f)
     order = np.argsort(sig, kind="stable")[:k]
     return _SparseBasis(sig[order], _phys_times(f, Z[:, order]), lu, reuse)
+
+
+#: Random vectors of the completion's first, probing block (:func:`_sparse_undamped`): a
+#: direction the Lanczos vectors missed shows in any random block (its component is
+#: amplified by (λ_{k+1}/s)² in two steps), so the full block of k is needed only when the
+#: probe finds one
+PROBE_VECTORS = 4
+
+
+def _completion(
+    lu: Any, mats: SystemMatrices, X: FloatArray, MX: FloatArray, rng: np.random.Generator, c: int
+) -> FloatArray:
+    """c random vectors M-orthogonal to X (n × k, MX = M X) after two steps of subspace
+    iteration with (C + sM)⁻¹M, orthonormalised between the steps (n × c; n × 0 for c = 0)."""
+    n = X.shape[0]
+    if c <= 0:
+        return np.zeros((n, 0))
+    X2 = rng.standard_normal((n, c))
+    gram = X.T @ MX
+    for step in range(2):
+        X2 = _lu_solve(lu, np.asarray(mats.M @ X2))
+        X2 -= X @ np.linalg.solve(gram, MX.T @ X2)
+        if step == 0:  # after the last step the Rayleigh–Ritz QR orthonormalises
+            X2 = _q_of(*_qrt(X2))
+    return X2
 
 
 def _completion_apart(op: ElementOperator, f: _Factored, X2: FloatArray, top: float) -> bool:
@@ -1031,10 +1063,10 @@ def _sparse_projection(
     a root is accepted when that moves it by ≤ ROOT_TOL·|p| (Ritz values converge
     faster than their vectors, so the change bounds the error left) and its pair's backward
     error is ≤ RESIDUAL_TOL. Other roots get inverse iteration at the root (an LU of the
-    n × n Q(p)), up to REFINE_ROUNDS times; in the first round those that moved by at
-    most NEAR_TOL get their preconditioned residual again instead, and when they are the
-    only ones, only they are found again in the extended basis (:func:`_near_refined`),
-    the others kept as accepted.
+    n × n Q(p)), up to REFINE_ROUNDS times; in the first NEAR_ROUNDS rounds those that
+    moved by at most NEAR_TOL get their preconditioned residual again instead, and when they are the
+    only ones, only they are refined, in the space of every root's shape and their
+    residuals (:func:`_near_refined`), the others kept as accepted.
     """
     want = 2 * int(np.count_nonzero(~rigid))
     F = np.asarray(mats.B @ V)
@@ -1054,22 +1086,21 @@ def _sparse_projection(
         bad = np.flatnonzero((change > ROOT_TOL) | (res > RESIDUAL_TOL))
         if bad.size == 0:
             break
-        near = bad[change[bad] <= NEAR_TOL] if i == 0 else bad[:0]
+        near = bad[change[bad] <= NEAR_TOL] if i < NEAR_ROUNDS else bad[:0]
         bad = np.setdiff1d(bad, near)
         parts = [_inverse_iteration(mats, complex(p[j]), U[:, j]) for j in bad]
         parts.append(_solve_real_lu(basis.lu, _pencil_times(mats, p[near], U[:, near])))
         X = np.hstack(parts)
         refined += bad.size
         old = p
-        Xr = np.hstack([X.real, X.imag])
-        step = _near_refined(mats, f, Xr, p, near) if bad.size == 0 else None
+        step = _near_refined(mats, p, U, near, X) if bad.size == 0 else None
         if step is not None:  # only the near roots change; the others stay accepted
-            f, q, Uq = step
+            q, Uq = step
             p, U = p.copy(), U.copy()
             p[near], U[:, near], wn = q, Uq, np.abs(p)
             change[near], res[near] = _relative_change(q, old), backward_errors(mats, q, Uq, norms)
             continue
-        p, wn, U, f = _projected(mats, f, Xr, want)
+        p, wn, U, f = _projected(mats, f, np.hstack([X.real, X.imag]), want)
         change, res = _relative_change(p, old), backward_errors(mats, p, U, norms)
     if p.size == 0 or np.any(change > ROOT_TOL) or np.any(res > RESIDUAL_TOL):
         return None
@@ -1132,51 +1163,69 @@ def _ritz_quadratic(
 
 
 def _near_refined(
-    mats: SystemMatrices, f: _Factored, X: FloatArray, p: ComplexArray, near: IntArray
-) -> tuple[_Factored, ComplexArray, ComplexArray] | None:
-    """The roots p[near] (1/s) alone, refined in span(f.phys) extended by X (n × c,
-    physical: their preconditioned residuals), each by :func:`_refined_roots` from its
-    current value instead of all roots of the projected problem; the extended basis, the
-    roots and their shapes (n × len(near)). None when the projection has a rigid Ritz
-    value or a refined root comes within ISOLATED_TOL·|p| of another root (two roots may
-    then have converged to one): the caller projects as a whole."""
-    f = _extended(mats.operator, f, X, mats.B)
-    lam, D, Z, rigid = _ritz_quadratic(mats.operator, f)
-    if rigid.any():
-        return None
+    mats: SystemMatrices, p: ComplexArray, U: ComplexArray, near: IntArray, R: ComplexArray
+) -> tuple[ComplexArray, ComplexArray] | None:
+    """The roots p[near] (1/s) alone, refined in the small space spanned by the shapes U of
+    every root (n × m) and the near roots' preconditioned residuals R (n × len(near)):
+    their errors lie mostly along R and along the neighbouring roots' shapes, which U
+    holds, so this space serves as the whole basis extended by R did (300-body chain: 6e-11
+    against 3e-11, for 3 ms less). The pencil is projected complex-symmetrically (Vᵀ, not
+    Vᴴ: the left vector of a root is its right one transposed), the stiffness through the
+    factor (:func:`_refined_roots`). The roots and their shapes (n × len(near)); None when
+    a refined root comes within ISOLATED_TOL·|p| of another root (two may then have
+    converged to one): the caller projects as a whole."""
+    op = mats.operator
+    V = np.hstack([U, R])
+    V = V / np.linalg.norm(V, axis=0)
+    Vr, Vi = np.ascontiguousarray(V.real), np.ascontiguousarray(V.imag)
+
+    def projected(A: Any) -> ComplexArray:  # VᵀAV from real products
+        Ar, Ai = np.asarray(A @ Vr), np.asarray(A @ Vi)
+        return np.asarray((Vr.T @ Ar - Vi.T @ Ai) + 1j * (Vr.T @ Ai + Vi.T @ Ar))
+
+    W, Lt = op.stiffness_factor(sparse=True), op.mass_factor_t
+    G = np.asarray(W @ _apply_blocks(Lt, Vr)) + 1j * np.asarray(W @ _apply_blocks(Lt, Vi))
+    start = np.zeros((V.shape[1], near.size), dtype=complex)
+    start[near, np.arange(near.size)] = 1.0  # each root's own shape
     try:
-        q, z = _refined_roots(D, lam, p[near])
+        q, z = _refined_roots(projected(mats.M), projected(mats.B), G, p[near], start)
     except np.linalg.LinAlgError:  # a root exact to the last bit: Q(p) singular
         return None
     others = np.concatenate([np.delete(p, near), q])
     gap = np.partition(np.abs(others[None, :] - q[:, None]), 1, axis=1)[:, 1]
     if not np.all(np.isfinite(q)) or np.any(gap <= ISOLATED_TOL * np.abs(q)):
         return None
-    G = Z @ z
-    U = _phys_times(f, np.hstack([G.real, G.imag]))
-    return f, q, np.asarray(U[:, : q.size] + 1j * U[:, q.size :])
+    return q, np.asarray(V @ z)
 
 
 def _refined_roots(
-    D: FloatArray, lam: FloatArray, p0: ComplexArray
+    Ms: ComplexArray, Bs: ComplexArray, G: ComplexArray, p0: ComplexArray, z0: ComplexArray
 ) -> tuple[ComplexArray, ComplexArray]:
-    """The roots of (p² I + p D + Λ) z = 0 nearest p0 (1/s, each close to an isolated
-    root) and their z (m × s): twice a vector by inverse iteration at the current value
-    (:func:`_null_vectors`), then the root by the two-sided Rayleigh functional zᵀQ(p)z = 0
-    (Q is complex symmetric, so zᵀ is the left vector and the root's error is quadratic
-    in the vector's), the root of that scalar quadratic nearest the current value."""
+    """The roots of the complex symmetric (p² Ms + p Bs + GᵀG) z = 0 (m × m; G: stiffness
+    factor rows × m) nearest p0 (1/s, each close to an isolated root) and their z (m × s,
+    unit columns), from the start vectors z0 (m × s): twice a step of inverse iteration
+    z ← Q(p)⁻¹Q′(p)z at the current value, Q′ = 2pMs + Bs, then the root by the two-sided
+    Rayleigh functional zᵀQ(p)z = 0 (zᵀ is the left vector, so the root's error is
+    quadratic in the vector's), with zᵀGᵀGz = (Gz)ᵀ(Gz) from the factor: the root of that
+    scalar quadratic nearest the current value."""
     p = p0
+    z = z0.T[:, :, None]
+    Cs = G.T @ G
     for _ in range(2):
-        z = _null_vectors(D, lam, p)
-        a = np.einsum("is,is->s", z, z)
-        b = np.einsum("is,ij,js->s", z, D, z)
-        c = np.einsum("is,i,is->s", z, lam, z)
+        Q = (p * p)[:, None, None] * Ms + p[:, None, None] * Bs + Cs
+        z = np.asarray(np.linalg.solve(Q, ((2 * p)[:, None, None] * Ms + Bs) @ z), dtype=complex)
+        z = z / np.linalg.norm(z, axis=1, keepdims=True)
+        zs = z[:, :, 0]
+        Gz = zs @ G.T
+        a = np.einsum("si,ij,sj->s", zs, Ms, zs)
+        b = np.einsum("si,ij,sj->s", zs, Bs, zs)
+        c = np.einsum("si,si->s", Gz, Gz)
         root = np.sqrt(b * b - 4 * a * c)
         root = np.where(np.abs(b + root) >= np.abs(b - root), root, -root)
         q = -0.5 * (b + root)  # the two roots q / a and c / q, without cancellation
         r1, r2 = q / a, c / q
         p = np.where(np.abs(r1 - p) <= np.abs(r2 - p), r1, r2)
-    return p, z
+    return p, np.asarray(z[:, :, 0].T)
 
 
 #: :func:`_lowest_elastic` forms a root's vector by inverse iteration only when no other

@@ -152,8 +152,9 @@ def test_roots_that_narrowly_miss_are_refined_alone_and_equal_dense(
     monkeypatch, bodies: int, damping: float, modes: int
 ):
     """After the second projection some roots miss the check but moved by at most NEAR_TOL:
-    the basis is extended by their preconditioned residuals and only they are found again
-    (_near_refined), the others kept; every root still equals the dense exact solver's."""
+    only they are refined, in the span of every root's shape and their preconditioned
+    residuals (_near_refined), the others kept; every root still equals the dense exact
+    solver's."""
     used = []
     real = modal._near_refined
 
@@ -164,12 +165,13 @@ def test_roots_that_narrowly_miss_are_refined_alone_and_equal_dense(
 
     monkeypatch.setattr(modal, "_near_refined", spy)
     check = _agree_with_dense(chain(bodies, damping=damping), modes=modes)
-    assert used == [True] and check.path == "projection" and check.refined == 0
+    assert used and all(used) and check.path == "projection" and check.refined == 0
 
 
 def test_refined_roots_equal_dgeev_from_nearby_starts():
-    """Inverse iteration and the two-sided Rayleigh functional, from roots 1e-8 off, give
-    the projected quadratic's roots (dgeev's) and vectors at the rounding of Q(p)."""
+    """Inverse iteration and the two-sided Rayleigh functional, from roots 1e-8 off and
+    random start vectors, give the projected quadratic's roots (dgeev's) and vectors at
+    the rounding of Q(p)."""
     rng = np.random.default_rng(5)
     m = 30
     lam = np.sort(np.logspace(-4, 6, m) * (1 + 0.1 * rng.random(m)))
@@ -178,7 +180,9 @@ def test_refined_roots_equal_dgeev_from_nearby_starts():
     ref_p, _, _ = modal.exact_dense(D, lam, np.eye(m), np.zeros(m, dtype=bool))
     ref_p, _, _ = modal._lowest_roots(ref_p, np.abs(ref_p), np.zeros((m, ref_p.size)), 20)
     start = ref_p * (1 + 1e-8 * np.exp(2j * np.pi * rng.random(ref_p.size)))
-    p, Z = modal._refined_roots(D, lam, start)
+    z0 = rng.standard_normal((m, ref_p.size)) + 1j * rng.standard_normal((m, ref_p.size))
+    G = np.diag(np.sqrt(lam)) + 0j  # the stiffness Λ = GᵀG through its factor
+    p, Z = modal._refined_roots(np.eye(m) + 0j, D + 0j, G, start, z0)
     np.testing.assert_allclose(p, ref_p, rtol=1e-12)
     assert _largest_backward_error(D, lam, p, Z) < 1e-14
 
@@ -245,3 +249,39 @@ def test_a_missed_direction_fails_the_completion_test():
     top = float(np.max(modal._ritz(f)[0]))
     assert not modal._completion_apart(op, f, V[:, [9, *range(21, 30)]], top)
     assert modal._completion_apart(op, f, V[:, 21:30], top)
+
+
+def test_more_missed_directions_than_the_probe_are_all_recovered(monkeypatch):
+    """Lanczos vectors that miss all six free spins of a chain (a null space of dimension
+    6, more than PROBE_VECTORS): the probing block finds a missed direction, the full
+    completion block then brings all six back: exactly 6 rigid modes, and the other 14
+    equal the dense SVD's."""
+    from app.dynamics import assemble
+    from tests.dynamics.test_conditioning import _spin_chain
+
+    machine = _spin_chain(40, {5, 11, 17, 23, 29, 35}, k_iso=1e3, k_brg=1e7)
+    mats = assemble(machine, sparse=True)
+    op = mats.operator
+    dense = modal_analysis(machine, solver="dense")
+    assert dense.rigid_body_modes == 6
+    Y = modal._apply_blocks(op.mass_factor_t, np.asarray(dense.shapes)[:, 6:26])
+
+    def lanczos_missing_the_spins(*args, **kwargs):
+        return np.zeros(20), Y
+
+    assert modal.PROBE_VECTORS < 6
+    monkeypatch.setattr(modal.spla, "eigsh", lanczos_missing_the_spins)
+    sizes = []
+    real = modal._completion
+
+    def spy(*args):
+        sizes.append(args[-1])
+        return real(*args)
+
+    monkeypatch.setattr(modal, "_completion", spy)
+    basis = modal._sparse_undamped(mats, 20)
+    omega, _, rigid = modal._from_factor(op, basis.sig, basis.shapes)
+    assert sizes == [modal.PROBE_VECTORS, 20]
+    assert int(rigid.sum()) == 6
+    # Rayleigh quotients on the factor, each ~eps; 1e-12 as the other sparse/dense checks
+    np.testing.assert_allclose(omega[6:], dense.omega[6:20], rtol=1e-12)
