@@ -367,3 +367,41 @@ def test_close_pair_is_one_pole_with_a_warning_when_one_reference_cannot_separat
     k = res.model_mode.index(paired[0])
     for j in (0, 1):
         assert abs(res.frequencies_hz[k] / test.truth_hz[j] - 1) < 2 * res.frequency_error[k]
+
+
+def _pole(f_hz: float, zeta: float) -> complex:
+    w = 2 * np.pi * f_hz
+    return complex(-zeta * w, w * np.sqrt(1 - zeta**2))
+
+
+def test_a_mode_shown_with_a_noise_twin_stays_stable_and_a_wandering_pole_does_not():
+    """The stability flags look for any pole of the order below within the tolerances: a
+    103 Hz mode (ζ 7 %) that every order shows with a noise twin (other participation,
+    ζ 10 %), the twin 2 % below it at even orders and 0.9 % above it at odd ones (as
+    FD-3's 102.9 Hz mode at 2 % noise), is stable at every order after the first and
+    makes one candidate; a matching by frequency pairs the mode with the twin of the
+    order below at every order and never finds it stable. A pole that wanders by 3 %
+    from order to order is never stable and makes none."""
+    from app.dynamics.ema import EmaSettings
+    from app.dynamics.ema.plscf import PolesAtOrder
+    from app.dynamics.ema.stabilise import Diagram
+
+    d = Diagram(70.0, 150.0, EmaSettings())
+    mode_v, twin_v, other_v = ([1.0, 0.5], [0.5, -1.0], [1.0, -1.0])
+    rng = np.random.default_rng(1)
+    for k in range(8):
+        f_mode = 102.9 + 0.1 * rng.standard_normal()
+        f_twin = f_mode * (0.98 if k % 2 == 0 else 1.009)
+        poles = [_pole(f_mode, 0.07), _pole(f_twin, 0.10), _pole(130.0 * (1 + 0.03 * k), 0.05)]
+        v = np.array([mode_v, twin_v, other_v], dtype=complex).T
+        d.add(PolesAtOrder(2 * k + 2, np.array(poles), v / np.linalg.norm(v, axis=0)))
+    f = np.concatenate([np.abs(p) / (2 * np.pi) for p in d.poles])
+    z = np.concatenate([-p.real / np.abs(p) for p in d.poles])
+    stable = np.concatenate([fl[0] & fl[1] & fl[2] for fl in d.flags])
+    first = len(d.poles[0])
+    mode = np.abs(z - 0.07) < 1e-9
+    assert stable[first:][mode[first:]].all() and not stable[:first].any()
+    assert not stable[f > 120].any()
+    candidates = d.candidates()
+    assert len(candidates) == 1
+    assert abs(abs(candidates[0].pole) / (2 * np.pi) - 102.9) < 0.5

@@ -12,9 +12,10 @@ uncertainties.
 3. **Poles.** pLSCF (:mod:`.plscf`) over every reference at once, polynomial orders
    1 … max(16, ⌈max_order/m⌉) (m references; model order = polynomial order × m poles).
 4. **Stabilisation.** A physical pole (Im p > 0, in the band, 0 < ζ < ``max_damping``) is
-   stable when it continues a pole of the order below (matched one-to-one by frequency)
-   within ``frequency_tol`` (relative frequency), ``damping_tol`` (relative damping)
-   and with a MAC of the participation vectors above ``mac_min`` (with one reference
+   stable when some pole of the order below lies within ``frequency_tol`` (relative
+   frequency) and ``damping_tol`` (relative damping) of it, with a MAC of the
+   participation vectors above ``mac_min`` (any such pole, not one matched one-to-one:
+   a heavily damped mode often shows as two nearby poles at high orders; with one reference
    the participation is a scalar and that test always passes). Consecutive stable poles
    cluster across orders (:meth:`.stabilise.Diagram.candidates`); clusters spanning
    ``min_run`` orders are the candidates, each represented by its member of median

@@ -1,5 +1,5 @@
 """The stabilisation diagram of one band: physical poles per model order, their
-stability against the order below, chains of stable poles and the candidates they give
+stability against the order below, clusters of stable poles and the candidates they give
 (criteria: the package docstring, item 4)."""
 
 from __future__ import annotations
@@ -58,16 +58,15 @@ class Diagram:
     orders: list[int] = field(default_factory=list)
     poles: list[ComplexArray] = field(default_factory=list)
     parts: list[ComplexArray] = field(default_factory=list)
-    chain: list[IntArray] = field(default_factory=list)
-    run: list[IntArray] = field(default_factory=list)
     flags: list[tuple[BoolArray, BoolArray, BoolArray]] = field(default_factory=list)
-    next_id: int = 0
 
     def add(self, at: PolesAtOrder) -> None:
-        """The physical poles of one order, matched one-to-one by frequency with the
-        order below and flagged (frequency, damping, participation MAC)."""
-        from scipy.optimize import linear_sum_assignment
-
+        """The physical poles of one order, each flagged stable against the order below
+        when some pole there lies within ``frequency_tol`` (flag 1), within that and
+        ``damping_tol`` (flag 2), and within both with a participation MAC above
+        ``mac_min`` (flag 3). Not a one-to-one matching: at high orders pLSCF often
+        shows a mode as two nearby poles (the mode and a noise twin), which a matching by
+        frequency pairs across orders at random, breaking the mode's stability."""
         p, v = at.poles, at.participation
         f, z = _freq_damp(p)
         ok = (
@@ -81,26 +80,19 @@ class Diagram:
         idx = idx[np.argsort(f[idx])]
         p, v, f, z = p[idx], v[:, idx], f[idx], z[idx]
         n = len(p)
-        ids, length = np.full(n, -1), np.zeros(n, int)
-        sf, sz, sm = np.zeros(n, bool), np.zeros(n, bool), np.zeros(n, bool)
+        sf: BoolArray = np.zeros(n, bool)
+        sz, sm = sf.copy(), sf.copy()
         if self.poles and n and len(self.poles[-1]):
             f0, z0 = _freq_damp(self.poles[-1])
-            cost = np.abs(f[:, None] - f0[None, :]) / f[:, None]
-            mac = mac_matrix(v, self.parts[-1])
-            for i, k in zip(*linear_sum_assignment(cost), strict=True):
-                sf[i] = cost[i, k] < self.tol.frequency_tol
-                sz[i] = abs(z[i] - z0[k]) < self.tol.damping_tol * z0[k]
-                sm[i] = mac[i, k] > self.tol.mac_min
-                if sf[i] and sz[i] and sm[i]:
-                    ids[i], length[i] = self.chain[-1][k], self.run[-1][k] + 1
-        for i in np.flatnonzero(ids < 0):
-            ids[i], length[i] = self.next_id, 1
-            self.next_id += 1
+            near = np.abs(f[:, None] - f0[None, :]) < self.tol.frequency_tol * f[:, None]
+            sf = np.asarray(near.any(axis=1))
+            near &= np.abs(z[:, None] - z0[None, :]) < self.tol.damping_tol * z0[None, :]
+            sz = np.asarray(near.any(axis=1))
+            near &= mac_matrix(v, self.parts[-1]) > self.tol.mac_min
+            sm = np.asarray(near.any(axis=1))
         self.orders.append(at.order)
         self.poles.append(p)
         self.parts.append(v)
-        self.chain.append(ids)
-        self.run.append(length)
         self.flags.append((sf, sz, sm))
 
     def candidates(self) -> list[Candidate]:
