@@ -674,16 +674,17 @@ def _sparse_undamped(mats: SystemMatrices, k: int) -> _SparseBasis:
     _, Y = spla.eigsh(opinv, k=k, which="LM", v0=rng.random(n))
     # one step of subspace iteration: Lanczos vectors keep ~eps of the stiffest modes, which
     # cost a stiff machine's Ritz ω digits (span 1.5e14: 8e-12 before the step, 1e-14 after)
-    X = _lu_solve(lu, np.asarray(M @ _apply_blocks(op.L_inv_T, Y)))
+    X = _lu_solve(lu, np.asarray(L @ Y))  # (C + sM)⁻¹M L⁻ᵀY, and M L⁻ᵀ = L
     extra = min(k, n - k)
     MX = np.asarray(M @ X)
-    X2 = _completion(lu, mats, X, MX, rng, min(PROBE_VECTORS, extra))
+    gram = X.T @ MX
+    X2 = _completion(lu, mats, X, (MX, gram), rng, min(PROBE_VECTORS, extra))
     f = _factored_basis(op, X, mats.B)
     sig, Z = _ritz(f)
     reuse: _Factored | None = f
     top = float(np.max(sig, initial=0.0))
     if f.R.shape[1] < k or (X2.shape[1] and not _completion_apart(op, f, X2, top)):
-        X2 = _completion(lu, mats, X, MX, rng, extra)
+        X2 = _completion(lu, mats, X, (MX, gram), rng, extra)
         f, reuse = _factored_basis(op, np.hstack([X, X2])), None
         sig, Z = _ritz(f)
     order = np.argsort(sig, kind="stable")[:k]
@@ -698,15 +699,21 @@ PROBE_VECTORS = 4
 
 
 def _completion(
-    lu: Any, mats: SystemMatrices, X: FloatArray, MX: FloatArray, rng: np.random.Generator, c: int
+    lu: Any,
+    mats: SystemMatrices,
+    X: FloatArray,
+    products: tuple[FloatArray, FloatArray],
+    rng: np.random.Generator,
+    c: int,
 ) -> FloatArray:
-    """c random vectors M-orthogonal to X (n × k, MX = M X) after two steps of subspace
-    iteration with (C + sM)⁻¹M, orthonormalised between the steps (n × c; n × 0 for c = 0)."""
+    """c random vectors M-orthogonal to X (n × k; ``products``: M X and XᵀM X) after two
+    steps of subspace iteration with (C + sM)⁻¹M, orthonormalised between the steps (n × c;
+    n × 0 for c = 0)."""
     n = X.shape[0]
     if c <= 0:
         return np.zeros((n, 0))
+    MX, gram = products
     X2 = rng.standard_normal((n, c))
-    gram = X.T @ MX
     for step in range(2):
         X2 = _lu_solve(lu, np.asarray(mats.M @ X2))
         X2 -= X @ np.linalg.solve(gram, MX.T @ X2)
@@ -1064,9 +1071,9 @@ def _sparse_projection(
     faster than their vectors, so the change bounds the error left) and its pair's backward
     error is ≤ RESIDUAL_TOL. Other roots get inverse iteration at the root (an LU of the
     n × n Q(p)), up to REFINE_ROUNDS times; in the first NEAR_ROUNDS rounds those that
-    moved by at most NEAR_TOL get their preconditioned residual again instead, and when they are the
-    only ones, only they are refined, in the space of every root's shape and their
-    residuals (:func:`_near_refined`), the others kept as accepted.
+    moved by at most NEAR_TOL get their preconditioned residual again instead, and when
+    they are the only ones, only they are refined, in the space of every root's shape and
+    their residuals (:func:`_near_refined`), the others kept as accepted.
     """
     want = 2 * int(np.count_nonzero(~rigid))
     F = np.asarray(mats.B @ V)
