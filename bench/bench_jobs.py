@@ -83,7 +83,13 @@ def batch(client: httpx.Client, jobs: int) -> float:
 def rate(settings: dict[str, str], rq: int, label: str) -> float:
     """Median jobs per minute of one configuration (``rq`` RQ workers, 0: local pool)."""
     db = Path(tempfile.mkdtemp()) / "jobs.db"
-    settings = settings | {"DATABASE_URL": f"sqlite:///{db}"}  # the server's and the workers'
+    # the server's and the workers'; the job caps above one batch (this measures the rate,
+    # not the quotas: bench_campaign.py does)
+    settings = settings | {
+        "DATABASE_URL": f"sqlite:///{db}",
+        "JOB_MAX_PER_KEY": str(JOBS),
+        "JOB_MAX_TOTAL": str(JOBS),
+    }
     with (
         server(settings) as (base, auth),
         httpx.Client(base_url=base, headers=auth, timeout=60) as client,

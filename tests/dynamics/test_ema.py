@@ -405,3 +405,66 @@ def test_a_mode_shown_with_a_noise_twin_stays_stable_and_a_wandering_pole_does_n
     candidates = d.candidates()
     assert len(candidates) == 1
     assert abs(abs(candidates[0].pole) / (2 * np.pi) - 102.9) < 0.5
+
+
+def _modal_frfs(poles: np.ndarray, f: np.ndarray, seed: int) -> np.ndarray:
+    """Accelerances (FRFs × lines) written from the modal sum itself, independently of
+    ``lsfd``: Σ_r (iω)²[A_r/(iω − p_r) + Ā_r/(iω − p̄_r)] with random residues."""
+    rng = np.random.default_rng(seed)
+    A = rng.normal(size=(6, len(poles))) + 1j * rng.normal(size=(6, len(poles)))
+    iw = 2j * np.pi * f[:, None]
+    terms = iw**2 * (A[:, None, :] / (iw - poles) + np.conj(A)[:, None, :] / (iw - np.conj(poles)))
+    return terms.sum(axis=2)
+
+
+def test_refined_poles_are_the_exact_ones_from_a_start_one_percent_off():
+    """LSFD with the poles refined (variable projection) on exact modal data: from poles
+    1 % off in frequency and 20 % in damping it returns the generating poles (two heavily
+    damped ones 2 % apart, ζ 15 % and 11 %, as FD-3's 22 Hz pair) to 1e-9 relative: the
+    data are the model's, so only round-off and the stopping rule remain."""
+    from app.dynamics.ema import lsfd
+
+    wn = 2 * np.pi * np.array([11.5, 21.97, 22.48])
+    zeta = np.array([0.085, 0.155, 0.111])
+    true = -zeta * wn + 1j * wn * np.sqrt(1 - zeta**2)
+    f = np.arange(8.0, 40.0, 0.0625)
+    H = _modal_frfs(true, f, seed=2)
+    start = -1.2 * zeta * wn * 1.01 + 1j * wn * 1.01 * np.sqrt(1 - zeta**2)
+    weights = np.ones(len(f))
+    assert np.max(np.abs(start / true - 1)) > 1e-2  # a start the linear fit leaves off
+    fitted = lsfd.refine(start, H, weights, f, "accelerance")
+    assert np.max(np.abs(fitted.poles / true - 1)) < 1e-9
+    # a pole held is in the fit but does not move
+    held = np.array([-3.0 + 2j * np.pi * 60])
+    fitted = lsfd.refine(start, H, weights, f, "accelerance", held)
+    assert fitted.poles[-1] == held[0]
+
+
+def test_the_fisher_gradient_is_the_misfits_slope():
+    """The gradient that the refinement steps on is −½ ∂(Σₖ ‖eₖ‖²/s²ₖ)/∂(Re p, Im p) with
+    the residues re-solved (variable projection), against central differences of that
+    misfit (step 1e-5 rad/s; agreement to 1e-5 relative, the differences' truncation)."""
+    from app.dynamics.ema import lsfd
+
+    wn = 2 * np.pi * np.array([11.5, 21.97])
+    true = -0.1 * wn + 1j * wn
+    f = np.arange(8.0, 40.0, 0.0625)
+    rng = np.random.default_rng(4)
+    H = _modal_frfs(true, f, seed=3) * (1 + 0.01 * rng.normal(size=(6, len(f))))
+    weights = rng.uniform(0.5, 1.0, len(f))
+    at = true * (1 + 0.003)
+    base = lsfd.fit(at, H, weights, f, "accelerance")
+    _, grad = lsfd._fisher(base, f, "accelerance", [0, 1], base.s2)
+
+    def misfit(p: np.ndarray) -> float:
+        e = lsfd.fit(p, H, weights, f, "accelerance").E
+        return float(np.sum(np.sum(e**2, axis=0) / base.s2))
+
+    h, numeric = 1e-5, []
+    for r in range(2):
+        for d in (1.0, 1j):
+            up, down = at.copy(), at.copy()
+            up[r] += h * d
+            down[r] -= h * d
+            numeric.append(-(misfit(up) - misfit(down)) / (4 * h))
+    assert grad == pytest.approx(np.array(numeric), rel=1e-5)

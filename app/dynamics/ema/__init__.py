@@ -20,17 +20,23 @@ uncertainties.
    cluster across orders (:meth:`.stabilise.Diagram.candidates`); clusters spanning
    ``min_run`` orders are the candidates, each represented by its member of median
    frequency.
-5. **Choice.** One weighted LSFD per band (:mod:`.lsfd`, linear: the poles stay) gives
-   the candidates' residues and shapes; candidates are paired with the model's damped
-   modes by an assignment on the frequency ratio and the MAC of those shapes with the
-   model's shapes at the channels; candidates that match no mode are left out
-   (spurious or noise poles).
-6. **Uncertainty.** The stated σ of frequency and damping combine the first-order σ the
+5. **Refinement.** One weighted LSFD per band (:mod:`.lsfd`) with the band's candidates,
+   the highest order's other frequency-stable poles and, held, the other bands'
+   candidates; the band's poles are then moved to the least-squares poles of that LSFD
+   model (:func:`.lsfd.refine`, variable projection: pLSCF's poles are biased on heavily
+   damped modes). An other pole that the refinement brings into the band with
+   0 < ζ < ``max_damping``, a frequency σ below ``close_tol`` and further than
+   ``close_tol`` from every candidate becomes a candidate too (:func:`_promoted`).
+6. **Choice.** The candidates' residues give their shapes; candidates are paired with the
+   model's damped modes by an assignment on the frequency ratio and the MAC of those
+   shapes with the model's shapes at the channels; candidates that match no mode are left
+   out (spurious or noise poles).
+7. **Uncertainty.** The stated σ of frequency and damping combine the first-order σ the
    noise leaves on the pole in that LSFD fit (Fisher information with the residues free,
    noise level from each FRF's residual) with the spread over the candidate's cluster
    of stable poles; ``mac_error`` is the 1 − MAC that the residues' variance leaves on
    the shape.
-7. **Warnings.** A model mode in the band that no pole matches is named: as merged with
+8. **Warnings.** A model mode in the band that no pole matches is named: as merged with
    its neighbour when a paired mode lies within ``close_tol`` (references that do not
    separate a close pair give one pole), else as not found.
 
@@ -44,7 +50,7 @@ from __future__ import annotations
 import itertools
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -278,12 +284,13 @@ MAX_SIGMA = 0.99
 MIN_POLY_ORDER = 16
 
 #: Least stated σ: relative frequency σ ≥ ``BIAS_F`` × ζ (a fraction of the half-power
-#: bandwidth, relative 2ζ) and relative damping σ ≥ ``BIAS_Z``. pLSCF is not the
-#: maximum-likelihood estimator: its bias does not shrink with the noise, and the noise
-#: alone would state σ far below it at low noise (FD-3 at 1e-4 noise: the 4.14 Hz mode
-#: 2e-5 off with σ 4e-5; the 18.7 Hz mode, ζ 13 %, 0.4 % off, 0.033 ζ; with isolators at
-#: 75 % and 2 % noise the 19.0 Hz mode, ζ 18 %, 1.0 % off, 0.06 ζ).
-BIAS_F, BIAS_Z = 0.06, 0.03
+#: bandwidth, relative 2ζ) and relative damping σ ≥ ``BIAS_Z``: the LSFD model (residual
+#: terms, one weight per line) is not the data's exact noise model, and the noise alone
+#: would state σ far below its error at low noise. Chosen on the validation study
+#: (bench/validation/ema_noise.py, 8 draws per level): 0.02 and 0.03 cover 99, 98 and 98 %
+#: of the errors within 2σ at 1, 2 and 5 % noise; 0.02 and 0.01 95 % at 2 % (the 4.9 Hz
+#: pair's damping 1–4 % off); 0.01 and 0.005 only 94, 89 and 95 %.
+BIAS_F, BIAS_Z = 0.02, 0.03
 
 #: Weight of the frequency distance within ``close_tol`` in the pairing cost (:func:`_pair`).
 NEAR_WEIGHT = 0.5
@@ -389,7 +396,7 @@ def _pair(
 def _warnings(
     model_f: FloatArray, paired: Sequence[int], numbers: Sequence[int], s: EmaSettings
 ) -> list[str]:
-    """A sentence per model mode in the band that no pole matched (module item 7)."""
+    """A sentence per model mode in the band that no pole matched (module item 8)."""
     out = []
     inside = np.flatnonzero((model_f >= s.f_min) & (model_f <= s.f_max))
     for j in inside.tolist():
@@ -435,8 +442,14 @@ def estimate_modes(
     cands = [(b, c) for b, bf in enumerate(fitted) for c in bf.candidates]
     if not cands:
         raise ModelError.single("frfs", "no pole is stable over the model orders")
-    report(progress, 0.9, "residues and shapes of the stable poles (weighted LSFD)")
-    residues = [_band_lsfd(frfs, bf) for bf in fitted]
+    report(progress, 0.9, "stable poles refined, their residues and shapes (weighted LSFD)")
+    held = [_outside(fitted, b) for b in range(len(fitted))]
+    residues = [_band_lsfd(frfs, bf, h) for bf, h in zip(fitted, held, strict=True)]
+    both = [
+        _refined(frfs, bf, r, s, len(h)) for bf, r, h in zip(fitted, residues, held, strict=True)
+    ]
+    fitted, residues = [b for b, _ in both], [r for _, r in both]
+    cands = [(b, c) for b, bf in enumerate(fitted) for c in bf.candidates]
     shapes = np.concatenate(
         [
             _band_shapes(frfs, bf, r, s.close_tol)
@@ -451,7 +464,10 @@ def estimate_modes(
     if not pairs:
         raise ModelError.single("frfs", "no stable pole matches a mode of the model")
     strength = [
-        float(np.linalg.norm(r.A[:, k])) for r in residues if r for k in range(r.A.shape[1])
+        float(np.linalg.norm(r.A[:, k]))
+        for r, bf in zip(residues, fitted, strict=True)
+        if r
+        for k in range(len(bf.candidates))
     ]
     pairs, merged_with = _unseparated(pairs, cands, strength, model_f, s)
     sigma = _uncertainties(frfs, fitted, residues, cands, [r for r, _ in pairs])
@@ -484,7 +500,12 @@ def estimate_modes(
     )
 
 
-def _band_lsfd(frfs: FrfSet, bf: _BandFit) -> lsfd.Fit | None:
+def _outside(fitted: Sequence[_BandFit], b: int) -> ComplexArray:
+    """The candidates' poles of every band but ``b``."""
+    return np.array([c.pole for k, bf in enumerate(fitted) if k != b for c in bf.candidates])
+
+
+def _band_lsfd(frfs: FrfSet, bf: _BandFit, held: ComplexArray) -> lsfd.Fit | None:
     """One weighted LSFD on the band's own lines with the band's candidates first, then
     its unstable poles (:func:`_with_others`); the lower and upper residual terms stand
     for the other bands' modes. None for a band without candidates."""
@@ -494,7 +515,58 @@ def _band_lsfd(frfs: FrfSet, bf: _BandFit) -> lsfd.Fit | None:
     H = frfs.H[:, :, bf.lines].reshape(n, -1)
     poles = _with_others(np.array([c.pole for c in bf.candidates]), bf)
     W = line_weights(frfs, bf.lines)
-    return lsfd.fit(poles, H, W, frfs.frequency_hz[bf.lines], frfs.kind)
+    return lsfd.refine(poles, H, W, frfs.frequency_hz[bf.lines], frfs.kind, held)
+
+
+def _refined(
+    frfs: FrfSet, bf: _BandFit, residues: lsfd.Fit | None, s: EmaSettings, held: int
+) -> tuple[_BandFit, lsfd.Fit | None]:
+    """The band with its candidates' poles replaced by the LSFD fit's refined ones
+    (:func:`.lsfd.refine`; the candidates come first in the fit), followed by the refined
+    other poles that became modes (:func:`_promoted`), and the fit with those columns
+    next to the candidates'."""
+    if residues is None:
+        return bf, residues
+    R = len(bf.candidates)
+    moved = [replace(c, pole=complex(residues.poles[k])) for k, c in enumerate(bf.candidates)]
+    new = _promoted(frfs, bf, residues, s, held)
+    if not new:
+        return replace(bf, candidates=moved), residues
+    order = list(range(R)) + new + [k for k in range(R, len(residues.poles)) if k not in new]
+    n_ref = len(frfs.references)
+    for k in new:
+        A = residues.A[:, k].reshape(-1, n_ref)
+        part = np.linalg.svd(A, full_matrices=False)[2][0]
+        pole = complex(residues.poles[k])
+        moved.append(stabilise.Candidate(pole, part, bf.diagram.orders[-1], 0, 0.0, 0.0))
+    n = frfs.H.shape[0] * frfs.H.shape[1]
+    H = frfs.H[:, :, bf.lines].reshape(n, -1)
+    W = line_weights(frfs, bf.lines)
+    refit = lsfd.fit(residues.poles[order], H, W, frfs.frequency_hz[bf.lines], frfs.kind)
+    return replace(bf, candidates=moved), refit
+
+
+def _promoted(
+    frfs: FrfSet, bf: _BandFit, residues: lsfd.Fit, s: EmaSettings, held: int
+) -> list[int]:
+    """Indices (in the fit) of the other poles that refinement made modes: within the
+    band, 0 < ζ < ``max_damping``, further than ``close_tol`` from every candidate and
+    each other, and frequency σ below ``close_tol``."""
+    R = len(bf.candidates)
+    f, z = _freq_damp(residues.poles)
+    others = list(range(R, len(f) - held))
+    if not others:
+        return []
+    cov = lsfd.pole_sigma(residues, frfs.frequency_hz[bf.lines], frfs.kind, others)
+    sf, _ = lsfd.freq_damp_sigma(residues.poles[others], cov)
+    out: list[int] = []
+    for j, k in enumerate(others):
+        taken = list(range(R)) + out
+        if not (bf.f_lo <= f[k] <= bf.f_hi and 0 < z[k] < s.max_damping and sf[j] < s.close_tol):
+            continue
+        if all(abs(math.log(f[k] / f[i])) > s.close_tol for i in taken):
+            out.append(k)
+    return out
 
 
 def _uncertainties(
@@ -580,7 +652,7 @@ def _merged_sigma(
     s: EmaSettings,
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
     """σ of a pole that stands for several model modes (an unpaired model mode within
-    ``close_tol`` of its own: the pair is merged, item 7): at least the pair's relative
+    ``close_tol`` of its own: the pair is merged, item 8): at least the pair's relative
     distance in frequency and damping, and a mac_error of at least 1 − MAC of the two
     model shapes at the channels (the merged shape is neither), capped at 0.5."""
     f, z, shapes = model

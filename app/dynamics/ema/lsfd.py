@@ -31,8 +31,9 @@ KIND_POWER = {"receptance": 0, "mobility": 1, "accelerance": 2}
 class Fit:
     """Residues A (FRFs × modes, complex), the reconstruction (FRFs × lines), the
     residues' variances (FRFs × modes, real and imaginary parts summed), each FRF's
-    weighted residual per degree of freedom s² and the orthonormal basis Q of the
-    weighted columns (2·lines × columns) with the weights (for :func:`pole_sigma`)."""
+    weighted residual per degree of freedom s², the orthonormal basis Q of the
+    weighted columns (2·lines × columns) with the weights, and the weighted residual E
+    (2·lines × FRFs, real parts over imaginary; for :func:`pole_sigma`, :func:`refine`)."""
 
     poles: ComplexArray
     A: ComplexArray
@@ -41,6 +42,7 @@ class Fit:
     s2: FloatArray
     Q: FloatArray
     weights: FloatArray
+    E: FloatArray
 
 
 def _basis(poles: ComplexArray, w: FloatArray, kind: str) -> ComplexArray:
@@ -80,29 +82,54 @@ def fit(
     var = s2[:, None] * (d[0::2] + d[1::2])[None, :]
     A = (coef[0 : 2 * R : 2] + 1j * coef[1 : 2 * R : 2]).T
     H_fit = (B @ coef).T
-    return Fit(np.asarray(poles, complex), A, H_fit, var, s2, Q, weights)
+    return Fit(np.asarray(poles, complex), A, H_fit, var, s2, Q, weights, E)
+
+
+def _pole_columns(fitted: Fit, w: FloatArray, kind: str, which: list[int]) -> FloatArray:
+    """2·lines × 4n real columns spanning the weighted model's derivatives with respect to
+    the poles ``which``: per pole W·c/(iω − p)², the same times i, and both for p̄."""
+    iw = 1j * w[:, None]
+    c = iw ** KIND_POWER[kind]
+    p = fitted.poles[which]
+    Wl = fitted.weights[:, None]
+    da, db = Wl * c / (iw - p[None, :]) ** 2, Wl * c / (iw - np.conj(p)[None, :]) ** 2
+    G = np.stack([da, 1j * da, db, 1j * db], axis=2).reshape(len(w), 4 * len(which))
+    return _ri(G)
+
+
+def _pole_coefficients(A: ComplexArray) -> FloatArray:
+    """FRFs × 4n × 2n: the derivative of FRF k's weighted model with respect to (Re p_r,
+    Im p_r) is the columns of :func:`_pole_columns` times block r of this (A = A_kr;
+    ∂/∂Re p = A·a′ + Ā·b′, ∂/∂Im p = i(A·a′ − Ā·b′))."""
+    K, n = A.shape
+    T = np.zeros((K, 4 * n, 2 * n))
+    re, im = A.real, A.imag
+    for r in range(n):
+        rows, x, y = slice(4 * r, 4 * r + 4), 2 * r, 2 * r + 1
+        T[:, rows, x] = np.stack([re, im, re, -im], axis=1)[:, :, r]
+        T[:, rows, y] = np.stack([-im, re, -im, -re], axis=1)[:, :, r]
+    return T
+
+
+def _fisher(
+    fitted: Fit, f_hz: FloatArray, kind: str, which: list[int], s2: FloatArray
+) -> tuple[FloatArray, FloatArray]:
+    """Fisher information (2n × 2n over Re p, Im p of the poles ``which``, residues
+    projected out, FRF k's noise variance s2[k]) and the gradient Σ_k Dₖᵀeₖ/s²ₖ of half
+    the weighted cost's decrease along them (eₖ: FRF k's weighted residual)."""
+    G = _pole_columns(fitted, 2 * np.pi * f_hz, kind, which)
+    Gp = G - fitted.Q @ (fitted.Q.T @ G)
+    T = _pole_coefficients(fitted.A[:, which]) / np.sqrt(np.maximum(s2, 1e-300))[:, None, None]
+    info = np.einsum("kia,ij,kjb->ab", T, Gp.T @ Gp, T, optimize=True)
+    GE = (G.T @ fitted.E) / np.sqrt(np.maximum(s2, 1e-300))[None, :]
+    grad = np.einsum("kia,ik->a", T, GE, optimize=True)
+    return np.asarray(info, float), np.asarray(grad, float)
 
 
 def pole_sigma(fitted: Fit, f_hz: FloatArray, kind: str, which: list[int]) -> FloatArray:
     """Covariance (2n × 2n over Re p, Im p of the poles ``which``, the others held) of the
     poles from the fit's Fisher information (module docstring)."""
-    w = 2 * np.pi * f_hz
-    iw = 1j * w[:, None]
-    c = iw ** KIND_POWER[kind]
-    p = fitted.poles[which]
-    da = c / (iw - p[None, :]) ** 2  # lines × n
-    db = c / (iw - np.conj(p)[None, :]) ** 2
-    A = fitted.A[:, which]  # FRFs × n
-    Wl = fitted.weights[:, None, None]
-    d_re = Wl * (A[None, :, :] * da[:, None, :] + np.conj(A)[None, :, :] * db[:, None, :])
-    d_im = 1j * Wl * (A[None, :, :] * da[:, None, :] - np.conj(A)[None, :, :] * db[:, None, :])
-    D = np.stack([d_re, d_im], axis=3).reshape(len(w), A.shape[0] * 2 * len(which))
-    Dr = _ri(D)  # 2·lines × (FRFs·2n)
-    Dp = Dr - fitted.Q @ (fitted.Q.T @ Dr)
-    Dp = Dp.reshape(Dr.shape[0], A.shape[0], 2 * len(which))
-    Dp = Dp / np.sqrt(np.maximum(fitted.s2, 1e-300))[None, :, None]
-    info = np.einsum("lka,lkb->ab", Dp, Dp, optimize=True)
-    return np.asarray(np.linalg.pinv(info), float)
+    return np.asarray(np.linalg.pinv(_fisher(fitted, f_hz, kind, which, fitted.s2)[0]), float)
 
 
 def freq_damp_sigma(p: ComplexArray, cov: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -161,3 +188,54 @@ def shapes(
     scale = np.linalg.norm(Xr, axis=0) + 1e-300
     coef = np.linalg.lstsq(Xr / scale[None, :], Y, rcond=None)[0] / scale[:, None]
     return np.asarray((coef[0 : 2 * R : 2] + 1j * coef[1 : 2 * R : 2]).T)
+
+
+#: Levenberg–Marquardt steps of :func:`refine` at most.
+REFINE_STEPS = 20
+
+
+def refine(
+    poles: ComplexArray,
+    H: ComplexArray,
+    weights: FloatArray,
+    f_hz: FloatArray,
+    kind: str,
+    held: ComplexArray | None = None,
+) -> Fit:
+    """:func:`fit` at the poles (rad/s, Im > 0) that minimise the weighted misfit
+    Σₖ ‖eₖ‖²/s²ₖ over all FRFs, s²ₖ each FRF's noise level at the starting poles (held),
+    the residues re-solved at every step (variable projection): the least-squares poles
+    of the LSFD model, from pLSCF's as the start (pLSCF's own are biased on heavily
+    damped modes). Levenberg–Marquardt on the Fisher information (:func:`_fisher`); a step
+    is taken only if it lowers the misfit and keeps every pole stable (Re p < 0 < Im p).
+    The poles ``held`` (other bands' modes) are in the fit, after ``poles``, but do not
+    move."""
+    fixed = np.zeros(0, complex) if held is None else np.asarray(held, complex)
+    fitted = fit(np.concatenate([poles, fixed]), H, weights, f_hz, kind)
+    s2 = fitted.s2
+    which = list(range(len(poles)))
+
+    def misfit(f: Fit) -> float:
+        return float(np.sum(np.sum(f.E**2, axis=0) / np.maximum(s2, 1e-300)))
+
+    cost, lam = misfit(fitted), 1e-3
+    for _ in range(REFINE_STEPS):
+        info, grad = _fisher(fitted, f_hz, kind, which, s2)
+        scale = np.diag(info).copy()
+        while lam < 1e8:
+            step = np.linalg.solve(info + lam * np.diag(scale), grad)
+            p = fitted.poles.copy()
+            p[which] += step[0::2] + 1j * step[1::2]
+            trial = (
+                fit(p, H, weights, f_hz, kind) if np.all(p.real < 0) & np.all(p.imag > 0) else None
+            )
+            if trial is not None and (c := misfit(trial)) < cost:
+                break
+            lam *= 10
+        else:
+            return fitted
+        done = cost - c < 1e-9 * cost
+        fitted, cost, lam = trial, c, max(lam / 10, 1e-9)
+        if done:
+            break
+    return fitted
