@@ -1562,17 +1562,19 @@ def _condition(
     return out
 
 
-def _pc(v: float) -> str:
-    """A factor in percent: whole percent, or three digits below 10 %."""
-    return f"{100 * v:.0f}%" if v >= 0.1 else f"{100 * v:.3g}%"
+def _pc(v: float, decimals: int = 0) -> str:
+    """A factor in percent: whole percent (or ``decimals`` more), three digits below 10 %."""
+    return f"{100 * v:.{decimals}f}%" if v >= 0.1 else f"{100 * v:.3g}%"
 
 
 def _percent(p: Mapping[str, Any]) -> str:
+    """An identifiable factor with its σ, or with its 95 % interval, whose ends (and the
+    factor) get as many decimals as it takes, up to 2, for the ends to differ."""
     lo, hi = p["interval"]
-    text = _pc(p["factor"])
     if p["std"] is not None:
-        return text + f" ± {100 * p['std']:.1f}%"
-    return text + f" (95% interval {_pc(lo)}–{_pc(hi)})"
+        return _pc(p["factor"]) + f" ± {100 * p['std']:.1f}%"
+    d = next((d for d in range(2) if _pc(lo, d) != _pc(hi, d)), 2)
+    return _pc(p["factor"], d) + f" (95% interval {_pc(lo, d)}–{_pc(hi, d)})"
 
 
 def _verdict(group: str, stiff: Mapping[str, Any], damp: Mapping[str, Any] | None) -> str:

@@ -3,6 +3,7 @@ modal estimation → identification, through the API; and the same with the mach
 installed, where no wear may be reported. Also the upload's error and storage rules."""
 
 import io
+import re
 
 import numpy as np
 import pytest
@@ -94,7 +95,7 @@ def test_flagship_worn_isolators_through_the_api(api, worn_uff, fd3):
     iso = groups["isolator"]
     assert iso["stiffness_factor"] == pytest.approx(0.70, abs=0.02)
     assert _worn(iso)
-    assert iso["verdict"].startswith("isolator: stiffness 70%")
+    assert re.match(r"isolator: stiffness 70(\.\d+)?% ", iso["verdict"]), iso["verdict"]
     for name in ("spindle-bearing", "rotor-bearing"):
         g = groups[name]
         assert g["stiffness_factor"] == pytest.approx(1.0, abs=0.03)

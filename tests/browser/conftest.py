@@ -7,6 +7,7 @@ polls a bare expression with ``eval``, which the page's CSP (no 'unsafe-eval') r
 from __future__ import annotations
 
 import os
+import re
 import shutil
 import time
 from collections.abc import Iterator
@@ -17,6 +18,9 @@ import pytest
 
 from .. import fd3_impact
 from ..live_server import live_server, seeded_with_key
+
+#: The isolators' verdict at 70 %: the factor shown with the decimals its interval needs.
+STIFFNESS_70 = re.compile(r"isolator: stiffness 70(\.\d+)?% ")
 
 ARTIFACTS = Path(__file__).resolve().parents[2] / "test-artifacts"
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"

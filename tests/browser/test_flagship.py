@@ -21,7 +21,7 @@ SLOW_MS = 600_000  # the estimate of 3 × 27 FRFs on 18 177 lines on a loaded 2-
 TRUTH = {"rotor-bearing": 1.0} | LONG_CONDITION
 #: how a group's sentence words each stiffness status (app/dynamics/identify.py)
 STATED = {
-    "identifiable": r"stiffness \d+%",
+    "identifiable": r"stiffness \d+(\.\d+)?%",
     "not identifiable": r"stiffness not identifiable",
     "not determined": r"stiffness not determined",
     "at bound": r"stiffness at the search bound",
@@ -82,7 +82,7 @@ def test_impact_test_to_a_verdict_in_the_browser(axe_page, api, server, machine,
     # lets it be a confident answer), and the sentence gives that figure
     iso = groups["isolator"]
     assert iso["stiffness_factor"] == pytest.approx(0.75, abs=0.05)
-    shown_pct = [int(n) for n in re.findall(r"(\d+)%", iso["verdict"])]
+    shown_pct = [float(n) for n in re.findall(r"(\d+(?:\.\d+)?)%", iso["verdict"])]
     assert any(abs(n - 100 * iso["stiffness_factor"]) <= 0.5 + 1e-9 for n in shown_pct), iso
 
     assert axe_violations(pg) == []

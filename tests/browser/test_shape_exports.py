@@ -9,7 +9,7 @@ from datetime import UTC, datetime, timedelta
 
 from playwright.sync_api import expect
 
-from .conftest import ARTIFACTS, open_view, wait_chart, wait_title
+from .conftest import ARTIFACTS, STIFFNESS_70, open_view, wait_chart, wait_title
 
 FRAMES = "() => Number(document.getElementById('mode-chart').dataset.frame || 0)"
 
@@ -168,7 +168,7 @@ def test_new_measurement_in_one_flow_and_no_silent_overwrite(page, server, machi
     page.fill("#id-measured-at", "2026-05-04")
     page.fill("#id-csv", "frequency_hz\n" + "\n".join(f"{f:.5f}" for f in freqs))
     page.click("#id-run")
-    expect(page.locator("#id-verdicts li").first).to_contain_text("isolator: stiffness 70%")
+    expect(page.locator("#id-verdicts li").first).to_contain_text(STIFFNESS_70)
     snaps = api.get(f"{server}/api/machines/{mid}/snapshots").json()
     new = next(s for s in snaps if s["label"] == "May survey")
     stored = api.get(f"{server}/api/snapshots/{new['id']}").json()

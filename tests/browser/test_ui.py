@@ -9,7 +9,7 @@ from playwright.sync_api import expect
 
 from app.dynamics.golden import fd3_paper
 
-from .conftest import ARTIFACTS, open_view, wait_chart, wait_ready, wait_title
+from .conftest import ARTIFACTS, STIFFNESS_70, open_view, wait_chart, wait_ready, wait_title
 
 
 def _modes(page) -> None:
@@ -228,7 +228,7 @@ def test_condition_view_compares_and_identifies(page, server, machine, api):
     page.fill("#id-csv", "frequency_hz\n" + "\n".join(f"{f:.4f}" for f in freqs))
     page.fill("#id-save", "identified state")
     page.click("#id-run")
-    expect(page.locator("#id-verdicts li").first).to_contain_text("isolator: stiffness 70%")
+    expect(page.locator("#id-verdicts li").first).to_contain_text(STIFFNESS_70)
     expect(page.locator("#id-residuals tbody tr")).to_have_count(16)
     wait_chart(page, "id-chart", 3)
     expect(page.locator("#message")).to_contain_text("saved as snapshot")

@@ -3,6 +3,7 @@ data came from, and the flagship chain (worn isolators → impact test → UFF �
 identification)."""
 
 import json
+import re
 
 import numpy as np
 import pytest
@@ -143,7 +144,7 @@ def test_flagship_worn_isolators_identified(fd3, points, tmp_path):
     assert factors["isolator"] == pytest.approx(0.70, abs=0.02)
     assert factors["spindle-bearing"] == pytest.approx(1.0, abs=0.02)
     assert factors["rotor-bearing"] == pytest.approx(1.0, abs=0.02)
-    assert report["groups"][0]["verdict"].startswith("isolator: stiffness 70%")
+    assert re.match(r"isolator: stiffness 70(\.\d+)?% ", report["groups"][0]["verdict"])
 
 
 # ----------------------------------------------------------- independent generator (noisy)
@@ -224,6 +225,29 @@ def test_noisy_frame_pair_within_goal_and_sigma(noisy, noisy_estimate):
         assert abs(ez) < 3 * res.damping_error[k]
         assert 0 < res.mac_error[k] < 0.5
         assert res.mac_model[k] > 0.9
+
+
+def test_the_heavily_damped_pair_is_two_modes_and_the_quartet_one_pole(noisy, noisy_estimate):
+    """With the poles refined (LSFD least squares, other bands' modes held): at 2 % noise
+    the 21.97 / 22.48 Hz pair (ζ 15.5 and 11.1 %, 2.3 % apart) comes out as two modes,
+    each within 0.5 % in frequency (measured 0.26 and 0.31 %), 15 % in damping and 3
+    stated σ; the 119.3–120.2 Hz quartet (ζ 11–16 %) as one pole paired with one of them,
+    the other three named as merged with it. pLSCF's own poles gave 21.97 Hz 0.7 % off,
+    22.48 Hz and the quartet not at all."""
+    res, _ = noisy_estimate
+    for j in (4, 5):
+        assert j in res.model_mode, res.warnings
+        k = res.model_mode.index(j)
+        ef = res.frequencies_hz[k] / noisy.truth_hz[j] - 1
+        ez = res.damping_ratios[k] / noisy.truth_zeta[j] - 1
+        assert abs(ef) < 5e-3 and abs(ef) < 3 * res.frequency_error[k]
+        assert abs(ez) < 0.15 and abs(ez) < 3 * res.damping_error[k]
+    quartet = [j for j in res.model_mode if 119 < res.model_frequencies_hz[j] < 121]
+    assert len(quartet) == 1
+    k = res.model_mode.index(quartet[0])
+    assert abs(res.frequencies_hz[k] / 120.0 - 1) < 0.01
+    merged = [w for w in res.warnings if "came out as one pole" in w and "120.229" in w]
+    assert len(merged) == 3, res.warnings
 
 
 def test_unmatched_modes_are_warned_about(noisy_estimate):

@@ -657,3 +657,17 @@ def test_chi2_quantile_and_tail_are_scipy_stats(q, dof):
     assert float(chdtri(dof, q)) == pytest.approx(float(chi2.isf(q, dof)), rel=1e-12)
     x = float(chi2.ppf(q, dof))
     assert float(chdtrc(dof, x)) == pytest.approx(float(chi2.sf(x, dof)), rel=1e-12)
+
+
+def test_a_verdicts_interval_has_the_decimals_that_tell_its_ends_apart():
+    """A confident factor reads in whole percent unless its 95 % interval's ends would
+    then be equal ("75% (95% interval 75%–75%)" said nothing): then one decimal, or two."""
+    from app.dynamics.identify import _percent
+
+    def shown(lo: float, factor: float, hi: float) -> str:
+        return _percent({"interval": (lo, hi), "factor": factor, "std": None})
+
+    assert shown(0.69, 0.75, 0.81) == "75% (95% interval 69%–81%)"
+    assert shown(0.7494, 0.7507, 0.7516) == "75.1% (95% interval 74.9%–75.2%)"
+    assert shown(0.74996, 0.75, 0.75004) == "75.00% (95% interval 75.00%–75.00%)"
+    assert shown(0.7499, 0.75, 0.7501) == "75.00% (95% interval 74.99%–75.01%)"

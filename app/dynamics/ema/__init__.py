@@ -551,18 +551,21 @@ def _promoted(
 ) -> list[int]:
     """Indices (in the fit) of the other poles that refinement made modes: within the
     band, 0 < ζ < ``max_damping``, further than ``close_tol`` from every candidate and
-    each other, and frequency σ below ``close_tol``."""
+    each other, and determined by the data as closely as stability asks of a pole across
+    orders: relative σ of frequency below ``frequency_tol`` and of damping below
+    ``damping_tol`` (noise poles: damping σ 0.11–0.22 on FD-3; modes 0.004–0.04)."""
     R = len(bf.candidates)
     f, z = _freq_damp(residues.poles)
     others = list(range(R, len(f) - held))
     if not others:
         return []
     cov = lsfd.pole_sigma(residues, frfs.frequency_hz[bf.lines], frfs.kind, others)
-    sf, _ = lsfd.freq_damp_sigma(residues.poles[others], cov)
+    sf, sz = lsfd.freq_damp_sigma(residues.poles[others], cov)
     out: list[int] = []
     for j, k in enumerate(others):
         taken = list(range(R)) + out
-        if not (bf.f_lo <= f[k] <= bf.f_hi and 0 < z[k] < s.max_damping and sf[j] < s.close_tol):
+        inside = bf.f_lo <= f[k] <= bf.f_hi and 0 < z[k] < s.max_damping
+        if not (inside and sf[j] < s.frequency_tol and sz[j] < s.damping_tol):
             continue
         if all(abs(math.log(f[k] / f[i])) > s.close_tol for i in taken):
             out.append(k)
