@@ -22,11 +22,14 @@ uncertainties.
    frequency.
 5. **Refinement.** One weighted LSFD per band (:mod:`.lsfd`) with the band's candidates,
    the highest order's other frequency-stable poles and, held, the other bands'
-   candidates; the band's poles are then moved to the least-squares poles of that LSFD
-   model (:func:`.lsfd.refine`, variable projection: pLSCF's poles are biased on heavily
-   damped modes). An other pole that the refinement brings into the band with
-   0 < ζ < ``max_damping``, a frequency σ below ``close_tol`` and further than
-   ``close_tol`` from every candidate becomes a candidate too (:func:`_promoted`).
+   candidates (holding only those within a factor 2 of the band's edges found more modes
+   in bench/validation/ema_noise.py but put FD-3's flagships' modes 1.8 % off and had the
+   χ² test reject their fit); the band's poles are then moved to the least-squares
+   poles of that LSFD model (:func:`.lsfd.refine`, variable projection: pLSCF's poles are
+   biased on heavily damped modes). An other pole that the refinement brings into the
+   band with 0 < ζ < ``max_damping``, σ of frequency and damping within the stability
+   tolerances and further than ``close_tol`` from every candidate becomes a candidate
+   too (:func:`_promoted`).
 6. **Choice.** The candidates' residues give their shapes; candidates are paired with the
    model's damped modes by an assignment on the frequency ratio and the MAC of those
    shapes with the model's shapes at the channels; candidates that match no mode are left
