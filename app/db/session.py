@@ -11,11 +11,13 @@ DDL" recipe of SQLAlchemy's pysqlite documentation), so DDL is transactional.
 
 from __future__ import annotations
 
+import json
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
+import orjson
 from sqlalchemy import Connection, Engine, create_engine, event, text
 from sqlalchemy.engine import make_url
 from sqlalchemy.orm import Session, sessionmaker
@@ -92,9 +94,28 @@ def ensure_sqlite_folder(url: str) -> None:
         path.parent.mkdir(parents=True, exist_ok=True)
 
 
+def json_text(value: Any) -> str:
+    """JSON text of a column's value: orjson (a running result of 1.3 MB: ~20× the
+    standard library), the standard library for what orjson refuses (keys not strings)."""
+    try:
+        return orjson.dumps(value).decode()
+    except TypeError:
+        return json.dumps(value)
+
+
+def json_value(text: str | bytes) -> Any:
+    """A JSON column's value from its text (orjson; the standard library for what orjson
+    refuses, such as NaN written by an older serialiser)."""
+    try:
+        return orjson.loads(text)
+    except orjson.JSONDecodeError:
+        return json.loads(text)
+
+
 def make_engine(url: str) -> Engine:
-    """An engine for ``url`` (connections are opened lazily)."""
-    kwargs: dict[str, Any] = {}
+    """An engine for ``url`` (connections are opened lazily); JSON columns through
+    :func:`json_text` and :func:`json_value`."""
+    kwargs: dict[str, Any] = {"json_serializer": json_text, "json_deserializer": json_value}
     if is_sqlite(url):
         kwargs["connect_args"] = {"check_same_thread": False}
     else:
@@ -112,8 +133,9 @@ def make_engine(url: str) -> Engine:
 def migration_engine(url: str) -> Engine:
     """An engine for schema changes: on SQLite every transaction is ``BEGIN IMMEDIATE``
     and takes the DDL in it, with foreign keys off (check them before the commit with
-    :func:`check_foreign_keys`); PostgreSQL has transactional DDL as it is."""
-    engine = create_engine(url)
+    :func:`check_foreign_keys`); PostgreSQL has transactional DDL as it is. JSON columns
+    as :func:`make_engine`'s (the start-up seed writes through it)."""
+    engine = create_engine(url, json_serializer=json_text, json_deserializer=json_value)
     if is_sqlite(url):
         event.listen(engine, "connect", _migration_connection)
         event.listen(engine, "begin", _begin_immediate)

@@ -26,6 +26,7 @@ import numpy as np
 from sqlalchemy.orm import Session
 
 from app.db.models import MeasurementRow
+from app.db.session import json_value
 
 GOLDEN = Path(__file__).with_name("data") / "demo_history.zip"
 """The golden file, beside this module (package data)."""
@@ -147,7 +148,7 @@ def read(path: Path | None = None) -> Golden | None:
             GoldenSnapshot(
                 s["results"],
                 tuple(
-                    GoldenMeasurement(json.loads(z.read(f"{n}.json")), z.read(f"{n}.npz"))
+                    GoldenMeasurement(json_value(z.read(f"{n}.json")), z.read(f"{n}.npz"))
                     for n in s["measurements"]
                 ),
             )

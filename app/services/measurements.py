@@ -268,12 +268,13 @@ def insert_measurements(
 
 
 def list_measurements(
-    session: Session, snapshot_id: int, kind: Kind | None = None
+    session: Session, snapshot_id: int, kind: Kind | None = None, *, arrays: bool = False
 ) -> list[MeasurementRow]:
-    """A snapshot's stored measurements in upload order (NotFound: no such snapshot)."""
+    """A snapshot's stored measurements in upload order (NotFound: no such snapshot); the
+    rows' arrays and files are read only with ``arrays``."""
     with session.begin():
         snapshot_row(session, snapshot_id)
-        return store.measurements_of(session, snapshot_id, kind)
+        return store.measurements_of(session, snapshot_id, kind, arrays=arrays)
 
 
 def running_records(session: Session, snapshot_id: int) -> list[RunningSet]:
@@ -281,14 +282,14 @@ def running_records(session: Session, snapshot_id: int) -> list[RunningSet]:
     running-vibration analysis reads."""
     return [
         RunningSet(row.id, row.filename, decode_records(row), row.summary.get("speed_rpm"))
-        for row in list_measurements(session, snapshot_id, "running")
+        for row in list_measurements(session, snapshot_id, "running", arrays=True)
     ]
 
 
 def snapshot_frfs(session: Session, snapshot_id: int) -> FrfSet:
     """Every FRF file of a snapshot as one set (same axis, a full response × reference
     matrix); ModelError when there is none or they do not fit together."""
-    rows = list_measurements(session, snapshot_id, "frf")
+    rows = list_measurements(session, snapshot_id, "frf", arrays=True)
     if not rows:
         raise ModelError.single(
             "snapshot", f"snapshot {snapshot_id} has no uploaded FRFs (POST …/measurements)"

@@ -134,12 +134,16 @@ def add_measurements(session: Session, rows: Sequence[MeasurementRow]) -> list[M
 
 
 def measurements_of(
-    session: Session, snapshot_id: int, kind: str | None = None
+    session: Session, snapshot_id: int, kind: str | None = None, *, arrays: bool = True
 ) -> list[MeasurementRow]:
-    """A snapshot's uploaded files in upload order, of one ``kind`` when given."""
+    """A snapshot's uploaded files in upload order, of one ``kind`` when given; without
+    ``arrays``, their summaries only (the arrays, the result and the files as received
+    are not read: a running result alone is 1.3 MB of JSON in FD-3's demo history)."""
     q = select(MeasurementRow).where(MeasurementRow.snapshot_id == snapshot_id)
     if kind is not None:
         q = q.where(MeasurementRow.kind == kind)
+    if not arrays:
+        q = q.options(_NO_ARRAYS, _NO_FILES, defer(MeasurementRow.result, raiseload=True))
     return list(session.scalars(q.order_by(MeasurementRow.id)))
 
 

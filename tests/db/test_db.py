@@ -442,3 +442,20 @@ def test_running_answers_survive_the_migration_round_trip(tmp_path, database_url
         assert r.status_code == 201, r.text
         assert r.json()["id"] > max(ids)
         assert c.get(f"/api/running/{r.json()['id']}").json() == r.json()
+
+
+def test_json_columns_round_trip_as_the_standard_library_reads_them():
+    """JSON columns are written by orjson and read back equal to what the standard
+    library's text gives; what orjson refuses (integer keys, NaN written by an older
+    serialiser, integers past 64 bits) falls back to the standard library."""
+    import json
+
+    from app.db.session import json_text, json_value
+
+    value = {"a": [1, 2.5, -3e-300, 1e300], "b": {"c": None, "d": "µ—Hz"}, "e": True}
+    assert json.loads(json_text(value)) == value
+    assert json_value(json.dumps(value)) == value
+    assert json_value(json_text({1: "x"})) == {"1": "x"}  # as the standard library writes it
+    assert json_value(json_text(2**70)) == 2**70
+    nan = json_value('{"x": NaN}')["x"]
+    assert nan != nan

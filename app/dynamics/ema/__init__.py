@@ -27,9 +27,8 @@ uncertainties.
    χ² test reject their fit); the band's poles are then moved to the least-squares
    poles of that LSFD model (:func:`.lsfd.refine`, variable projection: pLSCF's poles are
    biased on heavily damped modes). An other pole that the refinement brings into the
-   band with 0 < ζ < ``max_damping``, σ of frequency and damping within the stability
-   tolerances and further than ``close_tol`` from every candidate becomes a candidate
-   too (:func:`_promoted`).
+   band with 0 < ζ < ``max_damping``, a frequency σ below ``frequency_tol`` and further
+   than ``close_tol`` from every candidate becomes a candidate too (:func:`_promoted`).
 6. **Choice.** The candidates' residues give their shapes; candidates are paired with the
    model's damped modes by an assignment on the frequency ratio and the MAC of those
    shapes with the model's shapes at the channels; candidates that match no mode are left
@@ -554,21 +553,22 @@ def _promoted(
 ) -> list[int]:
     """Indices (in the fit) of the other poles that refinement made modes: within the
     band, 0 < ζ < ``max_damping``, further than ``close_tol`` from every candidate and
-    each other, and determined by the data as closely as stability asks of a pole across
-    orders: relative σ of frequency below ``frequency_tol`` and of damping below
-    ``damping_tol`` (noise poles: damping σ 0.11–0.22 on FD-3; modes 0.004–0.04)."""
+    each other, and a relative frequency σ below ``frequency_tol``. (Also asking a
+    damping σ below ``damping_tol``, which FD-3's noise poles miss at 0.11–0.22, dropped
+    a real mode of tests/api/test_impact_chain.py and had the χ² test reject its fit; the
+    noise poles kept pair with no model mode.)"""
     R = len(bf.candidates)
     f, z = _freq_damp(residues.poles)
     others = list(range(R, len(f) - held))
     if not others:
         return []
     cov = lsfd.pole_sigma(residues, frfs.frequency_hz[bf.lines], frfs.kind, others)
-    sf, sz = lsfd.freq_damp_sigma(residues.poles[others], cov)
+    sf, _ = lsfd.freq_damp_sigma(residues.poles[others], cov)
     out: list[int] = []
     for j, k in enumerate(others):
         taken = list(range(R)) + out
         inside = bf.f_lo <= f[k] <= bf.f_hi and 0 < z[k] < s.max_damping
-        if not (inside and sf[j] < s.frequency_tol and sz[j] < s.damping_tol):
+        if not (inside and sf[j] < s.frequency_tol):
             continue
         if all(abs(math.log(f[k] / f[i])) > s.close_tol for i in taken):
             out.append(k)
