@@ -24,7 +24,7 @@ from sqlalchemy.orm import Session
 
 from app.config import Settings
 from app.db.models import MeasurementRow
-from app.db.session import SessionFactory
+from app.db.session import SessionFactory, json_text
 from app.dynamics import Issue, Machine, ModelError
 from app.dynamics.ema import EmaSettings
 from app.dynamics.identify import Measured
@@ -195,9 +195,9 @@ def store_measurements(
 
 def stored_size(row: MeasurementRow) -> int:
     """What a measurement row counts against the quotas, bytes: its stored arrays and the
-    JSON text of the files kept with it (as :func:`app.store.measurements.stored_bytes`
-    sums them)."""
-    files = 0 if row.files is None else len(json.dumps(row.files))
+    JSON text of the files kept with it, as the column stores it (:func:`json_text`;
+    :func:`app.store.measurements.stored_bytes` sums the stored text's length)."""
+    files = 0 if row.files is None else len(json_text(row.files))
     return len(row.data) + files
 
 

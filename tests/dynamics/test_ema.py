@@ -462,6 +462,10 @@ def test_refined_poles_are_the_exact_ones_from_a_start_one_percent_off():
     held = np.array([-3.0 + 2j * np.pi * 60])
     fitted = lsfd.refine(start, H, weights, f, "accelerance", held)
     assert fitted.poles[-1] == held[0]
+    # a pole the data do not hold (no residue, no information) neither stops the others
+    extra = np.append(start, -2.0 + 2j * np.pi * 35)
+    fitted = lsfd.refine(extra, H, weights, f, "accelerance")
+    assert np.max(np.abs(fitted.poles[:3] / true - 1)) < 1e-8
 
 
 def test_the_fisher_gradient_is_the_misfits_slope():

@@ -509,8 +509,10 @@ def _outside(fitted: Sequence[_BandFit], b: int) -> ComplexArray:
 
 def _band_lsfd(frfs: FrfSet, bf: _BandFit, held: ComplexArray) -> lsfd.Fit | None:
     """One weighted LSFD on the band's own lines with the band's candidates first, then
-    its unstable poles (:func:`_with_others`); the lower and upper residual terms stand
-    for the other bands' modes. None for a band without candidates."""
+    its unstable poles (:func:`_with_others`), then the other bands' candidates ``held``
+    (rad/s), the poles refined (:func:`.lsfd.refine`, ``held`` fixed); the lower and
+    upper residual terms stand for what is left outside the band. None for a band without
+    candidates."""
     if not bf.candidates:
         return None
     n = frfs.H.shape[0] * frfs.H.shape[1]

@@ -221,9 +221,13 @@ def refine(
     cost, lam = misfit(fitted), 1e-3
     for _ in range(REFINE_STEPS):
         info, grad = _fisher(fitted, f_hz, kind, which, s2)
-        scale = np.diag(info).copy()
+        # a pole with no residue left has no information: floored, its step is ~0
+        scale = np.maximum(np.diag(info), 1e-12 * max(float(np.max(np.diag(info))), 1e-300))
         while lam < 1e8:
-            step = np.linalg.solve(info + lam * np.diag(scale), grad)
+            try:
+                step = np.linalg.solve(info + lam * np.diag(scale), grad)
+            except np.linalg.LinAlgError:
+                return fitted
             p = fitted.poles.copy()
             p[which] += step[0::2] + 1j * step[1::2]
             trial = (
