@@ -5,14 +5,17 @@ The model of FRF k on the lines ω (rad/s): H_k(ω) = c(ω) Σ_r [A_kr/(iω − 
 and c(ω): the modes below and above the band), c = 1, iω, (iω)² for receptance,
 mobility, accelerance. sdypy-EMA's ``LSFD`` fits the same model unweighted; here every
 line is weighted by one weight common to all FRFs (:func:`app.dynamics.ema.line_weights`),
-so one QR factorisation of the weighted basis serves every FRF (a linear least-squares
-fit: the poles are not moved).
+so one QR factorisation of the weighted basis serves every FRF (:func:`fit`, linear: the
+poles are not moved; :func:`refine` then moves them to the model's least-squares poles).
 
 Each FRF's noise level s²_k is its weighted residual per degree of freedom; the residues'
 variances are s²_k diag((XᵀX)⁻¹). The poles' covariance is the inverse of the Fisher
 information Σ_k D_kᵀ(I − P)D_k / s²_k of the weighted model's derivatives D_k with
 respect to (Re p, Im p), the residues' columns projected out (P = X(XᵀX)⁻¹Xᵀ): the
-first-order uncertainty the noise leaves on the poles with the residues free.
+first-order uncertainty the noise leaves on the poles with the residues free. Every D_k
+is a combination of the same 4n columns (per pole W·c/(iω − p)², times i, and both for
+p̄) with FRF k's residues as coefficients, so the information is formed from those
+columns' projected Gram matrix (4n × 4n), not from FRFs × 2n columns.
 """
 
 from __future__ import annotations
