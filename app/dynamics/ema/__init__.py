@@ -515,11 +515,16 @@ def _band_lsfd(frfs: FrfSet, bf: _BandFit, held: ComplexArray) -> lsfd.Fit | Non
     candidates."""
     if not bf.candidates:
         return None
+    poles = _with_others(np.array([c.pole for c in bf.candidates]), bf)
+    return lsfd.refine(poles, *_band_data(frfs, bf), frfs.kind, held)
+
+
+def _band_data(frfs: FrfSet, bf: _BandFit) -> tuple[ComplexArray, FloatArray, FloatArray]:
+    """The band's FRFs (responses·references × lines), its LSFD line weights and its
+    lines (Hz): what every LSFD fit of the band takes."""
     n = frfs.H.shape[0] * frfs.H.shape[1]
     H = frfs.H[:, :, bf.lines].reshape(n, -1)
-    poles = _with_others(np.array([c.pole for c in bf.candidates]), bf)
-    W = line_weights(frfs, bf.lines)
-    return lsfd.refine(poles, H, W, frfs.frequency_hz[bf.lines], frfs.kind, held)
+    return H, line_weights(frfs, bf.lines), frfs.frequency_hz[bf.lines]
 
 
 def _refined(
@@ -543,10 +548,7 @@ def _refined(
         part = np.linalg.svd(A, full_matrices=False)[2][0]
         pole = complex(residues.poles[k])
         moved.append(stabilise.Candidate(pole, part, bf.diagram.orders[-1], 0, 0.0, 0.0))
-    n = frfs.H.shape[0] * frfs.H.shape[1]
-    H = frfs.H[:, :, bf.lines].reshape(n, -1)
-    W = line_weights(frfs, bf.lines)
-    refit = lsfd.fit(residues.poles[order], H, W, frfs.frequency_hz[bf.lines], frfs.kind)
+    refit = lsfd.fit(residues.poles[order], *_band_data(frfs, bf), frfs.kind)
     return replace(bf, candidates=moved), refit
 
 
