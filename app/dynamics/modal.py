@@ -882,8 +882,8 @@ def _sparse_damped(
     their projection on their dominant undamped mode is 1."""
     done = _sparse_projection(mats, basis, V, rigid)
     p, wn, U, check = _sparse_fallback(mats, V, omega, rigid) if done is None else done
-    # projections on the undamped modes, real products (real @ complex copies V to complex)
-    z = V.T @ (mats.M @ U.real) + 1j * (V.T @ (mats.M @ U.imag))
+    # projections on the undamped modes, (M V)ᵀU (M symmetric): one real sparse product
+    z = np.asarray(mats.M @ V).T @ U
     j = np.argmax(np.abs(z), axis=0)
     return p, wn, np.asarray(U / z[j, np.arange(z.shape[1])]), check
 
@@ -995,8 +995,18 @@ def _norm_1(A: Any) -> float:
 
 
 def _pencil_times(mats: SystemMatrices, p: ComplexArray, U: ComplexArray) -> ComplexArray:
-    """Q(p_j) u_j for each column: (p²M + pB + C) u, column by column (N, N·s … units)."""
-    return np.asarray(p**2 * (mats.M @ U) + p * (mats.B @ U) + mats.C @ U)
+    """Q(p_j) u_j for each column: (p²M + pB + C) u, column by column (N, N·s … units).
+    The real matrices act on the real and imaginary parts as one real block (a complex
+    block makes scipy copy each matrix to complex: twice the time at 1800 DOF)."""
+    s = U.shape[1]
+    X = np.empty((U.shape[0], 2 * s))
+    X[:, :s], X[:, s:] = U.real, U.imag
+
+    def times(A: Any) -> ComplexArray:
+        AX = np.asarray(A @ X)
+        return AX[:, :s] + 1j * AX[:, s:]
+
+    return np.asarray(p**2 * times(mats.M) + p * times(mats.B) + times(mats.C))
 
 
 def _solve_real_lu(lu: Any, R: ComplexArray) -> ComplexArray:
@@ -1178,11 +1188,16 @@ def _near_refined(
     holds, so this space serves as the whole basis extended by R did (300-body chain: 6e-11
     against 3e-11, for 3 ms less). The pencil is projected complex-symmetrically (Vᵀ, not
     Vᴴ: the left vector of a root is its right one transposed), the stiffness through the
-    factor (:func:`_refined_roots`). The roots and their shapes (n × len(near)); None when
-    a refined root comes within ISOLATED_TOL·|p| of another root (two may then have
-    converged to one): the caller projects as a whole."""
+    factor (:func:`_refined_roots`). Of U only the near roots' own shapes and those of
+    the NEAR_NEIGHBOURS roots on each side of them (p ascending by |p|) enter: on the
+    300-body chain they give the roots and backward errors of all 20 shapes to 1e-15 in
+    a third of the time. The roots and their shapes (n × len(near)); None when a refined
+    root comes within ISOLATED_TOL·|p| of another root (two may then have converged to
+    one): the caller projects as a whole."""
     op = mats.operator
-    V = np.hstack([U, R])
+    reach = np.arange(-NEAR_NEIGHBOURS, NEAR_NEIGHBOURS + 1)
+    cols = np.unique(np.clip((near[:, None] + reach[None, :]).ravel(), 0, p.size - 1))
+    V = np.hstack([U[:, cols], R])
     V = V / np.linalg.norm(V, axis=0)
     Vr, Vi = np.ascontiguousarray(V.real), np.ascontiguousarray(V.imag)
 
@@ -1193,7 +1208,7 @@ def _near_refined(
     W, Lt = op.stiffness_factor(sparse=True), op.mass_factor_t
     G = np.asarray(W @ _apply_blocks(Lt, Vr)) + 1j * np.asarray(W @ _apply_blocks(Lt, Vi))
     start = np.zeros((V.shape[1], near.size), dtype=complex)
-    start[near, np.arange(near.size)] = 1.0  # each root's own shape
+    start[np.searchsorted(cols, near), np.arange(near.size)] = 1.0  # each root's own shape
     try:
         q, z = _refined_roots(projected(mats.M), projected(mats.B), G, p[near], start)
     except np.linalg.LinAlgError:  # a root exact to the last bit: Q(p) singular
@@ -1234,6 +1249,10 @@ def _refined_roots(
         p = np.where(np.abs(r1 - p) <= np.abs(r2 - p), r1, r2)
     return p, np.asarray(z[:, :, 0].T)
 
+
+#: :func:`_near_refined` refines a root in the span of its own shape, those of this many
+#: roots on each side of it (ascending by |p|) and its preconditioned residual
+NEAR_NEIGHBOURS = 2
 
 #: :func:`_lowest_elastic` forms a root's vector by inverse iteration only when no other
 #: root is within this fraction of |p| (else two close roots could get one vector)
