@@ -230,9 +230,23 @@ async function estimate() {
         h("td", { text: fmt(100 * m.damping_ratio, 2) }), h("td", { text: m.model_mode }),
         h("td", { text: fmt(m.model_frequency_hz) }), h("td", { text: fmt(m.mac_model, 2) }),
         h("td", { text: m.order })))))),
+    ...notMatchedTable(data.not_matched || []),
     chartBox("ms-chart", "stabilisation diagram"));
   await draw("ms-chart", data.chart);
   showMessage(`Estimated ${data.modes.length} modes; stored as the snapshot's measured data.`);
+}
+
+// Stable poles whose shape pairs with no model mode: shown apart, never as modes.
+function notMatchedTable(poles) {
+  if (!poles.length) return [];
+  const cols = ["f, Hz", "ζ, %", "nearest model mode", "its f, Hz", "MAC with it", "best MAC"];
+  return [h("div", { class: "scroll" }, h("table", { id: "ms-not-matched" },
+    h("caption", { text: "Stable poles that pair with no model mode (not part of the measured data)" }),
+    h("thead", {}, h("tr", {}, cols.map((t) => h("th", { scope: "col", text: t })))),
+    h("tbody", {}, poles.map((q) => h("tr", {}, h("td", { text: fmt(q.frequency_hz) }),
+      h("td", { text: fmt(100 * q.damping_ratio, 2) }), h("td", { text: q.nearest_model_mode }),
+      h("td", { text: fmt(q.nearest_frequency_hz) }), h("td", { text: fmt(q.nearest_mac, 2) }),
+      h("td", { text: fmt(q.best_mac, 2) }))))))];
 }
 
 function median(values) {

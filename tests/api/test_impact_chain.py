@@ -84,7 +84,7 @@ def _finished(api, location: str) -> dict:
     return api.get(f"{location}/result").json()
 
 
-def test_the_estimate_finds_the_frame_modes(estimate, impact):
+def test_the_estimate_finds_the_frame_modes(api, estimate, impact):
     """The worn frame modes (the isolators' evidence) are found: at least 3 of the 6 below
     40 Hz, each within 0.3 % of the truth in frequency and 15 % in damping (the goal's
     tolerances) or within 3 of its stated σ; every mode's σ lists are stored."""
@@ -102,6 +102,11 @@ def test_the_estimate_finds_the_frame_modes(estimate, impact):
     measured = est["measured"]
     assert len(measured["frequency_error"]) == len(measured["frequencies_hz"])
     assert len(measured["damping_error"]) == len(measured["mac_error"]) == len(est["modes"])
+    # the poles that pair with no model mode are listed apart and stored as no mode
+    for q in est["not_matched"]:
+        assert q["frequency_hz"] not in measured["frequencies_hz"]
+    stored = api.get(f"/api/snapshots/{estimate[0]}/modal-estimate").json()
+    assert stored["not_matched"] == est["not_matched"]
     # its chart is titled by the machine's and the snapshot's names
     assert est["chart"]["layout"]["title"]["text"].startswith(
         "Stabilisation diagram: FD-3, isolators 75 %, spindle bearings 85 % ("

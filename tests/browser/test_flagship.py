@@ -56,6 +56,8 @@ def test_impact_test_to_a_verdict_in_the_browser(axe_page, api, server, machine,
     est = api.get(f"{server}/api/snapshots/{sid}/modal-estimate").json()
     assert est["band_hz"][0] == 0.5
     assert pg.locator("#ms-modes tbody tr").count() == len(est["modes"])
+    # poles whose shape pairs with no model mode are shown apart, never as modes
+    assert pg.locator("#ms-not-matched tbody tr").count() == len(est["not_matched"])
     assert axe_violations(pg) == []
 
     pg.click("#id-run")

@@ -260,6 +260,43 @@ def test_unmatched_modes_are_warned_about(noisy_estimate):
     assert len(res.warnings) == len([n for n in range(3, 19) if n not in found]) or res.warnings
 
 
+def test_a_pole_whose_shape_pairs_with_no_mode_is_listed_as_not_matched(noisy, noisy_estimate):
+    """At 2 % noise (seed 3) the 102.92 Hz mode comes out as a stable pole whose shape has
+    a MAC of 0.23 with the model's (the 90.5-90.7 Hz trio's response spills into it; the
+    pairing needs 0.5): it is listed as not matched, within the goal (frequency 0.3 %,
+    damping 15 %) and within 3 stated σ, and its warning names the pole and what to check.
+    No not-matched pole is a mode, nor part of the measured data that identification
+    reads; each lies within 0.1 % of no paired mode."""
+    res, _ = noisy_estimate
+    j = int(np.argmin(np.abs(noisy.truth_hz - 102.92)))
+    near = [q for q in res.not_matched if abs(q.frequency_hz / noisy.truth_hz[j] - 1) < 0.01]
+    assert len(near) == 1, res.not_matched
+    q = near[0]
+    ef, ez = q.frequency_hz / noisy.truth_hz[j] - 1, q.damping_ratio / noisy.truth_zeta[j] - 1
+    assert abs(ef) < 3e-3 and abs(ef) < 3 * q.frequency_error
+    assert abs(ez) < 0.15 and abs(ez) < 3 * q.damping_error
+    assert q.nearest_mac <= 0.5 and abs(q.nearest_frequency_hz - 102.919) < 1e-3
+    said = [w for w in res.warnings if "was not paired" in w and f"{q.frequency_hz:.3f} Hz" in w]
+    assert len(said) == 1 and "102.919 Hz" in said[0] and "Check that" in said[0]
+    assert j not in res.model_mode
+    measured = measured_dict(res)["frequencies_hz"]
+    assert measured == res.frequencies_hz.tolist()
+    for pole in res.not_matched:
+        assert np.min(np.abs(res.frequencies_hz / pole.frequency_hz - 1)) > 1e-3
+        assert pole.frequency_hz not in measured
+    doc = EmaDocument.from_dict(json.loads(json.dumps(res.to_dict())))
+    assert doc.not_matched == res.not_matched
+
+
+def test_an_estimate_stored_before_not_matched_poles_reads_back():
+    """A stored document without the not_matched key (estimates made before it) reads back
+    with none."""
+    _, res = _twin_estimate(["1+X", "5+X"])
+    d = res.to_dict()
+    d.pop("not_matched")
+    assert EmaDocument.from_dict(d).not_matched == []
+
+
 def test_measured_dict_has_per_mode_errors(noisy_estimate):
     """frequency_error, damping_error and mac_error: one float per mode, in (0, 1)."""
     res, _ = noisy_estimate

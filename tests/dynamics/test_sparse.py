@@ -153,8 +153,8 @@ def test_roots_that_narrowly_miss_are_refined_alone_and_equal_dense(
 ):
     """After the second projection some roots miss the check but moved by at most NEAR_TOL:
     only they are refined, in the span of their own and their neighbours' shapes and their
-    preconditioned residuals (_near_refined), the others kept; every root still equals the dense exact
-    solver's."""
+    preconditioned residuals (_near_refined), the others kept; every root still equals the
+    dense exact solver's."""
     used = []
     real = modal._near_refined
 

@@ -31,8 +31,10 @@ uncertainties.
    than ``close_tol`` from every candidate becomes a candidate too (:func:`_promoted`).
 6. **Choice.** The candidates' residues give their shapes; candidates are paired with the
    model's damped modes by an assignment on the frequency ratio and the MAC of those
-   shapes with the model's shapes at the channels; candidates that match no mode are left
-   out (spurious or noise poles).
+   shapes with the model's shapes at the channels; candidates that match no mode are
+   listed as not matched, with their σ and the nearest model mode's MAC, and left out of
+   the modes (a mode the model lacks, one the references do not separate from a
+   neighbour, or noise).
 7. **Uncertainty.** The stated σ of frequency and damping combine the first-order σ the
    noise leaves on the pole in that LSFD fit (Fisher information with the residues free,
    noise level from each FRF's residual) with the spread over the candidate's cluster
@@ -40,7 +42,9 @@ uncertainties.
    the shape.
 8. **Warnings.** A model mode in the band that no pole matches is named: as merged with
    its neighbour when a paired mode lies within ``close_tol`` (references that do not
-   separate a close pair give one pole), else as not found.
+   separate a close pair give one pole), as not paired when a not-matched pole lies
+   within ``close_tol`` of it (with its MAC and what to check), else as not found; the
+   other not-matched poles are named in one sentence.
 
 Shapes at the response channels are the first singular vector of each mode's residue
 matrix (responses × references), so a mode one reference does not excite is taken from
@@ -65,7 +69,7 @@ from ..pairing import mac_matrix
 from ..progress import Progress, report
 from ..uff_io import ComplexArray, FrfSet
 from . import lsfd, plscf, stabilise
-from .document import EmaDocument, EstimatedMode, StabilisationPoles
+from .document import EmaDocument, EstimatedMode, NotMatchedPole, StabilisationPoles
 
 
 @dataclass(frozen=True)
@@ -128,7 +132,8 @@ class EmaResult:
     mac: the MAC matrix (estimated × model); reconstruction_error: ‖H − H_fit‖/‖H‖ per FRF
     (responses × references) in the band; selected_order: the model order each pole was
     taken from; frequency_error, damping_error: relative σ per mode; mac_error: 1 − MAC
-    that noise leaves per mode; warnings: sentences on modes merged or not found.
+    that noise leaves per mode; warnings: sentences on modes merged or not found;
+    not_matched: the stable poles no model mode pairs with (not part of the modes).
     """
 
     frequencies_hz: FloatArray
@@ -149,6 +154,7 @@ class EmaResult:
     damping_error: FloatArray
     mac_error: FloatArray
     warnings: list[str] = field(default_factory=list)
+    not_matched: list[NotMatchedPole] = field(default_factory=list)
 
     def document(self) -> EmaDocument:
         """The estimate's document (shapes as real and imaginary parts)."""
@@ -184,6 +190,7 @@ class EmaResult:
             mac=self.mac.tolist(),
             warnings=list(self.warnings),
             stabilisation=poles,
+            not_matched=list(self.not_matched),
         )
 
     def to_dict(self) -> dict[str, Any]:
@@ -396,15 +403,25 @@ def _pair(
 
 
 def _warnings(
-    model_f: FloatArray, paired: Sequence[int], numbers: Sequence[int], s: EmaSettings
+    model_f: FloatArray,
+    paired: Sequence[int],
+    numbers: Sequence[int],
+    s: EmaSettings,
+    loose: Sequence[NotMatchedPole] = (),
 ) -> list[str]:
-    """A sentence per model mode in the band that no pole matched (module item 8)."""
-    out = []
+    """A sentence per model mode in the band that no pole matched, and one for the
+    not-matched poles near none of those (module item 8)."""
+    out, told = [], set()
     inside = np.flatnonzero((model_f >= s.f_min) & (model_f <= s.f_max))
     for j in inside.tolist():
         if j in paired:
             continue
         near = [c for c in paired if abs(model_f[c] - model_f[j]) < s.close_tol * model_f[j]]
+        pole = next((q for q in loose if _beside(q, j, model_f, s.close_tol)), None)
+        if pole is not None and not near:
+            told.add(id(pole))
+            out.append(_not_paired(pole, numbers[j], float(model_f[j]), s))
+            continue
         if near:
             c = min(near, key=lambda c: abs(model_f[c] - model_f[j]))
             gap = 100 * abs(model_f[c] - model_f[j]) / model_f[j]
@@ -418,7 +435,35 @@ def _warnings(
                 f"model mode {numbers[j]} ({model_f[j]:.3f} Hz) was not found in the data "
                 "(no stable pole matches it)"
             )
+    rest = [q for q in loose if id(q) not in told]
+    if rest:
+        listed = ", ".join(f"{q.frequency_hz:.3f}" for q in rest)
+        out.append(
+            f"stable poles at {listed} Hz pair with no model mode (their shapes' MAC is at "
+            f"most {s.pair_mac_min:g} with every mode in the pairing window, or another "
+            "pole matched it better): they are listed as not matched and are not part of "
+            "the measured data; each is a mode the model lacks, a mode these references do "
+            "not separate from a neighbour, or noise"
+        )
     return out
+
+
+def _beside(q: NotMatchedPole, j: int, model_f: FloatArray, tol: float) -> bool:
+    """Whether the not-matched pole q lies within ``tol`` (relative) of model mode j."""
+    return q.nearest_model_mode == j + 1 and abs(math.log(q.frequency_hz / model_f[j])) < tol
+
+
+def _not_paired(q: NotMatchedPole, number: int, f_model: float, s: EmaSettings) -> str:
+    """The warning for a model mode that a not-matched pole sits beside."""
+    gap = 100 * abs(q.frequency_hz / f_model - 1)
+    return (
+        f"model mode {number} ({f_model:.3f} Hz) was not paired: the stable pole at "
+        f"{q.frequency_hz:.3f} Hz ({gap:.2g} % away, ζ {100 * q.damping_ratio:.2g} %) has a "
+        f"shape of MAC {q.nearest_mac:.2f} with it (pairing needs more than "
+        f"{s.pair_mac_min:g}), so it is listed as not matched. Check that the references "
+        "excite this mode apart from its neighbours (another hammer point), and the "
+        "model's shape of it"
+    )
 
 
 def estimate_modes(
@@ -465,12 +510,10 @@ def estimate_modes(
     pairs = _pair(cand_f, mac_all, model_f, s)
     if not pairs:
         raise ModelError.single("frfs", "no stable pole matches a mode of the model")
-    strength = [
-        float(np.linalg.norm(r.A[:, k]))
-        for r, bf in zip(residues, fitted, strict=True)
-        if r
-        for k in range(len(bf.candidates))
-    ]
+    strength = _strengths(fitted, residues)
+    loose = _not_matched(
+        (frfs, fitted, residues, cands), {r for r, _ in pairs}, mac_all, modal, model_f
+    )
     pairs, merged_with = _unseparated(pairs, cands, strength, model_f, s)
     sigma = _uncertainties(frfs, fitted, residues, cands, [r for r, _ in pairs])
     rows = [r for r, _ in pairs]
@@ -498,8 +541,70 @@ def estimate_modes(
         frequency_error=sigma[0],
         damping_error=sigma[1],
         mac_error=sigma[2],
-        warnings=_warnings(model_f, model_mode, modal.damped_numbers, s),
+        warnings=_warnings(model_f, model_mode, modal.damped_numbers, s, loose),
+        not_matched=loose,
     )
+
+
+#: A not-matched pole with another stable pole within this relative frequency distance
+#: states σ of frequency and damping at least their distance: the fit does not tell their
+#: positions apart better (bench/validation/ema_noise.py: without it 64-76 % of their
+#: errors fell within 2σ)
+NEIGHBOUR_TOL = 0.02
+
+
+def _strengths(fitted: Sequence[_BandFit], residues: Sequence[lsfd.Fit | None]) -> list[float]:
+    """Each candidate's residue norm, in the candidates' order."""
+    return [
+        float(np.linalg.norm(r.A[:, k]))
+        for r, bf in zip(residues, fitted, strict=True)
+        if r
+        for k in range(len(bf.candidates))
+    ]
+
+
+def _not_matched(
+    fits: tuple[FrfSet, Sequence[_BandFit], Sequence[lsfd.Fit | None], Sequence[tuple[int, Any]]],
+    paired: set[int],
+    mac: FloatArray,
+    modal: Any,
+    model_f: FloatArray,
+) -> list[NotMatchedPole]:
+    """The candidates that no pair took (module item 6), ascending in frequency, each with
+    its σ and the model mode nearest in frequency (``fits``: the FRFs, band fits, their
+    LSFD fits and the candidates; ``mac``: candidates × model modes)."""
+    frfs, fitted, residues, cands = fits
+    rows = sorted(set(range(len(cands))) - paired, key=lambda r: abs(cands[r][1].pole))
+    if not rows:
+        return []
+    sf, sz, _ = _uncertainties(frfs, fitted, residues, cands, rows)
+    f, z = _freq_damp(np.array([cands[r][1].pole for r in rows]))
+    fa, za = _freq_damp(np.array([c.pole for _, c in cands]))
+    for k, r in enumerate(rows):  # entangled with a neighbour: σ at least their distance
+        d = np.abs(np.log(fa / f[k]))
+        d[r] = np.inf
+        i = int(np.argmin(d))
+        if d[i] < NEIGHBOUR_TOL:
+            sf[k] = min(max(sf[k], d[i]), MAX_SIGMA)
+            sz[k] = min(max(sz[k], abs(math.log(za[i] / z[k]))), MAX_SIGMA)
+    out = []
+    for k, r in enumerate(rows):
+        j = int(np.argmin(np.abs(model_f - f[k])))
+        out.append(
+            NotMatchedPole(
+                frequency_hz=float(f[k]),
+                damping_ratio=float(z[k]),
+                frequency_error=float(sf[k]),
+                damping_error=float(sz[k]),
+                nearest_model_mode=j + 1,
+                nearest_number=int(modal.damped_numbers[j]),
+                nearest_frequency_hz=float(model_f[j]),
+                nearest_mac=float(mac[r, j]),
+                best_mac=float(np.max(mac[r])),
+                order=int(cands[r][1].order),
+            )
+        )
+    return out
 
 
 def _outside(fitted: Sequence[_BandFit], b: int) -> ComplexArray:

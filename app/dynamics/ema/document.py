@@ -4,6 +4,7 @@ typed definition, from which the API's response model is made."""
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 from ..results import NUMBER, Result, about
 
@@ -26,6 +27,26 @@ class EstimatedMode(Result):
     order: int = field(metadata=about("the pLSCF model order (number of poles) it was taken from"))
     shape_real: list[float] = field(metadata=about("shape at the response channels, real part"))
     shape_imag: list[float] = field(metadata=about("imaginary part (unit norm overall)"))
+
+
+@dataclass(frozen=True)
+class NotMatchedPole(Result):
+    """A stable pole in the band whose shape pairs with no model mode: a mode the model
+    lacks, one these references do not separate from a neighbour, or noise. Listed, not
+    paired: it is not part of the snapshot's measured data."""
+
+    frequency_hz: float = field(metadata=about("natural frequency |p|/2π, Hz"))
+    damping_ratio: float = field(metadata=about("−Re p/|p|"))
+    frequency_error: float = field(metadata=about("relative standard deviation of frequency_hz"))
+    damping_error: float = field(metadata=about("relative standard deviation of damping_ratio"))
+    nearest_model_mode: int = field(
+        metadata=about("the model's damped mode nearest in frequency (1-based, by |p|)")
+    )
+    nearest_number: int = field(metadata=about(f"that mode's number: {NUMBER}"))
+    nearest_frequency_hz: float = field(metadata=about("that mode's natural frequency, Hz"))
+    nearest_mac: float = field(metadata=about("MAC of the pole's shape with that mode's shape"))
+    best_mac: float = field(metadata=about("the largest MAC with any model mode"))
+    order: int = field(metadata=about("the pLSCF model order (number of poles) it was taken from"))
 
 
 @dataclass(frozen=True)
@@ -61,3 +82,14 @@ class EmaDocument(Result):
         )
     )
     stabilisation: StabilisationPoles
+    not_matched: list[NotMatchedPole] = field(
+        default_factory=list,
+        metadata=about(
+            "stable poles whose shape pairs with no model mode (MAC at most pair_mac_min "
+            "with every mode within the pairing window, or another pole matched it "
+            "better), ascending in frequency; not part of the measured data"
+        ),
+    )
+
+    #: estimates stored before poles were listed as not matched lack the key
+    OPTIONAL_KEYS: ClassVar[tuple[str, ...]] = ("not_matched",)
