@@ -63,7 +63,7 @@ import numpy as np
 
 from ..identify import Measured
 from ..measurement import Channel, MeasurementPoint, channel_rows, shapes_at
-from ..modal import modal_analysis
+from ..modal import ModalResult, modal_analysis
 from ..model import FloatArray, Issue, Machine, ModelError
 from ..pairing import mac_matrix
 from ..progress import Progress, report
@@ -548,8 +548,8 @@ def estimate_modes(
 
 #: A not-matched pole with another stable pole within this relative frequency distance
 #: states σ of frequency and damping at least their distance: the fit does not tell their
-#: positions apart better (bench/validation/ema_noise.py: without it 64-76 % of their
-#: errors fell within 2σ)
+#: positions apart better (bench/validation/ema_noise.py; docs/modal-estimation.md gives
+#: the coverage with and without)
 NEIGHBOUR_TOL = 0.02
 
 
@@ -564,10 +564,15 @@ def _strengths(fitted: Sequence[_BandFit], residues: Sequence[lsfd.Fit | None]) 
 
 
 def _not_matched(
-    fits: tuple[FrfSet, Sequence[_BandFit], Sequence[lsfd.Fit | None], Sequence[tuple[int, Any]]],
+    fits: tuple[
+        FrfSet,
+        Sequence[_BandFit],
+        Sequence[lsfd.Fit | None],
+        Sequence[tuple[int, stabilise.Candidate]],
+    ],
     paired: set[int],
     mac: FloatArray,
-    modal: Any,
+    modal: ModalResult,
     model_f: FloatArray,
 ) -> list[NotMatchedPole]:
     """The candidates that no pair took (module item 6), ascending in frequency, each with
