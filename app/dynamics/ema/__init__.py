@@ -582,16 +582,17 @@ def _not_matched(
     rows = sorted(set(range(len(cands))) - paired, key=lambda r: abs(cands[r][1].pole))
     if not rows:
         return []
-    sf, sz, _ = _uncertainties(frfs, fitted, residues, cands, rows)
-    f, z = _freq_damp(np.array([cands[r][1].pole for r in rows]))
-    fa, za = _freq_damp(np.array([c.pole for _, c in cands]))
-    for k, r in enumerate(rows):  # entangled with a neighbour: σ at least their distance
-        d = np.abs(np.log(fa / f[k]))
+    every = np.array([c.pole for _, c in cands])
+    fa, za = _freq_damp(every)
+    f, z = fa[rows], za[rows]
+    neighbours: list[list[complex]] = []
+    for r in rows:  # entangled with a neighbour: σ at least their distance (_spread_to)
+        d = np.abs(np.log(fa / fa[r]))
         d[r] = np.inf
         i = int(np.argmin(d))
-        if d[i] < NEIGHBOUR_TOL:
-            sf[k] = min(max(sf[k], d[i]), MAX_SIGMA)
-            sz[k] = min(max(sz[k], abs(math.log(za[i] / z[k]))), MAX_SIGMA)
+        neighbours.append([complex(every[i])] if d[i] < NEIGHBOUR_TOL else [])
+    sigma = _uncertainties(frfs, fitted, residues, cands, rows)
+    sf, sz, _ = _spread_to(sigma, [complex(every[r]) for r in rows], neighbours)
     out = []
     for k, r in enumerate(rows):
         j = int(np.argmin(np.abs(model_f - f[k])))
