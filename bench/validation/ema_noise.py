@@ -106,12 +106,13 @@ SNR_MIN = 10.0
 def _level(noise: float, seeds: int) -> tuple[list[str], list[int], list[int]]:
     """Table rows of one noise level, [inside 2σ, count] of the modes and of the
     not-matched poles, and [goal met, found as modes,
-    found as not-matched poles, named as merged, expected] over the modes above SNR_MIN,
-    and the warnings' count of merged pairs."""
+    found as not-matched poles, named as merged, named beside a not-matched pole, expected]
+    over the modes above SNR_MIN, and the warnings' count of merged pairs."""
     rows: dict[int, list[tuple[float, float, float, float, float]]] = {}
     snr = np.zeros(0)
     merged = 0
     warned = [0] * 16
+    near = [0] * 16
     for seed in range(seeds):
         test, res = run(noise, seed)
         snr = fd3_impact.modal_peak_snr(test) if not len(snr) else snr
@@ -122,10 +123,11 @@ def _level(noise: float, seeds: int) -> tuple[list[str], list[int], list[int]]:
             ef = est[k, 0] / test.truth_hz[j] - 1
             ez = est[k, 1] / test.truth_zeta[j] - 1
             rows.setdefault(j, []).append((ef, ez, est[k, 2], est[k, 3], est[k, 4]))
-        told = merged_into(res.warnings)
+        told, beside = merged_into(res.warnings), beside_pole(res.warnings)
         for j in set(range(len(test.truth_hz))) - {c for _, c in pairs}:
             warned[j] += f"{test.truth_hz[j]:.3f}" in told
-    lines, inside, goal = [], [0, 0, 0, 0], [0, 0, 0, 0, 0]
+            near[j] += f"{test.truth_hz[j]:.3f}" in beside - told
+    lines, inside, goal = [], [0, 0, 0, 0], [0, 0, 0, 0, 0, 0]
     for j in range(len(test.truth_hz)):
         got = rows.get(j, [])
         ok, paired = 0, sum(int(g[4]) for g in got)
@@ -149,36 +151,49 @@ def _level(noise: float, seeds: int) -> tuple[list[str], list[int], list[int]]:
             goal[1] += paired
             goal[2] += len(got) - paired
             goal[3] += warned[j]
-            goal[4] += seeds
+            goal[4] += near[j]
+            goal[5] += seeds
         lines.append(
             f"| {100 * noise:.0f} % | {test.truth_hz[j]:.3f} | {test.truth_zeta[j]:.3f} "
-            f"| {snr[j]:.0f} | {paired}/{seeds} | {len(got) - paired} | {warned[j]} | {cells} |"
+            f"| {snr[j]:.0f} | {paired}/{seeds} | {len(got) - paired} | {warned[j]} | {near[j]} "
+            f"| {cells} |"
         )
     return lines, inside, [*goal, merged]
 
 
 def merged_into(warnings: list[str]) -> set[str]:
     """The frequencies (Hz, 3 decimals, as written) of the model modes that the warnings
-    say came out as one pole with a neighbour (the second of each pair)."""
+    say came out as one pole with a neighbour: both of each pair (the estimate pairs the
+    pole with the first, but it stands for both, and the truth matching by the damped
+    root may give it to either; a true mode that no pole took, named so, was reported as
+    part of one pole with a warning)."""
     pair = re.compile(r"\(([\d.]+) and ([\d.]+) Hz, [^)]*\) came out as one pole")
-    return {m.group(2) for w in warnings for m in pair.finditer(w)}
+    return {g for w in warnings for m in pair.finditer(w) for g in m.groups()}
+
+
+def beside_pole(warnings: list[str]) -> set[str]:
+    """The frequencies (Hz, as written) of the model modes that the warnings say were not
+    paired, with a not-matched pole beside them (listed, with its MAC)."""
+    one = re.compile(r"model mode \d+ \(([\d.]+) Hz\) was not paired: the stable pole at")
+    return {m.group(1) for w in warnings for m in one.finditer(w)}
 
 
 def main(seeds: int = 4) -> None:
     print("| noise | mode (Hz) | ζ | peak SNR | found | not matched | merged, warned "
-          "| median ‖Δf/f‖ | median ‖Δζ/ζ‖ | within goal | f within 2σ "
-          "| ζ within 2σ |")  # fmt: skip
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+          "| beside a not-matched pole, warned | median ‖Δf/f‖ | median ‖Δζ/ζ‖ "
+          "| within goal | f within 2σ | ζ within 2σ |")  # fmt: skip
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     summary = []
     for noise in (0.01, 0.02, 0.05):
         lines, inside, goal = _level(noise, seeds)
         print("\n".join(lines))
         summary.append((noise, inside, goal))
-    for noise, (a, n, b, m), (ok, found, loose, told, expected, merged) in summary:
+    for noise, (a, n, b, m), (ok, found, loose, told, near, expected, merged) in summary:
         print(
             f"noise {100 * noise:.0f} %: modes with peak SNR ≥ {SNR_MIN:g}: found {found}/"
             f"{expected} as modes and {loose} more as not-matched poles, {told} named as "
-            f"merged into a neighbour's pole, {expected - found - loose - told} missed; "
+            f"merged into a neighbour's pole, {near} named beside a not-matched pole, "
+            f"{expected - found - loose - told - near} missed; "
             f"within the goal (f {100 * GOAL_F:.1f} %, ζ {100 * GOAL_Z:.0f} %) "
             f"{ok}/{found + loose}; "
             f"errors within 2 stated σ: the modes' {a}/{n} = {100 * a / max(n, 1):.0f} %, "

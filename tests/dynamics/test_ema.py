@@ -288,6 +288,41 @@ def test_a_pole_whose_shape_pairs_with_no_mode_is_listed_as_not_matched(noisy, n
     assert doc.not_matched == res.not_matched
 
 
+def _loose(f_hz: float, nearest: int, model_f: np.ndarray, mac: float):
+    from app.dynamics.ema.document import NotMatchedPole
+
+    return NotMatchedPole(f_hz, 0.1, 1e-3, 0.05, nearest + 1, nearest + 3, float(model_f[nearest]),
+                          mac, mac, 40)  # fmt: skip
+
+
+def test_one_not_matched_pole_beside_a_cluster_is_named_for_each_of_its_modes():
+    """Three model modes 0.2 % apart that the references do not separate often show as one
+    stable pole whose shape pairs with none of them. Each unpaired mode within close_tol of
+    it is warned about as not paired beside that pole, with the MAC of the pole's shape with
+    that mode (not "not found in the data"); must say no: a mode with no pole within
+    close_tol is still "not found", and a pole beside no unpaired mode is named in the
+    closing sentence."""
+    from app.dynamics.ema import _warnings
+
+    f = np.array([90.502, 90.683, 90.701, 102.919, 140.0])
+    s = EmaSettings(f_min=0.5, f_max=150.0)
+    numbers = [11, 12, 13, 14, 15]
+    mac = np.array([[0.01, 0.31, 0.42, 0.05, 0.0], [0.0, 0.0, 0.0, 0.1, 0.2]])
+    poles = [_loose(90.551, 0, f, 0.01), _loose(120.0, 4, f, 0.2)]
+    said = _warnings(f, [3], numbers, s, (poles, mac))
+    for number, f_j, m in zip(numbers[:3], f[:3], mac[0, :3], strict=True):
+        head = f"model mode {number} ({f_j:.3f} Hz) was not paired"
+        one = [w for w in said if w.startswith(head)]
+        assert len(one) == 1 and "90.551 Hz" in one[0] and f"MAC {m:.2f} with it" in one[0]
+    assert not any("not found" in w for w in said if "90." in w)
+    assert [w for w in said if "model mode 15 " in w and "was not found in the data" in w]
+    assert "stable poles at 120.000 Hz pair with no model mode" in said[-1]
+    far = _warnings(f, [3], numbers, s, ([_loose(92.0, 2, f, 0.4)], mac[:1]))
+    for number, w in zip(numbers[:3], far[:3], strict=True):  # 1.4 % from the nearest
+        assert w.startswith(f"model mode {number} (") and "was not found in the data" in w
+    assert "stable poles at 92.000 Hz pair with no model mode" in far[-1]
+
+
 def test_an_estimate_stored_before_not_matched_poles_reads_back():
     """A stored document without the not_matched key (estimates made before it) reads back
     with none."""

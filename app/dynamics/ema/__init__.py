@@ -407,20 +407,23 @@ def _warnings(
     paired: Sequence[int],
     numbers: Sequence[int],
     s: EmaSettings,
-    loose: Sequence[NotMatchedPole] = (),
+    loose: tuple[Sequence[NotMatchedPole], FloatArray] = ((), np.zeros((0, 0))),
 ) -> list[str]:
     """A sentence per model mode in the band that no pole matched, and one for the
-    not-matched poles near none of those (module item 8)."""
+    not-matched poles near none of those (module item 8); ``loose``: the not-matched poles
+    and their MAC with every model mode (poles × modes)."""
     out, told = [], set()
+    poles, mac = loose
     inside = np.flatnonzero((model_f >= s.f_min) & (model_f <= s.f_max))
     for j in inside.tolist():
         if j in paired:
             continue
         near = [c for c in paired if abs(model_f[c] - model_f[j]) < s.close_tol * model_f[j]]
-        pole = next((q for q in loose if _beside(q, j, model_f, s.close_tol)), None)
-        if pole is not None and not near:
-            told.add(id(pole))
-            out.append(_not_paired(pole, numbers[j], float(model_f[j]), s))
+        beside = _beside(poles, float(model_f[j]), s.close_tol)
+        if beside is not None and not near:
+            told.add(beside)
+            q = poles[beside]
+            out.append(_not_paired(q, numbers[j], float(model_f[j]), float(mac[beside, j]), s))
             continue
         if near:
             c = min(near, key=lambda c: abs(model_f[c] - model_f[j]))
@@ -435,7 +438,7 @@ def _warnings(
                 f"model mode {numbers[j]} ({model_f[j]:.3f} Hz) was not found in the data "
                 "(no stable pole matches it)"
             )
-    rest = [q for q in loose if id(q) not in told]
+    rest = [q for k, q in enumerate(poles) if k not in told]
     if rest:
         listed = ", ".join(f"{q.frequency_hz:.3f}" for q in rest)
         out.append(
@@ -448,18 +451,23 @@ def _warnings(
     return out
 
 
-def _beside(q: NotMatchedPole, j: int, model_f: FloatArray, tol: float) -> bool:
-    """Whether the not-matched pole q lies within ``tol`` (relative) of model mode j."""
-    return q.nearest_model_mode == j + 1 and abs(math.log(q.frequency_hz / model_f[j])) < tol
+def _beside(poles: Sequence[NotMatchedPole], f_model: float, tol: float) -> int | None:
+    """The not-matched pole nearest f_model (Hz) within ``tol`` (relative), if any: a
+    cluster of close model modes that the references do not separate often shows as one
+    such pole, which then lies beside each of them."""
+    d = [abs(math.log(q.frequency_hz / f_model)) for q in poles]
+    k = int(np.argmin(d)) if d else -1
+    return k if k >= 0 and d[k] < tol else None
 
 
-def _not_paired(q: NotMatchedPole, number: int, f_model: float, s: EmaSettings) -> str:
-    """The warning for a model mode that a not-matched pole sits beside."""
+def _not_paired(q: NotMatchedPole, number: int, f_model: float, mac: float, s: EmaSettings) -> str:
+    """The warning for a model mode that the not-matched pole q sits beside (``mac``: the
+    MAC of q's shape with that mode's)."""
     gap = 100 * abs(q.frequency_hz / f_model - 1)
     return (
         f"model mode {number} ({f_model:.3f} Hz) was not paired: the stable pole at "
         f"{q.frequency_hz:.3f} Hz ({gap:.2g} % away, ζ {100 * q.damping_ratio:.2g} %) has a "
-        f"shape of MAC {q.nearest_mac:.2f} with it (pairing needs more than "
+        f"shape of MAC {mac:.2f} with it (pairing needs more than "
         f"{s.pair_mac_min:g}), so it is listed as not matched. Check that the references "
         "excite this mode apart from its neighbours (another hammer point), and the "
         "model's shape of it"
@@ -542,7 +550,7 @@ def estimate_modes(
         damping_error=sigma[1],
         mac_error=sigma[2],
         warnings=_warnings(model_f, model_mode, modal.damped_numbers, s, loose),
-        not_matched=loose,
+        not_matched=list(loose[0]),
     )
 
 
@@ -574,14 +582,15 @@ def _not_matched(
     mac: FloatArray,
     modal: ModalResult,
     model_f: FloatArray,
-) -> list[NotMatchedPole]:
+) -> tuple[list[NotMatchedPole], FloatArray]:
     """The candidates that no pair took (module item 6), ascending in frequency, each with
-    its σ and the model mode nearest in frequency (``fits``: the FRFs, band fits, their
-    LSFD fits and the candidates; ``mac``: candidates × model modes)."""
+    its σ and the model mode nearest in frequency, and their MAC with every model mode
+    (poles × modes; ``fits``: the FRFs, band fits, their LSFD fits and the candidates;
+    ``mac``: candidates × model modes)."""
     frfs, fitted, residues, cands = fits
     rows = sorted(set(range(len(cands))) - paired, key=lambda r: abs(cands[r][1].pole))
     if not rows:
-        return []
+        return [], mac[:0]
     every = np.array([c.pole for _, c in cands])
     fa, za = _freq_damp(every)
     f, z = fa[rows], za[rows]
@@ -610,7 +619,7 @@ def _not_matched(
                 order=int(cands[r][1].order),
             )
         )
-    return out
+    return out, mac[rows]
 
 
 def _outside(fitted: Sequence[_BandFit], b: int) -> ComplexArray:
