@@ -90,25 +90,36 @@ def _scalars(item: dict[str, Any]) -> list[str]:
 
 def estimate_file(session: Session, snapshot_id: int, fmt: Format) -> Download:
     """The snapshot's stored modal estimate. JSON: as ``GET …/modal-estimate`` answers it
-    without the chart. CSV: one row per mode, its scalar fields (frequency, damping, the
-    model mode it pairs with, MAC, order, …) then its shape per response channel."""
+    without the chart. CSV: :func:`estimate_csv`."""
     est = stored_estimate(session, snapshot_id)
     name = f"modal-estimate-snapshot-{snapshot_id}"
     if fmt == "json":
         body = {k: v for k, v in est.items() if k != "chart"}
         return f"{name}.json", JSON_TYPE, json.dumps(body, indent=1).encode()
+    return f"{name}.csv", CSV_TYPE, estimate_csv(est)
+
+
+def estimate_csv(est: dict[str, Any]) -> bytes:
+    """A modal estimate as CSV: one row per mode (``mode`` 1, 2, …), its scalar fields
+    (frequency, damping, the model mode it pairs with, MAC, order, …) then its shape per
+    response channel; then one row per not-matched pole (``mode`` "not matched"), its
+    fields in the columns of the same name and its own (the nearest model mode, its MAC)
+    after the modes' fields, with no shape."""
     modes: list[dict[str, Any]] = est["modes"]
+    loose: list[dict[str, Any]] = est.get("not_matched", [])
     keys = _scalars(modes[0]) if modes else ["frequency_hz", "damping_ratio"]
+    extra = [k for k in (_scalars(loose[0]) if loose else []) if k not in keys]
     channels = [str(c) for c in est.get("responses", [])]
-    header = ["mode", *keys]
+    header = ["mode", *keys, *extra]
     header += [f"{part}({c})" for c in channels for part in ("shape_re", "shape_im")]
     rows = []
     for k, m in enumerate(modes, start=1):
         shape: list[Any] = []
         for re_, im in zip(m.get("shape_real", []), m.get("shape_imag", []), strict=False):
             shape += [re_, im]
-        rows.append([k, *(m.get(key) for key in keys), *shape])
-    return f"{name}.csv", CSV_TYPE, csv_text(header, rows)
+        rows.append([k, *(m.get(key) for key in keys), *[None] * len(extra), *shape])
+    rows += [["not matched", *(q.get(key) for key in [*keys, *extra])] for q in loose]
+    return csv_text(header, [[*r, *[None] * (len(header) - len(r))] for r in rows])
 
 
 GROUP_COLUMNS = (

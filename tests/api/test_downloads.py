@@ -100,9 +100,10 @@ def test_the_estimate_downloads_as_csv_and_json_with_the_answered_numbers(api, e
     rows = _rows(r.text)
     header, body = rows[0], rows[1:]
     assert header[:3] == ["mode", "frequency_hz", "damping_ratio"]
-    assert len(body) == len(est["modes"]) > 0
+    loose = [row for row in body if row[0] == "not matched"]
+    assert len(loose) == len(est["not_matched"]) and len(body) - len(loose) == len(est["modes"]) > 0
     col = {name: k for k, name in enumerate(header)}
-    for row, mode in zip(body, est["modes"], strict=True):
+    for row, mode in zip(body[: len(est["modes"])], est["modes"], strict=True):
         # full precision (repr): equal to the JSON's numbers, not rounded
         assert float(row[col["frequency_hz"]]) == mode["frequency_hz"]
         assert int(row[col["model_mode"]]) == mode["model_mode"]
