@@ -323,6 +323,22 @@ def test_one_not_matched_pole_beside_a_cluster_is_named_for_each_of_its_modes():
     assert "stable poles at 92.000 Hz pair with no model mode" in far[-1]
 
 
+def test_the_noise_study_reads_the_estimates_own_warnings():
+    """bench/validation/ema_noise.py counts a mode as warned by parsing the warnings: it
+    must read the sentences the estimate writes (a rewording would turn warned modes into
+    missed ones), both modes of a merged pair, and only the modes named."""
+    from app.dynamics.ema import _warnings
+    from bench.validation.ema_noise import beside_pole, merged_into
+
+    f = np.array([82.669, 82.684, 90.502, 90.683, 110.0])
+    s = EmaSettings(f_min=0.5, f_max=150.0)
+    mac = np.array([[0.0, 0.0, 0.01, 0.31, 0.0]])
+    said = _warnings(f, [0], [9, 10, 11, 12, 13], s, ([_loose(90.551, 2, f, 0.01)], mac))
+    assert merged_into(said) == {"82.669", "82.684"}
+    assert beside_pole(said) == {"90.502", "90.683"}
+    assert not {"110.000"} & (merged_into(said) | beside_pole(said))  # "not found"
+
+
 def test_an_estimate_stored_before_not_matched_poles_reads_back():
     """A stored document without the not_matched key (estimates made before it) reads back
     with none."""
