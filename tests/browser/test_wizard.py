@@ -164,9 +164,10 @@ def test_the_wizard_from_a_uff_file_to_a_verdict(axe_page, api, server, machine,
         pg.click("#ms-result a:has-text('CSV')")
     assert dl.value.suggested_filename == f"modal-estimate-snapshot-{sid}.csv"
     lines = Path(dl.value.path()).read_text().splitlines()
-    assert lines[0].startswith("mode,frequency_hz,damping_ratio") and len(lines) == 1 + len(
-        est["modes"]
-    )
+    assert lines[0].startswith("mode,frequency_hz,damping_ratio")
+    loose = [line for line in lines[1:] if line.startswith("not matched,")]
+    assert len(loose) == len(est["not_matched"])  # the modes, then the not-matched poles
+    assert len(lines) == 1 + len(est["modes"]) + len(loose)
     assert axe_violations(pg) == []  # the wizard with the estimate for review
 
     pg.click("#id-run")
