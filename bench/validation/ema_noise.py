@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import re
 import sys
+from collections import Counter
 from pathlib import Path
 
 import numpy as np
@@ -111,8 +112,8 @@ def _level(noise: float, seeds: int) -> tuple[list[str], list[int], list[int]]:
     rows: dict[int, list[tuple[float, float, float, float, float]]] = {}
     snr = np.zeros(0)
     merged = 0
-    warned = [0] * 16
-    near = [0] * 16
+    warned: Counter[int] = Counter()  # per true mode: draws named as merged
+    near: Counter[int] = Counter()  # … and named beside a not-matched pole
     for seed in range(seeds):
         test, res = run(noise, seed)
         snr = fd3_impact.modal_peak_snr(test) if not len(snr) else snr

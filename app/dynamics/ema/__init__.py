@@ -407,7 +407,7 @@ def _warnings(
     paired: Sequence[int],
     numbers: Sequence[int],
     s: EmaSettings,
-    loose: tuple[Sequence[NotMatchedPole], FloatArray] = ((), np.zeros((0, 0))),
+    loose: tuple[Sequence[NotMatchedPole], FloatArray],
 ) -> list[str]:
     """A sentence per model mode in the band that no pole matched, and one for the
     not-matched poles near none of those (module item 8); ``loose``: the not-matched poles
@@ -455,9 +455,11 @@ def _beside(poles: Sequence[NotMatchedPole], f_model: float, tol: float) -> int 
     """The not-matched pole nearest f_model (Hz) within ``tol`` (relative), if any: a
     cluster of close model modes that the references do not separate often shows as one
     such pole, which then lies beside each of them."""
+    if not poles:
+        return None
     d = [abs(math.log(q.frequency_hz / f_model)) for q in poles]
-    k = int(np.argmin(d)) if d else -1
-    return k if k >= 0 and d[k] < tol else None
+    k = int(np.argmin(d))
+    return k if d[k] < tol else None
 
 
 def _not_paired(q: NotMatchedPole, number: int, f_model: float, mac: float, s: EmaSettings) -> str:
